@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.25)
+project(IntMan VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(INTMAN_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(INTMAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(INTMAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(INTMAN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(fmt REQUIRED)
+find_package(pugixml REQUIRED)
+find_program(NETCONVERT netconvert REQUIRED)
+
+set(INTMAN_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# --- networks: SUMO plain XML -> .net.xml, built with netconvert -------------
+add_subdirectory(sumo_net)
+
+# --- controller/: the library at the heart (Eigen + Ipopt, nothing else) -----
+file(GLOB INTMAN_CONTROLLER_SOURCES CONFIGURE_DEPENDS controller/src/*.cpp)
+add_library(intman_controller ${INTMAN_CONTROLLER_SOURCES})
+add_library(IntMan::controller ALIAS intman_controller)
+target_include_directories(intman_controller PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/controller/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(intman_controller PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT)
+target_compile_options(intman_controller PRIVATE ${INTMAN_WARNINGS})
+set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller EXPORT_NAME controller
+  POSITION_INDEPENDENT_CODE ON)
+
+# --- src/: backends, network and demand loading, run loop, outputs ----------
+file(GLOB_RECURSE INTMAN_SIM_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+list(FILTER INTMAN_SIM_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cpp$")
+add_library(intman_sim STATIC ${INTMAN_SIM_SOURCES})
+target_include_directories(intman_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(intman_sim PUBLIC intman_controller nlohmann_json::nlohmann_json
+  tomlplusplus::tomlplusplus fmt::fmt pugixml::pugixml)
+target_compile_options(intman_sim PRIVATE ${INTMAN_WARNINGS})
+target_compile_definitions(intman_sim PUBLIC
+  INTMAN_BUILD_NET_DIR="${CMAKE_CURRENT_BINARY_DIR}/sumo_net"
+  INTMAN_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/intman")
+
+add_executable(intman src/cli/main.cpp)
+target_link_libraries(intman PRIVATE intman_sim CLI11::CLI11)
+target_compile_options(intman PRIVATE ${INTMAN_WARNINGS})
+add_dependencies(intman intman_networks)
+
+# --- tools/: the independent safety checker (shares no controller code) -----
+add_subdirectory(tools/safety_checker)
+
+if(INTMAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(INTMAN_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# --- install + CMake package -------------------------------------------------
+install(TARGETS intman_controller EXPORT IntManTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY controller/include/intman DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS intman intman-check RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/intman/scenarios)
+install(EXPORT IntManTargets NAMESPACE IntMan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/IntMan)
+configure_package_config_file(cmake/IntManConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/IntManConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/IntMan)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/IntManConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/IntManConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/IntManConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/IntMan)

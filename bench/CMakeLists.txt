@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+file(GLOB INTMAN_BENCHES CONFIGURE_DEPENDS *_bench.cpp)
+foreach(bench_src ${INTMAN_BENCHES})
+  get_filename_component(bench_name ${bench_src} NAME_WE)
+  add_executable(${bench_name} ${bench_src})
+  target_link_libraries(${bench_name} PRIVATE intman_sim benchmark::benchmark)
+endforeach()

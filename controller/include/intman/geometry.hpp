@@ -1,0 +1,42 @@
+#pragma once
+// Intersection geometry (DESIGN §2): per-lane approach, intersection and exit
+// lengths and the conflict matrix. Built by a network loader (src/network) from
+// a SUMO .net.xml; the controller only consumes it.
+#include <string>
+#include <vector>
+
+namespace intman {
+
+struct LaneGeometry {
+  int id = 0;                         // lane number used everywhere (1-based, paper numbering)
+  std::string incoming_lane;          // SUMO id of the approach lane, e.g. "n_in_0"
+  std::string internal_lane;          // SUMO id of the (first) internal lane through the junction
+  std::string outgoing_lane;          // SUMO id of the exit lane
+  double approach_length_m = 0.0;     // d(l): RoI entry to intersection entry [m]
+  double intersection_length_m = 0.0; // w(l): path length inside the intersection [m]
+  double exit_length_m = 0.0;         // e(l): intersection exit to RoI end [m]
+  double width_m = 0.0;               // lane width [m]
+  std::vector<int> conflicts;         // ids of lanes whose swept areas overlap this one's
+};
+
+class Geometry {
+ public:
+  Geometry() = default;
+  // Validates: ids unique and positive, lengths positive, conflicts symmetric,
+  // no self conflict. Throws std::invalid_argument naming the problem.
+  explicit Geometry(std::vector<LaneGeometry> lanes);
+
+  const std::vector<LaneGeometry>& lanes() const { return lanes_; }
+  const LaneGeometry& lane(int id) const;  // throws std::out_of_range for an unknown id
+  bool has_lane(int id) const;
+  // c(i,j) of paper eq. (1) reduced to lanes: true iff the lanes differ and intersect.
+  bool Conflict(int lane_a, int lane_b) const;
+  int num_lanes() const { return static_cast<int>(lanes_.size()); }
+
+ private:
+  std::vector<LaneGeometry> lanes_;
+  std::vector<std::vector<bool>> conflict_;  // indexed by position in lanes_
+  std::vector<int> index_of_id_;             // id -> position, -1 if none
+};
+
+}  // namespace intman

@@ -1,0 +1,61 @@
+#pragma once
+// A double-integrator trajectory with piecewise-constant acceleration (DESIGN §4):
+//   x_{k+1} = x_k + h_k v_k + h_k^2 u_k / 2,   v_{k+1} = v_k + h_k u_k.
+// Immutable value: built once from its controls by exact forward simulation, so
+// its nodes always satisfy the dynamics. Past its last node it is extended at
+// constant speed (u = 0), as DESIGN §4 prescribes for leaders.
+#include <optional>
+#include <vector>
+
+#include "intman/robot.hpp"
+
+namespace intman {
+
+class Trajectory {
+ public:
+  Trajectory() = default;
+  // node_times: t_0 < t_1 < ... < t_N; controls: u_0 .. u_{N-1}.
+  // Throws std::invalid_argument if sizes mismatch or times do not increase.
+  static Trajectory FromControls(std::vector<double> node_times, RobotState start,
+                                 std::vector<double> controls);
+  // A trajectory with no nodes after t0 (pure constant-speed extension).
+  static Trajectory ConstantSpeed(double t0, RobotState start);
+
+  bool empty() const { return t_.empty(); }
+  double start_time() const { return t_.front(); }
+  double end_time() const { return t_.back(); }
+  int num_steps() const { return static_cast<int>(u_.size()); }
+  const std::vector<double>& node_times() const { return t_; }
+  const std::vector<double>& x() const { return x_; }
+  const std::vector<double>& v() const { return v_; }
+  const std::vector<double>& u() const { return u_; }
+
+  // State at time t >= start_time() (constant-speed extension past the end).
+  RobotState At(double t) const;
+  // Acceleration applied at t (right-continuous; 0 past the end).
+  double AccelAt(double t) const;
+  // First time t >= start_time() with x(t) > position (strictly), if any (the
+  // extension is included when its speed is positive). Exact within a step.
+  std::optional<double> FirstTimeBeyond(double position) const;
+  // First time with x(t) >= position.
+  std::optional<double> FirstTimeAtOrBeyond(double position) const;
+
+  // The trajectory restricted to [start_time(), t_cut] with a node at t_cut.
+  Trajectory TruncatedAt(double t_cut) const;
+  // This trajectory up to t_join followed by `next` (which must start at t_join).
+  static Trajectory Concatenate(const Trajectory& first, const Trajectory& next);
+
+ private:
+  int StepIndex(double t) const;  // k with t_k <= t < t_{k+1}; N if t >= t_N
+  std::vector<double> t_, x_, v_, u_;
+};
+
+// Plan nodes from t_start to t_end on the global grid of plan step h: t_start,
+// then every multiple of h strictly after it, ending exactly at t_end (which must
+// lie on the grid). The first step may be shorter than h when t_start is off-grid.
+std::vector<double> PlanNodeTimes(double t_start, double t_end, double h);
+
+// Rounds t to the plan grid when it lies within 1e-9 s of a multiple of h.
+double SnapToGrid(double t, double h);
+
+}  // namespace intman

@@ -1,0 +1,76 @@
+#pragma once
+// The per-robot trajectory problems of the paper (DESIGN §4):
+//   Problem (10), provisional phase: max ∫v dt  s.t. (2), (3), (6), (9);
+//   Problem (12), coordinated phase: max ∫v dt  s.t. (2), (3), (6), x(τ) <= 0.
+// Decision variables are the accelerations u_k on the plan nodes; states follow
+// from the exact dynamics. Objective (to MAXIMIZE), with the tie-break of §4:
+//   J = (x_N - x_0) + tie_break_weight / T * ∫_{t_0}^{t_N} (x(t) - x_0) dt,
+// where T = t_N - t_0 and the integral is exact for piecewise-constant u.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intman/robot.hpp"
+#include "intman/trajectory.hpp"
+
+namespace intman {
+
+enum class ProblemKind { kProvisional, kCoordinated };
+std::string to_string(ProblemKind kind);
+
+// Rear-end safety (6) against the robot j directly ahead on the same lane:
+//   x_j - x_i >= L_j   and   x_j - x_i >= L_j + (v_i^2 - v_j^2) / (2|umin|).
+struct LeaderConstraint {
+  Trajectory trajectory;  // the leader's plan (constant-speed extension past its end)
+  double length_m = 0.0;  // L_j [m]
+};
+
+struct TrajectoryProblem {
+  ProblemKind kind = ProblemKind::kProvisional;
+  RobotParams robot;
+  RobotState start;                // state at node_times.front()
+  std::vector<double> node_times;  // plan nodes t_0 < ... < t_N (see PlanNodeTimes)
+  std::optional<LeaderConstraint> leader;
+  // (9): v_k^2 <= 2|umin| (-x_k) at every node k >= 1 (provisional phase).
+  bool stop_before_intersection = false;
+  // Minimum wait τ of (12): x(τ) <= 0, imposed exactly at τ inside its step.
+  // Ignored when τ <= t_0; a τ > t_N makes the robot unable to cross.
+  std::optional<double> min_wait_time;
+  // (6) is imposed at every node and, when > 0, also at every multiple of this
+  // interval inside the horizon (the simulation step), so that it holds at every
+  // instant a backend or checker samples. [s]
+  double rear_end_check_interval_s = 0.0;
+  // Constraints are tightened by this much inside the solver so that the plan
+  // rebuilt by exact forward simulation still meets them untightened. [m]
+  double safety_margin_m = 1e-7;
+  double tie_break_weight = 1e-3;
+
+  // Throws std::invalid_argument describing the first inconsistency.
+  void Validate() const;
+  int num_steps() const { return static_cast<int>(node_times.size()) - 1; }
+  double horizon_s() const { return node_times.back() - node_times.front(); }
+};
+
+// Times at which (6) is imposed: every node after t_0 and every multiple of
+// rear_end_check_interval_s in (t_0, t_N], sorted, duplicates (within 1e-9) removed.
+std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem);
+
+// The objective J above, evaluated on a trajectory over the problem's nodes.
+double PlanObjective(const TrajectoryProblem& problem, const Trajectory& trajectory);
+
+// Worst violation of every constraint of the problem by a trajectory on its nodes
+// (0 when all hold). Evaluated independently of any solver, untightened.
+struct ConstraintViolation {
+  double dynamics = 0.0;     // |x, v| mismatch with the exact dynamics [m, m/s]
+  double bounds = 0.0;       // (3) [m/s or m/s^2]
+  double rear_end = 0.0;     // (6) [m]
+  double stop_line = 0.0;    // (9) [m^2/s^2]
+  double min_wait = 0.0;     // x(τ) <= 0 [m]
+  double initial_state = 0.0;
+  double max() const;
+  std::string Describe() const;  // names the worst one, e.g. "rear-end (6) by 3.2e-05 m"
+};
+ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
+                                        const Trajectory& trajectory);
+
+}  // namespace intman

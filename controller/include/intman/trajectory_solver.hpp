@@ -1,0 +1,52 @@
+#pragma once
+// Solver interface for problems (10) and (12). Outcomes are data, never
+// exceptions: Solve() validates the problem, calls the implementation, and then
+// re-checks the returned plan against every constraint; a plan that violates one
+// by more than `feasibility_tolerance` is reported as kFailed and must not be used.
+#include <memory>
+#include <string>
+
+#include "intman/trajectory_problem.hpp"
+
+namespace intman {
+
+enum class SolveStatus { kOptimal, kInfeasible, kFailed };
+std::string to_string(SolveStatus status);
+
+struct SolveResult {
+  SolveStatus status = SolveStatus::kFailed;
+  std::string message;     // solver's own words on failure
+  Trajectory trajectory;   // valid only when ok()
+  double objective = 0.0;  // PlanObjective of the trajectory
+  int iterations = 0;
+  double solve_time_s = 0.0;
+  bool ok() const { return status == SolveStatus::kOptimal; }
+  std::string Report() const;  // one line
+};
+
+struct SolverOptions {
+  double feasibility_tolerance = 1e-9;  // post-check of the rebuilt plan
+  double optimality_tolerance = 1e-9;   // solver's own convergence tolerance
+  int max_iterations = 3000;
+};
+
+class TrajectorySolver {
+ public:
+  virtual ~TrajectorySolver() = default;
+  SolveResult Solve(const TrajectoryProblem& problem) const;
+  virtual std::string name() const = 0;
+  const SolverOptions& options() const { return options_; }
+
+ protected:
+  explicit TrajectorySolver(SolverOptions options) : options_(options) {}
+  // Implementations return the controls (the trajectory is rebuilt from them).
+  virtual SolveResult DoSolve(const TrajectoryProblem& problem) const = 0;
+
+ private:
+  SolverOptions options_;
+};
+
+// The reference solver: Ipopt with exact sparse first and second derivatives.
+std::unique_ptr<TrajectorySolver> MakeIpoptSolver(SolverOptions options = {});
+
+}  // namespace intman

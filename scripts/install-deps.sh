@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs every Debian package IntMan needs to build, run and test.
+set -euo pipefail
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends \
+  build-essential cmake ninja-build pkg-config git \
+  sumo \
+  coinor-libipopt-dev libeigen3-dev \
+  libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libspdlog-dev libfmt-dev \
+  libpugixml-dev libfccp-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev \
+  clang-format

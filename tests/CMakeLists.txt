@@ -1,0 +1,20 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# One test program per *_test.cpp file; test_support/ is a small shared library.
+file(GLOB INTMAN_TEST_SUPPORT CONFIGURE_DEPENDS support/*.cpp)
+add_library(intman_test_support STATIC ${INTMAN_TEST_SUPPORT})
+target_include_directories(intman_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(intman_test_support PUBLIC intman_sim intman_safety_checker GTest::gtest)
+target_compile_definitions(intman_test_support PUBLIC
+  INTMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  INTMAN_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  INTMAN_EXE="$<TARGET_FILE:intman>"
+  INTMAN_CHECK_EXE="$<TARGET_FILE:intman-check>")
+file(GLOB_RECURSE INTMAN_TESTS CONFIGURE_DEPENDS *_test.cpp)
+foreach(test_src ${INTMAN_TESTS})
+  get_filename_component(test_name ${test_src} NAME_WE)
+  add_executable(${test_name} ${test_src})
+  target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT)
+  add_dependencies(${test_name} intman intman-check intman_networks)
+  gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()

@@ -1,0 +1,1 @@
+int intman_checker_placeholder() { return 0; }
