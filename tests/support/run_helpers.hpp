@@ -1,0 +1,24 @@
+#pragma once
+// Shared test fixtures: paths of the built programs and networks, temporary
+// directories, running a command and capturing its output.
+#include <filesystem>
+#include <string>
+
+namespace intman::testing {
+
+std::filesystem::path SourceDir();
+std::filesystem::path BinaryDir();
+std::filesystem::path WarehouseNetwork();  // built .net.xml of the paper's intersection
+std::string IntmanExe();
+std::string CheckerExe();
+
+// A fresh empty directory under the build tree, removed by the caller if wanted.
+std::filesystem::path FreshTempDir(const std::string& name);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+CommandResult RunCommand(const std::string& command);
+
+}  // namespace intman::testing
