@@ -1,3 +1,35 @@
 # Builds every network in this folder from its plain-XML sources with netconvert.
-# (filled in by the network work)
+# A network is a folder <name>/ holding <name>.netccfg (netconvert options and
+# input files, relative to the folder) and the files it names; it becomes
+# ${CMAKE_CURRENT_BINARY_DIR}/<name>.net.xml, built by the target intman_networks.
 add_custom_target(intman_networks ALL)
+
+# netconvert warns without SUMO_HOME (and falls back to built-in type maps);
+# Debian's sumo package keeps its data under /usr/share/sumo.
+set(INTMAN_NETCONVERT_ENV)
+if(NOT DEFINED ENV{SUMO_HOME} AND EXISTS /usr/share/sumo/data)
+  set(INTMAN_NETCONVERT_ENV ${CMAKE_COMMAND} -E env SUMO_HOME=/usr/share/sumo)
+endif()
+
+function(intman_add_network name)
+  set(src_dir ${CMAKE_CURRENT_SOURCE_DIR}/${name})
+  set(config ${src_dir}/${name}.netccfg)
+  if(NOT EXISTS ${config})
+    message(FATAL_ERROR "network ${name}: missing ${config}")
+  endif()
+  # Every file of the folder, so that an edit to any source rebuilds the network.
+  file(GLOB sources CONFIGURE_DEPENDS ${src_dir}/*.xml ${src_dir}/*.netccfg)
+  set(output ${CMAKE_CURRENT_BINARY_DIR}/${name}.net.xml)
+  add_custom_command(
+    OUTPUT ${output}
+    COMMAND ${INTMAN_NETCONVERT_ENV} ${NETCONVERT} --configuration-file ${config} --output-file ${output}
+    DEPENDS ${sources}
+    WORKING_DIRECTORY ${src_dir}
+    COMMENT "netconvert: ${name}.net.xml"
+    VERBATIM)
+  add_custom_target(intman_network_${name} DEPENDS ${output})
+  add_dependencies(intman_networks intman_network_${name})
+  set_property(GLOBAL APPEND PROPERTY INTMAN_NETWORKS ${output})
+endfunction()
+
+intman_add_network(warehouse)

@@ -9,7 +9,8 @@ target_compile_definitions(intman_test_support PUBLIC
   INTMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   INTMAN_BINARY_DIR="${PROJECT_BINARY_DIR}"
   INTMAN_EXE="$<TARGET_FILE:intman>"
-  INTMAN_CHECK_EXE="$<TARGET_FILE:intman-check>")
+  INTMAN_CHECK_EXE="$<TARGET_FILE:intman-check>"
+  INTMAN_NETCONVERT="${NETCONVERT}")
 file(GLOB_RECURSE INTMAN_TESTS CONFIGURE_DEPENDS *_test.cpp)
 foreach(test_src ${INTMAN_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
@@ -18,3 +19,9 @@ foreach(test_src ${INTMAN_TESTS})
   add_dependencies(${test_name} intman intman-check intman_networks)
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+
+# find_package(IntMan) from an installed tree.
+add_test(NAME package.find_package_consumer
+         COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.cmake)
+set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

@@ -1,0 +1,68 @@
+#pragma once
+// Demand: the stream of robots with tentative arrival times (DESIGN §3, paper
+// §V.A.1). Per lane, tentative times form a Poisson process of rate λ_l(t)
+// over [0, duration_s); λ_l is piecewise constant in every traffic mode, and
+// arrivals are drawn exactly by the time change t = Λ_l^{-1}(E_1 + ... + E_k)
+// with unit-rate exponential E_k and Λ_l the cumulative rate.
+//
+// Reproducible and portable: every random number comes from std::mt19937_64
+// seeded through std::seed_seq (both fully specified by the standard) and is
+// converted to a double by this file's own code, never by a std::*_distribution
+// (whose output differs between standard libraries). Each lane and each purpose
+// (arrivals, initial speeds, priorities, rate schedule) has its own sub-stream,
+// so adding a lane or changing one lane's rate leaves the other lanes' robots
+// unchanged.
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "intman/geometry.hpp"
+#include "intman/robot.hpp"
+#include "scenario/scenario.hpp"
+
+namespace intman {
+
+struct TentativeRobot {
+  RobotParams params;  // id 1..n in order of t_tentative (ties: lane id), lane, bounds, priority
+  double t_tentative;  // tentative arrival time at the RoI entry [s], in [0, duration_s)
+  double v_initial;    // speed at arrival, uniform on [0, vmax_i] [m/s]
+};
+
+// The stream of a scenario on a geometry. `seed` replaces config.seed (so that
+// sweeps can run many streams of one scenario). Validates the config and
+// throws InputError if lane_rates or lane_vmax_mps name a lane the geometry
+// does not have (only the maps the scenario's modes use are checked).
+std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const Geometry& geometry,
+                                           uint64_t seed);
+
+// One piece of a lane's piecewise-constant rate: λ(t) = rate on [t0, t1).
+struct RateSegment {
+  double t0 = 0.0;    // [s]
+  double t1 = 0.0;    // [s]
+  double rate = 0.0;  // [robots/lane/s]
+};
+// The rate λ_l(t) that GenerateStream uses on `lane` over [0, duration_s)
+// (for random time-varying traffic, the rates drawn with `seed`).
+std::vector<RateSegment> LaneRateSchedule(const TrafficConfig& traffic, int lane, double duration_s,
+                                          uint64_t seed);
+
+// The expected arrival rate on `lane` averaged over [t0, t1) [robots/lane/s]
+// (for random time-varying traffic, the mean of rate_choices); the
+// instantaneous expected rate at t0 when t1 <= t0.
+double MeanRate(const TrafficConfig& traffic, int lane, double t0, double t1);
+
+// --- the random numbers (exposed for tests and for other generators) --------
+
+enum class StreamPurpose : uint32_t {
+  kArrivals = 1,      // unit exponential gaps
+  kInitialSpeed = 2,  // uniform initial speeds
+  kPriority = 3,      // priority draws
+  kRateSchedule = 4,  // random time-varying rate draws
+};
+// The sub-stream of `lane` for `purpose`: mt19937_64 seeded with
+// std::seed_seq{seed low 32 bits, seed high 32 bits, lane, purpose}.
+std::mt19937_64 SubStream(uint64_t seed, int lane, StreamPurpose purpose);
+// Uniform on [0, 1): (bits >> 11) * 2^-53.
+double UniformUnit(std::mt19937_64& engine);
+
+}  // namespace intman

@@ -1,0 +1,25 @@
+#include "network/geometry_json.hpp"
+
+namespace intman {
+
+nlohmann::json GeometryToJsonValue(const Geometry& geometry) {
+  nlohmann::json lanes = nlohmann::json::array();
+  for (const LaneGeometry& l : geometry.lanes()) {
+    lanes.push_back({{"id", l.id},
+                     {"approach_length", l.approach_length_m},
+                     {"intersection_length", l.intersection_length_m},
+                     {"exit_length", l.exit_length_m},
+                     {"conflicts", l.conflicts},
+                     {"incoming_lane", l.incoming_lane},
+                     {"internal_lane", l.internal_lane},
+                     {"outgoing_lane", l.outgoing_lane},
+                     {"width", l.width_m}});
+  }
+  return {{"lanes", std::move(lanes)}};
+}
+
+std::string GeometryToJson(const Geometry& geometry) {
+  return GeometryToJsonValue(geometry).dump(2) + "\n";
+}
+
+}  // namespace intman

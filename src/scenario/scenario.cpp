@@ -1,0 +1,647 @@
+#include "scenario/scenario.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <toml++/toml.h>
+#include <nlohmann/json.hpp>
+
+#include "util/input_error.hpp"
+
+namespace intman {
+
+// --- enums -----------------------------------------------------------------
+
+std::string_view to_string(TrafficMode mode) {
+  switch (mode) {
+    case TrafficMode::kHomogeneous:
+      return "homogeneous";
+    case TrafficMode::kHeterogeneous:
+      return "heterogeneous";
+    case TrafficMode::kBurst:
+      return "burst";
+    case TrafficMode::kRandomTimeVarying:
+      return "random";
+  }
+  return "?";
+}
+
+std::optional<TrafficMode> TryParseTrafficMode(std::string_view text) {
+  for (auto mode : {TrafficMode::kHomogeneous, TrafficMode::kHeterogeneous, TrafficMode::kBurst,
+                    TrafficMode::kRandomTimeVarying}) {
+    if (text == to_string(mode)) return mode;
+  }
+  return std::nullopt;
+}
+
+TrafficMode ParseTrafficMode(std::string_view text) {
+  if (auto mode = TryParseTrafficMode(text)) return *mode;
+  throw InputError(fmt::format(
+      "unknown traffic mode '{}' (expected homogeneous, heterogeneous, burst or random)", text));
+}
+
+std::string_view to_string(ParameterMode mode) {
+  switch (mode) {
+    case ParameterMode::kHomogeneous:
+      return "homogeneous";
+    case ParameterMode::kHeterogeneous:
+      return "heterogeneous";
+  }
+  return "?";
+}
+
+std::optional<ParameterMode> TryParseParameterMode(std::string_view text) {
+  for (auto mode : {ParameterMode::kHomogeneous, ParameterMode::kHeterogeneous}) {
+    if (text == to_string(mode)) return mode;
+  }
+  return std::nullopt;
+}
+
+ParameterMode ParseParameterMode(std::string_view text) {
+  if (auto mode = TryParseParameterMode(text)) return *mode;
+  throw InputError(
+      fmt::format("unknown parameter mode '{}' (expected homogeneous or heterogeneous)", text));
+}
+
+bool IsBuiltinNetwork(std::string_view network) {
+  return !network.empty() && network.front() == '@';
+}
+
+// --- value checks ----------------------------------------------------------
+
+namespace {
+
+struct FieldError {
+  std::string field;    // dotted key, e.g. "timing.plan_step_s"
+  std::string problem;  // e.g. "must be > 0, got -1"
+};
+
+// True iff a / b is a positive integer, to 1e-9 on the ratio.
+bool IsPositiveMultiple(double a, double b) {
+  const double ratio = a / b;
+  const double nearest = std::round(ratio);
+  return nearest >= 1.0 && std::abs(ratio - nearest) <= 1e-9;
+}
+
+std::string Num(double v) { return fmt::format("{}", v); }
+
+class Checker {
+ public:
+  std::optional<FieldError> error;
+
+  void Fail(std::string field, std::string problem) {
+    if (!error) error = FieldError{std::move(field), std::move(problem)};
+  }
+  void Positive(const std::string& field, double v) {
+    if (!std::isfinite(v) || !(v > 0)) Fail(field, "must be a finite number > 0, got " + Num(v));
+  }
+  void NonNegative(const std::string& field, double v) {
+    if (!std::isfinite(v) || !(v >= 0)) Fail(field, "must be a finite number >= 0, got " + Num(v));
+  }
+  void Negative(const std::string& field, double v) {
+    if (!std::isfinite(v) || !(v < 0)) Fail(field, "must be a finite number < 0, got " + Num(v));
+  }
+  void LaneMap(const std::string& field, const std::map<int, double>& m, bool strictly_positive) {
+    for (const auto& [lane, v] : m) {
+      const std::string f = fmt::format("{}.{}", field, lane);
+      if (lane <= 0) Fail(f, fmt::format("lane id must be a positive integer, got {}", lane));
+      strictly_positive ? Positive(f, v) : NonNegative(f, v);
+    }
+  }
+};
+
+std::optional<FieldError> FindError(const ScenarioConfig& c) {
+  Checker k;
+  if (c.name.empty()) k.Fail("name", "must not be empty");
+  if (c.network.empty()) k.Fail("network", "must not be empty");
+  if (c.policy.empty()) k.Fail("policy", "must not be empty");
+
+  const TrafficConfig& t = c.traffic;
+  k.NonNegative("traffic.rate_per_lane", t.rate_per_lane);
+  for (size_t i = 0; i < t.rates.size(); ++i)
+    k.NonNegative(fmt::format("traffic.rates[{}]", i), t.rates[i]);
+  k.LaneMap("traffic.lane_rates", t.lane_rates, /*strictly_positive=*/false);
+  k.NonNegative("traffic.burst.high_rate", t.burst.high_rate);
+  k.NonNegative("traffic.burst.low_rate", t.burst.low_rate);
+  k.Positive("traffic.burst.period_s", t.burst.period_s);
+  k.NonNegative("traffic.burst.high_duration_s", t.burst.high_duration_s);
+  if (t.burst.high_duration_s > t.burst.period_s)
+    k.Fail("traffic.burst.high_duration_s",
+           fmt::format("must be <= traffic.burst.period_s = {}, got {}", t.burst.period_s,
+                       t.burst.high_duration_s));
+  if (t.random.rate_choices.empty()) k.Fail("traffic.random.rate_choices", "must not be empty");
+  for (size_t i = 0; i < t.random.rate_choices.size(); ++i)
+    k.NonNegative(fmt::format("traffic.random.rate_choices[{}]", i), t.random.rate_choices[i]);
+  k.Positive("traffic.random.resample_period_s", t.random.resample_period_s);
+
+  const RobotConfig& r = c.robots;
+  k.Positive("robots.length_m", r.length_m);
+  k.Negative("robots.umin_mps2", r.umin_mps2);
+  k.Positive("robots.umax_mps2", r.umax_mps2);
+  k.Positive("robots.vmax_mps", r.vmax_mps);
+  k.LaneMap("robots.lane_vmax_mps", r.lane_vmax_mps, /*strictly_positive=*/true);
+  if (r.priorities.empty()) k.Fail("robots.priorities", "must not be empty");
+  for (size_t i = 0; i < r.priorities.size(); ++i)
+    k.Positive(fmt::format("robots.priorities[{}]", i), r.priorities[i]);
+  if (r.priority_probabilities.size() != r.priorities.size())
+    k.Fail("robots.priority_probabilities",
+           fmt::format("must have as many entries as robots.priorities ({}), got {}",
+                       r.priorities.size(), r.priority_probabilities.size()));
+  double sum = 0.0;
+  for (size_t i = 0; i < r.priority_probabilities.size(); ++i) {
+    k.NonNegative(fmt::format("robots.priority_probabilities[{}]", i), r.priority_probabilities[i]);
+    sum += r.priority_probabilities[i];
+  }
+  if (!k.error && std::abs(sum - 1.0) > 1e-6)
+    k.Fail("robots.priority_probabilities", fmt::format("must sum to 1, got {}", sum));
+
+  const TimingConfig& m = c.timing;
+  k.Positive("timing.plan_step_s", m.plan_step_s);
+  k.Positive("timing.sim_step_s", m.sim_step_s);
+  k.Positive("timing.coordination_period_s", m.coordination_period_s);
+  k.Positive("timing.horizon_s", m.horizon_s);
+  k.Positive("timing.reward_horizon_s", m.reward_horizon_s);
+  k.Positive("timing.duration_s", m.duration_s);
+  k.NonNegative("timing.warmup_s", m.warmup_s);
+  k.NonNegative("timing.drain_limit_s", m.drain_limit_s);
+  if (k.error) return k.error;  // the ratios below need positive steps
+  if (m.sim_step_s > m.plan_step_s * (1 + 1e-9) || !IsPositiveMultiple(m.plan_step_s, m.sim_step_s))
+    k.Fail("timing.sim_step_s",
+           fmt::format("must divide timing.plan_step_s = {} (a whole number of simulation steps "
+                       "per plan step), got {}",
+                       m.plan_step_s, m.sim_step_s));
+  if (!IsPositiveMultiple(m.coordination_period_s, m.plan_step_s))
+    k.Fail("timing.plan_step_s",
+           fmt::format("must divide timing.coordination_period_s = {}, got {}",
+                       m.coordination_period_s, m.plan_step_s));
+  if (!IsPositiveMultiple(m.horizon_s, m.plan_step_s))
+    k.Fail("timing.horizon_s", fmt::format("must be a multiple of timing.plan_step_s = {}, got {}",
+                                           m.plan_step_s, m.horizon_s));
+  if (m.horizon_s < m.coordination_period_s)
+    k.Fail("timing.horizon_s", fmt::format("must be >= timing.coordination_period_s = {}, got {}",
+                                           m.coordination_period_s, m.horizon_s));
+  if (m.warmup_s >= m.duration_s)
+    k.Fail("timing.warmup_s", fmt::format("must be < timing.duration_s = {} (else no robot is "
+                                          "counted), got {}",
+                                          m.duration_s, m.warmup_s));
+  return k.error;
+}
+
+std::string SourceLabel(const std::string& source) {
+  return source.empty() ? std::string("scenario") : source;
+}
+
+}  // namespace
+
+void ScenarioConfig::Validate() const {
+  if (auto e = FindError(*this))
+    ThrowInputError(SourceLabel(source_path), e->field + ": " + e->problem);
+}
+
+double ScenarioConfig::VmaxForLane(int lane) const {
+  if (parameter_mode == ParameterMode::kHeterogeneous) {
+    auto it = robots.lane_vmax_mps.find(lane);
+    if (it != robots.lane_vmax_mps.end()) return it->second;
+  }
+  return robots.vmax_mps;
+}
+
+bool ScenarioConfig::operator==(const ScenarioConfig& o) const {
+  return name == o.name && description == o.description && network == o.network &&
+         traffic == o.traffic && robots == o.robots && parameter_mode == o.parameter_mode &&
+         timing == o.timing && seed == o.seed && policy == o.policy &&
+         rear_end_check == o.rear_end_check;
+}
+
+// --- TOML loading ----------------------------------------------------------
+
+namespace {
+
+std::string_view TypeName(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    case toml::node_type::date:
+      return "a date";
+    case toml::node_type::time:
+      return "a time";
+    case toml::node_type::date_time:
+      return "a date-time";
+    default:
+      return "nothing";
+  }
+}
+
+// Reads one TOML document into a ScenarioConfig, remembering the line of every
+// field so that value errors found later can point at it.
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Fail(const toml::source_region& where, const std::string& message) const {
+    if (where.begin.line > 0)
+      ThrowInputError(fmt::format("{}:{}", source_, where.begin.line), message);
+    ThrowInputError(source_, message);
+  }
+
+  // Rejects keys of `table` that are not in `known`.
+  void CheckKeys(const toml::table& table, const std::string& prefix,
+                 std::initializer_list<std::string_view> known) const {
+    const toml::key* unknown = nullptr;
+    for (auto&& [key, node] : table) {
+      (void)node;
+      if (std::find(known.begin(), known.end(), key.str()) != known.end()) continue;
+      if (!unknown || key.source().begin.line < unknown->source().begin.line) unknown = &key;
+    }
+    if (unknown)
+      Fail(unknown->source(), fmt::format("unknown key '{}{}' (known keys: {})", prefix,
+                                          unknown->str(), fmt::join(known, ", ")));
+  }
+
+  const toml::node* Find(const toml::table& table, const std::string& prefix,
+                         std::string_view key) {
+    const toml::node* node = table.get(key);
+    if (node) lines_[prefix + std::string(key)] = node->source().begin.line;
+    return node;
+  }
+
+  void Double(const toml::table& t, const std::string& prefix, std::string_view key, double& out) {
+    if (const toml::node* n = Find(t, prefix, key)) out = AsDouble(*n, prefix + std::string(key));
+  }
+  void String(const toml::table& t, const std::string& prefix, std::string_view key,
+              std::string& out) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return;
+    if (!n->is_string())
+      Fail(n->source(), fmt::format("{}{}: expected a string, got {}", prefix, key, TypeName(*n)));
+    out = n->as_string()->get();
+  }
+  void Bool(const toml::table& t, const std::string& prefix, std::string_view key, bool& out) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return;
+    if (!n->is_boolean())
+      Fail(n->source(), fmt::format("{}{}: expected a boolean, got {}", prefix, key, TypeName(*n)));
+    out = n->as_boolean()->get();
+  }
+  void DoubleArray(const toml::table& t, const std::string& prefix, std::string_view key,
+                   std::vector<double>& out) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return;
+    const std::string field = prefix + std::string(key);
+    if (!n->is_array())
+      Fail(n->source(),
+           fmt::format("{}: expected an array of numbers, got {}", field, TypeName(*n)));
+    out.clear();
+    const toml::array& a = *n->as_array();
+    for (size_t i = 0; i < a.size(); ++i)
+      out.push_back(AsDouble(a[i], fmt::format("{}[{}]", field, i)));
+  }
+  // A table { LANE = number, ... }; replaces the default map entirely.
+  void LaneMap(const toml::table& t, const std::string& prefix, std::string_view key,
+               std::map<int, double>& out) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return;
+    const std::string field = prefix + std::string(key);
+    if (!n->is_table())
+      Fail(n->source(), fmt::format("{}: expected a table {{ LANE = number, ... }}, got {}", field,
+                                    TypeName(*n)));
+    out.clear();
+    for (auto&& [k, v] : *n->as_table()) {
+      const std::string_view s = k.str();
+      int lane = 0;
+      auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), lane);
+      if (ec != std::errc() || end != s.data() + s.size() || lane <= 0)
+        Fail(k.source(),
+             fmt::format("{}: key '{}' is not a lane id (a positive integer)", field, s));
+      const std::string sub = fmt::format("{}.{}", field, lane);
+      lines_[sub] = v.source().begin.line;
+      out[lane] = AsDouble(v, sub);
+    }
+  }
+  // A sub-table, or nullptr if absent; throws if the key holds something else.
+  const toml::table* Table(const toml::table& t, const std::string& prefix, std::string_view key) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return nullptr;
+    if (!n->is_table())
+      Fail(n->source(), fmt::format("{}{}: expected a table, got {}", prefix, key, TypeName(*n)));
+    return n->as_table();
+  }
+
+  void Seed(const toml::table& t, uint64_t& out) {
+    const toml::node* n = Find(t, "", "seed");
+    if (!n) return;
+    if (n->is_integer()) {
+      const int64_t v = n->as_integer()->get();
+      if (v < 0) Fail(n->source(), fmt::format("seed: must be >= 0, got {}", v));
+      out = static_cast<uint64_t>(v);
+      return;
+    }
+    if (n->is_string()) {  // for seeds above 2^63 - 1, which TOML integers cannot hold
+      const std::string& s = n->as_string()->get();
+      auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+      if (ec == std::errc() && end == s.data() + s.size() && !s.empty()) return;
+      Fail(n->source(), fmt::format("seed: '{}' is not an unsigned 64-bit integer", s));
+    }
+    Fail(n->source(), fmt::format("seed: expected an integer, got {}", TypeName(*n)));
+  }
+
+  int LineOf(const std::string& field) const {
+    // "traffic.rates[3]" -> line of "traffic.rates"
+    std::string f = field;
+    if (auto b = f.find('['); b != std::string::npos) f.resize(b);
+    auto it = lines_.find(f);
+    return it == lines_.end() ? 0 : static_cast<int>(it->second);
+  }
+
+  const std::string& source() const { return source_; }
+
+ private:
+  double AsDouble(const toml::node& n, const std::string& field) const {
+    if (n.is_floating_point()) return n.as_floating_point()->get();
+    if (n.is_integer()) return static_cast<double>(n.as_integer()->get());
+    Fail(n.source(), fmt::format("{}: expected a number, got {}", field, TypeName(n)));
+  }
+
+  std::string source_;
+  std::unordered_map<std::string, toml::source_index> lines_;
+};
+
+void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
+  rd.CheckKeys(doc, "",
+               {"name", "description", "network", "seed", "policy", "parameter_mode",
+                "rear_end_check", "traffic", "robots", "timing"});
+  rd.String(doc, "", "name", c.name);
+  rd.String(doc, "", "description", c.description);
+  rd.String(doc, "", "network", c.network);
+  rd.Seed(doc, c.seed);
+  rd.String(doc, "", "policy", c.policy);
+  std::string text;
+  if (const toml::node* n = rd.Find(doc, "", "parameter_mode")) {
+    rd.String(doc, "", "parameter_mode", text);
+    auto mode = TryParseParameterMode(text);
+    if (!mode)
+      rd.Fail(n->source(), fmt::format("parameter_mode: unknown value '{}' (expected homogeneous "
+                                       "or heterogeneous)",
+                                       text));
+    c.parameter_mode = *mode;
+  }
+  rd.Bool(doc, "", "rear_end_check", c.rear_end_check);
+
+  if (const toml::table* t = rd.Table(doc, "", "traffic")) {
+    const std::string p = "traffic.";
+    rd.CheckKeys(*t, p, {"mode", "rate_per_lane", "rates", "lane_rates", "burst", "random"});
+    if (const toml::node* n = rd.Find(*t, p, "mode")) {
+      rd.String(*t, p, "mode", text);
+      auto mode = TryParseTrafficMode(text);
+      if (!mode)
+        rd.Fail(n->source(), fmt::format("traffic.mode: unknown value '{}' (expected homogeneous, "
+                                         "heterogeneous, burst or random)",
+                                         text));
+      c.traffic.mode = *mode;
+    }
+    rd.Double(*t, p, "rate_per_lane", c.traffic.rate_per_lane);
+    rd.DoubleArray(*t, p, "rates", c.traffic.rates);
+    rd.LaneMap(*t, p, "lane_rates", c.traffic.lane_rates);
+    if (const toml::table* b = rd.Table(*t, p, "burst")) {
+      const std::string q = "traffic.burst.";
+      rd.CheckKeys(*b, q, {"high_rate", "low_rate", "period_s", "high_duration_s"});
+      rd.Double(*b, q, "high_rate", c.traffic.burst.high_rate);
+      rd.Double(*b, q, "low_rate", c.traffic.burst.low_rate);
+      rd.Double(*b, q, "period_s", c.traffic.burst.period_s);
+      rd.Double(*b, q, "high_duration_s", c.traffic.burst.high_duration_s);
+    }
+    if (const toml::table* r = rd.Table(*t, p, "random")) {
+      const std::string q = "traffic.random.";
+      rd.CheckKeys(*r, q, {"rate_choices", "resample_period_s"});
+      rd.DoubleArray(*r, q, "rate_choices", c.traffic.random.rate_choices);
+      rd.Double(*r, q, "resample_period_s", c.traffic.random.resample_period_s);
+    }
+  }
+
+  if (const toml::table* t = rd.Table(doc, "", "robots")) {
+    const std::string p = "robots.";
+    rd.CheckKeys(*t, p,
+                 {"length_m", "umin_mps2", "umax_mps2", "vmax_mps", "lane_vmax_mps", "priorities",
+                  "priority_probabilities"});
+    rd.Double(*t, p, "length_m", c.robots.length_m);
+    rd.Double(*t, p, "umin_mps2", c.robots.umin_mps2);
+    rd.Double(*t, p, "umax_mps2", c.robots.umax_mps2);
+    rd.Double(*t, p, "vmax_mps", c.robots.vmax_mps);
+    rd.LaneMap(*t, p, "lane_vmax_mps", c.robots.lane_vmax_mps);
+    rd.DoubleArray(*t, p, "priorities", c.robots.priorities);
+    rd.DoubleArray(*t, p, "priority_probabilities", c.robots.priority_probabilities);
+  }
+
+  if (const toml::table* t = rd.Table(doc, "", "timing")) {
+    const std::string p = "timing.";
+    rd.CheckKeys(*t, p,
+                 {"plan_step_s", "sim_step_s", "coordination_period_s", "horizon_s",
+                  "reward_horizon_s", "duration_s", "warmup_s", "drain_limit_s"});
+    rd.Double(*t, p, "plan_step_s", c.timing.plan_step_s);
+    rd.Double(*t, p, "sim_step_s", c.timing.sim_step_s);
+    rd.Double(*t, p, "coordination_period_s", c.timing.coordination_period_s);
+    rd.Double(*t, p, "horizon_s", c.timing.horizon_s);
+    rd.Double(*t, p, "reward_horizon_s", c.timing.reward_horizon_s);
+    rd.Double(*t, p, "duration_s", c.timing.duration_s);
+    rd.Double(*t, p, "warmup_s", c.timing.warmup_s);
+    rd.Double(*t, p, "drain_limit_s", c.timing.drain_limit_s);
+  }
+}
+
+}  // namespace
+
+ScenarioConfig ParseScenario(std::string_view toml_text, const std::string& source,
+                             const std::string& base_dir) {
+  const std::string label = SourceLabel(source);
+  toml::table doc;
+  try {
+    doc = toml::parse(toml_text, label);
+  } catch (const toml::parse_error& e) {
+    ThrowInputError(fmt::format("{}:{}:{}", label, e.source().begin.line, e.source().begin.column),
+                    fmt::format("TOML syntax error: {}", e.description()));
+  }
+  ScenarioConfig c;
+  if (!source.empty()) c.name = std::filesystem::path(source).stem().string();
+  c.source_path = source;
+  Reader rd(label);
+  ReadDocument(doc, rd, c);
+  if (!base_dir.empty() && !IsBuiltinNetwork(c.network)) {
+    std::filesystem::path p(c.network);
+    if (p.is_relative())
+      c.network = (std::filesystem::path(base_dir) / p).lexically_normal().string();
+  }
+  if (auto e = FindError(c)) {
+    const int line = rd.LineOf(e->field);
+    ThrowInputError(line > 0 ? fmt::format("{}:{}", label, line) : label,
+                    e->field + ": " + e->problem);
+  }
+  return c;
+}
+
+ScenarioConfig LoadScenario(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    ThrowInputError(path, std::filesystem::exists(path, ec) ? "scenario is not a regular file"
+                                                            : "scenario file does not exist");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowInputError(path, "cannot open scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) ThrowInputError(path, "cannot read scenario file");
+  std::string base = std::filesystem::path(path).parent_path().string();
+  if (base.empty()) base = ".";
+  return ParseScenario(text.str(), path, base);
+}
+
+// --- echo ------------------------------------------------------------------
+
+namespace {
+
+nlohmann::json LaneMapJson(const std::map<int, double>& m) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [lane, v] : m) j[std::to_string(lane)] = v;
+  return j;
+}
+
+// A number as TOML: shortest text that reads back to the same double, always a float.
+std::string TomlNumber(double v) {
+  std::string s = fmt::format("{}", v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // "n": inf, nan
+  return s;
+}
+
+// A TOML basic string: JSON's escapes are a subset of TOML's.
+std::string TomlString(const std::string& s) {
+  return nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+std::string TomlArray(const std::vector<double>& v) {
+  std::vector<std::string> items;
+  for (double x : v) items.push_back(TomlNumber(x));
+  return fmt::format("[{}]", fmt::join(items, ", "));
+}
+
+std::string TomlLaneMap(const std::map<int, double>& m) {
+  std::vector<std::string> items;
+  for (const auto& [lane, v] : m) items.push_back(fmt::format("{} = {}", lane, TomlNumber(v)));
+  return items.empty() ? std::string("{}") : fmt::format("{{ {} }}", fmt::join(items, ", "));
+}
+
+}  // namespace
+
+nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
+  const TrafficConfig& t = c.traffic;
+  const RobotConfig& r = c.robots;
+  const TimingConfig& m = c.timing;
+  return {
+      {"name", c.name},
+      {"description", c.description},
+      {"network", c.network},
+      {"seed", c.seed},
+      {"policy", c.policy},
+      {"parameter_mode", std::string(to_string(c.parameter_mode))},
+      {"rear_end_check", c.rear_end_check},
+      {"traffic",
+       {{"mode", std::string(to_string(t.mode))},
+        {"rate_per_lane", t.rate_per_lane},
+        {"rates", t.rates},
+        {"lane_rates", LaneMapJson(t.lane_rates)},
+        {"burst",
+         {{"high_rate", t.burst.high_rate},
+          {"low_rate", t.burst.low_rate},
+          {"period_s", t.burst.period_s},
+          {"high_duration_s", t.burst.high_duration_s}}},
+        {"random",
+         {{"rate_choices", t.random.rate_choices},
+          {"resample_period_s", t.random.resample_period_s}}}}},
+      {"robots",
+       {{"length_m", r.length_m},
+        {"umin_mps2", r.umin_mps2},
+        {"umax_mps2", r.umax_mps2},
+        {"vmax_mps", r.vmax_mps},
+        {"lane_vmax_mps", LaneMapJson(r.lane_vmax_mps)},
+        {"priorities", r.priorities},
+        {"priority_probabilities", r.priority_probabilities}}},
+      {"timing",
+       {{"plan_step_s", m.plan_step_s},
+        {"sim_step_s", m.sim_step_s},
+        {"coordination_period_s", m.coordination_period_s},
+        {"horizon_s", m.horizon_s},
+        {"reward_horizon_s", m.reward_horizon_s},
+        {"duration_s", m.duration_s},
+        {"warmup_s", m.warmup_s},
+        {"drain_limit_s", m.drain_limit_s}}},
+  };
+}
+
+std::string ScenarioToToml(const ScenarioConfig& c) {
+  const TrafficConfig& t = c.traffic;
+  const RobotConfig& r = c.robots;
+  const TimingConfig& m = c.timing;
+  std::string out;
+  auto line = [&out](std::string_view key, const std::string& value) {
+    out += fmt::format("{} = {}\n", key, value);
+  };
+  auto num = [&line](std::string_view key, double v) { line(key, TomlNumber(v)); };
+  line("name", TomlString(c.name));
+  line("description", TomlString(c.description));
+  line("network", TomlString(c.network));
+  line("parameter_mode", TomlString(std::string(to_string(c.parameter_mode))));
+  line("policy", TomlString(c.policy));
+  // TOML integers are signed 64-bit: larger seeds are written as strings.
+  line("seed", c.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())
+                   ? std::to_string(c.seed)
+                   : TomlString(std::to_string(c.seed)));
+  line("rear_end_check", c.rear_end_check ? "true" : "false");
+  out += "\n[traffic]\n";
+  line("mode", TomlString(std::string(to_string(t.mode))));
+  num("rate_per_lane", t.rate_per_lane);
+  line("rates", TomlArray(t.rates));
+  line("lane_rates", TomlLaneMap(t.lane_rates));
+  out += "\n[traffic.burst]\n";
+  num("high_rate", t.burst.high_rate);
+  num("low_rate", t.burst.low_rate);
+  num("period_s", t.burst.period_s);
+  num("high_duration_s", t.burst.high_duration_s);
+  out += "\n[traffic.random]\n";
+  line("rate_choices", TomlArray(t.random.rate_choices));
+  num("resample_period_s", t.random.resample_period_s);
+  out += "\n[robots]\n";
+  num("length_m", r.length_m);
+  num("umin_mps2", r.umin_mps2);
+  num("umax_mps2", r.umax_mps2);
+  num("vmax_mps", r.vmax_mps);
+  line("lane_vmax_mps", TomlLaneMap(r.lane_vmax_mps));
+  line("priorities", TomlArray(r.priorities));
+  line("priority_probabilities", TomlArray(r.priority_probabilities));
+  out += "\n[timing]\n";
+  num("plan_step_s", m.plan_step_s);
+  num("sim_step_s", m.sim_step_s);
+  num("coordination_period_s", m.coordination_period_s);
+  num("horizon_s", m.horizon_s);
+  num("reward_horizon_s", m.reward_horizon_s);
+  num("duration_s", m.duration_s);
+  num("warmup_s", m.warmup_s);
+  num("drain_limit_s", m.drain_limit_s);
+  return out;
+}
+
+}  // namespace intman

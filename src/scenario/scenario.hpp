@@ -1,0 +1,161 @@
+#pragma once
+// Scenario configuration (DESIGN §3, §7; paper §V.A.1 and Table 3): the
+// traffic demand, the robots' parameters, the time steps and horizons, and the
+// run's seed and policy. Plain structs with the paper's defaults, checked by
+// Validate(); loaded from a TOML file by LoadScenario and echoed into run
+// outputs by ScenarioToJson / ScenarioToToml. The key layout is described in
+// scenarios/README.md; every key is the field's name, tables are the structs.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace intman {
+
+// How the average arrival rate λ_l(t) [robots/lane/s] depends on the lane and
+// on time (paper §V.A.1).
+enum class TrafficMode {
+  kHomogeneous,        // "homogeneous": λ_l(t) = rate_per_lane on every lane
+  kHeterogeneous,      // "heterogeneous": λ_l(t) = lane_rates[l], constant in time
+  kBurst,              // "burst": every period_s, high_rate for high_duration_s, then low_rate
+  kRandomTimeVarying,  // "random": every resample_period_s, each lane draws its rate from
+                       // rate_choices uniformly and independently
+};
+std::string_view to_string(TrafficMode mode);
+// Throws InputError listing the accepted names for anything else.
+TrafficMode ParseTrafficMode(std::string_view text);
+std::optional<TrafficMode> TryParseTrafficMode(std::string_view text);
+
+// Whether robots differ in priority and speed bound (paper §V.A.1).
+enum class ParameterMode {
+  kHomogeneous,    // "homogeneous": r_i = 1, vmax_i = vmax_mps
+  kHeterogeneous,  // "heterogeneous": r_i drawn from priorities, vmax_i from lane_vmax_mps
+};
+std::string_view to_string(ParameterMode mode);
+ParameterMode ParseParameterMode(std::string_view text);  // throws InputError
+std::optional<ParameterMode> TryParseParameterMode(std::string_view text);
+
+// Burst-mode time-varying traffic: the same on every lane, high rate first.
+struct BurstConfig {
+  double high_rate = 0.15;        // rate during the burst [robots/lane/s]
+  double low_rate = 0.05;         // rate for the rest of the period [robots/lane/s]
+  double period_s = 30.0;         // burst period [s]
+  double high_duration_s = 10.0;  // burst length at the start of each period [s], <= period_s
+
+  bool operator==(const BurstConfig&) const = default;
+};
+
+// Random time-varying traffic: piecewise-constant rates, resampled per lane.
+struct RandomRateConfig {
+  // candidate rates, drawn uniformly [robots/lane/s]
+  std::vector<double> rate_choices = {0.05, 0.06, 0.07, 0.08, 0.09, 0.10,
+                                      0.11, 0.12, 0.13, 0.14, 0.15};
+  double resample_period_s = 100.0;  // a lane keeps its rate this long [s]
+
+  bool operator==(const RandomRateConfig&) const = default;
+};
+
+struct TrafficConfig {
+  TrafficMode mode = TrafficMode::kHomogeneous;
+  // Homogeneous static traffic: rate on every lane [robots/lane/s]. Also the
+  // rate of lanes that lane_rates does not list in heterogeneous mode.
+  double rate_per_lane = 0.15;
+  // The rate set of a sweep (Table 3), e.g. {0.11, ..., 0.2} [robots/lane/s].
+  // Informational for a single run: the run uses rate_per_lane; a sweep runs
+  // once per entry with rate_per_lane set to it. Empty: no sweep set.
+  std::vector<double> rates;
+  // Heterogeneous static traffic: lane id -> rate [robots/lane/s] (paper defaults).
+  std::map<int, double> lane_rates = {{1, 0.13}, {2, 0.18}, {3, 0.08}, {4, 0.15},
+                                      {5, 0.19}, {6, 0.09}, {7, 0.05}, {8, 0.16}};
+  BurstConfig burst;
+  RandomRateConfig random;
+
+  bool operator==(const TrafficConfig&) const = default;
+};
+
+struct RobotConfig {
+  double length_m = 0.75;   // L_i [m]
+  double umin_mps2 = -2.0;  // braking bound, < 0 [m/s^2]
+  double umax_mps2 = 2.0;   // acceleration bound, > 0 [m/s^2]
+  double vmax_mps = 1.5;    // speed bound; with heterogeneous parameters, of lanes
+                            // that lane_vmax_mps does not list [m/s]
+  // Heterogeneous parameters: lane id -> speed bound [m/s] (paper defaults).
+  std::map<int, double> lane_vmax_mps = {{1, 1.5}, {2, 1.0}, {3, 1.0}, {4, 1.5},
+                                         {5, 1.5}, {6, 1.0}, {7, 1.0}, {8, 1.5}};
+  // Heterogeneous parameters: priority r_i drawn from priorities with
+  // priority_probabilities (same size, sum 1).
+  std::vector<double> priorities = {1.0, 2.0, 4.0, 5.0};
+  std::vector<double> priority_probabilities = {0.5, 0.3, 0.15, 0.05};
+
+  bool operator==(const RobotConfig&) const = default;
+};
+
+struct TimingConfig {
+  double plan_step_s = 1.0;            // h: plan discretization [s]
+  double sim_step_s = 0.1;             // simulation step [s]; must divide h
+  double coordination_period_s = 6.0;  // T_c [s]; a multiple of h
+  double horizon_s = 60.0;             // T_h: coordinated-phase horizon [s]; a multiple of
+                                       // h, >= T_c
+  double reward_horizon_s = 30.0;      // T_r: reward look-ahead (eq. 14) [s]
+  double duration_s = 300.0;           // arrival window: tentative times in [0, duration) [s]
+  double warmup_s = 90.0;              // robots arriving before this are not counted [s]
+  double drain_limit_s = 600.0;        // the run may continue this long after the window
+                                       // so that counted robots finish crossing [s]
+
+  bool operator==(const TimingConfig&) const = default;
+};
+
+// Network token for the paper's warehouse intersection built from
+// sumo_net/warehouse. Any network value starting with '@' names a built-in
+// network (sumo_net/NAME) and is kept verbatim; others are file paths.
+inline constexpr std::string_view kWarehouseNetwork = "@warehouse";
+bool IsBuiltinNetwork(std::string_view network);
+
+struct ScenarioConfig {
+  std::string name = "default";
+  std::string description;
+  // SUMO .net.xml path (resolved against the scenario file's directory when
+  // loaded) or a built-in token such as "@warehouse".
+  std::string network = std::string(kWarehouseNetwork);
+  TrafficConfig traffic;
+  RobotConfig robots;
+  ParameterMode parameter_mode = ParameterMode::kHomogeneous;
+  TimingConfig timing;
+  uint64_t seed = 1;           // demand seed (GenerateStream); sweeps derive their own
+  std::string policy = "ttr";  // precedence policy name (DESIGN §5)
+  bool rear_end_check = true;  // check rear-end safety (6) at every simulation step
+
+  // The file this came from, for error messages; empty if built in code.
+  // Not part of the scenario's value (operator== ignores it).
+  std::string source_path;
+
+  // All value checks; throws InputError "SOURCE: field: problem" (SOURCE is
+  // source_path, or "scenario" when empty). Call again after overriding fields.
+  void Validate() const;
+
+  // The speed bound of a robot on `lane` under this scenario's parameter mode [m/s].
+  double VmaxForLane(int lane) const;
+
+  bool operator==(const ScenarioConfig& other) const;
+};
+
+// Parses and validates a scenario TOML file. Keys absent from the file keep
+// their defaults; unknown keys, wrong types and invalid values throw
+// InputError naming the file, the key (dotted, e.g. timing.plan_step_s) and
+// the line; malformed TOML names the file, line and column.
+ScenarioConfig LoadScenario(const std::string& path);
+// Same, from TOML text; `source` names it in messages and relative network
+// paths resolve against `base_dir` (unchanged when empty).
+ScenarioConfig ParseScenario(std::string_view toml_text, const std::string& source,
+                             const std::string& base_dir = "");
+
+// The effective scenario, every field included (source_path excepted).
+nlohmann::json ScenarioToJson(const ScenarioConfig& config);
+// The same as TOML text that LoadScenario reads back to an equal scenario.
+std::string ScenarioToToml(const ScenarioConfig& config);
+
+}  // namespace intman
