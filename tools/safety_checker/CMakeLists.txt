@@ -1,3 +1,17 @@
-# Independent safety checker (shares no code with controller/).
-add_library(intman_safety_checker STATIC checker_placeholder.cpp)
-add_executable(intman-check main_placeholder.cpp)
+# Independent safety checker: reads a run directory (DESIGN §8) and verifies
+# it. It shares no code with controller/ or src/ on purpose.
+find_package(Threads REQUIRED)  # libfccp reads ahead on a thread
+
+add_library(intman_safety_checker STATIC
+  src/run_data.cpp
+  src/checker.cpp
+  src/report.cpp)
+target_include_directories(intman_safety_checker PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(intman_safety_checker
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
+target_compile_options(intman_safety_checker PRIVATE ${INTMAN_WARNINGS})
+
+add_executable(intman-check src/main.cpp)
+target_link_libraries(intman-check PRIVATE intman_safety_checker CLI11::CLI11 fmt::fmt)
+target_compile_options(intman-check PRIVATE ${INTMAN_WARNINGS})

@@ -1,1 +1,0 @@
-int intman_checker_placeholder() { return 0; }

@@ -1,0 +1,109 @@
+#pragma once
+// Independent safety checker for IntMan run directories (DESIGN §8).
+//
+// It reads geometry.json, robots.csv, trajectories.csv and summary.json and
+// verifies the bounds (3), the double-integrator dynamics, the rear-end
+// safety (6) and the intersection safety (4) of the recorded run, plus the
+// consistency of the files with each other. It shares no code with the
+// controller, so that a bug there cannot hide itself here.
+//
+// Tolerance semantics (CheckOptions::tol, default 1e-9):
+//  - absolute, in the unit of the quantity, for bounds, gaps and the
+//    intersection test: v > vmax + tol, u < umin - tol, x_j - x_i < L_j - tol,
+//    "inside" means tol < x < w + L - tol, intervals overlapping by > tol s;
+//  - relative with a floor of 1 for values carried from step to step:
+//    |x' - (x + v dt + u dt^2/2)| > tol * max(1, |x'|), the same for v, and
+//    for times and initial values (t_arrival, v_arrival, x = -d);
+//  - event times (t_coord, t_enter, t_exit) may differ from the first
+//    sample that shows the event by up to one simulation step (dt + tol).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace intman_check {
+
+// A missing or malformed input file. The message names the file (and the
+// line where one is known). The executable maps it to exit code 2.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class Kind : int {
+  kSpeedBound = 0,    // 0 <= v <= vmax (3)
+  kAccelBound,        // umin <= u <= umax (3)
+  kDynamics,          // x' = x + v dt + u dt^2/2, v' = v + u dt; no gaps in a robot's rows
+  kOverlap,           // footprints of robots on one lane overlap: x_j - x_i < L_j
+  kRearEnd,           // rear-end safety (6) violated (without overlap)
+  kAdmission,         // (6) violated at the follower's first row (its RoI entry)
+  kIntersection,      // two robots of conflicting lanes inside the intersection at once (4)
+  kInterval,          // [t_enter, t_exit] of conflicting robots overlap (robots.csv)
+  kEventTimes,        // t_enter / t_exit of robots.csv disagree with the samples
+  kProvisionalEntry,  // x > 0 while in the provisional phase
+  kStopping,          // provisional phase (9): v^2 / (2|umin|) > -x
+  kConsistency,       // files disagree with each other or with themselves
+  kCount
+};
+inline constexpr int kNumKinds = static_cast<int>(Kind::kCount);
+
+std::string_view KindName(Kind kind);         // "speed_bound", "overlap", ...
+std::string_view KindDescription(Kind kind);  // one line for people
+
+struct Violation {
+  Kind kind = Kind::kConsistency;
+  double t = 0.0;           // simulation time of the violation (NaN when none applies)
+  std::int64_t robot = -1;  // robot ids from robots.csv; -1 when not applicable
+  std::int64_t other = -1;  // second robot (leader, conflicting robot), -1 if none
+  double amount = 0.0;      // by how much (m, m/s, m/s^2 or s; see KindDescription)
+  std::string detail;       // readable description
+};
+
+struct KindSummary {
+  std::size_t count = 0;
+  double worst = 0.0;               // largest amount among all violations of this kind
+  std::vector<Violation> examples;  // the earliest ones in time, at most max_examples
+};
+
+struct CheckOptions {
+  double tol = 1e-9;
+  std::size_t max_examples = 5;  // per kind
+  bool check_dynamics = true;    // off for worlds that report measured states (lab)
+};
+
+struct CheckReport {
+  std::filesystem::path run_dir;
+  CheckOptions options;
+
+  std::size_t lanes = 0;
+  std::size_t robots = 0;            // rows of robots.csv
+  std::size_t robots_with_rows = 0;  // robots that appear in trajectories.csv
+  std::size_t rows = 0;              // rows of trajectories.csv
+  std::size_t steps = 0;             // distinct simulation steps
+  double t_first = 0.0, t_last = 0.0;
+  double dt = 0.0;  // simulation step used (0 when it cannot be known)
+  double umin = -2.0, umax = 2.0;
+  std::vector<std::string> notes;       // where values came from, defaults used
+  std::vector<std::string> checks_run;  // names of the checks that ran
+  std::array<KindSummary, kNumKinds> kinds{};
+
+  const KindSummary& operator[](Kind kind) const { return kinds[static_cast<int>(kind)]; }
+  std::size_t count(Kind kind) const { return (*this)[kind].count; }
+  std::size_t total_violations() const;
+  bool ok() const { return total_violations() == 0; }
+};
+
+// Reads and verifies a run directory. Throws InputError for missing or
+// malformed files; violations are counted in the report, never thrown.
+CheckReport CheckRunDirectory(const std::filesystem::path& run_dir,
+                              const CheckOptions& options = {});
+
+// The report for people (several lines) and as a JSON document.
+std::string FormatReport(const CheckReport& report);
+std::string ReportToJson(const CheckReport& report);
+
+}  // namespace intman_check

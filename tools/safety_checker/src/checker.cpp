@@ -1,0 +1,632 @@
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "intman_check/checker.hpp"
+#include "run_data.hpp"
+
+namespace intman_check {
+
+std::string_view KindName(Kind kind) {
+  switch (kind) {
+    case Kind::kSpeedBound:
+      return "speed_bound";
+    case Kind::kAccelBound:
+      return "accel_bound";
+    case Kind::kDynamics:
+      return "dynamics";
+    case Kind::kOverlap:
+      return "overlap";
+    case Kind::kRearEnd:
+      return "rear_end";
+    case Kind::kAdmission:
+      return "admission";
+    case Kind::kIntersection:
+      return "intersection";
+    case Kind::kInterval:
+      return "interval";
+    case Kind::kEventTimes:
+      return "event_times";
+    case Kind::kProvisionalEntry:
+      return "provisional_entry";
+    case Kind::kStopping:
+      return "stopping";
+    case Kind::kConsistency:
+      return "consistency";
+    case Kind::kCount:
+      break;
+  }
+  return "unknown";
+}
+
+std::string_view KindDescription(Kind kind) {
+  switch (kind) {
+    case Kind::kSpeedBound:
+      return "speed outside [0, vmax] (3), amount in m/s";
+    case Kind::kAccelBound:
+      return "acceleration outside [umin, umax] (3), amount in m/s^2";
+    case Kind::kDynamics:
+      return "double-integrator step broken or rows missing, amount in m, m/s or steps";
+    case Kind::kOverlap:
+      return "footprints overlap on a lane (x_j - x_i < L_j), amount in m";
+    case Kind::kRearEnd:
+      return "rear-end safety (6) violated, amount in m";
+    case Kind::kAdmission:
+      return "rear-end safety (6) violated at RoI entry, amount in m";
+    case Kind::kIntersection:
+      return "conflicting robots inside the intersection at once (4), amount = depth in m";
+    case Kind::kInterval:
+      return "[t_enter, t_exit] of conflicting robots overlap (robots.csv), amount in s";
+    case Kind::kEventTimes:
+      return "t_coord/t_enter/t_exit disagree with the samples by more than a step, amount in s";
+    case Kind::kProvisionalEntry:
+      return "x > 0 in the provisional phase, amount in m";
+    case Kind::kStopping:
+      return "provisional phase (9): cannot stop before the intersection, amount in m";
+    case Kind::kConsistency:
+      return "files disagree with each other or with themselves";
+    case Kind::kCount:
+      break;
+  }
+  return "";
+}
+
+std::size_t CheckReport::total_violations() const {
+  std::size_t total = 0;
+  for (const KindSummary& k : kinds) total += k.count;
+  return total;
+}
+
+namespace {
+
+using detail::Lane;
+using detail::Robot;
+using detail::Row;
+using detail::RunData;
+
+class Recorder {
+ public:
+  explicit Recorder(CheckReport& report) : report_(report) {}
+
+  void Add(Kind kind, double t, std::int64_t robot, std::int64_t other, double amount,
+           std::string detail) {
+    KindSummary& s = report_.kinds[static_cast<int>(kind)];
+    ++s.count;
+    if (s.count == 1 || amount > s.worst) s.worst = amount;
+    const std::size_t max = report_.options.max_examples;
+    if (max == 0) return;
+    // Keep the earliest examples in time (those without a time last).
+    auto later = [](double a, double b) {
+      if (std::isnan(a)) return !std::isnan(b);
+      return !std::isnan(b) && a > b;
+    };
+    if (s.examples.size() == max && !later(s.examples.back().t, t)) return;
+    Violation v{kind, t, robot, other, amount, std::move(detail)};
+    auto pos =
+        std::upper_bound(s.examples.begin(), s.examples.end(), v,
+                         [&](const Violation& a, const Violation& b) { return later(b.t, a.t); });
+    s.examples.insert(pos, std::move(v));
+    if (s.examples.size() > max) s.examples.pop_back();
+  }
+
+ private:
+  CheckReport& report_;
+};
+
+double Scaled(double tol, double value) { return tol * std::max(1.0, std::fabs(value)); }
+
+std::string LaneName(const RunData& data, int lane) {
+  if (lane >= 0) return data.lanes[static_cast<std::size_t>(lane)].id;
+  for (const auto& [name, index] : data.unknown_lane_index) {
+    if (index == lane) return name;
+  }
+  return "?";
+}
+
+class Checker {
+ public:
+  Checker(RunData& data, CheckReport& report)
+      : data_(data), report_(report), rec_(report), tol_(report.options.tol) {}
+
+  void Run() {
+    SetUp();
+    RankRobots();
+    AssignSteps();
+    PerRobot();
+    PerStep();
+    Intervals();
+  }
+
+ private:
+  const Robot& RobotOf(const Row& row) const {
+    return data_.robots[static_cast<std::size_t>(row.robot)];
+  }
+  const Lane* LaneOf(const Robot& r) const {
+    return r.lane >= 0 ? &data_.lanes[static_cast<std::size_t>(r.lane)] : nullptr;
+  }
+
+  void SetUp() {
+    report_.lanes = data_.lanes.size();
+    report_.robots = data_.robots.size();
+    report_.rows = data_.rows.size();
+    const auto& s = data_.summary;
+    report_.umin = s.umin.value_or(-2.0);
+    report_.umax = s.umax.value_or(2.0);
+    if (!s.umin) report_.notes.push_back("summary.json has no \"umin\": using -2 m/s^2");
+    if (!s.umax) report_.notes.push_back("summary.json has no \"umax\": using 2 m/s^2");
+    brake_ = std::fabs(report_.umin);
+
+    conflict_.assign(data_.lanes.size() * data_.lanes.size(), false);
+    for (std::size_t a = 0; a < data_.lanes.size(); ++a) {
+      for (int b : data_.lanes[a].conflicts) {
+        conflict_[a * data_.lanes.size() + static_cast<std::size_t>(b)] = true;
+      }
+    }
+
+    for (const Robot& r : data_.robots) {
+      if (r.lane < 0) {
+        rec_.Add(Kind::kConsistency, r.t_arrival, r.id, -1, 0.0,
+                 fmt::format("robots.csv line {}: lane {} is not in geometry.json", r.line,
+                             r.lane_name));
+      }
+      if (r.t_arrival < r.t_tentative - Scaled(tol_, r.t_tentative)) {
+        rec_.Add(Kind::kConsistency, r.t_arrival, r.id, -1, r.t_tentative - r.t_arrival,
+                 fmt::format("t_arrival {} is before t_tentative {}", r.t_arrival, r.t_tentative));
+      }
+      if (r.v_arrival < -tol_ || r.v_arrival > r.vmax + tol_) {
+        rec_.Add(Kind::kSpeedBound, r.t_arrival, r.id, -1,
+                 r.v_arrival < 0 ? -r.v_arrival : r.v_arrival - r.vmax,
+                 fmt::format("v_arrival {} outside [0, vmax {}]", r.v_arrival, r.vmax));
+      }
+      if (r.t_enter && !r.t_coord) {
+        rec_.Add(Kind::kConsistency, *r.t_enter, r.id, -1, 0.0,
+                 "t_enter without t_coord: entered the intersection without coordination");
+      }
+      if (r.t_enter && r.t_coord && *r.t_enter < *r.t_coord - Scaled(tol_, *r.t_coord)) {
+        rec_.Add(Kind::kConsistency, *r.t_enter, r.id, -1, *r.t_coord - *r.t_enter,
+                 fmt::format("t_enter {} before t_coord {}", *r.t_enter, *r.t_coord));
+      }
+      if (r.t_coord && *r.t_coord < r.t_arrival - Scaled(tol_, r.t_arrival)) {
+        rec_.Add(Kind::kConsistency, *r.t_coord, r.id, -1, r.t_arrival - *r.t_coord,
+                 fmt::format("t_coord {} before t_arrival {}", *r.t_coord, r.t_arrival));
+      }
+      if (r.t_exit && !r.t_enter) {
+        rec_.Add(Kind::kConsistency, *r.t_exit, r.id, -1, 0.0, "t_exit without t_enter");
+      }
+      if (r.t_exit && r.t_enter && *r.t_exit < *r.t_enter) {
+        rec_.Add(Kind::kConsistency, *r.t_exit, r.id, -1, *r.t_enter - *r.t_exit,
+                 fmt::format("t_exit {} before t_enter {}", *r.t_exit, *r.t_enter));
+      }
+    }
+  }
+
+  // Order of the robots on each lane: by t_arrival, then by robot id.
+  void RankRobots() {
+    std::vector<int> order(data_.robots.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      const Robot& ra = data_.robots[static_cast<std::size_t>(a)];
+      const Robot& rb = data_.robots[static_cast<std::size_t>(b)];
+      if (ra.t_arrival != rb.t_arrival) return ra.t_arrival < rb.t_arrival;
+      return ra.id < rb.id;
+    });
+    rank_.assign(data_.robots.size(), 0);
+    for (std::size_t n = 0; n < order.size(); ++n) {
+      rank_[static_cast<std::size_t>(order[n])] = static_cast<int>(n);
+    }
+  }
+
+  void AssignSteps() {
+    auto& rows = data_.rows;
+    const auto& s = data_.summary;
+    if (rows.empty()) {
+      report_.dt = s.sim_step.value_or(0.0);
+      report_.notes.push_back("trajectories.csv has no rows");
+      return;
+    }
+    std::vector<double> times(rows.size());
+    for (std::size_t n = 0; n < rows.size(); ++n) times[n] = rows[n].t;
+    std::sort(times.begin(), times.end());
+    times.erase(std::unique(times.begin(), times.end()), times.end());
+    report_.t_first = times.front();
+    report_.t_last = times.back();
+    double inferred = 0.0;
+    for (std::size_t n = 1; n < times.size(); ++n) {
+      const double d = times[n] - times[n - 1];
+      if (d > 1e-12 * std::max(1.0, std::fabs(times[n])) && (inferred == 0.0 || d < inferred)) {
+        inferred = d;
+      }
+    }
+    if (s.sim_step) {
+      dt_ = *s.sim_step;
+      report_.notes.push_back(fmt::format("dt = {} s from summary.json \"sim_step_s\"", dt_));
+    } else if (inferred > 0.0) {
+      dt_ = inferred;
+      report_.notes.push_back(
+          fmt::format("dt = {} s inferred from trajectories.csv (no \"sim_step_s\")", dt_));
+    } else {
+      dt_ = s.plan_step.value_or(0.0);
+      report_.notes.push_back(
+          fmt::format("dt = {} s: a single time in trajectories.csv and no \"sim_step_s\"", dt_));
+    }
+    report_.dt = dt_;
+    const double t0 = times.front();
+    std::int64_t off_grid = 0;
+    double worst = 0.0, worst_t = 0.0;
+    for (Row& row : rows) {
+      if (dt_ <= 0.0) {
+        row.k = 0;
+        continue;
+      }
+      const double q = (row.t - t0) / dt_;
+      row.k = std::llround(q);
+      const double err = std::fabs(row.t - (t0 + static_cast<double>(row.k) * dt_));
+      if (err > 1e-6 * dt_ + Scaled(tol_, row.t)) {
+        if (off_grid == 0 || err > worst) worst_t = row.t;
+        ++off_grid;
+        worst = std::max(worst, err);
+      }
+    }
+    if (off_grid > 0) {
+      rec_.Add(Kind::kConsistency, worst_t, -1, -1, worst,
+               fmt::format("{} rows of trajectories.csv are off the time grid t0 + k dt "
+                           "(t0 = {}, dt = {}); worst by {} s",
+                           off_grid, t0, dt_, worst));
+    }
+    std::vector<std::int64_t> steps(rows.size());
+    for (std::size_t n = 0; n < rows.size(); ++n) steps[n] = rows[n].k;
+    std::sort(steps.begin(), steps.end());
+    report_.steps =
+        static_cast<std::size_t>(std::unique(steps.begin(), steps.end()) - steps.begin());
+  }
+
+  void PerRobot() {
+    const auto& rows = data_.rows;
+    std::vector<std::size_t> order(rows.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (rows[a].robot_id != rows[b].robot_id) return rows[a].robot_id < rows[b].robot_id;
+      return rows[a].k < rows[b].k;
+    });
+    first_k_.assign(data_.robots.size(), std::numeric_limits<std::int64_t>::max());
+    std::vector<bool> seen(data_.robots.size(), false);
+    std::size_t begin = 0;
+    while (begin < order.size()) {
+      std::size_t end = begin + 1;
+      while (end < order.size() && rows[order[end]].robot_id == rows[order[begin]].robot_id) ++end;
+      const Row& first = rows[order[begin]];
+      if (first.robot < 0) {
+        rec_.Add(Kind::kConsistency, first.t, first.robot_id, -1, 0.0,
+                 fmt::format("robot {} ({} rows in trajectories.csv) is not in robots.csv",
+                             first.robot_id, end - begin));
+      } else {
+        seen[static_cast<std::size_t>(first.robot)] = true;
+        ++report_.robots_with_rows;
+        OneRobot(order, begin, end);
+      }
+      begin = end;
+    }
+    for (std::size_t n = 0; n < data_.robots.size(); ++n) {
+      const Robot& r = data_.robots[n];
+      if (!seen[n] && !rows.empty() && r.t_arrival <= report_.t_last + Scaled(tol_, r.t_arrival)) {
+        rec_.Add(Kind::kConsistency, r.t_arrival, r.id, -1, 0.0,
+                 fmt::format("arrived at {} but has no rows in trajectories.csv", r.t_arrival));
+      }
+    }
+  }
+
+  void OneRobot(const std::vector<std::size_t>& order, std::size_t begin, std::size_t end) {
+    const auto& rows = data_.rows;
+    const Row& first = rows[order[begin]];
+    const Robot& r = RobotOf(first);
+    const Lane* lane = LaneOf(r);
+    first_k_[static_cast<std::size_t>(first.robot)] = first.k;
+
+    // Arrival.
+    if (std::fabs(first.t - r.t_arrival) > Scaled(tol_, r.t_arrival)) {
+      rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.t - r.t_arrival),
+               fmt::format("first row at t = {} but t_arrival = {}", first.t, r.t_arrival));
+    }
+    if (lane && std::fabs(first.x + lane->approach) > Scaled(tol_, lane->approach)) {
+      rec_.Add(
+          Kind::kConsistency, first.t, r.id, -1, std::fabs(first.x + lane->approach),
+          fmt::format("first row at x = {}, not at the RoI entry -{}", first.x, lane->approach));
+    }
+    if (std::fabs(first.v - r.v_arrival) > Scaled(tol_, r.v_arrival)) {
+      rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
+               fmt::format("first row v = {} but v_arrival = {}", first.v, r.v_arrival));
+    }
+
+    std::size_t lane_mismatch = 0;
+    int mismatched_lane = 0;
+    double mismatch_t = 0.0;
+    std::optional<double> first_inside, first_out, first_coordinated, last_provisional;
+    const double w_plus_l = lane ? lane->intersection + r.length : 0.0;
+    for (std::size_t n = begin; n < end; ++n) {
+      const Row& row = rows[order[n]];
+      if (row.lane != r.lane) {
+        if (lane_mismatch++ == 0) {
+          mismatched_lane = row.lane;
+          mismatch_t = row.t;
+        }
+      }
+      // Bounds (3).
+      if (row.v < -tol_) {
+        rec_.Add(Kind::kSpeedBound, row.t, r.id, -1, -row.v, fmt::format("v = {} < 0", row.v));
+      } else if (row.v > r.vmax + tol_) {
+        rec_.Add(Kind::kSpeedBound, row.t, r.id, -1, row.v - r.vmax,
+                 fmt::format("v = {} > vmax = {}", row.v, r.vmax));
+      }
+      if (row.u < report_.umin - tol_) {
+        rec_.Add(Kind::kAccelBound, row.t, r.id, -1, report_.umin - row.u,
+                 fmt::format("u = {} < umin = {}", row.u, report_.umin));
+      } else if (row.u > report_.umax + tol_) {
+        rec_.Add(Kind::kAccelBound, row.t, r.id, -1, row.u - report_.umax,
+                 fmt::format("u = {} > umax = {}", row.u, report_.umax));
+      }
+      // Phases.
+      if (row.coordinated) {
+        if (!first_coordinated) first_coordinated = row.t;
+      } else {
+        if (first_coordinated) {
+          rec_.Add(
+              Kind::kConsistency, row.t, r.id, -1, row.t - *first_coordinated,
+              fmt::format("provisional again after being coordinated at {}", *first_coordinated));
+        }
+        last_provisional = row.t;
+        if (row.x > tol_) {
+          rec_.Add(Kind::kProvisionalEntry, row.t, r.id, -1, row.x,
+                   fmt::format("x = {} > 0 in the provisional phase", row.x));
+        }
+        const double stop = row.v > 0.0 ? row.v * row.v / (2.0 * brake_) : 0.0;
+        if (row.x <= tol_ && stop + row.x > tol_) {
+          rec_.Add(Kind::kStopping, row.t, r.id, -1, stop + row.x,
+                   fmt::format("stopping distance {} > distance to the intersection {}", stop,
+                               0.0 - row.x));
+        }
+      }
+      // Intersection entry and exit as the samples show them.
+      if (lane) {
+        if (!first_inside && row.x > 0.0) first_inside = row.t;
+        if (!first_out && row.x >= w_plus_l) first_out = row.t;
+      }
+      if (n + 1 == end) break;
+      const Row& next = rows[order[n + 1]];
+      const std::int64_t step = next.k - row.k;
+      if (step == 0) {
+        rec_.Add(Kind::kConsistency, row.t, r.id, -1, 0.0,
+                 fmt::format("two rows at t = {}", row.t));
+        continue;
+      }
+      if (step > 1) {
+        rec_.Add(Kind::kDynamics, row.t, r.id, -1, static_cast<double>(step - 1),
+                 fmt::format("rows missing: next row at t = {} after t = {} ({} steps missing)",
+                             next.t, row.t, step - 1));
+        continue;
+      }
+      if (next.x < row.x - Scaled(tol_, row.x)) {
+        rec_.Add(Kind::kConsistency, next.t, r.id, -1, row.x - next.x,
+                 fmt::format("x decreases from {} to {}", row.x, next.x));
+      }
+      if (report_.options.check_dynamics && dt_ > 0.0) {
+        const double x_pred = row.x + row.v * dt_ + 0.5 * row.u * dt_ * dt_;
+        const double v_pred = row.v + row.u * dt_;
+        const double ex = std::fabs(next.x - x_pred);
+        const double ev = std::fabs(next.v - v_pred);
+        if (ex > Scaled(tol_, next.x) || ev > Scaled(tol_, next.v)) {
+          rec_.Add(Kind::kDynamics, row.t, r.id, -1, std::max(ex, ev),
+                   fmt::format("step {} -> {}: x = {} (expected {}), v = {} (expected {})", row.t,
+                               next.t, next.x, x_pred, next.v, v_pred));
+        }
+      }
+    }
+    if (lane_mismatch > 0) {
+      rec_.Add(Kind::kConsistency, mismatch_t, r.id, -1, 0.0,
+               fmt::format("{} rows on lane {} but robots.csv says lane {}", lane_mismatch,
+                           LaneName(data_, mismatched_lane), r.lane_name));
+    }
+    const Row& last = rows[order[end - 1]];
+    const double slack = dt_ + Scaled(tol_, last.t);
+    // Coordination time against the phase column.
+    if (first_coordinated && !r.t_coord) {
+      rec_.Add(Kind::kEventTimes, *first_coordinated, r.id, -1, 0.0,
+               "coordinated rows but t_coord is empty");
+    } else if (r.t_coord) {
+      if (first_coordinated && std::fabs(*first_coordinated - *r.t_coord) > slack) {
+        rec_.Add(Kind::kEventTimes, *first_coordinated, r.id, -1,
+                 std::fabs(*first_coordinated - *r.t_coord),
+                 fmt::format("first coordinated row at {} but t_coord = {}", *first_coordinated,
+                             *r.t_coord));
+      } else if (!first_coordinated && last.t > *r.t_coord + slack) {
+        rec_.Add(
+            Kind::kEventTimes, *r.t_coord, r.id, -1, last.t - *r.t_coord,
+            fmt::format("t_coord = {} but rows until {} are all provisional", *r.t_coord, last.t));
+      }
+    }
+    if (!lane) return;
+    CheckEvent(r, "t_enter", r.t_enter, first_inside, "x > 0", last.t, slack);
+    CheckEvent(r, "t_exit", r.t_exit, first_out, "x >= w + L", last.t, slack);
+  }
+
+  void CheckEvent(const Robot& r, const char* name, const std::optional<double>& recorded,
+                  const std::optional<double>& sampled, const char* condition, double t_last,
+                  double slack) {
+    if (sampled && !recorded) {
+      rec_.Add(
+          Kind::kEventTimes, *sampled, r.id, -1, 0.0,
+          fmt::format("{} is empty but the samples show {} at t = {}", name, condition, *sampled));
+    } else if (sampled && recorded && std::fabs(*sampled - *recorded) > slack) {
+      rec_.Add(Kind::kEventTimes, std::min(*sampled, *recorded), r.id, -1,
+               std::fabs(*sampled - *recorded),
+               fmt::format("{} = {} but the first sample with {} is at t = {}", name, *recorded,
+                           condition, *sampled));
+    } else if (!sampled && recorded && t_last > *recorded + slack) {
+      rec_.Add(Kind::kEventTimes, *recorded, r.id, -1, t_last - *recorded,
+               fmt::format("{} = {} but no sample until t = {} shows {}", name, *recorded, t_last,
+                           condition));
+    }
+  }
+
+  void PerStep() {
+    const auto& rows = data_.rows;
+    // Rows of robots known on a known lane, ordered by step, lane, lane order.
+    std::vector<std::size_t> order;
+    order.reserve(rows.size());
+    for (std::size_t n = 0; n < rows.size(); ++n) {
+      if (rows[n].robot >= 0 && RobotOf(rows[n]).lane >= 0) order.push_back(n);
+    }
+    auto lane_of = [&](std::size_t n) { return RobotOf(rows[n]).lane; };
+    auto rank_of = [&](std::size_t n) { return rank_[static_cast<std::size_t>(rows[n].robot)]; };
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (rows[a].k != rows[b].k) return rows[a].k < rows[b].k;
+      if (lane_of(a) != lane_of(b)) return lane_of(a) < lane_of(b);
+      return rank_of(a) < rank_of(b);
+    });
+    const std::size_t nl = data_.lanes.size();
+    std::vector<std::size_t> inside;
+    std::size_t begin = 0;
+    while (begin < order.size()) {
+      std::size_t end = begin + 1;
+      while (end < order.size() && rows[order[end]].k == rows[order[begin]].k) ++end;
+      inside.clear();
+      for (std::size_t n = begin; n < end; ++n) {
+        const Row& follower = rows[order[n]];
+        const Robot& rf = RobotOf(follower);
+        const Lane& lane = data_.lanes[static_cast<std::size_t>(rf.lane)];
+        if (follower.x > tol_ && follower.x < lane.intersection + rf.length - tol_) {
+          inside.push_back(order[n]);
+        }
+        if (n == begin || lane_of(order[n - 1]) != rf.lane) continue;
+        const Row& leader = rows[order[n - 1]];
+        if (leader.robot == follower.robot) continue;  // duplicate row, reported already
+        RearEnd(leader, follower);
+      }
+      for (std::size_t a = 0; a < inside.size(); ++a) {
+        for (std::size_t b = a + 1; b < inside.size(); ++b) {
+          const Row& ra = rows[inside[a]];
+          const Row& rb = rows[inside[b]];
+          const Robot& ia = RobotOf(ra);
+          const Robot& ib = RobotOf(rb);
+          if (!conflict_[static_cast<std::size_t>(ia.lane) * nl +
+                         static_cast<std::size_t>(ib.lane)]) {
+            continue;
+          }
+          const double wa = data_.lanes[static_cast<std::size_t>(ia.lane)].intersection + ia.length;
+          const double wb = data_.lanes[static_cast<std::size_t>(ib.lane)].intersection + ib.length;
+          const double depth = std::min({ra.x, wa - ra.x, rb.x, wb - rb.x});
+          rec_.Add(Kind::kIntersection, ra.t, ia.id, ib.id, depth,
+                   fmt::format("robots {} (lane {}, x = {}) and {} (lane {}, x = {}) both inside",
+                               ia.id, ia.lane_name, ra.x, ib.id, ib.lane_name, rb.x));
+        }
+      }
+      begin = end;
+    }
+  }
+
+  void RearEnd(const Row& leader, const Row& follower) {
+    const Robot& rj = RobotOf(leader);
+    const Robot& ri = RobotOf(follower);
+    const double gap = leader.x - follower.x;
+    if (gap < rj.length - tol_) {
+      rec_.Add(Kind::kOverlap, follower.t, ri.id, rj.id, rj.length - gap,
+               fmt::format("robot {} at x = {} overlaps leader {} at x = {} (length {})", ri.id,
+                           follower.x, rj.id, leader.x, rj.length));
+      return;
+    }
+    const double vi = std::max(follower.v, 0.0), vj = std::max(leader.v, 0.0);
+    const double required = rj.length + std::max(0.0, (vi * vi - vj * vj) / (2.0 * brake_));
+    if (gap < required - tol_) {
+      const bool arrival = follower.k == first_k_[static_cast<std::size_t>(follower.robot)];
+      rec_.Add(arrival ? Kind::kAdmission : Kind::kRearEnd, follower.t, ri.id, rj.id,
+               required - gap,
+               fmt::format("{}robot {} (x = {}, v = {}) behind {} (x = {}, v = {}): gap {} < {}",
+                           arrival ? "at arrival: " : "", ri.id, follower.x, follower.v, rj.id,
+                           leader.x, leader.v, gap, required));
+    }
+  }
+
+  // [t_enter, t_exit] of robots on conflicting lanes, from robots.csv.
+  void Intervals() {
+    struct Interval {
+      double a, b;
+      int robot;
+    };
+    std::vector<Interval> intervals;
+    for (std::size_t n = 0; n < data_.robots.size(); ++n) {
+      const Robot& r = data_.robots[n];
+      if (r.lane < 0 || !r.t_enter) continue;
+      const double b = r.t_exit ? *r.t_exit : std::numeric_limits<double>::infinity();
+      intervals.push_back({*r.t_enter, b, static_cast<int>(n)});
+    }
+    std::sort(intervals.begin(), intervals.end(),
+              [](const Interval& p, const Interval& q) { return p.a < q.a; });
+    const std::size_t nl = data_.lanes.size();
+    for (std::size_t p = 0; p < intervals.size(); ++p) {
+      const Interval& ip = intervals[p];
+      const Robot& rp = data_.robots[static_cast<std::size_t>(ip.robot)];
+      for (std::size_t q = p + 1; q < intervals.size() && intervals[q].a < ip.b - tol_; ++q) {
+        const Interval& iq = intervals[q];
+        const Robot& rq = data_.robots[static_cast<std::size_t>(iq.robot)];
+        if (!conflict_[static_cast<std::size_t>(rp.lane) * nl +
+                       static_cast<std::size_t>(rq.lane)]) {
+          continue;
+        }
+        const double overlap = std::min(ip.b, iq.b) - iq.a;
+        if (overlap <= tol_) continue;
+        rec_.Add(Kind::kInterval, iq.a, rp.id, rq.id, overlap,
+                 fmt::format("robot {} (lane {}) inside [{}, {}] and robot {} (lane {}) inside "
+                             "[{}, {}]",
+                             rp.id, rp.lane_name, ip.a, rp.t_exit ? fmt::format("{}", ip.b) : "-",
+                             rq.id, rq.lane_name, iq.a, rq.t_exit ? fmt::format("{}", iq.b) : "-"));
+      }
+    }
+  }
+
+  RunData& data_;
+  CheckReport& report_;
+  Recorder rec_;
+  double tol_;
+  double brake_ = 2.0;
+  double dt_ = 0.0;
+  std::vector<bool> conflict_;
+  std::vector<int> rank_;
+  std::vector<std::int64_t> first_k_;
+};
+
+}  // namespace
+
+CheckReport CheckRunDirectory(const std::filesystem::path& run_dir, const CheckOptions& options) {
+  if (!(options.tol >= 0.0) || !std::isfinite(options.tol)) {
+    throw InputError(fmt::format("tolerance must be a finite number >= 0, got {}", options.tol));
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_directory(run_dir, ec)) {
+    throw InputError(fmt::format("{}: not a run directory (no such directory)", run_dir.string()));
+  }
+  detail::RunData data;
+  detail::ReadGeometry(run_dir / "geometry.json", data);
+  detail::ReadSummary(run_dir / "summary.json", data);
+  detail::ReadRobots(run_dir / "robots.csv", data);
+  detail::ReadTrajectories(run_dir / "trajectories.csv", data);
+
+  CheckReport report;
+  report.run_dir = run_dir;
+  report.options = options;
+  report.checks_run = {"bounds (3): speed, acceleration",
+                       options.check_dynamics ? "dynamics (double integrator), continuity"
+                                              : "continuity (dynamics skipped)",
+                       "footprint overlap on a lane",
+                       "rear-end safety (6), also at arrival",
+                       "intersection safety (4) on samples",
+                       "intersection intervals [t_enter, t_exit] (robots.csv)",
+                       "event times t_coord/t_enter/t_exit vs samples",
+                       "provisional phase: no entry, stopping condition (9)",
+                       "consistency of the files"};
+  Checker(data, report).Run();
+  return report;
+}
+
+}  // namespace intman_check

@@ -1,0 +1,69 @@
+// intman-check: verifies the safety of a recorded run directory.
+// Exit code 0: no violations, 1: violations found, 2: bad input or options.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+
+#include "intman_check/checker.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "Independent safety checker for IntMan run directories: bounds (3), dynamics, rear-end "
+      "safety (6), intersection safety (4) and file consistency.\n"
+      "Exit code 0: no violations, 1: violations found, 2: bad input."};
+  std::string run_dir;
+  std::string json_file;
+  intman_check::CheckOptions options;
+  bool no_dynamics = false;
+  bool quiet = false;
+  app.add_option("run_dir", run_dir, "run directory (geometry.json, robots.csv, ...)")->required();
+  app.add_option("--tol", options.tol,
+                 "tolerance: absolute for bounds, gaps and intervals; relative (floor 1) for the "
+                 "dynamics and recorded values")
+      ->capture_default_str();
+  app.add_option("--json", json_file, "also write the report as JSON to this file");
+  app.add_option("--max-examples", options.max_examples, "violations listed per kind")
+      ->capture_default_str();
+  app.add_flag("--no-dynamics", no_dynamics,
+               "skip the double-integrator check (worlds that report measured states)");
+  app.add_flag("-q,--quiet", quiet, "print only the result line");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  options.check_dynamics = !no_dynamics;
+
+  intman_check::CheckReport report;
+  try {
+    report = intman_check::CheckRunDirectory(run_dir, options);
+  } catch (const intman_check::InputError& e) {
+    fmt::print(stderr, "intman-check: error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "intman-check: error: {}: {}\n", run_dir, e.what());
+    return 2;
+  }
+  if (!json_file.empty()) {
+    std::ofstream out(json_file);
+    out << intman_check::ReportToJson(report);
+    out.close();
+    if (!out) {
+      fmt::print(stderr, "intman-check: error: {}: cannot write the JSON report\n", json_file);
+      return 2;
+    }
+  }
+  if (quiet) {
+    if (report.ok()) {
+      fmt::print("intman-check: {}: OK, no violations\n", run_dir);
+    } else {
+      fmt::print("intman-check: {}: FAILED, {} violations\n", run_dir, report.total_violations());
+    }
+  } else {
+    fmt::print("{}", intman_check::FormatReport(report));
+  }
+  return report.ok() ? 0 : 1;
+}

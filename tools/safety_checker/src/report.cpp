@@ -1,0 +1,104 @@
+#include <fmt/format.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "intman_check/checker.hpp"
+
+namespace intman_check {
+namespace {
+
+std::string Robots(const Violation& v) {
+  if (v.robot < 0) return "-";
+  if (v.other < 0) return fmt::format("{}", v.robot);
+  return fmt::format("{},{}", v.robot, v.other);
+}
+
+}  // namespace
+
+std::string FormatReport(const CheckReport& r) {
+  std::string out;
+  auto line = [&out](const std::string& s) {
+    out += s;
+    out += '\n';
+  };
+  line(fmt::format("intman-check: {}", r.run_dir.string()));
+  line(fmt::format("  geometry.json: {} lanes; robots.csv: {} robots", r.lanes, r.robots));
+  line(fmt::format("  trajectories.csv: {} rows, {} robots, {} steps, t in [{}, {}], dt = {} s",
+                   r.rows, r.robots_with_rows, r.steps, r.t_first, r.t_last, r.dt));
+  line(fmt::format("  umin = {} m/s^2, umax = {} m/s^2, tol = {}", r.umin, r.umax, r.options.tol));
+  for (const std::string& note : r.notes) line(fmt::format("  note: {}", note));
+  line("  checks:");
+  for (const std::string& check : r.checks_run) line(fmt::format("    {}", check));
+  line("  violations by kind:");
+  for (int k = 0; k < kNumKinds; ++k) {
+    const auto kind = static_cast<Kind>(k);
+    const KindSummary& s = r[kind];
+    if (s.count == 0) {
+      line(fmt::format("    {:<18} {:>8}", KindName(kind), 0));
+    } else {
+      line(fmt::format("    {:<18} {:>8}   worst {:.6g}   ({})", KindName(kind), s.count, s.worst,
+                       KindDescription(kind)));
+    }
+  }
+  if (!r.ok()) {
+    line("  first violations:");
+    for (int k = 0; k < kNumKinds; ++k) {
+      for (const Violation& v : r.kinds[static_cast<std::size_t>(k)].examples) {
+        line(fmt::format("    {:<18} t = {:<10.6g} robots {:<9} amount {:<11.6g} {}",
+                         KindName(v.kind), v.t, Robots(v), v.amount, v.detail));
+      }
+    }
+  }
+  if (r.ok()) {
+    line("  result: OK, no violations");
+  } else {
+    line(fmt::format("  result: FAILED, {} violations", r.total_violations()));
+  }
+  return out;
+}
+
+std::string ReportToJson(const CheckReport& r) {
+  using Json = nlohmann::json;
+  auto number = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
+  Json kinds = Json::object();
+  for (int k = 0; k < kNumKinds; ++k) {
+    const auto kind = static_cast<Kind>(k);
+    const KindSummary& s = r[kind];
+    Json examples = Json::array();
+    for (const Violation& v : s.examples) {
+      Json robots = Json::array();
+      if (v.robot >= 0) robots.push_back(v.robot);
+      if (v.other >= 0) robots.push_back(v.other);
+      examples.push_back({{"t", number(v.t)},
+                          {"robots", robots},
+                          {"amount", number(v.amount)},
+                          {"detail", v.detail}});
+    }
+    kinds[std::string(KindName(kind))] = {{"count", s.count},
+                                          {"worst", number(s.worst)},
+                                          {"description", std::string(KindDescription(kind))},
+                                          {"examples", examples}};
+  }
+  const Json json = {{"run_dir", r.run_dir.string()},
+                     {"ok", r.ok()},
+                     {"total_violations", r.total_violations()},
+                     {"lanes", r.lanes},
+                     {"robots", r.robots},
+                     {"robots_with_rows", r.robots_with_rows},
+                     {"rows", r.rows},
+                     {"steps", r.steps},
+                     {"t_first", number(r.t_first)},
+                     {"t_last", number(r.t_last)},
+                     {"dt", number(r.dt)},
+                     {"umin", number(r.umin)},
+                     {"umax", number(r.umax)},
+                     {"tol", number(r.options.tol)},
+                     {"check_dynamics", r.options.check_dynamics},
+                     {"notes", r.notes},
+                     {"checks", r.checks_run},
+                     {"violations", kinds}};
+  return json.dump(2) + "\n";
+}
+
+}  // namespace intman_check

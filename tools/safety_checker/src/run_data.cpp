@@ -1,0 +1,316 @@
+#include "run_data.hpp"
+
+#include <fmt/format.h>
+// libfccp copies file names with strncpy into a fixed buffer; GCC's
+// middle-end warns about it even though it is a system header.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wstringop-truncation"
+#endif
+#include <libfccp/csv.h>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <system_error>
+
+#include "intman_check/checker.hpp"
+
+namespace intman_check::detail {
+namespace {
+
+using Json = nlohmann::json;
+
+// Fields are trimmed of blanks (and of a trailing '\r', which the reader
+// removes itself); quoted fields are allowed.
+template <unsigned N>
+using CsvReader = io::CSVReader<N, io::trim_chars<' ', '\t'>, io::double_quote_escape<',', '"'>>;
+
+void RequireFile(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) {
+    throw InputError(fmt::format("{}: missing (no such file)", file.string()));
+  }
+}
+
+// Parses one CSV field; errors name the file, line and column.
+class FieldParser {
+ public:
+  FieldParser(const std::filesystem::path& file, unsigned line) : file_(file), line_(line) {}
+
+  [[noreturn]] void Fail(const char* column, const char* text, const char* what) const {
+    throw InputError(fmt::format("{}:{}: column \"{}\": {} (\"{}\")", file_.string(), line_, column,
+                                 what, text ? text : ""));
+  }
+
+  double Number(const char* column, const char* text) const {
+    if (text == nullptr || *text == '\0') Fail(column, text, "empty, a number is required");
+    return ParseNumber(column, text);
+  }
+
+  std::optional<double> OptionalNumber(const char* column, const char* text) const {
+    if (text == nullptr || *text == '\0') return std::nullopt;
+    return ParseNumber(column, text);
+  }
+
+  std::int64_t Integer(const char* column, const char* text) const {
+    if (text == nullptr || *text == '\0') Fail(column, text, "empty, an integer is required");
+    const char* begin = text;
+    if (*begin == '+') ++begin;
+    const char* end = begin + std::char_traits<char>::length(begin);
+    std::int64_t value = 0;
+    const auto [ptr, ec] = std::from_chars(begin, end, value);
+    if (ec != std::errc() || ptr != end) Fail(column, text, "not an integer");
+    return value;
+  }
+
+  std::string Text(const char* column, const char* text) const {
+    if (text == nullptr || *text == '\0') Fail(column, text, "empty");
+    return text;
+  }
+
+ private:
+  double ParseNumber(const char* column, const char* text) const {
+    const char* begin = text;
+    if (*begin == '+') ++begin;
+    const char* end = begin + std::char_traits<char>::length(begin);
+    double value = 0.0;
+    const auto [ptr, ec] = std::from_chars(begin, end, value);
+    if (ec != std::errc() || ptr != end) Fail(column, text, "not a number");
+    if (!std::isfinite(value)) Fail(column, text, "not a finite number");
+    return value;
+  }
+
+  const std::filesystem::path& file_;
+  unsigned line_;
+};
+
+// libfccp's messages name the file (and line) already, unless the name was
+// too long for them.
+InputError CsvError(const std::filesystem::path& file, const io::error::base& e) {
+  const std::string what = e.what();
+  if (what.find(file.string()) != std::string::npos) return InputError(what);
+  return InputError(fmt::format("{}: {}", file.string(), what));
+}
+
+Json ReadJson(const std::filesystem::path& file) {
+  RequireFile(file);
+  std::ifstream in(file);
+  if (!in) throw InputError(fmt::format("{}: cannot open", file.string()));
+  try {
+    return Json::parse(in);
+  } catch (const Json::exception& e) {
+    throw InputError(fmt::format("{}: malformed JSON: {}", file.string(), e.what()));
+  }
+}
+
+// A lane id in JSON: an integer or a string.
+std::string LaneId(const std::filesystem::path& file, const Json& value, const std::string& where) {
+  if (value.is_number_integer()) return std::to_string(value.get<std::int64_t>());
+  if (value.is_number_float()) {
+    const double d = value.get<double>();
+    if (std::isfinite(d) && d == std::floor(d) && std::fabs(d) < 1e15) {
+      return std::to_string(static_cast<std::int64_t>(d));
+    }
+  }
+  if (value.is_string() && !value.get<std::string>().empty()) return value.get<std::string>();
+  throw InputError(fmt::format("{}: {}: a lane id must be an integer or a string, got {}",
+                               file.string(), where, value.dump()));
+}
+
+double JsonNumber(const std::filesystem::path& file, const Json& object, const char* key,
+                  const std::string& where) {
+  const auto it = object.find(key);
+  if (it == object.end()) {
+    throw InputError(fmt::format("{}: {}: missing \"{}\"", file.string(), where, key));
+  }
+  if (!it->is_number() || !std::isfinite(it->get<double>())) {
+    throw InputError(fmt::format("{}: {}: \"{}\" must be a finite number, got {}", file.string(),
+                                 where, key, it->dump()));
+  }
+  return it->get<double>();
+}
+
+}  // namespace
+
+int LaneIndex(RunData& data, const std::string& name) {
+  if (const auto it = data.lane_index.find(name); it != data.lane_index.end()) return it->second;
+  const auto [it, inserted] = data.unknown_lane_index.try_emplace(
+      name, -2 - static_cast<int>(data.unknown_lane_index.size()));
+  return it->second;
+}
+
+void ReadGeometry(const std::filesystem::path& file, RunData& data) {
+  const Json json = ReadJson(file);
+  if (!json.is_object() || !json.contains("lanes") || !json["lanes"].is_array()) {
+    throw InputError(fmt::format("{}: expected an object with an array \"lanes\"", file.string()));
+  }
+  const Json& lanes = json["lanes"];
+  if (lanes.empty()) throw InputError(fmt::format("{}: \"lanes\" is empty", file.string()));
+  std::vector<std::vector<std::string>> conflict_names;
+  for (std::size_t n = 0; n < lanes.size(); ++n) {
+    const Json& lj = lanes[n];
+    std::string where = fmt::format("lanes[{}]", n);
+    if (!lj.is_object())
+      throw InputError(fmt::format("{}: {}: not an object", file.string(), where));
+    if (!lj.contains("id"))
+      throw InputError(fmt::format("{}: {}: missing \"id\"", file.string(), where));
+    Lane lane;
+    lane.id = LaneId(file, lj["id"], where);
+    where = fmt::format("lane {}", lane.id);
+    lane.approach = JsonNumber(file, lj, "approach_length", where);
+    lane.intersection = JsonNumber(file, lj, "intersection_length", where);
+    lane.exit = JsonNumber(file, lj, "exit_length", where);
+    if (lane.approach <= 0.0 || lane.intersection <= 0.0 || lane.exit < 0.0) {
+      throw InputError(
+          fmt::format("{}: {}: lengths must be positive (approach {}, intersection {}, exit {})",
+                      file.string(), where, lane.approach, lane.intersection, lane.exit));
+    }
+    const auto conflicts = lj.find("conflicts");
+    if (conflicts == lj.end() || !conflicts->is_array()) {
+      throw InputError(fmt::format("{}: {}: missing array \"conflicts\"", file.string(), where));
+    }
+    std::vector<std::string> names;
+    for (const Json& c : *conflicts) names.push_back(LaneId(file, c, where + " conflicts"));
+    conflict_names.push_back(std::move(names));
+    if (!data.lane_index.emplace(lane.id, static_cast<int>(data.lanes.size())).second) {
+      throw InputError(fmt::format("{}: lane id {} appears twice", file.string(), lane.id));
+    }
+    data.lanes.push_back(std::move(lane));
+  }
+  // Conflicts are symmetric: a pair listed on either side counts.
+  std::vector<std::set<int>> sets(data.lanes.size());
+  for (std::size_t a = 0; a < data.lanes.size(); ++a) {
+    for (const std::string& name : conflict_names[a]) {
+      const auto it = data.lane_index.find(name);
+      if (it == data.lane_index.end()) {
+        throw InputError(fmt::format("{}: lane {}: conflicts names unknown lane {}", file.string(),
+                                     data.lanes[a].id, name));
+      }
+      const int b = it->second;
+      if (b == static_cast<int>(a)) continue;
+      sets[a].insert(b);
+      sets[static_cast<std::size_t>(b)].insert(static_cast<int>(a));
+    }
+  }
+  for (std::size_t a = 0; a < data.lanes.size(); ++a) {
+    data.lanes[a].conflicts.assign(sets[a].begin(), sets[a].end());
+  }
+}
+
+void ReadSummary(const std::filesystem::path& file, RunData& data) {
+  const Json json = ReadJson(file);
+  if (!json.is_object()) throw InputError(fmt::format("{}: expected a JSON object", file.string()));
+  auto optional = [&](const char* key) -> std::optional<double> {
+    const auto it = json.find(key);
+    if (it == json.end() || it->is_null()) return std::nullopt;
+    if (!it->is_number() || !std::isfinite(it->get<double>())) {
+      throw InputError(fmt::format("{}: \"{}\" must be a finite number, got {}", file.string(), key,
+                                   it->dump()));
+    }
+    return it->get<double>();
+  };
+  data.summary.umin = optional("umin");
+  data.summary.umax = optional("umax");
+  data.summary.plan_step = optional("plan_step_s");
+  data.summary.sim_step = optional("sim_step_s");
+  if (data.summary.umin && *data.summary.umin >= 0.0) {
+    throw InputError(
+        fmt::format("{}: \"umin\" must be negative, got {}", file.string(), *data.summary.umin));
+  }
+  if (data.summary.umax && *data.summary.umax <= 0.0) {
+    throw InputError(
+        fmt::format("{}: \"umax\" must be positive, got {}", file.string(), *data.summary.umax));
+  }
+  for (const auto& [key, value] : {std::pair{"plan_step_s", data.summary.plan_step},
+                                   std::pair{"sim_step_s", data.summary.sim_step}}) {
+    if (value && *value <= 0.0) {
+      throw InputError(
+          fmt::format("{}: \"{}\" must be positive, got {}", file.string(), key, *value));
+    }
+  }
+}
+
+void ReadRobots(const std::filesystem::path& file, RunData& data) {
+  RequireFile(file);
+  try {
+    CsvReader<12> in(file.string());
+    in.read_header(io::ignore_extra_column, "robot", "lane", "priority", "vmax", "length",
+                   "t_tentative", "t_arrival", "v_arrival", "t_coord", "t_enter", "t_exit",
+                   "provisional_phases");
+    char* f[12] = {};
+    while (in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10], f[11])) {
+      const FieldParser p(file, in.get_file_line());
+      Robot r;
+      r.line = in.get_file_line();
+      r.id = p.Integer("robot", f[0]);
+      r.lane_name = p.Text("lane", f[1]);
+      r.priority = p.Number("priority", f[2]);
+      r.vmax = p.Number("vmax", f[3]);
+      r.length = p.Number("length", f[4]);
+      r.t_tentative = p.Number("t_tentative", f[5]);
+      r.t_arrival = p.Number("t_arrival", f[6]);
+      r.v_arrival = p.Number("v_arrival", f[7]);
+      r.t_coord = p.OptionalNumber("t_coord", f[8]);
+      r.t_enter = p.OptionalNumber("t_enter", f[9]);
+      r.t_exit = p.OptionalNumber("t_exit", f[10]);
+      (void)p.Integer("provisional_phases", f[11]);
+      if (r.vmax <= 0.0) p.Fail("vmax", f[3], "must be positive");
+      if (r.length <= 0.0) p.Fail("length", f[4], "must be positive");
+      r.lane = LaneIndex(data, r.lane_name);
+      if (!data.robot_index.emplace(r.id, static_cast<int>(data.robots.size())).second) {
+        throw InputError(fmt::format("{}:{}: robot {} appears twice", file.string(), r.line, r.id));
+      }
+      data.robots.push_back(std::move(r));
+    }
+  } catch (const io::error::base& e) {
+    throw CsvError(file, e);
+  }
+}
+
+void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
+  RequireFile(file);
+  try {
+    CsvReader<7> in(file.string());
+    in.read_header(io::ignore_extra_column, "t", "robot", "lane", "x", "v", "u", "phase");
+    char* f[7] = {};
+    // Rows usually repeat the lane of the previous row of the same robot;
+    // cache the last lookup to keep a million rows fast.
+    std::string last_lane_name;
+    int last_lane = -1;
+    while (in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6])) {
+      const FieldParser p(file, in.get_file_line());
+      Row row;
+      row.t = p.Number("t", f[0]);
+      row.robot_id = p.Integer("robot", f[1]);
+      const char* lane = f[2];
+      if (lane == nullptr || *lane == '\0') p.Fail("lane", lane, "empty");
+      if (last_lane_name != lane) {
+        last_lane_name = lane;
+        last_lane = LaneIndex(data, last_lane_name);
+      }
+      row.lane = last_lane;
+      row.x = p.Number("x", f[3]);
+      row.v = p.Number("v", f[4]);
+      row.u = p.Number("u", f[5]);
+      const std::string_view phase = f[6] ? f[6] : "";
+      if (phase == "coordinated") {
+        row.coordinated = true;
+      } else if (phase != "provisional") {
+        p.Fail("phase", f[6], "must be \"provisional\" or \"coordinated\"");
+      }
+      const auto it = data.robot_index.find(row.robot_id);
+      row.robot = it == data.robot_index.end() ? -1 : it->second;
+      data.rows.push_back(row);
+    }
+  } catch (const io::error::base& e) {
+    throw CsvError(file, e);
+  }
+}
+
+}  // namespace intman_check::detail

@@ -1,0 +1,65 @@
+#pragma once
+// The contents of a run directory as the checker reads them (internal).
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace intman_check::detail {
+
+struct Lane {
+  std::string id;
+  double approach = 0.0;       // d
+  double intersection = 0.0;   // w
+  double exit = 0.0;           // e
+  std::vector<int> conflicts;  // lane indices
+};
+
+struct Robot {
+  std::int64_t id = 0;
+  std::string lane_name;
+  int lane = -1;  // index into lanes, negative when the geometry has no such lane
+  double priority = 1.0;
+  double vmax = 0.0;
+  double length = 0.0;
+  double t_tentative = 0.0;
+  double t_arrival = 0.0;
+  double v_arrival = 0.0;
+  std::optional<double> t_coord, t_enter, t_exit;
+  unsigned line = 0;  // line in robots.csv
+};
+
+struct Row {
+  double t = 0.0, x = 0.0, v = 0.0, u = 0.0;
+  std::int64_t k = 0;         // step index, filled in by the checker
+  std::int64_t robot_id = 0;  // as written
+  int robot = -1;             // index into robots, -1 when robots.csv has no such robot
+  int lane = -1;              // index into lanes, negative when unknown
+  bool coordinated = false;
+};
+
+struct Summary {
+  std::optional<double> umin, umax, plan_step, sim_step;
+};
+
+struct RunData {
+  std::vector<Lane> lanes;
+  std::unordered_map<std::string, int> lane_index;
+  std::vector<Robot> robots;
+  std::unordered_map<std::int64_t, int> robot_index;
+  std::vector<Row> rows;
+  // Lane names that the geometry lacks get negative indices -2, -3, ...
+  std::unordered_map<std::string, int> unknown_lane_index;
+  Summary summary;
+};
+
+// Each throws InputError naming the file (and line) on missing or malformed input.
+void ReadGeometry(const std::filesystem::path& file, RunData& data);
+void ReadSummary(const std::filesystem::path& file, RunData& data);
+void ReadRobots(const std::filesystem::path& file, RunData& data);  // after ReadGeometry
+int LaneIndex(RunData& data, const std::string& name);              // negative if not in geometry
+void ReadTrajectories(const std::filesystem::path& file, RunData& data);  // after ReadRobots
+
+}  // namespace intman_check::detail
