@@ -57,6 +57,7 @@ target_link_libraries(intman_sim PUBLIC intman_controller nlohmann_json::nlohman
 target_compile_options(intman_sim PRIVATE ${INTMAN_WARNINGS})
 target_compile_definitions(intman_sim PUBLIC
   INTMAN_BUILD_NET_DIR="${CMAKE_CURRENT_BINARY_DIR}/sumo_net"
+  INTMAN_SOURCE_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
   INTMAN_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/intman")
 
 add_executable(intman src/cli/main.cpp)
@@ -82,6 +83,8 @@ install(TARGETS intman_controller EXPORT IntManTargets
 install(DIRECTORY controller/include/intman DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS intman intman-check RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/intman/scenarios)
+install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/sumo_net/ DESTINATION ${CMAKE_INSTALL_DATADIR}/intman/networks
+  FILES_MATCHING PATTERN "*.net.xml" PATTERN "CMakeFiles" EXCLUDE)
 install(EXPORT IntManTargets NAMESPACE IntMan:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/IntMan)
 configure_package_config_file(cmake/IntManConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/IntManConfig.cmake

@@ -10,15 +10,19 @@ Geometry::Geometry(std::vector<LaneGeometry> lanes) : lanes_(std::move(lanes)) {
   if (lanes_.empty()) throw std::invalid_argument("geometry: no lanes");
   int max_id = 0;
   for (const auto& l : lanes_) {
-    if (l.id <= 0) throw std::invalid_argument("geometry: lane id must be positive, got " + std::to_string(l.id));
+    if (l.id <= 0)
+      throw std::invalid_argument("geometry: lane id must be positive, got " +
+                                  std::to_string(l.id));
     if (!(l.approach_length_m > 0) || !(l.intersection_length_m > 0) || !(l.exit_length_m >= 0))
-      throw std::invalid_argument("geometry: lane " + std::to_string(l.id) + " has a non-positive length");
+      throw std::invalid_argument("geometry: lane " + std::to_string(l.id) +
+                                  " has a non-positive length");
     max_id = std::max(max_id, l.id);
   }
   index_of_id_.assign(static_cast<size_t>(max_id) + 1, -1);
   for (size_t i = 0; i < lanes_.size(); ++i) {
     auto& slot = index_of_id_[static_cast<size_t>(lanes_[i].id)];
-    if (slot != -1) throw std::invalid_argument("geometry: duplicate lane id " + std::to_string(lanes_[i].id));
+    if (slot != -1)
+      throw std::invalid_argument("geometry: duplicate lane id " + std::to_string(lanes_[i].id));
     slot = static_cast<int>(i);
   }
   conflict_.assign(lanes_.size(), std::vector<bool>(lanes_.size(), false));
@@ -28,15 +32,17 @@ Geometry::Geometry(std::vector<LaneGeometry> lanes) : lanes_(std::move(lanes)) {
         throw std::invalid_argument("geometry: lane " + std::to_string(lanes_[i].id) +
                                     " conflicts with unknown lane " + std::to_string(other));
       if (other == lanes_[i].id)
-        throw std::invalid_argument("geometry: lane " + std::to_string(other) + " conflicts with itself");
+        throw std::invalid_argument("geometry: lane " + std::to_string(other) +
+                                    " conflicts with itself");
       conflict_[i][static_cast<size_t>(index_of_id_[static_cast<size_t>(other)])] = true;
     }
   }
   for (size_t i = 0; i < lanes_.size(); ++i)
     for (size_t j = 0; j < lanes_.size(); ++j)
       if (conflict_[i][j] != conflict_[j][i])
-        throw std::invalid_argument("geometry: conflict between lanes " + std::to_string(lanes_[i].id) +
-                                    " and " + std::to_string(lanes_[j].id) + " is not symmetric");
+        throw std::invalid_argument("geometry: conflict between lanes " +
+                                    std::to_string(lanes_[i].id) + " and " +
+                                    std::to_string(lanes_[j].id) + " is not symmetric");
   for (auto& l : lanes_) std::sort(l.conflicts.begin(), l.conflicts.end());
 }
 

@@ -123,7 +123,8 @@ Trajectory Trajectory::Concatenate(const Trajectory& first, const Trajectory& ne
   std::vector<double> controls = head.u_;
   times.insert(times.end(), next.t_.begin() + 1, next.t_.end());
   controls.insert(controls.end(), next.u_.begin(), next.u_.end());
-  Trajectory out = FromControls(std::move(times), {head.x_.front(), head.v_.front()}, std::move(controls));
+  Trajectory out =
+      FromControls(std::move(times), {head.x_.front(), head.v_.front()}, std::move(controls));
   // Keep the second part's nodes bit-identical to the plan that was computed.
   const size_t offset = head.t_.size() - 1;
   for (size_t k = 0; k < next.x_.size(); ++k) {

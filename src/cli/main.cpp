@@ -1,1 +1,191 @@
-int main() { return 0; }
+// intman: the command-line program. Subcommands:
+//   intman run       run one stream on a backend and write a run directory
+//   intman policies  list the precedence policies
+// Bad input is reported as one line "intman: error: ..." with exit status 2.
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+
+#include "backends/backend.hpp"
+#include "demand/stream_generator.hpp"
+#include "intman/precedence_policy.hpp"
+#include "intman/trajectory_solver.hpp"
+#include "network/sumo_network.hpp"
+#include "run/data_paths.hpp"
+#include "run/output_directory.hpp"
+#include "run/run_loop.hpp"
+#include "scenario/scenario.hpp"
+#include "util/input_error.hpp"
+
+namespace intman {
+namespace {
+
+struct RunOptions {
+  std::string backend = "kinematic";
+  std::string scenario = "default";
+  std::optional<std::string> policy;
+  std::optional<double> rate;
+  std::string lane_rates;
+  std::optional<uint64_t> seed;
+  std::optional<double> duration;
+  std::optional<double> plan_step;
+  std::optional<double> sim_step;
+  std::optional<double> horizon;
+  std::string out;
+  bool quiet = false;
+};
+
+// "1=0.1,2=0.2" -> {1: 0.1, 2: 0.2}
+std::map<int, double> ParseLaneRates(const std::string& text) {
+  std::map<int, double> rates;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto eq = item.find('=');
+    try {
+      if (eq == std::string::npos) throw std::invalid_argument("no '='");
+      size_t used = 0;
+      const int lane = std::stoi(item.substr(0, eq), &used);
+      if (used != eq) throw std::invalid_argument("lane");
+      const std::string r = item.substr(eq + 1);
+      const double rate = std::stod(r, &used);
+      if (used != r.size()) throw std::invalid_argument("rate");
+      rates[lane] = rate;
+    } catch (const std::exception&) {
+      throw InputError("--lane-rates: expected LANE=RATE[,LANE=RATE...], got '" + item + "'");
+    }
+  }
+  return rates;
+}
+
+int Run(const RunOptions& o) {
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
+  if (o.policy) sc.policy = *o.policy;
+  if (o.rate) {
+    sc.traffic.mode = TrafficMode::kHomogeneous;
+    sc.traffic.rate_per_lane = *o.rate;
+  }
+  if (!o.lane_rates.empty()) {
+    sc.traffic.mode = TrafficMode::kHeterogeneous;
+    sc.traffic.lane_rates = ParseLaneRates(o.lane_rates);
+  }
+  if (o.seed) sc.seed = *o.seed;
+  if (o.duration) sc.timing.duration_s = *o.duration;
+  if (o.plan_step) sc.timing.plan_step_s = *o.plan_step;
+  if (o.sim_step) sc.timing.sim_step_s = *o.sim_step;
+  if (o.horizon) sc.timing.horizon_s = *o.horizon;
+  sc.Validate();
+
+  if (o.backend != "kinematic") {
+    if (o.backend == "sumo" || o.backend == "lab")
+      throw InputError("--backend: '" + o.backend +
+                       "' is not part of this build yet (use kinematic)");
+    throw InputError("--backend: unknown backend '" + o.backend + "' (known: kinematic)");
+  }
+  std::unique_ptr<PrecedencePolicy> policy;
+  try {
+    policy = MakeHeuristicPolicy(sc.policy, sc.seed);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("--policy: ") + e.what());
+  }
+
+  const Geometry geometry = LoadSumoNetwork(ResolveNetworkPath(sc.network));
+  for (const auto& lane : geometry.lanes()) {
+    const double v = sc.VmaxForLane(lane.id);
+    if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
+      throw InputError(
+          fmt::format("{}: lane {}: a robot at {} m/s cannot stop within the approach "
+                      "of {} m, so (9) cannot hold at arrival",
+                      sc.source_path, lane.id, v, lane.approach_length_m));
+  }
+  const std::vector<TentativeRobot> stream = GenerateStream(sc, geometry, sc.seed);
+
+  RunSpec spec;
+  spec.scenario = sc.name;
+  spec.policy = sc.policy;
+  spec.backend = o.backend;
+  spec.seed = sc.seed;
+  spec.sim_step_s = sc.timing.sim_step_s;
+  spec.duration_s = sc.timing.duration_s;
+  spec.warmup_s = sc.timing.warmup_s;
+  spec.drain_limit_s = sc.timing.drain_limit_s;
+  spec.controller.plan_step_s = sc.timing.plan_step_s;
+  spec.controller.coordination_period_s = sc.timing.coordination_period_s;
+  spec.controller.horizon_s = sc.timing.horizon_s;
+  spec.controller.rear_end_check_interval_s = sc.rear_end_check ? sc.timing.sim_step_s : 0.0;
+  spec.scenario_echo = ScenarioToJson(sc);
+  spec.show_progress = !o.quiet;
+
+  const std::string out_dir =
+      o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
+  auto solver = MakeIpoptSolver();
+  auto backend = MakeKinematicBackend(geometry, spec.sim_step_s);
+  OutputDirectory out(out_dir);
+  const RunResult r = RunStream(geometry, *backend, *solver, *policy, stream, spec, out);
+  out.Commit();
+
+  std::cout << fmt::format(
+      "{} | policy {} | backend {} | seed {} | robots {} (counted {}) | J {:.3f} m | "
+      "weighted TTC {:.3f} s | throughput {:.4f} robots/s | safety violations {} | "
+      "failed solves {} (executed 0) | wall {:.1f} s\n-> {}\n",
+      sc.name, sc.policy, o.backend, sc.seed, r.robots_admitted, r.metrics.counted_robots,
+      r.metrics.objective, r.metrics.ttc_weighted, r.metrics.throughput, r.safety_violations,
+      r.solver.failures, r.wall_time_s, out.target().string());
+  if (!r.completed) std::cerr << "intman: warning: drain limit reached before every robot left\n";
+  return r.safety_violations == 0 ? 0 : 3;
+}
+
+}  // namespace
+}  // namespace intman
+
+int main(int argc, char** argv) {
+  using namespace intman;
+  CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
+  app.require_subcommand(1);
+  RunOptions o;
+  auto* run = app.add_subcommand("run", "Run one stream of robots and write a run directory");
+  run->add_option("--backend", o.backend, "World to run in: kinematic")->capture_default_str();
+  run->add_option("--scenario", o.scenario,
+                  "Scenario TOML file or preset name (default, sim-1 ... sim-9)")
+      ->capture_default_str();
+  run->add_option("--policy", o.policy, "Precedence policy: fcfs, cfifo, ttr, pdt, cdt, random");
+  auto* rate = run->add_option("--rate", o.rate, "Homogeneous arrival rate [robots/lane/s]");
+  run->add_option("--lane-rates", o.lane_rates, "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
+      ->excludes(rate);
+  run->add_option("--seed", o.seed, "Seed of every random stream");
+  run->add_option("--duration", o.duration, "Arrival window [s]");
+  run->add_option("--plan-step", o.plan_step, "Plan step h [s]; must divide T_c");
+  run->add_option("--sim-step", o.sim_step, "Simulation step [s]; must divide h");
+  run->add_option("--horizon", o.horizon, "Coordinated horizon T_h [s]");
+  run->add_option("--out", o.out, "Run directory to write (replaced if it exists)");
+  run->add_flag("--quiet", o.quiet, "No progress lines");
+  auto* policies = app.add_subcommand("policies", "List the precedence policies");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "intman: error: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  try {
+    if (*policies) {
+      for (const auto& n : HeuristicPolicyNames()) std::cout << n << '\n';
+      return 0;
+    }
+    return Run(o);
+  } catch (const InputError& e) {
+    std::cerr << "intman: error: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "intman: internal error: " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,17 +1,15 @@
 #include "run_helpers.hpp"
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <stdexcept>
-#include <sys/wait.h>
 
 namespace intman::testing {
 
 std::filesystem::path SourceDir() { return INTMAN_SOURCE_DIR; }
 std::filesystem::path BinaryDir() { return INTMAN_BINARY_DIR; }
-std::filesystem::path WarehouseNetwork() {
-  return BinaryDir() / "sumo_net" / "warehouse.net.xml";
-}
+std::filesystem::path WarehouseNetwork() { return BinaryDir() / "sumo_net" / "warehouse.net.xml"; }
 std::string IntmanExe() { return INTMAN_EXE; }
 std::string CheckerExe() { return INTMAN_CHECK_EXE; }
 

@@ -8,15 +8,15 @@
 namespace intman {
 
 struct LaneGeometry {
-  int id = 0;                         // lane number used everywhere (1-based, paper numbering)
-  std::string incoming_lane;          // SUMO id of the approach lane, e.g. "n_in_0"
-  std::string internal_lane;          // SUMO id of the (first) internal lane through the junction
-  std::string outgoing_lane;          // SUMO id of the exit lane
-  double approach_length_m = 0.0;     // d(l): RoI entry to intersection entry [m]
-  double intersection_length_m = 0.0; // w(l): path length inside the intersection [m]
-  double exit_length_m = 0.0;         // e(l): intersection exit to RoI end [m]
-  double width_m = 0.0;               // lane width [m]
-  std::vector<int> conflicts;         // ids of lanes whose swept areas overlap this one's
+  int id = 0;                          // lane number used everywhere (1-based, paper numbering)
+  std::string incoming_lane;           // SUMO id of the approach lane, e.g. "n_in_0"
+  std::string internal_lane;           // SUMO id of the (first) internal lane through the junction
+  std::string outgoing_lane;           // SUMO id of the exit lane
+  double approach_length_m = 0.0;      // d(l): RoI entry to intersection entry [m]
+  double intersection_length_m = 0.0;  // w(l): path length inside the intersection [m]
+  double exit_length_m = 0.0;          // e(l): intersection exit to RoI end [m]
+  double width_m = 0.0;                // lane width [m]
+  std::vector<int> conflicts;          // ids of lanes whose swept areas overlap this one's
 };
 
 class Geometry {

@@ -33,6 +33,13 @@ struct TrajectoryProblem {
   std::optional<LeaderConstraint> leader;
   // (9): v_k^2 <= 2|umin| (-x_k) at every node k >= 1 (provisional phase).
   bool stop_before_intersection = false;
+  // When > 0 (the plan step h), (9) and the second inequality of (6) are imposed
+  // at the nodes k >= 1 with the grid stopping distance D_h(v) of
+  // stopping_distance.hpp in place of v^2/(2|umin|): x_k + D_h(v_k) <= 0 and
+  // x_k + D_h(v_k) <= x_j + v_j^2/(2|umin|) - L_j. This is what keeps the next
+  // provisional problem feasible (recursive feasibility, paper Theorem 1) on a
+  // coarse grid. Between nodes (6) keeps its continuous form.
+  double grid_stopping_step_s = 0.0;
   // Minimum wait τ of (12): x(τ) <= 0, imposed exactly at τ inside its step.
   // Ignored when τ <= t_0; a τ > t_N makes the robot unable to cross.
   std::optional<double> min_wait_time;
@@ -61,11 +68,11 @@ double PlanObjective(const TrajectoryProblem& problem, const Trajectory& traject
 // Worst violation of every constraint of the problem by a trajectory on its nodes
 // (0 when all hold). Evaluated independently of any solver, untightened.
 struct ConstraintViolation {
-  double dynamics = 0.0;     // |x, v| mismatch with the exact dynamics [m, m/s]
-  double bounds = 0.0;       // (3) [m/s or m/s^2]
-  double rear_end = 0.0;     // (6) [m]
-  double stop_line = 0.0;    // (9) [m^2/s^2]
-  double min_wait = 0.0;     // x(τ) <= 0 [m]
+  double dynamics = 0.0;   // |x, v| mismatch with the exact dynamics [m, m/s]
+  double bounds = 0.0;     // (3) [m/s or m/s^2]
+  double rear_end = 0.0;   // (6) [m]
+  double stop_line = 0.0;  // (9) [m^2/s^2]
+  double min_wait = 0.0;   // x(τ) <= 0 [m]
   double initial_state = 0.0;
   double max() const;
   std::string Describe() const;  // names the worst one, e.g. "rear-end (6) by 3.2e-05 m"

@@ -39,7 +39,10 @@ class TrajectorySolver {
 
  protected:
   explicit TrajectorySolver(SolverOptions options) : options_(options) {}
-  // Implementations return the controls (the trajectory is rebuilt from them).
+  // Implementations return the controls (the trajectory is rebuilt from them):
+  // on kOptimal, result.trajectory.u() holds u_0..u_{N-1} on the problem's nodes;
+  // Solve() times the call, clips rounding-level excursions, rebuilds the plan by
+  // exact forward simulation, sets `objective` and re-checks every constraint.
   virtual SolveResult DoSolve(const TrajectoryProblem& problem) const = 0;
 
  private:

@@ -1,0 +1,46 @@
+#pragma once
+// Where the constraints of problems (10) and (12) are imposed, as linear maps of
+// one plan step's variables (DESIGN §4). A solver with variables x_k, v_k, u_k
+// (or any condensed form of them) builds its rows from these; the leader's state
+// is data. EvaluateConstraints (trajectory_problem.hpp) does not use this file:
+// it checks a rebuilt trajectory through Trajectory::At, independently.
+#include <optional>
+#include <vector>
+
+#include "intman/trajectory_problem.hpp"
+
+namespace intman {
+
+// A time t of the plan, inside step `step` at offset s = t - t_step:
+//   x(t) = x_k + v_k s + u_k s^2 / 2,   v(t) = v_k + u_k s   (k = step).
+// A time within 1e-9 s of a node n is that node (s = 0, step = n; n may be N, in
+// which case there is no u_N and the u coefficient is zero anyway).
+struct PlanPoint {
+  int step = 0;
+  double offset_s = 0.0;  // s [s]
+  bool at_node() const { return offset_s == 0.0; }
+};
+// t must lie in [t_0, t_N] (within 1e-9 s); throws std::invalid_argument otherwise.
+PlanPoint LocatePlanPoint(const std::vector<double>& node_times, double t);
+
+// Rear-end safety (6) at one check instant t, with the leader's data:
+//   x_i(t) <= x_limit_m                               (first inequality of (6))
+//   x_i(t) + v_i(t)^2 / (2|umin|) <= stop_limit_m     (second inequality of (6))
+// where x_limit_m = x_j(t) - L_j and stop_limit_m = x_j(t) + v_j(t)^2/(2|umin|) - L_j.
+// Untightened: a solver subtracts its safety margin itself.
+struct RearEndPoint {
+  double t = 0.0;  // [s]
+  PlanPoint point;
+  double x_limit_m = 0.0;     // [m]
+  double stop_limit_m = 0.0;  // [m]
+};
+// One entry per RearEndCheckTimes instant; empty when the problem has no leader.
+std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem);
+
+// The instant of the minimum-wait constraint x(τ) <= 0 of (12), if it applies
+// (t_0 < τ <= t_N; a τ within 1e-9 s of t_N is t_N). A τ beyond t_N is not
+// representable: the caller reports it as infeasible (see MinWaitBeyondHorizon).
+std::optional<PlanPoint> MinWaitPoint(const TrajectoryProblem& problem);
+bool MinWaitBeyondHorizon(const TrajectoryProblem& problem);
+
+}  // namespace intman

@@ -1,0 +1,133 @@
+#pragma once
+// The overall framework (paper Algorithm 1) with sequential optimization
+// (Algorithm 2, with Remark 2's re-provisioning). It owns the robots' plans and
+// knows nothing of the world: a run loop admits robots, calls Coordinate() at
+// every kT_c, and makes the world follow PlanOf(id).
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intman/geometry.hpp"
+#include "intman/precedence_policy.hpp"
+#include "intman/robot.hpp"
+#include "intman/trajectory.hpp"
+#include "intman/trajectory_problem.hpp"
+#include "intman/trajectory_solver.hpp"
+
+namespace intman {
+
+enum class Phase { kProvisional, kCoordinated };
+std::string to_string(Phase phase);
+
+struct ControllerConfig {
+  double plan_step_s = 1.0;            // h: plan grid [s]
+  double coordination_period_s = 6.0;  // T_c [s]
+  double horizon_s = 60.0;             // T_h of problem (12) [s]
+  // (6) is also imposed at every multiple of this inside a plan (the
+  // simulation step), so that it holds at every sampled instant; 0: nodes only.
+  double rear_end_check_interval_s = 0.1;
+  // FCFS extends its horizon by T_h up to this many times until the robot crosses.
+  int fcfs_max_horizon_multiples = 10;
+  double safety_margin_m = 1e-7;
+  double tie_break_weight = 1e-3;
+  void Validate() const;  // throws std::invalid_argument
+};
+
+// Everything the controller knows about one robot.
+struct RobotRecord {
+  RobotParams params;
+  double t_tentative = 0.0;
+  double t_arrival = 0.0;  // t^A: admission into the RoI [s]
+  RobotState arrival_state;
+  std::optional<int> leader;  // robot directly ahead on its lane at arrival
+  Phase phase = Phase::kProvisional;
+  Trajectory plan;                  // the plan being executed, from plan.start_time()
+  std::vector<Trajectory> history;  // earlier plans, each cut where it was replaced
+  std::optional<double> t_coord;    // start of the coordinated phase
+  std::optional<double> t_enter;    // planned intersection entry (coordinated plan)
+  std::optional<double> t_exit;     // planned intersection exit (rear leaves)
+  int provisional_phases = 0;
+  int fallbacks = 0;  // plans replaced by the safe fallback
+  // State at any time t >= t_arrival from the executed plans (constant-speed
+  // extension past the last one).
+  RobotState StateAt(double t) const;
+};
+
+struct CoordinationStats {
+  int k = 0;
+  double t = 0.0;
+  int n_provisional = 0;      // |V_p(k)|
+  int n_scheduled = 0;        // robots that entered the coordinated phase
+  int n_deferred = 0;         // robots given a new provisional phase (Remark 2)
+  double precedence_s = 0.0;  // wall time of the policy [s]
+  double solve_s = 0.0;       // wall time of all trajectory solves [s]
+};
+
+struct SolverCounters {
+  int solves = 0;
+  int failures = 0;          // solver returned no usable plan (kFailed)
+  int infeasible = 0;        // solver reported infeasibility
+  int fallbacks = 0;         // times a robot was given the safe fallback plan
+  int unsafe_fallbacks = 0;  // fallback plans that themselves violated a constraint
+  double solve_time_s = 0.0;
+};
+
+class IntersectionController {
+ public:
+  IntersectionController(const Geometry& geometry, ControllerConfig config,
+                         const TrajectorySolver& solver, PrecedencePolicy& policy);
+
+  // A robot enters the RoI at time t in `state` (x = -d(lane)). Gives it a
+  // provisional plan to the next coordination instant (or, for FCFS, a
+  // coordinated plan). Robot ids must be unique.
+  void Admit(const RobotParams& params, double t_tentative, double t, RobotState state);
+
+  // Coordinated phase at t = kT_c (Algorithm 2) on every provisional robot that
+  // arrived before t. `observed` gives the world's state of a robot at t (the
+  // plans start from it); robots not found there start from their plan.
+  CoordinationStats Coordinate(int k, double t,
+                               const std::function<std::optional<RobotState>(int)>& observed = {});
+
+  const RobotRecord& robot(int id) const { return robots_.at(id); }
+  const std::map<int, RobotRecord>& robots() const { return robots_; }
+  // Admission test of a robot entering at time t in `entry` behind a leader in
+  // state `leader`: the rear-end condition (6) with the follower's stopping
+  // distance on its plan grid; admit when >= 0 [m].
+  double AdmissionSlack(const RobotParams& params, double t, RobotState entry, RobotState leader,
+                        double leader_length_m) const;
+  // Last robot admitted on a lane (the leader of the next arrival), if any.
+  std::optional<int> LastOnLane(int lane) const;
+  const SolverCounters& counters() const { return counters_; }
+  const ControllerConfig& config() const { return config_; }
+  const Geometry& geometry() const { return geometry_; }
+  const PrecedencePolicy& policy() const { return policy_; }
+
+ private:
+  TrajectoryProblem BaseProblem(const RobotRecord& r, double t0, RobotState s0) const;
+  // Problem (10) from t0 to the next coordination instant; falls back to
+  // maximum braking within (9) when the solver fails.
+  void PlanProvisional(RobotRecord& r, double t0, RobotState s0);
+  // Problem (12) from t0 over `horizon`; returns the plan if the robot exits
+  // the intersection within it.
+  std::optional<Trajectory> PlanCoordinated(const RobotRecord& r, double t0, RobotState s0,
+                                            double horizon);
+  void CommitCoordinated(RobotRecord& r, double t0, Trajectory plan);
+  void ReplacePlan(RobotRecord& r, double t0, Trajectory plan);
+  double MinimumWait(int lane) const;  // τ: latest planned exit on conflicting lanes
+  Trajectory BrakingFallback(const RobotRecord& r, const TrajectoryProblem& problem) const;
+  SolveResult RunSolver(const TrajectoryProblem& problem);
+
+  const Geometry& geometry_;
+  ControllerConfig config_;
+  const TrajectorySolver& solver_;
+  PrecedencePolicy& policy_;
+  std::map<int, RobotRecord> robots_;
+  std::map<int, std::vector<int>> lane_order_;  // lane -> robot ids in arrival order
+  std::map<int, double> latest_exit_;           // lane -> latest planned exit time
+  SolverCounters counters_;
+};
+
+}  // namespace intman

@@ -1,0 +1,55 @@
+#pragma once
+// Precedence policies (DESIGN §5): at each coordination instant kT_c a policy
+// gives every robot of V_p(k) a precedence index p_i; Algorithm 2 lets the
+// front robot with the largest index cross first (ties: earlier arrival, then
+// lower lane id). Heuristics live here; learned and optimization-based policies
+// implement the same interface.
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "intman/geometry.hpp"
+#include "intman/robot.hpp"
+
+namespace intman {
+
+// What a policy may know about one robot of V_p(k).
+struct PendingRobot {
+  RobotParams params;
+  RobotState state;        // at the coordination instant
+  double t_arrival = 0.0;  // t_i^A [s]
+  int provisional_phases = 0;
+};
+
+struct CoordinationSnapshot {
+  int k = 0;       // coordination index
+  double t = 0.0;  // kT_c [s]
+  const Geometry* geometry = nullptr;
+  std::vector<PendingRobot> pending;  // V_p(k), in lane order (front first)
+};
+
+class PrecedencePolicy {
+ public:
+  virtual ~PrecedencePolicy() = default;
+  virtual std::string name() const = 0;
+  // One index per snapshot.pending entry; larger crosses first.
+  virtual std::vector<double> Indices(const CoordinationSnapshot& snapshot) = 0;
+  // True for FCFS: every robot is scheduled by problem (12) when it arrives and
+  // there is no provisional phase (DESIGN §5).
+  virtual bool schedules_on_arrival() const { return false; }
+};
+
+// Names: fcfs, cfifo, ttr, pdt, cdt, random. Throws std::invalid_argument for
+// any other name, listing the known ones. `seed` feeds the random policy.
+std::unique_ptr<PrecedencePolicy> MakeHeuristicPolicy(const std::string& name, uint64_t seed);
+std::vector<std::string> HeuristicPolicyNames();
+
+// Time to react and friends, with d = -x the distance to the intersection and
+// v clamped to 1e-6 (DESIGN §5).
+double TimeToReactIndex(const PendingRobot& robot);           // ttr: -d / v
+double ProductDistanceTimeIndex(const PendingRobot& robot);   // pdt: -d * (d / v)
+double CombinedDistanceTimeIndex(const PendingRobot& robot);  // cdt: -(0.5 d + 0.5 d / v)
+
+}  // namespace intman

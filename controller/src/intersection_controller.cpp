@@ -1,0 +1,276 @@
+#include "intman/intersection_controller.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <stdexcept>
+
+#include "intman/stopping_distance.hpp"
+
+namespace intman {
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+bool IsMultiple(double a, double b) {
+  const double r = a / b;
+  return std::abs(r - std::round(r)) < 1e-9 && std::round(r) >= 1;
+}
+
+}  // namespace
+
+std::string to_string(Phase phase) {
+  return phase == Phase::kProvisional ? "provisional" : "coordinated";
+}
+
+void ControllerConfig::Validate() const {
+  if (!(plan_step_s > 0)) throw std::invalid_argument("plan step must be positive");
+  if (!IsMultiple(coordination_period_s, plan_step_s))
+    throw std::invalid_argument("plan step must divide the coordination period");
+  if (!IsMultiple(horizon_s, plan_step_s))
+    throw std::invalid_argument("plan step must divide the horizon T_h");
+  if (rear_end_check_interval_s < 0) throw std::invalid_argument("check interval must be >= 0");
+  if (fcfs_max_horizon_multiples < 1) throw std::invalid_argument("fcfs horizon multiples >= 1");
+}
+
+RobotState RobotRecord::StateAt(double t) const {
+  if (t < t_arrival) return arrival_state;
+  for (const auto& seg : history)
+    if (t >= seg.start_time() && t < seg.end_time()) return seg.At(t);
+  if (!plan.empty() && t >= plan.start_time()) return plan.At(t);
+  if (!history.empty()) return history.back().At(t);
+  return arrival_state;
+}
+
+IntersectionController::IntersectionController(const Geometry& geometry, ControllerConfig config,
+                                               const TrajectorySolver& solver,
+                                               PrecedencePolicy& policy)
+    : geometry_(geometry), config_(config), solver_(solver), policy_(policy) {
+  config_.Validate();
+}
+
+double IntersectionController::AdmissionSlack(const RobotParams& params, double t, RobotState entry,
+                                              RobotState leader, double leader_length_m) const {
+  // (6) with the follower's stopping distance on its first plan's grid (a
+  // short first step to the next multiple of h, then steps of h), so that its
+  // first provisional problem is feasible; see stopping_distance.hpp.
+  const double h = config_.plan_step_s;
+  const double next_node = (std::floor(t / h + 1e-9) + 1.0) * h;
+  const double stop = GridBrakingDistance(entry.v, {next_node - t}, h, params.umin_mps2);
+  const double gap = leader.x - entry.x - leader_length_m;
+  return std::min(gap, gap + StoppingDistance(leader.v, params.umin_mps2) - stop);
+}
+
+std::optional<int> IntersectionController::LastOnLane(int lane) const {
+  auto it = lane_order_.find(lane);
+  if (it == lane_order_.end() || it->second.empty()) return std::nullopt;
+  return it->second.back();
+}
+
+SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) {
+  SolveResult result = solver_.Solve(problem);
+  ++counters_.solves;
+  counters_.solve_time_s += result.solve_time_s;
+  if (result.status == SolveStatus::kFailed) ++counters_.failures;
+  if (result.status == SolveStatus::kInfeasible) ++counters_.infeasible;
+  return result;
+}
+
+TrajectoryProblem IntersectionController::BaseProblem(const RobotRecord& r, double t0,
+                                                      RobotState s0) const {
+  TrajectoryProblem p;
+  p.robot = r.params;
+  p.start = s0;
+  p.rear_end_check_interval_s = config_.rear_end_check_interval_s;
+  p.safety_margin_m = config_.safety_margin_m;
+  p.tie_break_weight = config_.tie_break_weight;
+  if (r.leader) {
+    const RobotRecord& leader = robots_.at(*r.leader);
+    p.leader = LeaderConstraint{leader.plan, leader.params.length_m};
+  }
+  (void)t0;
+  return p;
+}
+
+void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory plan) {
+  if (!r.plan.empty() && t0 > r.plan.start_time() + 1e-12)
+    r.history.push_back(r.plan.TruncatedAt(t0));
+  r.plan = std::move(plan);
+}
+
+Trajectory IntersectionController::BrakingFallback(const RobotRecord& r,
+                                                   const TrajectoryProblem& problem) const {
+  // Maximum braking on the plan grid: the stopping point x + v^2/(2|umin|) never
+  // moves forward, so (9) and (6) keep holding when they held at the start
+  // (paper Lemma 1).
+  const auto& t = problem.node_times;
+  std::vector<double> u(t.size() - 1);
+  double v = problem.start.v;
+  for (size_t k = 0; k + 1 < t.size(); ++k) {
+    const double h = t[k + 1] - t[k];
+    u[k] = std::max(r.params.umin_mps2, -v / h);
+    v += h * u[k];
+  }
+  return Trajectory::FromControls(t, problem.start, std::move(u));
+}
+
+void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotState s0) {
+  const double tc = config_.coordination_period_s;
+  const double t_end = (std::floor(t0 / tc + 1e-9) + 1.0) * tc;
+  TrajectoryProblem p = BaseProblem(r, t0, s0);
+  p.kind = ProblemKind::kProvisional;
+  p.stop_before_intersection = true;
+  p.grid_stopping_step_s = config_.plan_step_s;
+  p.node_times = PlanNodeTimes(t0, t_end, config_.plan_step_s);
+  SolveResult result = RunSolver(p);
+  if (result.ok()) {
+    ReplacePlan(r, t0, std::move(result.trajectory));
+  } else {
+    Trajectory fallback = BrakingFallback(r, p);
+    ++counters_.fallbacks;
+    ++r.fallbacks;
+    if (EvaluateConstraints(p, fallback).max() > 1e-9) ++counters_.unsafe_fallbacks;
+    ReplacePlan(r, t0, std::move(fallback));
+  }
+  r.phase = Phase::kProvisional;
+  ++r.provisional_phases;
+}
+
+double IntersectionController::MinimumWait(int lane) const {
+  double tau = -std::numeric_limits<double>::infinity();
+  for (const auto& [other, t_exit] : latest_exit_)
+    if (geometry_.Conflict(lane, other)) tau = std::max(tau, t_exit);
+  return tau;
+}
+
+std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRecord& r, double t0,
+                                                                  RobotState s0, double horizon) {
+  const double h = config_.plan_step_s;
+  const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
+  const double tau = MinimumWait(r.params.lane);
+  if (tau >= t_end) return std::nullopt;  // cannot even enter within the horizon
+  TrajectoryProblem p = BaseProblem(r, t0, s0);
+  p.kind = ProblemKind::kCoordinated;
+  p.node_times = PlanNodeTimes(t0, t_end, h);
+  if (tau > t0) p.min_wait_time = tau;
+  SolveResult result = RunSolver(p);
+  if (!result.ok()) return std::nullopt;
+  const auto& lane = geometry_.lane(r.params.lane);
+  const auto exit =
+      result.trajectory.FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
+  if (!exit || *exit > t_end + 1e-9) return std::nullopt;
+  return std::move(result.trajectory);
+}
+
+void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajectory plan) {
+  const auto& lane = geometry_.lane(r.params.lane);
+  r.t_enter = plan.FirstTimeBeyond(0.0);
+  r.t_exit = plan.FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
+  ReplacePlan(r, t0, std::move(plan));
+  r.phase = Phase::kCoordinated;
+  r.t_coord = t0;
+  double& latest = latest_exit_.try_emplace(r.params.lane, *r.t_exit).first->second;
+  latest = std::max(latest, *r.t_exit);
+}
+
+void IntersectionController::Admit(const RobotParams& params, double t_tentative, double t,
+                                   RobotState state) {
+  if (robots_.count(params.id)) throw std::invalid_argument("robot id admitted twice");
+  if (!geometry_.has_lane(params.lane)) throw std::invalid_argument("robot on unknown lane");
+  RobotRecord rec;
+  rec.params = params;
+  rec.t_tentative = t_tentative;
+  rec.t_arrival = t;
+  rec.arrival_state = state;
+  rec.leader = LastOnLane(params.lane);
+  auto& r = robots_.emplace(params.id, std::move(rec)).first->second;
+  lane_order_[params.lane].push_back(params.id);
+
+  if (policy_.schedules_on_arrival()) {
+    // FCFS: solve (12) with V_p = {i} and every earlier robot in V_s,
+    // extending the horizon until the robot crosses. The horizon also covers
+    // the leader's plan, so that both are in constant-speed extension after it.
+    double min_horizon = 0.0;
+    if (r.leader) min_horizon = robots_.at(*r.leader).plan.end_time() - t;
+    for (int m = 1; m <= config_.fcfs_max_horizon_multiples; ++m) {
+      const double horizon = std::max(m * config_.horizon_s, min_horizon);
+      if (auto plan = PlanCoordinated(r, t, state, horizon)) {
+        CommitCoordinated(r, t, std::move(*plan));
+        return;
+      }
+    }
+  }
+  PlanProvisional(r, t, state);
+}
+
+CoordinationStats IntersectionController::Coordinate(
+    int k, double t, const std::function<std::optional<RobotState>(int)>& observed) {
+  CoordinationStats stats;
+  stats.k = k;
+  stats.t = t;
+  const double solve_before = counters_.solve_time_s;
+
+  // V_p(k): provisional robots that arrived before kT_c, per lane, front first.
+  CoordinationSnapshot snapshot;
+  snapshot.k = k;
+  snapshot.t = t;
+  snapshot.geometry = &geometry_;
+  std::vector<int> ids;
+  for (const auto& [lane, order] : lane_order_) {
+    for (int id : order) {
+      const RobotRecord& r = robots_.at(id);
+      if (r.phase != Phase::kProvisional || !(r.t_arrival < t - 1e-9)) continue;
+      std::optional<RobotState> s = observed ? observed(id) : std::nullopt;
+      snapshot.pending.push_back(
+          {r.params, s ? *s : r.plan.At(t), r.t_arrival, r.provisional_phases});
+      ids.push_back(id);
+    }
+  }
+  stats.n_provisional = static_cast<int>(ids.size());
+  if (ids.empty()) return stats;
+
+  const auto t_policy = std::chrono::steady_clock::now();
+  const std::vector<double> p = policy_.Indices(snapshot);
+  stats.precedence_s = SecondsSince(t_policy);
+  if (p.size() != ids.size()) throw std::logic_error("policy returned the wrong number of indices");
+
+  // Algorithm 2: repeatedly schedule, among the front robots of each lane, the
+  // one with the largest index; stop at the first that cannot cross.
+  std::map<int, std::deque<size_t>> queues;  // lane -> positions in `ids`, front first
+  for (size_t i = 0; i < ids.size(); ++i) queues[snapshot.pending[i].params.lane].push_back(i);
+  auto better = [&](size_t a, size_t b) {
+    if (p[a] != p[b]) return p[a] > p[b];
+    const auto& ra = snapshot.pending[a];
+    const auto& rb = snapshot.pending[b];
+    if (ra.t_arrival != rb.t_arrival) return ra.t_arrival < rb.t_arrival;
+    return ra.params.lane < rb.params.lane;
+  };
+  while (true) {
+    std::optional<size_t> best;
+    for (const auto& [lane, q] : queues)
+      if (!q.empty() && (!best || better(q.front(), *best))) best = q.front();
+    if (!best) break;
+    RobotRecord& r = robots_.at(ids[*best]);
+    auto plan = PlanCoordinated(r, t, snapshot.pending[*best].state, config_.horizon_s);
+    if (!plan) break;
+    CommitCoordinated(r, t, std::move(*plan));
+    queues[r.params.lane].pop_front();
+    ++stats.n_scheduled;
+  }
+  // Remark 2: the robot that could not cross and every robot still queued get a
+  // new provisional phase; leaders first, since followers plan against them.
+  for (auto& [lane, q] : queues) {
+    for (size_t i : q) {
+      PlanProvisional(robots_.at(ids[i]), t, snapshot.pending[i].state);
+      ++stats.n_deferred;
+    }
+  }
+  stats.solve_s = counters_.solve_time_s - solve_before;
+  return stats;
+}
+
+}  // namespace intman

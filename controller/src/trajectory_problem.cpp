@@ -1,0 +1,238 @@
+#include "intman/trajectory_problem.hpp"
+
+#include "intman/stopping_distance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace intman {
+namespace {
+
+constexpr double kTimeTol = 1e-9;   // [s] two instants closer than this are the same
+constexpr double kStartTol = 1e-9;  // [m/s] slack on the start speed's bounds (3)
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string Num(double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", value);
+  return buf;
+}
+
+void Require(bool condition, const std::string& what) {
+  if (!condition) throw std::invalid_argument("trajectory problem: " + what);
+}
+
+bool Finite(double value) { return std::isfinite(value); }
+
+// A violation amount: positive part, NaN counted as infinitely violated.
+double Excess(double value) {
+  if (std::isnan(value)) return kInf;
+  return std::max(0.0, value);
+}
+
+void Worsen(double& acc, double value) { acc = std::max(acc, Excess(value)); }
+
+}  // namespace
+
+std::string to_string(ProblemKind kind) {
+  switch (kind) {
+    case ProblemKind::kProvisional:
+      return "provisional";
+    case ProblemKind::kCoordinated:
+      return "coordinated";
+  }
+  return "unknown";
+}
+
+void TrajectoryProblem::Validate() const {
+  Require(node_times.size() >= 2,
+          "need at least two plan nodes, got " + std::to_string(node_times.size()));
+  for (size_t k = 0; k < node_times.size(); ++k) {
+    Require(Finite(node_times[k]), "node time " + std::to_string(k) + " is not finite");
+    if (k > 0)
+      Require(node_times[k] > node_times[k - 1],
+              "node times must increase, but t_" + std::to_string(k) + " = " + Num(node_times[k]) +
+                  " <= t_" + std::to_string(k - 1) + " = " + Num(node_times[k - 1]));
+  }
+  // Bounds (3).
+  Require(Finite(robot.vmax_mps) && robot.vmax_mps > 0,
+          "vmax must be positive, got " + Num(robot.vmax_mps));
+  Require(Finite(robot.umin_mps2) && robot.umin_mps2 < 0,
+          "umin must be negative, got " + Num(robot.umin_mps2));
+  Require(Finite(robot.umax_mps2) && robot.umax_mps2 > 0,
+          "umax must be positive, got " + Num(robot.umax_mps2));
+  Require(Finite(robot.length_m) && robot.length_m > 0,
+          "robot length must be positive, got " + Num(robot.length_m));
+  Require(Finite(robot.priority) && robot.priority > 0,
+          "priority must be positive, got " + Num(robot.priority));
+  Require(Finite(start.x), "start position is not finite");
+  Require(Finite(start.v) && start.v >= -kStartTol && start.v <= robot.vmax_mps + kStartTol,
+          "start speed " + Num(start.v) + " is outside [0, vmax = " + Num(robot.vmax_mps) + "]");
+  if (leader) {
+    Require(!leader->trajectory.empty(), "leader trajectory is empty");
+    Require(Finite(leader->length_m) && leader->length_m >= 0,
+            "leader length must be non-negative, got " + Num(leader->length_m));
+    Require(leader->trajectory.start_time() <= node_times.front() + kTimeTol,
+            "leader trajectory starts at " + Num(leader->trajectory.start_time()) +
+                ", after the plan start " + Num(node_times.front()));
+  }
+  if (min_wait_time) Require(Finite(*min_wait_time), "minimum wait time is not finite");
+  Require(Finite(rear_end_check_interval_s) && rear_end_check_interval_s >= 0,
+          "rear-end check interval must be non-negative, got " + Num(rear_end_check_interval_s));
+  if (rear_end_check_interval_s > 0)
+    Require(horizon_s() / rear_end_check_interval_s <= 1e7, "rear-end check interval " +
+                                                                Num(rear_end_check_interval_s) +
+                                                                " s is too small for the horizon");
+  Require(Finite(grid_stopping_step_s) && grid_stopping_step_s >= 0,
+          "grid stopping step must be non-negative, got " + Num(grid_stopping_step_s));
+  Require(Finite(safety_margin_m) && safety_margin_m >= 0,
+          "safety margin must be non-negative, got " + Num(safety_margin_m));
+  Require(Finite(tie_break_weight) && tie_break_weight >= 0,
+          "tie-break weight must be non-negative, got " + Num(tie_break_weight));
+}
+
+std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
+  const auto& nodes = problem.node_times;
+  std::vector<double> times(nodes.begin() + 1, nodes.end());
+  const double dt = problem.rear_end_check_interval_s;
+  if (dt > 0 && nodes.size() >= 2) {
+    const double t0 = nodes.front(), tn = nodes.back();
+    auto m = static_cast<long long>(std::floor(t0 / dt));
+    for (;; ++m) {
+      const double t = static_cast<double>(m) * dt;
+      if (t <= t0 + kTimeTol) continue;
+      if (t > tn + kTimeTol) break;
+      // Skip instants within the tolerance of a node: the node is kept exactly.
+      const auto it = std::lower_bound(nodes.begin(), nodes.end(), t - kTimeTol);
+      if (it != nodes.end() && std::abs(*it - t) <= kTimeTol) continue;
+      times.push_back(t);
+    }
+    std::sort(times.begin(), times.end());
+  }
+  return times;
+}
+
+double PlanObjective(const TrajectoryProblem& problem, const Trajectory& trajectory) {
+  const auto& t = trajectory.node_times();
+  const auto& x = trajectory.x();
+  const auto& v = trajectory.v();
+  const auto& u = trajectory.u();
+  if (t.size() < 2) return 0.0;
+  // Exact integral of x(t) - x_0 over each piecewise-constant-u step:
+  //   ∫_step x = h x_k + h^2 v_k / 2 + h^3 u_k / 6.
+  double area = 0.0;
+  for (size_t k = 0; k + 1 < t.size(); ++k) {
+    const double h = t[k + 1] - t[k];
+    area += h * (x[k] - x.front()) + h * h * v[k] / 2 + h * h * h * u[k] / 6;
+  }
+  const double horizon = t.back() - t.front();
+  return (x.back() - x.front()) + problem.tie_break_weight / horizon * area;
+}
+
+double ConstraintViolation::max() const {
+  double worst = 0.0;
+  for (double value : {dynamics, bounds, rear_end, stop_line, min_wait, initial_state})
+    Worsen(worst, value);
+  return worst;
+}
+
+std::string ConstraintViolation::Describe() const {
+  struct Item {
+    double value;
+    const char* what;
+    const char* unit;
+  };
+  const Item items[] = {{dynamics, "dynamics (2)", " (m or m/s)"},
+                        {bounds, "bounds (3)", " (m/s or m/s^2)"},
+                        {rear_end, "rear-end (6)", " m"},
+                        {stop_line, "stop before intersection (9)", " m^2/s^2"},
+                        {min_wait, "minimum wait x(tau) <= 0 (12)", " m"},
+                        {initial_state, "initial state", " (m or m/s)"}};
+  const Item* worst = nullptr;
+  for (const auto& item : items)
+    if (Excess(item.value) > 0 && (!worst || Excess(item.value) > Excess(worst->value)))
+      worst = &item;
+  if (!worst) return "no constraint";
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s by %.3g%s", worst->what, Excess(worst->value), worst->unit);
+  return buf;
+}
+
+ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
+                                        const Trajectory& trajectory) {
+  ConstraintViolation out;
+  const auto& nodes = problem.node_times;
+  const auto& t = trajectory.node_times();
+  // The trajectory must live on the problem's nodes.
+  if (trajectory.empty() || t.size() != nodes.size()) {
+    out.dynamics = kInf;
+    return out;
+  }
+  for (size_t k = 0; k < t.size(); ++k)
+    if (!(std::abs(t[k] - nodes[k]) <= kTimeTol)) {
+      out.dynamics = kInf;
+      return out;
+    }
+  const auto& x = trajectory.x();
+  const auto& v = trajectory.v();
+  const auto& u = trajectory.u();
+  const auto& robot = problem.robot;
+  const double brake = -robot.umin_mps2;  // |umin|
+
+  Worsen(out.initial_state, std::abs(x.front() - problem.start.x));
+  Worsen(out.initial_state, std::abs(v.front() - problem.start.v));
+
+  // Dynamics (2) with each step's own length.
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    const double h = nodes[k + 1] - nodes[k];
+    Worsen(out.dynamics, std::abs(x[k + 1] - (x[k] + h * v[k] + h * h * u[k] / 2)));
+    Worsen(out.dynamics, std::abs(v[k + 1] - (v[k] + h * u[k])));
+  }
+  // Bounds (3): v at the nodes (v is linear inside a step), u on every step.
+  for (double vk : v) {
+    Worsen(out.bounds, -vk);
+    Worsen(out.bounds, vk - robot.vmax_mps);
+  }
+  for (double uk : u) {
+    Worsen(out.bounds, robot.umin_mps2 - uk);
+    Worsen(out.bounds, uk - robot.umax_mps2);
+  }
+  // Rear-end safety (6) at every check instant, both inequalities.
+  if (problem.leader) {
+    const double length = problem.leader->length_m;
+    const double grid_h = problem.grid_stopping_step_s;
+    for (double tc : RearEndCheckTimes(problem)) {
+      const RobotState me = trajectory.At(tc);
+      const RobotState lead = problem.leader->trajectory.At(tc);
+      const bool at_node = std::binary_search(nodes.begin(), nodes.end(), tc);
+      const double my_stop = grid_h > 0 && at_node
+                                 ? GridStoppingDistance(me.v, grid_h, robot.umin_mps2)
+                                 : me.v * me.v / (2 * brake);
+      Worsen(out.rear_end, me.x - (lead.x - length));
+      Worsen(out.rear_end, (me.x + my_stop) - (lead.x + lead.v * lead.v / (2 * brake) - length));
+    }
+  }
+  // (9): v_k^2 <= 2|umin| (-x_k) at nodes k >= 1.
+  // With a grid stopping step: x_k + D_h(v_k) <= 0, reported in the same unit.
+  if (problem.stop_before_intersection)
+    for (size_t k = 1; k < nodes.size(); ++k) {
+      const double stop =
+          problem.grid_stopping_step_s > 0
+              ? GridStoppingDistance(v[k], problem.grid_stopping_step_s, robot.umin_mps2)
+              : v[k] * v[k] / (2 * brake);
+      Worsen(out.stop_line, 2 * brake * (x[k] + stop));
+    }
+  // Minimum wait of (12): x(τ) <= 0, exactly at τ, when t_0 < τ <= t_N.
+  if (problem.min_wait_time) {
+    const double tau = *problem.min_wait_time;
+    if (tau > nodes.front() && tau <= nodes.back() + kTimeTol)
+      Worsen(out.min_wait, trajectory.At(std::min(tau, nodes.back())).x);
+  }
+  return out;
+}
+
+}  // namespace intman

@@ -1,0 +1,101 @@
+#include "intman/trajectory_solver.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "intman/constraints.hpp"
+
+namespace intman {
+namespace {
+
+// Controls outside [umin, umax] by at most this much are rounding, and clipped;
+// anything further out is left for the post-check to reject. [m/s^2]
+constexpr double kClipTol = 1e-12;
+
+}  // namespace
+
+std::string to_string(SolveStatus status) {
+  switch (status) {
+    case SolveStatus::kOptimal:
+      return "optimal";
+    case SolveStatus::kInfeasible:
+      return "infeasible";
+    case SolveStatus::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+std::string SolveResult::Report() const {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%s: objective %.9g, %d iterations, %.3f ms",
+                to_string(status).c_str(), objective, iterations, solve_time_s * 1e3);
+  std::string line = buf;
+  if (!message.empty()) line += " (" + message + ")";
+  return line;
+}
+
+SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
+  SolveResult result;
+  try {
+    problem.Validate();
+  } catch (const std::invalid_argument& e) {
+    result.status = SolveStatus::kFailed;
+    result.message = std::string("invalid problem: ") + e.what();
+    return result;
+  }
+  // (12) with τ past the horizon: the robot cannot enter by t_N, whatever it does.
+  if (MinWaitBeyondHorizon(problem)) {
+    result.status = SolveStatus::kInfeasible;
+    result.message = "minimum wait time lies beyond the plan horizon";
+    return result;
+  }
+
+  const auto begin = std::chrono::steady_clock::now();
+  try {
+    result = DoSolve(problem);
+  } catch (const std::exception& e) {
+    result = SolveResult{};
+    result.status = SolveStatus::kFailed;
+    result.message = name() + " threw: " + e.what();
+  }
+  result.solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  if (!result.ok()) {
+    result.trajectory = Trajectory{};
+    if (result.message.empty()) result.message = name() + " returned " + to_string(result.status);
+    return result;
+  }
+
+  // Rebuild the plan from its controls by exact forward simulation (2).
+  std::vector<double> controls = result.trajectory.u();
+  if (static_cast<int>(controls.size()) != problem.num_steps()) {
+    result.status = SolveStatus::kFailed;
+    result.message = name() + " returned " + std::to_string(controls.size()) + " controls for " +
+                     std::to_string(problem.num_steps()) + " steps";
+    result.trajectory = Trajectory{};
+    return result;
+  }
+  const double umin = problem.robot.umin_mps2, umax = problem.robot.umax_mps2;
+  for (double& u : controls) {
+    if (u < umin && u >= umin - kClipTol) u = umin;
+    if (u > umax && u <= umax + kClipTol) u = umax;
+  }
+  result.trajectory =
+      Trajectory::FromControls(problem.node_times, problem.start, std::move(controls));
+  result.objective = PlanObjective(problem, result.trajectory);
+
+  const ConstraintViolation violation = EvaluateConstraints(problem, result.trajectory);
+  if (!(violation.max() <= options().feasibility_tolerance)) {
+    result.status = SolveStatus::kFailed;
+    result.message = "plan violates " + violation.Describe();
+    result.trajectory = Trajectory{};
+  }
+  return result;
+}
+
+}  // namespace intman

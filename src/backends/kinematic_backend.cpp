@@ -1,0 +1,63 @@
+#include <cmath>
+#include <stdexcept>
+
+#include "backends/backend.hpp"
+
+namespace intman {
+namespace {
+
+class KinematicBackend final : public Backend {
+ public:
+  KinematicBackend(const Geometry& geometry, double step_s) : geometry_(geometry), dt_(step_s) {
+    if (!(dt_ > 0)) throw std::invalid_argument("kinematic backend: step must be positive");
+  }
+  std::string name() const override { return "kinematic"; }
+  double time() const override { return static_cast<double>(steps_) * dt_; }
+
+  void Admit(const RobotParams& params, RobotState state) override {
+    const auto& lane = geometry_.lane(params.lane);
+    robots_.push_back({params,
+                       {-lane.approach_length_m, state.v},
+                       lane.intersection_length_m + lane.exit_length_m});
+  }
+
+  std::vector<RobotReport> Observe() const override {
+    std::vector<RobotReport> out;
+    out.reserve(robots_.size());
+    for (const auto& r : robots_) out.push_back({r.params.id, r.params.lane, r.state});
+    return out;
+  }
+
+  void Step(const std::map<int, const Trajectory*>& plans) override {
+    const double t = time();
+    for (auto& r : robots_) {
+      auto it = plans.find(r.params.id);
+      if (it == plans.end() || it->second == nullptr)
+        throw std::logic_error("kinematic backend: robot without a plan");
+      const double u = it->second->AccelAt(t);
+      r.state.x += r.state.v * dt_ + 0.5 * u * dt_ * dt_;
+      r.state.v += u * dt_;
+    }
+    ++steps_;
+    std::erase_if(robots_, [](const Robot& r) { return r.state.x >= r.roi_end_m; });
+  }
+
+ private:
+  struct Robot {
+    RobotParams params;
+    RobotState state;
+    double roi_end_m;  // w + e: the front leaves the RoI here
+  };
+  const Geometry& geometry_;
+  double dt_;
+  long long steps_ = 0;
+  std::vector<Robot> robots_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> MakeKinematicBackend(const Geometry& geometry, double step_s) {
+  return std::make_unique<KinematicBackend>(geometry, step_s);
+}
+
+}  // namespace intman

@@ -1,0 +1,16 @@
+#pragma once
+// Where the built-in data lives: scenario presets and built networks, found in
+// the build tree when run from it and in the install tree otherwise (or in the
+// directories named by INTMAN_SCENARIO_DIR / INTMAN_NETWORK_DIR).
+#include <string>
+
+namespace intman {
+
+// A scenario argument: an existing file path, or a preset name such as
+// "sim-2" or "default" (scenarios/NAME.toml). Throws InputError if neither.
+std::string ResolveScenarioPath(const std::string& scenario);
+// A network value of a scenario: "@NAME" is the built network NAME.net.xml;
+// anything else is returned unchanged (a file path).
+std::string ResolveNetworkPath(const std::string& network);
+
+}  // namespace intman

@@ -1,0 +1,222 @@
+#include "run/run_loop.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <stdexcept>
+
+#include "intman/safety_monitor.hpp"
+#include "network/geometry_json.hpp"
+
+namespace intman {
+namespace {
+
+// Shortest decimal form that keeps 1e-11 m resolution; the same value always
+// prints the same way, so equal runs give byte-identical files.
+std::string Num(double v) {
+  if (v == 0.0) v = 0.0;  // no "-0"
+  return fmt::format("{:.12g}", v);
+}
+std::string Opt(const std::optional<double>& v) { return v ? Num(*v) : std::string(); }
+
+class CsvFile {
+ public:
+  explicit CsvFile(const std::filesystem::path& path) : path_(path), out_(path) {
+    if (!out_) throw std::runtime_error(path.string() + ": cannot open for writing");
+  }
+  void Line(const std::string& line) { out_ << line << '\n'; }
+  void Close() {
+    out_.close();
+    if (!out_) throw std::runtime_error(path_.string() + ": write failed");
+  }
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+};
+
+}  // namespace
+
+RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+                    PrecedencePolicy& policy, const std::vector<TentativeRobot>& stream,
+                    const RunSpec& spec, OutputDirectory& out) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double dt = spec.sim_step_s;
+  const long long steps_per_period = std::llround(spec.controller.coordination_period_s / dt);
+  if (steps_per_period < 1 || std::abs(static_cast<double>(steps_per_period) * dt -
+                                       spec.controller.coordination_period_s) > 1e-9)
+    throw std::invalid_argument("simulation step must divide the coordination period");
+
+  IntersectionController controller(geometry, spec.controller, solver, policy);
+  SafetyMonitor monitor(geometry);
+
+  // Robots waiting to enter, per lane, in order of tentative arrival.
+  std::map<int, std::deque<const TentativeRobot*>> waiting;
+  for (const auto& r : stream) waiting[r.params.lane].push_back(&r);
+  for (auto& [lane, q] : waiting)
+    std::stable_sort(q.begin(), q.end(),
+                     [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
+
+  {
+    std::ofstream g(out.File("geometry.json"));
+    g << GeometryToJson(geometry);
+  }
+  CsvFile traj(out.File("trajectories.csv"));
+  traj.Line("t,robot,lane,x,v,u,phase");
+  CsvFile phases(out.File("phases.csv"));
+  phases.Line("k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s");
+
+  RunResult result;
+  const long long last_step = std::llround((spec.duration_s + spec.drain_limit_s) / dt);
+  long long next_progress = 0;
+  long long n = 0;
+  for (;; ++n) {
+    const double t = static_cast<double>(n) * dt;
+    auto observed = backend.Observe();
+    std::map<int, RobotState> state_of;
+    for (const auto& o : observed) state_of[o.id] = o.state;
+    auto state_now = [&](int id) -> RobotState {
+      auto it = state_of.find(id);
+      return it != state_of.end() ? it->second : controller.robot(id).StateAt(t);
+    };
+
+    // Coordination first: a robot admitted at kT_c is not in V_p(k) and must plan
+    // against its leader's new plan, not the one it is about to replace.
+    if (n > 0 && n % steps_per_period == 0) {
+      const int k = static_cast<int>(n / steps_per_period);
+      const auto stats = controller.Coordinate(k, t, [&](int id) -> std::optional<RobotState> {
+        auto it = state_of.find(id);
+        if (it == state_of.end()) return std::nullopt;
+        return it->second;
+      });
+      phases.Line(fmt::format("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num(t), stats.n_provisional,
+                              stats.n_scheduled, stats.n_deferred, stats.precedence_s,
+                              stats.solve_s));
+    }
+
+    // Admission (DESIGN §3): at the first step at or after the tentative time at
+    // which (6) holds against the previous robot of the lane; lanes queue in order.
+    for (auto& [lane, q] : waiting) {
+      const double d = geometry.lane(lane).approach_length_m;
+      while (!q.empty() && q.front()->t_tentative <= t + 1e-9) {
+        const TentativeRobot& cand = *q.front();
+        const RobotState entry{-d, cand.v_initial};
+        if (auto leader = controller.LastOnLane(lane)) {
+          const auto& lp = controller.robot(*leader).params;
+          if (controller.AdmissionSlack(cand.params, t, entry, state_now(*leader), lp.length_m) < 0)
+            break;
+        }
+        backend.Admit(cand.params, entry);
+        controller.Admit(cand.params, cand.t_tentative, t, entry);
+        state_of[cand.params.id] = entry;
+        ++result.robots_admitted;
+        q.pop_front();
+      }
+    }
+
+    observed = backend.Observe();
+    std::vector<MonitoredRobot> monitored;
+    std::map<int, const Trajectory*> plans;
+    monitored.reserve(observed.size());
+    for (const auto& o : observed) {
+      const RobotRecord& r = controller.robot(o.id);
+      const double u = r.plan.AccelAt(t);
+      traj.Line(fmt::format("{},{},{},{},{},{},{}", Num(t), o.id, o.lane, Num(o.state.x),
+                            Num(o.state.v), Num(u), to_string(r.phase)));
+      monitored.push_back({r.params, o.state, u});
+      plans[o.id] = &r.plan;
+    }
+    monitor.Check(t, monitored);
+
+    bool all_admitted = true;
+    for (const auto& [lane, q] : waiting) all_admitted = all_admitted && q.empty();
+    if (t >= spec.duration_s - 1e-9 && all_admitted && observed.empty()) {
+      result.completed = true;
+      break;
+    }
+    if (n >= last_step) break;
+    if (spec.show_progress && n >= next_progress) {
+      std::cerr << fmt::format("[{:>6.1f} s] {} robots admitted, {} in the RoI\n", t,
+                               result.robots_admitted, observed.size());
+      next_progress = n + std::llround(30.0 / dt);
+    }
+    backend.Step(plans);
+  }
+  result.end_time_s = static_cast<double>(n) * dt;
+  traj.Close();
+  phases.Close();
+
+  CsvFile robots(out.File("robots.csv"));
+  robots.Line(
+      "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
+      "provisional_phases");
+  for (const auto& [id, r] : controller.robots()) {
+    if (r.t_exit && *r.t_exit <= result.end_time_s) ++result.robots_exited;
+    robots.Line(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane,
+                            Num(r.params.priority), Num(r.params.vmax_mps), Num(r.params.length_m),
+                            Num(r.t_tentative), Num(r.t_arrival), Num(r.arrival_state.v),
+                            Opt(r.t_coord), Opt(r.t_enter), Opt(r.t_exit), r.provisional_phases));
+  }
+  robots.Close();
+
+  result.metrics = EvaluateStream(controller.robots(), spec.warmup_s, spec.duration_s,
+                                  spec.controller.horizon_s);
+  result.safety_violations = monitor.counts().total();
+  result.first_violation = monitor.counts().first_violation;
+  result.solver = controller.counters();
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+  nlohmann::json s;
+  s["scenario"] = spec.scenario;
+  s["policy"] = spec.policy;
+  s["backend"] = spec.backend;
+  s["seed"] = spec.seed;
+  s["rates"] = spec.scenario_echo.value("traffic", nlohmann::json::object());
+  s["counted_robots"] = result.metrics.counted_robots;
+  s["counted_exited"] = result.metrics.counted_exited;
+  s["objective"] = result.metrics.objective;
+  s["ttc_weighted"] = result.metrics.ttc_weighted;
+  s["throughput"] = result.metrics.throughput;
+  s["safety_violations"] = result.safety_violations;
+  s["safety_detail"] = {{"overlap", monitor.counts().overlap},
+                        {"rear_end", monitor.counts().rear_end},
+                        {"intersection", monitor.counts().intersection},
+                        {"bounds", monitor.counts().bounds},
+                        {"first", result.first_violation}};
+  s["solver_failures"] = result.solver.failures;
+  s["solver_infeasible"] = result.solver.infeasible;
+  s["solver_failures_executed"] = 0;  // a failed solve is never executed: it gets the fallback
+  s["fallbacks"] = result.solver.fallbacks;
+  s["unsafe_fallbacks"] = result.solver.unsafe_fallbacks;
+  s["solves"] = result.solver.solves;
+  s["solve_time_s"] = result.solver.solve_time_s;
+  s["solver"] = solver.name();
+  s["robots_admitted"] = result.robots_admitted;
+  s["robots_exited"] = result.robots_exited;
+  s["robots_generated"] = stream.size();
+  s["completed"] = result.completed;
+  s["end_time_s"] = result.end_time_s;
+  s["wall_time_s"] = result.wall_time_s;
+  s["plan_step_s"] = spec.controller.plan_step_s;
+  s["sim_step_s"] = spec.sim_step_s;
+  s["coordination_period_s"] = spec.controller.coordination_period_s;
+  s["horizon_s"] = spec.controller.horizon_s;
+  s["duration_s"] = spec.duration_s;
+  s["warmup_s"] = spec.warmup_s;
+  if (!stream.empty()) {
+    s["umin"] = stream.front().params.umin_mps2;
+    s["umax"] = stream.front().params.umax_mps2;
+  }
+  s["scenario_config"] = spec.scenario_echo;
+  result.summary = s;
+  std::ofstream(out.File("summary.json")) << s.dump(2) << '\n';
+  return result;
+}
+
+}  // namespace intman

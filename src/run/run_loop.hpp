@@ -1,0 +1,51 @@
+#pragma once
+// The run loop (DESIGN §1): owns the clock, admits robots by (6), calls the
+// controller's coordinated phase every T_c, makes the backend follow the plans,
+// and writes the run outputs of DESIGN §8.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "backends/backend.hpp"
+#include "demand/stream_generator.hpp"
+#include "intman/intersection_controller.hpp"
+#include "intman/stream_metrics.hpp"
+#include "run/output_directory.hpp"
+
+namespace intman {
+
+struct RunSpec {
+  std::string scenario;  // scenario name
+  std::string policy;
+  std::string backend;
+  uint64_t seed = 0;
+  double sim_step_s = 0.1;       // simulation step; divides the plan step [s]
+  double duration_s = 300.0;     // arrival window [s]
+  double warmup_s = 90.0;        // robots arriving before are not counted [s]
+  double drain_limit_s = 600.0;  // the run may continue this long after the window [s]
+  ControllerConfig controller;
+  nlohmann::json scenario_echo;  // the effective scenario, copied into summary.json
+  bool show_progress = false;    // progress lines on stderr
+};
+
+struct RunResult {
+  StreamMetrics metrics;
+  int safety_violations = 0;
+  std::string first_violation;
+  SolverCounters solver;
+  int robots_admitted = 0;
+  int robots_exited = 0;
+  bool completed = false;  // every robot left the RoI before the drain limit
+  double end_time_s = 0.0;
+  double wall_time_s = 0.0;
+  nlohmann::json summary;  // what summary.json holds
+};
+
+RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+                    PrecedencePolicy& policy, const std::vector<TentativeRobot>& stream,
+                    const RunSpec& spec, OutputDirectory& out);
+
+}  // namespace intman

@@ -1,0 +1,119 @@
+#include "intman/intersection_controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include "fixtures.hpp"
+#include "intman/trajectory_problem.hpp"
+
+namespace intman {
+namespace {
+
+using testing::PaperGeometry;
+using testing::PaperRobot;
+
+class ControllerTest : public ::testing::Test {
+ protected:
+  ControllerConfig Config(double horizon = 30.0) {
+    ControllerConfig c;
+    c.plan_step_s = 1.0;
+    c.coordination_period_s = 6.0;
+    c.horizon_s = horizon;
+    c.rear_end_check_interval_s = 0.1;
+    return c;
+  }
+  // The plan a robot executes from t0 checked against (6) w.r.t. its leader's plan.
+  double RearEndViolation(const IntersectionController& ctl, int id) {
+    const RobotRecord& r = ctl.robot(id);
+    if (!r.leader) return 0.0;
+    TrajectoryProblem p;
+    p.kind = ProblemKind::kCoordinated;
+    p.robot = r.params;
+    p.start = r.plan.At(r.plan.start_time());
+    p.node_times = r.plan.node_times();
+    p.leader = LeaderConstraint{ctl.robot(*r.leader).plan, ctl.robot(*r.leader).params.length_m};
+    p.rear_end_check_interval_s = 0.1;
+    return EvaluateConstraints(p, r.plan).rear_end;
+  }
+  Geometry geometry_ = PaperGeometry();
+  std::unique_ptr<TrajectorySolver> solver_ = MakeIpoptSolver();
+};
+
+TEST_F(ControllerTest, ProvisionalPlanStopsBeforeTheIntersectionAndEndsAtTheNextInstant) {
+  auto policy = MakeHeuristicPolicy("ttr", 1);
+  IntersectionController ctl(geometry_, Config(), *solver_, *policy);
+  ctl.Admit(PaperRobot(1, 1), 0.3, 0.3, {-7.0, 1.5});
+  const RobotRecord& r = ctl.robot(1);
+  EXPECT_EQ(r.phase, Phase::kProvisional);
+  EXPECT_DOUBLE_EQ(r.plan.start_time(), 0.3);
+  EXPECT_DOUBLE_EQ(r.plan.end_time(), 6.0);
+  EXPECT_DOUBLE_EQ(r.plan.node_times()[1], 1.0);  // then on the global plan grid
+  for (size_t k = 0; k < r.plan.x().size(); ++k) {
+    const double x = r.plan.x()[k], v = r.plan.v()[k];
+    EXPECT_LE(v * v, 2.0 * 2.0 * (-x) + 1e-9) << "(9) at node " << k;
+  }
+  // Maximal progress: it ends close to the stop line.
+  EXPECT_GT(r.plan.x().back(), -0.5);
+}
+
+TEST_F(ControllerTest, HeadOnConflictCrossesInPrecedenceOrderWithoutOverlap) {
+  auto policy = MakeHeuristicPolicy("ttr", 1);
+  IntersectionController ctl(geometry_, Config(), *solver_, *policy);
+  // Lanes 1 and 3 conflict; robot 2 is faster, so ttr lets it cross first.
+  ctl.Admit(PaperRobot(1, 1), 1.0, 1.0, {-7.0, 0.5});
+  ctl.Admit(PaperRobot(2, 3), 1.0, 1.0, {-7.0, 1.5});
+  const auto stats = ctl.Coordinate(1, 6.0);
+  EXPECT_EQ(stats.n_provisional, 2);
+  EXPECT_EQ(stats.n_scheduled, 2);
+  const RobotRecord& a = ctl.robot(1);
+  const RobotRecord& b = ctl.robot(2);
+  ASSERT_TRUE(a.t_enter && a.t_exit && b.t_enter && b.t_exit);
+  EXPECT_LE(*b.t_exit, *a.t_enter + 1e-9) << "(4): robot 1 enters after robot 2 exits";
+  // Robot 1 waits for exactly that exit (x(τ) <= 0 at τ, within a plan step).
+  EXPECT_LE(a.plan.At(*b.t_exit).x, 1e-9);
+  EXPECT_GT(*a.t_enter - *b.t_exit, -1e-9);
+  EXPECT_LT(*a.t_enter - *b.t_exit, 1.0);
+}
+
+TEST_F(ControllerTest, SaturatedLaneKeepsRearEndSafety) {
+  auto policy = MakeHeuristicPolicy("cfifo", 1);
+  IntersectionController ctl(geometry_, Config(), *solver_, *policy);
+  // Robots enter one after another as soon as (6) allows: 1 m apart at rest.
+  for (int i = 0; i < 4; ++i) {
+    const double t = 0.5 + 1.5 * i;
+    ctl.Admit(PaperRobot(i + 1, 2, 1.0, 1.0), t, t, {-7.0, 0.0});
+    if (i > 0) EXPECT_LE(RearEndViolation(ctl, i + 1), 1e-9);
+  }
+  ctl.Coordinate(1, 6.0);
+  ctl.Coordinate(2, 12.0);
+  for (int id = 1; id <= 4; ++id) EXPECT_LE(RearEndViolation(ctl, id), 1e-9) << "robot " << id;
+}
+
+TEST_F(ControllerTest, RobotThatCannotCrossInTheHorizonIsDeferredWithAProvisionalPlan) {
+  auto policy = MakeHeuristicPolicy("cfifo", 1);
+  IntersectionController ctl(geometry_, Config(6.0), *solver_, *policy);
+  // With T_h = 6 s, a robot 7 m away at rest cannot cross 2.8 + 0.75 m.
+  ctl.Admit(PaperRobot(1, 1), 5.9, 5.9, {-7.0, 0.0});
+  const auto stats = ctl.Coordinate(1, 6.0);
+  EXPECT_EQ(stats.n_scheduled, 0);
+  EXPECT_EQ(stats.n_deferred, 1);
+  const RobotRecord& r = ctl.robot(1);
+  EXPECT_EQ(r.phase, Phase::kProvisional);
+  EXPECT_EQ(r.provisional_phases, 2);
+  EXPECT_DOUBLE_EQ(r.plan.start_time(), 6.0);
+  EXPECT_DOUBLE_EQ(r.plan.end_time(), 12.0);
+  EXPECT_LE(r.plan.x().back(), 0.0);
+}
+
+TEST_F(ControllerTest, FcfsSchedulesOnArrival) {
+  auto policy = MakeHeuristicPolicy("fcfs", 1);
+  IntersectionController ctl(geometry_, Config(), *solver_, *policy);
+  ctl.Admit(PaperRobot(1, 1), 0.2, 0.2, {-7.0, 1.0});
+  ctl.Admit(PaperRobot(2, 3), 0.4, 0.4, {-7.0, 1.5});
+  EXPECT_EQ(ctl.robot(1).phase, Phase::kCoordinated);
+  EXPECT_EQ(ctl.robot(2).phase, Phase::kCoordinated);
+  EXPECT_LE(*ctl.robot(1).t_exit, *ctl.robot(2).t_enter + 1e-9);
+  EXPECT_EQ(ctl.robot(2).provisional_phases, 0);
+}
+
+}  // namespace
+}  // namespace intman

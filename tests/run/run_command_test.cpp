@@ -1,0 +1,146 @@
+// End-to-end: `intman run` on the kinematic backend, verified by the
+// independent checker; reproducibility; bad input.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "intman_check/checker.hpp"
+#include "run_helpers.hpp"
+
+namespace intman {
+namespace {
+
+using testing::FreshTempDir;
+using testing::IntmanExe;
+using testing::RunCommand;
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+nlohmann::json Summary(const std::filesystem::path& dir) {
+  return nlohmann::json::parse(Slurp(dir / "summary.json"));
+}
+
+std::string IntmanRun(const std::string& args) { return IntmanExe() + " run --quiet " + args; }
+
+TEST(RunCommand, WritesTheFiveOutputsAndPassesTheIndependentChecker) {
+  const auto dir = FreshTempDir("run_ttr");
+  const auto out = dir / "out";
+  const auto r =
+      RunCommand(IntmanRun("--scenario sim-2 --policy ttr --rate 0.1 --seed 3 --duration 120 "
+                           "--out " +
+                           out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f :
+       {"geometry.json", "robots.csv", "trajectories.csv", "phases.csv", "summary.json"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+  const auto report = intman_check::CheckRunDirectory(out);
+  EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);
+  EXPECT_GT(report.robots, 20u);
+  const auto s = Summary(out);
+  EXPECT_EQ(s["safety_violations"], 0);
+  EXPECT_EQ(s["solver_failures"], 0);
+  EXPECT_EQ(s["seed"], 3);
+  EXPECT_EQ(s["policy"], "ttr");
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_GT(s["objective"].get<double>(), 0.0);
+  EXPECT_GT(s["counted_robots"].get<int>(), 0);
+  EXPECT_EQ(s["counted_exited"], s["counted_robots"]);
+}
+
+TEST(RunCommand, SameCommandGivesByteIdenticalRobotsAndTrajectories) {
+  const auto dir = FreshTempDir("run_repro");
+  const std::string args = "--scenario sim-5 --policy random --seed 11 --duration 60 --out ";
+  ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "a").string())).exit_code, 0);
+  ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "b").string())).exit_code, 0);
+  ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "a").string())).exit_code, 0);  // rerun in place
+  for (const char* f : {"robots.csv", "trajectories.csv", "geometry.json"})
+    EXPECT_EQ(Slurp(dir / "a" / f), Slurp(dir / "b" / f)) << f;
+  EXPECT_FALSE(Slurp(dir / "a" / "trajectories.csv").empty());
+}
+
+TEST(RunCommand, EveryHeuristicRunsSafelyAtPlanStepOne) {
+  for (const std::string policy : {"fcfs", "cfifo", "pdt", "cdt"}) {
+    const auto out = FreshTempDir("run_" + policy) / "out";
+    const auto r =
+        RunCommand(IntmanRun("--scenario sim-2 --policy " + policy +
+                             " --rate 0.15 --seed 5 --duration 60 --out " + out.string()));
+    ASSERT_EQ(r.exit_code, 0) << policy << ": " << r.output;
+    const auto report = intman_check::CheckRunDirectory(out);
+    EXPECT_EQ(report.total_violations(), 0u) << policy << "\n"
+                                             << intman_check::FormatReport(report);
+    EXPECT_EQ(Summary(out)["solver_failures"], 0) << policy;
+  }
+}
+
+TEST(RunCommand, FinePlanStepRunsSafely) {
+  const auto out = FreshTempDir("run_fine") / "out";
+  const auto r =
+      RunCommand(IntmanRun("--scenario sim-2 --policy ttr --rate 0.05 --seed 2 --duration 24 "
+                           "--plan-step 0.1 --horizon 20 --out " +
+                           out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto report = intman_check::CheckRunDirectory(out);
+  EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);
+}
+
+struct BadInput {
+  std::string name;
+  std::string args;
+  std::string expected;  // part of the error line
+};
+
+class RunCommandBadInput : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(RunCommandBadInput, OneErrorLineNonZeroExitNoOutputDirectory) {
+  const auto& c = GetParam();
+  const auto dir = FreshTempDir("bad_" + c.name);
+  {
+    std::ofstream(dir / "malformed.toml") << "[timing\nplan_step_s = 1.0\n";
+    std::ofstream(dir / "bad_network.toml") << "network = \"broken.net.xml\"\n";
+    std::ofstream(dir / "broken.net.xml") << "<net><junction id=\"a\"\n";
+    std::ofstream(dir / "missing_network.toml") << "network = \"nowhere.net.xml\"\n";
+  }
+  std::string args = c.args;
+  for (size_t p; (p = args.find("DIR")) != std::string::npos;) args.replace(p, 3, dir.string());
+  const auto out = dir / "out";
+  const auto r = RunCommand(IntmanRun(args + " --out " + out.string()));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".out.partial"), std::string::npos);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, RunCommandBadInput,
+    ::testing::Values(
+        BadInput{"missing_scenario", "--scenario DIR/none.toml", "none.toml"},
+        BadInput{"malformed_scenario", "--scenario DIR/malformed.toml", "malformed.toml"},
+        BadInput{"malformed_network", "--scenario DIR/bad_network.toml", "broken.net.xml"},
+        BadInput{"missing_network", "--scenario DIR/missing_network.toml", "nowhere.net.xml"},
+        BadInput{"unknown_policy", "--policy fastest", "fastest"},
+        BadInput{"negative_rate", "--rate -0.1", "rate"},
+        BadInput{"plan_step_not_dividing", "--plan-step 0.7", "plan_step"},
+        BadInput{"unknown_backend", "--backend warp", "warp"},
+        BadInput{"unknown_option", "--frobnicate 3", "frobnicate"}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(RunCommand, HelpListsTheOptions) {
+  const auto r = RunCommand(IntmanExe() + " run --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* opt : {"--backend", "--scenario", "--policy", "--rate", "--seed", "--duration",
+                          "--plan-step", "--out"})
+    EXPECT_NE(r.output.find(opt), std::string::npos) << opt;
+}
+
+}  // namespace
+}  // namespace intman

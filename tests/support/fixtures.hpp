@@ -1,0 +1,16 @@
+#pragma once
+// Shared fixtures: the paper's geometry typed in from DESIGN §2 (for unit tests
+// that must not depend on the network loader), robots, and a plan checker.
+#include "intman/geometry.hpp"
+#include "intman/robot.hpp"
+
+namespace intman::testing {
+
+// The warehouse intersection of DESIGN §2: 8 lanes, d = e = 7 m, w = 2.8 m
+// (straight) or 2.475 m (turning), the conflict table of DESIGN §2.
+Geometry PaperGeometry();
+
+// A robot with the paper's parameters (L = 0.75 m, ±2 m/s², vmax 1.5 m/s).
+RobotParams PaperRobot(int id, int lane, double priority = 1.0, double vmax = 1.5);
+
+}  // namespace intman::testing
