@@ -75,7 +75,10 @@ SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) 
   SolveResult result = solver_.Solve(problem);
   ++counters_.solves;
   counters_.solve_time_s += result.solve_time_s;
-  if (result.status == SolveStatus::kFailed) ++counters_.failures;
+  if (result.status == SolveStatus::kFailed && counters_.failures++ == 0)
+    counters_.first_failure =
+        to_string(problem.kind) + " problem of robot " + std::to_string(problem.robot.id) +
+        " at t = " + std::to_string(problem.node_times.front()) + ": " + result.message;
   if (result.status == SolveStatus::kInfeasible) ++counters_.infeasible;
   return result;
 }
@@ -157,6 +160,8 @@ std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRec
   p.kind = ProblemKind::kCoordinated;
   p.node_times = PlanNodeTimes(t0, t_end, h);
   if (tau > t0) p.min_wait_time = tau;
+  if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
+    p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
   SolveResult result = RunSolver(p);
   if (!result.ok()) return std::nullopt;
   const auto& lane = geometry_.lane(r.params.lane);

@@ -117,6 +117,9 @@ bool TrajectoryTnlp::get_bounds_info(Index n, Number* x_l, Number* x_u, Index m,
     x_l[V(k)] = 0.0;  // (3)
     x_u[V(k)] = robot.vmax_mps;
   }
+  if (problem_.terminal_speed_max_mps)
+    x_u[V(n_steps_)] = std::clamp(*problem_.terminal_speed_max_mps - problem_.safety_margin_m, 0.0,
+                                  robot.vmax_mps);
   for (int k = 0; k < n_steps_; ++k) {
     x_l[U(k)] = robot.umin_mps2;  // (3)
     x_u[U(k)] = robot.umax_mps2;
@@ -374,6 +377,20 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
 
  protected:
   SolveResult DoSolve(const TrajectoryProblem& problem) const override {
+    SolveResult first = Attempt(problem, "monotone");
+    if (first.status != SolveStatus::kFailed) return first;
+    // Degenerate instances (a robot at rest on its stop line behind a stopped
+    // leader) occasionally stall the monotone barrier update; the adaptive one
+    // gets through them.
+    SolveResult second = Attempt(problem, "adaptive");
+    second.iterations += first.iterations;
+    if (second.status != SolveStatus::kFailed) return second;
+    second.message = first.message + "; retry with adaptive mu: " + second.message;
+    return second;
+  }
+
+ private:
+  SolveResult Attempt(const TrajectoryProblem& problem, const char* mu_strategy) const {
     SolveResult result;
     // One application per solve: nothing is shared between calls or threads.
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -388,8 +405,8 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
     opts->SetNumericValue("acceptable_constr_viol_tol", 0.1 * options().feasibility_tolerance);
     opts->SetNumericValue("bound_relax_factor", 0.0);  // bounds (3) hold strictly
     opts->SetStringValue("honor_original_bounds", "yes");
-    opts->SetStringValue("mu_strategy", "monotone");  // measured a little faster than adaptive here
-    opts->SetStringValue("jac_c_constant", "yes");    // the dynamics (2) are linear
+    opts->SetStringValue("mu_strategy", mu_strategy);  // monotone measured a little faster here
+    opts->SetStringValue("jac_c_constant", "yes");     // the dynamics (2) are linear
     opts->SetIntegerValue("max_iter", options().max_iterations);
     if (app->Initialize() != Ipopt::Solve_Succeeded) {
       result.status = SolveStatus::kFailed;

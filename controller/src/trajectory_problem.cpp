@@ -81,6 +81,9 @@ void TrajectoryProblem::Validate() const {
                 ", after the plan start " + Num(node_times.front()));
   }
   if (min_wait_time) Require(Finite(*min_wait_time), "minimum wait time is not finite");
+  if (terminal_speed_max_mps)
+    Require(Finite(*terminal_speed_max_mps) && *terminal_speed_max_mps >= 0,
+            "terminal speed bound must be non-negative, got " + Num(*terminal_speed_max_mps));
   Require(Finite(rear_end_check_interval_s) && rear_end_check_interval_s >= 0,
           "rear-end check interval must be non-negative, got " + Num(rear_end_check_interval_s));
   if (rear_end_check_interval_s > 0)
@@ -111,8 +114,14 @@ std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
       if (it != nodes.end() && std::abs(*it - t) <= kTimeTol) continue;
       times.push_back(t);
     }
-    std::sort(times.begin(), times.end());
   }
+  for (double t : problem.extra_rear_end_check_times)
+    if (nodes.size() >= 2 && t > nodes.front() + kTimeTol && t <= nodes.back() + kTimeTol)
+      times.push_back(t);
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end(),
+                          [](double a, double b) { return std::abs(a - b) <= kTimeTol; }),
+              times.end());
   return times;
 }
 
@@ -197,6 +206,8 @@ ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
     Worsen(out.bounds, -vk);
     Worsen(out.bounds, vk - robot.vmax_mps);
   }
+  if (problem.terminal_speed_max_mps)
+    Worsen(out.bounds, v.back() - *problem.terminal_speed_max_mps);
   for (double uk : u) {
     Worsen(out.bounds, robot.umin_mps2 - uk);
     Worsen(out.bounds, uk - robot.umax_mps2);

@@ -1,5 +1,6 @@
 #include "intman/trajectory_solver.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
@@ -39,6 +40,43 @@ std::string SolveResult::Report() const {
   return line;
 }
 
+SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& problem) const {
+  if (!problem.leader || problem.rear_end_check_interval_s <= 0) return DoSolve(problem);
+  constexpr int kMaxRounds = 8;
+  const std::vector<double> all_times = RearEndCheckTimes(problem);
+  const double brake = -problem.robot.umin_mps2;
+  const double length = problem.leader->length_m;
+  // An instant joins when the plan breaks its tightened constraint there.
+  const double threshold = problem.safety_margin_m - 1e-9;
+  TrajectoryProblem relaxed = problem;
+  relaxed.rear_end_check_interval_s = 0.0;
+  int iterations = 0;
+  for (int round = 0; round < kMaxRounds; ++round) {
+    SolveResult r = DoSolve(relaxed);
+    iterations += r.iterations;
+    r.iterations = iterations;
+    if (!r.ok() || static_cast<int>(r.trajectory.u().size()) != problem.num_steps()) return r;
+    const Trajectory plan =
+        Trajectory::FromControls(problem.node_times, problem.start, r.trajectory.u());
+    const std::vector<double> imposed = RearEndCheckTimes(relaxed);
+    std::vector<double> added;
+    for (double t : all_times) {
+      if (std::binary_search(imposed.begin(), imposed.end(), t)) continue;
+      const RobotState me = plan.At(t);
+      const RobotState lead = problem.leader->trajectory.At(t);
+      const double gap = lead.x - me.x - length;
+      const double stop_gap = gap + (lead.v * lead.v - me.v * me.v) / (2 * brake);
+      if (std::min(gap, stop_gap) < threshold) added.push_back(t);
+    }
+    if (added.empty()) return r;
+    relaxed.extra_rear_end_check_times.insert(relaxed.extra_rear_end_check_times.end(),
+                                              added.begin(), added.end());
+  }
+  SolveResult r = DoSolve(problem);
+  r.iterations += iterations;
+  return r;
+}
+
 SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
   SolveResult result;
   try {
@@ -57,7 +95,7 @@ SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
 
   const auto begin = std::chrono::steady_clock::now();
   try {
-    result = DoSolve(problem);
+    result = SolveWithRearEndGeneration(problem);
   } catch (const std::exception& e) {
     result = SolveResult{};
     result.status = SolveStatus::kFailed;

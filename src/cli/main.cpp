@@ -32,6 +32,7 @@ struct RunOptions {
   std::string lane_rates;
   std::optional<uint64_t> seed;
   std::optional<double> duration;
+  std::optional<double> warmup;
   std::optional<double> plan_step;
   std::optional<double> sim_step;
   std::optional<double> horizon;
@@ -75,6 +76,7 @@ int Run(const RunOptions& o) {
   }
   if (o.seed) sc.seed = *o.seed;
   if (o.duration) sc.timing.duration_s = *o.duration;
+  if (o.warmup) sc.timing.warmup_s = *o.warmup;
   if (o.plan_step) sc.timing.plan_step_s = *o.plan_step;
   if (o.sim_step) sc.timing.sim_step_s = *o.sim_step;
   if (o.horizon) sc.timing.horizon_s = *o.horizon;
@@ -158,6 +160,7 @@ int main(int argc, char** argv) {
       ->excludes(rate);
   run->add_option("--seed", o.seed, "Seed of every random stream");
   run->add_option("--duration", o.duration, "Arrival window [s]");
+  run->add_option("--warmup", o.warmup, "Robots arriving before this are not counted [s]");
   run->add_option("--plan-step", o.plan_step, "Plan step h [s]; must divide T_c");
   run->add_option("--sim-step", o.sim_step, "Simulation step [s]; must divide h");
   run->add_option("--horizon", o.horizon, "Coordinated horizon T_h [s]");

@@ -191,6 +191,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                         {"first", result.first_violation}};
   s["solver_failures"] = result.solver.failures;
   s["solver_infeasible"] = result.solver.infeasible;
+  s["first_solver_failure"] = result.solver.first_failure;
   s["solver_failures_executed"] = 0;  // a failed solve is never executed: it gets the fallback
   s["fallbacks"] = result.solver.fallbacks;
   s["unsafe_fallbacks"] = result.solver.unsafe_fallbacks;

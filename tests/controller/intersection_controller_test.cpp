@@ -58,9 +58,15 @@ TEST_F(ControllerTest, ProvisionalPlanStopsBeforeTheIntersectionAndEndsAtTheNext
 TEST_F(ControllerTest, HeadOnConflictCrossesInPrecedenceOrderWithoutOverlap) {
   auto policy = MakeHeuristicPolicy("ttr", 1);
   IntersectionController ctl(geometry_, Config(), *solver_, *policy);
-  // Lanes 1 and 3 conflict; robot 2 is faster, so ttr lets it cross first.
-  ctl.Admit(PaperRobot(1, 1), 1.0, 1.0, {-7.0, 0.5});
+  // Lanes 1 and 3 conflict. Robot 1 arrives later and slower, so at kT_c it is
+  // farther from the stop line at a lower speed: ttr (-d/v) lets robot 2 go first.
+  ctl.Admit(PaperRobot(1, 1), 4.0, 4.0, {-7.0, 0.2});
   ctl.Admit(PaperRobot(2, 3), 1.0, 1.0, {-7.0, 1.5});
+  CoordinationSnapshot snap;
+  snap.pending = {{ctl.robot(1).params, ctl.robot(1).plan.At(6.0), 4.0, 1},
+                  {ctl.robot(2).params, ctl.robot(2).plan.At(6.0), 1.0, 1}};
+  const auto p = policy->Indices(snap);
+  ASSERT_LT(p[0], p[1]);
   const auto stats = ctl.Coordinate(1, 6.0);
   EXPECT_EQ(stats.n_provisional, 2);
   EXPECT_EQ(stats.n_scheduled, 2);
@@ -68,9 +74,9 @@ TEST_F(ControllerTest, HeadOnConflictCrossesInPrecedenceOrderWithoutOverlap) {
   const RobotRecord& b = ctl.robot(2);
   ASSERT_TRUE(a.t_enter && a.t_exit && b.t_enter && b.t_exit);
   EXPECT_LE(*b.t_exit, *a.t_enter + 1e-9) << "(4): robot 1 enters after robot 2 exits";
-  // Robot 1 waits for exactly that exit (x(τ) <= 0 at τ, within a plan step).
+  // Robot 1 waits for exactly that exit: x(τ) <= 0 at τ, and it is already
+  // moving into the intersection within one plan step after it.
   EXPECT_LE(a.plan.At(*b.t_exit).x, 1e-9);
-  EXPECT_GT(*a.t_enter - *b.t_exit, -1e-9);
   EXPECT_LT(*a.t_enter - *b.t_exit, 1.0);
 }
 

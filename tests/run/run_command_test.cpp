@@ -56,7 +56,8 @@ TEST(RunCommand, WritesTheFiveOutputsAndPassesTheIndependentChecker) {
 
 TEST(RunCommand, SameCommandGivesByteIdenticalRobotsAndTrajectories) {
   const auto dir = FreshTempDir("run_repro");
-  const std::string args = "--scenario sim-5 --policy random --seed 11 --duration 60 --out ";
+  const std::string args =
+      "--scenario sim-5 --policy random --seed 11 --duration 60 --warmup 20 --out ";
   ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "a").string())).exit_code, 0);
   ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "b").string())).exit_code, 0);
   ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "a").string())).exit_code, 0);  // rerun in place
@@ -68,9 +69,9 @@ TEST(RunCommand, SameCommandGivesByteIdenticalRobotsAndTrajectories) {
 TEST(RunCommand, EveryHeuristicRunsSafelyAtPlanStepOne) {
   for (const std::string policy : {"fcfs", "cfifo", "pdt", "cdt"}) {
     const auto out = FreshTempDir("run_" + policy) / "out";
-    const auto r =
-        RunCommand(IntmanRun("--scenario sim-2 --policy " + policy +
-                             " --rate 0.15 --seed 5 --duration 60 --out " + out.string()));
+    const auto r = RunCommand(IntmanRun("--scenario sim-2 --policy " + policy +
+                                        " --rate 0.15 --seed 5 --duration 60 --warmup 20 --out " +
+                                        out.string()));
     ASSERT_EQ(r.exit_code, 0) << policy << ": " << r.output;
     const auto report = intman_check::CheckRunDirectory(out);
     EXPECT_EQ(report.total_violations(), 0u) << policy << "\n"
@@ -81,10 +82,10 @@ TEST(RunCommand, EveryHeuristicRunsSafelyAtPlanStepOne) {
 
 TEST(RunCommand, FinePlanStepRunsSafely) {
   const auto out = FreshTempDir("run_fine") / "out";
-  const auto r =
-      RunCommand(IntmanRun("--scenario sim-2 --policy ttr --rate 0.05 --seed 2 --duration 24 "
-                           "--plan-step 0.1 --horizon 20 --out " +
-                           out.string()));
+  const auto r = RunCommand(
+      IntmanRun("--scenario sim-2 --policy ttr --rate 0.05 --seed 2 --duration 24 --warmup 6 "
+                "--plan-step 0.1 --horizon 20 --out " +
+                out.string()));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto report = intman_check::CheckRunDirectory(out);
   EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);

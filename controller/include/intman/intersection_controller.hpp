@@ -73,6 +73,7 @@ struct SolverCounters {
   int fallbacks = 0;         // times a robot was given the safe fallback plan
   int unsafe_fallbacks = 0;  // fallback plans that themselves violated a constraint
   double solve_time_s = 0.0;
+  std::string first_failure;  // the solver's message for the first kFailed
 };
 
 class IntersectionController {

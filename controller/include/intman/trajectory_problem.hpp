@@ -47,6 +47,13 @@ struct TrajectoryProblem {
   // interval inside the horizon (the simulation step), so that it holds at every
   // instant a backend or checker samples. [s]
   double rear_end_check_interval_s = 0.0;
+  // Terminal speed bound v_N <= this [m/s]. Set when the leader's plan has ended
+  // by t_N: both then continue at constant speed, and a follower no faster than
+  // its leader keeps (6) for ever after the horizon.
+  std::optional<double> terminal_speed_max_mps;
+  // Further instants at which (6) is imposed (a solver's constraint generation
+  // adds the ones its relaxed plans violate) [s].
+  std::vector<double> extra_rear_end_check_times;
   // Constraints are tightened by this much inside the solver so that the plan
   // rebuilt by exact forward simulation still meets them untightened. [m]
   double safety_margin_m = 1e-7;
@@ -58,8 +65,9 @@ struct TrajectoryProblem {
   double horizon_s() const { return node_times.back() - node_times.front(); }
 };
 
-// Times at which (6) is imposed: every node after t_0 and every multiple of
-// rear_end_check_interval_s in (t_0, t_N], sorted, duplicates (within 1e-9) removed.
+// Times at which (6) is imposed: every node after t_0, every multiple of
+// rear_end_check_interval_s in (t_0, t_N] and the extra instants inside it,
+// sorted, duplicates (within 1e-9) removed.
 std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem);
 
 // The objective J above, evaluated on a trajectory over the problem's nodes.

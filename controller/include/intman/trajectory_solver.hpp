@@ -46,6 +46,13 @@ class TrajectorySolver {
   virtual SolveResult DoSolve(const TrajectoryProblem& problem) const = 0;
 
  private:
+  // Constraint generation for the rear-end instants between nodes (DESIGN §4:
+  // (6) is imposed at every simulation step): solve with (6) at the nodes only,
+  // add the instants the plan violates, repeat. When no instant is violated the
+  // relaxed optimum is feasible for the full problem and therefore its optimum;
+  // most plans need one or two rounds instead of ten times the rows.
+  SolveResult SolveWithRearEndGeneration(const TrajectoryProblem& problem) const;
+
   SolverOptions options_;
 };
 

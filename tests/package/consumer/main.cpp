@@ -13,8 +13,9 @@ int main() {
   p.start = {-7.0, 0.0};
   p.node_times = intman::PlanNodeTimes(0.0, 10.0, 1.0);
   const auto result = intman::MakeIpoptSolver()->Solve(p);
-  // Accelerate at 2 m/s^2 for 0.75 s to 1.5 m/s, then cruise: x(10) = -7 + 15 - 0.5625.
-  const double expected = -7.0 + 1.5 * 10.0 - 0.5625;
+  // On a 1 s grid the fastest start is u_0 = 1.5 m/s^2 (vmax after one step, 0.75 m),
+  // then cruising for 9 s: x(10) = -7 + 0.75 + 13.5.
+  const double expected = -7.0 + 0.75 + 13.5;
   std::printf("%s x_N = %.9f (expected %.9f)\n", result.Report().c_str(),
               result.trajectory.x().back(), expected);
   return result.ok() && std::abs(result.trajectory.x().back() - expected) < 1e-6 ? 0 : 1;
