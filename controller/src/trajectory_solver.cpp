@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "intman/constraints.hpp"
+#include "intman/stopping_distance.hpp"
 
 namespace intman {
 namespace {
@@ -16,6 +17,27 @@ namespace {
 // Controls outside [umin, umax] by at most this much are rounding, and clipped;
 // anything further out is left for the post-check to reject. [m/s^2]
 constexpr double kClipTol = 1e-12;
+
+// The grid-braking plan u_k = max(umin, -v_k / h_k) keeps x + D_h(v) constant and
+// any other control increases it (stopping_distance.hpp). So when the start
+// already lies on the tightened boundary of (9) in its grid form, grid braking
+// is the problem's only feasible plan; returned when it meets every constraint.
+std::optional<Trajectory> PinnedAtStopLine(const TrajectoryProblem& p) {
+  if (!p.stop_before_intersection || p.grid_stopping_step_s <= 0) return std::nullopt;
+  const double umin = p.robot.umin_mps2;
+  const double at_start = p.start.x + GridStoppingDistance(p.start.v, p.grid_stopping_step_s, umin);
+  if (at_start < -p.safety_margin_m - 1e-12) return std::nullopt;
+  std::vector<double> u(static_cast<size_t>(p.num_steps()));
+  double v = p.start.v;
+  for (size_t k = 0; k < u.size(); ++k) {
+    const double h = p.node_times[k + 1] - p.node_times[k];
+    u[k] = std::max(umin, -v / h);
+    v += h * u[k];
+  }
+  Trajectory plan = Trajectory::FromControls(p.node_times, p.start, std::move(u));
+  if (EvaluateConstraints(p, plan).max() > 1e-9) return std::nullopt;
+  return plan;
+}
 
 }  // namespace
 
@@ -94,6 +116,17 @@ SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
   }
 
   const auto begin = std::chrono::steady_clock::now();
+  if (auto pinned = PinnedAtStopLine(problem)) {
+    // On the boundary of (9) the grid-braking plan is the only feasible one, so
+    // it is the optimum; an interior-point solver has no interior to work in.
+    result.status = SolveStatus::kOptimal;
+    result.trajectory = std::move(*pinned);
+    result.objective = PlanObjective(problem, result.trajectory);
+    result.message = "unique feasible plan: braking on the stop-line boundary";
+    result.solve_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    return result;
+  }
   try {
     result = SolveWithRearEndGeneration(problem);
   } catch (const std::exception& e) {

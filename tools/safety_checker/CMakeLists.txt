@@ -15,3 +15,5 @@ target_compile_options(intman_safety_checker PRIVATE ${INTMAN_WARNINGS})
 add_executable(intman-check src/main.cpp)
 target_link_libraries(intman-check PRIVATE intman_safety_checker CLI11::CLI11 fmt::fmt)
 target_compile_options(intman-check PRIVATE ${INTMAN_WARNINGS})
+# Beside `intman` in the build tree, so both are found in one place.
+set_target_properties(intman-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
