@@ -49,6 +49,7 @@ TrajectoryProblem Provisional(double h) {
   TrajectoryProblem p;
   p.kind = ProblemKind::kProvisional;
   p.stop_before_intersection = true;
+  p.grid_stopping_step_s = h;  // as the controller poses (10)
   p.start = {-7.0, 1.0};
   // From arrival (off-grid) to the next coordination instant plus two plan steps.
   p.node_times = PlanNodeTimes(6.05, 12.0 + 2 * h, h);

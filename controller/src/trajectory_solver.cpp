@@ -19,14 +19,23 @@ namespace {
 constexpr double kClipTol = 1e-12;
 
 // The grid-braking plan u_k = max(umin, -v_k / h_k) keeps x + D_h(v) constant and
-// any other control increases it (stopping_distance.hpp). So when the start
-// already lies on the tightened boundary of (9) in its grid form, grid braking
-// is the problem's only feasible plan; returned when it meets every constraint.
-std::optional<Trajectory> PinnedAtStopLine(const TrajectoryProblem& p) {
+// any other control increases it (stopping_distance.hpp). In problem (10) with
+// the grid forms of (9) and (6), x_k + D_h(v_k) is bounded at every node by the
+// stop line and by the leader's stopping point (non-decreasing in time, so at
+// most its value at t_N). When the start already reaches the smaller of these
+// bounds, grid braking is the only feasible plan, hence the optimum: a robot
+// waiting at the stop line, or behind a leader that waits there. It is returned
+// when it meets every constraint; an interior-point solver has no interior there.
+std::optional<Trajectory> PinnedProvisionalPlan(const TrajectoryProblem& p) {
   if (!p.stop_before_intersection || p.grid_stopping_step_s <= 0) return std::nullopt;
   const double umin = p.robot.umin_mps2;
   const double at_start = p.start.x + GridStoppingDistance(p.start.v, p.grid_stopping_step_s, umin);
-  if (at_start < -p.safety_margin_m - 1e-12) return std::nullopt;
+  double bound = 0.0;
+  if (p.leader) {
+    const RobotState lead = p.leader->trajectory.At(p.node_times.back());
+    bound = std::min(bound, lead.x + StoppingDistance(lead.v, umin) - p.leader->length_m);
+  }
+  if (at_start < bound - p.safety_margin_m - 1e-12) return std::nullopt;
   std::vector<double> u(static_cast<size_t>(p.num_steps()));
   double v = p.start.v;
   for (size_t k = 0; k < u.size(); ++k) {
@@ -116,13 +125,12 @@ SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
   }
 
   const auto begin = std::chrono::steady_clock::now();
-  if (auto pinned = PinnedAtStopLine(problem)) {
-    // On the boundary of (9) the grid-braking plan is the only feasible one, so
-    // it is the optimum; an interior-point solver has no interior to work in.
+  if (auto pinned = PinnedProvisionalPlan(problem)) {
+    // The only feasible plan, so the optimum (see PinnedProvisionalPlan).
     result.status = SolveStatus::kOptimal;
     result.trajectory = std::move(*pinned);
     result.objective = PlanObjective(problem, result.trajectory);
-    result.message = "unique feasible plan: braking on the stop-line boundary";
+    result.message = "unique feasible plan: grid braking";
     result.solve_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     return result;

@@ -97,6 +97,8 @@ struct BadInput {
   std::string expected;  // part of the error line
 };
 
+void PrintTo(const BadInput& c, std::ostream* os) { *os << c.name << ": " << c.args; }
+
 class RunCommandBadInput : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(RunCommandBadInput, OneErrorLineNonZeroExitNoOutputDirectory) {
