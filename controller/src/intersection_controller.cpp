@@ -224,6 +224,16 @@ CoordinationStats IntersectionController::Coordinate(
   snapshot.k = k;
   snapshot.t = t;
   snapshot.geometry = &geometry_;
+  snapshot.solver = &solver_;
+  snapshot.plan_step_s = config_.plan_step_s;
+  snapshot.horizon_s = config_.horizon_s;
+  for (const auto& [id, r] : robots_) {
+    // V_s(k): coordinated robots still in the RoI.
+    if (r.phase != Phase::kCoordinated) continue;
+    const auto& lane = geometry_.lane(r.params.lane);
+    if (r.plan.At(t).x >= lane.intersection_length_m + lane.exit_length_m) continue;
+    snapshot.scheduled.push_back({r.params, &r.plan, r.t_exit});
+  }
   std::vector<int> ids;
   for (const auto& [lane, order] : lane_order_) {
     for (int id : order) {

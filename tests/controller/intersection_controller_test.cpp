@@ -121,5 +121,41 @@ TEST_F(ControllerTest, FcfsSchedulesOnArrival) {
   EXPECT_EQ(ctl.robot(2).provisional_phases, 0);
 }
 
+// A policy that keeps what it was shown (and orders like cfifo).
+class RecordingPolicy final : public PrecedencePolicy {
+ public:
+  std::string name() const override { return "recording"; }
+  std::vector<double> Indices(const CoordinationSnapshot& s) override {
+    seen.push_back(s);
+    std::vector<double> p;
+    for (const auto& r : s.pending) p.push_back(-r.t_arrival);
+    return p;
+  }
+  std::vector<CoordinationSnapshot> seen;
+};
+
+TEST_F(ControllerTest, PolicySeesPendingAndScheduledRobotsAndTheSolver) {
+  RecordingPolicy policy;
+  IntersectionController ctl(geometry_, Config(), *solver_, policy);
+  ctl.Admit(PaperRobot(1, 1), 1.0, 1.0, {-7.0, 1.0});
+  ctl.Coordinate(1, 6.0);  // robot 1 is scheduled
+  ctl.Admit(PaperRobot(2, 3), 7.0, 7.0, {-7.0, 1.0});
+  ctl.Admit(PaperRobot(3, 3), 9.0, 9.0, {-7.0, 0.5});
+  ctl.Coordinate(2, 12.0);
+  ASSERT_EQ(policy.seen.size(), 2u);
+  const CoordinationSnapshot& s = policy.seen[1];
+  EXPECT_EQ(s.k, 2);
+  EXPECT_DOUBLE_EQ(s.t, 12.0);
+  ASSERT_EQ(s.pending.size(), 2u);
+  EXPECT_EQ(s.pending[0].params.id, 2);  // lane order, front first
+  EXPECT_EQ(s.pending[1].params.id, 3);
+  EXPECT_GT(s.pending[0].state.x, s.pending[1].state.x);
+  ASSERT_EQ(s.scheduled.size(), 1u);
+  EXPECT_EQ(s.scheduled[0].params.id, 1);
+  EXPECT_EQ(s.scheduled[0].t_exit, ctl.robot(1).t_exit);
+  EXPECT_EQ(s.solver, solver_.get());
+  EXPECT_DOUBLE_EQ(s.horizon_s, 30.0);
+}
+
 }  // namespace
 }  // namespace intman

@@ -8,30 +8,14 @@
 
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
 namespace {
 
-// The paper's warehouse intersection (DESIGN §2) built directly, without the
-// network loader: lanes 2a+1 straight, 2a+2 turning, d = 7 m.
-Geometry WarehouseGeometry() {
-  const std::map<int, std::vector<int>> conflicts = {
-      {1, {3, 6, 7, 8}}, {2, {3, 4, 5, 8}}, {3, {1, 2, 5, 8}}, {4, {2, 5, 6, 7}},
-      {5, {2, 3, 4, 7}}, {6, {1, 4, 7, 8}}, {7, {1, 4, 5, 6}}, {8, {1, 2, 3, 6}}};
-  std::vector<LaneGeometry> lanes;
-  for (const auto& [id, c] : conflicts) {
-    LaneGeometry l;
-    l.id = id;
-    l.approach_length_m = 7.0;
-    l.intersection_length_m = id % 2 == 1 ? 2.8 : 2.475;
-    l.exit_length_m = 7.0;
-    l.width_m = 0.7;
-    l.conflicts = c;
-    lanes.push_back(l);
-  }
-  return Geometry(lanes);
-}
+// The paper's warehouse intersection (DESIGN §2), built without the network loader.
+Geometry WarehouseGeometry() { return testing::PaperGeometry(); }
 
 Geometry FourLaneGeometry() {  // lanes 1, 3, 5, 7 of the warehouse, no conflicts needed
   std::vector<LaneGeometry> lanes;

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "intman_check/checker.hpp"
 #include "run_helpers.hpp"
@@ -43,6 +45,18 @@ TEST(RunCommand, WritesTheFiveOutputsAndPassesTheIndependentChecker) {
   const auto report = intman_check::CheckRunDirectory(out);
   EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);
   EXPECT_GT(report.robots, 20u);
+  // geometry.json: the conflict matrix of DESIGN §2, d = 7.00 m, straight w = 2.80 m.
+  const auto g = nlohmann::json::parse(Slurp(out / "geometry.json"));
+  const std::map<int, std::vector<int>> table = {
+      {1, {3, 6, 7, 8}}, {2, {3, 4, 5, 8}}, {3, {1, 2, 5, 8}}, {4, {2, 5, 6, 7}},
+      {5, {2, 3, 4, 7}}, {6, {1, 4, 7, 8}}, {7, {1, 4, 5, 6}}, {8, {1, 2, 3, 6}}};
+  ASSERT_EQ(g["lanes"].size(), 8u);
+  for (const auto& lane : g["lanes"]) {
+    const int id = lane["id"];
+    EXPECT_EQ(lane["conflicts"].get<std::vector<int>>(), table.at(id)) << "lane " << id;
+    EXPECT_NEAR(lane["approach_length"].get<double>(), 7.0, 0.01);
+    if (id % 2 == 1) EXPECT_NEAR(lane["intersection_length"].get<double>(), 2.8, 0.01);
+  }
   const auto s = Summary(out);
   EXPECT_EQ(s["safety_violations"], 0);
   EXPECT_EQ(s["solver_failures"], 0);

@@ -6,12 +6,15 @@
 // implement the same interface.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "intman/geometry.hpp"
 #include "intman/robot.hpp"
+#include "intman/trajectory.hpp"
+#include "intman/trajectory_solver.hpp"
 
 namespace intman {
 
@@ -23,11 +26,25 @@ struct PendingRobot {
   int provisional_phases = 0;
 };
 
+// A robot of V_s(k): it holds a coordinated plan.
+struct ScheduledRobot {
+  RobotParams params;
+  const Trajectory* plan = nullptr;  // its coordinated plan (valid during Indices())
+  std::optional<double> t_exit;      // planned intersection exit [s]
+};
+
+// Everything a policy may use at kT_c: heuristics read `pending`; policies
+// that optimize (OCP, best sequence) or learn (features of Remark 6) also need
+// the scheduled robots, the solver and the planning parameters.
 struct CoordinationSnapshot {
   int k = 0;       // coordination index
   double t = 0.0;  // kT_c [s]
   const Geometry* geometry = nullptr;
-  std::vector<PendingRobot> pending;  // V_p(k), in lane order (front first)
+  std::vector<PendingRobot> pending;      // V_p(k), in lane order (front first)
+  std::vector<ScheduledRobot> scheduled;  // V_s(k) robots still in the RoI
+  const TrajectorySolver* solver = nullptr;
+  double plan_step_s = 0.0;  // h [s]
+  double horizon_s = 0.0;    // T_h [s]
 };
 
 class PrecedencePolicy {
