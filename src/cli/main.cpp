@@ -144,8 +144,10 @@ int Run(const RunOptions& o) {
 }  // namespace
 }  // namespace intman
 
-int main(int argc, char** argv) {
-  using namespace intman;
+namespace intman {
+namespace {
+
+int Main(int argc, char** argv) {
   CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
   app.require_subcommand(1);
   RunOptions o;
@@ -178,17 +180,29 @@ int main(int argc, char** argv) {
     std::cerr << "intman: error: " << e.what() << " (see --help)\n";
     return 2;
   }
+  if (*policies) {
+    for (const auto& n : HeuristicPolicyNames()) std::cout << n << '\n';
+    return 0;
+  }
+  return Run(o);
+}
+
+}  // namespace
+}  // namespace intman
+
+// The one place where exceptions become exit codes: bad input is one line and
+// status 2, anything else an internal error with status 1.
+int main(int argc, char** argv) {
   try {
-    if (*policies) {
-      for (const auto& n : HeuristicPolicyNames()) std::cout << n << '\n';
-      return 0;
-    }
-    return Run(o);
-  } catch (const InputError& e) {
+    return intman::Main(argc, argv);
+  } catch (const intman::InputError& e) {
     std::cerr << "intman: error: " << e.what() << '\n';
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "intman: internal error: " << e.what() << '\n';
+    return 1;
+  } catch (...) {
+    std::cerr << "intman: internal error\n";
     return 1;
   }
 }

@@ -17,6 +17,7 @@
 
 namespace intman {
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members; copies may allocate
 struct RunSpec {
   std::string scenario;  // scenario name
   std::string policy;
@@ -31,6 +32,7 @@ struct RunSpec {
   bool show_progress = false;    // progress lines on stderr
 };
 
+// NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec
 struct RunResult {
   StreamMetrics metrics;
   int safety_violations = 0;
