@@ -73,6 +73,7 @@ std::optional<int> IntersectionController::LastOnLane(int lane) const {
 
 SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) {
   SolveResult result = solver_.Solve(problem);
+  if (observer_) observer_(problem, result);
   ++counters_.solves;
   counters_.solve_time_s += result.solve_time_s;
   if (result.status == SolveStatus::kFailed && counters_.failures++ == 0)

@@ -377,12 +377,12 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
 
  protected:
   SolveResult DoSolve(const TrajectoryProblem& problem) const override {
-    SolveResult first = Attempt(problem, "monotone");
+    SolveResult first = Attempt(problem, "adaptive");
     if (first.status != SolveStatus::kFailed) return first;
     // Degenerate instances (a robot at rest on its stop line behind a stopped
     // leader) occasionally stall the monotone barrier update; the adaptive one
     // gets through them.
-    SolveResult second = Attempt(problem, "adaptive");
+    SolveResult second = Attempt(problem, "monotone");
     second.iterations += first.iterations;
     if (second.status != SolveStatus::kFailed) return second;
     second.message = first.message + "; retry with adaptive mu: " + second.message;

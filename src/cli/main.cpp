@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "network/sumo_network.hpp"
 #include "run/data_paths.hpp"
 #include "run/output_directory.hpp"
+#include "run/problem_io.hpp"
 #include "run/run_loop.hpp"
 #include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
@@ -38,6 +40,7 @@ struct RunOptions {
   std::optional<double> horizon;
   std::string out;
   bool quiet = false;
+  std::string save_problems = "none";
 };
 
 // "1=0.1,2=0.2" -> {1: 0.1, 2: 0.2}
@@ -121,6 +124,7 @@ int Run(const RunOptions& o) {
   spec.controller.rear_end_check_interval_s = sc.rear_end_check ? sc.timing.sim_step_s : 0.0;
   spec.scenario_echo = ScenarioToJson(sc);
   spec.show_progress = !o.quiet;
+  spec.save_problems = o.save_problems;
 
   const std::string out_dir =
       o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
@@ -147,6 +151,34 @@ int Run(const RunOptions& o) {
 namespace intman {
 namespace {
 
+// Re-solves every saved problem and prints one line per problem and a total.
+int Replay(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) ThrowInputError(path, "cannot open");
+  auto solver = MakeIpoptSolver();
+  std::string line;
+  int n = 0, ok = 0;
+  double total_s = 0.0;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string where = path + ":" + std::to_string(n);
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception& e) {
+      ThrowInputError(where, std::string("not JSON: ") + e.what());
+    }
+    const TrajectoryProblem p = ProblemFromJson(j.contains("problem") ? j["problem"] : j, where);
+    const SolveResult r = solver->Solve(p);
+    ok += r.ok() ? 1 : 0;
+    total_s += r.solve_time_s;
+    std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", n, to_string(p.kind), p.robot.id,
+                             p.num_steps(), r.Report());
+  }
+  std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
+  return ok == n ? 0 : 1;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
   app.require_subcommand(1);
@@ -168,7 +200,16 @@ int Main(int argc, char** argv) {
   run->add_option("--horizon", o.horizon, "Coordinated horizon T_h [s]");
   run->add_option("--out", o.out, "Run directory to write (replaced if it exists)");
   run->add_flag("--quiet", o.quiet, "No progress lines");
+  run->add_option("--save-problems", o.save_problems,
+                  "Save trajectory problems to problems.jsonl: none, failed, slow, all")
+      ->check(CLI::IsMember({"none", "failed", "slow", "all"}))
+      ->capture_default_str();
   auto* policies = app.add_subcommand("policies", "List the precedence policies");
+  std::string replay_file;
+  auto* replay =
+      app.add_subcommand("replay", "Solve saved trajectory problems (problems.jsonl) again");
+  replay->add_option("file", replay_file, "A problems.jsonl written by run --save-problems")
+      ->required();
 
   try {
     app.parse(argc, argv);
@@ -184,6 +225,7 @@ int Main(int argc, char** argv) {
     for (const auto& n : HeuristicPolicyNames()) std::cout << n << '\n';
     return 0;
   }
+  if (*replay) return Replay(replay_file);
   return Run(o);
 }
 

@@ -12,6 +12,7 @@
 
 #include "intman/safety_monitor.hpp"
 #include "network/geometry_json.hpp"
+#include "run/problem_io.hpp"
 
 namespace intman {
 namespace {
@@ -54,6 +55,16 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
 
   IntersectionController controller(geometry, spec.controller, solver, policy);
   SafetyMonitor monitor(geometry);
+  std::ofstream problems;
+  if (spec.save_problems != "none") {
+    problems.open(out.File("problems.jsonl"));
+    const std::string which = spec.save_problems;
+    controller.SetSolveObserver(
+        [&problems, which](const TrajectoryProblem& p, const SolveResult& r) {
+          const bool keep = which == "all" || !r.ok() || (which == "slow" && r.solve_time_s > 1.0);
+          if (keep) problems << SolveRecordToJson(p, r).dump() << '\n';
+        });
+  }
 
   // Robots waiting to enter, per lane, in order of tentative arrival.
   std::map<int, std::deque<const TentativeRobot*>> waiting;

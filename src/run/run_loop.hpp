@@ -30,6 +30,9 @@ struct RunSpec {
   ControllerConfig controller;
   nlohmann::json scenario_echo;  // the effective scenario, copied into summary.json
   bool show_progress = false;    // progress lines on stderr
+  // Which trajectory solves to save as problems.jsonl: none, failed (not
+  // optimal), slow (over 1 s, or failed) or all.
+  std::string save_problems = "none";
 };
 
 // NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec

@@ -102,6 +102,9 @@ class IntersectionController {
   // Last robot admitted on a lane (the leader of the next arrival), if any.
   std::optional<int> LastOnLane(int lane) const;
   const SolverCounters& counters() const { return counters_; }
+  // Called after every trajectory solve, e.g. to save problem instances.
+  using SolveObserver = std::function<void(const TrajectoryProblem&, const SolveResult&)>;
+  void SetSolveObserver(SolveObserver observer) { observer_ = std::move(observer); }
   const ControllerConfig& config() const { return config_; }
   const Geometry& geometry() const { return geometry_; }
   const PrecedencePolicy& policy() const { return policy_; }
@@ -129,6 +132,7 @@ class IntersectionController {
   std::map<int, std::vector<int>> lane_order_;  // lane -> robot ids in arrival order
   std::map<int, double> latest_exit_;           // lane -> latest planned exit time
   SolverCounters counters_;
+  SolveObserver observer_;
 };
 
 }  // namespace intman

@@ -1,0 +1,91 @@
+#include "run/problem_io.hpp"
+
+#include "util/input_error.hpp"
+
+namespace intman {
+namespace {
+
+nlohmann::json TrajectoryToJson(const Trajectory& t) {
+  return {
+      {"node_times", t.node_times()}, {"x0", t.x().front()}, {"v0", t.v().front()}, {"u", t.u()}};
+}
+
+Trajectory TrajectoryFromJson(const nlohmann::json& j) {
+  return Trajectory::FromControls(j.at("node_times").get<std::vector<double>>(),
+                                  {j.at("x0").get<double>(), j.at("v0").get<double>()},
+                                  j.at("u").get<std::vector<double>>());
+}
+
+}  // namespace
+
+nlohmann::json ProblemToJson(const TrajectoryProblem& p) {
+  nlohmann::json j;
+  j["kind"] = to_string(p.kind);
+  j["robot"] = {{"id", p.robot.id},
+                {"lane", p.robot.lane},
+                {"length_m", p.robot.length_m},
+                {"vmax_mps", p.robot.vmax_mps},
+                {"umin_mps2", p.robot.umin_mps2},
+                {"umax_mps2", p.robot.umax_mps2},
+                {"priority", p.robot.priority}};
+  j["start"] = {{"x", p.start.x}, {"v", p.start.v}};
+  j["node_times"] = p.node_times;
+  if (p.leader)
+    j["leader"] = {{"length_m", p.leader->length_m},
+                   {"trajectory", TrajectoryToJson(p.leader->trajectory)}};
+  j["stop_before_intersection"] = p.stop_before_intersection;
+  j["grid_stopping_step_s"] = p.grid_stopping_step_s;
+  if (p.min_wait_time) j["min_wait_time"] = *p.min_wait_time;
+  if (p.terminal_speed_max_mps) j["terminal_speed_max_mps"] = *p.terminal_speed_max_mps;
+  j["rear_end_check_interval_s"] = p.rear_end_check_interval_s;
+  j["extra_rear_end_check_times"] = p.extra_rear_end_check_times;
+  j["safety_margin_m"] = p.safety_margin_m;
+  j["tie_break_weight"] = p.tie_break_weight;
+  return j;
+}
+
+TrajectoryProblem ProblemFromJson(const nlohmann::json& j, const std::string& source) {
+  try {
+    TrajectoryProblem p;
+    const std::string kind = j.at("kind");
+    if (kind != "provisional" && kind != "coordinated")
+      ThrowInputError(source, "kind: expected provisional or coordinated, got " + kind);
+    p.kind = kind == "provisional" ? ProblemKind::kProvisional : ProblemKind::kCoordinated;
+    const auto& r = j.at("robot");
+    p.robot.id = r.at("id");
+    p.robot.lane = r.at("lane");
+    p.robot.length_m = r.at("length_m");
+    p.robot.vmax_mps = r.at("vmax_mps");
+    p.robot.umin_mps2 = r.at("umin_mps2");
+    p.robot.umax_mps2 = r.at("umax_mps2");
+    p.robot.priority = r.at("priority");
+    p.start = {j.at("start").at("x"), j.at("start").at("v")};
+    p.node_times = j.at("node_times").get<std::vector<double>>();
+    if (j.contains("leader"))
+      p.leader = LeaderConstraint{TrajectoryFromJson(j["leader"].at("trajectory")),
+                                  j["leader"].at("length_m").get<double>()};
+    p.stop_before_intersection = j.at("stop_before_intersection");
+    p.grid_stopping_step_s = j.at("grid_stopping_step_s");
+    if (j.contains("min_wait_time")) p.min_wait_time = j["min_wait_time"].get<double>();
+    if (j.contains("terminal_speed_max_mps"))
+      p.terminal_speed_max_mps = j["terminal_speed_max_mps"].get<double>();
+    p.rear_end_check_interval_s = j.at("rear_end_check_interval_s");
+    p.extra_rear_end_check_times = j.at("extra_rear_end_check_times").get<std::vector<double>>();
+    p.safety_margin_m = j.at("safety_margin_m");
+    p.tie_break_weight = j.at("tie_break_weight");
+    p.Validate();
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError(source, std::string("malformed problem: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    ThrowInputError(source, std::string("invalid problem: ") + e.what());
+  }
+}
+
+nlohmann::json SolveRecordToJson(const TrajectoryProblem& problem, const SolveResult& result) {
+  return {{"problem", ProblemToJson(problem)},   {"status", to_string(result.status)},
+          {"objective", result.objective},       {"iterations", result.iterations},
+          {"solve_time_s", result.solve_time_s}, {"message", result.message}};
+}
+
+}  // namespace intman
