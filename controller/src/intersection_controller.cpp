@@ -84,8 +84,7 @@ SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) 
   return result;
 }
 
-TrajectoryProblem IntersectionController::BaseProblem(const RobotRecord& r, double t0,
-                                                      RobotState s0) const {
+TrajectoryProblem IntersectionController::BaseProblem(const RobotRecord& r, RobotState s0) const {
   TrajectoryProblem p;
   p.robot = r.params;
   p.start = s0;
@@ -96,7 +95,6 @@ TrajectoryProblem IntersectionController::BaseProblem(const RobotRecord& r, doub
     const RobotRecord& leader = robots_.at(*r.leader);
     p.leader = LeaderConstraint{leader.plan, leader.params.length_m};
   }
-  (void)t0;
   return p;
 }
 
@@ -125,7 +123,7 @@ Trajectory IntersectionController::BrakingFallback(const RobotRecord& r,
 void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotState s0) {
   const double tc = config_.coordination_period_s;
   const double t_end = (std::floor(t0 / tc + 1e-9) + 1.0) * tc;
-  TrajectoryProblem p = BaseProblem(r, t0, s0);
+  TrajectoryProblem p = BaseProblem(r, s0);
   p.kind = ProblemKind::kProvisional;
   p.stop_before_intersection = true;
   p.grid_stopping_step_s = config_.plan_step_s;
@@ -157,7 +155,7 @@ std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRec
   const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
   const double tau = MinimumWait(r.params.lane);
   if (tau >= t_end) return std::nullopt;  // cannot even enter within the horizon
-  TrajectoryProblem p = BaseProblem(r, t0, s0);
+  TrajectoryProblem p = BaseProblem(r, s0);
   p.kind = ProblemKind::kCoordinated;
   p.node_times = PlanNodeTimes(t0, t_end, h);
   if (tau > t0) p.min_wait_time = tau;

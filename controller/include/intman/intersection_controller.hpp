@@ -110,7 +110,7 @@ class IntersectionController {
   const PrecedencePolicy& policy() const { return policy_; }
 
  private:
-  TrajectoryProblem BaseProblem(const RobotRecord& r, double t0, RobotState s0) const;
+  TrajectoryProblem BaseProblem(const RobotRecord& r, RobotState s0) const;
   // Problem (10) from t0 to the next coordination instant; falls back to
   // maximum braking within (9) when the solver fails.
   void PlanProvisional(RobotRecord& r, double t0, RobotState s0);
