@@ -21,7 +21,13 @@ foreach(test_src ${INTMAN_TESTS})
 endforeach()
 
 # find_package(IntMan) from an installed tree.
+# A sanitized library needs a sanitized consumer.
+set(INTMAN_CONSUMER_FLAGS "")
+if(INTMAN_SANITIZE)
+  set(INTMAN_CONSUMER_FLAGS "-fsanitize=address,undefined")
+endif()
 add_test(NAME package.find_package_consumer
          COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 "-DCONSUMER_FLAGS=${INTMAN_CONSUMER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
