@@ -83,6 +83,11 @@ int Run(const RunOptions& o) {
   if (o.plan_step) sc.timing.plan_step_s = *o.plan_step;
   if (o.sim_step) sc.timing.sim_step_s = *o.sim_step;
   if (o.horizon) sc.timing.horizon_s = *o.horizon;
+  if (o.rate && !(*o.rate >= 0))
+    throw InputError(fmt::format("--rate: must be a rate >= 0 [robots/lane/s], got {}", *o.rate));
+  const bool overridden = o.policy || o.rate || !o.lane_rates.empty() || o.seed || o.duration ||
+                          o.warmup || o.plan_step || o.sim_step || o.horizon;
+  if (overridden) sc.source_path += " (with command-line options)";
   sc.Validate();
 
   if (o.backend != "kinematic") {
