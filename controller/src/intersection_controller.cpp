@@ -104,22 +104,6 @@ void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory p
   r.plan = std::move(plan);
 }
 
-Trajectory IntersectionController::BrakingFallback(const RobotRecord& r,
-                                                   const TrajectoryProblem& problem) const {
-  // Maximum braking on the plan grid: the stopping point x + v^2/(2|umin|) never
-  // moves forward, so (9) and (6) keep holding when they held at the start
-  // (paper Lemma 1).
-  const auto& t = problem.node_times;
-  std::vector<double> u(t.size() - 1);
-  double v = problem.start.v;
-  for (size_t k = 0; k + 1 < t.size(); ++k) {
-    const double h = t[k + 1] - t[k];
-    u[k] = std::max(r.params.umin_mps2, -v / h);
-    v += h * u[k];
-  }
-  return Trajectory::FromControls(t, problem.start, std::move(u));
-}
-
 void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotState s0) {
   const double tc = config_.coordination_period_s;
   const double t_end = (std::floor(t0 / tc + 1e-9) + 1.0) * tc;
@@ -132,7 +116,9 @@ void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotSta
   if (result.ok()) {
     ReplacePlan(r, t0, std::move(result.trajectory));
   } else {
-    Trajectory fallback = BrakingFallback(r, p);
+    // Grid braking keeps (9) and (6) when they held at the start (paper Lemma 1
+    // in its grid form, stopping_distance.hpp).
+    Trajectory fallback = GridBrakingPlan(p.node_times, p.start, r.params.umin_mps2);
     ++counters_.fallbacks;
     ++r.fallbacks;
     if (EvaluateConstraints(p, fallback).max() > 1e-9) ++counters_.unsafe_fallbacks;

@@ -1,5 +1,6 @@
 #include "intman/stopping_distance.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace intman {
@@ -22,6 +23,18 @@ std::vector<AffinePiece> GridStoppingPieces(double vmax, double h, double umin_m
     if ((md + 1) * b * h >= vmax) break;
   }
   return pieces;
+}
+
+Trajectory GridBrakingPlan(const std::vector<double>& node_times, RobotState start,
+                           double umin_mps2) {
+  std::vector<double> u(node_times.size() - 1);
+  double v = start.v;
+  for (size_t k = 0; k < u.size(); ++k) {
+    const double h = node_times[k + 1] - node_times[k];
+    u[k] = std::max(umin_mps2, -v / h);
+    v += h * u[k];
+  }
+  return Trajectory::FromControls(node_times, start, std::move(u));
 }
 
 double GridBrakingDistance(double v, const std::vector<double>& first_steps, double h,

@@ -36,14 +36,7 @@ std::optional<Trajectory> PinnedProvisionalPlan(const TrajectoryProblem& p) {
     bound = std::min(bound, lead.x + StoppingDistance(lead.v, umin) - p.leader->length_m);
   }
   if (at_start < bound - p.safety_margin_m - 1e-12) return std::nullopt;
-  std::vector<double> u(static_cast<size_t>(p.num_steps()));
-  double v = p.start.v;
-  for (size_t k = 0; k < u.size(); ++k) {
-    const double h = p.node_times[k + 1] - p.node_times[k];
-    u[k] = std::max(umin, -v / h);
-    v += h * u[k];
-  }
-  Trajectory plan = Trajectory::FromControls(p.node_times, p.start, std::move(u));
+  Trajectory plan = GridBrakingPlan(p.node_times, p.start, umin);
   if (EvaluateConstraints(p, plan).max() > 1e-9) return std::nullopt;
   return plan;
 }

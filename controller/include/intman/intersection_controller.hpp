@@ -121,7 +121,6 @@ class IntersectionController {
   void CommitCoordinated(RobotRecord& r, double t0, Trajectory plan);
   void ReplacePlan(RobotRecord& r, double t0, Trajectory plan);
   double MinimumWait(int lane) const;  // τ: latest planned exit on conflicting lanes
-  Trajectory BrakingFallback(const RobotRecord& r, const TrajectoryProblem& problem) const;
   SolveResult RunSolver(const TrajectoryProblem& problem);
 
   const Geometry& geometry_;

@@ -14,6 +14,9 @@
 // which the continuous form does not at h = 1 s. See DESIGN notes in the README.
 #include <vector>
 
+#include "intman/robot.hpp"
+#include "intman/trajectory.hpp"
+
 namespace intman {
 
 inline double StoppingDistance(double v, double umin_mps2) { return v * v / (-2.0 * umin_mps2); }
@@ -27,6 +30,12 @@ struct AffinePiece {
   double offset = 0.0;  // [m]
 };
 std::vector<AffinePiece> GridStoppingPieces(double vmax, double h, double umin_mps2);
+
+// Grid braking on the given nodes: u_k = max(umin, -v_k / h_k), the fastest
+// stop a piecewise-constant plan can make. It keeps x + D_h(v) constant, so it
+// keeps (9) and (6) in their grid forms: the safe fallback of every plan.
+Trajectory GridBrakingPlan(const std::vector<double>& node_times, RobotState start,
+                           double umin_mps2);
 
 // Distance covered by grid braking u_k = max(umin, -v_k / h_k) over the given
 // step lengths followed by steps of h until rest [m] (a first step may be short).
