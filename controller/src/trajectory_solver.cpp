@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "intman/constraints.hpp"
+#include "intman/rear_end.hpp"
 #include "intman/stopping_distance.hpp"
 
 namespace intman {
@@ -68,7 +69,6 @@ SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem
   if (!problem.leader || problem.rear_end_check_interval_s <= 0) return DoSolve(problem);
   constexpr int kMaxRounds = 8;
   const std::vector<double> all_times = RearEndCheckTimes(problem);
-  const double brake = -problem.robot.umin_mps2;
   const double length = problem.leader->length_m;
   // An instant joins when the plan breaks its tightened constraint there.
   const double threshold = problem.safety_margin_m - 1e-9;
@@ -86,11 +86,9 @@ SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem
     std::vector<double> added;
     for (double t : all_times) {
       if (std::binary_search(imposed.begin(), imposed.end(), t)) continue;
-      const RobotState me = plan.At(t);
-      const RobotState lead = problem.leader->trajectory.At(t);
-      const double gap = lead.x - me.x - length;
-      const double stop_gap = gap + (lead.v * lead.v - me.v * me.v) / (2 * brake);
-      if (std::min(gap, stop_gap) < threshold) added.push_back(t);
+      const double slack = RearEndSlack(plan.At(t), problem.leader->trajectory.At(t), length,
+                                        problem.robot.umin_mps2);
+      if (slack < threshold) added.push_back(t);
     }
     if (added.empty()) return r;
     relaxed.extra_rear_end_check_times.insert(relaxed.extra_rear_end_check_times.end(),
