@@ -169,3 +169,13 @@ SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
 }
 
 }  // namespace intman
+
+namespace intman {
+
+std::unique_ptr<TrajectorySolver> MakeSolver(const std::string& name, SolverOptions options) {
+  if (name == "ipm") return MakeInteriorPointSolver(options);
+  if (name == "ipopt") return MakeIpoptSolver(options);
+  return nullptr;
+}
+
+}  // namespace intman

@@ -20,6 +20,7 @@
 #include "demand/stream_generator.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
+#include "run/solver_comparison.hpp"
 #include "network/footprint_clearance.hpp"
 #include "network/sumo_network.hpp"
 #include "run/data_paths.hpp"
@@ -226,17 +227,35 @@ int Run(const RunOptions& o) {
 namespace intman {
 namespace {
 
-// Re-solves every saved problem and prints one line per problem and a total.
-int Replay(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) ThrowInputError(path, "cannot open");
-  auto solver = MakeIpoptSolver();
+struct ReplayOptions {
+  std::string file;
+  std::string solver = "ipm";
+  std::string compare;  // a reference solver to check `solver` against
+  std::string csv;      // per-problem comparison table
+  bool quiet = false;
+};
+
+// Re-solves every saved problem and prints one line per problem and a total;
+// with --compare, checks the solver against a reference on each problem.
+int Replay(const ReplayOptions& o) {
+  std::ifstream in(o.file);
+  if (!in) ThrowInputError(o.file, "cannot open");
+  const auto solver = MakeSolver(o.solver);
+  const auto reference = o.compare.empty() ? nullptr : MakeSolver(o.compare);
+  std::ofstream csv;
+  if (!o.csv.empty()) {
+    csv.open(o.csv);
+    if (!csv) ThrowInputError(o.csv, "cannot write");
+    csv << "index,kind,steps,plan_step_s,reference_status,candidate_status,objective_rel_diff,"
+           "candidate_violation,max_x_diff_m,max_v_diff_mps,reference_time_s,candidate_time_s,"
+           "reference_iterations,candidate_iterations\n";
+  }
   std::string line;
-  int n = 0, ok = 0;
-  double total_s = 0.0;
+  int n = 0, ok = 0, disagree = 0, both = 0;
+  double total_s = 0.0, ref_s = 0.0, worst_obj = 0.0, worst_viol = 0.0, worst_x = 0.0;
   while (std::getline(in, line)) {
     ++n;
-    const std::string where = path + ":" + std::to_string(n);
+    const std::string where = o.file + ":" + std::to_string(n);
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(line);
@@ -244,14 +263,54 @@ int Replay(const std::string& path) {
       ThrowInputError(where, std::string("not JSON: ") + e.what());
     }
     const TrajectoryProblem p = ProblemFromJson(j.contains("problem") ? j["problem"] : j, where);
-    const SolveResult r = solver->Solve(p);
-    ok += r.ok() ? 1 : 0;
-    total_s += r.solve_time_s;
-    std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", n, to_string(p.kind), p.robot.id,
-                             p.num_steps(), r.Report());
+    if (!reference) {
+      const SolveResult r = solver->Solve(p);
+      ok += r.ok() ? 1 : 0;
+      total_s += r.solve_time_s;
+      if (!o.quiet)
+        std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", n, to_string(p.kind),
+                                 p.robot.id, p.num_steps(), r.Report());
+      continue;
+    }
+    const SolverComparison c = CompareSolvers(p, *reference, *solver);
+    ok += c.candidate.ok() ? 1 : 0;
+    both += c.both_optimal() ? 1 : 0;
+    total_s += c.candidate.solve_time_s;
+    ref_s += c.reference.solve_time_s;
+    worst_obj = std::max(worst_obj, c.objective_rel_diff);
+    worst_viol = std::max(worst_viol, c.candidate_violation);
+    worst_x = std::max(worst_x, c.max_x_diff_m);
+    const bool agrees = c.Agrees();
+    disagree += agrees ? 0 : 1;
+    const double h = p.node_times.size() > 2 ? p.node_times[p.node_times.size() - 1] -
+                                                   p.node_times[p.node_times.size() - 2]
+                                             : p.horizon_s();
+    if (csv)
+      csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n", n,
+                         to_string(p.kind), p.num_steps(), h, to_string(c.reference.status),
+                         to_string(c.candidate.status), c.objective_rel_diff,
+                         c.candidate_violation, c.max_x_diff_m, c.max_v_diff_mps,
+                         c.reference.solve_time_s, c.candidate.solve_time_s,
+                         c.reference.iterations, c.candidate.iterations);
+    if (!o.quiet || !agrees)
+      std::cout << fmt::format("{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
+                               "violation {:.2e}, max |dx| {:.2e} m{}\n",
+                               n, to_string(p.kind), p.robot.id, p.num_steps(), o.compare,
+                               c.reference.Report(), o.solver, c.candidate.Report(),
+                               c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
+                               agrees ? "" : "  DISAGREE");
   }
-  std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
-  return ok == n ? 0 : 1;
+  if (!reference) {
+    std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
+    return ok == n ? 0 : 1;
+  }
+  std::cout << fmt::format(
+      "{} problems | {} optimal by both | {} disagreements | max objective rel diff {:.3e} | "
+      "max constraint violation {:.3e} | max |dx| {:.3e} m | {} {:.3f} s, {} {:.3f} s "
+      "(x{:.1f})\n",
+      n, both, disagree, worst_obj, worst_viol, worst_x, o.compare, ref_s, o.solver, total_s,
+      total_s > 0 ? ref_s / total_s : 0.0);
+  return disagree == 0 ? 0 : 1;
 }
 
 int Main(int argc, char** argv) {
@@ -291,11 +350,20 @@ int Main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "failed", "slow", "all"}))
       ->capture_default_str();
   auto* policies = app.add_subcommand("policies", "List the precedence policies");
-  std::string replay_file;
+  ReplayOptions ro;
   auto* replay =
       app.add_subcommand("replay", "Solve saved trajectory problems (problems.jsonl) again");
-  replay->add_option("file", replay_file, "A problems.jsonl written by run --save-problems")
+  replay->add_option("file", ro.file, "A problems.jsonl written by run --save-problems")
       ->required();
+  replay->add_option("--solver", ro.solver, "Solver: ipm (the default) or ipopt")
+      ->check(CLI::IsMember({"ipm", "ipopt"}))
+      ->capture_default_str();
+  replay->add_option("--compare", ro.compare,
+                     "Check the solver against this reference solver on every problem "
+                     "(objective within 1e-6 relative, constraints within 1e-9)")
+      ->check(CLI::IsMember({"ipm", "ipopt"}));
+  replay->add_option("--csv", ro.csv, "With --compare: write one row per problem to this CSV");
+  replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");
   const ScenarioCommand scenario_cmd = AddScenarioCommand(app);
 
   try {
@@ -312,7 +380,7 @@ int Main(int argc, char** argv) {
     for (const auto& n : HeuristicPolicyNames()) std::cout << n << '\n';
     return 0;
   }
-  if (*replay) return Replay(replay_file);
+  if (*replay) return Replay(ro);
   if (*scenario_cmd.app) return scenario_cmd.run();
   return Run(o);
 }

@@ -59,4 +59,12 @@ class TrajectorySolver {
 // The reference solver: Ipopt with exact sparse first and second derivatives.
 std::unique_ptr<TrajectorySolver> MakeIpoptSolver(SolverOptions options = {});
 
+// The real-time solver, the default: a primal-dual interior-point method with a
+// Riccati recursion over the plan steps (O(N) per iteration). It poses the same
+// rows as the Ipopt formulation and returns the same unique optimum (§4).
+std::unique_ptr<TrajectorySolver> MakeInteriorPointSolver(SolverOptions options = {});
+
+// A solver by its command-line name: "ipm" or "ipopt"; nullptr for any other.
+std::unique_ptr<TrajectorySolver> MakeSolver(const std::string& name, SolverOptions options = {});
+
 }  // namespace intman
