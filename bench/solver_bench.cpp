@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "intman/trajectory_problem.hpp"
@@ -58,8 +59,9 @@ TrajectoryProblem Provisional(double h) {
   return p;
 }
 
-void RunSolve(benchmark::State& state, const TrajectoryProblem& problem) {
-  const std::unique_ptr<TrajectorySolver> solver = MakeIpoptSolver();
+void RunSolve(benchmark::State& state, const TrajectoryProblem& problem,
+              const std::string& solver_name = "ipopt") {
+  const std::unique_ptr<TrajectorySolver> solver = MakeSolver(solver_name);
   int iterations = 0;
   for (auto _ : state) {
     const SolveResult r = solver->Solve(problem);
@@ -71,7 +73,7 @@ void RunSolve(benchmark::State& state, const TrajectoryProblem& problem) {
     benchmark::DoNotOptimize(r.objective);
   }
   state.counters["steps"] = problem.num_steps();
-  state.counters["ipopt_iters"] = iterations;
+  state.counters["iters"] = iterations;
 }
 
 void BM_Coordinated12(benchmark::State& state) {
@@ -87,6 +89,15 @@ void BM_Coordinated12NodesOnly(benchmark::State& state) {
 void BM_Provisional10(benchmark::State& state) {
   RunSolve(state, Provisional(static_cast<double>(state.range(0)) / 10.0));
 }
+
+void BM_Coordinated12Ipm(benchmark::State& state) {
+  RunSolve(state, Coordinated(static_cast<double>(state.range(0)) / 10.0), "ipm");
+}
+void BM_Provisional10Ipm(benchmark::State& state) {
+  RunSolve(state, Provisional(static_cast<double>(state.range(0)) / 10.0), "ipm");
+}
+BENCHMARK(BM_Coordinated12Ipm)->ArgName("h_ds")->Arg(10)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Provisional10Ipm)->ArgName("h_ds")->Arg(10)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The argument is the plan step h in tenths of a second.
 BENCHMARK(BM_Coordinated12)->ArgName("h_ds")->Arg(10)->Arg(1)->Unit(benchmark::kMillisecond);

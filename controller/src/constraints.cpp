@@ -29,13 +29,23 @@ std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem) {
   if (!problem.leader) return out;
   const double brake = -problem.robot.umin_mps2;  // |umin|
   const double length = problem.leader->length_m;
-  for (double t : RearEndCheckTimes(problem)) {
-    const RobotState lead = problem.leader->trajectory.At(t);
+  const std::vector<double> times = RearEndCheckTimes(problem);
+  const std::vector<RobotState> lead = problem.leader->trajectory.SampleAt(times);
+  const auto& nodes = problem.node_times;
+  out.reserve(times.size());
+  size_t k = 0;  // walks the steps alongside the (increasing) instants
+  for (size_t i = 0; i < times.size(); ++i) {
+    const double t = times[i];
     RearEndPoint p;
     p.t = t;
-    p.point = LocatePlanPoint(problem.node_times, t);
-    p.x_limit_m = lead.x - length;                                     // (6), first
-    p.stop_limit_m = lead.x + lead.v * lead.v / (2 * brake) - length;  // (6), second
+    // As LocatePlanPoint: a node within the tolerance, else the step holding t.
+    while (k + 1 < nodes.size() && nodes[k + 1] <= t + kTimeTol) ++k;
+    if (std::abs(nodes[k] - t) <= kTimeTol)
+      p.point = {static_cast<int>(k), 0.0};
+    else
+      p.point = {static_cast<int>(k), t - nodes[k]};
+    p.x_limit_m = lead[i].x - length;                                        // (6), first
+    p.stop_limit_m = lead[i].x + lead[i].v * lead[i].v / (2 * brake) - length;  // (6), second
     out.push_back(p);
   }
   return out;

@@ -17,9 +17,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <memory>
+#include <type_traits>
 #include <string>
 #include <vector>
 
@@ -36,18 +36,31 @@ namespace {
 constexpr double kPrimalTol = 1e-10;
 constexpr double kGapTol = 1e-9;
 constexpr double kDualTol = 1e-9;
+// When the gap is below kStalledGap, the iteration is at the optimum up to
+// rounding, and a reduced gradient below kStalledDualTol is accepted: with plans
+// of at most a few hundred metres it moves the objective by < 1e-6 m.
+constexpr double kStalledGap = 1e-14;
+constexpr double kStalledDualTol = 1e-8;
 constexpr double kStepToBoundary = 0.995;
 // A pivot regularization far below any barrier curvature that matters; it only
 // keeps the recursion defined when neither bound of u_k is near.
 constexpr double kPivotRegularization = 1e-13;
 // Narrowest box kept for a bound pair (a terminal speed bound of zero).
 constexpr double kMinBoxWidth = 1e-10;
+// A rear-end instant between nodes joins when the plan breaks its tightened row
+// by more than this (as in TrajectorySolver's generation for other solvers),
+// with this slack beyond its violation and this multiplier.
+constexpr double kGenerationThreshold = 1e-9;
+constexpr double kFreshSlack = 1e-4;
+constexpr double kFreshMultiplier = 1e-3;
 
-// Rows in structure-of-arrays form, grouped by step (CSR: begin[k]..begin[k+1]).
+// Rows in structure-of-arrays form, with their slacks and multipliers.
 struct Rows {
-  std::vector<double> ax, av, au, s, beta, ub;
   std::vector<int> step;
-  void Add(int k, double ax_, double av_, double au_, double s_, double beta_, double ub_) {
+  std::vector<double> ax, av, au, s, beta, ub;
+  std::vector<double> t, lam;
+  void Add(int k, double ax_, double av_, double au_, double s_, double beta_, double ub_,
+           double t_ = 0.0, double lam_ = 0.0) {
     step.push_back(k);
     ax.push_back(ax_);
     av.push_back(av_);
@@ -55,19 +68,53 @@ struct Rows {
     s.push_back(s_);
     beta.push_back(beta_);
     ub.push_back(ub_);
+    t.push_back(t_);
+    lam.push_back(lam_);
+  }
+  void Append(const Rows& o, size_t r) {
+    Add(o.step[r], o.ax[r], o.av[r], o.au[r], o.s[r], o.beta[r], o.ub[r], o.t[r], o.lam[r]);
   }
   size_t size() const { return step.size(); }
+  void reserve(size_t m) {
+    step.reserve(m);
+    for (auto* a : {&ax, &av, &au, &s, &beta, &ub, &t, &lam}) a->reserve(m);
+  }
+  // Value of row r at a step's variables.
+  double Value(size_t r, double x, double v, double u) const {
+    const double w = v + s[r] * u;
+    return ax[r] * x + av[r] * v + au[r] * u + 0.5 * beta[r] * w * w - ub[r];
+  }
 };
 
 struct Stage {
   double h = 0.0;
   // Newton matrix of the step's variables (x, v, u), symmetric.
-  double wxx, wxv, wxu, wvv, wvu, wuu;
+  double wxx = 0, wxv = 0, wxu = 0, wvv = 0, wvu = 0, wuu = 0;
   // Gradient of the step's variables in the linear recursion.
-  double gx, gv, gu;
+  double gx = 0, gv = 0, gu = 0;
   // Riccati data kept for the second (corrector) solve.
-  double re, sex, sev;
+  double re = 1, sex = 0, sev = 0;
 };
+
+// Rows sorted by step, with begin[k]..begin[k+1] the rows of step k.
+void SortByStep(Rows& rows, std::vector<int>& begin, int n) {
+  begin.assign(static_cast<size_t>(n) + 2, 0);
+  for (int k : rows.step) ++begin[static_cast<size_t>(k) + 1];
+  for (size_t k = 1; k < begin.size(); ++k) begin[k] += begin[k - 1];
+  // Counting sort, stable: each row goes to the next free place of its step.
+  std::vector<int> next(begin.begin(), begin.end() - 1);
+  std::vector<size_t> where(rows.size());
+  for (size_t r = 0; r < rows.size(); ++r)
+    where[r] = static_cast<size_t>(next[static_cast<size_t>(rows.step[r])]++);
+  auto permute = [&](auto& a) {
+    std::remove_reference_t<decltype(a)> b(a.size());
+    for (size_t r = 0; r < a.size(); ++r) b[where[r]] = a[r];
+    a.swap(b);
+  };
+  permute(rows.step);
+  for (auto* a : {&rows.ax, &rows.av, &rows.au, &rows.s, &rows.beta, &rows.ub, &rows.t, &rows.lam})
+    permute(*a);
+}
 
 class InteriorPointSolver final : public TrajectorySolver {
  public:
@@ -75,13 +122,18 @@ class InteriorPointSolver final : public TrajectorySolver {
   std::string name() const override { return "ipm"; }
 
  protected:
+  // The rear-end instants between nodes are generated inside the iteration
+  // (see DoSolve), which then continues from where it was instead of restarting.
+  bool GeneratesRearEndInstants() const override { return true; }
   SolveResult DoSolve(const TrajectoryProblem& problem) const override;
 };
 
 // Builds the rows of the problem, tightened by its safety margin (as the Ipopt
 // formulation of ipopt_tnlp.hpp does: the two solvers pose the same problem).
-// Returns false when a row that no variable can change is violated.
-bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<int>& begin) {
+// The rear-end rows between nodes go to `pending`: they join the iteration only
+// where its plan breaks them. Returns false when a row that no variable can
+// change is violated.
+bool BuildRows(const TrajectoryProblem& p, Rows& rows, Rows& pending) {
   const int n = p.num_steps();
   const double margin = p.safety_margin_m;
   const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2;
@@ -91,6 +143,7 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<int>& begin) 
   const std::vector<AffinePiece> pieces =
       grid_h > 0 ? GridStoppingPieces(vmax, grid_h, umin) : std::vector<AffinePiece>{};
   Rows all;
+  all.reserve(static_cast<size_t>(n) * (4 + 2 * (pieces.size() + 1)) + 2);
   // Bounds (3).
   for (int k = 0; k < n; ++k) {
     all.Add(k, 0, 0, 1, 0, 0, umax);
@@ -104,22 +157,26 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<int>& begin) 
     all.Add(k, 0, -1, 0, 0, 0, 0.0);
   }
   // Rear-end safety (6), both inequalities, at every check instant.
-  for (const RearEndPoint& q : RearEndPoints(p)) {
+  const std::vector<RearEndPoint> rear_end = RearEndPoints(p);
+  pending.reserve(2 * rear_end.size());
+  for (const RearEndPoint& q : rear_end) {
     const int k = q.point.step;
     const double s = q.point.offset_s;
-    all.Add(k, 1, s, s * s / 2, s, 0, q.x_limit_m - margin);
+    Rows& into = q.point.at_node() ? all : pending;
+    into.Add(k, 1, s, s * s / 2, s, 0, q.x_limit_m - margin);
     if (grid_h > 0 && q.point.at_node()) {
       for (const AffinePiece& piece : pieces)
-        all.Add(k, 1, piece.slope, 0, 0, 0, q.stop_limit_m - piece.offset - margin);
+        into.Add(k, 1, piece.slope, 0, 0, 0, q.stop_limit_m - piece.offset - margin);
     } else {
-      all.Add(k, 1, s, s * s / 2, s, beta, q.stop_limit_m - margin);
+      into.Add(k, 1, s, s * s / 2, s, beta, q.stop_limit_m - margin);
     }
   }
   // (9) at the nodes k >= 1.
   if (p.stop_before_intersection)
     for (int k = 1; k <= n; ++k) {
       if (grid_h > 0) {
-        for (const AffinePiece& piece : pieces) all.Add(k, 1, piece.slope, 0, 0, 0, -piece.offset - margin);
+        for (const AffinePiece& piece : pieces)
+          all.Add(k, 1, piece.slope, 0, 0, 0, -piece.offset - margin);
       } else {
         all.Add(k, 1, 0, 0, 0, beta, -margin);
       }
@@ -129,27 +186,16 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<int>& begin) 
     const double s = q->offset_s;
     all.Add(q->step, 1, s, s * s / 2, s, 0, -margin);
   }
-
   // Rows of step 0 that do not involve u_0 are data: check them and drop them.
-  const double x0 = p.start.x, v0 = p.start.v;
-  std::vector<size_t> order;
-  order.reserve(all.size());
+  rows = Rows{};
+  rows.reserve(all.size());
   for (size_t r = 0; r < all.size(); ++r) {
     if (all.step[r] == 0 && all.au[r] == 0 && (all.beta[r] == 0 || all.s[r] == 0)) {
-      const double g = all.ax[r] * x0 + all.av[r] * v0 + all.beta[r] * v0 * v0 / 2 - all.ub[r];
-      if (g > 0) return false;
+      if (all.Value(r, p.start.x, p.start.v, 0.0) > 0) return false;
       continue;
     }
-    order.push_back(r);
+    rows.Append(all, r);
   }
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return all.step[a] < all.step[b]; });
-  rows = Rows{};
-  for (size_t r : order)
-    rows.Add(all.step[r], all.ax[r], all.av[r], all.au[r], all.s[r], all.beta[r], all.ub[r]);
-  begin.assign(static_cast<size_t>(n) + 2, 0);
-  for (int k : rows.step) ++begin[static_cast<size_t>(k) + 1];
-  for (size_t k = 1; k < begin.size(); ++k) begin[k] += begin[k - 1];
   return true;
 }
 
@@ -157,21 +203,21 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   SolveResult result;
   const int n = p.num_steps();
   const auto N = static_cast<size_t>(n);
-  Rows rows;
-  std::vector<int> begin;
-  if (!BuildRows(p, rows, begin)) {
+  Rows rows, pending;
+  if (!BuildRows(p, rows, pending)) {
     result.status = SolveStatus::kInfeasible;
     result.message = "the start state violates a constraint of the first step";
     return result;
   }
-  const size_t m = rows.size();
+  std::vector<int> begin;
+  SortByStep(rows, begin, n);
 
   std::vector<Stage> st(N + 1);
   for (size_t k = 0; k < N; ++k) st[k].h = p.node_times[k + 1] - p.node_times[k];
 
   // Objective f = -J, linear: f = -(x_N - x_0) - c Σ (h x_k + h^2 v_k / 2 + h^3 u_k / 6).
   const double c = p.tie_break_weight / p.horizon_s();
-  std::vector<double> fx(N + 1, 0.0), fv(N + 1, 0.0), fu(N, 0.0);
+  std::vector<double> fx(N + 1, 0.0), fv(N + 1, 0.0), fu(N + 1, 0.0);
   for (size_t k = 0; k < N; ++k) {
     const double h = st[k].h;
     fx[k] = -c * h;
@@ -180,16 +226,17 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   }
   fx[N] = -1.0;
 
-  // Primal iterate: controls and the states they produce.
-  std::vector<double> x(N + 1), v(N + 1), u(N, 0.0);
+  // Primal iterate: controls (u_N = 0 is a placeholder for the rows of node N,
+  // whose u coefficients are zero) and the states they produce.
+  std::vector<double> x(N + 1), v(N + 1), u(N + 1, 0.0);
   const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2;
-  auto simulate = [&](const std::vector<double>& controls) {
+  auto simulate = [&]() {
     x[0] = p.start.x;
     v[0] = p.start.v;
     for (size_t k = 0; k < N; ++k) {
       const double h = st[k].h;
-      x[k + 1] = x[k] + h * v[k] + h * h * controls[k] / 2;
-      v[k + 1] = v[k] + h * controls[k];
+      x[k + 1] = x[k] + h * v[k] + h * h * u[k] / 2;
+      v[k + 1] = v[k] + h * u[k];
     }
   };
   // Start: coast, clipped so that the speed stays inside (3).
@@ -202,69 +249,68 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       vk += h * u[k];
     }
   }
-  simulate(u);
+  simulate();
 
-  std::vector<double> g(m), t(m), lam(m), dg(m), dt(m), dlam(m), rc(m), ltil(m), dq(m);
-  auto eval_rows = [&](const std::vector<double>& xs, const std::vector<double>& vs,
-                       const std::vector<double>& us, std::vector<double>& out) {
+  // Per-row work arrays: value g, gradient (ax, gv, gu) at the iterate, the
+  // Newton direction's dg and exact second-order term dq, and the steps.
+  std::vector<double> g, gv, gu, dg, dq, dt, dlam, rc, ltil;
+  auto resize = [&]() {
+    const size_t m = rows.size();
+    for (auto* a : {&g, &gv, &gu, &dg, &dq, &dt, &dlam, &rc, &ltil}) a->resize(m);
+  };
+  auto eval_rows = [&]() {
+    const size_t m = rows.size();
     for (size_t r = 0; r < m; ++r) {
       const auto k = static_cast<size_t>(rows.step[r]);
-      const double uk = k < N ? us[k] : 0.0;
-      const double w = vs[k] + rows.s[r] * uk;
-      out[r] = rows.ax[r] * xs[k] + rows.av[r] * vs[k] + rows.au[r] * uk +
-               0.5 * rows.beta[r] * w * w - rows.ub[r];
+      const double w = v[k] + rows.s[r] * u[k];
+      const double bw = rows.beta[r] * w;
+      g[r] = rows.ax[r] * x[k] + rows.av[r] * v[k] + rows.au[r] * u[k] + 0.5 * bw * w - rows.ub[r];
+      gv[r] = rows.av[r] + bw;
+      gu[r] = rows.au[r] + bw * rows.s[r];
     }
   };
-  eval_rows(x, v, u, g);
-  for (size_t r = 0; r < m; ++r) {
-    t[r] = std::max(-g[r], 1.0);
-    lam[r] = 1.0 / t[r];
+  resize();
+  eval_rows();
+  for (size_t r = 0; r < rows.size(); ++r) {
+    rows.t[r] = std::max(-g[r], 1.0);
+    rows.lam[r] = 1.0 / rows.t[r];
   }
 
-  std::vector<double> dx(N + 1), dv(N + 1), du(N);
-  // Row gradient at the current point: (ax, av + beta w, au + beta s w).
-  auto grad_v = [&](size_t r) {
-    const auto k = static_cast<size_t>(rows.step[r]);
-    const double uk = k < N ? u[k] : 0.0;
-    return rows.av[r] + rows.beta[r] * (v[k] + rows.s[r] * uk);
-  };
-  auto grad_u = [&](size_t r) {
-    const auto k = static_cast<size_t>(rows.step[r]);
-    const double uk = k < N ? u[k] : 0.0;
-    return rows.au[r] + rows.beta[r] * rows.s[r] * (v[k] + rows.s[r] * uk);
-  };
-
-  // Solves the Newton system for the gradient Σ ∇g ltil + ∇f with the factored
-  // matrices (factor = true first computes the Riccati pivots).
+  std::vector<double> dx(N + 1), dv(N + 1), du(N + 1, 0.0);
+  // Solves the Newton system whose gradient is ∇f + Σ ∇g ltil (the matrix is
+  // formed and factored when factor is true, and reused by the corrector).
   auto newton = [&](bool factor) {
+    const double* t = rows.t.data();
+    const double* lam = rows.lam.data();
     for (size_t k = 0; k <= N; ++k) {
       Stage& S = st[k];
-      S.gx = fx[k];
-      S.gv = fv[k];
-      S.gu = k < N ? fu[k] : 0.0;
-      if (factor) S.wxx = S.wxv = S.wxu = S.wvv = S.wvu = S.wuu = 0.0;
-      for (int r = begin[k]; r < begin[k + 1]; ++r) {
-        const auto ri = static_cast<size_t>(r);
-        const double ax = rows.ax[ri], av = grad_v(ri), au = grad_u(ri);
-        S.gx += ax * ltil[ri];
-        S.gv += av * ltil[ri];
-        S.gu += au * ltil[ri];
+      double sgx = fx[k], sgv = fv[k], sgu = fu[k];
+      double wxx = 0, wxv = 0, wxu = 0, wvv = 0, wvu = 0, wuu = 0;
+      for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
+        const auto r = static_cast<size_t>(ri);
+        const double ax = rows.ax[r], av = gv[r], au = gu[r], l = ltil[r];
+        sgx += ax * l;
+        sgv += av * l;
+        sgu += au * l;
         if (factor) {
-          const double d = lam[ri] / t[ri];
-          S.wxx += d * ax * ax;
-          S.wxv += d * ax * av;
-          S.wxu += d * ax * au;
-          S.wvv += d * av * av;
-          S.wvu += d * av * au;
-          S.wuu += d * au * au;
-          if (rows.beta[ri] != 0) {  // λ ∇²g = λ beta (0,1,s)(0,1,s)^T
-            const double b = lam[ri] * rows.beta[ri], s = rows.s[ri];
-            S.wvv += b;
-            S.wvu += b * s;
-            S.wuu += b * s * s;
-          }
+          const double d = lam[r] / t[r];
+          const double dax = d * ax, dav = d * av;
+          wxx += dax * ax;
+          wxv += dax * av;
+          wxu += dax * au;
+          wvv += dav * av;
+          wvu += dav * au;
+          wuu += d * au * au;
+          const double b = lam[r] * rows.beta[r], s = rows.s[r];  // λ ∇²g
+          wvv += b;
+          wvu += b * s;
+          wuu += b * s * s;
         }
       }
+      S.gx = sgx;
+      S.gv = sgv;
+      S.gu = sgu;
+      if (factor) S.wxx = wxx, S.wxv = wxv, S.wxu = wxu, S.wvv = wvv, S.wvu = wvu, S.wuu = wuu;
     }
     // Backward recursion: P (value Hessian), p (value gradient) of the states.
     double pxx = st[N].wxx, pxv = st[N].wxv, pvv = st[N].wvv;
@@ -281,15 +327,16 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         const double qxx = S.wxx + pxx;
         const double qxv = S.wxv + pxx * h + pxv;
         const double qvv = S.wvv + pxx * h * h + 2 * pxv * h + pvv;
-        pxx = qxx - S.sex * S.sex / S.re;
-        pxv = qxv - S.sex * S.sev / S.re;
-        pvv = qvv - S.sev * S.sev / S.re;
+        const double inv = 1.0 / S.re;
+        pxx = qxx - S.sex * S.sex * inv;
+        pxv = qxv - S.sex * S.sev * inv;
+        pvv = qvv - S.sev * S.sev * inv;
       }
       const double re = S.gu + h2 * px + h * pv;  // r + B^T p
       const double qx = S.gx + px, qv = S.gv + h * px + pv;
       px = qx - S.sex * re / S.re;
       pv = qv - S.sev * re / S.re;
-      S.gu = re;  // keep r + B^T p for the forward pass
+      S.gu = re;  // kept for the forward pass
     }
     dx[0] = dv[0] = 0.0;
     for (size_t k = 0; k < N; ++k) {
@@ -299,85 +346,118 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       dx[k + 1] = dx[k] + h * dv[k] + h * h * du[k] / 2;
       dv[k + 1] = dv[k] + h * du[k];
     }
+    const size_t m = rows.size();
     for (size_t r = 0; r < m; ++r) {
       const auto k = static_cast<size_t>(rows.step[r]);
-      dg[r] = rows.ax[r] * dx[k] + grad_v(r) * dv[k] + (k < N ? grad_u(r) * du[k] : 0.0);
-      const double dw = dv[k] + (k < N ? rows.s[r] * du[k] : 0.0);
+      dg[r] = rows.ax[r] * dx[k] + gv[r] * dv[k] + gu[r] * du[k];
+      const double dw = dv[k] + rows.s[r] * du[k];
       dq[r] = 0.5 * rows.beta[r] * dw * dw;  // g(z + a dz) = g + a dg + a^2 dq, exactly
     }
   };
-  auto max_step = [&](const std::vector<double>& val, const std::vector<double>& dir) {
-    double alpha = 1.0;
-    for (size_t r = 0; r < m; ++r)
-      if (dir[r] < 0) alpha = std::min(alpha, -val[r] / dir[r]);
-    return alpha;
-  };
-  // The slack of a curved row moves as t + a dt - a^2 dq (see the update below):
-  // the largest a <= 1 at which it stays positive.
-  auto max_slack_step = [&]() {
+  // The largest step a <= 1 that keeps every slack and multiplier positive; a
+  // curved row's slack moves as t + a dt - a^2 dq (see the update below).
+  auto max_step = [&]() {
+    const size_t m = rows.size();
     double alpha = 1.0;
     for (size_t r = 0; r < m; ++r) {
+      const double t = rows.t[r];
       if (dq[r] > 0) {
         // Positive root of t + a dt - a^2 dq, in the form without cancellation.
-        const double sq = std::sqrt(dt[r] * dt[r] + 4 * dq[r] * t[r]);
-        const double root = dt[r] < 0 ? 2 * t[r] / (sq - dt[r]) : (dt[r] + sq) / (2 * dq[r]);
-        alpha = std::min(alpha, root);
+        const double sq = std::sqrt(dt[r] * dt[r] + 4 * dq[r] * t);
+        alpha = std::min(alpha, dt[r] < 0 ? 2 * t / (sq - dt[r]) : (dt[r] + sq) / (2 * dq[r]));
       } else if (dt[r] < 0) {
-        alpha = std::min(alpha, -t[r] / dt[r]);
+        alpha = std::min(alpha, -t / dt[r]);
       }
+      if (dlam[r] < 0) alpha = std::min(alpha, -rows.lam[r] / dlam[r]);
     }
     return alpha;
   };
+  // Rear-end instants between nodes that the iterate breaks join the rows.
+  std::vector<char> joined(pending.size(), 0);
+  auto generate = [&]() {
+    bool added = false;
+    for (size_t r = 0; r < pending.size(); ++r) {
+      if (joined[r]) continue;
+      const auto k = static_cast<size_t>(pending.step[r]);
+      const double value = pending.Value(r, x[k], v[k], u[k]);
+      if (value > kGenerationThreshold) {
+        // A fresh row starts well inside its own barrier.
+        rows.Add(pending.step[r], pending.ax[r], pending.av[r], pending.au[r], pending.s[r],
+                 pending.beta[r], pending.ub[r], std::max(-value, 0.0) + kFreshSlack,
+                 kFreshMultiplier);
+        joined[r] = 1;
+        added = true;
+      }
+    }
+    if (!added) return false;
+    // Re-centre: rows at their boundary would block any step that moves them.
+    for (size_t r = 0; r < rows.size(); ++r) {
+      rows.t[r] = std::max(rows.t[r], kFreshSlack);
+      rows.lam[r] = std::max(rows.lam[r], kFreshMultiplier);
+    }
+    SortByStep(rows, begin, n);
+    resize();
+    eval_rows();
+    return true;
+  };
 
-  const double grad_scale = 1.0;
-  std::vector<double> xn(N + 1), vn(N + 1), un(N), gn(m);
   int it = 0;
+  double last_dual = 0.0;
   for (;; ++it) {
+    const size_t m = rows.size();
     // Convergence test.
     double rp = 0.0, gap = 0.0;
     for (size_t r = 0; r < m; ++r) {
-      rp = std::max(rp, std::abs(g[r] + t[r]));
-      gap += lam[r] * t[r];
+      rp = std::max(rp, std::abs(g[r] + rows.t[r]));
+      gap += rows.lam[r] * rows.t[r];
     }
-    // Reduced gradient of f + Σ λ g through the dynamics (adjoint recursion).
-    double dual = 0.0;
-    {
+    if (rp <= kPrimalTol && gap <= kGapTol) {
+      // Reduced gradient of f + Σ λ g through the dynamics (adjoint recursion).
+      double dual = 0.0;
       double ax_ = fx[N], av_ = fv[N];
       for (int r = begin[N]; r < begin[N + 1]; ++r) {
-        const auto ri = static_cast<size_t>(r);
-        ax_ += rows.ax[ri] * lam[ri];
-        av_ += grad_v(ri) * lam[ri];
+        ax_ += rows.ax[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
+        av_ += gv[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
       }
       for (size_t kk = N; kk-- > 0;) {
-        double gx = fx[kk], gv = fv[kk], gu = fu[kk];
-        for (int r = begin[kk]; r < begin[kk + 1]; ++r) {
-          const auto ri = static_cast<size_t>(r);
-          gx += rows.ax[ri] * lam[ri];
-          gv += grad_v(ri) * lam[ri];
-          gu += grad_u(ri) * lam[ri];
+        double sx = fx[kk], sv = fv[kk], su = fu[kk];
+        for (int ri = begin[kk]; ri < begin[kk + 1]; ++ri) {
+          const auto r = static_cast<size_t>(ri);
+          sx += rows.ax[r] * rows.lam[r];
+          sv += gv[r] * rows.lam[r];
+          su += gu[r] * rows.lam[r];
         }
         const double h = st[kk].h;
-        dual = std::max(dual, std::abs(gu + h * h / 2 * ax_ + h * av_));
-        const double nx = gx + ax_, nv = gv + h * ax_ + av_;
+        dual = std::max(dual, std::abs(su + h * h / 2 * ax_ + h * av_));
+        const double nx = sx + ax_, nv = sv + h * ax_ + av_;
         ax_ = nx;
         av_ = nv;
       }
+      // The reduced gradient sums multipliers of every row behind a step, so its
+      // rounding grows with them; once the gap has vanished it cannot shrink more.
+      double lam_max = 0.0;
+      for (size_t r = 0; r < m; ++r) lam_max = std::max(lam_max, rows.lam[r]);
+      const double dual_tol = gap <= kStalledGap ? kStalledDualTol : kDualTol * (1.0 + lam_max);
+      last_dual = dual;
+      if (dual <= dual_tol) {
+        if (!generate()) break;
+        continue;
+      }
     }
-    if (std::getenv("INTMAN_IPM_TRACE"))
-      std::fprintf(stderr, "it %3d m %zu rp %.2e gap %.2e dual %.2e\n", it, m, rp, gap, dual);
-    if (rp <= kPrimalTol && gap <= kGapTol && dual <= kDualTol * grad_scale) break;
     if (it >= options().max_iterations || !std::isfinite(gap) || !std::isfinite(rp)) {
       result.status = rp > 1e-6 ? SolveStatus::kInfeasible : SolveStatus::kFailed;
       char buf[160];
       std::snprintf(buf, sizeof buf,
                     "interior point: no convergence in %d iterations (primal %.2e, gap %.2e, "
                     "dual %.2e)",
-                    it, rp, gap, dual);
+                    it, rp, gap, last_dual);
       result.message = buf;
       result.iterations = it;
       return result;
     }
     const double mu = gap / static_cast<double>(m);
+    const double* t = rows.t.data();
+    const double* lam = rows.lam.data();
 
     // Predictor (affine scaling): ltil = λ (g + t) / t.
     for (size_t r = 0; r < m; ++r) ltil[r] = lam[r] * (g[r] + t[r]) / t[r];
@@ -386,7 +466,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       dt[r] = -(g[r] + t[r]) - dg[r];
       dlam[r] = lam[r] * (dg[r] + g[r]) / t[r];
     }
-    const double a_aff = std::min(max_slack_step(), max_step(lam, dlam));
+    const double a_aff = max_step();
     double mu_aff = 0.0;
     for (size_t r = 0; r < m; ++r)
       mu_aff += (lam[r] + a_aff * dlam[r]) * (t[r] + a_aff * dt[r] - a_aff * a_aff * dq[r]);
@@ -403,34 +483,24 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       dt[r] = -(g[r] + t[r]) - dg[r];
       dlam[r] = (lam[r] * (dg[r] + g[r] + t[r]) - rc[r]) / t[r];
     }
-    const double alpha =
-        std::min(1.0, kStepToBoundary * std::min(max_slack_step(), max_step(lam, dlam)));
-    if (std::getenv("INTMAN_IPM_TRACE")) {
-      double mdu = 0, mre = 1e300;
-      size_t kk = 0;
-      for (size_t k = 0; k < N; ++k) {
-        if (std::abs(du[k]) > mdu) mdu = std::abs(du[k]), kk = k;
-        mre = std::min(mre, st[k].re);
-      }
-      std::fprintf(stderr, "   alpha %.3e a_aff %.3e sigma %.2e max|du| %.2e at %zu min re %.2e\n",
-                   alpha, a_aff, sigma, mdu, kk, mre);
-    }
+    const double alpha = std::min(1.0, kStepToBoundary * max_step());
     for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
-    simulate(u);
-    eval_rows(x, v, u, g);
+    simulate();
+    eval_rows();
     // A curved row's slack absorbs the exact second-order change of g, so that
     // every row's residual g + t shrinks by the factor (1 - alpha), as a linear
-    // row's does; otherwise the curvature of (6) stalls the iteration.
-    // The step to the boundary keeps both above (1 - kStepToBoundary) of their
-    // old values in exact arithmetic; the floor keeps rounding from reaching 0.
+    // row's does; otherwise the curvature of (6) stalls the iteration. The step
+    // to the boundary keeps both above (1 - kStepToBoundary) of their old values
+    // in exact arithmetic; the floor keeps rounding from reaching 0.
     for (size_t r = 0; r < m; ++r) {
-      t[r] = std::max(t[r] + alpha * dt[r] - alpha * alpha * dq[r], 1e-3 * t[r]);
-      lam[r] = std::max(lam[r] + alpha * dlam[r], 1e-3 * lam[r]);
+      rows.t[r] = std::max(t[r] + alpha * dt[r] - alpha * alpha * dq[r], 1e-3 * t[r]);
+      rows.lam[r] = std::max(lam[r] + alpha * dlam[r], 1e-3 * lam[r]);
     }
   }
   result.status = SolveStatus::kOptimal;
   result.iterations = it;
-  result.trajectory = Trajectory::FromControls(p.node_times, p.start, u);
+  u.pop_back();
+  result.trajectory = Trajectory::FromControls(p.node_times, p.start, std::move(u));
   return result;
 }
 

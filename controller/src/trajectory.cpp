@@ -72,6 +72,25 @@ RobotState Trajectory::At(double t) const {
   return {x + v * s + 0.5 * u * s * s, v + u * s};
 }
 
+std::vector<RobotState> Trajectory::SampleAt(const std::vector<double>& sorted_times) const {
+  std::vector<RobotState> out;
+  out.reserve(sorted_times.size());
+  const size_t n = t_.size();
+  size_t k = 0;  // the step of the previous time; At() picks the same
+  for (double t : sorted_times) {
+    while (k + 1 < n && t_[k + 1] <= t) ++k;
+    const double s = t - t_[k];
+    const double x = x_[k], v = v_[k];
+    if (k + 1 >= n) {
+      out.push_back({x + v * s, v});
+    } else {
+      const double u = u_[k];
+      out.push_back({x + v * s + 0.5 * u * s * s, v + u * s});
+    }
+  }
+  return out;
+}
+
 double Trajectory::AccelAt(double t) const {
   const int k = StepIndex(t);
   return k >= num_steps() ? 0.0 : u_[static_cast<size_t>(k)];

@@ -22,8 +22,9 @@ std::string Num(double value) {
   return buf;
 }
 
-void Require(bool condition, const std::string& what) {
-  if (!condition) throw std::invalid_argument("trajectory problem: " + what);
+// Validate's messages are built only on failure: it runs before every solve.
+[[noreturn]] void Fail(const std::string& what) {
+  throw std::invalid_argument("trajectory problem: " + what);
 }
 
 bool Finite(double value) { return std::isfinite(value); }
@@ -49,53 +50,38 @@ std::string to_string(ProblemKind kind) {
 }
 
 void TrajectoryProblem::Validate() const {
-  Require(node_times.size() >= 2,
-          "need at least two plan nodes, got " + std::to_string(node_times.size()));
+  if (!(node_times.size() >= 2)) Fail("need at least two plan nodes, got " + std::to_string(node_times.size()));
   for (size_t k = 0; k < node_times.size(); ++k) {
-    Require(Finite(node_times[k]), "node time " + std::to_string(k) + " is not finite");
+    if (!(Finite(node_times[k]))) Fail("node time " + std::to_string(k) + " is not finite");
     if (k > 0)
-      Require(node_times[k] > node_times[k - 1],
-              "node times must increase, but t_" + std::to_string(k) + " = " + Num(node_times[k]) +
+      if (!(node_times[k] > node_times[k - 1])) Fail("node times must increase, but t_" + std::to_string(k) + " = " + Num(node_times[k]) +
                   " <= t_" + std::to_string(k - 1) + " = " + Num(node_times[k - 1]));
   }
   // Bounds (3).
-  Require(Finite(robot.vmax_mps) && robot.vmax_mps > 0,
-          "vmax must be positive, got " + Num(robot.vmax_mps));
-  Require(Finite(robot.umin_mps2) && robot.umin_mps2 < 0,
-          "umin must be negative, got " + Num(robot.umin_mps2));
-  Require(Finite(robot.umax_mps2) && robot.umax_mps2 > 0,
-          "umax must be positive, got " + Num(robot.umax_mps2));
-  Require(Finite(robot.length_m) && robot.length_m > 0,
-          "robot length must be positive, got " + Num(robot.length_m));
-  Require(Finite(robot.priority) && robot.priority > 0,
-          "priority must be positive, got " + Num(robot.priority));
-  Require(Finite(start.x), "start position is not finite");
-  Require(Finite(start.v) && start.v >= -kStartTol && start.v <= robot.vmax_mps + kStartTol,
-          "start speed " + Num(start.v) + " is outside [0, vmax = " + Num(robot.vmax_mps) + "]");
+  if (!(Finite(robot.vmax_mps) && robot.vmax_mps > 0)) Fail("vmax must be positive, got " + Num(robot.vmax_mps));
+  if (!(Finite(robot.umin_mps2) && robot.umin_mps2 < 0)) Fail("umin must be negative, got " + Num(robot.umin_mps2));
+  if (!(Finite(robot.umax_mps2) && robot.umax_mps2 > 0)) Fail("umax must be positive, got " + Num(robot.umax_mps2));
+  if (!(Finite(robot.length_m) && robot.length_m > 0)) Fail("robot length must be positive, got " + Num(robot.length_m));
+  if (!(Finite(robot.priority) && robot.priority > 0)) Fail("priority must be positive, got " + Num(robot.priority));
+  if (!(Finite(start.x))) Fail("start position is not finite");
+  if (!(Finite(start.v) && start.v >= -kStartTol && start.v <= robot.vmax_mps + kStartTol)) Fail("start speed " + Num(start.v) + " is outside [0, vmax = " + Num(robot.vmax_mps) + "]");
   if (leader) {
-    Require(!leader->trajectory.empty(), "leader trajectory is empty");
-    Require(Finite(leader->length_m) && leader->length_m >= 0,
-            "leader length must be non-negative, got " + Num(leader->length_m));
-    Require(leader->trajectory.start_time() <= node_times.front() + kTimeTol,
-            "leader trajectory starts at " + Num(leader->trajectory.start_time()) +
+    if (!(!leader->trajectory.empty())) Fail("leader trajectory is empty");
+    if (!(Finite(leader->length_m) && leader->length_m >= 0)) Fail("leader length must be non-negative, got " + Num(leader->length_m));
+    if (!(leader->trajectory.start_time() <= node_times.front() + kTimeTol)) Fail("leader trajectory starts at " + Num(leader->trajectory.start_time()) +
                 ", after the plan start " + Num(node_times.front()));
   }
-  if (min_wait_time) Require(Finite(*min_wait_time), "minimum wait time is not finite");
+  if (min_wait_time) if (!(Finite(*min_wait_time))) Fail("minimum wait time is not finite");
   if (terminal_speed_max_mps)
-    Require(Finite(*terminal_speed_max_mps) && *terminal_speed_max_mps >= 0,
-            "terminal speed bound must be non-negative, got " + Num(*terminal_speed_max_mps));
-  Require(Finite(rear_end_check_interval_s) && rear_end_check_interval_s >= 0,
-          "rear-end check interval must be non-negative, got " + Num(rear_end_check_interval_s));
+    if (!(Finite(*terminal_speed_max_mps) && *terminal_speed_max_mps >= 0)) Fail("terminal speed bound must be non-negative, got " + Num(*terminal_speed_max_mps));
+  if (!(Finite(rear_end_check_interval_s) && rear_end_check_interval_s >= 0)) Fail("rear-end check interval must be non-negative, got " + Num(rear_end_check_interval_s));
   if (rear_end_check_interval_s > 0)
-    Require(horizon_s() / rear_end_check_interval_s <= 1e7, "rear-end check interval " +
+    if (!(horizon_s() / rear_end_check_interval_s <= 1e7)) Fail("rear-end check interval " +
                                                                 Num(rear_end_check_interval_s) +
                                                                 " s is too small for the horizon");
-  Require(Finite(grid_stopping_step_s) && grid_stopping_step_s >= 0,
-          "grid stopping step must be non-negative, got " + Num(grid_stopping_step_s));
-  Require(Finite(safety_margin_m) && safety_margin_m >= 0,
-          "safety margin must be non-negative, got " + Num(safety_margin_m));
-  Require(Finite(tie_break_weight) && tie_break_weight >= 0,
-          "tie-break weight must be non-negative, got " + Num(tie_break_weight));
+  if (!(Finite(grid_stopping_step_s) && grid_stopping_step_s >= 0)) Fail("grid stopping step must be non-negative, got " + Num(grid_stopping_step_s));
+  if (!(Finite(safety_margin_m) && safety_margin_m >= 0)) Fail("safety margin must be non-negative, got " + Num(safety_margin_m));
+  if (!(Finite(tie_break_weight) && tie_break_weight >= 0)) Fail("tie-break weight must be non-negative, got " + Num(tie_break_weight));
 }
 
 std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
@@ -104,21 +90,32 @@ std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
   const double dt = problem.rear_end_check_interval_s;
   if (dt > 0 && nodes.size() >= 2) {
     const double t0 = nodes.front(), tn = nodes.back();
+    std::vector<double> multiples;
+    size_t node = 0;  // walks the nodes alongside the (increasing) multiples
     auto m = static_cast<long long>(std::floor(t0 / dt));
     for (;; ++m) {
       const double t = static_cast<double>(m) * dt;
       if (t <= t0 + kTimeTol) continue;
       if (t > tn + kTimeTol) break;
       // Skip instants within the tolerance of a node: the node is kept exactly.
-      const auto it = std::lower_bound(nodes.begin(), nodes.end(), t - kTimeTol);
-      if (it != nodes.end() && std::abs(*it - t) <= kTimeTol) continue;
-      times.push_back(t);
+      while (node < nodes.size() && nodes[node] < t - kTimeTol) ++node;
+      if (node < nodes.size() && std::abs(nodes[node] - t) <= kTimeTol) continue;
+      multiples.push_back(t);
     }
+    std::vector<double> merged(times.size() + multiples.size());
+    std::merge(times.begin(), times.end(), multiples.begin(), multiples.end(), merged.begin());
+    times = std::move(merged);
   }
-  for (double t : problem.extra_rear_end_check_times)
-    if (nodes.size() >= 2 && t > nodes.front() + kTimeTol && t <= nodes.back() + kTimeTol)
-      times.push_back(t);
-  std::sort(times.begin(), times.end());
+  if (!problem.extra_rear_end_check_times.empty()) {
+    std::vector<double> extra;
+    for (double t : problem.extra_rear_end_check_times)
+      if (nodes.size() >= 2 && t > nodes.front() + kTimeTol && t <= nodes.back() + kTimeTol)
+        extra.push_back(t);
+    std::sort(extra.begin(), extra.end());
+    std::vector<double> merged(times.size() + extra.size());
+    std::merge(times.begin(), times.end(), extra.begin(), extra.end(), merged.begin());
+    times = std::move(merged);
+  }
   times.erase(std::unique(times.begin(), times.end(),
                           [](double a, double b) { return std::abs(a - b) <= kTimeTol; }),
               times.end());
@@ -216,10 +213,16 @@ ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
   if (problem.leader) {
     const double length = problem.leader->length_m;
     const double grid_h = problem.grid_stopping_step_s;
-    for (double tc : RearEndCheckTimes(problem)) {
-      const RobotState me = trajectory.At(tc);
-      const RobotState lead = problem.leader->trajectory.At(tc);
-      const bool at_node = std::binary_search(nodes.begin(), nodes.end(), tc);
+    const std::vector<double> times = RearEndCheckTimes(problem);
+    const std::vector<RobotState> mine = trajectory.SampleAt(times);
+    const std::vector<RobotState> lead_states = problem.leader->trajectory.SampleAt(times);
+    size_t node = 0;
+    for (size_t i = 0; i < times.size(); ++i) {
+      const double tc = times[i];
+      const RobotState me = mine[i];
+      const RobotState lead = lead_states[i];
+      while (node < nodes.size() && nodes[node] < tc) ++node;
+      const bool at_node = node < nodes.size() && nodes[node] == tc;
       const double my_stop = grid_h > 0 && at_node
                                  ? GridStoppingDistance(me.v, grid_h, robot.umin_mps2)
                                  : me.v * me.v / (2 * brake);

@@ -66,7 +66,8 @@ std::string SolveResult::Report() const {
 }
 
 SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& problem) const {
-  if (!problem.leader || problem.rear_end_check_interval_s <= 0) return DoSolve(problem);
+  if (!problem.leader || problem.rear_end_check_interval_s <= 0 || GeneratesRearEndInstants())
+    return DoSolve(problem);
   constexpr int kMaxRounds = 8;
   const std::vector<double> all_times = RearEndCheckTimes(problem);
   const double length = problem.leader->length_m;

@@ -52,6 +52,7 @@ struct RunOptions {
   std::string out;
   bool quiet = false;
   std::string save_problems = "none";
+  std::string solver = "ipm";
 };
 
 // "1=0.1,2=0.2" -> {1: 0.1, 2: 0.2}
@@ -172,7 +173,7 @@ int Run(const RunOptions& o) {
 
   const std::string out_dir =
       o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
-  auto solver = MakeIpoptSolver();
+  auto solver = MakeSolver(o.solver);
   std::unique_ptr<Backend> backend;
   if (o.backend == "sumo") {
     SumoBackendOptions so;
@@ -345,6 +346,11 @@ int Main(int argc, char** argv) {
   run->add_option("--horizon", o.horizon, "Coordinated horizon T_h [s]");
   run->add_option("--out", o.out, "Run directory to write (replaced if it exists)");
   run->add_flag("--quiet", o.quiet, "No progress lines");
+  run->add_option("--solver", o.solver,
+                  "Trajectory solver: ipm (interior point with a Riccati recursion, the default) "
+                  "or ipopt (the reference)")
+      ->check(CLI::IsMember({"ipm", "ipopt"}))
+      ->capture_default_str();
   run->add_option("--save-problems", o.save_problems,
                   "Save trajectory problems to problems.jsonl: none, failed, slow, all")
       ->check(CLI::IsMember({"none", "failed", "slow", "all"}))

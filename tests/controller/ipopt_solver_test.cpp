@@ -553,7 +553,8 @@ TEST_P(TrajectorySolverTest, RandomInstances) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Solvers, TrajectorySolverTest,
-                         ::testing::Values(SolverCase{"ipopt", [] { return MakeIpoptSolver(); }}),
+                         ::testing::Values(SolverCase{"ipopt", [] { return MakeIpoptSolver(); }},
+                                           SolverCase{"ipm", [] { return MakeInteriorPointSolver(); }}),
                          [](const ::testing::TestParamInfo<SolverCase>& param_info) {
                            return param_info.param.name;
                          });

@@ -32,6 +32,9 @@ class Trajectory {
 
   // State at time t >= start_time() (constant-speed extension past the end).
   RobotState At(double t) const;
+  // States at non-decreasing times, each >= start_time(): At() for each, in one
+  // walk over the steps instead of a search per time.
+  std::vector<RobotState> SampleAt(const std::vector<double>& sorted_times) const;
   // Acceleration applied at t (right-continuous; 0 past the end).
   double AccelAt(double t) const;
   // First time t >= start_time() with x(t) > position (strictly), if any (the

@@ -44,6 +44,10 @@ class TrajectorySolver {
   // Solve() times the call, clips rounding-level excursions, rebuilds the plan by
   // exact forward simulation, sets `objective` and re-checks every constraint.
   virtual SolveResult DoSolve(const TrajectoryProblem& problem) const = 0;
+  // True when DoSolve imposes (6) at the instants between nodes itself (for
+  // example by generating them inside its own iteration); otherwise Solve()
+  // generates them around DoSolve (SolveWithRearEndGeneration).
+  virtual bool GeneratesRearEndInstants() const { return false; }
 
  private:
   // Constraint generation for the rear-end instants between nodes (DESIGN §4:
