@@ -31,3 +31,19 @@ add_test(NAME package.find_package_consumer
                  "-DCONSUMER_FLAGS=${INTMAN_CONSUMER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# ipm against Ipopt on the saved instances: every 40th in the suite, all of
+# them in the Long test (about 12,800 instances; Ipopt needs most of the time).
+foreach(every 40 1)
+  if(every EQUAL 1)
+    set(agreement_name solver_agreement.AllSavedInstancesLong)
+  else()
+    set(agreement_name solver_agreement.EveryFortiethSavedInstance)
+  endif()
+  add_test(NAME ${agreement_name}
+           COMMAND ${CMAKE_COMMAND} -DINTMAN=$<TARGET_FILE:intman>
+                   -DARCHIVE=${CMAKE_CURRENT_SOURCE_DIR}/data/solver_instances.tar.xz
+                   -DWORK=${PROJECT_BINARY_DIR}/solver_agreement_${every} -DEVERY=${every}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/solver_agreement.cmake)
+  set_tests_properties(${agreement_name} PROPERTIES TIMEOUT 3600)
+endforeach()

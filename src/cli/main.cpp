@@ -233,6 +233,7 @@ struct ReplayOptions {
   std::string solver = "ipm";
   std::string compare;  // a reference solver to check `solver` against
   std::string csv;      // per-problem comparison table
+  int every = 1;        // solve every k-th problem only
   bool quiet = false;
 };
 
@@ -254,9 +255,11 @@ int Replay(const ReplayOptions& o) {
   std::string line;
   int n = 0, ok = 0, disagree = 0, both = 0;
   double total_s = 0.0, ref_s = 0.0, worst_obj = 0.0, worst_viol = 0.0, worst_x = 0.0;
+  int line_no = 0;
   while (std::getline(in, line)) {
+    if (line_no++ % o.every != 0) continue;
     ++n;
-    const std::string where = o.file + ":" + std::to_string(n);
+    const std::string where = o.file + ":" + std::to_string(line_no);
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(line);
@@ -269,7 +272,7 @@ int Replay(const ReplayOptions& o) {
       ok += r.ok() ? 1 : 0;
       total_s += r.solve_time_s;
       if (!o.quiet)
-        std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", n, to_string(p.kind),
+        std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", line_no, to_string(p.kind),
                                  p.robot.id, p.num_steps(), r.Report());
       continue;
     }
@@ -287,7 +290,7 @@ int Replay(const ReplayOptions& o) {
                                                    p.node_times[p.node_times.size() - 2]
                                              : p.horizon_s();
     if (csv)
-      csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n", n,
+      csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n", line_no,
                          to_string(p.kind), p.num_steps(), h, to_string(c.reference.status),
                          to_string(c.candidate.status), c.objective_rel_diff,
                          c.candidate_violation, c.max_x_diff_m, c.max_v_diff_mps,
@@ -296,7 +299,7 @@ int Replay(const ReplayOptions& o) {
     if (!o.quiet || !agrees)
       std::cout << fmt::format("{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
                                "violation {:.2e}, max |dx| {:.2e} m{}\n",
-                               n, to_string(p.kind), p.robot.id, p.num_steps(), o.compare,
+                               line_no, to_string(p.kind), p.robot.id, p.num_steps(), o.compare,
                                c.reference.Report(), o.solver, c.candidate.Report(),
                                c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
                                agrees ? "" : "  DISAGREE");
@@ -369,6 +372,8 @@ int Main(int argc, char** argv) {
                      "(objective within 1e-6 relative, constraints within 1e-9)")
       ->check(CLI::IsMember({"ipm", "ipopt"}));
   replay->add_option("--csv", ro.csv, "With --compare: write one row per problem to this CSV");
+  replay->add_option("--every", ro.every, "Solve every k-th problem of the file only")
+      ->check(CLI::PositiveNumber);
   replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");
   const ScenarioCommand scenario_cmd = AddScenarioCommand(app);
 
