@@ -5,7 +5,8 @@
 // Variables: the states s_k = (x_k, v_k), k = 0..N (s_0 fixed), and the
 // controls u_k, k = 0..N-1, tied by the exact dynamics (2)
 //   s_{k+1} = A_k s_k + B_k u_k,  A_k = [1 h_k; 0 1],  B_k = [h_k^2/2; h_k].
-// Every constraint of the problem is a row of one step k (constraints.hpp):
+// The bounds (3) on u_k and v_k are kept as boxes, in their own arrays; every
+// other constraint of the problem is a row of one step k (constraints.hpp):
 //   g(x_k, v_k, u_k) = ax x_k + av v_k + au u_k + beta (v_k + s u_k)^2 / 2 - ub <= 0
 // with beta = 1/|umin| for the continuous stopping distance of (6) and (9), 0
 // otherwise. Each row gets a slack t = -g >= 0 and a multiplier lambda >= 0. The
@@ -31,8 +32,9 @@ namespace intman {
 namespace {
 
 // Convergence: rows met to kPrimalTol [m or m/s], the complementarity gap Σ λ t
-// (a bound on the objective's distance to the optimum of a convex problem) and
-// the reduced gradient of the Lagrangian below kGapTol and kDualTol.
+// (a bound on the objective's distance to the optimum of a convex problem)
+// below kGapTol relative to the objective, and the reduced gradient of the
+// Lagrangian below kDualTol.
 constexpr double kPrimalTol = 1e-10;
 constexpr double kGapTol = 1e-9;
 constexpr double kDualTol = 1e-9;
@@ -49,10 +51,13 @@ constexpr double kPivotRegularization = 1e-13;
 constexpr double kMinBoxWidth = 1e-10;
 // A rear-end instant between nodes joins when the plan breaks its tightened row
 // by more than this (as in TrajectorySolver's generation for other solvers),
-// with this slack beyond its violation and this multiplier.
+// with this slack beyond its violation and this multiplier; the rows already
+// there are moved off their boundaries to at least the same values.
 constexpr double kGenerationThreshold = 1e-9;
-constexpr double kFreshSlack = 1e-4;
-constexpr double kFreshMultiplier = 1e-3;
+constexpr double kFreshSlack = 1e-3;
+constexpr double kFreshMultiplier = 1e-6;
+// Slacks start at max(-g, this) and multipliers at this / slack.
+constexpr double kInitialSlack = 1.0;
 
 // Rows in structure-of-arrays form, with their slacks and multipliers.
 struct Rows {
@@ -93,7 +98,7 @@ struct Stage {
   // Gradient of the step's variables in the linear recursion.
   double gx = 0, gv = 0, gu = 0;
   // Riccati data kept for the second (corrector) solve.
-  double re = 1, sex = 0, sev = 0;
+  double re = 1, inv_re = 1, sex = 0, sev = 0;
 };
 
 // Rows sorted by step, with begin[k]..begin[k+1] the rows of step k.
@@ -128,7 +133,25 @@ class InteriorPointSolver final : public TrajectorySolver {
   SolveResult DoSolve(const TrajectoryProblem& problem) const override;
 };
 
-// Builds the rows of the problem, tightened by its safety margin (as the Ipopt
+// One side of the bounds (3) of one variable over a range of steps:
+//   g_k = sign (z_k - bound_k) <= 0, z = u (k = 0..N-1) or v (k = 1..N).
+// Its rows are the simplest there are, so they get their own tight loops.
+struct Box {
+  double sign = 1.0;
+  size_t first = 0, last = 0;  // steps [first, last)
+  std::vector<double> bound, g, t, lam, dg, dt, dlam, rc, ltil;
+  void Init(double sign_, size_t first_, size_t last_, size_t n) {
+    sign = sign_;
+    first = first_;
+    last = last_;
+    for (auto* a : {&bound, &g, &t, &lam, &dg, &dt, &dlam, &rc, &ltil}) a->assign(n, 0.0);
+  }
+  void Eval(const std::vector<double>& z) {
+    for (size_t k = first; k < last; ++k) g[k] = sign * (z[k] - bound[k]);
+  }
+};
+
+// Builds the rows of the problem other than the bounds (3), tightened by its safety margin (as the Ipopt
 // formulation of ipopt_tnlp.hpp does: the two solvers pose the same problem).
 // The rear-end rows between nodes go to `pending`: they join the iteration only
 // where its plan breaks them. Returns false when a row that no variable can
@@ -136,26 +159,14 @@ class InteriorPointSolver final : public TrajectorySolver {
 bool BuildRows(const TrajectoryProblem& p, Rows& rows, Rows& pending) {
   const int n = p.num_steps();
   const double margin = p.safety_margin_m;
-  const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2;
+  const double umin = p.robot.umin_mps2;
   const double vmax = p.robot.vmax_mps;
   const double beta = 1.0 / -umin;
   const double grid_h = p.grid_stopping_step_s;
   const std::vector<AffinePiece> pieces =
       grid_h > 0 ? GridStoppingPieces(vmax, grid_h, umin) : std::vector<AffinePiece>{};
   Rows all;
-  all.reserve(static_cast<size_t>(n) * (4 + 2 * (pieces.size() + 1)) + 2);
-  // Bounds (3).
-  for (int k = 0; k < n; ++k) {
-    all.Add(k, 0, 0, 1, 0, 0, umax);
-    all.Add(k, 0, 0, -1, 0, 0, -umin);
-  }
-  for (int k = 1; k <= n; ++k) {
-    double upper = vmax;
-    if (k == n && p.terminal_speed_max_mps)
-      upper = std::clamp(*p.terminal_speed_max_mps - margin, 0.0, vmax);
-    all.Add(k, 0, 1, 0, 0, 0, std::max(upper, kMinBoxWidth));
-    all.Add(k, 0, -1, 0, 0, 0, 0.0);
-  }
+  all.reserve(static_cast<size_t>(n) * 2 * (pieces.size() + 1) + 2);
   // Rear-end safety (6), both inequalities, at every check instant.
   const std::vector<RearEndPoint> rear_end = RearEndPoints(p);
   pending.reserve(2 * rear_end.size());
@@ -226,10 +237,32 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   }
   fx[N] = -1.0;
 
+  // Bounds (3) as boxes.
+  const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2, vmax = p.robot.vmax_mps;
+  Box boxes[4];
+  Box& u_hi = boxes[0];
+  Box& u_lo = boxes[1];
+  Box& v_hi = boxes[2];
+  Box& v_lo = boxes[3];
+  u_hi.Init(1.0, 0, N, N + 1);
+  u_lo.Init(-1.0, 0, N, N + 1);
+  v_hi.Init(1.0, 1, N + 1, N + 1);
+  v_lo.Init(-1.0, 1, N + 1, N + 1);
+  for (size_t k = 0; k <= N; ++k) {
+    u_hi.bound[k] = umax;
+    u_lo.bound[k] = umin;
+    v_hi.bound[k] = vmax;
+    v_lo.bound[k] = 0.0;
+  }
+  if (p.terminal_speed_max_mps)
+    v_hi.bound[N] =
+        std::max(std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax), kMinBoxWidth);
+  size_t m_boxes = 0;
+  for (const Box& b : boxes) m_boxes += b.last - b.first;
+
   // Primal iterate: controls (u_N = 0 is a placeholder for the rows of node N,
   // whose u coefficients are zero) and the states they produce.
   std::vector<double> x(N + 1), v(N + 1), u(N + 1, 0.0);
-  const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2;
   auto simulate = [&]() {
     x[0] = p.start.x;
     v[0] = p.start.v;
@@ -244,12 +277,18 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     double vk = p.start.v;
     for (size_t k = 0; k < N; ++k) {
       const double h = st[k].h;
-      const double lo = std::max(umin, -vk / h), hi = std::min(umax, (p.robot.vmax_mps - vk) / h);
+      const double lo = std::max(umin, -vk / h), hi = std::min(umax, (vmax - vk) / h);
       u[k] = std::clamp(0.0, std::min(lo, hi), std::max(lo, hi));
       vk += h * u[k];
     }
   }
   simulate();
+  auto eval_boxes = [&]() {
+    u_hi.Eval(u);
+    u_lo.Eval(u);
+    v_hi.Eval(v);
+    v_lo.Eval(v);
+  };
 
   // Per-row work arrays: value g, gradient (ax, gv, gu) at the iterate, the
   // Newton direction's dg and exact second-order term dq, and the steps.
@@ -271,10 +310,16 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   };
   resize();
   eval_rows();
+  eval_boxes();
   for (size_t r = 0; r < rows.size(); ++r) {
-    rows.t[r] = std::max(-g[r], 1.0);
-    rows.lam[r] = 1.0 / rows.t[r];
+    rows.t[r] = std::max(-g[r], kInitialSlack);
+    rows.lam[r] = kInitialSlack / rows.t[r];
   }
+  for (Box& b : boxes)
+    for (size_t k = b.first; k < b.last; ++k) {
+      b.t[k] = std::max(-b.g[k], kInitialSlack);
+      b.lam[k] = kInitialSlack / b.t[k];
+    }
 
   std::vector<double> dx(N + 1), dv(N + 1), du(N + 1, 0.0);
   // Solves the Newton system whose gradient is ∇f + Σ ∇g ltil (the matrix is
@@ -284,8 +329,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     const double* lam = rows.lam.data();
     for (size_t k = 0; k <= N; ++k) {
       Stage& S = st[k];
-      double sgx = fx[k], sgv = fv[k], sgu = fu[k];
+      double sgx = fx[k], sgv = fv[k];
+      double sgu = fu[k] + u_hi.ltil[k] - u_lo.ltil[k];
+      if (k > 0) sgv += v_hi.ltil[k] - v_lo.ltil[k];
       double wxx = 0, wxv = 0, wxu = 0, wvv = 0, wvu = 0, wuu = 0;
+      if (factor) {
+        if (k < N) wuu = u_hi.lam[k] / u_hi.t[k] + u_lo.lam[k] / u_lo.t[k];
+        if (k > 0) wvv = v_hi.lam[k] / v_hi.t[k] + v_lo.lam[k] / v_lo.t[k];
+      }
       for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
         const auto r = static_cast<size_t>(ri);
         const double ax = rows.ax[r], av = gv[r], au = gu[r], l = ltil[r];
@@ -327,21 +378,21 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         const double qxx = S.wxx + pxx;
         const double qxv = S.wxv + pxx * h + pxv;
         const double qvv = S.wvv + pxx * h * h + 2 * pxv * h + pvv;
-        const double inv = 1.0 / S.re;
-        pxx = qxx - S.sex * S.sex * inv;
-        pxv = qxv - S.sex * S.sev * inv;
-        pvv = qvv - S.sev * S.sev * inv;
+        S.inv_re = 1.0 / S.re;
+        pxx = qxx - S.sex * S.sex * S.inv_re;
+        pxv = qxv - S.sex * S.sev * S.inv_re;
+        pvv = qvv - S.sev * S.sev * S.inv_re;
       }
       const double re = S.gu + h2 * px + h * pv;  // r + B^T p
       const double qx = S.gx + px, qv = S.gv + h * px + pv;
-      px = qx - S.sex * re / S.re;
-      pv = qv - S.sev * re / S.re;
+      px = qx - S.sex * re * S.inv_re;
+      pv = qv - S.sev * re * S.inv_re;
       S.gu = re;  // kept for the forward pass
     }
     dx[0] = dv[0] = 0.0;
     for (size_t k = 0; k < N; ++k) {
       const Stage& S = st[k];
-      du[k] = -(S.sex * dx[k] + S.sev * dv[k] + S.gu) / S.re;
+      du[k] = -(S.sex * dx[k] + S.sev * dv[k] + S.gu) * S.inv_re;
       const double h = S.h;
       dx[k + 1] = dx[k] + h * dv[k] + h * h * du[k] / 2;
       dv[k + 1] = dv[k] + h * du[k];
@@ -352,6 +403,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       dg[r] = rows.ax[r] * dx[k] + gv[r] * dv[k] + gu[r] * du[k];
       const double dw = dv[k] + rows.s[r] * du[k];
       dq[r] = 0.5 * rows.beta[r] * dw * dw;  // g(z + a dz) = g + a dg + a^2 dq, exactly
+    }
+    for (size_t k = 0; k < N; ++k) {
+      u_hi.dg[k] = du[k];
+      u_lo.dg[k] = -du[k];
+    }
+    for (size_t k = 1; k <= N; ++k) {
+      v_hi.dg[k] = dv[k];
+      v_lo.dg[k] = -dv[k];
     }
   };
   // The largest step a <= 1 that keeps every slack and multiplier positive; a
@@ -370,9 +429,16 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       }
       if (dlam[r] < 0) alpha = std::min(alpha, -rows.lam[r] / dlam[r]);
     }
+    for (const Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) {
+        if (b.dt[k] < 0) alpha = std::min(alpha, -b.t[k] / b.dt[k]);
+        if (b.dlam[k] < 0) alpha = std::min(alpha, -b.lam[k] / b.dlam[k]);
+      }
     return alpha;
   };
-  // Rear-end instants between nodes that the iterate breaks join the rows.
+  // Rear-end instants between nodes that the converged iterate breaks join the
+  // rows, and the iteration goes on. The other rows sit at their boundaries by
+  // then and would block any step that moves them, so they are re-centred.
   std::vector<char> joined(pending.size(), 0);
   auto generate = [&]() {
     bool added = false;
@@ -381,7 +447,6 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       const auto k = static_cast<size_t>(pending.step[r]);
       const double value = pending.Value(r, x[k], v[k], u[k]);
       if (value > kGenerationThreshold) {
-        // A fresh row starts well inside its own barrier.
         rows.Add(pending.step[r], pending.ax[r], pending.av[r], pending.au[r], pending.s[r],
                  pending.beta[r], pending.ub[r], std::max(-value, 0.0) + kFreshSlack,
                  kFreshMultiplier);
@@ -390,10 +455,16 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       }
     }
     if (!added) return false;
-    // Re-centre: rows at their boundary would block any step that moves them.
-    for (size_t r = 0; r < rows.size(); ++r) {
-      rows.t[r] = std::max(rows.t[r], kFreshSlack);
-      rows.lam[r] = std::max(rows.lam[r], kFreshMultiplier);
+    {
+      for (size_t r = 0; r < rows.size(); ++r) {
+        rows.t[r] = std::max(rows.t[r], kFreshSlack);
+        rows.lam[r] = std::max(rows.lam[r], kFreshMultiplier);
+      }
+      for (Box& b : boxes)
+        for (size_t k = b.first; k < b.last; ++k) {
+          b.t[k] = std::max(b.t[k], kFreshSlack);
+          b.lam[k] = std::max(b.lam[k], kFreshMultiplier);
+        }
     }
     SortByStep(rows, begin, n);
     resize();
@@ -405,22 +476,33 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   double last_dual = 0.0;
   for (;; ++it) {
     const size_t m = rows.size();
+    const double m_all = static_cast<double>(m + m_boxes);
     // Convergence test.
     double rp = 0.0, gap = 0.0;
     for (size_t r = 0; r < m; ++r) {
       rp = std::max(rp, std::abs(g[r] + rows.t[r]));
       gap += rows.lam[r] * rows.t[r];
     }
-    if (rp <= kPrimalTol && gap <= kGapTol) {
+    for (const Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) {
+        rp = std::max(rp, std::abs(b.g[k] + b.t[k]));
+        gap += b.lam[k] * b.t[k];
+      }
+    // f at the iterate, for the relative gap test.
+    double f = 0.0;
+    for (size_t k = 0; k <= N; ++k) f += fx[k] * x[k] + fv[k] * v[k] + fu[k] * u[k];
+    const double gap_tol = kGapTol * (1.0 + std::abs(f));
+    if (rp <= kPrimalTol && gap <= gap_tol) {
       // Reduced gradient of f + Σ λ g through the dynamics (adjoint recursion).
       double dual = 0.0;
-      double ax_ = fx[N], av_ = fv[N];
+      double ax_ = fx[N], av_ = fv[N] + v_hi.lam[N] - v_lo.lam[N];
       for (int r = begin[N]; r < begin[N + 1]; ++r) {
         ax_ += rows.ax[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
         av_ += gv[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
       }
       for (size_t kk = N; kk-- > 0;) {
-        double sx = fx[kk], sv = fv[kk], su = fu[kk];
+        double sx = fx[kk], sv = fv[kk], su = fu[kk] + u_hi.lam[kk] - u_lo.lam[kk];
+        if (kk > 0) sv += v_hi.lam[kk] - v_lo.lam[kk];
         for (int ri = begin[kk]; ri < begin[kk + 1]; ++ri) {
           const auto r = static_cast<size_t>(ri);
           sx += rows.ax[r] * rows.lam[r];
@@ -437,6 +519,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       // rounding grows with them; once the gap has vanished it cannot shrink more.
       double lam_max = 0.0;
       for (size_t r = 0; r < m; ++r) lam_max = std::max(lam_max, rows.lam[r]);
+      for (const Box& b : boxes)
+        for (size_t k = b.first; k < b.last; ++k) lam_max = std::max(lam_max, b.lam[k]);
       const double dual_tol = gap <= kStalledGap ? kStalledDualTol : kDualTol * (1.0 + lam_max);
       last_dual = dual;
       if (dual <= dual_tol) {
@@ -455,38 +539,60 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       result.iterations = it;
       return result;
     }
-    const double mu = gap / static_cast<double>(m);
+    const double mu = gap / m_all;
     const double* t = rows.t.data();
     const double* lam = rows.lam.data();
 
     // Predictor (affine scaling): ltil = λ (g + t) / t.
     for (size_t r = 0; r < m; ++r) ltil[r] = lam[r] * (g[r] + t[r]) / t[r];
+    for (Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) b.ltil[k] = b.lam[k] * (b.g[k] + b.t[k]) / b.t[k];
     newton(true);
     for (size_t r = 0; r < m; ++r) {
       dt[r] = -(g[r] + t[r]) - dg[r];
       dlam[r] = lam[r] * (dg[r] + g[r]) / t[r];
     }
+    for (Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) {
+        b.dt[k] = -(b.g[k] + b.t[k]) - b.dg[k];
+        b.dlam[k] = b.lam[k] * (b.dg[k] + b.g[k]) / b.t[k];
+      }
     const double a_aff = max_step();
     double mu_aff = 0.0;
     for (size_t r = 0; r < m; ++r)
       mu_aff += (lam[r] + a_aff * dlam[r]) * (t[r] + a_aff * dt[r] - a_aff * a_aff * dq[r]);
-    mu_aff /= static_cast<double>(m);
+    for (const Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k)
+        mu_aff += (b.lam[k] + a_aff * b.dlam[k]) * (b.t[k] + a_aff * b.dt[k]);
+    mu_aff /= m_all;
     const double sigma = std::pow(std::clamp(mu_aff / mu, 0.0, 1.0), 3);
+    const double target = sigma * mu;
 
     // Corrector: complementarity target σμ with the second-order term.
     for (size_t r = 0; r < m; ++r) {
-      rc[r] = lam[r] * t[r] + dt[r] * dlam[r] - sigma * mu;
+      rc[r] = lam[r] * t[r] + dt[r] * dlam[r] - target;
       ltil[r] = lam[r] + (lam[r] * (g[r] + t[r]) - rc[r]) / t[r];
     }
+    for (Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) {
+        b.rc[k] = b.lam[k] * b.t[k] + b.dt[k] * b.dlam[k] - target;
+        b.ltil[k] = b.lam[k] + (b.lam[k] * (b.g[k] + b.t[k]) - b.rc[k]) / b.t[k];
+      }
     newton(false);
     for (size_t r = 0; r < m; ++r) {
       dt[r] = -(g[r] + t[r]) - dg[r];
       dlam[r] = (lam[r] * (dg[r] + g[r] + t[r]) - rc[r]) / t[r];
     }
+    for (Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) {
+        b.dt[k] = -(b.g[k] + b.t[k]) - b.dg[k];
+        b.dlam[k] = (b.lam[k] * (b.dg[k] + b.g[k] + b.t[k]) - b.rc[k]) / b.t[k];
+      }
     const double alpha = std::min(1.0, kStepToBoundary * max_step());
     for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
     simulate();
     eval_rows();
+    eval_boxes();
     // A curved row's slack absorbs the exact second-order change of g, so that
     // every row's residual g + t shrinks by the factor (1 - alpha), as a linear
     // row's does; otherwise the curvature of (6) stalls the iteration. The step
@@ -496,6 +602,11 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       rows.t[r] = std::max(t[r] + alpha * dt[r] - alpha * alpha * dq[r], 1e-3 * t[r]);
       rows.lam[r] = std::max(lam[r] + alpha * dlam[r], 1e-3 * lam[r]);
     }
+    for (Box& b : boxes)
+      for (size_t k = b.first; k < b.last; ++k) {
+        b.t[k] = std::max(b.t[k] + alpha * b.dt[k], 1e-3 * b.t[k]);
+        b.lam[k] = std::max(b.lam[k] + alpha * b.dlam[k], 1e-3 * b.lam[k]);
+      }
   }
   result.status = SolveStatus::kOptimal;
   result.iterations = it;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -42,6 +43,55 @@ std::optional<Trajectory> PinnedProvisionalPlan(const TrajectoryProblem& p) {
   return plan;
 }
 
+// A robot at rest whose rear-end limit is within this of its position cannot
+// move in that step: forcing it to wait loses at most this much progress [m].
+constexpr double kPinnedTolerance = 1e-9;
+// A robot this slow is at rest up to the rounding of its world [m/s].
+constexpr double kAtRestSpeed = 1e-9;
+
+// Number of leading steps in which a robot (nearly) at rest cannot move at all:
+// from its position after braking to rest in the first step, its tightened
+// rear-end limits there, or the stop line of (9), are not ahead of it. Any
+// control other than that braking would cross them, and v >= 0 rules out less
+// (a follower waiting right behind a waiting leader, or at the stop line). The
+// feasible set has no interior in these steps, which interior-point solvers
+// cannot handle; they are taken out of the problem (PinnedControls), which does
+// not change its optimum.
+int PinnedSteps(const TrajectoryProblem& p) {
+  if (p.start.v > kAtRestSpeed) return 0;
+  const double h0 = p.node_times[1] - p.node_times[0];
+  const double at_rest = p.start.x + p.start.v * h0 / 2 + kPinnedTolerance;
+  // (9), tightened: x_k <= -margin for a robot at rest, at every node.
+  if (p.stop_before_intersection && -p.safety_margin_m <= at_rest) return p.num_steps();
+  if (!p.leader) return 0;
+  const auto points = RearEndPoints(p);
+  int k = 0;
+  size_t i = 0;
+  while (k < p.num_steps()) {
+    // The smallest limit of step k: its interior instants and node k + 1.
+    double limit = std::numeric_limits<double>::infinity();
+    for (; i < points.size() && points[i].point.step <= k + 1; ++i) {
+      const auto& q = points[i];
+      if (q.point.step == k + 1 && !q.point.at_node()) break;
+      limit = std::min({limit, q.x_limit_m, q.stop_limit_m});
+      if (q.point.step == k + 1) {
+        ++i;
+        break;
+      }
+    }
+    if (limit - p.safety_margin_m > at_rest) break;
+    ++k;
+  }
+  return k;
+}
+
+// The controls of the pinned steps: brake to rest in the first, then wait.
+std::vector<double> PinnedControls(const TrajectoryProblem& p, int pinned) {
+  std::vector<double> u(static_cast<size_t>(pinned), 0.0);
+  if (pinned > 0) u[0] = -p.start.v / (p.node_times[1] - p.node_times[0]);
+  return u;
+}
+
 }  // namespace
 
 std::string to_string(SolveStatus status) {
@@ -66,6 +116,29 @@ std::string SolveResult::Report() const {
 }
 
 SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& problem) const {
+  if (const int pinned = PinnedSteps(problem); pinned > 0) {
+    if (pinned == problem.num_steps()) {
+      SolveResult r;
+      r.status = SolveStatus::kOptimal;
+      r.trajectory = Trajectory::FromControls(problem.node_times, problem.start,
+                                              PinnedControls(problem, pinned));
+      r.message = "at rest behind its leader for the whole horizon";
+      return r;
+    }
+    std::vector<double> u = PinnedControls(problem, pinned);
+    TrajectoryProblem rest = problem;
+    rest.start = Trajectory::FromControls(
+                     std::vector<double>(problem.node_times.begin(),
+                                         problem.node_times.begin() + pinned + 1),
+                     problem.start, u)
+                     .At(problem.node_times[static_cast<size_t>(pinned)]);
+    rest.node_times.erase(rest.node_times.begin(), rest.node_times.begin() + pinned);
+    SolveResult r = SolveWithRearEndGeneration(rest);
+    if (!r.ok() || static_cast<int>(r.trajectory.u().size()) != rest.num_steps()) return r;
+    u.insert(u.end(), r.trajectory.u().begin(), r.trajectory.u().end());
+    r.trajectory = Trajectory::FromControls(problem.node_times, problem.start, std::move(u));
+    return r;
+  }
   if (!problem.leader || problem.rear_end_check_interval_s <= 0 || GeneratesRearEndInstants())
     return DoSolve(problem);
   constexpr int kMaxRounds = 8;
