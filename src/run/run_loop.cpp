@@ -7,7 +7,10 @@
 #include <deque>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
+#include <optional>
+#include <string_view>
 #include <stdexcept>
 
 #include "intman/safety_monitor.hpp"
@@ -17,20 +20,57 @@
 namespace intman {
 namespace {
 
-// Shortest decimal form that keeps 1e-11 m resolution; the same value always
-// prints the same way, so equal runs give byte-identical files.
-std::string Num(double v) {
-  if (v == 0.0) v = 0.0;  // no "-0"
-  return fmt::format("{:.12g}", v);
-}
-std::string Opt(const std::optional<double>& v) { return v ? Num(*v) : std::string(); }
+}  // namespace
+}  // namespace intman
+
+// A number of the run outputs: the shortest decimal form that keeps 1e-11 m
+// resolution (no "-0"); the same value always prints the same way, so equal
+// runs give byte-identical files. Formatted in place, without a string.
+struct Num {
+  double v;
+};
+// An optional number: empty when absent.
+struct Opt {
+  std::optional<double> v;
+};
+template <>
+struct fmt::formatter<Num> {
+  constexpr auto parse(fmt::format_parse_context& ctx) { return ctx.begin(); }
+  template <typename Context>
+  auto format(Num n, Context& ctx) const {
+    return fmt::format_to(ctx.out(), "{:.12g}", n.v == 0.0 ? 0.0 : n.v);
+  }
+};
+template <>
+struct fmt::formatter<Opt> {
+  constexpr auto parse(fmt::format_parse_context& ctx) { return ctx.begin(); }
+  template <typename Context>
+  auto format(const Opt& n, Context& ctx) const {
+    return n.v ? fmt::format_to(ctx.out(), "{}", Num{*n.v}) : ctx.out();
+  }
+};
+
+namespace intman {
+namespace {
 
 class CsvFile {
  public:
   explicit CsvFile(const std::filesystem::path& path) : path_(path), out_(path) {
     if (!out_) throw std::runtime_error(path.string() + ": cannot open for writing");
   }
-  void Line(const std::string& line) { out_ << line << '\n'; }
+  void Line(std::string_view line) {
+    out_.write(line.data(), static_cast<std::streamsize>(line.size()));
+    out_.put('\n');
+  }
+  // One row, formatted into a reused buffer (trajectories.csv has one per robot
+  // and simulation step: the run's largest output).
+  template <typename... Args>
+  void Row(fmt::format_string<Args...> format, Args&&... args) {
+    buffer_.clear();
+    fmt::format_to(std::back_inserter(buffer_), format, std::forward<Args>(args)...);
+    buffer_.push_back('\n');
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  }
   void Close() {
     out_.close();
     if (!out_) throw std::runtime_error(path_.string() + ": write failed");
@@ -39,6 +79,7 @@ class CsvFile {
  private:
   std::filesystem::path path_;
   std::ofstream out_;
+  fmt::memory_buffer buffer_;
 };
 
 // Within this distance [m] and speed [m/s] of its plan, a robot's reported
@@ -51,6 +92,10 @@ class CsvFile {
 // robots: centimetres) are far above it and always come from the world; the
 // outputs always record what the world reported.
 constexpr double kExactTrackingTolerance = 1e-9;
+
+std::string_view PhaseName(Phase phase) {
+  return phase == Phase::kCoordinated ? "coordinated" : "provisional";
+}
 
 RobotState PlanningState(const RobotRecord& robot, double t, const RobotReport& report) {
   const RobotState planned = robot.plan.At(t);
@@ -143,9 +188,8 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         if (it == state_of.end()) return std::nullopt;
         return it->second;
       });
-      phases.Line(fmt::format("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num(t), stats.n_provisional,
-                              stats.n_scheduled, stats.n_deferred, stats.precedence_s,
-                              stats.solve_s));
+      phases.Row("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num{t}, stats.n_provisional,
+                 stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s);
     }
 
     // Admission (DESIGN §3): at the first step at or after the tentative time at
@@ -180,13 +224,13 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         const RobotState planned = r.plan.At(t);
         max_tracking_error_m = std::max(max_tracking_error_m, std::abs(o.state.x - planned.x));
         const PlanePose pose = o.pose.value_or(PlanePose{});
-        traj.Line(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}", Num(t), o.id, o.lane,
-                              Num(o.state.x), Num(o.state.v), Num(u), to_string(r.phase),
-                              Num(planned.x), Num(planned.v), o.pose ? Num(pose.x_m) : "",
-                              o.pose ? Num(pose.y_m) : "", o.pose ? Num(pose.heading_deg) : ""));
+        auto pose_field = [&](double value) { return Opt{o.pose ? std::optional(value) : std::nullopt}; };
+        traj.Row("{},{},{},{},{},{},{},{},{},{},{},{}", Num{t}, o.id, o.lane, Num{o.state.x},
+                 Num{o.state.v}, Num{u}, PhaseName(r.phase), Num{planned.x}, Num{planned.v},
+                 pose_field(pose.x_m), pose_field(pose.y_m), pose_field(pose.heading_deg));
       } else {
-        traj.Line(fmt::format("{},{},{},{},{},{},{}", Num(t), o.id, o.lane, Num(o.state.x),
-                              Num(o.state.v), Num(u), to_string(r.phase)));
+        traj.Row("{},{},{},{},{},{},{}", Num{t}, o.id, o.lane, Num{o.state.x}, Num{o.state.v},
+                 Num{u}, PhaseName(r.phase));
       }
       monitored.push_back({r.params, o.state, u});
       plans[o.id] = &r.plan;
@@ -212,7 +256,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     }
     for (const WorldCollision& c : backend.TakeCollisions()) {
       ++world_collisions;
-      collisions.Line(fmt::format("{},{},{},{},{}", Num(c.t), c.robot, c.other, c.type, c.lane));
+      collisions.Row("{},{},{},{},{}", Num{c.t}, c.robot, c.other, c.type, c.lane);
     }
   }
   result.end_time_s = static_cast<double>(n) * dt;
@@ -228,11 +272,10 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     if (r.t_exit && *r.t_exit <= result.end_time_s) ++result.robots_exited;
     const double width =
         spec.robot_width_m > 0 ? spec.robot_width_m : geometry.lane(r.params.lane).width_m;
-    robots.Line(fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane,
-                            Num(r.params.priority), Num(r.params.vmax_mps), Num(r.params.length_m),
-                            Num(r.t_tentative), Num(r.t_arrival), Num(r.arrival_state.v),
-                            Opt(r.t_coord), Opt(r.t_enter), Opt(r.t_exit), r.provisional_phases,
-                            Num(width)));
+    robots.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
+               Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative},
+               Num{r.t_arrival}, Num{r.arrival_state.v}, Opt{r.t_coord}, Opt{r.t_enter},
+               Opt{r.t_exit}, r.provisional_phases, Num{width});
   }
   robots.Close();
 

@@ -1,0 +1,91 @@
+// The real-time solver (ipm) beyond the cases every solver passes
+// (ipopt_solver_test.cpp runs those for both): bitwise determinism, and the
+// instances of real streams on which the two solvers once disagreed.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "intman/trajectory_problem.hpp"
+#include "intman/trajectory_solver.hpp"
+#include "run/problem_io.hpp"
+#include "run/solver_comparison.hpp"
+
+namespace intman {
+namespace {
+
+std::vector<TrajectoryProblem> LoadProblems(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in) << path;
+  std::vector<TrajectoryProblem> out;
+  std::string line;
+  while (std::getline(in, line))
+    out.push_back(ProblemFromJson(nlohmann::json::parse(line).at("problem"), path));
+  return out;
+}
+
+// A coordinated problem behind a leader that waits and then leaves, with a
+// minimum wait inside a step and (6) at every 0.1 s.
+TrajectoryProblem Coordinated(double h) {
+  TrajectoryProblem p;
+  p.kind = ProblemKind::kCoordinated;
+  p.start = {-6.8, 1.2};
+  p.node_times = PlanNodeTimes(12.0, 72.0, h);
+  std::vector<double> lt = PlanNodeTimes(11.0, 81.0, 0.1), lu;
+  double v = 1.3;
+  for (size_t k = 0; k + 1 < lt.size(); ++k) {
+    const double t = lt[k];
+    double u = t < 13.0 ? std::max(-1.0, -v / 0.1) : (t < 15.0 ? -v / 0.1 : 1.0);
+    u = std::min(u, (1.5 - v) / 0.1);
+    lu.push_back(u);
+    v += 0.1 * u;
+  }
+  p.leader = LeaderConstraint{Trajectory::FromControls(lt, {-4.5, 1.3}, lu), 0.75};
+  p.min_wait_time = 19.37;
+  p.rear_end_check_interval_s = 0.1;
+  return p;
+}
+
+TEST(InteriorPointSolver, SameProblemGivesBitwiseTheSamePlan) {
+  for (double h : {1.0, 0.1}) {
+    const TrajectoryProblem p = Coordinated(h);
+    const SolveResult first = MakeInteriorPointSolver()->Solve(p);
+    ASSERT_TRUE(first.ok()) << first.Report();
+    const auto solver = MakeInteriorPointSolver();
+    for (int i = 0; i < 3; ++i) {
+      const SolveResult again = solver->Solve(p);
+      ASSERT_TRUE(again.ok());
+      ASSERT_EQ(again.trajectory.u().size(), first.trajectory.u().size());
+      EXPECT_EQ(std::memcmp(again.trajectory.u().data(), first.trajectory.u().data(),
+                            first.trajectory.u().size() * sizeof(double)),
+                0)
+          << "h = " << h;
+      EXPECT_EQ(again.iterations, first.iterations);
+    }
+  }
+}
+
+TEST(InteriorPointSolver, AgreesWithIpoptBehindAWaitingLeaderAndAtTheStopLine) {
+  // 17 instances from real streams: robots at rest (up to 3e-11 m/s) right behind
+  // a waiting leader or at the stop line, where the feasible set has no interior
+  // in the first steps. Before such steps were taken out of the problem, Ipopt
+  // failed or stopped short on all of them and ipm failed on some.
+  const auto problems = LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/pinned_instances.jsonl");
+  ASSERT_EQ(problems.size(), 17u);
+  const auto ipopt = MakeIpoptSolver();
+  const auto ipm = MakeInteriorPointSolver();
+  for (size_t i = 0; i < problems.size(); ++i) {
+    SCOPED_TRACE("instance " + std::to_string(i + 1));
+    const SolverComparison c = CompareSolvers(problems[i], *ipopt, *ipm);
+    ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
+    EXPECT_LE(c.objective_rel_diff, 1e-6);
+    EXPECT_LE(c.candidate_violation, 1e-9);
+    EXPECT_TRUE(c.Agrees());
+  }
+}
+
+}  // namespace
+}  // namespace intman
