@@ -413,28 +413,40 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       v_lo.dg[k] = -dv[k];
     }
   };
-  // The largest step a <= 1 that keeps every slack and multiplier positive; a
-  // curved row's slack moves as t + a dt - a^2 dq (see the update below).
-  auto max_step = [&]() {
+  // The directions of slacks and multipliers from dg (corrector: with the
+  // complementarity residual rc; predictor: rc = λ t), and the largest step
+  // a <= 1 that keeps every slack and multiplier positive, in one pass. A curved
+  // row's slack moves as t + a dt - a^2 dq (see the update below).
+  std::vector<double> inv_t;
+  auto directions = [&](bool corrector) {
     const size_t m = rows.size();
-    double alpha = 1.0;
+    const double* t = rows.t.data();
+    const double* lam = rows.lam.data();
+    double a0 = 1.0, a1 = 1.0;
     for (size_t r = 0; r < m; ++r) {
-      const double t = rows.t[r];
+      const double res = g[r] + t[r];
+      dt[r] = -res - dg[r];
+      dlam[r] = corrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r]
+                          : lam[r] * (dg[r] + g[r]) * inv_t[r];
       if (dq[r] > 0) {
         // Positive root of t + a dt - a^2 dq, in the form without cancellation.
-        const double sq = std::sqrt(dt[r] * dt[r] + 4 * dq[r] * t);
-        alpha = std::min(alpha, dt[r] < 0 ? 2 * t / (sq - dt[r]) : (dt[r] + sq) / (2 * dq[r]));
+        const double sq = std::sqrt(dt[r] * dt[r] + 4 * dq[r] * t[r]);
+        a0 = std::min(a0, dt[r] < 0 ? 2 * t[r] / (sq - dt[r]) : (dt[r] + sq) / (2 * dq[r]));
       } else if (dt[r] < 0) {
-        alpha = std::min(alpha, -t / dt[r]);
+        a0 = std::min(a0, -t[r] / dt[r]);
       }
-      if (dlam[r] < 0) alpha = std::min(alpha, -rows.lam[r] / dlam[r]);
+      if (dlam[r] < 0) a1 = std::min(a1, -lam[r] / dlam[r]);
     }
-    for (const Box& b : boxes)
+    for (Box& b : boxes)
       for (size_t k = b.first; k < b.last; ++k) {
-        if (b.dt[k] < 0) alpha = std::min(alpha, -b.t[k] / b.dt[k]);
-        if (b.dlam[k] < 0) alpha = std::min(alpha, -b.lam[k] / b.dlam[k]);
+        const double res = b.g[k] + b.t[k];
+        b.dt[k] = -res - b.dg[k];
+        b.dlam[k] = corrector ? (b.lam[k] * (b.dg[k] + res) - b.rc[k]) / b.t[k]
+                              : b.lam[k] * (b.dg[k] + b.g[k]) / b.t[k];
+        if (b.dt[k] < 0) a0 = std::min(a0, -b.t[k] / b.dt[k]);
+        if (b.dlam[k] < 0) a1 = std::min(a1, -b.lam[k] / b.dlam[k]);
       }
-    return alpha;
+    return std::min(a0, a1);
   };
   // Rear-end instants between nodes that the converged iterate breaks join the
   // rows, and the iteration goes on. The other rows sit at their boundaries by
@@ -479,9 +491,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     const double m_all = static_cast<double>(m + m_boxes);
     // Convergence test.
     double rp = 0.0, gap = 0.0;
-    for (size_t r = 0; r < m; ++r) {
-      rp = std::max(rp, std::abs(g[r] + rows.t[r]));
-      gap += rows.lam[r] * rows.t[r];
+    {
+      double r4[4] = {0, 0, 0, 0}, s4[4] = {0, 0, 0, 0};
+      for (size_t r = 0; r < m; ++r) {
+        r4[r & 3] = std::max(r4[r & 3], std::abs(g[r] + rows.t[r]));
+        s4[r & 3] += rows.lam[r] * rows.t[r];
+      }
+      rp = std::max(std::max(r4[0], r4[1]), std::max(r4[2], r4[3]));
+      gap = (s4[0] + s4[1]) + (s4[2] + s4[3]);
     }
     for (const Box& b : boxes)
       for (size_t k = b.first; k < b.last; ++k) {
@@ -544,23 +561,24 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     const double* lam = rows.lam.data();
 
     // Predictor (affine scaling): ltil = λ (g + t) / t.
-    for (size_t r = 0; r < m; ++r) ltil[r] = lam[r] * (g[r] + t[r]) / t[r];
+    inv_t.resize(m);
+    for (size_t r = 0; r < m; ++r) {
+      inv_t[r] = 1.0 / t[r];
+      ltil[r] = lam[r] * (g[r] + t[r]) * inv_t[r];
+    }
     for (Box& b : boxes)
       for (size_t k = b.first; k < b.last; ++k) b.ltil[k] = b.lam[k] * (b.g[k] + b.t[k]) / b.t[k];
     newton(true);
-    for (size_t r = 0; r < m; ++r) {
-      dt[r] = -(g[r] + t[r]) - dg[r];
-      dlam[r] = lam[r] * (dg[r] + g[r]) / t[r];
-    }
-    for (Box& b : boxes)
-      for (size_t k = b.first; k < b.last; ++k) {
-        b.dt[k] = -(b.g[k] + b.t[k]) - b.dg[k];
-        b.dlam[k] = b.lam[k] * (b.dg[k] + b.g[k]) / b.t[k];
-      }
-    const double a_aff = max_step();
+    const double a_aff = directions(false);
     double mu_aff = 0.0;
-    for (size_t r = 0; r < m; ++r)
-      mu_aff += (lam[r] + a_aff * dlam[r]) * (t[r] + a_aff * dt[r] - a_aff * a_aff * dq[r]);
+    {
+      // Four partial sums: the serial chain of one sum would bound this loop.
+      double s4[4] = {0, 0, 0, 0};
+      const double a2 = a_aff * a_aff;
+      for (size_t r = 0; r < m; ++r)
+        s4[r & 3] += (lam[r] + a_aff * dlam[r]) * (t[r] + a_aff * dt[r] - a2 * dq[r]);
+      mu_aff = (s4[0] + s4[1]) + (s4[2] + s4[3]);
+    }
     for (const Box& b : boxes)
       for (size_t k = b.first; k < b.last; ++k)
         mu_aff += (b.lam[k] + a_aff * b.dlam[k]) * (b.t[k] + a_aff * b.dt[k]);
@@ -571,7 +589,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     // Corrector: complementarity target σμ with the second-order term.
     for (size_t r = 0; r < m; ++r) {
       rc[r] = lam[r] * t[r] + dt[r] * dlam[r] - target;
-      ltil[r] = lam[r] + (lam[r] * (g[r] + t[r]) - rc[r]) / t[r];
+      ltil[r] = lam[r] + (lam[r] * (g[r] + t[r]) - rc[r]) * inv_t[r];
     }
     for (Box& b : boxes)
       for (size_t k = b.first; k < b.last; ++k) {
@@ -579,16 +597,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         b.ltil[k] = b.lam[k] + (b.lam[k] * (b.g[k] + b.t[k]) - b.rc[k]) / b.t[k];
       }
     newton(false);
-    for (size_t r = 0; r < m; ++r) {
-      dt[r] = -(g[r] + t[r]) - dg[r];
-      dlam[r] = (lam[r] * (dg[r] + g[r] + t[r]) - rc[r]) / t[r];
-    }
-    for (Box& b : boxes)
-      for (size_t k = b.first; k < b.last; ++k) {
-        b.dt[k] = -(b.g[k] + b.t[k]) - b.dg[k];
-        b.dlam[k] = (b.lam[k] * (b.dg[k] + b.g[k] + b.t[k]) - b.rc[k]) / b.t[k];
-      }
-    const double alpha = std::min(1.0, kStepToBoundary * max_step());
+    const double alpha = std::min(1.0, kStepToBoundary * directions(true));
     for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
     simulate();
     eval_rows();

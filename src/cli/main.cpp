@@ -253,7 +253,7 @@ int Replay(const ReplayOptions& o) {
            "reference_iterations,candidate_iterations\n";
   }
   std::string line;
-  int n = 0, ok = 0, disagree = 0, both = 0;
+  int n = 0, ok = 0, disagree = 0, both = 0, beaten = 0;
   double total_s = 0.0, ref_s = 0.0, worst_obj = 0.0, worst_viol = 0.0, worst_x = 0.0;
   int line_no = 0;
   while (std::getline(in, line)) {
@@ -281,11 +281,15 @@ int Replay(const ReplayOptions& o) {
     both += c.both_optimal() ? 1 : 0;
     total_s += c.candidate.solve_time_s;
     ref_s += c.reference.solve_time_s;
-    worst_obj = std::max(worst_obj, c.objective_rel_diff);
-    worst_viol = std::max(worst_viol, c.candidate_violation);
-    worst_x = std::max(worst_x, c.max_x_diff_m);
     const bool agrees = c.Agrees();
-    disagree += agrees ? 0 : 1;
+    const bool reference_beaten = !agrees && c.ReferenceBeaten();
+    if (!reference_beaten) {  // the bars are against a reference that found the optimum
+      worst_obj = std::max(worst_obj, c.objective_rel_diff);
+      worst_x = std::max(worst_x, c.max_x_diff_m);
+    }
+    worst_viol = std::max(worst_viol, c.candidate_violation);
+    beaten += reference_beaten ? 1 : 0;
+    disagree += agrees || reference_beaten ? 0 : 1;
     const double h = p.node_times.size() > 2 ? p.node_times[p.node_times.size() - 1] -
                                                    p.node_times[p.node_times.size() - 2]
                                              : p.horizon_s();
@@ -302,17 +306,19 @@ int Replay(const ReplayOptions& o) {
                                line_no, to_string(p.kind), p.robot.id, p.num_steps(), o.compare,
                                c.reference.Report(), o.solver, c.candidate.Report(),
                                c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
-                               agrees ? "" : "  DISAGREE");
+                               agrees ? "" : reference_beaten ? "  REFERENCE BEATEN" : "  DISAGREE");
   }
   if (!reference) {
     std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
     return ok == n ? 0 : 1;
   }
   std::cout << fmt::format(
-      "{} problems | {} optimal by both | {} disagreements | max objective rel diff {:.3e} | "
+      "{} problems | {} optimal by both | {} disagreements | {} where {} is beaten (it failed or "
+      "found less, and the plan of {} meets every constraint) | max objective rel diff {:.3e} | "
       "max constraint violation {:.3e} | max |dx| {:.3e} m | {} {:.3f} s, {} {:.3f} s "
       "(x{:.1f})\n",
-      n, both, disagree, worst_obj, worst_viol, worst_x, o.compare, ref_s, o.solver, total_s,
+      n, both, disagree, beaten, o.compare, o.solver, worst_obj, worst_viol, worst_x, o.compare,
+      ref_s, o.solver, total_s,
       total_s > 0 ? ref_s / total_s : 0.0);
   return disagree == 0 ? 0 : 1;
 }

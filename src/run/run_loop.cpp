@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -38,7 +40,11 @@ struct fmt::formatter<Num> {
   constexpr auto parse(fmt::format_parse_context& ctx) { return ctx.begin(); }
   template <typename Context>
   auto format(Num n, Context& ctx) const {
-    return fmt::format_to(ctx.out(), "{:.12g}", n.v == 0.0 ? 0.0 : n.v);
+    // std::to_chars is printf's %.12g, several times faster than fmt's {:.12g}.
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, n.v == 0.0 ? 0.0 : n.v,
+                                 std::chars_format::general, 12);
+    return std::copy(buf, r.ptr, ctx.out());
   }
 };
 template <>
@@ -67,9 +73,65 @@ class CsvFile {
   template <typename... Args>
   void Row(fmt::format_string<Args...> format, Args&&... args) {
     buffer_.clear();
-    fmt::format_to(std::back_inserter(buffer_), format, std::forward<Args>(args)...);
+    fmt::format_to(fmt::appender(buffer_), format, std::forward<Args>(args)...);
     buffer_.push_back('\n');
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  }
+  // Fields of one row of trajectories.csv, which has a row per robot and
+  // simulation step: formatted by hand from integers, since general-purpose
+  // float formatting would cost more than the whole simulation. A number is
+  // written rounded to 1e-11 (as fixed point, trailing zeros dropped): the
+  // resolution Num keeps for positions, deterministic, and read back by any
+  // CSV reader. Values beyond 1e7 in magnitude fall back to Num's form.
+  CsvFile& Number(double v) {
+    Separate();
+    char buf[40];
+    char* end = buf;
+    if (!(std::abs(v) < 1e7)) {
+      end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 12).ptr;
+    } else {
+      constexpr long long kScale = 100000000000LL;  // 1e11
+      long long q = std::llround(v * 1e11);
+      if (q < 0) {
+        *end++ = '-';
+        q = -q;
+      }
+      end = std::to_chars(end, buf + sizeof buf, q / kScale).ptr;
+      if (long long frac = q % kScale; frac != 0) {
+        char digits[11];
+        for (int i = 10; i >= 0; --i, frac /= 10) digits[i] = static_cast<char>('0' + frac % 10);
+        int n = 11;
+        while (digits[n - 1] == '0') --n;
+        *end++ = '.';
+        for (int i = 0; i < n; ++i) *end++ = digits[i];
+      }
+      if (end == buf + 2 && buf[0] == '-' && buf[1] == '0') end = buf + 1, buf[0] = '0';  // no "-0"
+    }
+    buffer_.append(buf, end);
+    return *this;
+  }
+  CsvFile& Number(const std::optional<double>& v) {
+    if (v) return Number(*v);
+    Separate();
+    return *this;
+  }
+  CsvFile& Integer(long long v) {
+    Separate();
+    char buf[24];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    buffer_.append(buf, r.ptr);
+    return *this;
+  }
+  CsvFile& Text(std::string_view v) {
+    Separate();
+    buffer_.append(v.data(), v.data() + v.size());
+    return *this;
+  }
+  void EndRow() {
+    buffer_.push_back('\n');
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+    first_field_ = true;
   }
   void Close() {
     out_.close();
@@ -77,9 +139,14 @@ class CsvFile {
   }
 
  private:
+  void Separate() {
+    if (!first_field_) buffer_.push_back(',');
+    first_field_ = false;
+  }
   std::filesystem::path path_;
   std::ofstream out_;
   fmt::memory_buffer buffer_;
+  bool first_field_ = true;
 };
 
 // Within this distance [m] and speed [m/s] of its plan, a robot's reported
@@ -224,13 +291,14 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         const RobotState planned = r.plan.At(t);
         max_tracking_error_m = std::max(max_tracking_error_m, std::abs(o.state.x - planned.x));
         const PlanePose pose = o.pose.value_or(PlanePose{});
-        auto pose_field = [&](double value) { return Opt{o.pose ? std::optional(value) : std::nullopt}; };
-        traj.Row("{},{},{},{},{},{},{},{},{},{},{},{}", Num{t}, o.id, o.lane, Num{o.state.x},
-                 Num{o.state.v}, Num{u}, PhaseName(r.phase), Num{planned.x}, Num{planned.v},
-                 pose_field(pose.x_m), pose_field(pose.y_m), pose_field(pose.heading_deg));
+        auto pose_field = [&](double value) { return o.pose ? std::optional(value) : std::nullopt; };
+        traj.Number(t).Integer(o.id).Integer(o.lane).Number(o.state.x).Number(o.state.v);
+        traj.Number(u).Text(PhaseName(r.phase)).Number(planned.x).Number(planned.v);
+        traj.Number(pose_field(pose.x_m)).Number(pose_field(pose.y_m));
+        traj.Number(pose_field(pose.heading_deg)).EndRow();
       } else {
-        traj.Row("{},{},{},{},{},{},{}", Num{t}, o.id, o.lane, Num{o.state.x}, Num{o.state.v},
-                 Num{u}, PhaseName(r.phase));
+        traj.Number(t).Integer(o.id).Integer(o.lane).Number(o.state.x).Number(o.state.v);
+        traj.Number(u).Text(PhaseName(r.phase)).EndRow();
       }
       monitored.push_back({r.params, o.state, u});
       plans[o.id] = &r.plan;

@@ -11,6 +11,13 @@ bool SolverComparison::Agrees(double objective_rel_tol, double constraint_tol) c
   return objective_rel_diff <= objective_rel_tol && candidate_violation <= constraint_tol;
 }
 
+bool SolverComparison::ReferenceBeaten(double objective_rel_tol, double constraint_tol) const {
+  if (!candidate.ok() || !(candidate_violation <= constraint_tol)) return false;
+  if (!reference.ok()) return true;
+  return (candidate.objective - reference.objective) / std::max(1.0, std::abs(reference.objective)) >
+         objective_rel_tol;
+}
+
 SolverComparison CompareSolvers(const TrajectoryProblem& problem,
                                 const TrajectorySolver& reference,
                                 const TrajectorySolver& candidate) {

@@ -22,6 +22,11 @@ struct SolverComparison {
   bool both_optimal() const { return reference.ok() && candidate.ok(); }
   // The statuses agree and, when optimal, the objective and constraints meet the bars.
   bool Agrees(double objective_rel_tol = 1e-6, double constraint_tol = 1e-9) const;
+  // The reference is beaten: it failed, or found a lower objective (beyond the
+  // tolerance), while the candidate's plan meets every constraint (checked
+  // independently by EvaluateConstraints). For a convex problem the reference
+  // then did not find the optimum.
+  bool ReferenceBeaten(double objective_rel_tol = 1e-6, double constraint_tol = 1e-9) const;
 };
 
 SolverComparison CompareSolvers(const TrajectoryProblem& problem,

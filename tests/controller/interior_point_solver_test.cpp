@@ -89,3 +89,24 @@ TEST(InteriorPointSolver, AgreesWithIpoptBehindAWaitingLeaderAndAtTheStopLine) {
 
 }  // namespace
 }  // namespace intman
+
+namespace intman {
+namespace {
+
+TEST(InteriorPointSolver, SolvesTheInstanceIpoptCallsInfeasible) {
+  // From a real stream (sim-2, seed 11): a follower creeping at 9e-10 m/s, 8e-9 m
+  // inside its tightened rear-end limit behind a leader creeping at 9e-9 m/s.
+  // Ipopt reports Infeasible_Problem_Detected; a feasible plan exists, and ipm's
+  // meets every constraint (checked by EvaluateConstraints, which shares no code
+  // with either solver's rows).
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/ipopt_false_infeasible.jsonl");
+  ASSERT_EQ(problems.size(), 1u);
+  const SolveResult r = MakeInteriorPointSolver()->Solve(problems[0]);
+  ASSERT_TRUE(r.ok()) << r.Report();
+  EXPECT_LE(EvaluateConstraints(problems[0], r.trajectory).max(), 1e-9);
+  EXPECT_GT(r.objective, 1.0);  // it does get going once its leader does
+}
+
+}  // namespace
+}  // namespace intman
