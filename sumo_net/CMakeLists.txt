@@ -35,3 +35,5 @@ endfunction()
 # The paper's warehouse intersection (DESIGN §2) and its lab layout (Fig. 15).
 intman_add_network(warehouse)
 intman_add_network(lab)
+# The warehouse with 40 m approaches: long queues, for the |V_p| scaling benchmark.
+intman_add_network(warehouse_long)
