@@ -107,19 +107,26 @@ class SumoWorld final : public Backend {
   }
 
   std::vector<RobotReport> Observe() const override {
-    std::vector<RobotReport> out;
-    out.reserve(in_world_.size() + pending_.size());
-    for (const InWorld& r : in_world_) {
-      const std::string id = VehicleId(r.params.id);
-      RobotReport rep;
-      rep.id = r.params.id;
-      rep.lane = r.params.lane;
-      rep.state.x = r.depart_x + Api::Vehicle::getDistance(id);
-      rep.state.v = Api::Vehicle::getSpeed(id);
-      const auto p = Api::Vehicle::getPosition(id);
-      rep.pose = PlanePose{p.x, p.y, Api::Vehicle::getAngle(id)};
-      out.push_back(rep);
+    // SUMO's state changes only in Step(): read it once per step (the run loop
+    // observes before and after admitting robots).
+    if (observed_step_ != steps_) {
+      observed_.clear();
+      observed_.reserve(in_world_.size());
+      for (const InWorld& r : in_world_) {
+        RobotReport rep;
+        rep.id = r.params.id;
+        rep.lane = r.params.lane;
+        rep.state.x = r.depart_x + Api::Vehicle::getDistance(r.vehicle);
+        rep.state.v = Api::Vehicle::getSpeed(r.vehicle);
+        const auto p = Api::Vehicle::getPosition(r.vehicle);
+        rep.pose = PlanePose{p.x, p.y, Api::Vehicle::getAngle(r.vehicle)};
+        observed_.push_back(rep);
+      }
+      observed_step_ = steps_;
     }
+    std::vector<RobotReport> out;
+    out.reserve(observed_.size() + pending_.size());
+    out.insert(out.end(), observed_.begin(), observed_.end());
     // Admitted this step, in SUMO from the end of the step on: at the RoI
     // entry now, on the straight approach lane.
     for (const Pending& r : pending_) {
@@ -146,11 +153,12 @@ class SumoWorld final : public Backend {
       return *it->second;
     };
     // v(t+dt) = v(t) + u dt, imposed at the end of this step.
-    for (const InWorld& r : in_world_) {
-      const std::string id = VehicleId(r.params.id);
+    (void)Observe();  // the speeds of this step (read once)
+    for (size_t i = 0; i < in_world_.size(); ++i) {
+      const InWorld& r = in_world_[i];
       const double u = plan_of(r.params.id).AccelAt(t);
-      const double v_next = std::max(0.0, Api::Vehicle::getSpeed(id) + u * dt_);
-      Api::Vehicle::setSpeed(id, v_next);
+      const double v_next = std::max(0.0, observed_[i].state.v + u * dt_);
+      Api::Vehicle::setSpeed(r.vehicle, v_next);
     }
     // Robots admitted at t: SUMO inserts at the end of the step without moving
     // them in it, so they go in at the state their plan has at t + dt.
@@ -164,7 +172,7 @@ class SumoWorld final : public Backend {
       const double depart_pos = x1 + lane.approach_length_m;
       Api::Vehicle::add(VehicleId(r.params.id), lane.route, r.type, "now",
                         std::to_string(lane.lane_index), Exact(depart_pos), Exact(v1));
-      inserting.push_back({r.params, x1});
+      inserting.push_back({r.params, x1, VehicleId(r.params.id)});
     }
     pending_.clear();
 
@@ -195,8 +203,7 @@ class SumoWorld final : public Backend {
     // end; that robot has left the RoI.
     std::set<std::string> arrived;
     for (const auto& id : Api::Simulation::getArrivedIDList()) arrived.insert(id);
-    std::erase_if(in_world_,
-                  [&](const InWorld& r) { return arrived.count(VehicleId(r.params.id)); });
+    std::erase_if(in_world_, [&](const InWorld& r) { return arrived.count(r.vehicle); });
 
     for (const auto& c : Api::Simulation::getCollisions())
       collisions_.push_back(
@@ -239,6 +246,7 @@ class SumoWorld final : public Backend {
   struct InWorld {
     RobotParams params;
     double depart_x = 0.0;  // lane coordinate where SUMO inserted it [m]
+    std::string vehicle;    // its SUMO vehicle id
   };
 
   // One SUMO vehicle type per robot class. Length, width and speed bound are
@@ -280,6 +288,9 @@ class SumoWorld final : public Backend {
   std::set<std::string> types_;
   std::vector<Pending> pending_;
   std::vector<InWorld> in_world_;
+  // What Observe() read from SUMO at step observed_step_, one per in_world_.
+  mutable std::vector<RobotReport> observed_;
+  mutable long long observed_step_ = -1;
   std::vector<WorldCollision> collisions_;
   std::function<void()> on_close_;
 };
