@@ -341,7 +341,7 @@ int Main(int argc, char** argv) {
                   "--tripinfo-output tripinfo.xml");
   run->add_option("--scenario", o.scenario,
                   "Scenario TOML file, generated scenario directory or preset name (default, sim-1 "
-                  "... sim-9, lab)")
+                  "... sim-9, lab, long-approach)")
       ->capture_default_str();
   run->add_option("--policy", o.policy, "Precedence policy: fcfs, cfifo, ttr, pdt, cdt, random");
   auto* rate = run->add_option("--rate", o.rate, "Homogeneous arrival rate [robots/lane/s]");

@@ -372,7 +372,7 @@ ScenarioCommand AddScenarioCommand(CLI::App& app) {
   generate
       ->add_option(
           "--scenario", o->scenario,
-          "Base scenario: preset name (default, sim-1 ... sim-9, lab), TOML file or scenario "
+          "Base scenario: preset name (default, sim-1 ... sim-9, lab, long-approach), TOML file or scenario "
           "directory")
       ->capture_default_str();
   generate

@@ -84,9 +84,22 @@ TEST(RunCommand, SameCommandGivesByteIdenticalRobotsAndTrajectories) {
   ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "a").string())).exit_code, 0);
   ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "b").string())).exit_code, 0);
   ASSERT_EQ(RunCommand(IntmanRun(args + (dir / "a").string())).exit_code, 0);  // rerun in place
-  for (const char* f : {"robots.csv", "trajectories.csv", "geometry.json"})
+  for (const char* f : {"robots.csv", "trajectories.csv", "geometry.json", "collisions.csv"})
     EXPECT_EQ(Slurp(dir / "a" / f), Slurp(dir / "b" / f)) << f;
   EXPECT_FALSE(Slurp(dir / "a" / "trajectories.csv").empty());
+  // phases.csv: identical but for its two timing columns (precedence_s, solve_s).
+  auto without_timings = [](const std::string& text) {
+    std::string out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      for (int i = 0; i < 2; ++i) line = line.substr(0, line.rfind(','));
+      out += line + '\n';
+    }
+    return out;
+  };
+  const std::string phases_a = without_timings(Slurp(dir / "a" / "phases.csv"));
+  EXPECT_EQ(phases_a, without_timings(Slurp(dir / "b" / "phases.csv")));
+  EXPECT_GT(phases_a.size(), 100u);
 }
 
 TEST(RunCommand, EveryHeuristicRunsSafelyAtPlanStepOne) {

@@ -98,7 +98,8 @@ TEST(Scenario, EveryPresetLoadsAndValidates) {
       ++count;
       continue;
     }
-    EXPECT_EQ(c.network, "@warehouse");
+    // long-approach: the warehouse with 40 m approaches (the |V_p| scaling run).
+    EXPECT_EQ(c.network, c.name == "long-approach" ? "@warehouse_long" : "@warehouse");
     EXPECT_EQ(c.timing.plan_step_s, 1.0);
     EXPECT_EQ(c.timing.coordination_period_s, 6.0);
     EXPECT_EQ(c.timing.duration_s, 300.0);
