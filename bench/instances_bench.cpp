@@ -61,7 +61,8 @@ const InstanceSet& Instances() {
 }
 
 // Every `stride`-th instance up to `count`, the same for both solvers.
-std::vector<const TrajectoryProblem*> Pick(const std::vector<TrajectoryProblem>& all, size_t count) {
+std::vector<const TrajectoryProblem*> Pick(const std::vector<TrajectoryProblem>& all,
+                                           size_t count) {
   std::vector<const TrajectoryProblem*> out;
   if (all.empty()) return out;
   const size_t stride = std::max<size_t>(1, all.size() / count);
@@ -69,8 +70,8 @@ std::vector<const TrajectoryProblem*> Pick(const std::vector<TrajectoryProblem>&
   return out;
 }
 
-void SolveSet(benchmark::State& state, const std::string& solver_name, bool coordinated,
-              int which, size_t count) {
+void SolveSet(benchmark::State& state, const std::string& solver_name, bool coordinated, int which,
+              size_t count) {
   const InstanceSet& set = Instances();
   const auto picked = Pick(coordinated ? set.coordinated[which] : set.provisional[which], count);
   if (picked.empty()) {

@@ -44,7 +44,7 @@ std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem) {
       p.point = {static_cast<int>(k), 0.0};
     else
       p.point = {static_cast<int>(k), t - nodes[k]};
-    p.x_limit_m = lead[i].x - length;                                        // (6), first
+    p.x_limit_m = lead[i].x - length;                                           // (6), first
     p.stop_limit_m = lead[i].x + lead[i].v * lead[i].v / (2 * brake) - length;  // (6), second
     out.push_back(p);
   }

@@ -20,8 +20,8 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "intman/constraints.hpp"
@@ -151,11 +151,10 @@ struct Box {
   }
 };
 
-// Builds the rows of the problem other than the bounds (3), tightened by its safety margin (as the Ipopt
-// formulation of ipopt_tnlp.hpp does: the two solvers pose the same problem).
-// The rear-end rows between nodes go to `pending`: they join the iteration only
-// where its plan breaks them. Returns false when a row that no variable can
-// change is violated.
+// Builds the rows of the problem other than the bounds (3), tightened by its safety margin (as the
+// Ipopt formulation of ipopt_tnlp.hpp does: the two solvers pose the same problem). The rear-end
+// rows between nodes go to `pending`: they join the iteration only where its plan breaks them.
+// Returns false when a row that no variable can change is violated.
 bool BuildRows(const TrajectoryProblem& p, Rows& rows, Rows& pending) {
   const int n = p.num_steps();
   const double margin = p.safety_margin_m;
@@ -255,8 +254,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     v_lo.bound[k] = 0.0;
   }
   if (p.terminal_speed_max_mps)
-    v_hi.bound[N] =
-        std::max(std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax), kMinBoxWidth);
+    v_hi.bound[N] = std::max(std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax),
+                             kMinBoxWidth);
   size_t m_boxes = 0;
   for (const Box& b : boxes) m_boxes += b.last - b.first;
 

@@ -50,38 +50,54 @@ std::string to_string(ProblemKind kind) {
 }
 
 void TrajectoryProblem::Validate() const {
-  if (!(node_times.size() >= 2)) Fail("need at least two plan nodes, got " + std::to_string(node_times.size()));
+  if (!(node_times.size() >= 2))
+    Fail("need at least two plan nodes, got " + std::to_string(node_times.size()));
   for (size_t k = 0; k < node_times.size(); ++k) {
     if (!(Finite(node_times[k]))) Fail("node time " + std::to_string(k) + " is not finite");
     if (k > 0)
-      if (!(node_times[k] > node_times[k - 1])) Fail("node times must increase, but t_" + std::to_string(k) + " = " + Num(node_times[k]) +
-                  " <= t_" + std::to_string(k - 1) + " = " + Num(node_times[k - 1]));
+      if (!(node_times[k] > node_times[k - 1]))
+        Fail("node times must increase, but t_" + std::to_string(k) + " = " + Num(node_times[k]) +
+             " <= t_" + std::to_string(k - 1) + " = " + Num(node_times[k - 1]));
   }
   // Bounds (3).
-  if (!(Finite(robot.vmax_mps) && robot.vmax_mps > 0)) Fail("vmax must be positive, got " + Num(robot.vmax_mps));
-  if (!(Finite(robot.umin_mps2) && robot.umin_mps2 < 0)) Fail("umin must be negative, got " + Num(robot.umin_mps2));
-  if (!(Finite(robot.umax_mps2) && robot.umax_mps2 > 0)) Fail("umax must be positive, got " + Num(robot.umax_mps2));
-  if (!(Finite(robot.length_m) && robot.length_m > 0)) Fail("robot length must be positive, got " + Num(robot.length_m));
-  if (!(Finite(robot.priority) && robot.priority > 0)) Fail("priority must be positive, got " + Num(robot.priority));
+  if (!(Finite(robot.vmax_mps) && robot.vmax_mps > 0))
+    Fail("vmax must be positive, got " + Num(robot.vmax_mps));
+  if (!(Finite(robot.umin_mps2) && robot.umin_mps2 < 0))
+    Fail("umin must be negative, got " + Num(robot.umin_mps2));
+  if (!(Finite(robot.umax_mps2) && robot.umax_mps2 > 0))
+    Fail("umax must be positive, got " + Num(robot.umax_mps2));
+  if (!(Finite(robot.length_m) && robot.length_m > 0))
+    Fail("robot length must be positive, got " + Num(robot.length_m));
+  if (!(Finite(robot.priority) && robot.priority > 0))
+    Fail("priority must be positive, got " + Num(robot.priority));
   if (!(Finite(start.x))) Fail("start position is not finite");
-  if (!(Finite(start.v) && start.v >= -kStartTol && start.v <= robot.vmax_mps + kStartTol)) Fail("start speed " + Num(start.v) + " is outside [0, vmax = " + Num(robot.vmax_mps) + "]");
+  if (!(Finite(start.v) && start.v >= -kStartTol && start.v <= robot.vmax_mps + kStartTol))
+    Fail("start speed " + Num(start.v) + " is outside [0, vmax = " + Num(robot.vmax_mps) + "]");
   if (leader) {
     if (!(!leader->trajectory.empty())) Fail("leader trajectory is empty");
-    if (!(Finite(leader->length_m) && leader->length_m >= 0)) Fail("leader length must be non-negative, got " + Num(leader->length_m));
-    if (!(leader->trajectory.start_time() <= node_times.front() + kTimeTol)) Fail("leader trajectory starts at " + Num(leader->trajectory.start_time()) +
-                ", after the plan start " + Num(node_times.front()));
+    if (!(Finite(leader->length_m) && leader->length_m >= 0))
+      Fail("leader length must be non-negative, got " + Num(leader->length_m));
+    if (!(leader->trajectory.start_time() <= node_times.front() + kTimeTol))
+      Fail("leader trajectory starts at " + Num(leader->trajectory.start_time()) +
+           ", after the plan start " + Num(node_times.front()));
   }
-  if (min_wait_time) if (!(Finite(*min_wait_time))) Fail("minimum wait time is not finite");
+  if (min_wait_time)
+    if (!(Finite(*min_wait_time))) Fail("minimum wait time is not finite");
   if (terminal_speed_max_mps)
-    if (!(Finite(*terminal_speed_max_mps) && *terminal_speed_max_mps >= 0)) Fail("terminal speed bound must be non-negative, got " + Num(*terminal_speed_max_mps));
-  if (!(Finite(rear_end_check_interval_s) && rear_end_check_interval_s >= 0)) Fail("rear-end check interval must be non-negative, got " + Num(rear_end_check_interval_s));
+    if (!(Finite(*terminal_speed_max_mps) && *terminal_speed_max_mps >= 0))
+      Fail("terminal speed bound must be non-negative, got " + Num(*terminal_speed_max_mps));
+  if (!(Finite(rear_end_check_interval_s) && rear_end_check_interval_s >= 0))
+    Fail("rear-end check interval must be non-negative, got " + Num(rear_end_check_interval_s));
   if (rear_end_check_interval_s > 0)
-    if (!(horizon_s() / rear_end_check_interval_s <= 1e7)) Fail("rear-end check interval " +
-                                                                Num(rear_end_check_interval_s) +
-                                                                " s is too small for the horizon");
-  if (!(Finite(grid_stopping_step_s) && grid_stopping_step_s >= 0)) Fail("grid stopping step must be non-negative, got " + Num(grid_stopping_step_s));
-  if (!(Finite(safety_margin_m) && safety_margin_m >= 0)) Fail("safety margin must be non-negative, got " + Num(safety_margin_m));
-  if (!(Finite(tie_break_weight) && tie_break_weight >= 0)) Fail("tie-break weight must be non-negative, got " + Num(tie_break_weight));
+    if (!(horizon_s() / rear_end_check_interval_s <= 1e7))
+      Fail("rear-end check interval " + Num(rear_end_check_interval_s) +
+           " s is too small for the horizon");
+  if (!(Finite(grid_stopping_step_s) && grid_stopping_step_s >= 0))
+    Fail("grid stopping step must be non-negative, got " + Num(grid_stopping_step_s));
+  if (!(Finite(safety_margin_m) && safety_margin_m >= 0))
+    Fail("safety margin must be non-negative, got " + Num(safety_margin_m));
+  if (!(Finite(tie_break_weight) && tie_break_weight >= 0))
+    Fail("tie-break weight must be non-negative, got " + Num(tie_break_weight));
 }
 
 std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {

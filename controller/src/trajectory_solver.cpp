@@ -127,11 +127,11 @@ SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem
     }
     std::vector<double> u = PinnedControls(problem, pinned);
     TrajectoryProblem rest = problem;
-    rest.start = Trajectory::FromControls(
-                     std::vector<double>(problem.node_times.begin(),
-                                         problem.node_times.begin() + pinned + 1),
-                     problem.start, u)
-                     .At(problem.node_times[static_cast<size_t>(pinned)]);
+    rest.start =
+        Trajectory::FromControls(std::vector<double>(problem.node_times.begin(),
+                                                     problem.node_times.begin() + pinned + 1),
+                                 problem.start, u)
+            .At(problem.node_times[static_cast<size_t>(pinned)]);
     rest.node_times.erase(rest.node_times.begin(), rest.node_times.begin() + pinned);
     SolveResult r = SolveWithRearEndGeneration(rest);
     if (!r.ok() || static_cast<int>(r.trajectory.u().size()) != rest.num_steps()) return r;

@@ -20,13 +20,13 @@
 #include "demand/stream_generator.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
-#include "run/solver_comparison.hpp"
 #include "network/footprint_clearance.hpp"
 #include "network/sumo_network.hpp"
 #include "run/data_paths.hpp"
 #include "run/output_directory.hpp"
 #include "run/problem_io.hpp"
 #include "run/run_loop.hpp"
+#include "run/solver_comparison.hpp"
 #include "scenario/route_file.hpp"
 #include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
@@ -294,19 +294,22 @@ int Replay(const ReplayOptions& o) {
                                                    p.node_times[p.node_times.size() - 2]
                                              : p.horizon_s();
     if (csv)
-      csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n", line_no,
-                         to_string(p.kind), p.num_steps(), h, to_string(c.reference.status),
-                         to_string(c.candidate.status), c.objective_rel_diff,
-                         c.candidate_violation, c.max_x_diff_m, c.max_v_diff_mps,
-                         c.reference.solve_time_s, c.candidate.solve_time_s,
+      csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
+                         line_no, to_string(p.kind), p.num_steps(), h,
+                         to_string(c.reference.status), to_string(c.candidate.status),
+                         c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
+                         c.max_v_diff_mps, c.reference.solve_time_s, c.candidate.solve_time_s,
                          c.reference.iterations, c.candidate.iterations);
     if (!o.quiet || !agrees)
-      std::cout << fmt::format("{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
-                               "violation {:.2e}, max |dx| {:.2e} m{}\n",
-                               line_no, to_string(p.kind), p.robot.id, p.num_steps(), o.compare,
-                               c.reference.Report(), o.solver, c.candidate.Report(),
-                               c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
-                               agrees ? "" : reference_beaten ? "  REFERENCE BEATEN" : "  DISAGREE");
+      std::cout << fmt::format(
+          "{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
+          "violation {:.2e}, max |dx| {:.2e} m{}\n",
+          line_no, to_string(p.kind), p.robot.id, p.num_steps(), o.compare, c.reference.Report(),
+          o.solver, c.candidate.Report(), c.objective_rel_diff, c.candidate_violation,
+          c.max_x_diff_m,
+          agrees             ? ""
+          : reference_beaten ? "  REFERENCE BEATEN"
+                             : "  DISAGREE");
   }
   if (!reference) {
     std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
@@ -318,8 +321,7 @@ int Replay(const ReplayOptions& o) {
       "max constraint violation {:.3e} | max |dx| {:.3e} m | {} {:.3f} s, {} {:.3f} s "
       "(x{:.1f})\n",
       n, both, disagree, beaten, o.compare, o.solver, worst_obj, worst_viol, worst_x, o.compare,
-      ref_s, o.solver, total_s,
-      total_s > 0 ? ref_s / total_s : 0.0);
+      ref_s, o.solver, total_s, total_s > 0 ? ref_s / total_s : 0.0);
   return disagree == 0 ? 0 : 1;
 }
 
@@ -373,9 +375,10 @@ int Main(int argc, char** argv) {
   replay->add_option("--solver", ro.solver, "Solver: ipm (the default) or ipopt")
       ->check(CLI::IsMember({"ipm", "ipopt"}))
       ->capture_default_str();
-  replay->add_option("--compare", ro.compare,
-                     "Check the solver against this reference solver on every problem "
-                     "(objective within 1e-6 relative, constraints within 1e-9)")
+  replay
+      ->add_option("--compare", ro.compare,
+                   "Check the solver against this reference solver on every problem "
+                   "(objective within 1e-6 relative, constraints within 1e-9)")
       ->check(CLI::IsMember({"ipm", "ipopt"}));
   replay->add_option("--csv", ro.csv, "With --compare: write one row per problem to this CSV");
   replay->add_option("--every", ro.every, "Solve every k-th problem of the file only")

@@ -370,10 +370,10 @@ ScenarioCommand AddScenarioCommand(CLI::App& app) {
       "scenario.sumocfg, scenario.toml) per grid point of rates x seeds x --set values, and "
       "manifest.csv / manifest.json");
   generate
-      ->add_option(
-          "--scenario", o->scenario,
-          "Base scenario: preset name (default, sim-1 ... sim-9, lab, long-approach), TOML file or scenario "
-          "directory")
+      ->add_option("--scenario", o->scenario,
+                   "Base scenario: preset name (default, sim-1 ... sim-9, lab, long-approach), "
+                   "TOML file or scenario "
+                   "directory")
       ->capture_default_str();
   generate
       ->add_option("--form", o->form,

@@ -39,7 +39,8 @@ std::string ResolveScenarioPath(const std::string& scenario) {
     }
     if (!fs::is_directory(scenario))
       ThrowInputError(scenario,
-                      "no such scenario file or preset (presets: default, sim-1 ... sim-9, lab, long-approach)");
+                      "no such scenario file or preset (presets: default, sim-1 ... sim-9, lab, "
+                      "long-approach)");
   }
   if (fs::is_directory(scenario))
     ThrowInputError(scenario,

@@ -12,17 +12,15 @@
 #include <iterator>
 #include <map>
 #include <optional>
-#include <string_view>
 #include <stdexcept>
+#include <string_view>
 
 #include "intman/safety_monitor.hpp"
 #include "network/geometry_json.hpp"
 #include "run/problem_io.hpp"
 
 namespace intman {
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 }  // namespace intman
 
 // A number of the run outputs: the shortest decimal form that keeps 1e-11 m
@@ -291,7 +289,9 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         const RobotState planned = r.plan.At(t);
         max_tracking_error_m = std::max(max_tracking_error_m, std::abs(o.state.x - planned.x));
         const PlanePose pose = o.pose.value_or(PlanePose{});
-        auto pose_field = [&](double value) { return o.pose ? std::optional(value) : std::nullopt; };
+        auto pose_field = [&](double value) {
+          return o.pose ? std::optional(value) : std::nullopt;
+        };
         traj.Number(t).Integer(o.id).Integer(o.lane).Number(o.state.x).Number(o.state.v);
         traj.Number(u).Text(PhaseName(r.phase)).Number(planned.x).Number(planned.v);
         traj.Number(pose_field(pose.x_m)).Number(pose_field(pose.y_m));
@@ -341,9 +341,9 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     const double width =
         spec.robot_width_m > 0 ? spec.robot_width_m : geometry.lane(r.params.lane).width_m;
     robots.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
-               Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative},
-               Num{r.t_arrival}, Num{r.arrival_state.v}, Opt{r.t_coord}, Opt{r.t_enter},
-               Opt{r.t_exit}, r.provisional_phases, Num{width});
+               Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative}, Num{r.t_arrival},
+               Num{r.arrival_state.v}, Opt{r.t_coord}, Opt{r.t_enter}, Opt{r.t_exit},
+               r.provisional_phases, Num{width});
   }
   robots.Close();
 

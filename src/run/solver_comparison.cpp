@@ -14,12 +14,12 @@ bool SolverComparison::Agrees(double objective_rel_tol, double constraint_tol) c
 bool SolverComparison::ReferenceBeaten(double objective_rel_tol, double constraint_tol) const {
   if (!candidate.ok() || !(candidate_violation <= constraint_tol)) return false;
   if (!reference.ok()) return true;
-  return (candidate.objective - reference.objective) / std::max(1.0, std::abs(reference.objective)) >
+  return (candidate.objective - reference.objective) /
+             std::max(1.0, std::abs(reference.objective)) >
          objective_rel_tol;
 }
 
-SolverComparison CompareSolvers(const TrajectoryProblem& problem,
-                                const TrajectorySolver& reference,
+SolverComparison CompareSolvers(const TrajectoryProblem& problem, const TrajectorySolver& reference,
                                 const TrajectorySolver& candidate) {
   SolverComparison c;
   c.reference = reference.Solve(problem);

@@ -29,8 +29,7 @@ struct SolverComparison {
   bool ReferenceBeaten(double objective_rel_tol = 1e-6, double constraint_tol = 1e-9) const;
 };
 
-SolverComparison CompareSolvers(const TrajectoryProblem& problem,
-                                const TrajectorySolver& reference,
+SolverComparison CompareSolvers(const TrajectoryProblem& problem, const TrajectorySolver& reference,
                                 const TrajectorySolver& candidate);
 
 }  // namespace intman

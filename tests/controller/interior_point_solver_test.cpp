@@ -73,7 +73,8 @@ TEST(InteriorPointSolver, AgreesWithIpoptBehindAWaitingLeaderAndAtTheStopLine) {
   // a waiting leader or at the stop line, where the feasible set has no interior
   // in the first steps. Before such steps were taken out of the problem, Ipopt
   // failed or stopped short on all of them and ipm failed on some.
-  const auto problems = LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/pinned_instances.jsonl");
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/pinned_instances.jsonl");
   ASSERT_EQ(problems.size(), 17u);
   const auto ipopt = MakeIpoptSolver();
   const auto ipm = MakeInteriorPointSolver();

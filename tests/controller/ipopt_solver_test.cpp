@@ -552,12 +552,11 @@ TEST_P(TrajectorySolverTest, RandomInstances) {
   EXPECT_GE(compared, solved * 9 / 10);
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, TrajectorySolverTest,
-                         ::testing::Values(SolverCase{"ipopt", [] { return MakeIpoptSolver(); }},
-                                           SolverCase{"ipm", [] { return MakeInteriorPointSolver(); }}),
-                         [](const ::testing::TestParamInfo<SolverCase>& param_info) {
-                           return param_info.param.name;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Solvers, TrajectorySolverTest,
+    ::testing::Values(SolverCase{"ipopt", [] { return MakeIpoptSolver(); }},
+                      SolverCase{"ipm", [] { return MakeInteriorPointSolver(); }}),
+    [](const ::testing::TestParamInfo<SolverCase>& param_info) { return param_info.param.name; });
 
 }  // namespace
 }  // namespace intman
