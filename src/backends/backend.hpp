@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "intman/geometry.hpp"
@@ -39,6 +40,39 @@ struct WorldCollision {
   std::string lane;  // SUMO lane id
 };
 
+// The plan each robot in the world follows in a step, by robot id. The run
+// loop adds them in Observe() order, the order in which backends look them up,
+// so a lookup there is O(1) (any other order still works, by a scan).
+class PlanTable {
+ public:
+  PlanTable() = default;
+  // From a map of plans (tests build their plans that way).
+  PlanTable(const std::map<int, const Trajectory*>& plans) {  // NOLINT(google-explicit-constructor)
+    for (const auto& [robot, plan] : plans) Add(robot, plan);
+  }
+  void Clear() {
+    entries_.clear();
+    next_ = 0;
+  }
+  void Add(int robot, const Trajectory* plan) { entries_.emplace_back(robot, plan); }
+  // The plan of the robot, or nullptr when it has none.
+  const Trajectory* Find(int robot) const {
+    const size_t n = entries_.size();
+    for (size_t i = 0; i < n; ++i) {
+      const size_t j = (next_ + i) % n;
+      if (entries_[j].first == robot) {
+        next_ = j + 1;
+        return entries_[j].second;
+      }
+    }
+    return nullptr;
+  }
+
+ private:
+  std::vector<std::pair<int, const Trajectory*>> entries_;
+  mutable size_t next_ = 0;  // where the next lookup starts
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
@@ -51,7 +85,7 @@ class Backend {
   virtual std::vector<RobotReport> Observe() const = 0;
   // Advance one simulation step; every robot in the RoI follows its plan.
   // Robots whose front passes the end of the RoI leave it.
-  virtual void Step(const std::map<int, const Trajectory*>& plans) = 0;
+  virtual void Step(const PlanTable& plans) = 0;
   // True when Observe() reports what a world measured or simulated on its own
   // (SUMO, lab) rather than the plan integrated exactly; the run then also
   // records the plan (x_plan) and the poses next to it.

@@ -29,13 +29,12 @@ class KinematicBackend final : public Backend {
     return out;
   }
 
-  void Step(const std::map<int, const Trajectory*>& plans) override {
+  void Step(const PlanTable& plans) override {
     const double t = time();
     for (auto& r : robots_) {
-      auto it = plans.find(r.params.id);
-      if (it == plans.end() || it->second == nullptr)
-        throw std::logic_error("kinematic backend: robot without a plan");
-      const double u = it->second->AccelAt(t);
+      const Trajectory* plan = plans.Find(r.params.id);
+      if (plan == nullptr) throw std::logic_error("kinematic backend: robot without a plan");
+      const double u = plan->AccelAt(t);
       r.state.x += r.state.v * dt_ + 0.5 * u * dt_ * dt_;
       r.state.v += u * dt_;
     }

@@ -144,13 +144,13 @@ class SumoWorld final : public Backend {
     return out;
   }
 
-  void Step(const std::map<int, const Trajectory*>& plans) override {
+  void Step(const PlanTable& plans) override {
     const double t = time();
     auto plan_of = [&](int robot) -> const Trajectory& {
-      auto it = plans.find(robot);
-      if (it == plans.end() || it->second == nullptr)
+      const Trajectory* plan = plans.Find(robot);
+      if (plan == nullptr)
         throw std::logic_error(fmt::format("SUMO backend: robot {} without a plan", robot));
-      return *it->second;
+      return *plan;
     };
     // v(t+dt) = v(t) + u dt, imposed at the end of this step.
     (void)Observe();  // the speeds of this step (read once)

@@ -234,14 +234,24 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   const long long last_step = std::llround((spec.duration_s + spec.drain_limit_s) / dt);
   long long next_progress = 0;
   long long n = 0;
+  // Per-step tables, kept across steps so that their memory is reused.
+  std::vector<std::pair<int, RobotState>> state_of;  // what the controller plans from
+  PlanTable plans;
+  std::vector<MonitoredRobot> monitored;
+  auto find_state = [&](int id) -> const RobotState* {
+    for (const auto& [robot, state] : state_of)
+      if (robot == id) return &state;
+    return nullptr;
+  };
   for (;; ++n) {
     const double t = static_cast<double>(n) * dt;
     auto observed = TimedObserve();
-    std::map<int, RobotState> state_of;  // what the controller plans from
-    for (const auto& o : observed) state_of[o.id] = PlanningState(controller.robot(o.id), t, o);
+    state_of.clear();
+    for (const auto& o : observed)
+      state_of.emplace_back(o.id, PlanningState(controller.robot(o.id), t, o));
     auto state_now = [&](int id) -> RobotState {
-      auto it = state_of.find(id);
-      return it != state_of.end() ? it->second : controller.robot(id).StateAt(t);
+      const RobotState* s = find_state(id);
+      return s ? *s : controller.robot(id).StateAt(t);
     };
 
     // Coordination first: a robot admitted at kT_c is not in V_p(k) and must plan
@@ -249,9 +259,9 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     if (n > 0 && n % steps_per_period == 0) {
       const int k = static_cast<int>(n / steps_per_period);
       const auto stats = controller.Coordinate(k, t, [&](int id) -> std::optional<RobotState> {
-        auto it = state_of.find(id);
-        if (it == state_of.end()) return std::nullopt;
-        return it->second;
+        const RobotState* s = find_state(id);
+        if (!s) return std::nullopt;
+        return *s;
       });
       phases.Row("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num{t}, stats.n_provisional,
                  stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s);
@@ -271,7 +281,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         }
         backend.Admit(cand.params, entry);
         controller.Admit(cand.params, cand.t_tentative, t, entry);
-        state_of[cand.params.id] = entry;
+        state_of.emplace_back(cand.params.id, entry);
         ++result.robots_admitted;
         q.pop_front();
       }
@@ -279,9 +289,8 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
 
     observed = TimedObserve();
     vehicle_steps += static_cast<long long>(observed.size());
-    std::vector<MonitoredRobot> monitored;
-    std::map<int, const Trajectory*> plans;
-    monitored.reserve(observed.size());
+    monitored.clear();
+    plans.Clear();
     for (const auto& o : observed) {
       const RobotRecord& r = controller.robot(o.id);
       const double u = r.plan.AccelAt(t);
@@ -301,7 +310,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         traj.Number(u).Text(PhaseName(r.phase)).EndRow();
       }
       monitored.push_back({r.params, o.state, u});
-      plans[o.id] = &r.plan;
+      plans.Add(o.id, &r.plan);
     }
     monitor.Check(t, monitored);
 
