@@ -95,13 +95,16 @@ class CsvFile {
         q = -q;
       }
       end = std::to_chars(end, buf + sizeof buf, q / kScale).ptr;
-      if (long long frac = q % kScale; frac != 0) {
-        char digits[11];
-        for (int i = 10; i >= 0; --i, frac /= 10) digits[i] = static_cast<char>('0' + frac % 10);
-        int n = 11;
-        while (digits[n - 1] == '0') --n;
+      if (const long long frac = q % kScale; frac != 0) {
+        // The 11 fraction digits: frac with its leading zeros, trailing ones dropped.
+        char digits[24];
+        const int len =
+            static_cast<int>(std::to_chars(digits, digits + sizeof digits, frac).ptr - digits);
+        int last = len;
+        while (digits[last - 1] == '0') --last;
         *end++ = '.';
-        for (int i = 0; i < n; ++i) *end++ = digits[i];
+        for (int i = len; i < 11; ++i) *end++ = '0';
+        end = std::copy(digits, digits + last, end);
       }
       if (end == buf + 2 && buf[0] == '-' && buf[1] == '0') end = buf + 1, buf[0] = '0';  // no "-0"
     }
