@@ -111,14 +111,15 @@ void SortByStep(Rows& rows, std::vector<int>& begin, int n) {
   std::vector<size_t> where(rows.size());
   for (size_t r = 0; r < rows.size(); ++r)
     where[r] = static_cast<size_t>(next[static_cast<size_t>(rows.step[r])]++);
-  auto permute = [&](auto& a) {
-    std::remove_reference_t<decltype(a)> b(a.size());
-    for (size_t r = 0; r < a.size(); ++r) b[where[r]] = a[r];
-    a.swap(b);
-  };
-  permute(rows.step);
-  for (auto* a : {&rows.ax, &rows.av, &rows.au, &rows.s, &rows.beta, &rows.ub, &rows.t, &rows.lam})
-    permute(*a);
+  std::vector<int> steps(rows.size());
+  for (size_t r = 0; r < rows.size(); ++r) steps[where[r]] = rows.step[r];
+  rows.step.swap(steps);
+  std::vector<double> scratch(rows.size());
+  for (auto* a :
+       {&rows.ax, &rows.av, &rows.au, &rows.s, &rows.beta, &rows.ub, &rows.t, &rows.lam}) {
+    for (size_t r = 0; r < a->size(); ++r) scratch[where[r]] = (*a)[r];
+    a->swap(scratch);
+  }
 }
 
 class InteriorPointSolver final : public TrajectorySolver {
@@ -139,13 +140,24 @@ class InteriorPointSolver final : public TrajectorySolver {
 struct Box {
   double sign = 1.0;
   size_t first = 0, last = 0;  // steps [first, last)
-  std::vector<double> bound, g, t, lam, dg, dt, dlam, rc, ltil;
+  // Arrays over the steps, all in one allocation (storage).
+  double *bound = nullptr, *g = nullptr, *t = nullptr, *lam = nullptr, *dg = nullptr, *dt = nullptr,
+         *dlam = nullptr, *rc = nullptr, *ltil = nullptr;
+  Box() = default;
+  Box(const Box&) = delete;  // the arrays point into its own storage
+  Box& operator=(const Box&) = delete;
   void Init(double sign_, size_t first_, size_t last_, size_t n) {
     sign = sign_;
     first = first_;
     last = last_;
-    for (auto* a : {&bound, &g, &t, &lam, &dg, &dt, &dlam, &rc, &ltil}) a->assign(n, 0.0);
+    storage.assign(9 * n, 0.0);
+    double* p = storage.data();
+    for (double** a : {&bound, &g, &t, &lam, &dg, &dt, &dlam, &rc, &ltil}) {
+      *a = p;
+      p += n;
+    }
   }
+  std::vector<double> storage;
   void Eval(const std::vector<double>& z) {
     for (size_t k = first; k < last; ++k) g[k] = sign * (z[k] - bound[k]);
   }
@@ -155,7 +167,16 @@ struct Box {
 // Ipopt formulation of ipopt_tnlp.hpp does: the two solvers pose the same problem). The rear-end
 // rows between nodes go to `pending`: they join the iteration only where its plan breaks them.
 // Returns false when a row that no variable can change is violated.
-bool BuildRows(const TrajectoryProblem& p, Rows& rows, Rows& pending) {
+// A rear-end instant between nodes, not yet among the rows: its two rows of (6)
+// are x(t) <= x_ub and x(t) + v(t)^2 / (2|umin|) <= stop_ub, t in step `step`
+// at offset s (tightened bounds).
+struct PendingInstant {
+  int step = 0;
+  double s = 0.0, x_ub = 0.0, stop_ub = 0.0;
+  bool x_joined = false, stop_joined = false;
+};
+
+bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstant>& pending) {
   const int n = p.num_steps();
   const double margin = p.safety_margin_m;
   const double umin = p.robot.umin_mps2;
@@ -168,17 +189,20 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, Rows& pending) {
   all.reserve(static_cast<size_t>(n) * 2 * (pieces.size() + 1) + 2);
   // Rear-end safety (6), both inequalities, at every check instant.
   const std::vector<RearEndPoint> rear_end = RearEndPoints(p);
-  pending.reserve(2 * rear_end.size());
+  pending.reserve(rear_end.size());
   for (const RearEndPoint& q : rear_end) {
     const int k = q.point.step;
     const double s = q.point.offset_s;
-    Rows& into = q.point.at_node() ? all : pending;
-    into.Add(k, 1, s, s * s / 2, s, 0, q.x_limit_m - margin);
-    if (grid_h > 0 && q.point.at_node()) {
+    if (!q.point.at_node()) {
+      pending.push_back({k, s, q.x_limit_m - margin, q.stop_limit_m - margin});
+      continue;
+    }
+    all.Add(k, 1, s, s * s / 2, s, 0, q.x_limit_m - margin);
+    if (grid_h > 0) {
       for (const AffinePiece& piece : pieces)
-        into.Add(k, 1, piece.slope, 0, 0, 0, q.stop_limit_m - piece.offset - margin);
+        all.Add(k, 1, piece.slope, 0, 0, 0, q.stop_limit_m - piece.offset - margin);
     } else {
-      into.Add(k, 1, s, s * s / 2, s, beta, q.stop_limit_m - margin);
+      all.Add(k, 1, s, s * s / 2, s, beta, q.stop_limit_m - margin);
     }
   }
   // (9) at the nodes k >= 1.
@@ -213,7 +237,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   SolveResult result;
   const int n = p.num_steps();
   const auto N = static_cast<size_t>(n);
-  Rows rows, pending;
+  Rows rows;
+  std::vector<PendingInstant> pending;
   if (!BuildRows(p, rows, pending)) {
     result.status = SolveStatus::kInfeasible;
     result.message = "the start state violates a constraint of the first step";
@@ -450,19 +475,22 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   // Rear-end instants between nodes that the converged iterate breaks join the
   // rows, and the iteration goes on. The other rows sit at their boundaries by
   // then and would block any step that moves them, so they are re-centred.
-  std::vector<char> joined(pending.size(), 0);
+  const double beta = 1.0 / -umin;
   auto generate = [&]() {
     bool added = false;
-    for (size_t r = 0; r < pending.size(); ++r) {
-      if (joined[r]) continue;
-      const auto k = static_cast<size_t>(pending.step[r]);
-      const double value = pending.Value(r, x[k], v[k], u[k]);
-      if (value > kGenerationThreshold) {
-        rows.Add(pending.step[r], pending.ax[r], pending.av[r], pending.au[r], pending.s[r],
-                 pending.beta[r], pending.ub[r], std::max(-value, 0.0) + kFreshSlack,
-                 kFreshMultiplier);
-        joined[r] = 1;
-        added = true;
+    for (PendingInstant& q : pending) {
+      const auto k = static_cast<size_t>(q.step);
+      const double s = q.s;
+      const double xt = x[k] + s * v[k] + s * s / 2 * u[k], vt = v[k] + s * u[k];
+      // A fresh row starts inside its own barrier, past its violation.
+      if (!q.x_joined && xt - q.x_ub > kGenerationThreshold) {
+        rows.Add(q.step, 1, s, s * s / 2, s, 0, q.x_ub, kFreshSlack, kFreshMultiplier);
+        q.x_joined = added = true;
+      }
+      const double stop_value = xt + 0.5 * beta * vt * vt - q.stop_ub;
+      if (!q.stop_joined && stop_value > kGenerationThreshold) {
+        rows.Add(q.step, 1, s, s * s / 2, s, beta, q.stop_ub, kFreshSlack, kFreshMultiplier);
+        q.stop_joined = added = true;
       }
     }
     if (!added) return false;
