@@ -21,7 +21,6 @@
 #include <limits>
 #include <memory>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 #include "intman/constraints.hpp"
@@ -284,8 +283,9 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   size_t m_boxes = 0;
   for (const Box& b : boxes) m_boxes += b.last - b.first;
 
-  // Primal iterate: controls (u_N = 0 is a placeholder for the rows of node N,
-  // whose u coefficients are zero) and the states they produce.
+  // Primal iterate: controls and the states they produce. u has one more entry,
+  // u_N = 0, so that rows of node N (whose u coefficients are zero) read u[k]
+  // like every other row.
   std::vector<double> x(N + 1), v(N + 1), u(N + 1, 0.0);
   auto simulate = [&]() {
     x[0] = p.start.x;
