@@ -31,17 +31,18 @@ namespace intman {
 namespace {
 
 // Convergence: rows met to kPrimalTol [m or m/s], the complementarity gap Σ λ t
-// (a bound on the objective's distance to the optimum of a convex problem)
 // below kGapTol relative to the objective, and the reduced gradient of the
 // Lagrangian below kDualTol.
 constexpr double kPrimalTol = 1e-10;
 constexpr double kGapTol = 1e-9;
 constexpr double kDualTol = 1e-9;
-// When the gap is below kStalledGap, the iteration is at the optimum up to
-// rounding, and a reduced gradient below kStalledDualTol is accepted: with plans
-// of at most a few hundred metres it moves the objective by < 1e-6 m.
+// Once the gap is below kStalledGap the Newton systems are too ill-conditioned
+// to shrink the reduced gradient much further (it can hover at a few 1e-8). The
+// iterate is then accepted when its certified bound on the distance to the
+// optimum (see the convergence test) is below kStalledOptimalityBound relative
+// to the objective, well inside the 1e-6 to which the solvers must agree.
 constexpr double kStalledGap = 1e-14;
-constexpr double kStalledDualTol = 1e-8;
+constexpr double kStalledOptimalityBound = 1e-7;
 constexpr double kStepToBoundary = 0.995;
 // A pivot regularization far below any barrier curvature that matters; it only
 // keeps the recursion defined when neither bound of u_k is near.
@@ -141,7 +142,7 @@ struct Box {
   size_t first = 0, last = 0;  // steps [first, last)
   // Arrays over the steps, all in one allocation (storage).
   double *bound = nullptr, *g = nullptr, *t = nullptr, *lam = nullptr, *dg = nullptr, *dt = nullptr,
-         *dlam = nullptr, *rc = nullptr, *ltil = nullptr;
+         *dlam = nullptr, *rc = nullptr, *ltil = nullptr, *inv_t = nullptr, *inv_lam = nullptr;
   Box() = default;
   Box(const Box&) = delete;  // the arrays point into its own storage
   Box& operator=(const Box&) = delete;
@@ -149,9 +150,9 @@ struct Box {
     sign = sign_;
     first = first_;
     last = last_;
-    storage.assign(9 * n, 0.0);
+    storage.assign(11 * n, 0.0);
     double* p = storage.data();
-    for (double** a : {&bound, &g, &t, &lam, &dg, &dt, &dlam, &rc, &ltil}) {
+    for (double** a : {&bound, &g, &t, &lam, &dg, &dt, &dlam, &rc, &ltil, &inv_t, &inv_lam}) {
       *a = p;
       p += n;
     }
@@ -316,10 +317,12 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
 
   // Per-row work arrays: value g, gradient (ax, gv, gu) at the iterate, the
   // Newton direction's dg and exact second-order term dq, and the steps.
-  std::vector<double> g, gv, gu, dg, dq, dt, dlam, rc, ltil;
+  // inv_t and inv_lam hold the reciprocals of the slacks and multipliers,
+  // computed once per iteration.
+  std::vector<double> g, gv, gu, dg, dq, dt, dlam, rc, ltil, inv_t, inv_lam;
   auto resize = [&]() {
     const size_t m = rows.size();
-    for (auto* a : {&g, &gv, &gu, &dg, &dq, &dt, &dlam, &rc, &ltil}) a->resize(m);
+    for (auto* a : {&g, &gv, &gu, &dg, &dq, &dt, &dlam, &rc, &ltil, &inv_t, &inv_lam}) a->resize(m);
   };
   auto eval_rows = [&]() {
     const size_t m = rows.size();
@@ -349,7 +352,6 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   // Solves the Newton system whose gradient is ∇f + Σ ∇g ltil (the matrix is
   // formed and factored when factor is true, and reused by the corrector).
   auto newton = [&](bool factor) {
-    const double* t = rows.t.data();
     const double* lam = rows.lam.data();
     for (size_t k = 0; k <= N; ++k) {
       Stage& S = st[k];
@@ -358,8 +360,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       if (k > 0) sgv += v_hi.ltil[k] - v_lo.ltil[k];
       double wxx = 0, wxv = 0, wxu = 0, wvv = 0, wvu = 0, wuu = 0;
       if (factor) {
-        if (k < N) wuu = u_hi.lam[k] / u_hi.t[k] + u_lo.lam[k] / u_lo.t[k];
-        if (k > 0) wvv = v_hi.lam[k] / v_hi.t[k] + v_lo.lam[k] / v_lo.t[k];
+        if (k < N) wuu = u_hi.lam[k] * u_hi.inv_t[k] + u_lo.lam[k] * u_lo.inv_t[k];
+        if (k > 0) wvv = v_hi.lam[k] * v_hi.inv_t[k] + v_lo.lam[k] * v_lo.inv_t[k];
       }
       for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
         const auto r = static_cast<size_t>(ri);
@@ -368,7 +370,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         sgv += av * l;
         sgu += au * l;
         if (factor) {
-          const double d = lam[r] / t[r];
+          const double d = lam[r] * inv_t[r];
           const double dax = d * ax, dav = d * av;
           wxx += dax * ax;
           wxv += dax * av;
@@ -441,36 +443,49 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   // complementarity residual rc; predictor: rc = λ t), and the largest step
   // a <= 1 that keeps every slack and multiplier positive, in one pass. A curved
   // row's slack moves as t + a dt - a^2 dq (see the update below).
-  std::vector<double> inv_t;
+  // The step is found as 1 / max(1, largest inverse step): with the reciprocals
+  // of t and λ computed once per iteration this needs no division per row, and
+  // the four running maxima keep the loop from waiting on one chain.
   auto directions = [&](bool corrector) {
     const size_t m = rows.size();
     const double* t = rows.t.data();
     const double* lam = rows.lam.data();
-    double a0 = 1.0, a1 = 1.0;
+    double r4[4] = {1.0, 1.0, 1.0, 1.0};
     for (size_t r = 0; r < m; ++r) {
       const double res = g[r] + t[r];
-      dt[r] = -res - dg[r];
-      dlam[r] = corrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r]
-                          : lam[r] * (dg[r] + g[r]) * inv_t[r];
+      const double dtr = -res - dg[r];
+      const double dl = corrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r]
+                                  : lam[r] * (dg[r] + g[r]) * inv_t[r];
+      dt[r] = dtr;
+      dlam[r] = dl;
+      double inv_step;
       if (dq[r] > 0) {
-        // Positive root of t + a dt - a^2 dq, in the form without cancellation.
-        const double sq = std::sqrt(dt[r] * dt[r] + 4 * dq[r] * t[r]);
-        a0 = std::min(a0, dt[r] < 0 ? 2 * t[r] / (sq - dt[r]) : (dt[r] + sq) / (2 * dq[r]));
-      } else if (dt[r] < 0) {
-        a0 = std::min(a0, -t[r] / dt[r]);
+        // 1 / (positive root of t + a dt - a^2 dq), in the form without cancellation.
+        const double sq = std::sqrt(dtr * dtr + 4 * dq[r] * t[r]);
+        inv_step = dtr < 0 ? (sq - dtr) * 0.5 * inv_t[r] : 2 * dq[r] / (dtr + sq);
+      } else {
+        inv_step = -dtr * inv_t[r];
       }
-      if (dlam[r] < 0) a1 = std::min(a1, -lam[r] / dlam[r]);
+      double& acc = r4[r & 3];
+      acc = std::max(acc, std::max(inv_step, -dl * inv_lam[r]));
     }
-    for (Box& b : boxes)
-      for (size_t k = b.first; k < b.last; ++k) {
-        const double res = b.g[k] + b.t[k];
-        b.dt[k] = -res - b.dg[k];
-        b.dlam[k] = corrector ? (b.lam[k] * (b.dg[k] + res) - b.rc[k]) / b.t[k]
-                              : b.lam[k] * (b.dg[k] + b.g[k]) / b.t[k];
-        if (b.dt[k] < 0) a0 = std::min(a0, -b.t[k] / b.dt[k]);
-        if (b.dlam[k] < 0) a1 = std::min(a1, -b.lam[k] / b.dlam[k]);
+    for (Box& b : boxes) {
+      const size_t first = b.first, last = b.last;
+      const double *bg = b.g, *bt = b.t, *bl = b.lam, *bdg = b.dg, *bit = b.inv_t,
+                   *bil = b.inv_lam, *brc = b.rc;
+      double *bdt = b.dt, *bdl = b.dlam;
+      for (size_t k = first; k < last; ++k) {
+        const double res = bg[k] + bt[k];
+        const double dtk = -res - bdg[k];
+        const double dl = corrector ? (bl[k] * (bdg[k] + res) - brc[k]) * bit[k]
+                                    : bl[k] * (bdg[k] + bg[k]) * bit[k];
+        bdt[k] = dtk;
+        bdl[k] = dl;
+        double& acc = r4[k & 3];
+        acc = std::max(acc, std::max(-dtk * bit[k], -dl * bil[k]));
       }
-    return std::min(a0, a1);
+    }
+    return 1.0 / std::max(std::max(r4[0], r4[1]), std::max(r4[2], r4[3]));
   };
   // Rear-end instants between nodes that the converged iterate breaks join the
   // rows, and the iteration goes on. The other rows sit at their boundaries by
@@ -535,10 +550,10 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     // f at the iterate, for the relative gap test.
     double f = 0.0;
     for (size_t k = 0; k <= N; ++k) f += fx[k] * x[k] + fv[k] * v[k] + fu[k] * u[k];
-    const double gap_tol = kGapTol * (1.0 + std::abs(f));
-    if (rp <= kPrimalTol && gap <= gap_tol) {
-      // Reduced gradient of f + Σ λ g through the dynamics (adjoint recursion).
-      double dual = 0.0;
+    const double rel = 1.0 + std::abs(f);
+    if (rp <= kPrimalTol && gap <= kGapTol * rel) {
+      // Reduced gradient d of f + Σ λ g through the dynamics (adjoint recursion).
+      double dual_l1 = 0.0, dual = 0.0;
       double ax_ = fx[N], av_ = fv[N] + v_hi.lam[N] - v_lo.lam[N];
       for (int r = begin[N]; r < begin[N + 1]; ++r) {
         ax_ += rows.ax[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
@@ -554,20 +569,30 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
           su += gu[r] * rows.lam[r];
         }
         const double h = st[kk].h;
-        dual = std::max(dual, std::abs(su + h * h / 2 * ax_ + h * av_));
+        const double d = std::abs(su + h * h / 2 * ax_ + h * av_);
+        dual = std::max(dual, d);
+        dual_l1 += d;
         const double nx = sx + ax_, nv = sv + h * ax_ + av_;
         ax_ = nx;
         av_ = nv;
       }
+      // A bound on f - f* for the convex problem (L convex, λ >= 0): for every
+      // feasible z*, f(z*) >= L(z, λ) + ∇L (z* - z), so
+      //   f(z) - f* <= gap + Σ λ |g + t| + Σ_k |d_k| (umax - umin).
+      double res_term = 0.0;
+      for (size_t r = 0; r < m; ++r) res_term += rows.lam[r] * std::abs(g[r] + rows.t[r]);
+      for (const Box& b : boxes)
+        for (size_t k = b.first; k < b.last; ++k) res_term += b.lam[k] * std::abs(b.g[k] + b.t[k]);
+      const double bound = gap + res_term + dual_l1 * (umax - umin);
       // The reduced gradient sums multipliers of every row behind a step, so its
-      // rounding grows with them; once the gap has vanished it cannot shrink more.
+      // rounding grows with them.
       double lam_max = 0.0;
       for (size_t r = 0; r < m; ++r) lam_max = std::max(lam_max, rows.lam[r]);
       for (const Box& b : boxes)
         for (size_t k = b.first; k < b.last; ++k) lam_max = std::max(lam_max, b.lam[k]);
-      const double dual_tol = gap <= kStalledGap ? kStalledDualTol : kDualTol * (1.0 + lam_max);
       last_dual = dual;
-      if (dual <= dual_tol) {
+      if (dual <= kDualTol * (1.0 + lam_max) ||
+          (gap <= kStalledGap && bound <= kStalledOptimalityBound * rel)) {
         if (!generate()) break;
         continue;
       }
@@ -588,13 +613,17 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     const double* lam = rows.lam.data();
 
     // Predictor (affine scaling): ltil = λ (g + t) / t.
-    inv_t.resize(m);
     for (size_t r = 0; r < m; ++r) {
       inv_t[r] = 1.0 / t[r];
+      inv_lam[r] = 1.0 / lam[r];
       ltil[r] = lam[r] * (g[r] + t[r]) * inv_t[r];
     }
     for (Box& b : boxes)
-      for (size_t k = b.first; k < b.last; ++k) b.ltil[k] = b.lam[k] * (b.g[k] + b.t[k]) / b.t[k];
+      for (size_t k = b.first; k < b.last; ++k) {
+        b.inv_t[k] = 1.0 / b.t[k];
+        b.inv_lam[k] = 1.0 / b.lam[k];
+        b.ltil[k] = b.lam[k] * (b.g[k] + b.t[k]) * b.inv_t[k];
+      }
     newton(true);
     const double a_aff = directions(false);
     double mu_aff = 0.0;
@@ -621,7 +650,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     for (Box& b : boxes)
       for (size_t k = b.first; k < b.last; ++k) {
         b.rc[k] = b.lam[k] * b.t[k] + b.dt[k] * b.dlam[k] - target;
-        b.ltil[k] = b.lam[k] + (b.lam[k] * (b.g[k] + b.t[k]) - b.rc[k]) / b.t[k];
+        b.ltil[k] = b.lam[k] + (b.lam[k] * (b.g[k] + b.t[k]) - b.rc[k]) * b.inv_t[k];
       }
     newton(false);
     const double alpha = std::min(1.0, kStepToBoundary * directions(true));
