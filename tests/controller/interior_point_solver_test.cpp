@@ -88,6 +88,23 @@ TEST(InteriorPointSolver, AgreesWithIpoptBehindAWaitingLeaderAndAtTheStopLine) {
   }
 }
 
+TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {
+  // From a real stream (sim-2, h = 1 s, 117 steps): past a gap of 1e-14 the
+  // reduced gradient of this instance hovers between 1e-8 and 3e-6 instead of
+  // vanishing, and with an absolute threshold on it the iteration once ran out of
+  // iterations after a change in rounding. It is accepted on its certified bound
+  // f - f* <= gap + Σ λ |g + t| + Σ |d_k| (umax - umin) instead, and must still
+  // agree with Ipopt.
+  const auto problems = LoadProblems(std::string(INTMAN_SOURCE_DIR) +
+                                     "/tests/data/stalled_reduced_gradient.jsonl");
+  ASSERT_EQ(problems.size(), 1u);
+  const SolverComparison c =
+      CompareSolvers(problems[0], *MakeIpoptSolver(), *MakeInteriorPointSolver());
+  ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
+  EXPECT_LE(c.objective_rel_diff, 1e-6);
+  EXPECT_LE(c.candidate_violation, 1e-9);
+}
+
 }  // namespace
 }  // namespace intman
 
