@@ -151,11 +151,14 @@ std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRec
   if (tau > t0) p.min_wait_time = tau;
   if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
     p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
+  const auto& lane = geometry_.lane(r.params.lane);
+  const double exit_x = lane.intersection_length_m + r.params.length_m;
+  // No plan can leave the intersection by t_end (typically: τ is close to it):
+  // the solve would end in the same refusal, so skip it.
+  if (ReachBound(p) < exit_x - 1e-6) return std::nullopt;
   SolveResult result = RunSolver(p);
   if (!result.ok()) return std::nullopt;
-  const auto& lane = geometry_.lane(r.params.lane);
-  const auto exit =
-      result.trajectory.FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
+  const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
   if (!exit || *exit > t_end + 1e-9) return std::nullopt;
   return std::move(result.trajectory);
 }

@@ -138,6 +138,33 @@ std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
   return times;
 }
 
+namespace {
+// Largest distance covered in `duration` from speed v0 when the speed grows at
+// most at rate umax and never exceeds vcap >= v0.
+double LargestDistance(double v0, double vcap, double umax, double duration) {
+  if (duration <= 0) return 0.0;
+  const double t_cap = umax > 0 ? (vcap - v0) / umax : std::numeric_limits<double>::infinity();
+  if (duration <= t_cap) return v0 * duration + umax * duration * duration / 2;
+  return (v0 + vcap) / 2 * t_cap + vcap * (duration - t_cap);
+}
+}  // namespace
+
+double ReachBound(const TrajectoryProblem& p) {
+  const double t0 = p.node_times.front(), tn = p.node_times.back();
+  const double umax = std::max(p.robot.umax_mps2, 0.0);
+  const double v0 = std::max(p.start.v, 0.0);
+  // The speed is linear between nodes and within (3) at them.
+  const double vcap = std::max(v0, p.robot.vmax_mps);
+  double bound = p.start.x + LargestDistance(v0, vcap, umax, tn - t0);
+  if (p.min_wait_time && *p.min_wait_time > t0 && *p.min_wait_time <= tn) {
+    const double tau = *p.min_wait_time;
+    const double v_tau = std::min(vcap, v0 + umax * (tau - t0));
+    bound = std::min(bound, LargestDistance(v_tau, vcap, umax, tn - tau));
+  }
+  if (p.leader) bound = std::min(bound, p.leader->trajectory.At(tn).x - p.leader->length_m);
+  return bound;
+}
+
 double PlanObjective(const TrajectoryProblem& problem, const Trajectory& trajectory) {
   const auto& t = trajectory.node_times();
   const auto& x = trajectory.x();

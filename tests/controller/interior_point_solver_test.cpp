@@ -5,6 +5,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <random>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -86,6 +87,59 @@ TEST(InteriorPointSolver, AgreesWithIpoptBehindAWaitingLeaderAndAtTheStopLine) {
     EXPECT_LE(c.candidate_violation, 1e-9);
     EXPECT_TRUE(c.Agrees());
   }
+}
+
+// ReachBound (trajectory_problem.hpp) lets the controller skip problems whose
+// robot cannot leave the intersection in time, so it must bound x_N of every
+// optimal plan; on a free lane it is the optimum itself.
+TEST(InteriorPointSolver, ReachBoundHoldsForEveryOptimalPlan) {
+  const auto solver = MakeInteriorPointSolver();
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  int solved = 0, kept_out = 0, bound_by_leader = 0;
+  for (int i = 0; i < 300; ++i) {
+    SCOPED_TRACE("instance " + std::to_string(i));
+    TrajectoryProblem p = Coordinated(1.0);
+    p.start = {-7.0 + 6.5 * uni(rng), 1.5 * uni(rng)};
+    const double t0 = p.node_times.front(), tn = p.node_times.back();
+    const double which = uni(rng);  // no wait, an early one or one close to t_N
+    p.min_wait_time.reset();
+    if (which > 1.0 / 3) p.min_wait_time = which < 2.0 / 3 ? t0 + 5.0 * uni(rng) : tn - 4.0 * uni(rng);
+    if (uni(rng) < 0.3) p.leader.reset();
+    if (p.leader) {
+      // Shift the leader's plan back in time (it must still start by t_0).
+      const Trajectory& lead = p.leader->trajectory;
+      const double shift = -10.0 * uni(rng);
+      std::vector<double> nodes = lead.node_times();
+      for (double& t : nodes) t += shift;
+      p.leader->trajectory =
+          Trajectory::FromControls(nodes, {lead.x().front(), lead.v().front()}, lead.u());
+      if (p.leader->trajectory.At(t0).x - p.leader->length_m < p.start.x + 0.5) continue;
+    }
+    const SolveResult r = solver->Solve(p);
+    if (!r.ok()) continue;
+    ++solved;
+    const double bound = ReachBound(p);
+    EXPECT_LE(r.trajectory.x().back(), bound + 1e-9);
+    if (bound < 2.8 + p.robot.length_m) ++kept_out;  // cannot leave an intersection 2.8 m long
+    if (p.leader && bound == p.leader->trajectory.At(tn).x - p.leader->length_m) ++bound_by_leader;
+  }
+  EXPECT_GE(solved, 150);
+  EXPECT_GE(kept_out, 10);
+  EXPECT_GE(bound_by_leader, 10);
+
+  // Free lane, no wait: the optimum accelerates to vmax and cruises. The bound
+  // reaches vmax after (vmax - v0) / umax in continuous time; the plan, with one
+  // acceleration per step, only by the end of its first step, and covers
+  // (vmax - v0) (h - (vmax - v0) / umax) / 2 less.
+  TrajectoryProblem free = Coordinated(1.0);
+  free.leader.reset();
+  free.min_wait_time.reset();
+  const SolveResult r = solver->Solve(free);
+  ASSERT_TRUE(r.ok()) << r.Report();
+  const double dv = free.robot.vmax_mps - free.start.v;
+  EXPECT_NEAR(r.trajectory.x().back(),
+              ReachBound(free) - dv * (1.0 - dv / free.robot.umax_mps2) / 2, 1e-6);
 }
 
 TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {

@@ -73,6 +73,13 @@ std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem);
 // The objective J above, evaluated on a trajectory over the problem's nodes.
 double PlanObjective(const TrajectoryProblem& problem, const Trajectory& trajectory);
 
+// An upper bound on x(t_N) over every plan that meets the bounds (3), the
+// minimum wait x(τ) <= 0 of (12) and the first inequality of (6) at t_N, found
+// without solving: the speed never exceeds max(v_0, vmax) nor grows faster than
+// umax, x(τ) <= 0, and x_N <= x_j(t_N) - L_j. The controller skips the solve of a
+// robot that this bound already keeps from leaving the intersection by t_N.
+double ReachBound(const TrajectoryProblem& problem);
+
 // Worst violation of every constraint of the problem by a trajectory on its nodes
 // (0 when all hold). Evaluated independently of any solver, untightened.
 struct ConstraintViolation {
