@@ -97,8 +97,9 @@ struct Stage {
   double wxx = 0, wxv = 0, wxu = 0, wvv = 0, wvu = 0, wuu = 0;
   // Gradient of the step's variables in the linear recursion.
   double gx = 0, gv = 0, gu = 0;
-  // Riccati data kept for the second (corrector) solve.
-  double re = 1, inv_re = 1, sex = 0, sev = 0;
+  // Riccati data kept for the second (corrector) solve: the pivot, and the
+  // feedback du = kx dx + kv dv + kf of the optimal step.
+  double re = 1, inv_re = 1, kx = 0, kv = 0, kf = 0;
 };
 
 // Rows sorted by step, with begin[k]..begin[k+1] the rows of step k.
@@ -390,39 +391,51 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       if (factor) S.wxx = wxx, S.wxv = wxv, S.wxu = wxu, S.wvv = wvv, S.wvu = wvu, S.wuu = wuu;
     }
     // Backward recursion: P (value Hessian), p (value gradient) of the states.
+    // With the feedback du = kx dx + kv dv + kf, the closed loop of a step is
+    //   [dx; dv]' = Acl [dx; dv] + B kf,  Acl = [1 + h2 kx, h + h2 kv; h kx, 1 + h kv],
+    // and p follows p <- Acl^T p + (g_s + K^T g_u): both passes then carry one
+    // 2x2 product from step to step, the shortest chain there is.
     double pxx = st[N].wxx, pxv = st[N].wxv, pvv = st[N].wvv;
-    double px = st[N].gx, pv = st[N].gv;
-    for (size_t kk = N; kk-- > 0;) {
-      Stage& S = st[kk];
-      const double h = S.h, h2 = h * h / 2;
-      if (factor) {
+    if (factor) {
+      for (size_t kk = N; kk-- > 0;) {
+        Stage& S = st[kk];
+        const double h = S.h, h2 = h * h / 2;
         const double pb1 = pxx * h2 + pxv * h, pb2 = pxv * h2 + pvv * h;  // P B
         S.re = S.wuu + h2 * pb1 + h * pb2 + kPivotRegularization;
-        S.sex = S.wxu + pb1;
-        S.sev = S.wvu + pb1 * h + pb2;
+        const double sex = S.wxu + pb1;
+        const double sev = S.wvu + pb1 * h + pb2;
         // Qe = Q + A^T P A, then P <- Qe - Se^T Se / Re.
         const double qxx = S.wxx + pxx;
         const double qxv = S.wxv + pxx * h + pxv;
         const double qvv = S.wvv + pxx * h * h + 2 * pxv * h + pvv;
         S.inv_re = 1.0 / S.re;
-        pxx = qxx - S.sex * S.sex * S.inv_re;
-        pxv = qxv - S.sex * S.sev * S.inv_re;
-        pvv = qvv - S.sev * S.sev * S.inv_re;
+        S.kx = -sex * S.inv_re;
+        S.kv = -sev * S.inv_re;
+        pxx = qxx + sex * S.kx;
+        pxv = qxv + sex * S.kv;
+        pvv = qvv + sev * S.kv;
       }
-      const double re = S.gu + h2 * px + h * pv;  // r + B^T p
-      const double qx = S.gx + px, qv = S.gv + h * px + pv;
-      px = qx - S.sex * re * S.inv_re;
-      pv = qv - S.sev * re * S.inv_re;
-      S.gu = re;  // kept for the forward pass
+    }
+    double px = st[N].gx, pv = st[N].gv;
+    for (size_t kk = N; kk-- > 0;) {
+      Stage& S = st[kk];
+      const double h = S.h, h2 = h * h / 2;
+      const double a11 = 1 + h2 * S.kx, a12 = h + h2 * S.kv, a21 = h * S.kx, a22 = 1 + h * S.kv;
+      const double bx = S.gx + S.kx * S.gu, bv = S.gv + S.kv * S.gu;
+      S.kf = -(S.gu + h2 * px + h * pv) * S.inv_re;
+      const double npx = a11 * px + a21 * pv + bx;
+      pv = a12 * px + a22 * pv + bv;
+      px = npx;
     }
     dx[0] = dv[0] = 0.0;
     for (size_t k = 0; k < N; ++k) {
       const Stage& S = st[k];
-      du[k] = -(S.sex * dx[k] + S.sev * dv[k] + S.gu) * S.inv_re;
-      const double h = S.h;
-      dx[k + 1] = dx[k] + h * dv[k] + h * h * du[k] / 2;
-      dv[k + 1] = dv[k] + h * du[k];
+      const double h = S.h, h2 = h * h / 2;
+      const double a11 = 1 + h2 * S.kx, a12 = h + h2 * S.kv, a21 = h * S.kx, a22 = 1 + h * S.kv;
+      dx[k + 1] = a11 * dx[k] + a12 * dv[k] + h2 * S.kf;
+      dv[k + 1] = a21 * dx[k] + a22 * dv[k] + h * S.kf;
     }
+    for (size_t k = 0; k < N; ++k) du[k] = st[k].kx * dx[k] + st[k].kv * dv[k] + st[k].kf;
     const size_t m = rows.size();
     for (size_t r = 0; r < m; ++r) {
       const auto k = static_cast<size_t>(rows.step[r]);
