@@ -58,6 +58,9 @@ constexpr double kFreshSlack = 1e-3;
 constexpr double kFreshMultiplier = 1e-6;
 // Slacks start at max(-g, this) and multipliers at this / slack.
 constexpr double kInitialSlack = 1.0;
+// A row of (6) or (9) is left out when the reach envelope of the problem's
+// other constraints meets it by this much [m] (see BuildRows).
+constexpr double kImpliedSlack = 1e-6;
 
 // Rows in structure-of-arrays form, with their slacks and multipliers.
 struct Rows {
@@ -174,7 +177,7 @@ struct Box {
 struct PendingInstant {
   int step = 0;
   double s = 0.0, x_ub = 0.0, stop_ub = 0.0;
-  bool x_joined = false, stop_joined = false;
+  bool x_joined = false, stop_joined = false;  // among the rows, or implied (BuildRows)
 };
 
 bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstant>& pending) {
@@ -188,31 +191,49 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstan
       grid_h > 0 ? GridStoppingPieces(vmax, grid_h, umin) : std::vector<AffinePiece>{};
   Rows all;
   all.reserve(static_cast<size_t>(n) * 2 * (pieces.size() + 1) + 2);
+  // Rows that the reach envelope of the bounds (3) and the minimum wait
+  // (trajectory_problem.hpp) already meets by kImpliedSlack are implied by those
+  // constraints, which stay, and are left out: the feasible set, hence the
+  // optimum, is the same. On the saved instances of (12) this leaves out a
+  // third (h = 1 s) to a half (h = 0.1 s) of the rows of (6).
+  auto implied = [](double upper_bound_of_lhs, double rhs) {
+    return upper_bound_of_lhs <= rhs - kImpliedSlack;
+  };
   // Rear-end safety (6), both inequalities, at every check instant.
   const std::vector<RearEndPoint> rear_end = RearEndPoints(p);
   pending.reserve(rear_end.size());
   for (const RearEndPoint& q : rear_end) {
     const int k = q.point.step;
     const double s = q.point.offset_s;
+    const ReachEnvelope e = UpperEnvelopeAt(p, p.node_times[static_cast<size_t>(k)] + s);
+    const double x_ub = q.x_limit_m - margin, stop_ub = q.stop_limit_m - margin;
+    const bool x_implied = implied(e.x_max, x_ub);
     if (!q.point.at_node()) {
-      pending.push_back({k, s, q.x_limit_m - margin, q.stop_limit_m - margin});
+      const bool stop_implied = implied(e.stop_max, stop_ub);
+      if (!x_implied || !stop_implied)
+        pending.push_back({k, s, x_ub, stop_ub, x_implied, stop_implied});
       continue;
     }
-    all.Add(k, 1, s, s * s / 2, s, 0, q.x_limit_m - margin);
+    if (!x_implied) all.Add(k, 1, s, s * s / 2, s, 0, x_ub);
     if (grid_h > 0) {
-      for (const AffinePiece& piece : pieces)
-        all.Add(k, 1, piece.slope, 0, 0, 0, q.stop_limit_m - piece.offset - margin);
-    } else {
-      all.Add(k, 1, s, s * s / 2, s, beta, q.stop_limit_m - margin);
+      for (const AffinePiece& piece : pieces) {
+        const double ub = stop_ub - piece.offset;
+        if (!implied(e.x_max + std::max(piece.slope, 0.0) * e.v_max, ub))
+          all.Add(k, 1, piece.slope, 0, 0, 0, ub);
+      }
+    } else if (!implied(e.stop_max, stop_ub)) {
+      all.Add(k, 1, s, s * s / 2, s, beta, stop_ub);
     }
   }
   // (9) at the nodes k >= 1.
   if (p.stop_before_intersection)
     for (int k = 1; k <= n; ++k) {
+      const ReachEnvelope e = UpperEnvelopeAt(p, p.node_times[static_cast<size_t>(k)]);
       if (grid_h > 0) {
         for (const AffinePiece& piece : pieces)
-          all.Add(k, 1, piece.slope, 0, 0, 0, -piece.offset - margin);
-      } else {
+          if (!implied(e.x_max + std::max(piece.slope, 0.0) * e.v_max, -piece.offset - margin))
+            all.Add(k, 1, piece.slope, 0, 0, 0, -piece.offset - margin);
+      } else if (!implied(e.stop_max, -margin)) {
         all.Add(k, 1, 0, 0, 0, beta, -margin);
       }
     }

@@ -1,5 +1,6 @@
 #include "intman/trajectory_problem.hpp"
 
+#include "intman/constraints.hpp"
 #include "intman/stopping_distance.hpp"
 
 #include <algorithm>
@@ -149,18 +150,33 @@ double LargestDistance(double v0, double vcap, double umax, double duration) {
 }
 }  // namespace
 
-double ReachBound(const TrajectoryProblem& p) {
-  const double t0 = p.node_times.front(), tn = p.node_times.back();
+ReachEnvelope UpperEnvelopeAt(const TrajectoryProblem& p, double t) {
+  const double t0 = p.node_times.front();
   const double umax = std::max(p.robot.umax_mps2, 0.0);
   const double v0 = std::max(p.start.v, 0.0);
-  // The speed is linear between nodes and within (3) at them.
   const double vcap = std::max(v0, p.robot.vmax_mps);
-  double bound = p.start.x + LargestDistance(v0, vcap, umax, tn - t0);
-  if (p.min_wait_time && *p.min_wait_time > t0 && *p.min_wait_time <= tn) {
-    const double tau = *p.min_wait_time;
-    const double v_tau = std::min(vcap, v0 + umax * (tau - t0));
-    bound = std::min(bound, LargestDistance(v_tau, vcap, umax, tn - tau));
+  const double to_stop = 1.0 / (2 * -p.robot.umin_mps2);
+  auto v_max_at = [&](double time) { return std::min(vcap, v0 + umax * std::max(time - t0, 0.0)); };
+  ReachEnvelope e;
+  e.v_max = v_max_at(t);
+  e.x_max = p.start.x + LargestDistance(v0, vcap, umax, t - t0);
+  if (MinWaitPoint(p)) {
+    const double tau = std::min(*p.min_wait_time, p.node_times.back());
+    const double v_tau = v_max_at(tau);
+    if (t <= tau) {
+      e.x_max = std::min(e.x_max, 0.0);
+      e.stop_max = std::min(e.x_max + e.v_max * e.v_max * to_stop, v_tau * v_tau * to_stop);
+      return e;
+    }
+    e.x_max = std::min(e.x_max, LargestDistance(v_tau, vcap, umax, t - tau));
   }
+  e.stop_max = e.x_max + e.v_max * e.v_max * to_stop;
+  return e;
+}
+
+double ReachBound(const TrajectoryProblem& p) {
+  const double tn = p.node_times.back();
+  double bound = UpperEnvelopeAt(p, tn).x_max;
   if (p.leader) bound = std::min(bound, p.leader->trajectory.At(tn).x - p.leader->length_m);
   return bound;
 }

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -247,6 +249,60 @@ TEST(TrajectoryProblemTest, RearEndPointsCarryTheLeaderData) {
   p.min_wait_time = 4.5;
   EXPECT_FALSE(MinWaitPoint(p).has_value());
   EXPECT_TRUE(MinWaitBeyondHorizon(p));
+}
+
+}  // namespace
+}  // namespace intman
+
+namespace intman {
+namespace {
+
+// UpperEnvelopeAt must bound every plan that meets the bounds (3) and the
+// minimum wait, at every instant (ipm leaves out the rows it already meets).
+TEST(TrajectoryProblemTest, ReachEnvelopeBoundsEveryPlanWithinTheBoundsAndTheWait) {
+  std::mt19937 rng(1213);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  int checked = 0, with_wait = 0;
+  double closest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4000; ++i) {
+    TrajectoryProblem p;
+    p.kind = ProblemKind::kCoordinated;
+    p.robot.vmax_mps = 1.0 + uni(rng);
+    p.robot.umax_mps2 = 0.5 + 2 * uni(rng);
+    p.robot.umin_mps2 = -0.5 - 2 * uni(rng);
+    p.start = {-8.0 + 4.0 * uni(rng), p.robot.vmax_mps * uni(rng)};
+    const double h = uni(rng) < 0.5 ? 1.0 : 0.25;
+    p.node_times = PlanNodeTimes(0.3, 12.0, h);
+    if (uni(rng) < 0.7) p.min_wait_time = 0.3 + 11.7 * uni(rng);
+    // A random plan within (3): mostly extreme controls, clipped to the speeds.
+    std::vector<double> u;
+    double v = p.start.v;
+    for (size_t k = 0; k + 1 < p.node_times.size(); ++k) {
+      const double hk = p.node_times[k + 1] - p.node_times[k];
+      const double r = uni(rng);
+      double uk = r < 0.4 ? p.robot.umax_mps2 : r < 0.7 ? p.robot.umin_mps2 : 0.0;
+      uk = std::clamp(uk, std::max(p.robot.umin_mps2, -v / hk),
+                      std::min(p.robot.umax_mps2, (p.robot.vmax_mps - v) / hk));
+      u.push_back(uk);
+      v = std::clamp(v + hk * uk, 0.0, p.robot.vmax_mps);
+    }
+    const Trajectory plan = Trajectory::FromControls(p.node_times, p.start, u);
+    if (EvaluateConstraints(p, plan).max() > 1e-12) continue;  // breaks the wait
+    ++checked;
+    if (MinWaitPoint(p)) ++with_wait;
+    const double brake = 1.0 / (2 * -p.robot.umin_mps2);
+    for (double t = p.node_times.front(); t <= p.node_times.back(); t += 0.05) {
+      const RobotState s = plan.At(t);
+      const ReachEnvelope e = UpperEnvelopeAt(p, t);
+      EXPECT_LE(s.x, e.x_max + 1e-12) << "t " << t;
+      EXPECT_LE(s.v, e.v_max + 1e-12) << "t " << t;
+      EXPECT_LE(s.x + s.v * s.v * brake, e.stop_max + 1e-12) << "t " << t;
+      if (t > p.node_times.front() + 1.0) closest = std::min(closest, e.x_max - s.x);
+    }
+  }
+  EXPECT_GE(checked, 1000);
+  EXPECT_GE(with_wait, 300);
+  EXPECT_LT(closest, 1e-9);  // and it is tight: some plans reach it after t_0
 }
 
 }  // namespace

@@ -73,11 +73,27 @@ std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem);
 // The objective J above, evaluated on a trajectory over the problem's nodes.
 double PlanObjective(const TrajectoryProblem& problem, const Trajectory& trajectory);
 
+// Upper envelope, at a time t in the horizon, of every plan that meets the
+// bounds (3) and the minimum wait x(τ) <= 0 of (12), found without solving:
+//   v(t) <= v_max: the speed is linear between nodes, within (3) at them, and
+//     grows at most at rate umax;
+//   x(t) <= x_max: the distance those speeds cover, and x(t) <= x(τ) <= 0 for
+//     t <= τ (x never decreases) or x(τ) plus the distance from τ for t > τ;
+//   x(t) + v(t)^2 / (2|umin|) <= stop_max: that stopping point never moves
+//     back (u >= umin, v >= 0), so for t <= τ it is at most v_max(τ)^2 / (2|umin|).
+// A row of (6) or (9) that the envelope already meets is implied by the
+// problem's other constraints: ipm leaves it out (the feasible set is the same).
+struct ReachEnvelope {
+  double x_max = 0.0;     // [m]
+  double v_max = 0.0;     // [m/s]
+  double stop_max = 0.0;  // [m]
+};
+ReachEnvelope UpperEnvelopeAt(const TrajectoryProblem& problem, double t);
+
 // An upper bound on x(t_N) over every plan that meets the bounds (3), the
-// minimum wait x(τ) <= 0 of (12) and the first inequality of (6) at t_N, found
-// without solving: the speed never exceeds max(v_0, vmax) nor grows faster than
-// umax, x(τ) <= 0, and x_N <= x_j(t_N) - L_j. The controller skips the solve of a
-// robot that this bound already keeps from leaving the intersection by t_N.
+// minimum wait and the first inequality of (6) at t_N: min(envelope x_max(t_N),
+// x_j(t_N) - L_j). The controller skips the solve of a robot that this bound
+// already keeps from leaving the intersection by t_N.
 double ReachBound(const TrajectoryProblem& problem);
 
 // Worst violation of every constraint of the problem by a trajectory on its nodes
