@@ -5,7 +5,7 @@
 // Variables: the states s_k = (x_k, v_k), k = 0..N (s_0 fixed), and the
 // controls u_k, k = 0..N-1, tied by the exact dynamics (2)
 //   s_{k+1} = A_k s_k + B_k u_k,  A_k = [1 h_k; 0 1],  B_k = [h_k^2/2; h_k].
-// The bounds (3) on u_k and v_k are kept as boxes, in their own arrays; every
+// The bounds (3) on u_k and v_k are kept as pairs, in their own arrays; every
 // other constraint of the problem is a row of one step k (constraints.hpp):
 //   g(x_k, v_k, u_k) = ax x_k + av v_k + au u_k + beta (v_k + s u_k)^2 / 2 - ub <= 0
 // with beta = 1/|umin| for the continuous stopping distance of (6) and (9), 0
@@ -138,33 +138,35 @@ class InteriorPointSolver final : public TrajectorySolver {
   SolveResult DoSolve(const TrajectoryProblem& problem) const override;
 };
 
-// One side of the bounds (3) of one variable over a range of steps:
-//   g_k = sign (z_k - bound_k) <= 0, z = u (k = 0..N-1) or v (k = 1..N).
-// Its rows are the simplest there are, so they get their own tight loops.
-struct Box {
-  double sign = 1.0;
-  size_t first = 0, last = 0;  // steps [first, last)
+// Both bounds (3) of one variable z over the steps [first, last): the rows
+// z_k - hi_k <= 0 (slack th, multiplier lh) and lo_k - z_k <= 0 (tl, ll),
+// z = u (k = 0..N-1) or v (k = 1..N). They are the simplest rows there are, so
+// each pass over them is one tight loop that reads z and its step dz once for
+// both sides. The Newton system sees them only through w = lh/th + ll/tl (its
+// curvature in z) and gnet (their term of the gradient).
+struct BoundPair {
+  size_t first = 0, last = 0;
   // Arrays over the steps, all in one allocation (storage).
-  double *bound = nullptr, *g = nullptr, *t = nullptr, *lam = nullptr, *dg = nullptr, *dt = nullptr,
-         *dlam = nullptr, *rc = nullptr, *ltil = nullptr, *inv_t = nullptr, *inv_lam = nullptr;
-  Box() = default;
-  Box(const Box&) = delete;  // the arrays point into its own storage
-  Box& operator=(const Box&) = delete;
-  void Init(double sign_, size_t first_, size_t last_, size_t n) {
-    sign = sign_;
+  double *lo = nullptr, *hi = nullptr, *th = nullptr, *tl = nullptr, *lh = nullptr,
+         *ll = nullptr, *dth = nullptr, *dtl = nullptr, *dlh = nullptr, *dll = nullptr,
+         *rch = nullptr, *rcl = nullptr, *ith = nullptr, *itl = nullptr, *ilh = nullptr,
+         *ill = nullptr, *w = nullptr, *gnet = nullptr;
+  std::vector<double> storage;
+  BoundPair() = default;
+  BoundPair(const BoundPair&) = delete;  // the arrays point into its own storage
+  BoundPair& operator=(const BoundPair&) = delete;
+  void Init(size_t first_, size_t last_, size_t n) {
     first = first_;
     last = last_;
-    storage.assign(11 * n, 0.0);
+    storage.assign(18 * n, 0.0);
     double* p = storage.data();
-    for (double** a : {&bound, &g, &t, &lam, &dg, &dt, &dlam, &rc, &ltil, &inv_t, &inv_lam}) {
+    for (double** a : {&lo, &hi, &th, &tl, &lh, &ll, &dth, &dtl, &dlh, &dll, &rch, &rcl, &ith, &itl,
+                       &ilh, &ill, &w, &gnet}) {
       *a = p;
       p += n;
     }
   }
-  std::vector<double> storage;
-  void Eval(const std::vector<double>& z) {
-    for (size_t k = first; k < last; ++k) g[k] = sign * (z[k] - bound[k]);
-  }
+  size_t rows() const { return 2 * (last - first); }
 };
 
 // Builds the rows of the problem other than the bounds (3), tightened by its safety margin (as the
@@ -283,33 +285,27 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   }
   fx[N] = -1.0;
 
-  // Bounds (3) as boxes.
+  // Bounds (3).
   const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2, vmax = p.robot.vmax_mps;
-  Box boxes[4];
-  Box& u_hi = boxes[0];
-  Box& u_lo = boxes[1];
-  Box& v_hi = boxes[2];
-  Box& v_lo = boxes[3];
-  u_hi.Init(1.0, 0, N, N + 1);
-  u_lo.Init(-1.0, 0, N, N + 1);
-  v_hi.Init(1.0, 1, N + 1, N + 1);
-  v_lo.Init(-1.0, 1, N + 1, N + 1);
+  BoundPair ub, vb;  // on u_k, k = 0..N-1, and on v_k, k = 1..N
+  ub.Init(0, N, N + 1);
+  vb.Init(1, N + 1, N + 1);
   for (size_t k = 0; k <= N; ++k) {
-    u_hi.bound[k] = umax;
-    u_lo.bound[k] = umin;
-    v_hi.bound[k] = vmax;
-    v_lo.bound[k] = 0.0;
+    ub.lo[k] = umin;
+    ub.hi[k] = umax;
+    vb.lo[k] = 0.0;
+    vb.hi[k] = vmax;
   }
   if (p.terminal_speed_max_mps)
-    v_hi.bound[N] = std::max(std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax),
-                             kMinBoxWidth);
-  size_t m_boxes = 0;
-  for (const Box& b : boxes) m_boxes += b.last - b.first;
+    vb.hi[N] = std::max(std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax),
+                        kMinBoxWidth);
+  const size_t m_boxes = ub.rows() + vb.rows();
 
   // Primal iterate: controls and the states they produce. u has one more entry,
   // u_N = 0, so that rows of node N (whose u coefficients are zero) read u[k]
   // like every other row.
   std::vector<double> x(N + 1), v(N + 1), u(N + 1, 0.0);
+  std::vector<double> dx(N + 1), dv(N + 1), du(N + 1, 0.0);  // the Newton step
   auto simulate = [&]() {
     x[0] = p.start.x;
     v[0] = p.start.v;
@@ -330,11 +326,10 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
   }
   simulate();
-  auto eval_boxes = [&]() {
-    u_hi.Eval(u);
-    u_lo.Eval(u);
-    v_hi.Eval(v);
-    v_lo.Eval(v);
+  // Calls fn(bounds, z, dz) for the bounds on u and on v.
+  auto both_bounds = [&](auto&& fn) {
+    fn(ub, u.data(), du.data());
+    fn(vb, v.data(), dv.data());
   };
 
   // Per-row work arrays: value g, gradient (ax, gv, gu) at the iterate, the
@@ -359,31 +354,32 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   };
   resize();
   eval_rows();
-  eval_boxes();
   for (size_t r = 0; r < rows.size(); ++r) {
     rows.t[r] = std::max(-g[r], kInitialSlack);
     rows.lam[r] = kInitialSlack / rows.t[r];
   }
-  for (Box& b : boxes)
+  both_bounds([](BoundPair& b, const double* z, const double*) {
     for (size_t k = b.first; k < b.last; ++k) {
-      b.t[k] = std::max(-b.g[k], kInitialSlack);
-      b.lam[k] = kInitialSlack / b.t[k];
+      b.th[k] = std::max(b.hi[k] - z[k], kInitialSlack);
+      b.lh[k] = kInitialSlack / b.th[k];
+      b.tl[k] = std::max(z[k] - b.lo[k], kInitialSlack);
+      b.ll[k] = kInitialSlack / b.tl[k];
     }
+  });
 
-  std::vector<double> dx(N + 1), dv(N + 1), du(N + 1, 0.0);
   // Solves the Newton system whose gradient is ∇f + Σ ∇g ltil (the matrix is
   // formed and factored when factor is true, and reused by the corrector).
   auto newton = [&](bool factor) {
     const double* lam = rows.lam.data();
     for (size_t k = 0; k <= N; ++k) {
       Stage& S = st[k];
-      double sgx = fx[k], sgv = fv[k];
-      double sgu = fu[k] + u_hi.ltil[k] - u_lo.ltil[k];
-      if (k > 0) sgv += v_hi.ltil[k] - v_lo.ltil[k];
+      // The bounds' arrays are zero outside their steps (u_N, v_0).
+      double sgx = fx[k], sgv = fv[k] + vb.gnet[k];
+      double sgu = fu[k] + ub.gnet[k];
       double wxx = 0, wxv = 0, wxu = 0, wvv = 0, wvu = 0, wuu = 0;
       if (factor) {
-        if (k < N) wuu = u_hi.lam[k] * u_hi.inv_t[k] + u_lo.lam[k] * u_lo.inv_t[k];
-        if (k > 0) wvv = v_hi.lam[k] * v_hi.inv_t[k] + v_lo.lam[k] * v_lo.inv_t[k];
+        wuu = ub.w[k];
+        wvv = vb.w[k];
       }
       for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
         const auto r = static_cast<size_t>(ri);
@@ -464,14 +460,6 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       const double dw = dv[k] + rows.s[r] * du[k];
       dq[r] = 0.5 * rows.beta[r] * dw * dw;  // g(z + a dz) = g + a dg + a^2 dq, exactly
     }
-    for (size_t k = 0; k < N; ++k) {
-      u_hi.dg[k] = du[k];
-      u_lo.dg[k] = -du[k];
-    }
-    for (size_t k = 1; k <= N; ++k) {
-      v_hi.dg[k] = dv[k];
-      v_lo.dg[k] = -dv[k];
-    }
   };
   // The directions of slacks and multipliers from dg (corrector: with the
   // complementarity residual rc; predictor: rc = λ t), and the largest step
@@ -503,22 +491,25 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       double& acc = r4[r & 3];
       acc = std::max(acc, std::max(inv_step, -dl * inv_lam[r]));
     }
-    for (Box& b : boxes) {
-      const size_t first = b.first, last = b.last;
-      const double *bg = b.g, *bt = b.t, *bl = b.lam, *bdg = b.dg, *bit = b.inv_t,
-                   *bil = b.inv_lam, *brc = b.rc;
-      double *bdt = b.dt, *bdl = b.dlam;
-      for (size_t k = first; k < last; ++k) {
-        const double res = bg[k] + bt[k];
-        const double dtk = -res - bdg[k];
-        const double dl = corrector ? (bl[k] * (bdg[k] + res) - brc[k]) * bit[k]
-                                    : bl[k] * (bdg[k] + bg[k]) * bit[k];
-        bdt[k] = dtk;
-        bdl[k] = dl;
+    // The bounds: g = z - hi with dg = dz, and g = lo - z with dg = -dz.
+    both_bounds([&](BoundPair& b, const double* z, const double* dz) {
+      for (size_t k = b.first; k < b.last; ++k) {
+        const double gh = z[k] - b.hi[k], gl = b.lo[k] - z[k], d = dz[k];
+        const double resh = gh + b.th[k], resl = gl + b.tl[k];
+        const double dth = -resh - d, dtl = -resl + d;
+        const double dlh = corrector ? (b.lh[k] * (d + resh) - b.rch[k]) * b.ith[k]
+                                     : b.lh[k] * (d + gh) * b.ith[k];
+        const double dll = corrector ? (b.ll[k] * (resl - d) - b.rcl[k]) * b.itl[k]
+                                     : b.ll[k] * (gl - d) * b.itl[k];
+        b.dth[k] = dth;
+        b.dtl[k] = dtl;
+        b.dlh[k] = dlh;
+        b.dll[k] = dll;
         double& acc = r4[k & 3];
-        acc = std::max(acc, std::max(-dtk * bit[k], -dl * bil[k]));
+        acc = std::max(acc, std::max(std::max(-dth * b.ith[k], -dtl * b.itl[k]),
+                                     std::max(-dlh * b.ilh[k], -dll * b.ill[k])));
       }
-    }
+    });
     return 1.0 / std::max(std::max(r4[0], r4[1]), std::max(r4[2], r4[3]));
   };
   // Rear-end instants between nodes that the converged iterate breaks join the
@@ -548,11 +539,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         rows.t[r] = std::max(rows.t[r], kFreshSlack);
         rows.lam[r] = std::max(rows.lam[r], kFreshMultiplier);
       }
-      for (Box& b : boxes)
+      both_bounds([](BoundPair& b, const double*, const double*) {
         for (size_t k = b.first; k < b.last; ++k) {
-          b.t[k] = std::max(b.t[k], kFreshSlack);
-          b.lam[k] = std::max(b.lam[k], kFreshMultiplier);
+          b.th[k] = std::max(b.th[k], kFreshSlack);
+          b.tl[k] = std::max(b.tl[k], kFreshSlack);
+          b.lh[k] = std::max(b.lh[k], kFreshMultiplier);
+          b.ll[k] = std::max(b.ll[k], kFreshMultiplier);
         }
+      });
     }
     SortByStep(rows, begin, n);
     resize();
@@ -576,11 +570,13 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       rp = std::max(std::max(r4[0], r4[1]), std::max(r4[2], r4[3]));
       gap = (s4[0] + s4[1]) + (s4[2] + s4[3]);
     }
-    for (const Box& b : boxes)
+    both_bounds([&](const BoundPair& b, const double* z, const double*) {
       for (size_t k = b.first; k < b.last; ++k) {
-        rp = std::max(rp, std::abs(b.g[k] + b.t[k]));
-        gap += b.lam[k] * b.t[k];
+        rp = std::max(rp, std::max(std::abs(z[k] - b.hi[k] + b.th[k]),
+                                   std::abs(b.lo[k] - z[k] + b.tl[k])));
+        gap += b.lh[k] * b.th[k] + b.ll[k] * b.tl[k];
       }
+    });
     // f at the iterate, for the relative gap test.
     double f = 0.0;
     for (size_t k = 0; k <= N; ++k) f += fx[k] * x[k] + fv[k] * v[k] + fu[k] * u[k];
@@ -588,14 +584,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     if (rp <= kPrimalTol && gap <= kGapTol * rel) {
       // Reduced gradient d of f + Σ λ g through the dynamics (adjoint recursion).
       double dual_l1 = 0.0, dual = 0.0;
-      double ax_ = fx[N], av_ = fv[N] + v_hi.lam[N] - v_lo.lam[N];
+      double ax_ = fx[N], av_ = fv[N] + vb.lh[N] - vb.ll[N];
       for (int r = begin[N]; r < begin[N + 1]; ++r) {
         ax_ += rows.ax[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
         av_ += gv[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
       }
       for (size_t kk = N; kk-- > 0;) {
-        double sx = fx[kk], sv = fv[kk], su = fu[kk] + u_hi.lam[kk] - u_lo.lam[kk];
-        if (kk > 0) sv += v_hi.lam[kk] - v_lo.lam[kk];
+        double sx = fx[kk], sv = fv[kk] + vb.lh[kk] - vb.ll[kk];
+        double su = fu[kk] + ub.lh[kk] - ub.ll[kk];
         for (int ri = begin[kk]; ri < begin[kk + 1]; ++ri) {
           const auto r = static_cast<size_t>(ri);
           sx += rows.ax[r] * rows.lam[r];
@@ -615,15 +611,20 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       //   f(z) - f* <= gap + Σ λ |g + t| + Σ_k |d_k| (umax - umin).
       double res_term = 0.0;
       for (size_t r = 0; r < m; ++r) res_term += rows.lam[r] * std::abs(g[r] + rows.t[r]);
-      for (const Box& b : boxes)
-        for (size_t k = b.first; k < b.last; ++k) res_term += b.lam[k] * std::abs(b.g[k] + b.t[k]);
+      both_bounds([&](const BoundPair& b, const double* z, const double*) {
+        for (size_t k = b.first; k < b.last; ++k)
+          res_term += b.lh[k] * std::abs(z[k] - b.hi[k] + b.th[k]) +
+                      b.ll[k] * std::abs(b.lo[k] - z[k] + b.tl[k]);
+      });
       const double bound = gap + res_term + dual_l1 * (umax - umin);
       // The reduced gradient sums multipliers of every row behind a step, so its
       // rounding grows with them.
       double lam_max = 0.0;
       for (size_t r = 0; r < m; ++r) lam_max = std::max(lam_max, rows.lam[r]);
-      for (const Box& b : boxes)
-        for (size_t k = b.first; k < b.last; ++k) lam_max = std::max(lam_max, b.lam[k]);
+      both_bounds([&](const BoundPair& b, const double*, const double*) {
+        for (size_t k = b.first; k < b.last; ++k)
+          lam_max = std::max(lam_max, std::max(b.lh[k], b.ll[k]));
+      });
       last_dual = dual;
       if (dual <= kDualTol * (1.0 + lam_max) ||
           (gap <= kStalledGap && bound <= kStalledOptimalityBound * rel)) {
@@ -652,12 +653,17 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       inv_lam[r] = 1.0 / lam[r];
       ltil[r] = lam[r] * (g[r] + t[r]) * inv_t[r];
     }
-    for (Box& b : boxes)
+    both_bounds([](BoundPair& b, const double* z, const double*) {
       for (size_t k = b.first; k < b.last; ++k) {
-        b.inv_t[k] = 1.0 / b.t[k];
-        b.inv_lam[k] = 1.0 / b.lam[k];
-        b.ltil[k] = b.lam[k] * (b.g[k] + b.t[k]) * b.inv_t[k];
+        b.ith[k] = 1.0 / b.th[k];
+        b.itl[k] = 1.0 / b.tl[k];
+        b.ilh[k] = 1.0 / b.lh[k];
+        b.ill[k] = 1.0 / b.ll[k];
+        b.w[k] = b.lh[k] * b.ith[k] + b.ll[k] * b.itl[k];
+        b.gnet[k] = b.lh[k] * (z[k] - b.hi[k] + b.th[k]) * b.ith[k] -
+                    b.ll[k] * (b.lo[k] - z[k] + b.tl[k]) * b.itl[k];
       }
+    });
     newton(true);
     const double a_aff = directions(false);
     double mu_aff = 0.0;
@@ -669,9 +675,11 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         s4[r & 3] += (lam[r] + a_aff * dlam[r]) * (t[r] + a_aff * dt[r] - a2 * dq[r]);
       mu_aff = (s4[0] + s4[1]) + (s4[2] + s4[3]);
     }
-    for (const Box& b : boxes)
+    both_bounds([&](const BoundPair& b, const double*, const double*) {
       for (size_t k = b.first; k < b.last; ++k)
-        mu_aff += (b.lam[k] + a_aff * b.dlam[k]) * (b.t[k] + a_aff * b.dt[k]);
+        mu_aff += (b.lh[k] + a_aff * b.dlh[k]) * (b.th[k] + a_aff * b.dth[k]) +
+                  (b.ll[k] + a_aff * b.dll[k]) * (b.tl[k] + a_aff * b.dtl[k]);
+    });
     mu_aff /= m_all;
     const double sigma = std::pow(std::clamp(mu_aff / mu, 0.0, 1.0), 3);
     const double target = sigma * mu;
@@ -681,17 +689,19 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       rc[r] = lam[r] * t[r] + dt[r] * dlam[r] - target;
       ltil[r] = lam[r] + (lam[r] * (g[r] + t[r]) - rc[r]) * inv_t[r];
     }
-    for (Box& b : boxes)
+    both_bounds([&](BoundPair& b, const double* z, const double*) {
       for (size_t k = b.first; k < b.last; ++k) {
-        b.rc[k] = b.lam[k] * b.t[k] + b.dt[k] * b.dlam[k] - target;
-        b.ltil[k] = b.lam[k] + (b.lam[k] * (b.g[k] + b.t[k]) - b.rc[k]) * b.inv_t[k];
+        b.rch[k] = b.lh[k] * b.th[k] + b.dth[k] * b.dlh[k] - target;
+        b.rcl[k] = b.ll[k] * b.tl[k] + b.dtl[k] * b.dll[k] - target;
+        b.gnet[k] = (b.lh[k] + (b.lh[k] * (z[k] - b.hi[k] + b.th[k]) - b.rch[k]) * b.ith[k]) -
+                    (b.ll[k] + (b.ll[k] * (b.lo[k] - z[k] + b.tl[k]) - b.rcl[k]) * b.itl[k]);
       }
+    });
     newton(false);
     const double alpha = std::min(1.0, kStepToBoundary * directions(true));
     for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
     simulate();
     eval_rows();
-    eval_boxes();
     // A curved row's slack absorbs the exact second-order change of g, so that
     // every row's residual g + t shrinks by the factor (1 - alpha), as a linear
     // row's does; otherwise the curvature of (6) stalls the iteration. The step
@@ -701,11 +711,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       rows.t[r] = std::max(t[r] + alpha * dt[r] - alpha * alpha * dq[r], 1e-3 * t[r]);
       rows.lam[r] = std::max(lam[r] + alpha * dlam[r], 1e-3 * lam[r]);
     }
-    for (Box& b : boxes)
+    both_bounds([&](BoundPair& b, const double*, const double*) {
       for (size_t k = b.first; k < b.last; ++k) {
-        b.t[k] = std::max(b.t[k] + alpha * b.dt[k], 1e-3 * b.t[k]);
-        b.lam[k] = std::max(b.lam[k] + alpha * b.dlam[k], 1e-3 * b.lam[k]);
+        b.th[k] = std::max(b.th[k] + alpha * b.dth[k], 1e-3 * b.th[k]);
+        b.tl[k] = std::max(b.tl[k] + alpha * b.dtl[k], 1e-3 * b.tl[k]);
+        b.lh[k] = std::max(b.lh[k] + alpha * b.dlh[k], 1e-3 * b.lh[k]);
+        b.ll[k] = std::max(b.ll[k] + alpha * b.dll[k], 1e-3 * b.ll[k]);
       }
+    });
   }
   result.status = SolveStatus::kOptimal;
   result.iterations = it;
