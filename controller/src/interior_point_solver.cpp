@@ -167,7 +167,71 @@ struct BoundPair {
     }
   }
   size_t rows() const { return 2 * (last - first); }
+  // Reciprocals of the slacks and multipliers, w, and gnet of the predictor;
+  // rc and gnet of the corrector (complementarity target σμ); the step.
+  void Predictor(const double* z);
+  void Corrector(const double* z, double target);
+  void Update(double alpha);
 };
+
+// The three elementwise passes over a pair of bounds, as kernels whose array
+// arguments never overlap: restrict parameters let the compiler vectorize them.
+void BoundsPredictorKernel(size_t first, size_t last, const double* __restrict z,
+                           const double* __restrict lo, const double* __restrict hi,
+                           const double* __restrict th, const double* __restrict tl,
+                           const double* __restrict lh, const double* __restrict ll,
+                           double* __restrict ith, double* __restrict itl,
+                           double* __restrict ilh, double* __restrict ill, double* __restrict w,
+                           double* __restrict gnet) {
+  for (size_t k = first; k < last; ++k) {
+    ith[k] = 1.0 / th[k];
+    itl[k] = 1.0 / tl[k];
+    ilh[k] = 1.0 / lh[k];
+    ill[k] = 1.0 / ll[k];
+    w[k] = lh[k] * ith[k] + ll[k] * itl[k];
+    gnet[k] = lh[k] * (z[k] - hi[k] + th[k]) * ith[k] - ll[k] * (lo[k] - z[k] + tl[k]) * itl[k];
+  }
+}
+
+void BoundsCorrectorKernel(size_t first, size_t last, double target, const double* __restrict z,
+                           const double* __restrict lo, const double* __restrict hi,
+                           const double* __restrict th, const double* __restrict tl,
+                           const double* __restrict lh, const double* __restrict ll,
+                           const double* __restrict dth, const double* __restrict dtl,
+                           const double* __restrict dlh, const double* __restrict dll,
+                           const double* __restrict ith, const double* __restrict itl,
+                           double* __restrict rch, double* __restrict rcl,
+                           double* __restrict gnet) {
+  for (size_t k = first; k < last; ++k) {
+    rch[k] = lh[k] * th[k] + dth[k] * dlh[k] - target;
+    rcl[k] = ll[k] * tl[k] + dtl[k] * dll[k] - target;
+    gnet[k] = (lh[k] + (lh[k] * (z[k] - hi[k] + th[k]) - rch[k]) * ith[k]) -
+              (ll[k] + (ll[k] * (lo[k] - z[k] + tl[k]) - rcl[k]) * itl[k]);
+  }
+}
+
+void BoundsUpdateKernel(size_t first, size_t last, double alpha, double* __restrict th,
+                        double* __restrict tl, double* __restrict lh, double* __restrict ll,
+                        const double* __restrict dth, const double* __restrict dtl,
+                        const double* __restrict dlh, const double* __restrict dll) {
+  for (size_t k = first; k < last; ++k) {
+    th[k] = std::max(th[k] + alpha * dth[k], 1e-3 * th[k]);
+    tl[k] = std::max(tl[k] + alpha * dtl[k], 1e-3 * tl[k]);
+    lh[k] = std::max(lh[k] + alpha * dlh[k], 1e-3 * lh[k]);
+    ll[k] = std::max(ll[k] + alpha * dll[k], 1e-3 * ll[k]);
+  }
+}
+
+void BoundPair::Predictor(const double* z) {
+  BoundsPredictorKernel(first, last, z, lo, hi, th, tl, lh, ll, ith, itl, ilh, ill, w, gnet);
+}
+void BoundPair::Corrector(const double* z, double target) {
+  BoundsCorrectorKernel(first, last, target, z, lo, hi, th, tl, lh, ll, dth, dtl, dlh, dll, ith,
+                        itl, rch, rcl, gnet);
+}
+void BoundPair::Update(double alpha) {
+  BoundsUpdateKernel(first, last, alpha, th, tl, lh, ll, dth, dtl, dlh, dll);
+}
 
 // Builds the rows of the problem other than the bounds (3), tightened by its safety margin (as the
 // Ipopt formulation of ipopt_tnlp.hpp does: the two solvers pose the same problem). The rear-end
@@ -653,17 +717,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       inv_lam[r] = 1.0 / lam[r];
       ltil[r] = lam[r] * (g[r] + t[r]) * inv_t[r];
     }
-    both_bounds([](BoundPair& b, const double* z, const double*) {
-      for (size_t k = b.first; k < b.last; ++k) {
-        b.ith[k] = 1.0 / b.th[k];
-        b.itl[k] = 1.0 / b.tl[k];
-        b.ilh[k] = 1.0 / b.lh[k];
-        b.ill[k] = 1.0 / b.ll[k];
-        b.w[k] = b.lh[k] * b.ith[k] + b.ll[k] * b.itl[k];
-        b.gnet[k] = b.lh[k] * (z[k] - b.hi[k] + b.th[k]) * b.ith[k] -
-                    b.ll[k] * (b.lo[k] - z[k] + b.tl[k]) * b.itl[k];
-      }
-    });
+    both_bounds([](BoundPair& b, const double* z, const double*) { b.Predictor(z); });
     newton(true);
     const double a_aff = directions(false);
     double mu_aff = 0.0;
@@ -689,14 +743,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       rc[r] = lam[r] * t[r] + dt[r] * dlam[r] - target;
       ltil[r] = lam[r] + (lam[r] * (g[r] + t[r]) - rc[r]) * inv_t[r];
     }
-    both_bounds([&](BoundPair& b, const double* z, const double*) {
-      for (size_t k = b.first; k < b.last; ++k) {
-        b.rch[k] = b.lh[k] * b.th[k] + b.dth[k] * b.dlh[k] - target;
-        b.rcl[k] = b.ll[k] * b.tl[k] + b.dtl[k] * b.dll[k] - target;
-        b.gnet[k] = (b.lh[k] + (b.lh[k] * (z[k] - b.hi[k] + b.th[k]) - b.rch[k]) * b.ith[k]) -
-                    (b.ll[k] + (b.ll[k] * (b.lo[k] - z[k] + b.tl[k]) - b.rcl[k]) * b.itl[k]);
-      }
-    });
+    both_bounds([&](BoundPair& b, const double* z, const double*) { b.Corrector(z, target); });
     newton(false);
     const double alpha = std::min(1.0, kStepToBoundary * directions(true));
     for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
@@ -711,14 +758,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       rows.t[r] = std::max(t[r] + alpha * dt[r] - alpha * alpha * dq[r], 1e-3 * t[r]);
       rows.lam[r] = std::max(lam[r] + alpha * dlam[r], 1e-3 * lam[r]);
     }
-    both_bounds([&](BoundPair& b, const double*, const double*) {
-      for (size_t k = b.first; k < b.last; ++k) {
-        b.th[k] = std::max(b.th[k] + alpha * b.dth[k], 1e-3 * b.th[k]);
-        b.tl[k] = std::max(b.tl[k] + alpha * b.dtl[k], 1e-3 * b.tl[k]);
-        b.lh[k] = std::max(b.lh[k] + alpha * b.dlh[k], 1e-3 * b.lh[k]);
-        b.ll[k] = std::max(b.ll[k] + alpha * b.dll[k], 1e-3 * b.ll[k]);
-      }
-    });
+    both_bounds([&](BoundPair& b, const double*, const double*) { b.Update(alpha); });
   }
   result.status = SolveStatus::kOptimal;
   result.iterations = it;
