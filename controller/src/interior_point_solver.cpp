@@ -61,6 +61,8 @@ constexpr double kInitialSlack = 1.0;
 // A row of (6) or (9) is left out when the reach envelope of the problem's
 // other constraints meets it by this much [m] (see BuildRows).
 constexpr double kImpliedSlack = 1e-6;
+// A free tail shorter than this many steps is solved for, not cut (FindFreeTail).
+constexpr int kMinFreeTailSteps = 4;
 
 // Rows in structure-of-arrays form, with their slacks and multipliers.
 struct Rows {
@@ -321,10 +323,54 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstan
   return true;
 }
 
+// The free tail (DESIGN §4 objective in its Abel form, J = Σ w_k v_k + const
+// with every w_k > 0): past the last node that still has a row, only the
+// bounds (3) and the terminal speed bound are left, and there the speeds
+//   V_k = min(v_K + umax (t_k - t_K), vmax, vT + |umin| (t_N - t_k))
+// are the greatest of every feasible continuation from v_K, so they are its
+// optimum. From t_K' >= t_K + vmax / umax on they do not depend on v_K at all:
+// V_K' = min(vmax, vT + |umin| (t_N - t_K')) whatever the head does. The
+// problem is then solved up to K' only, with v_K' <= V_K' and the weight of
+// x_K' raised by what the tail adds to the objective per metre of x_K'
+// (1 + c (t_N - t_K')); the head's optimum is the full optimum's (the head can
+// always reach V_K', and its own objective is again a positive sum of speeds),
+// and the tail follows V. Returns K', or N when there is no such tail.
+struct FreeTail {
+  int head_steps = 0;     // K'
+  double speed_cap = 0;   // V_K' [m/s]
+  double tail_speed = 0;  // vT: the (tightened) terminal speed bound, or vmax
+};
+
+FreeTail FindFreeTail(const TrajectoryProblem& p, const Rows& rows,
+                      const std::vector<PendingInstant>& pending) {
+  const int n = p.num_steps();
+  const double vmax = p.robot.vmax_mps, umax = p.robot.umax_mps2, umin = p.robot.umin_mps2;
+  FreeTail tail;
+  tail.head_steps = n;
+  tail.tail_speed = vmax;
+  if (p.terminal_speed_max_mps)
+    tail.tail_speed = std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax);
+  if (!(umax > 0) || !(umin < 0) || p.start.v > vmax) return tail;
+  // K: the last node with a row (a row inside step k, which reads u_k, needs node k + 1).
+  int last = 0;
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const bool reads_u = rows.au[r] != 0 || (rows.beta[r] != 0 && rows.s[r] != 0);
+    last = std::max(last, rows.step[r] + (reads_u ? 1 : 0));
+  }
+  for (const PendingInstant& q : pending)
+    if (!q.x_joined || !q.stop_joined) last = std::max(last, q.step + 1);
+  int k_head = last;
+  const double t_free = p.node_times[static_cast<size_t>(last)] + vmax / umax;
+  while (k_head < n && p.node_times[static_cast<size_t>(k_head)] < t_free - 1e-9) ++k_head;
+  if (n - k_head < kMinFreeTailSteps) return tail;
+  tail.head_steps = k_head;
+  tail.speed_cap = std::min(vmax, tail.tail_speed + -umin * (p.node_times.back() -
+                                                             p.node_times[static_cast<size_t>(k_head)]));
+  return tail;
+}
+
 SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   SolveResult result;
-  const int n = p.num_steps();
-  const auto N = static_cast<size_t>(n);
   Rows rows;
   std::vector<PendingInstant> pending;
   if (!BuildRows(p, rows, pending)) {
@@ -332,6 +378,10 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     result.message = "the start state violates a constraint of the first step";
     return result;
   }
+  const FreeTail tail = FindFreeTail(p, rows, pending);
+  const int n = tail.head_steps;  // the steps solved for
+  const auto N = static_cast<size_t>(n);
+  const bool cut = n < p.num_steps();
   std::vector<int> begin;
   SortByStep(rows, begin, n);
 
@@ -347,7 +397,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     fv[k] = -c * h * h / 2;
     fu[k] = -c * h * h * h / 6;
   }
-  fx[N] = -1.0;
+  // x_N, or with a free tail x_K' and all the tail adds per metre of it.
+  fx[N] = cut ? -(1.0 + c * (p.node_times.back() - p.node_times[N])) : -1.0;
 
   // Bounds (3).
   const double umin = p.robot.umin_mps2, umax = p.robot.umax_mps2, vmax = p.robot.vmax_mps;
@@ -360,10 +411,27 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     vb.lo[k] = 0.0;
     vb.hi[k] = vmax;
   }
-  if (p.terminal_speed_max_mps)
-    vb.hi[N] = std::max(std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, vmax),
-                        kMinBoxWidth);
+  if (cut)
+    vb.hi[N] = std::max(tail.speed_cap, kMinBoxWidth);
+  else if (p.terminal_speed_max_mps)
+    vb.hi[N] = std::max(tail.tail_speed, kMinBoxWidth);
   const size_t m_boxes = ub.rows() + vb.rows();
+  // With a free tail: what the tail adds to J beyond its term in x_K', for the
+  // tail that leaves K' at V_K' (from x = 0): x_N - x_K' + c ∫ (x - x_K') dt.
+  double tail_objective = 0.0;
+  if (cut) {
+    double xt = 0.0, vt = tail.speed_cap;
+    const double t_end = p.node_times.back();
+    for (size_t k = N; k + 1 < p.node_times.size(); ++k) {
+      const double h = p.node_times[k + 1] - p.node_times[k];
+      const double cap = tail.tail_speed + -umin * (t_end - p.node_times[k + 1]);
+      const double uk = std::clamp((std::min({vt + umax * h, vmax, cap}) - vt) / h, umin, umax);
+      tail_objective += c * (h * xt + h * h * vt / 2 + h * h * h * uk / 6);
+      xt += h * vt + h * h * uk / 2;
+      vt += h * uk;
+    }
+    tail_objective += xt;
+  }
 
   // Primal iterate: controls and the states they produce. u has one more entry,
   // u_N = 0, so that rows of node N (whose u coefficients are zero) read u[k]
@@ -641,10 +709,12 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         gap += b.lh[k] * b.th[k] + b.ll[k] * b.tl[k];
       }
     });
-    // f at the iterate, for the relative gap test.
+    // f at the iterate, for the relative tests; with a free tail, the f of the
+    // whole problem (the tail's own part is a constant), so that the tests
+    // are those of the problem as posed.
     double f = 0.0;
     for (size_t k = 0; k <= N; ++k) f += fx[k] * x[k] + fv[k] * v[k] + fu[k] * u[k];
-    const double rel = 1.0 + std::abs(f);
+    const double rel = 1.0 + std::abs(f - tail_objective);
     if (rp <= kPrimalTol && gap <= kGapTol * rel) {
       // Reduced gradient d of f + Σ λ g through the dynamics (adjoint recursion).
       double dual_l1 = 0.0, dual = 0.0;
@@ -763,6 +833,18 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   result.status = SolveStatus::kOptimal;
   result.iterations = it;
   u.pop_back();
+  if (cut) {
+    // The tail: the greatest speeds V from v_K' (see FindFreeTail).
+    double vk = v[N];
+    const double t_end = p.node_times.back();
+    for (size_t k = N; k < p.node_times.size() - 1; ++k) {
+      const double h = p.node_times[k + 1] - p.node_times[k];
+      const double cap = tail.tail_speed + -umin * (t_end - p.node_times[k + 1]);
+      const double next = std::min({vk + umax * h, vmax, cap});
+      u.push_back(std::clamp((next - vk) / h, umin, umax));
+      vk += h * u.back();
+    }
+  }
   result.trajectory = Trajectory::FromControls(p.node_times, p.start, std::move(u));
   return result;
 }

@@ -142,6 +142,30 @@ TEST(InteriorPointSolver, ReachBoundHoldsForEveryOptimalPlan) {
               ReachBound(free) - dv * (1.0 - dv / free.robot.umax_mps2) / 2, 1e-6);
 }
 
+// Past its last row a plan has only the bounds (3) and the terminal speed bound
+// left; ipm solves up to the point where the tail no longer depends on the head
+// and follows the greatest speeds after it (FindFreeTail). The plan must be the
+// one Ipopt finds on the whole problem, ending at the terminal speed bound.
+TEST(InteriorPointSolver, FreeTailIsTheOptimumOfTheWholeProblem) {
+  const auto ipopt = MakeIpoptSolver();
+  const auto ipm = MakeInteriorPointSolver();
+  for (double h : {1.0, 0.1}) {
+    SCOPED_TRACE(testing::Message() << "h " << h);
+    TrajectoryProblem p = Coordinated(h);
+    p.leader.reset();  // no rows of (6): only the wait near the start
+    p.min_wait_time = p.node_times.front() + 3.25;
+    p.terminal_speed_max_mps = 0.4;  // the tail ends braking to it
+    const SolverComparison c = CompareSolvers(p, *ipopt, *ipm);
+    ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
+    EXPECT_LE(c.objective_rel_diff, 1e-8);
+    EXPECT_LE(c.candidate_violation, 1e-9);
+    EXPECT_LE(c.max_x_diff_m, 1e-5);
+    EXPECT_NEAR(c.candidate.trajectory.v().back(), 0.4 - p.safety_margin_m, 1e-7);
+    EXPECT_NEAR(c.candidate.trajectory.v()[c.candidate.trajectory.v().size() / 2],
+                p.robot.vmax_mps, 1e-7);  // cruising in the middle of the tail
+  }
+}
+
 TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {
   // From a real stream (sim-2, h = 1 s, 117 steps): past a gap of 1e-14 the
   // reduced gradient of this instance hovers between 1e-8 and 3e-6 instead of
