@@ -149,10 +149,10 @@ class InteriorPointSolver final : public TrajectorySolver {
 struct BoundPair {
   size_t first = 0, last = 0;
   // Arrays over the steps, all in one allocation (storage).
-  double *lo = nullptr, *hi = nullptr, *th = nullptr, *tl = nullptr, *lh = nullptr,
-         *ll = nullptr, *dth = nullptr, *dtl = nullptr, *dlh = nullptr, *dll = nullptr,
-         *rch = nullptr, *rcl = nullptr, *ith = nullptr, *itl = nullptr, *ilh = nullptr,
-         *ill = nullptr, *w = nullptr, *gnet = nullptr;
+  double *lo = nullptr, *hi = nullptr, *th = nullptr, *tl = nullptr, *lh = nullptr, *ll = nullptr,
+         *dth = nullptr, *dtl = nullptr, *dlh = nullptr, *dll = nullptr, *rch = nullptr,
+         *rcl = nullptr, *ith = nullptr, *itl = nullptr, *ilh = nullptr, *ill = nullptr,
+         *w = nullptr, *gnet = nullptr;
   std::vector<double> storage;
   BoundPair() = default;
   BoundPair(const BoundPair&) = delete;  // the arrays point into its own storage
@@ -182,9 +182,8 @@ void BoundsPredictorKernel(size_t first, size_t last, const double* __restrict z
                            const double* __restrict lo, const double* __restrict hi,
                            const double* __restrict th, const double* __restrict tl,
                            const double* __restrict lh, const double* __restrict ll,
-                           double* __restrict ith, double* __restrict itl,
-                           double* __restrict ilh, double* __restrict ill, double* __restrict w,
-                           double* __restrict gnet) {
+                           double* __restrict ith, double* __restrict itl, double* __restrict ilh,
+                           double* __restrict ill, double* __restrict w, double* __restrict gnet) {
   for (size_t k = first; k < last; ++k) {
     ith[k] = 1.0 / th[k];
     itl[k] = 1.0 / tl[k];
@@ -364,8 +363,9 @@ FreeTail FindFreeTail(const TrajectoryProblem& p, const Rows& rows,
   while (k_head < n && p.node_times[static_cast<size_t>(k_head)] < t_free - 1e-9) ++k_head;
   if (n - k_head < kMinFreeTailSteps) return tail;
   tail.head_steps = k_head;
-  tail.speed_cap = std::min(vmax, tail.tail_speed + -umin * (p.node_times.back() -
-                                                             p.node_times[static_cast<size_t>(k_head)]));
+  tail.speed_cap =
+      std::min(vmax, tail.tail_speed +
+                         -umin * (p.node_times.back() - p.node_times[static_cast<size_t>(k_head)]));
   return tail;
 }
 
@@ -704,8 +704,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
     both_bounds([&](const BoundPair& b, const double* z, const double*) {
       for (size_t k = b.first; k < b.last; ++k) {
-        rp = std::max(rp, std::max(std::abs(z[k] - b.hi[k] + b.th[k]),
-                                   std::abs(b.lo[k] - z[k] + b.tl[k])));
+        rp = std::max(
+            rp, std::max(std::abs(z[k] - b.hi[k] + b.th[k]), std::abs(b.lo[k] - z[k] + b.tl[k])));
         gap += b.lh[k] * b.th[k] + b.ll[k] * b.tl[k];
       }
     });

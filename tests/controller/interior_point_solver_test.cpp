@@ -104,7 +104,8 @@ TEST(InteriorPointSolver, ReachBoundHoldsForEveryOptimalPlan) {
     const double t0 = p.node_times.front(), tn = p.node_times.back();
     const double which = uni(rng);  // no wait, an early one or one close to t_N
     p.min_wait_time.reset();
-    if (which > 1.0 / 3) p.min_wait_time = which < 2.0 / 3 ? t0 + 5.0 * uni(rng) : tn - 4.0 * uni(rng);
+    if (which > 1.0 / 3)
+      p.min_wait_time = which < 2.0 / 3 ? t0 + 5.0 * uni(rng) : tn - 4.0 * uni(rng);
     if (uni(rng) < 0.3) p.leader.reset();
     if (p.leader) {
       // Shift the leader's plan back in time (it must still start by t_0).
@@ -161,8 +162,8 @@ TEST(InteriorPointSolver, FreeTailIsTheOptimumOfTheWholeProblem) {
     EXPECT_LE(c.candidate_violation, 1e-9);
     EXPECT_LE(c.max_x_diff_m, 1e-5);
     EXPECT_NEAR(c.candidate.trajectory.v().back(), 0.4 - p.safety_margin_m, 1e-7);
-    EXPECT_NEAR(c.candidate.trajectory.v()[c.candidate.trajectory.v().size() / 2],
-                p.robot.vmax_mps, 1e-7);  // cruising in the middle of the tail
+    EXPECT_NEAR(c.candidate.trajectory.v()[c.candidate.trajectory.v().size() / 2], p.robot.vmax_mps,
+                1e-7);  // cruising in the middle of the tail
   }
 }
 
@@ -173,8 +174,8 @@ TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {
   // iterations after a change in rounding. It is accepted on its certified bound
   // f - f* <= gap + Σ λ |g + t| + Σ |d_k| (umax - umin) instead, and must still
   // agree with Ipopt.
-  const auto problems = LoadProblems(std::string(INTMAN_SOURCE_DIR) +
-                                     "/tests/data/stalled_reduced_gradient.jsonl");
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/stalled_reduced_gradient.jsonl");
   ASSERT_EQ(problems.size(), 1u);
   const SolverComparison c =
       CompareSolvers(problems[0], *MakeIpoptSolver(), *MakeInteriorPointSolver());
