@@ -369,6 +369,22 @@ FreeTail FindFreeTail(const TrajectoryProblem& p, const Rows& rows,
   return tail;
 }
 
+// The controls of the tail's greatest speeds V (see FindFreeTail) from v_K' = v_start.
+std::vector<double> FreeTailControls(const TrajectoryProblem& p, const FreeTail& tail,
+                                     double v_start) {
+  const double vmax = p.robot.vmax_mps, umax = p.robot.umax_mps2, umin = p.robot.umin_mps2;
+  const double t_end = p.node_times.back();
+  std::vector<double> u;
+  double v = v_start;
+  for (auto k = static_cast<size_t>(tail.head_steps); k + 1 < p.node_times.size(); ++k) {
+    const double h = p.node_times[k + 1] - p.node_times[k];
+    const double cap = tail.tail_speed + -umin * (t_end - p.node_times[k + 1]);
+    u.push_back(std::clamp((std::min({v + umax * h, vmax, cap}) - v) / h, umin, umax));
+    v += h * u.back();
+  }
+  return u;
+}
+
 SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   SolveResult result;
   Rows rows;
@@ -420,12 +436,10 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   // tail that leaves K' at V_K' (from x = 0): x_N - x_K' + c ∫ (x - x_K') dt.
   double tail_objective = 0.0;
   if (cut) {
+    const std::vector<double> tail_u = FreeTailControls(p, tail, tail.speed_cap);
     double xt = 0.0, vt = tail.speed_cap;
-    const double t_end = p.node_times.back();
-    for (size_t k = N; k + 1 < p.node_times.size(); ++k) {
-      const double h = p.node_times[k + 1] - p.node_times[k];
-      const double cap = tail.tail_speed + -umin * (t_end - p.node_times[k + 1]);
-      const double uk = std::clamp((std::min({vt + umax * h, vmax, cap}) - vt) / h, umin, umax);
+    for (size_t j = 0; j < tail_u.size(); ++j) {
+      const double h = p.node_times[N + j + 1] - p.node_times[N + j], uk = tail_u[j];
       tail_objective += c * (h * xt + h * h * vt / 2 + h * h * h * uk / 6);
       xt += h * vt + h * h * uk / 2;
       vt += h * uk;
@@ -743,14 +757,17 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       // A bound on f - f* for the convex problem (L convex, λ >= 0): for every
       // feasible z*, f(z*) >= L(z, λ) + ∇L (z* - z), so
       //   f(z) - f* <= gap + Σ λ |g + t| + Σ_k |d_k| (umax - umin).
-      double res_term = 0.0;
-      for (size_t r = 0; r < m; ++r) res_term += rows.lam[r] * std::abs(g[r] + rows.t[r]);
-      both_bounds([&](const BoundPair& b, const double* z, const double*) {
-        for (size_t k = b.first; k < b.last; ++k)
-          res_term += b.lh[k] * std::abs(z[k] - b.hi[k] + b.th[k]) +
-                      b.ll[k] * std::abs(b.lo[k] - z[k] + b.tl[k]);
-      });
-      const double bound = gap + res_term + dual_l1 * (umax - umin);
+      // Only a stalled iteration needs it.
+      auto optimality_bound = [&]() {
+        double res_term = 0.0;
+        for (size_t r = 0; r < m; ++r) res_term += rows.lam[r] * std::abs(g[r] + rows.t[r]);
+        both_bounds([&](const BoundPair& b, const double* z, const double*) {
+          for (size_t k = b.first; k < b.last; ++k)
+            res_term += b.lh[k] * std::abs(z[k] - b.hi[k] + b.th[k]) +
+                        b.ll[k] * std::abs(b.lo[k] - z[k] + b.tl[k]);
+        });
+        return gap + res_term + dual_l1 * (umax - umin);
+      };
       // The reduced gradient sums multipliers of every row behind a step, so its
       // rounding grows with them.
       double lam_max = 0.0;
@@ -761,7 +778,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       });
       last_dual = dual;
       if (dual <= kDualTol * (1.0 + lam_max) ||
-          (gap <= kStalledGap && bound <= kStalledOptimalityBound * rel)) {
+          (gap <= kStalledGap && optimality_bound() <= kStalledOptimalityBound * rel)) {
         if (!generate()) break;
         continue;
       }
@@ -834,16 +851,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   result.iterations = it;
   u.pop_back();
   if (cut) {
-    // The tail: the greatest speeds V from v_K' (see FindFreeTail).
-    double vk = v[N];
-    const double t_end = p.node_times.back();
-    for (size_t k = N; k < p.node_times.size() - 1; ++k) {
-      const double h = p.node_times[k + 1] - p.node_times[k];
-      const double cap = tail.tail_speed + -umin * (t_end - p.node_times[k + 1]);
-      const double next = std::min({vk + umax * h, vmax, cap});
-      u.push_back(std::clamp((next - vk) / h, umin, umax));
-      vk += h * u.back();
-    }
+    const std::vector<double> tail_u = FreeTailControls(p, tail, v[N]);
+    u.insert(u.end(), tail_u.begin(), tail_u.end());
   }
   result.trajectory = Trajectory::FromControls(p.node_times, p.start, std::move(u));
   return result;
