@@ -517,7 +517,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   // formed and factored when factor is true, and reused by the corrector).
   auto newton = [&](bool factor) {
     const double* lam = rows.lam.data();
-    for (size_t k = 0; k <= N; ++k) {
+    // Newton matrix (when factoring) and gradient of step k's variables.
+    auto assemble = [&](size_t k) {
       Stage& S = st[k];
       // The bounds' arrays are zero outside their steps (u_N, v_0).
       double sgx = fx[k], sgv = fv[k] + vb.gnet[k];
@@ -552,17 +553,22 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       S.gv = sgv;
       S.gu = sgu;
       if (factor) S.wxx = wxx, S.wxv = wxv, S.wxu = wxu, S.wvv = wvv, S.wvu = wvu, S.wuu = wuu;
-    }
+    };
     // Backward recursion: P (value Hessian), p (value gradient) of the states.
     // With the feedback du = kx dx + kv dv + kf, the closed loop of a step is
     //   [dx; dv]' = Acl [dx; dv] + B kf,  Acl = [1 + h2 kx, h + h2 kv; h kx, 1 + h kv],
-    // and p follows p <- Acl^T p + (g_s + K^T g_u): both passes then carry one
-    // 2x2 product from step to step, the shortest chain there is.
+    // and p follows p <- Acl^T p + (g_s + K^T g_u): both recursions then carry
+    // one 2x2 product from step to step, the shortest chain there is. One loop
+    // does the assembly and both recursions, so that the processor overlaps the
+    // two serial chains with each other and with the assembly.
+    assemble(N);
     double pxx = st[N].wxx, pxv = st[N].wxv, pvv = st[N].wvv;
-    if (factor) {
-      for (size_t kk = N; kk-- > 0;) {
-        Stage& S = st[kk];
-        const double h = S.h, h2 = h * h / 2;
+    double px = st[N].gx, pv = st[N].gv;
+    for (size_t kk = N; kk-- > 0;) {
+      assemble(kk);
+      Stage& S = st[kk];
+      const double h = S.h, h2 = h * h / 2;
+      if (factor) {
         const double pb1 = pxx * h2 + pxv * h, pb2 = pxv * h2 + pvv * h;  // P B
         S.re = S.wuu + h2 * pb1 + h * pb2 + kPivotRegularization;
         const double sex = S.wxu + pb1;
@@ -578,11 +584,6 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         pxv = qxv + sex * S.kv;
         pvv = qvv + sev * S.kv;
       }
-    }
-    double px = st[N].gx, pv = st[N].gv;
-    for (size_t kk = N; kk-- > 0;) {
-      Stage& S = st[kk];
-      const double h = S.h, h2 = h * h / 2;
       const double a11 = 1 + h2 * S.kx, a12 = h + h2 * S.kv, a21 = h * S.kx, a22 = 1 + h * S.kv;
       const double bx = S.gx + S.kx * S.gu, bv = S.gv + S.kv * S.gu;
       S.kf = -(S.gu + h2 * px + h * pv) * S.inv_re;
