@@ -591,22 +591,27 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       pv = a12 * px + a22 * pv + bv;
       px = npx;
     }
+    // Forward: the states' step, the controls' (du = kx dx + kv dv + kf) and
+    // each row's change, step by step in one loop.
+    auto row_changes = [&](size_t k) {
+      for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
+        const auto r = static_cast<size_t>(ri);
+        dg[r] = rows.ax[r] * dx[k] + gv[r] * dv[k] + gu[r] * du[k];
+        const double dw = dv[k] + rows.s[r] * du[k];
+        dq[r] = 0.5 * rows.beta[r] * dw * dw;  // g(z + a dz) = g + a dg + a^2 dq, exactly
+      }
+    };
     dx[0] = dv[0] = 0.0;
     for (size_t k = 0; k < N; ++k) {
       const Stage& S = st[k];
+      du[k] = S.kx * dx[k] + S.kv * dv[k] + S.kf;
+      row_changes(k);
       const double h = S.h, h2 = h * h / 2;
       const double a11 = 1 + h2 * S.kx, a12 = h + h2 * S.kv, a21 = h * S.kx, a22 = 1 + h * S.kv;
       dx[k + 1] = a11 * dx[k] + a12 * dv[k] + h2 * S.kf;
       dv[k + 1] = a21 * dx[k] + a22 * dv[k] + h * S.kf;
     }
-    for (size_t k = 0; k < N; ++k) du[k] = st[k].kx * dx[k] + st[k].kv * dv[k] + st[k].kf;
-    const size_t m = rows.size();
-    for (size_t r = 0; r < m; ++r) {
-      const auto k = static_cast<size_t>(rows.step[r]);
-      dg[r] = rows.ax[r] * dx[k] + gv[r] * dv[k] + gu[r] * du[k];
-      const double dw = dv[k] + rows.s[r] * du[k];
-      dq[r] = 0.5 * rows.beta[r] * dw * dw;  // g(z + a dz) = g + a dg + a^2 dq, exactly
-    }
+    row_changes(N);  // du_N = 0
   };
   // The directions of slacks and multipliers from dg (corrector: with the
   // complementarity residual rc; predictor: rc = λ t), and the largest step
