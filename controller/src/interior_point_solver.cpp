@@ -223,6 +223,67 @@ void BoundsUpdateKernel(size_t first, size_t last, double alpha, double* __restr
   }
 }
 
+// The directions of the rows' slacks and multipliers from dg (corrector: with
+// the complementarity residual rc; predictor: rc = λ t) and the largest inverse
+// step to their boundaries, at least `inv_step`. A curved row's slack moves as
+// t + a dt - a^2 dq (see the update in DoSolve).
+template <bool kCorrector>
+double RowsDirectionsKernel(size_t m, double inv_step, const double* __restrict g,
+                            const double* __restrict t, const double* __restrict lam,
+                            const double* __restrict dg, const double* __restrict dq,
+                            const double* __restrict rc, const double* __restrict inv_t,
+                            const double* __restrict inv_lam, double* __restrict dt,
+                            double* __restrict dlam) {
+  for (size_t r = 0; r < m; ++r) {
+    const double res = g[r] + t[r];
+    const double dtr = -res - dg[r];
+    const double dl =
+        kCorrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r] : lam[r] * (dg[r] + g[r]) * inv_t[r];
+    dt[r] = dtr;
+    dlam[r] = dl;
+    double to_slack;
+    if (dq[r] > 0) {
+      // 1 / (positive root of t + a dt - a^2 dq), in the form without cancellation.
+      const double sq = std::sqrt(dtr * dtr + 4 * dq[r] * t[r]);
+      to_slack = dtr < 0 ? (sq - dtr) * 0.5 * inv_t[r] : 2 * dq[r] / (dtr + sq);
+    } else {
+      to_slack = -dtr * inv_t[r];
+    }
+    inv_step = std::max(inv_step, std::max(to_slack, -dl * inv_lam[r]));
+  }
+  return inv_step;
+}
+
+// The directions of a pair of bounds from dz (rows g = z - hi with dg = dz and
+// g = lo - z with dg = -dz; predictor or corrector as in the rows' directions)
+// and the largest inverse step to their boundaries, at least `inv_step`.
+template <bool kCorrector>
+double BoundsDirectionsKernel(size_t first, size_t last, double inv_step,
+                              const double* __restrict z, const double* __restrict dz,
+                              const double* __restrict lo, const double* __restrict hi,
+                              const double* __restrict th, const double* __restrict tl,
+                              const double* __restrict lh, const double* __restrict ll,
+                              const double* __restrict rch, const double* __restrict rcl,
+                              const double* __restrict ith, const double* __restrict itl,
+                              const double* __restrict ilh, const double* __restrict ill,
+                              double* __restrict dth, double* __restrict dtl,
+                              double* __restrict dlh, double* __restrict dll) {
+  for (size_t k = first; k < last; ++k) {
+    const double gh = z[k] - hi[k], gl = lo[k] - z[k], d = dz[k];
+    const double resh = gh + th[k], resl = gl + tl[k];
+    const double dh = -resh - d, dl = -resl + d;
+    const double mh = kCorrector ? (lh[k] * (d + resh) - rch[k]) * ith[k] : lh[k] * (d + gh) * ith[k];
+    const double ml = kCorrector ? (ll[k] * (resl - d) - rcl[k]) * itl[k] : ll[k] * (gl - d) * itl[k];
+    dth[k] = dh;
+    dtl[k] = dl;
+    dlh[k] = mh;
+    dll[k] = ml;
+    inv_step = std::max(inv_step, std::max(std::max(-dh * ith[k], -dl * itl[k]),
+                                            std::max(-mh * ilh[k], -ml * ill[k])));
+  }
+  return inv_step;
+}
+
 void BoundPair::Predictor(const double* z) {
   BoundsPredictorKernel(first, last, z, lo, hi, th, tl, lh, ll, ith, itl, ilh, ill, w, gnet);
 }
@@ -613,56 +674,30 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
     row_changes(N);  // du_N = 0
   };
-  // The directions of slacks and multipliers from dg (corrector: with the
-  // complementarity residual rc; predictor: rc = λ t), and the largest step
-  // a <= 1 that keeps every slack and multiplier positive, in one pass. A curved
-  // row's slack moves as t + a dt - a^2 dq (see the update below).
-  // The step is found as 1 / max(1, largest inverse step): with the reciprocals
-  // of t and λ computed once per iteration this needs no division per row, and
-  // the four running maxima keep the loop from waiting on one chain.
+  // The directions of slacks and multipliers (corrector or predictor), and the
+  // largest step a <= 1 that keeps every slack and multiplier positive. It is
+  // found as 1 / max(1, largest inverse step): with the reciprocals of t and λ
+  // computed once per iteration this needs no division per row.
   auto directions = [&](bool corrector) {
     const size_t m = rows.size();
-    const double* t = rows.t.data();
-    const double* lam = rows.lam.data();
-    double r4[4] = {1.0, 1.0, 1.0, 1.0};
-    for (size_t r = 0; r < m; ++r) {
-      const double res = g[r] + t[r];
-      const double dtr = -res - dg[r];
-      const double dl = corrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r]
-                                  : lam[r] * (dg[r] + g[r]) * inv_t[r];
-      dt[r] = dtr;
-      dlam[r] = dl;
-      double inv_step;
-      if (dq[r] > 0) {
-        // 1 / (positive root of t + a dt - a^2 dq), in the form without cancellation.
-        const double sq = std::sqrt(dtr * dtr + 4 * dq[r] * t[r]);
-        inv_step = dtr < 0 ? (sq - dtr) * 0.5 * inv_t[r] : 2 * dq[r] / (dtr + sq);
-      } else {
-        inv_step = -dtr * inv_t[r];
-      }
-      double& acc = r4[r & 3];
-      acc = std::max(acc, std::max(inv_step, -dl * inv_lam[r]));
-    }
-    // The bounds: g = z - hi with dg = dz, and g = lo - z with dg = -dz.
+    double inv_step =
+        corrector ? RowsDirectionsKernel<true>(m, 1.0, g.data(), rows.t.data(), rows.lam.data(),
+                                               dg.data(), dq.data(), rc.data(), inv_t.data(),
+                                               inv_lam.data(), dt.data(), dlam.data())
+                  : RowsDirectionsKernel<false>(m, 1.0, g.data(), rows.t.data(), rows.lam.data(),
+                                                dg.data(), dq.data(), rc.data(), inv_t.data(),
+                                                inv_lam.data(), dt.data(), dlam.data());
     both_bounds([&](BoundPair& b, const double* z, const double* dz) {
-      for (size_t k = b.first; k < b.last; ++k) {
-        const double gh = z[k] - b.hi[k], gl = b.lo[k] - z[k], d = dz[k];
-        const double resh = gh + b.th[k], resl = gl + b.tl[k];
-        const double dth = -resh - d, dtl = -resl + d;
-        const double dlh = corrector ? (b.lh[k] * (d + resh) - b.rch[k]) * b.ith[k]
-                                     : b.lh[k] * (d + gh) * b.ith[k];
-        const double dll = corrector ? (b.ll[k] * (resl - d) - b.rcl[k]) * b.itl[k]
-                                     : b.ll[k] * (gl - d) * b.itl[k];
-        b.dth[k] = dth;
-        b.dtl[k] = dtl;
-        b.dlh[k] = dlh;
-        b.dll[k] = dll;
-        double& acc = r4[k & 3];
-        acc = std::max(acc, std::max(std::max(-dth * b.ith[k], -dtl * b.itl[k]),
-                                     std::max(-dlh * b.ilh[k], -dll * b.ill[k])));
-      }
+      inv_step = corrector ? BoundsDirectionsKernel<true>(b.first, b.last, inv_step, z, dz, b.lo,
+                                                          b.hi, b.th, b.tl, b.lh, b.ll, b.rch,
+                                                          b.rcl, b.ith, b.itl, b.ilh, b.ill, b.dth,
+                                                          b.dtl, b.dlh, b.dll)
+                           : BoundsDirectionsKernel<false>(b.first, b.last, inv_step, z, dz, b.lo,
+                                                           b.hi, b.th, b.tl, b.lh, b.ll, b.rch,
+                                                           b.rcl, b.ith, b.itl, b.ilh, b.ill,
+                                                           b.dth, b.dtl, b.dlh, b.dll);
     });
-    return 1.0 / std::max(std::max(r4[0], r4[1]), std::max(r4[2], r4[3]));
+    return 1.0 / inv_step;
   };
   // Rear-end instants between nodes that the converged iterate breaks join the
   // rows, and the iteration goes on. The other rows sit at their boundaries by
