@@ -324,6 +324,7 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstan
   // constraints, which stay, and are left out: the feasible set, hence the
   // optimum, is the same. On the saved instances of (12) this leaves out a
   // third (h = 1 s) to a half (h = 0.1 s) of the rows of (6).
+  const UpperEnvelope envelope(p);
   auto implied = [](double upper_bound_of_lhs, double rhs) {
     return upper_bound_of_lhs <= rhs - kImpliedSlack;
   };
@@ -333,7 +334,7 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstan
   for (const RearEndPoint& q : rear_end) {
     const int k = q.point.step;
     const double s = q.point.offset_s;
-    const ReachEnvelope e = UpperEnvelopeAt(p, p.node_times[static_cast<size_t>(k)] + s);
+    const ReachEnvelope e = envelope.At(p.node_times[static_cast<size_t>(k)] + s);
     const double x_ub = q.x_limit_m - margin, stop_ub = q.stop_limit_m - margin;
     const bool x_implied = implied(e.x_max, x_ub);
     if (!q.point.at_node()) {
@@ -356,7 +357,7 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstan
   // (9) at the nodes k >= 1.
   if (p.stop_before_intersection)
     for (int k = 1; k <= n; ++k) {
-      const ReachEnvelope e = UpperEnvelopeAt(p, p.node_times[static_cast<size_t>(k)]);
+      const ReachEnvelope e = envelope.At(p.node_times[static_cast<size_t>(k)]);
       if (grid_h > 0) {
         for (const AffinePiece& piece : pieces)
           if (!implied(e.x_max + std::max(piece.slope, 0.0) * e.v_max, -piece.offset - margin))

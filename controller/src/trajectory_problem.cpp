@@ -150,28 +150,39 @@ double LargestDistance(double v0, double vcap, double umax, double duration) {
 }
 }  // namespace
 
-ReachEnvelope UpperEnvelopeAt(const TrajectoryProblem& p, double t) {
-  const double t0 = p.node_times.front();
-  const double umax = std::max(p.robot.umax_mps2, 0.0);
-  const double v0 = std::max(p.start.v, 0.0);
-  const double vcap = std::max(v0, p.robot.vmax_mps);
-  const double to_stop = 1.0 / (2 * -p.robot.umin_mps2);
-  auto v_max_at = [&](double time) { return std::min(vcap, v0 + umax * std::max(time - t0, 0.0)); };
+UpperEnvelope::UpperEnvelope(const TrajectoryProblem& p)
+    : t0_(p.node_times.front()),
+      x0_(p.start.x),
+      v0_(std::max(p.start.v, 0.0)),
+      vcap_(std::max(v0_, p.robot.vmax_mps)),
+      umax_(std::max(p.robot.umax_mps2, 0.0)),
+      to_stop_(1.0 / (2 * -p.robot.umin_mps2)),
+      waits_(MinWaitPoint(p).has_value()),
+      tau_(waits_ ? std::min(*p.min_wait_time, p.node_times.back()) : 0.0),
+      v_tau_(waits_ ? VMaxAt(tau_) : 0.0) {}
+
+double UpperEnvelope::VMaxAt(double t) const {
+  return std::min(vcap_, v0_ + umax_ * std::max(t - t0_, 0.0));
+}
+
+ReachEnvelope UpperEnvelope::At(double t) const {
   ReachEnvelope e;
-  e.v_max = v_max_at(t);
-  e.x_max = p.start.x + LargestDistance(v0, vcap, umax, t - t0);
-  if (MinWaitPoint(p)) {
-    const double tau = std::min(*p.min_wait_time, p.node_times.back());
-    const double v_tau = v_max_at(tau);
-    if (t <= tau) {
+  e.v_max = VMaxAt(t);
+  e.x_max = x0_ + LargestDistance(v0_, vcap_, umax_, t - t0_);
+  if (waits_) {
+    if (t <= tau_) {
       e.x_max = std::min(e.x_max, 0.0);
-      e.stop_max = std::min(e.x_max + e.v_max * e.v_max * to_stop, v_tau * v_tau * to_stop);
+      e.stop_max = std::min(e.x_max + e.v_max * e.v_max * to_stop_, v_tau_ * v_tau_ * to_stop_);
       return e;
     }
-    e.x_max = std::min(e.x_max, LargestDistance(v_tau, vcap, umax, t - tau));
+    e.x_max = std::min(e.x_max, LargestDistance(v_tau_, vcap_, umax_, t - tau_));
   }
-  e.stop_max = e.x_max + e.v_max * e.v_max * to_stop;
+  e.stop_max = e.x_max + e.v_max * e.v_max * to_stop_;
   return e;
+}
+
+ReachEnvelope UpperEnvelopeAt(const TrajectoryProblem& p, double t) {
+  return UpperEnvelope(p).At(t);
 }
 
 double ReachBound(const TrajectoryProblem& p) {

@@ -88,6 +88,19 @@ struct ReachEnvelope {
   double v_max = 0.0;     // [m/s]
   double stop_max = 0.0;  // [m]
 };
+// The envelope prepared once for a problem and evaluated at many times
+// (ipm checks each row of (6) and (9) against it).
+class UpperEnvelope {
+ public:
+  explicit UpperEnvelope(const TrajectoryProblem& problem);
+  ReachEnvelope At(double t) const;
+
+ private:
+  double t0_, x0_, v0_, vcap_, umax_, to_stop_;
+  bool waits_;          // (12) with its minimum wait inside the horizon
+  double tau_, v_tau_;  // τ (clipped to t_N) and v_max(τ)
+  double VMaxAt(double t) const;
+};
 ReachEnvelope UpperEnvelopeAt(const TrajectoryProblem& problem, double t);
 
 // An upper bound on x(t_N) over every plan that meets the bounds (3), the
