@@ -237,8 +237,8 @@ double RowsDirectionsKernel(size_t m, double inv_step, const double* __restrict 
   for (size_t r = 0; r < m; ++r) {
     const double res = g[r] + t[r];
     const double dtr = -res - dg[r];
-    const double dl =
-        kCorrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r] : lam[r] * (dg[r] + g[r]) * inv_t[r];
+    const double dl = kCorrector ? (lam[r] * (dg[r] + res) - rc[r]) * inv_t[r]
+                                 : lam[r] * (dg[r] + g[r]) * inv_t[r];
     dt[r] = dtr;
     dlam[r] = dl;
     double to_slack;
@@ -272,14 +272,16 @@ double BoundsDirectionsKernel(size_t first, size_t last, double inv_step,
     const double gh = z[k] - hi[k], gl = lo[k] - z[k], d = dz[k];
     const double resh = gh + th[k], resl = gl + tl[k];
     const double dh = -resh - d, dl = -resl + d;
-    const double mh = kCorrector ? (lh[k] * (d + resh) - rch[k]) * ith[k] : lh[k] * (d + gh) * ith[k];
-    const double ml = kCorrector ? (ll[k] * (resl - d) - rcl[k]) * itl[k] : ll[k] * (gl - d) * itl[k];
+    const double mh =
+        kCorrector ? (lh[k] * (d + resh) - rch[k]) * ith[k] : lh[k] * (d + gh) * ith[k];
+    const double ml =
+        kCorrector ? (ll[k] * (resl - d) - rcl[k]) * itl[k] : ll[k] * (gl - d) * itl[k];
     dth[k] = dh;
     dtl[k] = dl;
     dlh[k] = mh;
     dll[k] = ml;
     inv_step = std::max(inv_step, std::max(std::max(-dh * ith[k], -dl * itl[k]),
-                                            std::max(-mh * ilh[k], -ml * ill[k])));
+                                           std::max(-mh * ilh[k], -ml * ill[k])));
   }
   return inv_step;
 }
@@ -689,14 +691,13 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
                                                 dg.data(), dq.data(), rc.data(), inv_t.data(),
                                                 inv_lam.data(), dt.data(), dlam.data());
     both_bounds([&](BoundPair& b, const double* z, const double* dz) {
-      inv_step = corrector ? BoundsDirectionsKernel<true>(b.first, b.last, inv_step, z, dz, b.lo,
-                                                          b.hi, b.th, b.tl, b.lh, b.ll, b.rch,
-                                                          b.rcl, b.ith, b.itl, b.ilh, b.ill, b.dth,
-                                                          b.dtl, b.dlh, b.dll)
-                           : BoundsDirectionsKernel<false>(b.first, b.last, inv_step, z, dz, b.lo,
-                                                           b.hi, b.th, b.tl, b.lh, b.ll, b.rch,
-                                                           b.rcl, b.ith, b.itl, b.ilh, b.ill,
-                                                           b.dth, b.dtl, b.dlh, b.dll);
+      inv_step = corrector
+                     ? BoundsDirectionsKernel<true>(b.first, b.last, inv_step, z, dz, b.lo, b.hi,
+                                                    b.th, b.tl, b.lh, b.ll, b.rch, b.rcl, b.ith,
+                                                    b.itl, b.ilh, b.ill, b.dth, b.dtl, b.dlh, b.dll)
+                     : BoundsDirectionsKernel<false>(
+                           b.first, b.last, inv_step, z, dz, b.lo, b.hi, b.th, b.tl, b.lh, b.ll,
+                           b.rch, b.rcl, b.ith, b.itl, b.ilh, b.ill, b.dth, b.dtl, b.dlh, b.dll);
     });
     return 1.0 / inv_step;
   };

@@ -155,7 +155,10 @@ std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRec
   const double exit_x = lane.intersection_length_m + r.params.length_m;
   // No plan can leave the intersection by t_end (typically: τ is close to it):
   // the solve would end in the same refusal, so skip it.
-  if (ReachBound(p) < exit_x - 1e-6) return std::nullopt;
+  if (ReachBound(p) < exit_x - 1e-6) {
+    ++counters_.skipped;
+    return std::nullopt;
+  }
   SolveResult result = RunSolver(p);
   if (!result.ok()) return std::nullopt;
   const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);

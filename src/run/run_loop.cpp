@@ -400,6 +400,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   s["fallbacks"] = result.solver.fallbacks;
   s["unsafe_fallbacks"] = result.solver.unsafe_fallbacks;
   s["solves"] = result.solver.solves;
+  s["solves_skipped"] = result.solver.skipped;  // refused by ReachBound, without a solve
   s["solve_time_s"] = result.solver.solve_time_s;
   s["solver"] = solver.name();
   s["robots_admitted"] = result.robots_admitted;

@@ -99,9 +99,13 @@ TEST_F(ControllerTest, RobotThatCannotCrossInTheHorizonIsDeferredWithAProvisiona
   IntersectionController ctl(geometry_, Config(6.0), *solver_, *policy);
   // With T_h = 6 s, a robot 7 m away at rest cannot cross 2.8 + 0.75 m.
   ctl.Admit(PaperRobot(1, 1), 5.9, 5.9, {-7.0, 0.0});
+  const int solves_before = ctl.counters().solves;
   const auto stats = ctl.Coordinate(1, 6.0);
   EXPECT_EQ(stats.n_scheduled, 0);
   EXPECT_EQ(stats.n_deferred, 1);
+  // ReachBound already refuses (12), without a solve: only the new (10) is solved.
+  EXPECT_EQ(ctl.counters().skipped, 1);
+  EXPECT_EQ(ctl.counters().solves, solves_before + 1);
   const RobotRecord& r = ctl.robot(1);
   EXPECT_EQ(r.phase, Phase::kProvisional);
   EXPECT_EQ(r.provisional_phases, 2);

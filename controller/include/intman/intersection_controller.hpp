@@ -68,6 +68,7 @@ struct CoordinationStats {
 
 struct SolverCounters {
   int solves = 0;
+  int skipped = 0;           // coordinated problems not solved: ReachBound rules the robot out
   int failures = 0;          // solver returned no usable plan (kFailed)
   int infeasible = 0;        // solver reported infeasibility
   int fallbacks = 0;         // times a robot was given the safe fallback plan
