@@ -21,6 +21,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "intman/constraints.hpp"
@@ -173,6 +174,9 @@ struct BoundPair {
   // rc and gnet of the corrector (complementarity target σμ); the step.
   void Predictor(const double* z);
   void Corrector(const double* z, double target);
+  // The directions from dz and the largest inverse step, at least inv_step.
+  template <bool kCorrector>
+  double Directions(const double* z, const double* dz, double inv_step);
   void Update(double alpha);
 };
 
@@ -295,6 +299,11 @@ void BoundPair::Corrector(const double* z, double target) {
 }
 void BoundPair::Update(double alpha) {
   BoundsUpdateKernel(first, last, alpha, th, tl, lh, ll, dth, dtl, dlh, dll);
+}
+template <bool kCorrector>
+double BoundPair::Directions(const double* z, const double* dz, double inv_step) {
+  return BoundsDirectionsKernel<kCorrector>(first, last, inv_step, z, dz, lo, hi, th, tl, lh, ll,
+                                            rch, rcl, ith, itl, ilh, ill, dth, dtl, dlh, dll);
 }
 
 // Builds the rows of the problem other than the bounds (3), tightened by its safety margin (as the
@@ -677,27 +686,18 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
     row_changes(N);  // du_N = 0
   };
-  // The directions of slacks and multipliers (corrector or predictor), and the
-  // largest step a <= 1 that keeps every slack and multiplier positive. It is
-  // found as 1 / max(1, largest inverse step): with the reciprocals of t and λ
-  // computed once per iteration this needs no division per row.
-  auto directions = [&](bool corrector) {
-    const size_t m = rows.size();
-    double inv_step =
-        corrector ? RowsDirectionsKernel<true>(m, 1.0, g.data(), rows.t.data(), rows.lam.data(),
-                                               dg.data(), dq.data(), rc.data(), inv_t.data(),
-                                               inv_lam.data(), dt.data(), dlam.data())
-                  : RowsDirectionsKernel<false>(m, 1.0, g.data(), rows.t.data(), rows.lam.data(),
-                                                dg.data(), dq.data(), rc.data(), inv_t.data(),
-                                                inv_lam.data(), dt.data(), dlam.data());
+  // The directions of slacks and multipliers (the corrector's for
+  // std::true_type, the predictor's for std::false_type), and the largest step
+  // a <= 1 that keeps every slack and multiplier positive. It is found as
+  // 1 / max(1, largest inverse step): with the reciprocals of t and λ computed
+  // once per iteration this needs no division per row.
+  auto directions = [&](auto corrector_tag) {
+    constexpr bool kCorrector = decltype(corrector_tag)::value;
+    double inv_step = RowsDirectionsKernel<kCorrector>(
+        rows.size(), 1.0, g.data(), rows.t.data(), rows.lam.data(), dg.data(), dq.data(), rc.data(),
+        inv_t.data(), inv_lam.data(), dt.data(), dlam.data());
     both_bounds([&](BoundPair& b, const double* z, const double* dz) {
-      inv_step = corrector
-                     ? BoundsDirectionsKernel<true>(b.first, b.last, inv_step, z, dz, b.lo, b.hi,
-                                                    b.th, b.tl, b.lh, b.ll, b.rch, b.rcl, b.ith,
-                                                    b.itl, b.ilh, b.ill, b.dth, b.dtl, b.dlh, b.dll)
-                     : BoundsDirectionsKernel<false>(
-                           b.first, b.last, inv_step, z, dz, b.lo, b.hi, b.th, b.tl, b.lh, b.ll,
-                           b.rch, b.rcl, b.ith, b.itl, b.ilh, b.ill, b.dth, b.dtl, b.dlh, b.dll);
+      inv_step = b.Directions<kCorrector>(z, dz, inv_step);
     });
     return 1.0 / inv_step;
   };
@@ -849,7 +849,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
     both_bounds([](BoundPair& b, const double* z, const double*) { b.Predictor(z); });
     newton(true);
-    const double a_aff = directions(false);
+    const double a_aff = directions(std::false_type{});
     double mu_aff = 0.0;
     {
       // Four partial sums: the serial chain of one sum would bound this loop.
@@ -875,7 +875,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
     both_bounds([&](BoundPair& b, const double* z, const double*) { b.Corrector(z, target); });
     newton(false);
-    const double alpha = std::min(1.0, kStepToBoundary * directions(true));
+    const double alpha = std::min(1.0, kStepToBoundary * directions(std::true_type{}));
     for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
     simulate();
     eval_rows();
