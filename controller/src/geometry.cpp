@@ -16,6 +16,9 @@ Geometry::Geometry(std::vector<LaneGeometry> lanes) : lanes_(std::move(lanes)) {
     if (!(l.approach_length_m > 0) || !(l.intersection_length_m > 0) || !(l.exit_length_m >= 0))
       throw std::invalid_argument("geometry: lane " + std::to_string(l.id) +
                                   " has a non-positive length");
+    if (!(l.speed_limit_mps > 0))
+      throw std::invalid_argument("geometry: lane " + std::to_string(l.id) +
+                                  " has a speed limit that is not positive");
     max_id = std::max(max_id, l.id);
   }
   index_of_id_.assign(static_cast<size_t>(max_id) + 1, -1);

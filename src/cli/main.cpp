@@ -138,7 +138,7 @@ int Run(const RunOptions& o) {
   }
   const Geometry& geometry = intersection.geometry;
   for (const auto& lane : geometry.lanes()) {
-    const double v = sc.VmaxForLane(lane.id);
+    const double v = EffectiveVmax(sc, lane);
     if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
       throw InputError(
           fmt::format("{}: lane {}: a robot at {} m/s cannot stop within the approach "

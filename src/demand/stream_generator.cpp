@@ -135,6 +135,10 @@ double MeanRate(const TrafficConfig& traffic, int lane, double t0, double t1) {
   return 0.0;
 }
 
+double EffectiveVmax(const ScenarioConfig& config, const LaneGeometry& lane) {
+  return std::min(config.VmaxForLane(lane.id), lane.speed_limit_mps);
+}
+
 void CheckScenarioLanes(const ScenarioConfig& config, const Geometry& geometry) {
   if (config.traffic.mode == TrafficMode::kHeterogeneous)
     CheckLanesExist(config.traffic.lane_rates, "traffic.lane_rates", geometry, config.source_path);
@@ -155,7 +159,7 @@ std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const G
     std::mt19937_64 arrivals = SubStream(seed, lane.id, StreamPurpose::kArrivals);
     std::mt19937_64 speeds = SubStream(seed, lane.id, StreamPurpose::kInitialSpeed);
     std::mt19937_64 priorities = SubStream(seed, lane.id, StreamPurpose::kPriority);
-    const double vmax = config.VmaxForLane(lane.id);
+    const double vmax = EffectiveVmax(config, lane);
 
     // Time change: the k-th arrival is where the cumulative rate Λ reaches E_1 + ... + E_k.
     double target = UnitExponential(arrivals);

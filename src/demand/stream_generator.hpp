@@ -26,6 +26,7 @@ struct TentativeRobot {
   RobotParams params;  // id 1..n in order of t_tentative (ties: lane id), lane, bounds, priority
   double t_tentative;  // tentative arrival time at the RoI entry [s], in [0, duration_s)
   double v_initial;    // speed at arrival, uniform on [0, vmax_i] [m/s]
+                       // (vmax_i = EffectiveVmax: the lane's speed limit caps it)
 };
 
 // The stream of a scenario on a geometry. `seed` replaces config.seed (so that
@@ -34,6 +35,10 @@ struct TentativeRobot {
 // does not have (only the maps the scenario's modes use are checked).
 std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const Geometry& geometry,
                                            uint64_t seed);
+
+// The speed bound of a robot on `lane`: the scenario's (VmaxForLane) capped
+// by the network's lowest speed limit along the lane's path [m/s].
+double EffectiveVmax(const ScenarioConfig& config, const LaneGeometry& lane);
 
 // Throws InputError "SOURCE: traffic.lane_rates.9: lane 9 is not in the
 // network (its lanes: ...)" if lane_rates or lane_vmax_mps name a lane that

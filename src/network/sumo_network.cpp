@@ -189,6 +189,14 @@ class NetReader {
     if (!node.attribute("width")) return kSumoDefaultLaneWidthM;
     return NumberAttr(node, "width", fmt::format("lane '{}'", id));
   }
+  // SUMO's speed limit of the lane [m/s]; netconvert always writes it.
+  double LaneSpeed(const std::string& id) const {
+    const std::string what = fmt::format("lane '{}'", id);
+    const double speed = NumberAttr(lanes_.at(id).node, "speed", what);
+    if (!(speed > 0))
+      Fail(fmt::format("{}, attribute 'speed': must be positive, got {}", what, speed));
+    return speed;
+  }
   Polyline LaneShape(const std::string& id) const {
     const std::string what = fmt::format("lane '{}'", id);
     Polyline shape = Shape(Required(lanes_.at(id).node, "shape", what), what);
@@ -317,6 +325,7 @@ SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
       path.width_m = net.LaneWidth(lane_id);
       path.outgoing_lane = net.LaneOf(move.to, move.to_lane, move.Describe());
       path.exit_length_m = net.LaneLength(path.outgoing_lane);
+      path.speed_limit_mps = std::min(net.LaneSpeed(lane_id), net.LaneSpeed(path.outgoing_lane));
       path.incoming_shape = net.LaneShape(lane_id);
       path.outgoing_shape = net.LaneShape(path.outgoing_lane);
 
@@ -335,6 +344,7 @@ SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
           net.Fail(fmt::format("internal lanes loop at '{}' (from {})", via, move.Describe()));
         path.internal_lanes.push_back(via);
         path.internal_lengths_m.push_back(net.LaneLength(via));
+        path.speed_limit_mps = std::min(path.speed_limit_mps, net.LaneSpeed(via));
         pieces.emplace_back(net.LaneShape(via), net.LaneWidth(via) / 2);
         path.internal_shapes.push_back(pieces.back().first);
         std::string next;
@@ -370,6 +380,7 @@ SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
     g.intersection_length_m = p.intersection_length_m;
     g.exit_length_m = p.exit_length_m;
     g.width_m = p.width_m;
+    g.speed_limit_mps = p.speed_limit_mps;
     for (size_t b = 0; b < out.paths.size(); ++b)
       if (a != b && areas[a].Overlaps(areas[b], options.overlap_tolerance_m))
         g.conflicts.push_back(out.paths[b].id);

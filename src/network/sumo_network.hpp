@@ -30,6 +30,8 @@ struct SumoLanePath {
   double intersection_length_m = 0.0;       // w: sum of internal lane lengths [m]
   double exit_length_m = 0.0;               // e: outgoing lane length [m]
   double width_m = 0.0;                     // incoming lane width = robot width [m]
+  double speed_limit_mps = 0.0;             // lowest lane `speed` along the path: approach,
+                                            // internal lanes, exit [m/s]
   double approach_bearing_rad = 0.0;        // compass bearing the robot comes from, clockwise
                                             // from north (+y) [rad, 0..2pi)
   Polyline shape;                           // internal lane shapes joined [m, network frame]
@@ -53,7 +55,9 @@ struct SumoIntersection {
 // approach, starting at north, and within an edge by SUMO lane index. Throws
 // InputError("FILE: problem") for a missing or malformed file, no or several
 // candidate junctions, an incoming lane with zero or several connections, a
-// reference to an unknown lane or a missing or bad attribute.
+// reference to an unknown lane or a missing or bad attribute (a lane's speed
+// limit must be a positive number). Each lane of the geometry carries its
+// path's speed limit (LaneGeometry::speed_limit_mps).
 SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
                                       const SumoNetworkOptions& options = {});
 

@@ -534,21 +534,29 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
                                   "[s], got '{}'",
                                   what, Num(config.timing.duration_s), Shown(depart)));
       rd.DepartPosZero(node);
+      // The robot's speed bound: its vType's, capped by the lowest speed
+      // limit along its path (the network's limits are part of the geometry).
+      const double vmax = std::min(vt->second.vmax_mps, lane.speed_limit_mps);
       // SUMO's default departSpeed is 0, and so is ours.
       double v = 0.0;
       if (const pugi::xml_attribute a = node.attribute("departSpeed")) {
         const auto parsed = ParseNumber(a.value());
-        if (!parsed || !(*parsed >= 0) || !(*parsed <= vt->second.vmax_mps))
-          rd.Fail(node, fmt::format("{}: departSpeed: must be a number in [0, vmax = {}], got "
-                                    "'{}'",
-                                    what, Num(vt->second.vmax_mps), Shown(a.value())));
+        if (!parsed || !(*parsed >= 0) || !(*parsed <= vmax))
+          rd.Fail(node,
+                  fmt::format("{}: departSpeed: must be a number in [0, vmax = {}{}], got "
+                              "'{}'",
+                              what, Num(vmax),
+                              vmax < vt->second.vmax_mps
+                                  ? fmt::format(", the speed limit of lane {}'s path", lane.id)
+                                  : std::string(),
+                              Shown(a.value())));
         v = *parsed;
       }
       TentativeRobot r{};
       r.params.id = *robot_id;
       r.params.lane = lane.id;
       r.params.length_m = vt->second.length_m;
-      r.params.vmax_mps = vt->second.vmax_mps;
+      r.params.vmax_mps = vmax;
       r.params.umin_mps2 = vt->second.umin_mps2;
       r.params.umax_mps2 = vt->second.umax_mps2;
       r.params.priority = rd.Priority(node).value_or(vt->second.priority.value_or(1.0));
@@ -595,8 +603,8 @@ std::string FlowRouteFileText(const ScenarioConfig& config, const SumoIntersecti
           "        <vType id=\"robots_lane{}_prio{}\" probability=\"{}\" {}>\n"
           "            <param key=\"{}\" value=\"{}\"/>\n        </vType>\n",
           p.id, Num(priority), Num(probability),
-          VTypeAttributes(rc.length_m, rc.width_m, config.VmaxForLane(p.id), rc.umax_mps2,
-                          rc.umin_mps2),
+          VTypeAttributes(rc.length_m, rc.width_m, EffectiveVmax(config, net.geometry.lane(p.id)),
+                          rc.umax_mps2, rc.umin_mps2),
           kPriorityParam, Num(priority));
     out += "    </vTypeDistribution>\n";
   }

@@ -45,7 +45,8 @@ std::string VehicleRouteFileText(const ScenarioConfig& config, const SumoInterse
 // Reads the robots of an explicit-vehicles route file: vTypes, routes (by
 // reference or nested), vehicles. A robot's lane is the path of `net` that
 // starts on the route's first edge at departLane and ends on its last edge;
-// vmax = maxSpeed, L = length, umax = accel, umin = -decel, r = the
+// vmax = maxSpeed capped by the lowest speed limit along that path (so
+// departSpeed must not exceed it either), L = length, umax = accel, umin = -decel, r = the
 // intman.priority param (of the vehicle, else of its vType, else 1), t_tentative
 // = depart (in [0, config.timing.duration_s)), v_initial = departSpeed. Robot
 // ids come from vehicle ids "rN" or "N". Returns the robots sorted like
@@ -62,7 +63,8 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
 // index) of rate λ over the piece, departSpeed="random" (uniform on [0, vmax]).
 // Each lane's type is a <vTypeDistribution> of one vType per priority with
 // its probability (one of priority 1 with homogeneous parameters), all at
-// the lane's vmax: SUMO draws the priorities, and the lane fixes vmax.
+// the lane's vmax (EffectiveVmax: the scenario's, capped by the path's speed
+// limit): SUMO draws the priorities, and the lane fixes vmax.
 // Validates the config and its lane maps against `net` (InputError).
 std::string FlowRouteFileText(const ScenarioConfig& config, const SumoIntersection& net,
                               uint64_t seed);

@@ -245,6 +245,38 @@ TEST(StreamGenerator, LanesMissingFromVmaxMapUseVmax) {
     EXPECT_EQ(r.params.vmax_mps, r.params.lane == 1 ? 0.8 : 1.2);
 }
 
+TEST(StreamGenerator, TheLanesSpeedLimitCapsVmaxAndTheInitialSpeeds) {
+  ScenarioConfig c = Homogeneous(0.2, 300);
+  c.parameter_mode = ParameterMode::kHeterogeneous;  // 1.0 or 1.5 m/s by lane
+  const Geometry open = WarehouseGeometry();
+  // Lanes 1-4 allow 1.2 m/s, lanes 5-8 the robots' own 1.5 m/s.
+  std::vector<LaneGeometry> lanes = open.lanes();
+  for (auto& l : lanes) l.speed_limit_mps = l.id <= 4 ? 1.2 : 1.5;
+  const Geometry limited(lanes);
+  for (const auto& l : limited.lanes())
+    EXPECT_EQ(EffectiveVmax(c, l), std::min(c.VmaxForLane(l.id), l.id <= 4 ? 1.2 : 1.5));
+  const auto a = GenerateStream(c, open, 6);
+  const auto b = GenerateStream(c, limited, 6);
+  ASSERT_EQ(a.size(), b.size());
+  int capped = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].params.lane, b[i].params.lane);
+    EXPECT_EQ(a[i].t_tentative, b[i].t_tentative);
+    const double vmax = std::min(a[i].params.vmax_mps, b[i].params.lane <= 4 ? 1.2 : 1.5);
+    EXPECT_EQ(b[i].params.vmax_mps, vmax);
+    EXPECT_LE(b[i].v_initial, vmax);
+    if (vmax == a[i].params.vmax_mps) {
+      // Not capped: the same robot to the bit.
+      EXPECT_EQ(b[i].v_initial, a[i].v_initial);
+    } else {
+      // Capped: the same draw on [0, the limit].
+      EXPECT_NEAR(b[i].v_initial / vmax, a[i].v_initial / a[i].params.vmax_mps, 1e-15);
+      ++capped;
+    }
+  }
+  EXPECT_GT(capped, 10);
+}
+
 TEST(StreamGenerator, InitialSpeedsUniformOnZeroToVmax) {
   ScenarioConfig c = Homogeneous(0.2, 20000);
   c.parameter_mode = ParameterMode::kHeterogeneous;

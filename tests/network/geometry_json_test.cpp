@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fixtures.hpp"
 #include "network/sumo_network.hpp"
 #include "run_helpers.hpp"
 
@@ -29,8 +30,15 @@ TEST(GeometryJson, WarehouseRoundTripsThroughJson) {
     EXPECT_EQ(l["internal_lane"].get<std::string>(), expected.internal_lane);
     EXPECT_EQ(l["outgoing_lane"].get<std::string>(), expected.outgoing_lane);
     EXPECT_DOUBLE_EQ(l["width"].get<double>(), expected.width_m);
+    EXPECT_EQ(l["speed_limit"].get<double>(), 1.5);  // every lane of the warehouse
   }
   EXPECT_EQ(j["lanes"][0]["conflicts"], nlohmann::json::parse("[3, 6, 7, 8]"));
+}
+
+TEST(GeometryJson, SpeedLimitOnlyWhereTheNetworkSetsOne) {
+  const nlohmann::json j = GeometryToJsonValue(intman::testing::PaperGeometry());
+  ASSERT_EQ(j["lanes"].size(), 8u);
+  for (const auto& l : j["lanes"]) EXPECT_FALSE(l.contains("speed_limit")) << l.dump();
 }
 
 }  // namespace

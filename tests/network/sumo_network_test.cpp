@@ -356,5 +356,39 @@ TEST(SumoNetworkBadInput, BadShape) {
       "lane ':c_1_0': bad shape point '1.0;2.0'");
 }
 
+// --- speed limits ------------------------------------------------------------
+
+TEST(SumoNetwork, EachLaneCarriesTheLowestSpeedLimitAlongItsPath) {
+  const SumoIntersection warehouse = LoadSumoIntersection(WarehouseNetwork().string());
+  for (const auto& l : warehouse.geometry.lanes()) EXPECT_EQ(l.speed_limit_mps, 1.5) << l.id;
+  // The exit s_out at 1.0 m/s and lane 3's internal lane at 0.8 m/s: lane 1
+  // (n_in_0 -> s_out_0) and lane 4 (e_in_1 -> s_out_1) are limited by their
+  // exit, lane 3 (e_in_0 -> w_out_0) inside the junction.
+  std::string text = ReadFile(WarehouseNetwork());
+  for (const auto& [lane, speed] : std::vector<std::pair<std::string, std::string>>{
+           {"s_out_0", "1.000"}, {"s_out_1", "1.000"}, {":c_2_0", "0.800"}}) {
+    const std::regex re("(<lane id=\"" + lane + "\"[^>]*) speed=\"[^\"]*\"");
+    ASSERT_TRUE(std::regex_search(text, re)) << lane;
+    text = std::regex_replace(text, re, "$1 speed=\"" + speed + "\"");
+  }
+  const fs::path p = FreshTempDir("sumo_network_speed_limits") / "slow_exit.net.xml";
+  WriteFile(p, text);
+  const SumoIntersection s = LoadSumoIntersection(p.string());
+  const std::map<int, double> expected = {{1, 1.0}, {2, 1.5}, {3, 0.8}, {4, 1.0},
+                                          {5, 1.5}, {6, 1.5}, {7, 1.5}, {8, 1.5}};
+  for (const auto& l : s.geometry.lanes()) {
+    EXPECT_EQ(l.speed_limit_mps, expected.at(l.id)) << "lane " << l.id;
+    EXPECT_EQ(s.paths[static_cast<size_t>(l.id - 1)].speed_limit_mps, expected.at(l.id));
+  }
+}
+
+TEST(SumoNetworkBadInput, MissingOrBadSpeedLimit) {
+  ExpectInputError(Corrupt("nospeed", "(<lane id=\"n_in_0\"[^>]*) speed=\"[^\"]*\"", "$1"),
+                   "lane 'n_in_0': missing attribute 'speed'");
+  ExpectInputError(
+      Corrupt("zerospeed", "(<lane id=\":c_1_0\"[^>]*) speed=\"[^\"]*\"", "$1 speed=\"0\""),
+      "lane ':c_1_0', attribute 'speed': must be positive, got 0");
+}
+
 }  // namespace
 }  // namespace intman

@@ -139,6 +139,48 @@ TEST(RouteFile, OddRobotParametersRoundTrip) {
   ExpectSameStream(ReadVehicleRouteFile(file.string(), Net(), sc), stream);
 }
 
+// The warehouse with every lane limited to 1.0 m/s, as the loader gives it
+// for a network whose lanes say speed="1.0".
+SumoIntersection SlowNet() {
+  SumoIntersection net = Net();
+  std::vector<LaneGeometry> lanes = net.geometry.lanes();
+  for (auto& l : lanes) l.speed_limit_mps = 1.0;
+  net.geometry = Geometry(lanes);
+  for (auto& p : net.paths) p.speed_limit_mps = 1.0;
+  return net;
+}
+
+TEST(RouteFile, VTypesAndRobotsOfASlowNetworkHaveItsSpeedLimit) {
+  const SumoIntersection net = SlowNet();
+  ScenarioConfig sc;
+  sc.parameter_mode = ParameterMode::kHomogeneous;  // robots of 1.5 m/s
+  sc.robots.vmax_mps = 1.5;
+  sc.timing.duration_s = 60;
+  sc.timing.warmup_s = 10;
+  const std::string flows = FlowRouteFileText(sc, net, 1);
+  EXPECT_EQ(flows.find("maxSpeed=\"1.5\""), std::string::npos) << flows;
+  EXPECT_NE(flows.find("maxSpeed=\"1\""), std::string::npos) << flows;
+  const auto stream = GenerateStream(sc, net.geometry, 1);
+  ASSERT_GT(stream.size(), 10u);
+  const fs::path file = FreshTempDir("route_file_slow_network") / "robots.rou.xml";
+  WriteFile(file, VehicleRouteFileText(sc, net, stream));
+  EXPECT_EQ(Slurp(file).find("maxSpeed=\"1.5\""), std::string::npos);
+  for (const auto& r : ReadVehicleRouteFile(file.string(), net, sc)) {
+    EXPECT_EQ(r.params.vmax_mps, 1.0);
+    EXPECT_LE(r.v_initial, 1.0);
+  }
+  // A vType of 1.5 m/s read on the slow network: vmax is the limit.
+  WriteFile(file, R"(<routes>
+  <vType id="fast" length="0.75" accel="2" decel="2" maxSpeed="1.5"/>
+  <vehicle id="r1" type="fast" depart="1" departLane="0"><route edges="n_in s_out"/></vehicle>
+</routes>
+)");
+  const auto read = ReadVehicleRouteFile(file.string(), net, sc);
+  ASSERT_EQ(read.size(), 1u);
+  EXPECT_EQ(read[0].params.vmax_mps, 1.0);
+  EXPECT_EQ(ReadVehicleRouteFile(file.string(), Net(), sc)[0].params.vmax_mps, 1.5);
+}
+
 TEST(RouteFile, WrittenFileIsWhatSumoNeeds) {
   ScenarioConfig sc = Scenario(TrafficMode::kHomogeneous, ParameterMode::kHeterogeneous, 200);
   const auto stream = GenerateStream(sc, Net().geometry, 5);

@@ -2,6 +2,7 @@
 // Intersection geometry (DESIGN §2): per-lane approach, intersection and exit
 // lengths and the conflict matrix. Built by a network loader (src/network) from
 // a SUMO .net.xml; the controller only consumes it.
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -16,7 +17,11 @@ struct LaneGeometry {
   double intersection_length_m = 0.0;  // w(l): path length inside the intersection [m]
   double exit_length_m = 0.0;          // e(l): intersection exit to RoI end [m]
   double width_m = 0.0;                // lane width [m]
-  std::vector<int> conflicts;          // ids of lanes whose swept areas overlap this one's
+  // The lowest speed limit along the path (approach, internal and exit lanes
+  // of the network) [m/s]; infinite when the network sets none. A robot's
+  // speed bound on this lane is at most this.
+  double speed_limit_mps = std::numeric_limits<double>::infinity();
+  std::vector<int> conflicts;  // ids of lanes whose swept areas overlap this one's
   // Footprint clearances (src/network/footprint_clearance.hpp), 0 without
   // them. SUMO poses a robot as a rigid rectangle that, on a bend, swings out
   // of the band its lane sweeps; (4) and (6) still rule out every overlap of
