@@ -49,10 +49,19 @@ struct SumoBackendOptions {
 };
 
 // Starts SUMO. Throws InputError for options SUMO rejects (one line, SUMO's
-// message), std::logic_error when a libsumo simulation is already running in
-// this process.
+// message: "SUMO option --no-such-option: ...") and for the options intman
+// sets itself (CheckUserSumoOptions), std::logic_error when a libsumo
+// simulation is already running in this process. Once it runs, whatever SUMO
+// throws at a command or a step is a WorldError "SUMO: t = 12.0 s, robot 7:
+// <what SUMO said>".
 std::unique_ptr<Backend> MakeSumoBackend(const SumoIntersection& net,
                                          const SumoBackendOptions& options);
+
+// Throws InputError "SUMO option --step-length: intman sets it itself; use
+// intman's --sim-step" when options.extra_args holds an option that
+// SumoCommandLine sets (under any of SUMO's names for it), pointing to
+// intman's own option where there is one.
+void CheckUserSumoOptions(const SumoBackendOptions& options);
 
 // The options IntMan itself gives SUMO (the run's contract with SUMO: step,
 // ballistic update, no teleports, collisions registered on junctions too).

@@ -2,8 +2,14 @@
 #include <libsumo/libsumo.h>
 
 #include <atomic>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "backends/sumo_backend_factories.hpp"
+#include "backends/sumo_messages.hpp"
 #include "backends/sumo_world.hpp"
 
 namespace intman {
@@ -20,6 +26,26 @@ struct LibsumoApi {
 // libsumo is a process-wide singleton: one simulation at a time.
 std::atomic<bool> g_libsumo_running{false};
 
+// SUMO writes its messages to std::cerr. While loading they are held back:
+// a load that fails becomes one line, and one that succeeds passes them on.
+class HeldBackCerr {
+ public:
+  HeldBackCerr() : original_(std::cerr.rdbuf(held_.rdbuf())) {}
+  ~HeldBackCerr() { Restore(); }
+  HeldBackCerr(const HeldBackCerr&) = delete;
+  HeldBackCerr& operator=(const HeldBackCerr&) = delete;
+  // Puts std::cerr back and returns what SUMO wrote meanwhile.
+  std::string Restore() {
+    if (original_ != nullptr) std::cerr.rdbuf(original_);
+    original_ = nullptr;
+    return held_.str();
+  }
+
+ private:
+  std::ostringstream held_;
+  std::streambuf* original_;
+};
+
 }  // namespace
 
 std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
@@ -30,14 +56,17 @@ std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
         "run over TraCI (--traci / --gui)");
   auto world = std::make_unique<sumo_detail::SumoWorld<LibsumoApi>>(net, options, "sumo (libsumo)");
   world->set_on_close([] { g_libsumo_running = false; });
+  HeldBackCerr held;
   try {
     std::vector<std::string> args = SumoCommandLine(options);
     args.erase(args.begin());  // load() takes the options without the program name
     libsumo::Simulation::load(args);
   } catch (const std::exception& e) {
     g_libsumo_running = false;
-    throw InputError(std::string("SUMO: ") + e.what());
+    const std::string printed = held.Restore();
+    throw InputError(sumo_detail::SumoLoadFailure(printed, e.what()));
   }
+  std::cerr << held.Restore() << std::flush;
   world->Setup();
   return world;
 }

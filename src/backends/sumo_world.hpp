@@ -15,9 +15,11 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "backends/sumo_backend.hpp"
+#include "backends/sumo_messages.hpp"
 #include "util/input_error.hpp"
 
 namespace intman::sumo_detail {
@@ -46,6 +48,17 @@ inline int RobotOfVehicle(const std::string& vehicle) {
   }
 }
 
+// The robot a SUMO message names ("... vehicle 'r7' ..."), or 0.
+inline int RobotNamedIn(std::string_view text) {
+  for (size_t p = text.find("'r"); p != std::string_view::npos; p = text.find("'r", p + 1)) {
+    const size_t end = text.find('\'', p + 1);
+    if (end == std::string_view::npos) break;
+    const int robot = RobotOfVehicle(std::string(text.substr(p + 1, end - p - 1)));
+    if (robot > 0 && fmt::format("r{}", robot) == text.substr(p + 1, end - p - 1)) return robot;
+  }
+  return 0;
+}
+
 // Api: a struct naming libsumo's or libtraci's classes (Simulation, Vehicle,
 // VehicleType, Route, Lane).
 template <class Api>
@@ -60,37 +73,7 @@ class SumoWorld final : public Backend {
   // Called once SUMO runs: checks the contract and defines routes.
   void Setup() {
     running_ = true;
-    const double sumo_dt = Api::Simulation::getDeltaT();
-    if (std::abs(sumo_dt - dt_) > 1e-9)
-      throw InputError(fmt::format("SUMO: step length is {} s, the run needs {} s", sumo_dt, dt_));
-    const std::string ballistic = Api::Simulation::getOption("step-method.ballistic");
-    if (ballistic != "true" && ballistic != "1")
-      throw InputError(
-          "SUMO: the run needs --step-method.ballistic true (setSpeed is exact only "
-          "with the ballistic update)");
-    t0_ = Api::Simulation::getTime();
-    for (const SumoLanePath& path : net_.paths) {
-      const std::string route = fmt::format("intman_lane{}", path.id);
-      Api::Route::add(route, {EdgeOfLane(path.incoming_lane), EdgeOfLane(path.outgoing_lane)});
-      LaneInfo info;
-      info.path = &path;
-      info.route = route;
-      info.lane_index = IndexOfLane(path.incoming_lane);
-      // The controller's x = 0 may sit before the junction (padded conflict
-      // zone); its approach length is the distance from the lane's start.
-      info.approach_length_m = net_.geometry.lane(path.id).approach_length_m;
-      const auto shape = Api::Lane::getShape(path.incoming_lane);
-      if (shape.value.size() < 2)
-        throw InputError(fmt::format("SUMO: lane '{}' has no shape", path.incoming_lane));
-      const auto& a = shape.value.front();
-      const auto& b = shape.value.back();
-      const double len = std::hypot(b.x - a.x, b.y - a.y);
-      info.entry_x = a.x;
-      info.entry_y = a.y;
-      info.dir_x = (b.x - a.x) / len;
-      info.dir_y = (b.y - a.y) / len;
-      lanes_[path.id] = info;
-    }
+    Call(0, [&] { SetupRoutes(); });
   }
 
   std::string name() const override { return name_; }
@@ -102,7 +85,8 @@ class SumoWorld final : public Backend {
     if (it == lanes_.end())
       throw std::logic_error(
           fmt::format("SUMO backend: robot {} on unknown lane {}", params.id, params.lane));
-    const std::string type = VehicleTypeFor(params, *it->second.path);
+    const std::string type =
+        Call(params.id, [&] { return VehicleTypeFor(params, *it->second.path); });
     pending_.push_back({params, state, type});
   }
 
@@ -116,10 +100,12 @@ class SumoWorld final : public Backend {
         RobotReport rep;
         rep.id = r.params.id;
         rep.lane = r.params.lane;
-        rep.state.x = r.depart_x + Api::Vehicle::getDistance(r.vehicle);
-        rep.state.v = Api::Vehicle::getSpeed(r.vehicle);
-        const auto p = Api::Vehicle::getPosition(r.vehicle);
-        rep.pose = PlanePose{p.x, p.y, Api::Vehicle::getAngle(r.vehicle)};
+        Call(r.params.id, [&] {
+          rep.state.x = r.depart_x + Api::Vehicle::getDistance(r.vehicle);
+          rep.state.v = Api::Vehicle::getSpeed(r.vehicle);
+          const auto p = Api::Vehicle::getPosition(r.vehicle);
+          rep.pose = PlanePose{p.x, p.y, Api::Vehicle::getAngle(r.vehicle)};
+        });
         observed_.push_back(rep);
       }
       observed_step_ = steps_;
@@ -158,7 +144,7 @@ class SumoWorld final : public Backend {
       const InWorld& r = in_world_[i];
       const double u = plan_of(r.params.id).AccelAt(t);
       const double v_next = std::max(0.0, observed_[i].state.v + u * dt_);
-      Api::Vehicle::setSpeed(r.vehicle, v_next);
+      Call(r.params.id, [&] { Api::Vehicle::setSpeed(r.vehicle, v_next); });
     }
     // Robots admitted at t: SUMO inserts at the end of the step without moving
     // them in it, so they go in at the state their plan has at t + dt.
@@ -170,44 +156,56 @@ class SumoWorld final : public Backend {
       const double x1 = r.state.x + r.state.v * dt_ + 0.5 * u * dt_ * dt_;
       const double v1 = std::max(0.0, r.state.v + u * dt_);
       const double depart_pos = x1 + lane.approach_length_m;
-      Api::Vehicle::add(VehicleId(r.params.id), lane.route, r.type, "now",
-                        std::to_string(lane.lane_index), Exact(depart_pos), Exact(v1));
+      Call(r.params.id, [&] {
+        Api::Vehicle::add(VehicleId(r.params.id), lane.route, r.type, "now",
+                          std::to_string(lane.lane_index), Exact(depart_pos), Exact(v1));
+      });
       inserting.push_back({r.params, x1, VehicleId(r.params.id)});
     }
     pending_.clear();
 
-    Api::Simulation::step();
+    // Errors of the step itself name the step's start time.
+    const double sumo_t = Call(0, [&] {
+      Api::Simulation::step();
+      return Api::Simulation::getTime() - t0_;
+    });
     ++steps_;
-    const double sumo_t = Api::Simulation::getTime() - t0_;
     if (std::abs(sumo_t - time()) > 1e-6)
-      throw std::runtime_error(fmt::format(
-          "SUMO backend: SUMO is at t = {} s, the run at {} s (did something else step SUMO?)",
-          sumo_t, time()));
+      throw WorldError(Describe(t, 0,
+                                fmt::format("the simulation is at t = {} s, the run at {} s (did "
+                                            "something else step SUMO?)",
+                                            sumo_t, time())));
 
     std::set<std::string> departed;
-    for (const auto& id : Api::Simulation::getDepartedIDList()) departed.insert(id);
+    Call(0, [&] {
+      for (const auto& id : Api::Simulation::getDepartedIDList()) departed.insert(id);
+    });
     for (const InWorld& r : inserting) {
       const std::string id = VehicleId(r.params.id);
       if (!departed.count(id))
-        throw std::runtime_error(fmt::format(
-            "SUMO refused to insert robot {} at t = {} s although (6) admits it; its insertion "
-            "check must be more lenient than (6) (vehicle type '{}')",
-            r.params.id, t, Api::Vehicle::getTypeID(id)));
+        throw WorldError(Describe(
+            t, r.params.id,
+            fmt::format("refused to insert the robot although (6) admits it; SUMO's insertion "
+                        "check must be more lenient than (6) (vehicle type '{}')",
+                        Call(r.params.id, [&] { return Api::Vehicle::getTypeID(id); }))));
       // No SUMO safety, acceleration or right-of-way limits, no lane changes:
       // the controller alone decides, and the checker verifies.
-      Api::Vehicle::setSpeedMode(id, 32);
-      Api::Vehicle::setLaneChangeMode(id, 0);
+      Call(r.params.id, [&] {
+        Api::Vehicle::setSpeedMode(id, 32);
+        Api::Vehicle::setLaneChangeMode(id, 0);
+      });
       in_world_.push_back(r);
     }
     // SUMO lets a vehicle arrive within POSITION_EPS (0.1 m) of its route's
     // end; that robot has left the RoI.
     std::set<std::string> arrived;
-    for (const auto& id : Api::Simulation::getArrivedIDList()) arrived.insert(id);
+    Call(0, [&] {
+      for (const auto& id : Api::Simulation::getArrivedIDList()) arrived.insert(id);
+      for (const auto& c : Api::Simulation::getCollisions())
+        collisions_.push_back(
+            {time(), RobotOfVehicle(c.collider), RobotOfVehicle(c.victim), c.type, c.lane});
+    });
     std::erase_if(in_world_, [&](const InWorld& r) { return arrived.count(r.vehicle); });
-
-    for (const auto& c : Api::Simulation::getCollisions())
-      collisions_.push_back(
-          {time(), RobotOfVehicle(c.collider), RobotOfVehicle(c.victim), c.type, c.lane});
   }
 
   std::vector<WorldCollision> TakeCollisions() override {
@@ -230,6 +228,72 @@ class SumoWorld final : public Backend {
   void set_on_close(std::function<void()> f) { on_close_ = std::move(f); }
 
  private:
+  // Runs SUMO calls made for `robot` (0: for none in particular) at the
+  // current time. Whatever SUMO throws (libsumo::TraCIException, an error of
+  // its own passed on, a lost TraCI connection) becomes one WorldError line
+  // naming the time and the robot, e.g. "SUMO: t = 12.0 s, robot 7: ...".
+  template <class F>
+  decltype(auto) Call(int robot, F&& f) const {
+    try {
+      return f();
+    } catch (const WorldError&) {
+      throw;
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw WorldError(Describe(time(), robot, e.what()));
+    }
+  }
+
+  // "SUMO: t = 12.0 s, robot 7: WHAT" (the robot taken from WHAT when the
+  // call was for none), on one line; t with the decimals of the step.
+  std::string Describe(double t, int robot, std::string_view what) const {
+    const std::string text = OneLine(what);
+    if (robot == 0) robot = RobotNamedIn(text);
+    int decimals = 1;
+    while (decimals < 6 && std::abs(dt_ * std::pow(10.0, decimals) -
+                                    std::round(dt_ * std::pow(10.0, decimals))) > 1e-6)
+      ++decimals;
+    const std::string who = robot > 0 ? fmt::format(", robot {}", robot) : std::string();
+    return fmt::format("SUMO: t = {:.{}f} s{}: {}", t, decimals, who,
+                       text.empty() ? std::string("(no message)") : text);
+  }
+
+  // Setup's work: the contract checks, one route per lane.
+  void SetupRoutes() {
+    const double sumo_dt = Api::Simulation::getDeltaT();
+    if (std::abs(sumo_dt - dt_) > 1e-9)
+      throw InputError(fmt::format("SUMO: step length is {} s, the run needs {} s", sumo_dt, dt_));
+    const std::string ballistic = Api::Simulation::getOption("step-method.ballistic");
+    if (ballistic != "true" && ballistic != "1")
+      throw InputError(
+          "SUMO: the run needs --step-method.ballistic true (setSpeed is exact only "
+          "with the ballistic update)");
+    t0_ = Api::Simulation::getTime();
+    for (const SumoLanePath& path : net_.paths) {
+      const std::string route = fmt::format("intman_lane{}", path.id);
+      Api::Route::add(route, {EdgeOfLane(path.incoming_lane), EdgeOfLane(path.outgoing_lane)});
+      LaneInfo info;
+      info.path = &path;
+      info.route = route;
+      info.lane_index = IndexOfLane(path.incoming_lane);
+      // The controller's x = 0 may sit before the junction (padded conflict
+      // zone); its approach length is the distance from the lane's start.
+      info.approach_length_m = net_.geometry.lane(path.id).approach_length_m;
+      const auto shape = Api::Lane::getShape(path.incoming_lane);
+      if (shape.value.size() < 2)
+        throw InputError(fmt::format("SUMO: lane '{}' has no shape", path.incoming_lane));
+      const auto& a = shape.value.front();
+      const auto& b = shape.value.back();
+      const double len = std::hypot(b.x - a.x, b.y - a.y);
+      info.entry_x = a.x;
+      info.entry_y = a.y;
+      info.dir_x = (b.x - a.x) / len;
+      info.dir_y = (b.y - a.y) / len;
+      lanes_[path.id] = info;
+    }
+  }
+
   struct LaneInfo {
     const SumoLanePath* path = nullptr;
     std::string route;

@@ -409,13 +409,17 @@ int Main(int argc, char** argv) {
 }  // namespace intman
 
 // The one place where exceptions become exit codes: bad input is one line and
-// status 2, anything else an internal error with status 1.
+// status 2, a world that fails during the run (SUMO refusing a command) one
+// line and status 1, anything else an internal error with status 1.
 int main(int argc, char** argv) {
   try {
     return intman::Main(argc, argv);
   } catch (const intman::InputError& e) {
     std::cerr << "intman: error: " << e.what() << '\n';
     return 2;
+  } catch (const intman::WorldError& e) {
+    std::cerr << "intman: error: " << e.what() << '\n';
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "intman: internal error: " << e.what() << '\n';
     return 1;
