@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -46,6 +47,17 @@ class HeldBackCerr {
   std::streambuf* original_;
 };
 
+// While a libsumo simulation runs, std::cerr leaves out SUMO's meaningless
+// "Suspicious right_before_left junction" warning (sumo_messages.hpp).
+std::optional<sumo_detail::RightBeforeLeftWarningFilter> g_cerr_filter;
+
+void StopFilteringCerr() {
+  if (!g_cerr_filter) return;
+  if (std::cerr.rdbuf() == &*g_cerr_filter) std::cerr.rdbuf(g_cerr_filter->out());
+  g_cerr_filter->Flush();
+  g_cerr_filter.reset();
+}
+
 }  // namespace
 
 std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
@@ -55,7 +67,10 @@ std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
         "libsumo runs one simulation per process and one is running; shut it down first, or "
         "run over TraCI (--traci / --gui)");
   auto world = std::make_unique<sumo_detail::SumoWorld<LibsumoApi>>(net, options, "sumo (libsumo)");
-  world->set_on_close([] { g_libsumo_running = false; });
+  world->set_on_close([] {
+    StopFilteringCerr();
+    g_libsumo_running = false;
+  });
   HeldBackCerr held;
   try {
     std::vector<std::string> args = SumoCommandLine(options);
@@ -67,6 +82,8 @@ std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
     throw InputError(sumo_detail::SumoLoadFailure(printed, e.what()));
   }
   std::cerr << held.Restore() << std::flush;
+  g_cerr_filter.emplace(std::cerr.rdbuf());
+  std::cerr.rdbuf(&*g_cerr_filter);
   world->Setup();
   return world;
 }

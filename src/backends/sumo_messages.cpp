@@ -57,4 +57,48 @@ std::string SumoLoadFailure(const std::string& printed, const std::string& throw
   return out;
 }
 
+namespace {
+
+constexpr std::string_view kWarning = "Warning: Suspicious right_before_left junction '";
+
+}  // namespace
+
+void RightBeforeLeftWarningFilter::Put(char ch) {
+  if (passing_) {
+    out_->sputc(ch);
+    if (ch == '\n') passing_ = false;
+    return;
+  }
+  held_ += ch;
+  if (ch == '\n') {
+    if (!(held_.starts_with(kWarning) && held_.ends_with("'.\n")))
+      out_->sputn(held_.data(), static_cast<std::streamsize>(held_.size()));
+    held_.clear();
+  } else if (held_.size() <= kWarning.size() && !kWarning.starts_with(held_)) {
+    // Cannot become the warning: pass the line on from here.
+    out_->sputn(held_.data(), static_cast<std::streamsize>(held_.size()));
+    held_.clear();
+    passing_ = true;
+  }
+}
+
+RightBeforeLeftWarningFilter::int_type RightBeforeLeftWarningFilter::overflow(int_type ch) {
+  if (traits_type::eq_int_type(ch, traits_type::eof())) return traits_type::not_eof(ch);
+  Put(traits_type::to_char_type(ch));
+  return ch;
+}
+
+std::streamsize RightBeforeLeftWarningFilter::xsputn(const char* s, std::streamsize n) {
+  for (std::streamsize i = 0; i < n; ++i) Put(s[i]);
+  return n;
+}
+
+int RightBeforeLeftWarningFilter::sync() { return out_->pubsync(); }
+
+void RightBeforeLeftWarningFilter::Flush() {
+  out_->sputn(held_.data(), static_cast<std::streamsize>(held_.size()));
+  held_.clear();
+  out_->pubsync();
+}
+
 }  // namespace intman::sumo_detail

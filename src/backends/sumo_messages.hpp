@@ -1,7 +1,9 @@
 #pragma once
 // SUMO's own messages in an intman run (internal to src/backends): SUMO
 // writes its errors and warnings to std::cerr ("Error: ...", "Warning: ...").
-// A load that SUMO refuses becomes one line.
+// A load that SUMO refuses becomes one line; while a libsumo simulation runs,
+// one warning that says nothing about robots is left out.
+#include <streambuf>
 #include <string>
 #include <string_view>
 
@@ -22,5 +24,34 @@ std::string OneLine(std::string_view text);
 // MESSAGE" for other errors (several joined by "; "), and "SUMO: THROWN" when
 // SUMO printed no error.
 std::string SumoLoadFailure(const std::string& printed, const std::string& thrown);
+
+// A stream buffer that passes everything on to `out` except whole lines
+// "Warning: Suspicious right_before_left junction 'ID'." SUMO 1.15 prints
+// that whenever vehicles waiting on every approach of a right_before_left
+// junction yield to each other in a circle (its deadlock check for its own
+// drivers, MSVehicle::planMoveInternal): 15 to 40 times in a default run. The
+// robots do not yield by SUMO's rules (speed mode 32), so for them it means
+// nothing. Everything else goes through at once (a line that cannot become
+// that warning is not held back, so progress lines and other warnings keep
+// their order); a held-back beginning of a line goes out with Flush().
+class RightBeforeLeftWarningFilter final : public std::streambuf {
+ public:
+  explicit RightBeforeLeftWarningFilter(std::streambuf* out) : out_(out) {}
+  std::streambuf* out() const { return out_; }
+  // Writes what is held back (the beginning of a line) and flushes `out`.
+  void Flush();
+
+ protected:
+  int_type overflow(int_type ch) override;
+  std::streamsize xsputn(const char* s, std::streamsize n) override;
+  int sync() override;
+
+ private:
+  void Put(char ch);
+
+  std::streambuf* out_;
+  std::string held_;      // the line so far, while it may still be the warning
+  bool passing_ = false;  // the current line is not the warning: straight through
+};
 
 }  // namespace intman::sumo_detail

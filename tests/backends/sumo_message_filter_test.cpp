@@ -1,5 +1,6 @@
 // SUMO's messages as the backend passes them on: SumoLoadFailure makes one
-// line of a refused load.
+// line of a refused load, RightBeforeLeftWarningFilter leaves out SUMO 1.15's
+// "Suspicious right_before_left junction" warning and nothing else.
 #include "backends/sumo_messages.hpp"
 
 #include <gtest/gtest.h>
@@ -31,6 +32,44 @@ TEST(SumoLoadFailure, AnUnknownOptionIsOneLineWithSumosMessage) {
   // Nothing printed: what SUMO threw.
   EXPECT_EQ(SumoLoadFailure("", "Invalid Number Format (double) abc\n"),
             "SUMO: Invalid Number Format (double) abc");
+}
+
+// Writes `pieces` to a unitbuf stream (like std::cerr) through the filter.
+std::string Filtered(const std::vector<std::string>& pieces) {
+  std::ostringstream sink;
+  RightBeforeLeftWarningFilter filter(sink.rdbuf());
+  std::ostream out(&filter);
+  out << std::unitbuf;
+  for (const auto& p : pieces) out << p;
+  filter.Flush();
+  return sink.str();
+}
+
+TEST(RightBeforeLeftWarningFilter, LeavesOutOnlyTheSuspiciousJunctionWarning) {
+  // SUMO writes the message, then the newline, flushing after each.
+  EXPECT_EQ(Filtered({"Warning: Suspicious right_before_left junction 'c'.", "\n"}), "");
+  EXPECT_EQ(Filtered({"Warning: Suspicious right_before_left junction 'j 7'.\n"}), "");
+  const std::string collision =
+      "Warning: Vehicle 'r1'; junction collision with vehicle 'r2', lane=':c_0_0', gap=-1.00, "
+      "time=3.00, stage=move.\n";
+  EXPECT_EQ(Filtered({"Warning: Suspicious right_before_left junction 'c'.", "\n", collision,
+                      "Warning: Suspicious right_before_left junction 'c'.\n",
+                      "[  30.0 s] 4 robots admitted, 2 in the RoI\n"}),
+            collision + "[  30.0 s] 4 robots admitted, 2 in the RoI\n");
+  // Lines that only begin like it, or say more, pass.
+  EXPECT_EQ(Filtered({"Warning: Suspicious right_before_left junction 'c'. And more.\n"}),
+            "Warning: Suspicious right_before_left junction 'c'. And more.\n");
+  EXPECT_EQ(Filtered({"Warning: Suspicious", " things\n"}), "Warning: Suspicious things\n");
+  // A line that cannot become the warning goes out at once, before its end.
+  std::ostringstream sink;
+  RightBeforeLeftWarningFilter filter(sink.rdbuf());
+  std::ostream out(&filter);
+  out << "[  30.0 s] progress" << std::flush;
+  EXPECT_EQ(sink.str(), "[  30.0 s] progress");
+  out << "\nWarning: Suspicious" << std::flush;
+  EXPECT_EQ(sink.str(), "[  30.0 s] progress\n");  // held back: it may be the warning
+  filter.Flush();
+  EXPECT_EQ(sink.str(), "[  30.0 s] progress\nWarning: Suspicious");
 }
 
 }  // namespace

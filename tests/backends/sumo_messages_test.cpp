@@ -1,6 +1,7 @@
 // What the SUMO backend says: an option SUMO rejects, an option that intman
 // sets itself, and an error of libsumo during a run are each one line
-// "intman: error: ..." with no output directory.
+// "intman: error: ..." with no output directory; a default run prints none
+// of SUMO's warnings.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -81,6 +82,20 @@ TEST(SumoMessages, ALibsumoErrorDuringARunIsOneLineNamingTheRobotAndTheTime) {
                                                     "exists\\.\n")))
       << r.output;
   EXPECT_FALSE(fs::exists(dir / "o"));
+}
+
+TEST(SumoMessages, ADefaultRunPrintsNoneOfSumosWarnings) {
+  // SUMO 1.15 warned "Suspicious right_before_left junction 'c'." 15-40
+  // times in a default run (robots waiting on every approach); the backend
+  // leaves that one message out.
+  const fs::path dir = FreshTempDir("sumo_messages_no_warning");
+  for (const std::string scenario : {"default", "long-approach", "lab"}) {
+    const auto r = RunCommand(
+        IntmanRun("--scenario " + scenario + " --duration 120 --out " + (dir / scenario).string()));
+    EXPECT_EQ(r.exit_code, 0) << scenario << ": " << r.output;
+    EXPECT_EQ(r.output.find("Warning"), std::string::npos) << scenario << ": " << r.output;
+    EXPECT_EQ(Lines(r.output), 2u) << scenario << ": " << r.output;  // the summary and "-> DIR"
+  }
 }
 
 }  // namespace
