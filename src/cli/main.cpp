@@ -5,11 +5,14 @@
 //   intman scenario generate  write SUMO scenario directories and a manifest
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
 #include <charconv>
+#include <csignal>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -34,6 +37,11 @@
 namespace intman {
 namespace {
 
+// Set by SIGINT/SIGTERM; the run loop polls it between steps and unwinds, so
+// that the staging directory is removed and the backend shut down.
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void OnInterrupt(int signal) { g_interrupted = signal; }
+
 struct RunOptions {
   std::string backend = "sumo";
   std::string traci;                   // HOST:PORT of a running SUMO
@@ -43,7 +51,7 @@ struct RunOptions {
   std::optional<std::string> policy;
   std::optional<double> rate;
   std::string lane_rates;
-  std::optional<uint64_t> seed;
+  std::optional<std::string> seed;  // parsed by ParseSeed: CLI11 wraps "-1" around
   std::optional<double> duration;
   std::optional<double> warmup;
   std::optional<double> plan_step;
@@ -54,6 +62,17 @@ struct RunOptions {
   std::string save_problems = "none";
   std::string solver = "ipm";
 };
+
+// "7" -> 7; anything but a decimal integer in [0, 2^64 - 1] is refused (CLI11
+// reads "-1" as 2^64 - 1, and the scenario files refuse it too).
+uint64_t ParseSeed(const std::string& text) {
+  uint64_t v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+    throw InputError(fmt::format("--seed: '{}' is not a seed (an integer from 0 to {})", text,
+                                 std::numeric_limits<uint64_t>::max()));
+  return v;
+}
 
 // "1=0.1,2=0.2" -> {1: 0.1, 2: 0.2}
 std::map<int, double> ParseLaneRates(const std::string& text) {
@@ -80,7 +99,13 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
 
 int Run(const RunOptions& o) {
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
-  if (o.policy) sc.policy = *o.policy;
+  if (o.policy) {
+    const auto known = HeuristicPolicyNames();
+    if (std::find(known.begin(), known.end(), *o.policy) == known.end())
+      throw InputError(fmt::format("--policy: unknown policy '{}' (known: {})", *o.policy,
+                                   fmt::join(known, ", ")));
+    sc.policy = *o.policy;
+  }
   if (o.rate) {
     sc.traffic.mode = TrafficMode::kHomogeneous;
     sc.traffic.rate_per_lane = *o.rate;
@@ -89,7 +114,7 @@ int Run(const RunOptions& o) {
     sc.traffic.mode = TrafficMode::kHeterogeneous;
     sc.traffic.lane_rates = ParseLaneRates(o.lane_rates);
   }
-  if (o.seed) sc.seed = *o.seed;
+  if (o.seed) sc.seed = ParseSeed(*o.seed);
   if (o.duration) sc.timing.duration_s = *o.duration;
   if (o.warmup) sc.timing.warmup_s = *o.warmup;
   if (o.plan_step) sc.timing.plan_step_s = *o.plan_step;
@@ -173,6 +198,9 @@ int Run(const RunOptions& o) {
 
   const std::string out_dir =
       o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
+  // Before the backend starts: a refused --out costs nothing.
+  OutputDirectory out(out_dir, OutputKind::kRun);
+  spec.interrupted = &g_interrupted;
   auto solver = MakeSolver(o.solver);
   std::unique_ptr<Backend> backend;
   if (o.backend == "sumo") {
@@ -201,8 +229,18 @@ int Run(const RunOptions& o) {
   } else {
     backend = MakeKinematicBackend(geometry, spec.sim_step_s);
   }
-  OutputDirectory out(out_dir);
-  const RunResult r = RunStream(geometry, *backend, *solver, *policy, stream, spec, out);
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+  RunResult r;
+  try {
+    r = RunStream(geometry, *backend, *solver, *policy, stream, spec, out);
+  } catch (const RunInterrupted& e) {
+    backend->Shutdown();
+    std::cerr << fmt::format(
+        "intman: interrupted (signal {}): {} is not written (an earlier run there is kept)\n",
+        e.signal(), out.target().string());
+    return 128 + e.signal();
+  }
   backend->Shutdown();
   out.Commit();
 
@@ -349,7 +387,7 @@ int Main(int argc, char** argv) {
   auto* rate = run->add_option("--rate", o.rate, "Homogeneous arrival rate [robots/lane/s]");
   run->add_option("--lane-rates", o.lane_rates, "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
       ->excludes(rate);
-  run->add_option("--seed", o.seed, "Seed of every random stream");
+  run->add_option("--seed", o.seed, "Seed of every random stream (an integer from 0 to 2^64 - 1)");
   run->add_option("--duration", o.duration, "Arrival window [s]");
   run->add_option("--warmup", o.warmup, "Robots arriving before this are not counted [s]");
   run->add_option("--plan-step", o.plan_step, "Plan step h [s]; must divide T_c");
@@ -386,6 +424,27 @@ int Main(int argc, char** argv) {
   replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");
   const ScenarioCommand scenario_cmd = AddScenarioCommand(app);
 
+  // CLI11 answers a mistyped command with "A subcommand is required": name it.
+  CLI::App* level = &app;
+  std::string path = "intman";
+  for (int i = 1; i < argc && argv[i][0] != '-'; ++i) {
+    const auto subs = level->get_subcommands([](CLI::App*) { return true; });
+    if (subs.empty()) break;
+    CLI::App* found = nullptr;
+    std::vector<std::string> names;
+    for (CLI::App* sub : subs) {
+      names.push_back(sub->get_name());
+      if (sub->check_name(argv[i])) found = sub;
+    }
+    if (!found) {
+      std::cerr << fmt::format(
+          "intman: error: unknown command '{}' (commands of {}: {}; see {} --help)\n", argv[i],
+          path, fmt::join(names, ", "), path);
+      return 2;
+    }
+    level = found;
+    path += " " + found->get_name();
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

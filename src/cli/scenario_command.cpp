@@ -36,8 +36,8 @@ constexpr size_t kMaxGridPoints = 10000;
 struct GenerateOptions {
   std::string scenario = "default";
   std::string form = "vehicles";
-  std::string rates;
-  std::string seeds;
+  std::optional<std::string> rates;  // given but empty is an error, not "not given"
+  std::optional<std::string> seeds;
   std::vector<std::string> sets;
   std::string out;
   bool quiet = false;
@@ -198,9 +198,9 @@ int Generate(const GenerateOptions& o) {
     }
   }();
   const std::optional<std::vector<double>> rates =
-      o.rates.empty() ? std::nullopt : std::optional(ParseRates(o.rates));
+      o.rates ? std::optional(ParseRates(*o.rates)) : std::nullopt;
   const std::optional<std::vector<uint64_t>> seeds =
-      o.seeds.empty() ? std::nullopt : std::optional(ParseSeeds(o.seeds));
+      o.seeds ? std::optional(ParseSeeds(*o.seeds)) : std::nullopt;
   const std::vector<SetDimension> sets = ParseSets(o.sets);
   for (const auto& d : sets) {
     if (rates && (d.key == "traffic.mode" || d.key == "traffic.rate_per_lane"))
@@ -289,15 +289,8 @@ int Generate(const GenerateOptions& o) {
     points.push_back(std::move(p));
   }
 
-  // Replace an earlier grid, never a directory that is something else.
-  const fs::path out_dir(o.out);
-  std::error_code ec;
-  if (fs::is_directory(out_dir, ec) && !fs::is_empty(out_dir, ec) &&
-      !fs::exists(out_dir / "manifest.json", ec))
-    ThrowInputError(o.out,
-                    "exists and is not a scenario grid (no manifest.json); refusing to replace it");
-
-  OutputDirectory grid(out_dir);
+  // Replaces an earlier grid only, never a directory that is something else.
+  OutputDirectory grid(o.out, OutputKind::kScenarioGrid);
   std::vector<std::string> header = {"name",         "path", "base_scenario", "form",
                                      "traffic_mode", "rate", "seed"};
   for (const auto& d : sets) header.push_back(d.key);

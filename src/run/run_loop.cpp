@@ -247,6 +247,8 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     return nullptr;
   };
   for (;; ++n) {
+    if (spec.interrupted && *spec.interrupted)
+      throw RunInterrupted(static_cast<int>(*spec.interrupted));
     const double t = static_cast<double>(n) * dt;
     auto observed = TimedObserve();
     state_of.clear();
@@ -348,14 +350,19 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   robots.Line(
       "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
       "provisional_phases,width");
+  // Observed event times only: a robot still in the RoI at the drain limit has
+  // a planned t_exit (or t_enter) after the end, which the run never saw.
+  auto observed_by_end = [&](const std::optional<double>& t) {
+    return t && *t <= result.end_time_s ? t : std::nullopt;
+  };
   for (const auto& [id, r] : controller.robots()) {
-    if (r.t_exit && *r.t_exit <= result.end_time_s) ++result.robots_exited;
+    if (observed_by_end(r.t_exit)) ++result.robots_exited;
     const double width =
         spec.robot_width_m > 0 ? spec.robot_width_m : geometry.lane(r.params.lane).width_m;
     robots.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
                Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative}, Num{r.t_arrival},
-               Num{r.arrival_state.v}, Opt{r.t_coord}, Opt{r.t_enter}, Opt{r.t_exit},
-               r.provisional_phases, Num{width});
+               Num{r.arrival_state.v}, Opt{r.t_coord}, Opt{observed_by_end(r.t_enter)},
+               Opt{observed_by_end(r.t_exit)}, r.provisional_phases, Num{width});
   }
   robots.Close();
 

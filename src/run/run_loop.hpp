@@ -2,8 +2,10 @@
 // The run loop (DESIGN §1): owns the clock, admits robots by (6), calls the
 // controller's coordinated phase every T_c, makes the backend follow the plans,
 // and writes the run outputs of DESIGN §8.
+#include <csignal>
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -34,6 +36,20 @@ struct RunSpec {
   // Which trajectory solves to save as problems.jsonl: none, failed (not
   // optimal), slow (over 1 s, or failed) or all.
   std::string save_problems = "none";
+  // Set (to the signal's number) by a signal handler to stop the run between
+  // steps; RunStream then throws RunInterrupted and writes nothing more.
+  const volatile std::sig_atomic_t* interrupted = nullptr;
+};
+
+// Thrown by RunStream when RunSpec::interrupted is set.
+class RunInterrupted : public std::runtime_error {
+ public:
+  explicit RunInterrupted(int signal)
+      : std::runtime_error("interrupted by signal " + std::to_string(signal)), signal_(signal) {}
+  int signal() const { return signal_; }
+
+ private:
+  int signal_;
 };
 
 // NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec

@@ -851,7 +851,7 @@ ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
   ScenarioConfig effective = config;
   effective.network = info.net_file;
   effective.routes = std::string(kRobotsRouteFile);
-  OutputDirectory out(dir);
+  OutputDirectory out(dir.string(), OutputKind::kScenario);
   std::error_code ec;
   std::filesystem::copy_file(net_path, out.File(info.net_file), ec);
   if (ec) ThrowInputError(net_path, "cannot copy the network: " + ec.message());

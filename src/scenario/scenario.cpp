@@ -14,6 +14,7 @@
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
+#include "intman/precedence_policy.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -122,7 +123,13 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   Checker k;
   if (c.name.empty()) k.Fail("name", "must not be empty");
   if (c.network.empty()) k.Fail("network", "must not be empty");
-  if (c.policy.empty()) k.Fail("policy", "must not be empty");
+  if (c.policy.empty()) {
+    k.Fail("policy", "must not be empty");
+  } else if (const auto known = HeuristicPolicyNames();
+             std::find(known.begin(), known.end(), c.policy) == known.end()) {
+    k.Fail("policy",
+           fmt::format("unknown policy '{}' (known: {})", c.policy, fmt::join(known, ", ")));
+  }
 
   const TrafficConfig& t = c.traffic;
   k.NonNegative("traffic.rate_per_lane", t.rate_per_lane);

@@ -1,7 +1,11 @@
 // End-to-end: `intman run` on the kinematic backend, verified by the
 // independent checker; reproducibility; bad input.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -145,6 +149,7 @@ TEST_P(RunCommandBadInput, OneErrorLineNonZeroExitNoOutputDirectory) {
     std::ofstream(dir / "bad_network.toml") << "network = \"broken.net.xml\"\n";
     std::ofstream(dir / "broken.net.xml") << "<net><junction id=\"a\"\n";
     std::ofstream(dir / "missing_network.toml") << "network = \"nowhere.net.xml\"\n";
+    std::ofstream(dir / "ocp.toml") << "# not built yet\npolicy = \"ocp\"\n";
   }
   std::string args = c.args;
   for (size_t p; (p = args.find("DIR")) != std::string::npos;) args.replace(p, 3, dir.string());
@@ -170,8 +175,146 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"negative_rate", "--rate -0.1", "rate"},
         BadInput{"plan_step_not_dividing", "--plan-step 0.7", "plan_step"},
         BadInput{"unknown_backend", "--backend warp", "warp"},
-        BadInput{"unknown_option", "--frobnicate 3", "frobnicate"}),
+        BadInput{"unknown_option", "--frobnicate 3", "frobnicate"},
+        // CLI11 reads these as 2^64 - 1 and 2^64 - 2; the scenario files refuse them.
+        BadInput{"seed_minus_one", "--seed -1", "--seed: '-1' is not a seed"},
+        BadInput{"seed_minus_two", "--seed -2", "--seed: '-2' is not a seed"},
+        BadInput{"seed_too_large", "--seed 18446744073709551616",
+                 "--seed: '18446744073709551616' is not a seed"},
+        BadInput{"seed_not_integer", "--seed 1.5", "--seed: '1.5' is not a seed"},
+        BadInput{"toml_unknown_policy", "--scenario DIR/ocp.toml",
+                 "ocp.toml:2: policy: unknown policy 'ocp'"}),
     [](const auto& info) { return info.param.name; });
+
+TEST(RunCommand, AnUnknownCommandIsNamed) {
+  const auto r = RunCommand(IntmanExe() + " frobnicate");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(r.output,
+            "intman: error: unknown command 'frobnicate' (commands of intman: run, policies, "
+            "replay, scenario; see intman --help)\n");
+  const auto nested = RunCommand(IntmanExe() + " scenario frobnicate");
+  EXPECT_EQ(nested.exit_code, 2) << nested.output;
+  EXPECT_NE(nested.output.find("unknown command 'frobnicate' (commands of intman scenario: "
+                               "generate; see intman scenario --help)"),
+            std::string::npos)
+      << nested.output;
+}
+
+std::vector<std::vector<std::string>> CsvRows(const std::filesystem::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+    if (!line.empty() && line.back() == ',') fields.emplace_back();
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+// At 5 robots/lane/s the drain limit ends the run with robots still inside:
+// robots.csv gives only the times the run observed, and the checker flags an
+// exit after the end.
+TEST(RunCommand, RobotsStillInsideAtTheEndHaveNoExitTime) {
+  const auto dir = FreshTempDir("drain");
+  std::ofstream(dir / "dense.toml") << "[traffic]\nrate_per_lane = 5.0\n"
+                                       "[timing]\nduration_s = 20.0\nwarmup_s = 0.0\n"
+                                       "drain_limit_s = 5.0\n";
+  const auto out = dir / "out";
+  const auto r = RunCommand(IntmanRun("--backend kinematic --scenario " +
+                                      (dir / "dense.toml").string() + " --out " + out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const double end = Summary(out)["end_time_s"].get<double>();
+  const auto rows = CsvRows(out / "robots.csv");
+  ASSERT_GT(rows.size(), 2u);
+  const auto& header = rows.front();
+  const auto col = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t t_exit = col("t_exit"), t_enter = col("t_enter");
+  ASSERT_LT(t_exit, header.size());
+  int blank = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    for (size_t c : {t_enter, t_exit}) {
+      if (rows[i][c].empty()) continue;
+      EXPECT_LE(std::stod(rows[i][c]), end) << "robot " << rows[i][0] << " " << header[c];
+    }
+    blank += rows[i][t_exit].empty() ? 1 : 0;
+  }
+  EXPECT_GT(blank, 0) << "the drain limit left no robot inside: the test shows nothing";
+  const auto check = RunCommand(testing::CheckerExe() + " " + out.string());
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+
+  // A t_exit after the end is a plan, not an observation: the checker says so.
+  std::ifstream in(out / "robots.csv");
+  std::stringstream edited;
+  bool done = false;
+  for (std::string line; std::getline(in, line);) {
+    if (!done && line.rfind("robot,", 0) != 0) {
+      auto fields = CsvRows(out / "robots.csv")[1];
+      fields[t_exit] = std::to_string(end + 50.0);
+      std::string joined;
+      for (size_t c = 0; c < fields.size(); ++c) joined += (c ? "," : "") + fields[c];
+      line = joined;
+      done = true;
+    }
+    edited << line << '\n';
+  }
+  in.close();
+  std::ofstream(out / "robots.csv") << edited.str();
+  const auto flagged = RunCommand(testing::CheckerExe() + " " + out.string());
+  EXPECT_NE(flagged.exit_code, 0) << flagged.output;
+  EXPECT_NE(flagged.output.find("is after the end of the run"), std::string::npos)
+      << flagged.output;
+}
+
+// SIGINT during a run: nothing of the new run is left, the earlier run stays,
+// one line says so, and the exit status is 128 + 2.
+void InterruptARun(const std::string& backend) {
+  const auto dir = FreshTempDir("sigint_" + backend);
+  const auto out = dir / "r";
+  ASSERT_EQ(
+      RunCommand(IntmanRun("--backend kinematic --duration 5 --warmup 0 --out " + out.string()))
+          .exit_code,
+      0);
+  const std::string before = Slurp(out / "robots.csv");
+  const std::string cmd = "exec " + IntmanExe() + " run --backend " + backend +
+                          " --duration 3000 --out " + out.string() + " 2> " +
+                          (dir / "stderr.txt").string() + " > /dev/null";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until the run is under way (its staging directory exists and holds files).
+  bool running = false;
+  for (int i = 0; i < 600 && !running; ++i) {
+    usleep(50000);
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+      if (e.path().filename().string().rfind(".r.partial-", 0) == 0 &&
+          std::filesystem::exists(e.path() / "trajectories.csv"))
+        running = true;
+  }
+  usleep(300000);
+  kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(running) << "the run never started";
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const std::string err = Slurp(dir / "stderr.txt");
+  EXPECT_NE(err.find("intman: interrupted (signal 2): " + out.string() + " is not written"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(Slurp(out / "robots.csv"), before);
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+}
+
+TEST(RunCommand, AnInterruptedKinematicRunLeavesNothingBehind) { InterruptARun("kinematic"); }
+TEST(RunCommand, AnInterruptedSumoRunLeavesNothingBehind) { InterruptARun("sumo"); }
 
 TEST(RunCommand, HelpListsTheOptions) {
   const auto r = RunCommand(IntmanExe() + " run --help");

@@ -224,7 +224,7 @@ TEST(ScenarioGenerate, AnEarlierGridIsReplacedAnythingElseIsNot) {
   std::ofstream(other / "notes.txt") << "keep me\n";
   const auto r = RunCommand(Generate("--seeds 7" + args + other.string()));
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("is not a scenario grid"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("was not written by intman"), std::string::npos) << r.output;
   EXPECT_EQ(Slurp(other / "notes.txt"), "keep me\n");
 }
 
@@ -278,6 +278,9 @@ INSTANTIATE_TEST_SUITE_P(
                     "timing.plan_step_s: must divide"},
         BadGenerate{"bad_set_syntax", "--set timing.plan_step_s", "--set: expected KEY=VALUE"},
         BadGenerate{"bad_rate", "--rates 0.1,-0.2", "--rates: '-0.2' is not a rate"},
+        BadGenerate{"empty_rates", "--rates ''", "--rates: '' is not a rate"},
+        BadGenerate{"empty_seeds", "--seeds ''", "--seeds: '' is not a seed"},
+        BadGenerate{"unknown_policy_set", "--set policy=ocp", "policy: unknown policy 'ocp'"},
         BadGenerate{"rate_not_a_number", "--rates 0.1,fast", "--rates: 'fast'"},
         BadGenerate{"bad_seeds", "--seeds 3-1", "--seeds: range '3-1' is empty"},
         BadGenerate{"seed_not_a_number", "--seeds x", "--seeds: 'x'"},

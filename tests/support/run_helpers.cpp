@@ -3,18 +3,41 @@
 #include <sys/wait.h>
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
+
+#include <gtest/gtest.h>
 
 namespace intman::testing {
 
 std::filesystem::path SourceDir() { return INTMAN_SOURCE_DIR; }
 std::filesystem::path BinaryDir() { return INTMAN_BINARY_DIR; }
 std::filesystem::path WarehouseNetwork() { return BinaryDir() / "sumo_net" / "warehouse.net.xml"; }
-std::string IntmanExe() { return INTMAN_EXE; }
-std::string CheckerExe() { return INTMAN_CHECK_EXE; }
+// INTMAN_TEST_EXE / INTMAN_TEST_CHECK_EXE point the tests at other builds of
+// the programs (to show that a test fails on the code before a fix).
+std::string IntmanExe() {
+  const char* other = std::getenv("INTMAN_TEST_EXE");
+  return other && *other ? other : INTMAN_EXE;
+}
+std::string CheckerExe() {
+  const char* other = std::getenv("INTMAN_TEST_CHECK_EXE");
+  return other && *other ? other : INTMAN_CHECK_EXE;
+}
 
 std::filesystem::path FreshTempDir(const std::string& name) {
-  auto dir = BinaryDir() / "test_tmp" / name;
+  // One tree per test (ctest runs tests in parallel): a test wipes only its own.
+  std::string test = "no_test";
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info())
+    test = std::string(info->test_suite_name()) + "." + info->name();
+  for (char& c : test)
+    if (c == '/') c = '_';  // parameterized names: Suite/Test/0
+  const std::filesystem::path root = (BinaryDir() / "test_tmp").lexically_normal();
+  const std::filesystem::path dir = (root / test / name).lexically_normal();
+  // Never wipe anything outside the build tree's test_tmp/, whatever `name` says.
+  const auto rel = dir.lexically_relative(root);
+  if (name.empty() || rel.empty() || *rel.begin() == ".." || rel == "." ||
+      rel.begin()->string() != test)
+    throw std::invalid_argument("FreshTempDir: '" + name + "' leaves " + root.string());
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

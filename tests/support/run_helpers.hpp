@@ -12,7 +12,8 @@ std::filesystem::path WarehouseNetwork();  // built .net.xml of the paper's inte
 std::string IntmanExe();
 std::string CheckerExe();
 
-// A fresh empty directory under the build tree, removed by the caller if wanted.
+// A fresh empty directory build/test_tmp/<Suite.Test>/<name>, of the running
+// test alone (it wipes only that), left for inspection after the test.
 std::filesystem::path FreshTempDir(const std::string& name);
 
 struct CommandResult {

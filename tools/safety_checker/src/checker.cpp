@@ -251,6 +251,17 @@ class Checker {
       if (r.t_exit && !r.t_enter) {
         rec_.Add(Kind::kConsistency, *r.t_exit, r.id, -1, 0.0, "t_exit without t_enter");
       }
+      // robots.csv gives observed times only: an event after the run's end is a
+      // plan, not something the run saw.
+      const auto& end = data_.summary.end_time;
+      for (const auto& [name, value] :
+           {std::pair{"t_enter", r.t_enter}, std::pair{"t_exit", r.t_exit}}) {
+        if (end && value && *value > *end + Scaled(tol_, *end)) {
+          rec_.Add(Kind::kConsistency, *value, r.id, -1, *value - *end,
+                   fmt::format("{} {} is after the end of the run ({} s, summary.json)", name,
+                               *value, *end));
+        }
+      }
       if (r.t_exit && r.t_enter && *r.t_exit < *r.t_enter) {
         rec_.Add(Kind::kConsistency, *r.t_exit, r.id, -1, *r.t_enter - *r.t_exit,
                  fmt::format("t_exit {} before t_enter {}", *r.t_exit, *r.t_enter));

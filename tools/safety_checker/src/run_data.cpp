@@ -227,6 +227,7 @@ void ReadSummary(const std::filesystem::path& file, RunData& data) {
   data.summary.umax = optional("umax");
   data.summary.plan_step = optional("plan_step_s");
   data.summary.sim_step = optional("sim_step_s");
+  data.summary.end_time = optional("end_time_s");
   if (data.summary.umin && *data.summary.umin >= 0.0) {
     throw InputError(
         fmt::format("{}: \"umin\" must be negative, got {}", file.string(), *data.summary.umin));

@@ -52,6 +52,7 @@ struct Row {
 
 struct Summary {
   std::optional<double> umin, umax, plan_step, sim_step;
+  std::optional<double> end_time;  // "end_time_s": the last instant the run observed
 };
 
 struct RunData {
