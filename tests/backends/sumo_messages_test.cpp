@@ -93,7 +93,8 @@ TEST(SumoMessages, ADefaultRunPrintsNoneOfSumosWarnings) {
     const auto r = RunCommand(
         IntmanRun("--scenario " + scenario + " --duration 120 --out " + (dir / scenario).string()));
     EXPECT_EQ(r.exit_code, 0) << scenario << ": " << r.output;
-    EXPECT_EQ(r.output.find("Warning"), std::string::npos) << scenario << ": " << r.output;
+    // ("Warning:", since the test's own name is in the run directory's path)
+    EXPECT_EQ(r.output.find("Warning:"), std::string::npos) << scenario << ": " << r.output;
     EXPECT_EQ(Lines(r.output), 2u) << scenario << ": " << r.output;  // the summary and "-> DIR"
   }
 }
