@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <limits>
@@ -228,6 +229,26 @@ SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
   for (double& u : controls) {
     if (u < umin && u >= umin - kClipTol) u = umin;
     if (u > umax && u <= umax + kClipTol) u = umax;
+  }
+  // The solvers meet v <= vmax (3) to their tolerance: a node's speed may come
+  // out at vmax + 1e-10. Trim such a step's control so that the speed is vmax
+  // (as FromControls computes it), never more: vmax is also at most the lane's
+  // speed limit, which a robot must not exceed.
+  const double vmax = problem.robot.vmax_mps;
+  double v = problem.start.v;
+  for (size_t k = 0; k < controls.size(); ++k) {
+    const double h = problem.node_times[k + 1] - problem.node_times[k];
+    double next = v + h * controls[k];
+    if (next > vmax && next <= vmax + options().feasibility_tolerance) {
+      controls[k] = std::max(umin, (vmax - v) / h);
+      next = v + h * controls[k];
+      // (vmax - v) / h * h may round to one ulp above vmax - v.
+      if (next > vmax && controls[k] > umin) {
+        controls[k] = std::nextafter(controls[k], umin);
+        next = v + h * controls[k];
+      }
+    }
+    v = next;
   }
   result.trajectory =
       Trajectory::FromControls(problem.node_times, problem.start, std::move(controls));

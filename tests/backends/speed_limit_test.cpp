@@ -5,6 +5,7 @@
 // independent checker passes.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -138,8 +139,11 @@ void ExpectLimitKept(const fs::path& run, double vmax, const std::string& what) 
     EXPECT_EQ(std::stod(r[robots.col("vmax")]), vmax) << what << ": robot " << r[0];
   double fastest = 0.0;
   for (const auto& [lane, v] : MaxSpeedPerLane(run)) {
-    std::cout << what << ": lane " << lane << ": largest speed " << v << " m/s\n";
-    EXPECT_LE(v, vmax + 1e-9) << what << ": lane " << lane;
+    std::cout << what << ": lane " << lane << ": largest speed " << fmt::format("{:.11f}", v)
+              << " m/s\n";
+    // Exactly, at trajectories.csv's 1e-11: plans trim the solvers' tolerance
+    // on v <= vmax (a plan used to reach 1.00000000007 m/s on 1.0 m/s lanes).
+    EXPECT_LE(v, vmax) << what << ": lane " << lane;
     fastest = std::max(fastest, v);
   }
   EXPECT_GT(fastest, vmax - 1e-6) << what << ": no robot reached the limit";
