@@ -458,6 +458,40 @@ std::vector<double> FreeTailControls(const TrajectoryProblem& p, const FreeTail&
   return u;
 }
 
+// A problem with no row left but the bounds (3) and the terminal speed bound
+// (every row of (6) and (9) implied, no minimum wait): the greatest speeds of
+// FindFreeTail from the start are its optimum (they bound every feasible plan's
+// speeds node by node, and J grows with each of them). There is no interior-point
+// iteration to run: without a row it would only chase the bounds' own barrier.
+// When even they end above the terminal speed bound, braking at umin from the
+// start does too, which proves the problem infeasible.
+SolveResult SolveBoundsOnly(const TrajectoryProblem& p) {
+  FreeTail all;
+  all.head_steps = 0;
+  all.tail_speed = p.robot.vmax_mps;
+  if (p.terminal_speed_max_mps)
+    all.tail_speed =
+        std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, p.robot.vmax_mps);
+  SolveResult result;
+  std::vector<double> u = FreeTailControls(p, all, p.start.v);
+  double v = p.start.v;
+  for (size_t k = 0; k < u.size(); ++k) v += (p.node_times[k + 1] - p.node_times[k]) * u[k];
+  if (p.terminal_speed_max_mps && v > all.tail_speed + 1e-9) {
+    result.status = SolveStatus::kInfeasible;
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "interior point: braking at umin from the start ends at %.9g m/s, above the "
+                  "terminal speed bound %.9g m/s",
+                  v, all.tail_speed);
+    result.message = buf;
+    return result;
+  }
+  result.status = SolveStatus::kOptimal;
+  result.message = "no row but the bounds: the greatest speeds";
+  result.trajectory = Trajectory::FromControls(p.node_times, p.start, std::move(u));
+  return result;
+}
+
 SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   SolveResult result;
   Rows rows;
@@ -467,6 +501,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     result.message = "the start state violates a constraint of the first step";
     return result;
   }
+  if (rows.size() == 0 && pending.empty()) return SolveBoundsOnly(p);
   const FreeTail tail = FindFreeTail(p, rows, pending);
   const int n = tail.head_steps;  // the steps solved for
   const auto N = static_cast<size_t>(n);
@@ -745,6 +780,15 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
 
   int it = 0;
   double last_dual = 0.0;
+  // The first non-finite value, caught where it appears.
+  auto numerical_error = [&](const char* quantity, double value) {
+    result.status = SolveStatus::kNumericalError;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "interior point: %s is %g at iteration %d", quantity, value, it);
+    result.message = buf;
+    result.iterations = it;
+    return result;
+  };
   for (;; ++it) {
     const size_t m = rows.size();
     const double m_all = static_cast<double>(m + m_boxes);
@@ -826,12 +870,18 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         continue;
       }
     }
-    if (it >= options().max_iterations || !std::isfinite(gap) || !std::isfinite(rp)) {
-      result.status = rp > 1e-6 ? SolveStatus::kInfeasible : SolveStatus::kFailed;
+    // f sums every state and control (0 * NaN is NaN), the gap every slack and
+    // multiplier: a non-finite value in the iterate shows in one of them.
+    if (!std::isfinite(f)) return numerical_error("objective (the plan's states or controls)", f);
+    if (!std::isfinite(gap)) return numerical_error("complementarity gap", gap);
+    if (!std::isfinite(rp)) return numerical_error("primal residual", rp);
+    if (it >= options().max_iterations) {
+      // Not a proof of anything: infeasibility is only reported with evidence.
+      result.status = SolveStatus::kFailed;
       char buf[160];
       std::snprintf(buf, sizeof buf,
-                    "interior point: no convergence in %d iterations (primal %.2e, gap %.2e, "
-                    "dual %.2e)",
+                    "interior point: stopped at the iteration limit, %d iterations (primal %.2e, "
+                    "gap %.2e, dual %.2e)",
                     it, rp, gap, last_dual);
       result.message = buf;
       result.iterations = it;
@@ -864,6 +914,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         mu_aff += (b.lh[k] + a_aff * b.dlh[k]) * (b.th[k] + a_aff * b.dth[k]) +
                   (b.ll[k] + a_aff * b.dll[k]) * (b.tl[k] + a_aff * b.dtl[k]);
     });
+    if (!std::isfinite(mu_aff)) return numerical_error("predictor step", mu_aff);
     mu_aff /= m_all;
     const double sigma = std::pow(std::clamp(mu_aff / mu, 0.0, 1.0), 3);
     const double target = sigma * mu;
@@ -876,7 +927,12 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     both_bounds([&](BoundPair& b, const double* z, const double*) { b.Corrector(z, target); });
     newton(false);
     const double alpha = std::min(1.0, kStepToBoundary * directions(std::true_type{}));
-    for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
+    double du_sum = 0.0;
+    for (size_t k = 0; k < N; ++k) {
+      u[k] += alpha * du[k];
+      du_sum += du[k];
+    }
+    if (!std::isfinite(du_sum)) return numerical_error("Newton step of the controls", du_sum);
     simulate();
     eval_rows();
     // A curved row's slack absorbs the exact second-order change of g, so that

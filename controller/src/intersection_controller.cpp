@@ -77,7 +77,9 @@ SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) 
   if (observer_) observer_(problem, result);
   ++counters_.solves;
   counters_.solve_time_s += result.solve_time_s;
-  if (result.status == SolveStatus::kFailed && counters_.failures++ == 0)
+  const bool failed =
+      result.status == SolveStatus::kFailed || result.status == SolveStatus::kNumericalError;
+  if (failed && counters_.failures++ == 0)
     counters_.first_failure =
         to_string(problem.kind) + " problem of robot " + std::to_string(problem.robot.id) +
         " at t = " + std::to_string(problem.node_times.front()) + ": " + result.message;

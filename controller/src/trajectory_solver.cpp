@@ -64,7 +64,15 @@ int PinnedSteps(const TrajectoryProblem& p) {
   const double at_rest = p.start.x + p.start.v * h0 / 2 + kPinnedTolerance;
   // (9), tightened: x_k <= -margin for a robot at rest, at every node.
   if (p.stop_before_intersection && -p.safety_margin_m <= at_rest) return p.num_steps();
-  if (!p.leader) return 0;
+  // The minimum wait of (12), tightened: x(τ) <= -margin. A robot at rest
+  // already there (the previous plan left it within rounding of that point)
+  // cannot move before τ: every step up to the one that holds τ is pinned. The
+  // tightened problem itself may be infeasible by that rounding (x never
+  // decreases), while the plan that waits keeps x(τ) <= 0.
+  int waits = 0;
+  if (const auto q = MinWaitPoint(p); q && -p.safety_margin_m <= at_rest)
+    waits = q->step + (q->at_node() ? 0 : 1);
+  if (!p.leader) return waits;
   const auto points = RearEndPoints(p);
   int k = 0;
   size_t i = 0;
@@ -83,7 +91,7 @@ int PinnedSteps(const TrajectoryProblem& p) {
     if (limit - p.safety_margin_m > at_rest) break;
     ++k;
   }
-  return k;
+  return std::max(k, waits);
 }
 
 // The controls of the pinned steps: brake to rest in the first, then wait.
@@ -103,6 +111,8 @@ std::string to_string(SolveStatus status) {
       return "infeasible";
     case SolveStatus::kFailed:
       return "failed";
+    case SolveStatus::kNumericalError:
+      return "numerical_error";
   }
   return "unknown";
 }

@@ -184,6 +184,61 @@ TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {
   EXPECT_LE(c.candidate_violation, 1e-9);
 }
 
+TEST(InteriorPointSolver, SolvesARobotAtRestAtItsMinimumWait) {
+  // From a stream never used for tuning (sim-2, cfifo, 0.3 robots/lane/s, seed
+  // 101): robot 73 at rest 4.1e-11 m past its tightened minimum-wait point
+  // (x = -9.9958e-8 m, margin 1e-7 m), its leader gone, in 7 coordinated phases
+  // in a row. x never decreases, so the tightened row x(τ) <= -margin alone
+  // was infeasible by that rounding: ipm's multipliers grew without bound until
+  // the gap overflowed (NaN), Ipopt called 2 infeasible and failed on 2. The
+  // robot waits at rest until τ (PinnedSteps), and what is left has no row but
+  // the bounds, whose optimum is the greatest speeds.
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/at_rest_at_the_min_wait.jsonl");
+  ASSERT_EQ(problems.size(), 7u);
+  const auto ipopt = MakeIpoptSolver();
+  const auto ipm = MakeInteriorPointSolver();
+  for (size_t i = 0; i < problems.size(); ++i) {
+    SCOPED_TRACE("instance " + std::to_string(i + 1));
+    const SolverComparison c = CompareSolvers(problems[i], *ipopt, *ipm);
+    ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
+    EXPECT_LE(c.objective_rel_diff, 1e-6);
+    EXPECT_LE(c.candidate_violation, 1e-9);
+    EXPECT_TRUE(c.Agrees());
+    // It does not move before τ, and leaves at full speed after it.
+    const Trajectory& plan = c.candidate.trajectory;
+    EXPECT_LE(plan.At(*problems[i].min_wait_time).x, 0.0);
+    EXPECT_GT(c.candidate.objective, 3.0);
+  }
+}
+
+TEST(InteriorPointSolver, WithNoRowButTheBoundsGivesTheGreatestSpeeds) {
+  // Free lane, no wait, a terminal speed bound: nothing but the bounds (3) is
+  // left, solved without an iteration. The plan accelerates to vmax, cruises,
+  // and brakes at umin onto the terminal bound; it matches Ipopt.
+  for (double h : {1.0, 0.1}) {
+    SCOPED_TRACE(testing::Message() << "h " << h);
+    TrajectoryProblem p = Coordinated(h);
+    p.leader.reset();
+    p.min_wait_time.reset();
+    p.terminal_speed_max_mps = 0.2;
+    const SolverComparison c = CompareSolvers(p, *MakeIpoptSolver(), *MakeInteriorPointSolver());
+    ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
+    EXPECT_EQ(c.candidate.iterations, 0);
+    EXPECT_LE(c.objective_rel_diff, 1e-8);
+    EXPECT_LE(c.candidate_violation, 1e-9);
+    EXPECT_NEAR(c.candidate.trajectory.v().back(), 0.2 - p.safety_margin_m, 1e-9);
+    // A terminal bound that braking at umin from the start cannot reach:
+    // infeasible, with the proof in the message.
+    TrajectoryProblem q = p;
+    q.start.v = 1.5;
+    q.node_times = {12.0, 12.5};  // 0.75 s are needed to stop from 1.5 m/s
+    q.terminal_speed_max_mps = 0.0;
+    const SolveResult r = MakeInteriorPointSolver()->Solve(q);
+    EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
+    EXPECT_NE(r.message.find("terminal speed bound"), std::string::npos);
+  }
+}
 }  // namespace
 }  // namespace intman
 

@@ -10,7 +10,9 @@
 
 namespace intman {
 
-enum class SolveStatus { kOptimal, kInfeasible, kFailed };
+// kNumericalError: a non-finite value appeared in the solver's iteration (the
+// message names the quantity and the iteration); no plan.
+enum class SolveStatus { kOptimal, kInfeasible, kFailed, kNumericalError };
 std::string to_string(SolveStatus status);
 
 struct SolveResult {
