@@ -84,6 +84,17 @@ SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) 
         to_string(problem.kind) + " problem of robot " + std::to_string(problem.robot.id) +
         " at t = " + std::to_string(problem.node_times.front()) + ": " + result.message;
   if (result.status == SolveStatus::kInfeasible) ++counters_.infeasible;
+  if (failed && fallback_solver_) {
+    // A second opinion before the robot falls back or is deferred.
+    SolveResult second = fallback_solver_->Solve(problem);
+    ++counters_.fallback_solver_solves;
+    counters_.fallback_solver_time_s += second.solve_time_s;
+    if (second.ok()) {
+      ++counters_.fallback_solver_successes;
+      return second;
+    }
+    if (second.status == SolveStatus::kInfeasible) ++counters_.fallback_solver_infeasible;
+  }
   return result;
 }
 

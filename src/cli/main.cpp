@@ -61,6 +61,7 @@ struct RunOptions {
   bool quiet = false;
   std::string save_problems = "none";
   std::string solver = "ipm";
+  std::string fallback_solver = "ipopt";
 };
 
 // "7" -> 7; anything but a decimal integer in [0, 2^64 - 1] is refused (CLI11
@@ -195,6 +196,7 @@ int Run(const RunOptions& o) {
   spec.scenario_echo = ScenarioToJson(sc);
   spec.show_progress = !o.quiet;
   spec.save_problems = o.save_problems;
+  spec.fallback_solver = o.fallback_solver;
 
   const std::string out_dir =
       o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
@@ -399,6 +401,11 @@ int Main(int argc, char** argv) {
                   "Trajectory solver: ipm (interior point with a Riccati recursion, the default) "
                   "or ipopt (the reference)")
       ->check(CLI::IsMember({"ipm", "ipopt"}))
+      ->capture_default_str();
+  run->add_option("--fallback-solver", o.fallback_solver,
+                  "Solver that retries a problem the trajectory solver fails on, before the robot "
+                  "falls back or is deferred: ipopt (the default) or none")
+      ->check(CLI::IsMember({"ipopt", "none"}))
       ->capture_default_str();
   run->add_option("--save-problems", o.save_problems,
                   "Save trajectory problems to problems.jsonl: none, failed, slow, all")

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <iterator>
 #include <map>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string_view>
@@ -186,6 +187,11 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     throw std::invalid_argument("simulation step must divide the coordination period");
 
   IntersectionController controller(geometry, spec.controller, solver, policy);
+  std::unique_ptr<TrajectorySolver> fallback_solver;
+  if (spec.fallback_solver != "none" && spec.fallback_solver != solver.name()) {
+    fallback_solver = MakeSolver(spec.fallback_solver);
+    controller.SetFallbackSolver(fallback_solver.get());
+  }
   SafetyMonitor monitor(geometry);
   std::ofstream problems;
   if (spec.save_problems != "none") {
@@ -408,6 +414,13 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   s["unsafe_fallbacks"] = result.solver.unsafe_fallbacks;
   s["solves"] = result.solver.solves;
   s["solves_skipped"] = result.solver.skipped;  // refused by ReachBound, without a solve
+  // The second opinion on the solves that failed (solver_failures): how many
+  // were retried, and how many of those gave the plan used or proved infeasibility.
+  s["fallback_solver"] = fallback_solver ? fallback_solver->name() : std::string("none");
+  s["fallback_solver_solves"] = result.solver.fallback_solver_solves;
+  s["fallback_solver_successes"] = result.solver.fallback_solver_successes;
+  s["fallback_solver_infeasible"] = result.solver.fallback_solver_infeasible;
+  s["fallback_solver_time_s"] = result.solver.fallback_solver_time_s;
   s["solve_time_s"] = result.solver.solve_time_s;
   s["solver"] = solver.name();
   s["robots_admitted"] = result.robots_admitted;

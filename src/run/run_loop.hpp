@@ -39,6 +39,10 @@ struct RunSpec {
   // Set (to the signal's number) by a signal handler to stop the run between
   // steps; RunStream then throws RunInterrupted and writes nothing more.
   const volatile std::sig_atomic_t* interrupted = nullptr;
+  // Solver that retries the problems the trajectory solver fails on
+  // (IntersectionController::SetFallbackSolver): ipopt or none. Not used when
+  // it is the trajectory solver itself.
+  std::string fallback_solver = "ipopt";
 };
 
 // Thrown by RunStream when RunSpec::interrupted is set.

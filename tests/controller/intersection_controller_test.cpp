@@ -114,6 +114,55 @@ TEST_F(ControllerTest, RobotThatCannotCrossInTheHorizonIsDeferredWithAProvisiona
   EXPECT_LE(r.plan.x().back(), 0.0);
 }
 
+// A solver that fails on every problem, as ipm once did on a few (issue 17).
+class AlwaysFailingSolver final : public TrajectorySolver {
+ public:
+  AlwaysFailingSolver() : TrajectorySolver(SolverOptions{}) {}
+  std::string name() const override { return "always-failing"; }
+
+ protected:
+  SolveResult DoSolve(const TrajectoryProblem&) const override {
+    SolveResult r;
+    r.status = SolveStatus::kNumericalError;
+    r.message = "always-failing: gap is nan at iteration 1";
+    return r;
+  }
+};
+
+TEST_F(ControllerTest, FailedSolvesAreRetriedByTheFallbackSolverBeforeTheRobotIsDeferred) {
+  const AlwaysFailingSolver failing;
+  for (const bool with_fallback : {false, true}) {
+    SCOPED_TRACE(with_fallback ? "with the fallback solver" : "without");
+    auto policy = MakeHeuristicPolicy("cfifo", 1);
+    IntersectionController ctl(geometry_, Config(), failing, *policy);
+    if (with_fallback) ctl.SetFallbackSolver(solver_.get());
+    ctl.Admit(PaperRobot(1, 1), 0.3, 0.3, {-7.0, 1.5});
+    const auto stats = ctl.Coordinate(1, 6.0);
+    const SolverCounters& c = ctl.counters();
+    // (10) on admission, (12) at kT_c, and without the fallback solver the
+    // deferred robot's new (10).
+    EXPECT_EQ(c.solves, with_fallback ? 2 : 3);
+    EXPECT_EQ(c.failures, c.solves);
+    const RobotRecord& r = ctl.robot(1);
+    if (with_fallback) {
+      // Ipopt's plans are used: no grid braking, and the robot is scheduled.
+      EXPECT_EQ(c.fallback_solver_solves, 2);
+      EXPECT_EQ(c.fallback_solver_successes, 2);
+      EXPECT_EQ(c.fallbacks, 0);
+      EXPECT_EQ(stats.n_scheduled, 1);
+      EXPECT_EQ(stats.n_deferred, 0);
+      EXPECT_EQ(r.phase, Phase::kCoordinated);
+      ASSERT_TRUE(r.t_exit.has_value());
+    } else {
+      EXPECT_EQ(c.fallback_solver_solves, 0);
+      EXPECT_GE(c.fallbacks, 1);
+      EXPECT_EQ(stats.n_scheduled, 0);
+      EXPECT_EQ(stats.n_deferred, 1);
+      EXPECT_EQ(r.phase, Phase::kProvisional);
+    }
+  }
+}
+
 TEST_F(ControllerTest, FcfsSchedulesOnArrival) {
   auto policy = MakeHeuristicPolicy("fcfs", 1);
   IntersectionController ctl(geometry_, Config(), *solver_, *policy);

@@ -75,6 +75,13 @@ struct SolverCounters {
   int unsafe_fallbacks = 0;  // fallback plans that themselves violated a constraint
   double solve_time_s = 0.0;
   std::string first_failure;  // the solver's message for the first kFailed
+  // The second opinion (SetFallbackSolver) on the problems the solver failed
+  // on: retries, retries that gave the plan used, retries that proved the
+  // problem infeasible, and their time.
+  int fallback_solver_solves = 0;
+  int fallback_solver_successes = 0;
+  int fallback_solver_infeasible = 0;
+  double fallback_solver_time_s = 0.0;
 };
 
 class IntersectionController {
@@ -106,6 +113,11 @@ class IntersectionController {
   // Called after every trajectory solve, e.g. to save problem instances.
   using SolveObserver = std::function<void(const TrajectoryProblem&, const SolveResult&)>;
   void SetSolveObserver(SolveObserver observer) { observer_ = std::move(observer); }
+  // A second solver (e.g. Ipopt behind ipm) that retries every problem the
+  // solver fails on (kFailed or kNumericalError, not a proven kInfeasible)
+  // before the robot falls back or is deferred; its plan is used when it is
+  // optimal. Null: no retry. The solver must outlive the controller.
+  void SetFallbackSolver(const TrajectorySolver* solver) { fallback_solver_ = solver; }
   const ControllerConfig& config() const { return config_; }
   const Geometry& geometry() const { return geometry_; }
   const PrecedencePolicy& policy() const { return policy_; }
@@ -133,6 +145,7 @@ class IntersectionController {
   std::map<int, double> latest_exit_;           // lane -> latest planned exit time
   SolverCounters counters_;
   SolveObserver observer_;
+  const TrajectorySolver* fallback_solver_ = nullptr;
 };
 
 }  // namespace intman
