@@ -157,6 +157,7 @@ std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRec
   const double h = config_.plan_step_s;
   const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
   const double tau = MinimumWait(r.params.lane);
+  refusal_ = "horizon";
   if (tau >= t_end) return std::nullopt;  // cannot even enter within the horizon
   TrajectoryProblem p = BaseProblem(r, s0);
   p.kind = ProblemKind::kCoordinated;
@@ -170,10 +171,15 @@ std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRec
   // the solve would end in the same refusal, so skip it.
   if (ReachBound(p) < exit_x - 1e-6) {
     ++counters_.skipped;
+    refusal_ = "reach_bound";
     return std::nullopt;
   }
   SolveResult result = RunSolver(p);
-  if (!result.ok()) return std::nullopt;
+  if (!result.ok()) {
+    refusal_ = result.status == SolveStatus::kInfeasible ? "infeasible" : "solver_failure";
+    return std::nullopt;
+  }
+  refusal_ = "horizon";
   const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
   if (!exit || *exit > t_end + 1e-9) return std::nullopt;
   return std::move(result.trajectory);
@@ -186,6 +192,8 @@ void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajec
   ReplacePlan(r, t0, std::move(plan));
   r.phase = Phase::kCoordinated;
   r.t_coord = t0;
+  r.deferral_streak = 0;
+  r.deferral_streak_causes.clear();
   double& latest = latest_exit_.try_emplace(r.params.lane, *r.t_exit).first->second;
   latest = std::max(latest, *r.t_exit);
 }
@@ -272,6 +280,7 @@ CoordinationStats IntersectionController::Coordinate(
     if (ra.t_arrival != rb.t_arrival) return ra.t_arrival < rb.t_arrival;
     return ra.params.lane < rb.params.lane;
   };
+  std::optional<int> refused;  // the robot at which Algorithm 2 stopped
   while (true) {
     std::optional<size_t> best;
     for (const auto& [lane, q] : queues)
@@ -279,7 +288,10 @@ CoordinationStats IntersectionController::Coordinate(
     if (!best) break;
     RobotRecord& r = robots_.at(ids[*best]);
     auto plan = PlanCoordinated(r, t, snapshot.pending[*best].state, config_.horizon_s);
-    if (!plan) break;
+    if (!plan) {
+      refused = ids[*best];
+      break;
+    }
     CommitCoordinated(r, t, std::move(*plan));
     queues[r.params.lane].pop_front();
     ++stats.n_scheduled;
@@ -288,7 +300,15 @@ CoordinationStats IntersectionController::Coordinate(
   // new provisional phase; leaders first, since followers plan against them.
   for (auto& [lane, q] : queues) {
     for (size_t i : q) {
-      PlanProvisional(robots_.at(ids[i]), t, snapshot.pending[i].state);
+      RobotRecord& r = robots_.at(ids[i]);
+      ++r.deferral_streak;
+      ++r.deferral_streak_causes[refused == ids[i] ? refusal_ : std::string("queued")];
+      if (r.deferral_streak > counters_.max_deferral_streak) {
+        counters_.max_deferral_streak = r.deferral_streak;
+        counters_.max_deferral_streak_robot = ids[i];
+        counters_.max_deferral_streak_causes = r.deferral_streak_causes;
+      }
+      PlanProvisional(r, t, snapshot.pending[i].state);
       ++stats.n_deferred;
     }
   }

@@ -421,6 +421,10 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   s["fallback_solver_successes"] = result.solver.fallback_solver_successes;
   s["fallback_solver_infeasible"] = result.solver.fallback_solver_infeasible;
   s["fallback_solver_time_s"] = result.solver.fallback_solver_time_s;
+  // Liveness: the most consecutive deferrals of one robot, and why.
+  s["max_consecutive_deferrals"] = {{"count", result.solver.max_deferral_streak},
+                                    {"robot", result.solver.max_deferral_streak_robot},
+                                    {"causes", result.solver.max_deferral_streak_causes}};
   s["solve_time_s"] = result.solver.solve_time_s;
   s["solver"] = solver.name();
   s["robots_admitted"] = result.robots_admitted;

@@ -106,6 +106,10 @@ TEST_F(ControllerTest, RobotThatCannotCrossInTheHorizonIsDeferredWithAProvisiona
   // ReachBound already refuses (12), without a solve: only the new (10) is solved.
   EXPECT_EQ(ctl.counters().skipped, 1);
   EXPECT_EQ(ctl.counters().solves, solves_before + 1);
+  EXPECT_EQ(ctl.counters().max_deferral_streak, 1);
+  EXPECT_EQ(ctl.counters().max_deferral_streak_causes,
+            (std::map<std::string, int>{{"reach_bound", 1}}));
+  EXPECT_EQ(ctl.counters().max_deferral_streak_robot, 1);
   const RobotRecord& r = ctl.robot(1);
   EXPECT_EQ(r.phase, Phase::kProvisional);
   EXPECT_EQ(r.provisional_phases, 2);
@@ -159,6 +163,9 @@ TEST_F(ControllerTest, FailedSolvesAreRetriedByTheFallbackSolverBeforeTheRobotIs
       EXPECT_EQ(stats.n_scheduled, 0);
       EXPECT_EQ(stats.n_deferred, 1);
       EXPECT_EQ(r.phase, Phase::kProvisional);
+      EXPECT_EQ(c.max_deferral_streak, 1);
+      EXPECT_EQ(c.max_deferral_streak_robot, 1);
+      EXPECT_EQ(c.max_deferral_streak_causes, (std::map<std::string, int>{{"solver_failure", 1}}));
     }
   }
 }

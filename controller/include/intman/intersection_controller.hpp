@@ -51,6 +51,10 @@ struct RobotRecord {
   std::optional<double> t_exit;     // planned intersection exit (rear leaves)
   int provisional_phases = 0;
   int fallbacks = 0;  // plans replaced by the safe fallback
+  // Deferrals (Remark 2) since its last coordinated attempt succeeded, in a
+  // row, and how many of them had each cause (see SolverCounters).
+  int deferral_streak = 0;
+  std::map<std::string, int> deferral_streak_causes;
   // State at any time t >= t_arrival from the executed plans (constant-speed
   // extension past the last one).
   RobotState StateAt(double t) const;
@@ -82,6 +86,14 @@ struct SolverCounters {
   int fallback_solver_successes = 0;
   int fallback_solver_infeasible = 0;
   double fallback_solver_time_s = 0.0;
+  // Liveness: the most consecutive deferrals of one robot (the first robot to
+  // reach that many), and their causes: "horizon" (τ or the exit lies beyond
+  // the horizon), "reach_bound" (ReachBound refused it without a solve),
+  // "solver_failure" (both solvers failed), "infeasible" (the solver proved
+  // it), "queued" (not tried: Algorithm 2 stopped at a robot before it).
+  int max_deferral_streak = 0;
+  int max_deferral_streak_robot = -1;
+  std::map<std::string, int> max_deferral_streak_causes;
 };
 
 class IntersectionController {
@@ -146,6 +158,8 @@ class IntersectionController {
   SolverCounters counters_;
   SolveObserver observer_;
   const TrajectorySolver* fallback_solver_ = nullptr;
+  // Why the last PlanCoordinated returned no plan (a cause of SolverCounters).
+  std::string refusal_;
 };
 
 }  // namespace intman
