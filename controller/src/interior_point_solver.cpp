@@ -458,6 +458,59 @@ std::vector<double> FreeTailControls(const TrajectoryProblem& p, const FreeTail&
   return u;
 }
 
+// Evidence of infeasibility for an iteration that failed: grid braking from the
+// start, u_k = max(umin, -v_k / h_k), gives the least x(t) and v(t) at every
+// instant of every plan that keeps the bounds (3) (x_k + s v_k + s^2/2 u_k and
+// v_k + s u_k grow with x_k, v_k, and u_k >= max(umin, -v_k / h_k)). Every row is
+// x(t) + c v(t) (c >= 0) or x(t) + v(t)^2 / (2|umin|) at some instant, so it
+// grows with x(t) and v(t): when grid braking breaks a row by more than the
+// safety margin and the post-check's tolerance, every plan breaks it, and even
+// the problem without the margin is infeasible. Returns what breaks, or "".
+std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
+                         const std::vector<PendingInstant>& pending) {
+  const size_t n = p.node_times.size() - 1;
+  const double umin = p.robot.umin_mps2, beta = 1.0 / -umin;
+  std::vector<double> x(n + 1), v(n + 1), u(n + 1, 0.0);
+  x[0] = p.start.x;
+  v[0] = std::max(p.start.v, 0.0);
+  for (size_t k = 0; k < n; ++k) {
+    const double h = p.node_times[k + 1] - p.node_times[k];
+    u[k] = std::max(umin, -v[k] / h);
+    x[k + 1] = x[k] + h * v[k] + h * h * u[k] / 2;
+    v[k + 1] = std::max(v[k] + h * u[k], 0.0);
+  }
+  const double bar = p.safety_margin_m + 1e-9;
+  char buf[200];
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const double s = rows.s[r];
+    // Only rows of the two forms above (all that BuildRows and generation pose).
+    const bool at_instant = rows.av[r] == s && rows.au[r] == s * s / 2;
+    const bool at_node = s == 0 && rows.au[r] == 0 && rows.av[r] >= 0;
+    if (rows.ax[r] != 1 || rows.beta[r] < 0 || !(at_instant || at_node)) continue;
+    const auto k = static_cast<size_t>(rows.step[r]);
+    const double value = rows.Value(r, x[k], v[k], u[k]);
+    if (value > bar) {
+      std::snprintf(buf, sizeof buf,
+                    "braking at umin from the start breaks a row at t = %.9g s by %.3g m",
+                    p.node_times[k] + s, value);
+      return buf;
+    }
+  }
+  for (const PendingInstant& q : pending) {
+    const auto k = static_cast<size_t>(q.step);
+    const double xt = x[k] + q.s * v[k] + q.s * q.s / 2 * u[k], vt = v[k] + q.s * u[k];
+    const double value = std::max(xt - q.x_ub, xt + 0.5 * beta * vt * vt - q.stop_ub);
+    if (value > bar) {
+      std::snprintf(buf, sizeof buf,
+                    "braking at umin from the start breaks rear-end safety (6) at t = %.9g s by "
+                    "%.3g m",
+                    p.node_times[k] + q.s, value);
+      return buf;
+    }
+  }
+  return "";
+}
+
 // A problem with no row left but the bounds (3) and the terminal speed bound
 // (every row of (6) and (9) implied, no minimum wait): the greatest speeds of
 // FindFreeTail from the start are its optimum (they bound every feasible plan's
@@ -781,13 +834,24 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   int it = 0;
   double last_dual = 0.0;
   // The first non-finite value, caught where it appears.
-  auto numerical_error = [&](const char* quantity, double value) {
-    result.status = SolveStatus::kNumericalError;
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "interior point: %s is %g at iteration %d", quantity, value, it);
-    result.message = buf;
+  // A failed iteration is reported as infeasible only with a proof.
+  auto failure = [&](SolveStatus status, const char* what) {
     result.iterations = it;
+    const std::string proof = BrakingProof(p, rows, pending);
+    if (!proof.empty()) {
+      result.status = SolveStatus::kInfeasible;
+      result.message = "interior point: infeasible: " + proof + " (" + what + ")";
+    } else {
+      result.status = status;
+      result.message = std::string("interior point: ") + what;
+    }
     return result;
+  };
+  // The first non-finite value, caught where it appears.
+  auto numerical_error = [&](const char* quantity, double value) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s is %g at iteration %d", quantity, value, it);
+    return failure(SolveStatus::kNumericalError, buf);
   };
   for (;; ++it) {
     const size_t m = rows.size();
@@ -876,16 +940,13 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     if (!std::isfinite(gap)) return numerical_error("complementarity gap", gap);
     if (!std::isfinite(rp)) return numerical_error("primal residual", rp);
     if (it >= options().max_iterations) {
-      // Not a proof of anything: infeasibility is only reported with evidence.
-      result.status = SolveStatus::kFailed;
+      // Not a proof of anything by itself: infeasibility needs evidence.
       char buf[160];
       std::snprintf(buf, sizeof buf,
-                    "interior point: stopped at the iteration limit, %d iterations (primal %.2e, "
-                    "gap %.2e, dual %.2e)",
+                    "stopped at the iteration limit, %d iterations (primal %.2e, gap %.2e, dual "
+                    "%.2e)",
                     it, rp, gap, last_dual);
-      result.message = buf;
-      result.iterations = it;
-      return result;
+      return failure(SolveStatus::kFailed, buf);
     }
     const double mu = gap / m_all;
     const double* t = rows.t.data();

@@ -212,6 +212,24 @@ TEST(InteriorPointSolver, SolvesARobotAtRestAtItsMinimumWait) {
   }
 }
 
+TEST(InteriorPointSolver, ReportsInfeasibleOnlyWithAProof) {
+  // 0.1 m before the line at 1.5 m/s: braking at umin stops 0.46 m past it, so
+  // no plan waits there until τ. ipm's iteration cannot converge; grid braking
+  // from the start is the proof (the least x(t) of every plan), and the message
+  // says what it breaks.
+  TrajectoryProblem p = Coordinated(1.0);
+  p.leader.reset();
+  p.start = {-0.1, 1.5};
+  p.min_wait_time = p.node_times.front() + 2.0;
+  const SolveResult r = MakeInteriorPointSolver()->Solve(p);
+  EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
+  EXPECT_NE(r.message.find("braking at umin from the start breaks"), std::string::npos)
+      << r.message;
+  EXPECT_TRUE(r.trajectory.empty());
+  // Robot 73's problems are infeasible by 4.1e-11 m once tightened, well inside
+  // the safety margin: that is no proof, and they are solved (above).
+}
+
 TEST(InteriorPointSolver, WithNoRowButTheBoundsGivesTheGreatestSpeeds) {
   // Free lane, no wait, a terminal speed bound: nothing but the bounds (3) is
   // left, solved without an iteration. The plan accelerates to vmax, cruises,
