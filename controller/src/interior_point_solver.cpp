@@ -511,6 +511,48 @@ std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
   return "";
 }
 
+// The result of an iteration that failed (what: why), kept out of the
+// iteration's code: infeasible when BrakingProof proves it.
+[[gnu::cold, gnu::noinline]] SolveResult FailedIteration(const TrajectoryProblem& p,
+                                                         const Rows& rows,
+                                                         const std::vector<PendingInstant>& pending,
+                                                         SolveStatus status, int it,
+                                                         const char* what) {
+  SolveResult result;
+  result.iterations = it;
+  const std::string proof = BrakingProof(p, rows, pending);
+  if (!proof.empty()) {
+    result.status = SolveStatus::kInfeasible;
+    result.message = "interior point: infeasible: " + proof + " (" + what + ")";
+  } else {
+    result.status = status;
+    result.message = std::string("interior point: ") + what;
+  }
+  return result;
+}
+
+// A non-finite value, where it first appeared.
+[[gnu::cold, gnu::noinline]] SolveResult NonFinite(const TrajectoryProblem& p, const Rows& rows,
+                                                   const std::vector<PendingInstant>& pending,
+                                                   int it, const char* quantity, double value) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s is %g at iteration %d", quantity, value, it);
+  return FailedIteration(p, rows, pending, SolveStatus::kNumericalError, it, buf);
+}
+
+[[gnu::cold, gnu::noinline]] SolveResult IterationLimit(const TrajectoryProblem& p,
+                                                        const Rows& rows,
+                                                        const std::vector<PendingInstant>& pending,
+                                                        int it, double rp, double gap,
+                                                        double dual) {
+  // Not a proof of anything by itself: infeasibility needs evidence.
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "stopped at the iteration limit, %d iterations (primal %.2e, gap %.2e, dual %.2e)",
+                it, rp, gap, dual);
+  return FailedIteration(p, rows, pending, SolveStatus::kFailed, it, buf);
+}
+
 // A problem with no row left but the bounds (3) and the terminal speed bound
 // (every row of (6) and (9) implied, no minimum wait): the greatest speeds of
 // FindFreeTail from the start are its optimum (they bound every feasible plan's
@@ -833,26 +875,6 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
 
   int it = 0;
   double last_dual = 0.0;
-  // The first non-finite value, caught where it appears.
-  // A failed iteration is reported as infeasible only with a proof.
-  auto failure = [&](SolveStatus status, const char* what) {
-    result.iterations = it;
-    const std::string proof = BrakingProof(p, rows, pending);
-    if (!proof.empty()) {
-      result.status = SolveStatus::kInfeasible;
-      result.message = "interior point: infeasible: " + proof + " (" + what + ")";
-    } else {
-      result.status = status;
-      result.message = std::string("interior point: ") + what;
-    }
-    return result;
-  };
-  // The first non-finite value, caught where it appears.
-  auto numerical_error = [&](const char* quantity, double value) {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "%s is %g at iteration %d", quantity, value, it);
-    return failure(SolveStatus::kNumericalError, buf);
-  };
   for (;; ++it) {
     const size_t m = rows.size();
     const double m_all = static_cast<double>(m + m_boxes);
@@ -936,18 +958,14 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     }
     // f sums every state and control (0 * NaN is NaN), the gap every slack and
     // multiplier: a non-finite value in the iterate shows in one of them.
-    if (!std::isfinite(f)) return numerical_error("objective (the plan's states or controls)", f);
-    if (!std::isfinite(gap)) return numerical_error("complementarity gap", gap);
-    if (!std::isfinite(rp)) return numerical_error("primal residual", rp);
-    if (it >= options().max_iterations) {
-      // Not a proof of anything by itself: infeasibility needs evidence.
-      char buf[160];
-      std::snprintf(buf, sizeof buf,
-                    "stopped at the iteration limit, %d iterations (primal %.2e, gap %.2e, dual "
-                    "%.2e)",
-                    it, rp, gap, last_dual);
-      return failure(SolveStatus::kFailed, buf);
-    }
+    if (!std::isfinite(f)) [[unlikely]]
+      return NonFinite(p, rows, pending, it, "objective (the plan's states or controls)", f);
+    if (!std::isfinite(gap)) [[unlikely]]
+      return NonFinite(p, rows, pending, it, "complementarity gap", gap);
+    if (!std::isfinite(rp)) [[unlikely]]
+      return NonFinite(p, rows, pending, it, "primal residual", rp);
+    if (it >= options().max_iterations) [[unlikely]]
+      return IterationLimit(p, rows, pending, it, rp, gap, last_dual);
     const double mu = gap / m_all;
     const double* t = rows.t.data();
     const double* lam = rows.lam.data();
@@ -975,7 +993,8 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         mu_aff += (b.lh[k] + a_aff * b.dlh[k]) * (b.th[k] + a_aff * b.dth[k]) +
                   (b.ll[k] + a_aff * b.dll[k]) * (b.tl[k] + a_aff * b.dtl[k]);
     });
-    if (!std::isfinite(mu_aff)) return numerical_error("predictor step", mu_aff);
+    if (!std::isfinite(mu_aff)) [[unlikely]]
+      return NonFinite(p, rows, pending, it, "predictor step", mu_aff);
     mu_aff /= m_all;
     const double sigma = std::pow(std::clamp(mu_aff / mu, 0.0, 1.0), 3);
     const double target = sigma * mu;
@@ -988,12 +1007,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     both_bounds([&](BoundPair& b, const double* z, const double*) { b.Corrector(z, target); });
     newton(false);
     const double alpha = std::min(1.0, kStepToBoundary * directions(std::true_type{}));
-    double du_sum = 0.0;
-    for (size_t k = 0; k < N; ++k) {
-      u[k] += alpha * du[k];
-      du_sum += du[k];
-    }
-    if (!std::isfinite(du_sum)) return numerical_error("Newton step of the controls", du_sum);
+    for (size_t k = 0; k < N; ++k) u[k] += alpha * du[k];
     simulate();
     eval_rows();
     // A curved row's slack absorbs the exact second-order change of g, so that
