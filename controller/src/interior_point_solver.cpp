@@ -37,13 +37,15 @@ namespace {
 constexpr double kPrimalTol = 1e-10;
 constexpr double kGapTol = 1e-9;
 constexpr double kDualTol = 1e-9;
-// Once the gap is below kStalledGap the Newton systems are too ill-conditioned
-// to shrink the reduced gradient much further (it can hover at a few 1e-8). The
-// iterate is then accepted when its certified bound on the distance to the
-// optimum (see the convergence test) is below kStalledOptimalityBound relative
-// to the objective, well inside the 1e-6 to which the solvers must agree.
-constexpr double kStalledGap = 1e-14;
-constexpr double kStalledOptimalityBound = 1e-7;
+// The barrier target never falls below kBarrierFloor of the gap tolerance,
+// shared by every slack-multiplier pair: the iteration converges to that
+// point of the central path, whose gap meets the test ten times over. Without
+// the floor the centring let the gap run to 1e-20 and below while the reduced
+// gradient was still at 1e-8; the Newton systems (slack/multiplier ratios of
+// 1e20) were then too ill-conditioned to shrink it, and the iteration wandered
+// off the optimum until the iteration limit (issue 17: 4 in 1.2 million
+// problems of unseen streams, where Ipopt is optimal).
+constexpr double kBarrierFloor = 0.1;
 constexpr double kStepToBoundary = 0.995;
 // A pivot regularization far below any barrier curvature that matters; it only
 // keeps the recursion defined when neither bound of u_k is near.
@@ -904,7 +906,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     const double rel = 1.0 + std::abs(f - tail_objective);
     if (rp <= kPrimalTol && gap <= kGapTol * rel) {
       // Reduced gradient d of f + Σ λ g through the dynamics (adjoint recursion).
-      double dual_l1 = 0.0, dual = 0.0;
+      double dual = 0.0;
       double ax_ = fx[N], av_ = fv[N] + vb.lh[N] - vb.ll[N];
       for (int r = begin[N]; r < begin[N + 1]; ++r) {
         ax_ += rows.ax[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
@@ -922,25 +924,10 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         const double h = st[kk].h;
         const double d = std::abs(su + h * h / 2 * ax_ + h * av_);
         dual = std::max(dual, d);
-        dual_l1 += d;
         const double nx = sx + ax_, nv = sv + h * ax_ + av_;
         ax_ = nx;
         av_ = nv;
       }
-      // A bound on f - f* for the convex problem (L convex, λ >= 0): for every
-      // feasible z*, f(z*) >= L(z, λ) + ∇L (z* - z), so
-      //   f(z) - f* <= gap + Σ λ |g + t| + Σ_k |d_k| (umax - umin).
-      // Only a stalled iteration needs it.
-      auto optimality_bound = [&]() {
-        double res_term = 0.0;
-        for (size_t r = 0; r < m; ++r) res_term += rows.lam[r] * std::abs(g[r] + rows.t[r]);
-        both_bounds([&](const BoundPair& b, const double* z, const double*) {
-          for (size_t k = b.first; k < b.last; ++k)
-            res_term += b.lh[k] * std::abs(z[k] - b.hi[k] + b.th[k]) +
-                        b.ll[k] * std::abs(b.lo[k] - z[k] + b.tl[k]);
-        });
-        return gap + res_term + dual_l1 * (umax - umin);
-      };
       // The reduced gradient sums multipliers of every row behind a step, so its
       // rounding grows with them.
       double lam_max = 0.0;
@@ -950,8 +937,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
           lam_max = std::max(lam_max, std::max(b.lh[k], b.ll[k]));
       });
       last_dual = dual;
-      if (dual <= kDualTol * (1.0 + lam_max) ||
-          (gap <= kStalledGap && optimality_bound() <= kStalledOptimalityBound * rel)) {
+      if (dual <= kDualTol * (1.0 + lam_max)) {
         if (!generate()) break;
         continue;
       }
@@ -997,7 +983,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       return NonFinite(p, rows, pending, it, "predictor step", mu_aff);
     mu_aff /= m_all;
     const double sigma = std::pow(std::clamp(mu_aff / mu, 0.0, 1.0), 3);
-    const double target = sigma * mu;
+    const double target = std::max(sigma * mu, kBarrierFloor * kGapTol * rel / m_all);
 
     // Corrector: complementarity target σμ with the second-order term.
     for (size_t r = 0; r < m; ++r) {

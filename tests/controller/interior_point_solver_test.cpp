@@ -167,13 +167,11 @@ TEST(InteriorPointSolver, FreeTailIsTheOptimumOfTheWholeProblem) {
   }
 }
 
-TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {
+TEST(InteriorPointSolver, ConvergesWhereTheReducedGradientOnceHovered) {
   // From a real stream (sim-2, h = 1 s, 117 steps): past a gap of 1e-14 the
-  // reduced gradient of this instance hovers between 1e-8 and 3e-6 instead of
-  // vanishing, and with an absolute threshold on it the iteration once ran out of
-  // iterations after a change in rounding. It is accepted on its certified bound
-  // f - f* <= gap + Σ λ |g + t| + Σ |d_k| (umax - umin) instead, and must still
-  // agree with Ipopt.
+  // reduced gradient of this instance hovered between 1e-8 and 3e-6 instead of
+  // vanishing. With the barrier floor the gap stays where the Newton systems
+  // are well conditioned, and the iteration converges on the plain tests.
   const auto problems =
       LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/stalled_reduced_gradient.jsonl");
   ASSERT_EQ(problems.size(), 1u);
@@ -182,6 +180,30 @@ TEST(InteriorPointSolver, AcceptsAStalledIterationOnlyOnItsOptimalityBound) {
   ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
   EXPECT_LE(c.objective_rel_diff, 1e-6);
   EXPECT_LE(c.candidate_violation, 1e-9);
+}
+
+TEST(InteriorPointSolver, ConvergesWhereTheGapOnceRanBelowTheBarrierFloor) {
+  // Four coordinated problems from streams never used for tuning (issue 17:
+  // cdt 0.3 seed 108, fcfs 0.3 seed 120 and random 0.3 seed 116 of the
+  // 900-stream campaign; the held-out set's seed 5000s). The centring let the
+  // gap fall to 1e-20 while the reduced gradient was at 1e-8 .. 1e-4; the
+  // Newton systems were then too ill-conditioned to shrink it, and ipm ran to
+  // its iteration limit (on one it wandered from f = -1.54 to +1.56) where
+  // Ipopt is optimal. With the floor on the barrier target each converges in a
+  // few dozen iterations and agrees with Ipopt.
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/barrier_floor_instances.jsonl");
+  ASSERT_EQ(problems.size(), 4u);
+  const auto ipopt = MakeIpoptSolver();
+  const auto ipm = MakeInteriorPointSolver();
+  for (const auto& p : problems) {
+    const SolverComparison c = CompareSolvers(p, *ipopt, *ipm);
+    ASSERT_TRUE(c.both_optimal()) << "robot " << p.robot.id << ": " << c.reference.Report() << " | "
+                                  << c.candidate.Report();
+    EXPECT_LE(c.objective_rel_diff, 1e-6) << "robot " << p.robot.id;
+    EXPECT_LE(c.candidate_violation, 1e-9) << "robot " << p.robot.id;
+    EXPECT_LT(c.candidate.iterations, 200) << "robot " << p.robot.id;
+  }
 }
 
 TEST(InteriorPointSolver, SolvesARobotAtRestAtItsMinimumWait) {
