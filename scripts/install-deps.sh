@@ -12,4 +12,4 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libspdlog-dev libfmt-dev \
   libpugixml-dev libfccp-dev \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  clang-format jq
+  clang-format jq python3

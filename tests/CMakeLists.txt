@@ -32,18 +32,22 @@ add_test(NAME package.find_package_consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
-# ipm against Ipopt on the saved instances: every 40th in the suite, all of
-# them in the Long test (about 12,800 instances; Ipopt needs most of the time).
-foreach(every 40 1)
-  if(every EQUAL 1)
-    set(agreement_name solver_agreement.AllSavedInstancesLong)
-  else()
-    set(agreement_name solver_agreement.EveryFortiethSavedInstance)
-  endif()
-  add_test(NAME ${agreement_name}
+# ipm against Ipopt on the saved instances (tests/data/README.md). The tuning
+# set: every 40th in the suite, all of them in the Long test (about 12,800
+# instances; Ipopt needs most of the time). The held-out sample: every 10th in
+# the suite, all of it in the Long test.
+foreach(test IN ITEMS "EveryFortiethSavedInstance solver_instances 40"
+                      "AllSavedInstancesLong solver_instances 1"
+                      "EveryTenthHeldOutInstance heldout_sample 10"
+                      "AllHeldOutSampleLong heldout_sample 1")
+  string(REPLACE " " ";" test "${test}")
+  list(GET test 0 name)
+  list(GET test 1 set)
+  list(GET test 2 every)
+  add_test(NAME solver_agreement.${name}
            COMMAND ${CMAKE_COMMAND} -DINTMAN=$<TARGET_FILE:intman>
-                   -DARCHIVE=${CMAKE_CURRENT_SOURCE_DIR}/data/solver_instances.tar.xz
-                   -DWORK=${PROJECT_BINARY_DIR}/solver_agreement_${every} -DEVERY=${every}
+                   -DARCHIVE=${CMAKE_CURRENT_SOURCE_DIR}/data/${set}.tar.xz -DJSONL=${set}.jsonl
+                   -DWORK=${PROJECT_BINARY_DIR}/solver_agreement_${set}_${every} -DEVERY=${every}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/solver_agreement.cmake)
-  set_tests_properties(${agreement_name} PROPERTIES TIMEOUT 3600)
+  set_tests_properties(solver_agreement.${name} PROPERTIES TIMEOUT 3600)
 endforeach()

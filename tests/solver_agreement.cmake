@@ -1,13 +1,14 @@
 # The real-time solver (ipm) against the reference (Ipopt) on the saved
 # instances of problems (10) and (12) from real streams (tests/data/README.md):
 # every instance must agree (same status; objective within 1e-6 relative; every
-# constraint within 1e-9). Arguments: -DINTMAN= -DARCHIVE= -DWORK= -DEVERY=
+# constraint within 1e-9). Arguments: -DINTMAN= -DARCHIVE= -DJSONL= (the file in
+# the archive) -DWORK= -DEVERY=
 file(MAKE_DIRECTORY "${WORK}")
-if(NOT EXISTS "${WORK}/solver_instances.jsonl")
+if(NOT EXISTS "${WORK}/${JSONL}")
   file(ARCHIVE_EXTRACT INPUT "${ARCHIVE}" DESTINATION "${WORK}")
 endif()
 execute_process(
-  COMMAND "${INTMAN}" replay "${WORK}/solver_instances.jsonl" --compare ipopt --quiet
+  COMMAND "${INTMAN}" replay "${WORK}/${JSONL}" --compare ipopt --quiet
           --every ${EVERY} --csv "${WORK}/agreement.csv"
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}${err}")
