@@ -46,6 +46,13 @@ constexpr double kDualTol = 1e-9;
 // off the optimum until the iteration limit (issue 17: 4 in 1.2 million
 // problems of unseen streams, where Ipopt is optimal).
 constexpr double kBarrierFloor = 0.1;
+// A gap this far above the objective's scale means the multipliers diverge,
+// as they do on an infeasible problem: from then on the iteration looks for a
+// certificate of that (infeasibility_bound in DoSolve), and accepts one whose
+// bound on every plan's violation is above kCertificateBound [m], a hundred
+// times the rounding of the bound's sums.
+constexpr double kCertificateGap = 1e6;
+constexpr double kCertificateBound = 1e-11;
 constexpr double kStepToBoundary = 0.995;
 // A pivot regularization far below any barrier curvature that matters; it only
 // keeps the recursion defined when neither bound of u_k is near.
@@ -542,6 +549,20 @@ std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
   return FailedIteration(p, rows, pending, SolveStatus::kNumericalError, it, buf);
 }
 
+// Proven infeasible by the multipliers (see infeasibility_bound in DoSolve).
+[[gnu::cold, gnu::noinline]] SolveResult CertifiedInfeasible(int it, double bound) {
+  SolveResult result;
+  result.status = SolveStatus::kInfeasible;
+  result.iterations = it;
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "interior point: infeasible: dual certificate at iteration %d (every plan breaks "
+                "the rows weighted by the multipliers by %.3g m on average)",
+                it, bound);
+  result.message = buf;
+  return result;
+}
+
 [[gnu::cold, gnu::noinline]] SolveResult IterationLimit(const TrajectoryProblem& p,
                                                         const Rows& rows,
                                                         const std::vector<PendingInstant>& pending,
@@ -875,6 +896,51 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     return true;
   };
 
+  // A dual (Farkas) certificate of infeasibility from the multipliers, which
+  // grow without bound on an infeasible problem. With the rows' λ >= 0 and the
+  // speed bounds' multipliers, normalized to sum 1, let
+  //   φ(u) = Σ λ_r g_r(z(u)) + Σ_k (λ_hi,k (v_k - hi_k) + λ_lo,k (lo_k - v_k)).
+  // Every feasible plan has φ <= 0. φ is convex in u
+  // (the rows are convex, the states affine in u), so over the box of u
+  //   min φ >= φ(u) + Σ_k min(d_k (umin - u_k), d_k (umax - u_k)),  d = ∇_u φ
+  // (the adjoint recursion of the reduced gradient without f), and a positive
+  // bound proves that no plan exists. Returns that bound.
+  auto infeasibility_bound = [&]() {
+    const size_t m = rows.size();
+    double scale = 0.0;
+    for (size_t r = 0; r < m; ++r) scale += rows.lam[r];
+    for (size_t k = vb.first; k < vb.last; ++k) scale += vb.lh[k] + vb.ll[k];
+    if (!(scale > 0.0) || !std::isfinite(scale)) return 0.0;
+    const double w = 1.0 / scale;
+    double phi = 0.0;
+    for (size_t r = 0; r < m; ++r) phi += w * rows.lam[r] * g[r];
+    for (size_t k = vb.first; k < vb.last; ++k)
+      phi += w * (vb.lh[k] * (v[k] - vb.hi[k]) + vb.ll[k] * (vb.lo[k] - v[k]));
+    double ax_ = 0.0, av_ = w * (vb.lh[N] - vb.ll[N]);
+    for (int ri = begin[N]; ri < begin[N + 1]; ++ri) {
+      const auto r = static_cast<size_t>(ri);
+      ax_ += w * rows.ax[r] * rows.lam[r];
+      av_ += w * gv[r] * rows.lam[r];
+    }
+    double bound = phi;
+    for (size_t kk = N; kk-- > 0;) {
+      double sx = 0.0, sv = w * (vb.lh[kk] - vb.ll[kk]), su = 0.0;
+      for (int ri = begin[kk]; ri < begin[kk + 1]; ++ri) {
+        const auto r = static_cast<size_t>(ri);
+        sx += w * rows.ax[r] * rows.lam[r];
+        sv += w * gv[r] * rows.lam[r];
+        su += w * gu[r] * rows.lam[r];
+      }
+      const double h = st[kk].h;
+      const double d = su + h * h / 2 * ax_ + h * av_;
+      bound += std::min(d * (ub.lo[kk] - u[kk]), d * (ub.hi[kk] - u[kk]));
+      const double nx = sx + ax_, nv = sv + h * ax_ + av_;
+      ax_ = nx;
+      av_ = nv;
+    }
+    return std::isfinite(bound) ? bound : 0.0;
+  };
+
   int it = 0;
   double last_dual = 0.0;
   for (;; ++it) {
@@ -941,6 +1007,13 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
         if (!generate()) break;
         continue;
       }
+    }
+    // Multipliers this large mean no optimum is near: look for a proof of
+    // infeasibility before they overflow.
+    if (gap > kCertificateGap * rel) [[unlikely]] {
+      const double bound = infeasibility_bound();
+      if (bound > kCertificateBound) [[unlikely]]
+        return CertifiedInfeasible(it, bound);
     }
     // f sums every state and control (0 * NaN is NaN), the gap every slack and
     // multiplier: a non-finite value in the iterate shows in one of them.

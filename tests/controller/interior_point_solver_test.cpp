@@ -236,20 +236,43 @@ TEST(InteriorPointSolver, SolvesARobotAtRestAtItsMinimumWait) {
 
 TEST(InteriorPointSolver, ReportsInfeasibleOnlyWithAProof) {
   // 0.1 m before the line at 1.5 m/s: braking at umin stops 0.46 m past it, so
-  // no plan waits there until τ. ipm's iteration cannot converge; grid braking
-  // from the start is the proof (the least x(t) of every plan), and the message
-  // says what it breaks.
+  // no plan waits there until τ. ipm's iteration cannot converge; its diverging
+  // multipliers give a dual certificate (grid braking from the start, the least
+  // x(t) of every plan, would prove it too), and the message says which.
   TrajectoryProblem p = Coordinated(1.0);
   p.leader.reset();
   p.start = {-0.1, 1.5};
   p.min_wait_time = p.node_times.front() + 2.0;
   const SolveResult r = MakeInteriorPointSolver()->Solve(p);
   EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
-  EXPECT_NE(r.message.find("braking at umin from the start breaks"), std::string::npos)
-      << r.message;
+  EXPECT_NE(r.message.find("dual certificate"), std::string::npos) << r.message;
   EXPECT_TRUE(r.trajectory.empty());
   // Robot 73's problems are infeasible by 4.1e-11 m once tightened, well inside
   // the safety margin: that is no proof, and they are solved (above).
+}
+
+TEST(InteriorPointSolver, ProvesInfeasibilityWithADualCertificate) {
+  // Six problems from the streams of the solver before issue 17 (cdt 0.1 seed
+  // 114, cfifo 0.05 seed 112 (two), ttr 0.05 seed 105, 0.1 seed 114, 0.2 seed
+  // 107): infeasible by 1e-11 to 7e-11 m, far too little for grid braking to
+  // show. ipm's multipliers then grow without bound (the gap overflowed to NaN
+  // after 250 to 740 iterations); their direction is a Farkas certificate,
+  // checked once the gap passes 1e6, whose bound over the box of u proves that
+  // every plan breaks the rows. Ipopt calls 3 of them infeasible and fails on
+  // the other 3; neither solver may return a plan.
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/certified_infeasible.jsonl");
+  ASSERT_EQ(problems.size(), 6u);
+  const auto ipopt = MakeIpoptSolver();
+  for (const auto& p : problems) {
+    SCOPED_TRACE(testing::Message() << "robot " << p.robot.id << " at " << p.node_times.front());
+    const SolveResult r = MakeInteriorPointSolver()->Solve(p);
+    EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
+    EXPECT_NE(r.message.find("dual certificate"), std::string::npos) << r.message;
+    EXPECT_LT(r.iterations, 100);
+    EXPECT_TRUE(r.trajectory.empty());
+    EXPECT_FALSE(ipopt->Solve(p).ok());
+  }
 }
 
 TEST(InteriorPointSolver, WithNoRowButTheBoundsGivesTheGreatestSpeeds) {
