@@ -5,7 +5,8 @@
 # backend: 8 streams per policy and rate at plan step 1.0 s (120 s) and 2 at
 # plan step 0.1 s (30 s). Each stream has a seed of its own, 5001 ... 5300
 # (the tuning set, tools/collect_instances.sh, used seed 11 only).
-# Deterministic: the same binary gives the same file.
+# Deterministic: the same binary gives the same problems in the same order (every
+# field but the measured solve_time_s).
 # Usage: tools/collect_heldout_instances.sh OUT_FILE [BUILD_DIR] [--check]
 #   --check: then solve every problem with ipm and Ipopt (intman replay
 #   --compare ipopt) in JOBS processes, write OUT_FILE.agreement.csv and print

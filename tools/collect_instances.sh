@@ -2,7 +2,8 @@
 # Collects instances of problems (10) and (12) from real streams, for checking a
 # solver against Ipopt (intman replay --compare ipopt). Every heuristic policy
 # at rates 0.01 ... 0.3 on sim-2, kinematic backend, plan step 1.0 s, and a
-# smaller set at plan step 0.1 s. Deterministic: same binary, same file.
+# smaller set at plan step 0.1 s. Deterministic: the same binary gives the same
+# problems (every field but the measured solve_time_s).
 # Usage: tools/collect_instances.sh OUT_FILE [BUILD_DIR]
 set -euo pipefail
 out=${1:?usage: collect_instances.sh OUT_FILE [BUILD_DIR]}
