@@ -33,21 +33,23 @@ add_test(NAME package.find_package_consumer
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # ipm against Ipopt on the saved instances (tests/data/README.md). The tuning
-# set: every 40th in the suite, all of them in the Long test (about 12,800
-# instances; Ipopt needs most of the time). The held-out sample: every 10th in
-# the suite, all of it in the Long test.
-foreach(test IN ITEMS "EveryFortiethSavedInstance solver_instances 40"
-                      "AllSavedInstancesLong solver_instances 1"
-                      "EveryTenthHeldOutInstance heldout_sample 10"
-                      "AllHeldOutSampleLong heldout_sample 1")
+# set: every 40th in the suite, all of them (about 12,800 instances, 20 minutes
+# on two cores: Ipopt needs most of the time) in an opt-in test, label
+# "opt-in", which the presets leave out: ctest --test-dir build -L opt-in.
+# The held-out sample: every 10th in the suite, all of it in the Long test.
+foreach(test IN ITEMS "EveryFortiethSavedInstance solver_instances 40 default"
+                      "AllSavedInstancesLong solver_instances 1 opt-in"
+                      "EveryTenthHeldOutInstance heldout_sample 10 default"
+                      "AllHeldOutSampleLong heldout_sample 1 default")
   string(REPLACE " " ";" test "${test}")
   list(GET test 0 name)
   list(GET test 1 set)
   list(GET test 2 every)
+  list(GET test 3 label)
   add_test(NAME solver_agreement.${name}
            COMMAND ${CMAKE_COMMAND} -DINTMAN=$<TARGET_FILE:intman>
                    -DARCHIVE=${CMAKE_CURRENT_SOURCE_DIR}/data/${set}.tar.xz -DJSONL=${set}.jsonl
                    -DWORK=${PROJECT_BINARY_DIR}/solver_agreement_${set}_${every} -DEVERY=${every}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/solver_agreement.cmake)
-  set_tests_properties(solver_agreement.${name} PROPERTIES TIMEOUT 3600)
+  set_tests_properties(solver_agreement.${name} PROPERTIES TIMEOUT 3600 LABELS ${label})
 endforeach()

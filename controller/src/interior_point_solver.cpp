@@ -49,10 +49,10 @@ constexpr double kBarrierFloor = 0.1;
 // A gap this far above the objective's scale means the multipliers diverge,
 // as they do on an infeasible problem: from then on the iteration looks for a
 // certificate of that (infeasibility_bound in DoSolve), and accepts one whose
-// bound on every plan's violation is above kCertificateBound [m], a hundred
-// times the rounding of the bound's sums.
+// bound on every plan's violation is kCertificateMargin times the bound on its
+// own rounding.
 constexpr double kCertificateGap = 1e6;
-constexpr double kCertificateBound = 1e-11;
+constexpr double kCertificateMargin = 100;
 constexpr double kStepToBoundary = 0.995;
 // A pivot regularization far below any barrier curvature that matters; it only
 // keeps the recursion defined when neither bound of u_k is near.
@@ -116,6 +116,29 @@ struct Stage {
   // feedback du = kx dx + kv dv + kf of the optimal step.
   double re = 1, inv_re = 1, kx = 0, kv = 0, kf = 0;
 };
+
+// The reduced gradient of a function Σ_k (sx_k x_k + sv_k v_k + su_k u_k) of
+// the plan through the exact dynamics (2), by the adjoint recursion: with
+// (ax, av) the function's gradient in the states of step k + 1,
+//   d_k = su_k + h_k^2/2 ax + h_k av,  (ax, av) <- (sx_k + ax, sv_k + h_k ax + av).
+// terms(k, sx, sv, su) gives step k's coefficients (k = N first, whose su is
+// unused); visit(k, d_k) sees d_k from k = N-1 down to 0. The convergence test
+// and the certificate of infeasibility both sweep with it.
+template <class T, class Terms, class Visit>
+void AdjointSweep(const std::vector<Stage>& st, size_t N, Terms&& terms, Visit&& visit) {
+  T ax = 0, av = 0, su = 0;
+  terms(N, ax, av, su);
+  for (size_t kk = N; kk-- > 0;) {
+    T sx = 0, sv = 0;
+    su = 0;
+    terms(kk, sx, sv, su);
+    const T h = st[kk].h;
+    visit(kk, su + h * h / 2 * ax + h * av);
+    const T nx = sx + ax, nv = sv + h * ax + av;
+    ax = nx;
+    av = nv;
+  }
+}
 
 // Rows sorted by step, with begin[k]..begin[k+1] the rows of step k.
 void SortByStep(Rows& rows, std::vector<int>& begin, int n) {
@@ -472,24 +495,42 @@ std::vector<double> FreeTailControls(const TrajectoryProblem& p, const FreeTail&
 // instant of every plan that keeps the bounds (3) (x_k + s v_k + s^2/2 u_k and
 // v_k + s u_k grow with x_k, v_k, and u_k >= max(umin, -v_k / h_k)). Every row is
 // x(t) + c v(t) (c >= 0) or x(t) + v(t)^2 / (2|umin|) at some instant, so it
-// grows with x(t) and v(t): when grid braking breaks a row by more than the
-// safety margin and the post-check's tolerance, every plan breaks it, and even
-// the problem without the margin is infeasible. Returns what breaks, or "".
+// grows with x(t) and v(t), and so does the terminal speed bound: braking meets
+// them all if any plan does, and when it breaks one, every plan breaks it. The
+// problems Ipopt calls infeasible are so by 1e-10 m and less, so braking is
+// simulated in extended precision and its violation must exceed a bound on
+// its own rounding kCertificateMargin times over. Returns what breaks worst
+// (or the terminal speed bound), or "".
 std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
                          const std::vector<PendingInstant>& pending) {
+  using E = long double;
   const size_t n = p.node_times.size() - 1;
-  const double umin = p.robot.umin_mps2, beta = 1.0 / -umin;
-  std::vector<double> x(n + 1), v(n + 1), u(n + 1, 0.0);
+  const E umin = p.robot.umin_mps2, beta = 1 / -umin;
+  std::vector<E> x(n + 1), v(n + 1), u(n + 1, 0);
   x[0] = p.start.x;
   v[0] = std::max(p.start.v, 0.0);
+  // The largest |x|, |v|, |u| and partial sums along the way, for the rounding.
+  E xs = std::abs(x[0]), vs = v[0], us = 0;
   for (size_t k = 0; k < n; ++k) {
-    const double h = p.node_times[k + 1] - p.node_times[k];
+    const E h = E(p.node_times[k + 1]) - p.node_times[k];
     u[k] = std::max(umin, -v[k] / h);
     x[k + 1] = x[k] + h * v[k] + h * h * u[k] / 2;
-    v[k + 1] = std::max(v[k] + h * u[k], 0.0);
+    v[k + 1] = std::max(v[k] + h * u[k], E(0));
+    xs = std::max({xs, std::abs(x[k + 1]), std::abs(x[k]) + h * v[k] + h * h * std::abs(u[k])});
+    vs = std::max(vs, v[k] + h * std::abs(u[k]));
+    us = std::max(us, std::abs(u[k]));
   }
-  const double bar = p.safety_margin_m + 1e-9;
+  // Every quantity carries a relative error of a few ε per operation, over
+  // chains n steps long: generous on purpose.
+  const E tolerance =
+      kCertificateMargin * 16 * (static_cast<E>(n) + 1) * std::numeric_limits<E>::epsilon();
+  // The worst row that braking breaks, as its violation and what it is.
+  E worst = 0;
+  std::string what;
   char buf[200];
+  auto breaks = [&](E value, E magnitude) {
+    return value > tolerance * magnitude && value > worst;
+  };
   for (size_t r = 0; r < rows.size(); ++r) {
     const double s = rows.s[r];
     // Only rows of the two forms above (all that BuildRows and generation pose).
@@ -497,27 +538,48 @@ std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
     const bool at_node = s == 0 && rows.au[r] == 0 && rows.av[r] >= 0;
     if (rows.ax[r] != 1 || rows.beta[r] < 0 || !(at_instant || at_node)) continue;
     const auto k = static_cast<size_t>(rows.step[r]);
-    const double value = rows.Value(r, x[k], v[k], u[k]);
-    if (value > bar) {
+    const E w = v[k] + s * u[k];
+    const E value = x[k] + rows.av[r] * v[k] + rows.au[r] * u[k] +
+                    E(0.5) * rows.beta[r] * w * w - rows.ub[r];
+    const E ws = vs + std::abs(s) * us;
+    if (breaks(value, xs + rows.av[r] * vs + rows.au[r] * us + E(0.5) * rows.beta[r] * ws * ws +
+                          std::abs(rows.ub[r]))) {
+      worst = value;
       std::snprintf(buf, sizeof buf,
                     "braking at umin from the start breaks a row at t = %.9g s by %.3g m",
-                    p.node_times[k] + s, value);
-      return buf;
+                    p.node_times[k] + s, static_cast<double>(value));
+      what = buf;
     }
   }
   for (const PendingInstant& q : pending) {
     const auto k = static_cast<size_t>(q.step);
-    const double xt = x[k] + q.s * v[k] + q.s * q.s / 2 * u[k], vt = v[k] + q.s * u[k];
-    const double value = std::max(xt - q.x_ub, xt + 0.5 * beta * vt * vt - q.stop_ub);
-    if (value > bar) {
+    const E qs = q.s;
+    const E xt = x[k] + qs * v[k] + qs * qs / 2 * u[k], vt = v[k] + qs * u[k];
+    const E ws = vs + qs * us;
+    const E magnitude = xs + qs * vs + qs * qs / 2 * us + beta / 2 * ws * ws +
+                        std::max(std::abs(q.x_ub), std::abs(q.stop_ub));
+    const E value = std::max(xt - q.x_ub, xt + beta / 2 * vt * vt - q.stop_ub);
+    if (breaks(value, magnitude)) {
+      worst = value;
       std::snprintf(buf, sizeof buf,
                     "braking at umin from the start breaks rear-end safety (6) at t = %.9g s by "
                     "%.3g m",
-                    p.node_times[k] + q.s, value);
+                    p.node_times[k] + q.s, static_cast<double>(value));
+      what = buf;
+    }
+  }
+  if (p.terminal_speed_max_mps) {
+    const E bound = std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, p.robot.vmax_mps);
+    // m/s, not m: reported first, whatever the rows say.
+    if (v[n] - bound > tolerance * (vs + bound)) {
+      std::snprintf(buf, sizeof buf,
+                    "braking at umin from the start ends at %.9g m/s, above the terminal speed "
+                    "bound %.9g m/s",
+                    static_cast<double>(v[n]), static_cast<double>(bound));
       return buf;
     }
   }
-  return "";
+  return what;
 }
 
 // The result of an iteration that failed (what: why), kept out of the
@@ -550,15 +612,16 @@ std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
 }
 
 // Proven infeasible by the multipliers (see infeasibility_bound in DoSolve).
-[[gnu::cold, gnu::noinline]] SolveResult CertifiedInfeasible(int it, double bound) {
+[[gnu::cold, gnu::noinline]] SolveResult CertifiedInfeasible(int it, double bound, double error) {
   SolveResult result;
   result.status = SolveStatus::kInfeasible;
   result.iterations = it;
   char buf[200];
   std::snprintf(buf, sizeof buf,
                 "interior point: infeasible: dual certificate at iteration %d (every plan breaks "
-                "the rows weighted by the multipliers by %.3g m on average)",
-                it, bound);
+                "the rows weighted by the multipliers by %.3g m on average, rounding at most "
+                "%.2g m)",
+                it, bound, error);
   result.message = buf;
   return result;
 }
@@ -902,43 +965,75 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
   //   φ(u) = Σ λ_r g_r(z(u)) + Σ_k (λ_hi,k (v_k - hi_k) + λ_lo,k (lo_k - v_k)).
   // Every feasible plan has φ <= 0. φ is convex in u
   // (the rows are convex, the states affine in u), so over the box of u
-  //   min φ >= φ(u) + Σ_k min(d_k (umin - u_k), d_k (umax - u_k)),  d = ∇_u φ
-  // (the adjoint recursion of the reduced gradient without f), and a positive
-  // bound proves that no plan exists. Returns that bound.
+  //   min φ >= φ(u) + Σ_k min(d_k (umin - u_k), d_k (umax - u_k)),  d = ∇_u φ,
+  // and a positive bound proves that no plan exists. The problems Ipopt calls
+  // infeasible are so by 1e-10 m and less, far below the rounding of the plan's
+  // positions in double (tens of metres), so the bound is evaluated in extended
+  // precision, from the controls (exact data) on, with a bound on its own
+  // rounding: it proves infeasibility when it exceeds that error bound
+  // kCertificateMargin times over.
+  struct Certificate {
+    double bound = 0.0, error = 0.0;
+  };
   auto infeasibility_bound = [&]() {
+    using E = long double;
+    Certificate cert;
     const size_t m = rows.size();
-    double scale = 0.0;
+    E scale = 0;
     for (size_t r = 0; r < m; ++r) scale += rows.lam[r];
-    for (size_t k = vb.first; k < vb.last; ++k) scale += vb.lh[k] + vb.ll[k];
-    if (!(scale > 0.0) || !std::isfinite(scale)) return 0.0;
-    const double w = 1.0 / scale;
-    double phi = 0.0;
-    for (size_t r = 0; r < m; ++r) phi += w * rows.lam[r] * g[r];
-    for (size_t k = vb.first; k < vb.last; ++k)
-      phi += w * (vb.lh[k] * (v[k] - vb.hi[k]) + vb.ll[k] * (vb.lo[k] - v[k]));
-    double ax_ = 0.0, av_ = w * (vb.lh[N] - vb.ll[N]);
-    for (int ri = begin[N]; ri < begin[N + 1]; ++ri) {
-      const auto r = static_cast<size_t>(ri);
-      ax_ += w * rows.ax[r] * rows.lam[r];
-      av_ += w * gv[r] * rows.lam[r];
+    for (size_t k = vb.first; k < vb.last; ++k) scale += E(vb.lh[k]) + vb.ll[k];
+    if (!(scale > 0) || !std::isfinite(scale)) return cert;
+    const E w = 1 / scale;
+    std::vector<E> xe(N + 1), ve(N + 1), gve(m), gue(m);
+    xe[0] = p.start.x;
+    ve[0] = p.start.v;
+    for (size_t k = 0; k < N; ++k) {
+      const E h = st[k].h;
+      xe[k + 1] = xe[k] + h * ve[k] + h * h * u[k] / 2;
+      ve[k + 1] = ve[k] + h * u[k];
     }
-    double bound = phi;
-    for (size_t kk = N; kk-- > 0;) {
-      double sx = 0.0, sv = w * (vb.lh[kk] - vb.ll[kk]), su = 0.0;
-      for (int ri = begin[kk]; ri < begin[kk + 1]; ++ri) {
-        const auto r = static_cast<size_t>(ri);
-        sx += w * rows.ax[r] * rows.lam[r];
-        sv += w * gv[r] * rows.lam[r];
-        su += w * gu[r] * rows.lam[r];
-      }
-      const double h = st[kk].h;
-      const double d = su + h * h / 2 * ax_ + h * av_;
-      bound += std::min(d * (ub.lo[kk] - u[kk]), d * (ub.hi[kk] - u[kk]));
-      const double nx = sx + ax_, nv = sv + h * ax_ + av_;
-      ax_ = nx;
-      av_ = nv;
+    // phi and the sum of the magnitudes of its terms (for its rounding).
+    E phi = 0, magnitude = 0;
+    for (size_t r = 0; r < m; ++r) {
+      const auto k = static_cast<size_t>(rows.step[r]);
+      const E wt = ve[k] + E(rows.s[r]) * u[k];
+      const E ax = rows.ax[r] * xe[k], av = rows.av[r] * ve[k], au = E(rows.au[r]) * u[k];
+      const E q = E(0.5) * rows.beta[r] * wt * wt;
+      gve[r] = rows.av[r] + rows.beta[r] * wt;
+      gue[r] = rows.au[r] + rows.beta[r] * wt * rows.s[r];
+      const E wl = w * rows.lam[r];
+      phi += wl * (ax + av + au + q - rows.ub[r]);
+      magnitude += wl * (std::abs(ax) + std::abs(av) + std::abs(au) + q + std::abs(rows.ub[r]));
     }
-    return std::isfinite(bound) ? bound : 0.0;
+    for (size_t k = vb.first; k < vb.last; ++k) {
+      phi += w * (vb.lh[k] * (ve[k] - vb.hi[k]) + vb.ll[k] * (vb.lo[k] - ve[k]));
+      magnitude += w * (vb.lh[k] + vb.ll[k]) * (std::abs(ve[k]) + vb.hi[k] + std::abs(vb.lo[k]));
+    }
+    E bound = phi, d_magnitude = 0;
+    AdjointSweep<E>(
+        st, N,
+        [&](size_t k, E& sx, E& sv, E& su) {
+          sv = w * (E(vb.lh[k]) - vb.ll[k]);
+          for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
+            const auto r = static_cast<size_t>(ri);
+            const E wl = w * rows.lam[r];
+            sx += rows.ax[r] * wl;
+            sv += gve[r] * wl;
+            su += gue[r] * wl;
+          }
+        },
+        [&](size_t k, E d) {
+          bound += std::min(d * (E(ub.lo[k]) - u[k]), d * (E(ub.hi[k]) - u[k]));
+          d_magnitude += std::abs(d) * (ub.hi[k] - ub.lo[k]);
+        });
+    // Each term carries a relative error of a few ε per operation; the chains
+    // of the states and the sweep are N long. Generous on purpose.
+    const E eps = std::numeric_limits<E>::epsilon();
+    const E error = 16 * (static_cast<E>(N) + 1) * eps * (magnitude + d_magnitude);
+    if (!std::isfinite(bound) || !std::isfinite(error)) return cert;
+    cert.bound = static_cast<double>(bound);
+    cert.error = static_cast<double>(error);
+    return cert;
   };
 
   int it = 0;
@@ -971,29 +1066,23 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     for (size_t k = 0; k <= N; ++k) f += fx[k] * x[k] + fv[k] * v[k] + fu[k] * u[k];
     const double rel = 1.0 + std::abs(f - tail_objective);
     if (rp <= kPrimalTol && gap <= kGapTol * rel) {
-      // Reduced gradient d of f + Σ λ g through the dynamics (adjoint recursion).
+      // Reduced gradient of f + Σ λ g through the dynamics.
       double dual = 0.0;
-      double ax_ = fx[N], av_ = fv[N] + vb.lh[N] - vb.ll[N];
-      for (int r = begin[N]; r < begin[N + 1]; ++r) {
-        ax_ += rows.ax[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
-        av_ += gv[static_cast<size_t>(r)] * rows.lam[static_cast<size_t>(r)];
-      }
-      for (size_t kk = N; kk-- > 0;) {
-        double sx = fx[kk], sv = fv[kk] + vb.lh[kk] - vb.ll[kk];
-        double su = fu[kk] + ub.lh[kk] - ub.ll[kk];
-        for (int ri = begin[kk]; ri < begin[kk + 1]; ++ri) {
-          const auto r = static_cast<size_t>(ri);
-          sx += rows.ax[r] * rows.lam[r];
-          sv += gv[r] * rows.lam[r];
-          su += gu[r] * rows.lam[r];
-        }
-        const double h = st[kk].h;
-        const double d = std::abs(su + h * h / 2 * ax_ + h * av_);
-        dual = std::max(dual, d);
-        const double nx = sx + ax_, nv = sv + h * ax_ + av_;
-        ax_ = nx;
-        av_ = nv;
-      }
+      AdjointSweep<double>(
+          st, N,
+          [&](size_t k, double& sx, double& sv, double& su) {
+            // The bounds' arrays are zero outside their steps (u_N, v_0).
+            sx = fx[k];
+            sv = fv[k] + vb.lh[k] - vb.ll[k];
+            su = fu[k] + ub.lh[k] - ub.ll[k];
+            for (int ri = begin[k]; ri < begin[k + 1]; ++ri) {
+              const auto r = static_cast<size_t>(ri);
+              sx += rows.ax[r] * rows.lam[r];
+              sv += gv[r] * rows.lam[r];
+              su += gu[r] * rows.lam[r];
+            }
+          },
+          [&](size_t, double d) { dual = std::max(dual, std::abs(d)); });
       // The reduced gradient sums multipliers of every row behind a step, so its
       // rounding grows with them.
       double lam_max = 0.0;
@@ -1011,9 +1100,9 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     // Multipliers this large mean no optimum is near: look for a proof of
     // infeasibility before they overflow.
     if (gap > kCertificateGap * rel) [[unlikely]] {
-      const double bound = infeasibility_bound();
-      if (bound > kCertificateBound) [[unlikely]]
-        return CertifiedInfeasible(it, bound);
+      const Certificate cert = infeasibility_bound();
+      if (cert.bound > kCertificateMargin * cert.error && cert.error > 0) [[unlikely]]
+        return CertifiedInfeasible(it, cert.bound, cert.error);
     }
     // f sums every state and control (0 * NaN is NaN), the gap every slack and
     // multiplier: a non-finite value in the iterate shows in one of them.

@@ -247,8 +247,65 @@ TEST(InteriorPointSolver, ReportsInfeasibleOnlyWithAProof) {
   EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
   EXPECT_NE(r.message.find("dual certificate"), std::string::npos) << r.message;
   EXPECT_TRUE(r.trajectory.empty());
-  // Robot 73's problems are infeasible by 4.1e-11 m once tightened, well inside
-  // the safety margin: that is no proof, and they are solved (above).
+  // Robot 73's problems (above) are infeasible by 4.1e-11 m once tightened, but
+  // the robot is held at rest there (PinnedSteps, within the margin) before any
+  // iteration runs, and what is left is solved.
+}
+
+TEST(InteriorPointSolver, ProvesInfeasibilityWhereIpoptDetectsIt) {
+  // Four problems from the streams of the solver before issue 17 (cfifo 0.3
+  // seeds 106 and 111, random 0.3 seed 117, ttr 0.3 seed 122) that Ipopt calls
+  // infeasible and on which ipm once ended in a NaN or the iteration limit. Once
+  // tightened they are infeasible by 1e-12 to 1e-9 m: the dual certificate and
+  // grid braking, both evaluated in extended precision against a bound on
+  // their own rounding, prove it.
+  const auto problems =
+      LoadProblems(std::string(INTMAN_SOURCE_DIR) + "/tests/data/barely_infeasible.jsonl");
+  ASSERT_EQ(problems.size(), 4u);
+  const auto ipopt = MakeIpoptSolver();
+  const auto ipm = MakeInteriorPointSolver();
+  for (const auto& p : problems) {
+    SCOPED_TRACE(testing::Message() << "robot " << p.robot.id << " at " << p.node_times.front());
+    const SolveResult r = ipm->Solve(p);
+    EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
+    EXPECT_TRUE(r.message.find("dual certificate") != std::string::npos ||
+                r.message.find("braking at umin") != std::string::npos)
+        << r.message;
+    EXPECT_TRUE(r.trajectory.empty());
+    EXPECT_EQ(ipopt->Solve(p).status, SolveStatus::kInfeasible);
+    // The proofs are not vacuous: with the margin eased by 1e-9 m both solvers
+    // find the same optimum, and ipm's plan meets every constraint.
+    TrajectoryProblem eased = p;
+    eased.safety_margin_m -= 1e-9;
+    const SolverComparison c = CompareSolvers(eased, *ipopt, *ipm);
+    ASSERT_TRUE(c.both_optimal()) << c.reference.Report() << " | " << c.candidate.Report();
+    EXPECT_TRUE(c.Agrees());
+  }
+}
+
+TEST(InteriorPointSolver, DecidesFeasibilityToItsPrimalTolerance) {
+  // At 1.5 m/s with h = 1 s, grid braking (u_0 = -1.5 m/s^2, the least x(t) of
+  // every plan) stops 0.75 m on; the minimum wait wants x <= -margin until τ.
+  // Started 2e-10 m too close, the problem has no plan: proven. 1e-10 m
+  // farther, it has exactly one, braking, and ipm finds it. 1e-11 m too close,
+  // braking meets the row to within ipm's primal tolerance (1e-10 m): optimal,
+  // as any plan that meets the rows to that tolerance is, and safe untightened.
+  for (const double gap_m : {2e-10, -1e-10, 1e-11}) {
+    SCOPED_TRACE(testing::Message() << "start " << gap_m << " m past the last feasible one");
+    TrajectoryProblem p = Coordinated(1.0);
+    p.leader.reset();
+    p.start = {-0.75 - p.safety_margin_m + gap_m, 1.5};
+    p.min_wait_time = p.node_times.front() + 5.5;
+    const SolveResult r = MakeInteriorPointSolver()->Solve(p);
+    if (gap_m > 1e-10) {
+      EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
+      EXPECT_TRUE(r.trajectory.empty());
+    } else {
+      ASSERT_TRUE(r.ok()) << r.Report();
+      EXPECT_LE(r.trajectory.At(*p.min_wait_time).x, -p.safety_margin_m + 1e-10);
+      EXPECT_EQ(EvaluateConstraints(p, r.trajectory).max(), 0.0);
+    }
+  }
 }
 
 TEST(InteriorPointSolver, ProvesInfeasibilityWithADualCertificate) {
