@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <stdexcept>
 
@@ -72,48 +71,12 @@ std::optional<int> IntersectionController::LastOnLane(int lane) const {
   return it->second.back();
 }
 
-SolveResult IntersectionController::RunSolver(const TrajectoryProblem& problem) {
-  SolveResult result = solver_.Solve(problem);
-  if (observer_) observer_(problem, result);
-  ++counters_.solves;
-  counters_.solve_time_s += result.solve_time_s;
-  const bool failed =
-      result.status == SolveStatus::kFailed || result.status == SolveStatus::kNumericalError;
-  if (failed && counters_.failures++ == 0)
-    counters_.first_failure =
-        to_string(problem.kind) + " problem of robot " + std::to_string(problem.robot.id) +
-        " at t = " + std::to_string(problem.node_times.front()) + ": " + result.message;
-  if (result.status == SolveStatus::kInfeasible) ++counters_.infeasible;
-  if (failed && fallback_solver_) {
-    // A second opinion before the robot falls back or is deferred.
-    SolveResult second = fallback_solver_->Solve(problem);
-    ++counters_.fallback_solver_solves;
-    counters_.fallback_solver_time_s += second.solve_time_s;
-    if (second.ok()) {
-      ++counters_.fallback_solver_successes;
-      return second;
-    }
-    if (second.status == SolveStatus::kInfeasible) ++counters_.fallback_solver_infeasible;
-  }
-  return result;
+SequentialOptimizer IntersectionController::Optimizer() const {
+  return SequentialOptimizer(geometry_, config_,
+                             {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr});
 }
 
-TrajectoryProblem IntersectionController::BaseProblem(const RobotRecord& r, RobotState s0) const {
-  TrajectoryProblem p;
-  p.robot = r.params;
-  p.start = s0;
-  p.rear_end_check_interval_s = config_.rear_end_check_interval_s;
-  p.safety_margin_m = config_.safety_margin_m;
-  p.tie_break_weight = config_.tie_break_weight;
-  if (r.leader) {
-    const RobotRecord& leader = robots_.at(*r.leader);
-    // (6) keeps the lane's footprint clearance on top of L_j (geometry.hpp).
-    p.leader =
-        LeaderConstraint{leader.plan, leader.params.length_m +
-                                          geometry_.lane(leader.params.lane).rear_end_clearance_m};
-  }
-  return p;
-}
+PlanningWorld IntersectionController::World() const { return {&robots_, latest_exit_}; }
 
 void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory plan) {
   if (!r.plan.empty() && t0 > r.plan.start_time() + 1e-12)
@@ -124,13 +87,18 @@ void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory p
 void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotState s0) {
   const double tc = config_.coordination_period_s;
   const double t_end = (std::floor(t0 / tc + 1e-9) + 1.0) * tc;
-  TrajectoryProblem p = BaseProblem(r, s0);
+  const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
+  TrajectoryProblem p =
+      RobotProblem(geometry_, config_, r.params, s0, leader ? &leader->params : nullptr,
+                   leader ? &leader->plan : nullptr);
   p.kind = ProblemKind::kProvisional;
   p.stop_before_intersection = true;
   p.grid_stopping_step_s = config_.plan_step_s;
   p.node_times = PlanNodeTimes(t0, t_end, config_.plan_step_s);
-  SolveResult result = RunSolver(p);
+  SolveResult result = SolveWithSecondOpinion(
+      p, {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr}, counters_);
   if (result.ok()) {
+    if (result.status != SolveStatus::kOptimal) ++counters_.failed_solves_executed;
     ReplacePlan(r, t0, std::move(result.trajectory));
   } else {
     // Grid braking keeps (9) and (6) when they held at the start (paper Lemma 1
@@ -145,47 +113,9 @@ void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotSta
   ++r.provisional_phases;
 }
 
-double IntersectionController::MinimumWait(int lane) const {
-  double tau = -std::numeric_limits<double>::infinity();
-  for (const auto& [other, t_exit] : latest_exit_)
-    if (geometry_.Conflict(lane, other)) tau = std::max(tau, t_exit);
-  return tau;
-}
-
-std::optional<Trajectory> IntersectionController::PlanCoordinated(const RobotRecord& r, double t0,
-                                                                  RobotState s0, double horizon) {
-  const double h = config_.plan_step_s;
-  const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
-  const double tau = MinimumWait(r.params.lane);
-  refusal_ = "horizon";
-  if (tau >= t_end) return std::nullopt;  // cannot even enter within the horizon
-  TrajectoryProblem p = BaseProblem(r, s0);
-  p.kind = ProblemKind::kCoordinated;
-  p.node_times = PlanNodeTimes(t0, t_end, h);
-  if (tau > t0) p.min_wait_time = tau;
-  if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
-    p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
-  const auto& lane = geometry_.lane(r.params.lane);
-  const double exit_x = lane.intersection_length_m + r.params.length_m;
-  // No plan can leave the intersection by t_end (typically: τ is close to it):
-  // the solve would end in the same refusal, so skip it.
-  if (ReachBound(p) < exit_x - 1e-6) {
-    ++counters_.skipped;
-    refusal_ = "reach_bound";
-    return std::nullopt;
-  }
-  SolveResult result = RunSolver(p);
-  if (!result.ok()) {
-    refusal_ = result.status == SolveStatus::kInfeasible ? "infeasible" : "solver_failure";
-    return std::nullopt;
-  }
-  refusal_ = "horizon";
-  const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
-  if (!exit || *exit > t_end + 1e-9) return std::nullopt;
-  return std::move(result.trajectory);
-}
-
-void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajectory plan) {
+void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajectory plan,
+                                               SolveStatus from) {
+  if (from != SolveStatus::kOptimal) ++counters_.failed_solves_executed;
   const auto& lane = geometry_.lane(r.params.lane);
   r.t_enter = plan.FirstTimeBeyond(0.0);
   r.t_exit = plan.FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
@@ -217,10 +147,15 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
     // the leader's plan, so that both are in constant-speed extension after it.
     double min_horizon = 0.0;
     if (r.leader) min_horizon = robots_.at(*r.leader).plan.end_time() - t;
+    const SequentialOptimizer optimizer = Optimizer();
     for (int m = 1; m <= config_.fcfs_max_horizon_multiples; ++m) {
       const double horizon = std::max(m * config_.horizon_s, min_horizon);
-      if (auto plan = PlanCoordinated(r, t, state, horizon)) {
-        CommitCoordinated(r, t, std::move(*plan));
+      SolverCounters tally;
+      CoordinatedAttempt a =
+          optimizer.PlanCoordinated(World(), r, t, state, horizon, nullptr, tally);
+      AccumulateSolves(counters_, tally);
+      if (a.plan) {
+        CommitCoordinated(r, t, std::move(*a.plan), a.status);
         return;
       }
     }
@@ -267,50 +202,32 @@ CoordinationStats IntersectionController::Coordinate(
   const auto t_policy = std::chrono::steady_clock::now();
   const std::vector<double> p = policy_.Indices(snapshot);
   stats.precedence_s = SecondsSince(t_policy);
-  if (p.size() != ids.size()) throw std::logic_error("policy returned the wrong number of indices");
 
-  // Algorithm 2: repeatedly schedule, among the front robots of each lane, the
-  // one with the largest index; stop at the first that cannot cross.
-  std::map<int, std::deque<size_t>> queues;  // lane -> positions in `ids`, front first
-  for (size_t i = 0; i < ids.size(); ++i) queues[snapshot.pending[i].params.lane].push_back(i);
-  auto better = [&](size_t a, size_t b) {
-    if (p[a] != p[b]) return p[a] > p[b];
-    const auto& ra = snapshot.pending[a];
-    const auto& rb = snapshot.pending[b];
-    if (ra.t_arrival != rb.t_arrival) return ra.t_arrival < rb.t_arrival;
-    return ra.params.lane < rb.params.lane;
-  };
-  std::optional<int> refused;  // the robot at which Algorithm 2 stopped
-  while (true) {
-    std::optional<size_t> best;
-    for (const auto& [lane, q] : queues)
-      if (!q.empty() && (!best || better(q.front(), *best))) best = q.front();
-    if (!best) break;
-    RobotRecord& r = robots_.at(ids[*best]);
-    auto plan = PlanCoordinated(r, t, snapshot.pending[*best].state, config_.horizon_s);
-    if (!plan) {
-      refused = ids[*best];
-      break;
-    }
-    CommitCoordinated(r, t, std::move(*plan));
-    queues[r.params.lane].pop_front();
+  // Algorithm 2 on the policy's order; then its plans are committed, and Remark
+  // 2 gives the robot that could not cross and every robot after it a new
+  // provisional phase, leaders first, since followers plan against them.
+  std::vector<OrderEntry> order;
+  for (size_t i : PrecedenceOrder(snapshot.pending, p))
+    order.push_back({ids[i], snapshot.pending[i].state});
+  SequenceOutcome outcome = Optimizer().Evaluate(World(), t, order);
+  AccumulateSolves(counters_, outcome.solves);
+  for (CoordinatedPlan& c : outcome.scheduled) {
+    CommitCoordinated(robots_.at(c.id), t, std::move(c.plan), c.status);
     ++stats.n_scheduled;
   }
-  // Remark 2: the robot that could not cross and every robot still queued get a
-  // new provisional phase; leaders first, since followers plan against them.
-  for (auto& [lane, q] : queues) {
-    for (size_t i : q) {
-      RobotRecord& r = robots_.at(ids[i]);
-      ++r.deferral_streak;
-      ++r.deferral_streak_causes[refused == ids[i] ? refusal_ : std::string("queued")];
-      if (r.deferral_streak > counters_.max_deferral_streak) {
-        counters_.max_deferral_streak = r.deferral_streak;
-        counters_.max_deferral_streak_robot = ids[i];
-        counters_.max_deferral_streak_causes = r.deferral_streak_causes;
-      }
-      PlanProvisional(r, t, snapshot.pending[i].state);
-      ++stats.n_deferred;
+  std::map<int, RobotState> state_at_t;
+  for (const OrderEntry& e : order) state_at_t[e.id] = e.state;
+  for (int id : outcome.deferred) {
+    RobotRecord& r = robots_.at(id);
+    ++r.deferral_streak;
+    ++r.deferral_streak_causes[outcome.refused == id ? outcome.refusal : std::string("queued")];
+    if (r.deferral_streak > counters_.max_deferral_streak) {
+      counters_.max_deferral_streak = r.deferral_streak;
+      counters_.max_deferral_streak_robot = id;
+      counters_.max_deferral_streak_causes = r.deferral_streak_causes;
     }
+    PlanProvisional(r, t, state_at_t.at(id));
+    ++stats.n_deferred;
   }
   stats.solve_s = counters_.solve_time_s - solve_before;
   return stats;

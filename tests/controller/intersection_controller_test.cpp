@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "fixtures.hpp"
+#include "intman/policy_registry.hpp"
 #include "intman/trajectory_problem.hpp"
 
 namespace intman {
@@ -11,7 +12,8 @@ namespace {
 using testing::PaperGeometry;
 using testing::PaperRobot;
 
-class ControllerTest : public ::testing::Test {
+// Every controller test runs on both solvers.
+class ControllerTest : public ::testing::TestWithParam<std::string> {
  protected:
   ControllerConfig Config(double horizon = 30.0) {
     ControllerConfig c;
@@ -35,11 +37,11 @@ class ControllerTest : public ::testing::Test {
     return EvaluateConstraints(p, r.plan).rear_end;
   }
   Geometry geometry_ = PaperGeometry();
-  std::unique_ptr<TrajectorySolver> solver_ = MakeIpoptSolver();
+  std::unique_ptr<TrajectorySolver> solver_ = MakeSolver(GetParam());
 };
 
-TEST_F(ControllerTest, ProvisionalPlanStopsBeforeTheIntersectionAndEndsAtTheNextInstant) {
-  auto policy = MakeHeuristicPolicy("ttr", 1);
+TEST_P(ControllerTest, ProvisionalPlanStopsBeforeTheIntersectionAndEndsAtTheNextInstant) {
+  auto policy = MakePolicy("ttr", 1);
   IntersectionController ctl(geometry_, Config(), *solver_, *policy);
   ctl.Admit(PaperRobot(1, 1), 0.3, 0.3, {-7.0, 1.5});
   const RobotRecord& r = ctl.robot(1);
@@ -55,8 +57,8 @@ TEST_F(ControllerTest, ProvisionalPlanStopsBeforeTheIntersectionAndEndsAtTheNext
   EXPECT_GT(r.plan.x().back(), -0.5);
 }
 
-TEST_F(ControllerTest, HeadOnConflictCrossesInPrecedenceOrderWithoutOverlap) {
-  auto policy = MakeHeuristicPolicy("ttr", 1);
+TEST_P(ControllerTest, HeadOnConflictCrossesInPrecedenceOrderWithoutOverlap) {
+  auto policy = MakePolicy("ttr", 1);
   IntersectionController ctl(geometry_, Config(), *solver_, *policy);
   // Lanes 1 and 3 conflict. Robot 1 arrives later and slower, so at kT_c it is
   // farther from the stop line at a lower speed: ttr (-d/v) lets robot 2 go first.
@@ -80,8 +82,8 @@ TEST_F(ControllerTest, HeadOnConflictCrossesInPrecedenceOrderWithoutOverlap) {
   EXPECT_LT(*a.t_enter - *b.t_exit, 1.0);
 }
 
-TEST_F(ControllerTest, SaturatedLaneKeepsRearEndSafety) {
-  auto policy = MakeHeuristicPolicy("cfifo", 1);
+TEST_P(ControllerTest, SaturatedLaneKeepsRearEndSafety) {
+  auto policy = MakePolicy("cfifo", 1);
   IntersectionController ctl(geometry_, Config(), *solver_, *policy);
   // Robots enter one after another as soon as (6) allows: 1 m apart at rest.
   for (int i = 0; i < 4; ++i) {
@@ -94,8 +96,8 @@ TEST_F(ControllerTest, SaturatedLaneKeepsRearEndSafety) {
   for (int id = 1; id <= 4; ++id) EXPECT_LE(RearEndViolation(ctl, id), 1e-9) << "robot " << id;
 }
 
-TEST_F(ControllerTest, RobotThatCannotCrossInTheHorizonIsDeferredWithAProvisionalPlan) {
-  auto policy = MakeHeuristicPolicy("cfifo", 1);
+TEST_P(ControllerTest, RobotThatCannotCrossInTheHorizonIsDeferredWithAProvisionalPlan) {
+  auto policy = MakePolicy("cfifo", 1);
   IntersectionController ctl(geometry_, Config(6.0), *solver_, *policy);
   // With T_h = 6 s, a robot 7 m away at rest cannot cross 2.8 + 0.75 m.
   ctl.Admit(PaperRobot(1, 1), 5.9, 5.9, {-7.0, 0.0});
@@ -133,11 +135,11 @@ class AlwaysFailingSolver final : public TrajectorySolver {
   }
 };
 
-TEST_F(ControllerTest, FailedSolvesAreRetriedByTheFallbackSolverBeforeTheRobotIsDeferred) {
+TEST_P(ControllerTest, FailedSolvesAreRetriedByTheFallbackSolverBeforeTheRobotIsDeferred) {
   const AlwaysFailingSolver failing;
   for (const bool with_fallback : {false, true}) {
     SCOPED_TRACE(with_fallback ? "with the fallback solver" : "without");
-    auto policy = MakeHeuristicPolicy("cfifo", 1);
+    auto policy = MakePolicy("cfifo", 1);
     IntersectionController ctl(geometry_, Config(), failing, *policy);
     if (with_fallback) ctl.SetFallbackSolver(solver_.get());
     ctl.Admit(PaperRobot(1, 1), 0.3, 0.3, {-7.0, 1.5});
@@ -170,8 +172,8 @@ TEST_F(ControllerTest, FailedSolvesAreRetriedByTheFallbackSolverBeforeTheRobotIs
   }
 }
 
-TEST_F(ControllerTest, FcfsSchedulesOnArrival) {
-  auto policy = MakeHeuristicPolicy("fcfs", 1);
+TEST_P(ControllerTest, FcfsSchedulesOnArrival) {
+  auto policy = MakePolicy("fcfs", 1);
   IntersectionController ctl(geometry_, Config(), *solver_, *policy);
   ctl.Admit(PaperRobot(1, 1), 0.2, 0.2, {-7.0, 1.0});
   ctl.Admit(PaperRobot(2, 3), 0.4, 0.4, {-7.0, 1.5});
@@ -194,7 +196,7 @@ class RecordingPolicy final : public PrecedencePolicy {
   std::vector<CoordinationSnapshot> seen;
 };
 
-TEST_F(ControllerTest, PolicySeesPendingAndScheduledRobotsAndTheSolver) {
+TEST_P(ControllerTest, PolicySeesPendingAndScheduledRobotsAndTheSolver) {
   RecordingPolicy policy;
   IntersectionController ctl(geometry_, Config(), *solver_, policy);
   ctl.Admit(PaperRobot(1, 1), 1.0, 1.0, {-7.0, 1.0});
@@ -216,6 +218,54 @@ TEST_F(ControllerTest, PolicySeesPendingAndScheduledRobotsAndTheSolver) {
   EXPECT_EQ(s.solver, solver_.get());
   EXPECT_DOUBLE_EQ(s.horizon_s, 30.0);
 }
+
+TEST_P(ControllerTest, SequentialOptimizerEvaluatesAnOrderWithoutCommittingIt) {
+  // Three robots on conflicting lanes 1 and 3 (lane 1: a leader and its follower).
+  auto policy = MakePolicy("cfifo", 1);
+  IntersectionController ctl(geometry_, Config(), *solver_, *policy);
+  ctl.Admit(PaperRobot(1, 1), 0.3, 0.3, {-7.0, 1.5});
+  ctl.Admit(PaperRobot(2, 3), 1.0, 1.0, {-7.0, 1.5});
+  ctl.Admit(PaperRobot(3, 1), 2.5, 2.5, {-7.0, 1.0});
+  const double t = 6.0;
+  auto entry = [&](int id) { return OrderEntry{id, ctl.robot(id).plan.At(t)}; };
+  const std::vector<OrderEntry> cfifo = {entry(1), entry(2), entry(3)};
+  const std::vector<OrderEntry> other = {entry(2), entry(1), entry(3)};
+  const std::vector<double> u2 = ctl.robot(2).plan.u();
+  const SequentialOptimizer optimizer = ctl.Optimizer();
+  const SequenceOutcome a = optimizer.Evaluate(ctl.World(), t, cfifo);
+  const SequenceOutcome b = optimizer.Evaluate(ctl.World(), t, other);
+  const SequenceOutcome again = optimizer.Evaluate(ctl.World(), t, cfifo);
+  ASSERT_EQ(a.scheduled.size(), 3u) << a.refusal;
+  ASSERT_EQ(b.scheduled.size(), 3u) << b.refusal;
+  EXPECT_TRUE(a.deferred.empty());
+  // Nothing was committed: every robot is still provisional, on its old plan,
+  // and the same order evaluates to the same plans.
+  for (int id : {1, 2, 3}) EXPECT_EQ(ctl.robot(id).phase, Phase::kProvisional);
+  EXPECT_EQ(ctl.robot(2).plan.u(), u2);
+  EXPECT_EQ(ctl.counters().solves, 3);  // the three (10) of admission
+  for (size_t i = 0; i < 3; ++i) EXPECT_EQ(again.scheduled[i].plan.u(), a.scheduled[i].plan.u());
+  // The orders differ: robot 2 first leaves earlier and delays robot 1, and
+  // the sum of J tells them apart.
+  ASSERT_EQ(a.scheduled[1].id, 2);
+  ASSERT_EQ(b.scheduled[0].id, 2);
+  EXPECT_LT(b.scheduled[0].t_exit, a.scheduled[1].t_exit);
+  EXPECT_GT(b.scheduled[1].t_exit, a.scheduled[0].t_exit);
+  EXPECT_NE(a.objective, b.objective);
+  // The follower may not cross before its leader.
+  EXPECT_THROW(optimizer.Evaluate(ctl.World(), t, {entry(3), entry(1), entry(2)}),
+               std::invalid_argument);
+  // Coordinate commits exactly what Evaluate gave for cfifo's order.
+  const CoordinationStats stats = ctl.Coordinate(1, t);
+  EXPECT_EQ(stats.n_scheduled, 3);
+  for (const CoordinatedPlan& c : a.scheduled) {
+    EXPECT_EQ(ctl.robot(c.id).phase, Phase::kCoordinated);
+    EXPECT_EQ(ctl.robot(c.id).plan.u(), c.plan.u()) << "robot " << c.id;
+    EXPECT_EQ(ctl.robot(c.id).t_exit, c.t_exit);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Solvers, ControllerTest, ::testing::Values("ipopt", "ipm"),
+                         [](const auto& info) { return info.param; });
 
 }  // namespace
 }  // namespace intman

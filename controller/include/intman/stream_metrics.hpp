@@ -6,7 +6,7 @@
 //   throughput = intersection exits in [warmup_s, window_end_s) / (window_end_s - warmup_s)
 #include <map>
 
-#include "intman/intersection_controller.hpp"
+#include "intman/coordination_state.hpp"
 
 namespace intman {
 

@@ -1,0 +1,128 @@
+#pragma once
+// Sequential optimization (paper Algorithm 2): the robots of V_p(k) solve
+// problem (12) one after the other in a crossing order, each against the plans
+// of those before it (its leader's plan in (6), the planned exits of the
+// conflicting lanes in τ), until one cannot cross; it and every robot after it
+// are deferred (Remark 2 gives them a new provisional phase). Evaluate() does
+// this against the controller's state without changing it, so that a policy
+// can try crossing orders before the controller commits one.
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intman/coordination_state.hpp"
+#include "intman/geometry.hpp"
+#include "intman/precedence_policy.hpp"
+#include "intman/trajectory.hpp"
+#include "intman/trajectory_problem.hpp"
+#include "intman/trajectory_solver.hpp"
+
+namespace intman {
+
+// Called after every trajectory solve, e.g. to save problem instances.
+using SolveObserver = std::function<void(const TrajectoryProblem&, const SolveResult&)>;
+
+// The solvers that plan: the solver, a second one (e.g. Ipopt behind ipm)
+// that retries every problem the first fails on (kFailed or kNumericalError,
+// not a proven kInfeasible), and an observer of every solve. Not owned.
+struct PlanningSolvers {
+  const TrajectorySolver* solver = nullptr;
+  const TrajectorySolver* fallback = nullptr;  // null: no retry
+  const SolveObserver* observer = nullptr;     // null: none
+};
+
+// Solves `problem`, with the second opinion when the solver fails; counts both
+// solvers' outcomes in `tally`. The fallback's plan is used when it is optimal.
+SolveResult SolveWithSecondOpinion(const TrajectoryProblem& problem, const PlanningSolvers& solvers,
+                                   SolverCounters& tally);
+
+// What problems (10) and (12) of a robot share: its start s0, the controller's
+// parameters, and (6) behind its leader's plan, with the lane's footprint
+// clearance on top of the leader's length (geometry.hpp). Null leader: none.
+TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig& config,
+                               const RobotParams& robot, RobotState s0, const RobotParams* leader,
+                               const Trajectory* leader_plan);
+
+// What Algorithm 2 plans against: every robot's record (its current plan) and
+// the latest planned exit of each lane.
+struct PlanningWorld {
+  const std::map<int, RobotRecord>* robots = nullptr;
+  std::map<int, double> latest_exit;  // lane -> latest planned exit [s]
+  // τ of problem (12) for a robot of `lane`: the latest planned exit of the
+  // conflicting lanes (-inf when none).
+  double MinimumWait(const Geometry& geometry, int lane) const;
+};
+
+// One robot's problem (12): its plan when it leaves the intersection within
+// the horizon, else why not: "horizon" (τ or the exit lies beyond it),
+// "reach_bound" (ReachBound rules it out, no solve), "infeasible" (the solver
+// proved it), "solver_failure" (both solvers failed).
+struct CoordinatedAttempt {
+  std::optional<Trajectory> plan;
+  SolveStatus status = SolveStatus::kFailed;  // of the solve (kFailed when none ran)
+  double objective = 0.0;                     // J of the plan (trajectory_problem.hpp)
+  std::string refusal;
+};
+
+// A robot of V_p(k) in a crossing order, and its state at kT_c.
+struct OrderEntry {
+  int id = 0;
+  RobotState state;
+};
+
+// A robot that crosses in the evaluated order.
+struct CoordinatedPlan {
+  int id = 0;
+  Trajectory plan;
+  SolveStatus status = SolveStatus::kOptimal;  // of the solve that gave it
+  double objective = 0.0;                      // J [m]
+  std::optional<double> t_enter;               // first instant past the stop line [s]
+  double t_exit = 0.0;                         // the rear leaves the intersection [s]
+};
+
+struct SequenceOutcome {
+  std::vector<CoordinatedPlan> scheduled;  // in crossing order
+  std::optional<int> refused;              // the robot that could not cross
+  std::string refusal;                     // its cause (CoordinatedAttempt)
+  // The refused robot and every robot after it, lane by lane (ascending),
+  // front first: the order in which Remark 2 re-plans them.
+  std::vector<int> deferred;
+  double objective = 0.0;  // Σ J of the scheduled plans [m]
+  SolverCounters solves;   // the solves it ran (AccumulateSolves)
+};
+
+class SequentialOptimizer {
+ public:
+  // All three must outlive the optimizer.
+  SequentialOptimizer(const Geometry& geometry, const ControllerConfig& config,
+                      PlanningSolvers solvers);
+
+  // Problem (12) of robot r from (t0, s0) over `horizon` in `world`, behind
+  // `leader_plan` (null: its leader's current plan). Counts its solve in `tally`.
+  CoordinatedAttempt PlanCoordinated(const PlanningWorld& world, const RobotRecord& r, double t0,
+                                     RobotState s0, double horizon, const Trajectory* leader_plan,
+                                     SolverCounters& tally) const;
+
+  // Algorithm 2 at t = kT_c on `order`, over the horizon T_h. Each lane's
+  // robots must come front first (a leader of V_p before its followers);
+  // throws std::invalid_argument otherwise. Changes nothing in `world`.
+  SequenceOutcome Evaluate(const PlanningWorld& world, double t,
+                           const std::vector<OrderEntry>& order) const;
+
+ private:
+  const Geometry& geometry_;
+  const ControllerConfig& config_;
+  PlanningSolvers solvers_;
+};
+
+// Algorithm 2's crossing order from precedence indices: repeatedly, among the
+// front robots of each lane, the one with the largest index (ties: earlier
+// arrival, then lower lane id). `pending` in lane order, front first; returns
+// positions in it.
+std::vector<size_t> PrecedenceOrder(const std::vector<PendingRobot>& pending,
+                                    const std::vector<double>& indices);
+
+}  // namespace intman

@@ -1,0 +1,204 @@
+#include "intman/sequential_optimizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+namespace intman {
+
+void AccumulateSolves(SolverCounters& into, const SolverCounters& more) {
+  if (into.failures == 0 && more.failures > 0) into.first_failure = more.first_failure;
+  into.solves += more.solves;
+  into.skipped += more.skipped;
+  into.failures += more.failures;
+  into.infeasible += more.infeasible;
+  into.solve_time_s += more.solve_time_s;
+  into.fallback_solver_solves += more.fallback_solver_solves;
+  into.fallback_solver_successes += more.fallback_solver_successes;
+  into.fallback_solver_infeasible += more.fallback_solver_infeasible;
+  into.fallback_solver_time_s += more.fallback_solver_time_s;
+}
+
+SolveResult SolveWithSecondOpinion(const TrajectoryProblem& problem, const PlanningSolvers& solvers,
+                                   SolverCounters& tally) {
+  SolveResult result = solvers.solver->Solve(problem);
+  if (solvers.observer && *solvers.observer) (*solvers.observer)(problem, result);
+  ++tally.solves;
+  tally.solve_time_s += result.solve_time_s;
+  const bool failed =
+      result.status == SolveStatus::kFailed || result.status == SolveStatus::kNumericalError;
+  if (failed && tally.failures++ == 0)
+    tally.first_failure =
+        to_string(problem.kind) + " problem of robot " + std::to_string(problem.robot.id) +
+        " at t = " + std::to_string(problem.node_times.front()) + ": " + result.message;
+  if (result.status == SolveStatus::kInfeasible) ++tally.infeasible;
+  if (failed && solvers.fallback) {
+    // A second opinion before the robot falls back or is deferred.
+    SolveResult second = solvers.fallback->Solve(problem);
+    ++tally.fallback_solver_solves;
+    tally.fallback_solver_time_s += second.solve_time_s;
+    if (second.ok()) {
+      ++tally.fallback_solver_successes;
+      return second;
+    }
+    if (second.status == SolveStatus::kInfeasible) ++tally.fallback_solver_infeasible;
+  }
+  return result;
+}
+
+TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig& config,
+                               const RobotParams& robot, RobotState s0, const RobotParams* leader,
+                               const Trajectory* leader_plan) {
+  TrajectoryProblem p;
+  p.robot = robot;
+  p.start = s0;
+  p.rear_end_check_interval_s = config.rear_end_check_interval_s;
+  p.safety_margin_m = config.safety_margin_m;
+  p.tie_break_weight = config.tie_break_weight;
+  if (leader && leader_plan)
+    p.leader = LeaderConstraint{
+        *leader_plan, leader->length_m + geometry.lane(leader->lane).rear_end_clearance_m};
+  return p;
+}
+
+double PlanningWorld::MinimumWait(const Geometry& geometry, int lane) const {
+  double tau = -std::numeric_limits<double>::infinity();
+  for (const auto& [other, t_exit] : latest_exit)
+    if (geometry.Conflict(lane, other)) tau = std::max(tau, t_exit);
+  return tau;
+}
+
+SequentialOptimizer::SequentialOptimizer(const Geometry& geometry, const ControllerConfig& config,
+                                         PlanningSolvers solvers)
+    : geometry_(geometry), config_(config), solvers_(solvers) {}
+
+CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& world,
+                                                        const RobotRecord& r, double t0,
+                                                        RobotState s0, double horizon,
+                                                        const Trajectory* leader_plan,
+                                                        SolverCounters& tally) const {
+  CoordinatedAttempt attempt;
+  const double h = config_.plan_step_s;
+  const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
+  const double tau = world.MinimumWait(geometry_, r.params.lane);
+  attempt.refusal = "horizon";
+  if (tau >= t_end) return attempt;  // cannot even enter within the horizon
+  const RobotRecord* leader = r.leader ? &world.robots->at(*r.leader) : nullptr;
+  if (leader && !leader_plan) leader_plan = &leader->plan;
+  TrajectoryProblem p = RobotProblem(geometry_, config_, r.params, s0,
+                                     leader ? &leader->params : nullptr, leader_plan);
+  p.kind = ProblemKind::kCoordinated;
+  p.node_times = PlanNodeTimes(t0, t_end, h);
+  if (tau > t0) p.min_wait_time = tau;
+  if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
+    p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
+  const auto& lane = geometry_.lane(r.params.lane);
+  const double exit_x = lane.intersection_length_m + r.params.length_m;
+  // No plan can leave the intersection by t_end (typically: τ is close to it):
+  // the solve would end in the same refusal, so skip it.
+  if (ReachBound(p) < exit_x - 1e-6) {
+    ++tally.skipped;
+    attempt.refusal = "reach_bound";
+    return attempt;
+  }
+  SolveResult result = SolveWithSecondOpinion(p, solvers_, tally);
+  attempt.status = result.status;
+  if (!result.ok()) {
+    attempt.refusal = result.status == SolveStatus::kInfeasible ? "infeasible" : "solver_failure";
+    return attempt;
+  }
+  const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
+  if (!exit || *exit > t_end + 1e-9) return attempt;  // "horizon"
+  attempt.refusal.clear();
+  attempt.objective = result.objective;
+  attempt.plan = std::move(result.trajectory);
+  return attempt;
+}
+
+SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double t,
+                                              const std::vector<OrderEntry>& order) const {
+  const std::map<int, RobotRecord>& robots = *world.robots;
+  {
+    // Each lane front first: a robot's leader, when it is in the order, before it.
+    std::set<int> seen, all;
+    for (const OrderEntry& e : order)
+      if (!all.insert(e.id).second) throw std::invalid_argument("a robot twice in the order");
+    for (const OrderEntry& e : order) {
+      const RobotRecord& r = robots.at(e.id);
+      if (r.leader && all.count(*r.leader) && !seen.count(*r.leader))
+        throw std::invalid_argument("robot " + std::to_string(e.id) +
+                                    " comes before its leader in the crossing order");
+      seen.insert(e.id);
+    }
+  }
+  SequenceOutcome out;
+  out.scheduled.reserve(order.size());  // `planned` points into it
+  PlanningWorld trial = world;          // with the exits planned so far
+  std::map<int, const Trajectory*> planned;
+  size_t i = 0;
+  for (; i < order.size(); ++i) {
+    const RobotRecord& r = robots.at(order[i].id);
+    const Trajectory* leader_plan = nullptr;
+    if (r.leader)
+      if (auto it = planned.find(*r.leader); it != planned.end()) leader_plan = it->second;
+    CoordinatedAttempt a =
+        PlanCoordinated(trial, r, t, order[i].state, config_.horizon_s, leader_plan, out.solves);
+    if (!a.plan) {
+      out.refused = order[i].id;
+      out.refusal = a.refusal;
+      break;
+    }
+    const auto& lane = geometry_.lane(r.params.lane);
+    CoordinatedPlan c;
+    c.id = order[i].id;
+    c.status = a.status;
+    c.objective = a.objective;
+    c.t_enter = a.plan->FirstTimeBeyond(0.0);
+    c.t_exit = *a.plan->FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
+    c.plan = std::move(*a.plan);
+    double& latest = trial.latest_exit.try_emplace(r.params.lane, c.t_exit).first->second;
+    latest = std::max(latest, c.t_exit);
+    out.objective += c.objective;
+    out.scheduled.push_back(std::move(c));
+    planned[out.scheduled.back().id] = &out.scheduled.back().plan;
+  }
+  // Remark 2's order: lane by lane, front first.
+  std::vector<const OrderEntry*> rest;
+  for (size_t j = i; j < order.size(); ++j) rest.push_back(&order[j]);
+  std::stable_sort(rest.begin(), rest.end(), [&](const OrderEntry* a, const OrderEntry* b) {
+    return robots.at(a->id).params.lane < robots.at(b->id).params.lane;
+  });
+  for (const OrderEntry* e : rest) out.deferred.push_back(e->id);
+  return out;
+}
+
+std::vector<size_t> PrecedenceOrder(const std::vector<PendingRobot>& pending,
+                                    const std::vector<double>& indices) {
+  if (indices.size() != pending.size())
+    throw std::logic_error("policy returned the wrong number of indices");
+  std::map<int, std::deque<size_t>> queues;  // lane -> positions, front first
+  for (size_t i = 0; i < pending.size(); ++i) queues[pending[i].params.lane].push_back(i);
+  auto better = [&](size_t a, size_t b) {
+    if (indices[a] != indices[b]) return indices[a] > indices[b];
+    const auto& ra = pending[a];
+    const auto& rb = pending[b];
+    if (ra.t_arrival != rb.t_arrival) return ra.t_arrival < rb.t_arrival;
+    return ra.params.lane < rb.params.lane;
+  };
+  std::vector<size_t> order;
+  order.reserve(pending.size());
+  while (true) {
+    std::optional<size_t> best;
+    for (const auto& [lane, q] : queues)
+      if (!q.empty() && (!best || better(q.front(), *best))) best = q.front();
+    if (!best) break;
+    order.push_back(*best);
+    queues[pending[*best].params.lane].pop_front();
+  }
+  return order;
+}
+
+}  // namespace intman
