@@ -11,6 +11,8 @@ build=${2:-build}
 intman="$build/intman"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# The six heuristics the set was collected with (not the registry's list, which
+# grows): the same command keeps giving the same set.
 policies="fcfs cfifo ttr pdt cdt random"
 run() {  # name, then intman run arguments
   local name=$1; shift

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every heuristic policy at several rates (300 s streams) on a backend
+# Runs every policy of the registry (intman policies) at several rates (300 s streams) on a backend
 # (SUMO by default), checks each run with intman-check, and prints a table of
 # J, weighted TTC, throughput, safety violations (controller monitor, SUMO's
 # collision list, the independent checker), failed solves and wall time.
@@ -8,7 +8,7 @@
 set -euo pipefail
 out_root=${1:?usage: policy_matrix.sh OUT_ROOT [BUILD_DIR]}
 build=${2:-build}
-policies=${POLICIES:-"fcfs cfifo ttr pdt cdt random"}
+policies=${POLICIES:-$("$build/intman" policies --names | tr '\n' ' ')}
 rates=${RATES:-"0.05 0.1 0.2"}
 plan_step=${PLAN_STEP:-1.0}
 seed=${SEED:-7}

@@ -1,6 +1,6 @@
 // intman: the command-line program. Subcommands:
 //   intman run       run one stream on a backend and write a run directory
-//   intman policies  list the precedence policies
+//   intman policies  list the crossing-order policies
 //   intman replay    solve saved trajectory problems again
 //   intman scenario generate  write SUMO scenario directories and a manifest
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
@@ -21,6 +21,7 @@
 #include "backends/sumo_backend.hpp"
 #include "cli/scenario_command.hpp"
 #include "demand/stream_generator.hpp"
+#include "intman/policy_registry.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
 #include "network/footprint_clearance.hpp"
@@ -101,10 +102,12 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
 int Run(const RunOptions& o) {
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
   if (o.policy) {
-    const auto known = HeuristicPolicyNames();
-    if (std::find(known.begin(), known.end(), *o.policy) == known.end())
-      throw InputError(fmt::format("--policy: unknown policy '{}' (known: {})", *o.policy,
-                                   fmt::join(known, ", ")));
+    try {
+      if (auto why = BuiltinPolicies().Problem(PolicySpec::Parse(*o.policy)))
+        throw InputError("--policy: " + *why);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string("--policy: ") + e.what());
+    }
     sc.policy = *o.policy;
   }
   if (o.rate) {
@@ -141,7 +144,7 @@ int Run(const RunOptions& o) {
                      ": only with --backend sumo");
   std::unique_ptr<PrecedencePolicy> policy;
   try {
-    policy = MakeHeuristicPolicy(sc.policy, sc.seed);
+    policy = MakePolicy(sc.policy, sc.seed);
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("--policy: ") + e.what());
   }
@@ -249,10 +252,10 @@ int Run(const RunOptions& o) {
   std::cout << fmt::format(
       "{} | policy {} | backend {} | seed {} | robots {} (counted {}) | J {:.3f} m | "
       "weighted TTC {:.3f} s | throughput {:.4f} robots/s | safety violations {} | "
-      "failed solves {} (executed 0){} | wall {:.1f} s\n-> {}\n",
+      "failed solves {} (executed {}){} | wall {:.1f} s\n-> {}\n",
       sc.name, sc.policy, o.backend, sc.seed, r.robots_admitted, r.metrics.counted_robots,
       r.metrics.objective, r.metrics.ttc_weighted, r.metrics.throughput, r.safety_violations,
-      r.solver.failures,
+      r.solver.failures, r.solver.failed_solves_executed,
       backend->reports_world_state()
           ? fmt::format(" | world collisions {} | max tracking error {:.2e} m", r.world_collisions,
                         r.max_tracking_error_m)
@@ -385,7 +388,10 @@ int Main(int argc, char** argv) {
                   "Scenario TOML file, generated scenario directory or preset name (default, sim-1 "
                   "... sim-9, lab, long-approach)")
       ->capture_default_str();
-  run->add_option("--policy", o.policy, "Precedence policy: fcfs, cfifo, ttr, pdt, cdt, random");
+  run->add_option("--policy", o.policy,
+                  fmt::format("Crossing-order policy: NAME or NAME:KEY=VALUE,... ({}; see intman "
+                              "policies)",
+                              fmt::join(BuiltinPolicies().Names(), ", ")));
   auto* rate = run->add_option("--rate", o.rate, "Homogeneous arrival rate [robots/lane/s]");
   run->add_option("--lane-rates", o.lane_rates, "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
       ->excludes(rate);
@@ -411,7 +417,10 @@ int Main(int argc, char** argv) {
                   "Save trajectory problems to problems.jsonl: none, failed, slow, all")
       ->check(CLI::IsMember({"none", "failed", "slow", "all"}))
       ->capture_default_str();
-  auto* policies = app.add_subcommand("policies", "List the precedence policies");
+  auto* policies =
+      app.add_subcommand("policies", "List the crossing-order policies, with what each does");
+  bool policy_names_only = false;
+  policies->add_flag("--names", policy_names_only, "Print the names only, one per line");
   ReplayOptions ro;
   auto* replay =
       app.add_subcommand("replay", "Solve saved trajectory problems (problems.jsonl) again");
@@ -463,7 +472,16 @@ int Main(int argc, char** argv) {
     return 2;
   }
   if (*policies) {
-    for (const auto& n : HeuristicPolicyNames()) std::cout << n << '\n';
+    const PolicyRegistry registry = BuiltinPolicies();
+    for (const PolicyEntry& e : registry.entries()) {
+      if (policy_names_only) {
+        std::cout << e.name << '\n';
+        continue;
+      }
+      std::cout << fmt::format("{:<8} {}\n", e.name, e.description);
+      for (const auto& [key, what] : e.parameters)
+        std::cout << fmt::format("{:>10}=  {}\n", key, what);
+    }
     return 0;
   }
   if (*replay) return Replay(ro);

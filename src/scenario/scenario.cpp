@@ -14,7 +14,7 @@
 #include <toml++/toml.h>
 #include <nlohmann/json.hpp>
 
-#include "intman/precedence_policy.hpp"
+#include "intman/policy_registry.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -125,10 +125,12 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   if (c.network.empty()) k.Fail("network", "must not be empty");
   if (c.policy.empty()) {
     k.Fail("policy", "must not be empty");
-  } else if (const auto known = HeuristicPolicyNames();
-             std::find(known.begin(), known.end(), c.policy) == known.end()) {
-    k.Fail("policy",
-           fmt::format("unknown policy '{}' (known: {})", c.policy, fmt::join(known, ", ")));
+  } else {
+    try {
+      if (auto why = BuiltinPolicies().Problem(PolicySpec::Parse(c.policy))) k.Fail("policy", *why);
+    } catch (const std::invalid_argument& e) {
+      k.Fail("policy", e.what());
+    }
   }
 
   const TrafficConfig& t = c.traffic;

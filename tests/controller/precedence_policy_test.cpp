@@ -4,6 +4,8 @@
 
 #include <set>
 
+#include "intman/policy_registry.hpp"
+
 namespace intman {
 namespace {
 
@@ -25,30 +27,30 @@ CoordinationSnapshot Snapshot(std::vector<PendingRobot> robots) {
 TEST(PrecedencePolicy, HeuristicsFollowTheirDefinitions) {
   // d = 4 m at 2 m/s and d = 1 m at 0.25 m/s.
   const auto s = Snapshot({Robot(1, -4.0, 2.0, 3.0), Robot(2, -1.0, 0.25, 1.0)});
-  EXPECT_EQ(MakeHeuristicPolicy("ttr", 1)->Indices(s), (std::vector<double>{-2.0, -4.0}));
-  EXPECT_EQ(MakeHeuristicPolicy("pdt", 1)->Indices(s), (std::vector<double>{-8.0, -4.0}));
-  EXPECT_EQ(MakeHeuristicPolicy("cdt", 1)->Indices(s), (std::vector<double>{-3.0, -2.5}));
-  EXPECT_EQ(MakeHeuristicPolicy("cfifo", 1)->Indices(s), (std::vector<double>{-3.0, -1.0}));
-  EXPECT_EQ(MakeHeuristicPolicy("fcfs", 1)->Indices(s), (std::vector<double>{-3.0, -1.0}));
+  EXPECT_EQ(MakePolicy("ttr", 1)->Indices(s), (std::vector<double>{-2.0, -4.0}));
+  EXPECT_EQ(MakePolicy("pdt", 1)->Indices(s), (std::vector<double>{-8.0, -4.0}));
+  EXPECT_EQ(MakePolicy("cdt", 1)->Indices(s), (std::vector<double>{-3.0, -2.5}));
+  EXPECT_EQ(MakePolicy("cfifo", 1)->Indices(s), (std::vector<double>{-3.0, -1.0}));
+  EXPECT_EQ(MakePolicy("fcfs", 1)->Indices(s), (std::vector<double>{-3.0, -1.0}));
 }
 
 TEST(PrecedencePolicy, StoppedRobotUsesTheSpeedFloor) {
   const auto s = Snapshot({Robot(1, -2.0, 0.0)});
-  EXPECT_DOUBLE_EQ(MakeHeuristicPolicy("ttr", 1)->Indices(s)[0], -2.0 / 1e-6);
+  EXPECT_DOUBLE_EQ(MakePolicy("ttr", 1)->Indices(s)[0], -2.0 / 1e-6);
 }
 
 TEST(PrecedencePolicy, OnlyFcfsSchedulesOnArrival) {
-  for (const auto& name : HeuristicPolicyNames())
-    EXPECT_EQ(MakeHeuristicPolicy(name, 1)->schedules_on_arrival(), name == "fcfs") << name;
+  for (const auto& name : BuiltinPolicies().Names())
+    EXPECT_EQ(MakePolicy(name, 1)->schedules_on_arrival(), name == "fcfs") << name;
 }
 
 TEST(PrecedencePolicy, RandomIsSeededAndUniform) {
   std::vector<PendingRobot> many;
   for (int i = 0; i < 1000; ++i) many.push_back(Robot(i + 1, -1.0, 1.0));
   const auto s = Snapshot(many);
-  const auto a = MakeHeuristicPolicy("random", 7)->Indices(s);
-  const auto b = MakeHeuristicPolicy("random", 7)->Indices(s);
-  const auto c = MakeHeuristicPolicy("random", 8)->Indices(s);
+  const auto a = MakePolicy("random", 7)->Indices(s);
+  const auto b = MakePolicy("random", 7)->Indices(s);
+  const auto c = MakePolicy("random", 8)->Indices(s);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
   double mean = 0;
@@ -63,12 +65,78 @@ TEST(PrecedencePolicy, RandomIsSeededAndUniform) {
 
 TEST(PrecedencePolicy, UnknownNameListsTheKnownOnes) {
   try {
-    MakeHeuristicPolicy("fastest", 1);
+    MakePolicy("fastest", 1);
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("fastest"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("ttr"), std::string::npos);
   }
+}
+
+TEST(PolicyRegistry, ListsEveryPolicyWithADescription) {
+  const PolicyRegistry r = BuiltinPolicies();
+  EXPECT_EQ(r.Names(), (std::vector<std::string>{"fcfs", "cfifo", "ttr", "pdt", "cdt", "random"}));
+  for (const PolicyEntry& e : r.entries()) {
+    EXPECT_FALSE(e.description.empty()) << e.name;
+    const auto policy = r.Make(PolicySpec::Parse(e.name), {7, nullptr});
+    EXPECT_EQ(policy->name(), e.name);
+  }
+  EXPECT_TRUE(r.Find("random")->needs_seed);
+}
+
+TEST(PolicyRegistry, ParsesSpecsWithNamedParameters) {
+  const PolicySpec s = PolicySpec::Parse("cml:file=policies/sim2.policy,temperature=0.5");
+  EXPECT_EQ(s.name, "cml");
+  EXPECT_EQ(s.parameters.at("file"), "policies/sim2.policy");
+  EXPECT_EQ(s.parameters.at("temperature"), "0.5");
+  EXPECT_EQ(s.ToString(), "cml:file=policies/sim2.policy,temperature=0.5");
+  EXPECT_TRUE(PolicySpec::Parse("ttr").parameters.empty());
+  for (const char* bad : {"", ":file=x", "cml:file", "cml:=x", "cml:a=1,a=2", "cml:a=1,"})
+    EXPECT_THROW(PolicySpec::Parse(bad), std::invalid_argument) << bad;
+}
+
+TEST(PolicyRegistry, NamesTheUnknownPolicyOrParameterAndWhatIsKnown) {
+  const PolicyRegistry r = BuiltinPolicies();
+  const auto unknown = r.Problem(PolicySpec::Parse("fastest"));
+  ASSERT_TRUE(unknown);
+  EXPECT_NE(unknown->find("'fastest'"), std::string::npos) << *unknown;
+  EXPECT_NE(unknown->find("cdt"), std::string::npos) << *unknown;
+  const auto parameter = r.Problem(PolicySpec::Parse("ttr:file=x"));
+  ASSERT_TRUE(parameter);
+  EXPECT_NE(parameter->find("'file'"), std::string::npos) << *parameter;
+  EXPECT_THROW(r.Make(PolicySpec::Parse("ttr:file=x"), {}), std::invalid_argument);
+  EXPECT_FALSE(r.Problem(PolicySpec::Parse("random")));
+}
+
+TEST(PolicyRegistry, ANewPolicyIsOneEntry) {
+  // A policy with a parameter and a solver, added to a registry of its own.
+  class Constant final : public PrecedencePolicy {
+   public:
+    explicit Constant(double value) : value_(value) {}
+    std::string name() const override { return "constant"; }
+    std::vector<double> Indices(const CoordinationSnapshot& s) override {
+      return std::vector<double>(s.pending.size(), value_);
+    }
+
+   private:
+    double value_;
+  };
+  PolicyRegistry r = BuiltinPolicies();
+  PolicyEntry e;
+  e.name = "constant";
+  e.description = "the same index for every robot";
+  e.needs_solver = true;
+  e.parameters = {{"value", "the index"}};
+  e.make = [](const PolicySpec& spec, const PolicyContext&) {
+    return std::make_unique<Constant>(std::stod(spec.parameters.at("value")));
+  };
+  r.Add(e);
+  EXPECT_THROW(r.Add(e), std::invalid_argument);  // the name is taken
+  const auto solver = MakeInteriorPointSolver();
+  EXPECT_THROW(r.Make(PolicySpec::Parse("constant:value=2"), {}), std::invalid_argument);
+  const auto policy = r.Make(PolicySpec::Parse("constant:value=2"), {1, solver.get()});
+  EXPECT_EQ(policy->Indices(Snapshot({Robot(1, -2.0, 1.0), Robot(2, -4.0, 1.0)})),
+            (std::vector<double>{2.0, 2.0}));
 }
 
 }  // namespace

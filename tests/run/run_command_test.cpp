@@ -106,8 +106,16 @@ TEST(RunCommand, SameCommandGivesByteIdenticalRobotsAndTrajectories) {
   EXPECT_GT(phases_a.size(), 100u);
 }
 
-TEST(RunCommand, EveryHeuristicRunsSafelyAtPlanStepOne) {
-  for (const std::string policy : {"fcfs", "cfifo", "pdt", "cdt"}) {
+TEST(RunCommand, EveryPolicyRunsSafelyAtPlanStepOne) {
+  // Every policy of the registry, as `intman policies --names` lists it.
+  const auto names = RunCommand(IntmanExe() + " policies --names");
+  ASSERT_EQ(names.exit_code, 0) << names.output;
+  std::vector<std::string> policies;
+  std::istringstream lines(names.output);
+  for (std::string line; std::getline(lines, line);)
+    if (!line.empty()) policies.push_back(line);
+  EXPECT_GE(policies.size(), 6u) << names.output;
+  for (const std::string& policy : policies) {
     const auto out = FreshTempDir("run_" + policy) / "out";
     const auto r = RunCommand(IntmanRun("--scenario sim-2 --policy " + policy +
                                         " --rate 0.15 --seed 5 --duration 60 --warmup 20 --out " +

@@ -2,8 +2,8 @@
 // Precedence policies (DESIGN §5): at each coordination instant kT_c a policy
 // gives every robot of V_p(k) a precedence index p_i; Algorithm 2 lets the
 // front robot with the largest index cross first (ties: earlier arrival, then
-// lower lane id). Heuristics live here; learned and optimization-based policies
-// implement the same interface.
+// lower lane id). Every policy implements this interface; policy_registry.hpp
+// lists them and makes them by name.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -57,11 +57,6 @@ class PrecedencePolicy {
   // there is no provisional phase (DESIGN §5).
   virtual bool schedules_on_arrival() const { return false; }
 };
-
-// Names: fcfs, cfifo, ttr, pdt, cdt, random. Throws std::invalid_argument for
-// any other name, listing the known ones. `seed` feeds the random policy.
-std::unique_ptr<PrecedencePolicy> MakeHeuristicPolicy(const std::string& name, uint64_t seed);
-std::vector<std::string> HeuristicPolicyNames();
 
 // Time to react and friends, with d = -x the distance to the intersection and
 // v clamped to 1e-6 (DESIGN §5).

@@ -1,0 +1,72 @@
+#pragma once
+// Every crossing-order policy by name (DESIGN §5): what it is, what it needs,
+// and how to make one from a spec such as "random" or "cml:file=sim2.policy".
+// The command line, `intman policies`, the scenario loader, the tools scripts
+// and the tests all read the list from here.
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intman/precedence_policy.hpp"
+#include "intman/trajectory_solver.hpp"
+
+namespace intman {
+
+// A policy named with its parameters: "name" or "name:key=value,key=value".
+struct PolicySpec {
+  std::string name;
+  std::map<std::string, std::string> parameters;
+  // Throws std::invalid_argument on a malformed spec (an empty name, a
+  // parameter without '=', a parameter given twice).
+  static PolicySpec Parse(const std::string& text);
+  std::string ToString() const;  // back to the text form
+};
+
+// What a run gives the policies: the stream's seed, and the trajectory solver
+// (for those that solve problems of their own).
+struct PolicyContext {
+  uint64_t seed = 0;
+  const TrajectorySolver* solver = nullptr;
+};
+
+struct PolicyEntry {
+  std::string name;
+  std::string description;  // one line, for --help and `intman policies`
+  bool needs_seed = false;
+  bool needs_solver = false;
+  // The named parameters it takes, each with a one-line description.
+  std::map<std::string, std::string> parameters;
+  std::function<std::unique_ptr<PrecedencePolicy>(const PolicySpec&, const PolicyContext&)> make;
+};
+
+class PolicyRegistry {
+ public:
+  // Throws std::invalid_argument when the name is taken.
+  void Add(PolicyEntry entry);
+  const PolicyEntry* Find(const std::string& name) const;
+  const std::vector<PolicyEntry>& entries() const { return entries_; }
+  std::vector<std::string> Names() const;
+  // Why `spec` names no policy of this registry (unknown name or parameter),
+  // in one line; nullopt when it does.
+  std::optional<std::string> Problem(const PolicySpec& spec) const;
+  // The policy of `spec`; throws std::invalid_argument with Problem()'s
+  // message, or when the policy needs a solver the context lacks.
+  std::unique_ptr<PrecedencePolicy> Make(const PolicySpec& spec,
+                                         const PolicyContext& context) const;
+
+ private:
+  std::vector<PolicyEntry> entries_;
+};
+
+// The registry of every policy this build has (policy_registry.cpp).
+PolicyRegistry BuiltinPolicies();
+
+// BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed, solver}).
+std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed = 0,
+                                             const TrajectorySolver* solver = nullptr);
+
+}  // namespace intman
