@@ -32,11 +32,10 @@ namespace intman {
 namespace {
 
 // Convergence: rows met to kPrimalTol [m or m/s], the complementarity gap Σ λ t
-// below kGapTol relative to the objective, and the reduced gradient of the
-// Lagrangian below kDualTol.
+// and the reduced gradient of the Lagrangian below SolverOptions'
+// optimality_tolerance (1e-9 by default), relative to the objective and to
+// the largest multiplier.
 constexpr double kPrimalTol = 1e-10;
-constexpr double kGapTol = 1e-9;
-constexpr double kDualTol = 1e-9;
 // The barrier target never falls below kBarrierFloor of the gap tolerance,
 // shared by every slack-multiplier pair: the iteration converges to that
 // point of the central path, whose gap meets the test ten times over. Without
@@ -539,8 +538,8 @@ std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
     if (rows.ax[r] != 1 || rows.beta[r] < 0 || !(at_instant || at_node)) continue;
     const auto k = static_cast<size_t>(rows.step[r]);
     const E w = v[k] + s * u[k];
-    const E value = x[k] + rows.av[r] * v[k] + rows.au[r] * u[k] +
-                    E(0.5) * rows.beta[r] * w * w - rows.ub[r];
+    const E value =
+        x[k] + rows.av[r] * v[k] + rows.au[r] * u[k] + E(0.5) * rows.beta[r] * w * w - rows.ub[r];
     const E ws = vs + std::abs(s) * us;
     if (breaks(value, xs + rows.av[r] * vs + rows.au[r] * us + E(0.5) * rows.beta[r] * ws * ws +
                           std::abs(rows.ub[r]))) {
@@ -569,7 +568,8 @@ std::string BrakingProof(const TrajectoryProblem& p, const Rows& rows,
     }
   }
   if (p.terminal_speed_max_mps) {
-    const E bound = std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, p.robot.vmax_mps);
+    const E bound =
+        std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, p.robot.vmax_mps);
     // m/s, not m: reported first, whatever the rows say.
     if (v[n] - bound > tolerance * (vs + bound)) {
       std::snprintf(buf, sizeof buf,
@@ -1036,6 +1036,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     return cert;
   };
 
+  const double optimality_tol = options().optimality_tolerance;
   int it = 0;
   double last_dual = 0.0;
   for (;; ++it) {
@@ -1065,7 +1066,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
     double f = 0.0;
     for (size_t k = 0; k <= N; ++k) f += fx[k] * x[k] + fv[k] * v[k] + fu[k] * u[k];
     const double rel = 1.0 + std::abs(f - tail_objective);
-    if (rp <= kPrimalTol && gap <= kGapTol * rel) {
+    if (rp <= kPrimalTol && gap <= optimality_tol * rel) {
       // Reduced gradient of f + Σ λ g through the dynamics.
       double dual = 0.0;
       AdjointSweep<double>(
@@ -1092,7 +1093,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
           lam_max = std::max(lam_max, std::max(b.lh[k], b.ll[k]));
       });
       last_dual = dual;
-      if (dual <= kDualTol * (1.0 + lam_max)) {
+      if (dual <= optimality_tol * (1.0 + lam_max)) {
         if (!generate()) break;
         continue;
       }
@@ -1145,7 +1146,7 @@ SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
       return NonFinite(p, rows, pending, it, "predictor step", mu_aff);
     mu_aff /= m_all;
     const double sigma = std::pow(std::clamp(mu_aff / mu, 0.0, 1.0), 3);
-    const double target = std::max(sigma * mu, kBarrierFloor * kGapTol * rel / m_all);
+    const double target = std::max(sigma * mu, kBarrierFloor * optimality_tol * rel / m_all);
 
     // Corrector: complementarity target σμ with the second-order term.
     for (size_t r = 0; r < m; ++r) {

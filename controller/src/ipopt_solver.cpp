@@ -377,15 +377,17 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
 
  protected:
   SolveResult DoSolve(const TrajectoryProblem& problem) const override {
+    // The adaptive barrier update first: on degenerate, nearly pinned problems
+    // (a robot at rest on its stop line behind a stopped leader) the monotone
+    // one took up to 3000 iterations (commit 23b891f: a saturated cfifo stream
+    // went from 942 s to 60 s). When the adaptive update fails, the monotone
+    // one gets a second try.
     SolveResult first = Attempt(problem, "adaptive");
     if (first.status != SolveStatus::kFailed) return first;
-    // Degenerate instances (a robot at rest on its stop line behind a stopped
-    // leader) occasionally stall the monotone barrier update; the adaptive one
-    // gets through them.
     SolveResult second = Attempt(problem, "monotone");
     second.iterations += first.iterations;
     if (second.status != SolveStatus::kFailed) return second;
-    second.message = first.message + "; retry with adaptive mu: " + second.message;
+    second.message = first.message + "; retry with monotone mu: " + second.message;
     return second;
   }
 
@@ -405,8 +407,8 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
     opts->SetNumericValue("acceptable_constr_viol_tol", 0.1 * options().feasibility_tolerance);
     opts->SetNumericValue("bound_relax_factor", 0.0);  // bounds (3) hold strictly
     opts->SetStringValue("honor_original_bounds", "yes");
-    opts->SetStringValue("mu_strategy", mu_strategy);  // monotone measured a little faster here
-    opts->SetStringValue("jac_c_constant", "yes");     // the dynamics (2) are linear
+    opts->SetStringValue("mu_strategy", mu_strategy);
+    opts->SetStringValue("jac_c_constant", "yes");  // the dynamics (2) are linear
     opts->SetIntegerValue("max_iter", options().max_iterations);
     if (app->Initialize() != Ipopt::Solve_Succeeded) {
       result.status = SolveStatus::kFailed;

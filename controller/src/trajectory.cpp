@@ -153,11 +153,6 @@ Trajectory Trajectory::Concatenate(const Trajectory& first, const Trajectory& ne
   return out;
 }
 
-double SnapToGrid(double t, double h) {
-  const double r = std::round(t / h) * h;
-  return std::abs(r - t) < 1e-9 ? r : t;
-}
-
 std::vector<double> PlanNodeTimes(double t_start, double t_end, double h) {
   if (!(h > 0)) throw std::invalid_argument("plan step must be positive");
   if (!(t_end > t_start)) throw std::invalid_argument("plan horizon must be positive");

@@ -134,6 +134,13 @@ std::vector<fs::path> HomeDirectories() {
 
 }  // namespace
 
+void WriteTextFile(const std::filesystem::path& path, std::string_view text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(text.data(), static_cast<std::streamsize>(text.size()));
+  out.close();
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
 std::string_view to_string(OutputKind kind) {
   switch (kind) {
     case OutputKind::kRun:

@@ -49,6 +49,10 @@ std::optional<std::string> ProtectedPathReason(const std::filesystem::path& targ
 // marked output of `kind` holding only the entries its marker lists.
 std::optional<std::string> ReplaceRefusal(const std::filesystem::path& target, OutputKind kind);
 
+// Writes `text` to `path` (created or truncated) and checks that every byte
+// reached the file: throws std::runtime_error("PATH: cannot write") otherwise.
+void WriteTextFile(const std::filesystem::path& path, std::string_view text);
+
 class OutputDirectory {
  public:
   // `given` is the path as the user gave it (named in every error). Throws

@@ -20,10 +20,6 @@
 #include "network/geometry_json.hpp"
 #include "run/problem_io.hpp"
 
-namespace intman {
-namespace {}  // namespace
-}  // namespace intman
-
 // A number of the run outputs: the shortest decimal form that keeps 1e-11 m
 // resolution (no "-0"); the same value always prints the same way, so equal
 // runs give byte-identical files. Formatted in place, without a string.
@@ -91,6 +87,7 @@ class CsvFile {
     } else {
       constexpr long long kScale = 100000000000LL;  // 1e11
       long long q = std::llround(v * 1e11);
+      // A sign only for q < 0, which then has a nonzero digit: never "-0".
       if (q < 0) {
         *end++ = '-';
         q = -q;
@@ -107,7 +104,6 @@ class CsvFile {
         for (int i = len; i < 11; ++i) *end++ = '0';
         end = std::copy(digits, digits + last, end);
       }
-      if (end == buf + 2 && buf[0] == '-' && buf[1] == '0') end = buf + 1, buf[0] = '0';  // no "-0"
     }
     buffer_.append(buf, end);
     return *this;
@@ -196,6 +192,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   std::ofstream problems;
   if (spec.save_problems != "none") {
     problems.open(out.File("problems.jsonl"));
+    if (!problems) throw std::runtime_error(out.File("problems.jsonl").string() + ": cannot open");
     const std::string which = spec.save_problems;
     controller.SetSolveObserver(
         [&problems, which](const TrajectoryProblem& p, const SolveResult& r) {
@@ -211,10 +208,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     std::stable_sort(q.begin(), q.end(),
                      [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
 
-  {
-    std::ofstream g(out.File("geometry.json"));
-    g << GeometryToJson(geometry);
-  }
+  WriteTextFile(out.File("geometry.json"), GeometryToJson(geometry));
   // Worlds that simulate or measure on their own also get the plan and the
   // plane pose next to what they report (DESIGN §8: x_plan; poses for the checker).
   const bool world_state = backend.reports_world_state();
@@ -371,6 +365,10 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                Opt{observed_by_end(r.t_exit)}, r.provisional_phases, Num{width});
   }
   robots.Close();
+  if (problems.is_open()) {
+    problems.close();
+    if (!problems) throw std::runtime_error(out.File("problems.jsonl").string() + ": write failed");
+  }
 
   result.metrics = EvaluateStream(controller.robots(), spec.warmup_s, spec.duration_s,
                                   spec.controller.horizon_s);
@@ -409,7 +407,9 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   s["solver_failures"] = result.solver.failures;
   s["solver_infeasible"] = result.solver.infeasible;
   s["first_solver_failure"] = result.solver.first_failure;
-  s["solver_failures_executed"] = 0;  // a failed solve is never executed: it gets the fallback
+  // Plans executed from a solve that did not end optimal (counted where the
+  // controller commits a plan; a failed solve gets the fallback instead).
+  s["solver_failures_executed"] = result.solver.failed_solves_executed;
   s["fallbacks"] = result.solver.fallbacks;
   s["unsafe_fallbacks"] = result.solver.unsafe_fallbacks;
   s["solves"] = result.solver.solves;
@@ -445,7 +445,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   }
   s["scenario_config"] = spec.scenario_echo;
   result.summary = s;
-  std::ofstream(out.File("summary.json")) << s.dump(2) << '\n';
+  WriteTextFile(out.File("summary.json"), s.dump(2) + '\n');
   return result;
 }
 

@@ -3,6 +3,7 @@
 // instances of real streams on which the two solvers once disagreed.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <random>
@@ -66,6 +67,23 @@ TEST(InteriorPointSolver, SameProblemGivesBitwiseTheSamePlan) {
           << "h = " << h;
       EXPECT_EQ(again.iterations, first.iterations);
     }
+  }
+}
+
+TEST(InteriorPointSolver, HonoursTheOptimalityTolerance) {
+  // A looser optimality_tolerance stops the iteration earlier, near the same
+  // optimum (it once was ignored).
+  for (double h : {1.0, 0.1}) {
+    SCOPED_TRACE(testing::Message() << "h " << h);
+    const TrajectoryProblem p = Coordinated(h);
+    SolverOptions loose;
+    loose.optimality_tolerance = 1e-4;
+    const SolveResult tight = MakeInteriorPointSolver()->Solve(p);
+    const SolveResult rough = MakeInteriorPointSolver(loose)->Solve(p);
+    ASSERT_TRUE(tight.ok()) << tight.Report();
+    ASSERT_TRUE(rough.ok()) << rough.Report();
+    EXPECT_LT(rough.iterations, tight.iterations);
+    EXPECT_NEAR(rough.objective, tight.objective, 1e-3 * std::abs(tight.objective));
   }
 }
 

@@ -351,6 +351,24 @@ TEST(OutputDirectory, RandomLayoutsThroughTheProgram) {
   });
 }
 
+TEST(WriteTextFile, ReportsAFileThatDidNotGetItsBytes) {
+  // /dev/full accepts the open and refuses every write (ENOSPC), as a full disk
+  // does: summary.json and geometry.json were once written without a check.
+  try {
+    WriteTextFile("/dev/full", std::string(1 << 16, 'x'));
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "/dev/full: cannot write");
+  }
+  const auto dir = FreshTempDir("write_text_file");
+  WriteTextFile(dir / "a.json", "{}\n");
+  std::ifstream in(dir / "a.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), "{}\n");
+  EXPECT_THROW(WriteTextFile(dir / "missing" / "a.json", "{}"), std::runtime_error);
+}
+
 TEST(OutputDirectory, WithoutCommitNothingIsLeftNotEvenTheParentsItCreated) {
   const fs::path scratch = FreshTempDir("no_commit");
   {

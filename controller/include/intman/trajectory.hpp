@@ -58,7 +58,4 @@ class Trajectory {
 // lie on the grid). The first step may be shorter than h when t_start is off-grid.
 std::vector<double> PlanNodeTimes(double t_start, double t_end, double h);
 
-// Rounds t to the plan grid when it lies within 1e-9 s of a multiple of h.
-double SnapToGrid(double t, double h);
-
 }  // namespace intman
