@@ -30,6 +30,7 @@
 #include "run/output_directory.hpp"
 #include "run/problem_io.hpp"
 #include "run/run_loop.hpp"
+#include "run/run_outputs.hpp"
 #include "run/solver_comparison.hpp"
 #include "scenario/route_file.hpp"
 #include "scenario/scenario.hpp"
@@ -238,7 +239,10 @@ int Run(const RunOptions& o) {
   std::signal(SIGTERM, OnInterrupt);
   RunResult r;
   try {
-    r = RunStream(geometry, *backend, *solver, *policy, stream, spec, out);
+    const auto outputs = RunFileOutputs(out, spec);
+    std::vector<RunObserver*> observers;
+    for (const auto& output : outputs) observers.push_back(output.get());
+    r = RunStream(geometry, *backend, *solver, *policy, stream, spec, observers);
   } catch (const RunInterrupted& e) {
     backend->Shutdown();
     std::cerr << fmt::format(

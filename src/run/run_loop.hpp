@@ -1,79 +1,21 @@
 #pragma once
 // The run loop (DESIGN §1): owns the clock, admits robots by (6), calls the
 // controller's coordinated phase every T_c, makes the backend follow the plans,
-// and writes the run outputs of DESIGN §8.
-#include <csignal>
-#include <cstdint>
-#include <functional>
-#include <stdexcept>
-#include <string>
+// and tells its observers (the run outputs of DESIGN §8 among them).
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "backends/backend.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/intersection_controller.hpp"
-#include "intman/stream_metrics.hpp"
-#include "run/output_directory.hpp"
+#include "run/run_observer.hpp"
+#include "run/run_spec.hpp"
 
 namespace intman {
 
-// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members; copies may allocate
-struct RunSpec {
-  std::string scenario;  // scenario name
-  std::string policy;
-  std::string backend;
-  uint64_t seed = 0;
-  double sim_step_s = 0.1;       // simulation step; divides the plan step [s]
-  double robot_width_m = 0.0;    // body width, written to robots.csv for the checker [m]
-  double duration_s = 300.0;     // arrival window [s]
-  double warmup_s = 90.0;        // robots arriving before are not counted [s]
-  double drain_limit_s = 600.0;  // the run may continue this long after the window [s]
-  ControllerConfig controller;
-  nlohmann::json scenario_echo;  // the effective scenario, copied into summary.json
-  bool show_progress = false;    // progress lines on stderr
-  // Which trajectory solves to save as problems.jsonl: none, failed (not
-  // optimal), slow (over 1 s, or failed) or all.
-  std::string save_problems = "none";
-  // Set (to the signal's number) by a signal handler to stop the run between
-  // steps; RunStream then throws RunInterrupted and writes nothing more.
-  const volatile std::sig_atomic_t* interrupted = nullptr;
-  // Solver that retries the problems the trajectory solver fails on
-  // (IntersectionController::SetFallbackSolver): ipopt or none. Not used when
-  // it is the trajectory solver itself.
-  std::string fallback_solver = "ipopt";
-};
-
-// Thrown by RunStream when RunSpec::interrupted is set.
-class RunInterrupted : public std::runtime_error {
- public:
-  explicit RunInterrupted(int signal)
-      : std::runtime_error("interrupted by signal " + std::to_string(signal)), signal_(signal) {}
-  int signal() const { return signal_; }
-
- private:
-  int signal_;
-};
-
-// NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec
-struct RunResult {
-  StreamMetrics metrics;
-  int safety_violations = 0;
-  int world_collisions = 0;           // collisions the world registered (SUMO's list)
-  double max_tracking_error_m = 0.0;  // max |x_world - x_plan| (worlds with own state)
-  std::string first_violation;
-  SolverCounters solver;
-  int robots_admitted = 0;
-  int robots_exited = 0;
-  bool completed = false;  // every robot left the RoI before the drain limit
-  double end_time_s = 0.0;
-  double wall_time_s = 0.0;
-  nlohmann::json summary;  // what summary.json holds
-};
-
+// Runs the stream on the backend and tells each observer what happens
+// (run_observer.hpp); the outputs of DESIGN §8 are observers (run_outputs.hpp).
 RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
                     PrecedencePolicy& policy, const std::vector<TentativeRobot>& stream,
-                    const RunSpec& spec, OutputDirectory& out);
+                    const RunSpec& spec, const std::vector<RunObserver*>& observers);
 
 }  // namespace intman

@@ -1,0 +1,56 @@
+#pragma once
+// What a run tells those who watch it: the files of DESIGN §8, progress
+// lines, a renderer or a harness that runs many streams in one process. The
+// run loop (run_loop.hpp) calls every observer at the same points of each
+// step, in the order they were given; an observer that throws ends the run.
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "intman/geometry.hpp"
+#include "intman/intersection_controller.hpp"
+#include "intman/trajectory_problem.hpp"
+#include "intman/trajectory_solver.hpp"
+#include "run/run_spec.hpp"
+
+namespace intman {
+
+struct RunStart {
+  const Geometry* geometry = nullptr;
+  const RunSpec* spec = nullptr;
+  // The world reports states of its own (SUMO, the lab), with plane poses
+  // where it has them, rather than integrating the plans exactly.
+  bool world_state = false;
+};
+
+// A robot of the RoI at one step: what the world reported and what it executes.
+struct StepRobot {
+  const RobotReport* report = nullptr;
+  const RobotRecord* record = nullptr;
+  double u = 0.0;      // the plan's acceleration at t [m/s^2]
+  RobotState planned;  // the plan at t (filled when RunStart::world_state)
+};
+
+struct StepSample {
+  double t = 0.0;                                  // [s]
+  const std::vector<StepRobot>* robots = nullptr;  // in the order the world reported them
+  int robots_admitted = 0;                         // so far
+};
+
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  virtual void OnStart(const RunStart&) {}
+  // Every trajectory solve of the controller (both solvers' on a retry: the
+  // first one's).
+  virtual void OnSolve(const TrajectoryProblem&, const SolveResult&) {}
+  // The coordinated phase at t = kT_c.
+  virtual void OnCoordination(double /*t*/, const CoordinationStats&) {}
+  // Every step, after admission, before the world steps.
+  virtual void OnStep(const StepSample&) {}
+  virtual void OnCollision(const WorldCollision&) {}
+  // After the last step, with every robot's record and the result (its
+  // summary filled in).
+  virtual void OnFinish(const IntersectionController&, const RunResult&) {}
+};
+
+}  // namespace intman

@@ -1,0 +1,316 @@
+#include "run/run_outputs.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+
+#include "network/geometry_json.hpp"
+#include "run/problem_io.hpp"
+
+// A number of the run outputs: the shortest decimal form that keeps 1e-11 m
+// resolution (no "-0"); the same value always prints the same way, so equal
+// runs give byte-identical files. Formatted in place, without a string.
+struct Num {
+  double v;
+};
+// An optional number: empty when absent.
+struct Opt {
+  std::optional<double> v;
+};
+template <>
+struct fmt::formatter<Num> {
+  constexpr auto parse(fmt::format_parse_context& ctx) { return ctx.begin(); }
+  template <typename Context>
+  auto format(Num n, Context& ctx) const {
+    // std::to_chars is printf's %.12g, several times faster than fmt's {:.12g}.
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, n.v == 0.0 ? 0.0 : n.v,
+                                 std::chars_format::general, 12);
+    return std::copy(buf, r.ptr, ctx.out());
+  }
+};
+template <>
+struct fmt::formatter<Opt> {
+  constexpr auto parse(fmt::format_parse_context& ctx) { return ctx.begin(); }
+  template <typename Context>
+  auto format(const Opt& n, Context& ctx) const {
+    return n.v ? fmt::format_to(ctx.out(), "{}", Num{*n.v}) : ctx.out();
+  }
+};
+
+namespace intman {
+namespace {
+
+class CsvFile {
+ public:
+  explicit CsvFile(const std::filesystem::path& path) : path_(path), out_(path) {
+    if (!out_) throw std::runtime_error(path.string() + ": cannot open for writing");
+  }
+  void Line(std::string_view line) {
+    out_.write(line.data(), static_cast<std::streamsize>(line.size()));
+    out_.put('\n');
+  }
+  // One row, formatted into a reused buffer (trajectories.csv has one per robot
+  // and simulation step: the run's largest output).
+  template <typename... Args>
+  void Row(fmt::format_string<Args...> format, Args&&... args) {
+    buffer_.clear();
+    fmt::format_to(fmt::appender(buffer_), format, std::forward<Args>(args)...);
+    buffer_.push_back('\n');
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  }
+  // Fields of one row of trajectories.csv, which has a row per robot and
+  // simulation step: formatted by hand from integers, since general-purpose
+  // float formatting would cost more than the whole simulation. A number is
+  // written rounded to 1e-11 (as fixed point, trailing zeros dropped): the
+  // resolution Num keeps for positions, deterministic, and read back by any
+  // CSV reader. Values beyond 1e7 in magnitude fall back to Num's form.
+  CsvFile& Number(double v) {
+    Separate();
+    char buf[40];
+    char* end = buf;
+    if (!(std::abs(v) < 1e7)) {
+      end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 12).ptr;
+    } else {
+      constexpr long long kScale = 100000000000LL;  // 1e11
+      long long q = std::llround(v * 1e11);
+      // A sign only for q < 0, which then has a nonzero digit: never "-0".
+      if (q < 0) {
+        *end++ = '-';
+        q = -q;
+      }
+      end = std::to_chars(end, buf + sizeof buf, q / kScale).ptr;
+      if (const long long frac = q % kScale; frac != 0) {
+        // The 11 fraction digits: frac with its leading zeros, trailing ones dropped.
+        char digits[24];
+        const int len =
+            static_cast<int>(std::to_chars(digits, digits + sizeof digits, frac).ptr - digits);
+        int last = len;
+        while (digits[last - 1] == '0') --last;
+        *end++ = '.';
+        for (int i = len; i < 11; ++i) *end++ = '0';
+        end = std::copy(digits, digits + last, end);
+      }
+    }
+    buffer_.append(buf, end);
+    return *this;
+  }
+  CsvFile& Number(const std::optional<double>& v) {
+    if (v) return Number(*v);
+    Separate();
+    return *this;
+  }
+  CsvFile& Integer(long long v) {
+    Separate();
+    char buf[24];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    buffer_.append(buf, r.ptr);
+    return *this;
+  }
+  CsvFile& Text(std::string_view v) {
+    Separate();
+    buffer_.append(v.data(), v.data() + v.size());
+    return *this;
+  }
+  void EndRow() {
+    buffer_.push_back('\n');
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+    first_field_ = true;
+  }
+  void Close() {
+    out_.close();
+    if (!out_) throw std::runtime_error(path_.string() + ": write failed");
+  }
+
+ private:
+  void Separate() {
+    if (!first_field_) buffer_.push_back(',');
+    first_field_ = false;
+  }
+  std::filesystem::path path_;
+  std::ofstream out_;
+  fmt::memory_buffer buffer_;
+  bool first_field_ = true;
+};
+
+std::string_view PhaseName(Phase phase) {
+  return phase == Phase::kCoordinated ? "coordinated" : "provisional";
+}
+
+// trajectories.csv: one row per robot of the RoI and step.
+class TrajectoriesCsv final : public RunObserver {
+ public:
+  explicit TrajectoriesCsv(const OutputDirectory& out) : file_(out.File("trajectories.csv")) {}
+  void OnStart(const RunStart& start) override {
+    // Worlds that simulate or measure on their own also get the plan and the
+    // plane pose next to what they report (DESIGN §8: x_plan; poses for the checker).
+    world_state_ = start.world_state;
+    file_.Line(world_state_ ? "t,robot,lane,x,v,u,phase,x_plan,v_plan,pos_x,pos_y,angle"
+                            : "t,robot,lane,x,v,u,phase");
+  }
+  void OnStep(const StepSample& s) override {
+    for (const StepRobot& robot : *s.robots) {
+      const RobotReport& o = *robot.report;
+      file_.Number(s.t).Integer(o.id).Integer(o.lane).Number(o.state.x).Number(o.state.v);
+      file_.Number(robot.u).Text(PhaseName(robot.record->phase));
+      if (world_state_) {
+        const PlanePose pose = o.pose.value_or(PlanePose{});
+        auto pose_field = [&](double value) {
+          return o.pose ? std::optional(value) : std::nullopt;
+        };
+        file_.Number(robot.planned.x).Number(robot.planned.v);
+        file_.Number(pose_field(pose.x_m)).Number(pose_field(pose.y_m));
+        file_.Number(pose_field(pose.heading_deg));
+      }
+      file_.EndRow();
+    }
+  }
+  void OnFinish(const IntersectionController&, const RunResult&) override { file_.Close(); }
+
+ private:
+  CsvFile file_;
+  bool world_state_ = false;
+};
+
+// phases.csv: one row per coordination instant.
+class PhasesCsv final : public RunObserver {
+ public:
+  explicit PhasesCsv(const OutputDirectory& out) : file_(out.File("phases.csv")) {
+    file_.Line("k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s");
+  }
+  void OnCoordination(double t, const CoordinationStats& stats) override {
+    file_.Row("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num{t}, stats.n_provisional,
+              stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s);
+  }
+  void OnFinish(const IntersectionController&, const RunResult&) override { file_.Close(); }
+
+ private:
+  CsvFile file_;
+};
+
+// collisions.csv: the collisions the world registered.
+class CollisionsCsv final : public RunObserver {
+ public:
+  explicit CollisionsCsv(const OutputDirectory& out) : file_(out.File("collisions.csv")) {
+    file_.Line("t,robot,other,type,lane");
+  }
+  void OnCollision(const WorldCollision& c) override {
+    file_.Row("{},{},{},{},{}", Num{c.t}, c.robot, c.other, c.type, c.lane);
+  }
+  void OnFinish(const IntersectionController&, const RunResult&) override { file_.Close(); }
+
+ private:
+  CsvFile file_;
+};
+
+// robots.csv: one row per robot, written at the end.
+class RobotsCsv final : public RunObserver {
+ public:
+  RobotsCsv(const OutputDirectory& out, double robot_width_m)
+      : file_(out.File("robots.csv")), robot_width_m_(robot_width_m) {}
+  void OnStart(const RunStart& start) override { geometry_ = start.geometry; }
+  void OnFinish(const IntersectionController& controller, const RunResult& result) override {
+    file_.Line(
+        "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
+        "provisional_phases,width");
+    // Observed event times only: a robot still in the RoI at the drain limit has
+    // a planned t_exit (or t_enter) after the end, which the run never saw.
+    auto observed_by_end = [&](const std::optional<double>& t) {
+      return t && *t <= result.end_time_s ? t : std::nullopt;
+    };
+    for (const auto& [id, r] : controller.robots()) {
+      const double width =
+          robot_width_m_ > 0 ? robot_width_m_ : geometry_->lane(r.params.lane).width_m;
+      file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
+                Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative},
+                Num{r.t_arrival}, Num{r.arrival_state.v}, Opt{r.t_coord},
+                Opt{observed_by_end(r.t_enter)}, Opt{observed_by_end(r.t_exit)},
+                r.provisional_phases, Num{width});
+    }
+    file_.Close();
+  }
+
+ private:
+  CsvFile file_;
+  double robot_width_m_;
+  const Geometry* geometry_ = nullptr;
+};
+
+// geometry.json, at the start; summary.json, at the end.
+class JsonFiles final : public RunObserver {
+ public:
+  explicit JsonFiles(const OutputDirectory& out)
+      : geometry_(out.File("geometry.json")), summary_(out.File("summary.json")) {}
+  void OnStart(const RunStart& start) override {
+    WriteTextFile(geometry_, GeometryToJson(*start.geometry));
+  }
+  void OnFinish(const IntersectionController&, const RunResult& result) override {
+    WriteTextFile(summary_, result.summary.dump(2) + '\n');
+  }
+
+ private:
+  std::filesystem::path geometry_, summary_;
+};
+
+// problems.jsonl: the solves that `which` (failed, slow, all) selects.
+class ProblemsJsonl final : public RunObserver {
+ public:
+  ProblemsJsonl(const OutputDirectory& out, std::string which)
+      : path_(out.File("problems.jsonl")), out_(path_), which_(std::move(which)) {
+    if (!out_) throw std::runtime_error(path_.string() + ": cannot open");
+  }
+  void OnSolve(const TrajectoryProblem& p, const SolveResult& r) override {
+    const bool keep = which_ == "all" || !r.ok() || (which_ == "slow" && r.solve_time_s > 1.0);
+    if (keep) out_ << SolveRecordToJson(p, r).dump() << '\n';
+  }
+  void OnFinish(const IntersectionController&, const RunResult&) override {
+    out_.close();
+    if (!out_) throw std::runtime_error(path_.string() + ": write failed");
+  }
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+  std::string which_;
+};
+
+// A line on stderr every 30 s of simulated time.
+class ProgressLines final : public RunObserver {
+ public:
+  void OnStep(const StepSample& s) override {
+    if (s.t < next_) return;
+    std::cerr << fmt::format("[{:>6.1f} s] {} robots admitted, {} in the RoI\n", s.t,
+                             s.robots_admitted, s.robots->size());
+    next_ = s.t + 30.0 - 1e-9;
+  }
+
+ private:
+  double next_ = 0.0;
+};
+
+}  // namespace
+
+std::vector<std::unique_ptr<RunObserver>> RunFileOutputs(const OutputDirectory& out,
+                                                         const RunSpec& spec) {
+  std::vector<std::unique_ptr<RunObserver>> outputs;
+  outputs.push_back(std::make_unique<JsonFiles>(out));
+  outputs.push_back(std::make_unique<TrajectoriesCsv>(out));
+  outputs.push_back(std::make_unique<CollisionsCsv>(out));
+  outputs.push_back(std::make_unique<PhasesCsv>(out));
+  outputs.push_back(std::make_unique<RobotsCsv>(out, spec.robot_width_m));
+  if (spec.save_problems != "none")
+    outputs.push_back(std::make_unique<ProblemsJsonl>(out, spec.save_problems));
+  if (spec.show_progress) outputs.push_back(std::make_unique<ProgressLines>());
+  return outputs;
+}
+
+}  // namespace intman
