@@ -18,16 +18,15 @@
 #include <string>
 
 #include "backends/backend.hpp"
-#include "backends/sumo_backend.hpp"
 #include "cli/scenario_command.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/policy_registry.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
-#include "network/footprint_clearance.hpp"
 #include "network/sumo_network.hpp"
 #include "run/data_paths.hpp"
 #include "run/output_directory.hpp"
+#include "run/prepared_run.hpp"
 #include "run/problem_io.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
@@ -132,109 +131,28 @@ int Run(const RunOptions& o) {
   if (overridden) sc.source_path += " (with command-line options)";
   sc.Validate();
 
-  if (o.backend != "sumo" && o.backend != "kinematic") {
-    if (o.backend == "lab")
-      throw InputError("--backend: 'lab' is not part of this build yet (use sumo or kinematic)");
-    throw InputError("--backend: unknown backend '" + o.backend + "' (known: sumo, kinematic)");
-  }
-  if (o.backend != "sumo" && (!o.traci.empty() || o.gui || !o.sumo_args.empty()))
-    throw InputError(std::string("--") +
-                     (!o.traci.empty() ? "traci"
-                      : o.gui          ? "gui"
-                                       : "(SUMO options after --)") +
-                     ": only with --backend sumo");
-  std::unique_ptr<PrecedencePolicy> policy;
-  try {
-    policy = MakePolicy(sc.policy, sc.seed);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("--policy: ") + e.what());
-  }
-
-  const std::string net_file = ResolveNetworkPath(sc.network);
-  SumoIntersection intersection = LoadSumoIntersection(net_file);
-  for (const auto& lane : intersection.geometry.lanes())
-    if (sc.robots.width_m > lane.width_m + 1e-9)
-      throw InputError(fmt::format("{}: robots.width_m: {} m is wider than lane {} ({} m)",
-                                   sc.source_path, sc.robots.width_m, lane.id, lane.width_m));
-  // Rigid bodies on the network's bends: pad the conflict zones and the
-  // rear-end gap so that the 1-D model keeps SUMO's posed rectangles apart.
-  try {
-    ApplyFootprintClearances(
-        intersection,
-        ComputeFootprintClearances(intersection, sc.robots.length_m, sc.robots.width_m));
-  } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("{}: robots {} m x {} m on {}: {}", sc.source_path,
-                                 sc.robots.length_m, sc.robots.width_m, net_file, e.what()));
-  }
-  const Geometry& geometry = intersection.geometry;
-  for (const auto& lane : geometry.lanes()) {
-    const double v = EffectiveVmax(sc, lane);
-    if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
-      throw InputError(
-          fmt::format("{}: lane {}: a robot at {} m/s cannot stop within the approach "
-                      "of {} m, so (9) cannot hold at arrival",
-                      sc.source_path, lane.id, v, lane.approach_length_m));
-  }
-  // The robots: the scenario's route file (a generated scenario directory, or
-  // one's own SUMO routes) or its traffic drawn with its seed.
-  if (!sc.routes.empty() && (o.rate || !o.lane_rates.empty()))
-    throw InputError(std::string(o.rate ? "--rate" : "--lane-rates") +
-                     ": the robots of this scenario come from its route file " + sc.routes +
-                     "; generate a scenario with other rates instead (intman scenario generate)");
-  const std::vector<TentativeRobot> stream = LoadStream(sc, intersection);
-
-  RunSpec spec;
-  spec.scenario = sc.name;
-  spec.policy = sc.policy;
-  spec.backend = o.backend;
-  spec.seed = sc.seed;
-  spec.sim_step_s = sc.timing.sim_step_s;
-  spec.robot_width_m = sc.robots.width_m;
-  spec.duration_s = sc.timing.duration_s;
-  spec.warmup_s = sc.timing.warmup_s;
-  spec.drain_limit_s = sc.timing.drain_limit_s;
-  spec.controller.plan_step_s = sc.timing.plan_step_s;
-  spec.controller.coordination_period_s = sc.timing.coordination_period_s;
-  spec.controller.horizon_s = sc.timing.horizon_s;
-  spec.controller.rear_end_check_interval_s = sc.rear_end_check ? sc.timing.sim_step_s : 0.0;
-  spec.scenario_echo = ScenarioToJson(sc);
-  spec.show_progress = !o.quiet;
-  spec.save_problems = o.save_problems;
-  spec.fallback_solver = o.fallback_solver;
+  RunChoices choices;
+  choices.backend = o.backend;
+  choices.solver = o.solver;
+  choices.fallback_solver = o.fallback_solver;
+  choices.save_problems = o.save_problems;
+  choices.show_progress = !o.quiet;
+  if (o.rate) choices.rates_option = "--rate";
+  if (!o.lane_rates.empty()) choices.rates_option = "--lane-rates";
+  choices.traci = o.traci;
+  choices.gui = o.gui;
+  choices.sumo_args = o.sumo_args;
+  NetworkCache networks;
+  PreparedRun run = PrepareRun(sc, choices, networks);
+  RunSpec& spec = run.spec;
 
   const std::string out_dir =
       o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
   // Before the backend starts: a refused --out costs nothing.
   OutputDirectory out(out_dir, OutputKind::kRun);
   spec.interrupted = &g_interrupted;
-  auto solver = MakeSolver(o.solver);
-  std::unique_ptr<Backend> backend;
-  if (o.backend == "sumo") {
-    SumoBackendOptions so;
-    so.net_file = net_file;
-    so.step_s = spec.sim_step_s;
-    so.seed = sc.seed;
-    so.robot_width_m = sc.robots.width_m;
-    so.extra_args = o.sumo_args;
-    if (!o.traci.empty()) {
-      const auto colon = o.traci.rfind(':');
-      int port = 0;
-      if (colon == std::string::npos ||
-          std::from_chars(o.traci.data() + colon + 1, o.traci.data() + o.traci.size(), port).ec !=
-              std::errc() ||
-          port <= 0 || port > 65535)
-        throw InputError("--traci: expected HOST:PORT, got '" + o.traci + "'");
-      so.connection = SumoConnection::kTraciAttach;
-      so.traci_host = o.traci.substr(0, colon);
-      so.traci_port = port;
-    } else if (o.gui) {
-      so.connection = SumoConnection::kTraciLaunch;
-      so.sumo_binary = "sumo-gui";
-    }
-    backend = MakeSumoBackend(intersection, so);
-  } else {
-    backend = MakeKinematicBackend(geometry, spec.sim_step_s);
-  }
+  std::unique_ptr<Backend> backend = StartBackend(run);
+  ScopedShutdown shutdown(*backend);
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
   RunResult r;
@@ -242,15 +160,15 @@ int Run(const RunOptions& o) {
     const auto outputs = RunFileOutputs(out, spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
-    r = RunStream(geometry, *backend, *solver, *policy, stream, spec, observers);
+    r = RunStream(run.geometry(), *backend, *run.solver, *run.policy, run.stream, spec, observers);
   } catch (const RunInterrupted& e) {
-    backend->Shutdown();
+    shutdown.Now();
     std::cerr << fmt::format(
         "intman: interrupted (signal {}): {} is not written (an earlier run there is kept)\n",
         e.signal(), out.target().string());
     return 128 + e.signal();
   }
-  backend->Shutdown();
+  shutdown.Now();
   out.Commit();
 
   std::cout << fmt::format(

@@ -1,0 +1,101 @@
+#pragma once
+// A run prepared in-process: everything `intman run` does between reading the
+// scenario and stepping the world, as functions a harness can call for
+// thousands of streams in one process (the network-derived geometry is
+// computed once per network and robot size, in a NetworkCache).
+#include <map>
+#include <memory>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "demand/stream_generator.hpp"
+#include "intman/precedence_policy.hpp"
+#include "intman/trajectory_solver.hpp"
+#include "network/sumo_network.hpp"
+#include "run/run_observer.hpp"
+#include "run/run_spec.hpp"
+#include "scenario/scenario.hpp"
+
+namespace intman {
+
+// What a run uses beyond its scenario (the options of `intman run`).
+struct RunChoices {
+  std::string backend = "sumo";  // sumo or kinematic
+  std::string solver = "ipm";
+  std::string fallback_solver = "ipopt";  // or none
+  std::string save_problems = "none";     // none, failed, slow, all
+  bool show_progress = false;
+  // The scenario's rates were overridden (--rate, --lane-rates): refused when
+  // its robots come from a route file. The name is the option, for the error.
+  std::string rates_option;
+  // SUMO only.
+  std::string traci;  // HOST:PORT of a running SUMO
+  bool gui = false;   // start sumo-gui over TraCI
+  std::vector<std::string> sumo_args;
+};
+
+// A network's intersection, with the footprint clearances of one robot size
+// applied (DESIGN §2: the 1-D model then keeps SUMO's rectangles apart).
+struct PreparedNetwork {
+  std::string net_file;
+  SumoIntersection intersection;
+};
+
+// Prepared networks by (network file, robot length, robot width).
+class NetworkCache {
+ public:
+  // Loads and pads the scenario's network, or gives the one prepared before.
+  // Throws InputError naming the scenario file.
+  std::shared_ptr<const PreparedNetwork> Get(const ScenarioConfig& scenario);
+  size_t size() const { return networks_.size(); }
+
+ private:
+  std::map<std::tuple<std::string, double, double>, std::shared_ptr<const PreparedNetwork>>
+      networks_;
+};
+
+// A run ready to start: its network, its robots, its controller's settings, its
+// solver and its policy (single use: a policy may keep state, as random does).
+struct PreparedRun {
+  ScenarioConfig scenario;
+  RunChoices choices;
+  std::shared_ptr<const PreparedNetwork> network;
+  std::vector<TentativeRobot> stream;
+  RunSpec spec;
+  std::unique_ptr<TrajectorySolver> solver;
+  std::unique_ptr<PrecedencePolicy> policy;
+  const Geometry& geometry() const { return network->intersection.geometry; }
+};
+
+// Checks the validated scenario and the choices against each other and
+// against the network, and prepares everything but the world. Throws
+// InputError (one line naming the file or option) on bad input.
+PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache& networks);
+
+// The prepared run's world, started.
+std::unique_ptr<Backend> StartBackend(const PreparedRun& run);
+
+// Shuts a world down on every way out of a scope (an exception, an
+// interruption): stopping every robot is the lab's first safety rule. Now()
+// shuts it down where its errors may still be reported; the destructor does it
+// otherwise, and then lets no error of its own hide the one on its way out.
+class ScopedShutdown {
+ public:
+  explicit ScopedShutdown(Backend& backend) : backend_(backend) {}
+  ScopedShutdown(const ScopedShutdown&) = delete;
+  ScopedShutdown& operator=(const ScopedShutdown&) = delete;
+  ~ScopedShutdown();
+  void Now();
+
+ private:
+  Backend& backend_;
+  bool done_ = false;
+};
+
+// Starts the world, runs the stream with the observers, and shuts the world
+// down whatever happens (an exception, an interruption) before returning.
+RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers);
+
+}  // namespace intman
