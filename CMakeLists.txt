@@ -50,22 +50,45 @@ target_compile_options(intman_controller PRIVATE ${INTMAN_WARNINGS})
 set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller EXPORT_NAME controller
   POSITION_INDEPENDENT_CODE ON)
 
-# --- src/: backends, network and demand loading, run loop, outputs ----------
-file(GLOB_RECURSE INTMAN_SIM_SOURCES CONFIGURE_DEPENDS src/*.cpp)
-list(FILTER INTMAN_SIM_SOURCES EXCLUDE REGEX ".*/src/cli/main\\.cpp$")
-add_library(intman_sim STATIC ${INTMAN_SIM_SOURCES})
-target_include_directories(intman_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(intman_sim PUBLIC intman_controller nlohmann_json::nlohmann_json
-  tomlplusplus::tomlplusplus fmt::fmt pugixml::pugixml CLI11::CLI11
-  PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
-target_compile_options(intman_sim PRIVATE ${INTMAN_WARNINGS})
-target_compile_definitions(intman_sim PUBLIC
+# --- src/: one library per folder, with no cycle between folders -----------
+#   util      paths of data files, output directories, input errors
+#   network   SUMO .net.xml -> Geometry, footprint clearances, geometry.json
+#   scenario  scenario TOML files
+#   demand    robot streams: Poisson draws and SUMO route files
+#   instances problems (10)/(12) as JSON, solver comparison
+#   backends  the worlds: SUMO (libsumo, TraCI) and the kinematic integrator
+#   run       the run loop, its observers and outputs, the prepared run
+#   cli       the intman program
+function(intman_folder_library name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
+  add_library(${name} STATIC ${sources})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_options(${name} PRIVATE ${INTMAN_WARNINGS})
+endfunction()
+intman_folder_library(intman_util util)
+target_link_libraries(intman_util PUBLIC nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(intman_util PUBLIC
   INTMAN_BUILD_NET_DIR="${CMAKE_CURRENT_BINARY_DIR}/sumo_net"
   INTMAN_SOURCE_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios"
   INTMAN_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/intman")
+intman_folder_library(intman_network network)
+target_link_libraries(intman_network PUBLIC intman_controller intman_util PRIVATE pugixml::pugixml)
+intman_folder_library(intman_scenario scenario)
+target_link_libraries(intman_scenario PUBLIC intman_controller intman_util
+  PRIVATE tomlplusplus::tomlplusplus)
+intman_folder_library(intman_demand demand)
+target_link_libraries(intman_demand PUBLIC intman_scenario intman_network PRIVATE pugixml::pugixml)
+intman_folder_library(intman_instances instances)
+target_link_libraries(intman_instances PUBLIC intman_controller intman_util)
+intman_folder_library(intman_backends backends)
+target_link_libraries(intman_backends PUBLIC intman_network intman_util
+  PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
+intman_folder_library(intman_run run)
+target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances)
 
-add_executable(intman src/cli/main.cpp)
-target_link_libraries(intman PRIVATE intman_sim CLI11::CLI11)
+add_executable(intman src/cli/main.cpp src/cli/scenario_command.cpp)
+target_include_directories(intman PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(intman PRIVATE intman_run CLI11::CLI11)
 target_compile_options(intman PRIVATE ${INTMAN_WARNINGS})
 add_dependencies(intman intman_networks)
 

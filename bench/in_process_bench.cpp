@@ -8,10 +8,10 @@
 
 #include <filesystem>
 
-#include "run/data_paths.hpp"
-#include "run/output_directory.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_outputs.hpp"
+#include "util/data_paths.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 namespace {

@@ -17,9 +17,9 @@
 #include <string>
 #include <vector>
 
+#include "instances/problem_io.hpp"
 #include "intman/trajectory_problem.hpp"
 #include "intman/trajectory_solver.hpp"
-#include "run/problem_io.hpp"
 
 namespace intman {
 namespace {

@@ -1,21 +1,39 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-# One test program per *_test.cpp file; test_support/ is a small shared library.
+# One test program per *_test.cpp file; support/ is a small shared library
+# (fixtures, statistics, scratch directories and subprocesses) on the
+# controller alone. Each folder's tests link the library they test and no more:
+# the controller tests link neither SUMO nor the command line.
 file(GLOB INTMAN_TEST_SUPPORT CONFIGURE_DEPENDS support/*.cpp)
 add_library(intman_test_support STATIC ${INTMAN_TEST_SUPPORT})
 target_include_directories(intman_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(intman_test_support PUBLIC intman_sim intman_safety_checker GTest::gtest)
+target_link_libraries(intman_test_support PUBLIC intman_controller GTest::gtest)
 target_compile_definitions(intman_test_support PUBLIC
   INTMAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   INTMAN_BINARY_DIR="${PROJECT_BINARY_DIR}"
   INTMAN_EXE="$<TARGET_FILE:intman>"
   INTMAN_CHECK_EXE="$<TARGET_FILE:intman-check>"
   INTMAN_NETCONVERT="${NETCONVERT}")
+set(INTMAN_TESTS_LINK_controller intman_instances)
+set(INTMAN_TESTS_LINK_network intman_network intman_scenario intman_safety_checker)
+set(INTMAN_TESTS_LINK_scenario intman_demand)
+set(INTMAN_TESTS_LINK_demand intman_demand)
+set(INTMAN_TESTS_LINK_backends intman_backends intman_safety_checker)
+set(INTMAN_TESTS_LINK_checker intman_network intman_safety_checker)
+set(INTMAN_TESTS_LINK_util intman_util)
+set(INTMAN_TESTS_LINK_instances intman_instances)
+set(INTMAN_TESTS_LINK_run intman_run intman_safety_checker)
 file(GLOB_RECURSE INTMAN_TESTS CONFIGURE_DEPENDS *_test.cpp)
 foreach(test_src ${INTMAN_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
+  get_filename_component(test_dir ${test_src} DIRECTORY)
+  get_filename_component(test_folder ${test_dir} NAME)
+  if(NOT DEFINED INTMAN_TESTS_LINK_${test_folder})
+    message(FATAL_ERROR "tests/${test_folder}: say what its tests link (INTMAN_TESTS_LINK_${test_folder})")
+  endif()
   add_executable(${test_name} ${test_src})
-  target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT)
+  target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT
+    ${INTMAN_TESTS_LINK_${test_folder}})
   add_dependencies(${test_name} intman intman-check intman_networks)
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()

@@ -19,21 +19,21 @@
 
 #include "backends/backend.hpp"
 #include "cli/scenario_command.hpp"
+#include "demand/route_file.hpp"
 #include "demand/stream_generator.hpp"
+#include "instances/problem_io.hpp"
+#include "instances/solver_comparison.hpp"
 #include "intman/policy_registry.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
 #include "network/sumo_network.hpp"
-#include "run/data_paths.hpp"
-#include "run/output_directory.hpp"
 #include "run/prepared_run.hpp"
-#include "run/problem_io.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
-#include "run/solver_comparison.hpp"
-#include "scenario/route_file.hpp"
 #include "scenario/scenario.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 namespace {

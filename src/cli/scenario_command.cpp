@@ -17,13 +17,13 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "demand/route_file.hpp"
 #include "demand/stream_generator.hpp"
 #include "network/sumo_network.hpp"
-#include "run/data_paths.hpp"
-#include "run/output_directory.hpp"
-#include "scenario/route_file.hpp"
 #include "scenario/scenario.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 namespace {

@@ -6,11 +6,11 @@
 #include <cmath>
 
 #include "backends/sumo_backend.hpp"
+#include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
 #include "network/footprint_clearance.hpp"
-#include "run/data_paths.hpp"
 #include "run/run_loop.hpp"
-#include "scenario/route_file.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {

@@ -12,8 +12,8 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "instances/problem_io.hpp"
 #include "network/geometry_json.hpp"
-#include "run/problem_io.hpp"
 
 // A number of the run outputs: the shortest decimal form that keeps 1e-11 m
 // resolution (no "-0"); the same value always prints the same way, so equal

@@ -6,9 +6,9 @@
 #include <memory>
 #include <vector>
 
-#include "run/output_directory.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 

@@ -11,10 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "instances/problem_io.hpp"
+#include "instances/solver_comparison.hpp"
 #include "intman/trajectory_problem.hpp"
 #include "intman/trajectory_solver.hpp"
-#include "run/problem_io.hpp"
-#include "run/solver_comparison.hpp"
 
 namespace intman {
 namespace {

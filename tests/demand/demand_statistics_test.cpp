@@ -14,10 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "demand/route_file.hpp"
 #include "demand/stream_generator.hpp"
 #include "network/sumo_network.hpp"
 #include "run_helpers.hpp"
-#include "scenario/route_file.hpp"
 #include "statistics.hpp"
 
 namespace intman {

@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include "intman_check/checker.hpp"
-#include "run/data_paths.hpp"
-#include "run/output_directory.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
 #include "run_helpers.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 namespace {

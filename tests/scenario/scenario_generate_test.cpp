@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "demand/route_file.hpp"
 #include "network/sumo_network.hpp"
 #include "run_helpers.hpp"
-#include "scenario/route_file.hpp"
 #include "scenario/scenario.hpp"
 
 namespace intman {

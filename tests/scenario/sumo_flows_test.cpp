@@ -12,9 +12,9 @@
 #include <pugixml.hpp>
 #include <vector>
 
+#include "demand/route_file.hpp"
 #include "network/sumo_network.hpp"
 #include "run_helpers.hpp"
-#include "scenario/route_file.hpp"
 #include "scenario/scenario.hpp"
 #include "statistics.hpp"
 

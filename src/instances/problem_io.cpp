@@ -1,4 +1,4 @@
-#include "run/problem_io.hpp"
+#include "instances/problem_io.hpp"
 
 #include "util/input_error.hpp"
 

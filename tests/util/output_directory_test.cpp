@@ -7,7 +7,7 @@
 // Every path a test touches lies in its own scratch directory under the build
 // tree. The root and home are exercised on made-up paths only: a regression
 // pointed at the real ones would destroy the machine that runs the tests.
-#include "run/output_directory.hpp"
+#include "util/output_directory.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,4 +1,4 @@
-#include "scenario/route_file.hpp"
+#include "demand/route_file.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -18,9 +18,9 @@
 #include <fmt/ranges.h>
 #include <pugixml.hpp>
 
-#include "run/data_paths.hpp"
-#include "run/output_directory.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 

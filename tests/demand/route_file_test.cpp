@@ -3,7 +3,7 @@
 // with one line naming the file, the line and the element, and fuzzed files
 // give a valid stream or an InputError, nothing else; the flows form is
 // LaneRateSchedule as SUMO flows; scenario directories run with plain SUMO.
-#include "scenario/route_file.hpp"
+#include "demand/route_file.hpp"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "run/data_paths.hpp"
 #include "run_helpers.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {

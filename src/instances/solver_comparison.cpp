@@ -1,4 +1,4 @@
-#include "run/solver_comparison.hpp"
+#include "instances/solver_comparison.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "run/output_directory.hpp"
+#include "util/output_directory.hpp"
 
 #include <fcntl.h>  // AT_FDCWD
 #include <pwd.h>

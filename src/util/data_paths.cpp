@@ -1,4 +1,4 @@
-#include "run/data_paths.hpp"
+#include "util/data_paths.hpp"
 
 #include <cstdlib>
 #include <filesystem>
