@@ -18,6 +18,7 @@
 #include <fmt/ranges.h>
 #include <pugixml.hpp>
 
+#include "network/sumo_contract.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 #include "util/output_directory.hpp"
@@ -761,41 +762,39 @@ double ExpectedRobots(const ScenarioConfig& config, const SumoIntersection& net)
 
 std::string SumoConfigText(const ScenarioConfig& config, const std::string& net_file,
                            const std::string& route_files) {
-  // SUMO's --seed is a 32-bit int; seeds up to 2^31 - 1 pass unchanged.
-  const uint64_t sumo_seed = config.seed % (uint64_t{1} << 31);
-  return fmt::format(
+  std::string text = fmt::format(
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       "<!-- intman scenario '{}': run with 'sumo -c {}' (paths are relative to this file) -->\n"
       "<configuration>\n"
       "    <input>\n"
       "        <net-file value=\"{}\"/>\n"
       "        <route-files value=\"{}\"/>\n"
-      "    </input>\n"
-      "    <time>\n"
-      "        <begin value=\"0\"/>\n"
-      "        <!-- the arrival window and the drain limit -->\n"
-      "        <end value=\"{}\"/>\n"
-      "        <step-length value=\"{}\"/>\n"
-      "    </time>\n"
-      "    <processing>\n"
-      "        <!-- plans are piecewise-constant accelerations: SUMO follows them exactly\n"
-      "             with the ballistic update (DESIGN §4) -->\n"
-      "        <step-method.ballistic value=\"true\"/>\n"
-      "        <collision.check-junctions value=\"true\"/>\n"
-      "        <collision.action value=\"warn\"/>\n"
-      "        <!-- a robot that waits is waiting for its turn, not stuck -->\n"
-      "        <time-to-teleport value=\"-1\"/>\n"
-      "    </processing>\n"
-      "    <random_number>\n"
-      "        <seed value=\"{}\"/>\n"
-      "    </random_number>\n"
-      "    <report>\n"
-      "        <no-step-log value=\"true\"/>\n"
-      "    </report>\n"
-      "</configuration>\n",
-      CommentSafe(config.name), kScenarioSumocfg, XmlEscape(net_file), XmlEscape(route_files),
-      Num(config.timing.duration_s + config.timing.drain_limit_s), Num(config.timing.sim_step_s),
-      sumo_seed);
+      "    </input>\n",
+      CommentSafe(config.name), kScenarioSumocfg, XmlEscape(net_file), XmlEscape(route_files));
+  // The options every run of intman gives SUMO (network/sumo_contract.hpp), by
+  // section, in the order of their first option.
+  const std::vector<SumoOption> options = SumoRunOptions(config.timing.sim_step_s, config.seed);
+  std::vector<std::string> sections;
+  for (const SumoOption& o : options)
+    if (std::find(sections.begin(), sections.end(), o.section) == sections.end())
+      sections.push_back(o.section);
+  for (const std::string& section : sections) {
+    text += fmt::format("    <{}>\n", section);
+    if (section == "time")
+      text += fmt::format(
+          "        <begin value=\"0\"/>\n"
+          "        <!-- the arrival window and the drain limit -->\n"
+          "        <end value=\"{}\"/>\n",
+          Num(config.timing.duration_s + config.timing.drain_limit_s));
+    for (const SumoOption& o : options) {
+      if (o.section != section) continue;
+      if (!o.why.empty()) text += fmt::format("        <!-- {} -->\n", CommentSafe(o.why));
+      text += fmt::format("        <{} value=\"{}\"/>\n", o.name, XmlEscape(o.value));
+    }
+    text += fmt::format("    </{}>\n", section);
+  }
+  text += "</configuration>\n";
+  return text;
 }
 
 namespace {
