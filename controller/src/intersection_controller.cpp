@@ -47,8 +47,19 @@ RobotState RobotRecord::StateAt(double t) const {
 
 IntersectionController::IntersectionController(const Geometry& geometry, ControllerConfig config,
                                                const TrajectorySolver& solver,
+                                               CoordinationStrategy& strategy)
+    : geometry_(geometry), config_(config), solver_(solver), strategy_(strategy) {
+  config_.Validate();
+}
+
+IntersectionController::IntersectionController(const Geometry& geometry, ControllerConfig config,
+                                               const TrajectorySolver& solver,
                                                PrecedencePolicy& policy)
-    : geometry_(geometry), config_(config), solver_(solver), policy_(policy) {
+    : geometry_(geometry),
+      config_(config),
+      solver_(solver),
+      owned_strategy_(std::make_unique<PrecedenceOrderStrategy>(policy)),
+      strategy_(*owned_strategy_) {
   config_.Validate();
 }
 
@@ -141,7 +152,7 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
   auto& r = robots_.emplace(params.id, std::move(rec)).first->second;
   lane_order_[params.lane].push_back(params.id);
 
-  if (policy_.schedules_on_arrival()) {
+  if (strategy_.schedules_on_arrival()) {
     // FCFS: solve (12) with V_p = {i} and every earlier robot in V_s,
     // extending the horizon until the robot crosses. The horizon also covers
     // the leader's plan, so that both are in constant-speed extension after it.
@@ -200,16 +211,34 @@ CoordinationStats IntersectionController::Coordinate(
   if (ids.empty()) return stats;
 
   const auto t_policy = std::chrono::steady_clock::now();
-  const std::vector<double> p = policy_.Indices(snapshot);
+  const SequentialOptimizer optimizer = Optimizer();
+  const PlanningWorld world = World();
+  const CoordinationDecision decision = strategy_.Decide(snapshot, optimizer, world);
   stats.precedence_s = SecondsSince(t_policy);
+  stats.upper_bound = decision.upper_bound;
 
-  // Algorithm 2 on the policy's order; then its plans are committed, and Remark
-  // 2 gives the robot that could not cross and every robot after it a new
-  // provisional phase, leaders first, since followers plan against them.
+  // Algorithm 2 on the strategy's order, or the check of its joint plans; then
+  // the plans are committed, and Remark 2 gives the robot that could not cross
+  // and every robot after it a new provisional phase, leaders first, since
+  // followers plan against them.
   std::vector<OrderEntry> order;
-  for (size_t i : PrecedenceOrder(snapshot.pending, p))
-    order.push_back({ids[i], snapshot.pending[i].state});
-  SequenceOutcome outcome = Optimizer().Evaluate(World(), t, order);
+  SequenceOutcome outcome;
+  if (decision.joint_plans) {
+    for (size_t i = 0; i < ids.size(); ++i) order.push_back({ids[i], snapshot.pending[i].state});
+    outcome = optimizer.VerifyJointPlans(world, t, order, *decision.joint_plans);
+  } else {
+    if (decision.order.size() != ids.size())
+      throw std::logic_error("the coordination strategy ordered " +
+                             std::to_string(decision.order.size()) + " of " +
+                             std::to_string(ids.size()) + " robots");
+    for (size_t i : decision.order) {
+      if (i >= ids.size())
+        throw std::logic_error("the coordination strategy's order is out of range");
+      order.push_back({ids[i], snapshot.pending[i].state});
+    }
+    outcome = optimizer.Evaluate(world, t, order);
+  }
+  stats.objective = outcome.objective;
   AccumulateSolves(counters_, outcome.solves);
   for (CoordinatedPlan& c : outcome.scheduled) {
     CommitCoordinated(robots_.at(c.id), t, std::move(c.plan), c.status);

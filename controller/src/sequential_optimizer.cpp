@@ -75,17 +75,14 @@ SequentialOptimizer::SequentialOptimizer(const Geometry& geometry, const Control
                                          PlanningSolvers solvers)
     : geometry_(geometry), config_(config), solvers_(solvers) {}
 
-CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& world,
-                                                        const RobotRecord& r, double t0,
-                                                        RobotState s0, double horizon,
-                                                        const Trajectory* leader_plan,
-                                                        SolverCounters& tally) const {
-  CoordinatedAttempt attempt;
+TrajectoryProblem SequentialOptimizer::CoordinatedProblem(const PlanningWorld& world,
+                                                          const RobotRecord& r, double t0,
+                                                          RobotState s0, double horizon,
+                                                          const Trajectory* leader_plan,
+                                                          double* exit_x) const {
   const double h = config_.plan_step_s;
   const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
   const double tau = world.MinimumWait(geometry_, r.params.lane);
-  attempt.refusal = "horizon";
-  if (tau >= t_end) return attempt;  // cannot even enter within the horizon
   const RobotRecord* leader = r.leader ? &world.robots->at(*r.leader) : nullptr;
   if (leader && !leader_plan) leader_plan = &leader->plan;
   TrajectoryProblem p = RobotProblem(geometry_, config_, r.params, s0,
@@ -95,8 +92,23 @@ CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& wor
   if (tau > t0) p.min_wait_time = tau;
   if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
     p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
-  const auto& lane = geometry_.lane(r.params.lane);
-  const double exit_x = lane.intersection_length_m + r.params.length_m;
+  *exit_x = geometry_.lane(r.params.lane).intersection_length_m + r.params.length_m;
+  return p;
+}
+
+CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& world,
+                                                        const RobotRecord& r, double t0,
+                                                        RobotState s0, double horizon,
+                                                        const Trajectory* leader_plan,
+                                                        SolverCounters& tally) const {
+  CoordinatedAttempt attempt;
+  const double h = config_.plan_step_s;
+  const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
+  attempt.refusal = "horizon";
+  // Cannot even enter within the horizon.
+  if (world.MinimumWait(geometry_, r.params.lane) >= t_end) return attempt;
+  double exit_x = 0.0;
+  const TrajectoryProblem p = CoordinatedProblem(world, r, t0, s0, horizon, leader_plan, &exit_x);
   // No plan can leave the intersection by t_end (typically: τ is close to it):
   // the solve would end in the same refusal, so skip it.
   if (ReachBound(p) < exit_x - 1e-6) {
@@ -168,6 +180,78 @@ SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double
   // Remark 2's order: lane by lane, front first.
   std::vector<const OrderEntry*> rest;
   for (size_t j = i; j < order.size(); ++j) rest.push_back(&order[j]);
+  std::stable_sort(rest.begin(), rest.end(), [&](const OrderEntry* a, const OrderEntry* b) {
+    return robots.at(a->id).params.lane < robots.at(b->id).params.lane;
+  });
+  for (const OrderEntry* e : rest) out.deferred.push_back(e->id);
+  return out;
+}
+
+SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world, double t,
+                                                      const std::vector<OrderEntry>& pending,
+                                                      const std::vector<JointPlan>& plans) const {
+  const std::map<int, RobotRecord>& robots = *world.robots;
+  std::map<int, RobotState> state_of;
+  for (const OrderEntry& e : pending) state_of[e.id] = e.state;
+  // The proposed plans of robots of V_p, by intersection entry (a plan that
+  // never enters goes last: it will be refused for not leaving in time).
+  std::vector<const JointPlan*> queue;
+  std::set<int> proposed;
+  for (const JointPlan& j : plans)
+    if (state_of.count(j.id) && proposed.insert(j.id).second) queue.push_back(&j);
+  const double never = std::numeric_limits<double>::infinity();
+  std::stable_sort(queue.begin(), queue.end(), [&](const JointPlan* a, const JointPlan* b) {
+    return a->plan.FirstTimeBeyond(0.0).value_or(never) <
+           b->plan.FirstTimeBeyond(0.0).value_or(never);
+  });
+  SequenceOutcome out;
+  out.scheduled.reserve(queue.size());
+  PlanningWorld trial = world;
+  std::map<int, const Trajectory*> planned;
+  std::set<int> done;
+  for (const JointPlan* j : queue) {
+    const RobotRecord& r = robots.at(j->id);
+    // A follower is checked behind its leader's accepted plan; one whose leader
+    // (of V_p) has none is not checked at all.
+    const Trajectory* leader_plan = nullptr;
+    bool leader_ok = true;
+    if (r.leader && state_of.count(*r.leader)) {
+      auto it = planned.find(*r.leader);
+      leader_ok = it != planned.end();
+      if (leader_ok) leader_plan = it->second;
+    }
+    double exit_x = 0.0;
+    const TrajectoryProblem p = CoordinatedProblem(trial, r, t, state_of.at(j->id),
+                                                   config_.horizon_s, leader_plan, &exit_x);
+    const RobotState start = j->plan.empty() ? RobotState{} : j->plan.At(t);
+    const auto exit = j->plan.empty() ? std::nullopt : j->plan.FirstTimeAtOrBeyond(exit_x);
+    const bool ok = leader_ok && !j->plan.empty() && j->plan.node_times() == p.node_times &&
+                    std::abs(start.x - p.start.x) <= 1e-9 &&
+                    std::abs(start.v - p.start.v) <= 1e-9 &&
+                    EvaluateConstraints(p, j->plan).max() <= 1e-9 && exit &&
+                    *exit <= p.node_times.back() + 1e-9;
+    if (!ok) {
+      out.refused = j->id;
+      out.refusal = "joint_plan";
+      break;
+    }
+    CoordinatedPlan c;
+    c.id = j->id;
+    c.objective = PlanObjective(p, j->plan);
+    c.t_enter = j->plan.FirstTimeBeyond(0.0);
+    c.t_exit = *exit;
+    c.plan = j->plan;
+    double& latest = trial.latest_exit.try_emplace(r.params.lane, c.t_exit).first->second;
+    latest = std::max(latest, c.t_exit);
+    out.objective += c.objective;
+    out.scheduled.push_back(std::move(c));
+    planned[j->id] = &out.scheduled.back().plan;
+    done.insert(j->id);
+  }
+  // Everything not accepted, lane by lane (ascending), front first (pending's order).
+  std::vector<const OrderEntry*> rest;
+  for (const OrderEntry& e : pending)
+    if (!done.count(e.id)) rest.push_back(&e);
   std::stable_sort(rest.begin(), rest.end(), [&](const OrderEntry* a, const OrderEntry* b) {
     return robots.at(a->id).params.lane < robots.at(b->id).params.lane;
   });

@@ -264,6 +264,84 @@ TEST_P(ControllerTest, SequentialOptimizerEvaluatesAnOrderWithoutCommittingIt) {
   }
 }
 
+// A strategy that proposes joint plans: those of Algorithm 2 on its crossing
+// order (ids), with robot `swap_from_other`'s plan taken from the order
+// `other` instead (a plan made for another order: it must not pass).
+class JointPlansStrategy final : public CoordinationStrategy {
+ public:
+  JointPlansStrategy(std::vector<int> order, std::vector<int> other, int swap_from_other)
+      : order_(std::move(order)), other_(std::move(other)), swap_(swap_from_other) {}
+  std::string name() const override { return "joint"; }
+  CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
+                              const PlanningWorld& world) override {
+    auto entries = [&](const std::vector<int>& ids) {
+      std::vector<OrderEntry> e;
+      for (int id : ids)
+        for (const PendingRobot& r : s.pending)
+          if (r.params.id == id) e.push_back({id, r.state});
+      return e;
+    };
+    const SequenceOutcome a = optimizer.Evaluate(world, s.t, entries(order_));
+    const SequenceOutcome b = optimizer.Evaluate(world, s.t, entries(other_));
+    CoordinationDecision d;
+    d.joint_plans.emplace();
+    for (const CoordinatedPlan& c : a.scheduled) {
+      const SequenceOutcome& from = c.id == swap_ ? b : a;
+      for (const CoordinatedPlan& f : from.scheduled)
+        if (f.id == c.id) d.joint_plans->push_back({c.id, f.plan});
+    }
+    d.upper_bound = a.objective + 1.0;
+    return d;
+  }
+
+ private:
+  std::vector<int> order_, other_;
+  int swap_;
+};
+
+TEST_P(ControllerTest, JointPlansAreCommittedOnlyWhenEachPassesItsOwnProblem) {
+  // The three robots of the test above: 1 and 3 on lane 1 (3 behind 1), 2 on
+  // the conflicting lane 3.
+  auto admit = [](IntersectionController& ctl) {
+    ctl.Admit(PaperRobot(1, 1), 0.3, 0.3, {-7.0, 1.5});
+    ctl.Admit(PaperRobot(2, 3), 1.0, 1.0, {-7.0, 1.5});
+    ctl.Admit(PaperRobot(3, 1), 2.5, 2.5, {-7.0, 1.0});
+  };
+  auto policy = MakePolicy("cfifo", 1);
+  IntersectionController reference(geometry_, Config(), *solver_, *policy);
+  admit(reference);
+  reference.Coordinate(1, 6.0);
+  // Algorithm 2's own plans, proposed jointly: committed as they are.
+  JointPlansStrategy same({1, 2, 3}, {1, 2, 3}, -1);
+  IntersectionController joint(geometry_, Config(), *solver_, same);
+  admit(joint);
+  const CoordinationStats s = joint.Coordinate(1, 6.0);
+  EXPECT_EQ(s.n_scheduled, 3);
+  ASSERT_TRUE(s.upper_bound);
+  EXPECT_NEAR(*s.upper_bound, s.objective + 1.0, 1e-9);
+  for (int id : {1, 2, 3}) {
+    EXPECT_EQ(joint.robot(id).phase, Phase::kCoordinated) << id;
+    EXPECT_EQ(joint.robot(id).plan.u(), reference.robot(id).plan.u()) << id;
+  }
+  // Robot 2's plan made for crossing first, beside robot 1's made for crossing
+  // first too: both would be inside together. The first to enter passes; the
+  // other breaks its minimum wait and is refused, and robot 3 behind it waits.
+  JointPlansStrategy clash({1, 2, 3}, {2, 1, 3}, 2);
+  IntersectionController bad(geometry_, Config(), *solver_, clash);
+  admit(bad);
+  const CoordinationStats c = bad.Coordinate(1, 6.0);
+  EXPECT_EQ(c.n_scheduled, 1);
+  EXPECT_EQ(c.n_deferred, 2);
+  int coordinated = 0;
+  for (int id : {1, 2}) coordinated += bad.robot(id).phase == Phase::kCoordinated;
+  EXPECT_EQ(coordinated, 1);
+  const int refused = bad.robot(1).phase == Phase::kProvisional ? 1 : 2;
+  EXPECT_EQ(bad.robot(refused).deferral_streak_causes,
+            (std::map<std::string, int>{{"joint_plan", 1}}));
+  EXPECT_EQ(bad.robot(3).phase, Phase::kProvisional);
+  EXPECT_EQ(bad.robot(3).deferral_streak_causes, (std::map<std::string, int>{{"queued", 1}}));
+}
+
 INSTANTIATE_TEST_SUITE_P(Solvers, ControllerTest, ::testing::Values("ipopt", "ipm"),
                          [](const auto& info) { return info.param; });
 

@@ -6,11 +6,13 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "intman/coordination_state.hpp"
+#include "intman/coordination_strategy.hpp"
 #include "intman/geometry.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/robot.hpp"
@@ -24,15 +26,22 @@ namespace intman {
 struct CoordinationStats {
   int k = 0;
   double t = 0.0;
-  int n_provisional = 0;      // |V_p(k)|
-  int n_scheduled = 0;        // robots that entered the coordinated phase
-  int n_deferred = 0;         // robots given a new provisional phase (Remark 2)
-  double precedence_s = 0.0;  // wall time of the policy [s]
-  double solve_s = 0.0;       // wall time of all trajectory solves [s]
+  int n_provisional = 0;              // |V_p(k)|
+  int n_scheduled = 0;                // robots that entered the coordinated phase
+  int n_deferred = 0;                 // robots given a new provisional phase (Remark 2)
+  double precedence_s = 0.0;          // wall time of the policy (the strategy's decision) [s]
+  double objective = 0.0;             // Σ J of the robots scheduled [m]
+  std::optional<double> upper_bound;  // the strategy's bound on Σ J over V_p, if any [m]
+  double solve_s = 0.0;               // wall time of all trajectory solves [s]
 };
 
 class IntersectionController {
  public:
+  // The strategy decides each coordinated phase (coordination_strategy.hpp);
+  // a precedence policy is the strategy of its indices. Both must outlive the
+  // controller.
+  IntersectionController(const Geometry& geometry, ControllerConfig config,
+                         const TrajectorySolver& solver, CoordinationStrategy& strategy);
   IntersectionController(const Geometry& geometry, ControllerConfig config,
                          const TrajectorySolver& solver, PrecedencePolicy& policy);
 
@@ -72,7 +81,7 @@ class IntersectionController {
   PlanningWorld World() const;
   const ControllerConfig& config() const { return config_; }
   const Geometry& geometry() const { return geometry_; }
-  const PrecedencePolicy& policy() const { return policy_; }
+  const CoordinationStrategy& strategy() const { return strategy_; }
 
  private:
   // Problem (10) from t0 to the next coordination instant; falls back to
@@ -85,7 +94,8 @@ class IntersectionController {
   const Geometry& geometry_;
   ControllerConfig config_;
   const TrajectorySolver& solver_;
-  PrecedencePolicy& policy_;
+  std::unique_ptr<CoordinationStrategy> owned_strategy_;  // for a policy given directly
+  CoordinationStrategy& strategy_;
   std::map<int, RobotRecord> robots_;
   std::map<int, std::vector<int>> lane_order_;  // lane -> robot ids in arrival order
   std::map<int, double> latest_exit_;           // lane -> latest planned exit time

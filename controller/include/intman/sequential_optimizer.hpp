@@ -59,7 +59,8 @@ struct PlanningWorld {
 // One robot's problem (12): its plan when it leaves the intersection within
 // the horizon, else why not: "horizon" (τ or the exit lies beyond it),
 // "reach_bound" (ReachBound rules it out, no solve), "infeasible" (the solver
-// proved it), "solver_failure" (both solvers failed).
+// proved it), "solver_failure" (both solvers failed); and for joint plans,
+// "joint_plan" (the proposed plan failed its check).
 struct CoordinatedAttempt {
   std::optional<Trajectory> plan;
   SolveStatus status = SolveStatus::kFailed;  // of the solve (kFailed when none ran)
@@ -81,6 +82,12 @@ struct CoordinatedPlan {
   double objective = 0.0;                      // J [m]
   std::optional<double> t_enter;               // first instant past the stop line [s]
   double t_exit = 0.0;                         // the rear leaves the intersection [s]
+};
+
+// A plan that a strategy proposes for one robot of V_p (joint plans).
+struct JointPlan {
+  int id = 0;
+  Trajectory plan;
 };
 
 struct SequenceOutcome {
@@ -112,7 +119,24 @@ class SequentialOptimizer {
   SequenceOutcome Evaluate(const PlanningWorld& world, double t,
                            const std::vector<OrderEntry>& order) const;
 
+  // Joint plans for robots of `pending` (V_p at t), checked one by one in the
+  // order of their intersection entry against each robot's problem (12), built
+  // as PlanCoordinated builds it (behind the plans accepted before it, τ from
+  // their exits): a plan is accepted only on the problem's node grid, starting
+  // at the robot's state, meeting every constraint (EvaluateConstraints, to
+  // 1e-9) and leaving the intersection within T_h. The first that is not is
+  // refused ("joint_plan"); it and every robot after it, and every robot
+  // without a plan, are deferred. Runs no solve; changes nothing.
+  SequenceOutcome VerifyJointPlans(const PlanningWorld& world, double t,
+                                   const std::vector<OrderEntry>& pending,
+                                   const std::vector<JointPlan>& plans) const;
+
  private:
+  // Problem (12) of robot r from (t0, s0) over `horizon` behind `leader_plan`
+  // (its leader's current plan when null), and the x at which it has left.
+  TrajectoryProblem CoordinatedProblem(const PlanningWorld& world, const RobotRecord& r, double t0,
+                                       RobotState s0, double horizon, const Trajectory* leader_plan,
+                                       double* exit_x) const;
   const Geometry& geometry_;
   const ControllerConfig& config_;
   PlanningSolvers solvers_;

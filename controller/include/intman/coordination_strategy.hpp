@@ -1,0 +1,54 @@
+#pragma once
+// The coordination seam (DESIGN §5): at each kT_c a strategy decides for V_p(k)
+// either a crossing order, which Algorithm 2 then plans (the heuristics, OCP,
+// best sequence, a learned policy), or joint plans from an optimization over
+// V_p (combined optimization), with an upper bound on their J when it has one.
+// Joint plans are never committed on trust: each is checked against its own
+// problem (12) (SequentialOptimizer::VerifyJointPlans).
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "intman/precedence_policy.hpp"
+#include "intman/sequential_optimizer.hpp"
+
+namespace intman {
+
+struct CoordinationDecision {
+  // Positions in snapshot.pending, in crossing order (each lane front first);
+  // used when joint_plans is empty.
+  std::vector<size_t> order;
+  // Or: plans for robots of V_p on the plan grid from kT_c over T_h.
+  std::optional<std::vector<JointPlan>> joint_plans;
+  // An upper bound on Σ J over V_p, when the strategy has one [m].
+  std::optional<double> upper_bound;
+};
+
+class CoordinationStrategy {
+ public:
+  virtual ~CoordinationStrategy() = default;
+  virtual std::string name() const = 0;
+  // `optimizer` evaluates trial orders against `world` without committing them.
+  virtual CoordinationDecision Decide(const CoordinationSnapshot& snapshot,
+                                      const SequentialOptimizer& optimizer,
+                                      const PlanningWorld& world) = 0;
+  // True for FCFS: every robot solves (12) when it arrives (DESIGN §5).
+  virtual bool schedules_on_arrival() const { return false; }
+};
+
+// A precedence policy as a strategy: its indices in Algorithm 2's order.
+class PrecedenceOrderStrategy final : public CoordinationStrategy {
+ public:
+  explicit PrecedenceOrderStrategy(PrecedencePolicy& policy) : policy_(policy) {}
+  std::string name() const override { return policy_.name(); }
+  CoordinationDecision Decide(const CoordinationSnapshot& snapshot, const SequentialOptimizer&,
+                              const PlanningWorld&) override;
+  bool schedules_on_arrival() const override { return policy_.schedules_on_arrival(); }
+
+ private:
+  PrecedencePolicy& policy_;
+};
+
+}  // namespace intman
