@@ -130,6 +130,52 @@ CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& wor
   return attempt;
 }
 
+namespace {
+
+// What an evaluation has accepted so far: the outcome, the world with the
+// exits of the accepted plans, and those plans by robot (for the (6) of their
+// followers).
+class AcceptedPlans {
+ public:
+  AcceptedPlans(const PlanningWorld& world, size_t capacity) : trial_(world) {
+    out_.scheduled.reserve(capacity);  // planned_ points into it
+  }
+  const PlanningWorld& world() const { return trial_; }
+  SequenceOutcome& outcome() { return out_; }
+  // The accepted plan of robot `id`, or null.
+  const Trajectory* PlanOf(int id) const {
+    const auto it = planned_.find(id);
+    return it == planned_.end() ? nullptr : it->second;
+  }
+  void Accept(int lane, CoordinatedPlan c) {
+    double& latest = trial_.latest_exit.try_emplace(lane, c.t_exit).first->second;
+    latest = std::max(latest, c.t_exit);
+    out_.objective += c.objective;
+    out_.scheduled.push_back(std::move(c));
+    planned_[out_.scheduled.back().id] = &out_.scheduled.back().plan;
+  }
+  // Defers every robot of `entries` not accepted, lane by lane (ascending),
+  // front first (the entries' order within a lane): Remark 2's order.
+  SequenceOutcome Finish(const std::vector<OrderEntry>& entries) {
+    std::vector<const OrderEntry*> rest;
+    for (const OrderEntry& e : entries)
+      if (!planned_.count(e.id)) rest.push_back(&e);
+    const std::map<int, RobotRecord>& robots = *trial_.robots;
+    std::stable_sort(rest.begin(), rest.end(), [&](const OrderEntry* a, const OrderEntry* b) {
+      return robots.at(a->id).params.lane < robots.at(b->id).params.lane;
+    });
+    for (const OrderEntry* e : rest) out_.deferred.push_back(e->id);
+    return std::move(out_);
+  }
+
+ private:
+  PlanningWorld trial_;
+  SequenceOutcome out_;
+  std::map<int, const Trajectory*> planned_;
+};
+
+}  // namespace
+
 SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double t,
                                               const std::vector<OrderEntry>& order) const {
   const std::map<int, RobotRecord>& robots = *world.robots;
@@ -146,45 +192,29 @@ SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double
       seen.insert(e.id);
     }
   }
-  SequenceOutcome out;
-  out.scheduled.reserve(order.size());  // `planned` points into it
-  PlanningWorld trial = world;          // with the exits planned so far
-  std::map<int, const Trajectory*> planned;
-  size_t i = 0;
-  for (; i < order.size(); ++i) {
-    const RobotRecord& r = robots.at(order[i].id);
-    const Trajectory* leader_plan = nullptr;
-    if (r.leader)
-      if (auto it = planned.find(*r.leader); it != planned.end()) leader_plan = it->second;
-    CoordinatedAttempt a =
-        PlanCoordinated(trial, r, t, order[i].state, config_.horizon_s, leader_plan, out.solves);
+  AcceptedPlans accepted(world, order.size());
+  SequenceOutcome& out = accepted.outcome();
+  for (const OrderEntry& e : order) {
+    const RobotRecord& r = robots.at(e.id);
+    const Trajectory* leader_plan = r.leader ? accepted.PlanOf(*r.leader) : nullptr;
+    CoordinatedAttempt a = PlanCoordinated(accepted.world(), r, t, e.state, config_.horizon_s,
+                                           leader_plan, out.solves);
     if (!a.plan) {
-      out.refused = order[i].id;
+      out.refused = e.id;
       out.refusal = a.refusal;
       break;
     }
     const auto& lane = geometry_.lane(r.params.lane);
     CoordinatedPlan c;
-    c.id = order[i].id;
+    c.id = e.id;
     c.status = a.status;
     c.objective = a.objective;
     c.t_enter = a.plan->FirstTimeBeyond(0.0);
     c.t_exit = *a.plan->FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
     c.plan = std::move(*a.plan);
-    double& latest = trial.latest_exit.try_emplace(r.params.lane, c.t_exit).first->second;
-    latest = std::max(latest, c.t_exit);
-    out.objective += c.objective;
-    out.scheduled.push_back(std::move(c));
-    planned[out.scheduled.back().id] = &out.scheduled.back().plan;
+    accepted.Accept(r.params.lane, std::move(c));
   }
-  // Remark 2's order: lane by lane, front first.
-  std::vector<const OrderEntry*> rest;
-  for (size_t j = i; j < order.size(); ++j) rest.push_back(&order[j]);
-  std::stable_sort(rest.begin(), rest.end(), [&](const OrderEntry* a, const OrderEntry* b) {
-    return robots.at(a->id).params.lane < robots.at(b->id).params.lane;
-  });
-  for (const OrderEntry* e : rest) out.deferred.push_back(e->id);
-  return out;
+  return accepted.Finish(order);
 }
 
 SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world, double t,
@@ -204,11 +234,8 @@ SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world
     return a->plan.FirstTimeBeyond(0.0).value_or(never) <
            b->plan.FirstTimeBeyond(0.0).value_or(never);
   });
-  SequenceOutcome out;
-  out.scheduled.reserve(queue.size());
-  PlanningWorld trial = world;
-  std::map<int, const Trajectory*> planned;
-  std::set<int> done;
+  AcceptedPlans accepted(world, queue.size());
+  SequenceOutcome& out = accepted.outcome();
   for (const JointPlan* j : queue) {
     const RobotRecord& r = robots.at(j->id);
     // A follower is checked behind its leader's accepted plan; one whose leader
@@ -216,12 +243,11 @@ SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world
     const Trajectory* leader_plan = nullptr;
     bool leader_ok = true;
     if (r.leader && state_of.count(*r.leader)) {
-      auto it = planned.find(*r.leader);
-      leader_ok = it != planned.end();
-      if (leader_ok) leader_plan = it->second;
+      leader_plan = accepted.PlanOf(*r.leader);
+      leader_ok = leader_plan != nullptr;
     }
     double exit_x = 0.0;
-    const TrajectoryProblem p = CoordinatedProblem(trial, r, t, state_of.at(j->id),
+    const TrajectoryProblem p = CoordinatedProblem(accepted.world(), r, t, state_of.at(j->id),
                                                    config_.horizon_s, leader_plan, &exit_x);
     const RobotState start = j->plan.empty() ? RobotState{} : j->plan.At(t);
     const auto exit = j->plan.empty() ? std::nullopt : j->plan.FirstTimeAtOrBeyond(exit_x);
@@ -241,22 +267,9 @@ SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world
     c.t_enter = j->plan.FirstTimeBeyond(0.0);
     c.t_exit = *exit;
     c.plan = j->plan;
-    double& latest = trial.latest_exit.try_emplace(r.params.lane, c.t_exit).first->second;
-    latest = std::max(latest, c.t_exit);
-    out.objective += c.objective;
-    out.scheduled.push_back(std::move(c));
-    planned[j->id] = &out.scheduled.back().plan;
-    done.insert(j->id);
+    accepted.Accept(r.params.lane, std::move(c));
   }
-  // Everything not accepted, lane by lane (ascending), front first (pending's order).
-  std::vector<const OrderEntry*> rest;
-  for (const OrderEntry& e : pending)
-    if (!done.count(e.id)) rest.push_back(&e);
-  std::stable_sort(rest.begin(), rest.end(), [&](const OrderEntry* a, const OrderEntry* b) {
-    return robots.at(a->id).params.lane < robots.at(b->id).params.lane;
-  });
-  for (const OrderEntry* e : rest) out.deferred.push_back(e->id);
-  return out;
+  return accepted.Finish(pending);
 }
 
 std::vector<size_t> PrecedenceOrder(const std::vector<PendingRobot>& pending,

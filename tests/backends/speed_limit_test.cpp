@@ -28,12 +28,7 @@ using testing::IntmanExe;
 using testing::RunCommand;
 using testing::SourceDir;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::Slurp;
 
 void WriteFile(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 

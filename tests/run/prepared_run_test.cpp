@@ -23,12 +23,7 @@ using testing::FreshTempDir;
 using testing::IntmanExe;
 using testing::RunCommand;
 
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::Slurp;
 
 ScenarioConfig Sim2(const std::string& policy, double rate, uint64_t seed, double duration_s) {
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath("sim-2"));

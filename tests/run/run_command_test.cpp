@@ -22,12 +22,7 @@ using testing::FreshTempDir;
 using testing::IntmanExe;
 using testing::RunCommand;
 
-std::string Slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::Slurp;
 
 nlohmann::json Summary(const std::filesystem::path& dir) {
   return nlohmann::json::parse(Slurp(dir / "summary.json"));

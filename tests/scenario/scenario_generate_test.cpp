@@ -26,12 +26,7 @@ using intman::testing::FreshTempDir;
 using intman::testing::IntmanExe;
 using intman::testing::RunCommand;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::Slurp;
 
 std::vector<std::vector<std::string>> ReadCsv(const fs::path& p) {
   std::vector<std::vector<std::string>> rows;

@@ -22,4 +22,7 @@ struct CommandResult {
 };
 CommandResult RunCommand(const std::string& command);
 
+// The bytes of a file as they are ("" when it cannot be read).
+std::string Slurp(const std::filesystem::path& path);
+
 }  // namespace intman::testing
