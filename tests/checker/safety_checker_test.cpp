@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -10,6 +11,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -277,6 +279,35 @@ TEST(SafetyChecker, DetectsConflictingRobotsInsideAtOnce) {
   ExpectKinds(report, {Kind::kIntersection, Kind::kInterval});
   const auto& ex = report[Kind::kIntersection].examples.front();
   EXPECT_TRUE((ex.robot == 1 && ex.other == 3) || (ex.robot == 3 && ex.other == 1));
+}
+
+// The checker orders the rows itself (by robot and step, by step and lane):
+// the order in which trajectories.csv lists them changes nothing it reports.
+TEST(SafetyChecker, RowOrderDoesNotChangeTheReport) {
+  auto specs = CleanSpecs();
+  specs[1] = {2, 1, 0.5, 1.0, 0.5, {{0.5, 0.0}}};        // overlaps robot 1
+  specs[2] = {3, 2, 1.0, 1.5, 1.0, {{1.0, 0.0}}};        // inside with robot 1
+  specs.push_back({4, 3, 2.0, 1.0, 2.0, {{2.0, 2.0}}});  // above vmax
+  SynthRun run = Simulate(specs, 0.125);
+  run.rows.push_back({3.0, 99, 1, 0.0, 0.0, 0.0, false});  // a robot robots.csv lacks
+  run.rows.push_back(run.Row(3, 2.0));                     // a duplicate row
+  const CheckReport in_order = Check(run, "order_sorted");
+  ASSERT_GT(in_order.total_violations(), 0u);
+  std::mt19937 rng(7);
+  std::shuffle(run.rows.begin(), run.rows.end(), rng);
+  const CheckReport shuffled = Check(run, "order_shuffled");
+  for (int k = 0; k < intman_check::kNumKinds; ++k) {
+    const auto kind = static_cast<Kind>(k);
+    SCOPED_TRACE(std::string(intman_check::KindName(kind)));
+    EXPECT_EQ(shuffled.count(kind), in_order.count(kind));
+    EXPECT_EQ(shuffled[kind].worst, in_order[kind].worst);
+    ASSERT_EQ(shuffled[kind].examples.size(), in_order[kind].examples.size());
+    for (std::size_t n = 0; n < in_order[kind].examples.size(); ++n) {
+      EXPECT_EQ(shuffled[kind].examples[n].detail, in_order[kind].examples[n].detail);
+    }
+  }
+  EXPECT_EQ(shuffled.steps, in_order.steps);
+  EXPECT_EQ(shuffled.robots_with_rows, in_order.robots_with_rows);
 }
 
 TEST(SafetyChecker, NonConflictingLanesMayShareTheIntersection) {

@@ -159,6 +159,34 @@ class Recorder {
 
 double Scaled(double tol, double value) { return tol * std::max(1.0, std::fabs(value)); }
 
+// `items` ordered stably by key(item), a dense key in [0, buckets): a counting
+// sort, linear where a comparison sort of a run's million rows is not.
+template <typename Key>
+std::vector<std::size_t> StableBucketOrder(const std::vector<std::size_t>& items,
+                                           std::size_t buckets, Key key) {
+  std::vector<std::size_t> start(buckets + 1, 0);
+  for (std::size_t item : items) ++start[key(item) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<std::size_t> order(items.size());
+  for (std::size_t item : items) order[start[key(item)]++] = item;
+  return order;
+}
+
+// Stable-sorts each run of equal `same` in order by `less`, skipping runs
+// already in order (the rows of a run are written in time order).
+template <typename Same, typename Less>
+void SortWithinRuns(std::vector<std::size_t>& order, Same same, Less less) {
+  std::size_t begin = 0;
+  while (begin < order.size()) {
+    std::size_t end = begin + 1;
+    while (end < order.size() && same(order[begin], order[end])) ++end;
+    const auto first = order.begin() + static_cast<std::ptrdiff_t>(begin);
+    const auto last = order.begin() + static_cast<std::ptrdiff_t>(end);
+    if (!std::is_sorted(first, last, less)) std::stable_sort(first, last, less);
+    begin = end;
+  }
+}
+
 std::string LaneName(const RunData& data, int lane) {
   if (lane >= 0) return data.lanes[static_cast<std::size_t>(lane)].id;
   for (const auto& [name, index] : data.unknown_lane_index) {
@@ -295,7 +323,7 @@ class Checker {
     }
     std::vector<double> times(rows.size());
     for (std::size_t n = 0; n < rows.size(); ++n) times[n] = rows[n].t;
-    std::sort(times.begin(), times.end());
+    if (!std::is_sorted(times.begin(), times.end())) std::sort(times.begin(), times.end());
     times.erase(std::unique(times.begin(), times.end()), times.end());
     report_.t_first = times.front();
     report_.t_last = times.back();
@@ -344,19 +372,44 @@ class Checker {
     }
     std::vector<std::int64_t> steps(rows.size());
     for (std::size_t n = 0; n < rows.size(); ++n) steps[n] = rows[n].k;
-    std::sort(steps.begin(), steps.end());
+    if (!std::is_sorted(steps.begin(), steps.end())) std::sort(steps.begin(), steps.end());
+    // Step indices dense enough to bucket the rows by them (PerStep).
+    if (steps.front() >= 0 && steps.back() < static_cast<std::int64_t>(4 * rows.size() + 1024)) {
+      step_buckets_ = static_cast<std::size_t>(steps.back()) + 1;
+    }
     report_.steps =
         static_cast<std::size_t>(std::unique(steps.begin(), steps.end()) - steps.begin());
   }
 
   void PerRobot() {
     const auto& rows = data_.rows;
-    std::vector<std::size_t> order(rows.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      if (rows[a].robot_id != rows[b].robot_id) return rows[a].robot_id < rows[b].robot_id;
-      return rows[a].k < rows[b].k;
+    // Rows ordered stably by robot id, then step: bucketed by the rank of the
+    // robot id among the ids of robots.csv and of the rows.
+    std::vector<std::int64_t> ids;
+    ids.reserve(data_.robots.size());
+    for (const Robot& r : data_.robots) ids.push_back(r.id);
+    for (const Row& row : rows) {
+      if (row.robot < 0) ids.push_back(row.robot_id);
+    }
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    auto slot_of_id = [&](std::int64_t id) {
+      return static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), id) - ids.begin());
+    };
+    std::vector<std::size_t> robot_slot(data_.robots.size());
+    for (std::size_t n = 0; n < data_.robots.size(); ++n) {
+      robot_slot[n] = slot_of_id(data_.robots[n].id);
+    }
+    std::vector<std::size_t> all(rows.size());
+    std::iota(all.begin(), all.end(), std::size_t{0});
+    std::vector<std::size_t> order = StableBucketOrder(all, ids.size(), [&](std::size_t n) {
+      const Row& row = rows[n];
+      return row.robot >= 0 ? robot_slot[static_cast<std::size_t>(row.robot)]
+                            : slot_of_id(row.robot_id);
     });
+    SortWithinRuns(
+        order, [&](std::size_t a, std::size_t b) { return rows[a].robot_id == rows[b].robot_id; },
+        [&](std::size_t a, std::size_t b) { return rows[a].k < rows[b].k; });
     first_k_.assign(data_.robots.size(), std::numeric_limits<std::int64_t>::max());
     std::vector<bool> seen(data_.robots.size(), false);
     std::size_t begin = 0;
@@ -546,11 +599,23 @@ class Checker {
     }
     auto lane_of = [&](std::size_t n) { return RobotOf(rows[n]).lane; };
     auto rank_of = [&](std::size_t n) { return rank_[static_cast<std::size_t>(rows[n].robot)]; };
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      if (rows[a].k != rows[b].k) return rows[a].k < rows[b].k;
+    auto lane_then_rank = [&](std::size_t a, std::size_t b) {
       if (lane_of(a) != lane_of(b)) return lane_of(a) < lane_of(b);
       return rank_of(a) < rank_of(b);
-    });
+    };
+    // By step (bucketed where the steps are dense enough), then lane and rank.
+    if (step_buckets_ > 0) {
+      order = StableBucketOrder(order, step_buckets_,
+                                [&](std::size_t n) { return static_cast<std::size_t>(rows[n].k); });
+      SortWithinRuns(
+          order, [&](std::size_t a, std::size_t b) { return rows[a].k == rows[b].k; },
+          lane_then_rank);
+    } else {
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        if (rows[a].k != rows[b].k) return rows[a].k < rows[b].k;
+        return lane_then_rank(a, b);
+      });
+    }
     const std::size_t nl = data_.lanes.size();
     std::vector<std::size_t> inside;
     std::vector<std::pair<std::size_t, Footprint>> posed;
@@ -719,6 +784,7 @@ class Checker {
   double tol_;
   double brake_ = 2.0;
   double dt_ = 0.0;
+  std::size_t step_buckets_ = 0;  // max k + 1 where every k is in [0, 4 rows + 1024), else 0
   std::vector<bool> conflict_;
   std::vector<int> rank_;
   std::vector<std::int64_t> first_k_;
@@ -726,7 +792,10 @@ class Checker {
 
 }  // namespace
 
-CheckReport CheckRunDirectory(const std::filesystem::path& run_dir, const CheckOptions& options) {
+namespace {
+
+CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* trajectories,
+                  const CheckOptions& options) {
   if (!(options.tol >= 0.0) || !std::isfinite(options.tol)) {
     throw InputError(fmt::format("tolerance must be a finite number >= 0, got {}", options.tol));
   }
@@ -747,7 +816,11 @@ CheckReport CheckRunDirectory(const std::filesystem::path& run_dir, const CheckO
   detail::ReadGeometry(run_dir / "geometry.json", data);
   detail::ReadSummary(run_dir / "summary.json", data);
   detail::ReadRobots(run_dir / "robots.csv", data);
-  detail::ReadTrajectories(run_dir / "trajectories.csv", data);
+  if (trajectories) {
+    detail::TakeTrajectories(*trajectories, data);
+  } else {
+    detail::ReadTrajectories(run_dir / "trajectories.csv", data);
+  }
 
   CheckReport report;
   report.run_dir = run_dir;
@@ -777,6 +850,17 @@ CheckReport CheckRunDirectory(const std::filesystem::path& run_dir, const CheckO
   }
   Checker(data, report).Run();
   return report;
+}
+
+}  // namespace
+
+CheckReport CheckRunDirectory(const std::filesystem::path& run_dir, const CheckOptions& options) {
+  return Check(run_dir, nullptr, options);
+}
+
+CheckReport CheckRunDirectory(const std::filesystem::path& run_dir,
+                              const TrajectoryRows& trajectories, const CheckOptions& options) {
+  return Check(run_dir, &trajectories, options);
 }
 
 }  // namespace intman_check
