@@ -89,7 +89,7 @@ intman_folder_library(intman_run run)
 target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances)
 # intman compare: many streams on worker processes, resumable tables.
 intman_folder_library(intman_compare compare)
-target_link_libraries(intman_compare PUBLIC intman_run PRIVATE intman_safety_checker)
+target_link_libraries(intman_compare PUBLIC intman_run intman_safety_checker)
 # The renderer reads run directories only: no backend, no controller run.
 # It encodes with FFmpeg's libraries itself (render/video_encoder.hpp says
 # why); OpenCV's videoio only decodes, in the tests.

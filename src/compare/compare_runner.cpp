@@ -21,6 +21,7 @@
 
 #include "compare/compare_plots.hpp"
 #include "compare/compare_tables.hpp"
+#include "compare/stream_check.hpp"
 #include "intman_check/checker.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
@@ -50,7 +51,7 @@ class PhaseTimes final : public RunObserver {
 };
 
 // One stream, in the worker's process: the run as `intman run` makes it, its
-// directory checked by intman-check, then removed.
+// directory checked by intman-check (its rows from memory), then removed.
 StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, NetworkCache& networks,
                  const fs::path& work_dir, StreamTimings& timings) {
   const auto start = std::chrono::steady_clock::now();
@@ -70,15 +71,18 @@ StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, Network
   OutputDirectory out((work_dir / fmt::format("stream{}", job.index)).string(), OutputKind::kRun);
   std::unique_ptr<Backend> backend = StartBackend(run);
   ScopedShutdown shutdown(*backend);
-  const auto outputs = RunFileOutputs(out, run.spec);
+  // trajectories.csv is checked from memory (stream_check.hpp), not written.
+  const auto outputs = RunFileOutputs(out, run.spec, {.trajectories_csv = false});
   PhaseTimes phase_times;
-  std::vector<RunObserver*> observers{&phase_times};
+  TrajectoryRowsObserver trajectory_rows;
+  std::vector<RunObserver*> observers{&phase_times, &trajectory_rows};
   for (const auto& o : outputs) observers.push_back(o.get());
   const RunResult r = RunStream(run.geometry(), *backend, *run.solver, *run.strategy, run.stream,
                                 run.spec, observers);
   shutdown.Now();
   out.Commit();
-  const intman_check::CheckReport check = intman_check::CheckRunDirectory(out.target());
+  const intman_check::CheckReport check =
+      intman_check::CheckRunDirectory(out.target(), trajectory_rows.rows());
   std::error_code ignored;
   fs::remove_all(out.target(), ignored);  // a run directory it has just written
 

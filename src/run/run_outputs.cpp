@@ -48,6 +48,56 @@ struct fmt::formatter<Opt> {
 };
 
 namespace intman {
+
+// The fields of trajectories.csv, which has a row per robot and simulation
+// step, are formatted by hand from integers, since general-purpose float
+// formatting would cost more than the whole simulation. A number is written
+// rounded to 1e-11 (as fixed point, trailing zeros dropped): the resolution Num
+// keeps for positions, deterministic, and read back by any CSV reader. Values
+// beyond 1e7 in magnitude fall back to Num's form.
+char* FormatTrajectoryNumber(double v, char* buf) {
+  char* end = buf;
+  if (!(std::abs(v) < 1e7)) {
+    return std::to_chars(buf, buf + kTrajectoryNumberChars, v, std::chars_format::general, 12).ptr;
+  }
+  constexpr long long kScale = 100000000000LL;  // 1e11
+  long long q = std::llround(v * 1e11);
+  // A sign only for q < 0, which then has a nonzero digit: never "-0".
+  if (q < 0) {
+    *end++ = '-';
+    q = -q;
+  }
+  end = std::to_chars(end, buf + kTrajectoryNumberChars, q / kScale).ptr;
+  if (const long long frac = q % kScale; frac != 0) {
+    // The 11 fraction digits: frac with its leading zeros, trailing ones dropped.
+    char digits[24];
+    const int len =
+        static_cast<int>(std::to_chars(digits, digits + sizeof digits, frac).ptr - digits);
+    int last = len;
+    while (digits[last - 1] == '0') --last;
+    *end++ = '.';
+    for (int i = len; i < 11; ++i) *end++ = '0';
+    end = std::copy(digits, digits + last, end);
+  }
+  return end;
+}
+
+double TrajectoryNumberAsRead(double v) {
+  // The text is q * 1e-11 for q = llround(v * 1e11); where q and 1e11 are
+  // exact doubles, the correctly rounded division is the nearest double to
+  // that decimal, which is what a correct reader (from_chars) returns.
+  constexpr double kExact = 9007199254740992.0;  // 2^53
+  if (std::abs(v) < 1e7) {
+    const double q = static_cast<double>(std::llround(v * 1e11));
+    if (std::abs(q) < kExact) return q / 1e11;
+  }
+  char buf[kTrajectoryNumberChars];
+  char* end = FormatTrajectoryNumber(v, buf);
+  double value = 0.0;
+  std::from_chars(buf, end, value);
+  return value;
+}
+
 namespace {
 
 class CsvFile {
@@ -68,40 +118,11 @@ class CsvFile {
     buffer_.push_back('\n');
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   }
-  // Fields of one row of trajectories.csv, which has a row per robot and
-  // simulation step: formatted by hand from integers, since general-purpose
-  // float formatting would cost more than the whole simulation. A number is
-  // written rounded to 1e-11 (as fixed point, trailing zeros dropped): the
-  // resolution Num keeps for positions, deterministic, and read back by any
-  // CSV reader. Values beyond 1e7 in magnitude fall back to Num's form.
+  // A number of trajectories.csv (FormatTrajectoryNumber).
   CsvFile& Number(double v) {
     Separate();
-    char buf[40];
-    char* end = buf;
-    if (!(std::abs(v) < 1e7)) {
-      end = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 12).ptr;
-    } else {
-      constexpr long long kScale = 100000000000LL;  // 1e11
-      long long q = std::llround(v * 1e11);
-      // A sign only for q < 0, which then has a nonzero digit: never "-0".
-      if (q < 0) {
-        *end++ = '-';
-        q = -q;
-      }
-      end = std::to_chars(end, buf + sizeof buf, q / kScale).ptr;
-      if (const long long frac = q % kScale; frac != 0) {
-        // The 11 fraction digits: frac with its leading zeros, trailing ones dropped.
-        char digits[24];
-        const int len =
-            static_cast<int>(std::to_chars(digits, digits + sizeof digits, frac).ptr - digits);
-        int last = len;
-        while (digits[last - 1] == '0') --last;
-        *end++ = '.';
-        for (int i = len; i < 11; ++i) *end++ = '0';
-        end = std::copy(digits, digits + last, end);
-      }
-    }
-    buffer_.append(buf, end);
+    char buf[kTrajectoryNumberChars];
+    buffer_.append(buf, FormatTrajectoryNumber(v, buf));
     return *this;
   }
   CsvFile& Number(const std::optional<double>& v) {
@@ -311,10 +332,11 @@ class ProgressLines final : public RunObserver {
 }  // namespace
 
 std::vector<std::unique_ptr<RunObserver>> RunFileOutputs(const OutputDirectory& out,
-                                                         const RunSpec& spec) {
+                                                         const RunSpec& spec,
+                                                         FileOutputChoice choice) {
   std::vector<std::unique_ptr<RunObserver>> outputs;
   outputs.push_back(std::make_unique<JsonFiles>(out));
-  outputs.push_back(std::make_unique<TrajectoriesCsv>(out));
+  if (choice.trajectories_csv) outputs.push_back(std::make_unique<TrajectoriesCsv>(out));
   outputs.push_back(std::make_unique<CollisionsCsv>(out));
   outputs.push_back(std::make_unique<PhasesCsv>(out));
   outputs.push_back(std::make_unique<RobotsCsv>(out, spec.robot_width_m));

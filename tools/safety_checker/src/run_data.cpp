@@ -294,6 +294,33 @@ void ReadRobots(const std::filesystem::path& file, RunData& data) {
   }
 }
 
+namespace {
+
+// Lane and robot indices of trajectory rows. Rows usually repeat the lane of
+// the previous row; the last lookup is cached to keep a million rows fast.
+class RowIndexer {
+ public:
+  explicit RowIndexer(RunData& data) : data_(data) {}
+  int Lane(std::string_view name) {
+    if (name != last_name_) {
+      last_name_ = name;
+      last_lane_ = LaneIndex(data_, last_name_);
+    }
+    return last_lane_;
+  }
+  int Robot(std::int64_t id) const {
+    const auto it = data_.robot_index.find(id);
+    return it == data_.robot_index.end() ? -1 : it->second;
+  }
+
+ private:
+  RunData& data_;
+  std::string last_name_;
+  int last_lane_ = -1;
+};
+
+}  // namespace
+
 void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
   RequireFile(file);
   try {
@@ -323,10 +350,7 @@ void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
     }
     data.has_pose = pose_columns == 3;
     char* f[kColumns] = {};
-    // Rows usually repeat the lane of the previous row of the same robot;
-    // cache the last lookup to keep a million rows fast.
-    std::string last_lane_name;
-    int last_lane = -1;
+    RowIndexer index(data);
     while (true) {
       std::fill(std::begin(f), std::end(f), nullptr);  // a missing column leaves its field alone
       if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10])) break;
@@ -336,11 +360,7 @@ void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
       row.robot_id = p.Integer("robot", f[1]);
       const char* lane = f[2];
       if (lane == nullptr || *lane == '\0') p.Fail("lane", lane, "empty");
-      if (last_lane_name != lane) {
-        last_lane_name = lane;
-        last_lane = LaneIndex(data, last_lane_name);
-      }
-      row.lane = last_lane;
+      row.lane = index.Lane(lane);
       row.x = p.Number("x", f[3]);
       row.v = p.Number("v", f[4]);
       row.u = p.Number("u", f[5]);
@@ -365,12 +385,61 @@ void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
                         : "angle",
                "", "empty while other pose columns of the row are set; a pose needs all three");
       }
-      const auto it = data.robot_index.find(row.robot_id);
-      row.robot = it == data.robot_index.end() ? -1 : it->second;
+      row.robot = index.Robot(row.robot_id);
       data.rows.push_back(row);
     }
   } catch (const io::error::base& e) {
     throw CsvError(file, e);
+  }
+}
+
+void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data) {
+  data.has_x_plan = trajectories.has_x_plan;
+  data.has_pose = trajectories.has_pose;
+  data.rows.reserve(trajectories.rows.size());
+  RowIndexer index(data);
+  const std::filesystem::path name = "trajectories.csv (in memory)";
+  unsigned line = 1;  // as in the file: the header is line 1
+  for (const TrajectoryRow& in : trajectories.rows) {
+    ++line;
+    auto fail = [&](const char* column, double value, const char* what) {
+      throw InputError(fmt::format("{}:{}: column \"{}\": {} (\"{}\")", name.string(), line, column,
+                                   what, value));
+    };
+    auto finite = [&](const char* column, double value) {
+      if (!std::isfinite(value)) fail(column, value, "not a finite number");
+      return value;
+    };
+    auto optional = [&](const char* column, double value, bool has_column) {
+      if (!has_column) return std::numeric_limits<double>::quiet_NaN();
+      if (std::isinf(value)) fail(column, value, "not a finite number");
+      return value;
+    };
+    Row row;
+    row.t = finite("t", in.t);
+    row.robot_id = in.robot;
+    if (in.lane.empty()) {
+      throw InputError(fmt::format("{}:{}: column \"lane\": empty (\"\")", name.string(), line));
+    }
+    row.lane = index.Lane(in.lane);
+    row.x = finite("x", in.x);
+    row.v = finite("v", in.v);
+    row.u = finite("u", in.u);
+    row.coordinated = in.coordinated;
+    row.x_plan = optional("x_plan", in.x_plan, trajectories.has_x_plan);
+    row.pos_x = optional("pos_x", in.pos_x, trajectories.has_pose);
+    row.pos_y = optional("pos_y", in.pos_y, trajectories.has_pose);
+    row.angle = optional("angle", in.angle, trajectories.has_pose);
+    const int poses = static_cast<int>(!std::isnan(row.pos_x)) +
+                      static_cast<int>(!std::isnan(row.pos_y)) +
+                      static_cast<int>(!std::isnan(row.angle));
+    if (poses != 0 && poses != 3) {
+      throw InputError(fmt::format(
+          "{}:{}: a pose needs all three of pos_x, pos_y, angle; the row has {} of them",
+          name.string(), line, poses));
+    }
+    row.robot = index.Robot(row.robot_id);
+    data.rows.push_back(row);
   }
 }
 

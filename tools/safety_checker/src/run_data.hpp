@@ -9,6 +9,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "intman_check/checker.hpp"
+
 namespace intman_check::detail {
 
 struct Lane {
@@ -74,5 +76,7 @@ void ReadSummary(const std::filesystem::path& file, RunData& data);
 void ReadRobots(const std::filesystem::path& file, RunData& data);  // after ReadGeometry
 int LaneIndex(RunData& data, const std::string& name);              // negative if not in geometry
 void ReadTrajectories(const std::filesystem::path& file, RunData& data);  // after ReadRobots
+// The same from rows held in memory (after ReadRobots).
+void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data);
 
 }  // namespace intman_check::detail

@@ -37,6 +37,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -160,6 +161,35 @@ double PenetrationDepth(const Footprint& a, const Footprint& b);
 // malformed files; violations are counted in the report, never thrown.
 CheckReport CheckRunDirectory(const std::filesystem::path& run_dir,
                               const CheckOptions& options = {});
+
+// One row of trajectories.csv as values: NaN stands for an empty field.
+struct TrajectoryRow {
+  double t = 0.0;
+  std::int64_t robot = 0;
+  std::string lane;
+  double x = 0.0, v = 0.0, u = 0.0;
+  bool coordinated = false;  // the phase column
+  double x_plan = std::numeric_limits<double>::quiet_NaN();
+  double pos_x = std::numeric_limits<double>::quiet_NaN();
+  double pos_y = std::numeric_limits<double>::quiet_NaN();
+  double angle = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The rows of trajectories.csv, and which optional columns its header has.
+struct TrajectoryRows {
+  bool has_x_plan = false;
+  bool has_pose = false;  // pos_x, pos_y and angle
+  std::vector<TrajectoryRow> rows;
+};
+
+// The same checks, with `trajectories` in place of run_dir/trajectories.csv
+// (which is not read): for a caller that ran the stream in its own process and
+// holds the rows as the file would (intman compare), so that the run's largest
+// file need not be written and parsed again. The rows get the file's checks
+// (finite numbers, a lane, complete poses); errors name "trajectories.csv
+// (in memory)" and the row.
+CheckReport CheckRunDirectory(const std::filesystem::path& run_dir,
+                              const TrajectoryRows& trajectories, const CheckOptions& options = {});
 
 // The report for people (several lines) and as a JSON document.
 std::string FormatReport(const CheckReport& report);
