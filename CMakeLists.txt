@@ -87,9 +87,12 @@ target_link_libraries(intman_backends PUBLIC intman_network intman_util
   PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
 intman_folder_library(intman_run run)
 target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances)
-# intman compare: many streams on worker processes, resumable tables.
+# intman compare: many streams on worker processes, resumable tables; the
+# ranks of mpirun (Open MPI) as shards.
+set(MPI_CXX_SKIP_MPICXX TRUE)  # MPI's C interface only, not the removed C++ bindings
+find_package(MPI REQUIRED COMPONENTS CXX)
 intman_folder_library(intman_compare compare)
-target_link_libraries(intman_compare PUBLIC intman_run intman_safety_checker)
+target_link_libraries(intman_compare PUBLIC intman_run intman_safety_checker PRIVATE MPI::MPI_CXX)
 # The renderer reads run directories only: no backend, no controller run.
 # It encodes with FFmpeg's libraries itself (render/video_encoder.hpp says
 # why); OpenCV's videoio only decodes, in the tests.

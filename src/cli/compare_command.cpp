@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "compare/compare_mpi.hpp"
 #include "compare/compare_runner.hpp"
 #include "compare/compare_tables.hpp"
 #include "util/input_error.hpp"
@@ -85,6 +86,8 @@ int Merge(const CompareOptions& o) {
 }
 
 int Compare(const CompareOptions& o) {
+  const MpiWorld world;  // one rank unless mpirun started us
+  if (world.active() && !o.merge.empty()) throw InputError("--merge: not under mpirun");
   if (!o.merge.empty()) return Merge(o);
   if (o.policies.empty()) throw InputError("--policies: required (or --merge SHARD_DIR...)");
   CompareSettings s;
@@ -118,11 +121,26 @@ int Compare(const CompareOptions& o) {
     }
   }
   if (o.jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", o.jobs));
-  const int workers =
-      o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  // By default the cores of this host, shared among its ranks.
+  const int workers = o.jobs > 0
+                          ? o.jobs
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
+                                            world.ranks_on_this_host());
   std::signal(SIGINT, OnCompareSignal);
   std::signal(SIGTERM, OnCompareSignal);
-  const CompareReport r = RunComparison(s, o.out, workers, !o.quiet, g_stop);
+  CompareReport r;
+  if (world.active()) {
+    const auto total =
+        RunComparisonOverRanks(world, s, o.out, workers, !o.quiet && world.rank() == 0, g_stop);
+    if (!total) return 2;  // rank 0 said why
+    r = *total;
+    if (world.rank() != 0) {  // rank 0 speaks for the job
+      if (r.interrupted) return 130;
+      return r.failed == 0 && r.check_violations == 0 && r.world_collisions == 0 ? 0 : 3;
+    }
+  } else {
+    r = RunComparison(s, o.out, workers, !o.quiet, g_stop);
+  }
   if (r.interrupted) {
     std::cerr << fmt::format(
         "intman: interrupted: {} of {} streams are in {}/streams.csv; the same command "

@@ -1,6 +1,7 @@
 #include "compare/compare_runner.hpp"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <poll.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -133,6 +134,11 @@ std::string OneLine(std::string text) {
   prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (getppid() == 1) _exit(3);  // the parent died before prctl
   NetworkCache networks;         // each network prepared once per process
+  // A stream allocates and frees tens of megabytes (its rows, twice): keep
+  // them in the heap for the next stream instead of returning them to the
+  // kernel and faulting them in again (about 15 MB of page faults a stream).
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
   FILE* in = fdopen(jobs_fd, "r");
   char* line = nullptr;
   size_t capacity = 0;
@@ -237,10 +243,8 @@ std::string Duration(double s) {
 
 }  // namespace
 
-CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir, int workers,
-                            bool progress, const std::atomic<bool>& stop) {
+void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path& dir) {
   settings.Validate();
-  const auto start = std::chrono::steady_clock::now();
   const nlohmann::json wanted = settings.ToJson();
   std::error_code ec;
   const fs::path settings_file = dir / "compare.json";
@@ -290,7 +294,13 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
   fs::create_directories(dir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create: {}", dir.string(), ec.message()));
   if (!fs::exists(settings_file)) WriteTextFile(settings_file, wanted.dump(2) + "\n");
+}
 
+CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir, int workers,
+                            bool progress, const std::atomic<bool>& stop) {
+  const auto start = std::chrono::steady_clock::now();
+  PrepareComparisonDirectory(settings, dir);
+  std::error_code ec;
   const std::vector<CompareJob> jobs = PlanJobs(settings);
   const fs::path rows_file = dir / "streams.csv";
   std::map<long, StreamRow> done = ReadDoneRows(rows_file, jobs);

@@ -32,6 +32,11 @@ struct CompareReport {
   std::optional<std::string> plots_problem;  // why the plots are missing, if they are
 };
 
+// Checks that DIR is new, empty or a comparison of the same settings, that
+// every scenario loads with every rate, and writes DIR/compare.json; throws
+// InputError, having changed nothing, otherwise. RunComparison starts with it.
+void PrepareComparisonDirectory(const CompareSettings& settings, const std::filesystem::path& dir);
+
 // Runs every job of `settings` not yet in DIR/streams.csv on `workers`
 // processes, then (when all are done) sorts the rows and writes the tables.
 // `stop` (set by a signal handler) stops it after the rows written so far.

@@ -196,6 +196,51 @@ TEST(Compare, ShardsMergeIntoTheRowsAndTablesOfOneRun) {
   }
 }
 
+// mpirun as root, on one host whatever its cores, with shared memory only.
+std::string Mpirun(int ranks) {
+  return fmt::format(
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+      "OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none "
+      "mpirun --oversubscribe -np {} ",
+      ranks);
+}
+
+TEST(Compare, MpiRanksGiveTheRowsAndTablesOfOneRun) {
+  const fs::path dir = FreshTempDir("compare_mpi");
+  const std::string args = " --scenario " + ShortSim2(dir) +
+                           " --policies ttr,cdt,ocp --rates 0.1 --streams 3 "
+                           "--backend kinematic --quiet --out ";
+  ASSERT_EQ(RunCommand(IntmanExe() + " compare -j 1" + args + (dir / "whole").string()).exit_code,
+            0);
+  const auto r = RunCommand(Mpirun(2) + IntmanExe() + " compare" + args + (dir / "mpi").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"streams.csv", "tables.csv", "compare.json"})
+    EXPECT_EQ(Slurp(dir / "mpi" / f), Slurp(dir / "whole" / f)) << f;
+  // Each rank ran its shard: rank 2 of 2 the odd jobs.
+  std::vector<long> indices;
+  for (const StreamRow& row : Rows(dir / "mpi" / "ranks" / "2-of-2")) indices.push_back(row.index);
+  EXPECT_EQ(indices, (std::vector<long>{1, 3, 5, 7}));
+  // Rank 1 speaks for the job: one summary line, with every rank's streams.
+  EXPECT_NE(r.output.find("9 streams (0 found done, 9 run now"), std::string::npos) << r.output;
+  // Again: nothing is run, the same files.
+  const auto again =
+      RunCommand(Mpirun(2) + IntmanExe() + " compare" + args + (dir / "mpi").string());
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("9 streams (9 found done, 0 run now"), std::string::npos)
+      << again.output;
+  EXPECT_EQ(Slurp(dir / "mpi" / "streams.csv"), Slurp(dir / "whole" / "streams.csv"));
+  // Another number of ranks cannot resume it: one line, exit 2, nothing changed.
+  const auto three =
+      RunCommand(Mpirun(3) + IntmanExe() + " compare" + args + (dir / "mpi").string());
+  EXPECT_NE(three.exit_code, 0) << three.output;
+  EXPECT_NE(three.output.find("holds a comparison run over 2 MPI ranks; resume it with mpirun "
+                              "-np 2"),
+            std::string::npos)
+      << three.output;
+  EXPECT_FALSE(fs::exists(dir / "mpi" / "ranks" / "1-of-3"));
+  EXPECT_EQ(Slurp(dir / "mpi" / "streams.csv"), Slurp(dir / "whole" / "streams.csv"));
+}
+
 TEST(Compare, BadInputIsOneLineAndLosesNothing) {
   const fs::path dir = FreshTempDir("compare_bad");
   const fs::path earlier = dir / "earlier";
