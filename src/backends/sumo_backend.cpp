@@ -16,6 +16,15 @@ std::vector<std::string> SumoCommandLine(const SumoBackendOptions& o) {
       "--net-file", o.net_file};
   for (const SumoOption& option : SumoRunOptions(o.step_s, o.seed))
     args.insert(args.end(), {"--" + option.name, option.value});
+  // SUMO's safe speed at insertion keeps NUMERICAL_EPS (1 mm) of the gap, so
+  // it refused a robot that (6) admits 0.5 mm behind a stopped leader (Sim-2,
+  // fcfs, 0.14 robots/lane/s, seed 5, t = 138.9 s; 4 of 700 campaign streams).
+  // With this option SUMO inserts it, warning of an "emergency situation"
+  // that its own braking model sees and the robot's plan does not (the
+  // warning is left out, sumo_messages.hpp). It only lifts SUMO's veto: the
+  // controller alone decides when a robot enters. Not in the scenarios'
+  // sumocfg files (SumoRunOptions), whose plain SUMO runs insert by SUMO's rules.
+  args.insert(args.end(), {"--emergency-insert", "true"});
   if (o.connection == SumoConnection::kTraciLaunch &&
       o.sumo_binary.find("gui") != std::string::npos) {
     args.insert(args.end(), {"--start", "true", "--quit-on-end", "true"});

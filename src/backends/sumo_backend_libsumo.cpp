@@ -49,7 +49,7 @@ class HeldBackCerr {
 
 // While a libsumo simulation runs, std::cerr leaves out SUMO's meaningless
 // "Suspicious right_before_left junction" warning (sumo_messages.hpp).
-std::optional<sumo_detail::RightBeforeLeftWarningFilter> g_cerr_filter;
+std::optional<sumo_detail::SumoWarningFilter> g_cerr_filter;
 
 void StopFilteringCerr() {
   if (!g_cerr_filter) return;

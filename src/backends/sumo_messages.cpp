@@ -1,5 +1,8 @@
 #include "backends/sumo_messages.hpp"
 
+#include <algorithm>
+#include <iterator>
+
 #include <fmt/format.h>
 
 #include <sstream>
@@ -59,11 +62,28 @@ std::string SumoLoadFailure(const std::string& printed, const std::string& throw
 
 namespace {
 
-constexpr std::string_view kWarning = "Warning: Suspicious right_before_left junction '";
+// A warning left out: PREFIX MIDDLE SUFFIX on one line, MIDDLE not empty
+// (digits only where `numeric`).
+struct DroppedWarning {
+  std::string_view prefix, suffix;
+  bool numeric;
+  bool Matches(std::string_view line) const {
+    if (!line.starts_with(prefix) || !line.ends_with(suffix) ||
+        line.size() <= prefix.size() + suffix.size())
+      return false;
+    const std::string_view middle =
+        line.substr(prefix.size(), line.size() - prefix.size() - suffix.size());
+    return !numeric || middle.find_first_not_of("0123456789") == std::string_view::npos;
+  }
+};
+constexpr DroppedWarning kDropped[] = {
+    {"Warning: Suspicious right_before_left junction '", "'.\n", false},
+    {"Warning: Vehicle 'r", "' is inserted in emergency situation.\n", true},
+};
 
 }  // namespace
 
-void RightBeforeLeftWarningFilter::Put(char ch) {
+void SumoWarningFilter::Put(char ch) {
   if (passing_) {
     out_->sputc(ch);
     if (ch == '\n') passing_ = false;
@@ -71,31 +91,36 @@ void RightBeforeLeftWarningFilter::Put(char ch) {
   }
   held_ += ch;
   if (ch == '\n') {
-    if (!(held_.starts_with(kWarning) && held_.ends_with("'.\n")))
+    if (std::none_of(std::begin(kDropped), std::end(kDropped),
+                     [&](const DroppedWarning& w) { return w.Matches(held_); }))
       out_->sputn(held_.data(), static_cast<std::streamsize>(held_.size()));
     held_.clear();
-  } else if (held_.size() <= kWarning.size() && !kWarning.starts_with(held_)) {
-    // Cannot become the warning: pass the line on from here.
+  } else if (std::none_of(std::begin(kDropped), std::end(kDropped), [&](const DroppedWarning& w) {
+               return held_.size() <= w.prefix.size()
+                          ? w.prefix.starts_with(held_)
+                          : std::string_view(held_).starts_with(w.prefix);
+             })) {
+    // Cannot become one of the warnings: pass the line on from here.
     out_->sputn(held_.data(), static_cast<std::streamsize>(held_.size()));
     held_.clear();
     passing_ = true;
   }
 }
 
-RightBeforeLeftWarningFilter::int_type RightBeforeLeftWarningFilter::overflow(int_type ch) {
+SumoWarningFilter::int_type SumoWarningFilter::overflow(int_type ch) {
   if (traits_type::eq_int_type(ch, traits_type::eof())) return traits_type::not_eof(ch);
   Put(traits_type::to_char_type(ch));
   return ch;
 }
 
-std::streamsize RightBeforeLeftWarningFilter::xsputn(const char* s, std::streamsize n) {
+std::streamsize SumoWarningFilter::xsputn(const char* s, std::streamsize n) {
   for (std::streamsize i = 0; i < n; ++i) Put(s[i]);
   return n;
 }
 
-int RightBeforeLeftWarningFilter::sync() { return out_->pubsync(); }
+int SumoWarningFilter::sync() { return out_->pubsync(); }
 
-void RightBeforeLeftWarningFilter::Flush() {
+void SumoWarningFilter::Flush() {
   out_->sputn(held_.data(), static_cast<std::streamsize>(held_.size()));
   held_.clear();
   out_->pubsync();

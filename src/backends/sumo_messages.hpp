@@ -25,18 +25,23 @@ std::string OneLine(std::string_view text);
 // SUMO printed no error.
 std::string SumoLoadFailure(const std::string& printed, const std::string& thrown);
 
-// A stream buffer that passes everything on to `out` except whole lines
-// "Warning: Suspicious right_before_left junction 'ID'." SUMO 1.15 prints
-// that whenever vehicles waiting on every approach of a right_before_left
-// junction yield to each other in a circle (its deadlock check for its own
-// drivers, MSVehicle::planMoveInternal): 15 to 40 times in a default run. The
-// robots do not yield by SUMO's rules (speed mode 32), so for them it means
-// nothing. Everything else goes through at once (a line that cannot become
-// that warning is not held back, so progress lines and other warnings keep
-// their order); a held-back beginning of a line goes out with Flush().
-class RightBeforeLeftWarningFilter final : public std::streambuf {
+// A stream buffer that passes everything on to `out` except whole lines of
+// two warnings of SUMO 1.15 that say nothing about the robots:
+//  - "Warning: Suspicious right_before_left junction 'ID'.", printed whenever
+//    vehicles waiting on every approach of a right_before_left junction yield
+//    to each other in a circle (its deadlock check for its own drivers,
+//    MSVehicle::planMoveInternal): 15 to 40 times in a default run. The robots
+//    do not yield by SUMO's rules (speed mode 32).
+//  - "Warning: Vehicle 'rN' is inserted in emergency situation.", printed
+//    when --emergency-insert (which the backend sets, sumo_backend.cpp) lets
+//    SUMO insert a robot that (6) admits but whose gap SUMO's own safe speed
+//    finds too short by its numerical epsilon.
+// Everything else goes through at once (a line that cannot become one of
+// them is not held back, so progress lines and other warnings keep their
+// order); a held-back beginning of a line goes out with Flush().
+class SumoWarningFilter final : public std::streambuf {
  public:
-  explicit RightBeforeLeftWarningFilter(std::streambuf* out) : out_(out) {}
+  explicit SumoWarningFilter(std::streambuf* out) : out_(out) {}
   std::streambuf* out() const { return out_; }
   // Writes what is held back (the beginning of a line) and flushes `out`.
   void Flush();
@@ -51,7 +56,7 @@ class RightBeforeLeftWarningFilter final : public std::streambuf {
 
   std::streambuf* out_;
   std::string held_;      // the line so far, while it may still be the warning
-  bool passing_ = false;  // the current line is not the warning: straight through
+  bool passing_ = false;  // the current line is none of the warnings: straight through
 };
 
 }  // namespace intman::sumo_detail

@@ -176,6 +176,24 @@ double GridStop(double v, double t, double h, double umin) {
   return d;
 }
 
+// A robot that (6) admits 0.5 mm behind a stopped leader: SUMO's safe speed,
+// which keeps 1 mm of the gap, refused it until the backend set
+// --emergency-insert (the run ended with a WorldError at t = 138.9 s).
+TEST(SumoBackend, InsertsARobotThatSixAdmitsAHalfMillimetreBehindItsLeader) {
+  const auto out = FreshTempDir("sumo_tight_insertion") / "o";
+  const auto r = RunCommand(IntmanRun(
+      "--backend sumo --scenario sim-2 --policy fcfs --rate 0.14 --seed 5 --out " + out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("emergency"), std::string::npos) << r.output;  // filtered
+  const Table robots = ReadCsv(out / "robots.csv");
+  const int c_id = robots.col("robot"), c_arrival = robots.col("t_arrival");
+  bool found = false;
+  for (const auto& row : robots.rows)
+    if (row[c_id] == "123") found = std::abs(std::stod(row[c_arrival]) - 138.9) < 1e-9;
+  EXPECT_TRUE(found) << "robot 123 entered at 138.9 s";
+  ExpectCheckerPasses(out);
+}
+
 TEST(SumoBackend, InsertsEveryRobotAtTheFirstStepAtWhichSixHolds) {
   const auto dir = FreshTempDir("sumo_admission");
   const auto out = dir / "o";

@@ -1,5 +1,5 @@
 // SUMO's messages as the backend passes them on: SumoLoadFailure makes one
-// line of a refused load, RightBeforeLeftWarningFilter leaves out SUMO 1.15's
+// line of a refused load, SumoWarningFilter leaves out SUMO 1.15's
 // "Suspicious right_before_left junction" warning and nothing else.
 #include "backends/sumo_messages.hpp"
 
@@ -37,7 +37,7 @@ TEST(SumoLoadFailure, AnUnknownOptionIsOneLineWithSumosMessage) {
 // Writes `pieces` to a unitbuf stream (like std::cerr) through the filter.
 std::string Filtered(const std::vector<std::string>& pieces) {
   std::ostringstream sink;
-  RightBeforeLeftWarningFilter filter(sink.rdbuf());
+  SumoWarningFilter filter(sink.rdbuf());
   std::ostream out(&filter);
   out << std::unitbuf;
   for (const auto& p : pieces) out << p;
@@ -45,7 +45,7 @@ std::string Filtered(const std::vector<std::string>& pieces) {
   return sink.str();
 }
 
-TEST(RightBeforeLeftWarningFilter, LeavesOutOnlyTheSuspiciousJunctionWarning) {
+TEST(SumoWarningFilter, LeavesOutOnlyTheSuspiciousJunctionWarning) {
   // SUMO writes the message, then the newline, flushing after each.
   EXPECT_EQ(Filtered({"Warning: Suspicious right_before_left junction 'c'.", "\n"}), "");
   EXPECT_EQ(Filtered({"Warning: Suspicious right_before_left junction 'j 7'.\n"}), "");
@@ -62,7 +62,7 @@ TEST(RightBeforeLeftWarningFilter, LeavesOutOnlyTheSuspiciousJunctionWarning) {
   EXPECT_EQ(Filtered({"Warning: Suspicious", " things\n"}), "Warning: Suspicious things\n");
   // A line that cannot become the warning goes out at once, before its end.
   std::ostringstream sink;
-  RightBeforeLeftWarningFilter filter(sink.rdbuf());
+  SumoWarningFilter filter(sink.rdbuf());
   std::ostream out(&filter);
   out << "[  30.0 s] progress" << std::flush;
   EXPECT_EQ(sink.str(), "[  30.0 s] progress");
@@ -70,6 +70,24 @@ TEST(RightBeforeLeftWarningFilter, LeavesOutOnlyTheSuspiciousJunctionWarning) {
   EXPECT_EQ(sink.str(), "[  30.0 s] progress\n");  // held back: it may be the warning
   filter.Flush();
   EXPECT_EQ(sink.str(), "[  30.0 s] progress\nWarning: Suspicious");
+}
+
+TEST(SumoWarningFilter, LeavesOutTheEmergencyInsertionWarningOfRobotsOnly) {
+  EXPECT_EQ(Filtered({"Warning: Vehicle 'r123' is inserted in emergency situation.", "\n"}), "");
+  // Interleaved with the other warning and with lines that pass.
+  const std::string collision =
+      "Warning: Vehicle 'r1'; junction collision with vehicle 'r2', lane=':c_0_0', gap=-1.00, "
+      "time=3.00, stage=move.\n";
+  EXPECT_EQ(Filtered({"Warning: Vehicle 'r7' is inserted in emergency situation.\n", collision,
+                      "Warning: Suspicious right_before_left junction 'c'.\n",
+                      "Warning: Vehicle 'r8' is inserted in emergency situation.\n"}),
+            collision);
+  // Not a robot of ours, or not the whole warning: passes.
+  for (const std::string line :
+       {"Warning: Vehicle 'car1' is inserted in emergency situation.\n",
+        "Warning: Vehicle 'r' is inserted in emergency situation.\n",
+        "Warning: Vehicle 'r12' is inserted in emergency situation. Really.\n"})
+    EXPECT_EQ(Filtered({line}), line);
 }
 
 }  // namespace
