@@ -2,7 +2,9 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -51,6 +53,7 @@ std::string PlotName(const std::string& scenario) {
 
 const char* kTerminal =
     "set terminal pngcairo size 1000,620 font 'DejaVu Sans,11'\n"
+    "set encoding utf8\n"
     "set datafile separator ','\n"
     "set grid\n"
     "set key outside right top noenhanced\n";
@@ -137,48 +140,66 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
       }
     }
   }
-  // Box plots of the timings.
+  // Box plots of the timings, on a log axis with 1-2-5 ticks labelled with SI
+  // prefixes ("200 µs"). Per policy in the policies' colours; per rate in one
+  // colour, since the rates are one quantity.
   auto boxes = [&](const std::string& file, const std::string& title, const std::string& xlabel,
-                   const std::string& ylabel, const std::map<std::string, std::string>& groups,
-                   const std::vector<std::string>& order) {
+                   const std::string& ylabel,
+                   const std::map<std::string, std::vector<double>>& groups,
+                   const std::vector<std::string>& order, bool coloured) {
     std::string plot, tics;
+    double lo = 0, hi = 0;
     int x = 0;
     for (const std::string& g : order) {
       const auto it = groups.find(g);
       if (it == groups.end() || it->second.empty()) continue;
       ++x;
+      std::string text;
+      for (const double v : it->second) {
+        text += fmt::format("{}\n", v);
+        lo = lo == 0 ? v : std::min(lo, v);
+        hi = std::max(hi, v);
+      }
       tics += fmt::format("{}{} {}", tics.empty() ? "" : ", ", Quoted(g), x);
       plot += fmt::format("{}{} using ({}):1 with boxplot lw 1.5 lt {} notitle",
-                          plot.empty() ? "plot " : ", \\\n     ", data(it->second), x,
-                          LineType(order, g));
+                          plot.empty() ? "plot " : ", \\\n     ", data(text), x,
+                          coloured ? LineType(order, g) : 3);
     }
     if (plot.empty()) return;
+    std::string ytics;
+    for (double decade = std::pow(10.0, std::floor(std::log10(lo))); decade <= hi; decade *= 10)
+      for (const double m : {1.0, 2.0, 5.0})
+        if (m * decade >= lo / 2.5 && m * decade <= hi * 2.5)
+          ytics += fmt::format("{}{:.0e}", ytics.empty() ? "" : ", ", m * decade);
     script += kTerminal;
     script += fmt::format("set output {}\n", Quoted((dir / file).string()));
     script += fmt::format("set title {} noenhanced\n", Quoted(title));
     script += fmt::format("set xlabel {}\nset ylabel {}\n", Quoted(xlabel), Quoted(ylabel));
     script += fmt::format("set xtics ({}) noenhanced\nset xrange [0.3:{}.7]\n", tics, x);
-    script += "set logscale y\nset style boxplot outliers pointtype 7\nset style fill solid 0.3\n";
-    script += plot + "\nunset logscale\nunset xrange\n";
+    script += fmt::format("set logscale y\nset ytics ({})\nset format y '%.0s %cs'\n", ytics);
+    script += "set style boxplot outliers pointtype 7\nset style fill solid 0.3\n";
+    script += plot + "\nunset logscale\nunset xrange\nset ytics autofreq\nset format y '% h'\n";
   };
-  std::map<std::string, std::string> precedence, solve;
+  std::map<std::string, std::vector<double>> precedence, solve;
   std::vector<std::string> rate_names;
   std::set<std::string> seen_rates;
   for (const StreamRow& r : rows) {
     const auto it = timing.find(r.index);
     if (r.status != "ok" || it == timing.end()) continue;
-    if (it->second.first > 0) precedence[r.policy] += fmt::format("{}\n", it->second.first);
+    if (it->second.first > 0) precedence[r.policy].push_back(it->second.first);
     const std::string rate = r.rate >= 0 ? fmt::format("{}", r.rate) : std::string("own");
     if (seen_rates.insert(rate).second) rate_names.push_back(rate);
     if (r.robots_admitted > 0 && it->second.second > 0)
-      solve[rate] += fmt::format("{}\n", it->second.second / r.robots_admitted);
+      solve[rate].push_back(it->second.second / r.robots_admitted);
   }
+  // fcfs decides no order (each robot plans on arrival): it has no box.
   boxes("precedence_time.png",
         fmt::format("precedence decision per coordinated phase (mean of each stream), {}", streams),
-        "policy", "time per phase [s]", precedence, settings.policies);
+        "policy", "time per phase", precedence, settings.policies, true);
   boxes("solve_time.png",
-        fmt::format("trajectory solves per robot (each stream's mean), {}", streams),
-        "arrival rate [robots/lane/s]", "solve time per robot [s]", solve, rate_names);
+        fmt::format("trajectory solves per robot (each stream's mean, the policies pooled), {}",
+                    streams),
+        "arrival rate [robots/lane/s]", "solve time per robot", solve, rate_names, false);
 
   const fs::path script_file = work / "plots.gp";
   WriteTextFile(script_file, script);
