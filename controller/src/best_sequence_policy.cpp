@@ -6,9 +6,10 @@
 // The search
 //   - first evaluates the heuristics' orders (ttr, pdt, cdt, cfifo), so that
 //     whatever cap stops it, it never returns worse than the best of them;
-//   - then walks the interleavings depth first, and skips every order that
-//     shares the prefix up to a robot that could not cross: Algorithm 2 stops
-//     there, so all those orders have the same outcome;
+//   - then walks the interleavings depth first, planning each prefix once
+//     (SequenceBuilder), and skips every order that shares the prefix up to a
+//     robot that could not cross: Algorithm 2 stops there, so all those
+//     orders have the same outcome;
 //   - stops at `max_orders` evaluated orders (and, if given, after
 //     `max_seconds`), and says so (CoordinationDecision::search_capped).
 // Ties keep the first order found, heuristics first. The search is
@@ -43,7 +44,8 @@ class BestSequenceStrategy final : public CoordinationStrategy {
     std::vector<std::pair<std::vector<size_t>, size_t>> lanes;  // queue, next position in it
     for (auto& [lane, q] : queues) lanes.push_back({std::move(q), 0});
     std::vector<size_t> order;
-    search.Walk(lanes, order);
+    SequenceBuilder prefix(optimizer, world, s.t);
+    search.Walk(lanes, order, prefix);
     CoordinationDecision d;
     d.order = search.best;
     d.orders_evaluated = search.evaluated;
@@ -85,26 +87,45 @@ class BestSequenceStrategy final : public CoordinationStrategy {
       return out.scheduled.size();
     }
 
-    // Depth first over the interleavings that extend `order`; returns the
-    // depth to go back to: the length of the shortest prefix whose every
-    // extension has been decided.
-    size_t Walk(std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
-                std::vector<size_t>& order) {
-      const size_t depth = order.size();
-      if (depth == s.pending.size()) {
-        if (OutOfBudget()) return 0;
-        return Try(order);  // orders sharing order[0..refused] end alike
+    // The outcome of every order that starts with `order`, whose robots
+    // `prefix` has planned (all of them, or all but the last, which was refused):
+    // recorded under the first of those orders in the walk's own order, which
+    // takes the remaining robots lane by lane.
+    void Record(const std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
+                const std::vector<size_t>& order, const SequenceBuilder& prefix) {
+      ++evaluated;
+      if (prefix.objective() > best_objective) {
+        best_objective = prefix.objective();
+        best = order;
+        for (const auto& [queue, next] : lanes)
+          best.insert(best.end(), queue.begin() + next, queue.end());
+      }
+    }
+
+    // Depth first over the interleavings that extend `order`, each robot
+    // planned once per prefix (SequenceBuilder). A robot that cannot cross
+    // ends Algorithm 2: every order with that prefix has the prefix's outcome,
+    // evaluated once.
+    void Walk(std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
+              std::vector<size_t>& order, SequenceBuilder& prefix) {
+      if (order.size() == s.pending.size()) {
+        if (!OutOfBudget()) Record(lanes, order, prefix);
+        return;
       }
       for (auto& [queue, next] : lanes) {
         if (next == queue.size()) continue;
-        order.push_back(queue[next++]);
-        const size_t back_to = Walk(lanes, order);
-        --next;
+        const size_t robot = queue[next++];
+        order.push_back(robot);
+        if (prefix.Push(OrderEntry{s.pending[robot].params.id, s.pending[robot].state})) {
+          Walk(lanes, order, prefix);
+          prefix.Pop();
+        } else if (!OutOfBudget()) {
+          Record(lanes, order, prefix);
+        }
         order.pop_back();
-        if (capped) return 0;
-        if (back_to < depth) return back_to;
+        --next;
+        if (capped) return;
       }
-      return depth;
     }
   };
 

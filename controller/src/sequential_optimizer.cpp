@@ -197,24 +197,72 @@ SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double
   for (const OrderEntry& e : order) {
     const RobotRecord& r = robots.at(e.id);
     const Trajectory* leader_plan = r.leader ? accepted.PlanOf(*r.leader) : nullptr;
-    CoordinatedAttempt a = PlanCoordinated(accepted.world(), r, t, e.state, config_.horizon_s,
-                                           leader_plan, out.solves);
-    if (!a.plan) {
+    CoordinatedAttempt a;
+    std::optional<CoordinatedPlan> c =
+        PlanInOrder(accepted.world(), t, e, leader_plan, out.solves, a);
+    if (!c) {
       out.refused = e.id;
       out.refusal = a.refusal;
       break;
     }
-    const auto& lane = geometry_.lane(r.params.lane);
-    CoordinatedPlan c;
-    c.id = e.id;
-    c.status = a.status;
-    c.objective = a.objective;
-    c.t_enter = a.plan->FirstTimeBeyond(0.0);
-    c.t_exit = *a.plan->FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
-    c.plan = std::move(*a.plan);
-    accepted.Accept(r.params.lane, std::move(c));
+    accepted.Accept(r.params.lane, std::move(*c));
   }
   return accepted.Finish(order);
+}
+
+std::optional<CoordinatedPlan> SequentialOptimizer::PlanInOrder(const PlanningWorld& world,
+                                                                double t, const OrderEntry& e,
+                                                                const Trajectory* leader_plan,
+                                                                SolverCounters& tally,
+                                                                CoordinatedAttempt& a) const {
+  const RobotRecord& r = world.robots->at(e.id);
+  a = PlanCoordinated(world, r, t, e.state, config_.horizon_s, leader_plan, tally);
+  if (!a.plan) return std::nullopt;
+  const auto& lane = geometry_.lane(r.params.lane);
+  CoordinatedPlan c;
+  c.id = e.id;
+  c.status = a.status;
+  c.objective = a.objective;
+  c.t_enter = a.plan->FirstTimeBeyond(0.0);
+  c.t_exit = *a.plan->FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
+  c.plan = std::move(*a.plan);
+  return c;
+}
+
+SequenceBuilder::SequenceBuilder(const SequentialOptimizer& optimizer, const PlanningWorld& world,
+                                 double t)
+    : optimizer_(optimizer), t_(t), trial_(world) {}
+
+bool SequenceBuilder::Push(const OrderEntry& e) {
+  const RobotRecord& r = trial_.robots->at(e.id);
+  const Trajectory* leader_plan = nullptr;  // as AcceptedPlans::PlanOf: pushed, or none
+  if (r.leader)
+    for (const CoordinatedPlan& p : scheduled_)
+      if (p.id == *r.leader) leader_plan = &p.plan;
+  CoordinatedAttempt a;
+  std::optional<CoordinatedPlan> c = optimizer_.PlanInOrder(trial_, t_, e, leader_plan, solves_, a);
+  if (!c) return false;
+  // As AcceptedPlans::Accept, keeping what it changes.
+  const int lane = r.params.lane;
+  const auto it = trial_.latest_exit.find(lane);
+  undo_.push_back(
+      {lane, it == trial_.latest_exit.end() ? std::nullopt : std::optional<double>(it->second)});
+  double& latest = trial_.latest_exit.try_emplace(lane, c->t_exit).first->second;
+  latest = std::max(latest, c->t_exit);
+  objectives_.push_back(objective() + c->objective);
+  scheduled_.push_back(std::move(*c));
+  return true;
+}
+
+void SequenceBuilder::Pop() {
+  const Undo u = undo_.back();
+  undo_.pop_back();
+  if (u.latest_exit)
+    trial_.latest_exit[u.lane] = *u.latest_exit;
+  else
+    trial_.latest_exit.erase(u.lane);
+  objectives_.pop_back();
+  scheduled_.pop_back();
 }
 
 SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world, double t,

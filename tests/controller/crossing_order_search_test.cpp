@@ -144,6 +144,57 @@ TEST(BestSequence, FindsTheBestOfEveryLaneOrderOnRandomInstances) {
   EXPECT_GT(better_than_heuristics, 0);
 }
 
+// SequenceBuilder is Evaluate one robot at a time: for every lane order of a
+// decision, pushing its robots until one is refused gives Evaluate's
+// objective bit for bit and as many robots, with one builder reused across
+// the orders (popped back to the prefix they share, which tests Pop).
+class BuilderReferee final : public CoordinationStrategy {
+ public:
+  std::string name() const override { return "ttr"; }
+  CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
+                              const PlanningWorld& world) override {
+    SequenceBuilder builder(optimizer, world, s.t);
+    std::vector<size_t> pushed;
+    for (const auto& order : AllLaneOrders(s.pending)) {
+      size_t common = 0;
+      while (common < pushed.size() && pushed[common] == order[common]) ++common;
+      while (pushed.size() > common) {
+        builder.Pop();
+        pushed.pop_back();
+      }
+      for (size_t k = pushed.size(); k < order.size(); ++k) {
+        const PendingRobot& r = s.pending[order[k]];
+        if (!builder.Push({r.params.id, r.state})) break;
+        pushed.push_back(order[k]);
+      }
+      const SequenceOutcome whole = optimizer.Evaluate(world, s.t, OrderEntries(s.pending, order));
+      EXPECT_EQ(builder.objective(), whole.objective);
+      EXPECT_EQ(builder.size(), whole.scheduled.size());
+      ++compared;
+      refused += whole.refused.has_value();
+    }
+    return MakeStrategy("ttr")->Decide(s, optimizer, world);
+  }
+  int compared = 0, refused = 0;
+};
+
+TEST(SequenceBuilder, PushingAnOrderGivesEvaluatesOutcomeBitForBit) {
+  const Geometry geometry = PaperGeometry();
+  const auto solver = MakeSolver("ipm");
+  std::mt19937_64 rng(7);
+  int compared = 0, refused = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const Instance in = RandomInstance(rng, 2 + trial % 5);
+    BuilderReferee referee;
+    IntersectionController ctl(geometry, Config(trial % 2 == 0 ? 20.0 : 7.0), *solver, referee);
+    Coordinate(ctl, in);
+    compared += referee.compared;
+    refused += referee.refused;
+  }
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(refused, 30);  // orders that stop at a refusal, and the pops after them
+}
+
 TEST(BestSequence, ACappedSearchSaysSoAndIsNeverWorseThanTheHeuristics) {
   const Geometry geometry = PaperGeometry();
   const auto solver = MakeSolver("ipm");

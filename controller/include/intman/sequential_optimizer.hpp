@@ -119,6 +119,15 @@ class SequentialOptimizer {
   SequenceOutcome Evaluate(const PlanningWorld& world, double t,
                            const std::vector<OrderEntry>& order) const;
 
+  // Robot e's problem (12) at its place in an order, in `world` (the exits of
+  // the robots before it) behind `leader_plan` (its leader's plan of that
+  // order; null: its current plan): the plan with its entry and exit, or
+  // nothing, with the refusal in `attempt`. One step of Evaluate.
+  std::optional<CoordinatedPlan> PlanInOrder(const PlanningWorld& world, double t,
+                                             const OrderEntry& e, const Trajectory* leader_plan,
+                                             SolverCounters& tally,
+                                             CoordinatedAttempt& attempt) const;
+
   // Joint plans for robots of `pending` (V_p at t), checked one by one in the
   // order of their intersection entry against each robot's problem (12), built
   // as PlanCoordinated builds it (behind the plans accepted before it, τ from
@@ -140,6 +149,35 @@ class SequentialOptimizer {
   const Geometry& geometry_;
   const ControllerConfig& config_;
   PlanningSolvers solvers_;
+};
+
+// Algorithm 2 one robot at a time, for a search over crossing orders that
+// share prefixes (bestseq): each prefix is planned once, not once for every
+// order that starts with it. Push plans the next robot as Evaluate does at
+// that place of an order, from the same inputs, so pushing an order's robots
+// until one is refused gives Evaluate's plans and objective bit for bit.
+// `optimizer` and `world` must outlive it.
+class SequenceBuilder {
+ public:
+  SequenceBuilder(const SequentialOptimizer& optimizer, const PlanningWorld& world, double t);
+  // Plans robot e after those pushed; false, pushing nothing, when it cannot cross.
+  bool Push(const OrderEntry& e);
+  void Pop();  // takes the last pushed robot back
+  size_t size() const { return scheduled_.size(); }
+  double objective() const { return objectives_.empty() ? 0.0 : objectives_.back(); }  // Σ J [m]
+
+ private:
+  struct Undo {
+    int lane = 0;
+    std::optional<double> latest_exit;  // the lane's value before the push
+  };
+  const SequentialOptimizer& optimizer_;
+  double t_;
+  PlanningWorld trial_;
+  std::vector<CoordinatedPlan> scheduled_;
+  std::vector<Undo> undo_;
+  std::vector<double> objectives_;  // Σ J after each push, summed in order as Evaluate sums
+  SolverCounters solves_;
 };
 
 // Algorithm 2's crossing order from precedence indices: repeatedly, among the
