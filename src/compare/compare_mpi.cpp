@@ -122,7 +122,9 @@ std::optional<CompareReport> RunComparisonOverRanks(const MpiWorld& world,
   shard.shard_count = n;
   CompareReport mine;
   try {
-    mine = RunComparison(shard, ranks_dir / RankDirName(world.rank(), n), workers, progress, stop);
+    // Rank 1 shows its own shard's progress: about 1/N of the comparison.
+    mine = RunComparison(shard, ranks_dir / RankDirName(world.rank(), n), workers, progress, stop,
+                         fmt::format("compare, rank 1 of {} (its shard {}/{})", n, 1, n));
   } catch (const std::exception& e) {
     std::cerr << fmt::format("intman: error: MPI rank {}/{}: {}\n", world.rank() + 1, n, e.what());
     world.Abort(dynamic_cast<const InputError*>(&e) ? 2 : 1);

@@ -297,7 +297,8 @@ void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path&
 }
 
 CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir, int workers,
-                            bool progress, const std::atomic<bool>& stop) {
+                            bool progress, const std::atomic<bool>& stop,
+                            const std::string& progress_label) {
   const auto start = std::chrono::steady_clock::now();
   PrepareComparisonDirectory(settings, dir);
   std::error_code ec;
@@ -375,8 +376,8 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
       const double rate = s > 0 ? static_cast<double>(finished_now) / s : 0.0;
       const long left = static_cast<long>(pending.size()) - finished_now;
       std::cerr << fmt::format(
-                       "\rcompare: {}/{} streams ({:.1f} %), {:.2f} streams/s, ETA {}, failed {}  ",
-                       report.done_before + finished_now, report.jobs,
+                       "\r{}: {}/{} streams ({:.1f} %), {:.2f} streams/s, ETA {}, failed {}  ",
+                       progress_label, report.done_before + finished_now, report.jobs,
                        100.0 * static_cast<double>(report.done_before + finished_now) /
                            static_cast<double>(report.jobs),
                        rate, rate > 0 ? Duration(static_cast<double>(left) / rate) : "?",

@@ -43,7 +43,8 @@ void PrepareComparisonDirectory(const CompareSettings& settings, const std::file
 // Throws InputError, before running anything, when DIR holds something that
 // is not a comparison, or a comparison with other settings.
 CompareReport RunComparison(const CompareSettings& settings, const std::filesystem::path& dir,
-                            int workers, bool progress, const std::atomic<bool>& stop);
+                            int workers, bool progress, const std::atomic<bool>& stop,
+                            const std::string& progress_label = "compare");
 
 // Merges the directories of the shards 1/N ... N/N of one comparison (each
 // finished) into `out` (new or empty), as one unsharded run of the same
