@@ -197,8 +197,14 @@ TEST(Compare, ShardsMergeIntoTheRowsAndTablesOfOneRun) {
 }
 
 // mpirun as root, on one host whatever its cores, with shared memory only.
+// Under the ASan preset, without LeakSanitizer for the ranks: Open MPI 4.1
+// leaves one-time allocations of its components (PMIx, the op framework) at
+// MPI_Finalize and unloads those components first, so their frames have no
+// module name that tests/lsan.supp could match. The comparison code they run
+// is the one the other Compare tests run, with LeakSanitizer.
 std::string Mpirun(int ranks) {
   return fmt::format(
+      "ASAN_OPTIONS=detect_leaks=0 "
       "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
       "OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none "
       "mpirun --oversubscribe -np {} ",
