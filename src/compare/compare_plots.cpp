@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -148,7 +149,7 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
                    const std::map<std::string, std::vector<double>>& groups,
                    const std::vector<std::string>& order, bool coloured) {
     std::string plot, tics;
-    double lo = 0, hi = 0;
+    double lo = std::numeric_limits<double>::infinity(), hi = 0;  // over the values (all > 0)
     int x = 0;
     for (const std::string& g : order) {
       const auto it = groups.find(g);
@@ -157,7 +158,7 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
       std::string text;
       for (const double v : it->second) {
         text += fmt::format("{}\n", v);
-        lo = lo == 0 ? v : std::min(lo, v);
+        lo = std::min(lo, v);
         hi = std::max(hi, v);
       }
       tics += fmt::format("{}{} {}", tics.empty() ? "" : ", ", Quoted(g), x);

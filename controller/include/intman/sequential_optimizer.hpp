@@ -177,7 +177,7 @@ class SequenceBuilder {
   std::vector<CoordinatedPlan> scheduled_;
   std::vector<Undo> undo_;
   std::vector<double> objectives_;  // Σ J after each push, summed in order as Evaluate sums
-  SolverCounters solves_;
+  SolverCounters solves_;           // PlanInOrder's tally; a search does not report it
 };
 
 // Algorithm 2's crossing order from precedence indices: repeatedly, among the
