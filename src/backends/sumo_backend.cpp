@@ -24,7 +24,7 @@ std::vector<std::string> SumoCommandLine(const SumoBackendOptions& o) {
   // warning is left out, sumo_messages.hpp). It only lifts SUMO's veto: the
   // controller alone decides when a robot enters. Not in the scenarios'
   // sumocfg files (SumoRunOptions), whose plain SUMO runs insert by SUMO's rules.
-  args.insert(args.end(), {"--emergency-insert", "true"});
+  if (!o.native) args.insert(args.end(), {"--emergency-insert", "true"});
   if (o.connection == SumoConnection::kTraciLaunch &&
       o.sumo_binary.find("gui") != std::string::npos) {
     args.insert(args.end(), {"--start", "true", "--quit-on-end", "true"});

@@ -21,6 +21,7 @@
 // started by the backend or by the user.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,17 @@ enum class SumoConnection {
   kTraciAttach,  // connect to a sumo the user started with --remote-port
 };
 
+// The vehicle types of the sumo-native baseline: safe under SUMO's own model,
+// as a SUMO user would set them for these robots. Krauss brakes at most
+// decel = |umin| (emergencyDecel too, so that no robot brakes harder than it
+// can), reacts within tau, and keeps minGap. Of tau 0.001/0.1/0.5/1 s and
+// minGap 0/0.1/0.3 m on Sim-2 at 0.1 robots/lane/s (seed 3), tau 1 s and
+// minGap 0.3 m gave SUMO the fewest collisions on every junction type.
+struct SumoNativeVehicles {
+  double tau_s = 1.0;      // at least the step (raised to it)
+  double min_gap_m = 0.3;  // [m]
+};
+
 struct SumoBackendOptions {
   std::string net_file;        // the .net.xml the geometry was loaded from
   double step_s = 0.1;         // SUMO step length; divides the plan step [s]
@@ -46,6 +58,13 @@ struct SumoBackendOptions {
   int traci_port = 8813;                 // for kTraciAttach
   // Further SUMO options, passed through verbatim (e.g. --fcd-output f.xml).
   std::vector<std::string> extra_args;
+  // When set, SUMO's own junction logic and car following drive the robots
+  // (the sumo-native baseline), with these vehicle types: Admit asks SUMO to
+  // insert the robot at the RoI entry, which SUMO does when its own insertion
+  // rules allow (the robot then comes in a later sample's arrivals, at the
+  // state SUMO gave it); Step imposes no speed. SUMO's insertion is not made
+  // lenient (no --emergency-insert).
+  std::optional<SumoNativeVehicles> native;
 };
 
 // Starts SUMO. Throws InputError for options SUMO rejects (one line, SUMO's

@@ -8,6 +8,7 @@
 // header.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -94,6 +95,8 @@ class SumoWorld final : public Backend {
     const LaneInfo& lane = it->second;
     const std::string type = Call(params.id, [&] { return VehicleTypeFor(params, *lane.path); });
     pending_.push_back({params, state, type});
+    // sumo-native: SUMO inserts it when its own rules allow, and a later
+    // sample brings it as an arrival; this report is where it is asked to go.
     // In SUMO from the end of the step on: until then where SUMO will put it,
     // at the RoI entry (in the path's own coordinate, x - a).
     RobotReport rep;
@@ -112,6 +115,7 @@ class SumoWorld final : public Backend {
         throw std::logic_error(fmt::format("SUMO backend: robot {} without a plan", robot));
       return *plan;
     };
+    if (options_.native) return StepNative();
     // v(t+dt) = v(t) + u dt, imposed at the end of this step (v(t) as last read).
     for (size_t i = 0; i < in_world_.size(); ++i) {
       const InWorld& r = in_world_[i];
@@ -165,6 +169,53 @@ class SumoWorld final : public Backend {
       });
       in_world_.push_back(r);
     }
+    ReadAfterStep(out);
+    return out;
+  }
+
+  // sumo-native: SUMO moves the robots by its own rules and inserts each
+  // asked-for robot when its insertion check allows.
+  WorldSample StepNative() {
+    for (const Pending& r : pending_) {
+      const LaneInfo& lane = lanes_.at(r.params.lane);
+      const std::string id = VehicleId(r.params.id);
+      Call(r.params.id, [&] {
+        Api::Vehicle::add(id, lane.route, r.type, "now", std::to_string(lane.lane_index),
+                          Exact(r.state.x + lane.approach_length_m), Exact(r.state.v));
+        Api::Vehicle::setLaneChangeMode(id, 0);  // one lane path per route
+      });
+      waiting_.push_back({r.params, r.state.x, id});
+    }
+    pending_.clear();
+    WorldSample out;
+    out.t_s = Call(0, [&] {
+      Api::Simulation::step();
+      return Api::Simulation::getTime() - t0_;
+    });
+    ++steps_;
+    std::set<std::string> departed;
+    Call(0, [&] {
+      for (const auto& id : Api::Simulation::getDepartedIDList()) departed.insert(id);
+    });
+    std::vector<int> arrivals;
+    std::erase_if(waiting_, [&](const InWorld& r) {
+      if (!departed.count(r.vehicle)) return false;
+      in_world_.push_back(r);
+      arrivals.push_back(r.params.id);
+      return true;
+    });
+    ReadAfterStep(out);
+    for (const RobotReport& rep : out.robots)
+      for (const InWorld& r : in_world_)
+        if (r.params.id == rep.id &&
+            std::find(arrivals.begin(), arrivals.end(), rep.id) != arrivals.end())
+          out.arrivals.push_back({r.params, rep.state});
+    return out;
+  }
+
+  // The end of a step: robots that left, SUMO's collisions, and every robot's
+  // state, read once (SUMO's state changes only in a step).
+  void ReadAfterStep(WorldSample& out) {
     // SUMO lets a vehicle arrive within POSITION_EPS (0.1 m) of its route's
     // end; that robot has left the RoI.
     std::set<std::string> arrived;
@@ -192,7 +243,6 @@ class SumoWorld final : public Backend {
       last_.push_back(rep);
     }
     out.robots = last_;
-    return out;
   }
 
   void Shutdown() override {
@@ -296,6 +346,7 @@ class SumoWorld final : public Backend {
   // more lenient than (6), so SUMO inserts every robot that (6) admits.
   std::string VehicleTypeFor(const RobotParams& p, const SumoLanePath& path) {
     const double width = options_.robot_width_m > 0 ? options_.robot_width_m : path.width_m;
+    if (options_.native) return NativeVehicleTypeFor(p, width);
     const std::string key = fmt::format("intman_robot_L{}_W{}_v{}_a{}_b{}", p.length_m, width,
                                         p.vmax_mps, p.umax_mps2, -p.umin_mps2);
     if (types_.insert(key).second) {
@@ -317,6 +368,31 @@ class SumoWorld final : public Backend {
   }
   static constexpr double kInsertionDecel = 1000.0;  // [m/s^2], see VehicleTypeFor
 
+  // sumo-native: a type that SUMO's own model keeps safe (SumoNativeVehicles).
+  std::string NativeVehicleTypeFor(const RobotParams& p, double width) {
+    const SumoNativeVehicles& n = *options_.native;
+    const double tau = std::max(n.tau_s, dt_);
+    const std::string key =
+        fmt::format("sumo_native_L{}_W{}_v{}_a{}_b{}_tau{}_gap{}", p.length_m, width, p.vmax_mps,
+                    p.umax_mps2, -p.umin_mps2, tau, n.min_gap_m);
+    if (types_.insert(key).second) {
+      Api::VehicleType::copy("DEFAULT_VEHTYPE", key);
+      Api::VehicleType::setLength(key, p.length_m);
+      Api::VehicleType::setWidth(key, width);
+      Api::VehicleType::setMinGap(key, n.min_gap_m);
+      Api::VehicleType::setMaxSpeed(key, p.vmax_mps);
+      Api::VehicleType::setSpeedFactor(key, 1.0);
+      Api::VehicleType::setSpeedDeviation(key, 0.0);
+      Api::VehicleType::setAccel(key, p.umax_mps2);
+      Api::VehicleType::setDecel(key, -p.umin_mps2);
+      Api::VehicleType::setEmergencyDecel(key, -p.umin_mps2);
+      Api::VehicleType::setApparentDecel(key, -p.umin_mps2);
+      Api::VehicleType::setTau(key, tau);
+      Api::VehicleType::setImperfection(key, 0.0);
+    }
+    return key;
+  }
+
   const SumoIntersection& net_;
   SumoBackendOptions options_;
   std::string name_;
@@ -327,6 +403,7 @@ class SumoWorld final : public Backend {
   std::map<int, LaneInfo> lanes_;
   std::set<std::string> types_;
   std::vector<Pending> pending_;
+  std::vector<InWorld> waiting_;  // sumo-native: added, not yet inserted by SUMO
   std::vector<InWorld> in_world_;
   // What the last step read from SUMO, one per in_world_.
   std::vector<RobotReport> last_;

@@ -53,9 +53,9 @@ std::vector<std::string> SplitList(const std::string& text, const char* option) 
 
 // Prints the tables of the comparison in `out` to stdout.
 void PrintTables(const std::string& out, const std::string& base) {
-  std::cout << fmt::format("{:<14} {:<10} {:>6} {:>7} {:>22} {:>18} {:>16} {:>16}\n", "scenario",
-                           "policy", "rate", "streams", "J [m]", "weighted TTC [s]",
-                           fmt::format("E(p) vs {} %", base), "B(p) %");
+  std::cout << fmt::format("{:<14} {:<12} {:>6} {:>7} {:>22} {:>18} {:>19} {:>19} {:>10}\n",
+                           "scenario", "policy", "rate", "streams", "J [m]", "weighted TTC [s]",
+                           fmt::format("E(p) vs {} %", base), "B(p) %", "collisions");
   std::vector<StreamRow> rows;
   {
     std::ifstream in(std::filesystem::path(out) / "streams.csv");
@@ -65,11 +65,11 @@ void PrintTables(const std::string& out, const std::string& base) {
   }
   for (const TableRow& t : Tabulate(rows, base))
     std::cout << fmt::format(
-        "{:<14} {:<10} {:>6} {:>7} {:>12.2f} ± {:<7.2f} {:>8.2f} ± {:<7.2f} {:>7.2f} ± {:<6.2f} "
-        "{:>7.2f} ± {:<6.2f}\n",
+        "{:<14} {:<12} {:>6} {:>7} {:>11.2f} ± {:<8.2f} {:>8.2f} ± {:<7.2f} {:>8.2f} ± {:<8.2f} "
+        "{:>8.2f} ± {:<8.2f} {:>10}\n",
         t.scenario, t.policy, t.rate >= 0 ? fmt::format("{}", t.rate) : "own", t.streams,
         t.objective_mean, t.objective_ci95, t.ttc_mean, t.ttc_ci95, t.e_mean, t.e_ci95, t.b_mean,
-        t.b_ci95);
+        t.b_ci95, t.world_collisions);
   std::cout << fmt::format("-> {}/tables.csv, {}/streams.csv\n", out, out);
 }
 

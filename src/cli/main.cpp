@@ -33,6 +33,7 @@
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
+#include "scenario/baseline_policies.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -106,12 +107,7 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
 int Run(const RunOptions& o) {
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
   if (o.policy) {
-    try {
-      if (auto why = BuiltinPolicies().Problem(PolicySpec::Parse(*o.policy)))
-        throw InputError("--policy: " + *why);
-    } catch (const std::invalid_argument& e) {
-      throw InputError(std::string("--policy: ") + e.what());
-    }
+    if (auto why = PolicyProblem(*o.policy)) throw InputError("--policy: " + *why);
     sc.policy = *o.policy;
   }
   if (o.rate) {
@@ -169,8 +165,7 @@ int Run(const RunOptions& o) {
     const auto outputs = RunFileOutputs(out, spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
-    r = RunStream(run.geometry(), *backend, *run.solver, *run.strategy, run.stream, spec,
-                  observers);
+    r = RunPrepared(run, *backend, observers);
   } catch (const RunInterrupted& e) {
     shutdown.Now();
     std::cerr << fmt::format(
@@ -189,7 +184,8 @@ int Run(const RunOptions& o) {
       sc.name, sc.policy, o.backend, sc.seed, r.robots_admitted, r.metrics.counted_robots,
       r.metrics.objective, r.metrics.ttc_weighted, r.metrics.throughput, r.safety_violations,
       r.solver.failures, r.solver.failed_solves_executed,
-      backend->reports_world_state()
+      run.world_driven() ? fmt::format(" | world collisions {}", r.world_collisions)
+      : backend->reports_world_state()
           ? fmt::format(" | world collisions {} | max tracking error {:.2e} m", r.world_collisions,
                         r.max_tracking_error_m)
           : std::string(),
@@ -323,8 +319,8 @@ int Main(int argc, char** argv) {
       ->capture_default_str();
   run->add_option("--policy", o.policy,
                   fmt::format("Crossing-order policy: NAME or NAME:KEY=VALUE,... ({}; see intman "
-                              "policies)",
-                              fmt::join(BuiltinPolicies().Names(), ", ")));
+                              "policies), or the baseline {}",
+                              fmt::join(BuiltinPolicies().Names(), ", "), kSumoNativePolicy));
   auto* rate = run->add_option("--rate", o.rate, "Homogeneous arrival rate [robots/lane/s]");
   run->add_option("--lane-rates", o.lane_rates, "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
       ->excludes(rate);
@@ -356,7 +352,10 @@ int Main(int argc, char** argv) {
   auto* policies =
       app.add_subcommand("policies", "List the crossing-order policies, with what each does");
   bool policy_names_only = false;
-  policies->add_flag("--names", policy_names_only, "Print the names only, one per line");
+  policies->add_flag("--names", policy_names_only,
+                     fmt::format("Print the crossing-order policies' names only, one per line "
+                                 "(not the baseline {})",
+                                 kSumoNativePolicy));
   ReplayOptions ro;
   auto* replay =
       app.add_subcommand("replay", "Solve saved trajectory problems (problems.jsonl) again");
@@ -420,6 +419,9 @@ int Main(int argc, char** argv) {
       for (const auto& [key, what] : e.parameters)
         std::cout << fmt::format("{:>10}=  {}\n", key, what);
     }
+    if (!policy_names_only)
+      std::cout << fmt::format("\nBaseline without IntMan's controller:\n{} {}\n",
+                               kSumoNativePolicy, kSumoNativeDescription);
     return 0;
   }
   if (*replay) return Replay(ro);

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "intman/policy_registry.hpp"
+#include "scenario/baseline_policies.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -62,9 +63,15 @@ void CompareSettings::Validate() const {
   for (const std::string& p : policies) {
     if (p.find_first_of("\n\"") != std::string::npos)
       throw InputError(fmt::format("--policies '{}': a policy with no quote", p));
+    if (p == kSumoNativePolicy) {
+      if (backend != "sumo")
+        throw InputError(fmt::format(
+            "--policies {}: only with --backend sumo (SUMO's own logic drives the robots)", p));
+      continue;
+    }
+    if (auto why = PolicyProblem(RegistrySpecText(p))) throw InputError("--policies: " + *why);
     try {
       const PolicySpec spec = PolicySpec::Parse(RegistrySpecText(p));
-      if (auto why = registry.Problem(spec)) throw InputError("--policies: " + *why);
       registry.MakeStrategy(spec, {first_seed, nullptr});  // refuses bad parameter values
     } catch (const std::invalid_argument& e) {
       throw InputError(std::string("--policies: ") + e.what());

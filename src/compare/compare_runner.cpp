@@ -78,8 +78,7 @@ StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, Network
   TrajectoryRowsObserver trajectory_rows;
   std::vector<RunObserver*> observers{&phase_times, &trajectory_rows};
   for (const auto& o : outputs) observers.push_back(o.get());
-  const RunResult r = RunStream(run.geometry(), *backend, *run.solver, *run.strategy, run.stream,
-                                run.spec, observers);
+  const RunResult r = RunPrepared(run, *backend, observers);
   shutdown.Now();
   out.Commit();
   const intman_check::CheckReport check =

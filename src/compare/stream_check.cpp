@@ -10,6 +10,7 @@ void TrajectoryRowsObserver::OnStart(const RunStart& start) {
   // The columns of TrajectoriesCsv's header.
   rows_.has_x_plan = start.world_state;
   rows_.has_pose = start.world_state;
+  has_plans_ = start.has_plans;
   rows_.rows.clear();
 }
 
@@ -25,7 +26,7 @@ void TrajectoryRowsObserver::OnStep(const StepSample& s) {
     row.v = TrajectoryNumberAsRead(o.state.v);
     row.u = TrajectoryNumberAsRead(robot.u);
     row.coordinated = robot.record->phase == Phase::kCoordinated;
-    if (rows_.has_x_plan) row.x_plan = TrajectoryNumberAsRead(robot.planned.x);
+    if (rows_.has_x_plan && has_plans_) row.x_plan = TrajectoryNumberAsRead(robot.planned.x);
     if (rows_.has_pose && o.pose) {
       row.pos_x = TrajectoryNumberAsRead(o.pose->x_m);
       row.pos_y = TrajectoryNumberAsRead(o.pose->y_m);

@@ -20,6 +20,7 @@ class TrajectoryRowsObserver final : public RunObserver {
 
  private:
   intman_check::TrajectoryRows rows_;
+  bool has_plans_ = true;  // RunStart::has_plans: x_plan filled
 };
 
 }  // namespace intman

@@ -9,6 +9,7 @@
 #include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
 #include "network/footprint_clearance.hpp"
+#include "run/native_run.hpp"
 #include "run/run_loop.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -58,10 +59,17 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
                       : c.gui          ? "gui"
                                        : "(SUMO options after --)") +
                      ": only with --backend sumo");
-  try {
-    run.strategy = MakeStrategy(sc.policy, sc.seed);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("--policy: ") + e.what());
+  if (sc.policy == kSumoNativePolicy) {
+    if (c.backend != "sumo")
+      throw InputError(
+          fmt::format("--policy {}: only with --backend sumo (SUMO's own logic drives the robots)",
+                      kSumoNativePolicy));
+  } else {
+    try {
+      run.strategy = MakeStrategy(sc.policy, sc.seed);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string("--policy: ") + e.what());
+    }
   }
 
   run.network = networks.Get(sc);
@@ -117,6 +125,7 @@ std::unique_ptr<Backend> StartBackend(const PreparedRun& run) {
     so.seed = sc.seed;
     so.robot_width_m = sc.robots.width_m;
     so.extra_args = c.sumo_args;
+    if (run.world_driven()) so.native = SumoNativeVehicles{};
     if (!c.traci.empty()) {
       const auto colon = c.traci.rfind(':');
       int port = 0;
@@ -156,10 +165,17 @@ void ScopedShutdown::Now() {
 RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers) {
   std::unique_ptr<Backend> backend = StartBackend(run);
   ScopedShutdown shutdown(*backend);
-  RunResult result = RunStream(run.geometry(), *backend, *run.solver, *run.strategy, run.stream,
-                               run.spec, observers);
+  RunResult result = RunPrepared(run, *backend, observers);
   shutdown.Now();
   return result;
+}
+
+RunResult RunPrepared(PreparedRun& run, Backend& backend,
+                      const std::vector<RunObserver*>& observers) {
+  if (run.world_driven())
+    return RunWorldDrivenStream(run.geometry(), backend, run.stream, run.spec, observers);
+  return RunStream(run.geometry(), backend, *run.solver, *run.strategy, run.stream, run.spec,
+                   observers);
 }
 
 }  // namespace intman

@@ -65,8 +65,11 @@ struct PreparedRun {
   std::vector<TentativeRobot> stream;
   RunSpec spec;
   std::unique_ptr<TrajectorySolver> solver;
-  std::unique_ptr<CoordinationStrategy> strategy;  // the policy, as the controller's strategy
+  // The policy, as the controller's strategy; null for a baseline that runs
+  // without the controller (sumo-native).
+  std::unique_ptr<CoordinationStrategy> strategy;
   const Geometry& geometry() const { return network->intersection.geometry; }
+  bool world_driven() const { return !strategy; }
 };
 
 // Checks the validated scenario and the choices against each other and
@@ -93,6 +96,11 @@ class ScopedShutdown {
   Backend& backend_;
   bool done_ = false;
 };
+
+// Runs the prepared stream on its started world: the controller's run loop
+// (RunStream), or the world's own logic for sumo-native (RunWorldDrivenStream).
+RunResult RunPrepared(PreparedRun& run, Backend& backend,
+                      const std::vector<RunObserver*>& observers);
 
 // Starts the world, runs the stream with the observers, and shuts the world
 // down whatever happens (an exception, an interruption) before returning.

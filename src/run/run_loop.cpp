@@ -38,6 +38,54 @@ RobotState PlanningState(const RobotRecord& robot, double t, const RobotReport& 
 
 }  // namespace
 
+nlohmann::json StreamSummary(const RunSpec& spec, const RunResult& result,
+                             const SafetyCounts& safety, const Backend& backend,
+                             const std::vector<TentativeRobot>& stream) {
+  nlohmann::json s;
+  s["scenario"] = spec.scenario;
+  s["policy"] = spec.policy;
+  s["backend"] = spec.backend;
+  s["seed"] = spec.seed;
+  s["rates"] = spec.scenario_echo.value("traffic", nlohmann::json::object());
+  s["counted_robots"] = result.metrics.counted_robots;
+  s["counted_exited"] = result.metrics.counted_exited;
+  s["objective"] = result.metrics.objective;
+  s["ttc_weighted"] = result.metrics.ttc_weighted;
+  s["throughput"] = result.metrics.throughput;
+  s["safety_violations"] = result.safety_violations;
+  s["safety_detail"] = {{"overlap", safety.overlap},
+                        {"rear_end", safety.rear_end},
+                        {"intersection", safety.intersection},
+                        {"bounds", safety.bounds},
+                        {"first", result.first_violation}};
+  s["world_collisions"] = result.world_collisions;  // registered by the world itself (SUMO)
+  s["backend_detail"] = backend.name();
+  s["clock"] = to_string(backend.clock());
+  s["robots_admitted"] = result.robots_admitted;
+  s["robots_exited"] = result.robots_exited;
+  s["robots_generated"] = stream.size();
+  s["completed"] = result.completed;
+  s["end_time_s"] = result.end_time_s;
+  s["wall_time_s"] = result.wall_time_s;
+  s["sim_step_s"] = spec.sim_step_s;
+  s["horizon_s"] = spec.controller.horizon_s;
+  s["duration_s"] = spec.duration_s;
+  s["warmup_s"] = spec.warmup_s;
+  if (!stream.empty()) {
+    s["umin"] = stream.front().params.umin_mps2;
+    s["umax"] = stream.front().params.umax_mps2;
+  }
+  s["scenario_config"] = spec.scenario_echo;
+  return s;
+}
+
+void AddBackendCost(nlohmann::json& summary, double backend_s, long long robot_steps) {
+  summary["backend_time_s"] = backend_s;  // wall time inside the world (Start, Admit, Step)
+  summary["robot_steps"] = robot_steps;   // robots in the RoI summed over the steps
+  summary["backend_us_per_robot_step"] =
+      robot_steps > 0 ? 1e6 * backend_s / static_cast<double>(robot_steps) : 0.0;
+}
+
 RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
                     CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
                     const RunSpec& spec, const std::vector<RunObserver*>& observers) {
@@ -221,39 +269,17 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   result.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
-  nlohmann::json s;
-  s["scenario"] = spec.scenario;
-  s["policy"] = spec.policy;
-  s["backend"] = spec.backend;
-  s["seed"] = spec.seed;
-  s["rates"] = spec.scenario_echo.value("traffic", nlohmann::json::object());
-  s["counted_robots"] = result.metrics.counted_robots;
-  s["counted_exited"] = result.metrics.counted_exited;
-  s["objective"] = result.metrics.objective;
-  s["ttc_weighted"] = result.metrics.ttc_weighted;
-  s["throughput"] = result.metrics.throughput;
-  s["safety_violations"] = result.safety_violations;
-  s["safety_detail"] = {{"overlap", monitor.counts().overlap},
-                        {"rear_end", monitor.counts().rear_end},
-                        {"intersection", monitor.counts().intersection},
-                        {"bounds", monitor.counts().bounds},
-                        {"first", result.first_violation}};
-  s["world_collisions"] = world_collisions;  // registered by the world itself (SUMO)
+  nlohmann::json s = StreamSummary(spec, result, monitor.counts(), backend, stream);
   if (world_state) s["max_tracking_error_m"] = max_tracking_error_m;  // max |x - x_plan|
-  s["backend_detail"] = backend.name();
   if (search_phases > 0)  // a strategy that searches crossing orders (bestseq)
     s["order_search"] = {{"phases", search_phases},
                          {"orders_evaluated", search_orders},
                          {"capped_phases", search_capped_phases}};
-  s["clock"] = to_string(clock.kind());
   if (steady) {
     s["max_step_lateness_s"] = max_lateness_s;  // how late a step's sample was handled
     s["missed_deadlines"] = missed_deadlines;   // steps whose commands went out late
   }
-  s["backend_time_s"] = backend_s;   // wall time inside the world (Start, Admit, Step)
-  s["robot_steps"] = vehicle_steps;  // robots in the RoI summed over the steps
-  s["backend_us_per_robot_step"] =
-      vehicle_steps > 0 ? 1e6 * backend_s / static_cast<double>(vehicle_steps) : 0.0;
+  AddBackendCost(s, backend_s, vehicle_steps);
   s["solver_failures"] = result.solver.failures;
   s["solver_infeasible"] = result.solver.infeasible;
   s["first_solver_failure"] = result.solver.first_failure;
@@ -277,25 +303,10 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                                     {"causes", result.solver.max_deferral_streak_causes}};
   s["solve_time_s"] = result.solver.solve_time_s;
   s["solver"] = solver.name();
-  s["robots_admitted"] = result.robots_admitted;
-  s["robots_exited"] = result.robots_exited;
-  s["robots_generated"] = stream.size();
-  s["completed"] = result.completed;
-  s["end_time_s"] = result.end_time_s;
-  s["wall_time_s"] = result.wall_time_s;
   s["plan_step_s"] = spec.controller.plan_step_s;
-  s["sim_step_s"] = spec.sim_step_s;
   s["coordination_period_s"] = spec.controller.coordination_period_s;
-  s["horizon_s"] = spec.controller.horizon_s;
-  s["duration_s"] = spec.duration_s;
-  s["warmup_s"] = spec.warmup_s;
-  if (!stream.empty()) {
-    s["umin"] = stream.front().params.umin_mps2;
-    s["umax"] = stream.front().params.umax_mps2;
-  }
-  s["scenario_config"] = spec.scenario_echo;
   result.summary = s;
-  for (RunObserver* o : observers) o->OnFinish(controller, result);
+  for (RunObserver* o : observers) o->OnFinish(controller.robots(), result);
   return result;
 }
 

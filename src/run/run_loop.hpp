@@ -7,6 +7,7 @@
 #include "backends/backend.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/intersection_controller.hpp"
+#include "intman/safety_monitor.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
 
@@ -17,5 +18,13 @@ namespace intman {
 RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
                     CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
                     const RunSpec& spec, const std::vector<RunObserver*>& observers);
+
+// What every run's summary.json holds (DESIGN §8): the run's settings, its
+// metrics, safety counts and robot counts. RunStream adds the controller's.
+nlohmann::json StreamSummary(const RunSpec& spec, const RunResult& result,
+                             const SafetyCounts& safety, const Backend& backend,
+                             const std::vector<TentativeRobot>& stream);
+// The world's own cost: its wall time and the robot-steps it simulated.
+void AddBackendCost(nlohmann::json& summary, double backend_s, long long robot_steps);
 
 }  // namespace intman

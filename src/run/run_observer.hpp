@@ -3,6 +3,7 @@
 // lines, a renderer or a harness that runs many streams in one process. The
 // run loop (run_loop.hpp) calls every observer at the same points of each
 // step, in the order they were given; an observer that throws ends the run.
+#include <map>
 #include <vector>
 
 #include "backends/backend.hpp"
@@ -20,6 +21,9 @@ struct RunStart {
   // The world reports states of its own (SUMO, the lab), with plane poses
   // where it has them, rather than integrating the plans exactly.
   bool world_state = false;
+  // The robots follow IntMan's plans; false when the world's own logic drives
+  // them (sumo-native): then there is no plan to record (x_plan stays empty).
+  bool has_plans = true;
 };
 
 // A robot of the RoI at one step: what the world reported and what it executes.
@@ -50,7 +54,7 @@ class RunObserver {
   virtual void OnCollision(const WorldCollision&) {}
   // After the last step, with every robot's record and the result (its
   // summary filled in).
-  virtual void OnFinish(const IntersectionController&, const RunResult&) {}
+  virtual void OnFinish(const std::map<int, RobotRecord>& /*robots*/, const RunResult&) {}
 };
 
 }  // namespace intman

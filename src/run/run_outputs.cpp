@@ -176,6 +176,7 @@ class TrajectoriesCsv final : public RunObserver {
     // Worlds that simulate or measure on their own also get the plan and the
     // plane pose next to what they report (DESIGN §8: x_plan; poses for the checker).
     world_state_ = start.world_state;
+    has_plans_ = start.has_plans;
     file_.Line(world_state_ ? "t,robot,lane,x,v,u,phase,x_plan,v_plan,pos_x,pos_y,angle"
                             : "t,robot,lane,x,v,u,phase");
   }
@@ -189,18 +190,23 @@ class TrajectoriesCsv final : public RunObserver {
         auto pose_field = [&](double value) {
           return o.pose ? std::optional(value) : std::nullopt;
         };
-        file_.Number(robot.planned.x).Number(robot.planned.v);
+        if (has_plans_) {
+          file_.Number(robot.planned.x).Number(robot.planned.v);
+        } else {  // no plan: the world's own logic drives the robot (sumo-native)
+          file_.Number(std::nullopt).Number(std::nullopt);
+        }
         file_.Number(pose_field(pose.x_m)).Number(pose_field(pose.y_m));
         file_.Number(pose_field(pose.heading_deg));
       }
       file_.EndRow();
     }
   }
-  void OnFinish(const IntersectionController&, const RunResult&) override { file_.Close(); }
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override { file_.Close(); }
 
  private:
   CsvFile file_;
   bool world_state_ = false;
+  bool has_plans_ = true;
 };
 
 // phases.csv: one row per coordination instant.
@@ -213,7 +219,7 @@ class PhasesCsv final : public RunObserver {
     file_.Row("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num{t}, stats.n_provisional,
               stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s);
   }
-  void OnFinish(const IntersectionController&, const RunResult&) override { file_.Close(); }
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override { file_.Close(); }
 
  private:
   CsvFile file_;
@@ -228,7 +234,7 @@ class CollisionsCsv final : public RunObserver {
   void OnCollision(const WorldCollision& c) override {
     file_.Row("{},{},{},{},{}", Num{c.t}, c.robot, c.other, c.type, c.lane);
   }
-  void OnFinish(const IntersectionController&, const RunResult&) override { file_.Close(); }
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override { file_.Close(); }
 
  private:
   CsvFile file_;
@@ -240,7 +246,7 @@ class RobotsCsv final : public RunObserver {
   RobotsCsv(const OutputDirectory& out, double robot_width_m)
       : file_(out.File("robots.csv")), robot_width_m_(robot_width_m) {}
   void OnStart(const RunStart& start) override { geometry_ = start.geometry; }
-  void OnFinish(const IntersectionController& controller, const RunResult& result) override {
+  void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override {
     file_.Line(
         "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
         "provisional_phases,width");
@@ -249,7 +255,7 @@ class RobotsCsv final : public RunObserver {
     auto observed_by_end = [&](const std::optional<double>& t) {
       return t && *t <= result.end_time_s ? t : std::nullopt;
     };
-    for (const auto& [id, r] : controller.robots()) {
+    for (const auto& [id, r] : robots) {
       const double width =
           robot_width_m_ > 0 ? robot_width_m_ : geometry_->lane(r.params.lane).width_m;
       file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
@@ -285,7 +291,7 @@ class JsonFiles final : public RunObserver {
             fmt::format("{}: cannot copy the network there: {}", network_.string(), ec.message()));
     }
   }
-  void OnFinish(const IntersectionController&, const RunResult& result) override {
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult& result) override {
     WriteTextFile(summary_, result.summary.dump(2) + '\n');
   }
 
@@ -304,7 +310,7 @@ class ProblemsJsonl final : public RunObserver {
     const bool keep = which_ == "all" || !r.ok() || (which_ == "slow" && r.solve_time_s > 1.0);
     if (keep) out_ << SolveRecordToJson(p, r).dump() << '\n';
   }
-  void OnFinish(const IntersectionController&, const RunResult&) override {
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override {
     out_.close();
     if (!out_) throw std::runtime_error(path_.string() + ": write failed");
   }

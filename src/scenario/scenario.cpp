@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "intman/policy_registry.hpp"
+#include "scenario/baseline_policies.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -125,12 +126,8 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   if (c.network.empty()) k.Fail("network", "must not be empty");
   if (c.policy.empty()) {
     k.Fail("policy", "must not be empty");
-  } else {
-    try {
-      if (auto why = BuiltinPolicies().Problem(PolicySpec::Parse(c.policy))) k.Fail("policy", *why);
-    } catch (const std::invalid_argument& e) {
-      k.Fail("policy", e.what());
-    }
+  } else if (auto why = PolicyProblem(c.policy)) {
+    k.Fail("policy", *why);
   }
 
   const TrafficConfig& t = c.traffic;

@@ -83,9 +83,9 @@ class Recorder final : public RunObserver {
     robot_steps += static_cast<long long>(s.robots->size());
     if (throw_at_s_ >= 0 && s.t >= throw_at_s_) throw std::runtime_error("observer gave up");
   }
-  void OnFinish(const IntersectionController& c, const RunResult&) override {
+  void OnFinish(const std::map<int, RobotRecord>& records, const RunResult&) override {
     ++finishes;
-    robots = static_cast<int>(c.robots().size());
+    robots = static_cast<int>(records.size());
   }
   int starts = 0, solves = 0, coordinations = 0, steps = 0, finishes = 0, robots = 0;
   long long robot_steps = 0;
