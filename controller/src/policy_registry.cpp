@@ -14,11 +14,13 @@ PolicyEntry CdtPolicyEntry();
 PolicyEntry RandomPolicyEntry();
 PolicyEntry OcpPolicyEntry();
 PolicyEntry BestSequencePolicyEntry();
+PolicyEntry CombinedPolicyEntry();
 
 PolicyRegistry BuiltinPolicies() {
   PolicyRegistry r;
-  for (auto entry : {FcfsPolicyEntry, CfifoPolicyEntry, TtrPolicyEntry, PdtPolicyEntry,
-                     CdtPolicyEntry, OcpPolicyEntry, BestSequencePolicyEntry, RandomPolicyEntry})
+  for (auto entry :
+       {FcfsPolicyEntry, CfifoPolicyEntry, TtrPolicyEntry, PdtPolicyEntry, CdtPolicyEntry,
+        OcpPolicyEntry, BestSequencePolicyEntry, CombinedPolicyEntry, RandomPolicyEntry})
     r.Add(entry());
   return r;
 }

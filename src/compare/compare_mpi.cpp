@@ -4,9 +4,9 @@
 #include <mpi.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
-#include <regex>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -91,15 +91,15 @@ std::optional<CompareReport> RunComparisonOverRanks(const MpiWorld& world,
       PrepareComparisonDirectory(settings, dir);
       std::error_code ec;
       // Rank directories of another number of ranks: resuming needs that number.
-      const std::regex name(R"((\d+)-of-(\d+))");
       for (const auto& entry : fs::directory_iterator(ranks_dir, ec)) {
-        std::smatch m;
+        int k = 0, of = 0, used = 0;
         const std::string base = entry.path().filename().string();
-        if (std::regex_match(base, m, name) && std::stoi(m[2].str()) != n)
+        if (std::sscanf(base.c_str(), "%d-of-%d%n", &k, &of, &used) == 2 &&
+            used == static_cast<int>(base.size()) && of != n)
           throw InputError(fmt::format(
               "{}: holds a comparison run over {} MPI ranks; resume it with mpirun -np {}, or "
               "give another --out",
-              dir.string(), m[2].str(), m[2].str()));
+              dir.string(), of, of));
       }
       fs::create_directories(ranks_dir, ec);
       if (ec)

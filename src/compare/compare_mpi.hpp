@@ -47,8 +47,9 @@ class MpiWorld {
 };
 
 // Runs `settings` (unsharded) over the ranks of `world` into `dir`; every rank
-// calls it. Rank 0 checks and prepares `dir` first (PrepareComparisonDirectory;
-// it throws the InputError, the other ranks get std::nullopt); a rank that
+// calls it. The first rank (rank() == 0, "rank 1" above and in messages)
+// checks and prepares `dir` first (PrepareComparisonDirectory; it throws the
+// InputError, the other ranks get std::nullopt); a rank that
 // fails later ends the job with MPI_Abort after saying why. The report sums
 // the ranks' reports; `interrupted` when any rank was.
 std::optional<CompareReport> RunComparisonOverRanks(const MpiWorld& world,

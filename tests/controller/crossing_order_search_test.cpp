@@ -9,6 +9,7 @@
 #include <random>
 
 #include "fixtures.hpp"
+#include "intman/combined_optimization.hpp"
 #include "intman/intersection_controller.hpp"
 #include "intman/policy_registry.hpp"
 
@@ -260,6 +261,91 @@ TEST(Ocp, KeepsLaneOrderAndPlansSafelyOnRandomInstances) {
     EXPECT_LE(referee.chosen, referee.best + 1e-9);
     EXPECT_EQ(stats.n_scheduled + stats.n_deferred, static_cast<int>(in.robots.size()));
   }
+}
+
+// Combined optimization: on random instances its committed objective is at
+// least bestseq's (the best of every lane order, by brute force), and the
+// joint NLP of the best order, started from full braking (far from the
+// sequential plans, infeasible), still reaches the sequential objective, with
+// plans that pass each robot's own problem (12).
+class JointReferee final : public CoordinationStrategy {
+ public:
+  std::string name() const override { return "combined"; }
+  CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
+                              const PlanningWorld& world) override {
+    best = -1e300;
+    SequenceOutcome best_seq;
+    for (const auto& order : AllLaneOrders(s.pending)) {
+      SequenceOutcome out = optimizer.Evaluate(world, s.t, OrderEntries(s.pending, order));
+      if (out.objective > best) {
+        best = out.objective;
+        best_seq = std::move(out);
+      }
+    }
+    std::vector<OrderEntry> pending;
+    for (const PendingRobot& p : s.pending) pending.push_back({p.params.id, p.state});
+    std::vector<JointRobot> robots =
+        JointProblemOf(optimizer, world, s.t, s.horizon_s, pending, best_seq);
+    for (JointRobot& jr : robots) {  // full braking from the start state
+      const auto& grid = jr.problem.node_times;
+      std::vector<double> u;
+      double v = jr.problem.start.v;
+      for (size_t k = 0; k + 1 < grid.size(); ++k) {
+        const double h = grid[k + 1] - grid[k];
+        u.push_back(std::max(jr.problem.robot.umin_mps2, -v / h));
+        v = std::max(0.0, v + u.back() * h);
+      }
+      jr.start = Trajectory::FromControls(grid, jr.problem.start, u);
+    }
+    joint_robots = static_cast<int>(robots.size());
+    if (robots.size() >= 2) {
+      const JointSolution joint = SolveJointProblem(robots);
+      solved = joint.solved;
+      std::vector<JointPlan> plans;
+      for (size_t i = 0; i < joint.plans.size(); ++i)
+        plans.push_back({best_seq.scheduled[i].id, joint.plans[i]});
+      const SequenceOutcome check = optimizer.VerifyJointPlans(world, s.t, pending, plans);
+      verified = !check.refused && check.scheduled.size() == robots.size();
+      joint_objective = check.objective;
+      sequential_objective = best_seq.objective;
+    }
+    return inner_->Decide(s, optimizer, world);
+  }
+  double best = 0, joint_objective = 0, sequential_objective = 0;
+  int joint_robots = 0;
+  bool solved = false, verified = false;
+
+ private:
+  std::unique_ptr<CoordinationStrategy> inner_ = MakeStrategy("combined");
+};
+
+TEST(Combined, IsNeverWorseThanBestSequenceAndItsNlpReachesTheSequentialOptimum) {
+  const Geometry geometry = PaperGeometry();
+  const auto solver = MakeSolver("ipm");
+  std::mt19937_64 rng(2027);
+  int joint = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const Instance in = RandomInstance(rng, 2 + trial % 3);
+    JointReferee referee;
+    IntersectionController ctl(geometry, Config(trial % 2 == 0 ? 20.0 : 7.0), *solver, referee);
+    const CoordinationStats stats = Coordinate(ctl, in);
+    EXPECT_GE(stats.objective, referee.best - 1e-9 * std::max(1.0, referee.best))
+        << "trial " << trial;
+    if (referee.joint_robots < 2) continue;
+    ++joint;
+    EXPECT_TRUE(referee.solved) << "trial " << trial;
+    EXPECT_TRUE(referee.verified) << "trial " << trial;
+    EXPECT_GE(referee.joint_objective,
+              referee.sequential_objective - 1e-6 * std::max(1.0, referee.sequential_objective))
+        << "trial " << trial;
+  }
+  EXPECT_GE(joint, 6);
+}
+
+TEST(Combined, RefusesBadParameters) {
+  for (const char* spec : {"combined:max_orders=0", "combined:max_orders=2.5", "combined:k=1"})
+    EXPECT_THROW(MakeStrategy(spec), std::invalid_argument) << spec;
+  EXPECT_THROW(MakePolicy("combined"), std::invalid_argument);
 }
 
 }  // namespace

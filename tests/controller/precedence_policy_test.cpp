@@ -76,7 +76,7 @@ TEST(PrecedencePolicy, UnknownNameListsTheKnownOnes) {
 TEST(PolicyRegistry, ListsEveryPolicyWithADescription) {
   const PolicyRegistry r = BuiltinPolicies();
   EXPECT_EQ(r.Names(), (std::vector<std::string>{"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp",
-                                                 "bestseq", "random"}));
+                                                 "bestseq", "combined", "random"}));
   for (const PolicyEntry& e : r.entries()) {
     EXPECT_FALSE(e.description.empty()) << e.name;
     // Each is a policy of indices or a strategy of its own, not both.

@@ -111,8 +111,11 @@ TEST(RunCommand, EveryPolicyRunsSafelyAtPlanStepOne) {
     if (!line.empty()) policies.push_back(line);
   EXPECT_GE(policies.size(), 6u) << names.output;
   for (const std::string& name : policies) {
-    // bestseq's search capped, so that the test stays quick under the sanitizers.
-    const std::string policy = name == "bestseq" ? "bestseq:max_orders=60" : name;
+    // bestseq's and combined's searches capped, so that the test stays quick under the
+    // sanitizers (combined solves one joint NLP per order).
+    const std::string policy = name == "bestseq"    ? "bestseq:max_orders=60"
+                               : name == "combined" ? "combined:max_orders=1"
+                                                    : name;
     const auto out = FreshTempDir("run_" + name) / "out";
     const auto r = RunCommand(IntmanRun("--scenario sim-2 --policy " + policy +
                                         " --rate 0.15 --seed 5 --duration 60 --warmup 20 --out " +

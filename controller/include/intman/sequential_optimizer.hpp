@@ -140,12 +140,15 @@ class SequentialOptimizer {
                                    const std::vector<OrderEntry>& pending,
                                    const std::vector<JointPlan>& plans) const;
 
- private:
-  // Problem (12) of robot r from (t0, s0) over `horizon` behind `leader_plan`
-  // (its leader's current plan when null), and the x at which it has left.
+  // Problem (12) of robot r from (t0, s0) over `horizon` in `world` behind
+  // `leader_plan` (its leader's current plan when null), as PlanCoordinated
+  // poses it, and the x at which it has left the intersection.
   TrajectoryProblem CoordinatedProblem(const PlanningWorld& world, const RobotRecord& r, double t0,
                                        RobotState s0, double horizon, const Trajectory* leader_plan,
                                        double* exit_x) const;
+  const Geometry& geometry() const { return geometry_; }
+
+ private:
   const Geometry& geometry_;
   const ControllerConfig& config_;
   PlanningSolvers solvers_;

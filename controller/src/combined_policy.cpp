@@ -1,0 +1,169 @@
+// Combined optimization (DESIGN §4-§5): for every lane-order-preserving
+// crossing order σ of V_p(k), Algorithm 2's outcome on σ (the robots S it
+// schedules and their plans), then one joint NLP over S in σ
+// (combined_optimization.hpp) started from those plans. The joint plans are
+// kept only when every one of them passes its own problem (12)
+// (VerifyJointPlans) and their Σ J beats the sequential one, so each order
+// gives at least its sequential objective: combined >= bestseq by
+// construction. The best over the orders wins (ties: the first found).
+//
+// Orders that schedule the same robots in the same order (Algorithm 2
+// stopped at the same robot) pose the same joint problem: it is solved once.
+// Like bestseq, the search tries the heuristics' orders first and stops at
+// `max_orders` orders, saying so.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "intman/combined_optimization.hpp"
+#include "intman/policy_registry.hpp"
+
+namespace intman {
+namespace {
+
+class CombinedStrategy final : public CoordinationStrategy {
+ public:
+  explicit CombinedStrategy(long max_orders) : max_orders_(max_orders) {}
+  std::string name() const override { return "combined"; }
+
+  CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
+                              const PlanningWorld& world) override {
+    Search search{s, optimizer, world, max_orders_};
+    for (auto index : {TimeToReactIndex, ProductDistanceTimeIndex, CombinedDistanceTimeIndex,
+                       +[](const PendingRobot& r) { return -r.t_arrival; }}) {
+      std::vector<double> indices;
+      for (const PendingRobot& r : s.pending) indices.push_back(index(r));
+      search.Try(PrecedenceOrder(s.pending, indices));
+    }
+    std::map<int, std::vector<size_t>> queues;  // lane -> positions, front first
+    for (size_t i = 0; i < s.pending.size(); ++i) queues[s.pending[i].params.lane].push_back(i);
+    std::vector<std::pair<std::vector<size_t>, size_t>> lanes;
+    for (auto& [lane, q] : queues) lanes.push_back({std::move(q), 0});
+    std::vector<size_t> order;
+    search.Walk(lanes, order);
+
+    CoordinationDecision d;
+    d.orders_evaluated = search.evaluated;
+    d.search_capped = search.capped;
+    if (search.best_joint) {
+      d.joint_plans = std::move(search.best_plans);
+    } else {
+      d.order = search.best_order;
+    }
+    return d;
+  }
+
+ private:
+  struct Search {
+    const CoordinationSnapshot& s;
+    const SequentialOptimizer& optimizer;
+    const PlanningWorld& world;
+    long max_orders;
+    int evaluated = 0;
+    bool capped = false;
+    double best_objective = -std::numeric_limits<double>::infinity();
+    std::vector<size_t> best_order = {};
+    bool best_joint = false;  // the best is a joint solution (best_plans), not best_order's
+    std::vector<JointPlan> best_plans = {};
+    std::set<std::vector<int>> solved = {};  // scheduled sequences whose joint problem ran
+
+    void Try(const std::vector<size_t>& order) {
+      if (evaluated >= max_orders) {
+        capped = true;
+        return;
+      }
+      ++evaluated;
+      const std::vector<OrderEntry> entries = OrderEntries(s.pending, order);
+      const SequenceOutcome seq = optimizer.Evaluate(world, s.t, entries);
+      if (seq.objective > best_objective) {
+        best_objective = seq.objective;
+        best_order = order;
+        best_joint = false;
+      }
+      std::vector<int> scheduled;
+      for (const CoordinatedPlan& c : seq.scheduled) scheduled.push_back(c.id);
+      // One robot alone: its joint problem is its own (12), already solved.
+      if (scheduled.size() < 2 || !solved.insert(scheduled).second) return;
+      std::vector<JointPlan> plans = Joint(seq);
+      if (plans.empty()) return;
+      const SequenceOutcome check = optimizer.VerifyJointPlans(world, s.t, AllPending(), plans);
+      if (check.refused || check.scheduled.size() != scheduled.size()) return;
+      // Strictly better, beyond the solver's tolerance: a tie keeps the
+      // sequential plans, which Algorithm 2 gives again bit for bit.
+      if (check.objective > best_objective + 1e-9 * std::max(1.0, std::abs(best_objective))) {
+        best_objective = check.objective;
+        best_joint = true;
+        best_plans = std::move(plans);
+      }
+    }
+
+    std::vector<OrderEntry> AllPending() const {
+      std::vector<OrderEntry> all;
+      for (const PendingRobot& p : s.pending) all.push_back({p.params.id, p.state});
+      return all;
+    }
+
+    // The joint NLP over the robots `seq` scheduled, in its order, from its plans.
+    std::vector<JointPlan> Joint(const SequenceOutcome& seq) const {
+      const JointSolution joint =
+          SolveJointProblem(JointProblemOf(optimizer, world, s.t, s.horizon_s, AllPending(), seq));
+      std::vector<JointPlan> plans;
+      if (!joint.solved) return plans;
+      for (size_t i = 0; i < joint.plans.size(); ++i)
+        plans.push_back({seq.scheduled[i].id, joint.plans[i]});
+      return plans;
+    }
+
+    void Walk(std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
+              std::vector<size_t>& order) {
+      if (capped) return;
+      if (order.size() == s.pending.size()) {
+        Try(order);
+        return;
+      }
+      for (auto& [queue, next] : lanes) {
+        if (next == queue.size()) continue;
+        order.push_back(queue[next++]);
+        Walk(lanes, order);
+        order.pop_back();
+        --next;
+        if (capped) return;
+      }
+    }
+  };
+
+  long max_orders_;
+};
+
+}  // namespace
+
+PolicyEntry CombinedPolicyEntry() {
+  PolicyEntry e;
+  e.name = "combined";
+  e.description =
+      "combined optimization: problem (11) jointly over V_p, one Ipopt NLP per "
+      "lane-order-preserving crossing order from its sequential plans, never worse than them";
+  e.parameters = {
+      {"max_orders", "crossing orders tried per coordinated phase at most (default 5000)"}};
+  e.make_strategy = [](const PolicySpec& spec, const PolicyContext&) {
+    long orders = 5000;
+    if (const auto it = spec.parameters.find("max_orders"); it != spec.parameters.end()) {
+      size_t used = 0;
+      try {
+        orders = std::stol(it->second, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != it->second.size() || orders < 1)
+        throw std::invalid_argument("policy 'combined': max_orders=" + it->second +
+                                    ": must be a whole number >= 1");
+    }
+    return std::make_unique<CombinedStrategy>(orders);
+  };
+  return e;
+}
+
+}  // namespace intman
