@@ -3,6 +3,8 @@
 //   intman policies  list the crossing-order policies
 //   intman replay    solve saved trajectory problems again
 //   intman scenario generate  write SUMO scenario directories and a manifest
+//   intman compare   compare policies over scenarios, rates and streams
+//   intman optgap    bestseq against combined optimization (paper Table 2, Fig. 5)
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -20,6 +22,7 @@
 
 #include "backends/backend.hpp"
 #include "cli/compare_command.hpp"
+#include "cli/optgap_command.hpp"
 #include "cli/render_command.hpp"
 #include "cli/scenario_command.hpp"
 #include "demand/route_file.hpp"
@@ -376,6 +379,7 @@ int Main(int argc, char** argv) {
   const ScenarioCommand scenario_cmd = AddScenarioCommand(app);
   const RenderCommand render_cmd = AddRenderCommand(app);
   const CompareCommand compare_cmd = AddCompareCommand(app);
+  const OptGapCommand optgap_cmd = AddOptGapCommand(app);
 
   // CLI11 answers a mistyped command with "A subcommand is required": name it.
   CLI::App* level = &app;
@@ -428,6 +432,7 @@ int Main(int argc, char** argv) {
   if (*scenario_cmd.app) return scenario_cmd.run();
   if (*render_cmd.app) return render_cmd.run();
   if (*compare_cmd.app) return compare_cmd.run();
+  if (*optgap_cmd.app) return optgap_cmd.run();
   return Run(o);
 }
 

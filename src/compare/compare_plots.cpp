@@ -52,12 +52,16 @@ std::string PlotName(const std::string& scenario) {
   return FileName(p.extension() == ".toml" ? p.stem().string() : p.filename().string());
 }
 
-const char* kTerminal =
+}  // namespace
+
+const char* const kGnuplotTerminal =
     "set terminal pngcairo size 1000,620 font 'DejaVu Sans,11'\n"
     "set encoding utf8\n"
     "set datafile separator ','\n"
     "set grid\n"
     "set key outside right top noenhanced\n";
+
+namespace {
 
 std::vector<StreamRow> ReadRows(const fs::path& file) {
   std::vector<StreamRow> rows;
@@ -121,7 +125,7 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
         if (plot.empty()) continue;
         const std::string what = e ? fmt::format("E(p) against {}", settings.base_policy)
                                    : std::string("weighted time to cross");
-        script += kTerminal;
+        script += kGnuplotTerminal;
         script += fmt::format(
             "set output {}\n",
             Quoted((dir / fmt::format("{}_{}_vs_rate.png", PlotName(scenario), e ? "E" : "ttc"))
@@ -172,7 +176,7 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
       for (const double m : {1.0, 2.0, 5.0})
         if (m * decade >= lo / 2.5 && m * decade <= hi * 2.5)
           ytics += fmt::format("{}{:.0e}", ytics.empty() ? "" : ", ", m * decade);
-    script += kTerminal;
+    script += kGnuplotTerminal;
     script += fmt::format("set output {}\n", Quoted((dir / file).string()));
     script += fmt::format("set title {} noenhanced\n", Quoted(title));
     script += fmt::format("set xlabel {}\nset ylabel {}\n", Quoted(xlabel), Quoted(ylabel));
@@ -202,22 +206,28 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
                     streams),
         "arrival rate [robots/lane/s]", "solve time per robot", solve, rate_names, false);
 
+  std::optional<std::string> problem = RunGnuplot(script, work);
+  fs::remove_all(work, ec);
+  return problem;
+}
+
+std::optional<std::string> RunGnuplot(const std::string& script, const fs::path& work) {
   const fs::path script_file = work / "plots.gp";
   WriteTextFile(script_file, script);
   const std::string command = fmt::format("gnuplot {} > {} 2>&1", ShellQuoted(script_file.string()),
                                           ShellQuoted((work / "gnuplot.log").string()));
   const int status = std::system(command.c_str());
-  std::optional<std::string> problem;
-  if (status != 0) {
-    std::ifstream log(work / "gnuplot.log");
-    std::string first;
-    std::getline(log, first);
-    problem = WIFEXITED(status) && WEXITSTATUS(status) == 127
-                  ? std::string("gnuplot is not installed (Debian: gnuplot-nox); no plots")
-                  : "gnuplot failed: " + first;
-  }
-  fs::remove_all(work, ec);
-  return problem;
+  if (status == 0) return std::nullopt;
+  // gnuplot's message is its last line (after the script line and a caret).
+  std::ifstream log(work / "gnuplot.log");
+  std::string last;
+  for (std::string line; std::getline(log, line);)
+    if (line.find_first_not_of(" \t") != std::string::npos) last = line;
+  return WIFEXITED(status) && WEXITSTATUS(status) == 127
+             ? std::string("gnuplot is not installed (Debian: gnuplot-nox); no plots")
+             : "gnuplot failed: " + last;
 }
+
+std::string GnuplotQuoted(const std::string& text) { return Quoted(text); }
 
 }  // namespace intman

@@ -22,4 +22,11 @@ namespace intman {
 std::optional<std::string> WritePlots(const std::filesystem::path& dir,
                                       const CompareSettings& settings);
 
+// What every plot of intman shares: the PNG terminal, a gnuplot string
+// literal, and running a script (its files in `work`, which must exist);
+// RunGnuplot returns why it failed, or nullopt.
+extern const char* const kGnuplotTerminal;
+std::string GnuplotQuoted(const std::string& text);
+std::optional<std::string> RunGnuplot(const std::string& script, const std::filesystem::path& work);
+
 }  // namespace intman

@@ -149,6 +149,8 @@ std::string_view to_string(OutputKind kind) {
       return "scenario";
     case OutputKind::kScenarioGrid:
       return "scenario-grid";
+    case OutputKind::kOptGap:
+      return "optgap";
   }
   return "unknown";
 }

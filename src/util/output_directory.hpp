@@ -29,6 +29,7 @@ enum class OutputKind {
   kRun,           // intman run
   kScenario,      // one scenario directory (network, routes, .sumocfg, .toml)
   kScenarioGrid,  // intman scenario generate: scenario directories and a manifest
+  kOptGap,        // intman optgap: its instances, table and plot
 };
 std::string_view to_string(OutputKind kind);
 

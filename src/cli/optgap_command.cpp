@@ -1,0 +1,83 @@
+#include "cli/optgap_command.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "compare/optgap.hpp"
+#include "util/output_directory.hpp"
+
+namespace intman {
+namespace {
+
+struct OptGapOptions {
+  OptGapSettings settings;
+  std::string out;
+  bool quiet = false;
+};
+
+int OptGap(const OptGapOptions& o) {
+  o.settings.Validate();
+  OptGapSettings settings = o.settings;
+  settings.show_progress = !o.quiet;
+  // Before the work: a refused --out costs nothing.
+  OutputDirectory out(o.out, OutputKind::kOptGap);
+  const std::vector<OptGapInstance> instances = RunOptGap(settings);
+  const auto plot_problem = WriteOptGap(out, settings, instances);
+  out.Commit();
+
+  // The order the paper's bound implies: combined >= bestseq >= ttr.
+  int co_below_bs = 0, bs_below_ttr = 0;
+  for (const OptGapInstance& in : instances) {
+    const double tol = 1e-9 * std::max(1.0, std::abs(in.c_bs));
+    co_below_bs += in.c_co < in.c_bs - tol;
+    bs_below_ttr += in.c_bs < in.c_ttr - tol;
+  }
+  std::cout << fmt::format("{:>5} {:>9} {:>12} {:>12}   {:>9} {:>12} {:>12}\n", "|V_p|",
+                           "instances", "gap mean %", "gap p90 %", "(paper)", "mean %", "p90 %");
+  for (const OptGapRow& r : TabulateOptGap(instances, settings.max_vp))
+    std::cout << fmt::format(
+        "{:>5} {:>9} {:>12.4f} {:>12.4f}   {:>9} {:>12} {:>12}\n", r.n_vp, r.count,
+        r.gap_mean_percent, r.gap_p90_percent,
+        r.paper_count ? fmt::format("{}", *r.paper_count) : "",
+        r.paper_mean_percent ? fmt::format("{:.2f}", *r.paper_mean_percent) : "",
+        r.paper_p90_percent ? fmt::format("{:.2f}", *r.paper_p90_percent) : "");
+  std::cout << fmt::format(
+      "{} instances; combined < bestseq on {}, bestseq < ttr on {} (to 1e-9 relative)\n-> {}\n",
+      instances.size(), co_below_bs, bs_below_ttr, out.target().string());
+  if (plot_problem) std::cerr << "intman: warning: " << *plot_problem << "\n";
+  return co_below_bs == 0 && bs_below_ttr == 0 ? 0 : 3;
+}
+
+}  // namespace
+
+OptGapCommand AddOptGapCommand(CLI::App& app) {
+  auto o = std::make_shared<OptGapOptions>();
+  CLI::App* c = app.add_subcommand(
+      "optgap",
+      "Optimality gap of bestseq to combined optimization on the coordinated phases of "
+      "bestseq runs (paper Table 2, Fig. 5)");
+  OptGapSettings& s = o->settings;
+  c->add_option("--scenario", s.scenario, "Scenario: preset, TOML file or scenario directory")
+      ->capture_default_str();
+  c->add_option("--rate", s.rate, "Arrival rate [robots/lane/s]")->capture_default_str();
+  c->add_option("--streams", s.streams, "Streams (stream i has seed first seed + i)")
+      ->capture_default_str();
+  c->add_option("--first-seed", s.first_seed, "Seed of stream 0")->capture_default_str();
+  c->add_option("--duration", s.duration_s, "Arrival window of each stream [s]")
+      ->capture_default_str();
+  c->add_option("--horizon", s.horizon_s, "Coordinated-phase horizon T_h [s]")
+      ->capture_default_str();
+  c->add_option("--max-vp", s.max_vp, "Compare the instances with |V_p| up to this")
+      ->capture_default_str();
+  c->add_option("--backend", s.backend, "kinematic or sumo")->capture_default_str();
+  c->add_option("--out", o->out, "Output directory")->required();
+  c->add_flag("--quiet", o->quiet, "No progress lines");
+  return {c, [o] { return OptGap(*o); }};
+}
+
+}  // namespace intman

@@ -1,0 +1,72 @@
+#pragma once
+// `intman optgap`: the paper's Table 2 and Fig. 5. Coordinated-phase
+// instances are collected from streams run with bestseq (as the paper does:
+// 3 streams of 500 s at 0.08 robots/lane/s, heterogeneous parameters,
+// T_h = 30 s); on every instance with |V_p| <= max_vp, the same instance is
+// also decided by combined optimization and by ttr's order, and their
+// objectives (Σ J of the robots each schedules) and computation times are
+// recorded. The streams go on as bestseq runs.
+//
+// Outputs in DIR: instances.csv (one row per instance), table.csv (per
+// |V_p|: count, mean and 90th percentile of opt_gap = (C_CO - C_BS) / C_CO,
+// beside the paper's), computation_time.png (per-robot computation time of
+// combined, bestseq and ttr per |V_p|, Fig. 5), optgap.json (the settings
+// and the seeds).
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "util/output_directory.hpp"
+
+namespace intman {
+
+struct OptGapSettings {
+  std::string scenario = "sim-1";  // heterogeneous parameters, homogeneous traffic
+  double rate = 0.08;              // robots/lane/s
+  int streams = 3;
+  uint64_t first_seed = 1;  // stream i has seed first_seed + i
+  double duration_s = 500.0;
+  double horizon_s = 30.0;  // T_h
+  int max_vp = 6;           // instances with |V_p| up to this are compared
+  std::string backend = "kinematic";
+  bool show_progress = false;
+  void Validate() const;  // throws InputError naming the option
+};
+
+struct OptGapInstance {
+  int stream = 0;
+  uint64_t seed = 0;
+  int k = 0;
+  double t = 0.0;  // kT_c [s]
+  int n_vp = 0;    // |V_p|
+  // Σ J of the robots each schedules [m], and how many it schedules.
+  double c_ttr = 0.0, c_bs = 0.0, c_co = 0.0;
+  int scheduled_ttr = 0, scheduled_bs = 0, scheduled_co = 0;
+  bool co_joint = false;  // combined's best came from a joint NLP, not a sequential order
+  // Wall time of each decision, the plans included [s].
+  double time_ttr_s = 0.0, time_bs_s = 0.0, time_co_s = 0.0;
+  bool bs_capped = false, co_capped = false;
+  double gap() const { return c_co > 0 ? (c_co - c_bs) / c_co : 0.0; }
+};
+
+struct OptGapRow {  // table.csv
+  int n_vp = 0;
+  int count = 0;
+  double gap_mean_percent = 0.0, gap_p90_percent = 0.0;
+  std::optional<int> paper_count;
+  std::optional<double> paper_mean_percent, paper_p90_percent;
+};
+
+// Runs the streams and returns every compared instance, in stream order.
+std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings);
+
+std::vector<OptGapRow> TabulateOptGap(const std::vector<OptGapInstance>& instances, int max_vp);
+
+// Writes the outputs into `out`'s staging directory (the caller commits it);
+// returns why the plot could not be drawn, or nullopt.
+std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapSettings& settings,
+                                       const std::vector<OptGapInstance>& instances);
+
+}  // namespace intman

@@ -1,0 +1,79 @@
+// intman optgap (compare/optgap.hpp): the instances of a short bestseq stream,
+// each decided by ttr, bestseq and combined, in files pandas reads, with the
+// order combined >= bestseq >= ttr on every instance.
+#include "compare/optgap.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "run_helpers.hpp"
+
+namespace intman {
+namespace {
+
+using testing::FreshTempDir;
+using testing::IntmanExe;
+using testing::RunCommand;
+using testing::Slurp;
+
+TEST(OptGap, EveryInstanceOrdersCombinedOverBestseqOverTtr) {
+  OptGapSettings s;
+  s.streams = 1;
+  s.duration_s = 40.0;
+  s.max_vp = 3;
+  const std::vector<OptGapInstance> instances = RunOptGap(s);
+  ASSERT_GE(instances.size(), 3u);
+  int several = 0;
+  for (const OptGapInstance& in : instances) {
+    EXPECT_LE(in.n_vp, 3);
+    const double tol = 1e-9 * std::max(1.0, in.c_bs);
+    EXPECT_GE(in.c_co, in.c_bs - tol) << "t = " << in.t;
+    EXPECT_GE(in.c_bs, in.c_ttr - tol) << "t = " << in.t;
+    EXPECT_GE(in.gap(), -1e-9);
+    EXPECT_GT(in.time_co_s, 0.0);
+    several += in.n_vp >= 2;
+  }
+  EXPECT_GT(several, 1);
+  int counted = 0;
+  for (const OptGapRow& r : TabulateOptGap(instances, 3)) {
+    counted += r.count;
+    ASSERT_TRUE(r.paper_count.has_value());
+  }
+  EXPECT_EQ(counted, static_cast<int>(instances.size()));
+}
+
+TEST(OptGap, TheCommandWritesItsTableInstancesAndPlot) {
+  const auto dir = FreshTempDir("optgap");
+  const auto r =
+      RunCommand(IntmanExe() + " optgap --quiet --streams 1 --duration 40 --max-vp 3 --out " +
+                 (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("combined < bestseq on 0, bestseq < ttr on 0"), std::string::npos)
+      << r.output;
+  for (const char* f : {"instances.csv", "table.csv", "optgap.json", "computation_time.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / f)) << f;
+  const std::string table = Slurp(dir / "out" / "table.csv");
+  EXPECT_EQ(table.substr(0, table.find('\n')),
+            "n_vp,instances,gap_mean_percent,gap_p90_percent,paper_instances,"
+            "paper_gap_mean_percent,paper_gap_p90_percent");
+  EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 4);  // header, |V_p| = 1 ... 3
+  // The same command again replaces its own output; bad input is one line, exit 2.
+  const auto again =
+      RunCommand(IntmanExe() + " optgap --quiet --streams 1 --duration 40 --max-vp 3 --out " +
+                 (dir / "out").string());
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  std::ofstream(dir / "mine.txt") << "not intman's";
+  const auto refused =
+      RunCommand(IntmanExe() + " optgap --quiet --streams 1 --duration 40 --out " + dir.string());
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "mine.txt"));
+  const auto bad = RunCommand(IntmanExe() + " optgap --streams 0 --out " + (dir / "x").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--streams 0"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+}
+
+}  // namespace
+}  // namespace intman
