@@ -33,16 +33,8 @@ class BestSequenceStrategy final : public CoordinationStrategy {
   CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
                               const PlanningWorld& world) override {
     Search search{s, optimizer, world, max_orders_, max_seconds_};
-    for (auto index : {TimeToReactIndex, ProductDistanceTimeIndex, CombinedDistanceTimeIndex,
-                       +[](const PendingRobot& r) { return -r.t_arrival; }}) {
-      std::vector<double> indices;
-      for (const PendingRobot& r : s.pending) indices.push_back(index(r));
-      search.Try(PrecedenceOrder(s.pending, indices));
-    }
-    std::map<int, std::vector<size_t>> queues;  // lane -> positions, front first
-    for (size_t i = 0; i < s.pending.size(); ++i) queues[s.pending[i].params.lane].push_back(i);
-    std::vector<std::pair<std::vector<size_t>, size_t>> lanes;  // queue, next position in it
-    for (auto& [lane, q] : queues) lanes.push_back({std::move(q), 0});
+    for (const auto& order : HeuristicOrders(s.pending)) search.Try(order);
+    LaneQueues lanes = LaneQueuesOf(s.pending);
     std::vector<size_t> order;
     SequenceBuilder prefix(optimizer, world, s.t);
     search.Walk(lanes, order, prefix);
@@ -91,8 +83,8 @@ class BestSequenceStrategy final : public CoordinationStrategy {
     // `prefix` has planned (all of them, or all but the last, which was refused):
     // recorded under the first of those orders in the walk's own order, which
     // takes the remaining robots lane by lane.
-    void Record(const std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
-                const std::vector<size_t>& order, const SequenceBuilder& prefix) {
+    void Record(const LaneQueues& lanes, const std::vector<size_t>& order,
+                const SequenceBuilder& prefix) {
       ++evaluated;
       if (prefix.objective() > best_objective) {
         best_objective = prefix.objective();
@@ -106,8 +98,7 @@ class BestSequenceStrategy final : public CoordinationStrategy {
     // planned once per prefix (SequenceBuilder). A robot that cannot cross
     // ends Algorithm 2: every order with that prefix has the prefix's outcome,
     // evaluated once.
-    void Walk(std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
-              std::vector<size_t>& order, SequenceBuilder& prefix) {
+    void Walk(LaneQueues& lanes, std::vector<size_t>& order, SequenceBuilder& prefix) {
       if (order.size() == s.pending.size()) {
         if (!OutOfBudget()) Record(lanes, order, prefix);
         return;

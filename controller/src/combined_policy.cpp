@@ -32,16 +32,8 @@ class CombinedStrategy final : public CoordinationStrategy {
   CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
                               const PlanningWorld& world) override {
     Search search{s, optimizer, world, max_orders_};
-    for (auto index : {TimeToReactIndex, ProductDistanceTimeIndex, CombinedDistanceTimeIndex,
-                       +[](const PendingRobot& r) { return -r.t_arrival; }}) {
-      std::vector<double> indices;
-      for (const PendingRobot& r : s.pending) indices.push_back(index(r));
-      search.Try(PrecedenceOrder(s.pending, indices));
-    }
-    std::map<int, std::vector<size_t>> queues;  // lane -> positions, front first
-    for (size_t i = 0; i < s.pending.size(); ++i) queues[s.pending[i].params.lane].push_back(i);
-    std::vector<std::pair<std::vector<size_t>, size_t>> lanes;
-    for (auto& [lane, q] : queues) lanes.push_back({std::move(q), 0});
+    for (const auto& order : HeuristicOrders(s.pending)) search.Try(order);
+    LaneQueues lanes = LaneQueuesOf(s.pending);
     std::vector<size_t> order;
     search.Walk(lanes, order);
 
@@ -117,8 +109,7 @@ class CombinedStrategy final : public CoordinationStrategy {
       return plans;
     }
 
-    void Walk(std::vector<std::pair<std::vector<size_t>, size_t>>& lanes,
-              std::vector<size_t>& order) {
+    void Walk(LaneQueues& lanes, std::vector<size_t>& order) {
       if (capped) return;
       if (order.size() == s.pending.size()) {
         Try(order);

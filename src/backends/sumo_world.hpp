@@ -141,18 +141,8 @@ class SumoWorld final : public Backend {
     }
     pending_.clear();
 
-    // Errors of the step itself name the step's start time.
     WorldSample out;
-    out.t_s = Call(0, [&] {
-      Api::Simulation::step();
-      return Api::Simulation::getTime() - t0_;
-    });
-    ++steps_;
-
-    std::set<std::string> departed;
-    Call(0, [&] {
-      for (const auto& id : Api::Simulation::getDepartedIDList()) departed.insert(id);
-    });
+    const std::set<std::string> departed = StepSumo(out);
     for (const InWorld& r : inserting) {
       const std::string id = VehicleId(r.params.id);
       if (!departed.count(id))
@@ -188,6 +178,24 @@ class SumoWorld final : public Backend {
     }
     pending_.clear();
     WorldSample out;
+    const std::set<std::string> departed = StepSumo(out);
+    std::map<int, RobotParams> inserted;
+    std::erase_if(waiting_, [&](const InWorld& r) {
+      if (!departed.count(r.vehicle)) return false;
+      in_world_.push_back(r);
+      inserted[r.params.id] = r.params;
+      return true;
+    });
+    ReadAfterStep(out);
+    for (const RobotReport& rep : out.robots)
+      if (const auto it = inserted.find(rep.id); it != inserted.end())
+        out.arrivals.push_back({it->second, rep.state});
+    return out;
+  }
+
+  // One SUMO step: the sample's time, and the vehicles SUMO inserted in it.
+  // Errors of the step itself name the step's start time.
+  std::set<std::string> StepSumo(WorldSample& out) {
     out.t_s = Call(0, [&] {
       Api::Simulation::step();
       return Api::Simulation::getTime() - t0_;
@@ -197,20 +205,7 @@ class SumoWorld final : public Backend {
     Call(0, [&] {
       for (const auto& id : Api::Simulation::getDepartedIDList()) departed.insert(id);
     });
-    std::vector<int> arrivals;
-    std::erase_if(waiting_, [&](const InWorld& r) {
-      if (!departed.count(r.vehicle)) return false;
-      in_world_.push_back(r);
-      arrivals.push_back(r.params.id);
-      return true;
-    });
-    ReadAfterStep(out);
-    for (const RobotReport& rep : out.robots)
-      for (const InWorld& r : in_world_)
-        if (r.params.id == rep.id &&
-            std::find(arrivals.begin(), arrivals.end(), rep.id) != arrivals.end())
-          out.arrivals.push_back({r.params, rep.state});
-    return out;
+    return departed;
   }
 
   // The end of a step: robots that left, SUMO's collisions, and every robot's

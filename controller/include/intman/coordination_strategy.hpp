@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "intman/precedence_policy.hpp"
@@ -63,5 +64,15 @@ class PrecedenceOrderStrategy final : public CoordinationStrategy {
 // lists, from positions in it.
 std::vector<OrderEntry> OrderEntries(const std::vector<PendingRobot>& pending,
                                      const std::vector<size_t>& positions);
+
+// For strategies that search the lane-order-preserving orders (bestseq,
+// combined): the orders of the heuristics ttr, pdt, cdt and cfifo, which a
+// search tries first so that no cap makes it worse than them; and the lanes'
+// queues of positions in `pending` (front first), each with the next
+// position to take (0), ascending by lane: the state of a walk over the
+// interleavings.
+std::vector<std::vector<size_t>> HeuristicOrders(const std::vector<PendingRobot>& pending);
+using LaneQueues = std::vector<std::pair<std::vector<size_t>, size_t>>;
+LaneQueues LaneQueuesOf(const std::vector<PendingRobot>& pending);
 
 }  // namespace intman
