@@ -258,7 +258,8 @@ std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapS
     script += "set xlabel '|V_p| (robots in the coordinated phase)'\n";
     script += "set ylabel 'time per robot'\nset logscale y\nset format y '%.0s %cs'\n";
     script += fmt::format("set xrange [0.4:{}.6]\nset xtics 1\n", settings.max_vp);
-    script += "set style boxplot outliers pointtype 7\nset pointsize 0.5\nset style fill solid 0.3\n";
+    script +=
+        "set style boxplot outliers pointtype 7\nset pointsize 0.5\nset style fill solid 0.3\n";
     script += "set boxwidth 0.22\n";
     script += plot + "\n";
     fs::path work = out.File("work");
