@@ -22,6 +22,8 @@ include(CMakePackageConfigHelpers)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# CBC (with Clp and Cgl): the certified bound on combined optimization.
+pkg_check_modules(CBC REQUIRED IMPORTED_TARGET cbc)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -38,14 +40,14 @@ set(INTMAN_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-con
 # --- networks: SUMO plain XML -> .net.xml, built with netconvert -------------
 add_subdirectory(sumo_net)
 
-# --- controller/: the library at the heart (Eigen + Ipopt, nothing else) -----
+# --- controller/: the library at the heart (Eigen, Ipopt, CBC, nothing else) -
 file(GLOB INTMAN_CONTROLLER_SOURCES CONFIGURE_DEPENDS controller/src/*.cpp)
 add_library(intman_controller ${INTMAN_CONTROLLER_SOURCES})
 add_library(IntMan::controller ALIAS intman_controller)
 target_include_directories(intman_controller PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/controller/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(intman_controller PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT)
+target_link_libraries(intman_controller PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT PkgConfig::CBC)
 target_compile_options(intman_controller PRIVATE ${INTMAN_WARNINGS})
 set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller EXPORT_NAME controller
   POSITION_INDEPENDENT_CODE ON)

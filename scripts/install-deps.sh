@@ -8,7 +8,7 @@ $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential cmake ninja-build pkg-config git \
   sumo sumo-tools \
-  coinor-libipopt-dev libeigen3-dev \
+  coinor-libipopt-dev coinor-libcbc-dev libeigen3-dev \
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libspdlog-dev libfmt-dev \
   libpugixml-dev libfccp-dev libopencv-dev ffmpeg \
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev gnuplot-nox \

@@ -30,27 +30,37 @@ int OptGap(const OptGapOptions& o) {
   const auto plot_problem = WriteOptGap(out, settings, instances);
   out.Commit();
 
-  // The order the paper's bound implies: combined >= bestseq >= ttr.
-  int co_below_bs = 0, bs_below_ttr = 0;
+  // The order that must hold: bound >= combined >= bestseq >= ttr. Combined
+  // and bestseq are compared to 1e-9 relative (combined >= bestseq by
+  // construction), the bound to 1e-6 relative (CBC's tolerances).
+  int ub_below_co = 0, co_below_bs = 0, bs_below_ttr = 0, ub_open = 0;
   for (const OptGapInstance& in : instances) {
     const double tol = 1e-9 * std::max(1.0, std::abs(in.c_bs));
+    if (in.has_ub) {
+      ub_below_co += in.c_ub < in.c_co - 1e-6 * std::max(1.0, std::abs(in.c_co));
+      ub_open += !in.ub_proven;
+    }
     co_below_bs += in.c_co < in.c_bs - tol;
     bs_below_ttr += in.c_bs < in.c_ttr - tol;
   }
-  std::cout << fmt::format("{:>5} {:>9} {:>12} {:>12}   {:>9} {:>12} {:>12}\n", "|V_p|",
-                           "instances", "gap mean %", "gap p90 %", "(paper)", "mean %", "p90 %");
+  std::cout << fmt::format("{:>5} {:>9} {:>12} {:>12}   {:>9} {:>8} {:>8}   {:>14} {:>14}\n",
+                           "|V_p|", "instances", "gap mean %", "gap p90 %", "(paper)", "mean %",
+                           "p90 %", "to bound mean %", "to bound p90 %");
   for (const OptGapRow& r : TabulateOptGap(instances, settings.max_vp))
     std::cout << fmt::format(
-        "{:>5} {:>9} {:>12.4f} {:>12.4f}   {:>9} {:>12} {:>12}\n", r.n_vp, r.count,
+        "{:>5} {:>9} {:>12.4f} {:>12.4f}   {:>9} {:>8} {:>8}   {:>14} {:>14}\n", r.n_vp, r.count,
         r.gap_mean_percent, r.gap_p90_percent,
         r.paper_count ? fmt::format("{}", *r.paper_count) : "",
         r.paper_mean_percent ? fmt::format("{:.2f}", *r.paper_mean_percent) : "",
-        r.paper_p90_percent ? fmt::format("{:.2f}", *r.paper_p90_percent) : "");
+        r.paper_p90_percent ? fmt::format("{:.2f}", *r.paper_p90_percent) : "",
+        r.bound_count ? fmt::format("{:.4f}", r.bound_gap_mean_percent) : "",
+        r.bound_count ? fmt::format("{:.4f}", r.bound_gap_p90_percent) : "");
   std::cout << fmt::format(
-      "{} instances; combined < bestseq on {}, bestseq < ttr on {} (to 1e-9 relative)\n-> {}\n",
-      instances.size(), co_below_bs, bs_below_ttr, out.target().string());
+      "{} instances; bound < combined on {}, combined < bestseq on {}, bestseq < ttr on {}; "
+      "bound searches stopped at the time limit: {}\n-> {}\n",
+      instances.size(), ub_below_co, co_below_bs, bs_below_ttr, ub_open, out.target().string());
   if (plot_problem) std::cerr << "intman: warning: " << *plot_problem << "\n";
-  return co_below_bs == 0 && bs_below_ttr == 0 ? 0 : 3;
+  return ub_below_co == 0 && co_below_bs == 0 && bs_below_ttr == 0 ? 0 : 3;
 }
 
 }  // namespace
@@ -75,6 +85,10 @@ OptGapCommand AddOptGapCommand(CLI::App& app) {
   c->add_option("--max-vp", s.max_vp, "Compare the instances with |V_p| up to this")
       ->capture_default_str();
   c->add_option("--backend", s.backend, "kinematic or sumo")->capture_default_str();
+  c->add_flag("!--no-bound", s.bound, "Skip the certified upper bound (CBC)");
+  c->add_option("--bound-time-limit", s.bound_time_limit_s,
+                "CBC's time limit per instance; the bound stays valid when it is hit [s]")
+      ->capture_default_str();
   c->add_option("--out", o->out, "Output directory")->required();
   c->add_flag("--quiet", o->quiet, "No progress lines");
   return {c, [o] { return OptGap(*o); }};

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "compare/compare_plots.hpp"
+#include "intman/certified_bound.hpp"
 #include "intman/policy_registry.hpp"
 #include "run/prepared_run.hpp"
 #include "scenario/scenario.hpp"
@@ -87,12 +89,27 @@ class OptGapProbe final : public CoordinationStrategy {
     in.scheduled_co = static_cast<int>(co_out.scheduled.size());
     in.co_joint = co.joint_plans.has_value();
     in.co_capped = co.search_capped;
+    if (settings_.bound) {
+      BoundSettings bound;
+      bound.time_limit_s = settings_.bound_time_limit_s;
+      const CertifiedBound ub =
+          CertifiedUpperBound(optimizer, world, s.t, s.horizon_s, s.pending, bound);
+      if (!ub.solved) throw std::runtime_error("optgap: the certified bound failed: " + ub.message);
+      in.has_ub = true;
+      in.ub_proven = ub.proven_optimal;
+      in.c_ub = ub.upper_bound;
+      in.time_ub_s = ub.solve_time_s;
+      in.ub_nodes = ub.nodes;
+    }
     out_.push_back(in);
     if (settings_.show_progress)
       std::cerr << fmt::format(
           "optgap: stream {} t = {:>5.0f} s |V_p| = {}: ttr {:.4f}, bestseq {:.4f}, combined "
-          "{:.4f} m ({:.2f} s)\n",
-          stream_ + 1, s.t, in.n_vp, in.c_ttr, in.c_bs, in.c_co, in.time_co_s);
+          "{:.4f} m ({:.2f} s), bound {} ({:.2f} s)\n",
+          stream_ + 1, s.t, in.n_vp, in.c_ttr, in.c_bs, in.c_co, in.time_co_s,
+          in.has_ub ? fmt::format("{:.4f} m{}", in.c_ub, in.ub_proven ? "" : " (time limit)")
+                    : std::string("-"),
+          in.time_ub_s);
     return bs;
   }
 
@@ -124,6 +141,8 @@ void OptGapSettings::Validate() const {
   if (!(duration_s > 0)) throw InputError(fmt::format("--duration {}: must be > 0", duration_s));
   if (!(horizon_s > 0)) throw InputError(fmt::format("--horizon {}: must be > 0", horizon_s));
   if (max_vp < 1) throw InputError(fmt::format("--max-vp {}: at least 1", max_vp));
+  if (!(bound_time_limit_s > 0))
+    throw InputError(fmt::format("--bound-time-limit {}: must be > 0", bound_time_limit_s));
   if (backend != "sumo" && backend != "kinematic")
     throw InputError(fmt::format("--backend {}: sumo or kinematic", backend));
 }
@@ -164,6 +183,13 @@ std::vector<OptGapRow> TabulateOptGap(const std::vector<OptGapInstance>& instanc
     row.count = static_cast<int>(gaps.size());
     for (double g : gaps) row.gap_mean_percent += g / static_cast<double>(gaps.size());
     row.gap_p90_percent = Percentile90(gaps);
+    std::vector<double> bound_gaps;
+    for (const OptGapInstance& in : instances)
+      if (in.n_vp == n && in.has_ub) bound_gaps.push_back(100.0 * in.bound_gap());
+    row.bound_count = static_cast<int>(bound_gaps.size());
+    for (double g : bound_gaps)
+      row.bound_gap_mean_percent += g / static_cast<double>(bound_gaps.size());
+    row.bound_gap_p90_percent = Percentile90(bound_gaps);
     if (n <= 6) {
       const PaperRow& p = kPaperTable2[n - 1];
       row.paper_count = p.count;
@@ -180,24 +206,31 @@ std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapS
   std::string csv =
       "stream,seed,k,t,n_vp,c_ttr,c_bestseq,c_combined,opt_gap,scheduled_ttr,scheduled_bestseq,"
       "scheduled_combined,combined_joint,time_ttr_s,time_bestseq_s,time_combined_s,"
-      "bestseq_capped,combined_capped\n";
+      "bestseq_capped,combined_capped,c_bound,bound_gap,bound_proven,time_bound_s,bound_nodes\n";
   for (const OptGapInstance& in : instances)
     csv += fmt::format(
         "{},{},{},{},{},{:.12g},{:.12g},{:.12g},{:.9g},{},{},{},{},{:.6g},{:.6g},"
-        "{:.6g},{},{}\n",
+        "{:.6g},{},{},{},{},{},{},{}\n",
         in.stream + 1, in.seed, in.k, in.t, in.n_vp, in.c_ttr, in.c_bs, in.c_co, in.gap(),
         in.scheduled_ttr, in.scheduled_bs, in.scheduled_co, in.co_joint ? 1 : 0, in.time_ttr_s,
-        in.time_bs_s, in.time_co_s, in.bs_capped ? 1 : 0, in.co_capped ? 1 : 0);
+        in.time_bs_s, in.time_co_s, in.bs_capped ? 1 : 0, in.co_capped ? 1 : 0,
+        in.has_ub ? fmt::format("{:.12g}", in.c_ub) : "",
+        in.has_ub ? fmt::format("{:.9g}", in.bound_gap()) : "",
+        in.has_ub ? (in.ub_proven ? "1" : "0") : "",
+        in.has_ub ? fmt::format("{:.6g}", in.time_ub_s) : "",
+        in.has_ub ? fmt::format("{}", in.ub_nodes) : "");
   WriteTextFile(out.File("instances.csv"), csv);
 
   std::string table =
       "n_vp,instances,gap_mean_percent,gap_p90_percent,paper_instances,paper_gap_mean_percent,"
-      "paper_gap_p90_percent\n";
+      "paper_gap_p90_percent,bound_instances,bound_gap_mean_percent,bound_gap_p90_percent\n";
   auto opt = [](const auto& v) { return v ? fmt::format("{}", *v) : std::string(); };
   for (const OptGapRow& r : TabulateOptGap(instances, settings.max_vp))
-    table += fmt::format("{},{},{:.6g},{:.6g},{},{},{}\n", r.n_vp, r.count, r.gap_mean_percent,
-                         r.gap_p90_percent, opt(r.paper_count), opt(r.paper_mean_percent),
-                         opt(r.paper_p90_percent));
+    table += fmt::format("{},{},{:.6g},{:.6g},{},{},{},{},{},{}\n", r.n_vp, r.count,
+                         r.gap_mean_percent, r.gap_p90_percent, opt(r.paper_count),
+                         opt(r.paper_mean_percent), opt(r.paper_p90_percent), r.bound_count,
+                         r.bound_count ? fmt::format("{:.6g}", r.bound_gap_mean_percent) : "",
+                         r.bound_count ? fmt::format("{:.6g}", r.bound_gap_p90_percent) : "");
   WriteTextFile(out.File("table.csv"), table);
 
   std::vector<uint64_t> seeds;
@@ -212,6 +245,8 @@ std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapS
                                {"horizon_s", settings.horizon_s},
                                {"max_vp", settings.max_vp},
                                {"backend", settings.backend},
+                               {"bound", settings.bound},
+                               {"bound_time_limit_s", settings.bound_time_limit_s},
                                {"instances", instances.size()}};
   WriteTextFile(out.File("optgap.json"), meta.dump(2) + "\n");
 

@@ -5,13 +5,14 @@
 // T_h = 30 s); on every instance with |V_p| <= max_vp, the same instance is
 // also decided by combined optimization and by ttr's order, and their
 // objectives (Σ J of the robots each schedules) and computation times are
-// recorded. The streams go on as bestseq runs.
+// recorded, with the certified upper bound on (11) (certified_bound.hpp).
+// The streams go on as bestseq runs.
 //
 // Outputs in DIR: instances.csv (one row per instance), table.csv (per
 // |V_p|: count, mean and 90th percentile of opt_gap = (C_CO - C_BS) / C_CO,
-// beside the paper's), computation_time.png (per-robot computation time of
-// combined, bestseq and ttr per |V_p|, Fig. 5), optgap.json (the settings
-// and the seeds).
+// beside the paper's, and of bestseq's gap to the bound (UB - C_BS) / UB), computation_time.png
+// (per-robot computation time of combined, bestseq and ttr per |V_p|, Fig. 5), optgap.json (the
+// settings and the seeds).
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -31,6 +32,8 @@ struct OptGapSettings {
   double horizon_s = 30.0;  // T_h
   int max_vp = 6;           // instances with |V_p| up to this are compared
   std::string backend = "kinematic";
+  bool bound = true;                  // compute the certified upper bound
+  double bound_time_limit_s = 120.0;  // CBC's limit per instance [s]
   bool show_progress = false;
   void Validate() const;  // throws InputError naming the option
 };
@@ -48,13 +51,23 @@ struct OptGapInstance {
   // Wall time of each decision, the plans included [s].
   double time_ttr_s = 0.0, time_bs_s = 0.0, time_co_s = 0.0;
   bool bs_capped = false, co_capped = false;
+  // The certified upper bound on Σ J over V_p [m]: whether it was computed,
+  // whether CBC closed its search (else UB is its proven bound at the time
+  // limit), its time and branch-and-bound nodes.
+  bool has_ub = false, ub_proven = false;
+  double c_ub = 0.0, time_ub_s = 0.0;
+  int ub_nodes = 0;
   double gap() const { return c_co > 0 ? (c_co - c_bs) / c_co : 0.0; }
+  double bound_gap() const { return c_ub > 0 ? (c_ub - c_bs) / c_ub : 0.0; }  // bestseq's
 };
 
 struct OptGapRow {  // table.csv
   int n_vp = 0;
   int count = 0;
   double gap_mean_percent = 0.0, gap_p90_percent = 0.0;
+  // bestseq's gap to the certified bound, over the instances that have it.
+  int bound_count = 0;
+  double bound_gap_mean_percent = 0.0, bound_gap_p90_percent = 0.0;
   std::optional<int> paper_count;
   std::optional<double> paper_mean_percent, paper_p90_percent;
 };

@@ -18,7 +18,7 @@ using testing::IntmanExe;
 using testing::RunCommand;
 using testing::Slurp;
 
-TEST(OptGap, EveryInstanceOrdersCombinedOverBestseqOverTtr) {
+TEST(OptGap, EveryInstanceOrdersBoundOverCombinedOverBestseqOverTtr) {
   OptGapSettings s;
   s.streams = 1;
   s.duration_s = 40.0;
@@ -29,6 +29,9 @@ TEST(OptGap, EveryInstanceOrdersCombinedOverBestseqOverTtr) {
   for (const OptGapInstance& in : instances) {
     EXPECT_LE(in.n_vp, 3);
     const double tol = 1e-9 * std::max(1.0, in.c_bs);
+    ASSERT_TRUE(in.has_ub);
+    EXPECT_TRUE(in.ub_proven) << "t = " << in.t;
+    EXPECT_GE(in.c_ub, in.c_co - 1e-6 * std::max(1.0, in.c_co)) << "t = " << in.t;
     EXPECT_GE(in.c_co, in.c_bs - tol) << "t = " << in.t;
     EXPECT_GE(in.c_bs, in.c_ttr - tol) << "t = " << in.t;
     EXPECT_GE(in.gap(), -1e-9);
@@ -50,14 +53,16 @@ TEST(OptGap, TheCommandWritesItsTableInstancesAndPlot) {
       RunCommand(IntmanExe() + " optgap --quiet --streams 1 --duration 40 --max-vp 3 --out " +
                  (dir / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("combined < bestseq on 0, bestseq < ttr on 0"), std::string::npos)
+  EXPECT_NE(r.output.find("bound < combined on 0, combined < bestseq on 0, bestseq < ttr on 0"),
+            std::string::npos)
       << r.output;
   for (const char* f : {"instances.csv", "table.csv", "optgap.json", "computation_time.png"})
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / f)) << f;
   const std::string table = Slurp(dir / "out" / "table.csv");
   EXPECT_EQ(table.substr(0, table.find('\n')),
             "n_vp,instances,gap_mean_percent,gap_p90_percent,paper_instances,"
-            "paper_gap_mean_percent,paper_gap_p90_percent");
+            "paper_gap_mean_percent,paper_gap_p90_percent,bound_instances,bound_gap_mean_percent,"
+            "bound_gap_p90_percent");
   EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 4);  // header, |V_p| = 1 ... 3
   // The same command again replaces its own output; bad input is one line, exit 2.
   const auto again =
@@ -72,6 +77,11 @@ TEST(OptGap, TheCommandWritesItsTableInstancesAndPlot) {
   const auto bad = RunCommand(IntmanExe() + " optgap --streams 0 --out " + (dir / "x").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--streams 0"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+  const auto bad_limit =
+      RunCommand(IntmanExe() + " optgap --bound-time-limit 0 --out " + (dir / "x").string());
+  EXPECT_EQ(bad_limit.exit_code, 2) << bad_limit.output;
+  EXPECT_NE(bad_limit.output.find("--bound-time-limit 0"), std::string::npos) << bad_limit.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 
