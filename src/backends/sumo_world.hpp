@@ -337,8 +337,13 @@ class SumoWorld final : public Backend {
   // One SUMO vehicle type per robot class. Length, width and speed bound are
   // the robot's. The Krauss parameters only shape SUMO's insertion check
   // (speed mode 32 switches SUMO's own control off after insertion): no gap,
-  // no headway and a deceleration far above |umin| make that check strictly
-  // more lenient than (6), so SUMO inserts every robot that (6) admits.
+  // a vanishing headway and a deceleration far above |umin| make that check
+  // strictly more lenient than (6), so SUMO inserts every robot that (6)
+  // admits. The headway is tiny but not 0: where SUMO's safe speed refuses a
+  // gap (it first takes 1 mm off every gap), --emergency-insert still inserts
+  // when 0.5 v^2 / emergencyDecel <= v (tau + 0.5 v / decel), a tie at tau = 0
+  // that rounding decided against a robot at 0.5 mm behind a standing leader
+  // (Sim-2, fcfs, 0.14 robots/lane/s, seed 83, t = 320.9 s).
   std::string VehicleTypeFor(const RobotParams& p, const SumoLanePath& path) {
     const double width = options_.robot_width_m > 0 ? options_.robot_width_m : path.width_m;
     if (options_.native) return NativeVehicleTypeFor(p, width);
@@ -356,12 +361,13 @@ class SumoWorld final : public Backend {
       Api::VehicleType::setDecel(key, kInsertionDecel);
       Api::VehicleType::setEmergencyDecel(key, kInsertionDecel);
       Api::VehicleType::setApparentDecel(key, kInsertionDecel);
-      Api::VehicleType::setTau(key, 0.0);
+      Api::VehicleType::setTau(key, kInsertionHeadway);
       Api::VehicleType::setImperfection(key, 0.0);
     }
     return key;
   }
   static constexpr double kInsertionDecel = 1000.0;  // [m/s^2], see VehicleTypeFor
+  static constexpr double kInsertionHeadway = 1e-9;  // [s], see VehicleTypeFor
 
   // sumo-native: a type that SUMO's own model keeps safe (SumoNativeVehicles).
   std::string NativeVehicleTypeFor(const RobotParams& p, double width) {

@@ -194,6 +194,26 @@ TEST(SumoBackend, InsertsARobotThatSixAdmitsAHalfMillimetreBehindItsLeader) {
   ExpectCheckerPasses(out);
 }
 
+// A robot admitted at 0.001 m/s, 0.51 mm behind a leader creeping at 4.5e-6
+// m/s: SUMO's safe speed is 0, and --emergency-insert compares the emergency
+// stopping distance with the vehicle type's brake gap, equal in exact
+// arithmetic at tau = 0. With tau = 0 rounding refused robot 280 at t = 320.9 s
+// (and two more robots in the Sim-2 campaign); the backend's tau of 1e-9 s
+// breaks the tie.
+TEST(SumoBackend, InsertsARobotAtAHalfMillimetreBehindACreepingLeader) {
+  const auto out = FreshTempDir("sumo_tie_insertion") / "o";
+  const auto r = RunCommand(IntmanRun(
+      "--backend sumo --scenario sim-2 --policy fcfs --rate 0.14 --seed 83 --out " + out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Table robots = ReadCsv(out / "robots.csv");
+  const int c_id = robots.col("robot"), c_arrival = robots.col("t_arrival");
+  bool found = false;
+  for (const auto& row : robots.rows)
+    if (row[c_id] == "280") found = std::abs(std::stod(row[c_arrival]) - 320.9) < 1e-9;
+  EXPECT_TRUE(found) << "robot 280 entered at 320.9 s";
+  ExpectCheckerPasses(out);
+}
+
 TEST(SumoBackend, InsertsEveryRobotAtTheFirstStepAtWhichSixHolds) {
   const auto dir = FreshTempDir("sumo_admission");
   const auto out = dir / "o";
