@@ -62,6 +62,7 @@ set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller
 #   run       the run loop, its observers and outputs, the prepared run
 #   compare   intman compare: policies x scenarios x rates x streams, tables
 #   render    run directories -> videos and space-time pictures (OpenCV)
+#   mocap     motion capture: the NatNet decoder, packet captures (libpcap)
 #   cli       the intman program
 function(intman_folder_library name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
@@ -87,6 +88,9 @@ target_link_libraries(intman_instances PUBLIC intman_controller intman_util)
 intman_folder_library(intman_backends backends)
 target_link_libraries(intman_backends PUBLIC intman_network intman_util
   PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+intman_folder_library(intman_mocap mocap)
+target_link_libraries(intman_mocap PUBLIC intman_util PRIVATE PkgConfig::PCAP)
 intman_folder_library(intman_run run)
 target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances)
 # intman compare: many streams on worker processes, resumable tables; the
