@@ -5,6 +5,7 @@
 //   intman scenario generate  write SUMO scenario directories and a manifest
 //   intman compare   compare policies over scenarios, rates and streams
 //   intman optgap    bestseq against combined optimization (paper Table 2, Fig. 5)
+//   intman mocap dump  the NatNet messages of a packet capture as JSON lines
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -22,6 +23,7 @@
 
 #include "backends/backend.hpp"
 #include "cli/compare_command.hpp"
+#include "cli/mocap_command.hpp"
 #include "cli/optgap_command.hpp"
 #include "cli/render_command.hpp"
 #include "cli/scenario_command.hpp"
@@ -380,6 +382,7 @@ int Main(int argc, char** argv) {
   const RenderCommand render_cmd = AddRenderCommand(app);
   const CompareCommand compare_cmd = AddCompareCommand(app);
   const OptGapCommand optgap_cmd = AddOptGapCommand(app);
+  const MocapCommand mocap_cmd = AddMocapCommand(app);
 
   // CLI11 answers a mistyped command with "A subcommand is required": name it.
   CLI::App* level = &app;
@@ -433,6 +436,7 @@ int Main(int argc, char** argv) {
   if (*render_cmd.app) return render_cmd.run();
   if (*compare_cmd.app) return compare_cmd.run();
   if (*optgap_cmd.app) return optgap_cmd.run();
+  if (*mocap_cmd.app) return mocap_cmd.run();
   return Run(o);
 }
 

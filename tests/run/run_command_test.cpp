@@ -199,7 +199,7 @@ TEST(RunCommand, AnUnknownCommandIsNamed) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_EQ(r.output,
             "intman: error: unknown command 'frobnicate' (commands of intman: run, policies, "
-            "replay, scenario, render, compare, optgap; see intman --help)\n");
+            "replay, scenario, render, compare, optgap, mocap; see intman --help)\n");
   const auto nested = RunCommand(IntmanExe() + " scenario frobnicate");
   EXPECT_EQ(nested.exit_code, 2) << nested.output;
   EXPECT_NE(nested.output.find("unknown command 'frobnicate' (commands of intman scenario: "

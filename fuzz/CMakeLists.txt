@@ -1,0 +1,19 @@
+# The fuzz targets of the parsers of outside data, built with clang's
+# libFuzzer, ASan and UBSan apart from the main build (tools/fuzz.sh):
+#   cmake -S fuzz -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++
+#   cmake --build build-fuzz && build-fuzz/natnet_fuzz -runs=1000000 tests/data/natnet
+cmake_minimum_required(VERSION 3.25)
+project(intman_fuzz CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "the fuzz targets need clang's libFuzzer: -DCMAKE_CXX_COMPILER=clang++")
+endif()
+find_package(fmt REQUIRED)
+set(INTMAN_SRC ${CMAKE_CURRENT_SOURCE_DIR}/../src)
+add_executable(natnet_fuzz natnet_fuzz.cpp ${INTMAN_SRC}/mocap/natnet.cpp)
+target_include_directories(natnet_fuzz PRIVATE ${INTMAN_SRC})
+target_compile_options(natnet_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
+  -fno-sanitize-recover=undefined)
+target_link_options(natnet_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(natnet_fuzz PRIVATE fmt::fmt)

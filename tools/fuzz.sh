@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Builds the fuzz targets (fuzz/CMakeLists.txt, clang + libFuzzer) and runs
+# each for RUNS executions (default 10^6) from the real datagrams as seeds.
+# Needs Debian's clang and libclang-rt-14-dev. Usage: tools/fuzz.sh [RUNS]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-1000000}
+cmake -S fuzz -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
+cmake --build build-fuzz
+corpus=$(mktemp -d)
+trap 'rm -rf "$corpus"' EXIT
+cp tests/data/natnet/*.bin "$corpus"/
+build-fuzz/natnet_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$corpus"
