@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "mocap/natnet.hpp"
+#include "mocap/natnet_client.hpp"
 #include "mocap/natnet_json.hpp"
 #include "mocap/pcap_capture.hpp"
 #include "util/input_error.hpp"
@@ -19,6 +20,13 @@ namespace {
 
 struct DumpOptions {
   std::string pcap;
+  // Live, from a server:
+  std::string server;
+  int command_port = 1510;
+  int data_port = -1;  // -1: the one the server announces
+  bool unicast = false;
+  int frames = 0;  // stop after this many (0: until interrupted)
+  double timeout_s = 2.0;
   int port = 0;
   std::string natnet_version;  // until a server info says otherwise
   bool frames_only = false;
@@ -50,7 +58,53 @@ natnet::Version ParseVersion(const std::string& text) {
   return v;
 }
 
+void PrintLine(nlohmann::json j, const std::string& source) {
+  j["source"] = source;
+  std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << std::endl;
+}
+
+// From a live server: its server info, its model definitions, then frames.
+int DumpLive(const DumpOptions& o) {
+  mocap::NatNetClientOptions c;
+  c.server = o.server;
+  c.command_port = static_cast<uint16_t>(o.command_port);
+  c.multicast = !o.unicast;
+  if (o.data_port >= 0) c.data_port = static_cast<uint16_t>(o.data_port);
+  c.timeout_s = o.timeout_s;
+  mocap::NatNetClient client(c);
+  const std::string source = fmt::format("{}:{}", o.server, o.command_port);
+  PrintLine(natnet::ToJson({natnet::MessageId::kServerInfo, client.server()}), source);
+  PrintLine(natnet::ToJson({natnet::MessageId::kModelDef, client.RequestModelDefinitions()}),
+            source);
+  for (int n = 0; o.frames == 0 || n < o.frames; ++n) {
+    auto frame = client.NextFrame(o.timeout_s);
+    if (!frame)
+      throw WorldError(fmt::format(
+          "NatNet client: no frame of data from {} within {} s (data port {}{})", source,
+          o.timeout_s, client.data_port(), o.unicast ? ", unicast" : ", multicast"));
+    PrintLine(natnet::ToJson({natnet::MessageId::kFrameOfData, std::move(*frame)},
+                             client.server().clock_frequency_hz),
+              source);
+  }
+  return 0;
+}
+
 int Dump(const DumpOptions& o) {
+  if (o.pcap.empty() == o.server.empty())
+    throw InputError("mocap dump: give either --pcap FILE or --server ADDRESS");
+  if (!o.server.empty()) {
+    // A server that does not answer, or a socket that fails, is the world
+    // failing: one line, status 1.
+    try {
+      return DumpLive(o);
+    } catch (const InputError&) {
+      throw;
+    } catch (const WorldError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      throw WorldError(e.what());
+    }
+  }
   natnet::Version version = natnet::kDefaultVersion;
   if (!o.natnet_version.empty()) version = ParseVersion(o.natnet_version);
   const mocap::Capture capture = mocap::ReadUdpCapture(o.pcap, static_cast<uint16_t>(o.port));
@@ -97,11 +151,26 @@ MocapCommand AddMocapCommand(CLI::App& app) {
   auto o = std::make_shared<DumpOptions>();
   CLI::App* mocap = app.add_subcommand("mocap", "Motion capture (OptiTrack NatNet) tools");
   mocap->require_subcommand(1);
-  CLI::App* dump = mocap->add_subcommand(
-      "dump", "Decode the NatNet messages of a packet capture (pcap, pcapng) as JSON lines");
+  CLI::App* dump = mocap->add_subcommand("dump",
+                                         "Decode the NatNet messages of a packet capture (pcap, "
+                                         "pcapng) or of a live server as JSON lines");
   dump->add_option("--pcap", o->pcap, "Packet capture to read (e.g. from tcpdump or Wireshark)")
-      ->required()
       ->check(CLI::ExistingFile);
+  dump->add_option("--server", o->server,
+                   "Or: connect to this NatNet server (Motive's IPv4 address)");
+  dump->add_option("--command-port", o->command_port, "The server's command port")
+      ->check(CLI::Range(1, 65535))
+      ->capture_default_str();
+  dump->add_option("--data-port", o->data_port,
+                   "Port to receive frames on (default: the server's; 0: any free one)")
+      ->check(CLI::Range(0, 65535));
+  dump->add_flag("--unicast", o->unicast, "Unicast (with keep-alives) instead of multicast");
+  dump->add_option("--frames", o->frames, "Stop after this many frames (0: until interrupted)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  dump->add_option("--timeout", o->timeout_s, "Seconds to wait for each answer and frame")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   dump->add_option("--port", o->port, "Only UDP datagrams from or to this port (0: all)")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();

@@ -1,6 +1,6 @@
 #pragma once
-// `intman mocap dump --pcap FILE`: the NatNet messages of a packet capture as
-// JSON lines (mocap/natnet_json.hpp).
+// `intman mocap dump --pcap FILE | --server ADDRESS`: the NatNet messages of
+// a packet capture, or of a live Motive, as JSON lines (mocap/natnet_json.hpp).
 #include <functional>
 
 namespace CLI {
