@@ -2,6 +2,7 @@
 # libFuzzer, ASan and UBSan apart from the main build (tools/fuzz.sh):
 #   cmake -S fuzz -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++
 #   cmake --build build-fuzz && build-fuzz/natnet_fuzz -runs=1000000 tests/data/natnet
+#   build-fuzz/link_fuzz -runs=1000000
 cmake_minimum_required(VERSION 3.25)
 project(intman_fuzz CXX)
 set(CMAKE_CXX_STANDARD 20)
@@ -17,3 +18,8 @@ target_compile_options(natnet_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,unde
   -fno-sanitize-recover=undefined)
 target_link_options(natnet_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(natnet_fuzz PRIVATE fmt::fmt)
+add_executable(link_fuzz link_fuzz.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../firmware/link/link_protocol.cpp)
+target_include_directories(link_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../firmware/link)
+target_compile_options(link_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
+  -fno-sanitize-recover=undefined)
+target_link_options(link_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -12,6 +12,6 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libspdlog-dev libfmt-dev \
   libpugixml-dev libfccp-dev libopencv-dev ffmpeg \
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev gnuplot-nox \
-  libopenmpi-dev openmpi-bin libpcap-dev \
+  libopenmpi-dev openmpi-bin libpcap-dev gcc-avr avr-libc binutils-avr \
   libgtest-dev libgmock-dev libbenchmark-dev \
   clang-format jq python3

@@ -26,6 +26,7 @@ set(INTMAN_TESTS_LINK_run intman_run intman_safety_checker)
 set(INTMAN_TESTS_LINK_render intman_render)
 set(INTMAN_TESTS_LINK_compare intman_compare)
 set(INTMAN_TESTS_LINK_mocap intman_mocap PkgConfig::PCAP)
+set(INTMAN_TESTS_LINK_firmware intman_link)
 file(GLOB_RECURSE INTMAN_TESTS CONFIGURE_DEPENDS *_test.cpp)
 foreach(test_src ${INTMAN_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
@@ -40,6 +41,13 @@ foreach(test_src ${INTMAN_TESTS})
   add_dependencies(${test_name} intman intman-check intman_networks)
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+
+# The robot link cross-compiled for the ATmega32U4 (gcc-avr), with its size.
+add_test(NAME firmware.avr_build
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${PROJECT_BINARY_DIR}/firmware-avr
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/avr_build.cmake)
+set_tests_properties(firmware.avr_build PROPERTIES TIMEOUT 120)
 
 # find_package(IntMan) from an installed tree.
 # A sanitized library needs a sanitized consumer.

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets (fuzz/CMakeLists.txt, clang + libFuzzer) and runs
-# each for RUNS executions (default 10^6) from the real datagrams as seeds.
+# each for RUNS executions (default 10^6): the NatNet decoder from the real
+# datagrams as seeds, the robot link's frame reader and decoder from nothing.
 # Needs Debian's clang and libclang-rt-14-dev. Usage: tools/fuzz.sh [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,3 +12,4 @@ corpus=$(mktemp -d)
 trap 'rm -rf "$corpus"' EXIT
 cp tests/data/natnet/*.bin "$corpus"/
 build-fuzz/natnet_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$corpus"
+build-fuzz/link_fuzz -runs="$runs" -max_len=512 -print_final_stats=1
