@@ -88,10 +88,12 @@ target_link_libraries(intman_instances PUBLIC intman_controller intman_util)
 intman_folder_library(intman_backends backends)
 target_link_libraries(intman_backends PUBLIC intman_network intman_util
   PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
-# firmware/link: the robot link's messages, shared with the robot's firmware
-# (portable C++14; tests/firmware also cross-compiles it for the AVR).
-add_library(intman_link STATIC firmware/link/link_protocol.cpp)
-target_include_directories(intman_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/firmware/link)
+# firmware/: the robot link's messages (shared with the PC) and the robot's
+# control core, portable C++14; tests/firmware also cross-compiles them for
+# the AVR.
+add_library(intman_link STATIC firmware/link/link_protocol.cpp firmware/core/robot_core.cpp)
+target_include_directories(intman_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/firmware/link
+  ${CMAKE_CURRENT_SOURCE_DIR}/firmware/core)
 target_compile_options(intman_link PRIVATE ${INTMAN_WARNINGS})
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 intman_folder_library(intman_mocap mocap)

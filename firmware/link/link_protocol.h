@@ -3,7 +3,7 @@
 // behind an XBee S6B in transparent mode, which writes each UDP datagram to
 // the robot's UART). Shared by the PC (src/) and the robot's firmware, so it
 // is portable C++14 without the standard library, exceptions or the heap:
-// avr-g++ 5.4 for the ATmega32U4 compiles it as it is.
+// avr-g++ 5.4 for the ATmega32U4 compiles it as it is (tests/firmware/avr_build.cmake).
 //
 // A message is a header and a payload, little-endian:
 //   version (1), type (1), robot id (1), sequence number (2), payload.
@@ -46,7 +46,7 @@ struct Setpoint {
   int16_t v_mmps;
 };
 struct Setpoints {
-  uint32_t t0_ms;  // the PC's clock (the robot maps it with the ping's offset)
+  uint32_t t0_ms;  // the robot's clock (the PC maps its own with the offset ping/pong measure)
   uint8_t count;   // 1 .. kMaxSetpoints
   Setpoint samples[kMaxSetpoints];
 };
