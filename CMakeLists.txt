@@ -63,6 +63,7 @@ set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller
 #   compare   intman compare: policies x scenarios x rates x streams, tables
 #   render    run directories -> videos and space-time pictures (OpenCV)
 #   mocap     motion capture: the NatNet decoder, packet captures (libpcap)
+#   fleet     the fleet emulator: lab robots, their links, the mocap
 #   cli       the intman program
 function(intman_folder_library name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
@@ -98,6 +99,10 @@ target_compile_options(intman_link PRIVATE ${INTMAN_WARNINGS})
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 intman_folder_library(intman_mocap mocap)
 target_link_libraries(intman_mocap PUBLIC intman_util PRIVATE PkgConfig::PCAP)
+# The fleet emulator: lab robots (the firmware core) behind emulated links,
+# and an emulated motion capture publishing NatNet.
+intman_folder_library(intman_fleet fleet)
+target_link_libraries(intman_fleet PUBLIC intman_network intman_mocap intman_link)
 intman_folder_library(intman_run run)
 target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances)
 # intman compare: many streams on worker processes, resumable tables; the
