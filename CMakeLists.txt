@@ -98,7 +98,7 @@ target_include_directories(intman_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/firmwa
 target_compile_options(intman_link PRIVATE ${INTMAN_WARNINGS})
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 intman_folder_library(intman_mocap mocap)
-target_link_libraries(intman_mocap PUBLIC intman_util PRIVATE PkgConfig::PCAP)
+target_link_libraries(intman_mocap PUBLIC intman_util intman_network PRIVATE PkgConfig::PCAP)
 # The fleet emulator: lab robots (the firmware core) behind emulated links,
 # and an emulated motion capture publishing NatNet.
 intman_folder_library(intman_fleet fleet)
