@@ -131,6 +131,11 @@ add_dependencies(intman intman_networks)
 
 # --- tools/: the independent safety checker (shares no controller code) -----
 add_subdirectory(tools/safety_checker)
+# intman-fleet: the fleet emulator in real time, a process of its own.
+add_executable(intman-fleet tools/fleet/intman_fleet.cpp)
+target_link_libraries(intman-fleet PRIVATE intman_fleet CLI11::CLI11)
+target_compile_options(intman-fleet PRIVATE ${INTMAN_WARNINGS})
+add_dependencies(intman-fleet intman_networks)
 
 if(INTMAN_BUILD_TESTS)
   enable_testing()
@@ -145,7 +150,7 @@ install(TARGETS intman_controller EXPORT IntManTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY controller/include/intman DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS intman intman-check RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS intman intman-check intman-fleet RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/intman/scenarios)
 install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/sumo_net/ DESTINATION ${CMAKE_INSTALL_DATADIR}/intman/networks
   FILES_MATCHING PATTERN "*.net.xml" PATTERN "CMakeFiles" EXCLUDE)

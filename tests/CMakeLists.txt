@@ -13,6 +13,7 @@ target_compile_definitions(intman_test_support PUBLIC
   INTMAN_BINARY_DIR="${PROJECT_BINARY_DIR}"
   INTMAN_EXE="$<TARGET_FILE:intman>"
   INTMAN_CHECK_EXE="$<TARGET_FILE:intman-check>"
+  INTMAN_FLEET_EXE="$<TARGET_FILE:intman-fleet>"
   INTMAN_NETCONVERT="${NETCONVERT}")
 set(INTMAN_TESTS_LINK_controller intman_instances)
 set(INTMAN_TESTS_LINK_network intman_network intman_scenario intman_safety_checker)
@@ -39,7 +40,7 @@ foreach(test_src ${INTMAN_TESTS})
   add_executable(${test_name} ${test_src})
   target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT
     ${INTMAN_TESTS_LINK_${test_folder}})
-  add_dependencies(${test_name} intman intman-check intman_networks)
+  add_dependencies(${test_name} intman intman-check intman-fleet intman_networks)
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
 

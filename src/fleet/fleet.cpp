@@ -102,13 +102,13 @@ void Fleet::Step(double dt) {
       const size_t n = r.core.StateFrame(now, reply, sizeof(reply));
       if (n > 0) r.from_robot.Send({reply, reply + n}, t_);
     }
-    for (auto& d : r.from_robot.Deliver(t_)) to_pc_.push_back(std::move(d));
+    for (auto& d : r.from_robot.Deliver(t_)) to_pc_.push_back({r.spec.id, std::move(d)});
   }
 }
 
-std::vector<std::vector<uint8_t>> Fleet::ReceiveFromRobots() {
-  std::vector<std::vector<uint8_t>> out(std::make_move_iterator(to_pc_.begin()),
-                                        std::make_move_iterator(to_pc_.end()));
+std::vector<Fleet::FromRobot> Fleet::ReceiveFromRobots() {
+  std::vector<FromRobot> out(std::make_move_iterator(to_pc_.begin()),
+                             std::make_move_iterator(to_pc_.end()));
   to_pc_.clear();
   return out;
 }

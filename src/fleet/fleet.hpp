@@ -78,8 +78,12 @@ class Fleet {
   void SendToRobot(int id, std::vector<uint8_t> datagram);
   // Advances every robot by dt: deliveries, the cores' control steps, motion.
   void Step(double dt_s);
-  // The datagrams the robots sent that reached the PC by now.
-  std::vector<std::vector<uint8_t>> ReceiveFromRobots();
+  // The datagrams the robots sent that reached the PC by now, with their senders.
+  struct FromRobot {
+    int robot = 0;
+    std::vector<uint8_t> datagram;
+  };
+  std::vector<FromRobot> ReceiveFromRobots();
   // A NatNet 3.0 frame of data with every robot as a rigid body at its
   // centre, heading about +z (Motive streaming z up, in the network frame).
   std::vector<uint8_t> MocapFrame();
@@ -111,7 +115,7 @@ class Fleet {
   std::mt19937_64 noise_;
   double t_ = 0.0;
   uint32_t frame_number_ = 0;
-  std::deque<std::vector<uint8_t>> to_pc_;
+  std::deque<FromRobot> to_pc_;
 };
 
 }  // namespace intman::fleet

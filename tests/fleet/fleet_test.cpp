@@ -105,7 +105,9 @@ struct Harness {
       fleet->Step(0.01);
       for (const auto& d : fleet->ReceiveFromRobots()) {
         Message m;
-        if (Decode(d.data(), d.size() - 1, &m) == kOk && m.type == kState) ++states;
+        if (Decode(d.datagram.data(), d.datagram.size() - 1, &m) == kOk && m.type == kState &&
+            m.robot == d.robot)
+          ++states;
       }
       if (fleet->clock_ms() % 50 == 0 && fleet->now_s() > 2.0) {
         for (const auto& [id, x] : Mocap())
