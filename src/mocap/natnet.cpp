@@ -1,5 +1,6 @@
 #include "mocap/natnet.hpp"
 
+#include <bit>
 #include <cstring>
 #include <limits>
 
@@ -7,6 +8,9 @@
 
 namespace intman::natnet {
 namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the decoder copies NatNet's little-endian fields as they are");
 
 // Little-endian reads within the payload; every failure names the message,
 // the field and the offset (from the start of the datagram).

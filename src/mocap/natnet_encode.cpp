@@ -1,10 +1,14 @@
 #include "mocap/natnet_encode.hpp"
 
+#include <bit>
 #include <cstring>
 #include <stdexcept>
 
 namespace intman::natnet {
 namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the encoder writes this host's bytes as NatNet's little-endian fields");
 
 class Writer {
  public:
