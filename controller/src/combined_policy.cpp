@@ -10,13 +10,15 @@
 // Orders that schedule the same robots in the same order (Algorithm 2
 // stopped at the same robot) pose the same joint problem: it is solved once.
 // Like bestseq, the search tries the heuristics' orders first and stops at
-// `max_orders` orders, saying so.
+// `max_orders` orders, saying so. With `bound=1` every phase also gets the
+// certified upper bound on (11) (certified_bound.hpp) in its decision.
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
 #include <stdexcept>
 
+#include "intman/certified_bound.hpp"
 #include "intman/combined_optimization.hpp"
 #include "intman/policy_registry.hpp"
 
@@ -25,7 +27,7 @@ namespace {
 
 class CombinedStrategy final : public CoordinationStrategy {
  public:
-  explicit CombinedStrategy(long max_orders) : max_orders_(max_orders) {}
+  CombinedStrategy(long max_orders, bool bound) : max_orders_(max_orders), bound_(bound) {}
   std::string name() const override { return "combined"; }
 
   CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
@@ -43,6 +45,10 @@ class CombinedStrategy final : public CoordinationStrategy {
       d.joint_plans = std::move(search.best_plans);
     } else {
       d.order = search.best_order;
+    }
+    if (bound_) {
+      const CertifiedBound b = CertifiedUpperBound(optimizer, world, s.t, s.horizon_s, s.pending);
+      if (b.solved) d.upper_bound = b.upper_bound;
     }
     return d;
   }
@@ -126,6 +132,7 @@ class CombinedStrategy final : public CoordinationStrategy {
   };
 
   long max_orders_;
+  bool bound_;
 };
 
 }  // namespace
@@ -137,7 +144,8 @@ PolicyEntry CombinedPolicyEntry() {
       "combined optimization: problem (11) jointly over V_p, one Ipopt NLP per "
       "lane-order-preserving crossing order from its sequential plans, never worse than them";
   e.parameters = {
-      {"max_orders", "crossing orders tried per coordinated phase at most (default 5000)"}};
+      {"max_orders", "crossing orders tried per coordinated phase at most (default 5000)"},
+      {"bound", "1: also the certified upper bound on (11) per phase, in phases.csv (default 0)"}};
   e.make_strategy = [](const PolicySpec& spec, const PolicyContext&) {
     long orders = 5000;
     if (const auto it = spec.parameters.find("max_orders"); it != spec.parameters.end()) {
@@ -151,7 +159,13 @@ PolicyEntry CombinedPolicyEntry() {
         throw std::invalid_argument("policy 'combined': max_orders=" + it->second +
                                     ": must be a whole number >= 1");
     }
-    return std::make_unique<CombinedStrategy>(orders);
+    bool bound = false;
+    if (const auto it = spec.parameters.find("bound"); it != spec.parameters.end()) {
+      if (it->second != "0" && it->second != "1")
+        throw std::invalid_argument("policy 'combined': bound=" + it->second + ": must be 0 or 1");
+      bound = it->second == "1";
+    }
+    return std::make_unique<CombinedStrategy>(orders, bound);
   };
   return e;
 }

@@ -213,11 +213,15 @@ class TrajectoriesCsv final : public RunObserver {
 class PhasesCsv final : public RunObserver {
  public:
   explicit PhasesCsv(const OutputDirectory& out) : file_(out.File("phases.csv")) {
-    file_.Line("k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s");
+    // DESIGN §8's columns, then Σ J of the robots the phase scheduled and the
+    // strategy's upper bound on it (combined:bound=1), empty when it has none.
+    file_.Line(
+        "k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s,objective_m,upper_bound_m");
   }
   void OnCoordination(double t, const CoordinationStats& stats) override {
-    file_.Row("{},{},{},{},{},{:.9f},{:.9f}", stats.k, Num{t}, stats.n_provisional,
-              stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s);
+    file_.Row("{},{},{},{},{},{:.9f},{:.9f},{},{}", stats.k, Num{t}, stats.n_provisional,
+              stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s,
+              Num{stats.objective}, Opt{stats.upper_bound});
   }
   void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override { file_.Close(); }
 

@@ -140,3 +140,29 @@ TEST(CertifiedBound, TwoRobotsInConflictCannotBothHaveTheirSoloOptimum) {
 
 }  // namespace
 }  // namespace intman
+
+namespace intman {
+namespace {
+
+// combined:bound=1 puts the bound in each phase's decision, and the
+// controller's statistics carry it: above the phase's Σ J.
+TEST(CertifiedBound, CombinedWithBoundReportsItPerPhase) {
+  const Geometry geometry = testing::PaperGeometry();
+  const auto solver = MakeSolver("ipm");
+  std::mt19937_64 rng(99);
+  for (int trial = 0; trial < 4; ++trial) {
+    const testing::Instance in = testing::RandomInstance(rng, 2 + trial);
+    auto strategy = MakeStrategy("combined:bound=1");
+    ControllerConfig c;
+    c.plan_step_s = 0.5;
+    c.horizon_s = 12.0;
+    IntersectionController ctl(geometry, c, *solver, *strategy);
+    const CoordinationStats stats = testing::Coordinate(ctl, in);
+    ASSERT_TRUE(stats.upper_bound.has_value()) << "trial " << trial;
+    EXPECT_GE(*stats.upper_bound, stats.objective - 1e-6 * std::max(1.0, stats.objective));
+  }
+  EXPECT_THROW(MakeStrategy("combined:bound=2"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace intman

@@ -87,12 +87,16 @@ TEST(RunCommand, SameCommandGivesByteIdenticalRobotsAndTrajectories) {
     EXPECT_EQ(Slurp(dir / "a" / f), Slurp(dir / "b" / f)) << f;
   EXPECT_FALSE(Slurp(dir / "a" / "trajectories.csv").empty());
   // phases.csv: identical but for its two timing columns (precedence_s, solve_s).
-  auto without_timings = [](const std::string& text) {
+  auto without_timings = [](const std::string& text) {  // precedence_s, solve_s: columns 6, 7
     std::string out;
     std::istringstream in(text);
     for (std::string line; std::getline(in, line);) {
-      for (int i = 0; i < 2; ++i) line = line.substr(0, line.rfind(','));
-      out += line + '\n';
+      std::vector<std::string> cells;
+      std::istringstream row(line);
+      for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+      for (size_t c = 0; c < cells.size(); ++c)
+        if (c != 5 && c != 6) out += cells[c] + ',';
+      out += '\n';
     }
     return out;
   };
@@ -126,6 +130,36 @@ TEST(RunCommand, EveryPolicyRunsSafelyAtPlanStepOne) {
                                              << intman_check::FormatReport(report);
     EXPECT_EQ(Summary(out)["solver_failures"], 0) << policy;
   }
+}
+
+// combined:bound=1: phases.csv gives each phase's Σ J and the certified
+// bound on it, which lies above it.
+TEST(RunCommand, CombinedWithBoundWritesTheBoundOfEachPhase) {
+  const auto out = FreshTempDir("run_combined_bound") / "out";
+  const auto r = RunCommand(IntmanRun(
+      "--backend kinematic --scenario sim-1 --policy combined:bound=1,max_orders=20 --rate 0.05 "
+      "--seed 2 --duration 40 --warmup 10 --out " +
+      out.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream lines(Slurp(out / "phases.csv"));
+  std::string line;
+  std::getline(lines, line);
+  ASSERT_EQ(line,
+            "k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s,objective_m,"
+            "upper_bound_m");
+  int bounded = 0;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (line.back() == ',') cells.emplace_back();
+    ASSERT_EQ(cells.size(), 9u) << line;
+    if (std::stoi(cells[2]) == 0) continue;  // no V_p: nothing to bound
+    ASSERT_FALSE(cells[8].empty()) << line;
+    EXPECT_GE(std::stod(cells[8]), std::stod(cells[7]) - 1e-6) << line;
+    ++bounded;
+  }
+  EXPECT_GT(bounded, 3);
 }
 
 TEST(RunCommand, FinePlanStepRunsSafely) {
