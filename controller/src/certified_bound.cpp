@@ -392,12 +392,22 @@ CertifiedBound CertifiedUpperBound(const SequentialOptimizer& optimizer, const P
     out.message = "the LP relaxation did not solve";
     return out;
   }
+  // The LP relaxation of the MILP relaxes (11) too: its optimum is a (weaker)
+  // bound, kept for the case below.
+  const double lp_bound = -model.solver()->getObjValue();
   model.branchAndBound();
   out.solve_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.nodes = model.getNodeCount();
   if (model.isProvenInfeasible()) {
-    out.message = "CBC found the relaxation infeasible";  // all s = 0 is feasible: a bug
+    // It is not: scheduling nobody (s = 0, every robot braking) is feasible.
+    // CBC 2.10 has declared it so on a Sim-1 instance (seed 3, t = 396 s, from
+    // its own branching, without cuts too): its tolerances, not the model.
+    // The LP relaxation's optimum still bounds (11).
+    out.solved = true;
+    out.proven_optimal = false;
+    out.upper_bound = lp_bound + 1e-7 + 1e-9 * std::abs(lp_bound);
+    out.message = "CBC declared the relaxation infeasible; the bound is its LP relaxation's";
     return out;
   }
   out.solved = true;

@@ -57,7 +57,7 @@ int OptGap(const OptGapOptions& o) {
         r.bound_count ? fmt::format("{:.4f}", r.bound_gap_p90_percent) : "");
   std::cout << fmt::format(
       "{} instances; bound < combined on {}, combined < bestseq on {}, bestseq < ttr on {}; "
-      "bound searches stopped at the time limit: {}\n-> {}\n",
+      "bound searches not closed (CBC's time limit or its LP fallback): {}\n-> {}\n",
       instances.size(), ub_below_co, co_below_bs, bs_below_ttr, ub_open, out.target().string());
   if (plot_problem) std::cerr << "intman: warning: " << *plot_problem << "\n";
   return ub_below_co == 0 && co_below_bs == 0 && bs_below_ttr == 0 ? 0 : 3;

@@ -31,7 +31,9 @@
 //   - every inequality is loosened by slack_m (1e-6 m), far above the
 //     tolerances to which plans and CBC meet them.
 // The bound reported is CBC's best possible objective (its proven bound, also
-// when the search stops at its time limit), not its incumbent.
+// when the search stops at its time limit), not its incumbent; where CBC
+// wrongly declares the relaxation infeasible (it never is: scheduling nobody
+// is feasible), the optimum of its LP relaxation, which is a bound as well.
 //
 // This file shares the controller's problem statement (CoordinatedProblem and
 // its rows) but none of the solvers.
@@ -54,6 +56,7 @@ struct BoundSettings {
 struct CertifiedBound {
   bool solved = false;          // CBC ran and returned a bound
   bool proven_optimal = false;  // the search closed: bound = the relaxation's optimum
+                                // (false: CBC's time limit, or the LP fallback)
   double upper_bound = 0.0;     // on Σ J over V_p [m]
   double incumbent = 0.0;       // the relaxation's best solution found [m]
   int binaries = 0, columns = 0, rows = 0;
