@@ -91,7 +91,7 @@ int Compare(const CompareOptions& o) {
   if (!o.merge.empty()) return Merge(o);
   if (o.policies.empty()) throw InputError("--policies: required (or --merge SHARD_DIR...)");
   CompareSettings s;
-  s.scenarios = SplitList(o.scenarios, "scenario");
+  s.scenarios = ExpandScenarioManifests(SplitList(o.scenarios, "scenario"));
   s.policies = SplitList(o.policies, "policies");
   for (const std::string& r : SplitList(o.rates, "rates")) {
     size_t used = 0;
@@ -165,7 +165,8 @@ CompareCommand AddCompareCommand(CLI::App& app) {
       "compare",
       "Compare policies over scenarios, rates and streams (worker processes, resumable)");
   c->add_option("--scenario", o->scenarios,
-                "Scenarios, comma-separated: presets, TOML files or scenario directories")
+                "Scenarios, comma-separated: presets, TOML files, scenario directories, or the "
+                "manifest.json (or directory) of 'intman scenario generate'")
       ->capture_default_str();
   c->add_option("--policies", o->policies,
                 "Policies, comma-separated (parameters with ';': bestseq:max_orders=500)");

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <charconv>
+#include <filesystem>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -44,6 +46,47 @@ T Number(const std::string& text) {
 std::string Exact(double v) { return fmt::format("{}", v); }
 
 }  // namespace
+
+std::vector<std::string> ExpandScenarioManifests(const std::vector<std::string>& scenarios) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  for (const std::string& s : scenarios) {
+    fs::path manifest;
+    if (fs::is_regular_file(s) && fs::path(s).filename() == "manifest.json")
+      manifest = s;
+    else if (fs::is_directory(s) && !fs::exists(fs::path(s) / "scenario.toml") &&
+             fs::is_regular_file(fs::path(s) / "manifest.json"))
+      manifest = fs::path(s) / "manifest.json";
+    if (manifest.empty()) {
+      out.push_back(s);
+      continue;
+    }
+    nlohmann::json records;
+    try {
+      std::ifstream in(manifest);
+      records = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(fmt::format("{}: not a manifest of intman scenario generate: {}",
+                                   manifest.string(), e.what()));
+    }
+    if (!records.is_array() || records.empty())
+      throw InputError(fmt::format(
+          "{}: not a manifest of intman scenario generate (an array of its scenario directories)",
+          manifest.string()));
+    for (size_t i = 0; i < records.size(); ++i) {
+      const nlohmann::json& r = records[i];
+      if (!r.is_object() || !r.contains("path") || !r["path"].is_string())
+        throw InputError(fmt::format("{}: entry {} has no \"path\" of a scenario directory",
+                                     manifest.string(), i + 1));
+      const fs::path dir = manifest.parent_path() / r["path"].get<std::string>();
+      if (!fs::is_regular_file(dir / "scenario.toml"))
+        throw InputError(fmt::format("{}: entry {}: {} holds no scenario.toml", manifest.string(),
+                                     i + 1, dir.string()));
+      out.push_back(dir.lexically_normal().string());
+    }
+  }
+  return out;
+}
 
 std::string RegistrySpecText(std::string policy) {
   std::replace(policy.begin(), policy.end(), ';', ',');

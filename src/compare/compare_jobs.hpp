@@ -37,6 +37,12 @@ struct CompareSettings {
   static CompareSettings FromJson(const nlohmann::json& j, const std::string& file);
 };
 
+// The --scenario list with each `intman scenario generate` manifest in it (a
+// manifest.json, or the grid directory that holds one) replaced by the
+// scenario directories it lists, in its order. Throws InputError naming the
+// manifest when it cannot be read or lists no directory.
+std::vector<std::string> ExpandScenarioManifests(const std::vector<std::string>& scenarios);
+
 // A policy of a comparison as the registry's spec: compare separates policy
 // parameters with ';' ("bestseq:max_orders=500;max_seconds=2") because ','
 // separates the policies.

@@ -247,6 +247,44 @@ TEST(Compare, MpiRanksGiveTheRowsAndTablesOfOneRun) {
   EXPECT_EQ(Slurp(dir / "mpi" / "streams.csv"), Slurp(dir / "whole" / "streams.csv"));
 }
 
+TEST(Compare, AManifestOfScenarioGenerateComparesEachOfItsScenarios) {
+  const fs::path dir = FreshTempDir("compare_manifest");
+  const auto gen = RunCommand(IntmanExe() + " scenario generate --scenario " + ShortSim2(dir) +
+                              " --rates 0.08,0.15 --seeds 1 --out " + (dir / "grid").string());
+  ASSERT_EQ(gen.exit_code, 0) << gen.output;
+  const std::string args = " --policies ttr --streams 1 --backend kinematic -j 2 --quiet --out ";
+  // The grid directory and its manifest.json are the same two scenarios.
+  for (const std::string& given :
+       {(dir / "grid").string(), (dir / "grid" / "manifest.json").string()}) {
+    SCOPED_TRACE(given);
+    const fs::path out = dir / (given.size() > (dir / "grid").string().size() ? "m" : "g");
+    const auto r = RunCommand(IntmanExe() + " compare --scenario " + given + args + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::vector<StreamRow> rows = Rows(out);
+    ASSERT_EQ(rows.size(), 2u);
+    // In the manifest's order: rate 0.08 first.
+    EXPECT_EQ(rows[0].scenario.rfind((dir / "grid").string() + "/", 0), 0u) << rows[0].scenario;
+    EXPECT_NE(rows[0].scenario.find("_rate0.08_seed1"), std::string::npos) << rows[0].scenario;
+    EXPECT_NE(rows[1].scenario.find("_rate0.15_seed1"), std::string::npos) << rows[1].scenario;
+    for (const StreamRow& row : rows) {
+      EXPECT_EQ(row.status, "ok");
+      EXPECT_EQ(row.check_violations, 0);
+      EXPECT_GT(row.counted_robots, 0);
+    }
+  }
+  EXPECT_EQ(Slurp(dir / "g" / "streams.csv"), Slurp(dir / "m" / "streams.csv"));
+  // A manifest that is not one: one line naming it, exit 2, nothing written.
+  fs::create_directories(dir / "broken");
+  std::ofstream(dir / "broken" / "manifest.json") << "[{\"name\": \"x\"}]";
+  const auto bad = RunCommand(IntmanExe() + " compare --scenario " + (dir / "broken").string() +
+                              args + (dir / "b").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_EQ(std::count(bad.output.begin(), bad.output.end(), '\n'), 1) << bad.output;
+  EXPECT_NE(bad.output.find("manifest.json: entry 1 has no \"path\""), std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "b"));
+}
+
 TEST(Compare, BadInputIsOneLineAndLosesNothing) {
   const fs::path dir = FreshTempDir("compare_bad");
   const fs::path earlier = dir / "earlier";
