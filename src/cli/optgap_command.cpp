@@ -5,10 +5,12 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include <fmt/format.h>
 
 #include "compare/optgap.hpp"
+#include "util/input_error.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -16,13 +18,17 @@ namespace {
 
 struct OptGapOptions {
   OptGapSettings settings;
+  int jobs = 0;  // 0: one per core
   std::string out;
   bool quiet = false;
 };
 
 int OptGap(const OptGapOptions& o) {
-  o.settings.Validate();
+  if (o.jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", o.jobs));
   OptGapSettings settings = o.settings;
+  settings.jobs =
+      o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  settings.Validate();
   settings.show_progress = !o.quiet;
   // Before the work: a refused --out costs nothing.
   OutputDirectory out(o.out, OutputKind::kOptGap);
@@ -89,6 +95,8 @@ OptGapCommand AddOptGapCommand(CLI::App& app) {
   c->add_option("--bound-time-limit", s.bound_time_limit_s,
                 "CBC's time limit per instance; the bound stays valid when it is hit [s]")
       ->capture_default_str();
+  c->add_option("-j,--jobs", o->jobs,
+                "Worker processes, each running one stream at a time (default: one per core)");
   c->add_option("--out", o->out, "Output directory")->required();
   c->add_flag("--quiet", o->quiet, "No progress lines");
   return {c, [o] { return OptGap(*o); }};

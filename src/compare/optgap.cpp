@@ -1,11 +1,22 @@
 #include "compare/optgap.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstring>
+#include <ctime>
 #include <iostream>
 #include <map>
 #include <stdexcept>
+#include <type_traits>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -24,8 +35,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double SecondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+// The CPU time of this process [s]. Decisions are timed in CPU time, so that
+// streams run side by side (-j) or beside other work time the same; the
+// solvers are single-threaded (reference BLAS, sequential MUMPS, CBC without
+// threads), and each stream of a -j run is a process of its own.
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 // The paper's Table 2, by |V_p| = 1 ... 6: instances, mean and 90th
@@ -48,11 +65,11 @@ class OptGapProbe final : public CoordinationStrategy {
 
   CoordinationDecision Decide(const CoordinationSnapshot& s, const SequentialOptimizer& optimizer,
                               const PlanningWorld& world) override {
-    const auto t_bs = std::chrono::steady_clock::now();
+    const double t_bs = ProcessCpuSeconds();
     CoordinationDecision bs = bestseq_->Decide(s, optimizer, world);
     const SequenceOutcome bs_out =
         optimizer.Evaluate(world, s.t, OrderEntries(s.pending, bs.order));
-    const double time_bs = SecondsSince(t_bs);
+    const double time_bs = ProcessCpuSeconds() - t_bs;
     if (static_cast<int>(s.pending.size()) > settings_.max_vp) return bs;
 
     OptGapInstance in;
@@ -66,15 +83,15 @@ class OptGapProbe final : public CoordinationStrategy {
     in.time_bs_s = time_bs;
     in.bs_capped = bs.search_capped;
 
-    const auto t_ttr = std::chrono::steady_clock::now();
+    const double t_ttr = ProcessCpuSeconds();
     const CoordinationDecision ttr = ttr_->Decide(s, optimizer, world);
     const SequenceOutcome ttr_out =
         optimizer.Evaluate(world, s.t, OrderEntries(s.pending, ttr.order));
-    in.time_ttr_s = SecondsSince(t_ttr);
+    in.time_ttr_s = ProcessCpuSeconds() - t_ttr;
     in.c_ttr = ttr_out.objective;
     in.scheduled_ttr = static_cast<int>(ttr_out.scheduled.size());
 
-    const auto t_co = std::chrono::steady_clock::now();
+    const double t_co = ProcessCpuSeconds();
     const CoordinationDecision co = combined_->Decide(s, optimizer, world);
     SequenceOutcome co_out;
     if (co.joint_plans) {
@@ -84,7 +101,7 @@ class OptGapProbe final : public CoordinationStrategy {
     } else {
       co_out = optimizer.Evaluate(world, s.t, OrderEntries(s.pending, co.order));
     }
-    in.time_co_s = SecondsSince(t_co);
+    in.time_co_s = ProcessCpuSeconds() - t_co;
     in.c_co = co_out.objective;
     in.scheduled_co = static_cast<int>(co_out.scheduled.size());
     in.co_joint = co.joint_plans.has_value();
@@ -143,32 +160,143 @@ void OptGapSettings::Validate() const {
   if (max_vp < 1) throw InputError(fmt::format("--max-vp {}: at least 1", max_vp));
   if (!(bound_time_limit_s > 0))
     throw InputError(fmt::format("--bound-time-limit {}: must be > 0", bound_time_limit_s));
+  if (jobs < 1) throw InputError(fmt::format("-j {}: at least 1", jobs));
   if (backend != "sumo" && backend != "kinematic")
     throw InputError(fmt::format("--backend {}: sumo or kinematic", backend));
 }
 
 std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
   settings.Validate();
-  std::vector<OptGapInstance> instances;
-  NetworkCache networks;
-  for (int i = 0; i < settings.streams; ++i) {
-    ScenarioConfig sc = LoadScenario(ResolveScenarioPath(settings.scenario));
-    sc.policy = "bestseq";
-    sc.traffic.mode = TrafficMode::kHomogeneous;
-    sc.traffic.rate_per_lane = settings.rate;
+  // Loaded here, before any worker starts, so that a bad scenario is refused
+  // up front in one line.
+  ScenarioConfig base = LoadScenario(ResolveScenarioPath(settings.scenario));
+  base.policy = "bestseq";
+  base.traffic.mode = TrafficMode::kHomogeneous;
+  base.traffic.rate_per_lane = settings.rate;
+  base.timing.duration_s = settings.duration_s;
+  base.timing.warmup_s = std::min(base.timing.warmup_s, settings.duration_s / 2);
+  base.timing.horizon_s = settings.horizon_s;
+  base.source_path += " (with intman optgap's settings)";
+  base.Validate();
+  auto run_stream = [&](int i, NetworkCache& networks, std::vector<OptGapInstance>& out) {
+    ScenarioConfig sc = base;
     sc.seed = settings.first_seed + static_cast<uint64_t>(i);
-    sc.timing.duration_s = settings.duration_s;
-    sc.timing.warmup_s = std::min(sc.timing.warmup_s, settings.duration_s / 2);
-    sc.timing.horizon_s = settings.horizon_s;
-    sc.source_path += " (with intman optgap's settings)";
-    sc.Validate();
     RunChoices choices;
     choices.backend = settings.backend;
     choices.rates_option = "--rate";
     PreparedRun run = PrepareRun(sc, choices, networks);
-    run.strategy = std::make_unique<OptGapProbe>(settings, i, sc.seed, instances);
+    run.strategy = std::make_unique<OptGapProbe>(settings, i, sc.seed, out);
     Execute(run, {});
+  };
+
+  const int workers = std::min(settings.jobs, settings.streams);
+  std::vector<OptGapInstance> instances;
+  if (workers <= 1) {
+    NetworkCache networks;
+    for (int i = 0; i < settings.streams; ++i) run_stream(i, networks, instances);
+    return instances;
   }
+
+  // One worker process per stream, `workers` at a time (the solvers keep
+  // process-wide state, so streams do not share a process). A worker sends
+  // back 'K' and its instances as bytes, or 'E' and a one-line message.
+  static_assert(std::is_trivially_copyable_v<OptGapInstance>);
+  struct Worker {
+    int stream = -1;
+    pid_t pid = -1;
+    int fd = -1;
+    std::string bytes;
+  };
+  std::vector<Worker> running;
+  std::vector<std::vector<OptGapInstance>> by_stream(static_cast<size_t>(settings.streams));
+  int next = 0;
+  std::fflush(nullptr);
+  auto start = [&](int i) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("optgap: cannot create a pipe");
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("optgap: cannot start a worker process");
+    if (pid == 0) {
+      ::close(fds[0]);
+      for (const Worker& w : running) ::close(w.fd);
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (getppid() == 1) _exit(3);
+      std::string answer;
+      try {
+        NetworkCache networks;
+        std::vector<OptGapInstance> mine;
+        run_stream(i, networks, mine);
+        answer.push_back('K');  // (not = "K": GCC 12 warns falsely on it)
+        answer.append(reinterpret_cast<const char*>(mine.data()),
+                      mine.size() * sizeof(OptGapInstance));
+      } catch (const std::exception& e) {
+        answer.clear();
+        answer.push_back('E');
+        answer += e.what();
+      }
+      size_t done = 0;
+      while (done < answer.size()) {
+        const ssize_t n = ::write(fds[1], answer.data() + done, answer.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) _exit(3);
+        done += static_cast<size_t>(n);
+      }
+      std::fflush(nullptr);
+      _exit(0);
+    }
+    ::close(fds[1]);
+    running.push_back({i, pid, fds[0], {}});
+  };
+  auto stop_all = [&] {
+    for (Worker& w : running) {
+      ::kill(w.pid, SIGTERM);
+      ::waitpid(w.pid, nullptr, 0);
+      ::close(w.fd);
+    }
+    running.clear();
+  };
+  while (next < settings.streams && static_cast<int>(running.size()) < workers) start(next++);
+  while (!running.empty()) {
+    std::vector<pollfd> fds;
+    for (const Worker& w : running) fds.push_back({w.fd, POLLIN, 0});
+    if (::poll(fds.data(), fds.size(), -1) < 0) {
+      if (errno == EINTR) continue;
+      stop_all();
+      throw std::runtime_error("optgap: poll failed");
+    }
+    for (size_t k = fds.size(); k-- > 0;) {
+      if (!(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      Worker& w = running[k];
+      char chunk[65536];
+      const ssize_t n = ::read(w.fd, chunk, sizeof chunk);
+      if (n < 0 && errno == EINTR) continue;
+      if (n > 0) {
+        w.bytes.append(chunk, static_cast<size_t>(n));
+        continue;
+      }
+      int status = 0;  // end of the answer: the worker is done
+      ::waitpid(w.pid, &status, 0);
+      ::close(w.fd);
+      const Worker done = std::move(w);
+      running.erase(running.begin() + static_cast<long>(k));
+      const bool exited = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      if (!exited || done.bytes.empty() || done.bytes[0] == 'E' ||
+          (done.bytes.size() - 1) % sizeof(OptGapInstance) != 0) {
+        stop_all();
+        throw std::runtime_error(
+            fmt::format("optgap: stream {} (seed {}): {}", done.stream + 1,
+                        settings.first_seed + static_cast<uint64_t>(done.stream),
+                        !done.bytes.empty() && done.bytes[0] == 'E'
+                            ? done.bytes.substr(1)
+                            : fmt::format("its worker process ended early (status {})", status)));
+      }
+      std::vector<OptGapInstance>& mine = by_stream[static_cast<size_t>(done.stream)];
+      mine.resize((done.bytes.size() - 1) / sizeof(OptGapInstance));
+      if (!mine.empty()) std::memcpy(mine.data(), done.bytes.data() + 1, done.bytes.size() - 1);
+      if (next < settings.streams) start(next++);
+    }
+  }
+  for (auto& mine : by_stream) instances.insert(instances.end(), mine.begin(), mine.end());
   return instances;
 }
 
@@ -284,14 +412,14 @@ std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapS
     std::string script = data + kGnuplotTerminal;
     script +=
         fmt::format("set output {}\n", GnuplotQuoted(out.File("computation_time.png").string()));
-    script += fmt::format(
-        "set title {} noenhanced\n",
-        GnuplotQuoted(fmt::format("computation time per robot, {} at {} robots/lane/s, {} "
-                                  "streams of {} s, {} instances",
-                                  settings.scenario, settings.rate, settings.streams,
-                                  settings.duration_s, instances.size())));
+    script +=
+        fmt::format("set title {} noenhanced\n",
+                    GnuplotQuoted(fmt::format("CPU time per robot, {} at {} robots/lane/s, {} "
+                                              "streams of {} s, {} instances",
+                                              settings.scenario, settings.rate, settings.streams,
+                                              settings.duration_s, instances.size())));
     script += "set xlabel '|V_p| (robots in the coordinated phase)'\n";
-    script += "set ylabel 'time per robot'\nset logscale y\nset format y '%.0s %cs'\n";
+    script += "set ylabel 'CPU time per robot'\nset logscale y\nset format y '%.0s %cs'\n";
     script += fmt::format("set xrange [0.4:{}.6]\nset xtics 1\n", settings.max_vp);
     script +=
         "set style boxplot outliers pointtype 7\nset pointsize 0.5\nset style fill solid 0.3\n";

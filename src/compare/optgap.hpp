@@ -11,7 +11,7 @@
 // Outputs in DIR: instances.csv (one row per instance), table.csv (per
 // |V_p|: count, mean and 90th percentile of opt_gap = (C_CO - C_BS) / C_CO,
 // beside the paper's, and of bestseq's gap to the bound (UB - C_BS) / UB), computation_time.png
-// (per-robot computation time of combined, bestseq and ttr per |V_p|, Fig. 5), optgap.json (the
+// (per-robot CPU time of combined, bestseq and ttr per |V_p|, Fig. 5), optgap.json (the
 // settings and the seeds).
 #include <cstdint>
 #include <filesystem>
@@ -34,6 +34,7 @@ struct OptGapSettings {
   std::string backend = "kinematic";
   bool bound = true;                  // compute the certified upper bound
   double bound_time_limit_s = 120.0;  // CBC's limit per instance [s]
+  int jobs = 1;                       // worker processes, one stream each at a time
   bool show_progress = false;
   void Validate() const;  // throws InputError naming the option
 };
@@ -48,7 +49,7 @@ struct OptGapInstance {
   double c_ttr = 0.0, c_bs = 0.0, c_co = 0.0;
   int scheduled_ttr = 0, scheduled_bs = 0, scheduled_co = 0;
   bool co_joint = false;  // combined's best came from a joint NLP, not a sequential order
-  // Wall time of each decision, the plans included [s].
+  // CPU time of each decision, the plans included [s].
   double time_ttr_s = 0.0, time_bs_s = 0.0, time_co_s = 0.0;
   bool bs_capped = false, co_capped = false;
   // The certified upper bound on Σ J over V_p [m]: whether it was computed,

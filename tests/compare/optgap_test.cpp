@@ -47,6 +47,32 @@ TEST(OptGap, EveryInstanceOrdersBoundOverCombinedOverBestseqOverTtr) {
   EXPECT_EQ(counted, static_cast<int>(instances.size()));
 }
 
+TEST(OptGap, WorkerProcessesGiveTheInstancesOfOneProcess) {
+  OptGapSettings s;
+  s.streams = 3;
+  s.duration_s = 20.0;
+  s.max_vp = 3;
+  s.bound = false;
+  const std::vector<OptGapInstance> one = RunOptGap(s);
+  s.jobs = 2;
+  const std::vector<OptGapInstance> two = RunOptGap(s);
+  ASSERT_EQ(one.size(), two.size());
+  int streams_seen = 0;
+  for (size_t i = 0; i < one.size(); ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_EQ(one[i].stream, two[i].stream);  // in stream order, whichever worker ended first
+    EXPECT_EQ(one[i].seed, two[i].seed);
+    EXPECT_EQ(one[i].k, two[i].k);
+    EXPECT_EQ(one[i].n_vp, two[i].n_vp);
+    EXPECT_EQ(one[i].c_ttr, two[i].c_ttr);
+    EXPECT_EQ(one[i].c_bs, two[i].c_bs);
+    EXPECT_EQ(one[i].c_co, two[i].c_co);
+    EXPECT_GT(two[i].time_bs_s, 0.0);
+    streams_seen += i == 0 || one[i].stream != one[i - 1].stream;
+  }
+  EXPECT_EQ(streams_seen, 3);
+}
+
 TEST(OptGap, TheCommandWritesItsTableInstancesAndPlot) {
   const auto dir = FreshTempDir("optgap");
   const auto r =
@@ -77,6 +103,12 @@ TEST(OptGap, TheCommandWritesItsTableInstancesAndPlot) {
   const auto bad = RunCommand(IntmanExe() + " optgap --streams 0 --out " + (dir / "x").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--streams 0"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+  const auto bad_scenario =
+      RunCommand(IntmanExe() + " optgap -j 2 --scenario no-such --out " + (dir / "x").string());
+  EXPECT_EQ(bad_scenario.exit_code, 2) << bad_scenario.output;
+  EXPECT_EQ(std::count(bad_scenario.output.begin(), bad_scenario.output.end(), '\n'), 1)
+      << bad_scenario.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
   const auto bad_limit =
       RunCommand(IntmanExe() + " optgap --bound-time-limit 0 --out " + (dir / "x").string());
