@@ -18,7 +18,8 @@ namespace intman {
 
 std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& sc) {
   const std::string net_file = ResolveNetworkPath(sc.network);
-  const auto key = std::make_tuple(net_file, sc.robots.length_m, sc.robots.width_m);
+  const double b = sc.robots.tracking_error_bound_m;
+  const auto key = std::make_tuple(net_file, sc.robots.length_m, sc.robots.width_m, b);
   if (auto it = networks_.find(key); it != networks_.end()) return it->second;
   auto network = std::make_shared<PreparedNetwork>();
   network->net_file = net_file;
@@ -30,13 +31,23 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
                                    sc.source_path, sc.robots.width_m, lane.id, lane.width_m));
   // Rigid bodies on the network's bends: pad the conflict zones and the
   // rear-end gap so that the 1-D model keeps SUMO's posed rectangles apart.
+  // Tracking errors up to b (paper §VI): a robot's true front lies within b
+  // of its planned one, so its true footprint stays within the planned one
+  // grown by b at both ends. Planning with L̂ = L + 2b: each conflict zone
+  // starts b earlier and ends b later, and (6) keeps 2b more.
   try {
-    ApplyFootprintClearances(
-        intersection,
-        ComputeFootprintClearances(intersection, sc.robots.length_m, sc.robots.width_m));
+    FootprintClearances clearances =
+        ComputeFootprintClearances(intersection, sc.robots.length_m, sc.robots.width_m);
+    for (LaneClearance& c : clearances.lanes) {
+      c.entry_padding_m += b;
+      c.exit_padding_m += b;
+      c.rear_end_clearance_m += 2 * b;
+    }
+    ApplyFootprintClearances(intersection, clearances);
   } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("{}: robots {} m x {} m on {}: {}", sc.source_path,
-                                 sc.robots.length_m, sc.robots.width_m, net_file, e.what()));
+    throw InputError(fmt::format("{}: robots {} m x {} m (tracking error bound {} m) on {}: {}",
+                                 sc.source_path, sc.robots.length_m, sc.robots.width_m, b, net_file,
+                                 e.what()));
   }
   networks_.emplace(key, network);
   return network;

@@ -52,7 +52,8 @@ class NetworkCache {
   size_t size() const { return networks_.size(); }
 
  private:
-  std::map<std::tuple<std::string, double, double>, std::shared_ptr<const PreparedNetwork>>
+  // By network file, robot length, width and tracking error bound.
+  std::map<std::tuple<std::string, double, double, double>, std::shared_ptr<const PreparedNetwork>>
       networks_;
 };
 

@@ -151,6 +151,7 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   const RobotConfig& r = c.robots;
   k.Positive("robots.length_m", r.length_m);
   k.Positive("robots.width_m", r.width_m);
+  k.NonNegative("robots.tracking_error_bound_m", r.tracking_error_bound_m);
   k.Negative("robots.umin_mps2", r.umin_mps2);
   k.Positive("robots.umax_mps2", r.umax_mps2);
   k.Positive("robots.vmax_mps", r.vmax_mps);
@@ -451,10 +452,11 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
   if (const toml::table* t = rd.Table(doc, "", "robots")) {
     const std::string p = "robots.";
     rd.CheckKeys(*t, p,
-                 {"length_m", "width_m", "umin_mps2", "umax_mps2", "vmax_mps", "lane_vmax_mps",
-                  "priorities", "priority_probabilities"});
+                 {"length_m", "width_m", "tracking_error_bound_m", "umin_mps2", "umax_mps2",
+                  "vmax_mps", "lane_vmax_mps", "priorities", "priority_probabilities"});
     rd.Double(*t, p, "length_m", c.robots.length_m);
     rd.Double(*t, p, "width_m", c.robots.width_m);
+    rd.Double(*t, p, "tracking_error_bound_m", c.robots.tracking_error_bound_m);
     rd.Double(*t, p, "umin_mps2", c.robots.umin_mps2);
     rd.Double(*t, p, "umax_mps2", c.robots.umax_mps2);
     rd.Double(*t, p, "vmax_mps", c.robots.vmax_mps);
@@ -646,6 +648,7 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
       {"robots",
        {{"length_m", r.length_m},
         {"width_m", r.width_m},
+        {"tracking_error_bound_m", r.tracking_error_bound_m},
         {"umin_mps2", r.umin_mps2},
         {"umax_mps2", r.umax_mps2},
         {"vmax_mps", r.vmax_mps},
@@ -700,6 +703,7 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
   out += "\n[robots]\n";
   num("length_m", r.length_m);
   num("width_m", r.width_m);
+  num("tracking_error_bound_m", r.tracking_error_bound_m);
   num("umin_mps2", r.umin_mps2);
   num("umax_mps2", r.umax_mps2);
   num("vmax_mps", r.vmax_mps);

@@ -84,6 +84,10 @@ struct RobotConfig {
   // wide as its lane cannot take the warehouse's chord turns without a rear
   // corner leaving the lane by 1.8 mm (src/network/footprint_clearance.hpp).
   double width_m = 0.69;
+  // b of paper §VI: the bound on a robot's position tracking error [m]. Every
+  // constraint plans with L̂ = L + 2b: the conflict zones are padded by b at
+  // entry and exit and (6) keeps 2b more (NetworkCache::Get).
+  double tracking_error_bound_m = 0.0;
   double umin_mps2 = -2.0;  // braking bound, < 0 [m/s^2]
   double umax_mps2 = 2.0;   // acceleration bound, > 0 [m/s^2]
   double vmax_mps = 1.5;    // speed bound; with heterogeneous parameters, of lanes

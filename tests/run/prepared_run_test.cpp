@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -109,6 +110,72 @@ TEST(PreparedRun, ObserversSeeEveryStepAndTheNetworkIsPreparedOnce) {
   EXPECT_EQ(recorder.steps, std::llround(r.end_time_s / a.spec.sim_step_s) + 1);
   EXPECT_EQ(recorder.coordinations, static_cast<int>(r.end_time_s / 6.0 + 1e-9));
   EXPECT_EQ(recorder.robot_steps, r.summary.at("robot_steps").get<long long>());
+}
+
+// The smallest gap x_j - x_i - L of same-lane neighbours over every step [m].
+class RearEndGap final : public RunObserver {
+ public:
+  explicit RearEndGap(double length_m) : length_m_(length_m) {}
+  void OnStep(const StepSample& s) override {
+    std::map<int, std::vector<double>> by_lane;
+    for (const StepRobot& r : *s.robots) by_lane[r.report->lane].push_back(r.report->state.x);
+    for (auto& [lane, xs] : by_lane) {
+      std::sort(xs.begin(), xs.end());
+      for (size_t i = 1; i < xs.size(); ++i) {
+        min_gap_m = std::min(min_gap_m, xs[i] - xs[i - 1] - length_m_);
+        ++pairs;
+      }
+    }
+  }
+  double min_gap_m = 1e9;
+  long pairs = 0;
+
+ private:
+  double length_m_;
+};
+
+TEST(PreparedRun, ATrackingErrorBoundPlansWithTheRobotLengthOfSectionSix) {
+  // b of paper §VI: every constraint plans with L̂ = L + 2b.
+  NetworkCache networks;
+  ScenarioConfig exact = Sim2("ttr", 0.2, 3, 120.0);
+  ScenarioConfig tracked = exact;
+  tracked.robots.tracking_error_bound_m = 0.1;
+  PreparedRun a = PrepareRun(exact, Kinematic(), networks);
+  PreparedRun b = PrepareRun(tracked, Kinematic(), networks);
+  EXPECT_EQ(networks.size(), 2u);
+  for (const LaneGeometry& l : a.geometry().lanes()) {
+    SCOPED_TRACE(l.id);
+    const LaneGeometry& m = b.geometry().lane(l.id);
+    EXPECT_NEAR(m.approach_length_m, l.approach_length_m - 0.1,
+                1e-12);  // the zone starts b earlier
+    EXPECT_NEAR(m.zone_entry_offset_m, l.zone_entry_offset_m + 0.1, 1e-12);
+    EXPECT_NEAR(m.intersection_length_m, l.intersection_length_m + 0.2, 1e-12);  // and ends b later
+    EXPECT_NEAR(m.exit_length_m, l.exit_length_m - 0.1, 1e-12);
+    EXPECT_NEAR(m.rear_end_clearance_m, l.rear_end_clearance_m + 0.2, 1e-12);  // (6) with L + 2b
+  }
+  // The runs keep those gaps, pass the checker, and the bound costs throughput.
+  double g0 = 1e9;
+  for (const LaneGeometry& l : a.geometry().lanes()) g0 = std::min(g0, l.rear_end_clearance_m);
+  RearEndGap gap_a(exact.robots.length_m), gap_b(exact.robots.length_m);
+  const RunResult ra = Execute(a, {&gap_a});
+  const RunResult rb = Execute(b, {&gap_b});
+  EXPECT_EQ(ra.safety_violations, 0);
+  EXPECT_EQ(rb.safety_violations, 0);
+  EXPECT_GT(gap_b.pairs, 1000);
+  EXPECT_GE(gap_a.min_gap_m, g0 - 1e-6);
+  EXPECT_GE(gap_b.min_gap_m, g0 + 0.2 - 1e-6);
+  EXPECT_LT(gap_a.min_gap_m, g0 + 0.2 - 1e-3);  // at 0.2 robots/lane/s, queues form
+  EXPECT_LE(rb.summary.at("throughput").get<double>(), ra.summary.at("throughput").get<double>());
+  // A negative bound is refused in one line naming the key.
+  ScenarioConfig bad = exact;
+  bad.robots.tracking_error_bound_m = -0.01;
+  try {
+    bad.Validate();
+    ADD_FAILURE() << "a negative bound was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("robots.tracking_error_bound_m"), std::string::npos)
+        << e.what();
+  }
 }
 
 // A world that counts its shutdowns, on the kinematic integrator.
