@@ -197,13 +197,23 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
     if (r.robots_admitted > 0 && it->second.second > 0)
       solve[rate].push_back(it->second.second / r.robots_admitted);
   }
+  // The scenarios the boxes pool, by name (a generated grid: by count).
+  std::string pooled;
+  if (settings.scenarios.size() <= 3) {
+    for (const std::string& sc : settings.scenarios)
+      pooled += (pooled.empty() ? "" : ", ") + PlotName(sc);
+  } else {
+    pooled = fmt::format("{} scenarios", settings.scenarios.size());
+  }
+  pooled += fmt::format(" ({} backend)", settings.backend);
   // fcfs decides no order (each robot plans on arrival): it has no box.
   boxes("precedence_time.png",
-        fmt::format("precedence decision per coordinated phase (mean of each stream), {}", streams),
+        fmt::format("{}: precedence decision per coordinated phase (mean of each stream), {}",
+                    pooled, streams),
         "policy", "time per phase", precedence, settings.policies, true);
   boxes("solve_time.png",
-        fmt::format("trajectory solves per robot (each stream's mean, the policies pooled), {}",
-                    streams),
+        fmt::format("{}: trajectory solves per robot (each stream's mean, policies pooled), {}",
+                    pooled, streams),
         "arrival rate [robots/lane/s]", "solve time per robot", solve, rate_names, false);
 
   std::optional<std::string> problem = RunGnuplot(script, work);
