@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstring>
@@ -197,8 +196,8 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
     return instances;
   }
 
-  // One worker process per stream, `workers` at a time (the solvers keep
-  // process-wide state, so streams do not share a process). A worker sends
+  // One worker process per stream, `workers` at a time (processes, not
+  // threads: MUMPS and CBC are not known to be thread-safe). A worker sends
   // back 'K' and its instances as bytes, or 'E' and a one-line message.
   static_assert(std::is_trivially_copyable_v<OptGapInstance>);
   struct Worker {
