@@ -67,7 +67,7 @@ def main():
     script = ['set terminal pngcairo size 1400,560 font "DejaVu Sans,11"',
               f'set output "{os.path.join(out, "fig14.png")}"',
               "set multiplot layout 1,2",
-              "set grid", "set key top left", "set yrange [0:*]",
+              "set grid", "set key top left", "set xzeroaxis lt -1",
               "set xlabel 'average arrival rate [robots/lane/s]'",
               "set ylabel 'reduction in throughput against b = 0 [%]'"]
     for sim in ("sim-1", "sim-2"):

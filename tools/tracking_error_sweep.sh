@@ -30,6 +30,7 @@ for sim in sim-1 sim-2; do
   "$build/intman" scenario generate --quiet --scenario "$sim" --rates "$rates" --seeds "$seeds" \
     --set "robots.tracking_error_bound_m=$bs" --out "$out/$sim-grid"
   "$build/intman" compare --scenario "$out/$sim-grid" --policies "$policies" --streams 1 \
-    --backend "${BACKEND:-kinematic}" ${JOBS:+-j "$JOBS"} --out "$out/$sim-compare" >/dev/null
+    --backend "${BACKEND:-kinematic}" ${JOBS:+-j "$JOBS"} --out "$out/$sim-compare" |
+    grep -E "streams \(" >&2
 done
 python3 "$here/tracking_error_report.py" "$out"
