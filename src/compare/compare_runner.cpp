@@ -23,6 +23,7 @@
 #include "compare/compare_plots.hpp"
 #include "compare/compare_tables.hpp"
 #include "compare/stream_check.hpp"
+#include "compare/worker_pipe.hpp"
 #include "intman_check/checker.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
@@ -108,16 +109,6 @@ StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, Network
   return row;
 }
 
-void WriteAll(int fd, const std::string& text) {
-  size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) _exit(3);  // the parent is gone
-    done += static_cast<size_t>(n);
-  }
-}
-
 std::string OneLine(std::string text) {
   std::replace(text.begin(), text.end(), '\n', ' ');
   std::replace(text.begin(), text.end(), '\t', ' ');
@@ -157,7 +148,7 @@ std::string OneLine(std::string text) {
     }
     std::string answer = "R " + row.ToCsv() + "\nT " + timings.ToCsv() + "\n";
     if (!message.empty()) answer += "F " + message + "\n";
-    WriteAll(results_fd, answer + "D\n");
+    WriteAllOrExit(results_fd, answer + "D\n");
   }
   std::fflush(nullptr);
   _exit(0);

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "compare/compare_plots.hpp"
+#include "compare/worker_pipe.hpp"
 #include "intman/certified_bound.hpp"
 #include "intman/policy_registry.hpp"
 #include "run/prepared_run.hpp"
@@ -233,13 +234,7 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
         answer.push_back('E');
         answer += e.what();
       }
-      size_t done = 0;
-      while (done < answer.size()) {
-        const ssize_t n = ::write(fds[1], answer.data() + done, answer.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) _exit(3);
-        done += static_cast<size_t>(n);
-      }
+      WriteAllOrExit(fds[1], answer);
       std::fflush(nullptr);
       _exit(0);
     }
