@@ -99,12 +99,18 @@ target_compile_options(intman_link PRIVATE ${INTMAN_WARNINGS})
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 intman_folder_library(intman_mocap mocap)
 target_link_libraries(intman_mocap PUBLIC intman_util intman_network PRIVATE PkgConfig::PCAP)
+# The lab backend: the robots over their links, the mocap, the perimeter ring.
+intman_folder_library(intman_lab lab)
+target_link_libraries(intman_lab PUBLIC intman_backends intman_mocap intman_link
+  PRIVATE tomlplusplus::tomlplusplus)
 # The fleet emulator: lab robots (the firmware core) behind emulated links,
-# and an emulated motion capture publishing NatNet.
+# and an emulated motion capture publishing NatNet; in lock step, the lab
+# backend's transport.
 intman_folder_library(intman_fleet fleet)
-target_link_libraries(intman_fleet PUBLIC intman_network intman_mocap intman_link)
+target_link_libraries(intman_fleet PUBLIC intman_network intman_mocap intman_link intman_lab)
 intman_folder_library(intman_run run)
-target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances)
+target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances intman_lab
+  intman_fleet)
 # intman compare: many streams on worker processes, resumable tables; the
 # ranks of mpirun (Open MPI) as shards.
 set(MPI_CXX_SKIP_MPICXX TRUE)  # MPI's C interface only, not the removed C++ bindings

@@ -42,6 +42,9 @@ size_t RobotCore::OnFrame(const uint8_t* frame, size_t size, uint32_t now_ms, ui
       }
       mode_ = m.heartbeat.mode;
       break;
+    case kRoute:
+      next_lane_ = m.route.next_lane;
+      break;
     case kPing: {
       Message pong;
       pong.type = kPong;

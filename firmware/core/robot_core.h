@@ -53,6 +53,9 @@ class RobotCore {
   uint8_t status() const;  // intman_link::kStatus* bits
   float command_mps() const { return command_; }
   uint16_t rejected_frames() const { return rejected_; }
+  // The lane to turn into at the perimeter ring's next branch (kRoute); 0:
+  // none yet, stay on the ring. The sketch's line follower reads it there.
+  uint8_t next_lane() const { return next_lane_; }
 
   // The horizon's target at `now_ms`: linear in s and v between samples.
   // False when the horizon is empty or over.
@@ -74,6 +77,7 @@ class RobotCore {
   float s_ = 0.0f;
   uint16_t state_sequence_ = 0;
   uint16_t rejected_ = 0;
+  uint8_t next_lane_ = 0;
 };
 
 }  // namespace intman_robot

@@ -43,6 +43,8 @@ size_t PayloadSize(const Message& m) {
       return 8;
     case kPong:
       return 12;
+    case kRoute:
+      return 1;
     default:
       return 0;
   }
@@ -175,6 +177,9 @@ size_t Encode(const Message& m, uint8_t* out, size_t capacity) {
       w.U32(m.pong.t_host_ms);
       w.U32(m.pong.t_robot_ms);
       break;
+    case kRoute:
+      w.U8(m.route.next_lane);
+      break;
   }
   w.U16(Crc16(raw, w.n));
   if (capacity < 1) return 0;
@@ -238,6 +243,10 @@ DecodeStatus Decode(const uint8_t* frame, size_t size, Message* out) {
       m.pong.nonce = r.U32();
       m.pong.t_host_ms = r.U32();
       m.pong.t_robot_ms = r.U32();
+      break;
+    case kRoute:
+      if (payload != 1) return kBadLength;
+      m.route.next_lane = r.U8();
       break;
     default:
       return kUnknownType;

@@ -31,6 +31,7 @@ enum MessageType {
   kHeartbeat = 3,  // PC -> robot: run, hold or e-stop
   kPing = 4,       // PC -> robot: for the round trip and the clock offset
   kPong = 5,       // robot -> PC: the ping answered with the robot's clock
+  kRoute = 6,      // PC -> robot: which lane to take at the next branch of the perimeter ring
 };
 
 enum Mode {
@@ -76,6 +77,13 @@ struct Pong {
   uint32_t t_robot_ms;  // the robot's clock when it answered
 };
 
+// The lab robots loop: out of the RoI along the perimeter ring and back in on
+// a lane the PC chooses. At the ring's branch to that lane's entry the line
+// follower turns off; without a route it stays on the ring.
+struct Route {
+  uint8_t next_lane;  // lane id (1-based); 0: none, stay on the ring
+};
+
 struct Message {
   uint8_t type;  // MessageType
   uint8_t robot;
@@ -86,6 +94,7 @@ struct Message {
     Heartbeat heartbeat;
     Ping ping;
     Pong pong;
+    Route route;
   };
 };
 

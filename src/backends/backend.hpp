@@ -100,11 +100,25 @@ struct RobotArrival {
   RobotState state;  // at the RoI entry, when it was seen there
 };
 
+// A robot that will reach the RoI entry on its own (a lab robot coming round
+// the perimeter) and asks to enter at t_entry_s, a later step of the run, in
+// state `entry` (x = -d). The run loop answers before the next step
+// (Backend::AnswerEntry): granted, the robot is admitted then and its plan
+// starts at t_entry_s; refused, it stops before the entry and asks again.
+// Asking ahead is how a world that takes time to act gets its plan in time
+// (paper §VI: the provisional phase is computed Δ_p + δ before t_A).
+struct EntryRequest {
+  RobotParams params;
+  double t_entry_s = 0.0;
+  RobotState entry;
+};
+
 // What a world reports at one instant.
 struct WorldSample {
   double t_s = 0.0;                        // when the reports hold, on the run's clock [s]
   std::vector<RobotReport> robots;         // in the RoI, in admission order
   std::vector<RobotArrival> arrivals;      // entered on their own since the last sample
+  std::vector<EntryRequest> entry_requests;  // ask to enter at a later step
   std::vector<WorldCollision> collisions;  // registered by the world since the last sample
 };
 
@@ -129,6 +143,8 @@ class Backend {
   // returns the world then. Robots whose front passed the end of the RoI have
   // left it.
   virtual WorldSample Step(const PlanTable& plans, double until_s) = 0;
+  // The answer to an EntryRequest of the last sample (worlds that ask).
+  virtual void AnswerEntry(int /*robot*/, bool /*granted*/) {}
   // Ends the world's run (stops every robot); safe to call more than once.
   virtual void Shutdown() {}
 };

@@ -22,6 +22,7 @@
 #include <string>
 
 #include "backends/backend.hpp"
+#include "lab/lab_backend.hpp"
 #include "cli/compare_command.hpp"
 #include "cli/mocap_command.hpp"
 #include "cli/optgap_command.hpp"
@@ -51,6 +52,9 @@ namespace {
 // that the staging directory is removed and the backend shut down.
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void OnInterrupt(int signal) { g_interrupted = signal; }
+// Set by SIGUSR1: the operator's e-stop of the lab robots.
+volatile std::sig_atomic_t g_estop = 0;
+extern "C" void OnEStop(int) { g_estop = 1; }
 
 struct RunOptions {
   std::string backend = "sumo";
@@ -73,6 +77,7 @@ struct RunOptions {
   std::string save_problems = "none";
   std::string solver = "ipm";
   std::string fallback_solver = "ipopt";
+  std::string lab_config;
 };
 
 // "7" -> 7; anything but a decimal integer in [0, 2^64 - 1] is refused (CLI11
@@ -147,6 +152,7 @@ int Run(const RunOptions& o) {
   choices.traci = o.traci;
   choices.gui = o.gui;
   choices.sumo_args = o.sumo_args;
+  choices.lab_config = o.lab_config;
   NetworkCache networks;
   PreparedRun run = PrepareRun(sc, choices, networks);
   RunSpec& spec = run.spec;
@@ -165,6 +171,11 @@ int Run(const RunOptions& o) {
   ScopedShutdown shutdown(*backend);
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
+  if (auto* lab_backend = dynamic_cast<lab::LabBackend*>(backend.get())) {
+    lab_backend->SetLogDirectory(out.File("lab_log.jsonl").parent_path());
+    lab_backend->SetEStopFlag(&g_estop);
+    std::signal(SIGUSR1, OnEStop);
+  }
   RunResult r;
   try {
     const auto outputs = RunFileOutputs(out, spec);
@@ -308,9 +319,14 @@ int Main(int argc, char** argv) {
   RunOptions o;
   auto* run = app.add_subcommand("run", "Run one stream of robots and write a run directory");
   run->add_option("--backend", o.backend,
-                  "World to run in: sumo (SUMO through libsumo, headless) or kinematic (the exact "
-                  "double integrator)")
+                  "World to run in: sumo (SUMO through libsumo, headless), kinematic (the exact "
+                  "double integrator) or lab (the lab robots, or the fleet emulator, as "
+                  "--lab-config says)")
       ->capture_default_str();
+  run->add_option("--lab-config", o.lab_config,
+                  "With --backend lab: the lab configuration (robots, their addresses and rigid "
+                  "bodies, the mocap, the ring; lab/README.md). SIGUSR1 or its estop_file stops "
+                  "every robot");
   run->add_option("--traci", o.traci,
                   "With --backend sumo: drive a SUMO started separately with --remote-port, at "
                   "HOST:PORT (over TraCI instead of libsumo)");

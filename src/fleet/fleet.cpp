@@ -44,7 +44,8 @@ Fleet::Fleet(const std::vector<RobotSpec>& robots, const RobotModel& model, cons
     : model_(model), noise_(seed) {
   for (size_t i = 0; i < robots.size(); ++i) {
     const RobotSpec& s = robots[i];
-    if (s.path == nullptr) throw std::invalid_argument("fleet: a robot without a path");
+    if ((s.path == nullptr) == (s.circuit == nullptr))
+      throw std::invalid_argument("fleet: a robot needs a path or a circuit");
     if (s.id < 0 || s.id > 255) throw std::invalid_argument("fleet: robot ids are 0 .. 255");
     intman_robot::CoreConfig core = model.core;
     core.robot_id = static_cast<uint8_t>(s.id);
@@ -56,6 +57,9 @@ Fleet::Fleet(const std::vector<RobotSpec>& robots, const RobotModel& model, cons
                                               s.x0_m,
                                               0.0,
                                               0.0});
+    r->lane = s.lane;
+    r->next_lane = s.next_lane;
+    r->path = s.circuit ? &s.circuit->Leg(s.lane, s.next_lane != 0 ? s.next_lane : s.lane) : s.path;
     robots_.push_back(std::move(r));
   }
 }
@@ -95,7 +99,7 @@ void Fleet::Step(double dt) {
     const double target = std::clamp(command, 0.0, model_.saturation_mps);
     r.v += (target - r.v) * std::min(1.0, dt / model_.motor_lag_s);
     const double moved = r.v * dt;
-    r.x = std::min(r.x + moved, r.spec.path->x_max());
+    Advance(r, moved);
     r.odometry += moved * model_.odometry_scale;
     // The robot reports its state every 50 ms.
     if (now % 50 == 0) {
@@ -103,6 +107,33 @@ void Fleet::Step(double dt) {
       if (n > 0) r.from_robot.Send({reply, reply + n}, t_);
     }
     for (auto& d : r.from_robot.Deliver(t_)) to_pc_.push_back({r.spec.id, std::move(d)});
+  }
+}
+
+void Fleet::Advance(Robot& r, double moved) {
+  const LabCircuit* c = r.spec.circuit;
+  if (!c) {
+    r.x = std::min(r.x + moved, r.path->x_max());
+    return;
+  }
+  // Until its RoI end the robot may still be routed elsewhere: the legs of a
+  // lane share the path up to there.
+  if (r.next_lane == 0) {
+    const int routed = r.core.next_lane();
+    const auto lanes = c->lanes();
+    const int to = std::find(lanes.begin(), lanes.end(), routed) != lanes.end() ? routed : r.lane;
+    r.path = &c->Leg(r.lane, to);
+    if (r.x + moved >= c->RoiEnd(r.lane)) r.next_lane = to;
+  }
+  r.x += moved;
+  const int to = r.next_lane != 0 ? r.next_lane : r.lane;
+  const double end = c->LegEnd(r.lane, to);
+  if (r.x >= end) {
+    r.x = c->RoiStart(to) + (r.x - end);
+    r.lane = to;
+    r.next_lane = 0;
+    r.path = &c->Leg(to, to);
+    ++r.laps;
   }
 }
 
@@ -115,8 +146,11 @@ std::vector<Fleet::FromRobot> Fleet::ReceiveFromRobots() {
 
 PlanePose Fleet::pose(int id) const {
   const Robot& r = Find(id);
-  return r.spec.path->PoseAt(r.x, r.spec.length_m);
+  return r.path->PoseAt(r.x, r.spec.length_m);
 }
+int Fleet::lane(int id) const { return Find(id).lane; }
+int Fleet::next_lane(int id) const { return Find(id).next_lane; }
+int Fleet::laps(int id) const { return Find(id).laps; }
 double Fleet::x(int id) const { return Find(id).x; }
 double Fleet::v(int id) const { return Find(id).v; }
 const intman_robot::RobotCore& Fleet::core(int id) const { return Find(id).core; }
@@ -130,7 +164,7 @@ std::vector<uint8_t> Fleet::MocapFrame() {
   std::normal_distribution<double> noise(0.0, model_.mocap_noise_m);
   for (const auto& rp : robots_) {
     const Robot& r = *rp;
-    const PlanePose front = r.spec.path->PoseAt(r.x, r.spec.length_m);
+    const PlanePose front = r.path->PoseAt(r.x, r.spec.length_m);
     // Heading: navigational degrees (0 = +y, clockwise); the body's centre is
     // half a length behind its front.
     const double h = front.heading_deg * std::numbers::pi / 180.0;

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mocap/natnet.hpp"
+#include "network/lab_circuit.hpp"
 #include "network/lane_path_shape.hpp"
 #include "robot_core.h"
 
@@ -62,11 +63,19 @@ class EmulatedLink {
   int sent_ = 0, lost_ = 0;
 };
 
+// A robot follows one lane path to its end, or loops on the lab circuit: it
+// starts on the leg (lane, next_lane) and, on each later leg, commits at the
+// leg's RoI end to the lane its core was last routed to (kRoute; none: the
+// same lane again, once round the ring), whose leg it joins at that lane's
+// RoI entry.
 struct RobotSpec {
   int id = 0;                           // robot id on the link and mocap rigid-body id
-  const LanePathShape* path = nullptr;  // not owned
+  const LanePathShape* path = nullptr;  // not owned; null with a circuit
   double length_m = 0.1;
-  double x0_m = 0.0;  // its front on the path at the start
+  double x0_m = 0.0;                    // its front on the path (the first leg) at the start
+  const LabCircuit* circuit = nullptr;  // not owned
+  int lane = 0;                         // with a circuit: the lane of its first leg,
+  int next_lane = 0;                    // and that leg's next lane (0: routed by its core)
 };
 
 class Fleet {
@@ -91,8 +100,13 @@ class Fleet {
   double now_s() const { return t_; }
   uint32_t clock_ms() const { return static_cast<uint32_t>(t_ * 1000.0 + 0.5); }
   size_t size() const { return robots_.size(); }
-  // The true state of robot `id`.
+  // The true state of robot `id` (x on its current path: with a circuit, its leg).
   double x(int id) const;
+  // With a circuit: the lane of its current leg, and the next lane (0 while
+  // it may still change); legs completed.
+  int lane(int id) const;
+  int next_lane(int id) const;
+  int laps(int id) const;
   double v(int id) const;
   PlanePose pose(int id) const;
   const intman_robot::RobotCore& core(int id) const;
@@ -106,7 +120,10 @@ class Fleet {
     intman_link::FrameReader reader;
     EmulatedLink to_robot, from_robot;
     double x = 0.0, v = 0.0, odometry = 0.0;
+    const LanePathShape* path = nullptr;  // the current one
+    int lane = 0, next_lane = 0, laps = 0;
   };
+  void Advance(Robot& r, double moved);
   Robot& Find(int id);
   const Robot& Find(int id) const;
 

@@ -1,5 +1,7 @@
 #include "mocap/mocap_tracker.hpp"
 
+#include <limits>
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -82,7 +84,19 @@ std::vector<RobotFix> MocapTracker::Update(const natnet::FrameOfData& frame, dou
       const Point2 front{origin.x + s.spec.body_to_front_m * std::cos(h),
                          origin.y + s.spec.body_to_front_m * std::sin(h)};
       measured[i] = front;
-      const LanePathShape::Projection p = s.spec.path->Project(front);
+      // Near its last good fix when it has one: a path may come back near
+      // itself (a lab leg ends where it began).
+      const double window = s.good_x ? settings_.max_speed_mps * (t - *s.good_t) +
+                                           settings_.jump_margin_m + settings_.max_off_path_m
+                                     : std::numeric_limits<double>::infinity();
+      LanePathShape::Projection p =
+          s.good_x ? s.spec.path->Project(front, *s.good_x - window, *s.good_x + window)
+                   : s.spec.path->Project(front);
+      // Off the path near there but on it elsewhere: a jump (found below).
+      if (s.good_x && p.distance_m > settings_.max_off_path_m) {
+        const LanePathShape::Projection anywhere = s.spec.path->Project(front);
+        if (anywhere.distance_m <= settings_.max_off_path_m) p = anywhere;
+      }
       fix.x_m = p.x;
       fix.off_path_m = p.distance_m;
       fix.status = FixStatus::kGood;

@@ -33,6 +33,16 @@ LanePathShape::LanePathShape(const SumoLanePath& path) {
   Add(path.outgoing_shape, path.intersection_length_m, path.exit_length_m);
 }
 
+LanePathShape::LanePathShape(const SumoLanePath& path, const Polyline& continuation)
+    : LanePathShape(path) {
+  if (continuation.size() < 2)
+    throw std::invalid_argument(fmt::format("lane {}: a continuation needs two points", path.id));
+  double length = 0.0;
+  for (size_t k = 1; k < continuation.size(); ++k)
+    length += Norm(Minus(continuation[k], continuation[k - 1]));
+  Add(continuation, x_max(), length);
+}
+
 LanePathShape::Location LanePathShape::At(double x, bool upper) const {
   size_t k = 0;
   while (k + 1 < pieces_.size() && (upper ? x >= pieces_[k].x1 : x > pieces_[k].x1)) ++k;
@@ -67,14 +77,25 @@ PlanePose LanePathShape::PoseAt(double x, double length_m) const {
 }
 
 LanePathShape::Projection LanePathShape::Project(Point2 q) const {
-  Projection best{x_min(), std::numeric_limits<double>::infinity()};
+  return Project(q, -std::numeric_limits<double>::infinity(),
+                 std::numeric_limits<double>::infinity());
+}
+
+LanePathShape::Projection LanePathShape::Project(Point2 q, double x_lo, double x_hi) const {
+  Projection best{std::clamp(x_min(), x_lo, x_hi), std::numeric_limits<double>::infinity()};
   for (const Piece& p : pieces_) {
     if (p.points.size() < 2 || !(p.factor > 0)) continue;
     for (size_t j = 0; j + 1 < p.points.size(); ++j) {
       const Point2 seg = Minus(p.points[j + 1], p.points[j]);
       const double len = p.arc[j + 1] - p.arc[j];
       if (!(len > 0)) continue;
-      const double f = std::clamp(Dot(Minus(q, p.points[j]), seg) / (len * len), 0.0, 1.0);
+      // The part of the segment inside [x_lo, x_hi], as fractions of it.
+      const double xa = p.x0 + p.arc[j] / p.factor, xb = p.x0 + p.arc[j + 1] / p.factor;
+      const double f_lo = std::max(0.0, (x_lo - xa) / (xb - xa));
+      const double f_hi = std::min(1.0, (x_hi - xa) / (xb - xa));
+      if (f_lo > f_hi) continue;
+      const double f =
+          std::clamp(Dot(Minus(q, p.points[j]), seg) / (len * len), f_lo, f_hi);
       const Point2 on{p.points[j].x + f * seg.x, p.points[j].y + f * seg.y};
       const double dist = Norm(Minus(q, on));
       if (dist < best.distance_m) best = {p.x0 + (p.arc[j] + f * len) / p.factor, dist};

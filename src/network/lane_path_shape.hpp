@@ -47,6 +47,10 @@ class LanePathShape {
   // Throws std::invalid_argument when the path has no lane shapes (it was
   // not loaded by LoadSumoIntersection).
   explicit LanePathShape(const SumoLanePath& path);
+  // The path continued past its RoI end by `continuation` (the lab's perimeter
+  // ring, which SUMO does not model), whose x runs on from w + e at one metre
+  // per metre of shape; it starts where the path ends.
+  LanePathShape(const SumoLanePath& path, const Polyline& continuation);
 
   double x_min() const { return pieces_.front().x0; }
   double x_max() const { return pieces_.back().x1; }
@@ -66,6 +70,10 @@ class LanePathShape {
     double distance_m = 0.0;  // [m]
   };
   Projection Project(Point2 p) const;
+  // The same among the points of the path with x in [x_lo, x_hi] (a path
+  // that comes back near itself, as a lab leg from a lane round the ring to
+  // its own entry does, is told apart by where the robot was).
+  Projection Project(Point2 p, double x_lo, double x_hi) const;
 
  private:
   void Add(const Polyline& shape, double x0, double length);

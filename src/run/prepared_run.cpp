@@ -6,6 +6,9 @@
 #include <cmath>
 
 #include "backends/sumo_backend.hpp"
+#include "fleet/fleet_transport.hpp"
+#include "lab/lab_backend.hpp"
+#include "lab/udp_transport.hpp"
 #include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
 #include "network/footprint_clearance.hpp"
@@ -59,10 +62,25 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
   run.choices = std::move(choices);
   const ScenarioConfig& sc = run.scenario;
   const RunChoices& c = run.choices;
-  if (c.backend != "sumo" && c.backend != "kinematic") {
-    if (c.backend == "lab")
-      throw InputError("--backend: 'lab' is not part of this build yet (use sumo or kinematic)");
-    throw InputError("--backend: unknown backend '" + c.backend + "' (known: sumo, kinematic)");
+  if (c.backend != "sumo" && c.backend != "kinematic" && c.backend != "lab")
+    throw InputError("--backend: unknown backend '" + c.backend +
+                     "' (known: sumo, kinematic, lab)");
+  if (c.backend == "lab") {
+    if (c.lab_config.empty())
+      throw InputError("--backend lab: needs --lab-config FILE (the robots, the mocap, the ring)");
+    run.lab = std::make_shared<const lab::LabConfig>(lab::LoadLabConfig(c.lab_config));
+    // The lab's parameters (paper §VII.A, or the configuration's) replace the
+    // scenario's; its robots are the lab's, looping, not a generated stream.
+    ScenarioConfig& s = run.scenario;
+    s.robots.vmax_mps = run.lab->vmax_mps;
+    for (auto& [lane, v] : s.robots.lane_vmax_mps) v = run.lab->vmax_mps;
+    s.robots.tracking_error_bound_m = run.lab->tracking_error_bound_m;
+    s.timing.coordination_period_s = run.lab->coordination_period_s;
+    s.timing.horizon_s = run.lab->horizon_s;
+    s.source_path += " (with " + c.lab_config + ")";
+    s.Validate();
+  } else if (!c.lab_config.empty()) {
+    throw InputError("--lab-config: only with --backend lab");
   }
   if (c.backend != "sumo" && (!c.traci.empty() || c.gui || !c.sumo_args.empty()))
     throw InputError(std::string("--") +
@@ -99,7 +117,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
     throw InputError(c.rates_option + ": the robots of this scenario come from its route file " +
                      sc.routes +
                      "; generate a scenario with other rates instead (intman scenario generate)");
-  run.stream = LoadStream(sc, run.network->intersection);
+  if (c.backend != "lab") run.stream = LoadStream(sc, run.network->intersection);
 
   RunSpec& spec = run.spec;
   spec.scenario = sc.name;
@@ -120,9 +138,61 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
   spec.show_progress = c.show_progress;
   spec.save_problems = c.save_problems;
   spec.fallback_solver = c.fallback_solver;
+  if (run.lab) {
+    // Plans from predicted states, the coordinated phase computed
+    // N_p·Δ_c + δ ahead (paper §VI); the world judged with the robots' own
+    // length L, not L + 2b.
+    spec.plan_from_predictions = true;
+    spec.coordination_lead_s =
+        run.lab->max_provisional_robots * run.lab->coordinated_per_robot_s + run.lab->link_delay_s;
+    ScenarioConfig judged = sc;
+    judged.robots.tracking_error_bound_m = 0.0;
+    std::shared_ptr<const PreparedNetwork> unpadded = networks.Get(judged);
+    spec.safety_geometry =
+        std::shared_ptr<const Geometry>(unpadded, &unpadded->intersection.geometry);
+  }
 
   run.solver = MakeSolver(c.solver);
   return run;
+}
+
+std::shared_ptr<const LabCircuit> MakeLabCircuit(const PreparedRun& run) {
+  try {
+    return std::make_shared<const LabCircuit>(run.network->intersection, run.lab->ring_spur_m);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(fmt::format("{}: {}", run.lab->source_path, e.what()));
+  }
+}
+
+std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
+                                                std::shared_ptr<const LabCircuit> circuit,
+                                                std::unique_ptr<lab::LabTransport> transport) {
+  const ScenarioConfig& sc = run.scenario;
+  const lab::LabConfig& config = *run.lab;
+  if (!circuit) circuit = MakeLabCircuit(run);
+  lab::LabRobotParams params;
+  params.length_m = sc.robots.length_m;
+  params.width_m = sc.robots.width_m;
+  params.umin_mps2 = sc.robots.umin_mps2;
+  params.umax_mps2 = sc.robots.umax_mps2;
+  params.vmax_mps = config.vmax_mps;
+  if (sc.parameter_mode == ParameterMode::kHeterogeneous) {
+    params.priorities = sc.robots.priorities;
+    params.priority_probabilities = sc.robots.priority_probabilities;
+  }
+  params.seed = sc.seed;
+  if (transport) {
+  } else if (config.emulator) {
+    try {
+      transport = std::make_unique<fleet::FleetTransport>(config, circuit, sc.robots.length_m);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(fmt::format("{}: {}", config.source_path, e.what()));
+    }
+  } else {
+    transport = lab::MakeUdpTransport(config);
+  }
+  return std::make_unique<lab::LabBackend>(config, run.geometry(), circuit, params,
+                                           std::move(transport), run.spec.sim_step_s);
 }
 
 std::unique_ptr<Backend> StartBackend(const PreparedRun& run) {
@@ -153,6 +223,8 @@ std::unique_ptr<Backend> StartBackend(const PreparedRun& run) {
       so.sumo_binary = "sumo-gui";
     }
     backend = MakeSumoBackend(run.network->intersection, so);
+  } else if (c.backend == "lab") {
+    backend = MakeLabBackend(run, nullptr, nullptr);
   } else {
     backend = MakeKinematicBackend(run.geometry(), run.spec.sim_step_s);
   }

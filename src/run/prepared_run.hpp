@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "backends/backend.hpp"
+#include "lab/lab_backend.hpp"
+#include "lab/lab_config.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/coordination_strategy.hpp"
 #include "intman/trajectory_solver.hpp"
@@ -34,6 +36,8 @@ struct RunChoices {
   std::string traci;  // HOST:PORT of a running SUMO
   bool gui = false;   // start sumo-gui over TraCI
   std::vector<std::string> sumo_args;
+  // Lab only: the lab configuration file (lab/README.md).
+  std::string lab_config;
 };
 
 // A network's intersection, with the footprint clearances of one robot size
@@ -69,6 +73,8 @@ struct PreparedRun {
   // The policy, as the controller's strategy; null for a baseline that runs
   // without the controller (sumo-native).
   std::unique_ptr<CoordinationStrategy> strategy;
+  // Lab: its configuration (loaded by PrepareRun).
+  std::shared_ptr<const lab::LabConfig> lab;
   const Geometry& geometry() const { return network->intersection.geometry; }
   bool world_driven() const { return !strategy; }
 };
@@ -80,6 +86,13 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
 
 // The prepared run's world, started.
 std::unique_ptr<Backend> StartBackend(const PreparedRun& run);
+// The lab's pieces, for harnesses that keep a hand on the transport (the
+// tests reach the emulated robots' true states): the circuit of the run's
+// network, and the backend on it over `transport` (null: the configuration's).
+std::shared_ptr<const LabCircuit> MakeLabCircuit(const PreparedRun& run);
+std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
+                                                std::shared_ptr<const LabCircuit> circuit,
+                                                std::unique_ptr<lab::LabTransport> transport);
 
 // Shuts a world down on every way out of a scope (an exception, an
 // interruption): stopping every robot is the lab's first safety rule. Now()

@@ -102,7 +102,9 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     fallback_solver = MakeSolver(spec.fallback_solver);
     controller.SetFallbackSolver(fallback_solver.get());
   }
-  SafetyMonitor monitor(geometry);
+  // The world is judged by its own geometry: the lab plans with L + 2b.
+  const Geometry& judged = spec.safety_geometry ? *spec.safety_geometry : geometry;
+  SafetyMonitor monitor(judged);
   controller.SetSolveObserver([&observers](const TrajectoryProblem& p, const SolveResult& r) {
     for (RunObserver* o : observers) o->OnSolve(p, r);
   });
@@ -115,7 +117,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                      [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
 
   const bool world_state = backend.reports_world_state();
-  for (RunObserver* o : observers) o->OnStart({&geometry, &spec, world_state});
+  for (RunObserver* o : observers) o->OnStart({&judged, &spec, world_state});
   int world_collisions = 0;
   long search_orders = 0;  // crossing orders evaluated by a searching strategy
   int search_phases = 0, search_capped_phases = 0;
@@ -147,11 +149,15 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   };
 
   RunResult result;
+  const double period = spec.controller.coordination_period_s;
+  int next_coordination = 1;         // the next coordinated phase k to compute
+  std::vector<int> pending_entries;  // granted an entry that has not come yet
   const long long last_step = std::llround((spec.duration_s + spec.drain_limit_s) / dt);
   long long n = 0;
   // Per-step tables, kept across steps so that their memory is reused.
   std::vector<std::pair<int, RobotState>> state_of;  // what the controller plans from
   PlanTable plans;
+  std::map<int, Trajectory> spliced;  // plans that start later, joined to those they replace
   std::vector<MonitoredRobot> monitored;
   std::vector<StepRobot> step_robots;
   auto find_state = [&](int id) -> const RobotState* {
@@ -173,7 +179,10 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
       const bool arrived_now =
           std::any_of(sample.arrivals.begin(), sample.arrivals.end(),
                       [&](const RobotArrival& a) { return a.params.id == o.id; });
-      if (!arrived_now) state_of.emplace_back(o.id, PlanningState(controller.robot(o.id), t, o));
+      if (arrived_now) continue;
+      const RobotRecord& r = controller.robot(o.id);
+      state_of.emplace_back(o.id, spec.plan_from_predictions ? r.StateAt(t) : PlanningState(r, t, o));
+      std::erase(pending_entries, o.id);  // it has entered
     }
     auto state_now = [&](int id) -> RobotState {
       const RobotState* s = find_state(id);
@@ -181,15 +190,20 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     };
 
     // Coordination first: a robot admitted at kT_c is not in V_p(k) and must plan
-    // against its leader's new plan, not the one it is about to replace.
-    if (n > 0 && n % steps_per_period == 0) {
-      const int k = static_cast<int>(n / steps_per_period);
-      const auto stats = controller.Coordinate(k, t, [&](int id) -> std::optional<RobotState> {
-        const RobotState* s = find_state(id);
-        if (!s) return std::nullopt;
-        return *s;
-      });
-      for (RunObserver* o : observers) o->OnCoordination(t, stats);
+    // against its leader's new plan, not the one it is about to replace. With a
+    // lead (paper §VI), phase k is computed at the first step at or after
+    // kT_c - lead, for kT_c, from the states the plans predict then.
+    const double t_coord = static_cast<double>(next_coordination) * period;
+    if (t + spec.coordination_lead_s + 1e-9 >= t_coord) {
+      const int k = next_coordination++;
+      const bool predicted = spec.plan_from_predictions || spec.coordination_lead_s > 0.0;
+      const auto stats =
+          controller.Coordinate(k, t_coord, [&](int id) -> std::optional<RobotState> {
+            const RobotState* s = predicted ? nullptr : find_state(id);
+            if (!s) return std::nullopt;
+            return *s;
+          });
+      for (RunObserver* o : observers) o->OnCoordination(t_coord, stats);
       search_orders += stats.orders_evaluated;
       if (stats.orders_evaluated > 0) ++search_phases;
       if (stats.search_capped) ++search_capped_phases;
@@ -201,6 +215,33 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
       controller.Admit(a.params, t, t, a.state);
       state_of.emplace_back(a.params.id, a.state);
       ++result.robots_admitted;
+    }
+    // Robots that ask to enter at a later step (lab robots, which need their
+    // plan before they get there): granted when (6) will hold then against
+    // the lane's last robot as planned, within the arrival window, and when
+    // their entry lies between the last coordinated phase computed and the
+    // next: before it, their leader's plan is not the one it follows then;
+    // after the next, their provisional plan would miss their leader's new one.
+    const double next_coordination_s = static_cast<double>(next_coordination) * period;
+    for (const EntryRequest& q : sample.entry_requests) {
+      bool granted = q.t_entry_s > t + 1e-9 && q.t_entry_s < spec.duration_s - 1e-9 &&
+                     q.t_entry_s < next_coordination_s - 1e-9 &&
+                     q.t_entry_s >= next_coordination_s - period - 1e-9;
+      if (granted)
+        if (auto leader = controller.LastOnLane(q.params.lane)) {
+          const RobotRecord& lr = controller.robot(*leader);
+          granted = controller.AdmissionSlack(q.params, q.t_entry_s, q.entry,
+                                              lr.plan.At(q.t_entry_s), lr.params.length_m) >= 0;
+        }
+      if (granted) {
+        controller.Admit(q.params, q.t_entry_s, q.t_entry_s, q.entry);
+        pending_entries.push_back(q.params.id);
+        ++result.robots_admitted;
+      }
+      timed([&] {
+        backend.AnswerEntry(q.params.id, granted);
+        return 0;
+      });
     }
     // Admission (DESIGN §3): at the first step at or after the tentative time at
     // which (6) holds against the previous robot of the lane; lanes queue in order.
@@ -226,23 +267,34 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     monitored.clear();
     plans.Clear();
     step_robots.clear();
+    // A plan computed ahead (a coordinated phase before kT_c) starts later
+    // than now: until then the robot follows the plan it replaces.
+    spliced.clear();
+    auto followed = [&](int id) -> const Trajectory& {
+      const RobotRecord& r = controller.robot(id);
+      if (r.plan.start_time() <= t + 1e-9 || r.history.empty()) return r.plan;
+      return spliced.emplace(id, Trajectory::Concatenate(r.history.back(), r.plan))
+          .first->second;
+    };
     for (const auto& o : in_roi) {
       const RobotRecord& r = controller.robot(o.id);
-      StepRobot s{&o, &r, r.plan.AccelAt(t), {}};
+      const Trajectory& plan = followed(o.id);
+      StepRobot s{&o, &r, plan.AccelAt(t), {}};
       if (world_state) {
-        s.planned = r.plan.At(t);
+        s.planned = plan.At(t);
         max_tracking_error_m = std::max(max_tracking_error_m, std::abs(o.state.x - s.planned.x));
       }
       step_robots.push_back(s);
       monitored.push_back({r.params, o.state, s.u});
-      plans.Add(o.id, &r.plan);
+      plans.Add(o.id, &plan);
     }
+    for (int id : pending_entries) plans.Add(id, &followed(id));
     monitor.Check(t, monitored);
     for (RunObserver* o : observers) o->OnStep({t, &step_robots, result.robots_admitted});
 
     bool all_admitted = true;
     for (const auto& [lane, q] : waiting) all_admitted = all_admitted && q.empty();
-    if (t >= spec.duration_s - 1e-9 && all_admitted && in_roi.empty()) {
+    if (t >= spec.duration_s - 1e-9 && all_admitted && in_roi.empty() && pending_entries.empty()) {
       result.completed = true;
       break;
     }

@@ -1,6 +1,7 @@
 #pragma once
 // What a run is asked to do (RunSpec) and what it gave (RunResult).
 #include <csignal>
+#include <memory>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "intman/coordination_state.hpp"
+#include "intman/geometry.hpp"
 #include "intman/stream_metrics.hpp"
 
 namespace intman {
@@ -39,6 +41,17 @@ struct RunSpec {
   // (IntersectionController::SetFallbackSolver): ipopt or none. Not used when
   // it is the trajectory solver itself.
   std::string fallback_solver = "ipopt";
+  // Worlds whose robots track their plans only within b (the lab, paper §VI):
+  // the controller plans from the plans' own states (perfect prediction)
+  // rather than from measured ones, and the k-th coordinated phase is
+  // computed this long before kT_c (N_p·Δ_c + δ), from the states the plans
+  // predict for kT_c.
+  bool plan_from_predictions = false;
+  double coordination_lead_s = 0.0;
+  // The geometry that the safety monitor and the outputs (geometry.json, the
+  // checker's) judge the world's states by, when it differs from the one the
+  // controller plans with: the lab plans with L + 2b and is judged with L.
+  std::shared_ptr<const Geometry> safety_geometry;
 };
 
 // Thrown by RunStream when RunSpec::interrupted is set.

@@ -91,6 +91,9 @@ Message Random(std::mt19937& rng, uint8_t type) {
     case kPong:
       m.pong = {any(rng), any(rng), any(rng)};
       break;
+    case kRoute:
+      m.route = {static_cast<uint8_t>(any(rng))};
+      break;
   }
   return m;
 }
@@ -128,13 +131,16 @@ void ExpectSame(const Message& a, const Message& b) {
       EXPECT_EQ(a.pong.t_host_ms, b.pong.t_host_ms);
       EXPECT_EQ(a.pong.t_robot_ms, b.pong.t_robot_ms);
       break;
+    case kRoute:
+      EXPECT_EQ(a.route.next_lane, b.route.next_lane);
+      break;
   }
 }
 
 TEST(LinkProtocol, EveryMessageTypeSurvivesTheRoundTrip) {
   std::mt19937 rng(16);
   for (int trial = 0; trial < 2000; ++trial) {
-    const Message m = Random(rng, static_cast<uint8_t>(1 + trial % 5));
+    const Message m = Random(rng, static_cast<uint8_t>(1 + trial % 6));
     uint8_t frame[kMaxFrameSize];
     const size_t n = Encode(m, frame, sizeof(frame));
     ASSERT_GT(n, 0u);
@@ -151,7 +157,7 @@ TEST(LinkProtocol, EverySingleByteCorruptionIsRejected) {
   std::mt19937 rng(3);
   int checked = 0;
   for (int trial = 0; trial < 50; ++trial) {
-    const Message m = Random(rng, static_cast<uint8_t>(1 + trial % 5));
+    const Message m = Random(rng, static_cast<uint8_t>(1 + trial % 6));
     uint8_t frame[kMaxFrameSize];
     const size_t n = Encode(m, frame, sizeof(frame)) - 1;  // without the delimiter
     for (size_t i = 0; i < n; ++i)
@@ -192,7 +198,7 @@ TEST(LinkProtocol, TheFrameReaderFindsEachMessageInANoisyStream) {
   std::vector<uint8_t> stream{0x13, 0x37};  // joined mid-frame
   std::vector<size_t> starts;
   for (int i = 0; i < 40; ++i) {
-    const Message m = Random(rng, static_cast<uint8_t>(1 + i % 5));
+    const Message m = Random(rng, static_cast<uint8_t>(1 + i % 6));
     uint8_t frame[kMaxFrameSize];
     const size_t n = Encode(m, frame, sizeof(frame));
     stream.push_back(0);

@@ -1,0 +1,709 @@
+#include "lab/lab_backend.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "link_protocol.h"
+#include "util/input_error.hpp"
+
+namespace intman::lab {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMinCruise = 0.05;       // slower than this [m/s], a robot asks to enter stopped
+constexpr double kAtEntry = 0.005;        // a stopped robot this close to the entry asks [m]
+constexpr double kOnPath = 0.08;          // a body this close to a path is on it [m]
+constexpr double kLookAhead = 1.5;        // the ring rule looks this far along a path [m]
+constexpr double kMergeWatch = 0.6;       // robots this close to their RoI end are about to merge [m]
+constexpr double kPingPeriod = 1.0;       // [s]
+constexpr int kSamples = intman_link::kMaxSetpoints;
+
+std::string Hex(const std::vector<uint8_t>& bytes) {
+  std::string out;
+  out.reserve(bytes.size() * 2);
+  for (uint8_t b : bytes) out += fmt::format("{:02x}", b);
+  return out;
+}
+
+void Append(std::vector<uint8_t>& datagram, const intman_link::Message& m) {
+  uint8_t frame[intman_link::kMaxFrameSize];
+  const size_t n = intman_link::Encode(m, frame, sizeof(frame));
+  datagram.insert(datagram.end(), frame, frame + n);
+}
+
+}  // namespace
+
+struct LabBackend::Robot {
+  LabRobotConfig cfg;
+  int lane = 0, next_lane = 0;  // the current leg
+  double leg_base = 0.0;        // circuit coordinate X at the leg's RoI entry
+  double x = 0.0;               // measured front on the leg (path coordinate)
+  bool seen = false;
+  double last_fix_t = -kInf;    // transport time
+  std::optional<PlanePose> mocap_pose;  // the body as the mocap saw it last (front, heading)
+  double v_cmd = 0.0;           // the speed commanded for now
+  Stage stage = Stage::kRing;
+  RobotParams crossing;         // id 0: none reserved
+  double t_entry = 0.0, v_entry = 0.0;
+  // The link.
+  double last_heard = -kInf;    // transport time of the last message from it
+  uint8_t flags = 0;
+  bool have_odometry = false;
+  double odometry_offset = 0.0;  // its odometry s minus the circuit coordinate X [m]
+  bool have_clock = false;
+  double clock_offset_ms = 0.0;  // its clock minus ours [ms]
+  double best_round_trip_s = kInf;
+  intman_link::State state{};  // the last it reported
+  bool state_new = false;      // not yet used for the odometry offset
+  double last_ping = -kInf;
+  uint16_t sequence = 0;
+  // Safety.
+  bool held = false;
+  std::string fault;
+  int crossings = 0;
+  double max_tracking_error_m = 0.0;
+  double still_since = -kInf;   // e-stop: when it last moved
+  double still_x = 0.0;
+
+  const LanePathShape& leg(const LabCircuit& c) const { return c.Leg(lane, next_lane); }
+  double to_entry(const LabCircuit& c) const { return c.LegEnd(lane, next_lane) - x; }
+  double X(const LabCircuit& c, double leg_x) const { return leg_base + leg_x - c.RoiStart(lane); }
+};
+
+LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
+                       std::shared_ptr<const LabCircuit> circuit, const LabRobotParams& params,
+                       std::unique_ptr<LabTransport> transport, double step_s,
+                       double connect_timeout_s)
+    : config_(config),
+      geometry_(geometry),
+      circuit_owner_(std::move(circuit)),
+      circuit_(*circuit_owner_),
+      params_(params),
+      transport_(std::move(transport)),
+      step_s_(step_s),
+      rng_(params.seed) {
+  std::vector<mocap::TrackedRobot> tracked;
+  const auto lanes = circuit_.lanes();
+  for (const LabRobotConfig& rc : config_.robots) {
+    auto r = std::make_unique<Robot>();
+    r->cfg = rc;
+    if (std::find(lanes.begin(), lanes.end(), rc.next_lane) == lanes.end())
+      ThrowInputError(config_.source_path,
+                      fmt::format("robot {}: next_lane: the network has no lane {}", rc.id,
+                                  rc.next_lane));
+    LabCircuit::RingPlace place;
+    try {
+      place = circuit_.BeforeEntry(rc.next_lane, rc.before_entry_m);
+    } catch (const std::invalid_argument& e) {
+      ThrowInputError(config_.source_path, fmt::format("robot {}: before_entry_m: {}", rc.id,
+                                                       e.what()));
+    }
+    r->lane = place.lane;
+    r->next_lane = rc.next_lane;
+    r->x = place.x;
+    tracked.push_back({rc.id, rc.rigid_body, &r->leg(circuit_), config_.mocap.body_to_front_m});
+    robots_.push_back(std::move(r));
+  }
+  mocap::TrackerSettings ts;
+  ts.stale_after_s = config_.mocap_stale_s;
+  mocap::MotiveToNetwork frame;
+  frame.z_up = config_.mocap.z_up;
+  frame.yaw_deg = config_.mocap.yaw_deg;
+  frame.offset = {config_.mocap.offset_x_m, config_.mocap.offset_y_m};
+  tracker_ = std::make_unique<mocap::MocapTracker>(tracked, ts, frame);
+  Connect(connect_timeout_s);
+}
+
+LabBackend::~LabBackend() {
+  try {
+    Shutdown();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): nothing to report to from a destructor
+  }
+}
+
+std::string LabBackend::name() const { return "lab (" + transport_->name() + ")"; }
+
+double LabBackend::RunTime() const { return transport_->Now() - origin_; }
+double LabBackend::now_s() const { return RunTime(); }
+
+double LabBackend::RobotClockMs(const Robot& r, double transport_t) const {
+  return transport_t * 1000.0 + r.clock_offset_ms;
+}
+
+const LabBackend::Robot* LabBackend::Find(int id) const {
+  for (const auto& r : robots_)
+    if (r->cfg.id == id) return r.get();
+  return nullptr;
+}
+
+LabBackend::Robot* LabBackend::FindVisit(int visit) {
+  for (auto& r : robots_)
+    if (r->crossing.id == visit) return r.get();
+  return nullptr;
+}
+
+void LabBackend::Log(const std::string& line) {
+  if (log_.is_open()) log_ << line << '\n';
+}
+
+void LabBackend::SetLogDirectory(const std::filesystem::path& dir) {
+  log_.open(dir / "lab_log.jsonl");
+  poses_.open(dir / "lab_poses.csv");
+  visits_.open(dir / "lab_visits.csv");
+  if (!log_ || !poses_ || !visits_)
+    throw std::runtime_error(fmt::format("{}: cannot write the lab logs", dir.string()));
+  poses_ << "t,robot,lane,x,pos_x,pos_y,angle,length,width,held\n";
+  visits_ << "robot,lab_robot,rigid_body,lane,t_entry,v_entry\n";
+}
+
+// Every robot must answer a ping (its clock), report its state (its
+// odometry) and be seen by the mocap where the configuration puts it.
+void LabBackend::Connect(double timeout_s) {
+  const double t0 = transport_->Now();
+  const double deadline = t0 + timeout_s;
+  for (;;) {
+    bool all = true;
+    for (auto& rp : robots_) {
+      Robot& r = *rp;
+      const bool ready = r.have_clock && r.have_odometry && r.seen;
+      all = all && ready;
+      if (ready) continue;
+      const double now = transport_->Now();
+      if (now - r.last_ping >= 0.1) {
+        std::vector<uint8_t> d;
+        intman_link::Message m{};
+        m.type = intman_link::kPing;
+        m.robot = static_cast<uint8_t>(r.cfg.id);
+        m.sequence = r.sequence++;
+        m.ping.nonce = ping_nonce_++;
+        m.ping.t_host_ms = static_cast<uint32_t>(std::llround(now * 1000.0));
+        Append(d, m);
+        intman_link::Message hb{};
+        hb.type = intman_link::kHeartbeat;
+        hb.robot = m.robot;
+        hb.sequence = r.sequence++;
+        hb.heartbeat.mode = intman_link::kHold;
+        Append(d, hb);
+        transport_->SendToRobot(r.cfg.id, d);
+        r.last_ping = now;
+      }
+    }
+    if (all) break;
+    if (transport_->Now() >= deadline) {
+      for (const auto& r : robots_) {
+        if (!r->have_clock || !r->have_odometry)
+          throw WorldError(fmt::format("lab: robot {} does not answer on its link ({}) within {} s",
+                                       r->cfg.id, r->cfg.address.empty() ? "emulator"
+                                                                         : r->cfg.address,
+                                       timeout_s));
+        if (!r->seen)
+          throw WorldError(fmt::format(
+              "lab: robot {}: the mocap does not see rigid body {} on its path, {} m before "
+              "the entry of lane {}, within {} s",
+              r->cfg.id, r->cfg.rigid_body, r->cfg.before_entry_m, r->cfg.next_lane, timeout_s));
+      }
+    }
+    transport_->AdvanceTo(transport_->Now() + step_s_);
+    Receive();
+    UpdateFixes();
+    UpdateOdometry();
+  }
+  // The circuit coordinate starts at each robot's leg; its odometry offset
+  // comes from the state it reported and where the mocap saw it.
+  for (auto& rp : robots_) {
+    Robot& r = *rp;
+    const double expected = circuit_.BeforeEntry(r.cfg.next_lane, r.cfg.before_entry_m).x;
+    if (std::abs(r.x - expected) > 0.05)
+      throw WorldError(fmt::format(
+          "lab: robot {} is {:.3f} m from where the configuration puts it ({} m before the entry "
+          "of lane {})",
+          r.cfg.id, r.x - expected, r.cfg.before_entry_m, r.cfg.next_lane));
+  }
+}
+
+void LabBackend::Receive() {
+  const double now = transport_->Now();
+  for (const LinkDatagram& d : transport_->ReceiveFromRobots()) {
+    Robot* r = nullptr;
+    for (auto& rp : robots_)
+      if (rp->cfg.id == d.robot) r = rp.get();
+    if (log_.is_open())
+      Log(fmt::format(R"({{"t":{:.4f},"from":{},"hex":"{}"}})", now - origin_, d.robot,
+                      Hex(d.bytes)));
+    if (!r) continue;
+    intman_link::FrameReader reader;
+    for (uint8_t byte : d.bytes) {
+      if (!reader.Push(byte) || reader.overflowed() || reader.size() == 0) continue;
+      intman_link::Message m;
+      if (intman_link::Decode(reader.frame(), reader.size(), &m) != intman_link::kOk ||
+          m.robot != r->cfg.id)
+        continue;
+      if (m.type == intman_link::kPong) {
+        const double sent = m.pong.t_host_ms / 1000.0;
+        const double round_trip = now - sent;
+        if (round_trip >= 0 && round_trip <= r->best_round_trip_s) {
+          r->best_round_trip_s = round_trip;
+          r->clock_offset_ms = m.pong.t_robot_ms - 1000.0 * (sent + now) / 2.0;
+          r->have_clock = true;
+        }
+        r->last_heard = now;
+      } else if (m.type == intman_link::kState) {
+        r->last_heard = now;
+        r->flags = m.state.flags;
+        r->state = m.state;
+        r->state_new = true;
+      }
+    }
+  }
+}
+
+// Its odometry when it reported, carried to now at its speed, against the
+// mocap now: the offset between the robot's s and the circuit coordinate.
+void LabBackend::UpdateOdometry() {
+  const double now = transport_->Now();
+  for (auto& rp : robots_) {
+    Robot& r = *rp;
+    if (!r.state_new || !r.have_clock || !r.seen || now - r.last_fix_t > 1e-9) continue;
+    r.state_new = false;
+    const double age_s = std::max(0.0, (RobotClockMs(r, now) - r.state.t_ms) / 1000.0);
+    const double s_now = r.state.s_um * 1e-6 + r.state.v_mmps * 1e-3 * age_s;
+    const double offset = s_now - r.X(circuit_, r.x);
+    if (!r.have_odometry) {
+      r.odometry_offset = offset;
+      r.have_odometry = true;
+    } else {
+      r.odometry_offset += 0.05 * (offset - r.odometry_offset);
+    }
+  }
+}
+
+void LabBackend::UpdateFixes() {
+  const mocap::MotiveToNetwork frame_map{config_.mocap.z_up, config_.mocap.yaw_deg,
+                                         {config_.mocap.offset_x_m, config_.mocap.offset_y_m}};
+  for (const natnet::FrameOfData& f : transport_->ReceiveFrames()) {
+    const double now = transport_->Now();
+    const auto fixes = tracker_->Update(f, now);
+    for (size_t i = 0; i < fixes.size(); ++i) {
+      Robot& r = *robots_[i];
+      if (fixes[i].status != mocap::FixStatus::kGood) {
+        if (getenv("LABDBG")) fmt::print(stderr, "t {:.3f} robot {} fix {} x {:.4f} off {:.4f} lane {} next {} stage {}\n", now - origin_, r.cfg.id, mocap::to_string(fixes[i].status), fixes[i].x_m, fixes[i].off_path_m, r.lane, r.next_lane, static_cast<int>(r.stage));
+        continue;
+      }
+      r.x = fixes[i].x_m;
+      r.seen = true;
+      r.last_fix_t = now;
+      for (const natnet::RigidBody& b : f.rigid_bodies) {
+        if (b.id != r.cfg.rigid_body) continue;
+        const Point2 c = frame_map.Map(b.position);
+        const double h = frame_map.Heading(b.orientation);
+        const double to_front = config_.mocap.body_to_front_m;
+        r.mocap_pose = PlanePose{c.x + to_front * std::cos(h), c.y + to_front * std::sin(h),
+                                 std::fmod(90.0 - h * 180.0 / std::numbers::pi + 720.0, 360.0)};
+      }
+    }
+  }
+}
+
+WorldSample LabBackend::Start(const RunClock& clock) {
+  origin_ = transport_->Now() - clock.elapsed_s();
+  if (clock.kind() == ClockKind::kSimulated) origin_ = transport_->Now();
+  started_ = true;
+  WorldSample s;
+  s.t_s = clock.kind() == ClockKind::kSimulated ? 0.0 : RunTime();
+  s.entry_requests = Requests();
+  LogPoses();
+  return s;
+}
+
+RobotReport LabBackend::Admit(const RobotParams&, RobotState) {
+  throw std::logic_error("lab: robots enter on their own (EntryRequest), not through Admit");
+}
+
+int LabBackend::ChooseNextLane(const Robot& r) {
+  std::vector<int> open;
+  for (int m : circuit_.lanes()) {
+    int routed = 0;
+    for (const auto& o : robots_)
+      if (o.get() != &r && o->next_lane == m) ++routed;
+    if (routed < config_.entry_queue) open.push_back(m);
+  }
+  if (open.empty()) return r.lane;
+  std::uniform_int_distribution<size_t> pick(0, open.size() - 1);
+  return open[pick(rng_)];
+}
+
+// How far along its leg a robot outside the RoI may go and still stop
+// (path coordinate): before its entry, before the body ahead on its path,
+// before a merge that a robot coming out of the RoI is about to take.
+double LabBackend::StopPoint(const Robot& r) const {
+  double s = circuit_.LegEnd(r.lane, r.next_lane);
+  const LanePathShape& leg = r.leg(circuit_);
+  for (const auto& op : robots_) {
+    const Robot& o = *op;
+    if (&o == &r || !o.seen) continue;
+    const PlanePose front = o.leg(circuit_).PoseAt(o.x, params_.length_m);
+    const double h = front.heading_deg * std::numbers::pi / 180.0;
+    const Point2 centre{front.x_m - 0.5 * params_.length_m * std::sin(h),
+                        front.y_m - 0.5 * params_.length_m * std::cos(h)};
+    const LanePathShape::Projection p = leg.Project(centre);
+    if (p.distance_m < kOnPath && p.x > r.x - 0.01 && p.x - r.x < kLookAhead)
+      s = std::min(s, p.x - 0.5 * params_.length_m - config_.ring_gap_m);
+  }
+  for (int k : circuit_.lanes()) {
+    if (k == r.lane) continue;
+    const LanePathShape::Projection m = leg.Project(circuit_.Merge(k));
+    if (m.distance_m > 1e-6 || m.x <= r.x || m.x - r.x > kLookAhead) continue;
+    const double zone = m.x - 0.5 * params_.width_m - config_.ring_gap_m;
+    if (r.x > zone) continue;  // already in the merge: it goes on
+    for (const auto& op : robots_) {
+      const Robot& o = *op;
+      if (&o == &r || o.lane != k) continue;
+      const double end = circuit_.RoiEnd(k);
+      if (o.x >= end - kMergeWatch && o.x <= end + circuit_.ExitSpur(k) + params_.length_m)
+        s = std::min(s, zone);
+    }
+  }
+  return s;
+}
+
+// The commanded circuit coordinate X and speed of a robot at each time.
+std::vector<double> LabBackend::CommandProfile(Robot& r, const PlanTable& plans,
+                                               const std::vector<double>& times) const {
+  std::vector<double> X;
+  const double now = RunTime();
+  auto from_plan = [&](const Trajectory& plan, int lane, double base, double t) {
+    const double a = geometry_.lane(lane).zone_entry_offset_m;
+    return base + (plan.At(t).x - a) - circuit_.RoiStart(lane);
+  };
+  if (r.held || fatal_ || estop_t_) {
+    for (size_t k = 0; k < times.size(); ++k) X.push_back(r.X(circuit_, r.x));
+    r.v_cmd = 0.0;
+    return X;
+  }
+  if (r.stage == Stage::kInRoi) {
+    const Trajectory* plan = plans.Find(r.crossing.id);
+    for (double t : times)
+      X.push_back(plan ? from_plan(*plan, r.lane, r.leg_base, t) : r.X(circuit_, r.x));
+    r.v_cmd = plan ? plan->At(now + step_s_).v : 0.0;
+    return X;
+  }
+  if (r.stage == Stage::kGranted) {
+    const Trajectory* plan = plans.Find(r.crossing.id);
+    const double next_base = r.leg_base + circuit_.LegEnd(r.lane, r.next_lane) -
+                             circuit_.RoiStart(r.lane);
+    for (double t : times) {
+      if (t < r.t_entry || !plan)
+        X.push_back(next_base - r.v_entry * std::max(0.0, r.t_entry - t));
+      else
+        X.push_back(from_plan(*plan, r.crossing.lane, next_base, t));
+    }
+    r.v_cmd = r.v_entry;
+    return X;
+  }
+  // The ring: cruise, and brake in time for the stop point.
+  const double stop = StopPoint(r);
+  double x = std::min(r.x, stop), v = r.v_cmd;
+  double t_prev = now;
+  double v_next_step = v;
+  for (double t : times) {
+    const double dt = t - t_prev;
+    if (dt > 0) {
+      const double room = std::max(0.0, stop - x);
+      const double v1 = std::min({config_.ring_speed_mps, v + params_.umax_mps2 * dt,
+                                  std::sqrt(2.0 * config_.ring_brake_mps2 * room)});
+      x = std::min(stop, x + 0.5 * (v + v1) * dt);
+      v = v1;
+      if (t <= now + step_s_ + 1e-9) v_next_step = v;
+    }
+    t_prev = t;
+    X.push_back(r.X(circuit_, std::max(x, r.x)));
+  }
+  r.v_cmd = v_next_step;
+  return X;
+}
+
+void LabBackend::SendCommands(const PlanTable& plans) {
+  const double t_transport = transport_->Now();
+  const double now = RunTime();
+  const double dt = config_.setpoint_horizon_s / (kSamples - 1);
+  std::vector<double> times;
+  for (int k = 0; k < kSamples; ++k) times.push_back(now + k * dt);
+  for (auto& rp : robots_) {
+    Robot& r = *rp;
+    const std::vector<double> X = CommandProfile(r, plans, times);
+    std::vector<uint8_t> d;
+    const uint8_t id = static_cast<uint8_t>(r.cfg.id);
+    intman_link::Message sp{};
+    sp.type = intman_link::kSetpoints;
+    sp.robot = id;
+    sp.sequence = r.sequence++;
+    sp.setpoints.t0_ms = static_cast<uint32_t>(std::llround(RobotClockMs(r, t_transport)));
+    sp.setpoints.count = kSamples;
+    for (int k = 0; k < kSamples; ++k) {
+      const double v = k + 1 < kSamples ? (X[k + 1] - X[k]) / dt : (X[k] - X[k - 1]) / dt;
+      sp.setpoints.samples[k] = {static_cast<uint16_t>(std::llround(k * dt * 1000.0)),
+                                 static_cast<int32_t>(std::llround((X[k] + r.odometry_offset) * 1e6)),
+                                 static_cast<int16_t>(std::llround(std::max(0.0, v) * 1000.0))};
+    }
+    Append(d, sp);
+    intman_link::Message route{};
+    route.type = intman_link::kRoute;
+    route.robot = id;
+    route.sequence = r.sequence++;
+    route.route.next_lane = static_cast<uint8_t>(r.next_lane);
+    Append(d, route);
+    intman_link::Message hb{};
+    hb.type = intman_link::kHeartbeat;
+    hb.robot = id;
+    hb.sequence = r.sequence++;
+    hb.heartbeat.mode = estop_t_ ? intman_link::kEStop
+                        : (r.held || fatal_) ? intman_link::kHold
+                                             : intman_link::kRun;
+    hb.heartbeat.latch = estop_t_ ? 1 : 0;
+    Append(d, hb);
+    if (t_transport - r.last_ping >= kPingPeriod) {
+      intman_link::Message ping{};
+      ping.type = intman_link::kPing;
+      ping.robot = id;
+      ping.sequence = r.sequence++;
+      ping.ping.nonce = ping_nonce_++;
+      ping.ping.t_host_ms = static_cast<uint32_t>(std::llround(t_transport * 1000.0));
+      Append(d, ping);
+      r.last_ping = t_transport;
+    }
+    if (log_.is_open())
+      Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}"}})", now, r.cfg.id, Hex(d)));
+    transport_->SendToRobot(r.cfg.id, d);
+  }
+}
+
+std::vector<EntryRequest> LabBackend::Requests() {
+  std::vector<EntryRequest> out;
+  if (fatal_ || estop_t_) return out;
+  const double now = RunTime();
+  const double lead = config_.provisional_s + config_.link_delay_s;
+  for (auto& rp : robots_) {
+    Robot& r = *rp;
+    if (r.held || (r.stage != Stage::kRing && r.stage != Stage::kHolding)) continue;
+    if (r.stage == Stage::kRing && r.x < circuit_.RoiEnd(r.lane)) continue;
+    const double d = r.to_entry(circuit_);
+    // Only the first of the robots waiting for this entry asks.
+    bool first = true;
+    for (const auto& o : robots_)
+      if (o.get() != &r && o->next_lane == r.next_lane && o->stage != Stage::kGranted &&
+          o->stage != Stage::kInRoi &&
+          o->to_entry(circuit_) < d)
+        first = false;
+    if (!first) continue;
+    double t_entry = 0.0, v_entry = 0.0;
+    const long long lead_steps = std::max<long long>(1, std::llround(std::ceil(lead / step_s_ - 1e-9)));
+    if (r.stage == Stage::kRing && r.v_cmd >= kMinCruise) {
+      // Early enough to stop if refused, and to have its plan in time.
+      const double time_to_entry = d / r.v_cmd;
+      if (time_to_entry > r.v_cmd / config_.ring_brake_mps2 + lead + step_s_) continue;
+      const long long n = std::max(lead_steps, std::llround(std::ceil(time_to_entry / step_s_ - 1e-9)));
+      t_entry = now + static_cast<double>(n) * step_s_;
+      v_entry = d / (static_cast<double>(n) * step_s_);
+    } else if (r.v_cmd < kMinCruise && d < kAtEntry + 1e-9 && r.v_cmd < 0.02) {
+      t_entry = now + static_cast<double>(lead_steps) * step_s_;
+      v_entry = 0.0;
+    } else {
+      continue;
+    }
+    if (r.crossing.id == 0) {
+      r.crossing.id = next_visit_++;
+      r.crossing.lane = r.next_lane;
+      r.crossing.length_m = params_.length_m;
+      r.crossing.vmax_mps = params_.vmax_mps;
+      r.crossing.umin_mps2 = params_.umin_mps2;
+      r.crossing.umax_mps2 = params_.umax_mps2;
+      std::discrete_distribution<size_t> pick(params_.priority_probabilities.begin(),
+                                              params_.priority_probabilities.end());
+      r.crossing.priority = params_.priorities.at(pick(rng_));
+    }
+    r.stage = Stage::kRequested;
+    r.t_entry = t_entry;
+    r.v_entry = v_entry;
+    const double entry_x = -geometry_.lane(r.next_lane).approach_length_m;
+    out.push_back({r.crossing, t_entry, {entry_x, v_entry}});
+  }
+  return out;
+}
+
+void LabBackend::AnswerEntry(int visit, bool granted) {
+  Robot* r = FindVisit(visit);
+  if (!r || r->stage != Stage::kRequested) return;
+  r->stage = granted ? Stage::kGranted : Stage::kHolding;
+  Log(fmt::format(R"({{"t":{:.4f},"event":"{}","robot":{},"lab_robot":{},"lane":{},"t_entry":{:.4f},"v_entry":{:.4f}}})",
+                  RunTime(), granted ? "grant" : "refusal", visit, r->cfg.id, r->crossing.lane,
+                  r->t_entry, r->v_entry));
+  if (granted && visits_.is_open())
+    visits_ << fmt::format("{},{},{},{},{:.4f},{:.4f}\n", visit, r->cfg.id, r->cfg.rigid_body,
+                           r->crossing.lane, r->t_entry, r->v_entry);
+}
+
+void LabBackend::Fault(Robot& r, const std::string& why) {
+  if (r.held) return;
+  r.held = true;
+  r.fault = why;
+  Log(fmt::format(R"({{"t":{:.4f},"event":"fault","lab_robot":{},"why":"{}"}})", RunTime(),
+                  r.cfg.id, why));
+  if (r.stage == Stage::kInRoi || r.stage == Stage::kGranted)
+    fatal_ = fmt::format("lab: t = {:.2f} s, robot {} (crossing {} on lane {}): {}; every robot "
+                         "is held",
+                         RunTime(), r.cfg.id, r.crossing.id, r.crossing.lane, why);
+}
+
+std::vector<RobotReport> LabBackend::Reports() const {
+  std::vector<RobotReport> out;
+  for (const auto& rp : robots_) {
+    const Robot& r = *rp;
+    if (r.stage != Stage::kInRoi) continue;
+    RobotReport rep;
+    rep.id = r.crossing.id;
+    rep.lane = r.lane;
+    rep.state.x = r.x + geometry_.lane(r.lane).zone_entry_offset_m;
+    rep.state.v = r.v_cmd;
+    rep.pose = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);
+    out.push_back(rep);
+  }
+  return out;
+}
+
+void LabBackend::LogPoses() {
+  if (!poses_.is_open()) return;
+  const double t = RunTime();
+  for (const auto& rp : robots_) {
+    const Robot& r = *rp;
+    const PlanePose p = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);
+    poses_ << fmt::format("{:.4f},{},{},{:.6f},{:.6f},{:.6f},{:.4f},{},{},{}\n", t, r.cfg.id,
+                          r.lane, r.x, p.x_m, p.y_m, p.heading_deg, params_.length_m,
+                          params_.width_m, r.held ? 1 : 0);
+  }
+}
+
+WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
+  if (!started_) throw std::logic_error("lab: Step before Start");
+  if (!estop_t_ && (estop_requested_ || (estop_flag_ && *estop_flag_) ||
+                    (!config_.estop_file.empty() && std::filesystem::exists(config_.estop_file)))) {
+    estop_t_ = RunTime();
+    Log(fmt::format(R"({{"t":{:.4f},"event":"estop"}})", *estop_t_));
+  }
+  // A request the run loop did not answer is refused.
+  for (auto& r : robots_)
+    if (r->stage == Stage::kRequested) r->stage = Stage::kHolding;
+  SendCommands(plans);
+  transport_->AdvanceTo(origin_ + until_s);
+  Receive();
+  UpdateFixes();
+  UpdateOdometry();
+  const double now = RunTime();
+  const double t_transport = transport_->Now();
+  for (auto& rp : robots_) {
+    Robot& r = *rp;
+    // Into the RoI at its granted time: the next leg begins.
+    if (r.stage == Stage::kGranted && now >= r.t_entry - 1e-9) {
+      r.leg_base += circuit_.LegEnd(r.lane, r.next_lane) - circuit_.RoiStart(r.lane);
+      r.x = r.x - circuit_.LegEnd(r.lane, r.next_lane) + circuit_.RoiStart(r.next_lane);
+      r.lane = r.next_lane;
+      r.next_lane = r.lane;  // until chosen, just below
+      r.next_lane = ChooseNextLane(r);
+      r.stage = Stage::kInRoi;
+      ++r.crossings;
+      tracker_->SetPath(r.cfg.id, &r.leg(circuit_));
+      Log(fmt::format(R"({{"t":{:.4f},"event":"route","lab_robot":{},"lane":{},"next_lane":{}}})",
+                      now, r.cfg.id, r.lane, r.next_lane));
+      continue;
+    }
+    if (r.stage == Stage::kInRoi) {
+      if (const Trajectory* plan = plans.Find(r.crossing.id)) {
+        const double err = std::abs(r.x + geometry_.lane(r.lane).zone_entry_offset_m -
+                                    plan->At(now).x);
+        r.max_tracking_error_m = std::max(r.max_tracking_error_m, err);
+        if (getenv("LABDBG")) fmt::print(stderr, "t {:.2f} r{} x {:.4f} plan {:.4f} v {:.3f} vplan {:.3f} lane {}\n", now, r.cfg.id, r.x + geometry_.lane(r.lane).zone_entry_offset_m, plan->At(now).x, r.v_cmd, plan->At(now).v, r.lane);
+        if (err > config_.tracking_error_bound_m)
+          Fault(r, fmt::format("tracking error {:.3f} m exceeds b = {} m", err,
+                               config_.tracking_error_bound_m));
+      }
+      if (r.x >= circuit_.RoiEnd(r.lane)) {
+        r.stage = Stage::kRing;
+        r.crossing = RobotParams{};
+      }
+    }
+    if (t_transport - r.last_heard > config_.link_timeout_s)
+      Fault(r, fmt::format("no message for {:.3f} s (link lost)", t_transport - r.last_heard));
+    if (t_transport - r.last_fix_t > config_.mocap_stale_s)
+      Fault(r, fmt::format("no good mocap fix for {:.3f} s", t_transport - r.last_fix_t));
+  }
+  LogPoses();
+  if (estop_t_) {
+    // Ended once the mocap sees every robot stand still (1 mm in 0.1 s).
+    bool all_still = true;
+    for (auto& rp : robots_) {
+      Robot& r = *rp;
+      const double X = r.X(circuit_, r.x);
+      if (std::abs(X - r.still_x) > 0.001) {
+        r.still_x = X;
+        r.still_since = now;
+      }
+      all_still = all_still && now - r.still_since >= 0.1;
+    }
+    double moved_until = *estop_t_;
+    for (const auto& r : robots_) moved_until = std::max(moved_until, r->still_since);
+    if (all_still)
+      throw WorldError(fmt::format(
+          "lab: e-stop at t = {:.2f} s: every robot stood still {:.3f} s later", *estop_t_,
+          moved_until - *estop_t_));
+  }
+  if (fatal_) {
+    SendCommands(plans);  // the hold goes out before the run ends
+    throw WorldError(*fatal_);
+  }
+  WorldSample s;
+  s.t_s = clock() == ClockKind::kSimulated ? until_s : now;
+  s.robots = Reports();
+  s.entry_requests = Requests();
+  return s;
+}
+
+void LabBackend::Shutdown() {
+  if (shut_down_) return;
+  shut_down_ = true;
+  // Hold every robot, a few times over (a datagram may be lost).
+  for (int i = 0; i < 3; ++i) {
+    for (auto& rp : robots_) {
+      Robot& r = *rp;
+      std::vector<uint8_t> d;
+      intman_link::Message hb{};
+      hb.type = intman_link::kHeartbeat;
+      hb.robot = static_cast<uint8_t>(r.cfg.id);
+      hb.sequence = r.sequence++;
+      hb.heartbeat.mode = estop_t_ ? intman_link::kEStop : intman_link::kHold;
+      hb.heartbeat.latch = estop_t_ ? 1 : 0;
+      Append(d, hb);
+      transport_->SendToRobot(r.cfg.id, d);
+    }
+    transport_->AdvanceTo(transport_->Now() + step_s_);
+  }
+  for (const auto& r : robots_)
+    Log(fmt::format(R"({{"event":"summary","lab_robot":{},"crossings":{},"max_tracking_error_m":{:.6f},"fault":"{}"}})",
+                    r->cfg.id, r->crossings, r->max_tracking_error_m, r->fault));
+  log_.flush();
+  poses_.flush();
+  visits_.flush();
+}
+
+std::vector<LabBackend::RobotStatus> LabBackend::robots() const {
+  std::vector<RobotStatus> out;
+  for (const auto& r : robots_)
+    out.push_back({r->cfg.id, r->lane, r->next_lane,
+                   r->stage == Stage::kInRoi ? r->crossing.id : 0, r->crossings, r->held,
+                   r->fault, r->max_tracking_error_m, r->x});
+  return out;
+}
+
+}  // namespace intman::lab

@@ -1,0 +1,147 @@
+#pragma once
+// The lab backend: the paper's lab robots (§VII) as a world of the run loop.
+// The robots loop on the lab circuit (network/lab_circuit.hpp); the backend
+// sees them through the motion capture (mocap/mocap_tracker.hpp), talks to
+// them over the robot link (firmware/link), and drives them itself outside
+// the RoI, on the perimeter ring:
+//
+// - On the ring a robot cruises at ring_speed_mps and keeps ring_gap_m
+//   behind any body ahead on its path; it yields at a merge to robots coming
+//   out of the RoI there (they follow plans and cannot wait), and it can
+//   always stop before its next lane's RoI entry.
+// - Ahead of the entry it asks the run loop to enter at a later step, with
+//   the speed it will have (EntryRequest; paper §VI: its provisional plan is
+//   computed before it gets there); granted, it goes on at that speed and
+//   follows its plan from the entry; refused, it stops before the entry and
+//   asks again. At most `entry_queue` robots are routed to one entry; the
+//   next lane is drawn at random among the others (kRoute tells the robot).
+// - In the RoI each crossing is a robot of the run (its own id; lab_visits.csv
+//   maps it to the lab robot) and follows its plan: the setpoints carry the
+//   next samples of it in the robot's odometry, corrected by the mocap.
+// - Safety: a robot whose link is silent for link_timeout_s, whose mocap fix
+//   is stale, or whose tracking error exceeds b, is held; the others treat it
+//   as a stopped body on the ring, and when it was in the RoI or granted
+//   every robot is held and the run ends with a WorldError. An e-stop (the
+//   flag, or estop_file appearing) sends a latched e-stop to every robot, and
+//   the run ends once the mocap sees them all stopped.
+//
+// Logs (SetLogDirectory): lab_log.jsonl, every datagram to and from the
+// robots (hex) and every decision (grant, refusal, route, fault, e-stop);
+// lab_poses.csv, every robot's mocap pose at every step, for the checker;
+// lab_visits.csv.
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "backends/backend.hpp"
+#include "lab/lab_config.hpp"
+#include "lab/lab_transport.hpp"
+#include "mocap/mocap_tracker.hpp"
+#include "network/lab_circuit.hpp"
+
+namespace intman::lab {
+
+// What the crossings' robots are (the run's scenario).
+struct LabRobotParams {
+  double length_m = 0.1;
+  double width_m = 0.097;
+  double umin_mps2 = -0.5, umax_mps2 = 0.5;
+  double vmax_mps = 0.25;
+  std::vector<double> priorities{1.0};
+  std::vector<double> priority_probabilities{1.0};
+  uint64_t seed = 1;  // priorities and routes
+};
+
+class LabBackend : public Backend {
+ public:
+  // `geometry` is the controller's (its zone_entry_offset maps the controller's
+  // x to the path's) and outlives the backend; `circuit` the lab circuit of
+  // the same network. Connects: every robot must answer a ping and be seen
+  // by the mocap at its configured start within `connect_timeout_s`, or a
+  // WorldError names it.
+  LabBackend(const LabConfig& config, const Geometry& geometry,
+             std::shared_ptr<const LabCircuit> circuit,
+             const LabRobotParams& params, std::unique_ptr<LabTransport> transport,
+             double step_s, double connect_timeout_s = 3.0);
+  ~LabBackend() override;
+
+  std::string name() const override;
+  ClockKind clock() const override { return transport_->clock(); }
+  bool reports_world_state() const override { return true; }
+  WorldSample Start(const RunClock& clock) override;
+  RobotReport Admit(const RobotParams& params, RobotState state) override;
+  WorldSample Step(const PlanTable& plans, double until_s) override;
+  void AnswerEntry(int robot, bool granted) override;
+  void Shutdown() override;
+
+  void SetLogDirectory(const std::filesystem::path& dir);
+  // Set (by a signal handler) to trigger an e-stop.
+  void SetEStopFlag(const volatile std::sig_atomic_t* flag) { estop_flag_ = flag; }
+  void TriggerEStop() { estop_requested_ = true; }
+
+  // For tests and summaries.
+  struct RobotStatus {
+    int id = 0;
+    int lane = 0, next_lane = 0;
+    int visit = 0;  // the run's robot id while it crosses (0: none)
+    int crossings = 0;
+    bool held = false;
+    std::string fault;
+    double max_tracking_error_m = 0.0;
+    double x = 0.0;  // measured front on its leg [m]
+  };
+  std::vector<RobotStatus> robots() const;
+  double now_s() const;  // on the run's clock
+  std::optional<double> estop_time_s() const { return estop_t_; }
+  const LabTransport& transport() const { return *transport_; }
+
+ private:
+  enum class Stage { kRing, kRequested, kHolding, kGranted, kInRoi };
+  struct Robot;
+  void Connect(double timeout_s);
+  void Receive();
+  void UpdateFixes();
+  void UpdateOdometry();
+  void Advance(double until_s);
+  void SendCommands(const PlanTable& plans);
+  std::vector<double> CommandProfile(Robot& r, const PlanTable& plans,
+                                     const std::vector<double>& times) const;
+  double StopPoint(const Robot& r) const;
+  std::vector<RobotReport> Reports() const;
+  std::vector<EntryRequest> Requests();
+  int ChooseNextLane(const Robot& r);
+  void Fault(Robot& r, const std::string& why);
+  void Log(const std::string& json_line);
+  void LogPoses();
+  double RunTime() const;
+  double RobotClockMs(const Robot& r, double transport_t) const;
+  const Robot* Find(int id) const;
+  Robot* FindVisit(int visit);
+
+  LabConfig config_;
+  const Geometry& geometry_;
+  std::shared_ptr<const LabCircuit> circuit_owner_;
+  const LabCircuit& circuit_;
+  LabRobotParams params_;
+  std::unique_ptr<LabTransport> transport_;
+  double step_s_;
+  std::vector<std::unique_ptr<Robot>> robots_;
+  std::unique_ptr<mocap::MocapTracker> tracker_;
+  std::mt19937_64 rng_;
+  double origin_ = 0.0;  // transport time of the run's t = 0
+  bool started_ = false, shut_down_ = false;
+  int next_visit_ = 1;
+  const volatile std::sig_atomic_t* estop_flag_ = nullptr;
+  bool estop_requested_ = false;
+  std::optional<double> estop_t_;
+  std::optional<std::string> fatal_;
+  std::ofstream log_, poses_, visits_;
+  uint32_t ping_nonce_ = 1;
+};
+
+}  // namespace intman::lab

@@ -1,0 +1,210 @@
+#include "lab/lab_config.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <initializer_list>
+#include <set>
+#include <string_view>
+#include <toml++/toml.h>
+
+#include "util/input_error.hpp"
+
+namespace intman::lab {
+namespace {
+
+class Reader {
+ public:
+  explicit Reader(std::string file) : file_(std::move(file)) {}
+
+  [[noreturn]] void Fail(const toml::node* at, const std::string& message) const {
+    if (at && at->source().begin.line > 0)
+      ThrowInputError(fmt::format("{}:{}", file_, at->source().begin.line), message);
+    ThrowInputError(file_, message);
+  }
+
+  void Keys(const toml::table& t, const std::string& prefix,
+            std::initializer_list<std::string_view> known) const {
+    for (auto&& [key, node] : t)
+      if (std::find(known.begin(), known.end(), key.str()) == known.end())
+        Fail(&node, fmt::format("unknown key '{}{}' (known keys: {})", prefix, key.str(),
+                                fmt::join(known, ", ")));
+  }
+
+  // A number in [lo, hi] (either may be infinite), or the default when absent.
+  void Number(const toml::table& t, const std::string& prefix, std::string_view key, double& out,
+              double lo, double hi, bool lo_open = false) const {
+    const toml::node* n = t.get(key);
+    if (!n) return;
+    const std::string field = prefix + std::string(key);
+    double v = 0.0;
+    if (n->is_integer())
+      v = static_cast<double>(n->as_integer()->get());
+    else if (n->is_floating_point())
+      v = n->as_floating_point()->get();
+    else
+      Fail(n, fmt::format("{}: expected a number", field));
+    if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo))
+      Fail(n, fmt::format("{}: {} is out of range ({} {}, {}]", field, v, lo_open ? "(" : "[", lo,
+                          hi));
+    out = v;
+  }
+  void Integer(const toml::table& t, const std::string& prefix, std::string_view key, int& out,
+               int lo, int hi) const {
+    const toml::node* n = t.get(key);
+    if (!n) return;
+    const std::string field = prefix + std::string(key);
+    if (!n->is_integer()) Fail(n, fmt::format("{}: expected an integer", field));
+    const int64_t v = n->as_integer()->get();
+    if (v < lo || v > hi) Fail(n, fmt::format("{}: {} is out of range [{}, {}]", field, v, lo, hi));
+    out = static_cast<int>(v);
+  }
+  void String(const toml::table& t, const std::string& prefix, std::string_view key,
+              std::string& out) const {
+    const toml::node* n = t.get(key);
+    if (!n) return;
+    if (!n->is_string()) Fail(n, fmt::format("{}{}: expected a string", prefix, key));
+    out = n->as_string()->get();
+  }
+  void Bool(const toml::table& t, const std::string& prefix, std::string_view key,
+            bool& out) const {
+    const toml::node* n = t.get(key);
+    if (!n) return;
+    if (!n->is_boolean()) Fail(n, fmt::format("{}{}: expected a boolean", prefix, key));
+    out = n->as_boolean()->get();
+  }
+  const toml::table* Table(const toml::table& t, std::string_view key) const {
+    const toml::node* n = t.get(key);
+    if (!n) return nullptr;
+    if (!n->is_table()) Fail(n, fmt::format("{}: expected a table", key));
+    return n->as_table();
+  }
+
+ private:
+  std::string file_;
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+}  // namespace
+
+LabConfig LoadLabConfig(const std::string& path) {
+  toml::table doc;
+  try {
+    doc = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    if (e.source().begin.line > 0)
+      ThrowInputError(fmt::format("{}:{}", path, e.source().begin.line),
+                      std::string(e.description()));
+    ThrowInputError(path, std::string(e.description()));
+  }
+  Reader r(path);
+  LabConfig c;
+  c.source_path = path;
+  r.Keys(doc, "",
+         {"tracking_error_bound_m", "vmax_mps", "coordination_period_s", "horizon_s",
+          "precompute", "ring", "safety", "mocap", "robot", "emulator"});
+  r.Number(doc, "", "tracking_error_bound_m", c.tracking_error_bound_m, 0.0, 1.0);
+  r.Number(doc, "", "vmax_mps", c.vmax_mps, 0.0, 10.0, true);
+  r.Number(doc, "", "coordination_period_s", c.coordination_period_s, 0.0, 3600.0, true);
+  r.Number(doc, "", "horizon_s", c.horizon_s, 0.0, 3600.0, true);
+  if (const toml::table* t = r.Table(doc, "precompute")) {
+    r.Keys(*t, "precompute.",
+           {"provisional_s", "coordinated_per_robot_s", "max_provisional_robots", "link_delay_s"});
+    r.Number(*t, "precompute.", "provisional_s", c.provisional_s, 0.0, 10.0);
+    r.Number(*t, "precompute.", "coordinated_per_robot_s", c.coordinated_per_robot_s, 0.0, 10.0);
+    r.Integer(*t, "precompute.", "max_provisional_robots", c.max_provisional_robots, 1, 255);
+    r.Number(*t, "precompute.", "link_delay_s", c.link_delay_s, 0.0, 10.0);
+  }
+  if (const toml::table* t = r.Table(doc, "ring")) {
+    r.Keys(*t, "ring.", {"spur_m", "speed_mps", "brake_mps2", "gap_m", "entry_queue"});
+    r.Number(*t, "ring.", "spur_m", c.ring_spur_m, 0.0, 100.0, true);
+    r.Number(*t, "ring.", "speed_mps", c.ring_speed_mps, 0.0, 10.0, true);
+    r.Number(*t, "ring.", "brake_mps2", c.ring_brake_mps2, 0.0, 100.0, true);
+    r.Number(*t, "ring.", "gap_m", c.ring_gap_m, 0.0, 10.0);
+    r.Integer(*t, "ring.", "entry_queue", c.entry_queue, 1, 255);
+  }
+  if (const toml::table* t = r.Table(doc, "safety")) {
+    r.Keys(*t, "safety.",
+           {"link_timeout_s", "mocap_stale_s", "setpoint_horizon_s", "estop_file"});
+    r.Number(*t, "safety.", "link_timeout_s", c.link_timeout_s, 0.0, 60.0, true);
+    r.Number(*t, "safety.", "mocap_stale_s", c.mocap_stale_s, 0.0, 60.0, true);
+    r.Number(*t, "safety.", "setpoint_horizon_s", c.setpoint_horizon_s, 0.0, 60.0, true);
+    r.String(*t, "safety.", "estop_file", c.estop_file);
+  }
+  if (const toml::table* t = r.Table(doc, "mocap")) {
+    r.Keys(*t, "mocap.",
+           {"server", "command_port", "multicast", "z_up", "yaw_deg", "offset_m",
+            "body_to_front_m"});
+    r.String(*t, "mocap.", "server", c.mocap.server);
+    r.Integer(*t, "mocap.", "command_port", c.mocap.command_port, 1, 65535);
+    r.Bool(*t, "mocap.", "multicast", c.mocap.multicast);
+    r.Bool(*t, "mocap.", "z_up", c.mocap.z_up);
+    r.Number(*t, "mocap.", "yaw_deg", c.mocap.yaw_deg, -360.0, 360.0);
+    r.Number(*t, "mocap.", "body_to_front_m", c.mocap.body_to_front_m, -1.0, 1.0);
+    if (const toml::node* n = t->get("offset_m")) {
+      const toml::array* a = n->as_array();
+      if (!a || a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number())
+        r.Fail(n, "mocap.offset_m: expected [x, y] in metres");
+      c.mocap.offset_x_m = (*a)[0].value<double>().value_or(0.0);
+      c.mocap.offset_y_m = (*a)[1].value<double>().value_or(0.0);
+    }
+  }
+  const toml::node* robots = doc.get("robot");
+  if (!robots || !robots->is_array_of_tables())
+    r.Fail(robots, "robot: expected one [[robot]] table per robot");
+  std::set<int> ids, bodies;
+  for (const toml::node& n : *robots->as_array()) {
+    const toml::table& t = *n.as_table();
+    const std::string prefix = fmt::format("robot[{}].", c.robots.size());
+    r.Keys(t, prefix, {"id", "rigid_body", "address", "next_lane", "before_entry_m"});
+    LabRobotConfig rc;
+    for (const char* key : {"id", "next_lane", "before_entry_m"})
+      if (!t.get(key)) r.Fail(&n, fmt::format("{}{}: missing", prefix, key));
+    r.Integer(t, prefix, "id", rc.id, 1, 255);
+    rc.rigid_body = rc.id;
+    r.Integer(t, prefix, "rigid_body", rc.rigid_body, 0, 1 << 30);
+    r.String(t, prefix, "address", rc.address);
+    r.Integer(t, prefix, "next_lane", rc.next_lane, 1, 255);
+    r.Number(t, prefix, "before_entry_m", rc.before_entry_m, 0.0, kInf);
+    if (!ids.insert(rc.id).second)
+      r.Fail(&n, fmt::format("{}id: robot {} is listed twice", prefix, rc.id));
+    if (!bodies.insert(rc.rigid_body).second)
+      r.Fail(&n, fmt::format("{}rigid_body: {} is another robot's", prefix, rc.rigid_body));
+    c.robots.push_back(rc);
+  }
+  if (c.robots.empty()) r.Fail(robots, "robot: no robots");
+  if (const toml::table* t = r.Table(doc, "emulator")) {
+    EmulatorConfig e;
+    r.Keys(*t, "emulator.",
+           {"seed", "delay_s", "jitter_s", "loss", "duplication", "mocap_noise_m", "motor_lag_s",
+            "saturation_mps", "step_s", "cut_robot", "cut_at_s"});
+    int seed = 1;
+    r.Integer(*t, "emulator.", "seed", seed, 0, std::numeric_limits<int>::max());
+    e.seed = static_cast<uint64_t>(seed);
+    r.Number(*t, "emulator.", "delay_s", e.delay_s, 0.0, 10.0);
+    r.Number(*t, "emulator.", "jitter_s", e.jitter_s, 0.0, 10.0);
+    r.Number(*t, "emulator.", "loss", e.loss, 0.0, 1.0);
+    r.Number(*t, "emulator.", "duplication", e.duplication, 0.0, 1.0);
+    r.Number(*t, "emulator.", "mocap_noise_m", e.mocap_noise_m, 0.0, 1.0);
+    r.Number(*t, "emulator.", "motor_lag_s", e.motor_lag_s, 0.0, 10.0, true);
+    r.Number(*t, "emulator.", "saturation_mps", e.saturation_mps, 0.0, 10.0, true);
+    r.Number(*t, "emulator.", "step_s", e.step_s, 0.0, 1.0, true);
+    r.Integer(*t, "emulator.", "cut_robot", e.cut_robot, 0, 255);
+    r.Number(*t, "emulator.", "cut_at_s", e.cut_at_s, 0.0, kInf);
+    if (e.cut_robot != 0 && !ids.count(e.cut_robot))
+      r.Fail(t->get("cut_robot"), fmt::format("emulator.cut_robot: no robot {}", e.cut_robot));
+    c.emulator = e;
+  } else {
+    for (const LabRobotConfig& rc : c.robots)
+      if (rc.address.empty())
+        ThrowInputError(path, fmt::format("robot {}: address: missing (HOST:PORT of its XBee; or "
+                                          "add an [emulator] table to run on the fleet emulator)",
+                                          rc.id));
+  }
+  return c;
+}
+
+}  // namespace intman::lab
