@@ -28,7 +28,7 @@ void SafetyMonitor::Check(double t, const std::vector<MonitoredRobot>& robots) {
       const auto& follow = *list[i];
       // L_j plus the lane's footprint clearance: the (6) the controller keeps.
       const double length =
-          lead.params.length_m + geometry_.lane(lead.params.lane).rear_end_clearance_m;
+          lead.params.length_m + geometry_.lane(lead.params.lane).rear_end_clearance_m - 2 * b_;
       const double gap = lead.state.x - follow.state.x - length;
       if (gap < -tol_) {
         Note(counts_.overlap, "t=" + std::to_string(t) + " robots " +
@@ -45,7 +45,8 @@ void SafetyMonitor::Check(double t, const std::vector<MonitoredRobot>& robots) {
   std::vector<const MonitoredRobot*> inside;
   for (const auto& r : robots) {
     const double w = geometry_.lane(r.params.lane).intersection_length_m;
-    if (r.state.x > tol_ && r.state.x < w + r.params.length_m - tol_) inside.push_back(&r);
+    if (r.state.x > b_ + tol_ && r.state.x < w + r.params.length_m - b_ - tol_)
+      inside.push_back(&r);
   }
   for (size_t a = 0; a < inside.size(); ++a)
     for (size_t b = a + 1; b < inside.size(); ++b)

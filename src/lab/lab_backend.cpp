@@ -152,11 +152,11 @@ void LabBackend::Log(const std::string& line) {
 
 void LabBackend::SetLogDirectory(const std::filesystem::path& dir) {
   log_.open(dir / "lab_log.jsonl");
-  poses_.open(dir / "lab_poses.csv");
+  poses_.open(dir / "world_poses.csv");
   visits_.open(dir / "lab_visits.csv");
   if (!log_ || !poses_ || !visits_)
     throw std::runtime_error(fmt::format("{}: cannot write the lab logs", dir.string()));
-  poses_ << "t,robot,lane,x,pos_x,pos_y,angle,length,width,held\n";
+  poses_ << "t,robot,pos_x,pos_y,angle,length,width,lane,x,held\n";
   visits_ << "robot,lab_robot,rigid_body,lane,t_entry,v_entry\n";
 }
 
@@ -289,10 +289,7 @@ void LabBackend::UpdateFixes() {
     const auto fixes = tracker_->Update(f, now);
     for (size_t i = 0; i < fixes.size(); ++i) {
       Robot& r = *robots_[i];
-      if (fixes[i].status != mocap::FixStatus::kGood) {
-        if (getenv("LABDBG")) fmt::print(stderr, "t {:.3f} robot {} fix {} x {:.4f} off {:.4f} lane {} next {} stage {}\n", now - origin_, r.cfg.id, mocap::to_string(fixes[i].status), fixes[i].x_m, fixes[i].off_path_m, r.lane, r.next_lane, static_cast<int>(r.stage));
-        continue;
-      }
+      if (fixes[i].status != mocap::FixStatus::kGood) continue;
       r.x = fixes[i].x_m;
       r.seen = true;
       r.last_fix_t = now;
@@ -580,9 +577,9 @@ void LabBackend::LogPoses() {
   for (const auto& rp : robots_) {
     const Robot& r = *rp;
     const PlanePose p = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);
-    poses_ << fmt::format("{:.4f},{},{},{:.6f},{:.6f},{:.6f},{:.4f},{},{},{}\n", t, r.cfg.id,
-                          r.lane, r.x, p.x_m, p.y_m, p.heading_deg, params_.length_m,
-                          params_.width_m, r.held ? 1 : 0);
+    poses_ << fmt::format("{:.4f},{},{:.6f},{:.6f},{:.4f},{},{},{},{:.6f},{}\n", t, r.cfg.id, p.x_m,
+                          p.y_m, p.heading_deg, params_.length_m, params_.width_m, r.lane, r.x,
+                          r.held ? 1 : 0);
   }
 }
 
@@ -614,7 +611,7 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
       r.next_lane = ChooseNextLane(r);
       r.stage = Stage::kInRoi;
       ++r.crossings;
-      tracker_->SetPath(r.cfg.id, &r.leg(circuit_));
+      tracker_->SetPath(r.cfg.id, &r.leg(circuit_), r.x);
       Log(fmt::format(R"({{"t":{:.4f},"event":"route","lab_robot":{},"lane":{},"next_lane":{}}})",
                       now, r.cfg.id, r.lane, r.next_lane));
       continue;
@@ -624,7 +621,6 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
         const double err = std::abs(r.x + geometry_.lane(r.lane).zone_entry_offset_m -
                                     plan->At(now).x);
         r.max_tracking_error_m = std::max(r.max_tracking_error_m, err);
-        if (getenv("LABDBG")) fmt::print(stderr, "t {:.2f} r{} x {:.4f} plan {:.4f} v {:.3f} vplan {:.3f} lane {}\n", now, r.cfg.id, r.x + geometry_.lane(r.lane).zone_entry_offset_m, plan->At(now).x, r.v_cmd, plan->At(now).v, r.lane);
         if (err > config_.tracking_error_bound_m)
           Fault(r, fmt::format("tracking error {:.3f} m exceeds b = {} m", err,
                                config_.tracking_error_bound_m));

@@ -27,7 +27,7 @@
 //
 // Logs (SetLogDirectory): lab_log.jsonl, every datagram to and from the
 // robots (hex) and every decision (grant, refusal, route, fault, e-stop);
-// lab_poses.csv, every robot's mocap pose at every step, for the checker;
+// world_poses.csv, every robot's mocap pose at every step, for the checker;
 // lab_visits.csv.
 #include <csignal>
 #include <filesystem>

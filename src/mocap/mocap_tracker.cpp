@@ -54,11 +54,16 @@ MocapTracker::MocapTracker(std::vector<TrackedRobot> robots, const TrackerSettin
   }
 }
 
-void MocapTracker::SetPath(int robot, const LanePathShape* path) {
+void MocapTracker::SetPath(int robot, const LanePathShape* path, std::optional<double> x_now) {
   for (State& s : robots_)
     if (s.spec.robot == robot) {
       s.spec.path = path;
-      s.good_x.reset();  // the old coordinate means nothing on the new path
+      // The old coordinate means nothing on the new path; where the robot is
+      // on it, when the caller knows, does.
+      if (x_now && s.good_t)
+        s.good_x = x_now;
+      else
+        s.good_x.reset();
       return;
     }
   throw std::invalid_argument(fmt::format("mocap tracker: no robot {}", robot));

@@ -72,8 +72,9 @@ class MocapTracker {
   // order of the robots given.
   std::vector<RobotFix> Update(const natnet::FrameOfData& frame, double t_s);
   // The robot has a new path (it re-entered on another lane); the next fix
-  // is not compared with the old path's.
-  void SetPath(int robot, const LanePathShape* path);
+  // is not compared with the old path's, but with x_now on the new one when
+  // given (where the robot was at its last good fix, in the new path's x).
+  void SetPath(int robot, const LanePathShape* path, std::optional<double> x_now = std::nullopt);
 
  private:
   struct State {

@@ -145,11 +145,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
     spec.plan_from_predictions = true;
     spec.coordination_lead_s =
         run.lab->max_provisional_robots * run.lab->coordinated_per_robot_s + run.lab->link_delay_s;
-    ScenarioConfig judged = sc;
-    judged.robots.tracking_error_bound_m = 0.0;
-    std::shared_ptr<const PreparedNetwork> unpadded = networks.Get(judged);
-    spec.safety_geometry =
-        std::shared_ptr<const Geometry>(unpadded, &unpadded->intersection.geometry);
+    spec.judged_tracking_bound_m = run.lab->tracking_error_bound_m;
   }
 
   run.solver = MakeSolver(c.solver);

@@ -102,9 +102,8 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     fallback_solver = MakeSolver(spec.fallback_solver);
     controller.SetFallbackSolver(fallback_solver.get());
   }
-  // The world is judged by its own geometry: the lab plans with L + 2b.
-  const Geometry& judged = spec.safety_geometry ? *spec.safety_geometry : geometry;
-  SafetyMonitor monitor(judged);
+  SafetyMonitor monitor(geometry);
+  monitor.SetTrackingBound(spec.judged_tracking_bound_m);
   controller.SetSolveObserver([&observers](const TrajectoryProblem& p, const SolveResult& r) {
     for (RunObserver* o : observers) o->OnSolve(p, r);
   });
@@ -117,7 +116,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                      [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
 
   const bool world_state = backend.reports_world_state();
-  for (RunObserver* o : observers) o->OnStart({&judged, &spec, world_state});
+  for (RunObserver* o : observers) o->OnStart({&geometry, &spec, world_state});
   int world_collisions = 0;
   long search_orders = 0;  // crossing orders evaluated by a searching strategy
   int search_phases = 0, search_capped_phases = 0;

@@ -184,7 +184,11 @@ class TrajectoriesCsv final : public RunObserver {
     for (const StepRobot& robot : *s.robots) {
       const RobotReport& o = *robot.report;
       file_.Number(s.t).Integer(o.id).Integer(o.lane).Number(o.state.x).Number(o.state.v);
-      file_.Number(robot.u).Text(PhaseName(robot.record->phase));
+      // A phase computed ahead (the lab) begins at its t_coord.
+      const RobotRecord& r = *robot.record;
+      const bool coordinated =
+          r.phase == Phase::kCoordinated && (!r.t_coord || s.t >= *r.t_coord - 1e-9);
+      file_.Number(robot.u).Text(PhaseName(coordinated ? Phase::kCoordinated : Phase::kProvisional));
       if (world_state_) {
         const PlanePose pose = o.pose.value_or(PlanePose{});
         auto pose_field = [&](double value) {

@@ -1,7 +1,6 @@
 #pragma once
 // What a run is asked to do (RunSpec) and what it gave (RunResult).
 #include <csignal>
-#include <memory>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -9,7 +8,6 @@
 #include <nlohmann/json.hpp>
 
 #include "intman/coordination_state.hpp"
-#include "intman/geometry.hpp"
 #include "intman/stream_metrics.hpp"
 
 namespace intman {
@@ -48,10 +46,10 @@ struct RunSpec {
   // predict for kT_c.
   bool plan_from_predictions = false;
   double coordination_lead_s = 0.0;
-  // The geometry that the safety monitor and the outputs (geometry.json, the
-  // checker's) judge the world's states by, when it differs from the one the
-  // controller plans with: the lab plans with L + 2b and is judged with L.
-  std::shared_ptr<const Geometry> safety_geometry;
+  // The tracking error bound b the geometry is padded with, by which the
+  // safety monitor judges measured states (SafetyMonitor::SetTrackingBound):
+  // the lab plans with L + 2b and is judged with L.
+  double judged_tracking_bound_m = 0.0;
 };
 
 // Thrown by RunStream when RunSpec::interrupted is set.

@@ -65,12 +65,6 @@ class TruthObserver : public RunObserver {
  public:
   TruthObserver(const LabHarness& h) : h_(h) {}
   void OnStep(const StepSample& s) override {
-    if (getenv("LABDBG2"))
-      for (const auto& st : h_.backend->robots())
-        if (st.id == 1)
-          std::cerr << "T " << s.t << " true " << h_.emulator->fleet().x(1) << " lane "
-                    << h_.emulator->fleet().lane(1) << " meas " << st.x << " lane " << st.lane
-                    << " v " << h_.emulator->fleet().v(1) << "\n";
     for (const auto& st : h_.backend->robots()) {
       if (st.visit == 0) continue;
       for (const StepRobot& r : *s.robots) {

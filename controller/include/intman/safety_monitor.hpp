@@ -30,6 +30,11 @@ class SafetyMonitor {
  public:
   explicit SafetyMonitor(const Geometry& geometry, double tolerance = 1e-9)
       : geometry_(geometry), tol_(tolerance) {}
+  // Worlds whose robots track their plans within b (paper §VI): the geometry
+  // plans with L̂ = L + 2b (each conflict zone b longer at either end, (6)
+  // with 2b more), and measured states are judged with L, so that a robot b
+  // off its plan is not counted unsafe.
+  void SetTrackingBound(double b_m) { b_ = b_m; }
   // Robots must be given with the lane order of arrival (leader before follower).
   void Check(double t, const std::vector<MonitoredRobot>& robots);
   const SafetyCounts& counts() const { return counts_; }
@@ -38,6 +43,7 @@ class SafetyMonitor {
   void Note(int& counter, const std::string& what);
   const Geometry& geometry_;
   double tol_;
+  double b_ = 0.0;
   SafetyCounts counts_;
 };
 

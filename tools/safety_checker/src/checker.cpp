@@ -208,6 +208,7 @@ class Checker {
     PerStep();
     Intervals();
     Tracking();
+    if (report_.options.check_poses) WorldPoses();
   }
 
  private:
@@ -449,10 +450,13 @@ class Checker {
       rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.t - r.t_arrival),
                fmt::format("first row at t = {} but t_arrival = {}", first.t, r.t_arrival));
     }
-    if (lane && std::fabs(first.x + lane->approach) > Scaled(tol_, lane->approach)) {
-      rec_.Add(
-          Kind::kConsistency, first.t, r.id, -1, std::fabs(first.x + lane->approach),
-          fmt::format("first row at x = {}, not at the RoI entry -{}", first.x, lane->approach));
+    // A measured x (the lab) lies near the entry; its plan starts there.
+    const bool measured = !report_.options.check_dynamics && !std::isnan(first.x_plan);
+    const double x0 = measured ? first.x_plan : first.x;
+    if (lane && std::fabs(x0 + lane->approach) > Scaled(tol_, lane->approach)) {
+      rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(x0 + lane->approach),
+               fmt::format("first row at {} = {}, not at the RoI entry -{}",
+                           measured ? "x_plan" : "x", x0, lane->approach));
     }
     if (std::fabs(first.v - r.v_arrival) > Scaled(tol_, r.v_arrival)) {
       rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
@@ -496,21 +500,25 @@ class Checker {
               fmt::format("provisional again after being coordinated at {}", *first_coordinated));
         }
         last_provisional = row.t;
-        if (row.x > tol_) {
+        if (row.x > report_.options.zone_margin_m + tol_) {
           rec_.Add(Kind::kProvisionalEntry, row.t, r.id, -1, row.x,
                    fmt::format("x = {} > 0 in the provisional phase", row.x));
         }
         const double stop = row.v > 0.0 ? row.v * row.v / (2.0 * brake_) : 0.0;
-        if (row.x <= tol_ && stop + row.x > tol_) {
+        if (row.x <= tol_ && stop + row.x > report_.options.zone_margin_m + tol_) {
           rec_.Add(Kind::kStopping, row.t, r.id, -1, stop + row.x,
                    fmt::format("stopping distance {} > distance to the intersection {}", stop,
                                0.0 - row.x));
         }
       }
       // Intersection entry and exit as the samples show them.
+      // Measured worlds (the lab): robots.csv has the plan's event times,
+      // which its x_plan samples show; x is judged by the tracking error.
       if (lane) {
-        if (!first_inside && row.x > 0.0) first_inside = row.t;
-        if (!first_out && row.x >= w_plus_l) first_out = row.t;
+        const bool measured_x = !report_.options.check_dynamics && !std::isnan(row.x_plan);
+        const double x = measured_x ? row.x_plan : row.x;
+        if (!first_inside && x > 0.0) first_inside = row.t;
+        if (!first_out && x >= w_plus_l) first_out = row.t;
       }
       if (n + 1 == end) break;
       const Row& next = rows[order[n + 1]];
@@ -526,7 +534,8 @@ class Checker {
                              next.t, row.t, step - 1));
         continue;
       }
-      if (next.x < row.x - Scaled(tol_, row.x)) {
+      // A measured x may go back by its noise; the dynamics check says v >= 0.
+      if (report_.options.check_dynamics && next.x < row.x - Scaled(tol_, row.x)) {
         rec_.Add(Kind::kConsistency, next.t, r.id, -1, row.x - next.x,
                  fmt::format("x decreases from {} to {}", row.x, next.x));
       }
@@ -637,7 +646,8 @@ class Checker {
                                                            follower.angle, rf.length, *width));
           }
         }
-        if (follower.x > tol_ && follower.x < lane.intersection + rf.length - tol_) {
+        const double m = report_.options.zone_margin_m;
+        if (follower.x > m + tol_ && follower.x < lane.intersection + rf.length - m - tol_) {
           inside.push_back(order[n]);
         }
         if (n == begin || lane_of(order[n - 1]) != rf.lane) continue;
@@ -657,7 +667,8 @@ class Checker {
           }
           const double wa = data_.lanes[static_cast<std::size_t>(ia.lane)].intersection + ia.length;
           const double wb = data_.lanes[static_cast<std::size_t>(ib.lane)].intersection + ib.length;
-          const double depth = std::min({ra.x, wa - ra.x, rb.x, wb - rb.x});
+          const double m = report_.options.zone_margin_m;
+          const double depth = std::min({ra.x - m, wa - m - ra.x, rb.x - m, wb - m - rb.x});
           rec_.Add(Kind::kIntersection, ra.t, ia.id, ib.id, depth,
                    fmt::format("robots {} (lane {}, x = {}) and {} (lane {}, x = {}) both inside",
                                ia.id, ia.lane_name, ra.x, ib.id, ib.lane_name, rb.x));
@@ -696,6 +707,41 @@ class Checker {
                              ia.id, ia.lane_name, ra.x, ra.pos_x, ra.pos_y, ra.angle, ib.id,
                              ib.lane_name, rb.x, rb.pos_x, rb.pos_y, rb.angle, depth));
       }
+    }
+  }
+
+  // world_poses.csv: every pair of bodies at each time, wherever they are.
+  void WorldPoses() {
+    const auto& poses = data_.world_poses;
+    const double tol = report_.options.pose_tol_m;
+    report_.world_pose_rows = poses.size();
+    std::size_t begin = 0;
+    std::vector<Footprint> fp;
+    while (begin < poses.size()) {
+      std::size_t end = begin + 1;
+      while (end < poses.size() && poses[end].t == poses[begin].t) ++end;
+      fp.clear();
+      for (std::size_t n = begin; n < end; ++n)
+        fp.push_back(FootprintFromPose(poses[n].pos_x, poses[n].pos_y, poses[n].angle,
+                                       poses[n].length, poses[n].width));
+      for (std::size_t a = 0; a < fp.size(); ++a)
+        for (std::size_t b = a + 1; b < fp.size(); ++b) {
+          ++report_.world_pose_pairs_tested;
+          const double reach = std::hypot(fp[a].half_length, fp[a].half_width) +
+                               std::hypot(fp[b].half_length, fp[b].half_width);
+          const double dx = fp[b].cx - fp[a].cx, dy = fp[b].cy - fp[a].cy;
+          if (dx * dx + dy * dy >= reach * reach) continue;
+          const double depth = PenetrationDepth(fp[a], fp[b]);
+          if (depth <= tol) continue;
+          const detail::WorldPose& pa = poses[begin + a];
+          const detail::WorldPose& pb = poses[begin + b];
+          rec_.Add(Kind::kPoseOverlap, pa.t, pa.body, pb.body, depth,
+                   fmt::format("world_poses.csv:{}: bodies {} (front ({}, {}), angle {}) and {} "
+                               "(front ({}, {}), angle {}) overlap by {} m",
+                               pa.line, pa.body, pa.pos_x, pa.pos_y, pa.angle, pb.body, pb.pos_x,
+                               pb.pos_y, pb.angle, depth));
+        }
+      begin = end;
     }
   }
 
@@ -835,6 +881,17 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
                        "event times t_coord/t_enter/t_exit vs samples",
                        "provisional phase: no entry, stopping condition (9)",
                        "consistency of the files"};
+  // The lab's mocap poses of every body, in the RoI or not.
+  if (std::filesystem::exists(run_dir / "world_poses.csv")) {
+    detail::ReadWorldPoses(run_dir / "world_poses.csv", data);
+  }
+  report.has_world_poses = data.has_world_poses;
+  if (data.has_world_poses && options.check_poses)
+    report.checks_run.push_back("world poses (world_poses.csv): every pair of bodies per time");
+  if (options.zone_margin_m > 0)
+    report.checks_run.push_back(fmt::format(
+        "(4) and the provisional phase judged {} m inside the padded zones (--zone-margin)",
+        options.zone_margin_m));
   report.has_poses = data.has_pose;
   report.checks_run.push_back(
       !data.has_pose        ? "pose footprints skipped (no pos_x, pos_y, angle columns)"

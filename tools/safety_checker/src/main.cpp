@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
       "robots at each time is tested with the separating-axis test, and a penetration deeper "
       "than --pose-tol is a violation (kind \"pose_overlap\", amount = depth). The report "
       "gives the number of pose pairs tested.\n"
+      "world_poses.csv (the lab), when present: t, robot, pos_x, pos_y, angle, length, width of "
+      "every body the world tracks, in the RoI or not; every pair at each time is tested the "
+      "same way.\n"
       "Exit code 0: no violations, 1: violations found, 2: bad input."};
   std::string run_dir;
   std::string json_file;
@@ -45,6 +48,11 @@ int main(int argc, char** argv) {
                  "largest allowed |x - x_plan| [m]; without it the tracking error is only "
                  "reported")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--zone-margin", options.zone_margin_m,
+                 "for worlds that track within b and plan with L + 2b (the lab: b): (4) and the "
+                 "provisional phase are judged this far inside the padded zones [m]")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   bool no_poses = false;
   app.add_flag("--no-poses", no_poses,
                "skip the pose footprint test (to see the other checks of a run with a known pose "

@@ -45,6 +45,9 @@ std::string FormatReport(const CheckReport& r) {
     line(fmt::format("  poses: {} rows with a pose, {} pose pairs tested, pose_tol = {} m",
                      r.pose_rows, r.pose_pairs_tested, r.options.pose_tol_m));
   }
+  if (r.has_world_poses)
+    line(fmt::format("  world poses: {} rows, {} pairs tested, pose_tol = {} m", r.world_pose_rows,
+                     r.world_pose_pairs_tested, r.options.pose_tol_m));
   for (const std::string& note : r.notes) line(fmt::format("  note: {}", note));
   line("  checks:");
   for (const std::string& check : r.checks_run) line(fmt::format("    {}", check));
@@ -122,6 +125,9 @@ std::string ReportToJson(const CheckReport& r) {
       {"pose_rows", r.pose_rows},
       {"pose_pairs_tested", r.pose_pairs_tested},
       {"pose_tol", number(r.options.pose_tol_m)},
+      {"world_pose_rows", r.world_pose_rows},
+      {"world_pose_pairs_tested", r.world_pose_pairs_tested},
+      {"zone_margin", number(r.options.zone_margin_m)},
       {"notes", r.notes},
       {"checks", r.checks_run},
       {"violations", kinds}};

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <set>
 #include <system_error>
 
@@ -289,6 +290,37 @@ void ReadRobots(const std::filesystem::path& file, RunData& data) {
       }
       data.robots.push_back(std::move(r));
     }
+  } catch (const io::error::base& e) {
+    throw CsvError(file, e);
+  }
+}
+
+void ReadWorldPoses(const std::filesystem::path& file, RunData& data) {
+  RequireFile(file);
+  try {
+    CsvReader<7> in(file.string());
+    in.read_header(io::ignore_extra_column, "t", "robot", "pos_x", "pos_y", "angle", "length",
+                   "width");
+    char* f[7] = {};
+    double last_t = -std::numeric_limits<double>::infinity();
+    while (in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6])) {
+      const FieldParser p(file, in.get_file_line());
+      WorldPose w;
+      w.line = in.get_file_line();
+      w.t = p.Number("t", f[0]);
+      w.body = p.Integer("robot", f[1]);
+      w.pos_x = p.Number("pos_x", f[2]);
+      w.pos_y = p.Number("pos_y", f[3]);
+      w.angle = p.Number("angle", f[4]);
+      w.length = p.Number("length", f[5]);
+      w.width = p.Number("width", f[6]);
+      if (!(w.length > 0.0)) p.Fail("length", f[5], "must be positive");
+      if (!(w.width > 0.0)) p.Fail("width", f[6], "must be positive");
+      if (w.t < last_t) p.Fail("t", f[0], "earlier than the row before (rows go by time)");
+      last_t = w.t;
+      data.world_poses.push_back(w);
+    }
+    data.has_world_poses = true;
   } catch (const io::error::base& e) {
     throw CsvError(file, e);
   }

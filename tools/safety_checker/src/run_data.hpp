@@ -52,6 +52,15 @@ struct Row {
   bool has_pose() const { return !std::isnan(pos_x); }
 };
 
+// A row of world_poses.csv: where the world saw one body at one time.
+struct WorldPose {
+  double t = 0.0;
+  std::int64_t body = 0;
+  double pos_x = 0.0, pos_y = 0.0, angle = 0.0;  // front, navigational degrees
+  double length = 0.0, width = 0.0;
+  unsigned line = 0;
+};
+
 struct Summary {
   std::optional<double> umin, umax, plan_step, sim_step;
   std::optional<double> end_time;  // "end_time_s": the last instant the run observed
@@ -68,6 +77,8 @@ struct RunData {
   // Lane names that the geometry lacks get negative indices -2, -3, ...
   std::unordered_map<std::string, int> unknown_lane_index;
   Summary summary;
+  std::vector<WorldPose> world_poses;  // in file order (by time)
+  bool has_world_poses = false;
 };
 
 // Each throws InputError naming the file (and line) on missing or malformed input.
@@ -76,6 +87,8 @@ void ReadSummary(const std::filesystem::path& file, RunData& data);
 void ReadRobots(const std::filesystem::path& file, RunData& data);  // after ReadGeometry
 int LaneIndex(RunData& data, const std::string& name);              // negative if not in geometry
 void ReadTrajectories(const std::filesystem::path& file, RunData& data);  // after ReadRobots
+// world_poses.csv: t, robot, pos_x, pos_y, angle, length, width (extra columns ignored).
+void ReadWorldPoses(const std::filesystem::path& file, RunData& data);
 // The same from rows held in memory (after ReadRobots).
 void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data);
 

@@ -105,6 +105,11 @@ struct CheckOptions {
   // When set, a row with |x - x_plan| above it is a kTracking violation [m];
   // unset, the tracking error is only reported.
   std::optional<double> max_tracking_error_m;
+  // Worlds whose robots track their plans within b and plan with L + 2b (the
+  // lab): a robot counts as inside the intersection (4), and as having
+  // entered it in its provisional phase, only when its front is more than
+  // this past the zone's padded start and before its padded end [m].
+  double zone_margin_m = 0.0;
 };
 
 struct CheckReport {
@@ -128,6 +133,10 @@ struct CheckReport {
   bool has_poses = false;  // trajectories.csv has the pose columns
   std::size_t pose_rows = 0;
   std::size_t pose_pairs_tested = 0;
+  // world_poses.csv (the lab: every body the world tracks, in the RoI or not).
+  bool has_world_poses = false;
+  std::size_t world_pose_rows = 0;
+  std::size_t world_pose_pairs_tested = 0;
   std::vector<std::string> notes;       // where values came from, defaults used
   std::vector<std::string> checks_run;  // names of the checks that ran
   std::array<KindSummary, kNumKinds> kinds{};
