@@ -20,6 +20,7 @@ constexpr double kOnPath = 0.08;          // a body this close to a path is on i
 constexpr double kLookAhead = 1.5;        // the ring rule looks this far along a path [m]
 constexpr double kMergeWatch = 0.6;       // robots this close to their RoI end are about to merge [m]
 constexpr double kPingPeriod = 1.0;       // [s]
+constexpr double kZoneHysteresis = 0.02;  // a robot this far into a merge zone is in it [m]
 constexpr int kSamples = intman_link::kMaxSetpoints;
 
 std::string Hex(const std::vector<uint8_t>& bytes) {
@@ -88,20 +89,11 @@ LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
       rng_(params.seed) {
   std::vector<mocap::TrackedRobot> tracked;
   const auto lanes = circuit_.lanes();
+  CheckPlacement(config_, circuit_);
   for (const LabRobotConfig& rc : config_.robots) {
     auto r = std::make_unique<Robot>();
     r->cfg = rc;
-    if (std::find(lanes.begin(), lanes.end(), rc.next_lane) == lanes.end())
-      ThrowInputError(config_.source_path,
-                      fmt::format("robot {}: next_lane: the network has no lane {}", rc.id,
-                                  rc.next_lane));
-    LabCircuit::RingPlace place;
-    try {
-      place = circuit_.BeforeEntry(rc.next_lane, rc.before_entry_m);
-    } catch (const std::invalid_argument& e) {
-      ThrowInputError(config_.source_path, fmt::format("robot {}: before_entry_m: {}", rc.id,
-                                                       e.what()));
-    }
+    const LabCircuit::RingPlace place = circuit_.BeforeEntry(rc.next_lane, rc.before_entry_m);
     r->lane = place.lane;
     r->next_lane = rc.next_lane;
     r->x = place.x;
@@ -115,7 +107,24 @@ LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
   frame.yaw_deg = config_.mocap.yaw_deg;
   frame.offset = {config_.mocap.offset_x_m, config_.mocap.offset_y_m};
   tracker_ = std::make_unique<mocap::MocapTracker>(tracked, ts, frame);
+  for (int k : lanes) merge_holder_[k] = 0;
   Connect(connect_timeout_s);
+}
+
+void CheckPlacement(const LabConfig& config, const LabCircuit& circuit) {
+  const auto lanes = circuit.lanes();
+  for (const LabRobotConfig& rc : config.robots) {
+    if (std::find(lanes.begin(), lanes.end(), rc.next_lane) == lanes.end())
+      ThrowInputError(config.source_path,
+                      fmt::format("robot {}: next_lane: the network has no lane {}", rc.id,
+                                  rc.next_lane));
+    try {
+      circuit.BeforeEntry(rc.next_lane, rc.before_entry_m);
+    } catch (const std::invalid_argument& e) {
+      ThrowInputError(config.source_path,
+                      fmt::format("robot {}: before_entry_m: {}", rc.id, e.what()));
+    }
+  }
 }
 
 LabBackend::~LabBackend() {
@@ -154,10 +163,12 @@ void LabBackend::SetLogDirectory(const std::filesystem::path& dir) {
   log_.open(dir / "lab_log.jsonl");
   poses_.open(dir / "world_poses.csv");
   visits_.open(dir / "lab_visits.csv");
-  if (!log_ || !poses_ || !visits_)
+  robots_csv_.open(dir / "lab_robots.csv");
+  if (!log_ || !poses_ || !visits_ || !robots_csv_)
     throw std::runtime_error(fmt::format("{}: cannot write the lab logs", dir.string()));
   poses_ << "t,robot,pos_x,pos_y,angle,length,width,lane,x,held\n";
   visits_ << "robot,lab_robot,rigid_body,lane,t_entry,v_entry\n";
+  robots_csv_ << "lab_robot,rigid_body,crossings,max_tracking_error_m,held,fault\n";
 }
 
 // Every robot must answer a ping (its clock), report its state (its
@@ -311,6 +322,7 @@ WorldSample LabBackend::Start(const RunClock& clock) {
   started_ = true;
   WorldSample s;
   s.t_s = clock.kind() == ClockKind::kSimulated ? 0.0 : RunTime();
+  UpdateMerges();
   s.entry_requests = Requests();
   LogPoses();
   return s;
@@ -350,21 +362,71 @@ double LabBackend::StopPoint(const Robot& r) const {
     if (p.distance_m < kOnPath && p.x > r.x - 0.01 && p.x - r.x < kLookAhead)
       s = std::min(s, p.x - 0.5 * params_.length_m - config_.ring_gap_m);
   }
+  // Merges ahead that it does not hold: it stops before their zone.
   for (int k : circuit_.lanes()) {
-    if (k == r.lane) continue;
-    const LanePathShape::Projection m = leg.Project(circuit_.Merge(k));
-    if (m.distance_m > 1e-6 || m.x <= r.x || m.x - r.x > kLookAhead) continue;
-    const double zone = m.x - 0.5 * params_.width_m - config_.ring_gap_m;
-    if (r.x > zone) continue;  // already in the merge: it goes on
-    for (const auto& op : robots_) {
-      const Robot& o = *op;
-      if (&o == &r || o.lane != k) continue;
-      const double end = circuit_.RoiEnd(k);
-      if (o.x >= end - kMergeWatch && o.x <= end + circuit_.ExitSpur(k) + params_.length_m)
-        s = std::min(s, zone);
-    }
+    const auto zone = MergeZone(r, k);
+    if (!zone || merge_holder_.at(k) == r.cfg.id) continue;
+    if (zone->first - r.x < kLookAhead) s = std::min(s, zone->first);
   }
   return s;
+}
+
+// Where the merge of lane k's exit onto the ring lies on a robot's leg: the
+// zone [first, second] of front positions in which its body is within
+// ring_gap_m of a body at the merge, or nothing when its leg does not pass
+// there or it has cleared it.
+std::optional<std::pair<double, double>> LabBackend::MergeZone(const Robot& r, int k) const {
+  const LanePathShape::Projection m = r.leg(circuit_).Project(circuit_.Merge(k));
+  if (m.distance_m > 1e-6) return std::nullopt;
+  const double half = 0.5 * params_.width_m + config_.ring_gap_m;
+  const std::pair<double, double> zone{m.x - half, m.x + half + params_.length_m};
+  if (r.x > zone.second) return std::nullopt;
+  return zone;
+}
+
+// Each merge is held by at most one robot at a time, which alone may have
+// its body in the merge's zone: the one already in it, else a robot coming
+// out of the RoI there (it follows a plan and should not wait), else the
+// ring robot nearest to it, and a ring robot only when no robot is about to
+// come out there. The holder lets go once its body is past the zone.
+void LabBackend::UpdateMerges() {
+  for (int k : circuit_.lanes()) {
+    int& holder = merge_holder_[k];
+    if (holder != 0) {
+      const Robot* h = Find(holder);
+      if (!h || !MergeZone(*h, k)) holder = 0;
+    }
+    if (holder != 0) continue;
+    const double end = circuit_.RoiEnd(k);
+    bool exit_coming = false;
+    for (const auto& o : robots_)
+      if (o->lane == k && o->x >= end - kMergeWatch && MergeZone(*o, k)) exit_coming = true;
+    const Robot* best = nullptr;
+    int best_rank = 3;
+    double best_distance = kInf;
+    for (const auto& op : robots_) {
+      const Robot& o = *op;
+      const auto zone = MergeZone(o, k);
+      if (!zone) continue;
+      const double distance = zone->first - o.x;  // < 0: in the zone
+      const bool exiting = o.lane == k;
+      const double v = std::max(o.v_cmd, config_.ring_speed_mps);
+      const double ask = v * v / (2.0 * config_.ring_brake_mps2) + v * 0.2 + 0.05;
+      if (distance > ask) continue;
+      const int rank = distance < -kZoneHysteresis ? 0 : exiting ? 1 : 2;
+      if (rank == 2 && exit_coming) continue;
+      if (rank < best_rank || (rank == best_rank && distance < best_distance)) {
+        best = &o;
+        best_rank = rank;
+        best_distance = distance;
+      }
+    }
+    if (best) {
+      holder = best->cfg.id;
+      Log(fmt::format(R"({{"t":{:.4f},"event":"merge","lane":{},"lab_robot":{}}})", RunTime(), k,
+                      holder));
+    }
+  }
 }
 
 // The commanded circuit coordinate X and speed of a robot at each time.
@@ -568,6 +630,9 @@ std::vector<RobotReport> LabBackend::Reports() const {
     rep.pose = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);
     out.push_back(rep);
   }
+  // In admission order (the run loop's convention: a lane's leader first).
+  std::sort(out.begin(), out.end(),
+            [](const RobotReport& a, const RobotReport& b) { return a.id < b.id; });
   return out;
 }
 
@@ -635,18 +700,20 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
     if (t_transport - r.last_fix_t > config_.mocap_stale_s)
       Fault(r, fmt::format("no good mocap fix for {:.3f} s", t_transport - r.last_fix_t));
   }
+  UpdateMerges();
   LogPoses();
   if (estop_t_) {
-    // Ended once the mocap sees every robot stand still (1 mm in 0.1 s).
+    // Ended once the mocap sees every robot stand still: within 5 mm (the
+    // mocap's noise) of where it was 0.2 s before.
     bool all_still = true;
     for (auto& rp : robots_) {
       Robot& r = *rp;
       const double X = r.X(circuit_, r.x);
-      if (std::abs(X - r.still_x) > 0.001) {
+      if (std::abs(X - r.still_x) > 0.005) {
         r.still_x = X;
         r.still_since = now;
       }
-      all_still = all_still && now - r.still_since >= 0.1;
+      all_still = all_still && now - r.still_since >= 0.2;
     }
     double moved_until = *estop_t_;
     for (const auto& r : robots_) moved_until = std::max(moved_until, r->still_since);
@@ -685,9 +752,14 @@ void LabBackend::Shutdown() {
     }
     transport_->AdvanceTo(transport_->Now() + step_s_);
   }
-  for (const auto& r : robots_)
+  for (const auto& r : robots_) {
     Log(fmt::format(R"({{"event":"summary","lab_robot":{},"crossings":{},"max_tracking_error_m":{:.6f},"fault":"{}"}})",
                     r->cfg.id, r->crossings, r->max_tracking_error_m, r->fault));
+    if (robots_csv_.is_open())
+      robots_csv_ << fmt::format("{},{},{},{:.6f},{},\"{}\"\n", r->cfg.id, r->cfg.rigid_body,
+                                 r->crossings, r->max_tracking_error_m, r->held ? 1 : 0, r->fault);
+  }
+  robots_csv_.flush();
   log_.flush();
   poses_.flush();
   visits_.flush();
@@ -698,7 +770,8 @@ std::vector<LabBackend::RobotStatus> LabBackend::robots() const {
   for (const auto& r : robots_)
     out.push_back({r->cfg.id, r->lane, r->next_lane,
                    r->stage == Stage::kInRoi ? r->crossing.id : 0, r->crossings, r->held,
-                   r->fault, r->max_tracking_error_m, r->x});
+                   r->fault, r->max_tracking_error_m, r->x,
+                   r->stage == Stage::kRing || r->stage == Stage::kHolding});
   return out;
 }
 

@@ -28,9 +28,11 @@
 // Logs (SetLogDirectory): lab_log.jsonl, every datagram to and from the
 // robots (hex) and every decision (grant, refusal, route, fault, e-stop);
 // world_poses.csv, every robot's mocap pose at every step, for the checker;
-// lab_visits.csv.
+// lab_visits.csv, which lab robot each crossing was; lab_robots.csv, each lab
+// robot's crossings, largest tracking error and fault.
 #include <csignal>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -56,6 +58,10 @@ struct LabRobotParams {
   std::vector<double> priority_probabilities{1.0};
   uint64_t seed = 1;  // priorities and routes
 };
+
+// Every robot's place (next_lane, before_entry_m) lies on the circuit;
+// throws InputError naming the configuration file and the robot.
+void CheckPlacement(const LabConfig& config, const LabCircuit& circuit);
 
 class LabBackend : public Backend {
  public:
@@ -94,6 +100,7 @@ class LabBackend : public Backend {
     std::string fault;
     double max_tracking_error_m = 0.0;
     double x = 0.0;  // measured front on its leg [m]
+    bool on_ring = false;  // outside the RoI and not granted an entry
   };
   std::vector<RobotStatus> robots() const;
   double now_s() const;  // on the run's clock
@@ -112,6 +119,8 @@ class LabBackend : public Backend {
   std::vector<double> CommandProfile(Robot& r, const PlanTable& plans,
                                      const std::vector<double>& times) const;
   double StopPoint(const Robot& r) const;
+  std::optional<std::pair<double, double>> MergeZone(const Robot& r, int lane) const;
+  void UpdateMerges();
   std::vector<RobotReport> Reports() const;
   std::vector<EntryRequest> Requests();
   int ChooseNextLane(const Robot& r);
@@ -136,11 +145,12 @@ class LabBackend : public Backend {
   double origin_ = 0.0;  // transport time of the run's t = 0
   bool started_ = false, shut_down_ = false;
   int next_visit_ = 1;
+  std::map<int, int> merge_holder_;  // by exit lane: the lab robot in its merge (0: none)
   const volatile std::sig_atomic_t* estop_flag_ = nullptr;
   bool estop_requested_ = false;
   std::optional<double> estop_t_;
   std::optional<std::string> fatal_;
-  std::ofstream log_, poses_, visits_;
+  std::ofstream log_, poses_, visits_, robots_csv_;
   uint32_t ping_nonce_ = 1;
 };
 

@@ -66,11 +66,11 @@ struct LabConfig {
   int max_provisional_robots = 4;        // N_p
   double link_delay_s = 0.0;             // δ (merged into b when small, as the paper does)
   // The perimeter ring.
-  double ring_spur_m = 0.35;      // from the farthest lane end out to the ring
+  double ring_spur_m = 0.55;      // from the farthest lane end out to the ring (3 robots queue on it)
   double ring_speed_mps = 0.25;   // cruise speed outside the RoI
   double ring_brake_mps2 = 0.5;   // the ring's speed rule plans with this deceleration
   double ring_gap_m = 0.1;        // kept between a robot's front and the next body
-  int entry_queue = 2;            // robots routed to one lane's entry at a time
+  int entry_queue = 3;            // robots routed to one lane's entry at a time (fits on the spur)
   // Safety.
   double link_timeout_s = 0.3;    // no state from a robot for this long: it has lost its link
   double mocap_stale_s = 0.1;     // no good fix for this long

@@ -166,6 +166,7 @@ std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
   const ScenarioConfig& sc = run.scenario;
   const lab::LabConfig& config = *run.lab;
   if (!circuit) circuit = MakeLabCircuit(run);
+  lab::CheckPlacement(config, *circuit);
   lab::LabRobotParams params;
   params.length_m = sc.robots.length_m;
   params.width_m = sc.robots.width_m;

@@ -139,6 +139,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   const RunClock clock(backend.clock());
   const bool steady = clock.kind() == ClockKind::kSteady;
   double max_lateness_s = 0.0;
+  std::vector<double> lateness;  // of each step's sample, steady worlds
   long long missed_deadlines = 0;
   auto check_time = [&](const WorldSample& sample, double t) {
     if (!steady && std::abs(sample.t_s - t) > 1e-6)
@@ -171,7 +172,10 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
       throw RunInterrupted(static_cast<int>(*spec.interrupted));
     const double t = static_cast<double>(n) * dt;
     check_time(sample, t);
-    if (steady) max_lateness_s = std::max(max_lateness_s, clock.elapsed_s() - t);
+    if (steady) {
+      lateness.push_back(clock.elapsed_s() - t);
+      max_lateness_s = std::max(max_lateness_s, lateness.back());
+    }
     in_roi = std::move(sample.robots);
     state_of.clear();
     for (const auto& o : in_roi) {
@@ -329,6 +333,15 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
   if (steady) {
     s["max_step_lateness_s"] = max_lateness_s;  // how late a step's sample was handled
     s["missed_deadlines"] = missed_deadlines;   // steps whose commands went out late
+    // Its distribution: how late each step's sample was handled [s].
+    std::sort(lateness.begin(), lateness.end());
+    auto q = [&](double p) {
+      return lateness.empty() ? 0.0
+                              : lateness[std::min(lateness.size() - 1,
+                                                  static_cast<size_t>(p * static_cast<double>(lateness.size())))];
+    };
+    s["step_lateness_s"] = {{"steps", lateness.size()}, {"p50", q(0.5)},   {"p90", q(0.9)},
+                            {"p99", q(0.99)},           {"p999", q(0.999)}, {"max", max_lateness_s}};
   }
   AddBackendCost(s, backend_s, vehicle_steps);
   s["solver_failures"] = result.solver.failures;

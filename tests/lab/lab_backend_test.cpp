@@ -111,3 +111,142 @@ TEST(LabBackend, EightRobotsLoopAndFollowTheirPlansOnTheEmulator) {
 
 }  // namespace
 }  // namespace intman
+
+namespace intman {
+namespace {
+
+// Cuts one robot's link (every datagram both ways lost) at the first step
+// after t_cut_s at which it is on the ring, or in the RoI, and records when
+// the emulated robot stood still.
+class CutObserver : public RunObserver {
+ public:
+  CutObserver(LabHarness& h, int robot, double t_cut_s, bool in_roi)
+      : h_(h), robot_(robot), t_cut_(t_cut_s), in_roi_(in_roi) {}
+  void OnStep(const StepSample& s) override {
+    const fleet::Fleet& f = h_.emulator->fleet();
+    if (!cut_at && s.t >= t_cut_) {
+      for (const auto& st : h_.backend->robots())
+        if (st.id == robot_ && (in_roi_ ? st.visit != 0 : st.on_ring) &&
+            f.v(robot_) > 0.2) {
+          fleet::LinkModel dead;
+          dead.loss = 1.0;
+          h_.emulator->fleet().SetLink(robot_, dead, dead);
+          cut_at = s.t;
+          crossings_at_cut = 0;
+          for (const auto& o : h_.backend->robots()) crossings_at_cut += o.crossings;
+        }
+    }
+    if (cut_at && !stopped_at && f.v(robot_) < 1e-3) stopped_at = s.t;
+    if (cut_at && !timed_out_at &&
+        (f.core(robot_).status() & intman_link::kStatusLinkTimeout) != 0)
+      timed_out_at = s.t;
+  }
+  std::optional<double> cut_at, stopped_at, timed_out_at;
+  int crossings_at_cut = 0;
+
+ private:
+  LabHarness& h_;
+  int robot_;
+  double t_cut_;
+  bool in_roi_;
+};
+
+TEST(LabBackend, ARobotCutOffOnTheRingStopsByItsWatchdogAndTheOthersGoOnAroundIt) {
+  LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_cut_ring");
+  CutObserver cut(h, 3, 60.0, false);
+  const RunResult r = RunPrepared(h.run, *h.backend, {&cut});
+  h.backend->Shutdown();
+  ASSERT_TRUE(cut.cut_at);
+  ASSERT_TRUE(cut.timed_out_at);
+  ASSERT_TRUE(cut.stopped_at);
+  // Its watchdog (300 ms without a message) holds it, braking at 1 m/s^2 from
+  // at most 0.25 m/s behind a motor lag of 0.05 s.
+  EXPECT_LE(*cut.timed_out_at - *cut.cut_at, 0.3 + 0.05 + 1e-9);
+  EXPECT_LE(*cut.stopped_at - *cut.cut_at, 0.3 + 0.05 + 0.25 + 0.25);
+  EXPECT_EQ(r.safety_violations, 0) << r.first_violation;
+  int after = 0;
+  for (const auto& st : h.backend->robots()) {
+    after += st.crossings;
+    if (st.id == 3) {
+      EXPECT_TRUE(st.held);
+      EXPECT_NE(st.fault.find("link lost"), std::string::npos) << st.fault;
+    } else {
+      EXPECT_FALSE(st.held) << "robot " << st.id << ": " << st.fault;
+    }
+  }
+  EXPECT_GT(after, cut.crossings_at_cut + 10);  // the others went on crossing
+  std::cerr << "cut at " << *cut.cut_at << " s; watchdog after " << *cut.timed_out_at - *cut.cut_at
+            << " s; stood still after " << *cut.stopped_at - *cut.cut_at << " s; crossings "
+            << cut.crossings_at_cut << " then " << after << "\n";
+}
+
+TEST(LabBackend, ARobotCutOffInTheRoIHoldsEveryRobotAndEndsTheRun) {
+  LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_cut_roi");
+  CutObserver cut(h, 5, 60.0, true);
+  try {
+    RunPrepared(h.run, *h.backend, {&cut});
+    FAIL() << "the run went on";
+  } catch (const WorldError& e) {
+    EXPECT_NE(std::string(e.what()).find("robot 5"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("every robot is held"), std::string::npos) << e.what();
+  }
+  ASSERT_TRUE(cut.cut_at);
+  h.backend->Shutdown();
+  // Every robot comes to a stop (robot 5 by its watchdog).
+  h.emulator->AdvanceTo(h.emulator->Now() + 1.0);
+  for (int id = 1; id <= 8; ++id) EXPECT_LT(h.emulator->fleet().v(id), 1e-3) << "robot " << id;
+}
+
+class EStopObserver : public RunObserver {
+ public:
+  EStopObserver(LabHarness& h, double t) : h_(h), t_(t) {}
+  void OnStep(const StepSample& s) override {
+    if (!triggered_at && s.t >= t_) {
+      h_.backend->TriggerEStop();
+      triggered_at = h_.emulator->Now();  // the emulator's clock
+      for (int id = 1; id <= 8; ++id) moving += h_.emulator->fleet().v(id) > 0.1 ? 1 : 0;
+    }
+  }
+  std::optional<double> triggered_at;
+  int moving = 0;  // robots faster than 0.1 m/s when it came
+
+ private:
+  LabHarness& h_;
+  double t_;
+};
+
+TEST(LabBackend, AnEStopStopsEveryRobotWithin300MsAndStaysLatched) {
+  LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_estop");
+  EStopObserver estop(h, 100.0);
+  try {
+    RunPrepared(h.run, *h.backend, {&estop});
+    FAIL() << "the run went on";
+  } catch (const WorldError& e) {
+    EXPECT_NE(std::string(e.what()).find("e-stop"), std::string::npos) << e.what();
+  }
+  ASSERT_TRUE(estop.triggered_at);
+  EXPECT_GE(estop.moving, 4);
+  // The run ended when the mocap saw them all still; the emulator goes on
+  // until each robot is below 1 mm/s (the commands stopped with the run).
+  auto all_stopped = [&] {
+    for (int id = 1; id <= 8; ++id)
+      if (h.emulator->fleet().v(id) >= 1e-3) return false;
+    return true;
+  };
+  while (!all_stopped() && h.emulator->Now() < *estop.triggered_at + 2.0)
+    h.emulator->AdvanceTo(h.emulator->Now() + 0.01);
+  const double stopped_after = h.emulator->Now() - *estop.triggered_at;
+  // The e-stop goes out with the next step's commands (50 ms later at most).
+  EXPECT_LE(stopped_after, 0.3);
+  h.backend->Shutdown();
+  h.emulator->AdvanceTo(h.emulator->Now() + 1.0);
+  for (int id = 1; id <= 8; ++id) {
+    EXPECT_NE(h.emulator->fleet().core(id).status() & intman_link::kStatusEStopLatched, 0);
+    EXPECT_LT(h.emulator->fleet().v(id), 1e-3);
+  }
+  std::cerr << estop.moving << " robots moving; every robot below 1 mm/s " << stopped_after
+            << " s after the e-stop\n";
+}
+
+}  // namespace
+}  // namespace intman
