@@ -18,6 +18,7 @@ namespace intman::fleet {
 struct FleetServerOptions {
   std::string address = "127.0.0.1";  // where every socket is bound
   uint16_t first_robot_port = 0;      // robot i at this + i; 0: ephemeral ports
+  std::vector<uint16_t> robot_ports;  // else, when given: one per robot, in order
   uint16_t natnet_command_port = 0;   // 0: ephemeral
   double step_s = 0.01;               // the robots' control period
   double mocap_rate_hz = 100.0;

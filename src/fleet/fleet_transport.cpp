@@ -5,7 +5,8 @@
 namespace intman::fleet {
 
 FleetTransport::FleetTransport(const lab::LabConfig& config,
-                               std::shared_ptr<const LabCircuit> circuit_ptr, double length_m)
+                               std::shared_ptr<const LabCircuit> circuit_ptr, double length_m,
+                               uint64_t run_seed)
     : circuit_(std::move(circuit_ptr)) {
   const LabCircuit& circuit = *circuit_;
   if (!config.emulator) throw std::invalid_argument("fleet transport: no [emulator] settings");
@@ -27,7 +28,7 @@ FleetTransport::FleetTransport(const lab::LabConfig& config,
   model.saturation_mps = emulator_.saturation_mps;
   model.mocap_noise_m = emulator_.mocap_noise_m;
   LinkModel link{emulator_.delay_s, emulator_.jitter_s, emulator_.loss, emulator_.duplication};
-  fleet_ = std::make_unique<Fleet>(specs, model, link, emulator_.seed);
+  fleet_ = std::make_unique<Fleet>(specs, model, link, emulator_.seed.value_or(run_seed));
   // The mocap's rigid bodies are the robots' ids in the emulator.
   for (const lab::LabRobotConfig& rc : config.robots)
     if (rc.rigid_body != rc.id)

@@ -19,8 +19,9 @@ class FleetTransport : public lab::LabTransport {
  public:
   // The robots of `config` where it puts them on `circuit`, with the
   // emulator's settings (config.emulator must be set).
+  // `run_seed` seeds the emulator when the configuration gives no seed.
   FleetTransport(const lab::LabConfig& config, std::shared_ptr<const LabCircuit> circuit,
-                 double length_m);
+                 double length_m, uint64_t run_seed = 1);
 
   std::string name() const override { return "fleet emulator, lock step"; }
   ClockKind clock() const override { return ClockKind::kSimulated; }

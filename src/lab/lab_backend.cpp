@@ -206,7 +206,7 @@ void LabBackend::Connect(double timeout_s) {
     if (all) break;
     if (transport_->Now() >= deadline) {
       for (const auto& r : robots_) {
-        if (!r->have_clock || !r->have_odometry)
+        if (!r->have_clock || r->last_heard == -kInf)
           throw WorldError(fmt::format("lab: robot {} does not answer on its link ({}) within {} s",
                                        r->cfg.id, r->cfg.address.empty() ? "emulator"
                                                                          : r->cfg.address,
@@ -216,6 +216,9 @@ void LabBackend::Connect(double timeout_s) {
               "lab: robot {}: the mocap does not see rigid body {} on its path, {} m before "
               "the entry of lane {}, within {} s",
               r->cfg.id, r->cfg.rigid_body, r->cfg.before_entry_m, r->cfg.next_lane, timeout_s));
+        if (!r->have_odometry)
+          throw WorldError(fmt::format("lab: robot {} reports no state on its link within {} s",
+                                       r->cfg.id, timeout_s));
       }
     }
     transport_->AdvanceTo(transport_->Now() + step_s_);
@@ -272,15 +275,17 @@ void LabBackend::Receive() {
   }
 }
 
-// Its odometry when it reported, carried to now at its speed, against the
-// mocap now: the offset between the robot's s and the circuit coordinate.
+// Its odometry when it reported, carried at its speed to the time of its
+// last mocap fix, against that fix: the offset between the robot's s and the
+// circuit coordinate.
 void LabBackend::UpdateOdometry() {
   const double now = transport_->Now();
   for (auto& rp : robots_) {
     Robot& r = *rp;
-    if (!r.state_new || !r.have_clock || !r.seen || now - r.last_fix_t > 1e-9) continue;
+    if (!r.state_new || !r.have_clock || !r.seen || now - r.last_fix_t > config_.mocap_stale_s)
+      continue;
     r.state_new = false;
-    const double age_s = std::max(0.0, (RobotClockMs(r, now) - r.state.t_ms) / 1000.0);
+    const double age_s = (RobotClockMs(r, r.last_fix_t) - r.state.t_ms) / 1000.0;
     const double s_now = r.state.s_um * 1e-6 + r.state.v_mmps * 1e-3 * age_s;
     const double offset = s_now - r.X(circuit_, r.x);
     if (!r.have_odometry) {
@@ -323,7 +328,7 @@ WorldSample LabBackend::Start(const RunClock& clock) {
   WorldSample s;
   s.t_s = clock.kind() == ClockKind::kSimulated ? 0.0 : RunTime();
   UpdateMerges();
-  s.entry_requests = Requests();
+  s.entry_requests = Requests(0.0);
   LogPoses();
   return s;
 }
@@ -333,12 +338,23 @@ RobotReport LabBackend::Admit(const RobotParams&, RobotState) {
 }
 
 int LabBackend::ChooseNextLane(const Robot& r) {
+  // A robot done with its crossings parks before its next entry: behind
+  // every robot that still has to cross there, or it would block them.
+  const bool done = config_.crossings_per_robot > 0 && r.crossings >= config_.crossings_per_robot;
   std::vector<int> open;
   for (int m : circuit_.lanes()) {
     int routed = 0;
-    for (const auto& o : robots_)
-      if (o.get() != &r && o->next_lane == m) ++routed;
-    if (routed < config_.entry_queue) open.push_back(m);
+    bool behind_all = true;
+    for (const auto& o : robots_) {
+      if (o.get() == &r || o->next_lane != m) continue;
+      ++routed;
+      const bool pending = o->crossings < config_.crossings_per_robot;
+      if (done && pending && o->stage != Stage::kInRoi &&
+          o->to_entry(circuit_) + config_.ring_gap_m + params_.length_m >=
+              circuit_.LegEnd(r.lane, m) - r.x)
+        behind_all = false;
+    }
+    if (routed < config_.entry_queue && behind_all) open.push_back(m);
   }
   if (open.empty()) return r.lane;
   std::uniform_int_distribution<size_t> pick(0, open.size() - 1);
@@ -540,14 +556,15 @@ void LabBackend::SendCommands(const PlanTable& plans) {
   }
 }
 
-std::vector<EntryRequest> LabBackend::Requests() {
+// `now` is the step's time on the run's grid (entries come on the grid).
+std::vector<EntryRequest> LabBackend::Requests(double now) {
   std::vector<EntryRequest> out;
   if (fatal_ || estop_t_) return out;
-  const double now = RunTime();
   const double lead = config_.provisional_s + config_.link_delay_s;
   for (auto& rp : robots_) {
     Robot& r = *rp;
     if (r.held || (r.stage != Stage::kRing && r.stage != Stage::kHolding)) continue;
+    if (config_.crossings_per_robot > 0 && r.crossings >= config_.crossings_per_robot) continue;
     if (r.stage == Stage::kRing && r.x < circuit_.RoiEnd(r.lane)) continue;
     const double d = r.to_entry(circuit_);
     // Only the first of the robots waiting for this entry asks.
@@ -729,7 +746,7 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
   WorldSample s;
   s.t_s = clock() == ClockKind::kSimulated ? until_s : now;
   s.robots = Reports();
-  s.entry_requests = Requests();
+  s.entry_requests = Requests(until_s);
   return s;
 }
 

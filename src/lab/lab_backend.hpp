@@ -5,10 +5,12 @@
 // them over the robot link (firmware/link), and drives them itself outside
 // the RoI, on the perimeter ring:
 //
-// - On the ring a robot cruises at ring_speed_mps and keeps ring_gap_m
-//   behind any body ahead on its path; it yields at a merge to robots coming
-//   out of the RoI there (they follow plans and cannot wait), and it can
-//   always stop before its next lane's RoI entry.
+// - On the ring a robot cruises at ring_speed_mps, keeps ring_gap_m behind
+//   any body ahead on its path and can always stop before its next lane's
+//   RoI entry. Where an exit spur joins the ring, one robot at a time holds
+//   the merge and alone may have its body in it: the one already in it, else
+//   one coming out of the RoI there (it follows a plan and should not wait),
+//   else the nearest ring robot (UpdateMerges).
 // - Ahead of the entry it asks the run loop to enter at a later step, with
 //   the speed it will have (EntryRequest; paper §VI: its provisional plan is
 //   computed before it gets there); granted, it goes on at that speed and
@@ -122,7 +124,7 @@ class LabBackend : public Backend {
   std::optional<std::pair<double, double>> MergeZone(const Robot& r, int lane) const;
   void UpdateMerges();
   std::vector<RobotReport> Reports() const;
-  std::vector<EntryRequest> Requests();
+  std::vector<EntryRequest> Requests(double now);
   int ChooseNextLane(const Robot& r);
   void Fault(Robot& r, const std::string& why);
   void Log(const std::string& json_line);

@@ -119,7 +119,9 @@ LabConfig LoadLabConfig(const std::string& path) {
     r.Number(*t, "precompute.", "link_delay_s", c.link_delay_s, 0.0, 10.0);
   }
   if (const toml::table* t = r.Table(doc, "ring")) {
-    r.Keys(*t, "ring.", {"spur_m", "speed_mps", "brake_mps2", "gap_m", "entry_queue"});
+    r.Keys(*t, "ring.",
+           {"spur_m", "speed_mps", "brake_mps2", "gap_m", "entry_queue", "crossings_per_robot"});
+    r.Integer(*t, "ring.", "crossings_per_robot", c.crossings_per_robot, 0, 1 << 30);
     r.Number(*t, "ring.", "spur_m", c.ring_spur_m, 0.0, 100.0, true);
     r.Number(*t, "ring.", "speed_mps", c.ring_speed_mps, 0.0, 10.0, true);
     r.Number(*t, "ring.", "brake_mps2", c.ring_brake_mps2, 0.0, 100.0, true);
@@ -181,9 +183,11 @@ LabConfig LoadLabConfig(const std::string& path) {
     r.Keys(*t, "emulator.",
            {"seed", "delay_s", "jitter_s", "loss", "duplication", "mocap_noise_m", "motor_lag_s",
             "saturation_mps", "step_s", "cut_robot", "cut_at_s"});
-    int seed = 1;
-    r.Integer(*t, "emulator.", "seed", seed, 0, std::numeric_limits<int>::max());
-    e.seed = static_cast<uint64_t>(seed);
+    if (t->get("seed")) {
+      int seed = 1;
+      r.Integer(*t, "emulator.", "seed", seed, 0, std::numeric_limits<int>::max());
+      e.seed = static_cast<uint64_t>(seed);
+    }
     r.Number(*t, "emulator.", "delay_s", e.delay_s, 0.0, 10.0);
     r.Number(*t, "emulator.", "jitter_s", e.jitter_s, 0.0, 10.0);
     r.Number(*t, "emulator.", "loss", e.loss, 0.0, 1.0);

@@ -35,7 +35,9 @@ struct MocapConfig {
 // The fleet emulator in lock step (src/fleet): the run's world then is the
 // emulated lab, stepped by the run, and the network is not used.
 struct EmulatorConfig {
-  uint64_t seed = 1;
+  // Its link and mocap noise streams; unset: the run's seed (--seed), so that
+  // repeated runs of one configuration differ by their seed alone.
+  std::optional<uint64_t> seed;
   double delay_s = 0.005;      // each way
   double jitter_s = 0.0;       // uniform on top
   double loss = 0.0;           // per datagram, each way
@@ -70,6 +72,9 @@ struct LabConfig {
   double ring_speed_mps = 0.25;   // cruise speed outside the RoI
   double ring_brake_mps2 = 0.5;   // the ring's speed rule plans with this deceleration
   double ring_gap_m = 0.1;        // kept between a robot's front and the next body
+  // Snapshot experiments (paper §VII.B): after this many crossings a robot
+  // parks before its next entry (0: it loops for as long as the run lasts).
+  int crossings_per_robot = 0;
   int entry_queue = 3;            // robots routed to one lane's entry at a time (fits on the spur)
   // Safety.
   double link_timeout_s = 0.3;    // no state from a robot for this long: it has lost its link

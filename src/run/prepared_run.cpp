@@ -181,7 +181,8 @@ std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
   if (transport) {
   } else if (config.emulator) {
     try {
-      transport = std::make_unique<fleet::FleetTransport>(config, circuit, sc.robots.length_m);
+      transport =
+          std::make_unique<fleet::FleetTransport>(config, circuit, sc.robots.length_m, sc.seed);
     } catch (const std::invalid_argument& e) {
       throw InputError(fmt::format("{}: {}", config.source_path, e.what()));
     }

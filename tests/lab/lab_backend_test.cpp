@@ -52,8 +52,8 @@ LabHarness MakeHarness(const std::string& config_text, double duration_s,
   LabHarness h{PrepareRun(sc, choices, networks)};
   auto circuit = MakeLabCircuit(h.run);
   h.circuit = circuit;
-  auto transport = std::make_unique<fleet::FleetTransport>(*h.run.lab, circuit,
-                                                           h.run.scenario.robots.length_m);
+  auto transport = std::make_unique<fleet::FleetTransport>(
+      *h.run.lab, circuit, h.run.scenario.robots.length_m, h.run.scenario.seed);
   h.emulator = transport.get();
   h.backend = MakeLabBackend(h.run, circuit, std::move(transport));
   return h;

@@ -13,6 +13,9 @@
 #include <nlohmann/json.hpp>
 
 #include "fleet/fleet_server.hpp"
+#include "lab/lab_backend.hpp"
+#include "lab/lab_config.hpp"
+#include "network/lab_circuit.hpp"
 #include "network/sumo_network.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -54,6 +57,11 @@ int Main(int argc, char** argv) {
   app.add_option("--natnet-port", server.natnet_command_port,
                  "Motive's command port (0: ephemeral)")
       ->capture_default_str();
+  std::string lab_config;
+  app.add_option("--lab-config", lab_config,
+                 "Loop the robots of this lab configuration on the lab circuit instead (their "
+                 "places on the ring, the ports of their addresses, the mocap's command port; "
+                 "intman run --backend lab with the same file drives them)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -66,6 +74,35 @@ int Main(int argc, char** argv) {
   paths.reserve(lanes.size());
   std::vector<intman::fleet::RobotSpec> specs;
   std::vector<int> ids;
+  std::shared_ptr<const intman::LabCircuit> circuit;
+  if (!lab_config.empty()) {
+    const intman::lab::LabConfig config = intman::lab::LoadLabConfig(lab_config);
+    try {
+      circuit = std::make_shared<const intman::LabCircuit>(net, config.ring_spur_m);
+    } catch (const std::invalid_argument& e) {
+      throw intman::InputError(fmt::format("{}: {}", lab_config, e.what()));
+    }
+    intman::lab::CheckPlacement(config, *circuit);
+    for (const intman::lab::LabRobotConfig& rc : config.robots) {
+      const auto place = circuit->BeforeEntry(rc.next_lane, rc.before_entry_m);
+      intman::fleet::RobotSpec spec;
+      spec.id = rc.id;
+      spec.x0_m = place.x;
+      spec.circuit = circuit.get();
+      spec.lane = place.lane;
+      spec.next_lane = rc.next_lane;
+      specs.push_back(spec);
+      ids.push_back(rc.id);
+      const auto colon = rc.address.rfind(':');
+      if (colon == std::string::npos)
+        throw intman::InputError(
+            fmt::format("{}: robot {}: address: expected IPV4:PORT", lab_config, rc.id));
+      server.address = rc.address.substr(0, colon);
+      server.robot_ports.push_back(static_cast<uint16_t>(std::stoi(rc.address.substr(colon + 1))));
+    }
+    server.natnet_command_port = static_cast<uint16_t>(config.mocap.command_port);
+    lanes.clear();
+  }
   for (size_t i = 0; i < lanes.size(); ++i) {
     const int lane = lanes[i];
     if (lane < 1 || lane > static_cast<int>(net.paths.size()))
