@@ -175,5 +175,21 @@ TEST(RobotCore, IgnoresStaleAndForeignMessagesAndAnswersPings) {
   EXPECT_EQ(state.state.s_um, 1250000);
 }
 
+TEST(RobotCore, KeepsTheLaneItIsRoutedToForTheRingsNextBranch) {
+  Loop l;
+  EXPECT_EQ(l.core.next_lane(), 0);  // none yet: it stays on the ring
+  Message m;
+  std::memset(&m, 0, sizeof(m));
+  m.type = kRoute;
+  m.robot = 7;
+  m.route.next_lane = 3;
+  l.Send(m, 10);
+  EXPECT_EQ(l.core.next_lane(), 3);
+  m.robot = 8;  // another robot's route
+  m.route.next_lane = 2;
+  l.Send(m, 20);
+  EXPECT_EQ(l.core.next_lane(), 3);
+}
+
 }  // namespace
 }  // namespace intman_robot

@@ -65,6 +65,23 @@ TEST(LabRun, EightRobotsLoopTenMinutesBehindLossyLinks) {
   TenMinutesOf("emulator-lossy.toml", "lossy");
 }
 
+TEST(LabRun, TheEStopFileStopsTheRunAndEveryRobot) {
+  const auto dir = FreshTempDir("estop");
+  const auto stop = dir / "STOP";
+  std::ofstream(stop) << "";
+  std::ifstream in(SourceDir() / "lab" / "emulator.toml");
+  std::stringstream config;
+  config << in.rdbuf() << "\n[safety]\nestop_file = \"" << stop.string() << "\"\n";
+  std::ofstream(dir / "lab.toml") << config.str();
+  const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                            (dir / "lab.toml").string() + " --duration 60 --warmup 0 --quiet --out " +
+                            (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("lab: e-stop at t = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("every robot stood still"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "run"));  // a run that did not finish writes nothing
+}
+
 TEST(LabRun, ABadLabConfigurationIsOneLineNamingTheFileAndField) {
   const auto dir = FreshTempDir("bad");
   struct Case {
