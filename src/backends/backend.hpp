@@ -115,11 +115,11 @@ struct EntryRequest {
 
 // What a world reports at one instant.
 struct WorldSample {
-  double t_s = 0.0;                        // when the reports hold, on the run's clock [s]
-  std::vector<RobotReport> robots;         // in the RoI, in admission order
-  std::vector<RobotArrival> arrivals;      // entered on their own since the last sample
+  double t_s = 0.0;                          // when the reports hold, on the run's clock [s]
+  std::vector<RobotReport> robots;           // in the RoI, in admission order
+  std::vector<RobotArrival> arrivals;        // entered on their own since the last sample
   std::vector<EntryRequest> entry_requests;  // ask to enter at a later step
-  std::vector<WorldCollision> collisions;  // registered by the world since the last sample
+  std::vector<WorldCollision> collisions;    // registered by the world since the last sample
 };
 
 class Backend {

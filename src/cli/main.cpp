@@ -22,7 +22,6 @@
 #include <string>
 
 #include "backends/backend.hpp"
-#include "lab/lab_backend.hpp"
 #include "cli/compare_command.hpp"
 #include "cli/mocap_command.hpp"
 #include "cli/optgap_command.hpp"
@@ -35,6 +34,7 @@
 #include "intman/policy_registry.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
+#include "lab/lab_backend.hpp"
 #include "network/sumo_network.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"

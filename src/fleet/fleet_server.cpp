@@ -61,10 +61,10 @@ FleetServer::FleetServer(Fleet& fleet, const std::vector<int>& robot_ids,
   try {
     for (size_t i = 0; i < robot_ids.size(); ++i) {
       RobotSocket r{robot_ids[i], -1, 0, false, {}};
-      const uint16_t want =
-          i < options.robot_ports.size() ? options.robot_ports[i]
-          : options.first_robot_port     ? static_cast<uint16_t>(options.first_robot_port + i)
-                                         : 0;
+      const uint16_t want = i < options.robot_ports.size() ? options.robot_ports[i]
+                            : options.first_robot_port
+                                ? static_cast<uint16_t>(options.first_robot_port + i)
+                                : 0;
       r.fd = BoundUdp(options.address, want, &r.port);
       robots_.push_back(r);
     }

@@ -14,12 +14,12 @@ namespace intman::lab {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kMinCruise = 0.05;       // slower than this [m/s], a robot asks to enter stopped
-constexpr double kAtEntry = 0.005;        // a stopped robot this close to the entry asks [m]
-constexpr double kOnPath = 0.08;          // a body this close to a path is on it [m]
-constexpr double kLookAhead = 1.5;        // the ring rule looks this far along a path [m]
-constexpr double kMergeWatch = 0.6;       // robots this close to their RoI end are about to merge [m]
-constexpr double kPingPeriod = 1.0;       // [s]
+constexpr double kMinCruise = 0.05;  // slower than this [m/s], a robot asks to enter stopped
+constexpr double kAtEntry = 0.005;   // a stopped robot this close to the entry asks [m]
+constexpr double kOnPath = 0.08;     // a body this close to a path is on it [m]
+constexpr double kLookAhead = 1.5;   // the ring rule looks this far along a path [m]
+constexpr double kMergeWatch = 0.6;  // robots this close to their RoI end are about to merge [m]
+constexpr double kPingPeriod = 1.0;  // [s]
 constexpr double kZoneHysteresis = 0.02;  // a robot this far into a merge zone is in it [m]
 constexpr int kSamples = intman_link::kMaxSetpoints;
 
@@ -44,14 +44,14 @@ struct LabBackend::Robot {
   double leg_base = 0.0;        // circuit coordinate X at the leg's RoI entry
   double x = 0.0;               // measured front on the leg (path coordinate)
   bool seen = false;
-  double last_fix_t = -kInf;    // transport time
+  double last_fix_t = -kInf;            // transport time
   std::optional<PlanePose> mocap_pose;  // the body as the mocap saw it last (front, heading)
-  double v_cmd = 0.0;           // the speed commanded for now
+  double v_cmd = 0.0;                   // the speed commanded for now
   Stage stage = Stage::kRing;
-  RobotParams crossing;         // id 0: none reserved
+  RobotParams crossing;  // id 0: none reserved
   double t_entry = 0.0, v_entry = 0.0;
   // The link.
-  double last_heard = -kInf;    // transport time of the last message from it
+  double last_heard = -kInf;  // transport time of the last message from it
   uint8_t flags = 0;
   bool have_odometry = false;
   double odometry_offset = 0.0;  // its odometry s minus the circuit coordinate X [m]
@@ -67,7 +67,7 @@ struct LabBackend::Robot {
   std::string fault;
   int crossings = 0;
   double max_tracking_error_m = 0.0;
-  double still_since = -kInf;   // e-stop: when it last moved
+  double still_since = -kInf;  // e-stop: when it last moved
   double still_x = 0.0;
 
   const LanePathShape& leg(const LabCircuit& c) const { return c.Leg(lane, next_lane); }
@@ -115,9 +115,9 @@ void CheckPlacement(const LabConfig& config, const LabCircuit& circuit) {
   const auto lanes = circuit.lanes();
   for (const LabRobotConfig& rc : config.robots) {
     if (std::find(lanes.begin(), lanes.end(), rc.next_lane) == lanes.end())
-      ThrowInputError(config.source_path,
-                      fmt::format("robot {}: next_lane: the network has no lane {}", rc.id,
-                                  rc.next_lane));
+      ThrowInputError(
+          config.source_path,
+          fmt::format("robot {}: next_lane: the network has no lane {}", rc.id, rc.next_lane));
     try {
       circuit.BeforeEntry(rc.next_lane, rc.before_entry_m);
     } catch (const std::invalid_argument& e) {
@@ -207,10 +207,9 @@ void LabBackend::Connect(double timeout_s) {
     if (transport_->Now() >= deadline) {
       for (const auto& r : robots_) {
         if (!r->have_clock || r->last_heard == -kInf)
-          throw WorldError(fmt::format("lab: robot {} does not answer on its link ({}) within {} s",
-                                       r->cfg.id, r->cfg.address.empty() ? "emulator"
-                                                                         : r->cfg.address,
-                                       timeout_s));
+          throw WorldError(
+              fmt::format("lab: robot {} does not answer on its link ({}) within {} s", r->cfg.id,
+                          r->cfg.address.empty() ? "emulator" : r->cfg.address, timeout_s));
         if (!r->seen)
           throw WorldError(fmt::format(
               "lab: robot {}: the mocap does not see rigid body {} on its path, {} m before "
@@ -298,7 +297,8 @@ void LabBackend::UpdateOdometry() {
 }
 
 void LabBackend::UpdateFixes() {
-  const mocap::MotiveToNetwork frame_map{config_.mocap.z_up, config_.mocap.yaw_deg,
+  const mocap::MotiveToNetwork frame_map{config_.mocap.z_up,
+                                         config_.mocap.yaw_deg,
                                          {config_.mocap.offset_x_m, config_.mocap.offset_y_m}};
   for (const natnet::FrameOfData& f : transport_->ReceiveFrames()) {
     const double now = transport_->Now();
@@ -468,8 +468,8 @@ std::vector<double> LabBackend::CommandProfile(Robot& r, const PlanTable& plans,
   }
   if (r.stage == Stage::kGranted) {
     const Trajectory* plan = plans.Find(r.crossing.id);
-    const double next_base = r.leg_base + circuit_.LegEnd(r.lane, r.next_lane) -
-                             circuit_.RoiStart(r.lane);
+    const double next_base =
+        r.leg_base + circuit_.LegEnd(r.lane, r.next_lane) - circuit_.RoiStart(r.lane);
     for (double t : times) {
       if (t < r.t_entry || !plan)
         X.push_back(next_base - r.v_entry * std::max(0.0, r.t_entry - t));
@@ -520,9 +520,10 @@ void LabBackend::SendCommands(const PlanTable& plans) {
     sp.setpoints.count = kSamples;
     for (int k = 0; k < kSamples; ++k) {
       const double v = k + 1 < kSamples ? (X[k + 1] - X[k]) / dt : (X[k] - X[k - 1]) / dt;
-      sp.setpoints.samples[k] = {static_cast<uint16_t>(std::llround(k * dt * 1000.0)),
-                                 static_cast<int32_t>(std::llround((X[k] + r.odometry_offset) * 1e6)),
-                                 static_cast<int16_t>(std::llround(std::max(0.0, v) * 1000.0))};
+      sp.setpoints.samples[k] = {
+          static_cast<uint16_t>(std::llround(k * dt * 1000.0)),
+          static_cast<int32_t>(std::llround((X[k] + r.odometry_offset) * 1e6)),
+          static_cast<int16_t>(std::llround(std::max(0.0, v) * 1000.0))};
     }
     Append(d, sp);
     intman_link::Message route{};
@@ -535,7 +536,7 @@ void LabBackend::SendCommands(const PlanTable& plans) {
     hb.type = intman_link::kHeartbeat;
     hb.robot = id;
     hb.sequence = r.sequence++;
-    hb.heartbeat.mode = estop_t_ ? intman_link::kEStop
+    hb.heartbeat.mode = estop_t_             ? intman_link::kEStop
                         : (r.held || fatal_) ? intman_link::kHold
                                              : intman_link::kRun;
     hb.heartbeat.latch = estop_t_ ? 1 : 0;
@@ -571,17 +572,18 @@ std::vector<EntryRequest> LabBackend::Requests(double now) {
     bool first = true;
     for (const auto& o : robots_)
       if (o.get() != &r && o->next_lane == r.next_lane && o->stage != Stage::kGranted &&
-          o->stage != Stage::kInRoi &&
-          o->to_entry(circuit_) < d)
+          o->stage != Stage::kInRoi && o->to_entry(circuit_) < d)
         first = false;
     if (!first) continue;
     double t_entry = 0.0, v_entry = 0.0;
-    const long long lead_steps = std::max<long long>(1, std::llround(std::ceil(lead / step_s_ - 1e-9)));
+    const long long lead_steps =
+        std::max<long long>(1, std::llround(std::ceil(lead / step_s_ - 1e-9)));
     if (r.stage == Stage::kRing && r.v_cmd >= kMinCruise) {
       // Early enough to stop if refused, and to have its plan in time.
       const double time_to_entry = d / r.v_cmd;
       if (time_to_entry > r.v_cmd / config_.ring_brake_mps2 + lead + step_s_) continue;
-      const long long n = std::max(lead_steps, std::llround(std::ceil(time_to_entry / step_s_ - 1e-9)));
+      const long long n =
+          std::max(lead_steps, std::llround(std::ceil(time_to_entry / step_s_ - 1e-9)));
       t_entry = now + static_cast<double>(n) * step_s_;
       v_entry = d / (static_cast<double>(n) * step_s_);
     } else if (r.v_cmd < kMinCruise && d < kAtEntry + 1e-9 && r.v_cmd < 0.02) {
@@ -614,9 +616,10 @@ void LabBackend::AnswerEntry(int visit, bool granted) {
   Robot* r = FindVisit(visit);
   if (!r || r->stage != Stage::kRequested) return;
   r->stage = granted ? Stage::kGranted : Stage::kHolding;
-  Log(fmt::format(R"({{"t":{:.4f},"event":"{}","robot":{},"lab_robot":{},"lane":{},"t_entry":{:.4f},"v_entry":{:.4f}}})",
-                  RunTime(), granted ? "grant" : "refusal", visit, r->cfg.id, r->crossing.lane,
-                  r->t_entry, r->v_entry));
+  Log(fmt::format(
+      R"({{"t":{:.4f},"event":"{}","robot":{},"lab_robot":{},"lane":{},"t_entry":{:.4f},"v_entry":{:.4f}}})",
+      RunTime(), granted ? "grant" : "refusal", visit, r->cfg.id, r->crossing.lane, r->t_entry,
+      r->v_entry));
   if (granted && visits_.is_open())
     visits_ << fmt::format("{},{},{},{},{:.4f},{:.4f}\n", visit, r->cfg.id, r->cfg.rigid_body,
                            r->crossing.lane, r->t_entry, r->v_entry);
@@ -629,9 +632,10 @@ void LabBackend::Fault(Robot& r, const std::string& why) {
   Log(fmt::format(R"({{"t":{:.4f},"event":"fault","lab_robot":{},"why":"{}"}})", RunTime(),
                   r.cfg.id, why));
   if (r.stage == Stage::kInRoi || r.stage == Stage::kGranted)
-    fatal_ = fmt::format("lab: t = {:.2f} s, robot {} (crossing {} on lane {}): {}; every robot "
-                         "is held",
-                         RunTime(), r.cfg.id, r.crossing.id, r.crossing.lane, why);
+    fatal_ = fmt::format(
+        "lab: t = {:.2f} s, robot {} (crossing {} on lane {}): {}; every robot "
+        "is held",
+        RunTime(), r.cfg.id, r.crossing.id, r.crossing.lane, why);
 }
 
 std::vector<RobotReport> LabBackend::Reports() const {
@@ -658,7 +662,8 @@ void LabBackend::LogPoses() {
   const double t = RunTime();
   for (const auto& rp : robots_) {
     const Robot& r = *rp;
-    const PlanePose p = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);
+    const PlanePose p =
+        r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);
     poses_ << fmt::format("{:.4f},{},{:.6f},{:.6f},{:.4f},{},{},{},{:.6f},{}\n", t, r.cfg.id, p.x_m,
                           p.y_m, p.heading_deg, params_.length_m, params_.width_m, r.lane, r.x,
                           r.held ? 1 : 0);
@@ -700,8 +705,8 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
     }
     if (r.stage == Stage::kInRoi) {
       if (const Trajectory* plan = plans.Find(r.crossing.id)) {
-        const double err = std::abs(r.x + geometry_.lane(r.lane).zone_entry_offset_m -
-                                    plan->At(now).x);
+        const double err =
+            std::abs(r.x + geometry_.lane(r.lane).zone_entry_offset_m - plan->At(now).x);
         r.max_tracking_error_m = std::max(r.max_tracking_error_m, err);
         if (err > config_.tracking_error_bound_m)
           Fault(r, fmt::format("tracking error {:.3f} m exceeds b = {} m", err,
@@ -735,9 +740,9 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
     double moved_until = *estop_t_;
     for (const auto& r : robots_) moved_until = std::max(moved_until, r->still_since);
     if (all_still)
-      throw WorldError(fmt::format(
-          "lab: e-stop at t = {:.2f} s: every robot stood still {:.3f} s later", *estop_t_,
-          moved_until - *estop_t_));
+      throw WorldError(
+          fmt::format("lab: e-stop at t = {:.2f} s: every robot stood still {:.3f} s later",
+                      *estop_t_, moved_until - *estop_t_));
   }
   if (fatal_) {
     SendCommands(plans);  // the hold goes out before the run ends
@@ -770,8 +775,9 @@ void LabBackend::Shutdown() {
     transport_->AdvanceTo(transport_->Now() + step_s_);
   }
   for (const auto& r : robots_) {
-    Log(fmt::format(R"({{"event":"summary","lab_robot":{},"crossings":{},"max_tracking_error_m":{:.6f},"fault":"{}"}})",
-                    r->cfg.id, r->crossings, r->max_tracking_error_m, r->fault));
+    Log(fmt::format(
+        R"({{"event":"summary","lab_robot":{},"crossings":{},"max_tracking_error_m":{:.6f},"fault":"{}"}})",
+        r->cfg.id, r->crossings, r->max_tracking_error_m, r->fault));
     if (robots_csv_.is_open())
       robots_csv_ << fmt::format("{},{},{},{:.6f},{},\"{}\"\n", r->cfg.id, r->cfg.rigid_body,
                                  r->crossings, r->max_tracking_error_m, r->held ? 1 : 0, r->fault);
@@ -785,9 +791,8 @@ void LabBackend::Shutdown() {
 std::vector<LabBackend::RobotStatus> LabBackend::robots() const {
   std::vector<RobotStatus> out;
   for (const auto& r : robots_)
-    out.push_back({r->cfg.id, r->lane, r->next_lane,
-                   r->stage == Stage::kInRoi ? r->crossing.id : 0, r->crossings, r->held,
-                   r->fault, r->max_tracking_error_m, r->x,
+    out.push_back({r->cfg.id, r->lane, r->next_lane, r->stage == Stage::kInRoi ? r->crossing.id : 0,
+                   r->crossings, r->held, r->fault, r->max_tracking_error_m, r->x,
                    r->stage == Stage::kRing || r->stage == Stage::kHolding});
   return out;
 }

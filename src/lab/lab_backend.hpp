@@ -34,8 +34,8 @@
 // robot's crossings, largest tracking error and fault.
 #include <csignal>
 #include <filesystem>
-#include <map>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <random>
@@ -73,9 +73,9 @@ class LabBackend : public Backend {
   // by the mocap at its configured start within `connect_timeout_s`, or a
   // WorldError names it.
   LabBackend(const LabConfig& config, const Geometry& geometry,
-             std::shared_ptr<const LabCircuit> circuit,
-             const LabRobotParams& params, std::unique_ptr<LabTransport> transport,
-             double step_s, double connect_timeout_s = 3.0);
+             std::shared_ptr<const LabCircuit> circuit, const LabRobotParams& params,
+             std::unique_ptr<LabTransport> transport, double step_s,
+             double connect_timeout_s = 3.0);
   ~LabBackend() override;
 
   std::string name() const override;
@@ -101,7 +101,7 @@ class LabBackend : public Backend {
     bool held = false;
     std::string fault;
     double max_tracking_error_m = 0.0;
-    double x = 0.0;  // measured front on its leg [m]
+    double x = 0.0;        // measured front on its leg [m]
     bool on_ring = false;  // outside the RoI and not granted an entry
   };
   std::vector<RobotStatus> robots() const;

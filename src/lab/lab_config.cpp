@@ -2,13 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <initializer_list>
 #include <set>
 #include <string_view>
-#include <toml++/toml.h>
 
 #include "util/input_error.hpp"
 
@@ -104,8 +104,8 @@ LabConfig LoadLabConfig(const std::string& path) {
   LabConfig c;
   c.source_path = path;
   r.Keys(doc, "",
-         {"tracking_error_bound_m", "vmax_mps", "coordination_period_s", "horizon_s",
-          "precompute", "ring", "safety", "mocap", "robot", "emulator"});
+         {"tracking_error_bound_m", "vmax_mps", "coordination_period_s", "horizon_s", "precompute",
+          "ring", "safety", "mocap", "robot", "emulator"});
   r.Number(doc, "", "tracking_error_bound_m", c.tracking_error_bound_m, 0.0, 1.0);
   r.Number(doc, "", "vmax_mps", c.vmax_mps, 0.0, 10.0, true);
   r.Number(doc, "", "coordination_period_s", c.coordination_period_s, 0.0, 3600.0, true);
@@ -129,17 +129,16 @@ LabConfig LoadLabConfig(const std::string& path) {
     r.Integer(*t, "ring.", "entry_queue", c.entry_queue, 1, 255);
   }
   if (const toml::table* t = r.Table(doc, "safety")) {
-    r.Keys(*t, "safety.",
-           {"link_timeout_s", "mocap_stale_s", "setpoint_horizon_s", "estop_file"});
+    r.Keys(*t, "safety.", {"link_timeout_s", "mocap_stale_s", "setpoint_horizon_s", "estop_file"});
     r.Number(*t, "safety.", "link_timeout_s", c.link_timeout_s, 0.0, 60.0, true);
     r.Number(*t, "safety.", "mocap_stale_s", c.mocap_stale_s, 0.0, 60.0, true);
     r.Number(*t, "safety.", "setpoint_horizon_s", c.setpoint_horizon_s, 0.0, 60.0, true);
     r.String(*t, "safety.", "estop_file", c.estop_file);
   }
   if (const toml::table* t = r.Table(doc, "mocap")) {
-    r.Keys(*t, "mocap.",
-           {"server", "command_port", "multicast", "z_up", "yaw_deg", "offset_m",
-            "body_to_front_m"});
+    r.Keys(
+        *t, "mocap.",
+        {"server", "command_port", "multicast", "z_up", "yaw_deg", "offset_m", "body_to_front_m"});
     r.String(*t, "mocap.", "server", c.mocap.server);
     r.Integer(*t, "mocap.", "command_port", c.mocap.command_port, 1, 65535);
     r.Bool(*t, "mocap.", "multicast", c.mocap.multicast);

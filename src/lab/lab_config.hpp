@@ -13,9 +13,9 @@
 namespace intman::lab {
 
 struct LabRobotConfig {
-  int id = 0;              // robot id on the link (1..255)
-  int rigid_body = 0;      // Motive's rigid-body id
-  std::string address;     // its XBee: "HOST:PORT" (UDP); unused by the emulator
+  int id = 0;           // robot id on the link (1..255)
+  int rigid_body = 0;   // Motive's rigid-body id
+  std::string address;  // its XBee: "HOST:PORT" (UDP); unused by the emulator
   // Where the operator put it: on the perimeter ring, its front this far
   // before the RoI entry of the lane it enters first.
   int next_lane = 0;
@@ -38,14 +38,14 @@ struct EmulatorConfig {
   // Its link and mocap noise streams; unset: the run's seed (--seed), so that
   // repeated runs of one configuration differ by their seed alone.
   std::optional<uint64_t> seed;
-  double delay_s = 0.005;      // each way
-  double jitter_s = 0.0;       // uniform on top
-  double loss = 0.0;           // per datagram, each way
+  double delay_s = 0.005;  // each way
+  double jitter_s = 0.0;   // uniform on top
+  double loss = 0.0;       // per datagram, each way
   double duplication = 0.0;
   double mocap_noise_m = 0.001;  // standard deviation per coordinate
   double motor_lag_s = 0.05;
   double saturation_mps = 0.4;
-  double step_s = 0.01;        // the robots' control period
+  double step_s = 0.01;  // the robots' control period
   // Fault injection: from cut_at_s on, every datagram to and from robot
   // cut_robot is lost (0: none).
   int cut_robot = 0;
@@ -68,19 +68,19 @@ struct LabConfig {
   int max_provisional_robots = 4;        // N_p
   double link_delay_s = 0.0;             // δ (merged into b when small, as the paper does)
   // The perimeter ring.
-  double ring_spur_m = 0.55;      // from the farthest lane end out to the ring (3 robots queue on it)
-  double ring_speed_mps = 0.25;   // cruise speed outside the RoI
-  double ring_brake_mps2 = 0.5;   // the ring's speed rule plans with this deceleration
-  double ring_gap_m = 0.1;        // kept between a robot's front and the next body
+  double ring_spur_m = 0.55;  // from the farthest lane end out to the ring (3 robots queue on it)
+  double ring_speed_mps = 0.25;  // cruise speed outside the RoI
+  double ring_brake_mps2 = 0.5;  // the ring's speed rule plans with this deceleration
+  double ring_gap_m = 0.1;       // kept between a robot's front and the next body
   // Snapshot experiments (paper §VII.B): after this many crossings a robot
   // parks before its next entry (0: it loops for as long as the run lasts).
   int crossings_per_robot = 0;
-  int entry_queue = 3;            // robots routed to one lane's entry at a time (fits on the spur)
+  int entry_queue = 3;  // robots routed to one lane's entry at a time (fits on the spur)
   // Safety.
-  double link_timeout_s = 0.3;    // no state from a robot for this long: it has lost its link
-  double mocap_stale_s = 0.1;     // no good fix for this long
+  double link_timeout_s = 0.3;       // no state from a robot for this long: it has lost its link
+  double mocap_stale_s = 0.1;        // no good fix for this long
   double setpoint_horizon_s = 0.35;  // the samples each setpoints message carries
-  std::string estop_file;         // e-stop when this file appears (besides SIGUSR1)
+  std::string estop_file;            // e-stop when this file appears (besides SIGUSR1)
   MocapConfig mocap;
   std::vector<LabRobotConfig> robots;
   std::optional<EmulatorConfig> emulator;

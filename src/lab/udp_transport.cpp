@@ -31,9 +31,9 @@ class UdpTransport : public LabTransport {
                           port)
                   .ec != std::errc() ||
           port <= 0 || port > 65535 || inet_pton(AF_INET, host.c_str(), &to.sin_addr) != 1)
-        ThrowInputError(config.source_path,
-                        fmt::format("robot {}: address: expected IPV4:PORT, got '{}'", rc.id,
-                                    rc.address));
+        ThrowInputError(
+            config.source_path,
+            fmt::format("robot {}: address: expected IPV4:PORT, got '{}'", rc.id, rc.address));
       to.sin_port = htons(static_cast<uint16_t>(port));
       const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
       if (fd < 0 || connect(fd, reinterpret_cast<const sockaddr*>(&to), sizeof(to)) != 0) {

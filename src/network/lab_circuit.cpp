@@ -76,8 +76,8 @@ std::vector<int> LabCircuit::lanes() const {
 const LanePathShape& LabCircuit::Leg(int lane, int next_lane) const {
   auto it = legs_.find({lane, next_lane});
   if (it == legs_.end())
-    throw std::invalid_argument(fmt::format("lab circuit: no leg from lane {} to lane {}", lane,
-                                            next_lane));
+    throw std::invalid_argument(
+        fmt::format("lab circuit: no leg from lane {} to lane {}", lane, next_lane));
   return *it->second;
 }
 
@@ -111,9 +111,9 @@ LabCircuit::RingPlace LabCircuit::BeforeEntry(int next_lane, double before_entry
     }
   }
   if (!(before_entry_m >= 0.0) || before_entry_m > longest)
-    throw std::invalid_argument(fmt::format(
-        "{} m before the entry of lane {} is not on the ring (at most {:.3f} m)", before_entry_m,
-        next_lane, longest));
+    throw std::invalid_argument(
+        fmt::format("{} m before the entry of lane {} is not on the ring (at most {:.3f} m)",
+                    before_entry_m, next_lane, longest));
   return best;
 }
 

@@ -94,8 +94,7 @@ LanePathShape::Projection LanePathShape::Project(Point2 q, double x_lo, double x
       const double f_lo = std::max(0.0, (x_lo - xa) / (xb - xa));
       const double f_hi = std::min(1.0, (x_hi - xa) / (xb - xa));
       if (f_lo > f_hi) continue;
-      const double f =
-          std::clamp(Dot(Minus(q, p.points[j]), seg) / (len * len), f_lo, f_hi);
+      const double f = std::clamp(Dot(Minus(q, p.points[j]), seg) / (len * len), f_lo, f_hi);
       const Point2 on{p.points[j].x + f * seg.x, p.points[j].y + f * seg.y};
       const double dist = Norm(Minus(q, on));
       if (dist < best.distance_m) best = {p.x0 + (p.arc[j] + f * len) / p.factor, dist};

@@ -6,11 +6,11 @@
 #include <cmath>
 
 #include "backends/sumo_backend.hpp"
+#include "demand/route_file.hpp"
 #include "fleet/fleet_transport.hpp"
+#include "intman/policy_registry.hpp"
 #include "lab/lab_backend.hpp"
 #include "lab/udp_transport.hpp"
-#include "demand/route_file.hpp"
-#include "intman/policy_registry.hpp"
 #include "network/footprint_clearance.hpp"
 #include "run/native_run.hpp"
 #include "run/run_loop.hpp"

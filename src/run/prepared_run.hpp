@@ -10,11 +10,11 @@
 #include <vector>
 
 #include "backends/backend.hpp"
-#include "lab/lab_backend.hpp"
-#include "lab/lab_config.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/coordination_strategy.hpp"
 #include "intman/trajectory_solver.hpp"
+#include "lab/lab_backend.hpp"
+#include "lab/lab_config.hpp"
 #include "network/sumo_network.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"

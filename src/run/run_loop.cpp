@@ -184,7 +184,8 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                       [&](const RobotArrival& a) { return a.params.id == o.id; });
       if (arrived_now) continue;
       const RobotRecord& r = controller.robot(o.id);
-      state_of.emplace_back(o.id, spec.plan_from_predictions ? r.StateAt(t) : PlanningState(r, t, o));
+      state_of.emplace_back(o.id,
+                            spec.plan_from_predictions ? r.StateAt(t) : PlanningState(r, t, o));
       std::erase(pending_entries, o.id);  // it has entered
     }
     auto state_now = [&](int id) -> RobotState {
@@ -276,8 +277,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     auto followed = [&](int id) -> const Trajectory& {
       const RobotRecord& r = controller.robot(id);
       if (r.plan.start_time() <= t + 1e-9 || r.history.empty()) return r.plan;
-      return spliced.emplace(id, Trajectory::Concatenate(r.history.back(), r.plan))
-          .first->second;
+      return spliced.emplace(id, Trajectory::Concatenate(r.history.back(), r.plan)).first->second;
     };
     for (const auto& o : in_roi) {
       const RobotRecord& r = controller.robot(o.id);
@@ -337,11 +337,13 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     std::sort(lateness.begin(), lateness.end());
     auto q = [&](double p) {
       return lateness.empty() ? 0.0
-                              : lateness[std::min(lateness.size() - 1,
-                                                  static_cast<size_t>(p * static_cast<double>(lateness.size())))];
+                              : lateness[std::min(
+                                    lateness.size() - 1,
+                                    static_cast<size_t>(p * static_cast<double>(lateness.size())))];
     };
-    s["step_lateness_s"] = {{"steps", lateness.size()}, {"p50", q(0.5)},   {"p90", q(0.9)},
-                            {"p99", q(0.99)},           {"p999", q(0.999)}, {"max", max_lateness_s}};
+    s["step_lateness_s"] = {
+        {"steps", lateness.size()}, {"p50", q(0.5)},    {"p90", q(0.9)},
+        {"p99", q(0.99)},           {"p999", q(0.999)}, {"max", max_lateness_s}};
   }
   AddBackendCost(s, backend_s, vehicle_steps);
   s["solver_failures"] = result.solver.failures;

@@ -188,7 +188,8 @@ class TrajectoriesCsv final : public RunObserver {
       const RobotRecord& r = *robot.record;
       const bool coordinated =
           r.phase == Phase::kCoordinated && (!r.t_coord || s.t >= *r.t_coord - 1e-9);
-      file_.Number(robot.u).Text(PhaseName(coordinated ? Phase::kCoordinated : Phase::kProvisional));
+      file_.Number(robot.u).Text(
+          PhaseName(coordinated ? Phase::kCoordinated : Phase::kProvisional));
       if (world_state_) {
         const PlanePose pose = o.pose.value_or(PlanePose{});
         auto pose_field = [&](double value) {

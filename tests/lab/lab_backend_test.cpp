@@ -37,8 +37,7 @@ struct LabHarness {
   std::unique_ptr<lab::LabBackend> backend;
 };
 
-LabHarness MakeHarness(const std::string& config_text, double duration_s,
-                       const std::string& name) {
+LabHarness MakeHarness(const std::string& config_text, double duration_s, const std::string& name) {
   const auto dir = testing::FreshTempDir(name);
   const auto file = dir / "lab.toml";
   std::ofstream(file) << config_text;
@@ -126,8 +125,7 @@ class CutObserver : public RunObserver {
     const fleet::Fleet& f = h_.emulator->fleet();
     if (!cut_at && s.t >= t_cut_) {
       for (const auto& st : h_.backend->robots())
-        if (st.id == robot_ && (in_roi_ ? st.visit != 0 : st.on_ring) &&
-            f.v(robot_) > 0.2) {
+        if (st.id == robot_ && (in_roi_ ? st.visit != 0 : st.on_ring) && f.v(robot_) > 0.2) {
           fleet::LinkModel dead;
           dead.loss = 1.0;
           h_.emulator->fleet().SetLink(robot_, dead, dead);
@@ -137,8 +135,7 @@ class CutObserver : public RunObserver {
         }
     }
     if (cut_at && !stopped_at && f.v(robot_) < 1e-3) stopped_at = s.t;
-    if (cut_at && !timed_out_at &&
-        (f.core(robot_).status() & intman_link::kStatusLinkTimeout) != 0)
+    if (cut_at && !timed_out_at && (f.core(robot_).status() & intman_link::kStatusLinkTimeout) != 0)
       timed_out_at = s.t;
   }
   std::optional<double> cut_at, stopped_at, timed_out_at;

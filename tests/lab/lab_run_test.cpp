@@ -74,8 +74,8 @@ TEST(LabRun, TheEStopFileStopsTheRunAndEveryRobot) {
   config << in.rdbuf() << "\n[safety]\nestop_file = \"" << stop.string() << "\"\n";
   std::ofstream(dir / "lab.toml") << config.str();
   const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                            (dir / "lab.toml").string() + " --duration 60 --warmup 0 --quiet --out " +
-                            (dir / "run").string());
+                            (dir / "lab.toml").string() +
+                            " --duration 60 --warmup 0 --quiet --out " + (dir / "run").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("lab: e-stop at t = "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("every robot stood still"), std::string::npos) << r.output;
@@ -111,8 +111,9 @@ TEST(LabRun, ABadLabConfigurationIsOneLineNamingTheFileAndField) {
     const auto file = dir / "lab.toml";
     std::ofstream(file) << c.text;
     const auto out = dir / "run";
-    const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                              file.string() + " --duration 10 --warmup 0 --quiet --out " + out.string());
+    const auto r =
+        RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " + file.string() +
+                   " --duration 10 --warmup 0 --quiet --out " + out.string());
     EXPECT_EQ(r.exit_code, 2) << c.text << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.text << "\n" << r.output;
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
