@@ -64,7 +64,9 @@ struct LabBackend::Robot {
   uint16_t sequence = 0;
   // Safety.
   bool held = false;
-  std::string fault;
+  std::string fault;  // why it is held; empty when held because of another
+  int held_by = 0;    // the held robot it is held behind or around
+  double v_at_hold = 0.0;
   int crossings = 0;
   double max_tracking_error_m = 0.0;
   double still_since = -kInf;  // e-stop: when it last moved
@@ -354,7 +356,7 @@ int LabBackend::ChooseNextLane(const Robot& r) {
               circuit_.LegEnd(r.lane, m) - r.x)
         behind_all = false;
     }
-    if (routed < config_.entry_queue && behind_all) open.push_back(m);
+    if (routed < config_.entry_queue && behind_all && !blocked_lanes_.count(m)) open.push_back(m);
   }
   if (open.empty()) return r.lane;
   std::uniform_int_distribution<size_t> pick(0, open.size() - 1);
@@ -454,7 +456,7 @@ std::vector<double> LabBackend::CommandProfile(Robot& r, const PlanTable& plans,
     const double a = geometry_.lane(lane).zone_entry_offset_m;
     return base + (plan.At(t).x - a) - circuit_.RoiStart(lane);
   };
-  if (r.held || fatal_ || estop_t_) {
+  if (r.held || estop_t_) {
     for (size_t k = 0; k < times.size(); ++k) X.push_back(r.X(circuit_, r.x));
     r.v_cmd = 0.0;
     return X;
@@ -537,7 +539,7 @@ void LabBackend::SendCommands(const PlanTable& plans) {
     hb.robot = id;
     hb.sequence = r.sequence++;
     hb.heartbeat.mode = estop_t_             ? intman_link::kEStop
-                        : (r.held || fatal_) ? intman_link::kHold
+                        : r.held           ? intman_link::kHold
                                              : intman_link::kRun;
     hb.heartbeat.latch = estop_t_ ? 1 : 0;
     Append(d, hb);
@@ -560,12 +562,13 @@ void LabBackend::SendCommands(const PlanTable& plans) {
 // `now` is the step's time on the run's grid (entries come on the grid).
 std::vector<EntryRequest> LabBackend::Requests(double now) {
   std::vector<EntryRequest> out;
-  if (fatal_ || estop_t_) return out;
+  if (estop_t_) return out;
   const double lead = config_.provisional_s + config_.link_delay_s;
   for (auto& rp : robots_) {
     Robot& r = *rp;
     if (r.held || (r.stage != Stage::kRing && r.stage != Stage::kHolding)) continue;
     if (config_.crossings_per_robot > 0 && r.crossings >= config_.crossings_per_robot) continue;
+    if (blocked_lanes_.count(r.next_lane)) continue;  // a held robot is in its way
     if (r.stage == Stage::kRing && r.x < circuit_.RoiEnd(r.lane)) continue;
     const double d = r.to_entry(circuit_);
     // Only the first of the robots waiting for this entry asks.
@@ -629,13 +632,63 @@ void LabBackend::Fault(Robot& r, const std::string& why) {
   if (r.held) return;
   r.held = true;
   r.fault = why;
+  r.v_at_hold = r.v_cmd;
   Log(fmt::format(R"({{"t":{:.4f},"event":"fault","lab_robot":{},"why":"{}"}})", RunTime(),
                   r.cfg.id, why));
-  if (r.stage == Stage::kInRoi || r.stage == Stage::kGranted)
-    fatal_ = fmt::format(
-        "lab: t = {:.2f} s, robot {} (crossing {} on lane {}): {}; every robot "
-        "is held",
-        RunTime(), r.cfg.id, r.crossing.id, r.crossing.lane, why);
+}
+
+// A held robot in the RoI is a stopped body there: every robot behind it on
+// its lane is held too, and while it is (or, braking, will be) in the
+// intersection, so is every robot of a conflicting lane that has not crossed
+// yet; again for the robots so held, until nothing changes. The others go on
+// with their plans, which that body does not touch. No robot enters on the
+// held robot's lane (its leader's plan would not be what it does), nor on a
+// lane it blocks in the intersection.
+void LabBackend::HoldAround() {
+  auto in_roi = [](const Robot& r) { return r.stage == Stage::kInRoi || r.stage == Stage::kGranted; };
+  auto lane_of = [](const Robot& r) { return r.stage == Stage::kInRoi ? r.lane : r.crossing.lane; };
+  // The controller's x of its front (granted: before the entry).
+  auto x_of = [&](const Robot& r) {
+    const int lane = lane_of(r);
+    return r.stage == Stage::kInRoi
+               ? r.x + geometry_.lane(lane).zone_entry_offset_m
+               : -geometry_.lane(lane).approach_length_m - r.to_entry(circuit_);
+  };
+  blocked_lanes_.clear();
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (const auto& hp : robots_) {
+      const Robot& h = *hp;
+      if (!h.held || !in_roi(h)) continue;
+      const int hl = lane_of(h);
+      const double hx = x_of(h);
+      const double w = geometry_.lane(hl).intersection_length_m;
+      // Braking at the core's hold deceleration (1 m/s^2) from its speed then.
+      const double reach = h.v_at_hold * h.v_at_hold / 2.0 + 0.01;
+      const bool in_zone = hx + reach > 0.0 && hx - params_.length_m < w;
+      blocked_lanes_.insert(hl);
+      if (in_zone)
+        for (int k : circuit_.lanes())
+          if (geometry_.Conflict(k, hl)) blocked_lanes_.insert(k);
+      for (const auto& rp : robots_) {
+        Robot& r = *rp;
+        if (r.held || !in_roi(r)) continue;
+        const int rl = lane_of(r);
+        const double rx = x_of(r);
+        const bool behind = rl == hl && rx < hx;
+        const bool crossing = in_zone && geometry_.Conflict(rl, hl) &&
+                              rx - params_.length_m < geometry_.lane(rl).intersection_length_m;
+        if (!behind && !crossing) continue;
+        r.held = true;
+        r.v_at_hold = r.v_cmd;
+        r.held_by = h.cfg.id;
+        changed = true;
+        Log(fmt::format(R"({{"t":{:.4f},"event":"hold","lab_robot":{},"behind":{},"why":"{}"}})",
+                        RunTime(), r.cfg.id, h.cfg.id,
+                        behind ? "same lane" : "conflicting lane"));
+      }
+    }
+  }
 }
 
 std::vector<RobotReport> LabBackend::Reports() const {
@@ -722,6 +775,7 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
     if (t_transport - r.last_fix_t > config_.mocap_stale_s)
       Fault(r, fmt::format("no good mocap fix for {:.3f} s", t_transport - r.last_fix_t));
   }
+  HoldAround();
   UpdateMerges();
   LogPoses();
   if (estop_t_) {
@@ -744,10 +798,7 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
           fmt::format("lab: e-stop at t = {:.2f} s: every robot stood still {:.3f} s later",
                       *estop_t_, moved_until - *estop_t_));
   }
-  if (fatal_) {
-    SendCommands(plans);  // the hold goes out before the run ends
-    throw WorldError(*fatal_);
-  }
+
   WorldSample s;
   s.t_s = clock() == ClockKind::kSimulated ? until_s : now;
   s.robots = Reports();
@@ -793,7 +844,7 @@ std::vector<LabBackend::RobotStatus> LabBackend::robots() const {
   for (const auto& r : robots_)
     out.push_back({r->cfg.id, r->lane, r->next_lane, r->stage == Stage::kInRoi ? r->crossing.id : 0,
                    r->crossings, r->held, r->fault, r->max_tracking_error_m, r->x,
-                   r->stage == Stage::kRing || r->stage == Stage::kHolding});
+                   r->stage == Stage::kRing || r->stage == Stage::kHolding, r->held_by});
   return out;
 }
 

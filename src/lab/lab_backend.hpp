@@ -21,9 +21,11 @@
 //   maps it to the lab robot) and follows its plan: the setpoints carry the
 //   next samples of it in the robot's odometry, corrected by the mocap.
 // - Safety: a robot whose link is silent for link_timeout_s, whose mocap fix
-//   is stale, or whose tracking error exceeds b, is held; the others treat it
-//   as a stopped body on the ring, and when it was in the RoI or granted
-//   every robot is held and the run ends with a WorldError. An e-stop (the
+//   is stale, or whose tracking error exceeds b, is held, and the others
+//   treat it as a stopped body: on the ring their rule stops them behind it;
+//   in the RoI the robots behind it on its lane, and those of conflicting
+//   lanes while it is in the intersection, are held too (HoldAround), and no
+//   robot enters the lanes it blocks; the others go on. An e-stop (the
 //   flag, or estop_file appearing) sends a latched e-stop to every robot, and
 //   the run ends once the mocap sees them all stopped.
 //
@@ -36,6 +38,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 #include <random>
@@ -103,6 +106,7 @@ class LabBackend : public Backend {
     double max_tracking_error_m = 0.0;
     double x = 0.0;        // measured front on its leg [m]
     bool on_ring = false;  // outside the RoI and not granted an entry
+    int held_by = 0;       // held behind or around this held robot
   };
   std::vector<RobotStatus> robots() const;
   double now_s() const;  // on the run's clock
@@ -127,6 +131,7 @@ class LabBackend : public Backend {
   std::vector<EntryRequest> Requests(double now);
   int ChooseNextLane(const Robot& r);
   void Fault(Robot& r, const std::string& why);
+  void HoldAround();
   void Log(const std::string& json_line);
   void LogPoses();
   double RunTime() const;
@@ -147,11 +152,11 @@ class LabBackend : public Backend {
   double origin_ = 0.0;  // transport time of the run's t = 0
   bool started_ = false, shut_down_ = false;
   int next_visit_ = 1;
-  std::map<int, int> merge_holder_;  // by exit lane: the lab robot in its merge (0: none)
+  std::map<int, int> merge_holder_;
+  std::set<int> blocked_lanes_;  // lanes no robot may enter: a held robot is in the way  // by exit lane: the lab robot in its merge (0: none)
   const volatile std::sig_atomic_t* estop_flag_ = nullptr;
   bool estop_requested_ = false;
   std::optional<double> estop_t_;
-  std::optional<std::string> fatal_;
   std::ofstream log_, poses_, visits_, robots_csv_;
   uint32_t ping_nonce_ = 1;
 };

@@ -7,8 +7,10 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 #include "fleet/fleet_transport.hpp"
+#include "intman_check/checker.hpp"
 #include "run/prepared_run.hpp"
 #include "run_helpers.hpp"
 #include "scenario/scenario.hpp"
@@ -72,7 +74,7 @@ class TruthObserver : public RunObserver {
         const int lane = r.report->lane;
         double x = f.x(st.id);
         // The step it enters, the emulated robot may still be on its last leg.
-        if (f.next_lane(st.id) == lane && x > h_.circuit->RoiEnd(f.lane(st.id)))
+        if (f.next_lane(st.id) == lane && x > h_.circuit->RoiEnd(f.lane(st.id)) + 1.0)
           x -= h_.circuit->LegEnd(f.lane(st.id), lane) - h_.circuit->RoiStart(lane);
         else if (f.lane(st.id) != lane)
           continue;
@@ -124,8 +126,12 @@ class CutObserver : public RunObserver {
   void OnStep(const StepSample& s) override {
     const fleet::Fleet& f = h_.emulator->fleet();
     if (!cut_at && s.t >= t_cut_) {
-      for (const auto& st : h_.backend->robots())
-        if (st.id == robot_ && (in_roi_ ? st.visit != 0 : st.on_ring) && f.v(robot_) > 0.2) {
+      for (const auto& st : h_.backend->robots()) {
+        // In the RoI: in the intersection, where it blocks the conflicting lanes.
+        const auto& lane = h_.run.geometry().lane(st.lane);
+        const double x = st.x + lane.zone_entry_offset_m;
+        const bool inside = st.visit != 0 && x > 0.1 && x < lane.intersection_length_m;
+        if (st.id == robot_ && (in_roi_ ? inside : st.on_ring) && f.v(robot_) > 0.2) {
           fleet::LinkModel dead;
           dead.loss = 1.0;
           h_.emulator->fleet().SetLink(robot_, dead, dead);
@@ -133,6 +139,7 @@ class CutObserver : public RunObserver {
           crossings_at_cut = 0;
           for (const auto& o : h_.backend->robots()) crossings_at_cut += o.crossings;
         }
+      }
     }
     if (cut_at && !stopped_at && f.v(robot_) < 1e-3) stopped_at = s.t;
     if (cut_at && !timed_out_at && (f.core(robot_).status() & intman_link::kStatusLinkTimeout) != 0)
@@ -177,21 +184,69 @@ TEST(LabBackend, ARobotCutOffOnTheRingStopsByItsWatchdogAndTheOthersGoOnAroundIt
             << cut.crossings_at_cut << " then " << after << "\n";
 }
 
-TEST(LabBackend, ARobotCutOffInTheRoIHoldsEveryRobotAndEndsTheRun) {
-  LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_cut_roi");
-  CutObserver cut(h, 5, 60.0, true);
-  try {
-    RunPrepared(h.run, *h.backend, {&cut});
-    FAIL() << "the run went on";
-  } catch (const WorldError& e) {
-    EXPECT_NE(std::string(e.what()).find("robot 5"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("every robot is held"), std::string::npos) << e.what();
+// Every pair of mocap footprints in world_poses.csv apart (beyond 5 mm, the
+// mocap's noise), with the independent checker's footprint test.
+int PoseOverlaps(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::map<std::string, std::vector<intman_check::Footprint>> by_t;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string t, robot, x, y, angle, length, width;
+    std::getline(ss, t, ',');
+    std::getline(ss, robot, ',');
+    std::getline(ss, x, ',');
+    std::getline(ss, y, ',');
+    std::getline(ss, angle, ',');
+    std::getline(ss, length, ',');
+    std::getline(ss, width, ',');
+    by_t[t].push_back(intman_check::FootprintFromPose(std::stod(x), std::stod(y), std::stod(angle),
+                                                      std::stod(length), std::stod(width)));
   }
-  ASSERT_TRUE(cut.cut_at);
+  int overlaps = 0;
+  for (const auto& [t, fp] : by_t)
+    for (size_t a = 0; a < fp.size(); ++a)
+      for (size_t b = a + 1; b < fp.size(); ++b)
+        if (intman_check::PenetrationDepth(fp[a], fp[b]) > 0.005) ++overlaps;
+  EXPECT_GT(by_t.size(), 1000u);
+  return overlaps;
+}
+
+TEST(LabBackend, ARobotCutOffInTheIntersectionIsAStoppedBodyTheOthersAreHeldAroundOrGoOn) {
+  LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_cut_intersection");
+  const auto logs = testing::FreshTempDir("logs");
+  h.backend->SetLogDirectory(logs);
+  CutObserver cut(h, 5, 60.0, true);
+  const RunResult r = RunPrepared(h.run, *h.backend, {&cut});
   h.backend->Shutdown();
-  // Every robot comes to a stop (robot 5 by its watchdog).
-  h.emulator->AdvanceTo(h.emulator->Now() + 1.0);
-  for (int id = 1; id <= 8; ++id) EXPECT_LT(h.emulator->fleet().v(id), 1e-3) << "robot " << id;
+  ASSERT_TRUE(cut.cut_at);
+  ASSERT_TRUE(cut.stopped_at);
+  EXPECT_FALSE(r.completed);  // robot 5 never leaves the RoI
+  int held_around = 0, free = 0, after = 0;
+  for (const auto& st : h.backend->robots()) {
+    after += st.crossings;
+    if (st.id == 5) {
+      EXPECT_TRUE(st.held);
+      EXPECT_NE(st.fault.find("link lost"), std::string::npos) << st.fault;
+      continue;
+    }
+    if (st.held) {
+      EXPECT_EQ(st.fault, "") << "robot " << st.id;
+      EXPECT_NE(st.held_by, 0) << "robot " << st.id;
+      ++held_around;
+    } else {
+      ++free;
+    }
+  }
+  EXPECT_GT(free, 0);
+  EXPECT_GT(held_around, 0);  // it stopped in the intersection: some had to wait
+  // The lanes it does not block go on crossing.
+  EXPECT_GT(after, cut.crossings_at_cut + 5);
+  EXPECT_EQ(PoseOverlaps(logs / "world_poses.csv"), 0);
+  std::cerr << "cut at " << *cut.cut_at << " s, robot 5 still after "
+            << *cut.stopped_at - *cut.cut_at << " s; " << held_around << " held around it, "
+            << free << " not; crossings " << cut.crossings_at_cut << " then " << after << "\n";
 }
 
 class EStopObserver : public RunObserver {
@@ -203,8 +258,13 @@ class EStopObserver : public RunObserver {
       triggered_at = h_.emulator->Now();  // the emulator's clock
       for (int id = 1; id <= 8; ++id) moving += h_.emulator->fleet().v(id) > 0.1 ? 1 : 0;
     }
+    if (triggered_at && !all_stopped_at) {
+      bool all = true;
+      for (int id = 1; id <= 8; ++id) all = all && h_.emulator->fleet().v(id) < 1e-3;
+      if (all) all_stopped_at = h_.emulator->Now();
+    }
   }
-  std::optional<double> triggered_at;
+  std::optional<double> triggered_at, all_stopped_at;
   int moving = 0;  // robots faster than 0.1 m/s when it came
 
  private:
@@ -230,9 +290,12 @@ TEST(LabBackend, AnEStopStopsEveryRobotWithin300MsAndStaysLatched) {
       if (h.emulator->fleet().v(id) >= 1e-3) return false;
     return true;
   };
-  while (!all_stopped() && h.emulator->Now() < *estop.triggered_at + 2.0)
-    h.emulator->AdvanceTo(h.emulator->Now() + 0.01);
-  const double stopped_after = h.emulator->Now() - *estop.triggered_at;
+  if (!estop.all_stopped_at) {
+    while (!all_stopped() && h.emulator->Now() < *estop.triggered_at + 2.0)
+      h.emulator->AdvanceTo(h.emulator->Now() + 0.01);
+    estop.all_stopped_at = h.emulator->Now();
+  }
+  const double stopped_after = *estop.all_stopped_at - *estop.triggered_at;
   // The e-stop goes out with the next step's commands (50 ms later at most).
   EXPECT_LE(stopped_after, 0.3);
   h.backend->Shutdown();
