@@ -521,11 +521,13 @@ void LabBackend::SendCommands(const PlanTable& plans) {
     sp.setpoints.t0_ms = static_cast<uint32_t>(std::llround(RobotClockMs(r, t_transport)));
     sp.setpoints.count = kSamples;
     for (int k = 0; k < kSamples; ++k) {
-      const double v = k + 1 < kSamples ? (X[k + 1] - X[k]) / dt : (X[k] - X[k - 1]) / dt;
+      // Within what the link's mm/s field holds (a profile's first step may jump).
+      const double v =
+          std::clamp(k + 1 < kSamples ? (X[k + 1] - X[k]) / dt : (X[k] - X[k - 1]) / dt, 0.0, 30.0);
       sp.setpoints.samples[k] = {
           static_cast<uint16_t>(std::llround(k * dt * 1000.0)),
           static_cast<int32_t>(std::llround((X[k] + r.odometry_offset) * 1e6)),
-          static_cast<int16_t>(std::llround(std::max(0.0, v) * 1000.0))};
+          static_cast<int16_t>(std::llround(v * 1000.0))};
     }
     Append(d, sp);
     intman_link::Message route{};
@@ -538,9 +540,9 @@ void LabBackend::SendCommands(const PlanTable& plans) {
     hb.type = intman_link::kHeartbeat;
     hb.robot = id;
     hb.sequence = r.sequence++;
-    hb.heartbeat.mode = estop_t_             ? intman_link::kEStop
-                        : r.held           ? intman_link::kHold
-                                             : intman_link::kRun;
+    hb.heartbeat.mode = estop_t_ ? intman_link::kEStop
+                        : r.held ? intman_link::kHold
+                                 : intman_link::kRun;
     hb.heartbeat.latch = estop_t_ ? 1 : 0;
     Append(d, hb);
     if (t_transport - r.last_ping >= kPingPeriod) {
@@ -645,7 +647,9 @@ void LabBackend::Fault(Robot& r, const std::string& why) {
 // held robot's lane (its leader's plan would not be what it does), nor on a
 // lane it blocks in the intersection.
 void LabBackend::HoldAround() {
-  auto in_roi = [](const Robot& r) { return r.stage == Stage::kInRoi || r.stage == Stage::kGranted; };
+  auto in_roi = [](const Robot& r) {
+    return r.stage == Stage::kInRoi || r.stage == Stage::kGranted;
+  };
   auto lane_of = [](const Robot& r) { return r.stage == Stage::kInRoi ? r.lane : r.crossing.lane; };
   // The controller's x of its front (granted: before the entry).
   auto x_of = [&](const Robot& r) {
@@ -684,8 +688,7 @@ void LabBackend::HoldAround() {
         r.held_by = h.cfg.id;
         changed = true;
         Log(fmt::format(R"({{"t":{:.4f},"event":"hold","lab_robot":{},"behind":{},"why":"{}"}})",
-                        RunTime(), r.cfg.id, h.cfg.id,
-                        behind ? "same lane" : "conflicting lane"));
+                        RunTime(), r.cfg.id, h.cfg.id, behind ? "same lane" : "conflicting lane"));
       }
     }
   }
