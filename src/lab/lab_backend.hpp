@@ -38,10 +38,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <memory>
 #include <optional>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -153,7 +153,8 @@ class LabBackend : public Backend {
   bool started_ = false, shut_down_ = false;
   int next_visit_ = 1;
   std::map<int, int> merge_holder_;
-  std::set<int> blocked_lanes_;  // lanes no robot may enter: a held robot is in the way  // by exit lane: the lab robot in its merge (0: none)
+  std::set<int> blocked_lanes_;  // lanes no robot may enter: a held robot is in the way  // by exit
+                                 // lane: the lab robot in its merge (0: none)
   const volatile std::sig_atomic_t* estop_flag_ = nullptr;
   bool estop_requested_ = false;
   std::optional<double> estop_t_;

@@ -71,7 +71,7 @@ struct LabConfig {
   double ring_spur_m = 0.55;  // from the farthest lane end out to the ring (3 robots queue on it)
   double ring_speed_mps = 0.25;  // cruise speed outside the RoI
   double ring_brake_mps2 = 0.5;  // the ring's speed rule plans with this deceleration
-  double ring_gap_m = 0.15;      // kept between a robot's front and the next body, round corners too
+  double ring_gap_m = 0.15;  // kept between a robot's front and the next body, round corners too
   // Snapshot experiments (paper §VII.B): after this many crossings a robot
   // parks before its next entry (0: it loops for as long as the run lasts).
   int crossings_per_robot = 0;

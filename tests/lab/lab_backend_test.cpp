@@ -245,8 +245,8 @@ TEST(LabBackend, ARobotCutOffInTheIntersectionIsAStoppedBodyTheOthersAreHeldArou
   EXPECT_GT(after, cut.crossings_at_cut + 5);
   EXPECT_EQ(PoseOverlaps(logs / "world_poses.csv"), 0);
   std::cerr << "cut at " << *cut.cut_at << " s, robot 5 still after "
-            << *cut.stopped_at - *cut.cut_at << " s; " << held_around << " held around it, "
-            << free << " not; crossings " << cut.crossings_at_cut << " then " << after << "\n";
+            << *cut.stopped_at - *cut.cut_at << " s; " << held_around << " held around it, " << free
+            << " not; crossings " << cut.crossings_at_cut << " then " << after << "\n";
 }
 
 class EStopObserver : public RunObserver {
