@@ -15,12 +15,14 @@ PolicyEntry RandomPolicyEntry();
 PolicyEntry OcpPolicyEntry();
 PolicyEntry BestSequencePolicyEntry();
 PolicyEntry CombinedPolicyEntry();
+PolicyEntry CmlPolicyEntry();
+PolicyEntry CmlCentralPolicyEntry();
 
 PolicyRegistry BuiltinPolicies() {
   PolicyRegistry r;
-  for (auto entry :
-       {FcfsPolicyEntry, CfifoPolicyEntry, TtrPolicyEntry, PdtPolicyEntry, CdtPolicyEntry,
-        OcpPolicyEntry, BestSequencePolicyEntry, CombinedPolicyEntry, RandomPolicyEntry})
+  for (auto entry : {FcfsPolicyEntry, CfifoPolicyEntry, TtrPolicyEntry, PdtPolicyEntry,
+                     CdtPolicyEntry, OcpPolicyEntry, BestSequencePolicyEntry, CombinedPolicyEntry,
+                     RandomPolicyEntry, CmlPolicyEntry, CmlCentralPolicyEntry})
     r.Add(entry());
   return r;
 }
@@ -115,12 +117,12 @@ std::unique_ptr<CoordinationStrategy> PolicyRegistry::MakeStrategy(
 
 std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed,
                                              const TrajectorySolver* solver) {
-  return BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed, solver});
+  return BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed, solver, {}});
 }
 
 std::unique_ptr<CoordinationStrategy> MakeStrategy(const std::string& spec, uint64_t seed,
                                                    const TrajectorySolver* solver) {
-  return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(spec), {seed, solver});
+  return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(spec), {seed, solver, {}});
 }
 
 }  // namespace intman

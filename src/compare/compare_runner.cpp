@@ -24,10 +24,12 @@
 #include "compare/compare_tables.hpp"
 #include "compare/stream_check.hpp"
 #include "compare/worker_pipe.hpp"
+#include "intman/policy_registry.hpp"
 #include "intman_check/checker.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
+#include "scenario/baseline_policies.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -274,6 +276,16 @@ void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path&
           "--rates: the robots of scenario {} come from its route file {}; generate scenarios "
           "with other rates instead (intman scenario generate)",
           name, sc.routes));
+    // Learned policies load their files (the scenario's, without file=).
+    for (const std::string& policy : settings.policies) {
+      if (policy == kSumoNativePolicy) continue;
+      try {
+        BuiltinPolicies().MakeStrategy(PolicySpec::Parse(RegistrySpecText(policy)),
+                                       {settings.first_seed, nullptr, sc.policy_file});
+      } catch (const std::invalid_argument& e) {
+        throw InputError(fmt::format("--policies {} on scenario {}: {}", policy, name, e.what()));
+      }
+    }
     for (const double rate : settings.rates) {
       sc.traffic.mode = TrafficMode::kHomogeneous;
       sc.traffic.rate_per_lane = rate;

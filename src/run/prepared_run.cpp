@@ -95,7 +95,8 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
                       kSumoNativePolicy));
   } else {
     try {
-      run.strategy = MakeStrategy(sc.policy, sc.seed);
+      run.strategy = BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy),
+                                                    {sc.seed, nullptr, sc.policy_file});
     } catch (const std::invalid_argument& e) {
       throw InputError(std::string("--policy: ") + e.what());
     }

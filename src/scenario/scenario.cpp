@@ -226,7 +226,7 @@ bool ScenarioConfig::operator==(const ScenarioConfig& o) const {
   return name == o.name && description == o.description && network == o.network &&
          routes == o.routes && traffic == o.traffic && robots == o.robots &&
          parameter_mode == o.parameter_mode && timing == o.timing && seed == o.seed &&
-         policy == o.policy && rear_end_check == o.rear_end_check;
+         policy == o.policy && policy_file == o.policy_file && rear_end_check == o.rear_end_check;
 }
 
 // --- TOML loading ----------------------------------------------------------
@@ -398,14 +398,15 @@ class Reader {
 
 void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
   rd.CheckKeys(doc, "",
-               {"name", "description", "network", "routes", "seed", "policy", "parameter_mode",
-                "rear_end_check", "traffic", "robots", "timing"});
+               {"name", "description", "network", "routes", "seed", "policy", "policy_file",
+                "parameter_mode", "rear_end_check", "traffic", "robots", "timing"});
   rd.String(doc, "", "name", c.name);
   rd.String(doc, "", "description", c.description);
   rd.String(doc, "", "network", c.network);
   rd.String(doc, "", "routes", c.routes);
   rd.Seed(doc, c.seed);
   rd.String(doc, "", "policy", c.policy);
+  rd.String(doc, "", "policy_file", c.policy_file);
   std::string text;
   if (const toml::node* n = rd.Find(doc, "", "parameter_mode")) {
     rd.String(doc, "", "parameter_mode", text);
@@ -493,6 +494,7 @@ ScenarioConfig FromDocument(const toml::table& doc, Reader& rd, ScenarioConfig c
     };
     if (!IsBuiltinNetwork(c.network)) resolve(c.network);
     if (!c.routes.empty()) resolve(c.routes);
+    if (!c.policy_file.empty()) resolve(c.policy_file);
   }
   if (auto e = FindError(c)) {
     const int line = rd.LineOf(e->field);
@@ -630,6 +632,7 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
       {"routes", c.routes},
       {"seed", c.seed},
       {"policy", c.policy},
+      {"policy_file", c.policy_file},
       {"parameter_mode", std::string(to_string(c.parameter_mode))},
       {"rear_end_check", c.rear_end_check},
       {"traffic",
@@ -682,6 +685,7 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
   line("routes", TomlString(c.routes));
   line("parameter_mode", TomlString(std::string(to_string(c.parameter_mode))));
   line("policy", TomlString(c.policy));
+  if (!c.policy_file.empty()) line("policy_file", TomlString(c.policy_file));
   // TOML integers are signed 64-bit: larger seeds are written as strings.
   line("seed", c.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())
                    ? std::to_string(c.seed)

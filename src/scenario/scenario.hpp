@@ -140,6 +140,10 @@ struct ScenarioConfig {
   TimingConfig timing;
   uint64_t seed = 1;           // demand seed (GenerateStream); sweeps derive their own
   std::string policy = "ttr";  // precedence policy name (DESIGN §5)
+  // The learned policy (cml, cmlcen) this scenario runs when its policy names
+  // no file= (resolved against the scenario file's directory when loaded);
+  // empty: none.
+  std::string policy_file;
   bool rear_end_check = true;  // check rear-end safety (6) at every simulation step
 
   // The file this came from, for error messages; empty if built in code.

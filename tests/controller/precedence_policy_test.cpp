@@ -40,8 +40,9 @@ TEST(PrecedencePolicy, StoppedRobotUsesTheSpeedFloor) {
 }
 
 TEST(PrecedencePolicy, OnlyFcfsSchedulesOnArrival) {
-  for (const auto& name : BuiltinPolicies().Names())
-    EXPECT_EQ(MakeStrategy(name, 1)->schedules_on_arrival(), name == "fcfs") << name;
+  for (const PolicyEntry& e : BuiltinPolicies().entries())
+    if (!e.needs_file)  // learned policies: learned_policy_test.cpp
+      EXPECT_EQ(MakeStrategy(e.name, 1)->schedules_on_arrival(), e.name == "fcfs") << e.name;
 }
 
 TEST(PrecedencePolicy, RandomIsSeededAndUniform) {
@@ -75,14 +76,19 @@ TEST(PrecedencePolicy, UnknownNameListsTheKnownOnes) {
 
 TEST(PolicyRegistry, ListsEveryPolicyWithADescription) {
   const PolicyRegistry r = BuiltinPolicies();
-  EXPECT_EQ(r.Names(), (std::vector<std::string>{"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp",
-                                                 "bestseq", "combined", "random"}));
+  EXPECT_EQ(r.Names(),
+            (std::vector<std::string>{"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp", "bestseq",
+                                      "combined", "random", "cml", "cmlcen"}));
   for (const PolicyEntry& e : r.entries()) {
     EXPECT_FALSE(e.description.empty()) << e.name;
     // Each is a policy of indices or a strategy of its own, not both.
     EXPECT_NE(static_cast<bool>(e.make), static_cast<bool>(e.make_strategy)) << e.name;
-    if (e.make) EXPECT_EQ(r.Make(PolicySpec::Parse(e.name), {7, nullptr})->name(), e.name);
-    EXPECT_EQ(r.MakeStrategy(PolicySpec::Parse(e.name), {7, nullptr})->name(), e.name);
+    if (e.needs_file) {  // made from their files in learned_policy_test.cpp
+      EXPECT_THROW(r.Make(PolicySpec::Parse(e.name), {7, nullptr, {}}), std::invalid_argument);
+      continue;
+    }
+    if (e.make) EXPECT_EQ(r.Make(PolicySpec::Parse(e.name), {7, nullptr, {}})->name(), e.name);
+    EXPECT_EQ(r.MakeStrategy(PolicySpec::Parse(e.name), {7, nullptr, {}})->name(), e.name);
   }
   EXPECT_TRUE(r.Find("random")->needs_seed);
 }

@@ -32,6 +32,9 @@ struct PolicySpec {
 struct PolicyContext {
   uint64_t seed = 0;
   const TrajectorySolver* solver = nullptr;
+  // The scenario's policy file (its policy_file), for a learned policy named
+  // without file=; empty when it names none.
+  std::string policy_file;
 };
 
 struct PolicyEntry {
@@ -39,6 +42,7 @@ struct PolicyEntry {
   std::string description;  // one line, for --help and `intman policies`
   bool needs_seed = false;
   bool needs_solver = false;
+  bool needs_file = false;  // a learned policy: its file, from file= or the scenario
   // The named parameters it takes, each with a one-line description.
   std::map<std::string, std::string> parameters;
   // A policy of precedence indices (the heuristics, a learned policy) has
