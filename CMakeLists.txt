@@ -40,14 +40,16 @@ set(INTMAN_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-con
 # --- networks: SUMO plain XML -> .net.xml, built with netconvert -------------
 add_subdirectory(sumo_net)
 
-# --- controller/: the library at the heart (Eigen, Ipopt, CBC, nothing else) -
+# --- controller/: the library at the heart (Eigen, Ipopt, CBC; nlohmann's
+#     header-only JSON reads learned policy files, nothing else) ---------------
 file(GLOB INTMAN_CONTROLLER_SOURCES CONFIGURE_DEPENDS controller/src/*.cpp)
 add_library(intman_controller ${INTMAN_CONTROLLER_SOURCES})
 add_library(IntMan::controller ALIAS intman_controller)
 target_include_directories(intman_controller PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/controller/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(intman_controller PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT PkgConfig::CBC)
+target_link_libraries(intman_controller PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT PkgConfig::CBC
+  $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_compile_options(intman_controller PRIVATE ${INTMAN_WARNINGS})
 set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller EXPORT_NAME controller
   POSITION_INDEPENDENT_CODE ON)
@@ -142,6 +144,10 @@ add_executable(intman-fleet tools/fleet/intman_fleet.cpp)
 target_link_libraries(intman-fleet PRIVATE intman_fleet CLI11::CLI11)
 target_compile_options(intman-fleet PRIVATE ${INTMAN_WARNINGS})
 add_dependencies(intman-fleet intman_networks)
+
+# --- training/: intman-train, the only program that links libtorch ----------
+option(INTMAN_BUILD_TRAINING "Build intman-train (needs libtorch)" ON)
+add_subdirectory(training)
 
 if(INTMAN_BUILD_TESTS)
   enable_testing()

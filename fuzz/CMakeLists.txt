@@ -23,3 +23,22 @@ target_include_directories(link_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../firm
 target_compile_options(link_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
   -fno-sanitize-recover=undefined)
 target_link_options(link_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The learned policy file (controller) and the replay buffer (training/).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)
+set(INTMAN_CONTROLLER ${CMAKE_CURRENT_SOURCE_DIR}/../controller)
+set(INTMAN_TRAINING ${CMAKE_CURRENT_SOURCE_DIR}/../training/src)
+foreach(target policy_fuzz replay_fuzz)
+  add_executable(${target} ${target}.cpp ${INTMAN_CONTROLLER}/src/learned_policy.cpp
+    ${INTMAN_CONTROLLER}/src/robot_features.cpp ${INTMAN_CONTROLLER}/src/geometry.cpp)
+  target_include_directories(${target} PRIVATE ${INTMAN_CONTROLLER}/include ${INTMAN_TRAINING})
+  target_compile_options(${target} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
+    -fno-sanitize-recover=undefined)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${target} PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
+endforeach()
+target_sources(replay_fuzz PRIVATE ${INTMAN_TRAINING}/replay_buffer.cpp
+  ${INTMAN_TRAINING}/training_files.cpp)
+target_link_libraries(replay_fuzz PRIVATE ZLIB::ZLIB)

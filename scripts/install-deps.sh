@@ -14,4 +14,5 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev gnuplot-nox \
   libopenmpi-dev openmpi-bin libpcap-dev gcc-avr avr-libc binutils-avr \
   libgtest-dev libgmock-dev libbenchmark-dev \
-  clang-format jq python3
+  clang-format jq python3 \
+  libtorch-dev zlib1g-dev libopenblas0-serial

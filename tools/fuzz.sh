@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets (fuzz/CMakeLists.txt, clang + libFuzzer) and runs
 # each for RUNS executions (default 10^6): the NatNet decoder from the real
-# datagrams as seeds, the robot link's frame reader and decoder from nothing.
+# datagrams as seeds, the robot link's frame reader and decoder from nothing,
+# the learned policy loader and the replay buffer loader from files of their
+# own kind.
 # Needs Debian's clang and libclang-rt-14-dev. Usage: tools/fuzz.sh [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,3 +15,12 @@ trap 'rm -rf "$corpus"' EXIT
 cp tests/data/natnet/*.bin "$corpus"/
 build-fuzz/natnet_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$corpus"
 build-fuzz/link_fuzz -runs="$runs" -max_len=512 -print_final_stats=1
+# Learned policy files (from the shipped ones) and replay buffers (from a
+# one-phase buffer of tests/data/training).
+policies=$(mktemp -d)
+buffers=$(mktemp -d)
+trap 'rm -rf "$corpus" "$policies" "$buffers"' EXIT
+cp scenarios/policies/*.policy.json "$policies"/
+cp tests/data/training/*.imrb "$buffers"/
+build-fuzz/policy_fuzz -runs="$runs" -max_len=8192 -print_final_stats=1 "$policies"
+build-fuzz/replay_fuzz -runs="$runs" -max_len=16384 -print_final_stats=1 "$buffers"

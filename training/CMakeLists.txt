@@ -1,0 +1,29 @@
+# training/: intman-train, the learning program (paper §IV, DESIGN §6).
+#   intman_replay   replay buffers (no libtorch: the fuzzer and the tests read them)
+#   intman_training the environment (collector) and MAJA-DDPG (libtorch)
+#   intman-train    collect | merge | learn | evaluate | cml
+# Only this folder links libtorch; intman runs the policy files with Eigen.
+find_package(ZLIB REQUIRED)
+add_library(intman_replay STATIC src/replay_buffer.cpp src/training_files.cpp)
+target_include_directories(intman_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(intman_replay PUBLIC intman_controller PRIVATE ZLIB::ZLIB
+  nlohmann_json::nlohmann_json)
+target_compile_options(intman_replay PRIVATE ${INTMAN_WARNINGS})
+
+if(NOT INTMAN_BUILD_TRAINING)
+  return()
+endif()
+find_package(Torch REQUIRED)
+add_library(intman_training STATIC src/collector.cpp src/maja_ddpg.cpp src/cml_procedure.cpp)
+target_include_directories(intman_training PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(intman_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_link_libraries(intman_training PUBLIC intman_replay intman_run PRIVATE ${TORCH_LIBRARIES})
+target_compile_definitions(intman_training PRIVATE INTMAN_TRAIN_VERSION="${PROJECT_VERSION}")
+set_source_files_properties(src/collector.cpp src/cml_procedure.cpp PROPERTIES
+  COMPILE_OPTIONS "${INTMAN_WARNINGS}")
+
+add_executable(intman-train src/train_main.cpp)
+target_link_libraries(intman-train PRIVATE intman_training CLI11::CLI11)
+target_compile_options(intman-train PRIVATE ${INTMAN_WARNINGS})
+add_dependencies(intman-train intman_networks)
+install(TARGETS intman-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,358 @@
+// Collect-Merge-Learn (cml_procedure.hpp).
+#include "cml_procedure.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/Core>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <random>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "collector.hpp"
+#include "maja_ddpg.hpp"
+#include "replay_buffer.hpp"
+#include "training_files.hpp"
+#include "util/data_paths.hpp"
+#include "util/input_error.hpp"
+
+namespace intman::training {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const char* KindName(LearnedPolicyKind k) {
+  return k == LearnedPolicyKind::kShared ? "shared" : "central";
+}
+const char* CriticName(CriticKind k) { return k == CriticKind::kSet ? "set" : "mlp"; }
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// Runs the tasks in at most `jobs` child processes at a time (libtorch is
+// first touched in the children; the parent only waits). Throws when any
+// task failed, after all have ended.
+void RunInProcesses(const std::vector<std::function<void()>>& tasks, int jobs) {
+  std::fflush(nullptr);
+  size_t next = 0;
+  int running = 0, failed = 0;
+  while (next < tasks.size() || running > 0) {
+    while (running < std::max(1, jobs) && next < tasks.size()) {
+      const pid_t pid = fork();
+      if (pid < 0) throw std::runtime_error("fork failed");
+      if (pid == 0) {
+        int rc = 0;
+        try {
+          tasks[next]();
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "intman-train: %s\n", e.what());
+          rc = 1;
+        }
+        std::fflush(nullptr);
+        _exit(rc);
+      }
+      ++next;
+      ++running;
+    }
+    int status = 0;
+    if (wait(&status) > 0) {
+      --running;
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) ++failed;
+    }
+  }
+  if (failed > 0)
+    throw std::runtime_error(fmt::format("{} of {} tasks failed", failed, tasks.size()));
+}
+
+std::string RateText(double rate) { return fmt::format("{:.4g}", rate); }
+
+}  // namespace
+
+void Collect(const CollectSettings& c, const std::string& out) {
+  if (c.phases < 1) throw InputError("--phases: at least 1");
+  if (c.seed < 10) throw InputError("--seed: at least 10 (its streams then avoid the test seeds)");
+  const auto start = std::chrono::steady_clock::now();
+  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
+  NetworkCache networks;
+  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
+  DdpgConfig dc;
+  dc.kind = c.kind;
+  dc.critic = c.critic;
+  dc.n_r = layout.n_r;
+  dc.seed = c.seed;
+  MajaDdpg learner(dc);
+  ReplayBuffer buffer;
+  buffer.header.scenario = layout.scenario;
+  buffer.header.rates = {c.rate};
+  buffer.header.n_r = layout.n_r;
+  buffer.header.scales = layout.scales;
+  buffer.header.seed = c.seed;
+  buffer.header.reward = RewardName(c.reward);
+
+  // Ornstein-Uhlenbeck noise on the joint action, its σ decaying
+  // geometrically from noise_sigma to noise_sigma_end over the phases.
+  std::mt19937_64 noise_rng(c.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<double> ou(static_cast<size_t>(layout.n_r), 0.0);
+  double sigma = c.noise_sigma;
+  const double decay = std::pow(c.noise_sigma_end / c.noise_sigma, 1.0 / c.phases);
+  const ActFunction act = [&](const std::vector<float>& state, int n_real) {
+    std::vector<float> a = learner.Act(state, n_real);
+    for (int i = 0; i < n_real; ++i) {
+      ou[i] += c.noise_theta * (0.0 - ou[i]) + sigma * normal(noise_rng);
+      a[i] += static_cast<float>(ou[i]);
+    }
+    sigma *= decay;
+    return a;
+  };
+  for (uint64_t n = 0; static_cast<int>(buffer.transitions.size()) < c.phases; ++n) {
+    const ScenarioConfig stream = AtRate(sc, c.rate, c.seed * 100000 + n);
+    CollectedStream s = CollectStream(stream, layout, networks, act);
+    if (s.result.safety_violations > 0)
+      throw std::runtime_error(fmt::format("collect: stream {} had a safety violation: {}",
+                                           stream.seed, s.result.first_violation));
+    const size_t room = static_cast<size_t>(c.phases) - buffer.transitions.size();
+    if (s.transitions.size() > room) s.transitions.resize(room);
+    const size_t added = s.transitions.size();
+    for (Transition& t : s.transitions) buffer.transitions.push_back(std::move(t));
+    if (c.online && !buffer.transitions.empty()) {
+      learner.SetData(buffer.transitions);
+      for (size_t u = 0; u < added; ++u) learner.Update();
+    }
+    if (c.progress)
+      std::fprintf(stderr, "collect %s rate %s: %zu/%d phases (%llu streams, %.1f s)\n",
+                   layout.scenario.c_str(), RateText(c.rate).c_str(), buffer.transitions.size(),
+                   c.phases, static_cast<unsigned long long>(n + 1), Seconds(start));
+  }
+  buffer.header.count = static_cast<long>(buffer.transitions.size());
+  SaveReplayBuffer(buffer, out);
+}
+
+void Merge(const std::vector<std::string>& inputs, const std::string& out) {
+  std::vector<ReplayBuffer> buffers;
+  for (const std::string& p : inputs) buffers.push_back(LoadReplayBuffer(p));
+  SaveReplayBuffer(MergeReplayBuffers(buffers, inputs), out);
+}
+
+void Learn(const LearnSettings& l, const std::string& out) {
+  if (l.iterations < 1) throw InputError("--iterations: at least 1");
+  const auto start = std::chrono::steady_clock::now();
+  const ReplayBuffer buffer = LoadReplayBuffer(l.buffer);
+  if (buffer.transitions.empty()) throw InputError(l.buffer + ": holds no tuple to learn from");
+  DdpgConfig dc;
+  dc.kind = l.kind;
+  dc.critic = l.critic;
+  dc.n_r = buffer.header.n_r;
+  dc.seed = l.seed;
+  MajaDdpg learner(dc);
+  learner.SetData(buffer.transitions);
+  if (!l.checkpoint.empty() && fs::exists(l.checkpoint)) learner.LoadCheckpoint(l.checkpoint);
+  UpdateStats stats;
+  while (learner.iterations() < l.iterations) {
+    stats = learner.Update();
+    const long it = learner.iterations();
+    if (!l.checkpoint.empty() && l.checkpoint_every > 0 && it % l.checkpoint_every == 0 &&
+        it < l.iterations)
+      learner.SaveCheckpoint(l.checkpoint);
+    if (l.progress && (it % 10000 == 0 || it == l.iterations))
+      std::fprintf(stderr, "learn %s: %ld/%ld iterations, critic loss %.4g, Q %.4g (%.1f s)\n",
+                   l.label.c_str(), it, l.iterations, stats.critic_loss, stats.actor_objective,
+                   Seconds(start));
+  }
+  const json meta = {{"scenario", buffer.header.scenario},
+                     {"rates", buffer.header.rates},
+                     {"iterations", l.iterations},
+                     {"seed", l.seed},
+                     {"kind", KindName(l.kind)},
+                     {"critic", CriticName(l.critic)},
+                     {"buffer",
+                      {{"tuples", buffer.header.count},
+                       {"collection_seed", buffer.header.seed},
+                       {"reward", buffer.header.reward}}},
+                     {"hyperparameters",
+                      {{"batch", dc.batch},
+                       {"actor_lr", dc.actor_lr},
+                       {"critic_lr", dc.critic_lr},
+                       {"polyak", dc.polyak},
+                       {"gamma", dc.gamma},
+                       {"reward_scale", dc.reward_scale}}},
+                     {"libraries",
+                      {{"libtorch", TorchVersion()},
+                       {"eigen", fmt::format("{}.{}.{}", EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION,
+                                             EIGEN_MINOR_VERSION)}}},
+                     {"program", "intman-train " INTMAN_TRAIN_VERSION}};
+  const LearnedPolicyModel model = learner.ExportPolicy(buffer.header.scales, meta.dump());
+  WriteFileAtomically(out, SerializeLearnedPolicy(model));
+  if (!l.checkpoint.empty()) {
+    std::error_code ec;
+    fs::remove(l.checkpoint, ec);  // the learner's own checkpoint
+  }
+}
+
+std::vector<double> Evaluate(const EvaluateSettings& e) {
+  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
+  NetworkCache networks;
+  std::vector<double> means;
+  for (double rate : e.rates) {
+    double sum = 0;
+    for (int n = 0; n < e.streams; ++n) {
+      const RunResult r = EvaluateStream(AtRate(sc, rate, e.first_seed + n), e.policy, networks);
+      if (r.safety_violations > 0)
+        throw std::runtime_error(fmt::format("evaluate: a safety violation at rate {}, seed {}: {}",
+                                             rate, e.first_seed + n, r.first_violation));
+      sum += r.metrics.objective;
+    }
+    means.push_back(sum / e.streams);
+  }
+  return means;
+}
+
+void RunCml(const CmlSettings& c, const std::string& dir_text) {
+  if (c.rates.empty()) throw InputError("--rates: give at least one rate");
+  if (c.policies < 1) throw InputError("--policies: at least 1");
+  const fs::path dir(dir_text);
+  json settings = {{"program", "intman-train cml"},
+                   {"scenario", c.scenario},
+                   {"rates", c.rates},
+                   {"phases", c.phases},
+                   {"policies", c.policies},
+                   {"iterations", c.iterations},
+                   {"seed", c.seed},
+                   {"validation_streams", c.validation_streams},
+                   {"kind", KindName(c.kind)},
+                   {"critic", CriticName(c.critic)},
+                   {"reward", RewardName(c.reward)}};
+  if (!c.from_buffer.empty()) settings["from_buffer"] = c.from_buffer;
+  if (!c.validation_rates.empty()) settings["validation_rates"] = c.validation_rates;
+  const std::vector<double>& chosen_over =
+      c.validation_rates.empty() ? c.rates : c.validation_rates;
+  const fs::path settings_file = dir / "train.json";
+  std::error_code ec;
+  if (fs::exists(settings_file)) {
+    json found;
+    try {
+      found = json::parse(ReadWholeFile(settings_file.string()));
+    } catch (const json::exception&) {
+      throw InputError(settings_file.string() + ": not JSON (not a directory of intman-train cml)");
+    }
+    if (found != settings)
+      throw InputError(dir_text +
+                       ": holds a CML procedure with other settings; give another --out, or the "
+                       "same settings to resume it");
+  } else if (fs::exists(dir) && !fs::is_empty(dir, ec)) {
+    throw InputError(dir_text +
+                     ": exists and holds no procedure of intman-train (nothing was changed)");
+  }
+  // Loads the scenario before anything is written.
+  LoadScenario(ResolveScenarioPath(c.scenario));
+  if (!c.from_buffer.empty())
+    LoadReplayBuffer(c.from_buffer);  // refused before anything is written
+  for (const char* sub : {"buffers", "policies", "checkpoints", "validation"})
+    fs::create_directories(dir / sub);
+  if (!fs::exists(settings_file))
+    WriteFileAtomically(settings_file.string(), settings.dump(2) + "\n");
+  const auto start = std::chrono::steady_clock::now();
+
+  std::vector<std::function<void()>> tasks;
+  std::string merged = c.from_buffer;
+  if (merged.empty()) {
+    // Collect: one buffer per rate, in parallel.
+    std::vector<std::string> buffers;
+    for (size_t i = 0; i < c.rates.size(); ++i) {
+      const std::string path =
+          (dir / "buffers" / ("rate-" + RateText(c.rates[i]) + ".imrb")).string();
+      buffers.push_back(path);
+      if (fs::exists(path)) continue;
+      CollectSettings cs;
+      cs.scenario = c.scenario;
+      cs.rate = c.rates[i];
+      cs.phases = c.phases;
+      cs.seed = 10 * c.seed + i;  // >= 10; rates apart
+      cs.kind = c.kind;
+      cs.critic = c.critic;
+      cs.reward = c.reward;
+      cs.progress = c.progress;
+      tasks.push_back([cs, path] { Collect(cs, path); });
+    }
+    RunInProcesses(tasks, c.jobs);
+    if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
+    // Merge.
+    merged = (dir / "merged.imrb").string();
+    if (!fs::exists(merged)) Merge(buffers, merged);
+  }
+  // Learn: the policies from their seeds, in parallel.
+  tasks.clear();
+  std::vector<std::string> policies;
+  for (int k = 1; k <= c.policies; ++k) {
+    const uint64_t seed = 1000 * c.seed + static_cast<uint64_t>(k);
+    const std::string path = (dir / "policies" / fmt::format("seed-{}.policy.json", seed)).string();
+    policies.push_back(path);
+    if (fs::exists(path)) continue;
+    LearnSettings ls;
+    ls.buffer = merged;
+    ls.kind = c.kind;
+    ls.critic = c.critic;
+    ls.iterations = c.iterations;
+    ls.seed = seed;
+    ls.checkpoint = (dir / "checkpoints" / fmt::format("seed-{}.ckpt", seed)).string();
+    ls.progress = c.progress;
+    ls.label = fmt::format("seed {}", seed);
+    tasks.push_back([ls, path] { Learn(ls, path); });
+  }
+  RunInProcesses(tasks, c.jobs);
+  if (c.progress)
+    std::fprintf(stderr, "cml: %d policies learnt (%.1f s)\n", c.policies, Seconds(start));
+  // Validate each policy on streams no collection saw, and keep the best.
+  tasks.clear();
+  const std::string spec_name = c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen";
+  std::vector<std::string> results;
+  for (const std::string& p : policies) {
+    const std::string out = (dir / "validation" / (fs::path(p).stem().string() + ".json")).string();
+    results.push_back(out);
+    if (fs::exists(out)) continue;
+    EvaluateSettings es;
+    es.scenario = c.scenario;
+    es.policy = spec_name + ":file=" + p;
+    es.rates = chosen_over;
+    es.streams = c.validation_streams;
+    tasks.push_back([es, out] {
+      const std::vector<double> j = Evaluate(es);
+      WriteFileAtomically(
+          out, json({{"policy", es.policy}, {"rates", es.rates}, {"mean_J", j}}).dump() + "\n");
+    });
+  }
+  RunInProcesses(tasks, c.jobs);
+  std::string csv = "policy,rate,mean_J\n";
+  size_t best = 0;
+  double best_sum = -1e300;
+  for (size_t i = 0; i < results.size(); ++i) {
+    const json r = json::parse(ReadWholeFile(results[i]));
+    const auto j = r.at("mean_J").get<std::vector<double>>();
+    double sum = 0;
+    for (size_t k = 0; k < j.size(); ++k) {
+      csv += fmt::format("{},{},{:.6f}\n", fs::path(policies[i]).filename().string(),
+                         chosen_over[k], j[k]);
+      sum += j[k];
+    }
+    if (sum > best_sum) {
+      best_sum = sum;
+      best = i;
+    }
+  }
+  WriteFileAtomically((dir / "validation.csv").string(), csv);
+  WriteFileAtomically((dir / "best.policy.json").string(), ReadWholeFile(policies[best]));
+  if (c.progress)
+    std::fprintf(stderr, "cml: best %s (sum over the rates of mean J %.3f m), %.1f s in all\n",
+                 policies[best].c_str(), best_sum, Seconds(start));
+}
+
+}  // namespace intman::training

@@ -1,0 +1,96 @@
+#pragma once
+// Collect-Merge-Learn (paper §IV.2, Fig. 4; DESIGN §6), step by step and as
+// one procedure:
+//   collect  one replay buffer per arrival rate: Algorithm 3 run online (the
+//            actor acts with a softmax and decaying Ornstein-Uhlenbeck noise,
+//            and learns after every stream), 5000 phases by default;
+//   merge    the buffers into one;
+//   learn    a policy from a fresh initialization, offline on the merged
+//            buffer (100 000 iterations by default), with checkpoints;
+//   evaluate a policy file on validation streams at each rate;
+//   cml      all of it: the buffers in parallel processes, ten policies from
+//            different seeds, and the best by the paper's rule (§VII.B: the
+//            highest sum over the rates of the average objective).
+// Seeds: the collection streams of a buffer with seed S are S * 100000 + n,
+// the validation streams 900000 + n; `intman compare` tests on 1 + n, so
+// neither training nor selection sees a test stream.
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "collector.hpp"
+#include "intman/learned_policy.hpp"
+#include "maja_ddpg.hpp"
+
+namespace intman::training {
+
+struct CollectSettings {
+  std::string scenario;  // a preset name or a file
+  double rate = 0.1;
+  int phases = 5000;   // tuples to collect (coordinated phases with V_p non-empty)
+  uint64_t seed = 10;  // >= 10: its streams stay clear of the test and validation seeds
+  LearnedPolicyKind kind = LearnedPolicyKind::kShared;
+  CriticKind critic = CriticKind::kSet;
+  RewardKind reward = RewardKind::kPaper;
+  double noise_sigma = 0.2, noise_sigma_end = 0.02, noise_theta = 0.15;
+  bool online = true;  // learn after every stream (Algorithm 3)
+  bool progress = false;
+};
+// Writes the buffer to `out` (atomically). Throws InputError / invalid_argument.
+void Collect(const CollectSettings& settings, const std::string& out);
+
+void Merge(const std::vector<std::string>& inputs, const std::string& out);
+
+struct LearnSettings {
+  std::string buffer;
+  LearnedPolicyKind kind = LearnedPolicyKind::kShared;
+  CriticKind critic = CriticKind::kSet;
+  long iterations = 100000;
+  uint64_t seed = 1;
+  std::string checkpoint;  // resumed from when it exists; empty: none
+  long checkpoint_every = 10000;
+  bool progress = false;
+  std::string label;  // for progress lines
+};
+// Writes the policy file to `out` (atomically); removes its checkpoint once
+// the policy is written.
+void Learn(const LearnSettings& settings, const std::string& out);
+
+struct EvaluateSettings {
+  std::string scenario;
+  std::string policy;  // a policy spec of the registry, e.g. cml:file=P
+  std::vector<double> rates;
+  int streams = 5;
+  uint64_t first_seed = 900000;
+};
+// Mean J per rate, in the order of `rates`.
+std::vector<double> Evaluate(const EvaluateSettings& settings);
+
+struct CmlSettings {
+  std::string scenario;
+  std::vector<double> rates;
+  // The rates the policies are chosen over (the paper's lab policy: trained on
+  // 0.11 ... 0.2, chosen over 0.01 ... 0.2); empty: `rates`.
+  std::vector<double> validation_rates;
+  int phases = 5000;
+  int policies = 10;
+  long iterations = 100000;
+  uint64_t seed = 1;
+  int validation_streams = 5;
+  LearnedPolicyKind kind = LearnedPolicyKind::kShared;
+  CriticKind critic = CriticKind::kSet;
+  RewardKind reward = RewardKind::kPaper;
+  int jobs = 2;
+  bool progress = true;
+  // Learn from this merged buffer instead of collecting one (e.g. cmlcen from
+  // the buffer of a cml procedure: the tuples are off-policy data for both).
+  std::string from_buffer;
+};
+// DIR/train.json (the settings; a resumed procedure must match them),
+// DIR/buffers/rate-R.imrb, DIR/merged.imrb (or settings.from_buffer),
+// DIR/policies/seed-K.policy.json (DIR/checkpoints/ while learning), DIR/validation.csv and
+// DIR/best.policy.json. Steps whose output exists are not redone.
+void RunCml(const CmlSettings& settings, const std::string& dir);
+
+}  // namespace intman::training

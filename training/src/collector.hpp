@@ -1,0 +1,77 @@
+#pragma once
+// The environment of §IV.A: streams of a scenario run on the kinematic world,
+// with the provisional phase and Algorithm 2 as they run in `intman run`; at
+// each coordinated phase a policy acts on the joint state, and the tuples
+// (s, a, R, s') with the reward (14) are recorded when the stream ends (the
+// reward needs x_i(t_A + T_r), which lies in the future of kT_c).
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "replay_buffer.hpp"
+#include "run/prepared_run.hpp"
+#include "run/run_observer.hpp"
+#include "scenario/scenario.hpp"
+
+namespace intman::training {
+
+// What collection and evaluation need to know of a scenario: its layout of the
+// joint state and its reward constants.
+// The reward of a phase. kPaper is (14). kProgress is the part of J each
+// robot of V_c contributes when it begins its coordinated phase,
+//   R = Σ_{i∈V_c} r_i (x_i(t_A + T_h) - x_i(t_A)),
+// so that the undiscounted return of a stream is J over all its robots; a
+// deferred robot is paid for by its smaller share later, not by (14)'s
+// penalty on the distance it has covered.
+enum class RewardKind { kPaper, kProgress };
+const char* RewardName(RewardKind kind);  // "paper-14", "progress"
+// Throws std::invalid_argument for another name.
+RewardKind RewardOf(const std::string& name);
+
+struct ScenarioLayout {
+  std::string scenario;  // its name
+  int n_r = 0;
+  FeatureScales scales;
+  double reward_horizon_s = 0;  // T_r
+  double horizon_s = 0;         // T_h
+  double max_priority = 0;      // r̄ of (14)
+  RewardKind reward = RewardKind::kPaper;
+};
+ScenarioLayout LayoutOf(const ScenarioConfig& scenario, NetworkCache& networks,
+                        RewardKind reward = RewardKind::kPaper);
+
+// The scenario at a homogeneous rate with a seed, as intman compare sets it.
+ScenarioConfig AtRate(ScenarioConfig scenario, double rate, uint64_t seed);
+
+// The joint action for a joint state (N_r x 10, scaled) of which the first
+// n_real rows are real robots: N_r values, 0 for the pseudo robots.
+using ActFunction = std::function<std::vector<float>(const std::vector<float>& state, int n_real)>;
+
+struct CollectedStream {
+  std::vector<Transition> transitions;  // one per coordinated phase with V_p non-empty
+  RunResult result;
+};
+
+// Runs the stream of `scenario` (its rate and seed) on the kinematic world
+// with `act` deciding every crossing order (and `observers` watching).
+CollectedStream CollectStream(const ScenarioConfig& scenario, const ScenarioLayout& layout,
+                              NetworkCache& networks, const ActFunction& act,
+                              const std::vector<RunObserver*>& observers = {});
+
+// J of the stream under a policy of the registry (e.g. "cml:file=P"), on the
+// kinematic world.
+RunResult EvaluateStream(const ScenarioConfig& scenario, const std::string& policy,
+                         NetworkCache& networks);
+
+// The reward (14) of one phase: `in_vc[i]` whether robot i of V_p began its
+// coordinated phase at kT_c; `progress_tr[i]` = x_i(t_A + T_r) - x_i(t_A)
+// (robots of V_c), `progress_now[i]` = x_i(kT_c) - x_i(t_A).
+double PhaseReward(const std::vector<bool>& in_vc, const std::vector<double>& priority,
+                   const std::vector<double>& progress_tr, const std::vector<double>& progress_now,
+                   double max_priority);
+// kProgress's: Σ over V_c of priority * progress_th (x_i(t_A + T_h) - x_i(t_A)).
+double ProgressReward(const std::vector<bool>& in_vc, const std::vector<double>& priority,
+                      const std::vector<double>& progress_th);
+
+}  // namespace intman::training
