@@ -16,3 +16,15 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libgtest-dev libgmock-dev libbenchmark-dev \
   clang-format jq python3 \
   libtorch-dev zlib1g-dev libopenblas0-serial
+# libopenblas0-serial is for intman-train alone (its RPATH, training/CMakeLists.txt).
+# Installing it makes it the system's libblas.so.3 when the choice is automatic;
+# keep the reference BLAS there, on which Ipopt's figures were measured. A
+# choice made by hand (manual mode) is left alone.
+arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || gcc -dumpmachine)
+for lib in blas/libblas.so.3 lapack/liblapack.so.3; do
+  name=$(basename "$lib")-$arch
+  ref=/usr/lib/$arch/$lib
+  if [ -e "$ref" ] && update-alternatives --query "$name" 2>/dev/null | grep -q '^Status: auto'; then
+    $SUDO update-alternatives --set "$name" "$ref" >/dev/null
+  fi
+done

@@ -47,6 +47,9 @@ foreach(test_src ${INTMAN_TESTS})
     ${INTMAN_TESTS_LINK_${test_folder}})
   add_dependencies(${test_name} intman intman-check intman-fleet intman_networks)
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  if(test_folder STREQUAL "training")
+    intman_use_openblas(${test_name})  # training/CMakeLists.txt
+  endif()
 endforeach()
 
 # The robot link cross-compiled for the ATmega32U4 (gcc-avr), with its size.

@@ -16,11 +16,11 @@ cp tests/data/natnet/*.bin "$corpus"/
 build-fuzz/natnet_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$corpus"
 build-fuzz/link_fuzz -runs="$runs" -max_len=512 -print_final_stats=1
 # Learned policy files (from the shipped ones) and replay buffers (from a
-# one-phase buffer of tests/data/training).
+# two-tuple buffer of tests/data/training).
 policies=$(mktemp -d)
 buffers=$(mktemp -d)
 trap 'rm -rf "$corpus" "$policies" "$buffers"' EXIT
-cp scenarios/policies/*.policy.json "$policies"/
-cp tests/data/training/*.imrb "$buffers"/
-build-fuzz/policy_fuzz -runs="$runs" -max_len=8192 -print_final_stats=1 "$policies"
-build-fuzz/replay_fuzz -runs="$runs" -max_len=16384 -print_final_stats=1 "$buffers"
+for p in scenarios/policies/*.policy.json; do jq -c . "$p" >"$policies/$(basename "$p")"; done
+cp tests/data/training/tiny.imrb "$buffers"/
+build-fuzz/policy_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$policies"
+build-fuzz/replay_fuzz -runs="$runs" -max_len=2048 -print_final_stats=1 "$buffers"

@@ -14,6 +14,22 @@ if(NOT INTMAN_BUILD_TRAINING)
   return()
 endif()
 find_package(Torch REQUIRED)
+# libtorch multiplies its matrices through libblas.so.3. Debian's reference
+# BLAS makes a learning iteration 12 times slower than OpenBLAS (48 ms against
+# 4 ms here), but the rest of IntMan (Ipopt's solver figures) was measured
+# with the reference BLAS, and scripts/install-deps.sh keeps it the system's.
+# So intman-train alone finds the serial OpenBLAS first, through an RPATH that
+# also holds for libtorch's own dependencies (DT_RPATH, not DT_RUNPATH).
+function(intman_use_openblas target)
+  set(dir /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial)
+  if(EXISTS ${dir}/libblas.so.3)
+    set_target_properties(${target} PROPERTIES BUILD_RPATH ${dir} INSTALL_RPATH ${dir})
+    target_link_options(${target} PRIVATE -Wl,--disable-new-dtags)
+  else()
+    message(WARNING "no ${dir}/libblas.so.3 (libopenblas0-serial): "
+      "${target} will learn about 12 times slower")
+  endif()
+endfunction()
 add_library(intman_training STATIC src/collector.cpp src/maja_ddpg.cpp src/cml_procedure.cpp)
 target_include_directories(intman_training PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(intman_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
@@ -26,4 +42,5 @@ add_executable(intman-train src/train_main.cpp)
 target_link_libraries(intman-train PRIVATE intman_training CLI11::CLI11)
 target_compile_options(intman-train PRIVATE ${INTMAN_WARNINGS})
 add_dependencies(intman-train intman_networks)
+intman_use_openblas(intman-train)
 install(TARGETS intman-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

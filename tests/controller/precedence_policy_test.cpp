@@ -40,7 +40,8 @@ TEST(PrecedencePolicy, StoppedRobotUsesTheSpeedFloor) {
 }
 
 TEST(PrecedencePolicy, OnlyFcfsSchedulesOnArrival) {
-  for (const PolicyEntry& e : BuiltinPolicies().entries())
+  const PolicyRegistry registry = BuiltinPolicies();
+  for (const PolicyEntry& e : registry.entries())
     if (!e.needs_file)  // learned policies: learned_policy_test.cpp
       EXPECT_EQ(MakeStrategy(e.name, 1)->schedules_on_arrival(), e.name == "fcfs") << e.name;
 }

@@ -21,6 +21,7 @@ namespace {
 using testing::FreshTempDir;
 using testing::IntmanExe;
 using testing::RunCommand;
+using testing::SourceDir;
 
 using testing::Slurp;
 
@@ -117,9 +118,15 @@ TEST(RunCommand, EveryPolicyRunsSafelyAtPlanStepOne) {
   for (const std::string& name : policies) {
     // bestseq's and combined's searches capped, so that the test stays quick under the
     // sanitizers (combined solves one joint NLP per order).
-    const std::string policy = name == "bestseq"    ? "bestseq:max_orders=60"
-                               : name == "combined" ? "combined:max_orders=1"
-                                                    : name;
+    // cml runs the scenario's policy_file (the shipped Sim-2 policy), cmlcen
+    // the shipped central one.
+    const std::string policy =
+        name == "bestseq"    ? "bestseq:max_orders=60"
+        : name == "combined" ? "combined:max_orders=1"
+        : name == "cmlcen"
+            ? "cmlcen:file=" +
+                  (SourceDir() / "scenarios/policies/sim-2-central.policy.json").string()
+            : name;
     const auto out = FreshTempDir("run_" + name) / "out";
     const auto r = RunCommand(IntmanRun("--scenario sim-2 --policy " + policy +
                                         " --rate 0.15 --seed 5 --duration 60 --warmup 20 --out " +
@@ -191,7 +198,8 @@ TEST_P(RunCommandBadInput, OneErrorLineNonZeroExitNoOutputDirectory) {
     std::ofstream(dir / "bad_network.toml") << "network = \"broken.net.xml\"\n";
     std::ofstream(dir / "broken.net.xml") << "<net><junction id=\"a\"\n";
     std::ofstream(dir / "missing_network.toml") << "network = \"nowhere.net.xml\"\n";
-    std::ofstream(dir / "cml.toml") << "# not built yet\npolicy = \"cml\"\n";
+    std::ofstream(dir / "fastest.toml") << "# no such policy\npolicy = \"fastest\"\n";
+    std::ofstream(dir / "cml.toml") << "# a learned policy, but no policy file\npolicy = \"cml\"\n";
   }
   std::string args = c.args;
   for (size_t p; (p = args.find("DIR")) != std::string::npos;) args.replace(p, 3, dir.string());
@@ -224,8 +232,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"seed_too_large", "--seed 18446744073709551616",
                  "--seed: '18446744073709551616' is not a seed"},
         BadInput{"seed_not_integer", "--seed 1.5", "--seed: '1.5' is not a seed"},
-        BadInput{"toml_unknown_policy", "--scenario DIR/cml.toml",
-                 "cml.toml:2: policy: unknown policy 'cml'"}),
+        BadInput{"toml_unknown_policy", "--scenario DIR/fastest.toml",
+                 "fastest.toml:2: policy: unknown policy 'fastest'"},
+        BadInput{"toml_cml_without_policy_file", "--scenario DIR/cml.toml",
+                 "policy 'cml' needs a policy file"},
+        BadInput{"cml_missing_file", "--policy cml:file=DIR/none.policy.json",
+                 "none.policy.json: (file): cannot be read"}),
     [](const auto& info) { return info.param.name; });
 
 TEST(RunCommand, AnUnknownCommandIsNamed) {
