@@ -4,17 +4,21 @@
 # stream used), cmlcen beside cml, and the Sim-2 policy on the Sim-6 ... Sim-9
 # settings, each with E(p) and B(p) against cml (`--base cml`), on the
 # kinematic world, every stream checked by intman-check.
-# Usage: tools/learning_compare.sh OUT_ROOT [BUILD_DIR] [JOBS]
+# Usage: tools/learning_compare.sh OUT_ROOT [BUILD_DIR] [JOBS] [CAMPAIGN ...]
+# (campaigns: sim-2 sim-6 sim-7 sim-8 sim-9; default all)
 set -euo pipefail
-out=${1:?usage: tools/learning_compare.sh OUT_ROOT [BUILD_DIR] [JOBS]}
+out=${1:?usage: tools/learning_compare.sh OUT_ROOT [BUILD_DIR] [JOBS] [CAMPAIGN ...]}
 build=${2:-build}
 jobs=${3:-2}
+shift $(($# < 3 ? $# : 3))
+campaigns=${*:-sim-2 sim-6 sim-7 sim-8 sim-9}
 intman="$build/intman"
 central="cmlcen:file=$(cd "$(dirname "$0")/.." && pwd)/scenarios/policies/sim-2-central.policy.json"
 heuristics=fcfs,cfifo,ttr,pdt,cdt,ocp,random
 sim2_rates=0.11,0.12,0.13,0.14,0.15,0.16,0.17,0.18,0.19,0.2
 mkdir -p "$out"
 run() {  # NAME SCENARIO POLICIES [RATES]
+  case " $campaigns " in *" $1 "*) ;; *) return 0 ;; esac
   local rates=()
   [ -n "${4:-}" ] && rates=(--rates "$4")
   /usr/bin/time -f "$1: %e s wall, %U s user" \

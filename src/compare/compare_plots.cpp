@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -36,6 +37,16 @@ std::string FileName(std::string text) {
   for (char& c : text)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
   return text;
+}
+
+// A policy in a legend: a learned policy named with its file
+// ("cmlcen:file=/a/b/sim-2-central.policy.json") by the file's name alone
+// ("cmlcen (sim-2-central.policy.json)"), so that a path does not crowd the plot.
+std::string PlotLabel(const std::string& policy) {
+  const size_t at = policy.find(":file=");
+  if (at == std::string::npos || policy.find(',', at) != std::string::npos) return policy;
+  return policy.substr(0, at) + " (" +
+         std::filesystem::path(policy.substr(at + 6)).filename().string() + ")";
 }
 
 // One colour per policy (or rate) across every plot: its place in the list.
@@ -120,7 +131,7 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
           if (text.empty()) continue;
           plot += fmt::format("{}{} using 1:2:3 with yerrorlines lw 2 pt 7 lt {} title {}",
                               plot.empty() ? "plot " : ", \\\n     ", data(text),
-                              LineType(settings.policies, policy), Quoted(policy));
+                              LineType(settings.policies, policy), Quoted(PlotLabel(policy)));
         }
         if (plot.empty()) continue;
         const std::string what = e ? fmt::format("E(p) against {}", settings.base_policy)
@@ -165,7 +176,7 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
         lo = std::min(lo, v);
         hi = std::max(hi, v);
       }
-      tics += fmt::format("{}{} {}", tics.empty() ? "" : ", ", Quoted(g), x);
+      tics += fmt::format("{}{} {}", tics.empty() ? "" : ", ", Quoted(PlotLabel(g)), x);
       plot += fmt::format("{}{} using ({}):1 with boxplot lw 1.5 lt {} notitle",
                           plot.empty() ? "plot " : ", \\\n     ", data(text), x,
                           coloured ? LineType(order, g) : 3);
