@@ -99,6 +99,16 @@ class TransitionBuilder final : public RunObserver {
   const ScenarioLayout& layout_;
 };
 
+// The stream of `sc` (its rate and seed) on the kinematic world under `policy`.
+PreparedRun PrepareKinematicRun(ScenarioConfig sc, const std::string& policy,
+                                NetworkCache& networks) {
+  RunChoices choices;
+  choices.backend = "kinematic";
+  choices.rates_option = "--rate";
+  sc.policy = policy;
+  return PrepareRun(std::move(sc), choices, networks);
+}
+
 }  // namespace
 
 double PhaseReward(const std::vector<bool>& in_vc, const std::vector<double>& priority,
@@ -159,12 +169,8 @@ ScenarioLayout LayoutOf(const ScenarioConfig& sc, NetworkCache& networks, Reward
 CollectedStream CollectStream(const ScenarioConfig& sc, const ScenarioLayout& layout,
                               NetworkCache& networks, const ActFunction& act,
                               const std::vector<RunObserver*>& observers) {
-  RunChoices choices;
-  choices.backend = "kinematic";
-  choices.rates_option = "--rate";
-  ScenarioConfig scenario = sc;
-  scenario.policy = "ttr";  // replaced below; PrepareRun needs a policy it can make
-  PreparedRun run = PrepareRun(scenario, choices, networks);
+  // ttr is replaced below: PrepareRun needs a policy it can make.
+  PreparedRun run = PrepareKinematicRun(sc, "ttr", networks);
   CollectingPolicy policy(layout, act);
   run.strategy = std::make_unique<PrecedenceOrderStrategy>(policy);
   TransitionBuilder builder(policy, layout);
@@ -178,12 +184,7 @@ CollectedStream CollectStream(const ScenarioConfig& sc, const ScenarioLayout& la
 
 RunResult EvaluateStream(const ScenarioConfig& sc, const std::string& policy,
                          NetworkCache& networks) {
-  RunChoices choices;
-  choices.backend = "kinematic";
-  choices.rates_option = "--rate";
-  ScenarioConfig scenario = sc;
-  scenario.policy = policy;
-  PreparedRun run = PrepareRun(scenario, choices, networks);
+  PreparedRun run = PrepareKinematicRun(sc, policy, networks);
   return Execute(run, {});
 }
 

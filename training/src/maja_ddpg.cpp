@@ -114,6 +114,12 @@ torch::Tensor MaskOf(const torch::Tensor& n_real, int n_r) {
   return torch::arange(n_r, torch::kInt64).unsqueeze(0) < n_real.unsqueeze(1);
 }
 
+// A joint state as a batch of one (no copy: valid while `state` lives).
+torch::Tensor BatchOfOne(const std::vector<float>& state) {
+  return torch::from_blob(const_cast<float*>(state.data()), {1, static_cast<long>(state.size())},
+                          torch::kFloat32);
+}
+
 void CopyParameters(torch::nn::Module& to, const torch::nn::Module& from) {
   torch::NoGradGuard no_grad;
   auto t = to.parameters();
@@ -164,8 +170,7 @@ long MajaDdpg::iterations() const { return impl_->iterations; }
 
 std::vector<float> MajaDdpg::Act(const std::vector<float>& state, int n_real) const {
   torch::NoGradGuard no_grad;
-  const torch::Tensor s = torch::from_blob(const_cast<float*>(state.data()),
-                                           {1, static_cast<long>(state.size())}, torch::kFloat32);
+  const torch::Tensor s = BatchOfOne(state);
   const torch::Tensor mask = MaskOf(torch::full({1}, n_real, torch::kInt64), config_.n_r);
   const torch::Tensor a = MaskedSoftmax(impl_->actor->forward(s), mask).contiguous();
   return {a.data_ptr<float>(), a.data_ptr<float>() + config_.n_r};
@@ -173,8 +178,7 @@ std::vector<float> MajaDdpg::Act(const std::vector<float>& state, int n_real) co
 
 std::vector<double> MajaDdpg::RawIndices(const std::vector<float>& state, int n_real) const {
   torch::NoGradGuard no_grad;
-  const torch::Tensor s = torch::from_blob(const_cast<float*>(state.data()),
-                                           {1, static_cast<long>(state.size())}, torch::kFloat32);
+  const torch::Tensor s = BatchOfOne(state);
   const torch::Tensor p = impl_->actor->forward(s).contiguous();
   return {p.data_ptr<float>(), p.data_ptr<float>() + n_real};
 }
@@ -193,6 +197,10 @@ void MajaDdpg::SetData(const std::vector<Transition>& tr) {
   float* s = d.s.data_ptr<float>();
   float* s2 = d.s2.data_ptr<float>();
   float* a = d.a.data_ptr<float>();
+  float* r = d.r.data_ptr<float>();
+  float* done = d.done.data_ptr<float>();
+  int64_t* n = d.n.data_ptr<int64_t>();
+  int64_t* n2 = d.n2.data_ptr<int64_t>();
   for (long i = 0; i < m; ++i) {
     const Transition& t = tr[static_cast<size_t>(i)];
     if (static_cast<long>(t.state.size()) != w || static_cast<long>(t.next_state.size()) != w ||
@@ -201,10 +209,10 @@ void MajaDdpg::SetData(const std::vector<Transition>& tr) {
     std::copy(t.state.begin(), t.state.end(), s + i * w);
     std::copy(t.next_state.begin(), t.next_state.end(), s2 + i * w);
     std::copy(t.action.begin(), t.action.end(), a + i * config_.n_r);
-    d.r[i] = t.reward;
-    d.n[i] = t.n_real;
-    d.n2[i] = t.n_real_next;
-    d.done[i] = t.done ? 1.0f : 0.0f;
+    r[i] = t.reward;
+    n[i] = t.n_real;
+    n2[i] = t.n_real_next;
+    done[i] = t.done ? 1.0f : 0.0f;
   }
 }
 

@@ -53,11 +53,7 @@ class Reader {
   }
   uint32_t U32(const char* what) {
     Need(4, what);
-    uint32_t v = 0;
-    for (int i = 0; i < 4; ++i)
-      v |= static_cast<uint32_t>(static_cast<uint8_t>(b_[pos_ + i])) << (8 * i);
-    pos_ += 4;
-    return v;
+    return Raw32();
   }
   uint16_t U16() {
     uint16_t v = static_cast<uint16_t>(static_cast<uint8_t>(b_[pos_]) |
@@ -66,10 +62,7 @@ class Reader {
     return v;
   }
   float F32() {
-    uint32_t v = 0;
-    for (int i = 0; i < 4; ++i)
-      v |= static_cast<uint32_t>(static_cast<uint8_t>(b_[pos_ + i])) << (8 * i);
-    pos_ += 4;
+    const uint32_t v = Raw32();
     float f;
     std::memcpy(&f, &v, 4);
     return f;
@@ -87,6 +80,14 @@ class Reader {
   }
 
  private:
+  // The little-endian u32 at the cursor, which moves on (the caller checks the bounds).
+  uint32_t Raw32() {
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i)
+      v |= static_cast<uint32_t>(static_cast<uint8_t>(b_[pos_ + i])) << (8 * i);
+    pos_ += 4;
+    return v;
+  }
   const std::string& b_;
   size_t end_;
   size_t pos_ = 0;
