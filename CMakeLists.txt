@@ -103,8 +103,9 @@ intman_folder_library(intman_mocap mocap)
 target_link_libraries(intman_mocap PUBLIC intman_util intman_network PRIVATE PkgConfig::PCAP)
 # The lab backend: the robots over their links, the mocap, the perimeter ring.
 intman_folder_library(intman_lab lab)
+find_package(ZLIB REQUIRED)  # recorded lab sessions are gzip
 target_link_libraries(intman_lab PUBLIC intman_backends intman_mocap intman_link
-  PRIVATE tomlplusplus::tomlplusplus)
+  PRIVATE tomlplusplus::tomlplusplus ZLIB::ZLIB)
 # The fleet emulator: lab robots (the firmware core) behind emulated links,
 # and an emulated motion capture publishing NatNet; in lock step, the lab
 # backend's transport.

@@ -2,8 +2,8 @@
 # Builds the fuzz targets (fuzz/CMakeLists.txt, clang + libFuzzer) and runs
 # each for RUNS executions (default 10^6): the NatNet decoder from the real
 # datagrams as seeds, the robot link's frame reader and decoder from nothing,
-# the learned policy loader and the replay buffer loader from files of their
-# own kind.
+# the learned policy loader, the replay buffer loader and the lab session
+# reader from files of their own kind.
 # Needs Debian's clang and libclang-rt-14-dev. Usage: tools/fuzz.sh [RUNS]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,3 +24,9 @@ for p in scenarios/policies/*.policy.json; do jq -c . "$p" >"$policies/$(basenam
 cp tests/data/training/tiny.imrb "$buffers"/
 build-fuzz/policy_fuzz -runs="$runs" -max_len=4096 -print_final_stats=1 "$policies"
 build-fuzz/replay_fuzz -runs="$runs" -max_len=2048 -print_final_stats=1 "$buffers"
+# Recorded lab sessions (an excerpt of one, plain and gzip).
+sessions=$(mktemp -d)
+trap 'rm -rf "$corpus" "$policies" "$buffers" "$sessions"' EXIT
+cp tests/data/lab/session-excerpt.jsonl "$sessions"/
+gzip -c tests/data/lab/session-excerpt.jsonl >"$sessions/session-excerpt.jsonl.gz"
+build-fuzz/session_fuzz -runs="$runs" -max_len=16384 -print_final_stats=1 "$sessions"

@@ -2,7 +2,8 @@
 # The lab in real time: intman-fleet (eight emulated robots, their XBee links
 # and Motive, over UDP on this host) in one process, `intman run --backend
 # lab` in another, for DURATION seconds of arrivals; then the checker on the
-# run and the control loop's lateness (summary.json's step_lateness_s).
+# run and the control loop's lateness (summary.json's step_lateness_s); then
+# the recorded session replayed, and its decisions compared.
 #   tools/lab_realtime.sh OUT [DURATION] [BUILD_DIR] [intman-fleet options...]
 set -euo pipefail
 out=${1:?usage: tools/lab_realtime.sh OUT [DURATION] [BUILD_DIR] [fleet options]}
@@ -34,3 +35,12 @@ print("crossings per robot:", " ".join(r["crossings"] for r in rows),
       "| faults:", sum(1 for r in rows if r["fault"]))
 PY
 tail -1 "$out.fleet.jsonl"
+# The session played back through the backend and the controller: the same
+# datagrams and decisions (lab/README.md, "Replaying a session").
+rm -rf "$out.replay"
+"$build/intman" run --scenario lab --backend lab --lab-config "$config" --duration "$duration" \
+  --warmup 0 --quiet --out "$out.replay" --replay-session "$out/lab_session.jsonl.gz" | tail -2 | head -1
+for f in lab_log.jsonl world_poses.csv trajectories.csv robots.csv; do
+  cmp "$out/$f" "$out.replay/$f"
+done
+echo "replay: $(zcat "$out/lab_session.jsonl.gz" | wc -l) events of $(du -h "$out/lab_session.jsonl.gz" | cut -f1), lab_log.jsonl world_poses.csv trajectories.csv robots.csv the same"

@@ -78,6 +78,7 @@ struct RunOptions {
   std::string solver = "ipm";
   std::string fallback_solver = "ipopt";
   std::string lab_config;
+  std::string replay_session;  // a recorded lab session to play instead of the lab
 };
 
 // "7" -> 7; anything but a decimal integer in [0, 2^64 - 1] is refused (CLI11
@@ -153,6 +154,9 @@ int Run(const RunOptions& o) {
   choices.gui = o.gui;
   choices.sumo_args = o.sumo_args;
   choices.lab_config = o.lab_config;
+  if (!o.replay_session.empty() && o.backend != "lab")
+    throw InputError("--replay-session: only with --backend lab");
+  choices.lab_session_replay = o.replay_session;
   NetworkCache networks;
   PreparedRun run = PrepareRun(sc, choices, networks);
   RunSpec& spec = run.spec;
@@ -167,6 +171,10 @@ int Run(const RunOptions& o) {
                     "render --overwrite)",
                     o.video));
   spec.interrupted = &g_interrupted;
+  // A lab run records its session, to be replayed (a replay does not record
+  // itself: its lab_log.jsonl is the one to compare).
+  if (o.backend == "lab" && o.replay_session.empty())
+    run.choices.lab_session_record = out.File("lab_session.jsonl.gz").string();
   std::unique_ptr<Backend> backend = StartBackend(run);
   ScopedShutdown shutdown(*backend);
   std::signal(SIGINT, OnInterrupt);
@@ -326,7 +334,11 @@ int Main(int argc, char** argv) {
   run->add_option("--lab-config", o.lab_config,
                   "With --backend lab: the lab configuration (robots, their addresses and rigid "
                   "bodies, the mocap, the ring; lab/README.md). SIGUSR1 or its estop_file stops "
-                  "every robot");
+                  "every robot. The run records its session in OUT/lab_session.jsonl.gz");
+  run->add_option("--replay-session", o.replay_session,
+                  "With --backend lab: play a recorded session (a run's lab_session.jsonl.gz) "
+                  "through the backend and the controller instead of the lab, with the options "
+                  "and --lab-config it ran with; fails at the first datagram or time that differs");
   run->add_option("--traci", o.traci,
                   "With --backend sumo: drive a SUMO started separately with --remote-port, at "
                   "HOST:PORT (over TraCI instead of libsumo)");

@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "link_protocol.h"
+#include "util/hex.hpp"
 #include "util/input_error.hpp"
 
 namespace intman::lab {
@@ -22,13 +23,6 @@ constexpr double kMergeWatch = 0.6;  // robots this close to their RoI end are a
 constexpr double kPingPeriod = 1.0;  // [s]
 constexpr double kZoneHysteresis = 0.02;  // a robot this far into a merge zone is in it [m]
 constexpr int kSamples = intman_link::kMaxSetpoints;
-
-std::string Hex(const std::vector<uint8_t>& bytes) {
-  std::string out;
-  out.reserve(bytes.size() * 2);
-  for (uint8_t b : bytes) out += fmt::format("{:02x}", b);
-  return out;
-}
 
 void Append(std::vector<uint8_t>& datagram, const intman_link::Message& m) {
   uint8_t frame[intman_link::kMaxFrameSize];
@@ -248,7 +242,7 @@ void LabBackend::Receive() {
       if (rp->cfg.id == d.robot) r = rp.get();
     if (log_.is_open())
       Log(fmt::format(R"({{"t":{:.4f},"from":{},"hex":"{}"}})", now - origin_, d.robot,
-                      Hex(d.bytes)));
+                      ToHex(d.bytes)));
     if (!r) continue;
     intman_link::FrameReader reader;
     for (uint8_t byte : d.bytes) {
@@ -324,8 +318,11 @@ void LabBackend::UpdateFixes() {
 }
 
 WorldSample LabBackend::Start(const RunClock& clock) {
-  origin_ = transport_->Now() - clock.elapsed_s();
-  if (clock.kind() == ClockKind::kSimulated) origin_ = transport_->Now();
+  // The run's t = 0 is now on the transport's clock, in either kind: the
+  // backend's times then come from the transport alone, so that a replay
+  // (lab_session.hpp) gives them back exactly. The run clock started a few
+  // microseconds before; in steady mode the run's lateness includes them.
+  origin_ = transport_->Now();
   started_ = true;
   WorldSample s;
   s.t_s = clock.kind() == ClockKind::kSimulated ? 0.0 : RunTime();
@@ -556,7 +553,7 @@ void LabBackend::SendCommands(const PlanTable& plans) {
       r.last_ping = t_transport;
     }
     if (log_.is_open())
-      Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}"}})", now, r.cfg.id, Hex(d)));
+      Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}"}})", now, r.cfg.id, ToHex(d)));
     transport_->SendToRobot(r.cfg.id, d);
   }
 }
@@ -728,8 +725,9 @@ void LabBackend::LogPoses() {
 
 WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
   if (!started_) throw std::logic_error("lab: Step before Start");
-  if (!estop_t_ && (estop_requested_ || (estop_flag_ && *estop_flag_) ||
-                    (!config_.estop_file.empty() && std::filesystem::exists(config_.estop_file)))) {
+  if (!estop_t_ && transport_->OperatorEStop(estop_requested_ || (estop_flag_ && *estop_flag_) ||
+                                             (!config_.estop_file.empty() &&
+                                              std::filesystem::exists(config_.estop_file)))) {
     estop_t_ = RunTime();
     Log(fmt::format(R"({{"t":{:.4f},"event":"estop"}})", *estop_t_));
   }
@@ -840,6 +838,7 @@ void LabBackend::Shutdown() {
   log_.flush();
   poses_.flush();
   visits_.flush();
+  transport_->Close();
 }
 
 std::vector<LabBackend::RobotStatus> LabBackend::robots() const {

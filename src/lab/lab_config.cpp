@@ -7,7 +7,9 @@
 #include <charconv>
 #include <cmath>
 #include <initializer_list>
+#include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <string_view>
 
 #include "util/input_error.hpp"
@@ -103,6 +105,11 @@ LabConfig LoadLabConfig(const std::string& path) {
   Reader r(path);
   LabConfig c;
   c.source_path = path;
+  {
+    std::ostringstream settings;
+    settings << toml::json_formatter{doc};
+    c.settings_json = nlohmann::json::parse(settings.str()).dump();  // one line
+  }
   r.Keys(doc, "",
          {"tracking_error_bound_m", "vmax_mps", "coordination_period_s", "horizon_s", "precompute",
           "ring", "safety", "mocap", "robot", "emulator"});

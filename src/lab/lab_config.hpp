@@ -54,6 +54,9 @@ struct EmulatorConfig {
 
 struct LabConfig {
   std::string source_path;  // for messages
+  // The file's settings as JSON (comments and layout aside): what a recorded
+  // session was run with (lab/lab_session.hpp).
+  std::string settings_json;
   // §VI and §VII.A.
   double tracking_error_bound_m = 0.075;  // b: the controller plans with L + 2b
   double vmax_mps = 0.25;

@@ -4,7 +4,8 @@
 // UDP to real robots or to `intman-fleet` in another process, on the wall
 // clock (lab/udp_transport.hpp), and the fleet emulator in this process in
 // lock step (fleet/fleet_transport.hpp), whose time passes only when the run
-// advances it.
+// advances it. A recording wraps either, and a replay stands in for both
+// (lab/lab_session.hpp).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -33,6 +34,12 @@ class LabTransport {
   // What arrived since the last call, in arrival order.
   virtual std::vector<LinkDatagram> ReceiveFromRobots() = 0;
   virtual std::vector<natnet::FrameOfData> ReceiveFrames() = 0;
+  // The operator's e-stop as this session has it (`asked`: the backend's
+  // flag, signal or file): passed on live, the recorded one in a replay.
+  virtual bool OperatorEStop(bool asked) { return asked; }
+  // The session is over (the backend has shut down): a recording is written
+  // out, a replay checks that it was played to its end.
+  virtual void Close() {}
 };
 
 }  // namespace intman::lab

@@ -10,6 +10,7 @@
 #include "fleet/fleet_transport.hpp"
 #include "intman/policy_registry.hpp"
 #include "lab/lab_backend.hpp"
+#include "lab/lab_session.hpp"
 #include "lab/udp_transport.hpp"
 #include "network/footprint_clearance.hpp"
 #include "run/native_run.hpp"
@@ -179,7 +180,12 @@ std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
     params.priority_probabilities = sc.robots.priority_probabilities;
   }
   params.seed = sc.seed;
+  const RunChoices& c = run.choices;
+  const lab::SessionIdentity identity{sc.name, sc.policy, sc.seed, run.spec.sim_step_s,
+                                      config.settings_json};
   if (transport) {
+  } else if (!c.lab_session_replay.empty()) {
+    transport = lab::MakeReplayTransport(c.lab_session_replay, identity);
   } else if (config.emulator) {
     try {
       transport =
@@ -190,6 +196,8 @@ std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
   } else {
     transport = lab::MakeUdpTransport(config);
   }
+  if (!c.lab_session_record.empty())
+    transport = lab::MakeRecordingTransport(std::move(transport), c.lab_session_record, identity);
   return std::make_unique<lab::LabBackend>(config, run.geometry(), circuit, params,
                                            std::move(transport), run.spec.sim_step_s);
 }

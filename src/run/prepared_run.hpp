@@ -38,6 +38,10 @@ struct RunChoices {
   std::vector<std::string> sumo_args;
   // Lab only: the lab configuration file (lab/README.md).
   std::string lab_config;
+  // Lab only: record the session to this file (lab/lab_session.hpp), or play
+  // a recorded one instead of the lab (empty: neither).
+  std::string lab_session_record;
+  std::string lab_session_replay;
 };
 
 // A network's intersection, with the footprint clearances of one robot size

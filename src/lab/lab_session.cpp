@@ -1,0 +1,443 @@
+#include "lab/lab_session.hpp"
+
+#include <fmt/format.h>
+#include <zlib.h>
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+
+#include "mocap/natnet_encode.hpp"
+#include "util/hex.hpp"
+#include "util/input_error.hpp"
+
+namespace intman::lab {
+namespace {
+
+using nlohmann::json;
+using nlohmann::ordered_json;  // written in the order the header documents
+
+constexpr const char* kFormat = "intman-lab-session";
+constexpr int kVersion = 1;
+constexpr natnet::Version kFrameVersion{4, 1, 0, 0};
+
+ordered_json IdentityJson(const SessionIdentity& id) {
+  return {{"scenario", id.scenario},
+          {"policy", id.policy},
+          {"seed", id.seed},
+          {"step_s", id.step_s},
+          {"lab_config", id.lab_config}};
+}
+
+// Lines of a gzip file (or of a plain one: zlib reads either).
+class GzLines {
+ public:
+  explicit GzLines(const std::string& path) : path_(path), file_(gzopen(path.c_str(), "rb")) {
+    if (!file_) ThrowInputError(path_, "cannot open");
+  }
+  ~GzLines() {
+    if (file_) gzclose(file_);
+  }
+  GzLines(const GzLines&) = delete;
+  GzLines& operator=(const GzLines&) = delete;
+  // The next line, without its newline; false at the end. Throws InputError
+  // for a file that zlib cannot read to its end (truncated, corrupted).
+  bool Next(std::string& line) {
+    line.clear();
+    char buffer[1 << 16];
+    while (gzgets(file_, buffer, sizeof(buffer))) {
+      line += buffer;
+      if (!line.empty() && line.back() == '\n') {
+        line.pop_back();
+        return true;
+      }
+    }
+    int code = Z_OK;
+    const char* why = gzerror(file_, &code);
+    if (code != Z_OK && code != Z_STREAM_END)
+      ThrowInputError(path_, fmt::format("truncated or corrupted ({})", why ? why : "zlib"));
+    return !line.empty();  // a last line without its newline
+  }
+
+ private:
+  std::string path_;
+  gzFile file_;
+};
+
+class RecordingTransport : public LabTransport {
+ public:
+  RecordingTransport(std::unique_ptr<LabTransport> live, const std::filesystem::path& file,
+                     const SessionIdentity& identity)
+      : live_(std::move(live)), path_(file), out_(gzopen(file.c_str(), "wb1")) {
+    // Level 1: most of what level 9 saves, at a fraction of its time.
+    if (!out_) throw std::runtime_error(fmt::format("{}: cannot write", path_.string()));
+    Write({{"format", kFormat},
+           {"version", kVersion},
+           {"transport", live_->name()},
+           {"clock", to_string(live_->clock())},
+           {"natnet", kFrameVersion.str()},
+           {"run", IdentityJson(identity)}});
+  }
+
+  std::string name() const override { return live_->name(); }
+  ClockKind clock() const override { return live_->clock(); }
+  double Now() const override {
+    const double t = live_->Now();
+    Write({{"now", t}});
+    return t;
+  }
+  void AdvanceTo(double t_s) override {
+    Write({{"advance", t_s}});
+    live_->AdvanceTo(t_s);
+  }
+  void SendToRobot(int robot, const std::vector<uint8_t>& datagram) override {
+    Write({{"send", robot}, {"hex", ToHex(datagram)}});
+    live_->SendToRobot(robot, datagram);
+  }
+  std::vector<LinkDatagram> ReceiveFromRobots() override {
+    std::vector<LinkDatagram> got = live_->ReceiveFromRobots();
+    ordered_json list = ordered_json::array();
+    for (const LinkDatagram& d : got) list.push_back({d.robot, ToHex(d.bytes)});
+    Write({{"recv", std::move(list)}});
+    return got;
+  }
+  std::vector<natnet::FrameOfData> ReceiveFrames() override {
+    std::vector<natnet::FrameOfData> got = live_->ReceiveFrames();
+    ordered_json list = ordered_json::array();
+    for (const natnet::FrameOfData& f : got) list.push_back(ToHex(EncodeFrame(f, kFrameVersion)));
+    Write({{"frames", std::move(list)}});
+    return got;
+  }
+  bool OperatorEStop(bool asked) override {
+    const bool estop = live_->OperatorEStop(asked);
+    if (estop) Write({{"estop", true}});
+    return estop;
+  }
+  void Close() override {
+    live_->Close();
+    if (!out_) return;
+    const int closed = gzclose(out_);
+    out_ = nullptr;
+    if (closed != Z_OK || failed_)
+      throw std::runtime_error(fmt::format("{}: cannot write", path_.string()));
+  }
+  ~RecordingTransport() override {
+    if (out_) gzclose(out_);
+  }
+  RecordingTransport(const RecordingTransport&) = delete;
+  RecordingTransport& operator=(const RecordingTransport&) = delete;
+
+ private:
+  void Write(const ordered_json& event) const {
+    if (!out_) return;
+    std::string line = event.dump();
+    line += '\n';
+    if (gzwrite(out_, line.data(), static_cast<unsigned>(line.size())) !=
+        static_cast<int>(line.size()))
+      failed_ = true;
+  }
+
+  std::unique_ptr<LabTransport> live_;
+  std::filesystem::path path_;
+  gzFile out_;
+  mutable bool failed_ = false;
+};
+
+// One event of the file.
+struct Event {
+  enum Kind { kNow, kAdvance, kSend, kRecv, kFrames, kEStop, kEnd } kind = kEnd;
+  double t = 0.0;
+  int robot = 0;
+  std::vector<uint8_t> bytes;
+  std::vector<LinkDatagram> datagrams;
+  std::vector<natnet::FrameOfData> frames;
+};
+
+const char* Describe(Event::Kind k) {
+  switch (k) {
+    case Event::kNow:
+      return "reads the clock";
+    case Event::kAdvance:
+      return "lets the lab run";
+    case Event::kSend:
+      return "sends a datagram";
+    case Event::kRecv:
+      return "reads the robots' datagrams";
+    case Event::kFrames:
+      return "reads the mocap frames";
+    case Event::kEStop:
+      return "sees the operator's e-stop";
+    case Event::kEnd:
+      break;
+  }
+  return "ends";
+}
+
+std::string Shortened(const std::vector<uint8_t>& bytes) {
+  const std::string hex = ToHex(bytes);
+  return hex.size() <= 48 ? hex : hex.substr(0, 48) + "...";
+}
+
+// A session file: its header, then its events one by one.
+class SessionReader {
+ public:
+  explicit SessionReader(const std::string& path) : path_(path), in_(path) {
+    std::string line;
+    if (!in_.Next(line)) ThrowInputError(path_, "empty (not a lab session)");
+    line_no_ = 1;
+    try {
+      header_ = json::parse(line);
+    } catch (const json::exception&) {
+      ThrowInputError(path_, "not a lab session (its first line is not JSON)");
+    }
+    const json& h = header_;
+    if (!h.is_object() || !h.contains("format") || h["format"] != kFormat)
+      ThrowInputError(path_, fmt::format("not a lab session (format is not '{}')", kFormat));
+    if (!h.contains("version") || !h["version"].is_number_integer() ||
+        h["version"].get<int64_t>() != kVersion)
+      ThrowInputError(
+          path_, fmt::format("session format version {}, this program reads {}",
+                             h.contains("version") ? h["version"].dump() : "missing", kVersion));
+    try {
+      transport_ = h.at("transport").get<std::string>();
+      const std::string clock = h.at("clock").get<std::string>();
+      if (clock != "steady" && clock != "simulated")
+        ThrowInputError(path_, "clock: '" + clock + "' is neither steady nor simulated");
+      clock_ = clock == "steady" ? ClockKind::kSteady : ClockKind::kSimulated;
+      const std::string natnet = h.at("natnet").get<std::string>();
+      if (natnet != kFrameVersion.str())
+        ThrowInputError(path_, "natnet: frames of NatNet " + natnet +
+                                   ", this program writes and reads " + kFrameVersion.str());
+      if (!h.at("run").is_object()) ThrowInputError(path_, "run: not an object");
+    } catch (const json::exception& e) {
+      ThrowInputError(path_, fmt::format("header: {}", e.what()));
+    }
+  }
+
+  const std::string& path() const { return path_; }
+  int line() const { return line_no_; }
+  const std::string& transport() const { return transport_; }
+  ClockKind clock() const { return clock_; }
+
+  // Refused unless the session ran with these settings.
+  void CheckIdentity(const SessionIdentity& identity) const {
+    const json& run = header_.at("run");
+    const json expected = json::parse(IdentityJson(identity).dump());
+    for (const auto& [key, value] : expected.items()) {
+      if (run.contains(key) && run[key] == value) continue;
+      if (key == "lab_config")
+        ThrowInputError(path_,
+                        "a session of another lab configuration than this run's (give the "
+                        "configuration the session ran with)");
+      ThrowInputError(
+          path_, fmt::format("a session of {} {}, this run has {} (give the session's options)",
+                             key, run.contains(key) ? run[key].dump() : "(none)", value.dump()));
+    }
+  }
+
+  // The next event (kEnd at the end). Throws InputError "FILE:LINE: ...".
+  Event Next() {
+    Event e;
+    std::string line;
+    if (!in_.Next(line)) return e;
+    ++line_no_;
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception&) {
+      Bad("not JSON (a truncated or corrupted session?)");
+    }
+    if (!j.is_object() || j.size() < 1) Bad("not an event");
+    try {
+      if (j.contains("now")) {
+        e.kind = Event::kNow;
+        e.t = j.at("now").get<double>();
+      } else if (j.contains("advance")) {
+        e.kind = Event::kAdvance;
+        e.t = j.at("advance").get<double>();
+      } else if (j.contains("send")) {
+        e.kind = Event::kSend;
+        e.robot = j.at("send").get<int>();
+        e.bytes = Bytes(j.at("hex"));
+      } else if (j.contains("recv")) {
+        e.kind = Event::kRecv;
+        if (!j.at("recv").is_array()) Bad("recv: expected a list");
+        for (const json& d : j.at("recv")) {
+          if (!d.is_array() || d.size() != 2) Bad("recv: expected [robot, hex] pairs");
+          e.datagrams.push_back({d[0].get<int>(), Bytes(d[1])});
+        }
+      } else if (j.contains("frames")) {
+        e.kind = Event::kFrames;
+        if (!j.at("frames").is_array()) Bad("frames: expected a list");
+        for (const json& f : j.at("frames")) {
+          natnet::Packet p;
+          try {
+            p = natnet::Decode(Bytes(f), kFrameVersion);
+          } catch (const natnet::NatNetError& error) {
+            Bad(fmt::format("frames: {}", error.what()));
+          }
+          auto* frame = std::get_if<natnet::FrameOfData>(&p.message);
+          if (!frame) Bad("frames: a NatNet packet that is not a frame of data");
+          e.frames.push_back(std::move(*frame));
+        }
+      } else if (j.contains("estop")) {
+        e.kind = Event::kEStop;
+      } else {
+        Bad("an event of no known kind (now, advance, send, recv, frames, estop)");
+      }
+    } catch (const json::exception& error) {
+      Bad(error.what());
+    }
+    return e;
+  }
+
+ private:
+  [[noreturn]] void Bad(const std::string& what) const {
+    ThrowInputError(fmt::format("{}:{}", path_, line_no_), what);
+  }
+  std::vector<uint8_t> Bytes(const json& hex) const {
+    if (!hex.is_string()) Bad("expected a hex string");
+    auto bytes = FromHex(hex.get<std::string>());
+    if (!bytes) Bad("not hex");
+    return std::move(*bytes);
+  }
+
+  std::string path_;
+  GzLines in_;
+  int line_no_ = 0;
+  json header_;
+  std::string transport_;
+  ClockKind clock_ = ClockKind::kSimulated;
+};
+
+class ReplayTransport : public LabTransport {
+ public:
+  ReplayTransport(const std::filesystem::path& file, const SessionIdentity& identity)
+      : reader_(file.string()) {
+    reader_.CheckIdentity(identity);
+    Read();
+  }
+
+  std::string name() const override { return "replay of " + reader_.transport(); }
+  ClockKind clock() const override { return reader_.clock(); }
+  double Now() const override {
+    if (!Take(Event::kNow)) return last_now_;
+    last_now_ = next_.t;
+    Read();
+    return last_now_;
+  }
+  void AdvanceTo(double t_s) override {
+    if (!Take(Event::kAdvance)) return;
+    if (next_.t != t_s)
+      Diverge(fmt::format("the run lets the lab run to {} s, the session to {} s", t_s, next_.t));
+    Read();
+  }
+  void SendToRobot(int robot, const std::vector<uint8_t>& datagram) override {
+    if (!Take(Event::kSend)) return;
+    if (next_.robot != robot || next_.bytes != datagram)
+      Diverge(fmt::format("the run sends robot {} {}, the session sent robot {} {}", robot,
+                          Shortened(datagram), next_.robot, Shortened(next_.bytes)));
+    Read();
+  }
+  std::vector<LinkDatagram> ReceiveFromRobots() override {
+    if (!Take(Event::kRecv)) return {};
+    std::vector<LinkDatagram> out = std::move(next_.datagrams);
+    Read();
+    return out;
+  }
+  std::vector<natnet::FrameOfData> ReceiveFrames() override {
+    if (!Take(Event::kFrames)) return {};
+    std::vector<natnet::FrameOfData> out = std::move(next_.frames);
+    Read();
+    return out;
+  }
+  // The recorded e-stop, whatever the operator does now.
+  bool OperatorEStop(bool) override {
+    if (diverged_ || next_.kind != Event::kEStop) return false;
+    Read();
+    return true;
+  }
+  void Close() override {
+    if (diverged_ || next_.kind == Event::kEnd) return;
+    Diverge(fmt::format("the run has ended, the session goes on (it {})", Describe(next_.kind)));
+  }
+
+ private:
+  // Whether the next event is of `kind` (and to be played); a mismatch
+  // diverges. After a divergence nothing is played: the shutdown that follows
+  // runs on quietly, and the first error is the one reported.
+  bool Take(Event::Kind kind) const {
+    if (diverged_) return false;
+    if (next_.kind != kind)
+      Diverge(
+          next_.kind == Event::kEnd
+              ? fmt::format("the session has ended, the run goes on (it {})", Describe(kind))
+              : fmt::format("the run {}, the session {}", Describe(kind), Describe(next_.kind)));
+    return true;
+  }
+  [[noreturn]] void Diverge(const std::string& what) const {
+    diverged_ = true;
+    throw WorldError(fmt::format("replay {}:{}: the run left the session: {}", reader_.path(),
+                                 reader_.line(), what));
+  }
+  // The event the run is to meet next. A bad line ends the replay there.
+  void Read() const {
+    try {
+      next_ = reader_.Next();
+    } catch (...) {
+      diverged_ = true;
+      throw;
+    }
+  }
+
+  mutable SessionReader reader_;
+  mutable Event next_;
+  mutable double last_now_ = 0.0;
+  mutable bool diverged_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<LabTransport> MakeRecordingTransport(std::unique_ptr<LabTransport> live,
+                                                     const std::filesystem::path& file,
+                                                     const SessionIdentity& identity) {
+  return std::make_unique<RecordingTransport>(std::move(live), file, identity);
+}
+
+std::unique_ptr<LabTransport> MakeReplayTransport(const std::filesystem::path& file,
+                                                  const SessionIdentity& identity) {
+  return std::make_unique<ReplayTransport>(file, identity);
+}
+
+SessionStats ScanSession(const std::filesystem::path& file) {
+  SessionReader reader(file.string());
+  SessionStats stats;
+  stats.transport = reader.transport();
+  stats.clock = reader.clock();
+  for (Event e = reader.Next(); e.kind != Event::kEnd; e = reader.Next()) {
+    ++stats.events;
+    switch (e.kind) {
+      case Event::kNow:
+        stats.last_time_s = e.t;
+        break;
+      case Event::kSend:
+        ++stats.datagrams_to_robots;
+        break;
+      case Event::kRecv:
+        stats.datagrams_from_robots += static_cast<long>(e.datagrams.size());
+        break;
+      case Event::kFrames:
+        stats.mocap_frames += static_cast<long>(e.frames.size());
+        break;
+      case Event::kEStop:
+        stats.estop = true;
+        break;
+      case Event::kAdvance:
+      case Event::kEnd:
+        break;
+    }
+  }
+  return stats;
+}
+
+}  // namespace intman::lab
