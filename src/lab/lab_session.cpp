@@ -257,14 +257,14 @@ class SessionReader {
         e.t = j.at("advance").get<double>();
       } else if (j.contains("send")) {
         e.kind = Event::kSend;
-        e.robot = j.at("send").get<int>();
+        e.robot = Robot(j.at("send"));
         e.bytes = Bytes(j.at("hex"));
       } else if (j.contains("recv")) {
         e.kind = Event::kRecv;
         if (!j.at("recv").is_array()) Bad("recv: expected a list");
         for (const json& d : j.at("recv")) {
           if (!d.is_array() || d.size() != 2) Bad("recv: expected [robot, hex] pairs");
-          e.datagrams.push_back({d[0].get<int>(), Bytes(d[1])});
+          e.datagrams.push_back({Robot(d[0]), Bytes(d[1])});
         }
       } else if (j.contains("frames")) {
         e.kind = Event::kFrames;
@@ -294,6 +294,13 @@ class SessionReader {
  private:
   [[noreturn]] void Bad(const std::string& what) const {
     ThrowInputError(fmt::format("{}:{}", path_, line_no_), what);
+  }
+  // A robot's id: an integer of the link's one byte (a float would be cast
+  // to int, undefined behaviour when out of range).
+  int Robot(const json& id) const {
+    if (!id.is_number_integer() || id.get<int64_t>() < 0 || id.get<int64_t>() > 255)
+      Bad("expected a robot id (an integer from 0 to 255)");
+    return id.get<int>();
   }
   std::vector<uint8_t> Bytes(const json& hex) const {
     if (!hex.is_string()) Bad("expected a hex string");

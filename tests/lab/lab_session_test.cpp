@@ -266,6 +266,14 @@ TEST_F(LabSession, ASessionOfOtherSettingsOrABadFileIsRefusedInOneLine) {
        },
        {"emulator-lossy.toml", "--policy cml --replay-session " + bad.string(),
         bad.string() + ":" + std::to_string(lines.size() / 4 + 1) + ": an event of no known kind"}},
+      {[&] {  // found by tools/fuzz.sh: a float id once reached an int cast
+         std::vector<std::string> l = lines;
+         l[l.size() / 5] = R"({"send":1.1e22,"hex":"00"})";
+         WriteLines(bad, l);
+       },
+       {"emulator-lossy.toml", "--policy cml --replay-session " + bad.string(),
+        bad.string() + ":" + std::to_string(lines.size() / 5 + 1) +
+            ": expected a robot id (an integer from 0 to 255)"}},
   };
   const auto out = dir_ / "refused";
   for (const auto& [prepare, c] : cases) {
