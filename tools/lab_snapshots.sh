@@ -10,7 +10,7 @@ out=${1:?usage: tools/lab_snapshots.sh OUT [BUILD_DIR] [POLICY...]}
 build=${2:-build}
 shift $(( $# < 2 ? $# : 2 ))
 policies=("$@")
-[ ${#policies[@]} -gt 0 ] || policies=(cfifo ttr pdt cdt ocp bestseq combined)
+[ ${#policies[@]} -gt 0 ] || policies=(cml cfifo ttr pdt cdt ocp bestseq combined)
 here=$(cd "$(dirname "$0")/.." && pwd)
 mkdir -p "$out"
 for init in i ii iii; do

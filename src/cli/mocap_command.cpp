@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "lab/lab_session.hpp"
 #include "mocap/natnet.hpp"
 #include "mocap/natnet_client.hpp"
 #include "mocap/natnet_json.hpp"
@@ -20,6 +21,7 @@ namespace {
 
 struct DumpOptions {
   std::string pcap;
+  std::string session;  // a recorded lab session's frames
   // Live, from a server:
   std::string server;
   int command_port = 1510;
@@ -89,9 +91,24 @@ int DumpLive(const DumpOptions& o) {
   return 0;
 }
 
+// The frames a lab run recorded (lab_session.jsonl.gz), as it took them.
+int DumpSession(const DumpOptions& o) {
+  long frames = 0;
+  lab::ForEachSessionFrame(o.session, [&](double t_s, const natnet::FrameOfData& frame) {
+    nlohmann::json j = natnet::ToJson({natnet::MessageId::kFrameOfData, frame});
+    j["session_time_s"] = t_s;
+    j["source"] = "session";
+    std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+    ++frames;
+  });
+  std::cerr << fmt::format("{}: {} frames of data\n", o.session, frames);
+  return 0;
+}
+
 int Dump(const DumpOptions& o) {
-  if (o.pcap.empty() == o.server.empty())
-    throw InputError("mocap dump: give either --pcap FILE or --server ADDRESS");
+  if (o.pcap.empty() + o.server.empty() + o.session.empty() != 2)
+    throw InputError("mocap dump: give one of --pcap FILE, --server ADDRESS, --session FILE");
+  if (!o.session.empty()) return DumpSession(o);
   if (!o.server.empty()) {
     // A server that does not answer, or a socket that fails, is the world
     // failing: one line, status 1.
@@ -153,9 +170,13 @@ MocapCommand AddMocapCommand(CLI::App& app) {
   mocap->require_subcommand(1);
   CLI::App* dump = mocap->add_subcommand("dump",
                                          "Decode the NatNet messages of a packet capture (pcap, "
-                                         "pcapng) or of a live server as JSON lines");
+                                         "pcapng), a recorded lab session or a live server as "
+                                         "JSON lines");
   dump->add_option("--pcap", o->pcap, "Packet capture to read (e.g. from tcpdump or Wireshark)")
       ->check(CLI::ExistingFile);
+  dump->add_option("--session", o->session,
+                   "Or: the frames of a recorded lab session (a lab run's lab_session.jsonl.gz), "
+                   "with the time the run took each");
   dump->add_option("--server", o->server,
                    "Or: connect to this NatNet server (Motive's IPv4 address)");
   dump->add_option("--command-port", o->command_port, "The server's command port")

@@ -447,4 +447,14 @@ SessionStats ScanSession(const std::filesystem::path& file) {
   return stats;
 }
 
+void ForEachSessionFrame(const std::filesystem::path& file,
+                         const std::function<void(double t_s, const natnet::FrameOfData&)>& f) {
+  SessionReader reader(file.string());
+  double t = 0.0;
+  for (Event e = reader.Next(); e.kind != Event::kEnd; e = reader.Next()) {
+    if (e.kind == Event::kNow) t = e.t;
+    for (const natnet::FrameOfData& frame : e.frames) f(t, frame);
+  }
+}
+
 }  // namespace intman::lab

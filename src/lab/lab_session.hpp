@@ -25,6 +25,7 @@
 //   {"estop":true}            the operator's e-stop, when the backend saw it
 // Times are written with the digits that give the same double back.
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -65,5 +66,11 @@ struct SessionStats {
   bool estop = false;
 };
 SessionStats ScanSession(const std::filesystem::path& file);
+
+// The mocap frames of a session in order (a replay of the motion capture
+// alone: `intman mocap dump --session FILE`), each with the transport's clock
+// as last read before the backend took it [s]. Throws as ScanSession.
+void ForEachSessionFrame(const std::filesystem::path& file,
+                         const std::function<void(double t_s, const natnet::FrameOfData&)>& f);
 
 }  // namespace intman::lab

@@ -172,6 +172,30 @@ TEST(LabSessionFile, TheFuzzersSeedIsASessionExcerptThatReadsToItsEnd) {
   EXPECT_GT(s.datagrams_from_robots, 0);
 }
 
+TEST_F(LabSession, TheMocapFramesOfASessionReplayAsJsonLines) {
+  const auto r = RunCommand(IntmanExe() + " mocap dump --session " + session_.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output.substr(0, 500);
+  std::istringstream in(r.output);
+  long n = 0;
+  double last_t = -1.0;
+  std::string summary;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.starts_with("{")) {  // stderr: the count
+      summary = line;
+      continue;
+    }
+    ++n;
+    const auto j = nlohmann::json::parse(line);
+    ASSERT_EQ(j["type"], "frame") << line.substr(0, 200);
+    ASSERT_EQ(j["rigid_bodies"].size(), 8u);  // the eight robots
+    EXPECT_GE(j["session_time_s"].get<double>(), last_t);
+    last_t = j["session_time_s"];
+  }
+  EXPECT_EQ(n, lab::ScanSession(session_).mocap_frames);
+  EXPECT_EQ(summary, session_.string() + ": " + std::to_string(n) + " frames of data");
+  EXPECT_GT(last_t, 119.0);
+}
+
 TEST_F(LabSession, AReplayStopsAtTheLineWhereTheRunSendsOtherwise) {
   std::vector<std::string> lines = GzLines(session_);
   // One datagram to a robot, half-way through, changed by one bit: the run
