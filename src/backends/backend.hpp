@@ -120,6 +120,9 @@ struct WorldSample {
   std::vector<RobotArrival> arrivals;        // entered on their own since the last sample
   std::vector<EntryRequest> entry_requests;  // ask to enter at a later step
   std::vector<WorldCollision> collisions;    // registered by the world since the last sample
+  // The world ended the run here (the lab's e-stop, once every robot stood
+  // still): why, in one line. The run stops and writes what it has.
+  std::optional<std::string> ended;
 };
 
 class Backend {

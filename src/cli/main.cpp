@@ -214,6 +214,11 @@ int Run(const RunOptions& o) {
                         r.max_tracking_error_m)
           : std::string(),
       r.wall_time_s, out.target().string());
+  if (r.ended_by_world) {
+    // The outputs hold the run up to there (its lab session included).
+    std::cerr << "intman: error: " << *r.ended_by_world << "; the run ended there\n";
+    return 1;
+  }
   if (!r.completed) std::cerr << "intman: warning: drain limit reached before every robot left\n";
   return r.safety_violations == 0 && r.world_collisions == 0 ? 0 : 3;
 }

@@ -779,6 +779,7 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
   HoldAround();
   UpdateMerges();
   LogPoses();
+  WorldSample s;
   if (estop_t_) {
     // Ended once the mocap sees every robot stand still: within 5 mm (the
     // mocap's noise) of where it was 0.2 s before.
@@ -795,12 +796,10 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
     double moved_until = *estop_t_;
     for (const auto& r : robots_) moved_until = std::max(moved_until, r->still_since);
     if (all_still)
-      throw WorldError(
-          fmt::format("lab: e-stop at t = {:.2f} s: every robot stood still {:.3f} s later",
-                      *estop_t_, moved_until - *estop_t_));
+      s.ended = fmt::format("lab: e-stop at t = {:.2f} s: every robot stood still {:.3f} s later",
+                            *estop_t_, moved_until - *estop_t_);
   }
 
-  WorldSample s;
   s.t_s = clock() == ClockKind::kSimulated ? until_s : now;
   s.robots = Reports();
   s.entry_requests = Requests(until_s);

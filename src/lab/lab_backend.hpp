@@ -27,7 +27,7 @@
 //   lanes while it is in the intersection, are held too (HoldAround), and no
 //   robot enters the lanes it blocks; the others go on. An e-stop (the
 //   flag, or estop_file appearing) sends a latched e-stop to every robot, and
-//   the run ends once the mocap sees them all stopped.
+//   the run ends (WorldSample::ended) once the mocap sees them all stopped.
 //
 // Logs (SetLogDirectory): lab_log.jsonl, every datagram to and from the
 // robots (hex) and every decision (grant, refusal, route, fault, e-stop);

@@ -65,6 +65,7 @@ nlohmann::json StreamSummary(const RunSpec& spec, const RunResult& result,
   s["robots_exited"] = result.robots_exited;
   s["robots_generated"] = stream.size();
   s["completed"] = result.completed;
+  if (result.ended_by_world) s["ended_by_world"] = *result.ended_by_world;
   s["end_time_s"] = result.end_time_s;
   s["wall_time_s"] = result.wall_time_s;
   s["sim_step_s"] = spec.sim_step_s;
@@ -308,6 +309,11 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
     for (const WorldCollision& c : sample.collisions) {
       ++world_collisions;
       for (RunObserver* o : observers) o->OnCollision(c);
+    }
+    if (sample.ended) {
+      result.ended_by_world = *sample.ended;
+      ++n;  // the world is at t_next
+      break;
     }
   }
   result.end_time_s = static_cast<double>(n) * dt;

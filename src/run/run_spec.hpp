@@ -2,6 +2,7 @@
 // What a run is asked to do (RunSpec) and what it gave (RunResult).
 #include <csignal>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -74,6 +75,7 @@ struct RunResult {
   int robots_admitted = 0;
   int robots_exited = 0;
   bool completed = false;  // every robot left the RoI before the drain limit
+  std::optional<std::string> ended_by_world;  // the world ended the run (WorldSample::ended)
   double end_time_s = 0.0;
   double wall_time_s = 0.0;
   nlohmann::json summary;  // what summary.json holds

@@ -275,12 +275,10 @@ class EStopObserver : public RunObserver {
 TEST(LabBackend, AnEStopStopsEveryRobotWithin300MsAndStaysLatched) {
   LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_estop");
   EStopObserver estop(h, 100.0);
-  try {
-    RunPrepared(h.run, *h.backend, {&estop});
-    FAIL() << "the run went on";
-  } catch (const WorldError& e) {
-    EXPECT_NE(std::string(e.what()).find("e-stop"), std::string::npos) << e.what();
-  }
+  const RunResult r = RunPrepared(h.run, *h.backend, {&estop});
+  ASSERT_TRUE(r.ended_by_world) << "the run went on";
+  EXPECT_NE(r.ended_by_world->find("e-stop"), std::string::npos) << *r.ended_by_world;
+  EXPECT_LT(r.end_time_s, 110.0);
   ASSERT_TRUE(estop.triggered_at);
   EXPECT_GE(estop.moving, 4);
   // The run ended when the mocap saw them all still; the emulator goes on

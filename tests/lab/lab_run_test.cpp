@@ -15,6 +15,7 @@ using testing::CheckerExe;
 using testing::FreshTempDir;
 using testing::IntmanExe;
 using testing::RunCommand;
+using testing::Slurp;
 using testing::SourceDir;
 
 // Crossings of each lab robot (lab_robots.csv).
@@ -79,7 +80,21 @@ TEST(LabRun, TheEStopFileStopsTheRunAndEveryRobot) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("lab: e-stop at t = "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("every robot stood still"), std::string::npos) << r.output;
-  EXPECT_FALSE(std::filesystem::exists(dir / "run"));  // a run that did not finish writes nothing
+  // The run up to the e-stop is written, its session included, and the
+  // replay meets the e-stop where the run did (the file is there meanwhile).
+  const auto run = dir / "run";
+  ASSERT_TRUE(std::filesystem::exists(run / "summary.json"));
+  EXPECT_NE(Slurp(run / "summary.json").find("\"ended_by_world\": \"lab: e-stop at t = "),
+            std::string::npos);
+  EXPECT_NE(Slurp(run / "lab_log.jsonl").find("\"event\":\"estop\""), std::string::npos);
+  const auto replay = RunCommand(
+      IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+      (dir / "lab.toml").string() + " --duration 60 --warmup 0 --quiet --out " +
+      (dir / "replay").string() + " --replay-session " + (run / "lab_session.jsonl.gz").string());
+  EXPECT_EQ(replay.exit_code, 1) << replay.output;
+  EXPECT_NE(replay.output.find("lab: e-stop at t = "), std::string::npos) << replay.output;
+  for (const char* file : {"lab_log.jsonl", "world_poses.csv", "trajectories.csv"})
+    EXPECT_TRUE(Slurp(run / file) == Slurp(dir / "replay" / file)) << file;
 }
 
 TEST(LabRun, ABadLabConfigurationIsOneLineNamingTheFileAndField) {
