@@ -161,8 +161,20 @@ int Run(const RunOptions& o) {
   PreparedRun run = PrepareRun(sc, choices, networks);
   RunSpec& spec = run.spec;
 
-  const std::string out_dir =
-      o.out.empty() ? fmt::format("runs/{}-{}-seed{}", sc.name, sc.policy, sc.seed) : o.out;
+  const std::string out_dir = !o.out.empty()
+                                  ? o.out
+                                  : fmt::format("runs/{}-{}-seed{}{}", sc.name, sc.policy, sc.seed,
+                                                o.replay_session.empty() ? "" : "-replay");
+  // A replay must not replace the run it replays (the session would go).
+  if (!o.replay_session.empty()) {
+    std::error_code ec;
+    const auto session_dir = std::filesystem::weakly_canonical(
+        std::filesystem::absolute(o.replay_session).parent_path(), ec);
+    if (!ec &&
+        session_dir == std::filesystem::weakly_canonical(std::filesystem::absolute(out_dir), ec))
+      throw InputError(fmt::format(
+          "--out {}: holds the session to replay; give the replay another directory", out_dir));
+  }
   // Before the backend starts: a refused --out costs nothing.
   OutputDirectory out(out_dir, OutputKind::kRun);
   if (!o.video.empty() && std::filesystem::exists(o.video))

@@ -308,6 +308,14 @@ TEST_F(LabSession, ASessionOfOtherSettingsOrABadFileIsRefusedInOneLine) {
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
     EXPECT_FALSE(std::filesystem::exists(out)) << c.options;
   }
+  // The replay would replace the run it replays, and its session with it.
+  const auto onto_itself =
+      RunCommand(LabRun("emulator-lossy.toml", "--policy cml --replay-session " + s + " --out " +
+                                                   (dir_ / "session").string()));
+  EXPECT_EQ(onto_itself.exit_code, 2) << onto_itself.output;
+  EXPECT_NE(onto_itself.output.find("holds the session to replay"), std::string::npos)
+      << onto_itself.output;
+  EXPECT_TRUE(std::filesystem::exists(session_));
   const auto kinematic = RunCommand(IntmanExe() +
                                     " run --scenario lab --backend kinematic --quiet "
                                     "--replay-session " +
