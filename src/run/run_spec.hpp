@@ -75,7 +75,8 @@ struct RunResult {
   int robots_admitted = 0;
   int robots_exited = 0;
   bool completed = false;  // every robot left the RoI before the drain limit
-  std::optional<std::string> ended_by_world;  // the world ended the run (WorldSample::ended)
+  // The world ended the run (WorldSample::ended): why.
+  std::optional<std::string> ended_by_world;
   double end_time_s = 0.0;
   double wall_time_s = 0.0;
   nlohmann::json summary;  // what summary.json holds
