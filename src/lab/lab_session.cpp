@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <span>
 #include <stdexcept>
 
 #include "mocap/natnet_encode.hpp"
@@ -173,9 +175,18 @@ const char* Describe(Event::Kind k) {
   return "ends";
 }
 
-std::string Shortened(const std::vector<uint8_t>& bytes) {
-  const std::string hex = ToHex(bytes);
-  return hex.size() <= 48 ? hex : hex.substr(0, 48) + "...";
+// Where two datagrams first differ, and each from a few bytes before there.
+std::string Difference(const std::vector<uint8_t>& run, const std::vector<uint8_t>& session) {
+  size_t i = 0;
+  while (i < run.size() && i < session.size() && run[i] == session[i]) ++i;
+  const size_t from = i < 4 ? 0 : i - 4;
+  auto part = [from](const std::vector<uint8_t>& b) {
+    const size_t n = std::min<size_t>(b.size() - std::min(from, b.size()), 24);
+    return (from > 0 ? "..." : "") + ToHex(std::span(b).subspan(std::min(from, b.size()), n)) +
+           (from + n < b.size() ? "..." : "");
+  };
+  return fmt::format("from byte {} of {} on: the run's {}, the session's {}", i, session.size(),
+                     part(run), part(session));
 }
 
 // A session file: its header, then its events one by one.
@@ -342,8 +353,11 @@ class ReplayTransport : public LabTransport {
   void SendToRobot(int robot, const std::vector<uint8_t>& datagram) override {
     if (!Take(Event::kSend)) return;
     if (next_.robot != robot || next_.bytes != datagram)
-      Diverge(fmt::format("the run sends robot {} {}, the session sent robot {} {}", robot,
-                          Shortened(datagram), next_.robot, Shortened(next_.bytes)));
+      Diverge(
+          next_.robot != robot
+              ? fmt::format("the run sends robot {}, the session sent robot {}", robot, next_.robot)
+              : fmt::format("the run sends robot {} another datagram, {}", robot,
+                            Difference(datagram, next_.bytes)));
     Read();
   }
   std::vector<LinkDatagram> ReceiveFromRobots() override {
