@@ -23,7 +23,9 @@ constexpr const char* kFormat = "intman-lab-session";
 constexpr int kVersion = 1;
 constexpr natnet::Version kFrameVersion{4, 1, 0, 0};
 
-ordered_json IdentityJson(const SessionIdentity& id) {
+// ordered_json to write, json to compare with what a header holds.
+template <class Json>
+Json IdentityJson(const SessionIdentity& id) {
   return {{"scenario", id.scenario},
           {"policy", id.policy},
           {"seed", id.seed},
@@ -78,7 +80,7 @@ class RecordingTransport : public LabTransport {
            {"transport", live_->name()},
            {"clock", to_string(live_->clock())},
            {"natnet", kFrameVersion.str()},
-           {"run", IdentityJson(identity)}});
+           {"run", IdentityJson<ordered_json>(identity)}});
   }
 
   std::string name() const override { return live_->name(); }
@@ -233,7 +235,7 @@ class SessionReader {
   // Refused unless the session ran with these settings.
   void CheckIdentity(const SessionIdentity& identity) const {
     const json& run = header_.at("run");
-    const json expected = json::parse(IdentityJson(identity).dump());
+    const json expected = IdentityJson<json>(identity);
     for (const auto& [key, value] : expected.items()) {
       if (run.contains(key) && run[key] == value) continue;
       if (key == "lab_config")
@@ -434,13 +436,9 @@ SessionStats ScanSession(const std::filesystem::path& file) {
   SessionReader reader(file.string());
   SessionStats stats;
   stats.transport = reader.transport();
-  stats.clock = reader.clock();
   for (Event e = reader.Next(); e.kind != Event::kEnd; e = reader.Next()) {
     ++stats.events;
     switch (e.kind) {
-      case Event::kNow:
-        stats.last_time_s = e.t;
-        break;
       case Event::kSend:
         ++stats.datagrams_to_robots;
         break;
@@ -453,6 +451,7 @@ SessionStats ScanSession(const std::filesystem::path& file) {
       case Event::kEStop:
         stats.estop = true;
         break;
+      case Event::kNow:
       case Event::kAdvance:
       case Event::kEnd:
         break;

@@ -59,10 +59,8 @@ std::unique_ptr<LabTransport> MakeReplayTransport(const std::filesystem::path& f
 // it. Throws InputError "FILE[:LINE]: ..." for the first bad line.
 struct SessionStats {
   std::string transport;
-  ClockKind clock = ClockKind::kSimulated;
   long events = 0;
   long datagrams_to_robots = 0, datagrams_from_robots = 0, mocap_frames = 0;
-  double last_time_s = 0.0;  // the transport's clock when last read
   bool estop = false;
 };
 SessionStats ScanSession(const std::filesystem::path& file);
