@@ -19,6 +19,7 @@
 // SUMO runs in-process through libsumo (one simulation per process: libsumo
 // is a singleton), or over TraCI (libtracicpp) against a sumo or sumo-gui
 // started by the backend or by the user.
+#include <csignal>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -56,6 +57,10 @@ struct SumoBackendOptions {
   std::string sumo_binary = "sumo";      // for kTraciLaunch: "sumo" or "sumo-gui"
   std::string traci_host = "localhost";  // for kTraciAttach
   int traci_port = 8813;                 // for kTraciAttach
+  // For kTraciAttach: how long to wait for a SUMO to listen at the port [s].
+  double traci_wait_s = 60.0;
+  // Polled while waiting for SUMO; when set, the start throws Interrupted.
+  const volatile std::sig_atomic_t* interrupted = nullptr;
   // Further SUMO options, passed through verbatim (e.g. --fcd-output f.xml).
   std::vector<std::string> extra_args;
   // When set, SUMO's own junction logic and car following drive the robots

@@ -36,6 +36,7 @@
 #include "intman/trajectory_solver.hpp"
 #include "lab/lab_backend.hpp"
 #include "network/sumo_network.hpp"
+#include "render/video_output.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
@@ -44,6 +45,7 @@
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 #include "util/output_directory.hpp"
+#include "util/output_file.hpp"
 
 namespace intman {
 namespace {
@@ -59,6 +61,7 @@ extern "C" void OnEStop(int) { g_estop = 1; }
 struct RunOptions {
   std::string backend = "sumo";
   std::string traci;                   // HOST:PORT of a running SUMO
+  double traci_wait_s = 60.0;          // how long to wait for it [s]
   bool gui = false;                    // start sumo-gui over TraCI
   std::vector<std::string> sumo_args;  // after "--": passed to SUMO verbatim
   std::string scenario = "default";
@@ -107,7 +110,10 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
       const std::string r = item.substr(eq + 1);
       const double rate = std::stod(r, &used);
       if (used != r.size()) throw std::invalid_argument("rate");
-      rates[lane] = rate;
+      if (!rates.emplace(lane, rate).second)
+        throw InputError(fmt::format("--lane-rates: lane {} is given twice", lane));
+    } catch (const InputError&) {
+      throw;
     } catch (const std::exception&) {
       throw InputError("--lane-rates: expected LANE=RATE[,LANE=RATE...], got '" + item + "'");
     }
@@ -151,6 +157,10 @@ int Run(const RunOptions& o) {
   if (o.rate) choices.rates_option = "--rate";
   if (!o.lane_rates.empty()) choices.rates_option = "--lane-rates";
   choices.traci = o.traci;
+  if (!(o.traci_wait_s > 0 && o.traci_wait_s <= 3600))
+    throw InputError(fmt::format("--traci-wait: must be a number of seconds in (0, 3600], got {}",
+                                 o.traci_wait_s));
+  choices.traci_wait_s = o.traci_wait_s;
   choices.gui = o.gui;
   choices.sumo_args = o.sumo_args;
   choices.lab_config = o.lab_config;
@@ -175,41 +185,48 @@ int Run(const RunOptions& o) {
       throw InputError(fmt::format(
           "--out {}: holds the session to replay; give the replay another directory", out_dir));
   }
-  // Before the backend starts: a refused --out costs nothing.
+  // Every check before anything is written: a refused --out or --video costs nothing.
+  if (!o.video.empty())
+    if (auto why = VideoOutputProblem(o.video, "--video", /*overwrite=*/false))
+      throw InputError(*why);
   OutputDirectory out(out_dir, OutputKind::kRun);
-  if (!o.video.empty() && std::filesystem::exists(o.video))
-    throw InputError(
-        fmt::format("--video {}: exists (remove it, or render later with intman "
-                    "render --overwrite)",
-                    o.video));
   spec.interrupted = &g_interrupted;
   // A lab run records its session, to be replayed (a replay does not record
   // itself: its lab_log.jsonl is the one to compare).
   if (o.backend == "lab" && o.replay_session.empty())
     run.choices.lab_session_record = out.File("lab_session.jsonl.gz").string();
-  std::unique_ptr<Backend> backend = StartBackend(run);
-  ScopedShutdown shutdown(*backend);
-  std::signal(SIGINT, OnInterrupt);
-  std::signal(SIGTERM, OnInterrupt);
-  if (auto* lab_backend = dynamic_cast<lab::LabBackend*>(backend.get())) {
-    lab_backend->SetLogDirectory(out.File("lab_log.jsonl").parent_path());
-    lab_backend->SetEStopFlag(&g_estop);
-    std::signal(SIGUSR1, OnEStop);
-  }
   RunResult r;
+  std::unique_ptr<Backend> backend;
+  std::optional<ScopedShutdown> shutdown;
   try {
+    // Installed before the world starts: an interrupt while SUMO starts or
+    // while intman waits for a SUMO over TraCI unwinds too (the staging
+    // directory removed).
+    std::signal(SIGINT, OnInterrupt);
+    std::signal(SIGTERM, OnInterrupt);
+    // A peer that closes its socket (a TraCI SUMO, a lab link) is an error
+    // to report, not a signal that kills the program without a word.
+    std::signal(SIGPIPE, SIG_IGN);
+    backend = StartBackend(run);
+    shutdown.emplace(*backend);
+    ThrowIfInterrupted(&g_interrupted);
+    if (auto* lab_backend = dynamic_cast<lab::LabBackend*>(backend.get())) {
+      lab_backend->SetLogDirectory(out.File("lab_log.jsonl").parent_path());
+      lab_backend->SetEStopFlag(&g_estop);
+      std::signal(SIGUSR1, OnEStop);
+    }
     const auto outputs = RunFileOutputs(out, spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
     r = RunPrepared(run, *backend, observers);
   } catch (const RunInterrupted& e) {
-    shutdown.Now();
+    if (shutdown) shutdown->Now();
     std::cerr << fmt::format(
         "intman: interrupted (signal {}): {} is not written (an earlier run there is kept)\n",
         e.signal(), out.target().string());
     return 128 + e.signal();
   }
-  shutdown.Now();
+  shutdown->Now();
   out.Commit();
   if (!o.video.empty()) RenderRunVideo(out.target(), o.video, o.quiet);
 
@@ -244,9 +261,10 @@ namespace {
 struct ReplayOptions {
   std::string file;
   std::string solver = "ipm";
-  std::string compare;  // a reference solver to check `solver` against
-  std::string csv;      // per-problem comparison table
-  int every = 1;        // solve every k-th problem only
+  std::string compare;     // a reference solver to check `solver` against
+  std::string csv;         // per-problem comparison table
+  bool overwrite = false;  // replace an existing --csv
+  int every = 1;           // solve every k-th problem only
   bool quiet = false;
 };
 
@@ -257,13 +275,16 @@ int Replay(const ReplayOptions& o) {
   if (!in) ThrowInputError(o.file, "cannot open");
   const auto solver = MakeSolver(o.solver);
   const auto reference = o.compare.empty() ? nullptr : MakeSolver(o.compare);
-  std::ofstream csv;
-  if (!o.csv.empty()) {
-    csv.open(o.csv);
-    if (!csv) ThrowInputError(o.csv, "cannot write");
-    csv << "index,kind,steps,plan_step_s,reference_status,candidate_status,objective_rel_diff,"
-           "candidate_violation,max_x_diff_m,max_v_diff_mps,reference_time_s,candidate_time_s,"
-           "reference_iterations,candidate_iterations\n";
+  if (!o.csv.empty() && !reference) throw InputError("--csv: only with --compare");
+  // Staged beside its target and renamed at the end: a failed replay writes
+  // no table, and an existing file is replaced only with --overwrite.
+  std::optional<OutputFile> csv_file;
+  if (!o.csv.empty()) csv_file.emplace(o.csv, "--csv", o.overwrite);
+  std::ofstream* csv = csv_file ? &csv_file->stream() : nullptr;
+  if (csv) {
+    *csv << "index,kind,steps,plan_step_s,reference_status,candidate_status,objective_rel_diff,"
+            "candidate_violation,max_x_diff_m,max_v_diff_mps,reference_time_s,candidate_time_s,"
+            "reference_iterations,candidate_iterations\n";
   }
   std::string line;
   int n = 0, ok = 0, disagree = 0, both = 0, beaten = 0;
@@ -307,12 +328,12 @@ int Replay(const ReplayOptions& o) {
                                                    p.node_times[p.node_times.size() - 2]
                                              : p.horizon_s();
     if (csv)
-      csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
-                         line_no, to_string(p.kind), p.num_steps(), h,
-                         to_string(c.reference.status), to_string(c.candidate.status),
-                         c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
-                         c.max_v_diff_mps, c.reference.solve_time_s, c.candidate.solve_time_s,
-                         c.reference.iterations, c.candidate.iterations);
+      *csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
+                          line_no, to_string(p.kind), p.num_steps(), h,
+                          to_string(c.reference.status), to_string(c.candidate.status),
+                          c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
+                          c.max_v_diff_mps, c.reference.solve_time_s, c.candidate.solve_time_s,
+                          c.reference.iterations, c.candidate.iterations);
     if (!o.quiet || !agrees)
       std::cout << fmt::format(
           "{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
@@ -328,6 +349,7 @@ int Replay(const ReplayOptions& o) {
     std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
     return ok == n ? 0 : 1;
   }
+  if (csv_file) csv_file->Commit();
   std::cout << fmt::format(
       "{} problems | {} optimal by both | {} disagreements | {} where {} is beaten (it failed or "
       "found less, and the plan of {} meets every constraint) | max objective rel diff {:.3e} | "
@@ -359,6 +381,10 @@ int Main(int argc, char** argv) {
   run->add_option("--traci", o.traci,
                   "With --backend sumo: drive a SUMO started separately with --remote-port, at "
                   "HOST:PORT (over TraCI instead of libsumo)");
+  run->add_option("--traci-wait", o.traci_wait_s,
+                  "With --traci: how long to wait for SUMO to answer at HOST:PORT [s], at most "
+                  "3600; an interrupt stops the wait at once")
+      ->capture_default_str();
   run->add_flag("--gui", o.gui, "With --backend sumo: start sumo-gui and watch the run live");
   run->add_option("sumo_args", o.sumo_args,
                   "After --: options passed to SUMO verbatim, e.g. -- --fcd-output fcd.xml "
@@ -420,6 +446,7 @@ int Main(int argc, char** argv) {
                    "(objective within 1e-6 relative, constraints within 1e-9)")
       ->check(CLI::IsMember({"ipm", "ipopt"}));
   replay->add_option("--csv", ro.csv, "With --compare: write one row per problem to this CSV");
+  replay->add_flag("--overwrite", ro.overwrite, "Replace an existing --csv file");
   replay->add_option("--every", ro.every, "Solve every k-th problem of the file only")
       ->check(CLI::PositiveNumber);
   replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");

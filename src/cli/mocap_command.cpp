@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <charconv>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -189,8 +190,14 @@ MocapCommand AddMocapCommand(CLI::App& app) {
   dump->add_option("--frames", o->frames, "Stop after this many frames (0: until interrupted)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  dump->add_option("--timeout", o->timeout_s, "Seconds to wait for each answer and frame")
-      ->check(CLI::PositiveNumber)
+  dump->add_option("--timeout", o->timeout_s,
+                   "Seconds to wait for each answer and frame, in (0, 3600]")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            const double v = std::strtod(text.c_str(), nullptr);
+            return v > 0 && v <= 3600 ? "" : "must be a number of seconds in (0, 3600]";
+          },
+          "SECONDS"))
       ->capture_default_str();
   dump->add_option("--port", o->port, "Only UDP datagrams from or to this port (0: all)")
       ->check(CLI::Range(0, 65535))

@@ -280,6 +280,7 @@ int Generate(const GenerateOptions& o) {
     if (net == networks.end())
       net = networks.emplace(net_path, LoadSumoIntersection(net_path)).first;
     CheckScenarioLanes(sc, net->second.geometry);
+    if (sc.routes.empty()) CheckStreamSize(sc, net->second.geometry, sc.seed);
     if (!sc.routes.empty() && form == DemandForm::kVehicles)
       (void)ReadVehicleRouteFile(sc.routes, net->second, sc);
     if (!names.insert(name).second)

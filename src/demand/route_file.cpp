@@ -289,23 +289,42 @@ class RouteFileReader {
       if (std::string_view(p.attribute("key").value()) != kPriorityParam) continue;
       const std::string text = Required(p, "value", "the robot's priority r_i");
       const auto v = ParseNumber(text);
-      if (!v || !(*v > 0))
-        Fail(p, fmt::format("{}: param {}: must be a number > 0, got '{}'", What(node),
-                            kPriorityParam, Shown(text)));
+      if (!v || !(*v > 0) || *v > limits::kMaxPriority)
+        Fail(p, fmt::format("{}: param {}: must be a number in (0, {}], got '{}'", What(node),
+                            kPriorityParam, Num(limits::kMaxPriority), Shown(text)));
       priority = *v;
     }
     return priority;
   }
 
-  VTypeRec VType(pugi::xml_node node) const {
+  // A positive number at most `max` (limits:: of scenario.hpp, the bounds
+  // of the scenario's own keys).
+  double BoundedNumber(pugi::xml_node node, const char* attr, std::string_view meaning, double max,
+                       std::string_view unit) const {
+    const double v = PositiveNumber(node, attr, meaning);
+    if (v > max)
+      Fail(node, fmt::format("{}: {}: must be at most {} {} ({}), got '{}'", What(node), attr,
+                             Num(max), unit, meaning, Shown(node.attribute(attr).value())));
+    return v;
+  }
+
+  // `width_m`: the width every robot is planned and posed with (the
+  // scenario's robots.width_m); a vType that gives another is refused rather
+  // than ignored. nullopt: not checked (a flows file, run by SUMO alone).
+  VTypeRec VType(pugi::xml_node node, std::optional<double> width_m) const {
     CheckWellFormed(node);
     VTypeRec t;
-    t.vmax_mps = PositiveNumber(node, "maxSpeed", "the robots' vmax [m/s]");
-    t.length_m = PositiveNumber(node, "length", "the robot length [m]");
-    t.umax_mps2 = PositiveNumber(node, "accel", "the acceleration bound umax [m/s^2]");
-    t.umin_mps2 = -PositiveNumber(node, "decel", "the braking bound |umin| [m/s^2]");
+    t.vmax_mps = BoundedNumber(node, "maxSpeed", "the robots' vmax", limits::kMaxSpeedMps, "m/s");
+    t.length_m = BoundedNumber(node, "length", "the robot length", limits::kMaxRobotLengthM, "m");
+    t.umax_mps2 = BoundedNumber(node, "accel", "the acceleration bound umax",
+                                limits::kMaxAccelerationMps2, "m/s^2");
+    t.umin_mps2 = -BoundedNumber(node, "decel", "the braking bound |umin|",
+                                 limits::kMaxAccelerationMps2, "m/s^2");
     MustBe(node, "speedFactor", 1.0, "a robot's speed bound is maxSpeed itself");
     MustBe(node, "speedDev", 0.0, "a robot's speed bound is not random");
+    if (width_m)
+      MustBe(node, "width", *width_m,
+             "the scenario's robots.width_m: every robot is planned and posed with it");
     t.priority = Priority(node);
     return t;
   }
@@ -502,7 +521,7 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
     if (kind == "vType") {
       const std::string id = rd.Id(node);
       if (vtypes.count(id)) rd.Fail(node, RouteFileReader::What(node) + ": id defined twice");
-      vtypes[id] = rd.VType(node);
+      vtypes[id] = rd.VType(node, config.robots.width_m);
     } else if (kind == "route") {
       const std::string id = rd.Id(node);
       if (routes.count(id)) rd.Fail(node, RouteFileReader::What(node) + ": id defined twice");
@@ -656,7 +675,7 @@ std::vector<FlowSpec> ReadFlowRouteFile(const std::string& path, const SumoInter
     const std::string_view kind = node.name();
     const std::string what = RouteFileReader::What(node);
     if (kind == "vType") {
-      add_type(node, rd.VType(node).vmax_mps);
+      add_type(node, rd.VType(node, std::nullopt).vmax_mps);
     } else if (kind == "vTypeDistribution") {
       rd.CheckWellFormed(node);
       double vmax = std::numeric_limits<double>::infinity();
@@ -671,7 +690,7 @@ std::vector<FlowSpec> ReadFlowRouteFile(const std::string& path, const SumoInter
         if (!prob || !(*prob >= 0))
           rd.Fail(c, fmt::format("{}: probability: must be a number >= 0, got '{}'",
                                  RouteFileReader::What(c), Shown(p)));
-        const double v = rd.VType(c).vmax_mps;
+        const double v = rd.VType(c, std::nullopt).vmax_mps;
         add_type(c, v);
         vmax = std::min(vmax, v);
         ++members;
@@ -749,15 +768,6 @@ void ValidateFlowRouteFile(const std::string& path, const SumoIntersection& net)
 std::vector<TentativeRobot> LoadStream(const ScenarioConfig& config, const SumoIntersection& net) {
   if (!config.routes.empty()) return ReadVehicleRouteFile(config.routes, net, config);
   return GenerateStream(config, net.geometry, config.seed);
-}
-
-double ExpectedRobots(const ScenarioConfig& config, const SumoIntersection& net) {
-  double total = 0.0;
-  for (const auto& p : net.paths)
-    for (const RateSegment& s :
-         LaneRateSchedule(config.traffic, p.id, config.timing.duration_s, config.seed))
-      total += s.rate * (s.t1 - s.t0);
-  return total;
 }
 
 std::string SumoConfigText(const ScenarioConfig& config, const std::string& net_file,
@@ -839,11 +849,11 @@ ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
   if (form == DemandForm::kVehicles) {
     const std::vector<TentativeRobot> robots = LoadStream(config, net);
     info.robots = robots.size();
-    info.expected_robots =
-        config.routes.empty() ? ExpectedRobots(config, net) : static_cast<double>(robots.size());
+    info.expected_robots = config.routes.empty() ? ExpectedRobots(config, net.geometry, config.seed)
+                                                 : static_cast<double>(robots.size());
     routes_text = VehicleRouteFileText(config, net, robots);
   } else {
-    info.expected_robots = ExpectedRobots(config, net);
+    info.expected_robots = ExpectedRobots(config, net.geometry, config.seed);
     routes_text = FlowRouteFileText(config, net, config.seed);
   }
 

@@ -90,10 +90,6 @@ void ValidateFlowRouteFile(const std::string& path, const SumoIntersection& net)
 // set, else GenerateStream(config, net.geometry, config.seed).
 std::vector<TentativeRobot> LoadStream(const ScenarioConfig& config, const SumoIntersection& net);
 
-// The expected number of robots of the scenario's traffic: Σ_l ∫ λ_l(t) dt
-// over [0, duration_s).
-double ExpectedRobots(const ScenarioConfig& config, const SumoIntersection& net);
-
 // A .sumocfg running `net_file` with `route_files` (paths as SUMO should see
 // them, relative to the .sumocfg's directory) from 0 to duration + drain
 // limit, at the scenario's simulation step, with the ballistic update,

@@ -140,17 +140,43 @@ double EffectiveVmax(const ScenarioConfig& config, const LaneGeometry& lane) {
 }
 
 void CheckScenarioLanes(const ScenarioConfig& config, const Geometry& geometry) {
-  if (config.traffic.mode == TrafficMode::kHeterogeneous)
+  // A map is checked when its mode uses it or when the scenario gave it (it
+  // differs from the paper's default table, which names the warehouse's lanes).
+  const ScenarioConfig defaults;
+  if (config.traffic.mode == TrafficMode::kHeterogeneous ||
+      config.traffic.lane_rates != defaults.traffic.lane_rates)
     CheckLanesExist(config.traffic.lane_rates, "traffic.lane_rates", geometry, config.source_path);
-  if (config.parameter_mode == ParameterMode::kHeterogeneous)
+  if (config.parameter_mode == ParameterMode::kHeterogeneous ||
+      config.robots.lane_vmax_mps != defaults.robots.lane_vmax_mps)
     CheckLanesExist(config.robots.lane_vmax_mps, "robots.lane_vmax_mps", geometry,
                     config.source_path);
+}
+
+double ExpectedRobots(const ScenarioConfig& config, const Geometry& geometry, uint64_t seed) {
+  double total = 0.0;
+  for (const LaneGeometry& lane : geometry.lanes())
+    for (const RateSegment& s :
+         LaneRateSchedule(config.traffic, lane.id, config.timing.duration_s, seed))
+      total += s.rate * (s.t1 - s.t0);
+  return total;
+}
+
+void CheckStreamSize(const ScenarioConfig& config, const Geometry& geometry, uint64_t seed) {
+  const double expected = ExpectedRobots(config, geometry, seed);
+  if (expected > limits::kMaxExpectedRobots)
+    ThrowInputError(config.source_path.empty() ? std::string("scenario") : config.source_path,
+                    fmt::format("timing.duration_s = {} s at these rates on {} lanes asks for "
+                                "{:.3g} robots; at most {:.0f} in one stream (a shorter duration "
+                                "or lower rates)",
+                                config.timing.duration_s, geometry.lanes().size(), expected,
+                                limits::kMaxExpectedRobots));
 }
 
 std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const Geometry& geometry,
                                            uint64_t seed) {
   config.Validate();
   CheckScenarioLanes(config, geometry);
+  CheckStreamSize(config, geometry, seed);
 
   const RobotConfig& rc = config.robots;
   const bool heterogeneous = config.parameter_mode == ParameterMode::kHeterogeneous;

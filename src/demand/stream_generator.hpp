@@ -42,8 +42,16 @@ double EffectiveVmax(const ScenarioConfig& config, const LaneGeometry& lane);
 
 // Throws InputError "SOURCE: traffic.lane_rates.9: lane 9 is not in the
 // network (its lanes: ...)" if lane_rates or lane_vmax_mps name a lane that
-// `geometry` lacks; only the maps the scenario's modes use are checked.
+// `geometry` lacks; a map is checked when the scenario's modes use it or the
+// scenario gave it (it is not the default table).
 void CheckScenarioLanes(const ScenarioConfig& config, const Geometry& geometry);
+
+// The expected number of robots of the stream of `seed`: Σ_l of λ_l's
+// integral over the arrival window (LaneRateSchedule). GenerateStream refuses
+// a stream that expects more than limits::kMaxExpectedRobots (InputError),
+// before drawing: CheckStreamSize.
+double ExpectedRobots(const ScenarioConfig& config, const Geometry& geometry, uint64_t seed);
+void CheckStreamSize(const ScenarioConfig& config, const Geometry& geometry, uint64_t seed);
 
 // One piece of a lane's piecewise-constant rate: λ(t) = rate on [t0, t1).
 struct RateSegment {

@@ -181,8 +181,15 @@ class NetReader {
     return out;
   }
 
+  // Every lane a path uses, approach, internal or exit, has a length > 0: a
+  // robot cannot stop on, or leave by, a lane of no length (SUMO's own lanes
+  // are at least 0.1 m).
   double LaneLength(const std::string& id) const {
-    return NumberAttr(lanes_.at(id).node, "length", fmt::format("lane '{}'", id));
+    const std::string what = fmt::format("lane '{}'", id);
+    const double length = NumberAttr(lanes_.at(id).node, "length", what);
+    if (!(length > 0))
+      Fail(fmt::format("{}, attribute 'length': must be positive, got {}", what, length));
+    return length;
   }
   double LaneWidth(const std::string& id) const {
     const pugi::xml_node node = lanes_.at(id).node;

@@ -33,8 +33,9 @@ struct RunChoices {
   // its robots come from a route file. The name is the option, for the error.
   std::string rates_option;
   // SUMO only.
-  std::string traci;  // HOST:PORT of a running SUMO
-  bool gui = false;   // start sumo-gui over TraCI
+  std::string traci;           // HOST:PORT of a running SUMO
+  double traci_wait_s = 60.0;  // how long to wait for it to answer [s]
+  bool gui = false;            // start sumo-gui over TraCI
   std::vector<std::string> sumo_args;
   // Lab only: the lab configuration file (lab/README.md).
   std::string lab_config;

@@ -10,6 +10,7 @@
 
 #include "intman/coordination_state.hpp"
 #include "intman/stream_metrics.hpp"
+#include "util/interrupt.hpp"
 
 namespace intman {
 
@@ -53,16 +54,8 @@ struct RunSpec {
   double judged_tracking_bound_m = 0.0;
 };
 
-// Thrown by RunStream when RunSpec::interrupted is set.
-class RunInterrupted : public std::runtime_error {
- public:
-  explicit RunInterrupted(int signal)
-      : std::runtime_error("interrupted by signal " + std::to_string(signal)), signal_(signal) {}
-  int signal() const { return signal_; }
-
- private:
-  int signal_;
-};
+// Thrown by RunStream (and by a world's start-up) when RunSpec::interrupted is set.
+using RunInterrupted = Interrupted;
 
 // NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec
 struct RunResult {

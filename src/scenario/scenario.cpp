@@ -94,6 +94,7 @@ bool IsPositiveMultiple(double a, double b) {
 }
 
 std::string Num(double v) { return fmt::format("{}", v); }
+std::string Unit(std::string_view unit) { return unit.empty() ? "" : " " + std::string(unit); }
 
 class Checker {
  public:
@@ -111,12 +112,29 @@ class Checker {
   void Negative(const std::string& field, double v) {
     if (!std::isfinite(v) || !(v < 0)) Fail(field, "must be a finite number < 0, got " + Num(v));
   }
-  void LaneMap(const std::string& field, const std::map<int, double>& m, bool strictly_positive) {
+  // v <= max (after the checks above; NaN fails those): the documented bound.
+  void AtMost(const std::string& field, double v, double max, std::string_view unit) {
+    if (v > max) Fail(field, fmt::format("must be at most {}{}, got {}", max, Unit(unit), Num(v)));
+  }
+  void AtLeast(const std::string& field, double v, double min, std::string_view unit) {
+    if (v < min) Fail(field, fmt::format("must be at least {}{}, got {}", min, Unit(unit), Num(v)));
+  }
+  void LaneMap(const std::string& field, const std::map<int, double>& m, bool strictly_positive,
+               double max, std::string_view unit) {
     for (const auto& [lane, v] : m) {
       const std::string f = fmt::format("{}.{}", field, lane);
       if (lane <= 0) Fail(f, fmt::format("lane id must be a positive integer, got {}", lane));
       strictly_positive ? Positive(f, v) : NonNegative(f, v);
+      AtMost(f, v, max, unit);
     }
+  }
+  void Rate(const std::string& field, double v) {
+    NonNegative(field, v);
+    AtMost(field, v, limits::kMaxRatePerLane, "robots/lane/s");
+  }
+  void Duration(const std::string& field, double v, bool positive) {
+    positive ? Positive(field, v) : NonNegative(field, v);
+    AtMost(field, v, limits::kMaxDurationS, "s");
   }
 };
 
@@ -131,13 +149,14 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   }
 
   const TrafficConfig& t = c.traffic;
-  k.NonNegative("traffic.rate_per_lane", t.rate_per_lane);
+  k.Rate("traffic.rate_per_lane", t.rate_per_lane);
   for (size_t i = 0; i < t.rates.size(); ++i)
-    k.NonNegative(fmt::format("traffic.rates[{}]", i), t.rates[i]);
-  k.LaneMap("traffic.lane_rates", t.lane_rates, /*strictly_positive=*/false);
-  k.NonNegative("traffic.burst.high_rate", t.burst.high_rate);
-  k.NonNegative("traffic.burst.low_rate", t.burst.low_rate);
-  k.Positive("traffic.burst.period_s", t.burst.period_s);
+    k.Rate(fmt::format("traffic.rates[{}]", i), t.rates[i]);
+  k.LaneMap("traffic.lane_rates", t.lane_rates, /*strictly_positive=*/false,
+            limits::kMaxRatePerLane, "robots/lane/s");
+  k.Rate("traffic.burst.high_rate", t.burst.high_rate);
+  k.Rate("traffic.burst.low_rate", t.burst.low_rate);
+  k.Duration("traffic.burst.period_s", t.burst.period_s, /*positive=*/true);
   k.NonNegative("traffic.burst.high_duration_s", t.burst.high_duration_s);
   if (t.burst.high_duration_s > t.burst.period_s)
     k.Fail("traffic.burst.high_duration_s",
@@ -145,20 +164,30 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
                        t.burst.high_duration_s));
   if (t.random.rate_choices.empty()) k.Fail("traffic.random.rate_choices", "must not be empty");
   for (size_t i = 0; i < t.random.rate_choices.size(); ++i)
-    k.NonNegative(fmt::format("traffic.random.rate_choices[{}]", i), t.random.rate_choices[i]);
-  k.Positive("traffic.random.resample_period_s", t.random.resample_period_s);
+    k.Rate(fmt::format("traffic.random.rate_choices[{}]", i), t.random.rate_choices[i]);
+  k.Duration("traffic.random.resample_period_s", t.random.resample_period_s, /*positive=*/true);
 
   const RobotConfig& r = c.robots;
   k.Positive("robots.length_m", r.length_m);
+  k.AtMost("robots.length_m", r.length_m, limits::kMaxRobotLengthM, "m");
   k.Positive("robots.width_m", r.width_m);
+  k.AtMost("robots.width_m", r.width_m, limits::kMaxRobotWidthM, "m");
   k.NonNegative("robots.tracking_error_bound_m", r.tracking_error_bound_m);
+  k.AtMost("robots.tracking_error_bound_m", r.tracking_error_bound_m,
+           limits::kMaxTrackingErrorBoundM, "m");
   k.Negative("robots.umin_mps2", r.umin_mps2);
+  k.AtLeast("robots.umin_mps2", r.umin_mps2, -limits::kMaxAccelerationMps2, "m/s^2");
   k.Positive("robots.umax_mps2", r.umax_mps2);
+  k.AtMost("robots.umax_mps2", r.umax_mps2, limits::kMaxAccelerationMps2, "m/s^2");
   k.Positive("robots.vmax_mps", r.vmax_mps);
-  k.LaneMap("robots.lane_vmax_mps", r.lane_vmax_mps, /*strictly_positive=*/true);
+  k.AtMost("robots.vmax_mps", r.vmax_mps, limits::kMaxSpeedMps, "m/s");
+  k.LaneMap("robots.lane_vmax_mps", r.lane_vmax_mps, /*strictly_positive=*/true,
+            limits::kMaxSpeedMps, "m/s");
   if (r.priorities.empty()) k.Fail("robots.priorities", "must not be empty");
-  for (size_t i = 0; i < r.priorities.size(); ++i)
+  for (size_t i = 0; i < r.priorities.size(); ++i) {
     k.Positive(fmt::format("robots.priorities[{}]", i), r.priorities[i]);
+    k.AtMost(fmt::format("robots.priorities[{}]", i), r.priorities[i], limits::kMaxPriority, "");
+  }
   if (r.priority_probabilities.size() != r.priorities.size())
     k.Fail("robots.priority_probabilities",
            fmt::format("must have as many entries as robots.priorities ({}), got {}",
@@ -173,13 +202,18 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
 
   const TimingConfig& m = c.timing;
   k.Positive("timing.plan_step_s", m.plan_step_s);
+  k.AtMost("timing.plan_step_s", m.plan_step_s, limits::kMaxPlanStepS, "s");
   k.Positive("timing.sim_step_s", m.sim_step_s);
+  k.AtLeast("timing.sim_step_s", m.sim_step_s, limits::kMinSimStepS, "s");
   k.Positive("timing.coordination_period_s", m.coordination_period_s);
+  k.AtMost("timing.coordination_period_s", m.coordination_period_s, limits::kMaxHorizonS, "s");
   k.Positive("timing.horizon_s", m.horizon_s);
+  k.AtMost("timing.horizon_s", m.horizon_s, limits::kMaxHorizonS, "s");
   k.Positive("timing.reward_horizon_s", m.reward_horizon_s);
-  k.Positive("timing.duration_s", m.duration_s);
+  k.AtMost("timing.reward_horizon_s", m.reward_horizon_s, limits::kMaxHorizonS, "s");
+  k.Duration("timing.duration_s", m.duration_s, /*positive=*/true);
   k.NonNegative("timing.warmup_s", m.warmup_s);
-  k.NonNegative("timing.drain_limit_s", m.drain_limit_s);
+  k.Duration("timing.drain_limit_s", m.drain_limit_s, /*positive=*/false);
   if (k.error) return k.error;  // the ratios below need positive steps
   if (m.sim_step_s > m.plan_step_s * (1 + 1e-9) || !IsPositiveMultiple(m.plan_step_s, m.sim_step_s))
     k.Fail("timing.sim_step_s",
@@ -193,6 +227,19 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   if (!IsPositiveMultiple(m.horizon_s, m.plan_step_s))
     k.Fail("timing.horizon_s", fmt::format("must be a multiple of timing.plan_step_s = {}, got {}",
                                            m.plan_step_s, m.horizon_s));
+  if (m.horizon_s / m.plan_step_s > limits::kMaxPlanSteps)
+    k.Fail("timing.horizon_s",
+           fmt::format("must be at most {} plan steps of timing.plan_step_s = {} (the size of one "
+                       "trajectory problem), got {} ({} steps)",
+                       limits::kMaxPlanSteps, m.plan_step_s, m.horizon_s,
+                       m.horizon_s / m.plan_step_s));
+  if ((m.duration_s + m.drain_limit_s) / m.sim_step_s > limits::kMaxSimulationSteps)
+    k.Fail("timing.sim_step_s",
+           fmt::format("gives {:.3g} simulation steps over timing.duration_s + "
+                       "timing.drain_limit_s = {} s; at most {:.0e} (a larger step or a shorter "
+                       "run)",
+                       (m.duration_s + m.drain_limit_s) / m.sim_step_s,
+                       m.duration_s + m.drain_limit_s, limits::kMaxSimulationSteps));
   if (m.horizon_s < m.coordination_period_s)
     k.Fail("timing.horizon_s", fmt::format("must be >= timing.coordination_period_s = {}, got {}",
                                            m.coordination_period_s, m.horizon_s));

@@ -118,6 +118,27 @@ struct TimingConfig {
   bool operator==(const TimingConfig&) const = default;
 };
 
+// The largest (and smallest) values a scenario may ask for: beyond them a
+// run is not a run this program can do in memory and time on one machine, and
+// Validate() refuses it in one line before any work starts (scenarios/README.md
+// "Bounds"). GenerateStream also bounds the expected number of robots.
+namespace limits {
+inline constexpr double kMaxDurationS = 86400.0;         // arrival window, drain limit [s]
+inline constexpr double kMinSimStepS = 1e-3;             // SUMO's time resolution [s]
+inline constexpr double kMaxPlanStepS = 60.0;            // h [s]
+inline constexpr double kMaxHorizonS = 3600.0;           // T_h, T_r, T_c [s]
+inline constexpr double kMaxPlanSteps = 10000.0;         // T_h / h: the size of one problem
+inline constexpr double kMaxSimulationSteps = 2e7;       // (duration + drain) / sim step
+inline constexpr double kMaxRatePerLane = 10.0;          // [robots/lane/s]
+inline constexpr double kMaxExpectedRobots = 200000.0;   // Σ_l λ_l · duration
+inline constexpr double kMaxSpeedMps = 100.0;            // vmax [m/s]
+inline constexpr double kMaxAccelerationMps2 = 100.0;    // |umin|, umax [m/s^2]
+inline constexpr double kMaxRobotLengthM = 100.0;        // L [m]
+inline constexpr double kMaxRobotWidthM = 20.0;          // [m]
+inline constexpr double kMaxTrackingErrorBoundM = 10.0;  // b [m]
+inline constexpr double kMaxPriority = 1e6;              // r_i
+}  // namespace limits
+
 // Network token for the paper's warehouse intersection built from
 // sumo_net/warehouse. Any network value starting with '@' names a built-in
 // network (sumo_net/NAME) and is kept verbatim; others are file paths.

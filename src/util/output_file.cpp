@@ -37,7 +37,10 @@ OutputFile::OutputFile(const fs::path& path, const std::string& option, bool ove
     : target_(path), overwrite_(overwrite), option_(option) {
   if (auto why = OutputFileRefusal(path, option, overwrite)) throw InputError(*why);
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  std::string pattern = (dir / ("." + path.filename().string() + ".partial-XXXXXX")).string();
+  std::string name = ".";  // (built in steps: "." + s trips GCC 12's -Wrestrict)
+  name += path.filename().string();
+  name += ".partial-XXXXXX";
+  const std::string pattern = (dir / name).string();
   std::vector<char> buf(pattern.begin(), pattern.end());
   buf.push_back('\0');
   const int fd = mkstemp(buf.data());

@@ -390,5 +390,17 @@ TEST(SumoNetworkBadInput, MissingOrBadSpeedLimit) {
       "lane ':c_1_0', attribute 'speed': must be positive, got 0");
 }
 
+// Issue 31: a zero-length exit lane was accepted while zero-length approach
+// and internal lanes were refused; every lane of a path needs a length > 0.
+TEST(SumoNetworkBadInput, ZeroLengthLanesOfEveryKind) {
+  for (const char* lane : {"n_in_0", ":c_1_0", "e_out_1"}) {
+    const std::string pattern = std::string("(<lane id=\"") + lane + "\"[^>]*) length=\"[^\"]*\"";
+    ExpectInputError(
+        Corrupt(std::string("zero") + (lane[0] == ':' ? "internal" : lane), pattern,
+                "$1 length=\"0.00\""),
+        std::string("lane '") + lane + "', attribute 'length': must be positive, got 0");
+  }
+}
+
 }  // namespace
 }  // namespace intman
