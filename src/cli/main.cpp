@@ -271,6 +271,10 @@ struct ReplayOptions {
 // Re-solves every saved problem and prints one line per problem and a total;
 // with --compare, checks the solver against a reference on each problem.
 int Replay(const ReplayOptions& o) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(o.file, ec))
+    ThrowInputError(
+        o.file, std::filesystem::exists(o.file, ec) ? "is not a regular file" : "does not exist");
   std::ifstream in(o.file);
   if (!in) ThrowInputError(o.file, "cannot open");
   const auto solver = MakeSolver(o.solver);

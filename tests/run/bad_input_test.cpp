@@ -127,6 +127,60 @@ TEST(BadInput, NoOptionOfRunReachesAnInternalError) {
   ExpectCleanRefusals("intman", table);
 }
 
+// Rule 2, the other commands of intman that this file covers: replay,
+// scenario generate, mocap dump and policies (compare, optgap and render have
+// their own tables in tests/compare and tests/render).
+TEST(BadInput, NoOptionOfReplayScenarioOrMocapReachesAnInternalError) {
+  const std::string problems = Slurp(SourceDir() / "tests/data/pinned_instances.jsonl");
+  const std::map<std::string, std::string> p = {
+      {"p.jsonl", problems.substr(0, problems.find('\n') + 1)}};
+  const std::string replay = IntmanExe() + " replay ";
+  const std::string generate = IntmanExe() + " scenario generate --out g ";
+  const std::string dump = IntmanExe() + " mocap dump ";
+  std::vector<BadInputCase> table;
+  for (const std::string& args :
+       {"missing.jsonl", "/", "p.jsonl --solver x", "p.jsonl --compare x", "p.jsonl --every 0",
+        "p.jsonl --every -1", "p.jsonl --every x", "p.jsonl --every 1e30", "p.jsonl --csv c.csv"})
+    table.push_back({replay + args, "", p});
+  table.push_back({replay + "e.jsonl", "e.jsonl:1", {{"e.jsonl", "{}\n"}}});
+  table.push_back({replay + "e.jsonl", "e.jsonl:1", {{"e.jsonl", "[1,2]\n"}}});
+  for (const std::string& args : {"--scenario missing.toml",
+                                  "--form x",
+                                  "--rates nan",
+                                  "--rates -1",
+                                  "--rates 1e9",
+                                  "--rates x",
+                                  "--rates ''",
+                                  "--rates 0.1,0.1",
+                                  "--seeds -1",
+                                  "--seeds x",
+                                  "--seeds 5-1",
+                                  "--seeds 1-99999999",
+                                  "--seeds 1,1",
+                                  "--set x",
+                                  "--set a=b",
+                                  "--set timing.duration_s=nan",
+                                  "--set timing.duration_s=1e308",
+                                  "--set timing.sim_step_s=1e-300",
+                                  "--set robots.vmax_mps=inf",
+                                  "--set traffic.mode=x",
+                                  "--set seed=-1"})
+    table.push_back({generate + args, ""});
+  table.push_back({IntmanExe() + " scenario generate --out ''", ""});
+  table.push_back({IntmanExe() + " scenario generate --out /", ""});
+  for (const std::string& args :
+       {"", "--pcap missing.pcap", "--session missing.jsonl.gz", "--pcap x --session y",
+        "--server 127.0.0.1 --command-port 0", "--server 127.0.0.1 --command-port 70000",
+        "--server 127.0.0.1 --data-port -2", "--server 127.0.0.1 --frames -1",
+        "--server 127.0.0.1 --timeout nan", "--server 127.0.0.1 --timeout 0",
+        "--server 127.0.0.1 --timeout -1", "--pcap p.jsonl --port 70000",
+        "--pcap p.jsonl --natnet-version x"})
+    table.push_back({dump + args, "", p});
+  table.push_back({IntmanExe() + " policies x", ""});
+  table.push_back({IntmanExe() + " nosuchcommand", "unknown command 'nosuchcommand'"});
+  ExpectCleanRefusals("intman", table);
+}
+
 // Rule 3: everything is checked before anything is written.
 TEST(BadInput, EverythingIsCheckedBeforeAnythingIsWritten) {
   ExpectCleanRefusals(
