@@ -122,6 +122,11 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
 }
 
 int Run(const RunOptions& o) {
+  // Installed before anything starts: an interrupt while the run is prepared,
+  // while SUMO starts or while intman waits for a SUMO over TraCI unwinds too
+  // (the staging directory removed, the world shut down).
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
   if (o.policy) {
     if (auto why = PolicyProblem(*o.policy)) throw InputError("--policy: " + *why);
@@ -199,16 +204,15 @@ int Run(const RunOptions& o) {
   std::unique_ptr<Backend> backend;
   std::optional<ScopedShutdown> shutdown;
   try {
-    // Installed before the world starts: an interrupt while SUMO starts or
-    // while intman waits for a SUMO over TraCI unwinds too (the staging
-    // directory removed).
-    std::signal(SIGINT, OnInterrupt);
-    std::signal(SIGTERM, OnInterrupt);
+    ThrowIfInterrupted(&g_interrupted);
     // A peer that closes its socket (a TraCI SUMO, a lab link) is an error
     // to report, not a signal that kills the program without a word.
     std::signal(SIGPIPE, SIG_IGN);
     backend = StartBackend(run);
     shutdown.emplace(*backend);
+    // Again: starting libsumo installs SUMO's own handlers over ours.
+    std::signal(SIGINT, OnInterrupt);
+    std::signal(SIGTERM, OnInterrupt);
     ThrowIfInterrupted(&g_interrupted);
     if (auto* lab_backend = dynamic_cast<lab::LabBackend*>(backend.get())) {
       lab_backend->SetLogDirectory(out.File("lab_log.jsonl").parent_path());
