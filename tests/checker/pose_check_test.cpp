@@ -59,7 +59,8 @@ fs::path WriteRun(const std::string& name, const std::vector<Standing>& robots, 
   }
   WriteFile(dir / "geometry.json", "{\"lanes\": [\n" + lanes + "\n]}\n");
   WriteFile(dir / "summary.json",
-            fmt::format(R"({{"umin": -2, "umax": 2, "sim_step_s": {}}})", kDt));
+            fmt::format(R"({{"umin": -2, "umax": 2, "sim_step_s": {}, "end_time_s": {}}})", kDt,
+                        (kSteps - 1) * kDt));
   std::string csv =
       "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
       "provisional_phases\n";
@@ -212,13 +213,23 @@ TEST(PoseCheck, RunsWithoutTheOptionalColumnsSkipBothChecks) {
       CheckRunDirectory(WriteRun("x_plan_only", SideBySide(0.5), true, "x_plan"));
   EXPECT_FALSE(plan_only.has_poses);
   EXPECT_EQ(plan_only.tracking_rows, 2u * kSteps);
-  // Columns present, fields empty: no pose for those rows.
+  // Columns present, fields empty: no pose for those rows, which are then
+  // unchecked footprints: missing data, not a pass.
   const CheckReport empty = CheckRunDirectory(
       WriteRun("empty_fields", SideBySide(0.5), true, "x_plan,pos_x,pos_y,angle,extra"));
   EXPECT_TRUE(empty.has_poses);
   EXPECT_EQ(empty.pose_rows, 0u);
   EXPECT_EQ(empty.tracking_rows, 0u);
-  EXPECT_EQ(empty.total_violations(), 0u) << Counts(empty);
+  EXPECT_EQ(empty.count(Kind::kMissingData), 1u) << Counts(empty);
+  EXPECT_EQ(empty.total_violations(), 1u) << Counts(empty);
+  // --no-poses: the footprints were not asked for.
+  CheckOptions no_poses;
+  no_poses.check_poses = false;
+  EXPECT_EQ(CheckRunDirectory(WriteRun("empty_fields_no_poses", SideBySide(0.5), true,
+                                       "x_plan,pos_x,pos_y,angle,extra"),
+                              no_poses)
+                .total_violations(),
+            0u);
 }
 
 TEST(PoseCheck, PosesWithoutLaneWidthsAreAnInconsistency) {

@@ -142,10 +142,13 @@ void WriteRun(const SynthRun& run, const fs::path& dir) {
     "conflicts": []}}
 ], "source": "synthetic"}})",
                                                kApproach, kWidth, kExit));
+  // The run ends with its last row (a run written by intman says so).
+  double end = 0.0;
+  for (const TrajRow& r : run.rows) end = std::max(end, r.t);
   WriteFile(dir / "summary.json",
             fmt::format(R"({{"scenario": "test", "policy": "cfifo", "umin": -2, "umax": 2,
-"plan_step_s": 0.5, "sim_step_s": {}, "objective": 1.0, "safety_violations": 0}})",
-                        run.dt));
+"plan_step_s": 0.5, "sim_step_s": {}, "end_time_s": {}, "objective": 1.0, "safety_violations": 0}})",
+                        run.dt, end));
   std::string robots =
       "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
       "provisional_phases\n";
@@ -224,7 +227,10 @@ TEST(SafetyChecker, CleanRunWithoutSimStepInfersIt) {
   const SynthRun run = Simulate(CleanSpecs(), 0.1);
   const fs::path dir = intman::testing::FreshTempDir("checker_no_sim_step");
   WriteRun(run, dir);
-  WriteFile(dir / "summary.json", R"({"policy": "cfifo"})");
+  // The bounds and the end as a run writes them, but no "sim_step_s".
+  WriteFile(dir / "summary.json",
+            fmt::format(R"({{"policy": "cfifo", "umin": -2, "umax": 2, "end_time_s": {}}})",
+                        run.rows.back().t));
   const CheckReport report = CheckRunDirectory(dir);
   EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);
   EXPECT_NEAR(report.dt, 0.1, 1e-12);

@@ -12,7 +12,7 @@ target_link_libraries(intman_safety_checker
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
 target_compile_options(intman_safety_checker PRIVATE ${INTMAN_WARNINGS})
 
-add_executable(intman-check src/main.cpp)
+add_executable(intman-check src/main.cpp src/report_file.cpp)
 target_link_libraries(intman-check PRIVATE intman_safety_checker CLI11::CLI11 fmt::fmt)
 target_compile_options(intman-check PRIVATE ${INTMAN_WARNINGS})
 # Beside `intman` in the build tree, so both are found in one place.

@@ -5,6 +5,8 @@
 #include <limits>
 #include <numbers>
 #include <numeric>
+#include <optional>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -43,6 +45,8 @@ std::string_view KindName(Kind kind) {
       return "pose_overlap";
     case Kind::kTracking:
       return "tracking";
+    case Kind::kMissingData:
+      return "missing_data";
     case Kind::kCount:
       break;
   }
@@ -79,6 +83,8 @@ std::string_view KindDescription(Kind kind) {
       return "footprints from the world poses (pos_x, pos_y, angle) overlap, amount = depth in m";
     case Kind::kTracking:
       return "|x - x_plan| above the tracking limit, amount = excess in m";
+    case Kind::kMissingData:
+      return "the files do not cover what the run did (rows, records, poses missing): unchecked";
     case Kind::kCount:
       break;
   }
@@ -139,10 +145,11 @@ class Recorder {
     if (s.count == 1 || amount > s.worst) s.worst = amount;
     const std::size_t max = report_.options.max_examples;
     if (max == 0) return;
-    // Keep the earliest examples in time (those without a time last).
+    // Keep the earliest examples in time; those without a time (about a
+    // whole file: a count of summary.json, a missing column) come first.
     auto later = [](double a, double b) {
-      if (std::isnan(a)) return !std::isnan(b);
-      return !std::isnan(b) && a > b;
+      if (std::isnan(a)) return false;
+      return std::isnan(b) || a > b;
     };
     if (s.examples.size() == max && !later(s.examples.back().t, t)) return;
     Violation v{kind, t, robot, other, amount, std::move(detail)};
@@ -209,6 +216,7 @@ class Checker {
     Intervals();
     Tracking();
     if (report_.options.check_poses) WorldPoses();
+    Completeness();
   }
 
  private:
@@ -226,8 +234,27 @@ class Checker {
     const auto& s = data_.summary;
     report_.umin = s.umin.value_or(-2.0);
     report_.umax = s.umax.value_or(2.0);
-    if (!s.umin) report_.notes.push_back("summary.json has no \"umin\": using -2 m/s^2");
-    if (!s.umax) report_.notes.push_back("summary.json has no \"umax\": using 2 m/s^2");
+    for (const std::string& from : {s.umin_from, s.umax_from})
+      if (from.find('.') != std::string::npos)
+        report_.notes.push_back(
+            fmt::format("{} from summary.json \"{}\"", from.substr(from.rfind('.') + 1), from));
+    // A run with robots gives its bounds and its end: without them (3) and
+    // the braking distances would be judged against made-up bounds, and rows
+    // cut off at the end of trajectories.csv would look like a run that ended.
+    for (const auto& [key, given, fallback] :
+         {std::tuple{"umin", s.umin.has_value(), "using -2 m/s^2"},
+          std::tuple{"umax", s.umax.has_value(), "using 2 m/s^2"},
+          std::tuple{"end_time_s", s.end_time.has_value(), "using the last row's time"}}) {
+      if (given) continue;
+      if (data_.robots.empty()) {
+        report_.notes.push_back(fmt::format("summary.json has no \"{}\": {}", key, fallback));
+      } else {
+        rec_.Add(Kind::kMissingData, std::numeric_limits<double>::quiet_NaN(), -1, -1, 0.0,
+                 fmt::format("summary.json has no \"{}\" ({}): what depends on it is not "
+                             "checked against the run's own value",
+                             key, fallback));
+      }
+    }
     brake_ = std::fabs(report_.umin);
 
     conflict_.assign(data_.lanes.size() * data_.lanes.size(), false);
@@ -318,14 +345,17 @@ class Checker {
     auto& rows = data_.rows;
     const auto& s = data_.summary;
     if (rows.empty()) {
-      report_.dt = s.sim_step.value_or(0.0);
+      dt_ = s.sim_step.value_or(0.0);
+      report_.dt = dt_;
       report_.notes.push_back("trajectories.csv has no rows");
+      if (s.end_time) last_observable_ = *s.end_time - dt_;
       return;
     }
     std::vector<double> times(rows.size());
     for (std::size_t n = 0; n < rows.size(); ++n) times[n] = rows[n].t;
     if (!std::is_sorted(times.begin(), times.end())) std::sort(times.begin(), times.end());
     times.erase(std::unique(times.begin(), times.end()), times.end());
+    step_times_ = times;
     report_.t_first = times.front();
     report_.t_last = times.back();
     double inferred = 0.0;
@@ -348,6 +378,9 @@ class Checker {
           fmt::format("dt = {} s: a single time in trajectories.csv and no \"sim_step_s\"", dt_));
     }
     report_.dt = dt_;
+    // The run may end on a step it does not record: its rows reach the step
+    // before end_time_s at least (without end_time_s: the last row).
+    last_observable_ = s.end_time ? *s.end_time - dt_ : report_.t_last;
     const double t0 = times.front();
     std::int64_t off_grid = 0;
     double worst = 0.0, worst_t = 0.0;
@@ -429,12 +462,19 @@ class Checker {
       }
       begin = end;
     }
+    // Every robot that arrived while the run recorded must have rows; with
+    // no rows at all and no end_time_s, every robot of robots.csv.
     for (std::size_t n = 0; n < data_.robots.size(); ++n) {
       const Robot& r = data_.robots[n];
-      if (!seen[n] && !rows.empty() && r.t_arrival <= report_.t_last + Scaled(tol_, r.t_arrival)) {
-        rec_.Add(Kind::kConsistency, r.t_arrival, r.id, -1, 0.0,
-                 fmt::format("arrived at {} but has no rows in trajectories.csv", r.t_arrival));
+      if (seen[n]) continue;
+      if (last_observable_ &&
+          r.t_arrival > *last_observable_ + 0.5 * dt_ + Scaled(tol_, r.t_arrival)) {
+        continue;  // arrived after the last step the run recorded
       }
+      rec_.Add(Kind::kMissingData, r.t_arrival, r.id, -1, 0.0,
+               fmt::format("robots.csv line {}: arrived at {} but has no rows in "
+                           "trajectories.csv: nothing of its crossing is checked",
+                           r.line, r.t_arrival));
     }
   }
 
@@ -577,6 +617,25 @@ class Checker {
     if (!lane) return;
     CheckEvent(r, "t_enter", r.t_enter, first_inside, "x > 0", last.t, slack);
     CheckEvent(r, "t_exit", r.t_exit, first_out, "x >= w + L", last.t, slack);
+    CheckRowsReachTheEnd(r, *lane, last);
+  }
+
+  // A robot's rows end where it leaves the RoI (x >= w + e, reached within
+  // the next few steps) or where the run ends; rows that stop earlier were
+  // cut off, and the rest of its crossing is unchecked.
+  void CheckRowsReachTheEnd(const Robot& r, const Lane& lane, const Row& last) {
+    if (!last_observable_ || last.t >= *last_observable_ - 0.5 * dt_ - Scaled(tol_, last.t)) return;
+    // A measured x (the lab) and its plan: the farther of the two.
+    const double x = std::isnan(last.x_plan) ? last.x : std::max(last.x, last.x_plan);
+    const double roi_end = lane.intersection + lane.exit;
+    // SUMO removes a robot up to two steps before its front reaches w + e.
+    const double reach = 3.0 * r.vmax * dt_ + report_.options.zone_margin_m;
+    if (x >= roi_end - reach - tol_) return;
+    rec_.Add(Kind::kMissingData, last.t, r.id, -1, roi_end - x,
+             fmt::format("its rows end at t = {} at x = {}, inside the RoI (it ends at w + e = "
+                         "{}), while the run goes on to {}: the rest of its crossing is not in "
+                         "trajectories.csv",
+                         last.t, x, roi_end, data_.summary.end_time.value_or(*last_observable_)));
   }
 
   void CheckEvent(const Robot& r, const char* name, const std::optional<double>& recorded,
@@ -595,6 +654,11 @@ class Checker {
       rec_.Add(Kind::kEventTimes, *recorded, r.id, -1, t_last - *recorded,
                fmt::format("{} = {} but no sample until t = {} shows {}", name, *recorded, t_last,
                            condition));
+    } else if (!sampled && recorded && *recorded > t_last + slack) {
+      // robots.csv says it happened; the rows stop before it.
+      rec_.Add(Kind::kMissingData, *recorded, r.id, -1, *recorded - t_last,
+               fmt::format("{} = {} but its rows end at t = {}: the samples do not cover it", name,
+                           *recorded, t_last));
     }
   }
 
@@ -824,10 +888,86 @@ class Checker {
     }
   }
 
+  // What the run says it recorded against what the files hold, and the poses
+  // of a world that records them.
+  void Completeness() {
+    constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
+    const auto& s = data_.summary;
+    std::int64_t exited = 0;
+    for (const Robot& r : data_.robots) exited += r.t_exit ? 1 : 0;
+    const auto robots = static_cast<std::int64_t>(data_.robots.size());
+    const auto rows = static_cast<std::int64_t>(data_.rows.size());
+    for (const auto& [key, said, held, what] :
+         {std::tuple{"robots_admitted", s.robots_admitted, robots, "rows of robots.csv"},
+          std::tuple{"robots_exited", s.robots_exited, exited, "robots.csv rows with a t_exit"},
+          std::tuple{"robot_steps", s.robot_steps, rows, "rows of trajectories.csv"}}) {
+      if (!said || *said == held) continue;
+      rec_.Add(
+          Kind::kMissingData, kNoTime, -1, -1, static_cast<double>(*said - held),
+          fmt::format("summary.json says \"{}\": {} but there are {} {}", key, *said, held, what));
+    }
+    if (!report_.options.check_poses) return;
+    // SUMO and the lab report where each robot is (README "Run outputs").
+    const bool world_poses = s.backend == "sumo" || s.backend == "lab";
+    if (world_poses && !data_.has_pose && !data_.rows.empty()) {
+      rec_.Add(Kind::kMissingData, kNoTime, -1, -1, 0.0,
+               fmt::format("summary.json says backend {}, whose runs record poses, but "
+                           "trajectories.csv has no pos_x, pos_y, angle columns",
+                           s.backend));
+    }
+    if (data_.has_pose) {
+      std::size_t without = 0;
+      double first_t = kNoTime;
+      for (const Row& row : data_.rows) {
+        if (row.has_pose()) continue;
+        if (without++ == 0) first_t = row.t;
+      }
+      if (without > 0) {
+        rec_.Add(Kind::kMissingData, first_t, -1, -1, static_cast<double>(without),
+                 fmt::format("{} rows of trajectories.csv have no pose (pos_x, pos_y, angle "
+                             "empty), the first at t = {}: their footprints are not checked",
+                             without, first_t));
+      }
+    }
+    if (s.backend == "lab" && !data_.has_world_poses && !data_.rows.empty()) {
+      rec_.Add(Kind::kMissingData, kNoTime, -1, -1, 0.0,
+               "summary.json says backend lab, whose runs record world_poses.csv, but the run "
+               "directory has none");
+    }
+    if (data_.has_world_poses) WorldPosesCoverTheRows();
+  }
+
+  // world_poses.csv has every body at every step of the run: each step of
+  // trajectories.csv has world poses within a step or two (a real-time run
+  // logs them at its clock's time).
+  void WorldPosesCoverTheRows() {
+    std::vector<double> times;
+    for (const detail::WorldPose& w : data_.world_poses)
+      if (times.empty() || w.t != times.back()) times.push_back(w.t);
+    const double reach = std::max(2.0 * dt_, 0.25);
+    std::size_t uncovered = 0;
+    double first_t = 0.0;
+    for (const double t : step_times_) {
+      const auto it = std::lower_bound(times.begin(), times.end(), t - reach);
+      if (it != times.end() && *it <= t + reach) continue;
+      if (uncovered++ == 0) first_t = t;
+    }
+    if (uncovered > 0) {
+      rec_.Add(Kind::kMissingData, first_t, -1, -1, static_cast<double>(uncovered),
+               fmt::format("world_poses.csv has no poses within {} s of {} times of "
+                           "trajectories.csv, the first t = {}: the bodies there are not checked",
+                           reach, uncovered, first_t));
+    }
+  }
+
   RunData& data_;
   CheckReport& report_;
   Recorder rec_;
   double tol_;
+  // The last time whose rows the run records: end_time_s - dt (or the last
+  // row's time without end_time_s); unset without either.
+  std::optional<double> last_observable_;
+  std::vector<double> step_times_;  // the distinct times of trajectories.csv, in order
   double brake_ = 2.0;
   double dt_ = 0.0;
   std::size_t step_buckets_ = 0;  // max k + 1 where every k is in [0, 4 rows + 1024), else 0
@@ -839,6 +979,22 @@ class Checker {
 }  // namespace
 
 namespace {
+
+// A zone margin m judges a robot inside its lane's zone while m < x < w + L - m:
+// with 2 m >= w + L nothing is ever inside, and (4) would pass unchecked.
+void RequireAnInsideForEveryRobot(const detail::RunData& data, const CheckOptions& options) {
+  const double m = options.zone_margin_m;
+  if (m == 0.0) return;
+  for (const Robot& r : data.robots) {
+    if (r.lane < 0) continue;
+    const double zone = data.lanes[static_cast<std::size_t>(r.lane)].intersection + r.length;
+    if (2.0 * m < zone) continue;
+    throw InputError(fmt::format(
+        "zone margin {} m (--zone-margin) leaves nothing of the zone of lane {} inside (w + L = "
+        "{} m for robot {}): it must be less than half of that",
+        m, r.lane_name, zone, r.id));
+  }
+}
 
 CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* trajectories,
                   const CheckOptions& options) {
@@ -854,6 +1010,12 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
     throw InputError(fmt::format("tracking error limit must be a finite number >= 0, got {}",
                                  *options.max_tracking_error_m));
   }
+  // NaN would make every "inside" test false: (4) and the provisional phase
+  // would pass unchecked.
+  if (!(options.zone_margin_m >= 0.0) || !std::isfinite(options.zone_margin_m)) {
+    throw InputError(
+        fmt::format("zone margin must be a finite number >= 0, got {}", options.zone_margin_m));
+  }
   std::error_code ec;
   if (!std::filesystem::is_directory(run_dir, ec)) {
     throw InputError(fmt::format("{}: not a run directory (no such directory)", run_dir.string()));
@@ -862,6 +1024,7 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
   detail::ReadGeometry(run_dir / "geometry.json", data);
   detail::ReadSummary(run_dir / "summary.json", data);
   detail::ReadRobots(run_dir / "robots.csv", data);
+  RequireAnInsideForEveryRobot(data, options);
   if (trajectories) {
     detail::TakeTrajectories(*trajectories, data);
   } else {
@@ -880,7 +1043,9 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
                        "intersection intervals [t_enter, t_exit] (robots.csv)",
                        "event times t_coord/t_enter/t_exit vs samples",
                        "provisional phase: no entry, stopping condition (9)",
-                       "consistency of the files"};
+                       "consistency of the files",
+                       "coverage: rows for every robot from arrival to leaving the RoI or the "
+                       "run's end; summary.json's counts"};
   // The lab's mocap poses of every body, in the RoI or not.
   if (std::filesystem::exists(run_dir / "world_poses.csv")) {
     detail::ReadWorldPoses(run_dir / "world_poses.csv", data);

@@ -3,15 +3,83 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <optional>
+#include <string>
+#include <system_error>
 
 #include "intman_check/checker.hpp"
+#include "report_file.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+using intman_check::InputError;
+
+// An option's value as the error shows it ('' for an empty one).
+std::string Shown(const std::string& text) { return text.empty() ? "''" : text; }
+
+// The documented bounds of the numeric options (--help): a tolerance or a
+// margin beyond them would let violations pass as checked.
+constexpr double kMaxTol = 1e-3;
+constexpr double kMaxPoseTolM = 0.05;
+constexpr double kMaxTrackingErrorM = 10.0;
+constexpr double kMaxZoneMarginM = 1.0;
+constexpr long long kMaxExamples = 1000;
+
+// `text` as a finite number in [lo, hi], or InputError naming the option.
+double Number(const char* option, const std::string& text, double lo, double hi, const char* unit) {
+  const char* begin = text.data();
+  const char* end = begin + text.size();
+  if (begin != end && *begin == '+') ++begin;
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (begin == end || ec != std::errc() || ptr != end || !std::isfinite(value) || value < lo ||
+      value > hi) {
+    throw InputError(
+        fmt::format("{} {}: must be a number in [{}, {}]{}", option, text, lo, hi, unit));
+  }
+  return value;
+}
+
+long long Integer(const char* option, const std::string& text, long long lo, long long hi) {
+  const char* begin = text.data();
+  const char* end = begin + text.size();
+  if (begin != end && *begin == '+') ++begin;
+  long long value = 0;
+  const auto [ptr, ec] = std::from_chars(begin, end, value);
+  if (begin == end || ec != std::errc() || ptr != end || value < lo || value > hi)
+    throw InputError(
+        fmt::format("{} {}: must be an integer in [{}, {}]", option, Shown(text), lo, hi));
+  return value;
+}
+
+struct Texts {  // the numeric options as given (nullopt: not given)
+  std::optional<std::string> tol, max_examples, pose_tol, max_tracking_error, zone_margin;
+};
+
+intman_check::CheckOptions Options(const Texts& t, bool no_dynamics, bool no_poses) {
+  intman_check::CheckOptions o;
+  if (t.tol) o.tol = Number("--tol", *t.tol, 0.0, kMaxTol, "");
+  if (t.max_examples)
+    o.max_examples =
+        static_cast<std::size_t>(Integer("--max-examples", *t.max_examples, 0, kMaxExamples));
+  if (t.pose_tol) o.pose_tol_m = Number("--pose-tol", *t.pose_tol, 0.0, kMaxPoseTolM, " m");
+  if (t.max_tracking_error)
+    o.max_tracking_error_m =
+        Number("--max-tracking-error", *t.max_tracking_error, 0.0, kMaxTrackingErrorM, " m");
+  if (t.zone_margin)
+    o.zone_margin_m = Number("--zone-margin", *t.zone_margin, 0.0, kMaxZoneMarginM, " m");
+  o.check_dynamics = !no_dynamics;
+  o.check_poses = !no_poses;
+  return o;
+}
+
+int Main(int argc, char** argv) {
   CLI::App app{
       "Independent safety checker for IntMan run directories: bounds (3), dynamics, rear-end "
-      "safety (6), intersection safety (4) and file consistency.\n"
+      "safety (6), intersection safety (4), file consistency and coverage.\n"
       "Optional columns of trajectories.csv turn on two more checks:\n"
       "  x_plan: the planned x [m]; the report gives max |x - x_plan| (the tracking error), and "
       "--max-tracking-error makes rows above it violations (kind \"tracking\").\n"
@@ -25,35 +93,45 @@ int main(int argc, char** argv) {
       "world_poses.csv (the lab), when present: t, robot, pos_x, pos_y, angle, length, width of "
       "every body the world tracks, in the RoI or not; every pair at each time is tested the "
       "same way.\n"
-      "Exit code 0: no violations, 1: violations found, 2: bad input."};
+      "Missing data is a violation (kind \"missing_data\"), never a pass: a robot of robots.csv "
+      "without rows, rows that stop while the robot is still in the RoI before the run's end "
+      "(summary.json \"end_time_s\"), counts of summary.json (robots_admitted, robots_exited, "
+      "robot_steps) that the files fall short of, umin/umax/end_time_s missing, and poses or "
+      "world_poses.csv missing from a sumo or lab run (unless --no-poses).\n"
+      "Exit code 0: no violations, 1: violations found, 2: bad input (one line "
+      "\"intman-check: error: ...\", nothing written)."};
   std::string run_dir;
-  std::string json_file;
-  intman_check::CheckOptions options;
+  std::optional<std::string> json_file;
+  Texts texts;
   bool no_dynamics = false;
-  bool quiet = false;
-  app.add_option("run_dir", run_dir, "run directory (geometry.json, robots.csv, ...)")->required();
-  app.add_option("--tol", options.tol,
-                 "tolerance: absolute for bounds, gaps and intervals; relative (floor 1) for the "
-                 "dynamics and recorded values")
-      ->capture_default_str();
-  app.add_option("--json", json_file, "also write the report as JSON to this file");
-  app.add_option("--max-examples", options.max_examples, "violations listed per kind")
-      ->capture_default_str();
-  app.add_option("--pose-tol", options.pose_tol_m,
-                 "pose footprints must overlap deeper than this to count [m] (robots on adjacent "
-                 "lanes touch exactly at their edges)")
-      ->capture_default_str();
-  double max_tracking_error = -1.0;
-  app.add_option("--max-tracking-error", max_tracking_error,
-                 "largest allowed |x - x_plan| [m]; without it the tracking error is only "
-                 "reported")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--zone-margin", options.zone_margin_m,
-                 "for worlds that track within b and plan with L + 2b (the lab: b): (4) and the "
-                 "provisional phase are judged this far inside the padded zones [m]")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
   bool no_poses = false;
+  bool quiet = false;
+  bool overwrite = false;
+  app.add_option("run_dir", run_dir, "run directory (geometry.json, robots.csv, ...)")->required();
+  app.add_option("--tol", texts.tol,
+                 fmt::format("tolerance: absolute for bounds, gaps and intervals; relative (floor "
+                             "1) for the dynamics and recorded values (default 1e-9, at most {})",
+                             kMaxTol));
+  app.add_option("--json", json_file,
+                 "also write the report as JSON to this new file (an existing file is refused "
+                 "unless --overwrite; it is written whole or not at all)");
+  app.add_flag("--overwrite", overwrite, "let --json replace an existing file");
+  app.add_option("--max-examples", texts.max_examples,
+                 fmt::format("violations listed per kind (default 5, at most {})", kMaxExamples));
+  app.add_option("--pose-tol", texts.pose_tol,
+                 fmt::format("pose footprints must overlap deeper than this to count [m] (robots "
+                             "on adjacent lanes touch exactly at their edges; default 1e-6, at "
+                             "most {})",
+                             kMaxPoseTolM));
+  app.add_option("--max-tracking-error", texts.max_tracking_error,
+                 fmt::format("largest allowed |x - x_plan| [m], at most {}; without it the "
+                             "tracking error is only reported",
+                             kMaxTrackingErrorM));
+  app.add_option("--zone-margin", texts.zone_margin,
+                 fmt::format("for worlds that track within b and plan with L + 2b (the lab: b): "
+                             "(4) and the provisional phase are judged this far inside the padded "
+                             "zones [m] (default 0, at most {}, and less than half of w + L)",
+                             kMaxZoneMarginM));
   app.add_flag("--no-poses", no_poses,
                "skip the pose footprint test (to see the other checks of a run with a known pose "
                "overlap)");
@@ -62,33 +140,20 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "print only the result line");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    throw InputError(fmt::format("{} (see --help)", e.what()));
   }
-  options.check_dynamics = !no_dynamics;
-  options.check_poses = !no_poses;
-  if (max_tracking_error >= 0.0) options.max_tracking_error_m = max_tracking_error;
+  const intman_check::CheckOptions options = Options(texts, no_dynamics, no_poses);
+  // Refused before the check runs; created only once the report is complete.
+  std::optional<intman_check::ReportFile> json;
+  if (json_file) json.emplace(*json_file, run_dir, overwrite);
 
-  intman_check::CheckReport report;
-  try {
-    report = intman_check::CheckRunDirectory(run_dir, options);
-  } catch (const intman_check::InputError& e) {
-    fmt::print(stderr, "intman-check: error: {}\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "intman-check: error: {}: {}\n", run_dir, e.what());
-    return 2;
-  }
-  if (!json_file.empty()) {
-    std::ofstream out(json_file);
-    out << intman_check::ReportToJson(report);
-    out.close();
-    if (!out) {
-      fmt::print(stderr, "intman-check: error: {}: cannot write the JSON report\n", json_file);
-      return 2;
-    }
-  }
+  const intman_check::CheckReport report = intman_check::CheckRunDirectory(run_dir, options);
+  if (json) json->Write(intman_check::ReportToJson(report));
   if (quiet) {
     if (report.ok()) {
       fmt::print("intman-check: {}: OK, no violations\n", run_dir);
@@ -99,4 +164,21 @@ int main(int argc, char** argv) {
     fmt::print("{}", intman_check::FormatReport(report));
   }
   return report.ok() ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Main(argc, argv);
+  } catch (const InputError& e) {
+    fmt::print(stderr, "intman-check: error: {}\n", e.what());
+    return 2;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "intman-check: error: out of memory reading the run directory\n");
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "intman-check: error: {}\n", e.what());
+    return 2;
+  }
 }

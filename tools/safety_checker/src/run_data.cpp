@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <system_error>
+#include <tuple>
 
 #include "intman_check/checker.hpp"
 
@@ -226,9 +227,51 @@ void ReadSummary(const std::filesystem::path& file, RunData& data) {
   };
   data.summary.umin = optional("umin");
   data.summary.umax = optional("umax");
+  // A run without them at the top (the lab's) has the scenario's bounds in
+  // the effective scenario it records.
+  const auto robots = json.find("scenario_config");
+  if (robots != json.end() && robots->is_object() && robots->contains("robots") &&
+      (*robots)["robots"].is_object()) {
+    const Json& r = (*robots)["robots"];
+    for (auto [key, value, from] :
+         {std::tuple{"umin_mps2", &data.summary.umin, &data.summary.umin_from},
+          std::tuple{"umax_mps2", &data.summary.umax, &data.summary.umax_from}}) {
+      if (*value || !r.contains(key)) continue;
+      if (!r[key].is_number() || !std::isfinite(r[key].get<double>())) {
+        throw InputError(
+            fmt::format("{}: \"scenario_config.robots.{}\" must be a finite number, "
+                        "got {}",
+                        file.string(), key, r[key].dump()));
+      }
+      *value = r[key].get<double>();
+      *from = fmt::format("scenario_config.robots.{}", key);
+    }
+  }
   data.summary.plan_step = optional("plan_step_s");
   data.summary.sim_step = optional("sim_step_s");
   data.summary.end_time = optional("end_time_s");
+  auto count = [&](const char* key) -> std::optional<std::int64_t> {
+    const auto it = json.find(key);
+    if (it == json.end() || it->is_null()) return std::nullopt;
+    if (!it->is_number_integer() || it->get<std::int64_t>() < 0) {
+      throw InputError(fmt::format("{}: \"{}\" must be an integer >= 0, got {}", file.string(), key,
+                                   it->dump()));
+    }
+    return it->get<std::int64_t>();
+  };
+  data.summary.robots_admitted = count("robots_admitted");
+  data.summary.robots_exited = count("robots_exited");
+  data.summary.robot_steps = count("robot_steps");
+  if (const auto it = json.find("backend"); it != json.end() && !it->is_null()) {
+    if (!it->is_string())
+      throw InputError(
+          fmt::format("{}: \"backend\" must be a string, got {}", file.string(), it->dump()));
+    data.summary.backend = it->get<std::string>();
+  }
+  if (data.summary.end_time && *data.summary.end_time < 0.0) {
+    throw InputError(fmt::format("{}: \"end_time_s\" must be >= 0, got {}", file.string(),
+                                 *data.summary.end_time));
+  }
   if (data.summary.umin && *data.summary.umin >= 0.0) {
     throw InputError(
         fmt::format("{}: \"umin\" must be negative, got {}", file.string(), *data.summary.umin));

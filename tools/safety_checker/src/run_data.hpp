@@ -63,7 +63,13 @@ struct WorldPose {
 
 struct Summary {
   std::optional<double> umin, umax, plan_step, sim_step;
+  std::string umin_from = "umin", umax_from = "umax";  // the keys they came from
   std::optional<double> end_time;  // "end_time_s": the last instant the run observed
+  // What the run says it recorded, to tell a complete run from a truncated one.
+  std::optional<std::int64_t> robots_admitted;  // rows robots.csv must have
+  std::optional<std::int64_t> robots_exited;    // robots.csv rows with a t_exit
+  std::optional<std::int64_t> robot_steps;      // rows trajectories.csv must have
+  std::string backend;                          // "sumo" and "lab" record poses; "" when not given
 };
 
 struct RunData {

@@ -24,6 +24,16 @@
 //    lanes the geometry calls compatible that still touch, e.g. a turning
 //    body sticking out of its lane.
 //
+// Missing data is a violation (Kind::kMissingData), never a pass: the files
+// must cover what the run says it did. Every robot of robots.csv that arrived
+// while the run recorded has rows; a robot's rows reach its leaving of the
+// RoI (x >= w + e, within a few steps) or the run's end (summary.json
+// "end_time_s"); t_enter/t_exit lie within its rows; summary.json's
+// robots_admitted, robots_exited and robot_steps match robots.csv and
+// trajectories.csv; a run with robots gives umin, umax (or the effective
+// scenario's robots.umin_mps2/umax_mps2) and end_time_s; a sumo or lab run
+// has its poses (and the lab its world_poses.csv, covering every step).
+//
 // Tolerance semantics (CheckOptions::tol, default 1e-9):
 //  - absolute, in the unit of the quantity, for bounds, gaps and the
 //    intersection test: v > vmax + tol, u < umin - tol, x_j - x_i < L_j - tol,
@@ -68,6 +78,12 @@ enum class Kind : int {
   kConsistency,       // files disagree with each other or with themselves
   kPoseOverlap,       // footprints from the world poses (pos_x, pos_y, angle) overlap
   kTracking,          // |x - x_plan| above CheckOptions::max_tracking_error_m
+  // The files do not cover what the run says it did: a robot of robots.csv
+  // without rows, rows that stop while the robot is still in the RoI, counts
+  // of summary.json that the files fall short of, poses or world poses that
+  // a world which records them left out. What is missing was not checked, so
+  // it cannot pass.
+  kMissingData,
   kCount
 };
 inline constexpr int kNumKinds = static_cast<int>(Kind::kCount);
@@ -167,7 +183,9 @@ Footprint FootprintFromPose(double front_x, double front_y, double angle_deg, do
 double PenetrationDepth(const Footprint& a, const Footprint& b);
 
 // Reads and verifies a run directory. Throws InputError for missing or
-// malformed files; violations are counted in the report, never thrown.
+// malformed files and for options that cannot be checked with (a tolerance
+// or margin that is negative or not finite, a zone margin of half a zone or
+// more); violations are counted in the report, never thrown.
 CheckReport CheckRunDirectory(const std::filesystem::path& run_dir,
                               const CheckOptions& options = {});
 
