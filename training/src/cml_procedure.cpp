@@ -22,6 +22,7 @@
 #include "training_files.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/output_file.hpp"
 
 namespace intman::training {
 namespace {
@@ -54,7 +55,7 @@ void RunInProcesses(const std::vector<std::function<void()>>& tasks, int jobs) {
         try {
           tasks[next]();
         } catch (const std::exception& e) {
-          std::fprintf(stderr, "intman-train: %s\n", e.what());
+          std::fprintf(stderr, "intman-train: error: %s\n", e.what());
           rc = 1;
         }
         std::fflush(nullptr);
@@ -75,15 +76,137 @@ void RunInProcesses(const std::vector<std::function<void()>>& tasks, int jobs) {
 
 std::string RateText(double rate) { return fmt::format("{:.4g}", rate); }
 
+// Collection ends when the buffer is full; this many streams without filling
+// it means the rate brings (almost) no robots, which CheckStreams refuses up
+// front: a guard against a stream that never ends the loop, not a bound.
+long MaxCollectionStreams(long phases) { return 20 * phases + 1000; }
+
+// A rate list of an option: 1 ... kMaxRates entries, each within the
+// scenario's bound (a rate to collect at is checked against its scenario's
+// streams: CheckStreams).
+void CheckRates(const std::string& option, const std::vector<double>& rates) {
+  if (rates.empty()) throw InputError(option + ": give at least one rate");
+  if (static_cast<long>(rates.size()) > train_limits::kMaxRates)
+    throw InputError(
+        fmt::format("{}: at most {} rates, got {}", option, train_limits::kMaxRates, rates.size()));
+  for (double r : rates) CheckRange(option, r, 0, limits::kMaxRatePerLane, "robots/lane/s");
+}
+
+// The buffer `path` named by `option`, or InputError "OPTION PATH: ...".
+ReplayBuffer LoadBufferOf(const std::string& option, const std::string& path) {
+  try {
+    return LoadReplayBuffer(path);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(option.empty() ? std::string(e.what()) : option + " " + e.what());
+  }
+}
+
+void RefuseOutputFile(const std::string& path, const std::string& option, bool overwrite) {
+  if (auto why = OutputFileRefusal(path, option, overwrite)) throw InputError(*why);
+}
+
+// Whether two paths name one file (either may not exist yet).
+bool SameFile(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  const fs::path ca = fs::weakly_canonical(a, ec);
+  if (ec) return a == b;
+  const fs::path cb = fs::weakly_canonical(b, ec);
+  if (ec) return a == b;
+  return ca == cb;
+}
+
+void CheckCollectSettings(const CollectSettings& c) {
+  CheckRange("--rate", c.rate, 0, limits::kMaxRatePerLane, "robots/lane/s");
+  CheckCount("--phases", c.phases, 1, train_limits::kMaxPhases);
+  CheckSeed("--seed", c.seed, train_limits::kMinCollectSeed, train_limits::kMaxCollectSeed);
+  for (double v : {c.noise_sigma, c.noise_sigma_end, c.noise_theta})
+    if (!std::isfinite(v) || !(v > 0)) throw std::invalid_argument("collect: noise must be > 0");
+}
+
+void CheckLearnSettings(const LearnSettings& l) {
+  CheckCount("--iterations", l.iterations, 1, train_limits::kMaxIterations);
+  CheckCount("--checkpoint-every", l.checkpoint_every, 0, train_limits::kMaxIterations);
+}
+
+void CheckEvaluateSettings(const EvaluateSettings& e) {
+  CheckRates("--rates", e.rates);
+  CheckCount("--streams", e.streams, 1, train_limits::kMaxStreams);
+  CheckSeed("--first-seed", e.first_seed, 0, train_limits::kMaxFirstSeed);
+}
+
+void CheckCmlSettings(const CmlSettings& c) {
+  CheckRates("--rates", c.rates);
+  if (!c.validation_rates.empty()) CheckRates("--validation-rates", c.validation_rates);
+  for (size_t i = 0; i < c.rates.size(); ++i)
+    for (size_t k = 0; k < i; ++k)
+      if (RateText(c.rates[i]) == RateText(c.rates[k]))
+        throw InputError(fmt::format(
+            "--rates: {} and {} are one rate to 4 digits (one buffer, rate-{}.imrb); give each "
+            "rate once",
+            c.rates[k], c.rates[i], RateText(c.rates[i])));
+  CheckCount("--phases", c.phases, 1, train_limits::kMaxPhases);
+  if (c.from_buffer.empty() &&
+      static_cast<long>(c.rates.size()) * c.phases > train_limits::kMaxMergedPhases)
+    throw InputError(fmt::format(
+        "--phases: {} rates x {} phases make a merged buffer of {} tuples; at most {} (fewer "
+        "rates or phases)",
+        c.rates.size(), c.phases, static_cast<long>(c.rates.size()) * c.phases,
+        train_limits::kMaxMergedPhases));
+  CheckCount("--policies", c.policies, 1, train_limits::kMaxPolicies);
+  CheckCount("--iterations", c.iterations, 1, train_limits::kMaxIterations);
+  CheckSeed("--seed", c.seed, 1, train_limits::kMaxCmlSeed);
+  CheckCount("--validation-streams", c.validation_streams, 1, train_limits::kMaxStreams);
+  CheckCount("--jobs", c.jobs, 1, train_limits::kMaxJobs);
+}
+
+// --from-buffer: a buffer of tuples of this scenario's layout and reward.
+void CheckFromBuffer(const CmlSettings& c, const ScenarioConfig& sc, NetworkCache& networks) {
+  const ReplayBuffer b = LoadBufferOf("--from-buffer", c.from_buffer);
+  if (b.transitions.empty())
+    throw InputError("--from-buffer " + c.from_buffer + ": holds no tuple to learn from");
+  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
+  if (b.header.n_r != layout.n_r || !(b.header.scales == layout.scales))
+    throw InputError(fmt::format(
+        "--from-buffer {}: a buffer of scenario {} (N_r {}, its feature scales), not of the "
+        "layout of --scenario {} (N_r {})",
+        c.from_buffer, b.header.scenario, b.header.n_r, c.scenario, layout.n_r));
+  if (b.header.reward != RewardName(c.reward))
+    throw InputError(
+        fmt::format("--from-buffer {}: its tuples were rewarded by {}, not by --reward {}",
+                    c.from_buffer, b.header.reward, RewardName(c.reward)));
+}
+
 }  // namespace
 
-void Collect(const CollectSettings& c, const std::string& out) {
-  if (c.phases < 1) throw InputError("--phases: at least 1");
-  if (c.seed < 10) throw InputError("--seed: at least 10 (its streams then avoid the test seeds)");
+void CheckRange(const std::string& option, double value, double min, double max,
+                const std::string& unit) {
+  if (std::isfinite(value) && value >= min && value <= max) return;
+  throw InputError(fmt::format("{}: must be from {} to {}{}, got {}", option, min, max,
+                               unit.empty() ? "" : " " + unit, value));
+}
+
+void CheckCount(const std::string& option, long long value, long long min, long long max) {
+  if (value >= min && value <= max) return;
+  throw InputError(
+      fmt::format("{}: must be an integer from {} to {}, got {}", option, min, max, value));
+}
+
+void CheckSeed(const std::string& option, uint64_t value, uint64_t min, uint64_t max) {
+  if (value >= min && value <= max) return;
+  throw InputError(fmt::format(
+      "{}: must be a seed from {} to {}{}, got {}", option, min, max,
+      min >= 10 && option == "--seed" ? " (its streams then avoid the test seeds)" : "", value));
+}
+
+void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
+  CheckCollectSettings(c);
+  RefuseOutputFile(out, "--out", overwrite);
   const auto start = std::chrono::steady_clock::now();
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
   NetworkCache networks;
+  CheckStreams(sc, {c.rate}, c.seed * 100000, "--rate", networks, /*min_robots=*/1.0);
   const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
+  OutputFile file(out, "--out", overwrite);
   DdpgConfig dc;
   dc.kind = c.kind;
   dc.critic = c.critic;
@@ -115,6 +238,10 @@ void Collect(const CollectSettings& c, const std::string& out) {
     return a;
   };
   for (uint64_t n = 0; static_cast<int>(buffer.transitions.size()) < c.phases; ++n) {
+    if (n >= static_cast<uint64_t>(MaxCollectionStreams(c.phases)))
+      throw std::runtime_error(
+          fmt::format("collect: {} streams at rate {} gave only {} of {} phases", n,
+                      RateText(c.rate), buffer.transitions.size(), c.phases));
     const ScenarioConfig stream = AtRate(sc, c.rate, c.seed * 100000 + n);
     CollectedStream s = CollectStream(stream, layout, networks, act);
     if (s.result.safety_violations > 0)
@@ -134,20 +261,42 @@ void Collect(const CollectSettings& c, const std::string& out) {
                    c.phases, static_cast<unsigned long long>(n + 1), Seconds(start));
   }
   buffer.header.count = static_cast<long>(buffer.transitions.size());
-  SaveReplayBuffer(buffer, out);
+  file.stream() << SerializeReplayBuffer(buffer);
+  file.Commit();
 }
 
-void Merge(const std::vector<std::string>& inputs, const std::string& out) {
+void Merge(const std::vector<std::string>& inputs, const std::string& out, bool overwrite) {
+  if (inputs.empty()) throw InputError("merge: give at least one buffer to merge");
+  RefuseOutputFile(out, "--out", overwrite);
   std::vector<ReplayBuffer> buffers;
-  for (const std::string& p : inputs) buffers.push_back(LoadReplayBuffer(p));
-  SaveReplayBuffer(MergeReplayBuffers(buffers, inputs), out);
+  for (const std::string& p : inputs) buffers.push_back(LoadBufferOf("", p));
+  ReplayBuffer merged;
+  try {
+    merged = MergeReplayBuffers(buffers, inputs);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+  OutputFile file(out, "--out", overwrite);
+  file.stream() << SerializeReplayBuffer(merged);
+  file.Commit();
 }
 
-void Learn(const LearnSettings& l, const std::string& out) {
-  if (l.iterations < 1) throw InputError("--iterations: at least 1");
+void Learn(const LearnSettings& l, const std::string& out, bool overwrite) {
+  CheckLearnSettings(l);
+  if (SameFile(out, l.buffer))
+    throw InputError("--out " + out + ": is the --buffer it learns from; give another name");
+  RefuseOutputFile(out, "--out", overwrite);
+  if (!l.checkpoint.empty()) {
+    if (SameFile(l.checkpoint, out) || SameFile(l.checkpoint, l.buffer))
+      throw InputError("--checkpoint " + l.checkpoint +
+                       ": is also the --out or the --buffer; give a file of its own");
+    // A checkpoint is replaced as learning goes on: a regular file or none.
+    RefuseOutputFile(l.checkpoint, "--checkpoint", /*overwrite=*/true);
+  }
   const auto start = std::chrono::steady_clock::now();
-  const ReplayBuffer buffer = LoadReplayBuffer(l.buffer);
-  if (buffer.transitions.empty()) throw InputError(l.buffer + ": holds no tuple to learn from");
+  const ReplayBuffer buffer = LoadBufferOf("--buffer", l.buffer);
+  if (buffer.transitions.empty())
+    throw InputError("--buffer " + l.buffer + ": holds no tuple to learn from");
   DdpgConfig dc;
   dc.kind = l.kind;
   dc.critic = l.critic;
@@ -155,14 +304,31 @@ void Learn(const LearnSettings& l, const std::string& out) {
   dc.seed = l.seed;
   MajaDdpg learner(dc);
   learner.SetData(buffer.transitions);
-  if (!l.checkpoint.empty() && fs::exists(l.checkpoint)) learner.LoadCheckpoint(l.checkpoint);
+  // Only a checkpoint of this learning is resumed from (and so removed at the
+  // end); anything else at the path is refused as it is.
+  bool own_checkpoint = false;
+  if (!l.checkpoint.empty() && fs::exists(l.checkpoint)) {
+    try {
+      learner.LoadCheckpoint(l.checkpoint);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(std::string("--checkpoint ") + e.what());
+    }
+    if (learner.iterations() > l.iterations)
+      throw InputError(fmt::format(
+          "--checkpoint {}: holds {} iterations, more than --iterations {} (nothing was changed)",
+          l.checkpoint, learner.iterations(), l.iterations));
+    own_checkpoint = true;
+  }
+  OutputFile file(out, "--out", overwrite);
   UpdateStats stats;
   while (learner.iterations() < l.iterations) {
     stats = learner.Update();
     const long it = learner.iterations();
     if (!l.checkpoint.empty() && l.checkpoint_every > 0 && it % l.checkpoint_every == 0 &&
-        it < l.iterations)
+        it < l.iterations) {
       learner.SaveCheckpoint(l.checkpoint);
+      own_checkpoint = true;
+    }
     if (l.progress && (it % 10000 == 0 || it == l.iterations))
       std::fprintf(stderr, "learn %s: %ld/%ld iterations, critic loss %.4g, Q %.4g (%.1f s)\n",
                    l.label.c_str(), it, l.iterations, stats.critic_loss, stats.actor_objective,
@@ -191,16 +357,20 @@ void Learn(const LearnSettings& l, const std::string& out) {
                                              EIGEN_MINOR_VERSION)}}},
                      {"program", "intman-train " INTMAN_TRAIN_VERSION}};
   const LearnedPolicyModel model = learner.ExportPolicy(buffer.header.scales, meta.dump());
-  WriteFileAtomically(out, SerializeLearnedPolicy(model));
-  if (!l.checkpoint.empty()) {
+  file.stream() << SerializeLearnedPolicy(model);
+  file.Commit();
+  if (own_checkpoint) {
     std::error_code ec;
     fs::remove(l.checkpoint, ec);  // the learner's own checkpoint
   }
 }
 
 std::vector<double> Evaluate(const EvaluateSettings& e) {
+  CheckEvaluateSettings(e);
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
   NetworkCache networks;
+  CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
+  CheckPolicy(AtRate(sc, e.rates.front(), e.first_seed), e.policy, networks);
   std::vector<double> means;
   for (double rate : e.rates) {
     double sum = 0;
@@ -217,9 +387,12 @@ std::vector<double> Evaluate(const EvaluateSettings& e) {
 }
 
 void RunCml(const CmlSettings& c, const std::string& dir_text) {
-  if (c.rates.empty()) throw InputError("--rates: give at least one rate");
-  if (c.policies < 1) throw InputError("--policies: at least 1");
+  CheckCmlSettings(c);
+  if (dir_text.empty()) throw InputError("--out: an empty directory name");
   const fs::path dir(dir_text);
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(dir, ec)) && !fs::is_directory(dir, ec))
+    throw InputError("--out " + dir_text + ": exists and is not a directory (give another name)");
   json settings = {{"program", "intman-train cml"},
                    {"scenario", c.scenario},
                    {"rates", c.rates},
@@ -236,11 +409,13 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
   const std::vector<double>& chosen_over =
       c.validation_rates.empty() ? c.rates : c.validation_rates;
   const fs::path settings_file = dir / "train.json";
-  std::error_code ec;
   if (fs::exists(settings_file)) {
     json found;
     try {
       found = json::parse(ReadWholeFile(settings_file.string()));
+    } catch (const std::invalid_argument& e) {
+      throw InputError(
+          fmt::format("--out {}: {} (not a directory of intman-train cml)", dir_text, e.what()));
     } catch (const json::exception&) {
       throw InputError(settings_file.string() + ": not JSON (not a directory of intman-train cml)");
     }
@@ -249,13 +424,21 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
                        ": holds a CML procedure with other settings; give another --out, or the "
                        "same settings to resume it");
   } else if (fs::exists(dir) && !fs::is_empty(dir, ec)) {
-    throw InputError(dir_text +
+    throw InputError("--out " + dir_text +
                      ": exists and holds no procedure of intman-train (nothing was changed)");
   }
-  // Loads the scenario before anything is written.
-  LoadScenario(ResolveScenarioPath(c.scenario));
-  if (!c.from_buffer.empty())
-    LoadReplayBuffer(c.from_buffer);  // refused before anything is written
+  // The scenario, its streams at every rate and the buffer to learn from are
+  // checked before anything is written.
+  {
+    const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
+    NetworkCache networks;
+    if (c.from_buffer.empty())
+      CheckStreams(sc, c.rates, 10 * c.seed * 100000, "--rates", networks, /*min_robots=*/1.0);
+    else
+      CheckFromBuffer(c, sc, networks);
+    CheckStreams(sc, chosen_over, EvaluateSettings{}.first_seed,
+                 c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
+  }
   for (const char* sub : {"buffers", "policies", "checkpoints", "validation"})
     fs::create_directories(dir / sub);
   if (!fs::exists(settings_file))
@@ -287,7 +470,7 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
     if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
     // Merge.
     merged = (dir / "merged.imrb").string();
-    if (!fs::exists(merged)) Merge(buffers, merged);
+    if (!fs::exists(merged)) Merge(buffers, merged, /*overwrite=*/false);
   }
   // Learn: the policies from their seeds, in parallel.
   tasks.clear();

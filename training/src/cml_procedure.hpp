@@ -25,6 +25,39 @@
 
 namespace intman::training {
 
+// The largest (and smallest) values intman-train takes (training/README.md
+// "Bounds"). Beyond them a command is not one this program can do in the
+// memory and time of one machine, and it is refused in one line (InputError)
+// before any work starts. Arrival rates are bounded by the scenario's
+// limits::kMaxRatePerLane, and a rate to collect at must bring at least one
+// robot a stream on average (collection would otherwise never end).
+namespace train_limits {
+// Tuples of one buffer: 6.4 kB each on the warehouse (N_r = 76), so 640 MB.
+inline constexpr long kMaxPhases = 100000;
+// cml: the merged buffer (rates x phases), which every learning process holds.
+inline constexpr long kMaxMergedPhases = 200000;
+// 10^7 iterations: about 17 hours of a core (6.3 ms each, docs/learning.md).
+inline constexpr long kMaxIterations = 10000000;
+inline constexpr long kMaxPolicies = 100;
+inline constexpr long kMaxStreams = 1000;  // per rate: evaluate, cml's validation
+inline constexpr long kMaxRates = 100;     // entries of a rate list
+inline constexpr long kMaxJobs = 256;
+// Collection seeds: S >= 10 keeps its streams S * 100000 + n clear of the test
+// (1 + n) and validation (900000 + n) seeds; S <= 10^13 keeps them below 2^63.
+inline constexpr uint64_t kMinCollectSeed = 10;
+inline constexpr uint64_t kMaxCollectSeed = 10000000000000ULL;
+// cml: the buffers' seeds are 10 S + i, the policies' 1000 S + k.
+inline constexpr uint64_t kMaxCmlSeed = 100000000000ULL;
+inline constexpr uint64_t kMaxFirstSeed = 1000000000000000000ULL;  // evaluate: 10^18
+}  // namespace train_limits
+
+// Throws InputError "OPTION: must be from MIN to MAX[ UNIT], got VALUE"
+// (finite numbers only: NaN and infinities are refused too).
+void CheckRange(const std::string& option, double value, double min, double max,
+                const std::string& unit = "");
+void CheckCount(const std::string& option, long long value, long long min, long long max);
+void CheckSeed(const std::string& option, uint64_t value, uint64_t min, uint64_t max);
+
 struct CollectSettings {
   std::string scenario;  // a preset name or a file
   double rate = 0.1;
@@ -37,10 +70,14 @@ struct CollectSettings {
   bool online = true;  // learn after every stream (Algorithm 3)
   bool progress = false;
 };
-// Writes the buffer to `out` (atomically). Throws InputError / invalid_argument.
-void Collect(const CollectSettings& settings, const std::string& out);
+// Writes the buffer to `out` (atomically); an existing `out` is refused
+// unless `overwrite`. Every setting, the scenario and its stream at the rate
+// are checked before any work (InputError).
+void Collect(const CollectSettings& settings, const std::string& out, bool overwrite = false);
 
-void Merge(const std::vector<std::string>& inputs, const std::string& out);
+// The buffers in one (atomically); an existing `out` is refused unless
+// `overwrite`. Throws InputError for a buffer that cannot be read or merged.
+void Merge(const std::vector<std::string>& inputs, const std::string& out, bool overwrite = false);
 
 struct LearnSettings {
   std::string buffer;
@@ -53,9 +90,11 @@ struct LearnSettings {
   bool progress = false;
   std::string label;  // for progress lines
 };
-// Writes the policy file to `out` (atomically); removes its checkpoint once
-// the policy is written.
-void Learn(const LearnSettings& settings, const std::string& out);
+// Writes the policy file to `out` (atomically; an existing `out` is refused
+// unless `overwrite`). An existing checkpoint is resumed from only when it is
+// one of this learning (MajaDdpg::LoadCheckpoint); anything else there is
+// refused untouched. The checkpoint is removed once the policy is written.
+void Learn(const LearnSettings& settings, const std::string& out, bool overwrite = false);
 
 struct EvaluateSettings {
   std::string scenario;
@@ -64,7 +103,8 @@ struct EvaluateSettings {
   int streams = 5;
   uint64_t first_seed = 900000;
 };
-// Mean J per rate, in the order of `rates`.
+// Mean J per rate, in the order of `rates`. The settings, the policy and the
+// streams are checked first (InputError).
 std::vector<double> Evaluate(const EvaluateSettings& settings);
 
 struct CmlSettings {
@@ -90,7 +130,9 @@ struct CmlSettings {
 // DIR/train.json (the settings; a resumed procedure must match them),
 // DIR/buffers/rate-R.imrb, DIR/merged.imrb (or settings.from_buffer),
 // DIR/policies/seed-K.policy.json (DIR/checkpoints/ while learning), DIR/validation.csv and
-// DIR/best.policy.json. Steps whose output exists are not redone.
+// DIR/best.policy.json. Steps whose output exists are not redone. Every
+// setting, the scenario's streams at every rate and the --from-buffer are
+// checked before DIR is created (InputError).
 void RunCml(const CmlSettings& settings, const std::string& dir);
 
 }  // namespace intman::training

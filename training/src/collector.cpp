@@ -5,8 +5,12 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 #include "intman/learned_policy.hpp"
 #include "run/run_observer.hpp"
+#include "scenario/baseline_policies.hpp"
+#include "util/input_error.hpp"
 
 namespace intman::training {
 namespace {
@@ -164,6 +168,37 @@ ScenarioLayout LayoutOf(const ScenarioConfig& sc, NetworkCache& networks, Reward
   l.reward = reward;
   l.max_priority = rmax;
   return l;
+}
+
+void CheckStreams(const ScenarioConfig& sc, const std::vector<double>& rates, uint64_t seed,
+                  const std::string& option, NetworkCache& networks, double min_robots) {
+  if (!sc.routes.empty())
+    throw InputError(fmt::format(
+        "{}: the robots of scenario {} come from its route file {}, which no rate changes; give "
+        "a scenario that draws its traffic",
+        option, sc.source_path.empty() ? sc.name : sc.source_path, sc.routes));
+  const size_t lanes = networks.Get(sc)->intersection.geometry.lanes().size();
+  const double duration_s = sc.timing.duration_s;
+  for (double rate : rates) {
+    const double robots = rate * static_cast<double>(lanes) * duration_s;
+    if (min_robots > 0 && !(robots >= min_robots))
+      throw InputError(fmt::format(
+          "{} {}: a stream of {} brings {:.3g} robots on average ({} robots/lane/s x {} lanes x "
+          "{} s); collecting needs at least {} (a rate of at least {:.3g} robots/lane/s)",
+          option, rate, sc.name, robots, rate, lanes, duration_s, min_robots,
+          min_robots / (static_cast<double>(lanes) * duration_s)));
+    // The stream as a run would draw it: the scenario's bounds on its size.
+    try {
+      PrepareKinematicRun(AtRate(sc, rate, seed), "ttr", networks);
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{} {}: {}", option, rate, e.what()));
+    }
+  }
+}
+
+void CheckPolicy(const ScenarioConfig& sc, const std::string& policy, NetworkCache& networks) {
+  if (auto why = PolicyProblem(policy)) throw InputError("--policy: " + *why);
+  PrepareKinematicRun(sc, policy, networks);  // loads its file: InputError "--policy: ..."
 }
 
 CollectedStream CollectStream(const ScenarioConfig& sc, const ScenarioLayout& layout,

@@ -44,6 +44,18 @@ ScenarioLayout LayoutOf(const ScenarioConfig& scenario, NetworkCache& networks,
 // The scenario at a homogeneous rate with a seed, as intman compare sets it.
 ScenarioConfig AtRate(ScenarioConfig scenario, double rate, uint64_t seed);
 
+// Checks before any work that a stream of `scenario` at each of `rates` (the
+// first seed `seed`) can run on the kinematic world: the scenario draws its
+// robots (it names no route file) and the stream is one the scenario's
+// bounds allow. With `min_robots` > 0 a rate whose stream brings fewer robots
+// than that on average is refused too (collection needs robots to record).
+// Throws InputError "OPTION RATE: ...", `option` being the rates' option.
+void CheckStreams(const ScenarioConfig& scenario, const std::vector<double>& rates, uint64_t seed,
+                  const std::string& option, NetworkCache& networks, double min_robots = 0);
+// Throws InputError "--policy: ..." unless a stream of `scenario` (at its
+// first rate) can run the policy spec (e.g. cml:file=P, a file that loads).
+void CheckPolicy(const ScenarioConfig& scenario, const std::string& policy, NetworkCache& networks);
+
 // The joint action for a joint state (N_r x 10, scaled) of which the first
 // n_real rows are real robots: N_r values, 0 for the pseudo robots.
 using ActFunction = std::function<std::vector<float>(const std::vector<float>& state, int n_real)>;

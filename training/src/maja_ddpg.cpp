@@ -7,6 +7,9 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+
+#include "util/output_file.hpp"
 
 namespace intman::training {
 namespace {
@@ -132,6 +135,45 @@ void Polyak(torch::nn::Module& target, const torch::nn::Module& net, double tau)
   auto t = target.parameters();
   auto f = net.parameters();
   for (size_t i = 0; i < t.size(); ++i) t[i].mul_(1.0 - tau).add_(f[i], tau);
+}
+
+// What a checkpoint belongs to: the learner's settings and the number of
+// tuples it learns from, as "key=value" pairs. A checkpoint of another
+// learning (another seed, kind or buffer) is refused rather than resumed.
+std::vector<std::pair<std::string, std::string>> LearningIdentity(const DdpgConfig& c,
+                                                                  long tuples) {
+  auto num = [](double v) {
+    std::ostringstream o;
+    o.precision(17);
+    o << v;
+    return o.str();
+  };
+  return {{"kind", c.kind == LearnedPolicyKind::kShared ? "shared" : "central"},
+          {"critic", c.critic == CriticKind::kSet ? "set" : "mlp"},
+          {"N_r", std::to_string(c.n_r)},
+          {"seed", std::to_string(c.seed)},
+          {"batch", std::to_string(c.batch)},
+          {"actor_lr", num(c.actor_lr)},
+          {"critic_lr", num(c.critic_lr)},
+          {"polyak", num(c.polyak)},
+          {"gamma", num(c.gamma)},
+          {"reward_scale", num(c.reward_scale)},
+          {"central_hidden", std::to_string(c.central_hidden)},
+          {"tuples", std::to_string(tuples)}};
+}
+
+std::string IdentityText(const std::vector<std::pair<std::string, std::string>>& id) {
+  std::string text = ";";
+  for (const auto& [key, value] : id) text += key + "=" + value + ";";
+  return text;
+}
+
+torch::Tensor BytesTensor(std::string text) {
+  return torch::from_blob(text.data(), {static_cast<long>(text.size())}, torch::kUInt8).clone();
+}
+
+std::string TensorBytes(const torch::Tensor& t) {
+  return {reinterpret_cast<const char*>(t.data_ptr<uint8_t>()), static_cast<size_t>(t.numel())};
 }
 
 }  // namespace
@@ -304,9 +346,13 @@ void MajaDdpg::SaveCheckpoint(const std::string& path) const {
   ar.write("draws",
            torch::from_blob(text.data(), {static_cast<long>(text.size())}, torch::kUInt8).clone());
   ar.write("iterations", torch::full({1}, d.iterations, torch::kInt64));
-  const std::string tmp = path + ".tmp";
-  ar.save_to(tmp);
-  std::filesystem::rename(tmp, path);
+  const long tuples = d.s.defined() ? d.s.size(0) : 0;
+  ar.write("learning", BytesTensor(IdentityText(LearningIdentity(config_, tuples))));
+  // Beside the file and renamed onto it: never a half-written checkpoint, and
+  // never a directory or another non-regular file replaced.
+  OutputFile file(path, "--checkpoint", /*overwrite=*/true);
+  ar.save_to(file.staging().string());
+  file.Commit();
 }
 
 void MajaDdpg::LoadCheckpoint(const std::string& path) {
@@ -314,6 +360,24 @@ void MajaDdpg::LoadCheckpoint(const std::string& path) {
   torch::serialize::InputArchive ar;
   try {
     ar.load_from(path);
+    // Checkpoints before the identity was recorded have none: resumed as before.
+    torch::Tensor learning;
+    if (ar.try_read("learning", learning)) {
+      const long tuples = d.s.defined() ? d.s.size(0) : 0;
+      const std::string found = TensorBytes(learning);
+      for (const auto& [key, value] : LearningIdentity(config_, tuples)) {
+        const std::string item = ";" + key + "=" + value + ";";
+        if (found.find(item) != std::string::npos) continue;
+        const auto at = found.find(";" + key + "=");
+        const std::string theirs =
+            at == std::string::npos
+                ? "none"
+                : found.substr(at + key.size() + 2, found.find(';', at + 1) - at - key.size() - 2);
+        throw std::invalid_argument(path + ": a checkpoint of another learning (its " + key +
+                                    " is " + theirs + ", this learning's " + value +
+                                    "); remove it or give another --checkpoint");
+      }
+    }
     auto nested = [&ar](const std::string& key, const auto& loader) {
       torch::serialize::InputArchive sub;
       ar.read(key, sub);
@@ -328,13 +392,18 @@ void MajaDdpg::LoadCheckpoint(const std::string& path) {
     torch::Tensor draws, it;
     ar.read("draws", draws);
     ar.read("iterations", it);
-    std::string text(reinterpret_cast<const char*>(draws.data_ptr<uint8_t>()),
-                     static_cast<size_t>(draws.numel()));
-    std::istringstream in(text);
+    std::istringstream in(TensorBytes(draws));
     in >> d.draws;
     d.iterations = it.item<int64_t>();
+    if (d.iterations < 0 || !in) throw std::invalid_argument(path + ": a damaged checkpoint");
   } catch (const c10::Error& e) {
     std::string what = e.what_without_backtrace();
+    throw std::invalid_argument(path + ": not a checkpoint of this learner (" +
+                                what.substr(0, what.find('\n')) + ")");
+  } catch (const std::invalid_argument&) {
+    throw;
+  } catch (const std::exception& e) {
+    std::string what = e.what();
     throw std::invalid_argument(path + ": not a checkpoint of this learner (" +
                                 what.substr(0, what.find('\n')) + ")");
   }

@@ -29,6 +29,14 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
 }
 
 std::string ReadWholeFile(const std::string& path) {
+  // Not a directory, a device or a FIFO: /dev/zero would be read for ever.
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) throw std::invalid_argument(path + ": no such file");
+  if (std::filesystem::is_directory(status))
+    throw std::invalid_argument(path + ": is a directory, not a file");
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw std::invalid_argument(path + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::invalid_argument(path + ": cannot be read");
   std::ostringstream s;
