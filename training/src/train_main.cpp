@@ -1,19 +1,33 @@
 // intman-train: the learning program (paper §IV, DESIGN §6). It links
 // libtorch; the run-time program intman does not, and runs the policy files
 // this writes with Eigen (`--policy cml:file=P`).
+//
+// Bad input is one line "intman-train: error: ..." with exit status 2, before
+// any work starts and with nothing written (README "Bad input"); a failure
+// during the work is one such line with status 1. Numbers are read here as
+// text: CLI11 reads "-1" as 2^64 - 1 for a seed and takes "nan" for a rate.
+#include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <iostream>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
 #include "cml_procedure.hpp"
+#include "scenario/scenario.hpp"
+#include "util/input_error.hpp"
 
 using namespace intman;
 using namespace intman::training;
 
 namespace {
+
+namespace tl = train_limits;
 
 CriticKind CriticOf(const std::string& s) {
   return s == "mlp" ? CriticKind::kMlp : CriticKind::kSet;
@@ -23,149 +37,350 @@ LearnedPolicyKind KindOf(const std::string& s) {
   return s == "central" ? LearnedPolicyKind::kCentral : LearnedPolicyKind::kShared;
 }
 
-}  // namespace
+// A finite decimal number, e.g. "0.15" or "1e-2" (not "nan", "inf" or "0.1x").
+double Number(const std::string& option, const std::string& text) {
+  const char* begin = text.data() + (text.size() > 1 && text[0] == '+' ? 1 : 0);
+  const char* end = text.data() + text.size();
+  double v = 0;
+  const auto [ptr, ec] = std::from_chars(begin, end, v);
+  if (text.empty() || ec != std::errc() || ptr != end || !std::isfinite(v))
+    throw InputError(fmt::format("{}: '{}' is not a finite number", option, text));
+  return v;
+}
 
-int main(int argc, char** argv) {
+std::vector<double> Numbers(const std::string& option, const std::vector<std::string>& texts) {
+  std::vector<double> v;
+  for (const std::string& t : texts) v.push_back(Number(option, t));
+  return v;
+}
+
+long long Integer(const std::string& option, const std::string& text, long long min,
+                  long long max) {
+  long long v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+    throw InputError(
+        fmt::format("{}: must be an integer from {} to {}, got '{}'", option, min, max, text));
+  CheckCount(option, v, min, max);
+  return v;
+}
+
+uint64_t Seed(const std::string& option, const std::string& text, uint64_t min, uint64_t max) {
+  uint64_t v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+    throw InputError(
+        fmt::format("{}: must be a seed from {} to {}, got '{}'", option, min, max, text));
+  CheckSeed(option, v, min, max);
+  return v;
+}
+
+std::string Range(long long min, long long max) { return fmt::format("{} ... {}", min, max); }
+
+const std::vector<std::string> kKinds{"shared", "central"};
+const std::vector<std::string> kCritics{"set", "mlp"};
+const std::vector<std::string> kRewards{"paper-14", "progress"};
+const std::string kRewardHelp =
+    "reward of a phase: paper-14 (eq. 14) or progress (each robot of V_c's share of J)";
+const std::string kCriticHelp =
+    "central critic: set (a shared encoder of each robot's features and index, summed) or "
+    "mlp (the paper's code's, on the padded vectors)";
+const std::string kRateBound = fmt::format("0 ... {}", limits::kMaxRatePerLane);
+
+// The options every learning subcommand shares (their text; read in Run*).
+struct Shared {
+  std::string reward = "paper-14", critic = "set", kind = "shared";
+  void AddReward(CLI::App* c) {
+    c->add_option("--reward", reward, kRewardHelp)
+        ->check(CLI::IsMember(kRewards))
+        ->capture_default_str();
+  }
+  void AddCriticAndKind(CLI::App* c) {
+    c->add_option("--critic", critic, kCriticHelp)
+        ->check(CLI::IsMember(kCritics))
+        ->capture_default_str();
+    c->add_option("--kind", kind, "shared (cml) or central (cmlcen)")
+        ->check(CLI::IsMember(kKinds))
+        ->capture_default_str();
+  }
+};
+
+struct CollectCommand {
+  CLI::App* app = nullptr;
+  CollectSettings s;
+  Shared shared;
+  std::string rate, phases = std::to_string(s.phases), seed = std::to_string(s.seed), out;
+  bool offline = false, overwrite = false;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("collect", "one replay buffer at one arrival rate (Algorithm 3)");
+    app->add_option("--scenario", s.scenario, "scenario preset or file")->required();
+    app->add_option("--rate", rate,
+                    "arrival rate [robots/lane/s], " + kRateBound +
+                        "; a stream at it must bring at least one robot on average")
+        ->required();
+    app->add_option("--phases", phases,
+                    "coordinated phases to collect, " + Range(1, tl::kMaxPhases))
+        ->capture_default_str();
+    app->add_option("--seed", seed,
+                    "collection seed, " + Range(tl::kMinCollectSeed, tl::kMaxCollectSeed) +
+                        "; streams S*100000+n")
+        ->capture_default_str();
+    shared.AddReward(app);
+    shared.AddCriticAndKind(app);
+    app->add_flag("--offline", offline,
+                  "act with the initial actor only (no learning while collecting)");
+    app->add_option("--out", out, "the buffer file to write (a new file)")->required();
+    app->add_flag("--overwrite", overwrite, "replace --out if it exists");
+  }
+  void Run() {
+    s.rate = Number("--rate", rate);
+    s.phases = static_cast<int>(Integer("--phases", phases, 1, tl::kMaxPhases));
+    s.seed = Seed("--seed", seed, tl::kMinCollectSeed, tl::kMaxCollectSeed);
+    s.kind = KindOf(shared.kind);
+    s.critic = CriticOf(shared.critic);
+    s.reward = RewardOf(shared.reward);
+    s.online = !offline;
+    s.progress = true;
+    Collect(s, out, overwrite);
+  }
+};
+
+struct MergeCommand {
+  CLI::App* app = nullptr;
+  std::vector<std::string> in;
+  std::string out;
+  bool overwrite = false;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("merge", "merge replay buffers of one layout");
+    app->add_option("buffers", in, "buffer files")->required();
+    app->add_option("--out", out, "the merged buffer (a new file)")->required();
+    app->add_flag("--overwrite", overwrite, "replace --out if it exists");
+  }
+  void Run() { Merge(in, out, overwrite); }
+};
+
+struct LearnCommand {
+  CLI::App* app = nullptr;
+  LearnSettings s;
+  Shared shared;
+  std::string iterations = std::to_string(s.iterations), seed = std::to_string(s.seed),
+              every = std::to_string(s.checkpoint_every), out;
+  bool overwrite = false;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("learn", "learn a policy offline from a buffer (MAJA-DDPG)");
+    app->add_option("--buffer", s.buffer, "replay buffer")->required();
+    app->add_option("--iterations", iterations,
+                    "learning iterations, " + Range(1, tl::kMaxIterations))
+        ->capture_default_str();
+    app->add_option("--seed", seed, "initialization and mini-batch seed, 0 ... 2^64 - 1")
+        ->capture_default_str();
+    shared.AddCriticAndKind(app);
+    app->add_option("--checkpoint", s.checkpoint,
+                    "checkpoint file: resumed from when it holds a checkpoint of this learning "
+                    "(anything else there is refused), removed once the policy is written");
+    app->add_option(
+           "--checkpoint-every", every,
+           "iterations between checkpoints, " + Range(0, tl::kMaxIterations) + " (0: none)")
+        ->capture_default_str();
+    app->add_option("--out", out, "the policy file to write (a new file)")->required();
+    app->add_flag("--overwrite", overwrite, "replace --out if it exists");
+  }
+  void Run() {
+    if (app->count("--checkpoint") > 0 && s.checkpoint.empty())
+      throw InputError("--checkpoint: an empty file name");
+    s.iterations = static_cast<long>(Integer("--iterations", iterations, 1, tl::kMaxIterations));
+    s.seed = Seed("--seed", seed, 0, UINT64_MAX);
+    s.checkpoint_every =
+        static_cast<long>(Integer("--checkpoint-every", every, 0, tl::kMaxIterations));
+    s.kind = KindOf(shared.kind);
+    s.critic = CriticOf(shared.critic);
+    s.progress = true;
+    s.label = fmt::format("seed {}", s.seed);
+    Learn(s, out, overwrite);
+  }
+};
+
+struct EvaluateCommand {
+  CLI::App* app = nullptr;
+  EvaluateSettings s;
+  std::vector<std::string> rates;
+  std::string streams = std::to_string(s.streams), first_seed = std::to_string(s.first_seed);
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("evaluate", "mean J of a policy per rate on validation streams");
+    app->add_option("--scenario", s.scenario, "scenario preset or file")->required();
+    app->add_option("--policy", s.policy, "policy spec, e.g. cml:file=P")->required();
+    app->add_option(
+           "--rates", rates,
+           fmt::format("rates [robots/lane/s], each {}, at most {}", kRateBound, tl::kMaxRates))
+        ->required()
+        ->delimiter(',');
+    app->add_option("--streams", streams, "streams per rate, " + Range(1, tl::kMaxStreams))
+        ->capture_default_str();
+    app->add_option("--first-seed", first_seed,
+                    "seed of the first stream, " + Range(0, tl::kMaxFirstSeed))
+        ->capture_default_str();
+  }
+  void Run() {
+    s.rates = Numbers("--rates", rates);
+    s.streams = static_cast<int>(Integer("--streams", streams, 1, tl::kMaxStreams));
+    s.first_seed = Seed("--first-seed", first_seed, 0, tl::kMaxFirstSeed);
+    const std::vector<double> j = Evaluate(s);
+    std::printf("rate,mean_J\n");
+    double sum = 0;
+    for (size_t i = 0; i < j.size(); ++i) {
+      std::printf("%g,%.6f\n", s.rates[i], j[i]);
+      sum += j[i];
+    }
+    std::printf("sum,%.6f\n", sum);
+  }
+};
+
+struct CmlCommand {
+  CLI::App* app = nullptr;
+  CmlSettings s;
+  Shared shared;
+  std::vector<std::string> rates, validation_rates;
+  std::string phases = std::to_string(s.phases), policies = std::to_string(s.policies),
+              iterations = std::to_string(s.iterations), seed = std::to_string(s.seed),
+              streams = std::to_string(s.validation_streams), jobs = std::to_string(s.jobs), out;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand("cml", "the whole Collect-Merge-Learn procedure, resumable");
+    app->add_option("--scenario", s.scenario, "scenario preset or file")->required();
+    app->add_option("--rates", rates,
+                    fmt::format("arrival rates [robots/lane/s], one buffer each: each {}, at "
+                                "most {}, distinct to 4 digits",
+                                kRateBound, tl::kMaxRates))
+        ->required()
+        ->delimiter(',');
+    app->add_option("--validation-rates", validation_rates,
+                    "rates the best policy is chosen over (default: --rates), each " + kRateBound)
+        ->delimiter(',');
+    app->add_option("--phases", phases,
+                    fmt::format("phases per buffer, {}; rates x phases at most {}",
+                                Range(1, tl::kMaxPhases), tl::kMaxMergedPhases))
+        ->capture_default_str();
+    app->add_option("--policies", policies,
+                    "policies from different seeds, " + Range(1, tl::kMaxPolicies))
+        ->capture_default_str();
+    app->add_option("--iterations", iterations,
+                    "learning iterations per policy, " + Range(1, tl::kMaxIterations))
+        ->capture_default_str();
+    app->add_option("--seed", seed, "the procedure's seed, " + Range(1, tl::kMaxCmlSeed))
+        ->capture_default_str();
+    app->add_option("--validation-streams", streams,
+                    "validation streams per rate, " + Range(1, tl::kMaxStreams))
+        ->capture_default_str();
+    shared.AddReward(app);
+    shared.AddCriticAndKind(app);
+    app->add_option("-j,--jobs", jobs, "parallel processes, " + Range(1, tl::kMaxJobs))
+        ->capture_default_str();
+    app->add_option("--from-buffer", s.from_buffer,
+                    "learn from this merged buffer instead of collecting (e.g. cmlcen from cml's)");
+    app->add_option("--out", out,
+                    "the procedure's directory: new, empty, or one of this procedure to resume")
+        ->required();
+  }
+  void Run() {
+    s.rates = Numbers("--rates", rates);
+    s.validation_rates = Numbers("--validation-rates", validation_rates);
+    s.phases = static_cast<int>(Integer("--phases", phases, 1, tl::kMaxPhases));
+    s.policies = static_cast<int>(Integer("--policies", policies, 1, tl::kMaxPolicies));
+    s.iterations = static_cast<long>(Integer("--iterations", iterations, 1, tl::kMaxIterations));
+    s.seed = Seed("--seed", seed, 1, tl::kMaxCmlSeed);
+    s.validation_streams =
+        static_cast<int>(Integer("--validation-streams", streams, 1, tl::kMaxStreams));
+    s.jobs = static_cast<int>(Integer("--jobs", jobs, 1, tl::kMaxJobs));
+    if (app->count("--from-buffer") > 0 && s.from_buffer.empty())
+      throw InputError("--from-buffer: an empty file name");
+    s.kind = KindOf(shared.kind);
+    s.critic = CriticOf(shared.critic);
+    s.reward = RewardOf(shared.reward);
+    RunCml(s, out);
+  }
+};
+
+// CLI11 answers a mistyped command with "A subcommand is required": name it,
+// as intman does. Returns false (after the one line) for an unknown command.
+bool KnownCommand(const CLI::App& app, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return true;
+  std::vector<std::string> names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    if (sub->check_name(argv[1])) return true;
+    names.push_back(sub->get_name());
+  }
+  std::cerr << fmt::format(
+      "intman-train: error: unknown command '{}' (commands of intman-train: {}; see intman-train "
+      "--help)\n",
+      argv[1], fmt::join(names, ", "));
+  return false;
+}
+
+int Main(int argc, char** argv) {
   CLI::App app{
       "intman-train: learn crossing-order policies with MAJA-DDPG and Collect-Merge-Learn"};
   app.require_subcommand(1);
-  const std::vector<std::string> kinds{"shared", "central"};
-  const std::vector<std::string> critics{"set", "mlp"};
-  std::string critic = "set", reward = "paper-14";
-  const std::vector<std::string> rewards{"paper-14", "progress"};
-  const std::string reward_help =
-      "reward of a phase: paper-14 (eq. 14) or progress (each robot of V_c's share of J)";
-  const std::string critic_help =
-      "central critic: set (a shared encoder of each robot's features and index, summed) or "
-      "mlp (the paper's code's, on the padded vectors)";
-
-  CollectSettings cs;
-  std::string collect_out, collect_kind = "shared";
-  bool offline = false;
-  auto* collect =
-      app.add_subcommand("collect", "one replay buffer at one arrival rate (Algorithm 3)");
-  collect->add_option("--scenario", cs.scenario, "scenario preset or file")->required();
-  collect->add_option("--rate", cs.rate, "arrival rate [robots/lane/s]")
-      ->required()
-      ->check(CLI::NonNegativeNumber);
-  collect->add_option("--phases", cs.phases, "coordinated phases to collect")
-      ->capture_default_str();
-  collect->add_option("--seed", cs.seed, "collection seed (>= 10); streams S*100000+n")
-      ->capture_default_str();
-  collect->add_option("--reward", reward, reward_help)
-      ->check(CLI::IsMember(rewards))
-      ->capture_default_str();
-  collect->add_option("--critic", critic, critic_help)
-      ->check(CLI::IsMember(critics))
-      ->capture_default_str();
-  collect->add_option("--kind", collect_kind, "shared (cml) or central (cmlcen)")
-      ->check(CLI::IsMember(kinds))
-      ->capture_default_str();
-  collect->add_flag("--offline", offline,
-                    "act with the initial actor only (no learning while collecting)");
-  collect->add_option("--out", collect_out, "the buffer file to write")->required();
-
-  std::vector<std::string> merge_in;
-  std::string merge_out;
-  auto* merge = app.add_subcommand("merge", "merge replay buffers of one layout");
-  merge->add_option("buffers", merge_in, "buffer files")->required()->check(CLI::ExistingFile);
-  merge->add_option("--out", merge_out, "the merged buffer")->required();
-
-  LearnSettings ls;
-  std::string learn_out, learn_kind = "shared";
-  auto* learn = app.add_subcommand("learn", "learn a policy offline from a buffer (MAJA-DDPG)");
-  learn->add_option("--buffer", ls.buffer, "replay buffer")->required();
-  learn->add_option("--iterations", ls.iterations, "learning iterations")->capture_default_str();
-  learn->add_option("--seed", ls.seed, "initialization and mini-batch seed")->capture_default_str();
-  learn->add_option("--critic", critic, critic_help)
-      ->check(CLI::IsMember(critics))
-      ->capture_default_str();
-  learn->add_option("--kind", learn_kind, "shared (cml) or central (cmlcen)")
-      ->check(CLI::IsMember(kinds))
-      ->capture_default_str();
-  learn->add_option("--checkpoint", ls.checkpoint, "checkpoint file: resumed from when it exists");
-  learn->add_option("--checkpoint-every", ls.checkpoint_every, "iterations between checkpoints")
-      ->capture_default_str();
-  learn->add_option("--out", learn_out, "the policy file to write")->required();
-
-  EvaluateSettings es;
-  auto* evaluate =
-      app.add_subcommand("evaluate", "mean J of a policy per rate on validation streams");
-  evaluate->add_option("--scenario", es.scenario, "scenario preset or file")->required();
-  evaluate->add_option("--policy", es.policy, "policy spec, e.g. cml:file=P")->required();
-  evaluate->add_option("--rates", es.rates, "rates")->required()->delimiter(',');
-  evaluate->add_option("--streams", es.streams, "streams per rate")->capture_default_str();
-  evaluate->add_option("--first-seed", es.first_seed, "seed of the first stream")
-      ->capture_default_str();
-
-  CmlSettings cm;
-  std::string cml_out, cml_kind = "shared";
-  auto* cml = app.add_subcommand("cml", "the whole Collect-Merge-Learn procedure, resumable");
-  cml->add_option("--scenario", cm.scenario, "scenario preset or file")->required();
-  cml->add_option("--rates", cm.rates, "arrival rates, one buffer each")
-      ->required()
-      ->delimiter(',');
-  cml->add_option("--validation-rates", cm.validation_rates,
-                  "rates the best policy is chosen over (default: --rates)")
-      ->delimiter(',');
-  cml->add_option("--phases", cm.phases, "phases per buffer")->capture_default_str();
-  cml->add_option("--policies", cm.policies, "policies from different seeds")
-      ->capture_default_str();
-  cml->add_option("--iterations", cm.iterations, "learning iterations per policy")
-      ->capture_default_str();
-  cml->add_option("--seed", cm.seed, "the procedure's seed")->capture_default_str();
-  cml->add_option("--validation-streams", cm.validation_streams, "validation streams per rate")
-      ->capture_default_str();
-  cml->add_option("--reward", reward, reward_help)
-      ->check(CLI::IsMember(rewards))
-      ->capture_default_str();
-  cml->add_option("--critic", critic, critic_help)
-      ->check(CLI::IsMember(critics))
-      ->capture_default_str();
-  cml->add_option("--kind", cml_kind, "shared (cml) or central (cmlcen)")
-      ->check(CLI::IsMember(kinds))
-      ->capture_default_str();
-  cml->add_option("-j,--jobs", cm.jobs, "parallel processes")->capture_default_str();
-  cml->add_option("--from-buffer", cm.from_buffer,
-                  "learn from this merged buffer instead of collecting (e.g. cmlcen from cml's)")
-      ->check(CLI::ExistingFile);
-  cml->add_option("--out", cml_out, "the procedure's directory")->required();
-
-  CLI11_PARSE(app, argc, argv);
+  CollectCommand collect;
+  MergeCommand merge;
+  LearnCommand learn;
+  EvaluateCommand evaluate;
+  CmlCommand cml;
+  collect.Add(app);
+  merge.Add(app);
+  learn.Add(app);
+  evaluate.Add(app);
+  cml.Add(app);
+  if (!KnownCommand(app, argc, argv)) return 2;
   try {
-    if (*collect) {
-      cs.kind = KindOf(collect_kind);
-      cs.critic = CriticOf(critic);
-      cs.reward = RewardOf(reward);
-      cs.online = !offline;
-      cs.progress = true;
-      Collect(cs, collect_out);
-    } else if (*merge) {
-      Merge(merge_in, merge_out);
-    } else if (*learn) {
-      ls.kind = KindOf(learn_kind);
-      ls.critic = CriticOf(critic);
-      ls.progress = true;
-      ls.label = fmt::format("seed {}", ls.seed);
-      Learn(ls, learn_out);
-    } else if (*evaluate) {
-      const std::vector<double> j = Evaluate(es);
-      std::printf("rate,mean_J\n");
-      double sum = 0;
-      for (size_t i = 0; i < j.size(); ++i) {
-        std::printf("%g,%.6f\n", es.rates[i], j[i]);
-        sum += j[i];
-      }
-      std::printf("sum,%.6f\n", sum);
-    } else if (*cml) {
-      cm.kind = KindOf(cml_kind);
-      cm.critic = CriticOf(critic);
-      cm.reward = RewardOf(reward);
-      RunCml(cm, cml_out);
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    const auto used = app.get_subcommands();
+    if (!used.empty()) {
+      std::cerr << "intman-train: error: " << e.what() << " (see intman-train "
+                << used.front()->get_name() << " --help)\n";
+    } else {
+      // No command: CLI11 says "A subcommand is required" even for --bogus.
+      const std::string what = argc < 2
+                                   ? std::string("a command is required")
+                                   : fmt::format("unknown option '{}' before a command", argv[1]);
+      std::cerr << "intman-train: error: " << what
+                << " (commands of intman-train: collect, merge, learn, evaluate, cml; see "
+                   "intman-train --help)\n";
     }
+    return 2;
+  }
+  if (*collect.app) collect.Run();
+  if (*merge.app) merge.Run();
+  if (*learn.app) learn.Run();
+  if (*evaluate.app) evaluate.Run();
+  if (*cml.app) cml.Run();
+  return 0;
+}
+
+}  // namespace
+
+// The one place where exceptions become exit codes: bad input is one line and
+// status 2; anything else that stops the work (a stream with a safety
+// violation, a disk that is full) one line and status 1.
+int main(int argc, char** argv) {
+  try {
+    return Main(argc, argv);
+  } catch (const InputError& e) {
+    std::cerr << "intman-train: error: " << e.what() << '\n';
+    return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "intman-train: %s\n", e.what());
+    std::cerr << "intman-train: error: " << e.what() << '\n';
+    return 1;
+  } catch (...) {
+    std::cerr << "intman-train: error: an unknown failure\n";
     return 1;
   }
-  return 0;
 }
