@@ -49,6 +49,9 @@ foreach(test_src ${INTMAN_TESTS})
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
   if(test_folder STREQUAL "training")
     intman_use_openblas(${test_name})  # training/CMakeLists.txt
+    # They run intman-train itself (train_bad_input_test); the asan build has no training.
+    target_compile_definitions(${test_name} PRIVATE INTMAN_TRAIN_EXE="$<TARGET_FILE:intman-train>")
+    add_dependencies(${test_name} intman-train)
   endif()
 endforeach()
 
