@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -19,7 +20,9 @@
 #include "compare/compare_mpi.hpp"
 #include "compare/compare_runner.hpp"
 #include "compare/compare_tables.hpp"
+#include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 
 namespace intman {
 namespace {
@@ -27,15 +30,28 @@ namespace {
 struct CompareOptions {
   std::string scenarios = "default", policies, rates, out, base = "ttr", backend = "sumo";
   int streams = 100;
-  uint64_t first_seed = 1;
-  int jobs = 0;  // 0: the number of cores
+  std::string first_seed = "1";  // parsed by ParseSeedOption: CLI11 wraps "-1" around
+  int jobs = 0;                  // 0: the number of cores
   bool quiet = false;
   std::string shard;               // K/N (empty: all jobs)
   std::vector<std::string> merge;  // shard directories to merge into --out
 };
 
+// Set by SIGINT/SIGTERM: the comparison stops its workers, keeps the rows
+// written so far and removes its run directories (RunComparison's `stop`).
 std::atomic<bool> g_stop{false};
-extern "C" void OnCompareSignal(int) { g_stop = true; }
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void OnCompareSignal(int signal) {
+  g_signal = signal;
+  g_stop = true;
+}
+
+void StopOnSignals() {
+  std::signal(SIGINT, OnCompareSignal);
+  std::signal(SIGTERM, OnCompareSignal);
+}
+
+int InterruptedStatus() { return 128 + (g_signal != 0 ? static_cast<int>(g_signal) : SIGINT); }
 
 std::vector<std::string> SplitList(const std::string& text, const char* option) {
   std::vector<std::string> items;
@@ -75,7 +91,14 @@ void PrintTables(const std::string& out, const std::string& base) {
 
 int Merge(const CompareOptions& o) {
   std::vector<std::filesystem::path> dirs(o.merge.begin(), o.merge.end());
-  const CompareReport r = MergeShards(dirs, o.out);
+  StopOnSignals();
+  CompareReport r;
+  try {
+    r = MergeShards(dirs, o.out, &g_stop);
+  } catch (const Interrupted&) {
+    std::cerr << fmt::format("intman: interrupted: {} is not written\n", o.out);
+    return InterruptedStatus();
+  }
   std::cout << fmt::format("{} shards merged: {} streams, {} failed, intman-check violations {}\n",
                            dirs.size(), r.jobs, r.failed, r.check_violations);
   const auto settings =
@@ -105,7 +128,7 @@ int Compare(const CompareOptions& o) {
     s.rates.push_back(v);
   }
   s.streams = o.streams;
-  s.first_seed = o.first_seed;
+  s.first_seed = ParseSeedOption(o.first_seed, "--first-seed");
   s.backend = o.backend;
   s.base_policy = o.base;
   if (!o.shard.empty()) {
@@ -121,21 +144,29 @@ int Compare(const CompareOptions& o) {
     }
   }
   if (o.jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", o.jobs));
+  if (o.jobs > kMaxWorkerProcesses)
+    throw InputError(
+        fmt::format("-j {}: at most {} worker processes", o.jobs, kMaxWorkerProcesses));
   // By default the cores of this host, shared among its ranks.
   const int workers = o.jobs > 0
                           ? o.jobs
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
                                             world.ranks_on_this_host());
-  std::signal(SIGINT, OnCompareSignal);
-  std::signal(SIGTERM, OnCompareSignal);
+  StopOnSignals();
   CompareReport r;
   if (world.active()) {
-    const auto total =
-        RunComparisonOverRanks(world, s, o.out, workers, !o.quiet && world.rank() == 0, g_stop);
+    std::optional<CompareReport> total;
+    try {
+      total =
+          RunComparisonOverRanks(world, s, o.out, workers, !o.quiet && world.rank() == 0, g_stop);
+    } catch (const Interrupted&) {  // while rank 1 merged the ranks' rows: no merge written
+      r.interrupted = true;
+      total = r;
+    }
     if (!total) return 2;  // rank 0 said why
     r = *total;
     if (world.rank() != 0) {  // rank 0 speaks for the job
-      if (r.interrupted) return 130;
+      if (r.interrupted) return InterruptedStatus();
       return r.failed == 0 && r.check_violations == 0 && r.world_collisions == 0 ? 0 : 3;
     }
   } else {
@@ -146,7 +177,7 @@ int Compare(const CompareOptions& o) {
         "intman: interrupted: {} of {} streams are in {}/streams.csv; the same command "
         "resumes it\n",
         r.done_before + r.ran, r.jobs, o.out);
-    return 130;
+    return InterruptedStatus();
   }
   std::cout << fmt::format(
       "{} streams ({} found done, {} run now in {:.1f} s), {} failed, intman-check violations "
@@ -171,14 +202,22 @@ CompareCommand AddCompareCommand(CLI::App& app) {
   c->add_option("--policies", o->policies,
                 "Policies, comma-separated (parameters with ';': bestseq:max_orders=500)");
   c->add_option("--rates", o->rates,
-                "Arrival rates [robots/lane/s], comma-separated (default: each scenario's own)");
-  c->add_option("--streams", o->streams, "Streams per scenario, policy and rate")
+                fmt::format("Arrival rates [robots/lane/s], comma-separated, each at most {} "
+                            "(default: each scenario's own)",
+                            limits::kMaxRatePerLane));
+  c->add_option("--streams", o->streams,
+                fmt::format("Streams per scenario, policy and rate (at most {}; at most {} in "
+                            "the whole comparison)",
+                            kMaxStreams, kMaxJobs))
       ->capture_default_str();
-  c->add_option("--first-seed", o->first_seed, "Seed of stream 0 (stream i: first seed + i)")
+  c->add_option("--first-seed", o->first_seed,
+                "Seed of stream 0 (stream i: first seed + i; every seed at most 2^64 - 1)")
       ->capture_default_str();
   c->add_option("--backend", o->backend, "sumo or kinematic")->capture_default_str();
   c->add_option("--base", o->base, "Base policy of E(p) and B(p)")->capture_default_str();
-  c->add_option("-j,--jobs", o->jobs, "Worker processes (default: one per core)");
+  c->add_option(
+      "-j,--jobs", o->jobs,
+      fmt::format("Worker processes (default: one per core; at most {})", kMaxWorkerProcesses));
   c->add_option("--out", o->out, "Directory of the comparison (resumed when it holds one)")
       ->required();
   c->add_flag("--quiet", o->quiet, "No progress line");

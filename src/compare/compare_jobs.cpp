@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -45,17 +47,52 @@ T Number(const std::string& text) {
 // Shortest text that reads back to the same double ("0.15", not "0.15000000000000002").
 std::string Exact(double v) { return fmt::format("{}", v); }
 
+// A whole number of compare.json within [lo, hi]; nlohmann's get<int> would
+// cast 1e10 or 2.5 silently (undefined for the first).
+long WholeNumber(const nlohmann::json& j, const char* key, long lo, long hi) {
+  const nlohmann::json& v = j.at(key);
+  if (v.is_number_unsigned()) {
+    const auto n = v.get<unsigned long long>();
+    if (n <= static_cast<unsigned long long>(hi) && static_cast<long long>(n) >= lo)
+      return static_cast<long>(n);
+  } else if (v.is_number_integer()) {
+    const auto n = v.get<long long>();
+    if (n >= lo && n <= hi) return static_cast<long>(n);
+  }
+  throw std::invalid_argument(key);
+}
+
 }  // namespace
+
+uint64_t ParseSeedOption(const std::string& text, const char* option) {
+  uint64_t v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
+    throw InputError(fmt::format("{}: '{}' is not a seed (an integer from 0 to {})", option, text,
+                                 std::numeric_limits<uint64_t>::max()));
+  return v;
+}
+
+std::string SeedRangeProblem(uint64_t first_seed, long streams) {
+  const uint64_t last_first =
+      std::numeric_limits<uint64_t>::max() - static_cast<uint64_t>(std::max(streams, 1L) - 1);
+  if (first_seed <= last_first) return "";
+  return fmt::format(
+      "--first-seed {} with --streams {}: stream i has seed first seed + i, which passes the "
+      "largest seed {} (at most {} with {} streams)",
+      first_seed, streams, std::numeric_limits<uint64_t>::max(), last_first, streams);
+}
 
 std::vector<std::string> ExpandScenarioManifests(const std::vector<std::string>& scenarios) {
   namespace fs = std::filesystem;
   std::vector<std::string> out;
   for (const std::string& s : scenarios) {
     fs::path manifest;
-    if (fs::is_regular_file(s) && fs::path(s).filename() == "manifest.json")
+    std::error_code ec;  // a name the file system refuses (too long, a loop) is no manifest
+    if (fs::is_regular_file(s, ec) && fs::path(s).filename() == "manifest.json")
       manifest = s;
-    else if (fs::is_directory(s) && !fs::exists(fs::path(s) / "scenario.toml") &&
-             fs::is_regular_file(fs::path(s) / "manifest.json"))
+    else if (fs::is_directory(s, ec) && !fs::exists(fs::path(s) / "scenario.toml", ec) &&
+             fs::is_regular_file(fs::path(s) / "manifest.json", ec))
       manifest = fs::path(s) / "manifest.json";
     if (manifest.empty()) {
       out.push_back(s);
@@ -79,7 +116,7 @@ std::vector<std::string> ExpandScenarioManifests(const std::vector<std::string>&
         throw InputError(fmt::format("{}: entry {} has no \"path\" of a scenario directory",
                                      manifest.string(), i + 1));
       const fs::path dir = manifest.parent_path() / r["path"].get<std::string>();
-      if (!fs::is_regular_file(dir / "scenario.toml"))
+      if (!fs::is_regular_file(dir / "scenario.toml", ec))
         throw InputError(fmt::format("{}: entry {}: {} holds no scenario.toml", manifest.string(),
                                      i + 1, dir.string()));
       out.push_back(dir.lexically_normal().string());
@@ -124,8 +161,24 @@ void CompareSettings::Validate() const {
     }
   }
   for (const double r : rates)
-    if (!(r >= 0)) throw InputError(fmt::format("--rates: {} is not a rate >= 0", r));
+    if (!(std::isfinite(r) && r >= 0))
+      throw InputError(fmt::format("--rates: {} is not a rate >= 0", r));
   if (streams < 1) throw InputError(fmt::format("--streams {}: at least 1", streams));
+  if (streams > kMaxStreams)
+    throw InputError(fmt::format("--streams {}: at most {}", streams, kMaxStreams));
+  // Before PlanJobs lists them: a comparison of 10^7 streams is refused, not
+  // run out of memory.
+  const double jobs = static_cast<double>(scenarios.size()) *
+                      static_cast<double>(std::max<size_t>(rates.size(), 1)) *
+                      static_cast<double>(policies.size()) * streams;
+  if (jobs > static_cast<double>(kMaxJobs))
+    throw InputError(fmt::format(
+        "--streams {}: {} scenarios x {} rates x {} policies x {} streams is {:.0f} streams; at "
+        "most {} in one comparison (shard it into comparisons of its scenarios or rates)",
+        streams, scenarios.size(), std::max<size_t>(rates.size(), 1), policies.size(), streams,
+        jobs, kMaxJobs));
+  if (const std::string why = SeedRangeProblem(first_seed, streams); !why.empty())
+    throw InputError(why);
   if (backend != "sumo" && backend != "kinematic")
     throw InputError(fmt::format("--backend {}: sumo or kinematic", backend));
   if (shard_count < 1 || shard_index < 1 || shard_index > shard_count)
@@ -153,7 +206,8 @@ CompareSettings CompareSettings::FromJson(const nlohmann::json& j, const std::st
     s.scenarios = j.at("scenarios").get<std::vector<std::string>>();
     s.policies = j.at("policies").get<std::vector<std::string>>();
     s.rates = j.at("rates").get<std::vector<double>>();
-    s.streams = j.at("streams").get<int>();
+    s.streams = static_cast<int>(WholeNumber(j, "streams", 1, kMaxStreams));
+    if (!j.at("first_seed").is_number_unsigned()) throw std::invalid_argument("first_seed");
     s.first_seed = j.at("first_seed").get<uint64_t>();
     s.backend = j.at("backend").get<std::string>();
     s.base_policy = j.at("base_policy").get<std::string>();
@@ -166,6 +220,11 @@ CompareSettings CompareSettings::FromJson(const nlohmann::json& j, const std::st
     }
   } catch (const std::exception&) {
     throw InputError(fmt::format("{}: not the settings of intman compare", file));
+  }
+  try {
+    s.Validate();
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: not the settings of intman compare ({})", file, e.what()));
   }
   return s;
 }

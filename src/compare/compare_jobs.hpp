@@ -14,6 +14,19 @@
 
 namespace intman {
 
+// The most a comparison (and optgap) may ask for: beyond them it is not a
+// comparison one machine runs (refused in one line before any work starts).
+inline constexpr int kMaxStreams = 100000;        // --streams, per scenario, policy and rate
+inline constexpr long kMaxJobs = 1000000;         // streams in a whole comparison
+inline constexpr int kMaxWorkerProcesses = 1024;  // -j
+
+// "7" -> 7; anything but a decimal integer from 0 to 2^64 - 1 is refused
+// naming `option` (CLI11 reads "-1" as 2^64 - 1).
+uint64_t ParseSeedOption(const std::string& text, const char* option);
+// Why the seeds first_seed, ..., first_seed + streams - 1 of `streams`
+// streams do not all exist (they would wrap past 2^64 - 1), or "".
+std::string SeedRangeProblem(uint64_t first_seed, long streams);
+
 struct CompareSettings {
   std::vector<std::string> scenarios;  // presets, TOML files or scenario directories
   std::vector<std::string> policies;   // policy specs (policy_registry.hpp)
@@ -27,13 +40,16 @@ struct CompareSettings {
   int shard_index = 1, shard_count = 1;
   bool RunsJob(long index) const { return index % shard_count == shard_index - 1; }
   // Throws InputError (one line naming the option) on bad settings: an empty
-  // or repeated list entry, an unknown policy, a negative rate, a base policy
-  // that is not compared, a comma in a scenario name.
+  // or repeated list entry, an unknown policy, a rate that is not a finite
+  // number >= 0, a base policy that is not compared, a comma in a scenario
+  // name, more streams than kMaxStreams or jobs than kMaxJobs, seeds that
+  // wrap past 2^64 - 1.
   void Validate() const;
   // What a resumed comparison must match (compare.json); "shard" only when
   // sharded.
   nlohmann::json ToJson() const;
-  // Back from compare.json; throws InputError naming `file` when it is not one.
+  // Back from compare.json (validated); throws InputError naming `file` when
+  // it is not one.
   static CompareSettings FromJson(const nlohmann::json& j, const std::string& file);
 };
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "compare/work_dirs.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -148,10 +149,17 @@ std::optional<CompareReport> RunComparisonOverRanks(const MpiWorld& world,
     // file it replaces there is one of an earlier merge of this comparison.
     std::vector<fs::path> shards;
     for (int r = 0; r < n; ++r) shards.push_back(ranks_dir / RankDirName(r, n));
-    const fs::path merged = dir / ".merged";
+    // A directory of this process's own (mkdtemp), so that removing it
+    // removes nothing but the merge.
+    const fs::path merged = MakeHiddenDirectory(dir, "merged");
     std::error_code ec;
-    fs::remove_all(merged, ec);  // left by a merge that was cut short: ours
-    const CompareReport m = MergeShards(shards, merged);
+    CompareReport m;
+    try {
+      m = MergeShards(shards, merged, &stop);
+    } catch (...) {
+      fs::remove_all(merged, ec);
+      throw;
+    }
     for (const auto& entry : fs::directory_iterator(merged))
       if (entry.is_regular_file()) fs::rename(entry.path(), dir / entry.path().filename());
     fs::remove_all(merged, ec);

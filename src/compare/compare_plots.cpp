@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "compare/compare_tables.hpp"
+#include "compare/work_dirs.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -103,10 +104,9 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
         timing[index] = {mean, solve};
     }
   }
-  const fs::path work = dir / ".plot";
+  // Of this process alone (mkdtemp): removed whole after, with nothing else.
+  const fs::path work = MakeHiddenDirectory(dir, "plot");
   std::error_code ec;
-  fs::remove_all(work, ec);
-  fs::create_directories(work);
   std::string script;
   int n_data = 0;
   auto data = [&](const std::string& text) {

@@ -11,18 +11,22 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include <fmt/format.h>
 
+#include "compare/compare_inputs.hpp"
 #include "compare/compare_plots.hpp"
 #include "compare/compare_tables.hpp"
 #include "compare/stream_check.hpp"
+#include "compare/work_dirs.hpp"
 #include "compare/worker_pipe.hpp"
 #include "intman/policy_registry.hpp"
 #include "intman_check/checker.hpp"
@@ -33,12 +37,33 @@
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
+#include "util/output_file.hpp"
 
 namespace intman {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The files of a comparison directory (compare_runner.hpp), each a regular
+// file when it is there.
+constexpr const char* kComparisonFiles[] = {"compare.json", "streams.csv", "timings.csv",
+                                            "failures.csv", "tables.csv"};
+
+// The scenario of one job, as `intman run` gets it from Command(): the
+// comparison's policy, rate and seed over the scenario's own values.
+ScenarioConfig JobScenario(ScenarioConfig sc, const CompareJob& job) {
+  sc.policy = RegistrySpecText(job.policy);
+  if (job.rate >= 0) {
+    sc.traffic.mode = TrafficMode::kHomogeneous;
+    sc.traffic.rate_per_lane = job.rate;
+  }
+  sc.seed = job.seed;
+  sc.source_path += job.rate >= 0 ? fmt::format(" (with intman compare --rates {})", job.rate)
+                                  : std::string(" (with intman compare's settings)");
+  return sc;
+}
 
 // Precedence and solve times of each coordinated phase.
 class PhaseTimes final : public RunObserver {
@@ -59,14 +84,7 @@ class PhaseTimes final : public RunObserver {
 StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, NetworkCache& networks,
                  const fs::path& work_dir, StreamTimings& timings) {
   const auto start = std::chrono::steady_clock::now();
-  ScenarioConfig sc = LoadScenario(ResolveScenarioPath(job.scenario));
-  sc.policy = RegistrySpecText(job.policy);
-  if (job.rate >= 0) {
-    sc.traffic.mode = TrafficMode::kHomogeneous;
-    sc.traffic.rate_per_lane = job.rate;
-  }
-  sc.seed = job.seed;
-  sc.source_path += " (with intman compare's settings)";
+  const ScenarioConfig sc = JobScenario(LoadScenario(ResolveScenarioPath(job.scenario)), job);
   sc.Validate();
   RunChoices choices;
   choices.backend = settings.backend;
@@ -158,23 +176,28 @@ std::string OneLine(std::string text) {
 
 // The text of one of the comparison's files without a last line cut short
 // (the program was killed while writing it), which is dropped from the file.
-std::string WithoutCutLine(const fs::path& file) {
-  if (!fs::exists(file)) return {};
+std::string WithoutCutLine(const fs::path& file, bool drop_cut_line = true) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(file, ec);
+  if (!fs::exists(st)) return {};
+  if (!fs::is_regular_file(st))
+    throw InputError(
+        fmt::format("{}: not a file (a comparison keeps its rows there)", file.string()));
   std::ifstream in(file, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const size_t complete = text.rfind('\n') == std::string::npos ? 0 : text.rfind('\n') + 1;
   if (complete < text.size()) {
-    fs::resize_file(file, complete);
+    if (drop_cut_line) fs::resize_file(file, complete);
     text.resize(complete);
   }
   return text;
 }
 
 // The rows already in streams.csv.
-std::map<long, StreamRow> ReadDoneRows(const fs::path& file, const std::vector<CompareJob>& jobs) {
+std::map<long, StreamRow> ReadDoneRows(const fs::path& file, const std::vector<CompareJob>& jobs,
+                                       bool drop_cut_line = true) {
   std::map<long, StreamRow> rows;
-  if (!fs::exists(file)) return rows;
-  std::istringstream lines(WithoutCutLine(file));
+  std::istringstream lines(WithoutCutLine(file, drop_cut_line));
   std::string line;
   long number = 0;
   while (std::getline(lines, line)) {
@@ -203,7 +226,8 @@ std::map<long, StreamRow> ReadDoneRows(const fs::path& file, const std::vector<C
 // Rewrites `file` with its header and data lines sorted by their first field
 // (the job index), atomically.
 void SortByIndex(const fs::path& file) {
-  if (!fs::exists(file)) return;
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return;
   std::ifstream in(file);
   std::string header, line;
   std::getline(in, header);
@@ -212,19 +236,38 @@ void SortByIndex(const fs::path& file) {
     if (!line.empty()) by_index[std::strtol(line.c_str(), nullptr, 10)] = line;
   std::string text = header + "\n";
   for (const auto& [index, l] : by_index) text += l + "\n";
-  const fs::path partial =
-      file.parent_path() / fmt::format(".{}.partial", file.filename().string());
-  WriteTextFile(partial, text);
-  fs::rename(partial, file);
+  OutputFile sorted(file, "", /*overwrite=*/true);  // a hidden file of its own beside it
+  sorted.stream() << text;
+  sorted.Commit();
 }
 
 FILE* OpenAppend(const fs::path& file, const std::string& header) {
-  const bool fresh = !fs::exists(file) || fs::file_size(file) == 0;
+  std::error_code ec;
+  const bool fresh = !fs::exists(file, ec) || fs::file_size(file, ec) == 0;
   FILE* f = std::fopen(file.c_str(), "a");
   if (!f) throw InputError(fmt::format("{}: cannot write", file.string()));
   if (fresh) std::fprintf(f, "%s\n", header.c_str());
   std::fflush(f);
   return f;
+}
+
+// Ends the workers of an interrupted comparison within a second: SIGTERM,
+// and SIGKILL for any still there 0.3 s later (a worker in a long solve, or
+// one whose SUMO caught SIGTERM). What they leave in .runs is removed after.
+template <class Child>
+void EndWorkers(const std::vector<Child>& children) {
+  for (const Child& c : children) ::kill(c.pid, SIGTERM);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(300);
+  for (const Child& c : children) {
+    while (std::chrono::steady_clock::now() < deadline) {
+      siginfo_t info{};
+      if (::waitid(P_PID, static_cast<id_t>(c.pid), &info, WEXITED | WNOHANG | WNOWAIT) != 0 ||
+          info.si_pid != 0)
+        break;  // it has ended (reaped by the caller)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ::kill(c.pid, SIGKILL);  // (a no-op on one that has ended but is not reaped)
+  }
 }
 
 std::string Duration(double s) {
@@ -235,40 +278,61 @@ std::string Duration(double s) {
 
 }  // namespace
 
-void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path& dir) {
-  settings.Validate();
-  const nlohmann::json wanted = settings.ToJson();
+namespace {
+
+// Each file of a comparison in DIR is a file, and .runs a directory, where
+// they are there: else one line naming it, before anything is written.
+void CheckComparisonFiles(const fs::path& dir) {
   std::error_code ec;
-  const fs::path settings_file = dir / "compare.json";
-  if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec))
-      throw InputError(fmt::format("{}: not a directory", dir.string()));
-    if (fs::exists(settings_file, ec)) {
-      nlohmann::json found;
-      try {
-        found = nlohmann::json::parse(std::ifstream(settings_file));
-      } catch (const nlohmann::json::exception& e) {
-        throw InputError(fmt::format("{}: not intman compare's settings", settings_file.string()));
-      }
-      if (found.value("program", "") != "intman compare")
-        throw InputError(fmt::format("{}: not intman compare's settings", settings_file.string()));
-      if (found != wanted) {
-        std::string differs;
-        for (const auto& [key, value] : wanted.items())
-          if (!found.contains(key) || found[key] != value)
-            differs += (differs.empty() ? "" : ", ") + key;
-        throw InputError(fmt::format(
-            "{}: holds a comparison with other settings ({}); give another --out, or the "
-            "same settings to resume it",
-            dir.string(), differs));
-      }
-    } else if (!fs::is_empty(dir, ec)) {
-      throw InputError(
-          fmt::format("{}: exists and holds no comparison of intman compare (nothing was changed)",
-                      dir.string()));
-    }
+  for (const char* name : kComparisonFiles) {
+    const fs::file_status st = fs::status(dir / name, ec);
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      throw InputError(fmt::format(
+          "{}: not a file (intman compare keeps its {} there); move it away, or give another --out",
+          (dir / name).string(), name));
   }
-  // Every scenario loads, with every rate, before anything is written.
+  const fs::file_status runs = fs::symlink_status(dir / ".runs", ec);
+  if (fs::exists(runs) && !fs::is_directory(runs))
+    throw InputError(fmt::format(
+        "{}: not a directory (intman compare runs its streams there); move it away, or give "
+        "another --out",
+        (dir / ".runs").string()));
+}
+
+// The comparison DIR/compare.json records; throws InputError unless it is one
+// of `settings`.
+nlohmann::json ReadRecordedComparison(const fs::path& dir, const CompareSettings& settings) {
+  const fs::path file = dir / "compare.json";
+  nlohmann::json found;
+  try {
+    found = nlohmann::json::parse(std::ifstream(file));
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(fmt::format("{}: not intman compare's settings", file.string()));
+  }
+  if (!found.is_object() || found.value("program", "") != "intman compare")
+    throw InputError(fmt::format("{}: not intman compare's settings", file.string()));
+  nlohmann::json recorded_settings = found;
+  recorded_settings.erase("inputs");
+  const nlohmann::json wanted = settings.ToJson();
+  if (recorded_settings != wanted) {
+    std::string differs;
+    for (const auto& [key, value] : wanted.items())
+      if (!recorded_settings.contains(key) || recorded_settings[key] != value)
+        differs += (differs.empty() ? "" : ", ") + key;
+    throw InputError(fmt::format(
+        "{}: holds a comparison with other settings ({}); give another --out, or the same "
+        "settings to resume it",
+        dir.string(), differs.empty() ? "keys it has and these do not" : differs));
+  }
+  return found;
+}
+
+// Every job as its worker will run it: each scenario loads (once), takes the
+// rates, its policies load their files, and every stream's scenario passes
+// Validate() (its bounds on rates, durations and robots) before any stream
+// starts.
+void CheckEveryJob(const CompareSettings& settings) {
+  std::map<std::string, ScenarioConfig> loaded;
   for (const std::string& name : settings.scenarios) {
     ScenarioConfig sc = LoadScenario(ResolveScenarioPath(name));
     if (!sc.routes.empty() && !settings.rates.empty())
@@ -286,16 +350,48 @@ void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path&
         throw InputError(fmt::format("--policies {} on scenario {}: {}", policy, name, e.what()));
       }
     }
-    for (const double rate : settings.rates) {
-      sc.traffic.mode = TrafficMode::kHomogeneous;
-      sc.traffic.rate_per_lane = rate;
-      sc.source_path += " (with intman compare's settings)";
-      sc.Validate();
-    }
+    loaded.emplace(name, std::move(sc));
   }
+  for (const CompareJob& job : PlanJobs(settings))
+    JobScenario(loaded.at(job.scenario), job).Validate();
+}
+
+}  // namespace
+
+void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path& dir) {
+  settings.Validate();
+  std::error_code ec;
+  const fs::path settings_file = dir / "compare.json";
+  std::optional<nlohmann::json> found;  // the comparison DIR holds
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec))
+      throw InputError(fmt::format("{}: not a directory", dir.string()));
+    CheckComparisonFiles(dir);
+    if (fs::exists(settings_file, ec))
+      found = ReadRecordedComparison(dir, settings);
+    else if (!fs::is_empty(dir, ec))
+      throw InputError(
+          fmt::format("{}: exists and holds no comparison of intman compare (nothing was changed)",
+                      dir.string()));
+  }
+  CheckEveryJob(settings);
+  // A resumed comparison is the same comparison: its streams would come out
+  // as its rows did.
+  const nlohmann::json inputs = ComparisonInputs(settings);
+  if (found)
+    if (const auto why =
+            InputsChange(found->contains("inputs") ? (*found)["inputs"] : nlohmann::json(), inputs))
+      throw InputError(fmt::format(
+          "{}: holds a comparison whose streams would not come out as its rows did: {}; give "
+          "another --out, or restore what changed to resume it",
+          dir.string(), *why));
   fs::create_directories(dir, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create: {}", dir.string(), ec.message()));
-  if (!fs::exists(settings_file)) WriteTextFile(settings_file, wanted.dump(2) + "\n");
+  if (!found) {
+    nlohmann::json wanted = settings.ToJson();
+    wanted["inputs"] = inputs;
+    WriteTextFile(settings_file, wanted.dump(2) + "\n");
+  }
 }
 
 CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir, int workers,
@@ -317,7 +413,7 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
   report.jobs = static_cast<long>(pending.size() + done.size());  // this shard's
 
   const fs::path work_dir = dir / ".runs";
-  fs::remove_all(work_dir, ec);  // left by a comparison that was killed: ours only
+  RemoveRunLeftovers(work_dir);  // of a comparison that was killed; a user's files stay
   if (!pending.empty()) {
     fs::create_directories(work_dir);
     FILE* rows = OpenAppend(rows_file, StreamRow::CsvHeader());
@@ -442,9 +538,10 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
       }
     }
     report.interrupted = static_cast<bool>(stop);
-    for (Child& c : children) {
+    for (Child& c : children)
       if (c.jobs_fd >= 0) ::close(c.jobs_fd);
-      if (report.interrupted) ::kill(c.pid, SIGTERM);
+    if (report.interrupted) EndWorkers(children);
+    for (Child& c : children) {
       int status = 0;
       ::waitpid(c.pid, &status, 0);
       ::close(c.results_fd);
@@ -454,7 +551,7 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
     std::fclose(failures);
     if (progress) std::cerr << "\n";
   }
-  fs::remove_all(work_dir, ec);  // only run directories of ours, already checked
+  RemoveRunLeftovers(work_dir);  // our run directories, checked or cut short
   if (report.interrupted) {
     report.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return report;
@@ -477,7 +574,8 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
   return report;
 }
 
-CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& out) {
+CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& out,
+                          const std::atomic<bool>* stop) {
   if (shards.empty()) throw InputError("--merge: give the shard directories");
   std::error_code ec;
   if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec)))
@@ -487,6 +585,7 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
   int count = 0;                         // N of the shards K/N
   std::map<int, fs::path> by_shard;
   std::map<long, std::string> rows, timings, failures;
+  nlohmann::json inputs;  // what the streams of the first shard depended on
   for (const fs::path& dir : shards) {
     const fs::path file = dir / "compare.json";
     nlohmann::json j;
@@ -502,6 +601,12 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
     if (whole->ToJson() != unsharded.ToJson())
       throw InputError(fmt::format("{}: a shard of another comparison than {}", dir.string(),
                                    shards.front().string()));
+    if (by_shard.empty()) inputs = j.value("inputs", nlohmann::json());
+    if (j.value("inputs", nlohmann::json()) != inputs)
+      throw InputError(fmt::format(
+          "{}: a shard of the same settings as {} but other inputs (another build of intman, or "
+          "a scenario or policy file that changed in between)",
+          dir.string(), shards.front().string()));
     if (!by_shard.emplace(s.shard_index, dir).second)
       throw InputError(fmt::format("--merge: shard {}/{} given twice ({} and {})", s.shard_index,
                                    s.shard_count, by_shard[s.shard_index].string(), dir.string()));
@@ -510,7 +615,8 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
       throw InputError(fmt::format("{}: shard {}/{} among shards of {}", dir.string(),
                                    s.shard_index, s.shard_count, count));
     const std::vector<CompareJob> jobs = PlanJobs(s);
-    const std::map<long, StreamRow> done = ReadDoneRows(dir / "streams.csv", jobs);
+    const std::map<long, StreamRow> done =
+        ReadDoneRows(dir / "streams.csv", jobs, /*drop_cut_line=*/false);
     long expected = 0;
     for (const CompareJob& job : jobs) expected += s.RunsJob(job.index);
     if (static_cast<long>(done.size()) != expected)
@@ -532,15 +638,31 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
   }
   if (static_cast<int>(by_shard.size()) != count)
     throw InputError(fmt::format("--merge: {} of the {} shards given", by_shard.size(), count));
-  fs::create_directories(out, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create: {}", out.string(), ec.message()));
+  // Written apart and renamed into place: an interrupted or failed merge
+  // leaves no half-merged `out`.
+  fs::path target = out.lexically_normal();
+  if (target.filename().empty()) target = target.parent_path();
+  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  fs::create_directories(parent, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot create: {}", parent.string(), ec.message()));
+  const fs::path staging = MakeHiddenDirectory(parent, target.filename().string() + ".partial");
+  struct RemoveUnlessMoved {
+    fs::path dir;
+    bool moved = false;
+    ~RemoveUnlessMoved() {
+      std::error_code ignored;
+      if (!moved) fs::remove_all(dir, ignored);  // made by mkdtemp above: ours alone
+    }
+  } staged{staging};
   auto write = [&](const char* name, const std::string& header,
                    const std::map<long, std::string>& lines) {
     std::string text = header + "\n";
     for (const auto& [index, line] : lines) text += line + "\n";
-    WriteTextFile(out / name, text);
+    WriteTextFile(staging / name, text);
   };
-  WriteTextFile(out / "compare.json", whole->ToJson().dump(2) + "\n");
+  nlohmann::json settings_json = whole->ToJson();
+  if (!inputs.is_null()) settings_json["inputs"] = inputs;
+  WriteTextFile(staging / "compare.json", settings_json.dump(2) + "\n");
   write("streams.csv", StreamRow::CsvHeader(), rows);
   write("timings.csv", StreamTimings::CsvHeader(), timings);
   write("failures.csv", "index,command,error", failures);
@@ -552,8 +674,14 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
     report.world_collisions += all.back().world_collisions;
     report.failed += all.back().status != "ok";
   }
-  WriteTables(all, whole->base_policy, out / "tables.csv");
-  report.plots_problem = WritePlots(out, *whole);
+  WriteTables(all, whole->base_policy, staging / "tables.csv");
+  report.plots_problem = WritePlots(staging, *whole);
+  if (stop && *stop) throw Interrupted(SIGINT);
+  // Onto a missing or empty directory (rename(2) replaces an empty one).
+  if (::rename(staging.c_str(), target.c_str()) != 0)
+    throw InputError(fmt::format("{}: cannot write the merged comparison there: {}",
+                                 target.string(), std::strerror(errno)));
+  staged.moved = true;
   report.jobs = static_cast<long>(all.size());
   report.done_before = report.jobs;
   return report;

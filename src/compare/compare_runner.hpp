@@ -10,7 +10,10 @@
 //   timings.csv    one row per stream: wall, precedence and solve times
 //   failures.csv   streams that failed: the command that reproduces each
 //   tables.csv     per scenario, policy and rate (compare_tables.hpp)
-//   .runs/         run directories while their stream is checked
+//   .runs/         run directories while their stream is checked (only what
+//                  the workers wrote there is removed: work_dirs.hpp)
+//   compare.json also records what the streams depend on (compare_inputs.hpp):
+//   a comparison is resumed only when none of that has changed.
 #include <atomic>
 #include <filesystem>
 #include <optional>
@@ -50,8 +53,11 @@ CompareReport RunComparison(const CompareSettings& settings, const std::filesyst
 // finished) into `out` (new or empty), as one unsharded run of the same
 // settings writes it: the same streams.csv and tables.csv. Throws InputError
 // for shards of different comparisons, a shard missing or given twice, an
-// unfinished shard, or an `out` that holds anything.
+// unfinished shard, or an `out` that holds anything. The merge is written
+// beside `out` and renamed into place; `stop` (when given and set) stops it
+// before that with Interrupted, leaving nothing.
 CompareReport MergeShards(const std::vector<std::filesystem::path>& shards,
-                          const std::filesystem::path& out);
+                          const std::filesystem::path& out,
+                          const std::atomic<bool>* stop = nullptr);
 
 }  // namespace intman
