@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <csignal>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -9,8 +10,10 @@
 
 #include <fmt/format.h>
 
+#include "compare/compare_jobs.hpp"
 #include "compare/optgap.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -18,22 +21,42 @@ namespace {
 
 struct OptGapOptions {
   OptGapSettings settings;
-  int jobs = 0;  // 0: one per core
+  std::string first_seed = "1";  // parsed by ParseSeedOption: CLI11 wraps "-1" around
+  int jobs = 0;                  // 0: one per core
   std::string out;
   bool quiet = false;
 };
 
+// Set by SIGINT/SIGTERM (to its number); RunOptGap polls it and ends its
+// workers, and the staging directory of --out goes with the unwinding.
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void OnOptGapSignal(int signal) { g_interrupted = signal; }
+
 int OptGap(const OptGapOptions& o) {
   if (o.jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", o.jobs));
   OptGapSettings settings = o.settings;
+  settings.first_seed = ParseSeedOption(o.first_seed, "--first-seed");
   settings.jobs =
       o.jobs > 0 ? o.jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   settings.Validate();
   settings.show_progress = !o.quiet;
+  settings.interrupted = &g_interrupted;
+  std::signal(SIGINT, OnOptGapSignal);
+  std::signal(SIGTERM, OnOptGapSignal);
   // Before the work: a refused --out costs nothing.
   OutputDirectory out(o.out, OutputKind::kOptGap);
-  const std::vector<OptGapInstance> instances = RunOptGap(settings);
-  const auto plot_problem = WriteOptGap(out, settings, instances);
+  std::vector<OptGapInstance> instances;
+  std::optional<std::string> plot_problem;
+  try {
+    instances = RunOptGap(settings);
+    plot_problem = WriteOptGap(out, settings, instances);
+    ThrowIfInterrupted(&g_interrupted);  // asked for while the outputs were written
+  } catch (const Interrupted& e) {
+    std::cerr << fmt::format(
+        "intman: interrupted (signal {}): {} is not written (an earlier output there is kept)\n",
+        e.signal(), o.out);
+    return 128 + e.signal();
+  }
   out.Commit();
 
   // The order that must hold: bound >= combined >= bestseq >= ttr. Combined
@@ -80,23 +103,35 @@ OptGapCommand AddOptGapCommand(CLI::App& app) {
   OptGapSettings& s = o->settings;
   c->add_option("--scenario", s.scenario, "Scenario: preset, TOML file or scenario directory")
       ->capture_default_str();
-  c->add_option("--rate", s.rate, "Arrival rate [robots/lane/s]")->capture_default_str();
-  c->add_option("--streams", s.streams, "Streams (stream i has seed first seed + i)")
+  c->add_option("--rate", s.rate,
+                "Arrival rate [robots/lane/s] (the scenario's bounds: scenarios/README.md)")
       ->capture_default_str();
-  c->add_option("--first-seed", s.first_seed, "Seed of stream 0")->capture_default_str();
-  c->add_option("--duration", s.duration_s, "Arrival window of each stream [s]")
+  c->add_option("--streams", s.streams,
+                fmt::format("Streams (stream i has seed first seed + i; at most {})", kMaxStreams))
       ->capture_default_str();
-  c->add_option("--horizon", s.horizon_s, "Coordinated-phase horizon T_h [s]")
+  c->add_option("--first-seed", o->first_seed, "Seed of stream 0 (every seed at most 2^64 - 1)")
       ->capture_default_str();
-  c->add_option("--max-vp", s.max_vp, "Compare the instances with |V_p| up to this")
+  c->add_option("--duration", s.duration_s,
+                "Arrival window of each stream [s] (the scenario's bounds: scenarios/README.md)")
+      ->capture_default_str();
+  c->add_option("--horizon", s.horizon_s,
+                "Coordinated-phase horizon T_h [s], a multiple of the scenario's plan step")
+      ->capture_default_str();
+  c->add_option(
+       "--max-vp", s.max_vp,
+       fmt::format("Compare the instances with |V_p| up to this (at most {})", kMaxComparedVp))
       ->capture_default_str();
   c->add_option("--backend", s.backend, "kinematic or sumo")->capture_default_str();
   c->add_flag("!--no-bound", s.bound, "Skip the certified upper bound (CBC)");
   c->add_option("--bound-time-limit", s.bound_time_limit_s,
-                "CBC's time limit per instance; the bound stays valid when it is hit [s]")
+                fmt::format("CBC's time limit per instance; the bound stays valid when it is hit "
+                            "[s] (at most {})",
+                            kMaxBoundTimeLimitS))
       ->capture_default_str();
   c->add_option("-j,--jobs", o->jobs,
-                "Worker processes, each running one stream at a time (default: one per core)");
+                fmt::format("Worker processes, each running one stream at a time (default: one "
+                            "per core; at most {})",
+                            kMaxWorkerProcesses));
   c->add_option("--out", o->out, "Output directory")->required();
   c->add_flag("--quiet", o->quiet, "No progress lines");
   return {c, [o] { return OptGap(*o); }};

@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "compare/compare_jobs.hpp"
 #include "compare/compare_plots.hpp"
 #include "compare/worker_pipe.hpp"
 #include "intman/certified_bound.hpp"
@@ -28,6 +29,7 @@
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -153,22 +155,37 @@ double Percentile90(std::vector<double> v) {
 }  // namespace
 
 void OptGapSettings::Validate() const {
-  if (!(rate > 0)) throw InputError(fmt::format("--rate {}: must be > 0", rate));
+  if (!(std::isfinite(rate) && rate > 0))
+    throw InputError(fmt::format("--rate {}: must be a finite number > 0", rate));
   if (streams < 1) throw InputError(fmt::format("--streams {}: at least 1", streams));
-  if (!(duration_s > 0)) throw InputError(fmt::format("--duration {}: must be > 0", duration_s));
-  if (!(horizon_s > 0)) throw InputError(fmt::format("--horizon {}: must be > 0", horizon_s));
+  if (streams > kMaxStreams)
+    throw InputError(fmt::format("--streams {}: at most {}", streams, kMaxStreams));
+  if (const std::string why = SeedRangeProblem(first_seed, streams); !why.empty())
+    throw InputError(why);
+  if (!(std::isfinite(duration_s) && duration_s > 0))
+    throw InputError(fmt::format("--duration {}: must be a finite number > 0", duration_s));
+  if (!(std::isfinite(horizon_s) && horizon_s > 0))
+    throw InputError(fmt::format("--horizon {}: must be a finite number > 0", horizon_s));
   if (max_vp < 1) throw InputError(fmt::format("--max-vp {}: at least 1", max_vp));
-  if (!(bound_time_limit_s > 0))
-    throw InputError(fmt::format("--bound-time-limit {}: must be > 0", bound_time_limit_s));
+  if (max_vp > kMaxComparedVp)
+    throw InputError(fmt::format("--max-vp {}: at most {}", max_vp, kMaxComparedVp));
+  if (!(std::isfinite(bound_time_limit_s) && bound_time_limit_s > 0))
+    throw InputError(
+        fmt::format("--bound-time-limit {}: must be a finite number > 0", bound_time_limit_s));
+  if (bound_time_limit_s > kMaxBoundTimeLimitS)
+    throw InputError(fmt::format("--bound-time-limit {}: at most {} s", bound_time_limit_s,
+                                 kMaxBoundTimeLimitS));
   if (jobs < 1) throw InputError(fmt::format("-j {}: at least 1", jobs));
+  if (jobs > kMaxWorkerProcesses)
+    throw InputError(fmt::format("-j {}: at most {} worker processes", jobs, kMaxWorkerProcesses));
   if (backend != "sumo" && backend != "kinematic")
     throw InputError(fmt::format("--backend {}: sumo or kinematic", backend));
 }
 
-std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
-  settings.Validate();
-  // Loaded here, before any worker starts, so that a bad scenario is refused
-  // up front in one line.
+namespace {
+
+// The scenario of every stream but its seed: the scenario with the options.
+ScenarioConfig OptGapScenario(const OptGapSettings& settings) {
   ScenarioConfig base = LoadScenario(ResolveScenarioPath(settings.scenario));
   base.policy = "bestseq";
   base.traffic.mode = TrafficMode::kHomogeneous;
@@ -176,30 +193,56 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
   base.timing.duration_s = settings.duration_s;
   base.timing.warmup_s = std::min(base.timing.warmup_s, settings.duration_s / 2);
   base.timing.horizon_s = settings.horizon_s;
-  base.source_path += " (with intman optgap's settings)";
-  base.Validate();
-  auto run_stream = [&](int i, NetworkCache& networks, std::vector<OptGapInstance>& out) {
-    ScenarioConfig sc = base;
-    sc.seed = settings.first_seed + static_cast<uint64_t>(i);
-    RunChoices choices;
-    choices.backend = settings.backend;
-    choices.rates_option = "--rate";
-    PreparedRun run = PrepareRun(sc, choices, networks);
+  base.source_path += " (with intman optgap --rate, --duration and --horizon)";
+  return base;
+}
+
+ScenarioConfig StreamScenario(const ScenarioConfig& base, const OptGapSettings& settings, int i) {
+  ScenarioConfig sc = base;
+  sc.seed = settings.first_seed + static_cast<uint64_t>(i);
+  return sc;
+}
+
+RunChoices OptGapChoices(const OptGapSettings& settings) {
+  RunChoices choices;
+  choices.backend = settings.backend;
+  choices.rates_option = "--rate";
+  return choices;
+}
+
+bool IsInterrupted(const OptGapSettings& settings) {
+  return settings.interrupted && *settings.interrupted;
+}
+
+}  // namespace
+
+std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
+  settings.Validate();
+  // Every stream's scenario checked, and the first one prepared (its network,
+  // its robots), here before any worker starts: bad settings are refused up
+  // front in one line. The workers inherit the prepared networks.
+  const ScenarioConfig base = OptGapScenario(settings);
+  for (int i = 0; i < settings.streams; ++i) StreamScenario(base, settings, i).Validate();
+  NetworkCache networks;
+  PrepareRun(StreamScenario(base, settings, 0), OptGapChoices(settings), networks);
+  auto run_stream = [&](int i, std::vector<OptGapInstance>& out) {
+    const ScenarioConfig sc = StreamScenario(base, settings, i);
+    PreparedRun run = PrepareRun(sc, OptGapChoices(settings), networks);
     run.strategy = std::make_unique<OptGapProbe>(settings, i, sc.seed, out);
     Execute(run, {});
   };
 
   const int workers = std::min(settings.jobs, settings.streams);
   std::vector<OptGapInstance> instances;
-  if (workers <= 1) {
-    NetworkCache networks;
-    for (int i = 0; i < settings.streams; ++i) run_stream(i, networks, instances);
+  if (workers <= 1 && !settings.interrupted) {
+    for (int i = 0; i < settings.streams; ++i) run_stream(i, instances);
     return instances;
   }
 
   // One worker process per stream, `workers` at a time (processes, not
   // threads: MUMPS and CBC are not known to be thread-safe). A worker sends
-  // back 'K' and its instances as bytes, or 'E' and a one-line message.
+  // back 'K' and its instances as bytes, 'I' and the one line of an input
+  // error, or 'E' and a one-line message.
   static_assert(std::is_trivially_copyable_v<OptGapInstance>);
   struct Worker {
     int stream = -1;
@@ -219,16 +262,21 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
     if (pid == 0) {
       ::close(fds[0]);
       for (const Worker& w : running) ::close(w.fd);
-      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      std::signal(SIGINT, SIG_IGN);   // the parent decides, and ends us with SIGKILL
+      std::signal(SIGTERM, SIG_DFL);  // (not the parent's handler)
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
       if (getppid() == 1) _exit(3);
       std::string answer;
       try {
-        NetworkCache networks;
         std::vector<OptGapInstance> mine;
-        run_stream(i, networks, mine);
+        run_stream(i, mine);
         answer.push_back('K');  // (not = "K": GCC 12 warns falsely on it)
         answer.append(reinterpret_cast<const char*>(mine.data()),
                       mine.size() * sizeof(OptGapInstance));
+      } catch (const InputError& e) {
+        answer.clear();
+        answer.push_back('I');
+        answer += e.what();
       } catch (const std::exception& e) {
         answer.clear();
         answer.push_back('E');
@@ -241,19 +289,27 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
     ::close(fds[1]);
     running.push_back({i, pid, fds[0], {}});
   };
+  // The workers write nothing but their pipe: SIGKILL ends one at once,
+  // whatever it is computing and whatever handler its solvers installed.
   auto stop_all = [&] {
     for (Worker& w : running) {
-      ::kill(w.pid, SIGTERM);
+      ::kill(w.pid, SIGKILL);
       ::waitpid(w.pid, nullptr, 0);
       ::close(w.fd);
     }
     running.clear();
   };
+  auto stop_if_interrupted = [&] {
+    if (!IsInterrupted(settings)) return;
+    stop_all();
+    throw Interrupted(static_cast<int>(*settings.interrupted));
+  };
   while (next < settings.streams && static_cast<int>(running.size()) < workers) start(next++);
   while (!running.empty()) {
+    stop_if_interrupted();
     std::vector<pollfd> fds;
     for (const Worker& w : running) fds.push_back({w.fd, POLLIN, 0});
-    if (::poll(fds.data(), fds.size(), -1) < 0) {
+    if (::poll(fds.data(), fds.size(), 100) < 0) {  // a tenth of a second: the flag
       if (errno == EINTR) continue;
       stop_all();
       throw std::runtime_error("optgap: poll failed");
@@ -274,6 +330,10 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
       const Worker done = std::move(w);
       running.erase(running.begin() + static_cast<long>(k));
       const bool exited = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      if (exited && !done.bytes.empty() && done.bytes[0] == 'I') {
+        stop_all();
+        throw InputError(done.bytes.substr(1));
+      }
       if (!exited || done.bytes.empty() || done.bytes[0] == 'E' ||
           (done.bytes.size() - 1) % sizeof(OptGapInstance) != 0) {
         stop_all();
@@ -290,6 +350,7 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
       if (next < settings.streams) start(next++);
     }
   }
+  stop_if_interrupted();
   for (auto& mine : by_stream) instances.insert(instances.end(), mine.begin(), mine.end());
   return instances;
 }

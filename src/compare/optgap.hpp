@@ -13,6 +13,7 @@
 // beside the paper's, and of bestseq's gap to the bound (UB - C_BS) / UB), computation_time.png
 // (per-robot CPU time of combined, bestseq and ttr per |V_p|, Fig. 5), optgap.json (the
 // settings and the seeds).
+#include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -36,8 +37,21 @@ struct OptGapSettings {
   double bound_time_limit_s = 120.0;  // CBC's limit per instance [s]
   int jobs = 1;                       // worker processes, one stream each at a time
   bool show_progress = false;
-  void Validate() const;  // throws InputError naming the option
+  // Set (to the signal's number) by a signal handler: RunOptGap then ends its
+  // workers and throws Interrupted within a second. When given, every stream
+  // runs in a worker process (even with jobs = 1), so that a search or a
+  // bound that looks at no flag (CBC installs its own SIGINT handler) is
+  // ended with its process.
+  const volatile std::sig_atomic_t* interrupted = nullptr;
+  // Throws InputError naming the option: values out of their range (the
+  // bounds below; the scenario's own, ScenarioConfig::Validate, are checked
+  // by RunOptGap on the scenario these settings make).
+  void Validate() const;
 };
+
+// The largest |V_p| compared (--max-vp), and CBC's longest time limit [s].
+inline constexpr int kMaxComparedVp = 100;
+inline constexpr double kMaxBoundTimeLimitS = 86400.0;
 
 struct OptGapInstance {
   int stream = 0;
@@ -74,6 +88,9 @@ struct OptGapRow {  // table.csv
 };
 
 // Runs the streams and returns every compared instance, in stream order.
+// Every stream's scenario is made and checked (Validate, and the first one
+// prepared) before any stream starts: bad settings throw InputError then.
+// Throws Interrupted when `settings.interrupted` is set during the work.
 std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings);
 
 std::vector<OptGapRow> TabulateOptGap(const std::vector<OptGapInstance>& instances, int max_vp);
