@@ -15,6 +15,7 @@
 // Ties keep the first order found, heuristics first. The search is
 // deterministic unless `max_seconds` stops it.
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -124,7 +125,9 @@ class BestSequenceStrategy final : public CoordinationStrategy {
   double max_seconds_;
 };
 
-double ParameterOr(const PolicySpec& spec, const std::string& key, double fallback) {
+// A positive number at most `max` (`what_max` says it in the message).
+double ParameterOr(const PolicySpec& spec, const std::string& key, double fallback, double max,
+                   const std::string& what_max) {
   const auto it = spec.parameters.find(key);
   if (it == spec.parameters.end()) return fallback;
   size_t used = 0;
@@ -134,9 +137,9 @@ double ParameterOr(const PolicySpec& spec, const std::string& key, double fallba
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != it->second.size() || !(value > 0))
+  if (used != it->second.size() || !(value > 0) || !(value <= max))
     throw std::invalid_argument("policy 'bestseq': " + key + "=" + it->second +
-                                ": must be a positive number");
+                                ": must be a positive number, at most " + what_max);
   return value;
 }
 
@@ -153,11 +156,12 @@ PolicyEntry BestSequencePolicyEntry() {
                    "wall time per coordinated phase at most [s] (default: none; not "
                    "reproducible when it stops the search)"}};
   e.make_strategy = [](const PolicySpec& spec, const PolicyContext&) {
-    const double orders = ParameterOr(spec, "max_orders", 5000);
-    if (orders != static_cast<double>(static_cast<long>(orders)))
+    // Bounded before the cast: a double beyond long's range does not convert.
+    const double orders = ParameterOr(spec, "max_orders", 5000, 1e12, "1e12");
+    if (orders != std::floor(orders))
       throw std::invalid_argument("policy 'bestseq': max_orders must be a whole number");
-    return std::make_unique<BestSequenceStrategy>(static_cast<long>(orders),
-                                                  ParameterOr(spec, "max_seconds", 0.0));
+    return std::make_unique<BestSequenceStrategy>(
+        static_cast<long>(orders), ParameterOr(spec, "max_seconds", 0.0, 86400, "86400 s"));
   };
   return e;
 }

@@ -155,9 +155,9 @@ PolicyEntry CombinedPolicyEntry() {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != it->second.size() || orders < 1)
+      if (used != it->second.size() || orders < 1 || orders > 1'000'000'000'000)
         throw std::invalid_argument("policy 'combined': max_orders=" + it->second +
-                                    ": must be a whole number >= 1");
+                                    ": must be a whole number from 1 to 1e12");
     }
     bool bound = false;
     if (const auto it = spec.parameters.find("bound"); it != spec.parameters.end()) {

@@ -18,15 +18,28 @@ std::vector<std::filesystem::path> SearchDirs(const char* env, const char* build
   return dirs;
 }
 
+// A name as a message shows it: one line, and not a page long.
+std::string Shown(const std::string& name) {
+  std::string s = name.size() > 200 ? name.substr(0, 200) + "..." : name;
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+  return s;
+}
+
 }  // namespace
 
 std::string ResolveScenarioPath(const std::string& scenario) {
   namespace fs = std::filesystem;
-  if (fs::is_regular_file(scenario)) return scenario;
+  // The error_code forms: a name the system refuses (too long, say) is a
+  // scenario that is not there, not a filesystem_error.
+  std::error_code ec;
+  const auto is_file = [&ec](const fs::path& p) { return fs::is_regular_file(p, ec); };
+  const auto is_dir = [&ec](const fs::path& p) { return fs::is_directory(p, ec); };
+  if (is_file(scenario)) return scenario;
   // A scenario directory (as `intman scenario generate` writes them) holds its
   // scenario in scenario.toml.
   const fs::path in_dir = fs::path(scenario) / "scenario.toml";
-  if (fs::is_directory(scenario) && fs::is_regular_file(in_dir)) return in_dir.string();
+  if (is_dir(scenario) && is_file(in_dir)) return in_dir.string();
   const bool looks_like_name =
       scenario.find('/') == std::string::npos && fs::path(scenario).extension() != ".toml";
   // A preset name wins over a directory of that name without scenario.toml,
@@ -35,18 +48,18 @@ std::string ResolveScenarioPath(const std::string& scenario) {
     for (const auto& dir :
          SearchDirs("INTMAN_SCENARIO_DIR", INTMAN_SOURCE_SCENARIO_DIR, "scenarios")) {
       const auto p = dir / (scenario + ".toml");
-      if (fs::is_regular_file(p)) return p.string();
+      if (is_file(p)) return p.string();
     }
-    if (!fs::is_directory(scenario))
-      ThrowInputError(scenario,
+    if (!is_dir(scenario))
+      ThrowInputError(Shown(scenario),
                       "no such scenario file or preset (presets: default, sim-1 ... sim-9, lab, "
                       "long-approach)");
   }
-  if (fs::is_directory(scenario))
+  if (is_dir(scenario))
     ThrowInputError(scenario,
                     "is a directory without scenario.toml (not a scenario directory written by "
                     "'intman scenario generate')");
-  ThrowInputError(scenario, "scenario file not found");
+  ThrowInputError(Shown(scenario), "scenario file not found");
 }
 
 std::string ResolveNetworkPath(const std::string& network) {
@@ -55,7 +68,8 @@ std::string ResolveNetworkPath(const std::string& network) {
   const std::string name = network.substr(1);
   for (const auto& dir : SearchDirs("INTMAN_NETWORK_DIR", INTMAN_BUILD_NET_DIR, "networks")) {
     const auto p = dir / (name + ".net.xml");
-    if (fs::is_regular_file(p)) return p.string();
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec)) return p.string();
   }
   ThrowInputError(network, "built-in network not found (was the project built and installed?)");
 }
