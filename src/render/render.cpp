@@ -14,6 +14,7 @@
 #include "render/scene_renderer.hpp"
 #include "render/trajectory_reader.hpp"
 #include "render/video_encoder.hpp"
+#include "render/video_output.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -28,16 +29,76 @@ fs::path PartialName(const fs::path& out) {
          fmt::format(".{}.intman-partial{}", out.stem().string(), out.extension().string());
 }
 
-void CheckOutput(const fs::path& out, bool overwrite, const char* what) {
-  std::error_code ec;
-  if (fs::exists(out, ec) && !overwrite)
-    throw InputError(fmt::format("{}: exists (pass --overwrite to replace it)", out.string()));
-  if (fs::exists(out, ec) && !fs::is_regular_file(out, ec))
-    throw InputError(fmt::format("{}: not a file", out.string()));
-  const fs::path dir = out.parent_path().empty() ? fs::path(".") : out.parent_path();
-  if (!fs::is_directory(dir, ec))
-    throw InputError(fmt::format("{}: no such directory for the {}", dir.string(), what));
+void CheckSize(cv::Size size, int min_width, int min_height, const char* what) {
+  if (size.width < min_width || size.height < min_height || size.width > kMaxFrameSide ||
+      size.height > kMaxFrameSide)
+    throw InputError(fmt::format("--size {}x{}: a {} is from {}x{} to {}x{} pixels", size.width,
+                                 size.height, what, min_width, min_height, kMaxFrameSide,
+                                 kMaxFrameSide));
 }
+
+void CheckTime(const char* option, const std::optional<double>& t) {
+  if (t && !(std::isfinite(*t) && *t >= 0.0))
+    throw InputError(fmt::format("--{} {}: must be a time >= 0 [s]", option, *t));
+}
+
+// --frames: a new directory in one that exists, or an empty one.
+void CheckFramesDirectory(const fs::path& frames, const fs::path& out) {
+  if (frames.empty()) return;
+  std::error_code ec;
+  const fs::file_status st = fs::status(frames, ec);
+  if (fs::exists(st)) {
+    if (!fs::is_directory(st) || !fs::is_empty(frames, ec))
+      throw InputError(
+          fmt::format("--frames {}: exists and is not an empty directory", frames.string()));
+  } else {
+    const fs::path parent = frames.has_parent_path() ? frames.parent_path() : fs::path(".");
+    if (!fs::is_directory(parent, ec))
+      throw InputError(fmt::format("--frames {}: the directory {} does not exist", frames.string(),
+                                   parent.string()));
+  }
+  if (fs::weakly_canonical(fs::absolute(frames), ec) == fs::weakly_canonical(fs::absolute(out), ec))
+    throw InputError(fmt::format("--frames {}: is the video's own name", frames.string()));
+}
+
+// The PNG frames of --frames: removed, with the directory if it was made
+// here, unless the render completes.
+class FramesDirectory {
+ public:
+  explicit FramesDirectory(fs::path dir) : dir_(std::move(dir)) {
+    if (dir_.empty()) return;
+    std::error_code ec;
+    created_ = fs::create_directory(dir_, ec);
+    if (ec)
+      throw InputError(fmt::format("--frames {}: cannot create: {}", dir_.string(), ec.message()));
+  }
+  ~FramesDirectory() {
+    if (committed_ || dir_.empty()) return;
+    std::error_code ec;
+    for (const fs::path& f : written_) fs::remove(f, ec);
+    if (created_) fs::remove(dir_, ec);
+  }
+  FramesDirectory(const FramesDirectory&) = delete;
+  FramesDirectory& operator=(const FramesDirectory&) = delete;
+  void Write(long i, const cv::Mat& frame) {
+    if (dir_.empty()) return;
+    const fs::path png = dir_ / fmt::format("frame_{:06d}.png", i);
+    written_.push_back(png);
+    bool ok = false;
+    try {
+      ok = cv::imwrite(png.string(), frame);
+    } catch (const cv::Exception&) {
+      ok = false;
+    }
+    if (!ok) throw InputError(fmt::format("{}: cannot write", png.string()));
+  }
+  void Commit() { committed_ = true; }
+
+ private:
+  fs::path dir_;
+  bool created_ = false, committed_ = false;
+  std::vector<fs::path> written_;
+};
 
 // Removes the partial file unless committed.
 class PartialFile {
@@ -73,39 +134,59 @@ double NiceStep(double range, int ticks) {
 
 }  // namespace
 
-VideoReport RenderVideo(const RunScene& scene, const fs::path& out, const VideoOptions& o) {
-  if (!(o.fps > 0) || !(o.fps <= 240))
-    throw InputError(fmt::format("--fps {}: must be in (0, 240]", o.fps));
-  if (!(o.speed > 0)) throw InputError(fmt::format("--speed {}: must be positive", o.speed));
+void CheckVideoOptions(const fs::path& out, const VideoOptions& o) {
+  if (!(o.fps >= kMinFps && o.fps <= kMaxFps))
+    throw InputError(
+        fmt::format("--fps {}: must be in [{}, {}] frames per second", o.fps, kMinFps, kMaxFps));
+  if (!(o.speed >= kMinSpeed && o.speed <= kMaxSpeed))
+    throw InputError(
+        fmt::format("--speed {}: must be in [{}, {}] simulated seconds per second of video",
+                    o.speed, kMinSpeed, kMaxSpeed));
   if (o.codec != "h264" && o.codec != "mpeg4")
-    throw InputError(fmt::format("--codec {}: must be h264 or mpeg4", o.codec));
+    throw InputError(
+        fmt::format("--codec {}: must be h264 or mpeg4", o.codec.empty() ? "''" : o.codec));
+  CheckSize(o.size, kMinVideoWidth, kMinVideoHeight, "video");
   if (o.size.width % 2 != 0 || o.size.height % 2 != 0)  // YUV 4:2:0 halves both
     throw InputError(fmt::format("--size {}x{}: width and height must be even for a video",
                                  o.size.width, o.size.height));
+  CheckTime("from", o.from_s);
+  CheckTime("to", o.to_s);
+  if (o.from_s && o.to_s && !(*o.to_s > *o.from_s))
+    throw InputError(
+        fmt::format("--from {} --to {}: the time window is empty", *o.from_s, *o.to_s));
+  if (auto why = VideoOutputProblem(out, o.out_option, o.overwrite)) throw InputError(*why);
+  CheckFramesDirectory(o.frames_dir, out);
+}
+
+VideoReport RenderVideo(const RunScene& scene, const fs::path& out, const VideoOptions& o) {
+  CheckVideoOptions(out, o);
   VideoReport report;
   report.from_s = o.from_s.value_or(0.0);
   report.to_s = o.to_s.value_or(scene.end_time_s);
+  if (o.from_s && *o.from_s >= scene.end_time_s)
+    throw InputError(
+        fmt::format("--from {}: at or after the run's end ({} s)", *o.from_s, scene.end_time_s));
+  if (o.to_s && *o.to_s > scene.end_time_s + 1e-9)
+    throw InputError(fmt::format("--to {}: after the run's end ({} s)", *o.to_s, scene.end_time_s));
   if (!(report.to_s > report.from_s))
-    throw InputError(fmt::format("time window [{}, {}] s: empty", report.from_s, report.to_s));
-  CheckOutput(out, o.overwrite, "video");
-  if (!o.frames_dir.empty()) {
-    std::error_code ec;
-    if (fs::exists(o.frames_dir, ec) && !fs::is_empty(o.frames_dir, ec))
-      throw InputError(fmt::format("{}: exists and is not empty", o.frames_dir.string()));
-    fs::create_directories(o.frames_dir, ec);
-    if (ec)
-      throw InputError(fmt::format("{}: cannot create: {}", o.frames_dir.string(), ec.message()));
-  }
+    throw InputError(fmt::format("time window [{}, {}] s: empty (the run ends at {} s)",
+                                 report.from_s, report.to_s, scene.end_time_s));
+  const double frame_dt = o.speed / o.fps;  // simulated seconds per frame
+  const double frames = std::floor((report.to_s - report.from_s) / frame_dt + 1e-9) + 1;
+  if (!(frames <= static_cast<double>(kMaxFrames)))
+    throw InputError(fmt::format(
+        "[{}, {}] s at --fps {} and --speed {}: {:.0f} frames, more than {} (a higher --speed, a "
+        "lower --fps or a shorter --from/--to window)",
+        report.from_s, report.to_s, o.fps, o.speed, frames, kMaxFrames));
+  const long total = static_cast<long>(frames);
   const SceneRenderer renderer(scene, o.size);
   TrajectoryReader reader(scene.dir / "trajectories.csv");  // checks the header first
   PartialFile file(PartialName(out), out);
   VideoEncoder encoder(file.path(), out.string(), o.size, o.fps,
                        o.codec == "h264" ? VideoCodec::kH264 : VideoCodec::kMpeg4);
   report.codec = encoder.codec() == VideoCodec::kH264 ? "H.264" : "MPEG-4";
+  FramesDirectory frames_dir(o.frames_dir);
 
-  const double frame_dt = o.speed / o.fps;  // simulated seconds per frame
-  const long total =
-      static_cast<long>(std::floor((report.to_s - report.from_s) / frame_dt + 1e-9)) + 1;
   const TrajectoryStep empty;
   TrajectoryStep shown, next;  // shown: latest step <= frame time; next: read ahead
   bool has_next = reader.Next(next);
@@ -121,29 +202,34 @@ VideoReport RenderVideo(const RunScene& scene, const fs::path& out, const VideoO
     const bool current = shown.t > t - scene.sim_step_s + 1e-9;
     renderer.Draw(t, current ? shown : empty, frame);
     encoder.Write(frame);
-    if (!o.frames_dir.empty()) {
-      const fs::path png = o.frames_dir / fmt::format("frame_{:06d}.png", i);
-      if (!cv::imwrite(png.string(), frame))
-        throw InputError(fmt::format("{}: cannot write", png.string()));
-    }
+    frames_dir.Write(i, frame);
     if (o.progress) o.progress(i + 1, total);
   }
   encoder.Finish();
   report.frames = total;
   file.Commit();
+  frames_dir.Commit();
   return report;
 }
 
+void CheckSpaceTimeOptions(const fs::path& out, cv::Size size, bool overwrite) {
+  CheckSize(size, kMinPictureWidth, kMinPictureHeight, "space-time picture");
+  if (auto why = PictureOutputProblem(out, "-o", overwrite)) throw InputError(*why);
+}
+
 void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, bool overwrite) {
-  CheckOutput(out, overwrite, "picture");
-  if (size.width < 640 || size.height < 480)
-    throw InputError(fmt::format("picture size {}x{}: at least 640x480", size.width, size.height));
+  CheckSpaceTimeOptions(out, size, overwrite);
   const double t0 = 0.0, t1 = std::max(scene.end_time_s, 1.0);
   const int n = static_cast<int>(scene.lanes.size());
   const int cols = n > 4 ? (n + 1) / 2 : n, rows = n > 4 ? 2 : 1;
   const int title_h = 50;
   const int pw = size.width / cols, ph = (size.height - title_h) / rows;
   const int ml = 52, mr = 10, mt = 24, mb = 34;  // panel margins (axes, labels)
+  constexpr int kMinPlot = 40;                   // pixels of a panel's plot, each way
+  if (pw - ml - mr < kMinPlot || ph - mt - mb < kMinPlot)
+    throw InputError(fmt::format(
+        "--size {}x{}: too small for the {} lanes of the run (at least {}x{} pixels)", size.width,
+        size.height, n, cols * (ml + mr + kMinPlot), title_h + rows * (mt + mb + kMinPlot)));
   cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
   const cv::Scalar ink(30, 30, 30), own(80, 80, 230), other(185, 185, 185), band(238, 238, 238);
 
@@ -171,12 +257,15 @@ void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, 
   // robot's line (from its previous row) onto a layer drawn over the bands.
   std::map<int, std::vector<unsigned char>> occupied;
   for (const auto& [id, p] : panels) occupied[id].assign(static_cast<size_t>(p.area.width), 0);
+  // A pixel column of the plot, clamped as a double: a time far outside the
+  // run must not overflow an int.
+  auto column = [&](const Panel& p, double t) {
+    return std::clamp(px(p, t, 0).x - p.area.x, -1.0, p.area.width + 1.0);
+  };
   auto mark = [&](int lane, double ta, double tb, unsigned char bit) {
     const Panel& p = panels.at(lane);
-    const int a =
-        std::clamp(static_cast<int>(std::floor(px(p, ta, 0).x)) - p.area.x, 0, p.area.width - 1);
-    const int b =
-        std::clamp(static_cast<int>(std::ceil(px(p, tb, 0).x)) - p.area.x, a + 1, p.area.width);
+    const int a = std::clamp(static_cast<int>(std::floor(column(p, ta))), 0, p.area.width - 1);
+    const int b = std::clamp(static_cast<int>(std::ceil(column(p, tb))), a + 1, p.area.width);
     for (int c = a; c < b; ++c) occupied[lane][static_cast<size_t>(c)] |= bit;
   };
   cv::Mat lines(size, CV_8UC3, cv::Scalar(0, 0, 0));
@@ -267,8 +356,13 @@ void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, 
       "grey while one of a conflicting lane does (never both: (4))",
       cv::Point(10, 40), cv::FONT_HERSHEY_SIMPLEX, 0.42, ink, 1, cv::LINE_AA);
   PartialFile file(PartialName(out), out);
-  if (!cv::imwrite(file.path().string(), img))
-    throw InputError(fmt::format("{}: cannot write", out.string()));
+  bool written = false;
+  try {
+    written = cv::imwrite(file.path().string(), img);
+  } catch (const cv::Exception& e) {
+    throw InputError(fmt::format("-o {}: cannot write: {}", out.string(), e.what()));
+  }
+  if (!written) throw InputError(fmt::format("-o {}: cannot write", out.string()));
   file.Commit();
 }
 

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <system_error>
 
@@ -34,7 +36,7 @@ Json ReadJson(const fs::path& file) {
 
 template <class T>
 T Field(const fs::path& file, const Json& j, const char* key, const std::string& where) {
-  if (!j.contains(key))
+  if (!j.is_object() || !j.contains(key))
     throw InputError(fmt::format("{}: {}\"{}\" is missing", file.string(), where, key));
   try {
     return j.at(key).get<T>();
@@ -42,6 +44,30 @@ T Field(const fs::path& file, const Json& j, const char* key, const std::string&
     throw InputError(fmt::format("{}: {}\"{}\" has the wrong type", file.string(), where, key));
   }
 }
+
+// A lane id: an integer JSON number (nlohmann would truncate 1.5 to 1).
+int Id(const fs::path& file, const Json& value, const std::string& where) {
+  if (!value.is_number_integer() || value.get<long long>() < std::numeric_limits<int>::min() ||
+      value.get<long long>() > std::numeric_limits<int>::max())
+    throw InputError(fmt::format("{}: {}a lane id must be an integer, got {}", file.string(), where,
+                                 value.dump()));
+  return value.get<int>();
+}
+
+// A number in [lo, hi] (JSON reads 1e400 as infinity).
+double Number(const fs::path& file, const Json& j, const char* key, const std::string& where,
+              double lo, double hi, bool lo_open = false) {
+  const double v = Field<double>(file, j, key, where);
+  if (!std::isfinite(v) || v < lo || (lo_open && v == lo) || v > hi)
+    throw InputError(fmt::format("{}: {}\"{}\" = {}: must be in {}{}, {}]", file.string(), where,
+                                 key, v, lo_open ? "(" : "[", lo, hi));
+  return v;
+}
+
+// Lengths of a lane, of a robot, and times beyond any run intman writes.
+constexpr double kMaxLengthM = 1e4;
+constexpr double kMaxRobotSizeM = 100.0;
+constexpr double kMaxTimeS = 1e9;
 
 void ReadRobots(const fs::path& file, RunScene& scene) {
   RequireFile(file);
@@ -55,15 +81,21 @@ void ReadRobots(const fs::path& file, RunScene& scene) {
       SceneRobot r;
       r.id = render_csv::Integer(file, line, "robot", f[0]);
       r.lane = render_csv::Integer(file, line, "lane", f[1]);
-      r.priority = render_csv::Integer(file, line, "priority", f[2]);
+      r.priority = render_csv::Number(file, line, "priority", f[2]);
       r.length_m = render_csv::Number(file, line, "length", f[3]);
       r.t_enter = render_csv::OptionalNumber(file, line, "t_enter", f[4]);
       r.t_exit = render_csv::OptionalNumber(file, line, "t_exit", f[5]);
       r.width_m = render_csv::Number(file, line, "width", f[6]);
+      for (const auto& [column, v] :
+           {std::pair{"length", r.length_m}, std::pair{"width", r.width_m}})
+        if (!(v > 0.0 && v <= kMaxRobotSizeM))
+          throw InputError(fmt::format("{}:{}: {} {}: must be in (0, {}] m", file.string(), line,
+                                       column, v, kMaxRobotSizeM));
       if (!scene.lanes.count(r.lane))
         throw InputError(
             fmt::format("{}:{}: lane {} is not in geometry.json", file.string(), line, r.lane));
-      scene.robots[r.id] = r;
+      if (!scene.robots.emplace(r.id, r).second)
+        throw InputError(fmt::format("{}:{}: robot {} appears twice", file.string(), line, r.id));
     }
   } catch (const io::error::base& e) {
     throw render_csv::CsvError(file, e);
@@ -93,7 +125,9 @@ RunScene LoadRunScene(const fs::path& run_dir) {
   if (!geometry.contains("lanes") || !geometry.at("lanes").is_array())
     throw InputError(fmt::format("{}: \"lanes\" is missing", geometry_file.string()));
   for (const Json& l : geometry.at("lanes")) {
-    const int id = Field<int>(geometry_file, l, "id", "lane: ");
+    if (!l.is_object() || !l.contains("id"))
+      throw InputError(fmt::format("{}: lane: \"id\" is missing", geometry_file.string()));
+    const int id = Id(geometry_file, l.at("id"), "lane: ");
     const std::string where = fmt::format("lane {}: ", id);
     const SumoLanePath* path = nullptr;
     for (const SumoLanePath& p : scene.net.paths)
@@ -102,13 +136,18 @@ RunScene LoadRunScene(const fs::path& run_dir) {
       throw InputError(
           fmt::format("{}: lane {} is not in {}", geometry_file.string(), id, net_file.string()));
     SceneLane lane{id, LanePathShape(*path), 0.0, 0.0, 0.0, 0.0, 0.0, {}};
-    lane.zone_entry_offset_m = Field<double>(geometry_file, l, "zone_entry_offset", where);
-    lane.approach_length_m = Field<double>(geometry_file, l, "approach_length", where);
-    lane.intersection_length_m = Field<double>(geometry_file, l, "intersection_length", where);
-    lane.exit_length_m = Field<double>(geometry_file, l, "exit_length", where);
-    lane.width_m = Field<double>(geometry_file, l, "width", where);
-    lane.conflicts = Field<std::vector<int>>(geometry_file, l, "conflicts", where);
-    scene.lanes.emplace(id, std::move(lane));
+    const fs::path& g = geometry_file;
+    lane.zone_entry_offset_m = Number(g, l, "zone_entry_offset", where, -kMaxLengthM, kMaxLengthM);
+    lane.approach_length_m = Number(g, l, "approach_length", where, 0.0, kMaxLengthM, true);
+    lane.intersection_length_m = Number(g, l, "intersection_length", where, 0.0, kMaxLengthM, true);
+    lane.exit_length_m = Number(g, l, "exit_length", where, 0.0, kMaxLengthM);
+    lane.width_m = Number(g, l, "width", where, 0.0, kMaxRobotSizeM, true);
+    const Json conflicts = Field<Json>(g, l, "conflicts", where);
+    if (!conflicts.is_array())
+      throw InputError(fmt::format("{}: {}\"conflicts\" has the wrong type", g.string(), where));
+    for (const Json& c : conflicts) lane.conflicts.push_back(Id(g, c, where + "conflicts: "));
+    if (!scene.lanes.emplace(id, std::move(lane)).second)
+      throw InputError(fmt::format("{}: lane {} appears twice", g.string(), id));
   }
   if (scene.lanes.empty()) throw InputError(fmt::format("{}: no lanes", geometry_file.string()));
 
@@ -117,9 +156,10 @@ RunScene LoadRunScene(const fs::path& run_dir) {
   scene.scenario = Field<std::string>(summary_file, summary, "scenario", "");
   scene.policy = Field<std::string>(summary_file, summary, "policy", "");
   scene.backend = Field<std::string>(summary_file, summary, "backend", "");
-  scene.coordination_period_s = Field<double>(summary_file, summary, "coordination_period_s", "");
-  scene.sim_step_s = Field<double>(summary_file, summary, "sim_step_s", "");
-  scene.end_time_s = Field<double>(summary_file, summary, "end_time_s", "");
+  scene.coordination_period_s =
+      Number(summary_file, summary, "coordination_period_s", "", 0.0, kMaxTimeS);
+  scene.sim_step_s = Number(summary_file, summary, "sim_step_s", "", 0.0, kMaxTimeS, true);
+  scene.end_time_s = Number(summary_file, summary, "end_time_s", "", 0.0, kMaxTimeS);
 
   ReadRobots(run_dir / "robots.csv", scene);
   return scene;

@@ -27,7 +27,8 @@ struct SceneLane {
 };
 
 struct SceneRobot {
-  int id = 0, lane = 0, priority = 0;
+  int id = 0, lane = 0;
+  double priority = 1.0;  // a number (scenarios may give 2.5)
   double length_m = 0.0, width_m = 0.0;
   std::optional<double> t_enter, t_exit;  // intersection entry, RoI exit [s]
 };

@@ -9,6 +9,8 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "util/input_error.hpp"
+
 namespace intman {
 namespace {
 
@@ -22,6 +24,13 @@ const cv::Scalar kLabelInk(25, 25, 25);  // on a robot's phase colour
 constexpr int kLabelFont = cv::FONT_HERSHEY_SIMPLEX;
 constexpr double kLabelMinScale = 0.25, kLabelMaxScale = 0.45;
 const cv::Scalar kHud(20, 20, 20);
+// Pixels this far off the canvas are not drawn: a pose far outside the
+// network (an edited trajectories.csv) must not overflow OpenCV's int maths.
+constexpr double kFarOffCanvasPx = 1e6;
+
+bool FarOff(const cv::Point2d& p) {
+  return !(std::fabs(p.x) < kFarOffCanvasPx && std::fabs(p.y) < kFarOffCanvasPx);
+}
 
 Point2 Direction(double heading_deg) {
   const double h = heading_deg * std::numbers::pi / 180.0;
@@ -76,8 +85,8 @@ cv::Point2d SceneView::ToPixel(Point2 p) const {
 SceneRenderer::SceneRenderer(const RunScene& scene, cv::Size canvas)
     : scene_(scene), view_(scene, canvas) {
   if (canvas.width < 320 || canvas.height < 240)
-    throw std::invalid_argument(
-        fmt::format("frame size {}x{}: at least 320x240", canvas.width, canvas.height));
+    throw InputError(
+        fmt::format("--size {}x{}: a video is at least 320x240", canvas.width, canvas.height));
   background_ = cv::Mat(canvas, CV_8UC3, kGround);
   DrawBackground();
   for (const auto& [id, r] : scene.robots)
@@ -225,6 +234,7 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     const cv::Point2d corners[4] = {
         to({f.x + n.x * hw, f.y + n.y * hw}), to({f.x - n.x * hw, f.y - n.y * hw}),
         to({b.x - n.x * hw, b.y - n.y * hw}), to({b.x + n.x * hw, b.y + n.y * hw})};
+    if (std::any_of(std::begin(corners), std::end(corners), FarOff)) continue;
     std::vector<cv::Point> poly;
     for (const auto& q : corners) poly.emplace_back(cvRound(q.x), cvRound(q.y));
     cv::fillConvexPoly(frame, poly, PhaseColor(d.phase), cv::LINE_8);
@@ -239,9 +249,10 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     const SceneRobot& r = scene_.robots.at(d.id);
     const double side_px = std::min(r.length_m, r.width_m) * view_.pixels_per_m();
     const cv::Point2d centre = view_.ToPixel(d.centre);
+    if (FarOff(centre)) continue;
     const cv::Point c(cvRound(centre.x), cvRound(centre.y));
     const int rank = rank_of(d.id);
-    const std::string priority = fmt::format("p{}", r.priority);
+    const std::string priority = fmt::format("p{:g}", r.priority);
     const std::string rank_text = rank > 0 ? fmt::format("#{}", rank) : std::string();
     int baseline = 0;  // at scale 1: the text sizes scale linearly
     const cv::Size unit = cv::getTextSize(rank_text.size() > priority.size() ? rank_text : priority,
