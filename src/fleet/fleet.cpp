@@ -10,6 +10,11 @@
 #include "mocap/natnet_encode.hpp"
 
 namespace intman::fleet {
+namespace {
+
+constexpr uint32_t kStatePeriodMs = 50;  // firmware/sketch/intman_3pi: 20 states a second
+
+}  // namespace
 
 void EmulatedLink::Send(std::vector<uint8_t> datagram, double now_s) {
   ++sent_;
@@ -101,8 +106,10 @@ void Fleet::Step(double dt) {
     const double moved = r.v * dt;
     Advance(r, moved);
     r.odometry += moved * model_.odometry_scale;
-    // The robot reports its state every 50 ms.
-    if (now % 50 == 0) {
+    // The robot reports its state every 50 ms, as the 3pi+ sketch does: once
+    // 50 ms of its clock have passed, whatever the control period.
+    if (now - r.last_state_ms >= kStatePeriodMs) {
+      r.last_state_ms = now;
       const size_t n = r.core.StateFrame(now, reply, sizeof(reply));
       if (n > 0) r.from_robot.Send({reply, reply + n}, t_);
     }

@@ -122,6 +122,7 @@ class Fleet {
     double x = 0.0, v = 0.0, odometry = 0.0;
     const LanePathShape* path = nullptr;  // the current one
     int lane = 0, next_lane = 0, laps = 0;
+    uint32_t last_state_ms = 0;  // when it last reported its state
   };
   void Advance(Robot& r, double moved);
   Robot& Find(int id);

@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "link_protocol.h"
+#include "network/swept_area.hpp"
 #include "util/hex.hpp"
 #include "util/input_error.hpp"
 
@@ -85,7 +86,7 @@ LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
       rng_(params.seed) {
   std::vector<mocap::TrackedRobot> tracked;
   const auto lanes = circuit_.lanes();
-  CheckPlacement(config_, circuit_);
+  CheckPlacement(config_, circuit_, params_.length_m, params_.width_m);
   for (const LabRobotConfig& rc : config_.robots) {
     auto r = std::make_unique<Robot>();
     r->cfg = rc;
@@ -107,20 +108,68 @@ LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
   Connect(connect_timeout_s);
 }
 
-void CheckPlacement(const LabConfig& config, const LabCircuit& circuit) {
+void CheckPlacement(const LabConfig& config, const LabCircuit& circuit, double length_m,
+                    double width_m) {
   const auto lanes = circuit.lanes();
+  std::vector<PlanePose> fronts;
   for (const LabRobotConfig& rc : config.robots) {
+    const std::string where = RobotSource(config, rc);
     if (std::find(lanes.begin(), lanes.end(), rc.next_lane) == lanes.end())
-      ThrowInputError(
-          config.source_path,
-          fmt::format("robot {}: next_lane: the network has no lane {}", rc.id, rc.next_lane));
+      ThrowInputError(where, fmt::format("robot {}: next_lane: the network has no lane {}", rc.id,
+                                         rc.next_lane));
+    LabCircuit::RingPlace place;
     try {
-      circuit.BeforeEntry(rc.next_lane, rc.before_entry_m);
+      place = circuit.BeforeEntry(rc.next_lane, rc.before_entry_m);
     } catch (const std::invalid_argument& e) {
-      ThrowInputError(config.source_path,
-                      fmt::format("robot {}: before_entry_m: {}", rc.id, e.what()));
+      ThrowInputError(where, fmt::format("robot {}: before_entry_m: {}", rc.id, e.what()));
     }
+    fronts.push_back(circuit.Leg(place.lane, rc.next_lane).PoseAt(place.x, length_m));
   }
+  // Every pair, not only neighbours on one leg: legs share the spurs, and a
+  // place on one side of a ring corner may reach round it.
+  for (size_t j = 0; j < fronts.size(); ++j)
+    for (size_t i = 0; i < j; ++i) {
+      if (!FootprintsOverlap(fronts[i], fronts[j], length_m, width_m)) continue;
+      const LabRobotConfig& a = config.robots[i];
+      const LabRobotConfig& b = config.robots[j];
+      ThrowInputError(
+          RobotSource(config, b),
+          fmt::format("robot {}: before_entry_m: {} m before the entry of lane {} puts it on robot "
+                      "{} ({} m before the entry of lane {}): {} m x {} m robots overlap there",
+                      b.id, b.before_entry_m, b.next_lane, a.id, a.before_entry_m, a.next_lane,
+                      length_m, width_m));
+    }
+}
+
+bool FootprintsOverlap(const PlanePose& a, const PlanePose& b, double length_m, double width_m) {
+  const auto area = [&](const PlanePose& p) {
+    const double h = p.heading_deg * std::numbers::pi / 180.0;
+    const Point2 front{p.x_m, p.y_m};
+    const Point2 rear{p.x_m - length_m * std::sin(h), p.y_m - length_m * std::cos(h)};
+    SweptArea s;
+    s.AddPiece({rear, front}, 0.5 * width_m);
+    return s;
+  };
+  return area(a).Overlaps(area(b), 1e-9);
+}
+
+void CheckEmulatorFits(const LabConfig& config, double length_m, const std::string& whose) {
+  const MocapConfig& m = config.mocap;
+  const auto fail = [&](const std::string& message) {
+    ThrowInputError(config.source_path, "mocap." + message);
+  };
+  constexpr const char* kFrame = "the fleet emulator streams the network's frame";
+  if (!m.z_up) fail(fmt::format("z_up: false, but {}, z up", kFrame));
+  if (m.yaw_deg != 0.0) fail(fmt::format("yaw_deg: {}, but {} (0)", m.yaw_deg, kFrame));
+  if (m.offset_x_m != 0.0 || m.offset_y_m != 0.0)
+    fail(fmt::format("offset_m: [{}, {}], but {} ([0, 0])", m.offset_x_m, m.offset_y_m, kFrame));
+  const double centre = 0.5 * length_m;
+  if (std::abs(m.body_to_front_m - centre) > 1e-9)
+    fail(
+        fmt::format("body_to_front_m: {} m, but the fleet emulator carries each rigid body at its "
+                    "robot's centre, {} m behind the front of {} {} m robots (body_to_front_m = {} "
+                    "would find them)",
+                    m.body_to_front_m, centre, whose, length_m, centre));
 }
 
 LabBackend::~LabBackend() {

@@ -64,9 +64,26 @@ struct LabRobotParams {
   uint64_t seed = 1;  // priorities and routes
 };
 
-// Every robot's place (next_lane, before_entry_m) lies on the circuit;
-// throws InputError naming the configuration file and the robot.
-void CheckPlacement(const LabConfig& config, const LabCircuit& circuit);
+// Every robot's place (next_lane, before_entry_m) lies on the circuit, and
+// no two robots of `length_m` x `width_m` stand on each other there (their
+// footprints, posed on their legs round the ring's corners, overlap); throws
+// InputError naming the configuration file, the robot's line and the field.
+void CheckPlacement(const LabConfig& config, const LabCircuit& circuit, double length_m,
+                    double width_m);
+
+// Whether the footprints (length x width, behind the front, along the
+// heading) of two robots whose fronts are posed at `a` and `b` overlap;
+// footprints that only touch do not.
+bool FootprintsOverlap(const PlanePose& a, const PlanePose& b, double length_m, double width_m);
+
+// The fleet emulator (in lock step, or intman-fleet) streams the network's own
+// frame, z up, and carries each rigid body at its robot's centre: the mocap
+// table must map no other frame (z_up, yaw_deg, offset_m), and its
+// body_to_front_m must be half the robots' length, else the run would find
+// no robot where the configuration puts it. Throws InputError naming the
+// file and field.
+// `whose` robots they are, for the message ("the scenario's").
+void CheckEmulatorFits(const LabConfig& config, double length_m, const std::string& whose);
 
 class LabBackend : public Backend {
  public:

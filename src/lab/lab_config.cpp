@@ -1,5 +1,6 @@
 #include "lab/lab_config.hpp"
 
+#include <arpa/inet.h>
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
@@ -7,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <initializer_list>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -49,8 +51,8 @@ class Reader {
     else
       Fail(n, fmt::format("{}: expected a number", field));
     if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo))
-      Fail(n, fmt::format("{}: {} is out of range ({} {}, {}]", field, v, lo_open ? "(" : "[", lo,
-                          hi));
+      Fail(n,
+           fmt::format("{}: {} is out of range {}{}, {}]", field, v, lo_open ? "(" : "[", lo, hi));
     out = v;
   }
   void Integer(const toml::table& t, const std::string& prefix, std::string_view key, int& out,
@@ -89,8 +91,59 @@ class Reader {
 };
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxOffset_m = 1000.0;    // Motive's origin from the network's, each axis
+constexpr double kFirmwareVmax_mps = 0.4;  // intman_robot::CoreConfig::vmax_mps, the emulator's
+
+// Paper §VI: a robot's provisional plan (Δ_p + δ before its entry) and the
+// k-th coordinated phase (N_p Δ_c + δ before kT_c) are computed within one
+// coordination period, between the phases; a longer lead never lets a robot in.
+void CheckLeads(const Reader& r, const toml::table& doc, const LabConfig& c) {
+  // The first of these keys that the file gives, for the line.
+  const auto node = [&](std::initializer_list<std::string_view> paths) -> const toml::node* {
+    for (std::string_view path : paths)
+      if (const toml::node* n = doc.at_path(path).node()) return n;
+    return nullptr;
+  };
+  const double provisional = c.provisional_s + c.link_delay_s;
+  if (!(provisional < c.coordination_period_s))
+    r.Fail(node({"precompute.provisional_s", "precompute.link_delay_s", "coordination_period_s"}),
+           fmt::format("precompute.provisional_s + precompute.link_delay_s = {} s must be shorter "
+                       "than coordination_period_s = {} s",
+                       provisional, c.coordination_period_s));
+  const double coordinated = c.max_provisional_robots * c.coordinated_per_robot_s + c.link_delay_s;
+  if (!(coordinated < c.coordination_period_s))
+    r.Fail(node({"precompute.coordinated_per_robot_s", "precompute.max_provisional_robots",
+                 "precompute.link_delay_s", "coordination_period_s"}),
+           fmt::format("precompute.max_provisional_robots x precompute.coordinated_per_robot_s + "
+                       "precompute.link_delay_s = {} s must be shorter than coordination_period_s "
+                       "= {} s",
+                       coordinated, c.coordination_period_s));
+}
 
 }  // namespace
+
+bool IsIpv4Address(const std::string& text) {
+  in_addr a{};
+  return inet_pton(AF_INET, text.c_str(), &a) == 1;
+}
+
+std::optional<Ipv4Endpoint> ParseIpv4Endpoint(const std::string& text) {
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos) return std::nullopt;
+  Ipv4Endpoint e{text.substr(0, colon), 0};
+  const char* first = text.data() + colon + 1;
+  const char* last = text.data() + text.size();
+  const auto [end, ec] = std::from_chars(first, last, e.port);
+  if (ec != std::errc() || end != last || first == last || e.port < 1 || e.port > 65535 ||
+      !IsIpv4Address(e.host))
+    return std::nullopt;
+  return e;
+}
+
+std::string RobotSource(const LabConfig& config, const LabRobotConfig& robot) {
+  return robot.source_line > 0 ? fmt::format("{}:{}", config.source_path, robot.source_line)
+                               : config.source_path;
+}
 
 LabConfig LoadLabConfig(const std::string& path) {
   toml::table doc;
@@ -137,9 +190,13 @@ LabConfig LoadLabConfig(const std::string& path) {
   }
   if (const toml::table* t = r.Table(doc, "safety")) {
     r.Keys(*t, "safety.", {"link_timeout_s", "mocap_stale_s", "setpoint_horizon_s", "estop_file"});
-    r.Number(*t, "safety.", "link_timeout_s", c.link_timeout_s, 0.0, 60.0, true);
+    // Shorter than two of the robots' state periods, every robot would be
+    // held for a silent link between two reports.
+    r.Number(*t, "safety.", "link_timeout_s", c.link_timeout_s, 2 * kStatePeriod_s, 60.0);
     r.Number(*t, "safety.", "mocap_stale_s", c.mocap_stale_s, 0.0, 60.0, true);
-    r.Number(*t, "safety.", "setpoint_horizon_s", c.setpoint_horizon_s, 0.0, 60.0, true);
+    // Its 8 samples at least 7 ms apart on the link's millisecond clock, and
+    // at least one step of the robots' state period ahead.
+    r.Number(*t, "safety.", "setpoint_horizon_s", c.setpoint_horizon_s, kStatePeriod_s, 10.0);
     r.String(*t, "safety.", "estop_file", c.estop_file);
   }
   if (const toml::table* t = r.Table(doc, "mocap")) {
@@ -147,6 +204,9 @@ LabConfig LoadLabConfig(const std::string& path) {
         *t, "mocap.",
         {"server", "command_port", "multicast", "z_up", "yaw_deg", "offset_m", "body_to_front_m"});
     r.String(*t, "mocap.", "server", c.mocap.server);
+    if (!IsIpv4Address(c.mocap.server))
+      r.Fail(t->get("server"),
+             fmt::format("mocap.server: expected an IPv4 address, got '{}'", c.mocap.server));
     r.Integer(*t, "mocap.", "command_port", c.mocap.command_port, 1, 65535);
     r.Bool(*t, "mocap.", "multicast", c.mocap.multicast);
     r.Bool(*t, "mocap.", "z_up", c.mocap.z_up);
@@ -158,12 +218,24 @@ LabConfig LoadLabConfig(const std::string& path) {
         r.Fail(n, "mocap.offset_m: expected [x, y] in metres");
       c.mocap.offset_x_m = (*a)[0].value<double>().value_or(0.0);
       c.mocap.offset_y_m = (*a)[1].value<double>().value_or(0.0);
+      for (const double v : {c.mocap.offset_x_m, c.mocap.offset_y_m})
+        if (!(std::abs(v) <= kMaxOffset_m))
+          r.Fail(n, fmt::format("mocap.offset_m: {} is out of range [{}, {}] m", v, -kMaxOffset_m,
+                                kMaxOffset_m));
     }
   }
+  CheckLeads(r, doc, c);
+  if (c.ring_speed_mps > c.vmax_mps)
+    r.Fail(doc.at_path("ring.speed_mps").node() ? doc.at_path("ring.speed_mps").node()
+                                                : doc.get("vmax_mps"),
+           fmt::format("ring.speed_mps: {} m/s is faster than vmax_mps = {} m/s (the robots would "
+                       "enter faster than they may cross)",
+                       c.ring_speed_mps, c.vmax_mps));
   const toml::node* robots = doc.get("robot");
   if (!robots || !robots->is_array_of_tables())
     r.Fail(robots, "robot: expected one [[robot]] table per robot");
   std::set<int> ids, bodies;
+  std::map<std::string, int> addresses;  // robot by address
   for (const toml::node& n : *robots->as_array()) {
     const toml::table& t = *n.as_table();
     const std::string prefix = fmt::format("robot[{}].", c.robots.size());
@@ -174,7 +246,16 @@ LabConfig LoadLabConfig(const std::string& path) {
     r.Integer(t, prefix, "id", rc.id, 1, 255);
     rc.rigid_body = rc.id;
     r.Integer(t, prefix, "rigid_body", rc.rigid_body, 0, 1 << 30);
+    rc.source_line = static_cast<int>(n.source().begin.line);
     r.String(t, prefix, "address", rc.address);
+    if (t.get("address")) {
+      if (!ParseIpv4Endpoint(rc.address))
+        r.Fail(t.get("address"),
+               fmt::format("robot {}: address: expected IPV4:PORT, got '{}'", rc.id, rc.address));
+      if (const auto [it, fresh] = addresses.emplace(rc.address, rc.id); !fresh)
+        r.Fail(t.get("address"),
+               fmt::format("robot {}: address: {} is robot {}'s", rc.id, rc.address, it->second));
+    }
     r.Integer(t, prefix, "next_lane", rc.next_lane, 1, 255);
     r.Number(t, prefix, "before_entry_m", rc.before_entry_m, 0.0, kInf);
     if (!ids.insert(rc.id).second)
@@ -184,6 +265,13 @@ LabConfig LoadLabConfig(const std::string& path) {
     c.robots.push_back(rc);
   }
   if (c.robots.empty()) r.Fail(robots, "robot: no robots");
+  // A robot's XBee where the mocap answers: one of them would not be reached.
+  const std::string mocap_endpoint = fmt::format("{}:{}", c.mocap.server, c.mocap.command_port);
+  for (size_t i = 0; i < c.robots.size(); ++i)
+    if (c.robots[i].address == mocap_endpoint)
+      r.Fail((*robots->as_array())[i].as_table()->get("address"),
+             fmt::format("robot {}: address: {} is the mocap's (mocap.server, mocap.command_port)",
+                         c.robots[i].id, mocap_endpoint));
   if (const toml::table* t = r.Table(doc, "emulator")) {
     EmulatorConfig e;
     r.Keys(*t, "emulator.",
@@ -201,18 +289,38 @@ LabConfig LoadLabConfig(const std::string& path) {
     r.Number(*t, "emulator.", "mocap_noise_m", e.mocap_noise_m, 0.0, 1.0);
     r.Number(*t, "emulator.", "motor_lag_s", e.motor_lag_s, 0.0, 10.0, true);
     r.Number(*t, "emulator.", "saturation_mps", e.saturation_mps, 0.0, 10.0, true);
-    r.Number(*t, "emulator.", "step_s", e.step_s, 0.0, 1.0, true);
+    r.Number(*t, "emulator.", "step_s", e.step_s, kMinEmulatorStep_s, kMaxEmulatorStep_s);
+    if (c.vmax_mps > kFirmwareVmax_mps)
+      r.Fail(doc.get("vmax_mps"),
+             fmt::format("vmax_mps: {} m/s is faster than the emulated robots' firmware goes ({} "
+                         "m/s, firmware/core/robot_core.h)",
+                         c.vmax_mps, kFirmwareVmax_mps));
+    if (e.saturation_mps < c.vmax_mps)
+      r.Fail(t->get("saturation_mps") ? t->get("saturation_mps") : doc.get("vmax_mps"),
+             fmt::format("emulator.saturation_mps: {} m/s is slower than vmax_mps = {} m/s (the "
+                         "emulated robots could not follow their plans)",
+                         e.saturation_mps, c.vmax_mps));
     r.Integer(*t, "emulator.", "cut_robot", e.cut_robot, 0, 255);
     r.Number(*t, "emulator.", "cut_at_s", e.cut_at_s, 0.0, kInf);
     if (e.cut_robot != 0 && !ids.count(e.cut_robot))
       r.Fail(t->get("cut_robot"), fmt::format("emulator.cut_robot: no robot {}", e.cut_robot));
+    // The emulator's mocap knows the robots by their ids.
+    for (size_t i = 0; i < c.robots.size(); ++i) {
+      const LabRobotConfig& rc = c.robots[i];
+      if (rc.rigid_body != rc.id)
+        r.Fail((*robots->as_array())[i].as_table()->get("rigid_body"),
+               fmt::format("robot[{}].rigid_body: {} with [emulator], whose rigid bodies are the "
+                           "robot ids (robot {})",
+                           i, rc.rigid_body, rc.id));
+    }
     c.emulator = e;
   } else {
     for (const LabRobotConfig& rc : c.robots)
       if (rc.address.empty())
-        ThrowInputError(path, fmt::format("robot {}: address: missing (HOST:PORT of its XBee; or "
-                                          "add an [emulator] table to run on the fleet emulator)",
-                                          rc.id));
+        ThrowInputError(RobotSource(c, rc),
+                        fmt::format("robot {}: address: missing (HOST:PORT of its XBee; or "
+                                    "add an [emulator] table to run on the fleet emulator)",
+                                    rc.id));
   }
   return c;
 }

@@ -20,6 +20,7 @@ struct LabRobotConfig {
   // before the RoI entry of the lane it enters first.
   int next_lane = 0;
   double before_entry_m = 0.0;
+  int source_line = 0;  // its [[robot]] table's line in the file (0: unknown), for messages
 };
 
 struct MocapConfig {
@@ -45,7 +46,7 @@ struct EmulatorConfig {
   double mocap_noise_m = 0.001;  // standard deviation per coordinate
   double motor_lag_s = 0.05;
   double saturation_mps = 0.4;
-  double step_s = 0.01;  // the robots' control period
+  double step_s = 0.01;  // the robots' control period, in [kMinEmulatorStep_s, kMaxEmulatorStep_s]
   // Fault injection: from cut_at_s on, every datagram to and from robot
   // cut_robot is lost (0: none).
   int cut_robot = 0;
@@ -89,8 +90,27 @@ struct LabConfig {
   std::optional<EmulatorConfig> emulator;
 };
 
+// The emulator's control period: at least a tick of the robots' millisecond
+// clock, at most their state period (each step's state reaches the PC).
+inline constexpr double kMinEmulatorStep_s = 0.001;
+inline constexpr double kMaxEmulatorStep_s = 0.05;
+// The robots report their state every this often (firmware/sketch): a link
+// timeout no longer than it holds every robot at once.
+inline constexpr double kStatePeriod_s = 0.05;
+
 // Reads and validates a lab configuration file; throws InputError
 // "FILE:LINE: field: problem".
 LabConfig LoadLabConfig(const std::string& path);
+
+// "HOST:PORT" with an IPv4 host and a port in 1..65535, or nullopt.
+struct Ipv4Endpoint {
+  std::string host;
+  int port = 0;
+};
+std::optional<Ipv4Endpoint> ParseIpv4Endpoint(const std::string& text);
+bool IsIpv4Address(const std::string& text);
+
+// "FILE:LINE" of a robot's table (or "FILE"), for messages.
+std::string RobotSource(const LabConfig& config, const LabRobotConfig& robot);
 
 }  // namespace intman::lab

@@ -30,8 +30,22 @@ Json IdentityJson(const SessionIdentity& id) {
           {"policy", id.policy},
           {"seed", id.seed},
           {"step_s", id.step_s},
-          {"lab_config", id.lab_config}};
+          {"lab_config", id.lab_config},
+          {"duration_s", id.duration_s},
+          {"drain_limit_s", id.drain_limit_s}};
 }
+
+// What sets a key of the identity, for the message that asks for it.
+std::string OptionOf(const std::string& key) {
+  if (key == "duration_s") return "--duration";
+  if (key == "drain_limit_s") return "timing.drain_limit_s";
+  if (key == "step_s") return "--sim-step";
+  if (key == "scenario" || key == "policy" || key == "seed") return "--" + key;
+  return "options";
+}
+
+// Keys of the identity that older sessions do not have.
+bool AddedLater(const std::string& key) { return key == "duration_s" || key == "drain_limit_s"; }
 
 // Lines of a gzip file (or of a plain one: zlib reads either).
 class GzLines {
@@ -237,14 +251,15 @@ class SessionReader {
     const json& run = header_.at("run");
     const json expected = IdentityJson<json>(identity);
     for (const auto& [key, value] : expected.items()) {
-      if (run.contains(key) && run[key] == value) continue;
+      if (run.contains(key) ? run[key] == value : AddedLater(key)) continue;
       if (key == "lab_config")
         ThrowInputError(path_,
                         "a session of another lab configuration than this run's (give the "
                         "configuration the session ran with)");
       ThrowInputError(
-          path_, fmt::format("a session of {} {}, this run has {} (give the session's options)",
-                             key, run.contains(key) ? run[key].dump() : "(none)", value.dump()));
+          path_,
+          fmt::format("a session of {} {}, this run has {} (give the session's {})", key,
+                      run.contains(key) ? run[key].dump() : "(none)", value.dump(), OptionOf(key)));
     }
   }
 
@@ -425,6 +440,10 @@ std::unique_ptr<LabTransport> MakeRecordingTransport(std::unique_ptr<LabTranspor
                                                      const std::filesystem::path& file,
                                                      const SessionIdentity& identity) {
   return std::make_unique<RecordingTransport>(std::move(live), file, identity);
+}
+
+void CheckSessionIdentity(const std::filesystem::path& file, const SessionIdentity& identity) {
+  SessionReader(file.string()).CheckIdentity(identity);
 }
 
 std::unique_ptr<LabTransport> MakeReplayTransport(const std::filesystem::path& file,

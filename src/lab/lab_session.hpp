@@ -41,6 +41,11 @@ struct SessionIdentity {
   uint64_t seed = 0;
   double step_s = 0.0;
   std::string lab_config;  // the lab configuration file's text
+  // How long the run lasts: a replay of another length would leave the
+  // session, or end before it does. Sessions recorded before these were
+  // kept carry neither, and are played without that check.
+  double duration_s = 0.0;
+  double drain_limit_s = 0.0;
 };
 
 // Records everything that passes through `live` into `file` (created; its
@@ -48,6 +53,10 @@ struct SessionIdentity {
 std::unique_ptr<LabTransport> MakeRecordingTransport(std::unique_ptr<LabTransport> live,
                                                      const std::filesystem::path& file,
                                                      const SessionIdentity& identity);
+
+// Reads the header of `file` alone and checks it as MakeReplayTransport does:
+// a replay that cannot be one is refused before the run writes anything.
+void CheckSessionIdentity(const std::filesystem::path& file, const SessionIdentity& identity);
 
 // Plays `file` back. Throws InputError naming the file for a file that is not
 // a session, or a session of other settings (naming the setting). During the

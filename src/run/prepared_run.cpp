@@ -57,6 +57,37 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
   return network;
 }
 
+namespace {
+
+// What a recorded lab session must match to be replayed by this run.
+lab::SessionIdentity LabSessionIdentity(const PreparedRun& run) {
+  const ScenarioConfig& sc = run.scenario;
+  return {sc.name,
+          sc.policy,
+          sc.seed,
+          sc.timing.sim_step_s,
+          run.lab->settings_json,
+          sc.timing.duration_s,
+          sc.timing.drain_limit_s};
+}
+
+// Everything about a lab run that its configuration, the scenario and the
+// session to replay already decide, checked before the run writes anything:
+// the ring built on the scenario's network, the emulator's frame and bodies,
+// every robot's place on the ring (apart from the others, with the scenario's
+// footprint), and the header of the session to replay.
+void CheckLabRun(const PreparedRun& run) {
+  const ScenarioConfig& sc = run.scenario;
+  const lab::LabConfig& config = *run.lab;
+  const std::shared_ptr<const LabCircuit> circuit = MakeLabCircuit(run);
+  if (config.emulator) lab::CheckEmulatorFits(config, sc.robots.length_m, "the scenario's");
+  lab::CheckPlacement(config, *circuit, sc.robots.length_m, sc.robots.width_m);
+  if (!run.choices.lab_session_replay.empty())
+    lab::CheckSessionIdentity(run.choices.lab_session_replay, LabSessionIdentity(run));
+}
+
+}  // namespace
+
 PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache& networks) {
   PreparedRun run;
   run.scenario = std::move(scenario);
@@ -104,6 +135,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
   }
 
   run.network = networks.Get(sc);
+  if (run.lab) CheckLabRun(run);
   const Geometry& geometry = run.network->intersection.geometry;
   for (const auto& lane : geometry.lanes()) {
     const double v = EffectiveVmax(sc, lane);
@@ -168,7 +200,7 @@ std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
   const ScenarioConfig& sc = run.scenario;
   const lab::LabConfig& config = *run.lab;
   if (!circuit) circuit = MakeLabCircuit(run);
-  lab::CheckPlacement(config, *circuit);
+  lab::CheckPlacement(config, *circuit, sc.robots.length_m, sc.robots.width_m);
   lab::LabRobotParams params;
   params.length_m = sc.robots.length_m;
   params.width_m = sc.robots.width_m;
@@ -181,8 +213,7 @@ std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
   }
   params.seed = sc.seed;
   const RunChoices& c = run.choices;
-  const lab::SessionIdentity identity{sc.name, sc.policy, sc.seed, run.spec.sim_step_s,
-                                      config.settings_json};
+  const lab::SessionIdentity identity = LabSessionIdentity(run);
   if (transport) {
   } else if (!c.lab_session_replay.empty()) {
     transport = lab::MakeReplayTransport(c.lab_session_replay, identity);
