@@ -389,7 +389,9 @@ class Checker {
         row.k = 0;
         continue;
       }
-      const double q = (row.t - t0) / dt_;
+      // Clamped: a time far off the run (an edited file) must not overflow
+      // the step index; it is then reported off the grid.
+      const double q = std::clamp((row.t - t0) / dt_, -1e15, 1e15);
       row.k = std::llround(q);
       const double err = std::fabs(row.t - (t0 + static_cast<double>(row.k) * dt_));
       if (err > 1e-6 * dt_ + Scaled(tol_, row.t)) {
