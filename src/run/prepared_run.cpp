@@ -244,6 +244,7 @@ std::unique_ptr<Backend> StartBackend(const PreparedRun& run) {
     so.seed = sc.seed;
     so.robot_width_m = sc.robots.width_m;
     so.extra_args = c.sumo_args;
+    so.interrupted = run.spec.interrupted;
     if (run.world_driven()) so.native = SumoNativeVehicles{};
     if (!c.traci.empty()) {
       const auto colon = c.traci.rfind(':');
@@ -256,6 +257,7 @@ std::unique_ptr<Backend> StartBackend(const PreparedRun& run) {
       so.connection = SumoConnection::kTraciAttach;
       so.traci_host = c.traci.substr(0, colon);
       so.traci_port = port;
+      so.traci_wait_s = c.traci_wait_s;
     } else if (c.gui) {
       so.connection = SumoConnection::kTraciLaunch;
       so.sumo_binary = "sumo-gui";
