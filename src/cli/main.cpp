@@ -44,6 +44,7 @@
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 #include "util/output_file.hpp"
 
@@ -232,7 +233,17 @@ int Run(const RunOptions& o) {
   }
   shutdown->Now();
   out.Commit();
-  if (!o.video.empty()) RenderRunVideo(out.target(), o.video, o.quiet);
+  if (!o.video.empty()) {
+    try {
+      RenderRunVideo(out.target(), o.video, o.quiet, &g_interrupted);
+    } catch (const Interrupted& e) {
+      std::cerr << fmt::format(
+          "intman: interrupted (signal {}): the run is written to {}, the "
+          "video {} is not\n",
+          e.signal(), out.target().string(), o.video);
+      return 128 + e.signal();
+    }
+  }
 
   std::cout << fmt::format(
       "{} | policy {} | backend {} | seed {} | robots {} (counted {}) | J {:.3f} m | "
@@ -299,6 +310,7 @@ int Replay(const ReplayOptions& o) {
   double total_s = 0.0, ref_s = 0.0, worst_obj = 0.0, worst_viol = 0.0, worst_x = 0.0;
   int line_no = 0;
   while (std::getline(in, line)) {
+    ThrowIfInterrupted(&g_interrupted);  // the staged --csv goes with it
     if (line_no++ % o.every != 0) continue;
     ++n;
     const std::string where = o.file + ":" + std::to_string(line_no);
@@ -458,8 +470,8 @@ int Main(int argc, char** argv) {
   replay->add_option("--every", ro.every, "Solve every k-th problem of the file only")
       ->check(CLI::PositiveNumber);
   replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");
-  const ScenarioCommand scenario_cmd = AddScenarioCommand(app);
-  const RenderCommand render_cmd = AddRenderCommand(app);
+  const ScenarioCommand scenario_cmd = AddScenarioCommand(app, &g_interrupted);
+  const RenderCommand render_cmd = AddRenderCommand(app, &g_interrupted);
   const CompareCommand compare_cmd = AddCompareCommand(app);
   const OptGapCommand optgap_cmd = AddOptGapCommand(app);
   const MocapCommand mocap_cmd = AddMocapCommand(app);
@@ -511,6 +523,14 @@ int Main(int argc, char** argv) {
                                kSumoNativePolicy, kSumoNativeDescription);
     return 0;
   }
+  // The commands that stage outputs poll the interrupt and unwind, removing
+  // what they staged (run does so itself; compare and optgap install their
+  // own handlers, which also end their workers; mocap dump writes only to
+  // stdout and ends at an interrupt as any program does).
+  if (*replay || *scenario_cmd.app || *render_cmd.app) {
+    std::signal(SIGINT, OnInterrupt);
+    std::signal(SIGTERM, OnInterrupt);
+  }
   if (*replay) return Replay(ro);
   if (*scenario_cmd.app) return scenario_cmd.run();
   if (*render_cmd.app) return render_cmd.run();
@@ -532,6 +552,10 @@ int main(int argc, char** argv) {
   } catch (const intman::InputError& e) {
     std::cerr << "intman: error: " << e.what() << '\n';
     return 2;
+  } catch (const intman::Interrupted& e) {
+    // What the command staged was removed while the exception unwound.
+    std::cerr << "intman: interrupted (signal " << e.signal() << "): nothing is written\n";
+    return 128 + e.signal();
   } catch (const intman::WorldError& e) {
     std::cerr << "intman: error: " << e.what() << '\n';
     return 1;

@@ -12,6 +12,7 @@
 #include "render/render.hpp"
 #include "render/run_scene.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 
 namespace intman {
 namespace {
@@ -67,12 +68,17 @@ cv::Size ParseSize(const std::string& text) {
       fmt::format("--size {}: must be WIDTHxHEIGHT, e.g. 1280x720", text.empty() ? "''" : text));
 }
 
-// Progress on stderr, at most every 5 % (no line of its own when quiet).
-std::function<void(long, long)> Progress(bool quiet) {
-  if (quiet) return {};
+// Progress on stderr, at most every 5 % (no line of its own when quiet);
+// after every frame, an interrupt ends the render (Interrupted).
+std::function<void(long, long)> Progress(bool quiet,
+                                         const volatile std::sig_atomic_t* interrupted) {
   auto next = std::make_shared<long>(0);
-  return [next](long done, long total) {
-    if (done < *next && done != total) return;
+  return [next, quiet, interrupted](long done, long total) {
+    if (interrupted && *interrupted) {
+      if (!quiet) std::cerr << '\n';  // end the progress line before the message
+      ThrowIfInterrupted(interrupted);
+    }
+    if (quiet || (done < *next && done != total)) return;
     std::cerr << fmt::format("\rrendering: frame {} of {} ({:.0f} %)", done, total,
                              100.0 * static_cast<double>(done) / static_cast<double>(total))
               << (done == total ? "\n" : "") << std::flush;
@@ -82,7 +88,7 @@ std::function<void(long, long)> Progress(bool quiet) {
 
 // Every option checked before the run directory is read and before anything
 // is written.
-int Render(const RenderOptions& o) {
+int Render(const RenderOptions& o, const volatile std::sig_atomic_t* interrupted) {
   if (o.space_time) {
     if (!o.video_only_given.empty())
       throw InputError(
@@ -105,7 +111,7 @@ int Render(const RenderOptions& o) {
   }
   v.overwrite = o.overwrite;
   if (o.codec) v.codec = *o.codec;
-  v.progress = Progress(o.quiet);
+  v.progress = Progress(o.quiet, interrupted);
   CheckVideoOptions(Name("-o", o.out), v);
   const VideoReport r = RenderVideo(LoadRunScene(o.run_dir), o.out, v);
   std::cout << fmt::format("{} frames ({:.1f} to {:.1f} s, {} fps, x{}, {}) -> {}\n", r.frames,
@@ -115,7 +121,7 @@ int Render(const RenderOptions& o) {
 
 }  // namespace
 
-RenderCommand AddRenderCommand(CLI::App& app) {
+RenderCommand AddRenderCommand(CLI::App& app, const volatile std::sig_atomic_t* interrupted) {
   auto o = std::make_shared<RenderOptions>();
   CLI::App* render = app.add_subcommand(
       "render",
@@ -157,19 +163,19 @@ RenderCommand AddRenderCommand(CLI::App& app) {
                                           "where FFmpeg has no libx264) or mpeg4 (larger files)"));
   render->add_flag("--overwrite", o->overwrite, "Replace the output file if it exists");
   render->add_flag("--quiet", o->quiet, "No progress line");
-  return {render, [o, video_only] {
+  return {render, [o, video_only, interrupted] {
             o->video_only_given.clear();
             for (const CLI::Option* opt : video_only)
               if (opt->count() > 0) o->video_only_given.push_back(opt->get_name());
-            return Render(*o);
+            return Render(*o, interrupted);
           }};
 }
 
 void RenderRunVideo(const std::filesystem::path& run_dir, const std::filesystem::path& video,
-                    bool quiet) {
+                    bool quiet, const volatile std::sig_atomic_t* interrupted) {
   VideoOptions v;
   v.out_option = "--video";
-  v.progress = Progress(quiet);
+  v.progress = Progress(quiet, interrupted);
   const VideoReport r = RenderVideo(LoadRunScene(run_dir), video, v);
   std::cout << fmt::format("{} frames ({}) -> {}\n", r.frames, r.codec, video.string());
 }

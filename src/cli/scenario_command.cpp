@@ -23,6 +23,7 @@
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -189,7 +190,7 @@ void WriteFile(const fs::path& path, const std::string& text) {
   if (!out) ThrowInputError(path.string(), "cannot write");
 }
 
-int Generate(const GenerateOptions& o) {
+int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interrupted) {
   const DemandForm form = [&] {
     try {
       return ParseDemandForm(o.form);
@@ -299,6 +300,7 @@ int Generate(const GenerateOptions& o) {
   std::string csv = fmt::format("{}\n", fmt::join(header, ","));
   nlohmann::ordered_json records = nlohmann::ordered_json::array();
   for (size_t i = 0; i < points.size(); ++i) {
+    ThrowIfInterrupted(interrupted);  // the staging directory goes with the grid
     const GridPoint& p = points[i];
     const ScenarioConfig& sc = p.config;
     const ScenarioDirectoryInfo info = WriteScenarioDirectory(grid.File(p.name), sc, form);
@@ -354,7 +356,7 @@ int Generate(const GenerateOptions& o) {
 
 }  // namespace
 
-ScenarioCommand AddScenarioCommand(CLI::App& app) {
+ScenarioCommand AddScenarioCommand(CLI::App& app, const volatile std::sig_atomic_t* interrupted) {
   auto o = std::make_shared<GenerateOptions>();
   CLI::App* scenario = app.add_subcommand("scenario", "Write SUMO scenario directories");
   scenario->require_subcommand(1);
@@ -386,7 +388,8 @@ ScenarioCommand AddScenarioCommand(CLI::App& app) {
   generate->add_option("--out", o->out, "Grid directory to write (an earlier grid is replaced)")
       ->required();
   generate->add_flag("--quiet", o->quiet, "No progress lines");
-  return {scenario, [o, generate] { return *generate ? Generate(*o) : 2; }};
+  return {scenario,
+          [o, generate, interrupted] { return *generate ? Generate(*o, interrupted) : 2; }};
 }
 
 }  // namespace intman

@@ -275,6 +275,46 @@ TEST(BadInput, AnInterruptWhileWaitingForSumoCleansUpWithinASecond) {
   EXPECT_TRUE(testing::Tree(dir).empty()) << "left behind: " << testing::Tree(dir).begin()->first;
 }
 
+// Rule 5: the commands that stage outputs (replay --csv, scenario generate,
+// render) end within a second of SIGTERM and leave nothing behind.
+TEST(BadInput, AnInterruptEndsEveryStagingCommandAndLeavesNothing) {
+  const auto dir = testing::FreshTempDir("interrupt_commands");
+  ASSERT_EQ(testing::RunCommand("cd '" + dir.string() + "' && " + IntmanExe() +
+                                " run --quiet --backend kinematic --duration 300 --out r")
+                .exit_code,
+            0);
+  std::ofstream(dir / "p.jsonl") << Slurp(SourceDir() / "tests/data/pinned_instances.jsonl");
+  const auto before = testing::Tree(dir);
+  const std::vector<std::vector<std::string>> commands = {
+      {"render", "r", "-o", "v.mp4", "--size", "1920x1080", "--quiet"},
+      {"scenario", "generate", "--quiet", "--rates", "0.1,0.2,0.05,0.15,0.12", "--seeds", "1-200",
+       "--out", "g"},
+      {"replay", "p.jsonl", "--compare", "ipopt", "--quiet", "--csv", "c.csv"},
+  };
+  for (const auto& args : commands) {
+    SCOPED_TRACE(args.front());
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      if (chdir(dir.c_str()) != 0) _exit(99);
+      std::vector<char*> argv{const_cast<char*>("intman")};
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(IntmanExe().c_str(), argv.data());
+      _exit(98);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    kill(child, SIGTERM);
+    const auto sent = std::chrono::steady_clock::now();
+    int status = 0;
+    waitpid(child, &status, 0);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 1.0);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    EXPECT_TRUE(testing::Tree(dir) == before) << "it left something, or changed a file";
+  }
+}
+
 // Rule 9: the smaller ones of intman run and its scenario files.
 TEST(BadInput, TheSmallerOnes) {
   ExpectCleanRefusals(
