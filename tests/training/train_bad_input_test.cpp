@@ -3,9 +3,14 @@
 // user file kept, before any work starts. One test per rule, each a table
 // over the options of every subcommand (collect, merge, learn, evaluate, cml).
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <random>
+#include <thread>
 
 #include "bad_input.hpp"
 #include "collector.hpp"
@@ -418,6 +423,43 @@ TEST(TrainBadInput, OverwriteReplacesTheOutputAndNothingElse) {
   EXPECT_EQ(testing::Slurp(dir / "c.ckpt.tmp"), "the user's\n");
   for (const auto& [path, bytes] : testing::Tree(dir))
     EXPECT_NE(path.front(), '.') << path << " was left behind";
+}
+
+// Issue 31, rule 5: an interrupt ends collect and learn within a second and
+// leaves no staged output behind (OutputFile's temporary goes with it).
+TEST(TrainBadInput, Rule5AnInterruptEndsCollectAndLearnAndLeavesNothing) {
+  const auto dir = testing::FreshTempDir("interrupt");
+  ASSERT_EQ(testing::RunCommand("cd '" + dir.string() + "' && " + Train() +
+                                "collect --scenario sim-2 --rate 0.15 --phases 20 --out b.imrb")
+                .exit_code,
+            0);
+  const auto before = testing::Tree(dir);
+  const std::vector<std::vector<std::string>> commands = {
+      {"collect", "--scenario", "sim-2", "--rate", "0.15", "--phases", "100000", "--out", "c.imrb"},
+      {"learn", "--buffer", "b.imrb", "--iterations", "10000000", "--out", "p.json"},
+  };
+  for (const auto& args : commands) {
+    SCOPED_TRACE(args.front());
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      if (chdir(dir.c_str()) != 0) _exit(99);
+      std::vector<char*> argv{const_cast<char*>("intman-train")};
+      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(INTMAN_TRAIN_EXE, argv.data());
+      _exit(98);
+    }
+    std::this_thread::sleep_for(std::chrono::seconds(3));
+    kill(child, SIGTERM);
+    const auto sent = std::chrono::steady_clock::now();
+    int status = 0;
+    waitpid(child, &status, 0);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 1.0);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    EXPECT_TRUE(testing::Tree(dir) == before) << "it left something, or changed a file";
+  }
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include "training_files.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_file.hpp"
 
 namespace intman::training {
@@ -229,6 +230,7 @@ void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
   double sigma = c.noise_sigma;
   const double decay = std::pow(c.noise_sigma_end / c.noise_sigma, 1.0 / c.phases);
   const ActFunction act = [&](const std::vector<float>& state, int n_real) {
+    ThrowIfInterrupted(c.interrupted);  // every phase: a stream can take seconds
     std::vector<float> a = learner.Act(state, n_real);
     for (int i = 0; i < n_real; ++i) {
       ou[i] += c.noise_theta * (0.0 - ou[i]) + sigma * normal(noise_rng);
@@ -238,6 +240,7 @@ void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
     return a;
   };
   for (uint64_t n = 0; static_cast<int>(buffer.transitions.size()) < c.phases; ++n) {
+    ThrowIfInterrupted(c.interrupted);
     if (n >= static_cast<uint64_t>(MaxCollectionStreams(c.phases)))
       throw std::runtime_error(
           fmt::format("collect: {} streams at rate {} gave only {} of {} phases", n,
@@ -253,7 +256,10 @@ void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
     for (Transition& t : s.transitions) buffer.transitions.push_back(std::move(t));
     if (c.online && !buffer.transitions.empty()) {
       learner.SetData(buffer.transitions);
-      for (size_t u = 0; u < added; ++u) learner.Update();
+      for (size_t u = 0; u < added; ++u) {
+        ThrowIfInterrupted(c.interrupted);
+        learner.Update();
+      }
     }
     if (c.progress)
       std::fprintf(stderr, "collect %s rate %s: %zu/%d phases (%llu streams, %.1f s)\n",
@@ -322,6 +328,7 @@ void Learn(const LearnSettings& l, const std::string& out, bool overwrite) {
   OutputFile file(out, "--out", overwrite);
   UpdateStats stats;
   while (learner.iterations() < l.iterations) {
+    ThrowIfInterrupted(l.interrupted);
     stats = learner.Update();
     const long it = learner.iterations();
     if (!l.checkpoint.empty() && l.checkpoint_every > 0 && it % l.checkpoint_every == 0 &&

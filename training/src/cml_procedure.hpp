@@ -15,6 +15,7 @@
 // the validation streams 900000 + n; `intman compare` tests on 1 + n, so
 // neither training nor selection sees a test stream.
 #include <atomic>
+#include <csignal>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -69,6 +70,9 @@ struct CollectSettings {
   double noise_sigma = 0.2, noise_sigma_end = 0.02, noise_theta = 0.15;
   bool online = true;  // learn after every stream (Algorithm 3)
   bool progress = false;
+  // Polled after every stream: when set, Collect throws Interrupted and the
+  // staged buffer is removed (null: never).
+  const volatile std::sig_atomic_t* interrupted = nullptr;
 };
 // Writes the buffer to `out` (atomically); an existing `out` is refused
 // unless `overwrite`. Every setting, the scenario and its stream at the rate
@@ -89,6 +93,10 @@ struct LearnSettings {
   long checkpoint_every = 10000;
   bool progress = false;
   std::string label;  // for progress lines
+  // Polled every iteration: when set, Learn throws Interrupted and the
+  // staged policy file is removed; a checkpoint already written stays to be
+  // resumed from (null: never).
+  const volatile std::sig_atomic_t* interrupted = nullptr;
 };
 // Writes the policy file to `out` (atomically; an existing `out` is refused
 // unless `overwrite`). An existing checkpoint is resumed from only when it is

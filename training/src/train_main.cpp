@@ -8,6 +8,7 @@
 // text: CLI11 reads "-1" as 2^64 - 1 for a seed and takes "nan" for a rate.
 #include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <iostream>
@@ -21,6 +22,7 @@
 #include "cml_procedure.hpp"
 #include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 
 using namespace intman;
 using namespace intman::training;
@@ -28,6 +30,17 @@ using namespace intman::training;
 namespace {
 
 namespace tl = train_limits;
+
+// Set by SIGINT/SIGTERM during collect and learn, which poll it and unwind,
+// removing the output they staged. (cml and evaluate keep the default: cml's
+// directory is its own resumable state, and its child processes would
+// inherit a handler that nothing in them polls.)
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void OnInterrupt(int signal) { g_interrupted = signal; }
+void InstallInterruptHandler() {
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+}
 
 CriticKind CriticOf(const std::string& s) {
   return s == "mlp" ? CriticKind::kMlp : CriticKind::kSet;
@@ -142,6 +155,8 @@ struct CollectCommand {
     s.reward = RewardOf(shared.reward);
     s.online = !offline;
     s.progress = true;
+    s.interrupted = &g_interrupted;
+    InstallInterruptHandler();
     Collect(s, out, overwrite);
   }
 };
@@ -199,6 +214,8 @@ struct LearnCommand {
     s.critic = CriticOf(shared.critic);
     s.progress = true;
     s.label = fmt::format("seed {}", s.seed);
+    s.interrupted = &g_interrupted;
+    InstallInterruptHandler();
     Learn(s, out, overwrite);
   }
 };
@@ -376,6 +393,9 @@ int main(int argc, char** argv) {
   } catch (const InputError& e) {
     std::cerr << "intman-train: error: " << e.what() << '\n';
     return 2;
+  } catch (const Interrupted& e) {
+    std::cerr << "intman-train: interrupted (signal " << e.signal() << "): --out is not written\n";
+    return 128 + e.signal();
   } catch (const std::exception& e) {
     std::cerr << "intman-train: error: " << e.what() << '\n';
     return 1;
