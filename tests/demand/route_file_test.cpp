@@ -476,16 +476,18 @@ INSTANTIATE_TEST_SUITE_P(
                      {"vType 'fast': maxSpeed: missing"}},
         // Issue 31: huge bounds were accepted (23 failed solves followed), and
         // a width other than the scenario's was silently ignored.
-        BadRouteFile{"huge_accel",
-                     3,
-                     R"(    <vType id="fast" length="0.75" accel="1e308" decel="2" maxSpeed="1.5"/>)",
-                     3,
-                     {"vType 'fast': accel: must be at most 100 m/s^2", "'1e308'"}},
-        BadRouteFile{"huge_decel",
-                     3,
-                     R"(    <vType id="fast" length="0.75" accel="2" decel="1e300" maxSpeed="1.5"/>)",
-                     3,
-                     {"vType 'fast': decel: must be at most 100 m/s^2", "'1e300'"}},
+        BadRouteFile{
+            "huge_accel",
+            3,
+            R"(    <vType id="fast" length="0.75" accel="1e308" decel="2" maxSpeed="1.5"/>)",
+            3,
+            {"vType 'fast': accel: must be at most 100 m/s^2", "'1e308'"}},
+        BadRouteFile{
+            "huge_decel",
+            3,
+            R"(    <vType id="fast" length="0.75" accel="2" decel="1e300" maxSpeed="1.5"/>)",
+            3,
+            {"vType 'fast': decel: must be at most 100 m/s^2", "'1e300'"}},
         BadRouteFile{"huge_length",
                      3,
                      R"(    <vType id="fast" length="1e300" accel="2" decel="2" maxSpeed="1.5"/>)",

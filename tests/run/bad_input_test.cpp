@@ -254,24 +254,11 @@ TEST(BadInput, ASumoThatIsNotThereEndsTheWaitWithAMessage) {
 // Rule 5: an interrupt while waiting for SUMO cleans up within a second.
 TEST(BadInput, AnInterruptWhileWaitingForSumoCleansUpWithinASecond) {
   const auto dir = testing::FreshTempDir("interrupt");
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    if (chdir(dir.c_str()) != 0) _exit(99);
-    execl(IntmanExe().c_str(), "intman", "run", "--quiet", "--traci", "localhost:1", "--out", "o",
-          static_cast<char*>(nullptr));
-    _exit(98);
-  }
-  std::this_thread::sleep_for(std::chrono::seconds(2));
-  kill(child, SIGINT);
-  const auto sent = std::chrono::steady_clock::now();
-  int status = 0;
-  waitpid(child, &status, 0);
-  const double wait_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
-  EXPECT_LT(wait_s, 1.0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGINT);
+  const auto r = testing::InterruptAfter(
+      IntmanExe(), {"run", "--quiet", "--traci", "localhost:1", "--out", "o"}, dir, 2.0, SIGINT);
+  EXPECT_LT(r.after_signal_s, 1.0);
+  ASSERT_TRUE(r.exited) << "killed by signal " << r.status;
+  EXPECT_EQ(r.status, 128 + SIGINT);
   EXPECT_TRUE(testing::Tree(dir).empty()) << "left behind: " << testing::Tree(dir).begin()->first;
 }
 
@@ -283,34 +270,26 @@ TEST(BadInput, AnInterruptEndsEveryStagingCommandAndLeavesNothing) {
                                 " run --quiet --backend kinematic --duration 300 --out r")
                 .exit_code,
             0);
-  std::ofstream(dir / "p.jsonl") << Slurp(SourceDir() / "tests/data/pinned_instances.jsonl");
+  // Enough work that each command is still busy when the signal comes (on
+  // a quiet machine too): the problems 20 times over, a grid of 8000 points.
+  {
+    const std::string problems = Slurp(SourceDir() / "tests/data/pinned_instances.jsonl");
+    std::ofstream p(dir / "p.jsonl");
+    for (int i = 0; i < 20; ++i) p << problems;
+  }
   const auto before = testing::Tree(dir);
   const std::vector<std::vector<std::string>> commands = {
       {"render", "r", "-o", "v.mp4", "--size", "1920x1080", "--quiet"},
-      {"scenario", "generate", "--quiet", "--rates", "0.1,0.2,0.05,0.15,0.12", "--seeds", "1-200",
+      {"scenario", "generate", "--quiet", "--rates", "0.1,0.2,0.05,0.15", "--seeds", "1-2000",
        "--out", "g"},
       {"replay", "p.jsonl", "--compare", "ipopt", "--quiet", "--csv", "c.csv"},
   };
   for (const auto& args : commands) {
     SCOPED_TRACE(args.front());
-    const pid_t child = fork();
-    ASSERT_GE(child, 0);
-    if (child == 0) {
-      if (chdir(dir.c_str()) != 0) _exit(99);
-      std::vector<char*> argv{const_cast<char*>("intman")};
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(IntmanExe().c_str(), argv.data());
-      _exit(98);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-    kill(child, SIGTERM);
-    const auto sent = std::chrono::steady_clock::now();
-    int status = 0;
-    waitpid(child, &status, 0);
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 1.0);
-    ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
-    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    const auto r = testing::InterruptAfter(IntmanExe(), args, dir, 2.0, SIGTERM);
+    EXPECT_LT(r.after_signal_s, 1.0);
+    ASSERT_TRUE(r.exited) << "killed by signal " << r.status;
+    EXPECT_EQ(r.status, 128 + SIGTERM);
     EXPECT_TRUE(testing::Tree(dir) == before) << "it left something, or changed a file";
   }
 }

@@ -1,9 +1,13 @@
 #include "bad_input.hpp"
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
+#include <thread>
 
 #include "run_helpers.hpp"
 
@@ -71,6 +75,30 @@ void ExpectCleanRefusal(const std::string& name, const std::string& program,
   }
   for (const auto& [rel, bytes] : after)
     if (!before.count(rel)) ADD_FAILURE() << rel << " was written";
+}
+
+InterruptResult InterruptAfter(const std::string& exe, const std::vector<std::string>& args,
+                               const fs::path& dir, double delay_s, int signal) {
+  const pid_t child = fork();
+  if (child < 0) throw std::runtime_error("fork failed");
+  if (child == 0) {
+    if (chdir(dir.c_str()) != 0) _exit(99);
+    std::vector<char*> argv{const_cast<char*>(exe.c_str())};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(exe.c_str(), argv.data());
+    _exit(98);
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+  kill(child, signal);
+  const auto sent = std::chrono::steady_clock::now();
+  int status = 0;
+  waitpid(child, &status, 0);
+  InterruptResult r;
+  r.after_signal_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count();
+  r.exited = WIFEXITED(status);
+  r.status = r.exited ? WEXITSTATUS(status) : WTERMSIG(status);
+  return r;
 }
 
 void ExpectCleanRefusals(const std::string& program, const std::vector<BadInputCase>& table) {

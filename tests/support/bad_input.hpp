@@ -32,6 +32,18 @@ std::map<std::string, std::string> Tree(const std::filesystem::path& dir);
 // promise, naming the command. `program` is the error's prefix ("intman").
 void ExpectCleanRefusal(const std::string& name, const std::string& program, const BadInputCase& c);
 
+// What an interrupted program did: how it ended and how long it took after
+// the signal.
+struct InterruptResult {
+  bool exited = false;  // false: killed by a signal
+  int status = -1;      // the exit status, or the signal that killed it
+  double after_signal_s = 0.0;
+};
+// Starts `exe` with `args` in `dir`, sends it `signal` after `delay_s`, and
+// waits for it (rule 5: a command ends within a second of an interrupt).
+InterruptResult InterruptAfter(const std::string& exe, const std::vector<std::string>& args,
+                               const std::filesystem::path& dir, double delay_s, int signal);
+
 // Runs every case of `table`, each in a scratch directory of its own.
 void ExpectCleanRefusals(const std::string& program, const std::vector<BadInputCase>& table);
 

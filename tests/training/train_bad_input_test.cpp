@@ -440,24 +440,10 @@ TEST(TrainBadInput, Rule5AnInterruptEndsCollectAndLearnAndLeavesNothing) {
   };
   for (const auto& args : commands) {
     SCOPED_TRACE(args.front());
-    const pid_t child = fork();
-    ASSERT_GE(child, 0);
-    if (child == 0) {
-      if (chdir(dir.c_str()) != 0) _exit(99);
-      std::vector<char*> argv{const_cast<char*>("intman-train")};
-      for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(INTMAN_TRAIN_EXE, argv.data());
-      _exit(98);
-    }
-    std::this_thread::sleep_for(std::chrono::seconds(3));
-    kill(child, SIGTERM);
-    const auto sent = std::chrono::steady_clock::now();
-    int status = 0;
-    waitpid(child, &status, 0);
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 1.0);
-    ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
-    EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM);
+    const auto r = testing::InterruptAfter(INTMAN_TRAIN_EXE, args, dir, 3.0, SIGTERM);
+    EXPECT_LT(r.after_signal_s, 1.0);
+    ASSERT_TRUE(r.exited) << "killed by signal " << r.status;
+    EXPECT_EQ(r.status, 128 + SIGTERM);
     EXPECT_TRUE(testing::Tree(dir) == before) << "it left something, or changed a file";
   }
 }
