@@ -1,4 +1,4 @@
-// One per-robot solve of the trajectory problems (DESIGN §4) with Ipopt:
+// One per-robot solve of the trajectory problems (docs/design.md §4.5) with Ipopt:
 //   (12) coordinated, T_h = 60 s, behind a leader, with a minimum wait τ inside a step;
 //   (10) provisional, T_c = 6 s plus two plan steps, behind a braking leader.
 // Run: solver_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true

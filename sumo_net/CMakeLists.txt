@@ -32,7 +32,7 @@ function(intman_add_network name)
   set_property(GLOBAL APPEND PROPERTY INTMAN_NETWORKS ${output})
 endfunction()
 
-# The paper's warehouse intersection (DESIGN §2) and its lab layout (Fig. 15).
+# The paper's warehouse intersection (docs/design.md §2.4) and its lab layout (Fig. 15).
 intman_add_network(warehouse)
 intman_add_network(lab)
 # The warehouse with 40 m approaches: long queues, for the |V_p| scaling benchmark.

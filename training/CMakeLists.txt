@@ -1,4 +1,4 @@
-# training/: intman-train, the learning program (paper §IV, DESIGN §6).
+# training/: intman-train, the learning program (paper §IV, docs/design.md §8).
 #   intman_replay   replay buffers (no libtorch: the fuzzer and the tests read them)
 #   intman_training the environment (collector) and MAJA-DDPG (libtorch)
 #   intman-train    collect | merge | learn | evaluate | cml

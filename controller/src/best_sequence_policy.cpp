@@ -1,4 +1,4 @@
-// Best sequence (DESIGN §5): the crossing order of V_p(k), among all that keep
+// Best sequence (docs/design.md §7.3): the crossing order of V_p(k), among all that keep
 // each lane's order, whose Algorithm 2 outcome has the largest Σ J.
 //
 // The orders are interleavings of the lanes' queues: a multinomial number of

@@ -1,4 +1,4 @@
-// Combined optimization (DESIGN §4-§5): for every lane-order-preserving
+// Combined optimization (docs/design.md §5.5, §7.3): for every lane-order-preserving
 // crossing order σ of V_p(k), Algorithm 2's outcome on σ (the robots S it
 // schedules and their plans), then one joint NLP over S in σ
 // (combined_optimization.hpp) started from those plans. The joint plans are

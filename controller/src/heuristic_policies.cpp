@@ -1,4 +1,4 @@
-// The heuristics whose index is a function of one robot's state (DESIGN §5).
+// The heuristics whose index is a function of one robot's state (docs/design.md §7.2).
 #include "intman/policy_registry.hpp"
 
 namespace intman {

@@ -1,6 +1,6 @@
 // The real-time solver of problems (10) and (12): a primal-dual interior-point
 // method (Mehrotra predictor-corrector) whose Newton systems are solved by a
-// Riccati recursion over the plan steps, in O(N) (DESIGN §4).
+// Riccati recursion over the plan steps, in O(N) (docs/design.md §6.2).
 //
 // Variables: the states s_k = (x_k, v_k), k = 0..N (s_0 fixed), and the
 // controls u_k, k = 0..N-1, tied by the exact dynamics (2)
@@ -410,7 +410,7 @@ bool BuildRows(const TrajectoryProblem& p, Rows& rows, std::vector<PendingInstan
   return true;
 }
 
-// The free tail (DESIGN §4 objective in its Abel form, J = Σ w_k v_k + const
+// The free tail (docs/design.md §4.4 objective in its Abel form, J = Σ w_k v_k + const
 // with every w_k > 0): past the last node that still has a row, only the
 // bounds (3) and the terminal speed bound are left, and there the speeds
 //   V_k = min(v_K + umax (t_k - t_K), vmax, vT + |umin| (t_N - t_k))

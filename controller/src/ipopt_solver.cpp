@@ -1,5 +1,5 @@
 // The reference solver of problems (10) and (12): Ipopt with exact sparse first
-// and second derivatives (DESIGN §4). See ipopt_tnlp.hpp for the formulation.
+// and second derivatives (docs/design.md §6.3). See ipopt_tnlp.hpp for the formulation.
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 

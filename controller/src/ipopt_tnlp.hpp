@@ -1,5 +1,5 @@
 #pragma once
-// Private: the Ipopt TNLP of problems (10) and (12) (DESIGN §4) in the sparse
+// Private: the Ipopt TNLP of problems (10) and (12) (docs/design.md §6.3) in the sparse
 // multiple-shooting form with variables
 //   x_0..x_N, v_0..v_N, u_0..u_{N-1}   (x_0, v_0 fixed by equal bounds),
 // exact sparse Jacobian and exact sparse Hessian of the Lagrangian.

@@ -1,4 +1,4 @@
-// OCP (paper §V (vii), after Pan et al. 2023, DESIGN §5): the crossing order
+// OCP (paper §V (vii), after Pan et al. 2023, docs/design.md §7.2): the crossing order
 // of the "virtual" entry and exit times that problem (11) gives when the
 // intersection constraint (4) is dropped.
 //

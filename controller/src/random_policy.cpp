@@ -1,4 +1,4 @@
-// A random crossing order, from the run's seed: the baseline of DESIGN §5.
+// A random crossing order, from the run's seed: the baseline of docs/design.md §7.4.
 #include <random>
 
 #include "intman/policy_registry.hpp"

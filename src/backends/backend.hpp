@@ -1,5 +1,5 @@
 #pragma once
-// The contract between the run loop and a world (DESIGN §1): report the robots
+// The contract between the run loop and a world (docs/design.md §9.1): report the robots
 // in the region of interest with their longitudinal state, timestamped on the
 // run's clock; admit new robots (or report those that arrive on their own);
 // and make each robot follow the trajectory it was given. Switching backend is
@@ -69,7 +69,7 @@ class PlanTable {
   mutable size_t next_ = 0;  // where the next lookup starts
 };
 
-// How a world's time passes (DESIGN §1). Simulated (kinematic, SUMO): only
+// How a world's time passes (docs/design.md §9.2). Simulated (kinematic, SUMO): only
 // when the world steps, by exactly one step each time, so a run goes as fast
 // as it computes. Steady (lab robots): on its own, as a monotonic wall clock,
 // and the run must keep up with it.

@@ -1,5 +1,5 @@
 #pragma once
-// The SUMO world (DESIGN §1, §4): SUMO moves the robots, the controller
+// The SUMO world (docs/design.md §9.5): SUMO moves the robots, the controller
 // commands them. Every step the backend reads each robot's lane coordinate
 // (SUMO's odometer) and speed, and imposes the plan's speed at the end of the
 // step with setSpeed. With SUMO's ballistic update, speed mode 32 (no SUMO
@@ -7,7 +7,7 @@
 // acceleration only on step boundaries, this reproduces the double integrator
 // exactly: x' = x + dt (v + v')/2 = x + v dt + u dt^2/2.
 //
-// Admission stays with the run loop's rule (6) (DESIGN §3; the grid form of
+// Admission stays with the run loop's rule (6) (docs/design.md §3.2; the grid form of
 // the follower's stopping distance, see README): when the run loop admits a
 // robot at time t, the backend adds it to SUMO before the step t -> t+dt at
 // the state its plan has at t+dt, because SUMO inserts vehicles at the end of

@@ -1,5 +1,5 @@
 #pragma once
-// intman compare, its data (DESIGN §7): the settings of a comparison, the
+// intman compare, its data (docs/design.md §11.2): the settings of a comparison, the
 // jobs they make (policies x scenarios x rates x streams), and the row that
 // each finished stream appends to streams.csv.
 //

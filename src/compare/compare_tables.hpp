@@ -1,5 +1,5 @@
 #pragma once
-// intman compare, its tables (DESIGN §7): per scenario, policy and rate, the
+// intman compare, its tables (docs/design.md §11.2): per scenario, policy and rate, the
 // mean over streams of J, the weighted TTC and the throughput, and E(p), B(p)
 // against the base policy, stream by stream; each with its 95 % confidence
 // interval (Student's t over the streams).

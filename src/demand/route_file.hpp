@@ -1,5 +1,5 @@
 #pragma once
-// SUMO scenario files of a scenario's robots (DESIGN §1, §3): the demand as a
+// SUMO scenario files of a scenario's robots (docs/design.md §3.3): the demand as a
 // SUMO route file in two forms, the .sumocfg that runs it with plain SUMO, and
 // the self-contained scenario directory that `intman scenario generate` writes.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Demand: the stream of robots with tentative arrival times (DESIGN §3, paper
+// Demand: the stream of robots with tentative arrival times (docs/design.md §3.1, paper
 // §V.A.1). Per lane, tentative times form a Poisson process of rate λ_l(t)
 // over [0, duration_s); λ_l is piecewise constant in every traffic mode, and
 // arrivals are drawn exactly by the time change t = Λ_l^{-1}(E_1 + ... + E_k)

@@ -1,6 +1,6 @@
 #pragma once
 // One solver checked against another on the same trajectory problem: the
-// acceptance test of a fast solver against the reference (DESIGN §4: same
+// acceptance test of a fast solver against the reference (docs/design.md §6.5: same
 // objective to 1e-6 relative, every constraint to 1e-9).
 #include <string>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Clearances that keep the controller's 1-D safety model (DESIGN §2, (4), (6))
+// Clearances that keep the controller's 1-D safety model (docs/design.md §2.3, (4), (6))
 // exact for the rigid rectangles SUMO actually poses.
 //
 // SUMO 1.15 poses a robot of length L and width W as a rectangle whose front

@@ -1,5 +1,5 @@
 #pragma once
-// geometry.json of a run directory (DESIGN §8):
+// geometry.json of a run directory (docs/design.md §10.2):
 // {"lanes": [{"id", "approach_length", "intersection_length", "exit_length",
 //             "conflicts": [ids], "incoming_lane", "internal_lane",
 //             "outgoing_lane", "width"}]}, lengths in m.

@@ -14,7 +14,7 @@ std::vector<SumoOption> SumoRunOptions(double step_s, uint64_t seed) {
        "true",
        "processing",
        "plans are piecewise-constant accelerations: setSpeed(v + u dt) follows them exactly only "
-       "with the ballistic update (DESIGN §4)",
+       "with the ballistic update (docs/design.md §9.5)",
        "setSpeed follows the plans exactly only with the ballistic update"},
       {"time-to-teleport",
        {},

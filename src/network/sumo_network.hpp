@@ -1,5 +1,5 @@
 #pragma once
-// Loads the intersection geometry (DESIGN §2) from a SUMO .net.xml: lanes,
+// Loads the intersection geometry (docs/design.md §2.2) from a SUMO .net.xml: lanes,
 // their approach, intersection and exit lengths and the conflict matrix, all
 // derived from the network's lane shapes and widths. Works for any network
 // with one junction that incoming lanes cross, each incoming lane having one

@@ -1,6 +1,6 @@
 #pragma once
 // The area a robot as wide as its lane sweeps while its centre follows a
-// polyline (DESIGN §2: two lanes conflict iff these areas overlap inside the
+// polyline (docs/design.md §2.2: two lanes conflict iff these areas overlap inside the
 // intersection). Modelled as one oriented rectangle per polyline segment plus
 // a disc at every interior vertex, which fills the wedge left open on the
 // outside of a bend; overlap is decided exactly for that union by the

@@ -1,5 +1,5 @@
 #pragma once
-// What the renderer reads of a run directory (DESIGN §8), besides the
+// What the renderer reads of a run directory (docs/design.md §10), besides the
 // trajectories it streams: the network the run used (network.net.xml, which
 // every run copies there, so a run renders after it has been moved), the
 // controller's lanes (geometry.json), the robots (robots.csv) and the run's

@@ -46,7 +46,7 @@ struct RunChoices {
 };
 
 // A network's intersection, with the footprint clearances of one robot size
-// applied (DESIGN §2: the 1-D model then keeps SUMO's rectangles apart).
+// applied (docs/design.md §2.3: the 1-D model then keeps SUMO's rectangles apart).
 struct PreparedNetwork {
   std::string net_file;
   SumoIntersection intersection;

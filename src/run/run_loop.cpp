@@ -248,7 +248,7 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
         return 0;
       });
     }
-    // Admission (DESIGN §3): at the first step at or after the tentative time at
+    // Admission (docs/design.md §3.2): at the first step at or after the tentative time at
     // which (6) holds against the previous robot of the lane; lanes queue in order.
     for (auto& [lane, q] : waiting) {
       const double d = geometry.lane(lane).approach_length_m;

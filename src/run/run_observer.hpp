@@ -1,5 +1,5 @@
 #pragma once
-// What a run tells those who watch it: the files of DESIGN §8, progress
+// What a run tells those who watch it: the files of docs/design.md §10, progress
 // lines, a renderer or a harness that runs many streams in one process. The
 // run loop (run_loop.hpp) calls every observer at the same points of each
 // step, in the order they were given; an observer that throws ends the run.

@@ -174,7 +174,7 @@ class TrajectoriesCsv final : public RunObserver {
   explicit TrajectoriesCsv(const OutputDirectory& out) : file_(out.File("trajectories.csv")) {}
   void OnStart(const RunStart& start) override {
     // Worlds that simulate or measure on their own also get the plan and the
-    // plane pose next to what they report (DESIGN §8: x_plan; poses for the checker).
+    // plane pose next to what they report (docs/design.md §10.2: x_plan; poses for the checker).
     world_state_ = start.world_state;
     has_plans_ = start.has_plans;
     file_.Line(world_state_ ? "t,robot,lane,x,v,u,phase,x_plan,v_plan,pos_x,pos_y,angle"
@@ -218,7 +218,7 @@ class TrajectoriesCsv final : public RunObserver {
 class PhasesCsv final : public RunObserver {
  public:
   explicit PhasesCsv(const OutputDirectory& out) : file_(out.File("phases.csv")) {
-    // DESIGN §8's columns, then Σ J of the robots the phase scheduled and the
+    // docs/design.md §10.2's columns, then Σ J of the robots the phase scheduled and the
     // strategy's upper bound on it (combined:bound=1), empty when it has none.
     file_.Line(
         "k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s,objective_m,upper_bound_m");

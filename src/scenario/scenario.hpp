@@ -1,5 +1,5 @@
 #pragma once
-// Scenario configuration (DESIGN §3, §7; paper §V.A.1 and Table 3): the
+// Scenario configuration (docs/design.md §3.3, §11.1; paper §V.A.1 and Table 3): the
 // traffic demand, the robots' parameters, the time steps and horizons, and the
 // run's seed and policy. Plain structs with the paper's defaults, checked by
 // Validate(); loaded from a TOML file by LoadScenario and echoed into run
@@ -160,7 +160,7 @@ struct ScenarioConfig {
   ParameterMode parameter_mode = ParameterMode::kHomogeneous;
   TimingConfig timing;
   uint64_t seed = 1;           // demand seed (GenerateStream); sweeps derive their own
-  std::string policy = "ttr";  // precedence policy name (DESIGN §5)
+  std::string policy = "ttr";  // precedence policy name (docs/design.md §7)
   // The learned policy (cml, cmlcen) this scenario runs when its policy names
   // no file= (resolved against the scenario file's directory when loaded);
   // empty: none.

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- The paper's warehouse intersection (DESIGN §2): one central junction, four
+<!-- The paper's warehouse intersection (docs/design.md §2.4): one central junction, four
      roads N, E, S, W. Right-hand traffic, 2 incoming + 2 outgoing lanes of
      0.7 m per road, so the junction is the 2.8 m x 2.8 m square around (0, 0);
      its explicit shape makes netconvert cut every edge exactly at +-1.4 m.

@@ -3,7 +3,7 @@
      road's lane 0 (2.80 m), lane 1 turns left across the oncoming traffic to
      the left road's lane 1. The turns are straight chords (1.75 m x 1.75 m,
      2.475 m) as in the reference code: SUMO's default arcs would bring the
-     two opposite turns within a robot width of each other (DESIGN §2).
+     two opposite turns within a robot width of each other (docs/design.md §2.4).
      Listing connections for an edge stops netconvert guessing others. -->
 <connections>
   <connection from="n_in" to="s_out" fromLane="0" toLane="0"/>

@@ -4,7 +4,7 @@
      lanes of 40 m instead of 7 m, so that up to a few hundred robots queue in
      the provisional phase at once (the |V_p| scaling benchmark, README).
 
-     The paper's warehouse intersection (DESIGN §2): one central junction, four
+     The paper's warehouse intersection (docs/design.md §2.4): one central junction, four
      roads N, E, S, W. Right-hand traffic, 2 incoming + 2 outgoing lanes of
      0.7 m per road, so the junction is the 2.8 m x 2.8 m square around (0, 0);
      its explicit shape makes netconvert cut every edge exactly at +-1.4 m.

@@ -350,7 +350,7 @@ TEST(SumoBackend, SumoRegistersACollisionInsideTheJunction) {
   o.net_file = WarehouseNetwork().string();
   o.step_s = 0.1;
   auto world = MakeSumoBackend(net, o);
-  // Lanes 1 (north, straight) and 3 (east, straight) conflict (DESIGN §2):
+  // Lanes 1 (north, straight) and 3 (east, straight) conflict (docs/design.md §2.4):
   // lane 1's path crosses lane 3's 0.35 m after entering the junction, lane
   // 3's crosses lane 1's after 2.45 m. At 1.2 m/s, robot 1 entering 1.75 s
   // after robot 2 makes them meet at the crossing.

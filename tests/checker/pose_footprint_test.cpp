@@ -197,7 +197,7 @@ Worst Deepest(const LaneSamples& a, const LaneSamples& b, Allowed allowed) {
   return w;
 }
 
-// What may move at once (DESIGN §2, (4), (6)), one test each.
+// What may move at once (docs/design.md §4.2, (4), (6)), one test each.
 enum class Relation {
   kCompatible,   // lanes not in each other's conflicts: any positions
   kConflicting,  // conflicting lanes: positions where not both are inside

@@ -1,4 +1,4 @@
-// The policies that decide a crossing order by solving problems (DESIGN §5):
+// The policies that decide a crossing order by solving problems (docs/design.md §7.3):
 // bestseq against a brute-force search over every lane-order-preserving order
 // on random instances, its cap, and OCP's order on instances built so that
 // the answer is known.

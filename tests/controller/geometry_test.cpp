@@ -39,7 +39,7 @@ TEST(Geometry, ConflictIsSymmetricAndNeverReflexive) {
       pairs += g.Conflict(a.id, b.id);
     }
   for (const LaneGeometry& a : g.lanes()) EXPECT_FALSE(g.Conflict(a.id, a.id));
-  EXPECT_EQ(pairs, 2 * 16);  // DESIGN §2: four conflicts per lane
+  EXPECT_EQ(pairs, 2 * 16);  // docs/design.md §2.4: four conflicts per lane
   EXPECT_TRUE(g.Conflict(1, 3));
   EXPECT_FALSE(g.Conflict(1, 2));
   EXPECT_TRUE(g.has_lane(8));

@@ -1,4 +1,4 @@
-// The trajectory solvers of problems (10) and (12) (DESIGN §4). One suite,
+// The trajectory solvers of problems (10) and (12) (docs/design.md §6). One suite,
 // parameterized over solvers (Ipopt is the reference; every faster solver joins
 // the instantiation at the bottom). Optima are checked against closed forms and
 // against an independent condensed formulation solved inside this file.
@@ -493,7 +493,7 @@ TEST_P(TrajectorySolverTest, RandomInstances) {
     p.node_times = PlanNodeTimes(t0, t_end, h);
     const double a = -p.robot.umin_mps2;
     const double v0 = uniform(0.0, p.robot.vmax_mps);
-    // Every start satisfies (9) (DESIGN §3 admission, Theorem 1).
+    // Every start satisfies (9) (docs/design.md §3.2 admission, Theorem 1).
     const double x0 = -v0 * v0 / (2 * a) - uniform(0.0, 6.0);
     p.start = {x0, v0};
     if (rng() % 2) {

@@ -1,4 +1,4 @@
-// The evaluation of a stream (DESIGN §7): which robots count, and J, weighted
+// The evaluation of a stream (docs/design.md §11.1): which robots count, and J, weighted
 // TTC and throughput on records whose values can be worked out by hand.
 #include "intman/stream_metrics.hpp"
 

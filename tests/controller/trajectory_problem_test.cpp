@@ -1,4 +1,4 @@
-// TrajectoryProblem (DESIGN §4): validation, the instants of (6), the exact
+// TrajectoryProblem (docs/design.md §4.5): validation, the instants of (6), the exact
 // objective, and the solver-independent constraint evaluation.
 #include "intman/trajectory_problem.hpp"
 

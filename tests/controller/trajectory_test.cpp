@@ -1,4 +1,4 @@
-// Trajectory (DESIGN §4): exact double-integrator forward simulation (2), state
+// Trajectory (docs/design.md §4.1): exact double-integrator forward simulation (2), state
 // inside steps and past the end, exact crossing times, plan node times.
 #include "intman/trajectory.hpp"
 

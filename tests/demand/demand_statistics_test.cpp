@@ -1,6 +1,6 @@
 // The demand as a backend sees it: streams written to an explicit-vehicles
 // route file and read back (ReadVehicleRouteFile) have the statistics of
-// DESIGN §3. Homogeneous traffic: Poisson, so the inter-arrival times pass a
+// docs/design.md §3.1. Homogeneous traffic: Poisson, so the inter-arrival times pass a
 // Kolmogorov–Smirnov test against Exp(λ) at the 5 % level; burst and random
 // time-varying traffic reach their specified mean rates within 5 %.
 #include <gtest/gtest.h>

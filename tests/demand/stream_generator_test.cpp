@@ -17,7 +17,7 @@ namespace {
 
 using testing::KsStatisticExponential;
 
-// The paper's warehouse intersection (DESIGN §2), built without the network loader.
+// The paper's warehouse intersection (docs/design.md §2.4), built without the network loader.
 Geometry WarehouseGeometry() { return testing::PaperGeometry(); }
 
 Geometry FourLaneGeometry() {  // lanes 1, 3, 5, 7 of the warehouse, no conflicts needed

@@ -1,4 +1,4 @@
-// GeometryToJson: DESIGN §8's geometry.json form, from the warehouse network.
+// GeometryToJson: docs/design.md §10.2's geometry.json form, from the warehouse network.
 #include "network/geometry_json.hpp"
 
 #include <gtest/gtest.h>

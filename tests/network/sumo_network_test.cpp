@@ -36,7 +36,7 @@ ConflictMap Conflicts(const Geometry& g) {
   return m;
 }
 
-// DESIGN §2, the paper's (and reference code's) conflict table.
+// docs/design.md §2.4, the paper's (and reference code's) conflict table.
 const ConflictMap kWarehouseConflicts = {{1, {3, 6, 7, 8}}, {2, {3, 4, 5, 8}}, {3, {1, 2, 5, 8}},
                                          {4, {2, 5, 6, 7}}, {5, {2, 3, 4, 7}}, {6, {1, 4, 7, 8}},
                                          {7, {1, 4, 5, 6}}, {8, {1, 2, 3, 6}}};
@@ -204,7 +204,7 @@ TEST(SumoNetwork, OneStraightLanePerRoadWithLongerApproach) {
 TEST(SumoNetwork, DefaultTurningArcsAddTheOppositeTurnConflict) {
   // The warehouse without the straight-chord turn shapes, at a priority
   // junction: SUMO's arcs bring the opposite left turns within a robot width
-  // of each other (DESIGN §2), and netconvert splits two of the turns at an
+  // of each other (docs/design.md §2.4), and netconvert splits two of the turns at an
   // internal junction (their waiting point), which the loader follows.
   std::string cons;
   for (const auto& [from, straight, left] :

@@ -45,7 +45,7 @@ TEST(RunCommand, WritesTheFiveOutputsAndPassesTheIndependentChecker) {
   const auto report = intman_check::CheckRunDirectory(out);
   EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);
   EXPECT_GT(report.robots, 20u);
-  // geometry.json: the conflict matrix of DESIGN §2, d = 7.00 m, straight w = 2.80 m.
+  // geometry.json: the conflict matrix of docs/design.md §2.4, d = 7.00 m, straight w = 2.80 m.
   const auto g = nlohmann::json::parse(Slurp(out / "geometry.json"));
   const std::map<int, std::vector<int>> table = {
       {1, {3, 6, 7, 8}}, {2, {3, 4, 5, 8}}, {3, {1, 2, 5, 8}}, {4, {2, 5, 6, 7}},

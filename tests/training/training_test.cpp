@@ -95,7 +95,7 @@ TEST(Collector, RecordsOneTupleForEveryPhaseWithPendingRobots) {
   const ReplayBuffer b = SmallBuffer(3, 1);
   ASSERT_GT(b.transitions.size(), 5u);
   // N_r of the built warehouse network, whose padded approaches are a little
-  // shorter than the paper's 7 m (DESIGN §2): 76, not 80.
+  // shorter than the paper's 7 m (docs/design.md §2.3): 76, not 80.
   NetworkCache networks;
   const ScenarioConfig sc = ShortSim2(0.18, 3);
   EXPECT_EQ(b.header.n_r, MaxPendingRobots(networks.Get(sc)->intersection.geometry, 0.75));

@@ -1,4 +1,4 @@
-# Independent safety checker: reads a run directory (DESIGN §8) and verifies
+# Independent safety checker: reads a run directory (docs/design.md §10) and verifies
 # it. It shares no code with controller/ or src/ on purpose.
 find_package(Threads REQUIRED)  # libfccp reads ahead on a thread
 

@@ -1,5 +1,5 @@
 #pragma once
-// Collect-Merge-Learn (paper §IV.2, Fig. 4; DESIGN §6), step by step and as
+// Collect-Merge-Learn (paper §IV.2, Fig. 4; docs/design.md §8.3), step by step and as
 // one procedure:
 //   collect  one replay buffer per arrival rate: Algorithm 3 run online (the
 //            actor acts with a softmax and decaying Ornstein-Uhlenbeck noise,

@@ -1,5 +1,5 @@
 #pragma once
-// MAJA-DDPG (paper §IV.1, DESIGN §6) with libtorch, behind a header free of
+// MAJA-DDPG (paper §IV.1, docs/design.md §8.2) with libtorch, behind a header free of
 // torch: the shared actor g (10 -> 4 ReLU -> 2 linear -> 1) or the central
 // actor of cmlcen, a central critic Q(s, a) of the joint state and the joint
 // action, their target networks with polyak averaging, and the updates (15)

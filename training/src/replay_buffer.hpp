@@ -1,5 +1,5 @@
 #pragma once
-// Replay buffers of the MDP of §IV.A (DESIGN §6): one tuple (s, a, R, s') per
+// Replay buffers of the MDP of §IV.A (docs/design.md §8.3): one tuple (s, a, R, s') per
 // coordinated phase, in a versioned binary file that names what it holds, so
 // that a buffer of another scenario layout is refused rather than misread.
 //

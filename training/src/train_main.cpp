@@ -1,4 +1,4 @@
-// intman-train: the learning program (paper §IV, DESIGN §6). It links
+// intman-train: the learning program (paper §IV, docs/design.md §8). It links
 // libtorch; the run-time program intman does not, and runs the policy files
 // this writes with Eigen (`--policy cml:file=P`).
 //

@@ -1,6 +1,6 @@
 #pragma once
 // A certified upper bound on combined optimization (paper problem (11),
-// DESIGN §4): a mixed-integer linear relaxation of (11) over all of V_p(k),
+// docs/design.md §5.6): a mixed-integer linear relaxation of (11) over all of V_p(k),
 // solved to global optimality by CBC's branch and bound, whose optimum is at
 // least Σ J of every outcome that combined or bestseq can return.
 //

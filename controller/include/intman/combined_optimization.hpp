@@ -1,5 +1,5 @@
 #pragma once
-// Combined optimization (paper problem (11), DESIGN §4): the coordinated
+// Combined optimization (paper problem (11), docs/design.md §5.5): the coordinated
 // phase of several robots of V_p(k) planned jointly, for one crossing order
 // of them, as one NLP solved by Ipopt with exact derivatives.
 //

@@ -1,6 +1,6 @@
 #pragma once
 // Where the constraints of problems (10) and (12) are imposed, as linear maps of
-// one plan step's variables (DESIGN §4). A solver with variables x_k, v_k, u_k
+// one plan step's variables (docs/design.md §4.2). A solver with variables x_k, v_k, u_k
 // (or any condensed form of them) builds its rows from these; the leader's state
 // is data. EvaluateConstraints (trajectory_problem.hpp) does not use this file:
 // it checks a rebuilt trajectory through Trajectory::At, independently.

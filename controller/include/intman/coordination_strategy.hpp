@@ -1,5 +1,5 @@
 #pragma once
-// The coordination seam (DESIGN §5): at each kT_c a strategy decides for V_p(k)
+// The coordination seam (docs/design.md §7.1): at each kT_c a strategy decides for V_p(k)
 // either a crossing order, which Algorithm 2 then plans (the heuristics, OCP,
 // best sequence, a learned policy), or joint plans from an optimization over
 // V_p (combined optimization), with an upper bound on their J when it has one.
@@ -40,7 +40,7 @@ class CoordinationStrategy {
   virtual CoordinationDecision Decide(const CoordinationSnapshot& snapshot,
                                       const SequentialOptimizer& optimizer,
                                       const PlanningWorld& world) = 0;
-  // True for FCFS: every robot solves (12) when it arrives (DESIGN §5).
+  // True for FCFS: every robot solves (12) when it arrives (docs/design.md §5.4).
   virtual bool schedules_on_arrival() const { return false; }
 };
 

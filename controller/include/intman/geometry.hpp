@@ -1,5 +1,5 @@
 #pragma once
-// Intersection geometry (DESIGN §2): per-lane approach, intersection and exit
+// Intersection geometry (docs/design.md §2): per-lane approach, intersection and exit
 // lengths and the conflict matrix. Built by a network loader (src/network) from
 // a SUMO .net.xml; the controller only consumes it.
 #include <limits>

@@ -1,5 +1,5 @@
 #pragma once
-// A learned crossing-order policy (paper §IV, DESIGN §6) as the controller
+// A learned crossing-order policy (paper §IV, docs/design.md §7.4) as the controller
 // runs it: a small network evaluated with Eigen on the scaled features of
 // robot_features.hpp. `cml` is the shared policy p_i = g(f_i) of (13), one
 // network applied to each robot; `cmlcen` the central one, a network of the

@@ -1,5 +1,5 @@
 #pragma once
-// Every crossing-order policy by name (DESIGN §5): what it is, what it needs,
+// Every crossing-order policy by name (docs/design.md §7.5): what it is, what it needs,
 // and how to make one from a spec such as "random" or "cml:file=sim2.policy".
 // The command line, `intman policies`, the scenario loader, the tools scripts
 // and the tests all read the list from here.

@@ -1,5 +1,5 @@
 #pragma once
-// Precedence policies (DESIGN §5): at each coordination instant kT_c a policy
+// Precedence policies (docs/design.md §7.1): at each coordination instant kT_c a policy
 // gives every robot of V_p(k) a precedence index p_i; Algorithm 2 lets the
 // front robot with the largest index cross first (ties: earlier arrival, then
 // lower lane id). Every policy implements this interface; policy_registry.hpp
@@ -54,12 +54,12 @@ class PrecedencePolicy {
   // One index per snapshot.pending entry; larger crosses first.
   virtual std::vector<double> Indices(const CoordinationSnapshot& snapshot) = 0;
   // True for FCFS: every robot is scheduled by problem (12) when it arrives and
-  // there is no provisional phase (DESIGN §5).
+  // there is no provisional phase (docs/design.md §5.4).
   virtual bool schedules_on_arrival() const { return false; }
 };
 
 // Time to react and friends, with d = -x the distance to the intersection and
-// v clamped to 1e-6 (DESIGN §5).
+// v clamped to 1e-6 (docs/design.md §7.2).
 double TimeToReactIndex(const PendingRobot& robot);           // ttr: -d / v
 double ProductDistanceTimeIndex(const PendingRobot& robot);   // pdt: -d * (d / v)
 double CombinedDistanceTimeIndex(const PendingRobot& robot);  // cdt: -(0.5 d + 0.5 d / v)

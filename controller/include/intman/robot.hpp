@@ -1,5 +1,5 @@
 #pragma once
-// Robot parameters and longitudinal state (DESIGN §3). x is the position of the
+// Robot parameters and longitudinal state (docs/design.md §2.5). x is the position of the
 // robot's front along its lane: -d(l) at RoI entry, 0 at intersection entry.
 namespace intman {
 

@@ -1,5 +1,5 @@
 #pragma once
-// The features of a robot of V_p(k) at kT_c (paper Remark 6, DESIGN §6), the
+// The features of a robot of V_p(k) at kT_c (paper Remark 6, docs/design.md §8.1), the
 // joint state of the MDP of §IV.A (V_p padded with pseudo robots to N_r), and
 // N_r itself from the geometry. A learned policy (learned_policy.hpp) maps a
 // robot's scaled features to its precedence index; the training program
@@ -35,7 +35,7 @@ const std::array<std::string, kFeatureCount>& FeatureNames();
 // "remark6-v1": the layout above; bumped when it changes.
 const std::string& FeatureLayoutId();
 
-// Divisors that bring each feature to about [0, 1] (DESIGN §6); stored with a
+// Divisors that bring each feature to about [0, 1] (docs/design.md §8.1); stored with a
 // policy and in a replay buffer's header, so a policy is evaluated with the
 // scales it was trained with.
 struct FeatureScales {

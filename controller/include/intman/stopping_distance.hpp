@@ -11,7 +11,7 @@
 // (exactly v h / 2 while v <= |umin| h). It exceeds v^2/(2|umin|) by at most
 // |umin| h^2 / 8. Imposing x + D_h(v) <= limit at the plan nodes keeps every
 // later provisional problem feasible (grid braking leaves x + D_h(v) unchanged),
-// which the continuous form does not at h = 1 s. See DESIGN notes in the README.
+// which the continuous form does not at h = 1 s. See docs/design.md §4.3.
 #include <vector>
 
 #include "intman/robot.hpp"

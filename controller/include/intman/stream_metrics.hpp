@@ -1,5 +1,5 @@
 #pragma once
-// Evaluation of a stream (DESIGN §7, paper §V): robots arriving in
+// Evaluation of a stream (docs/design.md §11.1, paper §V): robots arriving in
 // [warmup_s, window_end_s) are counted.
 //   J      = Σ_i r_i (x_i(t_A + T_h) - x_i(t_A))
 //   TTC_w  = Σ_i r_i (t_X - t_A) / Σ_i r_i        (over counted robots that exited)

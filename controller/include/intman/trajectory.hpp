@@ -1,9 +1,9 @@
 #pragma once
-// A double-integrator trajectory with piecewise-constant acceleration (DESIGN §4):
+// A double-integrator trajectory with piecewise-constant acceleration (docs/design.md §4.1):
 //   x_{k+1} = x_k + h_k v_k + h_k^2 u_k / 2,   v_{k+1} = v_k + h_k u_k.
 // Immutable value: built once from its controls by exact forward simulation, so
 // its nodes always satisfy the dynamics. Past its last node it is extended at
-// constant speed (u = 0), as DESIGN §4 prescribes for leaders.
+// constant speed (u = 0), as docs/design.md §4.6 prescribes for leaders.
 #include <optional>
 #include <vector>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The per-robot trajectory problems of the paper (DESIGN §4):
+// The per-robot trajectory problems of the paper (docs/design.md §4.5):
 //   Problem (10), provisional phase: max ∫v dt  s.t. (2), (3), (6), (9);
 //   Problem (12), coordinated phase: max ∫v dt  s.t. (2), (3), (6), x(τ) <= 0.
 // Decision variables are the accelerations u_k on the plan nodes; states follow

@@ -52,7 +52,7 @@ class TrajectorySolver {
   virtual bool GeneratesRearEndInstants() const { return false; }
 
  private:
-  // Constraint generation for the rear-end instants between nodes (DESIGN §4:
+  // Constraint generation for the rear-end instants between nodes (docs/design.md §4.3:
   // (6) is imposed at every simulation step): solve with (6) at the nodes only,
   // add the instants the plan violates, repeat. When no instant is violated the
   // relaxed optimum is feasible for the full problem and therefore its optimum;

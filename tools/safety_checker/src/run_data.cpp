@@ -399,7 +399,7 @@ class RowIndexer {
 void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
   RequireFile(file);
   try {
-    // The first 7 columns are required (DESIGN §8); x_plan and the pose
+    // The first 7 columns are required (docs/design.md §10.2); x_plan and the pose
     // columns are optional extras of the sumo and lab backends.
     constexpr unsigned kColumns = 11;
     static const char* const kNames[kColumns] = {"t",     "robot",  "lane",  "x",     "v",    "u",

@@ -1,5 +1,5 @@
 #pragma once
-// Independent safety checker for IntMan run directories (DESIGN §8).
+// Independent safety checker for IntMan run directories (docs/design.md §12).
 //
 // It reads geometry.json, robots.csv, trajectories.csv and summary.json and
 // verifies the bounds (3), the double-integrator dynamics, the rear-end
