@@ -3,7 +3,7 @@
 //   Problem (10), provisional phase: max ∫v dt  s.t. (2), (3), (6), (9);
 //   Problem (12), coordinated phase: max ∫v dt  s.t. (2), (3), (6), x(τ) <= 0.
 // Decision variables are the accelerations u_k on the plan nodes; states follow
-// from the exact dynamics. Objective (to MAXIMIZE), with the tie-break of §4:
+// from the exact dynamics. Objective (to MAXIMIZE), with the tie-break of docs/design.md §4.4:
 //   J = (x_N - x_0) + tie_break_weight / T * ∫_{t_0}^{t_N} (x(t) - x_0) dt,
 // where T = t_N - t_0 and the integral is exact for piecewise-constant u.
 #include <optional>
