@@ -2,14 +2,19 @@
 // The run loop (docs/design.md §9.3): owns the clock, admits robots by (6), calls the
 // controller's coordinated phase every T_c, makes the backend follow the plans,
 // and tells its observers (the run outputs of docs/design.md §10 among them).
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
 #include <vector>
 
-#include "backends/backend.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/intersection_controller.hpp"
 #include "intman/safety_monitor.hpp"
+#include "run/run_frame.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
+#include "world/backend.hpp"
 
 namespace intman {
 
@@ -19,12 +24,70 @@ RunResult RunStream(const Geometry& geometry, Backend& backend, const Trajectory
                     CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
                     const RunSpec& spec, const std::vector<RunObserver*>& observers);
 
-// What every run's summary.json holds (docs/design.md §10.2): the run's settings, its
-// metrics, safety counts and robot counts. RunStream adds the controller's.
-nlohmann::json StreamSummary(const RunSpec& spec, const RunResult& result,
-                             const SafetyCounts& safety, const Backend& backend,
-                             const std::vector<TentativeRobot>& stream);
-// The world's own cost: its wall time and the robot-steps it simulated.
-void AddBackendCost(nlohmann::json& summary, double backend_s, long long robot_steps);
+// The control of one managed junction: its controller and its safety monitor.
+struct JunctionControl {
+  JunctionControl(const Geometry& geometry, const LoopSettings& settings,
+                  const TrajectorySolver& solver, CoordinationStrategy& strategy,
+                  const TrajectorySolver* fallback_solver, RunObserver& observers);
+  IntersectionController controller;
+  SafetyMonitor monitor;
+};
+
+// Every managed junction's control, by junction id. A run manages one
+// junction today (kRunJunction: the geometry carries no id of its own); a
+// network of junctions adds an entry per junction.
+using JunctionControls = std::map<std::string, JunctionControl>;
+inline constexpr const char* kRunJunction = "junction";
+
+// The loop of a run whose controller plans every robot (RunStream). Each
+// step: sample (the world's robots and the states to plan from) ->
+// coordinate (the coordinated phase, every T_c) -> admit (by (6)) ->
+// command (the plan each robot follows) -> monitor (safety, tracking, the
+// observers). The skeleton around the steps is RunFrame's, shared with the
+// world-driven loop.
+class RunLoop final : private LoopSteps {
+ public:
+  RunLoop(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+          CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
+          const RunSpec& spec, const std::vector<RunObserver*>& observers);
+  RunResult Run();  // once
+
+ private:
+  bool Step(double t, WorldSample& sample) override;
+  const PlanTable& plans() const override { return plans_; }
+
+  void Sample(double t, WorldSample& sample);
+  void Coordinate(double t);
+  void Admit(double t, const WorldSample& sample);
+  void AdmitArrivals(double t, const std::vector<RobotArrival>& arrivals);
+  void AnswerEntryRequests(double t, const std::vector<EntryRequest>& requests);
+  bool Grants(const EntryRequest& q, double t) const;
+  void AdmitFromQueues(double t);
+  void Command(double t);
+  const Trajectory& Followed(int id, double t);
+  void Monitor(double t);
+  bool Complete(double t) const;
+  RunResult Finish(long long steps);
+  const RobotState* PlanningStateOf(int id) const;
+
+  const Geometry& geometry_;
+  RunFrame frame_;
+  const bool world_state_;  // Backend::reports_world_state
+  const double period_s_;   // T_c [s]
+  std::unique_ptr<TrajectorySolver> fallback_solver_;
+  JunctionControls junctions_;
+  // The run's only junction, which every lane approaches (a network of
+  // junctions looks a robot's junction up instead).
+  JunctionControl& junction_;
+  int next_coordination_ = 1;         // the next coordinated phase k to compute
+  std::vector<int> pending_entries_;  // granted an entry that has not come yet
+  // Per-step tables, kept across steps so that their memory is reused.
+  std::vector<RobotReport> in_roi_;                   // the sample's robots and those admitted
+  std::vector<std::pair<int, RobotState>> state_of_;  // what the controller plans from
+  PlanTable plans_;
+  std::map<int, Trajectory> spliced_;  // plans that start later, joined to those they replace
+  std::vector<StepRobot> step_robots_;
+  std::vector<MonitoredRobot> monitored_;
+};
 
 }  // namespace intman

@@ -1,0 +1,170 @@
+#include "run/run_frame.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "util/input_error.hpp"
+
+namespace intman {
+namespace {
+
+// Adds the wall time of its scope to a total: a world call's cost.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double& total_s) : total_s_(total_s) {}
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+  ~ScopedTimer() {
+    total_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+
+ private:
+  double& total_s_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace
+
+LoopSettings::LoopSettings(const RunSpec& source)
+    : step_s(source.sim_step_s),
+      duration_s(source.duration_s),
+      warmup_s(source.warmup_s),
+      last_step(std::llround((source.duration_s + source.drain_limit_s) / source.sim_step_s)),
+      controller(source.controller),
+      fallback_solver(source.fallback_solver),
+      plan_from_predictions(source.plan_from_predictions),
+      coordination_lead_s(source.coordination_lead_s),
+      judged_tracking_bound_m(source.judged_tracking_bound_m),
+      interrupted(source.interrupted),
+      spec(&source) {}
+
+void ObserverList::OnStart(const RunStart& s) {
+  for (RunObserver* o : observers_) o->OnStart(s);
+}
+void ObserverList::OnSolve(const TrajectoryProblem& p, const SolveResult& r) {
+  for (RunObserver* o : observers_) o->OnSolve(p, r);
+}
+void ObserverList::OnCoordination(double t, const CoordinationStats& stats) {
+  for (RunObserver* o : observers_) o->OnCoordination(t, stats);
+}
+void ObserverList::OnStep(const StepSample& s) {
+  for (RunObserver* o : observers_) o->OnStep(s);
+}
+void ObserverList::OnCollision(const WorldCollision& c) {
+  for (RunObserver* o : observers_) o->OnCollision(c);
+}
+void ObserverList::OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) {
+  for (RunObserver* o : observers_) o->OnFinish(robots, result);
+}
+
+StreamQueues::StreamQueues(const std::vector<TentativeRobot>& stream) {
+  for (const auto& r : stream) lanes_[r.params.lane].push_back(&r);
+  for (auto& [lane, q] : lanes_)
+    std::stable_sort(q.begin(), q.end(),
+                     [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
+}
+
+bool StreamQueues::empty() const {
+  return std::all_of(lanes_.begin(), lanes_.end(),
+                     [](const auto& lq) { return lq.second.empty(); });
+}
+
+WorldLink::WorldLink(Backend& backend, RunObserver& observers)
+    : backend_(backend), observers_(observers), kind_(backend.clock()) {}
+
+WorldSample WorldLink::Start() {
+  clock_.emplace(kind_);
+  const ScopedTimer timer(backend_s_);
+  return backend_.Start(*clock_);
+}
+
+RobotReport WorldLink::Admit(const RobotParams& params, RobotState state) {
+  const ScopedTimer timer(backend_s_);
+  return backend_.Admit(params, state);
+}
+
+void WorldLink::AnswerEntry(int robot, bool granted) {
+  const ScopedTimer timer(backend_s_);
+  backend_.AnswerEntry(robot, granted);
+}
+
+WorldSample WorldLink::Step(const PlanTable& plans, double t_next) {
+  if (steady() && clock_->elapsed_s() > t_next) ++missed_deadlines_;
+  WorldSample sample;
+  {
+    const ScopedTimer timer(backend_s_);
+    sample = backend_.Step(plans, t_next);
+  }
+  for (const WorldCollision& c : sample.collisions) {
+    ++collisions_;
+    observers_.OnCollision(c);
+  }
+  return sample;
+}
+
+void WorldLink::CheckTime(const WorldSample& sample, double t) {
+  if (!steady() && std::abs(sample.t_s - t) > 1e-6)
+    throw WorldError(
+        fmt::format("{}: the world is at t = {} s, the run at {} s (did something else step it?)",
+                    backend_.name(), sample.t_s, t));
+  if (steady()) {
+    lateness_s_.push_back(clock_->elapsed_s() - t);
+    max_lateness_s_ = std::max(max_lateness_s_, lateness_s_.back());
+  }
+}
+
+RunFrame::RunFrame(Backend& backend, const std::vector<TentativeRobot>& stream, const RunSpec& spec,
+                   const std::vector<RunObserver*>& callers)
+    : wall_start(std::chrono::steady_clock::now()),
+      settings(spec),
+      summary(spec, stream),
+      observers(callers),
+      queues(stream),
+      world(backend, observers) {
+  observers.Add(&summary);
+}
+
+void RunFrame::Start(const Geometry& geometry, bool world_state, bool has_plans) {
+  observers.OnStart({&geometry, settings.spec, world_state, has_plans});
+}
+
+long long RunFrame::Drive(LoopSteps& steps) {
+  WorldSample sample = world.Start();
+  long long n = 0;
+  for (;; ++n) {
+    if (settings.interrupted && *settings.interrupted)
+      throw RunInterrupted(static_cast<int>(*settings.interrupted));
+    const double t = static_cast<double>(n) * settings.step_s;
+    world.CheckTime(sample, t);
+    if (steps.Step(t, sample)) {
+      result.completed = true;
+      break;
+    }
+    if (n >= settings.last_step) break;
+    steps.BeforeWorldStep(t);
+    sample = world.Step(steps.plans(), static_cast<double>(n + 1) * settings.step_s);
+    if (sample.ended) {
+      result.ended_by_world = *sample.ended;
+      ++n;  // the world is at t_next
+      break;
+    }
+  }
+  return n;
+}
+
+RunResult RunFrame::Finish(const std::map<int, RobotRecord>& robots, const SafetyCounts& safety,
+                           const nlohmann::json& extra) {
+  result.safety_violations = safety.total();
+  result.world_collisions = world.collisions();
+  result.first_violation = safety.first_violation;
+  result.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.summary = summary.Json(result, safety, world);
+  result.summary.update(extra);
+  observers.OnFinish(robots, result);
+  return result;
+}
+
+}  // namespace intman
