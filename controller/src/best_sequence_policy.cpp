@@ -15,7 +15,6 @@
 // Ties keep the first order found, heuristics first. The search is
 // deterministic unless `max_seconds` stops it.
 #include <chrono>
-#include <cmath>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -151,17 +150,14 @@ PolicyEntry BestSequencePolicyEntry() {
   e.description =
       "best sequence: the lane-order-preserving crossing order whose Algorithm 2 outcome has "
       "the largest objective (searched up to a cap)";
-  e.parameters = {{"max_orders", "orders evaluated per coordinated phase at most (default 5000)"},
+  e.parameters = {{"max_orders", "orders evaluated per coordinated phase at most (default " +
+                                     std::to_string(kDefaultMaxOrders) + ")"},
                   {"max_seconds",
                    "wall time per coordinated phase at most [s] (default: none; not "
                    "reproducible when it stops the search)"}};
   e.make_strategy = [](const PolicySpec& spec, const PolicyContext&) {
-    // Bounded before the cast: a double beyond long's range does not convert.
-    const double orders = ParameterOr(spec, "max_orders", 5000, 1e12, "1e12");
-    if (orders != std::floor(orders))
-      throw std::invalid_argument("policy 'bestseq': max_orders must be a whole number");
     return std::make_unique<BestSequenceStrategy>(
-        static_cast<long>(orders), ParameterOr(spec, "max_seconds", 0.0, 86400, "86400 s"));
+        MaxOrdersParameter(spec), ParameterOr(spec, "max_seconds", 0.0, 86400, "86400 s"));
   };
   return e;
 }

@@ -144,21 +144,11 @@ PolicyEntry CombinedPolicyEntry() {
       "combined optimization: problem (11) jointly over V_p, one Ipopt NLP per "
       "lane-order-preserving crossing order from its sequential plans, never worse than them";
   e.parameters = {
-      {"max_orders", "crossing orders tried per coordinated phase at most (default 5000)"},
+      {"max_orders", "crossing orders tried per coordinated phase at most (default " +
+                         std::to_string(kDefaultMaxOrders) + ")"},
       {"bound", "1: also the certified upper bound on (11) per phase, in phases.csv (default 0)"}};
   e.make_strategy = [](const PolicySpec& spec, const PolicyContext&) {
-    long orders = 5000;
-    if (const auto it = spec.parameters.find("max_orders"); it != spec.parameters.end()) {
-      size_t used = 0;
-      try {
-        orders = std::stol(it->second, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != it->second.size() || orders < 1 || orders > 1'000'000'000'000)
-        throw std::invalid_argument("policy 'combined': max_orders=" + it->second +
-                                    ": must be a whole number from 1 to 1e12");
-    }
+    const long orders = MaxOrdersParameter(spec);
     bool bound = false;
     if (const auto it = spec.parameters.find("bound"); it != spec.parameters.end()) {
       if (it->second != "0" && it->second != "1")

@@ -186,7 +186,6 @@ CoordinationStats IntersectionController::Coordinate(
   snapshot.k = k;
   snapshot.t = t;
   snapshot.geometry = &geometry_;
-  snapshot.solver = &solver_;
   snapshot.plan_step_s = config_.plan_step_s;
   snapshot.horizon_s = config_.horizon_s;
   for (const auto& [id, r] : robots_) {

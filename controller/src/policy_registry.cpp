@@ -1,5 +1,6 @@
 #include "intman/policy_registry.hpp"
 
+#include <charconv>
 #include <stdexcept>
 
 namespace intman {
@@ -60,6 +61,20 @@ std::string PolicySpec::ToString() const {
   return s;
 }
 
+long MaxOrdersParameter(const PolicySpec& spec) {
+  const auto it = spec.parameters.find("max_orders");
+  if (it == spec.parameters.end()) return kDefaultMaxOrders;
+  constexpr long kMax = 1'000'000'000'000;
+  const std::string& text = it->second;
+  long value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size() || value < 1 ||
+      value > kMax)
+    throw std::invalid_argument("policy '" + spec.name + "': max_orders=" + text +
+                                ": must be a whole number from 1 to 1000000000000");
+  return value;
+}
+
 void PolicyRegistry::Add(PolicyEntry entry) {
   if (Find(entry.name)) throw std::invalid_argument("policy '" + entry.name + "' added twice");
   entries_.push_back(std::move(entry));
@@ -99,8 +114,6 @@ std::unique_ptr<PrecedencePolicy> PolicyRegistry::Make(const PolicySpec& spec,
                                                        const PolicyContext& context) const {
   if (auto why = Problem(spec)) throw std::invalid_argument(*why);
   const PolicyEntry& e = *Find(spec.name);
-  if (e.needs_solver && !context.solver)
-    throw std::invalid_argument("policy '" + spec.name + "' needs a trajectory solver");
   if (!e.make)
     throw std::invalid_argument("policy '" + spec.name +
                                 "' decides crossing orders by optimization, not by indices");
@@ -115,14 +128,12 @@ std::unique_ptr<CoordinationStrategy> PolicyRegistry::MakeStrategy(
   return std::make_unique<PrecedenceOrderStrategy>(Make(spec, context));
 }
 
-std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed,
-                                             const TrajectorySolver* solver) {
-  return BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed, solver, {}});
+std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed) {
+  return BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed, {}});
 }
 
-std::unique_ptr<CoordinationStrategy> MakeStrategy(const std::string& spec, uint64_t seed,
-                                                   const TrajectorySolver* solver) {
-  return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(spec), {seed, solver, {}});
+std::unique_ptr<CoordinationStrategy> MakeStrategy(const std::string& spec, uint64_t seed) {
+  return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(spec), {seed, {}});
 }
 
 }  // namespace intman

@@ -29,7 +29,6 @@ PolicyEntry RandomPolicyEntry() {
   PolicyEntry e;
   e.name = "random";
   e.description = "a random crossing order at each coordination instant (from the run's seed)";
-  e.needs_seed = true;
   e.make = [](const PolicySpec&, const PolicyContext& c) {
     return std::make_unique<RandomPolicy>(c.seed);
   };

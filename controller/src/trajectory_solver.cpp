@@ -277,10 +277,29 @@ SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
 
 namespace intman {
 
+namespace {
+
+// Every solver by its command-line name, the default first: the one list.
+struct NamedSolver {
+  const char* name;
+  std::unique_ptr<TrajectorySolver> (*make)(SolverOptions);
+};
+constexpr NamedSolver kSolvers[] = {{"ipm", MakeInteriorPointSolver}, {"ipopt", MakeIpoptSolver}};
+
+}  // namespace
+
+std::vector<std::string> TrajectorySolverNames() {
+  std::vector<std::string> names;
+  for (const NamedSolver& s : kSolvers) names.emplace_back(s.name);
+  return names;
+}
+
 std::unique_ptr<TrajectorySolver> MakeSolver(const std::string& name, SolverOptions options) {
-  if (name == "ipm") return MakeInteriorPointSolver(options);
-  if (name == "ipopt") return MakeIpoptSolver(options);
-  return nullptr;
+  for (const NamedSolver& s : kSolvers)
+    if (name == s.name) return s.make(options);
+  std::string known;
+  for (const NamedSolver& s : kSolvers) known += (known.empty() ? "" : ", ") + std::string(s.name);
+  throw std::invalid_argument("unknown solver '" + name + "' (known: " + known + ")");
 }
 
 }  // namespace intman

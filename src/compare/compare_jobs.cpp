@@ -155,7 +155,7 @@ void CompareSettings::Validate() const {
       // A learned policy without file= takes each scenario's policy_file: it
       // is made per scenario when the comparison directory is prepared.
       if (registry.Find(spec.name)->needs_file && !spec.parameters.count("file")) continue;
-      registry.MakeStrategy(spec, {first_seed, nullptr, {}});  // refuses bad parameter values
+      registry.MakeStrategy(spec, {first_seed, {}});  // refuses bad parameter values
     } catch (const std::invalid_argument& e) {
       throw InputError(std::string("--policies: ") + e.what());
     }

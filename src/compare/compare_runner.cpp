@@ -345,7 +345,7 @@ void CheckEveryJob(const CompareSettings& settings) {
       if (policy == kSumoNativePolicy) continue;
       try {
         BuiltinPolicies().MakeStrategy(PolicySpec::Parse(RegistrySpecText(policy)),
-                                       {settings.first_seed, nullptr, sc.policy_file});
+                                       {settings.first_seed, sc.policy_file});
       } catch (const std::invalid_argument& e) {
         throw InputError(fmt::format("--policies {} on scenario {}: {}", policy, name, e.what()));
       }

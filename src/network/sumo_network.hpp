@@ -29,7 +29,8 @@ struct SumoLanePath {
   double approach_length_m = 0.0;           // d: incoming lane length [m]
   double intersection_length_m = 0.0;       // w: sum of internal lane lengths [m]
   double exit_length_m = 0.0;               // e: outgoing lane length [m]
-  double width_m = 0.0;                     // incoming lane width = robot width [m]
+  double width_m = 0.0;                     // incoming lane width [m] (not the robot's:
+                                            // robots.width_m, RobotConfig)
   double speed_limit_mps = 0.0;             // lowest lane `speed` along the path: approach,
                                             // internal lanes, exit [m/s]
   double approach_bearing_rad = 0.0;        // compass bearing the robot comes from, clockwise

@@ -128,7 +128,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
   } else {
     try {
       run.strategy = BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy),
-                                                    {sc.seed, nullptr, sc.policy_file});
+                                                    {sc.seed, sc.policy_file});
     } catch (const std::invalid_argument& e) {
       throw InputError(std::string("--policy: ") + e.what());
     }

@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <map>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "crossing_orders.hpp"
 #include "fixtures.hpp"
@@ -298,6 +301,33 @@ TEST(Combined, RefusesBadParameters) {
   for (const char* spec : {"combined:max_orders=0", "combined:max_orders=2.5", "combined:k=1"})
     EXPECT_THROW(MakeStrategy(spec), std::invalid_argument) << spec;
   EXPECT_THROW(MakePolicy("combined"), std::invalid_argument);
+}
+
+// bestseq and combined read max_orders in one place: the same values, the same
+// one-line refusal (bestseq took "1e3" and "2000.0" that combined refused, and
+// each said it in words of its own).
+TEST(SearchStrategies, ReadMaxOrdersTheSameWay) {
+  for (const char* policy : {"bestseq", "combined"}) {
+    const std::string name = policy;
+    EXPECT_EQ(MaxOrdersParameter(PolicySpec::Parse(name)), 5000) << name;
+    for (const auto& [text, value] : std::vector<std::pair<std::string, long>>{
+             {"1", 1}, {"5", 5}, {"2000", 2000}, {"1000000000000", 1'000'000'000'000}}) {
+      const PolicySpec spec = PolicySpec::Parse(name + ":max_orders=" + text);
+      EXPECT_EQ(MaxOrdersParameter(spec), value) << spec.ToString();
+      EXPECT_EQ(MakeStrategy(spec.ToString())->name(), name);
+    }
+    for (const std::string bad : {"", "0", "-1", "2.5", "1e3", "2000.0", "+5", " 5", "5 ", "0x10",
+                                  "many", "1000000000001", "99999999999999999999"}) {
+      const std::string spec = name + ":max_orders=" + bad;
+      try {
+        MakeStrategy(spec);
+        ADD_FAILURE() << spec << " was taken";
+      } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()), "policy '" + name + "': max_orders=" + bad +
+                                             ": must be a whole number from 1 to 1000000000000");
+      }
+    }
+  }
 }
 
 }  // namespace

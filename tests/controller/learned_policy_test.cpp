@@ -189,23 +189,21 @@ TEST(LearnedPolicy, RegistryMakesCmlFromItsFileOrTheScenarios) {
   s.t = 6.0;
   s.pending = {Pending(1, 1, -3.0, 1.0, 2.0), Pending(2, 4, -1.0, 0.2, 1.0, 5)};
   const PolicyRegistry r = BuiltinPolicies();
-  auto by_file = r.Make(PolicySpec::Parse("cml:file=" + file), {1, nullptr, {}});
-  auto by_scenario = r.Make(PolicySpec::Parse("cml"), {1, nullptr, file});
+  auto by_file = r.Make(PolicySpec::Parse("cml:file=" + file), {1, {}});
+  auto by_scenario = r.Make(PolicySpec::Parse("cml"), {1, file});
   EXPECT_EQ(by_file->name(), "cml");
   EXPECT_EQ(by_file->Indices(s), SmallModel().Indices(RobotFeatures(s)));
   EXPECT_EQ(by_scenario->Indices(s), by_file->Indices(s));
   try {
-    r.Make(PolicySpec::Parse("cml"), {1, nullptr, {}});
+    r.Make(PolicySpec::Parse("cml"), {1, {}});
     ADD_FAILURE() << "made cml without a file";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("policy_file"), std::string::npos) << e.what();
   }
   // A shared file is not a central policy.
-  EXPECT_THROW(r.Make(PolicySpec::Parse("cmlcen:file=" + file), {1, nullptr, {}}),
+  EXPECT_THROW(r.Make(PolicySpec::Parse("cmlcen:file=" + file), {1, {}}), std::invalid_argument);
+  EXPECT_THROW(r.Make(PolicySpec::Parse("cml:file=" + (dir / "none.json").string()), {1, {}}),
                std::invalid_argument);
-  EXPECT_THROW(
-      r.Make(PolicySpec::Parse("cml:file=" + (dir / "none.json").string()), {1, nullptr, {}}),
-      std::invalid_argument);
 }
 
 }  // namespace

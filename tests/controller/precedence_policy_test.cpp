@@ -85,13 +85,12 @@ TEST(PolicyRegistry, ListsEveryPolicyWithADescription) {
     // Each is a policy of indices or a strategy of its own, not both.
     EXPECT_NE(static_cast<bool>(e.make), static_cast<bool>(e.make_strategy)) << e.name;
     if (e.needs_file) {  // made from their files in learned_policy_test.cpp
-      EXPECT_THROW(r.Make(PolicySpec::Parse(e.name), {7, nullptr, {}}), std::invalid_argument);
+      EXPECT_THROW(r.Make(PolicySpec::Parse(e.name), {7, {}}), std::invalid_argument);
       continue;
     }
-    if (e.make) EXPECT_EQ(r.Make(PolicySpec::Parse(e.name), {7, nullptr, {}})->name(), e.name);
-    EXPECT_EQ(r.MakeStrategy(PolicySpec::Parse(e.name), {7, nullptr, {}})->name(), e.name);
+    if (e.make) EXPECT_EQ(r.Make(PolicySpec::Parse(e.name), {7, {}})->name(), e.name);
+    EXPECT_EQ(r.MakeStrategy(PolicySpec::Parse(e.name), {7, {}})->name(), e.name);
   }
-  EXPECT_TRUE(r.Find("random")->needs_seed);
 }
 
 TEST(PolicyRegistry, ParsesSpecsWithNamedParameters) {
@@ -119,7 +118,7 @@ TEST(PolicyRegistry, NamesTheUnknownPolicyOrParameterAndWhatIsKnown) {
 }
 
 TEST(PolicyRegistry, ANewPolicyIsOneEntry) {
-  // A policy with a parameter and a solver, added to a registry of its own.
+  // A policy with a parameter, added to a registry of its own.
   class Constant final : public PrecedencePolicy {
    public:
     explicit Constant(double value) : value_(value) {}
@@ -135,16 +134,13 @@ TEST(PolicyRegistry, ANewPolicyIsOneEntry) {
   PolicyEntry e;
   e.name = "constant";
   e.description = "the same index for every robot";
-  e.needs_solver = true;
   e.parameters = {{"value", "the index"}};
   e.make = [](const PolicySpec& spec, const PolicyContext&) {
     return std::make_unique<Constant>(std::stod(spec.parameters.at("value")));
   };
   r.Add(e);
   EXPECT_THROW(r.Add(e), std::invalid_argument);  // the name is taken
-  const auto solver = MakeInteriorPointSolver();
-  EXPECT_THROW(r.Make(PolicySpec::Parse("constant:value=2"), {}), std::invalid_argument);
-  const auto policy = r.Make(PolicySpec::Parse("constant:value=2"), {1, solver.get()});
+  const auto policy = r.Make(PolicySpec::Parse("constant:value=2"), {1, {}});
   EXPECT_EQ(policy->Indices(Snapshot({Robot(1, -2.0, 1.0), Robot(2, -4.0, 1.0)})),
             (std::vector<double>{2.0, 2.0}));
 }

@@ -1,8 +1,9 @@
 #pragma once
 // Every crossing-order policy by name (docs/design.md §7.5): what it is, what it needs,
 // and how to make one from a spec such as "random" or "cml:file=sim2.policy".
-// The command line, `intman policies`, the scenario loader, the tools scripts
-// and the tests all read the list from here.
+// The command line (run, `intman policies`, compare, optgap), the scenario
+// loader and the tests read the list from here; a tools script that remakes a
+// data set keeps the fixed list that set was made with.
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -13,7 +14,6 @@
 
 #include "intman/coordination_strategy.hpp"
 #include "intman/precedence_policy.hpp"
-#include "intman/trajectory_solver.hpp"
 
 namespace intman {
 
@@ -27,11 +27,11 @@ struct PolicySpec {
   std::string ToString() const;  // back to the text form
 };
 
-// What a run gives the policies: the stream's seed, and the trajectory solver
-// (for those that solve problems of their own).
+// What a run gives the policies: the stream's seed (random's order). Those that
+// solve problems of their own (ocp, bestseq, combined) get the sequential
+// optimizer, and its solvers, in CoordinationStrategy::Decide.
 struct PolicyContext {
   uint64_t seed = 0;
-  const TrajectorySolver* solver = nullptr;
   // The scenario's policy file (its policy_file), for a learned policy named
   // without file=; empty when it names none.
   std::string policy_file;
@@ -40,8 +40,6 @@ struct PolicyContext {
 struct PolicyEntry {
   std::string name;
   std::string description;  // one line, for --help and `intman policies`
-  bool needs_seed = false;
-  bool needs_solver = false;
   bool needs_file = false;  // a learned policy: its file, from file= or the scenario
   // The named parameters it takes, each with a one-line description.
   std::map<std::string, std::string> parameters;
@@ -64,7 +62,7 @@ class PolicyRegistry {
   // in one line; nullopt when it does.
   std::optional<std::string> Problem(const PolicySpec& spec) const;
   // The policy of `spec`; throws std::invalid_argument with Problem()'s
-  // message, or when the policy needs a solver the context lacks.
+  // message, or the policy's own for a bad parameter value or file.
   // Only for policies of precedence indices (throws for the others).
   std::unique_ptr<PrecedencePolicy> Make(const PolicySpec& spec,
                                          const PolicyContext& context) const;
@@ -77,14 +75,19 @@ class PolicyRegistry {
   std::vector<PolicyEntry> entries_;
 };
 
+// max_orders of the crossing-order searches (bestseq, combined): the orders a
+// coordinated phase tries at most, a whole number from 1 to 10^12 in decimal
+// digits; kDefaultMaxOrders when `spec` does not give it. Throws
+// std::invalid_argument "policy 'NAME': max_orders=VALUE: must be ...".
+inline constexpr long kDefaultMaxOrders = 5000;
+long MaxOrdersParameter(const PolicySpec& spec);
+
 // The registry of every policy this build has (policy_registry.cpp).
 PolicyRegistry BuiltinPolicies();
 
-// BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed, solver}).
-std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed = 0,
-                                             const TrajectorySolver* solver = nullptr);
-// BuiltinPolicies().MakeStrategy(PolicySpec::Parse(spec), {seed, solver}).
-std::unique_ptr<CoordinationStrategy> MakeStrategy(const std::string& spec, uint64_t seed = 0,
-                                                   const TrajectorySolver* solver = nullptr);
+// BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed}).
+std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed = 0);
+// BuiltinPolicies().MakeStrategy(PolicySpec::Parse(spec), {seed}).
+std::unique_ptr<CoordinationStrategy> MakeStrategy(const std::string& spec, uint64_t seed = 0);
 
 }  // namespace intman

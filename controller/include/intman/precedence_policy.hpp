@@ -14,7 +14,6 @@
 #include "intman/geometry.hpp"
 #include "intman/robot.hpp"
 #include "intman/trajectory.hpp"
-#include "intman/trajectory_solver.hpp"
 
 namespace intman {
 
@@ -33,18 +32,18 @@ struct ScheduledRobot {
   std::optional<double> t_exit;      // planned intersection exit [s]
 };
 
-// Everything a policy may use at kT_c: heuristics read `pending`; policies
-// that optimize (OCP, best sequence) or learn (features of Remark 6) also need
-// the scheduled robots, the solver and the planning parameters.
+// Everything a policy may use at kT_c: heuristics read `pending`; learned
+// policies (features of Remark 6) also the scheduled robots and the planning
+// parameters. The strategies that optimize (ocp, bestseq, combined) read it
+// too and solve through the SequentialOptimizer that Decide is given.
 struct CoordinationSnapshot {
   int k = 0;       // coordination index
   double t = 0.0;  // kT_c [s]
   const Geometry* geometry = nullptr;
   std::vector<PendingRobot> pending;      // V_p(k), in lane order (front first)
   std::vector<ScheduledRobot> scheduled;  // V_s(k) robots still in the RoI
-  const TrajectorySolver* solver = nullptr;
-  double plan_step_s = 0.0;  // h [s]
-  double horizon_s = 0.0;    // T_h [s]
+  double plan_step_s = 0.0;               // h [s]
+  double horizon_s = 0.0;                 // T_h [s]
 };
 
 class PrecedencePolicy {

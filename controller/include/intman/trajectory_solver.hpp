@@ -5,6 +5,7 @@
 // by more than `feasibility_tolerance` is reported as kFailed and must not be used.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "intman/trajectory_problem.hpp"
 
@@ -70,7 +71,12 @@ std::unique_ptr<TrajectorySolver> MakeIpoptSolver(SolverOptions options = {});
 // rows as the Ipopt formulation and returns the same unique optimum (§4).
 std::unique_ptr<TrajectorySolver> MakeInteriorPointSolver(SolverOptions options = {});
 
-// A solver by its command-line name: "ipm" or "ipopt"; nullptr for any other.
+// The command-line names of the solvers, the default first: "ipm", "ipopt".
+// The one list that --solver, --compare and --fallback-solver take.
+std::vector<std::string> TrajectorySolverNames();
+
+// A solver by its command-line name (TrajectorySolverNames()). Throws
+// std::invalid_argument "unknown solver 'NAME' (known: ipm, ipopt)" for any other.
 std::unique_ptr<TrajectorySolver> MakeSolver(const std::string& name, SolverOptions options = {});
 
 }  // namespace intman
