@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Every comment or document that cites the design document names a section it
-# has: a citation "docs/design.md §N[.M]" (or a chain of them, "§5.5, §7.3",
-# "§2 and §4", "§4-§5") must find the heading "N." or "N.M" in docs/design.md,
-# a link "design.md#<anchor>" must find a heading with that anchor, and nothing
-# may cite "DESIGN §N", the specification that is not in the repository.
+# has: a citation "docs/design.md §N[.M]" (or a chain of them: "§N, §M",
+# "§N and §M", "§N-§M") must find the heading "N." or "N.M" in docs/design.md,
+# a link "design.md#<anchor>" must find a heading with that anchor, nothing may
+# cite "DESIGN §N", the specification that is not in the repository, and no
+# source or build file may cite a bare "§N" without naming the document.
 #
 #   tools/check_design_citations.sh [ROOT]     (ROOT: the repository, by default this script's)
 #
@@ -71,6 +72,19 @@ while IFS= read -r hit; do
   [[ -n ${anchor[$a]+x} ]] || report "$where: links to design.md#$a, which no heading of docs/design.md has"
 done < <(cd "$root" && grep -rnIoP --exclude-dir=build --exclude-dir='build-*' \
   'design\.md#[A-Za-z0-9_-]+' "${paths[@]}" || true)
+
+# A bare "§N" in a source, script or build file: which document? (Documents
+# cite other manuals' sections too, so only these files are held to it.)
+while IFS= read -r hit; do
+  text=${hit#*:*:}
+  where=${hit%":$text"}
+  rest=$(sed -E "s/(docs\/design\.md|DESIGN) $number((, | and |-)$number)*//g" <<<"$text")
+  if grep -qP '§ ?[0-9]' <<<"$rest"; then
+    report "$where: cites §$(grep -oP '§ ?\K[0-9][0-9.]*' <<<"$rest" | head -1) without naming the document: cite docs/design.md §N"
+  fi
+done < <(cd "$root" && grep -rnIP --exclude-dir=build --exclude-dir='build-*' \
+  --include='*.cpp' --include='*.hpp' --include='*.h' --include='*.cmake' \
+  --include=CMakeLists.txt --include='*.sh' --include='*.py' '§ ?[0-9]' "${paths[@]}" || true)
 
 if ((bad > 0)); then
   echo "check_design_citations: $bad bad citation(s)" >&2
