@@ -68,7 +68,7 @@ std::unique_ptr<TrajectorySolver> MakeIpoptSolver(SolverOptions options = {});
 
 // The real-time solver, the default: a primal-dual interior-point method with a
 // Riccati recursion over the plan steps (O(N) per iteration). It poses the same
-// rows as the Ipopt formulation and returns the same unique optimum (§4).
+// rows as the Ipopt formulation and returns the same unique optimum (docs/design.md §4.4).
 std::unique_ptr<TrajectorySolver> MakeInteriorPointSolver(SolverOptions options = {});
 
 // The command-line names of the solvers, the default first: "ipm", "ipopt".
