@@ -11,6 +11,7 @@
 #include <numeric>
 #include <optional>
 #include <set>
+#include <span>
 #include <sstream>
 #include <tuple>
 
@@ -169,21 +170,31 @@ struct VTypeRec {
   std::optional<double> priority;
 };
 
-// A lane path as a route: the approach edge and the exit edge.
+// A route's edges: the approach edge of a managed junction, then one exit
+// edge per junction crossed (checked by RouteFileReader::Route).
 struct RouteRec {
-  std::string approach, exit;
+  std::vector<std::string> edges;
+};
+
+// The lane path a vehicle or flow departs on and its legs.
+struct Departure {
+  const SumoLanePath* path = nullptr;  // the first leg's
+  std::vector<RouteLeg> legs;
+  double speed_limit_mps = 0.0;  // the lowest along the route's paths [m/s]
 };
 
 // The parts of a SUMO route file that intman reads, with the line of every
 // element for messages. Shared by the vehicles and the flows reader.
 class RouteFileReader {
  public:
-  RouteFileReader(std::string path, const SumoIntersection& net)
-      : path_(std::move(path)), net_(net) {
-    for (const auto& p : net_.paths) {
-      const SumoLaneRef in = SplitLaneId(p.incoming_lane);
-      approaches_[in.edge][in.index] = &p;
-    }
+  RouteFileReader(std::string path, std::span<const SumoIntersection> junctions)
+      : path_(std::move(path)), junctions_(junctions) {
+    for (const SumoIntersection& j : junctions_)
+      for (const auto& p : j.paths) {
+        const SumoLaneRef in = SplitLaneId(p.incoming_lane);
+        approaches_[in.edge].junction = &j;
+        approaches_[in.edge].lanes[in.index] = &p;
+      }
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path_, ec))
       ThrowInputError(path_, std::filesystem::exists(path_, ec) ? "route file is not a regular file"
@@ -329,30 +340,73 @@ class RouteFileReader {
     return t;
   }
 
-  // Checks a route's edges: an approach of the junction, then the exit that
-  // one of its lanes leads to.
+  // Checks a route's edges: an approach of a managed junction, then at each
+  // junction an exit that one of its lanes leads to, which is either the
+  // last edge or the approach of the next junction. With one managed
+  // junction a route is its approach and its exit, as before the network
+  // types (and every message is unchanged): issue 32 opens longer ones.
   RouteRec Route(pugi::xml_node node, const std::string& what) const {
     CheckWellFormed(node);
     std::istringstream ss(Required(node, "edges", "the approach edge and the exit edge"));
     std::vector<std::string> edges;
     for (std::string e; ss >> e;) edges.push_back(e);
     if (edges.empty()) Fail(node, fmt::format("{}: edges: empty", what));
-    auto it = approaches_.find(edges.front());
-    if (it == approaches_.end()) {
-      std::vector<std::string> names;
-      for (const auto& [edge, lanes] : approaches_) names.push_back(edge);
-      Fail(node, fmt::format("{}: edges: '{}' is not an approach of junction '{}' of the network "
-                             "(approaches: {})",
-                             what, Shown(edges.front()), net_.junction_id, fmt::join(names, ", ")));
+    if (!approaches_.count(edges.front())) NotAnApproach(node, what, edges.front());
+    if (junctions_.size() == 1 && edges.size() != 2) NoPathThrough(node, what, edges);
+    for (size_t k = 0; k + 1 < edges.size() || k == 0; ++k) {
+      if (k + 1 == edges.size() || !ExitsOf(edges[k]).count(edges[k + 1]))
+        k == 0 ? NoPathThrough(node, what, edges) : NotConnected(node, what, edges, k);
+      if (k + 2 < edges.size() && !approaches_.count(edges[k + 1]))
+        NotConnected(node, what, edges, k + 1);
     }
+    return {edges};
+  }
+
+  // The exit edges that the lanes of approach `edge` lead to.
+  std::set<std::string> ExitsOf(const std::string& edge) const {
     std::set<std::string> exits;
-    for (const auto& [index, p] : it->second) exits.insert(SplitLaneId(p->outgoing_lane).edge);
-    if (edges.size() != 2 || !exits.count(edges.back()))
-      Fail(node, fmt::format("{}: edges: expected '{} EXIT' with EXIT one of {} (a path through "
-                             "junction '{}'), got '{}'",
-                             what, Shown(edges.front()), fmt::join(exits, ", "), net_.junction_id,
-                             Shown(fmt::format("{}", fmt::join(edges, " ")))));
-    return {edges.front(), edges.back()};
+    for (const auto& [index, p] : approaches_.at(edge).lanes)
+      exits.insert(SplitLaneId(p->outgoing_lane).edge);
+    return exits;
+  }
+
+  [[noreturn]] void NotAnApproach(pugi::xml_node node, const std::string& what,
+                                  const std::string& edge) const {
+    std::vector<std::string> names;
+    for (const auto& [name, approach] : approaches_) names.push_back(name);
+    const std::string of = junctions_.size() == 1
+                               ? fmt::format("junction '{}'", junctions_.front().junction_id)
+                               : std::string("a managed junction");
+    Fail(node, fmt::format("{}: edges: '{}' is not an approach of {} of the network "
+                           "(approaches: {})",
+                           what, Shown(edge), of, fmt::join(names, ", ")));
+  }
+
+  // The route's first edge, an approach, has no path to what follows it.
+  [[noreturn]] void NoPathThrough(pugi::xml_node node, const std::string& what,
+                                  const std::vector<std::string>& edges) const {
+    const std::string& first = edges.front();
+    Fail(node, fmt::format("{}: edges: expected '{} EXIT' with EXIT one of {} (a path through "
+                           "junction '{}'), got '{}'",
+                           what, Shown(first), fmt::join(ExitsOf(first), ", "),
+                           approaches_.at(first).junction->junction_id,
+                           Shown(fmt::format("{}", fmt::join(edges, " ")))));
+  }
+
+  // The first break of a route of several junctions: no connection from edge
+  // `k` to edge k + 1.
+  [[noreturn]] void NotConnected(pugi::xml_node node, const std::string& what,
+                                 const std::vector<std::string>& edges, size_t k) const {
+    const auto it = approaches_.find(edges[k]);
+    const std::string why =
+        it == approaches_.end()
+            ? std::string("no managed junction follows it")
+            : fmt::format("through junction '{}' its lanes lead to {}",
+                          it->second.junction->junction_id, fmt::join(ExitsOf(edges[k]), ", "));
+    Fail(node, fmt::format("{}: edges: not connected after edge {} '{}': the route goes on to "
+                           "'{}', but {} (route '{}')",
+                           what, k + 1, Shown(edges[k]), Shown(edges[k + 1]), why,
+                           Shown(fmt::format("{}", fmt::join(edges, " ")))));
   }
 
   // The route of a vehicle or flow: its route attribute or a nested <route>.
@@ -372,24 +426,50 @@ class RouteFileReader {
     return it->second;
   }
 
-  // The lane path a vehicle or flow departs on.
-  const SumoLanePath& Lane(pugi::xml_node node, const RouteRec& route) const {
-    const auto& lanes = approaches_.at(route.approach);
+  // The lane path a vehicle or flow departs on, and the lanes its route
+  // takes through every junction from there: each leg's exit lane is the
+  // next leg's approach lane.
+  Departure Lane(pugi::xml_node node, const RouteRec& route) const {
+    const std::vector<std::string>& edges = route.edges;
+    const Approach& first = approaches_.at(edges.front());
     const std::string text = Required(node, "departLane", "the index of the approach lane");
     const auto index = ParseInt(text);
     std::vector<int> indices;
-    for (const auto& [i, p] : lanes) indices.push_back(i);
-    if (!index || !lanes.count(*index))
+    for (const auto& [i, p] : first.lanes) indices.push_back(i);
+    if (!index || !first.lanes.count(*index))
       Fail(node, fmt::format("{}: departLane: edge '{}' has no lane '{}' that crosses the junction "
                              "(its lanes: {})",
-                             What(node), route.approach, Shown(text), fmt::join(indices, ", ")));
-    const SumoLanePath& path = *lanes.at(*index);
+                             What(node), edges.front(), Shown(text), fmt::join(indices, ", ")));
+    Departure d;
+    d.path = first.lanes.at(*index);
+    const SumoLanePath* path = d.path;
+    for (size_t k = 0; k + 1 < edges.size(); ++k) {
+      if (k > 0) path = approaches_.at(edges[k]).lanes.at(SplitLaneId(path->outgoing_lane).index);
+      const std::string exit = SplitLaneId(path->outgoing_lane).edge;
+      if (exit != edges[k + 1]) WrongLane(node, *d.path, *path, edges, k);
+      d.legs.push_back({approaches_.at(edges[k]).junction->junction_id, path->id});
+      d.speed_limit_mps =
+          k == 0 ? path->speed_limit_mps : std::min(d.speed_limit_mps, path->speed_limit_mps);
+    }
+    return d;
+  }
+
+  // The departure lane `first` reaches edge k on lane path `path`, which does
+  // not lead to edge k + 1.
+  [[noreturn]] void WrongLane(pugi::xml_node node, const SumoLanePath& first,
+                              const SumoLanePath& path, const std::vector<std::string>& edges,
+                              size_t k) const {
     const std::string exit = SplitLaneId(path.outgoing_lane).edge;
-    if (exit != route.exit)
+    if (k == 0)
       Fail(node, fmt::format("{}: departLane: lane {} ({}) leads to edge '{}', but the route "
-                             "ends on '{}'",
-                             What(node), path.id, path.incoming_lane, exit, route.exit));
-    return path;
+                             "{} '{}'",
+                             What(node), first.id, first.incoming_lane, exit,
+                             edges.size() == 2 ? "ends on" : "continues on", edges[1]));
+    Fail(node, fmt::format("{}: departLane: lane {} ({}) reaches junction '{}' on lane '{}', "
+                           "which leads to edge '{}', but the route continues on '{}'",
+                           What(node), first.id, first.incoming_lane,
+                           approaches_.at(edges[k]).junction->junction_id, path.incoming_lane, exit,
+                           edges[k + 1]));
   }
 
   // departPos must put the robot's front at the start of the approach.
@@ -417,9 +497,14 @@ class RouteFileReader {
   }
 
  private:
+  // The managed junction an approach edge leads into and its lanes' paths.
+  struct Approach {
+    const SumoIntersection* junction = nullptr;
+    std::map<int, const SumoLanePath*> lanes;  // SUMO lane index -> path
+  };
   std::string path_;
-  const SumoIntersection& net_;
-  std::map<std::string, std::map<int, const SumoLanePath*>> approaches_;  // edge -> index -> path
+  std::span<const SumoIntersection> junctions_;
+  std::map<std::string, Approach> approaches_;  // by edge id
   std::string buffer_;
   pugi::xml_document doc_;
   pugi::xml_node root_;
@@ -445,7 +530,55 @@ void SortLikeGenerateStream(std::vector<TentativeRobot>& robots) {
 
 // --- explicit vehicles -------------------------------------------------------
 
+namespace {
+
+// A robot's first lane path. With one junction it is its lane's, as before
+// the network types, whatever its route says.
+const SumoLanePath& FirstPath(const Network& network, const TentativeRobot& r) {
+  if (network.junctions.size() == 1) return PathOf(network.junctions.front(), r.params.lane);
+  if (r.route.empty()) throw InputError(fmt::format("robot {} has no route", r.params.id));
+  try {
+    return network.PathOf(r.route.front());
+  } catch (const std::out_of_range& e) {
+    throw InputError(fmt::format("robot {}: {}", r.params.id, e.what()));
+  }
+}
+
+// A <vehicle>: by reference to its lane's route where the network has one
+// junction and the robot crosses it once, else with its edges nested.
+std::string VehicleElement(const Network& network, const TentativeRobot& r,
+                           const std::string& type) {
+  const SumoLanePath& path = FirstPath(network, r);
+  const int depart_lane = SplitLaneId(path.incoming_lane).index;
+  const std::string param = fmt::format("        <param key=\"{}\" value=\"{}\"/>\n",
+                                        kPriorityParam, Num(r.params.priority));
+  if (network.junctions.size() == 1 && r.route.size() <= 1)
+    return fmt::format(
+        "    <vehicle id=\"r{}\" type=\"{}\" route=\"lane{}\" depart=\"{}\" departLane=\"{}\" "
+        "departPos=\"0\" departSpeed=\"{}\">\n{}    </vehicle>\n",
+        r.params.id, type, r.params.lane, Num(r.t_tentative), depart_lane, Num(r.v_initial), param);
+  std::vector<std::string> edges;
+  try {
+    edges = RouteEdges(network, r.route);
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("robot {}: route: {}", r.params.id, e.what()));
+  }
+  for (std::string& e : edges) e = XmlEscape(e);
+  return fmt::format(
+      "    <vehicle id=\"r{}\" type=\"{}\" depart=\"{}\" departLane=\"{}\" departPos=\"0\" "
+      "departSpeed=\"{}\">\n        <route edges=\"{}\"/>\n{}    </vehicle>\n",
+      r.params.id, type, Num(r.t_tentative), depart_lane, Num(r.v_initial), fmt::join(edges, " "),
+      param);
+}
+
+}  // namespace
+
 std::string VehicleRouteFileText(const ScenarioConfig& config, const SumoIntersection& net,
+                                 const std::vector<TentativeRobot>& robots) {
+  return VehicleRouteFileText(config, NetworkOf(net), robots);
+}
+
+std::string VehicleRouteFileText(const ScenarioConfig& config, const Network& network,
                                  const std::vector<TentativeRobot>& robots) {
   std::vector<TentativeRobot> sorted = robots;
   SortLikeGenerateStream(sorted);
@@ -458,7 +591,7 @@ std::string VehicleRouteFileText(const ScenarioConfig& config, const SumoInterse
   std::set<std::string> used_ids;
   std::vector<const std::string*> robot_type;
   for (const auto& r : sorted) {
-    PathOf(net, r.params.lane);  // the robot's lane must be in the network
+    FirstPath(network, r);  // the robot's lane must be in the network
     const Class c{r.params.length_m, config.robots.width_m, r.params.vmax_mps, r.params.umax_mps2,
                   r.params.umin_mps2};
     auto it = type_of.find(c);
@@ -483,26 +616,20 @@ std::string VehicleRouteFileText(const ScenarioConfig& config, const SumoInterse
     out += fmt::format("    <vType id=\"{}\" {}/>\n", id,
                        VTypeAttributes(length, width, vmax, umax, umin));
   }
-  out += RouteElements(net);
-  for (size_t i = 0; i < sorted.size(); ++i) {
-    const TentativeRobot& r = sorted[i];
-    const SumoLanePath& path = PathOf(net, r.params.lane);
-    out += fmt::format(
-        "    <vehicle id=\"r{}\" type=\"{}\" route=\"lane{}\" depart=\"{}\" departLane=\"{}\" "
-        "departPos=\"0\" departSpeed=\"{}\">\n"
-        "        <param key=\"{}\" value=\"{}\"/>\n    </vehicle>\n",
-        r.params.id, *robot_type[i], r.params.lane, Num(r.t_tentative),
-        SplitLaneId(path.incoming_lane).index, Num(r.v_initial), kPriorityParam,
-        Num(r.params.priority));
-  }
+  // Lane path ids are per junction: one route per lane where there is one.
+  if (network.junctions.size() == 1) out += RouteElements(network.junctions.front());
+  for (size_t i = 0; i < sorted.size(); ++i)
+    out += VehicleElement(network, sorted[i], *robot_type[i]);
   out += "</routes>\n";
   return out;
 }
 
-std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
-                                                 const SumoIntersection& net,
-                                                 const ScenarioConfig& config) {
-  const RouteFileReader rd(path, net);
+namespace {
+
+std::vector<TentativeRobot> ReadVehicles(const std::string& path,
+                                         std::span<const SumoIntersection> junctions,
+                                         const ScenarioConfig& config) {
+  const RouteFileReader rd(path, junctions);
   rd.CheckWellFormed(rd.root());
   std::map<std::string, VTypeRec> vtypes;
   std::map<std::string, RouteRec> routes;
@@ -545,7 +672,8 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
                                   "use)",
                                   what, Shown(type)));
       const RouteRec route = rd.RouteOf(node, routes);
-      const SumoLanePath& lane = rd.Lane(node, route);
+      const Departure departure = rd.Lane(node, route);
+      const SumoLanePath& lane = *departure.path;
 
       const std::string depart = rd.Required(node, "depart", "the tentative arrival time [s]");
       const auto t = ParseNumber(depart);
@@ -556,20 +684,22 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
       rd.DepartPosZero(node);
       // The robot's speed bound: its vType's, capped by the lowest speed
       // limit along its path (the network's limits are part of the geometry).
-      const double vmax = std::min(vt->second.vmax_mps, lane.speed_limit_mps);
+      const double vmax = std::min(vt->second.vmax_mps, departure.speed_limit_mps);
       // SUMO's default departSpeed is 0, and so is ours.
       double v = 0.0;
       if (const pugi::xml_attribute a = node.attribute("departSpeed")) {
         const auto parsed = ParseNumber(a.value());
         if (!parsed || !(*parsed >= 0) || !(*parsed <= vmax))
-          rd.Fail(node,
-                  fmt::format("{}: departSpeed: must be a number in [0, vmax = {}{}], got "
-                              "'{}'",
-                              what, Num(vmax),
-                              vmax < vt->second.vmax_mps
-                                  ? fmt::format(", the speed limit of lane {}'s path", lane.id)
-                                  : std::string(),
-                              Shown(a.value())));
+          rd.Fail(node, fmt::format(
+                            "{}: departSpeed: must be a number in [0, vmax = {}{}], got "
+                            "'{}'",
+                            what, Num(vmax),
+                            vmax < vt->second.vmax_mps
+                                ? departure.legs.size() == 1
+                                      ? fmt::format(", the speed limit of lane {}'s path", lane.id)
+                                      : std::string(", the lowest speed limit along its route")
+                                : std::string(),
+                            Shown(a.value())));
         v = *parsed;
       }
       TentativeRobot r{};
@@ -582,7 +712,8 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
       r.params.priority = rd.Priority(node).value_or(vt->second.priority.value_or(1.0));
       r.t_tentative = *t;
       r.v_initial = v;
-      robots.push_back(r);
+      r.route = departure.legs;
+      robots.push_back(std::move(r));
     } else {
       rd.Fail(node, fmt::format("<{}> is not supported in an explicit-vehicles route file "
                                 "(expected vType, route or vehicle)",
@@ -591,6 +722,19 @@ std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
   }
   SortLikeGenerateStream(robots);
   return robots;
+}
+
+}  // namespace
+
+std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
+                                                 const SumoIntersection& net,
+                                                 const ScenarioConfig& config) {
+  return ReadVehicles(path, std::span(&net, 1), config);
+}
+
+std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path, const Network& network,
+                                                 const ScenarioConfig& config) {
+  return ReadVehicles(path, network.junctions, config);
 }
 
 // --- SUMO-native flows -----------------------------------------------------
@@ -659,7 +803,7 @@ std::string FlowRouteFileText(const ScenarioConfig& config, const SumoIntersecti
 }
 
 std::vector<FlowSpec> ReadFlowRouteFile(const std::string& path, const SumoIntersection& net) {
-  const RouteFileReader rd(path, net);
+  const RouteFileReader rd(path, std::span(&net, 1));
   rd.CheckWellFormed(rd.root());
   std::map<std::string, double> type_vmax;  // vType or distribution id -> (smallest) vmax
   std::map<std::string, RouteRec> routes;
@@ -713,7 +857,7 @@ std::vector<FlowSpec> ReadFlowRouteFile(const std::string& path, const SumoInter
         rd.Fail(node, fmt::format("{}: type: unknown vType or vTypeDistribution '{}' (define it "
                                   "before use)",
                                   what, Shown(f.type)));
-      f.lane = rd.Lane(node, rd.RouteOf(node, routes)).id;
+      f.lane = rd.Lane(node, rd.RouteOf(node, routes)).path->id;
       const std::string begin = rd.Required(node, "begin", "the first possible departure [s]");
       const std::string end = rd.Required(node, "end", "the end of the flow [s]");
       const auto b = ParseNumber(begin);
@@ -767,7 +911,17 @@ void ValidateFlowRouteFile(const std::string& path, const SumoIntersection& net)
 
 std::vector<TentativeRobot> LoadStream(const ScenarioConfig& config, const SumoIntersection& net) {
   if (!config.routes.empty()) return ReadVehicleRouteFile(config.routes, net, config);
-  return GenerateStream(config, net.geometry, config.seed);
+  return GenerateStream(config, net.geometry, config.seed, net.junction_id);
+}
+
+std::vector<TentativeRobot> LoadStream(const ScenarioConfig& config, const Network& network) {
+  if (!config.routes.empty()) return ReadVehicleRouteFile(config.routes, network, config);
+  if (network.junctions.size() != 1)
+    ThrowInputError(config.source_path.empty() ? "scenario" : config.source_path,
+                    fmt::format("robots generated from [traffic] need a network of one junction "
+                                "({} has {}); give routes",
+                                network.net_file, network.junctions.size()));
+  return LoadStream(config, network.junctions.front());
 }
 
 std::string SumoConfigText(const ScenarioConfig& config, const std::string& net_file,
@@ -834,7 +988,8 @@ ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
                                              const ScenarioConfig& config, DemandForm form) {
   config.Validate();
   const std::string net_path = ResolveNetworkPath(config.network);
-  const SumoIntersection net = LoadSumoIntersection(net_path);
+  const Network network = LoadNetwork(net_path);
+  const SumoIntersection& net = network.junctions.front();
   CheckScenarioLanes(config, net.geometry);
   if (form == DemandForm::kFlows && !config.routes.empty())
     ThrowInputError(config.source_path.empty() ? "scenario" : config.source_path,
@@ -847,11 +1002,11 @@ ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
   info.net_file = NetworkCopyName(net_path);
   std::string routes_text;
   if (form == DemandForm::kVehicles) {
-    const std::vector<TentativeRobot> robots = LoadStream(config, net);
+    const std::vector<TentativeRobot> robots = LoadStream(config, network);
     info.robots = robots.size();
     info.expected_robots = config.routes.empty() ? ExpectedRobots(config, net.geometry, config.seed)
                                                  : static_cast<double>(robots.size());
-    routes_text = VehicleRouteFileText(config, net, robots);
+    routes_text = VehicleRouteFileText(config, network, robots);
   } else {
     info.expected_robots = ExpectedRobots(config, net.geometry, config.seed);
     routes_text = FlowRouteFileText(config, net, config.seed);

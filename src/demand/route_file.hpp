@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "demand/stream_generator.hpp"
+#include "network/network.hpp"
 #include "network/sumo_network.hpp"
 #include "scenario/scenario.hpp"
 
@@ -41,6 +42,12 @@ inline constexpr std::string_view kPriorityParam = "intman.priority";
 // Throws InputError if a robot's lane is not in `net`.
 std::string VehicleRouteFileText(const ScenarioConfig& config, const SumoIntersection& net,
                                  const std::vector<TentativeRobot>& robots);
+// The same on a network: with one junction the text above; a robot whose
+// route crosses several junctions, or any robot of a network of several
+// junctions (lane ids are per junction), gets its edges as a nested <route>
+// (RouteEdges of its route).
+std::string VehicleRouteFileText(const ScenarioConfig& config, const Network& network,
+                                 const std::vector<TentativeRobot>& robots);
 
 // Reads the robots of an explicit-vehicles route file: vTypes, routes (by
 // reference or nested), vehicles. A robot's lane is the path of `net` that
@@ -52,8 +59,19 @@ std::string VehicleRouteFileText(const ScenarioConfig& config, const SumoInterse
 // ids come from vehicle ids "rN" or "N". Returns the robots sorted like
 // GenerateStream (by t_tentative, ties by lane). Every problem, <flow>
 // elements included, is an InputError "PATH:LINE: vehicle 'r17': field: problem".
+// Each robot's route is the one leg through `net`.
 std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path,
                                                  const SumoIntersection& net,
+                                                 const ScenarioConfig& config);
+// The same on a network: a route lists any number of edges, the approach of
+// a managed junction, then at every junction crossed an exit that the
+// vehicle's lane leads to, which is the route's last edge or the approach of
+// the next junction (legs: one per junction crossed, the first on
+// departLane, each next one on the lane the previous one ends on). A route
+// not connected so is refused in one line naming the route and its first
+// break. With one junction, a route is its approach and its exit, as above.
+// vmax is capped by the lowest speed limit along the route.
+std::vector<TentativeRobot> ReadVehicleRouteFile(const std::string& path, const Network& network,
                                                  const ScenarioConfig& config);
 
 // --- SUMO-native flows -----------------------------------------------------
@@ -87,8 +105,11 @@ void ValidateFlowRouteFile(const std::string& path, const SumoIntersection& net)
 // --- streams and scenario directories --------------------------------------
 
 // The robots of a scenario: ReadVehicleRouteFile(config.routes) when routes is
-// set, else GenerateStream(config, net.geometry, config.seed).
+// set, else GenerateStream(config, net.geometry, config.seed, net.junction_id).
 std::vector<TentativeRobot> LoadStream(const ScenarioConfig& config, const SumoIntersection& net);
+// The same on a network; generated robots need one junction until issue 32
+// (InputError naming the scenario otherwise).
+std::vector<TentativeRobot> LoadStream(const ScenarioConfig& config, const Network& network);
 
 // A .sumocfg running `net_file` with `route_files` (paths as SUMO should see
 // them, relative to the .sumocfg's directory) from 0 to duration + drain

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 #include <string>
+#include <utility>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -173,7 +174,7 @@ void CheckStreamSize(const ScenarioConfig& config, const Geometry& geometry, uin
 }
 
 std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const Geometry& geometry,
-                                           uint64_t seed) {
+                                           uint64_t seed, const std::string& junction_id) {
   config.Validate();
   CheckScenarioLanes(config, geometry);
   CheckStreamSize(config, geometry, seed);
@@ -206,7 +207,8 @@ std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const G
           robot.params.priority = heterogeneous ? DrawPriority(rc, priorities) : 1.0;
           robot.t_tentative = t;
           robot.v_initial = UniformUnit(speeds) * vmax;
-          stream.push_back(robot);
+          robot.route = {{junction_id, lane.id}};
+          stream.push_back(std::move(robot));
           target += UnitExponential(arrivals);
         }
       }

@@ -14,10 +14,12 @@
 // unchanged.
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "intman/geometry.hpp"
 #include "intman/robot.hpp"
+#include "network/network.hpp"
 #include "scenario/scenario.hpp"
 
 namespace intman {
@@ -27,14 +29,20 @@ struct TentativeRobot {
   double t_tentative;  // tentative arrival time at the RoI entry [s], in [0, duration_s)
   double v_initial;    // speed at arrival, uniform on [0, vmax_i] [m/s]
                        // (vmax_i = EffectiveVmax: the lane's speed limit caps it)
+  // The junctions it crosses, in order, and its lane path through each
+  // (network/network.hpp): the first leg's lane is params.lane. One leg on a
+  // network of one junction.
+  std::vector<RouteLeg> route;
 };
 
 // The stream of a scenario on a geometry. `seed` replaces config.seed (so that
 // sweeps can run many streams of one scenario). Validates the config and
 // throws InputError if lane_rates or lane_vmax_mps name a lane the geometry
-// does not have (only the maps the scenario's modes use are checked).
+// does not have (only the maps the scenario's modes use are checked). Each
+// robot's route is one leg {junction_id, its lane}: the geometry is the
+// intersection of junction `junction_id`.
 std::vector<TentativeRobot> GenerateStream(const ScenarioConfig& config, const Geometry& geometry,
-                                           uint64_t seed);
+                                           uint64_t seed, const std::string& junction_id = {});
 
 // The speed bound of a robot on `lane`: the scenario's (VmaxForLane) capped
 // by the network's lowest speed limit along the lane's path [m/s].

@@ -227,7 +227,8 @@ bool IsMovement(const NetReader& net, const ConnRec& c) {
   return net.Edge(c.from).normal && net.Edge(c.to).normal && c.dir != "t";
 }
 
-std::string FindJunction(const NetReader& net) {
+// Every junction that incoming lanes cross, by id.
+std::vector<std::string> FindManagedJunctions(const NetReader& net) {
   std::set<std::string> candidates;
   for (const ConnRec& c : net.connections()) {
     if (!IsMovement(net, c)) continue;
@@ -240,13 +241,16 @@ std::string FindJunction(const NetReader& net) {
     net.Fail(
         "no junction that incoming lanes cross (every junction is internal, a dead end "
         "or without connections)");
-  if (candidates.size() > 1) {
-    std::string list;
-    for (const auto& id : candidates) list += (list.empty() ? "'" : ", '") + id + "'";
-    net.Fail(fmt::format("several junctions that incoming lanes cross ({}); expected exactly one",
-                         list));
-  }
-  return *candidates.begin();
+  return {candidates.begin(), candidates.end()};
+}
+
+// Today's rule until issue 32: exactly one managed junction.
+void RefuseSeveralJunctions(const NetReader& net, const std::vector<std::string>& junctions) {
+  if (junctions.size() <= 1) return;
+  std::string list;
+  for (const auto& id : junctions) list += (list.empty() ? "'" : ", '") + id + "'";
+  net.Fail(
+      fmt::format("several junctions that incoming lanes cross ({}); expected exactly one", list));
 }
 
 // Clockwise from north (+y), in [0, 2pi).
@@ -257,31 +261,10 @@ double Bearing(Point2 from, Point2 to) {
   return b;
 }
 
-}  // namespace
-
-SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
-                                      const SumoNetworkOptions& options) {
-  NetReader net(net_xml_path);
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(net_xml_path, ec)) net.Fail("no such network file");
-  pugi::xml_document doc;
-  const pugi::xml_parse_result parsed = doc.load_file(net_xml_path.c_str());
-  if (!parsed)
-    net.Fail(fmt::format("malformed XML: {} at offset {}", parsed.description(), parsed.offset));
-  const pugi::xml_node root = doc.child("net");
-  if (!root) net.Fail("not a SUMO network: no <net> root element");
-  net.Index(root);
-
-  SumoIntersection out;
-  out.junction_id = FindJunction(net);
-  const std::string junction_what = fmt::format("junction '{}'", out.junction_id);
-  const pugi::xml_node junction = net.Junction(out.junction_id, "network");
-  out.centre = {net.NumberAttr(junction, "x", junction_what),
-                net.NumberAttr(junction, "y", junction_what)};
-  if (junction.attribute("shape"))
-    out.junction_shape = net.Shape(junction.attribute("shape").value(), junction_what);
-
-  // Incoming edges in clockwise order of the bearing from which they approach.
+// The junction's incoming edges in clockwise order of the bearing from which
+// they approach (the order of the lane ids).
+std::vector<std::pair<double, std::string>> IncomingEdges(const NetReader& net,
+                                                          const SumoIntersection& out) {
   std::vector<std::pair<double, std::string>> incoming;
   for (const auto& [id, edge] : net.edges()) {
     if (!edge.normal || edge.to != out.junction_id || edge.lanes.empty()) continue;
@@ -298,86 +281,97 @@ SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
     if (std::abs(a.first - b.first) > 1e-9) return a.first < b.first;
     return a.second < b.second;
   });
+  return incoming;
+}
 
-  std::vector<SweptArea> areas;
-  for (const auto& [bearing, edge_id] : incoming) {
-    for (const auto& [index, lane_id] : net.Edge(edge_id).lanes) {
-      std::vector<const ConnRec*> moves;
-      for (const ConnRec* c : net.From(edge_id, index))
-        if (IsMovement(net, *c)) moves.push_back(c);
-      if (moves.empty())
-        net.Fail(fmt::format("incoming lane '{}' has no connection through junction '{}'", lane_id,
-                             out.junction_id));
-      if (moves.size() > 1) {
-        std::string targets;
-        for (const ConnRec* c : moves)
-          targets += fmt::format("{}{}_{}", targets.empty() ? "" : ", ", c->to, c->to_lane);
-        net.Fail(
-            fmt::format("incoming lane '{}' has {} connections through junction '{}' ({}); "
-                        "expected one",
-                        lane_id, moves.size(), out.junction_id, targets));
-      }
-      const ConnRec& move = *moves.front();
-      if (move.via.empty())
-        net.Fail(
-            fmt::format("{} has no internal lane (via); build the network with internal "
-                        "links (netconvert without --no-internal-links)",
-                        move.Describe()));
-
-      SumoLanePath path;
-      path.id = static_cast<int>(out.paths.size()) + 1;
-      path.incoming_lane = lane_id;
-      path.approach_bearing_rad = bearing;
-      path.approach_length_m = net.LaneLength(lane_id);
-      path.width_m = net.LaneWidth(lane_id);
-      path.outgoing_lane = net.LaneOf(move.to, move.to_lane, move.Describe());
-      path.exit_length_m = net.LaneLength(path.outgoing_lane);
-      path.speed_limit_mps = std::min(net.LaneSpeed(lane_id), net.LaneSpeed(path.outgoing_lane));
-      path.incoming_shape = net.LaneShape(lane_id);
-      path.outgoing_shape = net.LaneShape(path.outgoing_lane);
-
-      // The chain of internal lanes: an internal lane that ends at an internal
-      // junction (a waiting point inside the junction) continues via another.
-      SweptArea area;
-      std::string referrer = move.Describe();
-      std::string via = move.via;
-      std::vector<std::pair<Polyline, double>> pieces;
-      while (!via.empty()) {
-        const LaneRec& lane = net.Lane(via, referrer);
-        if (!net.Edge(lane.edge).internal)
-          net.Fail(fmt::format("{} has via '{}', which is not an internal lane", referrer, via));
-        if (std::find(path.internal_lanes.begin(), path.internal_lanes.end(), via) !=
-            path.internal_lanes.end())
-          net.Fail(fmt::format("internal lanes loop at '{}' (from {})", via, move.Describe()));
-        path.internal_lanes.push_back(via);
-        path.internal_lengths_m.push_back(net.LaneLength(via));
-        path.speed_limit_mps = std::min(path.speed_limit_mps, net.LaneSpeed(via));
-        pieces.emplace_back(net.LaneShape(via), net.LaneWidth(via) / 2);
-        path.internal_shapes.push_back(pieces.back().first);
-        std::string next;
-        for (const ConnRec* c : net.From(lane.edge, lane.index))
-          if (!c->via.empty()) {
-            if (!next.empty())
-              net.Fail(fmt::format("internal lane '{}' continues via two lanes", via));
-            next = c->via;
-            referrer = c->Describe();
-          }
-        via = next;
-      }
-      for (size_t k = 0; k < pieces.size(); ++k) {
-        area.AddPiece(pieces[k].first, pieces[k].second, k > 0, k + 1 < pieces.size());
-        path.shape.insert(path.shape.end(), pieces[k].first.begin() + (k > 0 ? 1 : 0),
-                          pieces[k].first.end());
-      }
-      for (const double len : path.internal_lengths_m) path.intersection_length_m += len;
-      areas.push_back(std::move(area));
-      out.paths.push_back(std::move(path));
-    }
+// The one movement of an incoming lane through the junction.
+const ConnRec& MovementOf(const NetReader& net, const std::string& edge_id, int index,
+                          const std::string& lane_id, const std::string& junction_id) {
+  std::vector<const ConnRec*> moves;
+  for (const ConnRec* c : net.From(edge_id, index))
+    if (IsMovement(net, *c)) moves.push_back(c);
+  if (moves.empty())
+    net.Fail(fmt::format("incoming lane '{}' has no connection through junction '{}'", lane_id,
+                         junction_id));
+  if (moves.size() > 1) {
+    std::string targets;
+    for (const ConnRec* c : moves)
+      targets += fmt::format("{}{}_{}", targets.empty() ? "" : ", ", c->to, c->to_lane);
+    net.Fail(fmt::format(
+        "incoming lane '{}' has {} connections through junction '{}' ({}); expected one", lane_id,
+        moves.size(), junction_id, targets));
   }
+  const ConnRec& move = *moves.front();
+  if (move.via.empty())
+    net.Fail(
+        fmt::format("{} has no internal lane (via); build the network with internal "
+                    "links (netconvert without --no-internal-links)",
+                    move.Describe()));
+  return move;
+}
 
+// Follows the chain of internal lanes of `move` into `path` (an internal lane
+// that ends at an internal junction, a waiting point inside the junction,
+// continues via another) and returns their swept area.
+SweptArea FollowInternalLanes(const NetReader& net, const ConnRec& move, SumoLanePath& path) {
+  SweptArea area;
+  std::string referrer = move.Describe();
+  std::string via = move.via;
+  std::vector<std::pair<Polyline, double>> pieces;
+  while (!via.empty()) {
+    const LaneRec& lane = net.Lane(via, referrer);
+    if (!net.Edge(lane.edge).internal)
+      net.Fail(fmt::format("{} has via '{}', which is not an internal lane", referrer, via));
+    if (std::find(path.internal_lanes.begin(), path.internal_lanes.end(), via) !=
+        path.internal_lanes.end())
+      net.Fail(fmt::format("internal lanes loop at '{}' (from {})", via, move.Describe()));
+    path.internal_lanes.push_back(via);
+    path.internal_lengths_m.push_back(net.LaneLength(via));
+    path.speed_limit_mps = std::min(path.speed_limit_mps, net.LaneSpeed(via));
+    pieces.emplace_back(net.LaneShape(via), net.LaneWidth(via) / 2);
+    path.internal_shapes.push_back(pieces.back().first);
+    std::string next;
+    for (const ConnRec* c : net.From(lane.edge, lane.index))
+      if (!c->via.empty()) {
+        if (!next.empty()) net.Fail(fmt::format("internal lane '{}' continues via two lanes", via));
+        next = c->via;
+        referrer = c->Describe();
+      }
+    via = next;
+  }
+  for (size_t k = 0; k < pieces.size(); ++k) {
+    area.AddPiece(pieces[k].first, pieces[k].second, k > 0, k + 1 < pieces.size());
+    path.shape.insert(path.shape.end(), pieces[k].first.begin() + (k > 0 ? 1 : 0),
+                      pieces[k].first.end());
+  }
+  for (const double len : path.internal_lengths_m) path.intersection_length_m += len;
+  return area;
+}
+
+// The lane path `id` of incoming lane `lane_id`, up to its internal lanes.
+SumoLanePath BuildPath(const NetReader& net, const ConnRec& move, int id, double bearing,
+                       const std::string& lane_id) {
+  SumoLanePath path;
+  path.id = id;
+  path.incoming_lane = lane_id;
+  path.approach_bearing_rad = bearing;
+  path.approach_length_m = net.LaneLength(lane_id);
+  path.width_m = net.LaneWidth(lane_id);
+  path.outgoing_lane = net.LaneOf(move.to, move.to_lane, move.Describe());
+  path.exit_length_m = net.LaneLength(path.outgoing_lane);
+  path.speed_limit_mps = std::min(net.LaneSpeed(lane_id), net.LaneSpeed(path.outgoing_lane));
+  path.incoming_shape = net.LaneShape(lane_id);
+  path.outgoing_shape = net.LaneShape(path.outgoing_lane);
+  return path;
+}
+
+// The lanes as the controller consumes them; paths conflict where their
+// swept areas overlap.
+Geometry BuildGeometry(const NetReader& net, const std::vector<SumoLanePath>& paths,
+                       const std::vector<SweptArea>& areas, const SumoNetworkOptions& options) {
   std::vector<LaneGeometry> lanes;
-  for (size_t a = 0; a < out.paths.size(); ++a) {
-    const SumoLanePath& p = out.paths[a];
+  for (size_t a = 0; a < paths.size(); ++a) {
+    const SumoLanePath& p = paths[a];
     LaneGeometry g;
     g.id = p.id;
     g.incoming_lane = p.incoming_lane;
@@ -388,17 +382,68 @@ SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
     g.exit_length_m = p.exit_length_m;
     g.width_m = p.width_m;
     g.speed_limit_mps = p.speed_limit_mps;
-    for (size_t b = 0; b < out.paths.size(); ++b)
+    for (size_t b = 0; b < paths.size(); ++b)
       if (a != b && areas[a].Overlaps(areas[b], options.overlap_tolerance_m))
-        g.conflicts.push_back(out.paths[b].id);
+        g.conflicts.push_back(paths[b].id);
     lanes.push_back(std::move(g));
   }
   try {
-    out.geometry = Geometry(std::move(lanes));
+    return Geometry(std::move(lanes));
   } catch (const std::invalid_argument& e) {
     net.Fail(e.what());  // e.g. a zero-length lane
   }
+}
+
+// The intersection of managed junction `junction_id`.
+SumoIntersection BuildIntersection(const NetReader& net, const std::string& junction_id,
+                                   const SumoNetworkOptions& options) {
+  SumoIntersection out;
+  out.junction_id = junction_id;
+  const std::string junction_what = fmt::format("junction '{}'", out.junction_id);
+  const pugi::xml_node junction = net.Junction(out.junction_id, "network");
+  out.centre = {net.NumberAttr(junction, "x", junction_what),
+                net.NumberAttr(junction, "y", junction_what)};
+  if (junction.attribute("shape"))
+    out.junction_shape = net.Shape(junction.attribute("shape").value(), junction_what);
+  std::vector<SweptArea> areas;
+  for (const auto& [bearing, edge_id] : IncomingEdges(net, out)) {
+    for (const auto& [index, lane_id] : net.Edge(edge_id).lanes) {
+      const ConnRec& move = MovementOf(net, edge_id, index, lane_id, out.junction_id);
+      const int id = static_cast<int>(out.paths.size()) + 1;
+      SumoLanePath path = BuildPath(net, move, id, bearing, lane_id);
+      areas.push_back(FollowInternalLanes(net, move, path));
+      out.paths.push_back(std::move(path));
+    }
+  }
+  out.geometry = BuildGeometry(net, out.paths, areas, options);
   return out;
+}
+
+}  // namespace
+
+std::vector<SumoIntersection> LoadSumoJunctions(const std::string& net_xml_path,
+                                                const SumoNetworkOptions& options,
+                                                bool several_junctions) {
+  NetReader net(net_xml_path);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(net_xml_path, ec)) net.Fail("no such network file");
+  pugi::xml_document doc;
+  const pugi::xml_parse_result parsed = doc.load_file(net_xml_path.c_str());
+  if (!parsed)
+    net.Fail(fmt::format("malformed XML: {} at offset {}", parsed.description(), parsed.offset));
+  const pugi::xml_node root = doc.child("net");
+  if (!root) net.Fail("not a SUMO network: no <net> root element");
+  net.Index(root);
+  const std::vector<std::string> ids = FindManagedJunctions(net);
+  if (!several_junctions) RefuseSeveralJunctions(net, ids);
+  std::vector<SumoIntersection> junctions;
+  for (const std::string& id : ids) junctions.push_back(BuildIntersection(net, id, options));
+  return junctions;
+}
+
+SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
+                                      const SumoNetworkOptions& options) {
+  return std::move(LoadSumoJunctions(net_xml_path, options, false).front());
 }
 
 Geometry LoadSumoNetwork(const std::string& net_xml_path, const SumoNetworkOptions& options) {

@@ -1,9 +1,10 @@
 #pragma once
 // Loads the intersection geometry (docs/design.md §2.2) from a SUMO .net.xml: lanes,
 // their approach, intersection and exit lengths and the conflict matrix, all
-// derived from the network's lane shapes and widths. Works for any network
-// with one junction that incoming lanes cross, each incoming lane having one
-// connection through it.
+// derived from the network's lane shapes and widths, for each junction that
+// incoming lanes cross (a managed junction), each incoming lane having one
+// connection through it. The run takes networks of one such junction
+// (LoadSumoIntersection; network/network.hpp holds several).
 #include <string>
 #include <vector>
 
@@ -58,9 +59,19 @@ struct SumoIntersection {
 // candidate junctions, an incoming lane with zero or several connections, a
 // reference to an unknown lane or a missing or bad attribute (a lane's speed
 // limit must be a positive number). Each lane of the geometry carries its
-// path's speed limit (LaneGeometry::speed_limit_mps).
+// path's speed limit (LaneGeometry::speed_limit_mps). The one junction of
+// LoadSumoJunctions(..., false); LoadNetwork (network/network.hpp) is the
+// network's loader.
 SumoIntersection LoadSumoIntersection(const std::string& net_xml_path,
                                       const SumoNetworkOptions& options = {});
+
+// Every managed junction (a junction that incoming lanes cross), by junction
+// id, each built and checked as LoadSumoIntersection builds its one.
+// `several_junctions` false refuses more than one ("several junctions that
+// incoming lanes cross ('a', 'b'); expected exactly one"), before any is built.
+std::vector<SumoIntersection> LoadSumoJunctions(const std::string& net_xml_path,
+                                                const SumoNetworkOptions& options,
+                                                bool several_junctions);
 
 // LoadSumoIntersection(...).geometry.
 Geometry LoadSumoNetwork(const std::string& net_xml_path, const SumoNetworkOptions& options = {});

@@ -1,0 +1,70 @@
+#include "network/network.hpp"
+
+#include <fmt/format.h>
+
+#include <stdexcept>
+#include <utility>
+
+namespace intman {
+
+const SumoIntersection* Network::Find(std::string_view id) const {
+  for (const SumoIntersection& j : junctions)
+    if (j.junction_id == id) return &j;
+  return nullptr;
+}
+
+const SumoIntersection* Network::Entered(std::string_view edge) const {
+  for (const SumoIntersection& j : junctions)
+    for (const SumoLanePath& p : j.paths)
+      if (EdgeOfSumoLane(p.incoming_lane) == edge) return &j;
+  return nullptr;
+}
+
+const SumoLanePath& Network::PathOf(const RouteLeg& leg) const {
+  const SumoIntersection* j = Find(leg.junction);
+  if (!j) throw std::out_of_range(fmt::format("no managed junction '{}'", leg.junction));
+  for (const SumoLanePath& p : j->paths)
+    if (p.id == leg.lane) return p;
+  throw std::out_of_range(fmt::format("junction '{}' has no lane {}", leg.junction, leg.lane));
+}
+
+Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& options) {
+  Network network;
+  network.net_file = net_xml_path;
+  network.junctions = LoadSumoJunctions(net_xml_path, options.geometry, options.several_junctions);
+  return network;
+}
+
+Network NetworkOf(SumoIntersection intersection, std::string net_file) {
+  Network network;
+  network.net_file = std::move(net_file);
+  network.junctions.push_back(std::move(intersection));
+  return network;
+}
+
+std::string EdgeOfSumoLane(std::string_view lane_id) {
+  const size_t us = lane_id.rfind('_');
+  if (us == std::string_view::npos || us + 1 == lane_id.size()) return std::string(lane_id);
+  for (size_t k = us + 1; k < lane_id.size(); ++k)
+    if (lane_id[k] < '0' || lane_id[k] > '9') return std::string(lane_id);
+  return std::string(lane_id.substr(0, us));
+}
+
+std::vector<std::string> RouteEdges(const Network& network, const std::vector<RouteLeg>& route) {
+  if (route.empty()) throw std::invalid_argument("a route needs at least one leg");
+  std::vector<std::string> edges{EdgeOfSumoLane(network.PathOf(route.front()).incoming_lane)};
+  const SumoLanePath* previous = nullptr;
+  for (const RouteLeg& leg : route) {
+    const SumoLanePath& path = network.PathOf(leg);
+    if (previous && previous->outgoing_lane != path.incoming_lane)
+      throw std::invalid_argument(
+          fmt::format("leg through junction '{}' starts on lane '{}', not on '{}' where the "
+                      "previous leg ends",
+                      leg.junction, path.incoming_lane, previous->outgoing_lane));
+    edges.push_back(EdgeOfSumoLane(path.outgoing_lane));
+    previous = &path;
+  }
+  return edges;
+}
+
+}  // namespace intman

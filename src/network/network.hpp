@@ -1,0 +1,65 @@
+#pragma once
+// A network of junctions (issue 30, the seam for issue 32). Every junction of
+// a SUMO network that incoming lanes cross is a managed junction, with its own
+// intersection: lane paths numbered per junction, geometry, conflict zones,
+// and the footprint clearances once applied. A road between two managed
+// junctions is the exit lane of one and the approach lane of the next, so a
+// robot's route is a list of legs, one per managed junction it crosses, each
+// leg's exit lane the next leg's approach lane.
+//
+// Until issue 32 the run handles one junction: LoadNetwork refuses several
+// with the message of the one-junction loader; the types already hold several.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "network/sumo_network.hpp"
+
+namespace intman {
+
+// One crossing of a managed junction.
+struct RouteLeg {
+  std::string junction;  // SUMO junction id of a managed junction
+  int lane = 0;          // the lane path taken through it (SumoLanePath::id, per junction)
+  bool operator==(const RouteLeg&) const = default;
+};
+
+struct NetworkOptions {
+  SumoNetworkOptions geometry;
+  // Load a network of several managed junctions. Off (the run's setting):
+  // refused in one line, as the one-junction loader does, until issue 32
+  // lifts it; on, for the tests of these types.
+  bool several_junctions = false;
+};
+
+struct Network {
+  std::string net_file;                     // the .net.xml it was loaded from
+  std::vector<SumoIntersection> junctions;  // the managed junctions, by junction id; >= 1
+
+  // The managed junction `id`, or null.
+  const SumoIntersection* Find(std::string_view id) const;
+  // The managed junction that SUMO edge `edge` leads into (the edge is one of
+  // its approaches), or null: an edge ends at one junction.
+  const SumoIntersection* Entered(std::string_view edge) const;
+  // The path of a leg; throws std::out_of_range for a junction or lane the
+  // network lacks.
+  const SumoLanePath& PathOf(const RouteLeg& leg) const;
+};
+
+// Loads every managed junction of a SUMO network (LoadSumoJunctions). Throws
+// InputError("FILE: problem") as LoadSumoIntersection does, the refusal of
+// several junctions included unless options.several_junctions.
+Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& options = {});
+
+// The network of one intersection loaded before (padded, for instance).
+Network NetworkOf(SumoIntersection intersection, std::string net_file = {});
+
+// "EDGE" of the SUMO lane id "EDGE_INDEX" (the id itself if it has no index).
+std::string EdgeOfSumoLane(std::string_view lane_id);
+
+// The SUMO edges of a route: its first leg's approach edge, then every leg's
+// exit edge. Throws std::invalid_argument where a leg's exit lane is not the
+// next leg's approach lane, or for an empty route; std::out_of_range as PathOf.
+std::vector<std::string> RouteEdges(const Network& network, const std::vector<RouteLeg>& route);
+
+}  // namespace intman

@@ -1,0 +1,17 @@
+#pragma once
+// A SUMO network of two managed junctions for the tests of the network types
+// (network/network.hpp): a west-east road w -> A -> B -> e of one lane of
+// 0.7 m, and at each junction a north-south road crossing it (na -> A -> sa,
+// nb -> B -> sb), straight movements only; junctions 30 m apart, dead ends
+// 15 m from them.
+// Lane paths: at A, 1 = na_0 -> as_0 and 2 = wa_0 -> ab_0; at B, 1 = nb_0 ->
+// bs_0 and 2 = ab_0 -> be_0.
+#include <filesystem>
+
+namespace intman::testing {
+
+// Builds it with netconvert into a fresh scratch directory and returns the
+// .net.xml (the test fails where netconvert does).
+std::filesystem::path TwoJunctionChain();
+
+}  // namespace intman::testing
