@@ -95,3 +95,6 @@ foreach(test IN ITEMS "EveryFortiethSavedInstance solver_instances 40 default"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/solver_agreement.cmake)
   set_tests_properties(solver_agreement.${name} PROPERTIES TIMEOUT 3600 LABELS ${label})
 endforeach()
+
+# Every script under tools/ on a tiny input (tests/tools/smoke.cmake).
+include(tools/smoke.cmake)

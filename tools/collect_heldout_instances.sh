@@ -1,31 +1,34 @@
 #!/usr/bin/env bash
 # Collects the held-out agreement set (issue 17): problems (10) and (12) from
-# 300 streams that no solver work was tuned on. Every policy of `intman
-# policies` at 0.05, 0.1, 0.15, 0.2 and 0.3 robots/lane/s, sim-2, kinematic
-# backend: 8 streams per policy and rate at plan step 1.0 s (120 s) and 2 at
-# plan step 0.1 s (30 s). Each stream has a seed of its own, 5001 ... 5300
-# (the tuning set, tools/collect_instances.sh, used seed 11 only).
+# 300 streams that no solver work was tuned on. The six heuristics (every
+# policy `intman policies` had when the set was made) at 0.05, 0.1, 0.15, 0.2
+# and 0.3 robots/lane/s, sim-2, kinematic backend: 8 streams per policy and
+# rate at plan step 1.0 s (120 s) and 2 at plan step 0.1 s (30 s). Each stream
+# has a seed of its own, 5001 ... 5300 (the tuning set,
+# tools/collect_instances.sh, used seed 11 only).
 # Deterministic: the same binary gives the same problems in the same order (every
 # field but the measured solve_time_s).
 # Usage: tools/collect_heldout_instances.sh OUT_FILE [BUILD_DIR] [--check]
+#        tools/collect_heldout_instances.sh --list   (the streams, one a line)
 #   --check: then solve every problem with ipm and Ipopt (intman replay
 #   --compare ipopt) in JOBS processes, write OUT_FILE.agreement.csv and print
-#   the totals. env: JOBS (default nproc)
+#   the totals. env: JOBS (default nproc); LIMIT: only the first LIMIT streams
+#   of the list (a smoke test; the held-out set is all of them)
 set -euo pipefail
-out=${1:?usage: collect_heldout_instances.sh OUT_FILE [BUILD_DIR] [--check]}
+usage="usage: collect_heldout_instances.sh OUT_FILE [BUILD_DIR] [--check] | --list"
+out=${1:?$usage}
 shift
 build=build
 if [ $# -gt 0 ] && [ "$1" != "--check" ]; then build=$1; shift; fi
 check=false
 if [ $# -gt 0 ] && [ "$1" = "--check" ]; then check=true; fi
-intman=$(cd "$build" && pwd)/intman
-jobs=${JOBS:-$(nproc)}
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 
+# The policies the set was made with, in its order (a stream's seed is its
+# place in the list): not the registry's list, which has grown since.
+policies="fcfs cfifo ttr pdt cdt random"
 list=()
 seed=5000
-for p in $("$intman" policies); do
+for p in $policies; do
   for r in 0.05 0.1 0.15 0.2 0.3; do
     for _ in 1 2 3 4 5 6 7 8; do
       seed=$((seed + 1)); list+=("h1-$p-$r-$seed $p $r $seed 1.0 120")
@@ -35,6 +38,12 @@ for p in $("$intman" policies); do
     done
   done
 done
+if [ "$out" = "--list" ]; then printf '%s\n' "${list[@]}"; exit 0; fi
+if [ -n "${LIMIT:-}" ]; then list=("${list[@]:0:$LIMIT}"); fi
+intman=$(cd "$build" && pwd)/intman
+jobs=${JOBS:-$(nproc)}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
 one() {  # name policy rate seed plan_step duration
   "$intman" run --backend kinematic --scenario sim-2 --warmup 0 --quiet --save-problems all \
     --policy "$2" --rate "$3" --seed "$4" --plan-step "$5" --duration "$6" \

@@ -5,6 +5,7 @@
 # smaller set at plan step 0.1 s. Deterministic: the same binary gives the same
 # problems (every field but the measured solve_time_s).
 # Usage: tools/collect_instances.sh OUT_FILE [BUILD_DIR]
+#   env: LIMIT: only the first LIMIT runs (a smoke test; the set is all 48)
 set -euo pipefail
 out=${1:?usage: collect_instances.sh OUT_FILE [BUILD_DIR]}
 build=${2:-build}
@@ -14,8 +15,11 @@ trap 'rm -rf "$work"' EXIT
 # The six heuristics the set was collected with (not the registry's list, which
 # grows): the same command keeps giving the same set.
 policies="fcfs cfifo ttr pdt cdt random"
+runs=0
 run() {  # name, then intman run arguments
   local name=$1; shift
+  runs=$((runs + 1))
+  if [ -n "${LIMIT:-}" ] && [ "$runs" -gt "$LIMIT" ]; then return 0; fi
   "$intman" run --backend kinematic --scenario sim-2 --seed 11 --warmup 0 --quiet \
     --save-problems all --out "$work/$name" "$@" > "$work/$name.log"
   cat "$work/$name/problems.jsonl" >> "$work/all.jsonl"

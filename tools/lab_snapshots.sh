@@ -5,6 +5,7 @@
 # run checked by intman-check; then tools/lab_snapshot_report.py draws the TTC
 # box plots per policy.
 #   tools/lab_snapshots.sh OUT [BUILD_DIR] [POLICY...]
+#   env: INITS (default "i ii iii"), SEEDS (default "1 2 3")
 set -euo pipefail
 out=${1:?usage: tools/lab_snapshots.sh OUT [BUILD_DIR] [POLICY...]}
 build=${2:-build}
@@ -13,9 +14,9 @@ policies=("$@")
 [ ${#policies[@]} -gt 0 ] || policies=(cml cfifo ttr pdt cdt ocp bestseq combined)
 here=$(cd "$(dirname "$0")/.." && pwd)
 mkdir -p "$out"
-for init in i ii iii; do
+for init in ${INITS:-i ii iii}; do
   for policy in "${policies[@]}"; do
-    for seed in 1 2 3; do
+    for seed in ${SEEDS:-1 2 3}; do
       run="$out/$init-$policy-seed$seed"
       "$build/intman" run --scenario lab --backend lab --lab-config "$here/lab/snapshot-$init.toml" \
         --policy "$policy" --seed "$seed" --duration 120 --warmup 0 --quiet --out "$run" >/dev/null

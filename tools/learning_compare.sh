@@ -6,6 +6,8 @@
 # kinematic world, every stream checked by intman-check.
 # Usage: tools/learning_compare.sh OUT_ROOT [BUILD_DIR] [JOBS] [CAMPAIGN ...]
 # (campaigns: sim-2 sim-6 sim-7 sim-8 sim-9; default all)
+#   env: STREAMS (default 20), HEURISTICS (default fcfs,cfifo,ttr,pdt,cdt,ocp,random),
+#        RATES (instead of each campaign's own)
 set -euo pipefail
 out=${1:?usage: tools/learning_compare.sh OUT_ROOT [BUILD_DIR] [JOBS] [CAMPAIGN ...]}
 build=${2:-build}
@@ -14,15 +16,16 @@ shift $(($# < 3 ? $# : 3))
 campaigns=${*:-sim-2 sim-6 sim-7 sim-8 sim-9}
 intman="$build/intman"
 central="cmlcen:file=$(cd "$(dirname "$0")/.." && pwd)/scenarios/policies/sim-2-central.policy.json"
-heuristics=fcfs,cfifo,ttr,pdt,cdt,ocp,random
+heuristics=${HEURISTICS:-fcfs,cfifo,ttr,pdt,cdt,ocp,random}
+streams=${STREAMS:-20}
 sim2_rates=0.11,0.12,0.13,0.14,0.15,0.16,0.17,0.18,0.19,0.2
 mkdir -p "$out"
 run() {  # NAME SCENARIO POLICIES [RATES]
   case " $campaigns " in *" $1 "*) ;; *) return 0 ;; esac
-  local rates=()
-  [ -n "${4:-}" ] && rates=(--rates "$4")
+  local rates=() given=${RATES:-${4:-}}
+  [ -n "$given" ] && rates=(--rates "$given")
   /usr/bin/time -f "$1: %e s wall, %U s user" \
-    "$intman" compare --scenario "$2" --policies "$3" "${rates[@]}" --streams 20 \
+    "$intman" compare --scenario "$2" --policies "$3" "${rates[@]}" --streams "$streams" \
       --backend kinematic --base cml -j "$jobs" --out "$out/$1"
 }
 run sim-2 sim-2 "cml,$central,$heuristics" "$sim2_rates"

@@ -8,7 +8,8 @@
 # policies and seeds of a rate and b, and plots the reduction (gnuplot).
 # Usage: tools/tracking_error_sweep.sh OUT_DIR [BUILD_DIR]
 #   env: SEEDS (1-10), POLICIES (the six heuristics and ocp), BACKEND (kinematic),
-#        B_FRACTIONS (b / L: 0,0.05,0.1,0.2,0.3), JOBS (cores)
+#        B_FRACTIONS (b / L: 0,0.05,0.1,0.2,0.3), JOBS (cores),
+#        RATES (instead of each setting's five)
 set -euo pipefail
 out=${1:?usage: tracking_error_sweep.sh OUT_DIR [BUILD_DIR]}
 build=${2:-build}
@@ -22,6 +23,7 @@ for sim in sim-1 sim-2; do
     sim-1) rates=0.02,0.04,0.06,0.08,0.1 ;;
     sim-2) rates=0.11,0.13,0.15,0.17,0.2 ;;
   esac
+  rates=${RATES:-$rates}
   # L of the preset, or the default robot's 0.75 m.
   length=$(awk '/^length_m/ { print $3; exit }' "$here/../scenarios/$sim.toml")
   length=${length:-0.75}
