@@ -190,133 +190,144 @@ void WriteFile(const fs::path& path, const std::string& text) {
   if (!out) ThrowInputError(path.string(), "cannot write");
 }
 
-int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interrupted) {
-  const DemandForm form = [&] {
-    try {
-      return ParseDemandForm(o.form);
-    } catch (const InputError& e) {
-      throw InputError(std::string("--form: ") + e.what());
-    }
-  }();
-  const std::optional<std::vector<double>> rates =
-      o.rates ? std::optional(ParseRates(*o.rates)) : std::nullopt;
-  const std::optional<std::vector<uint64_t>> seeds =
-      o.seeds ? std::optional(ParseSeeds(*o.seeds)) : std::nullopt;
-  const std::vector<SetDimension> sets = ParseSets(o.sets);
-  for (const auto& d : sets) {
-    if (rates && (d.key == "traffic.mode" || d.key == "traffic.rate_per_lane"))
+// What the options ask for: the demand form and the grid's dimensions.
+struct GridRequest {
+  DemandForm form = DemandForm::kVehicles;
+  std::optional<std::vector<double>> rates;
+  std::optional<std::vector<uint64_t>> seeds;
+  std::vector<SetDimension> sets;
+  size_t total = 1;  // grid points (capped just above kMaxGridPoints)
+};
+
+GridRequest ParseGridRequest(const GenerateOptions& o) {
+  GridRequest g;
+  try {
+    g.form = ParseDemandForm(o.form);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--form: ") + e.what());
+  }
+  if (o.rates) g.rates = ParseRates(*o.rates);
+  if (o.seeds) g.seeds = ParseSeeds(*o.seeds);
+  g.sets = ParseSets(o.sets);
+  for (const auto& d : g.sets) {
+    if (g.rates && (d.key == "traffic.mode" || d.key == "traffic.rate_per_lane"))
       throw InputError(
           fmt::format("--set {}: --rates already sets homogeneous traffic at each "
                       "rate; give one or the other",
                       d.key));
-    if (seeds && d.key == "seed")
+    if (g.seeds && d.key == "seed")
       throw InputError("--set seed: --seeds already sets the seed; give one or the other");
   }
-  const ScenarioConfig base = LoadScenario(ResolveScenarioPath(o.scenario));
-
-  size_t total = (rates ? rates->size() : 1) * (seeds ? seeds->size() : 1);
-  for (const auto& d : sets) {
-    total *= d.values.size();
-    if (total > kMaxGridPoints) break;
+  g.total = (g.rates ? g.rates->size() : 1) * (g.seeds ? g.seeds->size() : 1);
+  for (const auto& d : g.sets) {
+    g.total *= d.values.size();
+    if (g.total > kMaxGridPoints) break;
   }
-  if (total > kMaxGridPoints)
-    throw InputError(fmt::format("the grid has more than {} points; split it", kMaxGridPoints));
+  return g;
+}
 
-  // Every grid point's scenario, checked before anything is written: the
-  // overrides, the values, the network and its lanes.
-  std::vector<GridPoint> points;
-  std::map<std::string, SumoIntersection> networks;
-  std::set<std::string> names;
-  std::vector<size_t> index(sets.size(), 0);
-  for (size_t n = 0; n < total; ++n) {
-    // Mixed-radix counter over (rate, seed, set dimensions...), the last fastest.
-    size_t rest = n;
-    for (size_t d = sets.size(); d-- > 0;) {
-      index[d] = rest % sets[d].values.size();
-      rest /= sets[d].values.size();
-    }
-    GridPoint p;
-    const size_t n_seeds = seeds ? seeds->size() : 1;
-    if (seeds) p.seed = (*seeds)[rest % n_seeds];
-    if (rates) p.rate = (*rates)[rest / n_seeds];
-    for (size_t d = 0; d < sets.size(); ++d)
-      p.overrides.push_back({sets[d].key, sets[d].values[index[d]]});
+// The n-th grid point's choices: a mixed-radix counter over (rate, seed, set
+// dimensions...), the last fastest.
+GridPoint GridPointChoices(const GridRequest& g, size_t n) {
+  std::vector<size_t> index(g.sets.size(), 0);
+  size_t rest = n;
+  for (size_t d = g.sets.size(); d-- > 0;) {
+    index[d] = rest % g.sets[d].values.size();
+    rest /= g.sets[d].values.size();
+  }
+  GridPoint p;
+  const size_t n_seeds = g.seeds ? g.seeds->size() : 1;
+  if (g.seeds) p.seed = (*g.seeds)[rest % n_seeds];
+  if (g.rates) p.rate = (*g.rates)[rest / n_seeds];
+  for (size_t d = 0; d < g.sets.size(); ++d)
+    p.overrides.push_back({g.sets[d].key, g.sets[d].values[index[d]]});
+  return p;
+}
 
-    ScenarioConfig sc = p.overrides.empty() ? base : ApplyOverrides(base, p.overrides);
-    std::string name = Sanitize(sc.name);
-    if (p.rate) {
-      sc.traffic.mode = TrafficMode::kHomogeneous;
-      sc.traffic.rate_per_lane = *p.rate;
-      name += "_rate" + Num(*p.rate);
-    }
-    if (p.seed) {
-      sc.seed = *p.seed;
-      name += fmt::format("_seed{}", *p.seed);
-    }
-    for (size_t d = 0; d < sets.size(); ++d) {
-      if (sets[d].values.size() < 2 || sets[d].key == "name") continue;
-      const std::string& key = sets[d].key;
-      name +=
-          "_" + Sanitize(key.substr(key.rfind('.') + 1)) + "-" + Sanitize(sets[d].values[index[d]]);
-    }
-    if (!sc.routes.empty()) {
-      const bool demand_varies =
-          p.rate || p.seed || std::any_of(sets.begin(), sets.end(), [](const SetDimension& d) {
-            return d.key.starts_with("traffic.") || d.key.starts_with("robots.") ||
-                   d.key == "traffic" || d.key == "robots" || d.key == "seed" ||
-                   d.key == "parameter_mode";
-          });
-      if (demand_varies)
-        throw InputError(fmt::format(
-            "{}: routes: the robots come from '{}', which --rates, --seeds and --set of "
-            "traffic, robots, seed or parameter_mode do not change; use a scenario without "
-            "routes",
-            sc.source_path, sc.routes));
-    }
-    sc.name = name;
-    if (p.rate || p.seed) sc.source_path += fmt::format(" (grid point {})", name);
-    sc.Validate();
-    const std::string net_path = ResolveNetworkPath(sc.network);
-    auto net = networks.find(net_path);
-    if (net == networks.end())
-      net = networks.emplace(net_path, LoadSumoIntersection(net_path)).first;
-    CheckScenarioLanes(sc, net->second.geometry);
-    if (sc.routes.empty()) CheckStreamSize(sc, net->second.geometry, sc.seed);
-    if (!sc.routes.empty() && form == DemandForm::kVehicles)
-      (void)ReadVehicleRouteFile(sc.routes, net->second, sc);
-    if (!names.insert(name).second)
-      throw InputError(fmt::format("two grid points are both named '{}'", name));
-    p.name = name;
-    p.config = std::move(sc);
-    points.push_back(std::move(p));
+// The point's directory name: the scenario's, then each varying choice.
+std::string GridPointName(const GridRequest& g, const GridPoint& p, const ScenarioConfig& sc) {
+  std::string name = Sanitize(sc.name);
+  if (p.rate) name += "_rate" + Num(*p.rate);
+  if (p.seed) name += fmt::format("_seed{}", *p.seed);
+  for (size_t d = 0; d < g.sets.size(); ++d) {
+    if (g.sets[d].values.size() < 2 || g.sets[d].key == "name") continue;
+    const std::string& key = g.sets[d].key;
+    name += "_" + Sanitize(key.substr(key.rfind('.') + 1)) + "-" + Sanitize(p.overrides[d].value);
+  }
+  return name;
+}
+
+// A scenario whose robots come from a route file has one demand: refuse a
+// grid that varies it.
+void CheckRoutesDemandFixed(const GridRequest& g, const GridPoint& p, const ScenarioConfig& sc) {
+  if (sc.routes.empty()) return;
+  const bool demand_varies =
+      p.rate || p.seed || std::any_of(g.sets.begin(), g.sets.end(), [](const SetDimension& d) {
+        return d.key.starts_with("traffic.") || d.key.starts_with("robots.") ||
+               d.key == "traffic" || d.key == "robots" || d.key == "seed" ||
+               d.key == "parameter_mode";
+      });
+  if (demand_varies)
+    throw InputError(
+        fmt::format("{}: routes: the robots come from '{}', which --rates, --seeds and --set of "
+                    "traffic, robots, seed or parameter_mode do not change; use a scenario without "
+                    "routes",
+                    sc.source_path, sc.routes));
+}
+
+// The n-th grid point's scenario, validated against its network and lanes.
+GridPoint MakeGridPoint(const GridRequest& g, const ScenarioConfig& base, size_t n,
+                        std::map<std::string, SumoIntersection>& networks) {
+  GridPoint p = GridPointChoices(g, n);
+  ScenarioConfig sc = p.overrides.empty() ? base : ApplyOverrides(base, p.overrides);
+  const std::string name = GridPointName(g, p, sc);
+  if (p.rate) {
+    sc.traffic.mode = TrafficMode::kHomogeneous;
+    sc.traffic.rate_per_lane = *p.rate;
+  }
+  if (p.seed) sc.seed = *p.seed;
+  CheckRoutesDemandFixed(g, p, sc);
+  sc.name = name;
+  if (p.rate || p.seed) sc.source_path += fmt::format(" (grid point {})", name);
+  sc.Validate();
+  const std::string net_path = ResolveNetworkPath(sc.network);
+  auto net = networks.find(net_path);
+  if (net == networks.end()) net = networks.emplace(net_path, LoadSumoIntersection(net_path)).first;
+  CheckScenarioLanes(sc, net->second.geometry);
+  if (sc.routes.empty()) CheckStreamSize(sc, net->second.geometry, sc.seed);
+  if (!sc.routes.empty() && g.form == DemandForm::kVehicles)
+    (void)ReadVehicleRouteFile(sc.routes, net->second, sc);
+  p.name = name;
+  p.config = std::move(sc);
+  return p;
+}
+
+// manifest.csv and manifest.json, row by row.
+class Manifest {
+ public:
+  Manifest(const GridRequest& g, std::string base_scenario)
+      : form_(to_string(g.form)), base_scenario_(std::move(base_scenario)) {
+    std::vector<std::string> header = {"name",         "path", "base_scenario", "form",
+                                       "traffic_mode", "rate", "seed"};
+    for (const auto& d : g.sets) header.push_back(d.key);
+    for (const char* h : {"robots", "expected_robots", "duration_s"}) header.push_back(h);
+    csv_ = fmt::format("{}\n", fmt::join(header, ","));
   }
 
-  // Replaces an earlier grid only, never a directory that is something else.
-  OutputDirectory grid(o.out, OutputKind::kScenarioGrid);
-  std::vector<std::string> header = {"name",         "path", "base_scenario", "form",
-                                     "traffic_mode", "rate", "seed"};
-  for (const auto& d : sets) header.push_back(d.key);
-  for (const char* h : {"robots", "expected_robots", "duration_s"}) header.push_back(h);
-  std::string csv = fmt::format("{}\n", fmt::join(header, ","));
-  nlohmann::ordered_json records = nlohmann::ordered_json::array();
-  for (size_t i = 0; i < points.size(); ++i) {
-    ThrowIfInterrupted(interrupted);  // the staging directory goes with the grid
-    const GridPoint& p = points[i];
+  void Add(const GridPoint& p, double rate, const ScenarioDirectoryInfo& info, bool vehicles) {
     const ScenarioConfig& sc = p.config;
-    const ScenarioDirectoryInfo info = WriteScenarioDirectory(grid.File(p.name), sc, form);
-    const double rate = MeanSpecifiedRate(sc, networks.at(ResolveNetworkPath(sc.network)).geometry);
     nlohmann::ordered_json rec;
     rec["name"] = p.name;
     rec["path"] = p.name;
-    rec["base_scenario"] = o.scenario;
-    rec["form"] = std::string(to_string(form));
+    rec["base_scenario"] = base_scenario_;
+    rec["form"] = form_;
     rec["traffic_mode"] = std::string(to_string(sc.traffic.mode));
     rec["rate"] = rate;
     rec["seed"] = sc.seed;
     std::vector<std::string> row = {CsvField(p.name),
                                     CsvField(p.name),
-                                    CsvField(o.scenario),
-                                    std::string(to_string(form)),
+                                    CsvField(base_scenario_),
+                                    form_,
                                     std::string(to_string(sc.traffic.mode)),
                                     Num(rate),
                                     std::to_string(sc.seed)};
@@ -325,7 +336,7 @@ int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interru
       row.push_back(CsvField(ov.value));
     }
     // SUMO draws the robots of the flows form itself: none are known here.
-    if (form == DemandForm::kVehicles) {
+    if (vehicles) {
       rec["robots"] = info.robots;
       row.push_back(std::to_string(info.robots));
     } else {
@@ -336,21 +347,61 @@ int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interru
     rec["duration_s"] = sc.timing.duration_s;
     row.push_back(Num(info.expected_robots));
     row.push_back(Num(sc.timing.duration_s));
-    csv += fmt::format("{}\n", fmt::join(row, ","));
-    records.push_back(std::move(rec));
+    csv_ += fmt::format("{}\n", fmt::join(row, ","));
+    records_.push_back(std::move(rec));
+  }
+
+  void Write(const OutputDirectory& grid) const {
+    WriteFile(grid.File("manifest.csv"), csv_);
+    WriteFile(grid.File("manifest.json"), records_.dump(2) + "\n");
+  }
+
+ private:
+  std::string form_, base_scenario_;
+  std::string csv_;
+  nlohmann::ordered_json records_ = nlohmann::ordered_json::array();
+};
+
+int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interrupted) {
+  const GridRequest g = ParseGridRequest(o);
+  const ScenarioConfig base = LoadScenario(ResolveScenarioPath(o.scenario));
+  if (g.total > kMaxGridPoints)
+    throw InputError(fmt::format("the grid has more than {} points; split it", kMaxGridPoints));
+
+  // Every grid point's scenario, checked before anything is written: the
+  // overrides, the values, the network and its lanes.
+  std::vector<GridPoint> points;
+  std::map<std::string, SumoIntersection> networks;
+  std::set<std::string> names;
+  for (size_t n = 0; n < g.total; ++n) {
+    GridPoint p = MakeGridPoint(g, base, n, networks);
+    if (!names.insert(p.name).second)
+      throw InputError(fmt::format("two grid points are both named '{}'", p.name));
+    points.push_back(std::move(p));
+  }
+
+  // Replaces an earlier grid only, never a directory that is something else.
+  OutputDirectory grid(o.out, OutputKind::kScenarioGrid);
+  Manifest manifest(g, o.scenario);
+  const bool vehicles = g.form == DemandForm::kVehicles;
+  for (size_t i = 0; i < points.size(); ++i) {
+    ThrowIfInterrupted(interrupted);  // the staging directory goes with the grid
+    const GridPoint& p = points[i];
+    const ScenarioConfig& sc = p.config;
+    const ScenarioDirectoryInfo info = WriteScenarioDirectory(grid.File(p.name), sc, g.form);
+    const double rate = MeanSpecifiedRate(sc, networks.at(ResolveNetworkPath(sc.network)).geometry);
+    manifest.Add(p, rate, info, vehicles);
     if (!o.quiet)
       std::cerr << fmt::format(
           "intman: [{}/{}] {}: {}\n", i + 1, points.size(), p.name,
-          form == DemandForm::kVehicles
-              ? fmt::format("{} robots", info.robots)
-              : fmt::format("{:.0f} robots expected (SUMO flows)", info.expected_robots));
+          vehicles ? fmt::format("{} robots", info.robots)
+                   : fmt::format("{:.0f} robots expected (SUMO flows)", info.expected_robots));
   }
-  WriteFile(grid.File("manifest.csv"), csv);
-  WriteFile(grid.File("manifest.json"), records.dump(2) + "\n");
+  manifest.Write(grid);
   grid.Commit();
   std::cout << fmt::format(
       "{} scenario director{} ({} form) and manifest.csv, manifest.json -> {}\n", points.size(),
-      points.size() == 1 ? "y" : "ies", to_string(form), grid.target().string());
+      points.size() == 1 ? "y" : "ies", to_string(g.form), grid.target().string());
   return 0;
 }
 

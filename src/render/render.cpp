@@ -217,59 +217,104 @@ void CheckSpaceTimeOptions(const fs::path& out, cv::Size size, bool overwrite) {
   if (auto why = PictureOutputProblem(out, "-o", overwrite)) throw InputError(*why);
 }
 
-void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, bool overwrite) {
-  CheckSpaceTimeOptions(out, size, overwrite);
-  const double t0 = 0.0, t1 = std::max(scene.end_time_s, 1.0);
-  const int n = static_cast<int>(scene.lanes.size());
-  const int cols = n > 4 ? (n + 1) / 2 : n, rows = n > 4 ? 2 : 1;
-  const int title_h = 50;
-  const int pw = size.width / cols, ph = (size.height - title_h) / rows;
-  const int ml = 52, mr = 10, mt = 24, mb = 34;  // panel margins (axes, labels)
-  constexpr int kMinPlot = 40;                   // pixels of a panel's plot, each way
-  if (pw - ml - mr < kMinPlot || ph - mt - mb < kMinPlot)
-    throw InputError(fmt::format(
-        "--size {}x{}: too small for the {} lanes of the run (at least {}x{} pixels)", size.width,
-        size.height, n, cols * (ml + mr + kMinPlot), title_h + rows * (mt + mb + kMinPlot)));
-  cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
-  const cv::Scalar ink(30, 30, 30), own(80, 80, 230), other(185, 185, 185), band(238, 238, 238);
+namespace {
 
+const cv::Scalar kInk(30, 30, 30);
+
+// The space-time picture's panels, one per lane, and where (t, x) falls in them.
+class SpaceTimeLayout {
+ public:
   struct Panel {
     cv::Rect area;  // the plot area
     double x_lo, x_hi;
   };
-  std::map<int, Panel> panels;
-  int index = 0;
-  for (const auto& [id, lane] : scene.lanes) {
-    const int c = index % cols, r = index / cols;
-    ++index;
-    Panel p;
-    p.area = cv::Rect(c * pw + ml, title_h + r * ph + mt, pw - ml - mr, ph - mt - mb);
-    p.x_lo = -lane.approach_length_m;
-    p.x_hi = lane.intersection_length_m + lane.exit_length_m;
-    panels[id] = p;
+
+  SpaceTimeLayout(const RunScene& scene, cv::Size size)
+      : t0_(0.0), t1_(std::max(scene.end_time_s, 1.0)) {
+    const int n = static_cast<int>(scene.lanes.size());
+    const int cols = n > 4 ? (n + 1) / 2 : n, rows = n > 4 ? 2 : 1;
+    const int title_h = 50;
+    const int pw = size.width / cols, ph = (size.height - title_h) / rows;
+    const int ml = 52, mr = 10, mt = 24, mb = 34;  // panel margins (axes, labels)
+    constexpr int kMinPlot = 40;                   // pixels of a panel's plot, each way
+    if (pw - ml - mr < kMinPlot || ph - mt - mb < kMinPlot)
+      throw InputError(fmt::format(
+          "--size {}x{}: too small for the {} lanes of the run (at least {}x{} pixels)", size.width,
+          size.height, n, cols * (ml + mr + kMinPlot), title_h + rows * (mt + mb + kMinPlot)));
+    int index = 0;
+    for (const auto& [id, lane] : scene.lanes) {
+      const int c = index % cols, r = index / cols;
+      ++index;
+      Panel p;
+      p.area = cv::Rect(c * pw + ml, title_h + r * ph + mt, pw - ml - mr, ph - mt - mb);
+      p.x_lo = -lane.approach_length_m;
+      p.x_hi = lane.intersection_length_m + lane.exit_length_m;
+      panels_[id] = p;
+    }
   }
-  auto px = [&](const Panel& p, double t, double x) {
-    return cv::Point2d(p.area.x + (t - t0) / (t1 - t0) * p.area.width,
+
+  double t0() const { return t0_; }
+  double t1() const { return t1_; }
+  const std::map<int, Panel>& panels() const { return panels_; }
+  const Panel& panel(int lane) const { return panels_.at(lane); }
+  bool has(int lane) const { return panels_.count(lane) != 0; }
+
+  cv::Point2d Px(const Panel& p, double t, double x) const {
+    return cv::Point2d(p.area.x + (t - t0_) / (t1_ - t0_) * p.area.width,
                        p.area.y + (p.x_hi - x) / (p.x_hi - p.x_lo) * p.area.height);
-  };
-  // One pass over the trajectories: which pixel columns of each band a robot
-  // of the lane (bit 1) or of a conflicting lane (bit 2) occupies, and each
-  // robot's line (from its previous row) onto a layer drawn over the bands.
-  std::map<int, std::vector<unsigned char>> occupied;
-  for (const auto& [id, p] : panels) occupied[id].assign(static_cast<size_t>(p.area.width), 0);
+  }
   // A pixel column of the plot, clamped as a double: a time far outside the
   // run must not overflow an int.
-  auto column = [&](const Panel& p, double t) {
-    return std::clamp(px(p, t, 0).x - p.area.x, -1.0, p.area.width + 1.0);
-  };
-  auto mark = [&](int lane, double ta, double tb, unsigned char bit) {
-    const Panel& p = panels.at(lane);
-    const int a = std::clamp(static_cast<int>(std::floor(column(p, ta))), 0, p.area.width - 1);
-    const int b = std::clamp(static_cast<int>(std::ceil(column(p, tb))), a + 1, p.area.width);
-    for (int c = a; c < b; ++c) occupied[lane][static_cast<size_t>(c)] |= bit;
-  };
-  cv::Mat lines(size, CV_8UC3, cv::Scalar(0, 0, 0));
-  cv::Mat line_mask(size, CV_8UC1, cv::Scalar(0));
+  double Column(const Panel& p, double t) const {
+    return std::clamp(Px(p, t, 0).x - p.area.x, -1.0, p.area.width + 1.0);
+  }
+
+ private:
+  double t0_, t1_;
+  std::map<int, Panel> panels_;
+};
+
+// Which pixel columns of each lane's band a robot of the lane (bit 1), of a
+// conflicting lane (bit 2) or both in one step (bit 4) occupies.
+class BandOccupancy {
+ public:
+  explicit BandOccupancy(const SpaceTimeLayout& layout) : layout_(layout) {
+    for (const auto& [id, p] : layout.panels())
+      occupied_[id].assign(static_cast<size_t>(p.area.width), 0);
+  }
+  void Mark(int lane, double ta, double tb, unsigned char bit) {
+    const SpaceTimeLayout::Panel& p = layout_.panel(lane);
+    const int a =
+        std::clamp(static_cast<int>(std::floor(layout_.Column(p, ta))), 0, p.area.width - 1);
+    const int b =
+        std::clamp(static_cast<int>(std::ceil(layout_.Column(p, tb))), a + 1, p.area.width);
+    for (int c = a; c < b; ++c) occupied_[lane][static_cast<size_t>(c)] |= bit;
+  }
+  // One step's lanes with a robot inside the intersection.
+  void MarkStep(const RunScene& scene, const std::vector<int>& inside_lanes, double t, double dt) {
+    for (const int l : inside_lanes) {
+      Mark(l, t, t + dt, 1);
+      for (const int c : scene.lanes.at(l).conflicts) {
+        if (!layout_.has(c)) continue;
+        const bool both =
+            std::find(inside_lanes.begin(), inside_lanes.end(), c) != inside_lanes.end();
+        Mark(c, t, t + dt, both ? 4 : 2);
+      }
+    }
+  }
+  unsigned char at(int lane, int column) const {
+    return occupied_.at(lane)[static_cast<size_t>(column)];
+  }
+
+ private:
+  const SpaceTimeLayout& layout_;
+  std::map<int, std::vector<unsigned char>> occupied_;
+};
+
+// One pass over the trajectories: the bands' occupancy, and each robot's line
+// (from its previous row) onto `lines` (and `line_mask`), drawn over the bands.
+void TraceTrajectories(const RunScene& scene, const SpaceTimeLayout& layout, BandOccupancy& bands,
+                       cv::Mat& lines, cv::Mat& line_mask) {
   std::map<int, std::pair<double, double>> last;  // robot -> (t, x)
   TrajectoryReader reader(scene.dir / "trajectories.csv");
   TrajectoryStep step;
@@ -283,31 +328,29 @@ void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, 
       if (lane_it == scene.lanes.end() || robot_it == scene.robots.end()) continue;
       const SceneLane& lane = lane_it->second;
       if (InsideIntersection(lane, robot_it->second, row.x)) inside_lanes.push_back(row.lane);
-      const Panel& p = panels.at(row.lane);
+      const SpaceTimeLayout::Panel& p = layout.panel(row.lane);
       const auto it = last.find(row.robot);
       if (it != last.end()) {
-        const cv::Point2d a = px(p, it->second.first, it->second.second), b = px(p, step.t, row.x);
-        cv::line(lines, a, b, ink, 1, cv::LINE_8);
+        const cv::Point2d a = layout.Px(p, it->second.first, it->second.second),
+                          b = layout.Px(p, step.t, row.x);
+        cv::line(lines, a, b, kInk, 1, cv::LINE_8);
         cv::line(line_mask, a, b, cv::Scalar(255), 1, cv::LINE_8);
       }
       last[row.robot] = {step.t, row.x};
     }
-    for (const int l : inside_lanes) {
-      mark(l, step.t, step.t + dt, 1);
-      for (const int c : scene.lanes.at(l).conflicts) {
-        if (!panels.count(c)) continue;
-        const bool both =
-            std::find(inside_lanes.begin(), inside_lanes.end(), c) != inside_lanes.end();
-        mark(c, step.t, step.t + dt, both ? 4 : 2);
-      }
-    }
+    bands.MarkStep(scene, inside_lanes, step.t, dt);
   }
+}
+
+void DrawBands(const RunScene& scene, const SpaceTimeLayout& layout, const BandOccupancy& bands,
+               cv::Mat& img) {
+  const cv::Scalar own(80, 80, 230), other(185, 185, 185), band(238, 238, 238);
   for (const auto& [id, lane] : scene.lanes) {
-    const Panel& p = panels.at(id);
-    const int top = cvRound(px(p, t0, lane.intersection_length_m).y);
-    const int bottom = cvRound(px(p, t0, 0.0).y);
+    const SpaceTimeLayout::Panel& p = layout.panel(id);
+    const int top = cvRound(layout.Px(p, layout.t0(), lane.intersection_length_m).y);
+    const int bottom = cvRound(layout.Px(p, layout.t0(), 0.0).y);
     for (int c = 0; c < p.area.width; ++c) {
-      const unsigned char o = occupied[id][static_cast<size_t>(c)];
+      const unsigned char o = bands.at(id, c);
       // A column spans several steps: both colours in one column is not a
       // breach of (4); both lanes inside in one step is (magenta).
       const cv::Scalar colour = (o & 4) != 0   ? cv::Scalar(200, 0, 200)
@@ -317,44 +360,50 @@ void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, 
       cv::line(img, cv::Point(p.area.x + c, top), cv::Point(p.area.x + c, bottom), colour, 1);
     }
   }
-  lines.copyTo(img, line_mask);
-  // Axes, ticks, labels, titles.
-  for (const auto& [id, lane] : scene.lanes) {
-    const Panel& p = panels.at(id);
-    cv::rectangle(img, p.area, ink, 1);
-    cv::putText(img, fmt::format("lane {}", id),
-                cv::Point(p.area.x + p.area.width / 2 - 20, p.area.y - 8), cv::FONT_HERSHEY_SIMPLEX,
-                0.45, ink, 1, cv::LINE_AA);
-    const double t_step = NiceStep(t1 - t0, 8);
-    for (double t = 0; t <= t1 + 1e-9; t += t_step) {
-      const cv::Point2d q = px(p, t, p.x_lo);
-      cv::line(img, q, q + cv::Point2d(0, 4), ink, 1);
-      cv::putText(img, fmt::format("{:g}", t), cv::Point(cvRound(q.x) - 8, cvRound(q.y) + 16),
-                  cv::FONT_HERSHEY_SIMPLEX, 0.35, ink, 1, cv::LINE_AA);
-    }
-    const double x_step = NiceStep(p.x_hi - p.x_lo, 8);
-    for (double k = std::ceil(p.x_lo / x_step - 1e-9); k * x_step <= p.x_hi + 1e-9; ++k) {
-      const double x = k * x_step + 0.0;  // + 0.0: no "-0"
-      const cv::Point2d q = px(p, t0, x);
-      cv::line(img, q, q - cv::Point2d(4, 0), ink, 1);
-      cv::putText(img, fmt::format("{:g}", x), cv::Point(cvRound(q.x) - 30, cvRound(q.y) + 4),
-                  cv::FONT_HERSHEY_SIMPLEX, 0.35, ink, 1, cv::LINE_AA);
-    }
-    cv::putText(img, "t [s]",
-                cv::Point(p.area.x + p.area.width - 30, p.area.y + p.area.height + 30),
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
-    cv::putText(img, "x [m]", cv::Point(p.area.x - 44, p.area.y - 8), cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                ink, 1, cv::LINE_AA);
+}
+
+// A panel's frame, title, ticks and axis labels.
+void DrawPanelAxes(const SpaceTimeLayout& layout, int id, cv::Mat& img) {
+  const SpaceTimeLayout::Panel& p = layout.panel(id);
+  const double t0 = layout.t0(), t1 = layout.t1();
+  cv::rectangle(img, p.area, kInk, 1);
+  cv::putText(img, fmt::format("lane {}", id),
+              cv::Point(p.area.x + p.area.width / 2 - 20, p.area.y - 8), cv::FONT_HERSHEY_SIMPLEX,
+              0.45, kInk, 1, cv::LINE_AA);
+  const double t_step = NiceStep(t1 - t0, 8);
+  for (double t = 0; t <= t1 + 1e-9; t += t_step) {
+    const cv::Point2d q = layout.Px(p, t, p.x_lo);
+    cv::line(img, q, q + cv::Point2d(0, 4), kInk, 1);
+    cv::putText(img, fmt::format("{:g}", t), cv::Point(cvRound(q.x) - 8, cvRound(q.y) + 16),
+                cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
   }
+  const double x_step = NiceStep(p.x_hi - p.x_lo, 8);
+  for (double k = std::ceil(p.x_lo / x_step - 1e-9); k * x_step <= p.x_hi + 1e-9; ++k) {
+    const double x = k * x_step + 0.0;  // + 0.0: no "-0"
+    const cv::Point2d q = layout.Px(p, t0, x);
+    cv::line(img, q, q - cv::Point2d(4, 0), kInk, 1);
+    cv::putText(img, fmt::format("{:g}", x), cv::Point(cvRound(q.x) - 30, cvRound(q.y) + 4),
+                cv::FONT_HERSHEY_SIMPLEX, 0.35, kInk, 1, cv::LINE_AA);
+  }
+  cv::putText(img, "t [s]", cv::Point(p.area.x + p.area.width - 30, p.area.y + p.area.height + 30),
+              cv::FONT_HERSHEY_SIMPLEX, 0.4, kInk, 1, cv::LINE_AA);
+  cv::putText(img, "x [m]", cv::Point(p.area.x - 44, p.area.y - 8), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              kInk, 1, cv::LINE_AA);
+}
+
+void DrawSpaceTimeTitle(const RunScene& scene, cv::Mat& img) {
   cv::putText(img,
               fmt::format("{} / {} / {}: front position x of each robot against time",
                           scene.scenario, scene.policy, scene.backend),
-              cv::Point(10, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
+              cv::Point(10, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55, kInk, 1, cv::LINE_AA);
   cv::putText(
       img,
       "band 0 <= x <= w: the intersection, shaded red while a robot of the lane occupies it, "
       "grey while one of a conflicting lane does (never both: (4))",
-      cv::Point(10, 40), cv::FONT_HERSHEY_SIMPLEX, 0.42, ink, 1, cv::LINE_AA);
+      cv::Point(10, 40), cv::FONT_HERSHEY_SIMPLEX, 0.42, kInk, 1, cv::LINE_AA);
+}
+
+void WritePicture(const cv::Mat& img, const fs::path& out) {
   PartialFile file(PartialName(out), out);
   bool written = false;
   try {
@@ -364,6 +413,23 @@ void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, 
   }
   if (!written) throw InputError(fmt::format("-o {}: cannot write", out.string()));
   file.Commit();
+}
+
+}  // namespace
+
+void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, bool overwrite) {
+  CheckSpaceTimeOptions(out, size, overwrite);
+  const SpaceTimeLayout layout(scene, size);
+  cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
+  BandOccupancy bands(layout);
+  cv::Mat lines(size, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat line_mask(size, CV_8UC1, cv::Scalar(0));
+  TraceTrajectories(scene, layout, bands, lines, line_mask);
+  DrawBands(scene, layout, bands, img);
+  lines.copyTo(img, line_mask);
+  for (const auto& [id, lane] : scene.lanes) DrawPanelAxes(layout, id, img);
+  DrawSpaceTimeTitle(scene, img);
+  WritePicture(img, out);
 }
 
 }  // namespace intman
