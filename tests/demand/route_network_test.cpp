@@ -138,6 +138,31 @@ TEST(RouteNetwork, ARouteNotConnectedIsRefusedInOneLineNamingItsFirstBreak) {
   }
 }
 
+// Each next leg is on the lane the previous one ends on: from wa the robot
+// reaches B on ab_0, which goes on to be, not to bs (the lane ab_1 does).
+TEST(RouteNetwork, ARouteTheDepartureLaneDoesNotFollowIsRefused) {
+  const Network two_lanes =
+      LoadNetwork(TwoJunctionChain(true).string(), {.several_junctions = true});
+  ASSERT_EQ(two_lanes.junctions.at(1).paths.size(), 3u);
+  const fs::path file = Write(
+      "lane",
+      R"(    <vehicle id="r1" type="t" depart="1" departLane="0"><route edges="wa ab bs"/></vehicle>
+    <vehicle id="r2" type="t" depart="1" departLane="0"><route edges="wa ab be"/></vehicle>
+)");
+  EXPECT_EQ(ErrorOf(file, two_lanes),
+            file.string() +
+                ":3: vehicle 'r1': departLane: lane 2 (wa_0) reaches junction 'B' on lane 'ab_0', "
+                "which leads to edge 'be', but the route continues on 'bs'");
+  const fs::path good = Write(
+      "lane_good",
+      R"(    <vehicle id="r2" type="t" depart="1" departLane="0"><route edges="nb bs"/></vehicle>
+    <vehicle id="r3" type="t" depart="2" departLane="0"><route edges="wa ab be"/></vehicle>
+)");
+  const auto robots = ReadVehicleRouteFile(good.string(), two_lanes, ScenarioConfig{});
+  ASSERT_EQ(robots.size(), 2u);
+  EXPECT_EQ(robots[1].route, (std::vector<RouteLeg>{{"A", 2}, {"B", 2}}));
+}
+
 TEST(RouteNetwork, RobotsOfSeveralLegsAreWrittenWithTheirEdgesAndReadBack) {
   ScenarioConfig sc = Scenario();
   TentativeRobot a{};

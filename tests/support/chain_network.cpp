@@ -9,7 +9,7 @@
 
 namespace intman::testing {
 
-std::filesystem::path TwoJunctionChain() {
+std::filesystem::path TwoJunctionChain(bool two_lane_link) {
   const std::filesystem::path dir = FreshTempDir("two_junction_chain");
   std::ofstream(dir / "x.nod.xml") << R"(<nodes>
   <node id="A" x="0" y="0" type="priority"/>
@@ -26,14 +26,22 @@ std::filesystem::path TwoJunctionChain() {
   for (const char* e : {"wa w A", "ab A B", "be B e", "na na A", "as A sa", "nb nb B", "bs B sb"}) {
     const std::string s(e);
     const size_t p1 = s.find(' '), p2 = s.rfind(' ');
-    edges += "  <edge id=\"" + s.substr(0, p1) + "\" from=\"" + s.substr(p1 + 1, p2 - p1 - 1) +
-             "\" to=\"" + s.substr(p2 + 1) + "\" numLanes=\"1\" width=\"0.7\" speed=\"1.5\"/>\n";
+    const std::string id = s.substr(0, p1);
+    const char* lanes = two_lane_link && id == "ab" ? "2" : "1";
+    edges += "  <edge id=\"" + id + "\" from=\"" + s.substr(p1 + 1, p2 - p1 - 1) + "\" to=\"" +
+             s.substr(p2 + 1) + "\" numLanes=\"" + lanes + "\" width=\"0.7\" speed=\"1.5\"/>\n";
   }
   std::ofstream(dir / "x.edg.xml") << edges << "</edges>\n";
-  std::ofstream(dir / "x.con.xml") << R"(<connections>
-  <connection from="wa" to="ab"/>
+  const std::string link = two_lane_link
+                               ? R"(  <connection from="wa" to="ab" fromLane="0" toLane="0"/>
+  <connection from="ab" to="be" fromLane="0" toLane="0"/>
+  <connection from="ab" to="bs" fromLane="1" toLane="0"/>
+)"
+                               : R"(  <connection from="wa" to="ab"/>
   <connection from="ab" to="be"/>
-  <connection from="na" to="as"/>
+)";
+  std::ofstream(dir / "x.con.xml") << "<connections>\n"
+                                   << link << R"(  <connection from="na" to="as"/>
   <connection from="nb" to="bs"/>
 </connections>
 )";

@@ -11,7 +11,9 @@
 namespace intman::testing {
 
 // Builds it with netconvert into a fresh scratch directory and returns the
-// .net.xml (the test fails where netconvert does).
-std::filesystem::path TwoJunctionChain();
+// .net.xml (the test fails where netconvert does). `two_lane_link`: the link
+// A -> B has two lanes, A's path 2 ending on ab_0, and at B lane ab_0 goes
+// on to be (path 2) and ab_1 turns to bs (path 3).
+std::filesystem::path TwoJunctionChain(bool two_lane_link = false);
 
 }  // namespace intman::testing
