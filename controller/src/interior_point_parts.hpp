@@ -243,8 +243,9 @@ void FreeTailControls(const TrajectoryProblem& p, const FreeTail& tail, double v
 
 // The solver's core: the interior-point iteration on the rows `posed`
 // (ProblemRows(p)), in `ws`. On kOptimal the plan's controls are in
-// ws.controls and the result carries no trajectory; on any other status the
-// result says why (building that message may allocate).
+// ws.controls and the result carries no trajectory (nor a message, except for
+// a problem with no row but the bounds, which needs no iteration); on any
+// other status the result says why. Only those messages allocate.
 SolveResult SolveCore(const TrajectoryProblem& p, const std::vector<ConstraintRow>& posed,
                       const SolverOptions& options, Workspace& ws);
 
