@@ -60,12 +60,17 @@ set_target_properties(intman_controller PROPERTIES OUTPUT_NAME intman_controller
 #   scenario  scenario TOML files
 #   demand    robot streams: Poisson draws and SUMO route files
 #   instances problems (10)/(12) as JSON, solver comparison
-#   backends  the worlds: SUMO (libsumo, TraCI) and the kinematic integrator
-#   run       the run loop, its observers and outputs, the prepared run
+#   world     the contract between the run loop and a world (Backend)
+#   run       the run loop, its observers and outputs, the prepared run, the
+#             run configuration and the world registry (no concrete world)
+#   kinematic the world of the exact double integrator
+#   sumo      the SUMO world (libsumo, TraCI) and sumo-native
 #   compare   intman compare: policies x scenarios x rates x streams, tables
 #   render    run directories -> videos and space-time pictures (OpenCV)
 #   mocap     motion capture: the NatNet decoder, packet captures (libpcap)
+#   lab       the lab world: robots over their links, the mocap, sessions
 #   fleet     the fleet emulator: lab robots, their links, the mocap
+#   app       the composition root: the built-in worlds registered
 #   cli       the intman program
 function(intman_folder_library name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${folder}/*.cpp)
@@ -88,9 +93,14 @@ intman_folder_library(intman_demand demand)
 target_link_libraries(intman_demand PUBLIC intman_scenario intman_network PRIVATE pugixml::pugixml)
 intman_folder_library(intman_instances instances)
 target_link_libraries(intman_instances PUBLIC intman_controller intman_util)
-intman_folder_library(intman_backends backends)
-target_link_libraries(intman_backends PUBLIC intman_network intman_util
-  PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
+intman_folder_library(intman_world world)
+target_link_libraries(intman_world PUBLIC intman_network intman_util)
+intman_folder_library(intman_run run)
+target_link_libraries(intman_run PUBLIC intman_world intman_demand intman_instances)
+intman_folder_library(intman_kinematic kinematic)
+target_link_libraries(intman_kinematic PUBLIC intman_run)
+intman_folder_library(intman_sumo sumo)
+target_link_libraries(intman_sumo PUBLIC intman_run PRIVATE SUMO::libsumocpp SUMO::libtracicpp)
 # firmware/: the robot link's messages (shared with the PC) and the robot's
 # control core, portable C++14; tests/firmware also cross-compiles them for
 # the AVR.
@@ -104,16 +114,16 @@ target_link_libraries(intman_mocap PUBLIC intman_util intman_network PRIVATE Pkg
 # The lab backend: the robots over their links, the mocap, the perimeter ring.
 intman_folder_library(intman_lab lab)
 find_package(ZLIB REQUIRED)  # recorded lab sessions are gzip
-target_link_libraries(intman_lab PUBLIC intman_backends intman_mocap intman_link
+target_link_libraries(intman_lab PUBLIC intman_run intman_mocap intman_link
   PRIVATE tomlplusplus::tomlplusplus ZLIB::ZLIB)
 # The fleet emulator: lab robots (the firmware core) behind emulated links,
 # and an emulated motion capture publishing NatNet; in lock step, the lab
 # backend's transport.
 intman_folder_library(intman_fleet fleet)
 target_link_libraries(intman_fleet PUBLIC intman_network intman_mocap intman_link intman_lab)
-intman_folder_library(intman_run run)
-target_link_libraries(intman_run PUBLIC intman_backends intman_demand intman_instances intman_lab
-  intman_fleet)
+# The composition root: every built-in world, registered (app/builtin_worlds.hpp).
+intman_folder_library(intman_app app)
+target_link_libraries(intman_app PUBLIC intman_sumo intman_kinematic intman_lab intman_fleet)
 # intman compare: many streams on worker processes, resumable tables; the
 # ranks of mpirun (Open MPI) as shards.
 set(MPI_CXX_SKIP_MPICXX TRUE)  # MPI's C interface only, not the removed C++ bindings
@@ -134,7 +144,7 @@ target_include_directories(intman_render SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 add_executable(intman src/cli/main.cpp src/cli/scenario_command.cpp src/cli/render_command.cpp
   src/cli/compare_command.cpp src/cli/optgap_command.cpp src/cli/mocap_command.cpp)
 target_include_directories(intman PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(intman PRIVATE intman_run intman_compare intman_render intman_mocap CLI11::CLI11)
+target_link_libraries(intman PRIVATE intman_app intman_compare intman_render intman_mocap CLI11::CLI11)
 target_compile_options(intman PRIVATE ${INTMAN_WARNINGS})
 add_dependencies(intman intman_networks)
 

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 
+#include "app/builtin_worlds.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_outputs.hpp"
 #include "util/data_paths.hpp"
@@ -20,15 +21,16 @@ void BM_Sim2Stream(benchmark::State& state) {
   const bool files = state.range(0) != 0;
   const ScenarioConfig base = LoadScenario(ResolveScenarioPath("sim-2"));
   NetworkCache networks;
+  const WorldRegistry worlds = BuiltinWorlds();
   const std::filesystem::path scratch = std::filesystem::temp_directory_path() /
                                         ("intman_in_process_bench_" + std::to_string(::getpid()));
   uint64_t seed = 0;
   for (auto _ : state) {
     ScenarioConfig sc = base;
     sc.seed = ++seed;
-    RunChoices choices;
-    choices.backend = "kinematic";
-    PreparedRun run = PrepareRun(sc, choices, networks);
+    RunConfig config;
+    config.world = "kinematic";
+    PreparedRun run = PrepareRun(sc, config, worlds, networks);
     RunResult r;
     if (files) {
       OutputDirectory out((scratch / std::to_string(seed)).string(), OutputKind::kRun);

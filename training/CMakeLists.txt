@@ -33,7 +33,7 @@ endfunction()
 add_library(intman_training STATIC src/collector.cpp src/maja_ddpg.cpp src/cml_procedure.cpp)
 target_include_directories(intman_training PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(intman_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(intman_training PUBLIC intman_replay intman_run PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(intman_training PUBLIC intman_replay intman_app PRIVATE ${TORCH_LIBRARIES})
 target_compile_definitions(intman_training PRIVATE INTMAN_TRAIN_VERSION="${PROJECT_VERSION}")
 set_source_files_properties(src/collector.cpp src/cml_procedure.cpp PROPERTIES
   COMPILE_OPTIONS "${INTMAN_WARNINGS}")

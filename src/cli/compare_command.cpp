@@ -14,12 +14,14 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "compare/compare_mpi.hpp"
 #include "compare/compare_runner.hpp"
 #include "compare/compare_tables.hpp"
+#include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
@@ -33,8 +35,9 @@ struct CompareOptions {
   std::string first_seed = "1";  // parsed by ParseSeedOption: CLI11 wraps "-1" around
   int jobs = 0;                  // 0: the number of cores
   bool quiet = false;
-  std::string shard;               // K/N (empty: all jobs)
-  std::vector<std::string> merge;  // shard directories to merge into --out
+  const WorldRegistry* worlds = nullptr;  // the streams' worlds
+  std::string shard;                      // K/N (empty: all jobs)
+  std::vector<std::string> merge;         // shard directories to merge into --out
 };
 
 // Set by SIGINT/SIGTERM: the comparison stops its workers, keeps the rows
@@ -94,7 +97,7 @@ int Merge(const CompareOptions& o) {
   StopOnSignals();
   CompareReport r;
   try {
-    r = MergeShards(dirs, o.out, &g_stop);
+    r = MergeShards(dirs, o.out, *o.worlds, &g_stop);
   } catch (const Interrupted&) {
     std::cerr << fmt::format("intman: interrupted: {} is not written\n", o.out);
     return InterruptedStatus();
@@ -114,6 +117,7 @@ int Compare(const CompareOptions& o) {
   if (!o.merge.empty()) return Merge(o);
   if (o.policies.empty()) throw InputError("--policies: required (or --merge SHARD_DIR...)");
   CompareSettings s;
+  s.worlds = o.worlds;
   s.scenarios = ExpandScenarioManifests(SplitList(o.scenarios, "scenario"));
   s.policies = SplitList(o.policies, "policies");
   for (const std::string& r : SplitList(o.rates, "rates")) {
@@ -190,8 +194,9 @@ int Compare(const CompareOptions& o) {
 
 }  // namespace
 
-CompareCommand AddCompareCommand(CLI::App& app) {
+CompareCommand AddCompareCommand(CLI::App& app, const WorldRegistry& worlds) {
   auto o = std::make_shared<CompareOptions>();
+  o->worlds = &worlds;
   CLI::App* c = app.add_subcommand(
       "compare",
       "Compare policies over scenarios, rates and streams (worker processes, resumable)");
@@ -213,7 +218,9 @@ CompareCommand AddCompareCommand(CLI::App& app) {
   c->add_option("--first-seed", o->first_seed,
                 "Seed of stream 0 (stream i: first seed + i; every seed at most 2^64 - 1)")
       ->capture_default_str();
-  c->add_option("--backend", o->backend, "sumo or kinematic")->capture_default_str();
+  c->add_option("--backend", o->backend,
+                fmt::format("{} (see intman worlds)", fmt::join(worlds.BatchNames(), " or ")))
+      ->capture_default_str();
   c->add_option("--base", o->base, "Base policy of E(p) and B(p)")->capture_default_str();
   c->add_option(
       "-j,--jobs", o->jobs,

@@ -9,10 +9,12 @@ class App;
 
 namespace intman {
 
+class WorldRegistry;
+
 struct CompareCommand {
   CLI::App* app;             // the `compare` subcommand: true once parsed
   std::function<int()> run;  // runs it; returns the exit status
 };
-CompareCommand AddCompareCommand(CLI::App& app);
+CompareCommand AddCompareCommand(CLI::App& app, const WorldRegistry& worlds);
 
 }  // namespace intman

@@ -1,6 +1,7 @@
 // intman: the command-line program. Subcommands:
 //   intman run       run one stream on a backend and write a run directory
 //   intman policies  list the crossing-order policies
+//   intman worlds    list the worlds a run can be made in
 //   intman replay    solve saved trajectory problems again
 //   intman scenario generate  write SUMO scenario directories and a manifest
 //   intman compare   compare policies over scenarios, rates and streams
@@ -21,7 +22,7 @@
 #include <sstream>
 #include <string>
 
-#include "backends/backend.hpp"
+#include "app/builtin_worlds.hpp"
 #include "cli/compare_command.hpp"
 #include "cli/mocap_command.hpp"
 #include "cli/optgap_command.hpp"
@@ -34,19 +35,19 @@
 #include "intman/policy_registry.hpp"
 #include "intman/precedence_policy.hpp"
 #include "intman/trajectory_solver.hpp"
-#include "lab/lab_backend.hpp"
 #include "network/sumo_network.hpp"
 #include "render/video_output.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
-#include "scenario/baseline_policies.hpp"
+#include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 #include "util/output_file.hpp"
+#include "world/backend.hpp"
 
 namespace intman {
 namespace {
@@ -59,148 +60,60 @@ extern "C" void OnInterrupt(int signal) { g_interrupted = signal; }
 volatile std::sig_atomic_t g_estop = 0;
 extern "C" void OnEStop(int) { g_estop = 1; }
 
-struct RunOptions {
-  std::string backend = "sumo";
-  std::string traci;                   // HOST:PORT of a running SUMO
-  double traci_wait_s = 60.0;          // how long to wait for it [s]
-  bool gui = false;                    // start sumo-gui over TraCI
-  std::vector<std::string> sumo_args;  // after "--": passed to SUMO verbatim
-  std::string scenario = "default";
-  std::optional<std::string> policy;
-  std::optional<double> rate;
-  std::string lane_rates;
-  std::optional<std::string> seed;  // parsed by ParseSeed: CLI11 wraps "-1" around
-  std::optional<double> duration;
-  std::optional<double> warmup;
-  std::optional<double> plan_step;
-  std::optional<double> sim_step;
-  std::optional<double> horizon;
-  std::string out;
-  std::string video;  // render the run to this file afterwards (empty: no)
-  bool quiet = false;
-  std::string save_problems = "none";
-  std::string solver = "ipm";
-  std::string fallback_solver = "ipopt";
-  std::string lab_config;
-  std::string replay_session;  // a recorded lab session to play instead of the lab
-};
-
-// "7" -> 7; anything but a decimal integer in [0, 2^64 - 1] is refused (CLI11
-// reads "-1" as 2^64 - 1, and the scenario files refuse it too).
-uint64_t ParseSeed(const std::string& text) {
-  uint64_t v = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size())
-    throw InputError(fmt::format("--seed: '{}' is not a seed (an integer from 0 to {})", text,
-                                 std::numeric_limits<uint64_t>::max()));
-  return v;
-}
-
-// "1=0.1,2=0.2" -> {1: 0.1, 2: 0.2}
-std::map<int, double> ParseLaneRates(const std::string& text) {
-  std::map<int, double> rates;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto eq = item.find('=');
-    try {
-      if (eq == std::string::npos) throw std::invalid_argument("no '='");
-      size_t used = 0;
-      const int lane = std::stoi(item.substr(0, eq), &used);
-      if (used != eq) throw std::invalid_argument("lane");
-      const std::string r = item.substr(eq + 1);
-      const double rate = std::stod(r, &used);
-      if (used != r.size()) throw std::invalid_argument("rate");
-      if (!rates.emplace(lane, rate).second)
-        throw InputError(fmt::format("--lane-rates: lane {} is given twice", lane));
-    } catch (const InputError&) {
-      throw;
-    } catch (const std::exception&) {
-      throw InputError("--lane-rates: expected LANE=RATE[,LANE=RATE...], got '" + item + "'");
-    }
+// The summary line, and the exit status of the run.
+int Report(const PreparedRun& run, const Backend& backend, const RunResult& r,
+           const std::filesystem::path& target) {
+  const ScenarioConfig& sc = run.scenario;
+  std::cout << fmt::format(
+      "{} | policy {} | backend {} | seed {} | robots {} (counted {}) | J {:.3f} m | "
+      "weighted TTC {:.3f} s | throughput {:.4f} robots/s | safety violations {} | "
+      "failed solves {}{} | wall {:.1f} s\n-> {}\n",
+      sc.name, sc.policy, run.config.world, sc.seed, r.robots_admitted, r.metrics.counted_robots,
+      r.metrics.objective, r.metrics.ttc_weighted, r.metrics.throughput, r.safety_violations,
+      r.solver.failures,
+      run.world_driven() ? fmt::format(" | world collisions {}", r.world_collisions)
+      : backend.reports_world_state()
+          ? fmt::format(" | world collisions {} | max tracking error {:.2e} m", r.world_collisions,
+                        r.max_tracking_error_m)
+          : std::string(),
+      r.wall_time_s, target.string());
+  if (r.ended_by_world) {
+    // The outputs hold the run up to there (its lab session included).
+    std::cerr << "intman: error: " << *r.ended_by_world << "; the run ended there\n";
+    return 1;
   }
-  return rates;
+  if (!r.completed) std::cerr << "intman: warning: drain limit reached before every robot left\n";
+  return r.safety_violations == 0 && r.world_collisions == 0 ? 0 : 3;
 }
 
-int Run(const RunOptions& o) {
+// The run directory: --out, or runs/NAME-POLICY-seedSEED (and the world's suffix).
+std::string RunDirectory(const PreparedRun& run) {
+  const ScenarioConfig& sc = run.scenario;
+  if (!run.config.out.empty()) return run.config.out;
+  return fmt::format("runs/{}-{}-seed{}{}", sc.name, sc.policy, sc.seed, run.world->out_suffix());
+}
+
+int Run(RunConfig config, const WorldRegistry& worlds) {
   // Installed before anything starts: an interrupt while the run is prepared,
   // while SUMO starts or while intman waits for a SUMO over TraCI unwinds too
   // (the staging directory removed, the world shut down).
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
-  ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
-  if (o.policy) {
-    if (auto why = PolicyProblem(*o.policy)) throw InputError("--policy: " + *why);
-    sc.policy = *o.policy;
-  }
-  if (o.rate) {
-    sc.traffic.mode = TrafficMode::kHomogeneous;
-    sc.traffic.rate_per_lane = *o.rate;
-  }
-  if (!o.lane_rates.empty()) {
-    sc.traffic.mode = TrafficMode::kHeterogeneous;
-    sc.traffic.lane_rates = ParseLaneRates(o.lane_rates);
-  }
-  if (o.seed) sc.seed = ParseSeed(*o.seed);
-  if (o.duration) sc.timing.duration_s = *o.duration;
-  if (o.warmup) sc.timing.warmup_s = *o.warmup;
-  if (o.plan_step) sc.timing.plan_step_s = *o.plan_step;
-  if (o.sim_step) sc.timing.sim_step_s = *o.sim_step;
-  if (o.horizon) sc.timing.horizon_s = *o.horizon;
-  if (o.rate && !(*o.rate >= 0))
-    throw InputError(fmt::format("--rate: must be a rate >= 0 [robots/lane/s], got {}", *o.rate));
-  const bool overridden = o.policy || o.rate || !o.lane_rates.empty() || o.seed || o.duration ||
-                          o.warmup || o.plan_step || o.sim_step || o.horizon;
-  if (overridden) sc.source_path += " (with command-line options)";
-  sc.Validate();
-
-  RunChoices choices;
-  choices.backend = o.backend;
-  choices.solver = o.solver;
-  choices.fallback_solver = o.fallback_solver;
-  choices.save_problems = o.save_problems;
-  choices.show_progress = !o.quiet;
-  if (o.rate) choices.rates_option = "--rate";
-  if (!o.lane_rates.empty()) choices.rates_option = "--lane-rates";
-  choices.traci = o.traci;
-  if (!(o.traci_wait_s > 0 && o.traci_wait_s <= 3600))
-    throw InputError(fmt::format("--traci-wait: must be a number of seconds in (0, 3600], got {}",
-                                 o.traci_wait_s));
-  choices.traci_wait_s = o.traci_wait_s;
-  choices.gui = o.gui;
-  choices.sumo_args = o.sumo_args;
-  choices.lab_config = o.lab_config;
-  if (!o.replay_session.empty() && o.backend != "lab")
-    throw InputError("--replay-session: only with --backend lab");
-  choices.lab_session_replay = o.replay_session;
+  config.interrupted = &g_interrupted;
   NetworkCache networks;
-  PreparedRun run = PrepareRun(sc, choices, networks);
-  RunSpec& spec = run.spec;
-
-  const std::string out_dir = !o.out.empty()
-                                  ? o.out
-                                  : fmt::format("runs/{}-{}-seed{}{}", sc.name, sc.policy, sc.seed,
-                                                o.replay_session.empty() ? "" : "-replay");
-  // A replay must not replace the run it replays (the session would go).
-  if (!o.replay_session.empty()) {
-    std::error_code ec;
-    const auto session_dir = std::filesystem::weakly_canonical(
-        std::filesystem::absolute(o.replay_session).parent_path(), ec);
-    if (!ec &&
-        session_dir == std::filesystem::weakly_canonical(std::filesystem::absolute(out_dir), ec))
-      throw InputError(fmt::format(
-          "--out {}: holds the session to replay; give the replay another directory", out_dir));
-  }
+  PreparedRun run = PrepareRun(LoadRunScenario(config), config, worlds, networks);
+  const RunConfig& c = run.config;
+  const std::string out_dir = RunDirectory(run);
+  run.world->CheckOutput(out_dir);
   // Every check before anything is written: a refused --out or --video costs nothing.
-  if (!o.video.empty())
-    if (auto why = VideoOutputProblem(o.video, "--video", /*overwrite=*/false))
+  if (!c.video.empty())
+    if (auto why = VideoOutputProblem(c.video, "--video", /*overwrite=*/false))
       throw InputError(*why);
   OutputDirectory out(out_dir, OutputKind::kRun);
-  spec.interrupted = &g_interrupted;
-  // A lab run records its session, to be replayed (a replay does not record
-  // itself: its lab_log.jsonl is the one to compare).
-  if (o.backend == "lab" && o.replay_session.empty())
-    run.choices.lab_session_record = out.File("lab_session.jsonl.gz").string();
+  // The world may write files of its own into the staging directory (the
+  // lab's logs and session); SIGUSR1 is the operator's stop of its robots.
+  const WorldContext context{out.File("x").parent_path(), &g_estop};
+  const bool operator_stop = worlds.Select(c.world, run.scenario.policy).operator_stop;
   RunResult r;
   std::unique_ptr<Backend> backend;
   std::optional<ScopedShutdown> shutdown;
@@ -209,18 +122,14 @@ int Run(const RunOptions& o) {
     // A peer that closes its socket (a TraCI SUMO, a lab link) is an error
     // to report, not a signal that kills the program without a word.
     std::signal(SIGPIPE, SIG_IGN);
-    backend = StartBackend(run);
+    backend = StartBackend(run, context);
     shutdown.emplace(*backend);
     // Again: starting libsumo installs SUMO's own handlers over ours.
     std::signal(SIGINT, OnInterrupt);
     std::signal(SIGTERM, OnInterrupt);
     ThrowIfInterrupted(&g_interrupted);
-    if (auto* lab_backend = dynamic_cast<lab::LabBackend*>(backend.get())) {
-      lab_backend->SetLogDirectory(out.File("lab_log.jsonl").parent_path());
-      lab_backend->SetEStopFlag(&g_estop);
-      std::signal(SIGUSR1, OnEStop);
-    }
-    const auto outputs = RunFileOutputs(out, spec);
+    if (operator_stop) std::signal(SIGUSR1, OnEStop);
+    const auto outputs = RunFileOutputs(out, run.spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
     r = RunPrepared(run, *backend, observers);
@@ -233,38 +142,18 @@ int Run(const RunOptions& o) {
   }
   shutdown->Now();
   out.Commit();
-  if (!o.video.empty()) {
+  if (!c.video.empty()) {
     try {
-      RenderRunVideo(out.target(), o.video, o.quiet, &g_interrupted);
+      RenderRunVideo(out.target(), c.video, !c.show_progress, &g_interrupted);
     } catch (const Interrupted& e) {
       std::cerr << fmt::format(
           "intman: interrupted (signal {}): the run is written to {}, the "
           "video {} is not\n",
-          e.signal(), out.target().string(), o.video);
+          e.signal(), out.target().string(), c.video);
       return 128 + e.signal();
     }
   }
-
-  std::cout << fmt::format(
-      "{} | policy {} | backend {} | seed {} | robots {} (counted {}) | J {:.3f} m | "
-      "weighted TTC {:.3f} s | throughput {:.4f} robots/s | safety violations {} | "
-      "failed solves {} (executed {}){} | wall {:.1f} s\n-> {}\n",
-      sc.name, sc.policy, o.backend, sc.seed, r.robots_admitted, r.metrics.counted_robots,
-      r.metrics.objective, r.metrics.ttc_weighted, r.metrics.throughput, r.safety_violations,
-      r.solver.failures, r.solver.failed_solves_executed,
-      run.world_driven() ? fmt::format(" | world collisions {}", r.world_collisions)
-      : backend->reports_world_state()
-          ? fmt::format(" | world collisions {} | max tracking error {:.2e} m", r.world_collisions,
-                        r.max_tracking_error_m)
-          : std::string(),
-      r.wall_time_s, out.target().string());
-  if (r.ended_by_world) {
-    // The outputs hold the run up to there (its lab session included).
-    std::cerr << "intman: error: " << *r.ended_by_world << "; the run ended there\n";
-    return 1;
-  }
-  if (!r.completed) std::cerr << "intman: warning: drain limit reached before every robot left\n";
-  return r.safety_violations == 0 && r.world_collisions == 0 ? 0 : 3;
+  return Report(run, *backend, r, out.target());
 }
 
 }  // namespace
@@ -380,66 +269,132 @@ int Replay(const ReplayOptions& o) {
   return disagree == 0 ? 0 : 1;
 }
 
+// --backend's help: every world with what it is.
+std::string WorldsHelp(const WorldRegistry& worlds) {
+  std::vector<std::string> parts;
+  for (const WorldEntry& e : worlds.entries())
+    if (!e.world_driven()) parts.push_back(fmt::format("{} ({})", e.name, e.description));
+  std::string text = "World to run in (see intman worlds): ";
+  for (size_t i = 0; i < parts.size(); ++i)
+    text += (i == 0 ? "" : i + 1 == parts.size() ? " or " : ", ") + parts[i];
+  return text;
+}
+
+// The policies that choose a world-driven entry (sumo-native).
+std::vector<std::string> WorldDrivenPolicies(const WorldRegistry& worlds) {
+  std::vector<std::string> names;
+  for (const WorldEntry& e : worlds.entries())
+    if (e.world_driven()) names.push_back(e.policy);
+  return names;
+}
+
+// Where CLI11 writes the worlds' options (world_registry.hpp: WorldOption).
+struct WorldOptionStorage {
+  std::map<std::string, std::string> text;
+  std::map<std::string, double> number;
+  std::map<std::string, bool> flag;
+  std::vector<std::string> args;
+  WorldOptionValues Values() const {
+    WorldOptionValues v;
+    for (const auto& [name, value] : text)
+      if (!value.empty()) v.text[name] = value;
+    v.number = number;
+    for (const auto& [name, set] : flag)
+      if (set) v.flags.insert(name);
+    v.args = args;
+    return v;
+  }
+};
+
+// `intman run --NAME` for every option of every world, and the arguments after --.
+void AddWorldOptions(CLI::App& run, const WorldRegistry& worlds, WorldOptionStorage& storage) {
+  for (const WorldOption& o : worlds.Options()) {
+    const std::string flag = "--" + o.name;
+    switch (o.kind) {
+      case WorldOptionKind::kText:
+        run.add_option(flag, storage.text[o.name], o.help);
+        break;
+      case WorldOptionKind::kNumber:
+        storage.number[o.name] = o.default_number;
+        run.add_option(flag, storage.number[o.name], o.help)->capture_default_str();
+        break;
+      case WorldOptionKind::kFlag:
+        run.add_flag(flag, storage.flag[o.name], o.help);
+        break;
+    }
+  }
+  std::string help;
+  for (const WorldEntry& e : worlds.entries())
+    if (!e.args_help.empty() && help.find(e.args_help) == std::string::npos)
+      help += (help.empty() ? "" : "; ") + e.args_help;
+  if (!help.empty()) run.add_option("world_args", storage.args, help);
+}
+
+// intman worlds: each world, what it is and the options it takes.
+int ListWorlds(const WorldRegistry& worlds) {
+  for (const WorldEntry& e : worlds.entries()) {
+    const std::string name = e.world_driven() ? e.policy : e.name;
+    std::cout << fmt::format("{:<12} {}\n", name, e.description);
+    if (e.world_driven())
+      std::cout << fmt::format("{:<12} (--backend {} --policy {})\n", "", e.name, e.policy);
+    std::vector<std::string> options;
+    for (const WorldOption& o : e.options) options.push_back("--" + o.name);
+    if (!e.args_label.empty()) options.push_back("-- ARGS");
+    if (!options.empty() && !e.world_driven())
+      std::cout << fmt::format("{:<12} options: {}\n", "", fmt::join(options, ", "));
+  }
+  return 0;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
   app.require_subcommand(1);
-  RunOptions o;
+  const WorldRegistry worlds = BuiltinWorlds();
+  RunConfig o;
+  bool quiet = false;
   auto* run = app.add_subcommand("run", "Run one stream of robots and write a run directory");
-  run->add_option("--backend", o.backend,
-                  "World to run in: sumo (SUMO through libsumo, headless), kinematic (the exact "
-                  "double integrator) or lab (the lab robots, or the fleet emulator, as "
-                  "--lab-config says)")
-      ->capture_default_str();
-  run->add_option("--lab-config", o.lab_config,
-                  "With --backend lab: the lab configuration (robots, their addresses and rigid "
-                  "bodies, the mocap, the ring; lab/README.md). SIGUSR1 or its estop_file stops "
-                  "every robot. The run records its session in OUT/lab_session.jsonl.gz");
-  run->add_option("--replay-session", o.replay_session,
-                  "With --backend lab: play a recorded session (a run's lab_session.jsonl.gz) "
-                  "through the backend and the controller instead of the lab, with the options "
-                  "and --lab-config it ran with; fails at the first datagram or time that differs");
-  run->add_option("--traci", o.traci,
-                  "With --backend sumo: drive a SUMO started separately with --remote-port, at "
-                  "HOST:PORT (over TraCI instead of libsumo)");
-  run->add_option("--traci-wait", o.traci_wait_s,
-                  "With --traci: how long to wait for SUMO to answer at HOST:PORT [s], at most "
-                  "3600; an interrupt stops the wait at once")
-      ->capture_default_str();
-  run->add_flag("--gui", o.gui, "With --backend sumo: start sumo-gui and watch the run live");
-  run->add_option("sumo_args", o.sumo_args,
-                  "After --: options passed to SUMO verbatim, e.g. -- --fcd-output fcd.xml "
-                  "--tripinfo-output tripinfo.xml");
+  run->add_option("--backend", o.world, WorldsHelp(worlds))->capture_default_str();
+  WorldOptionStorage world_options;
+  AddWorldOptions(*run, worlds, world_options);
   run->add_option("--scenario", o.scenario,
                   "Scenario TOML file, generated scenario directory or preset name (default, sim-1 "
                   "... sim-9, lab, long-approach)")
       ->capture_default_str();
-  run->add_option("--policy", o.policy,
+  run->add_option("--policy", o.overrides.policy,
                   fmt::format("Crossing-order policy: NAME or NAME:KEY=VALUE,... ({}; see intman "
                               "policies), or the baseline {}",
-                              fmt::join(BuiltinPolicies().Names(), ", "), kSumoNativePolicy));
-  auto* rate = run->add_option("--rate", o.rate, "Homogeneous arrival rate [robots/lane/s]");
-  run->add_option("--lane-rates", o.lane_rates, "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
+                              fmt::join(BuiltinPolicies().Names(), ", "),
+                              fmt::join(WorldDrivenPolicies(worlds), ", ")));
+  auto* rate =
+      run->add_option("--rate", o.overrides.rate, "Homogeneous arrival rate [robots/lane/s]");
+  run->add_option("--lane-rates", o.overrides.lane_rates,
+                  "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
       ->excludes(rate);
-  run->add_option("--seed", o.seed, "Seed of every random stream (an integer from 0 to 2^64 - 1)");
-  run->add_option("--duration", o.duration, "Arrival window [s]");
-  run->add_option("--warmup", o.warmup, "Robots arriving before this are not counted [s]");
-  run->add_option("--plan-step", o.plan_step, "Plan step h [s]; must divide T_c");
-  run->add_option("--sim-step", o.sim_step, "Simulation step [s]; must divide h");
-  run->add_option("--horizon", o.horizon, "Coordinated horizon T_h [s]");
+  run->add_option("--seed", o.overrides.seed,
+                  "Seed of every random stream (an integer from 0 to 2^64 - 1)");
+  run->add_option("--duration", o.overrides.duration_s, "Arrival window [s]");
+  run->add_option("--warmup", o.overrides.warmup_s,
+                  "Robots arriving before this are not counted [s]");
+  run->add_option("--plan-step", o.overrides.plan_step_s, "Plan step h [s]; must divide T_c");
+  run->add_option("--sim-step", o.overrides.sim_step_s, "Simulation step [s]; must divide h");
+  run->add_option("--horizon", o.overrides.horizon_s, "Coordinated horizon T_h [s]");
   run->add_option("--out", o.out, "Run directory to write (replaced if it exists)");
-  run->add_flag("--quiet", o.quiet, "No progress lines");
+  run->add_flag("--quiet", quiet, "No progress lines");
   run->add_option(
       "--video", o.video,
       "Also render the run as this video (.mp4) once it is written (see intman render)");
+  const std::vector<std::string> solvers = TrajectorySolverNames();
+  std::vector<std::string> fallbacks = solvers;
+  fallbacks.emplace_back("none");
   run->add_option("--solver", o.solver,
                   "Trajectory solver: ipm (interior point with a Riccati recursion, the default) "
                   "or ipopt (the reference)")
-      ->check(CLI::IsMember({"ipm", "ipopt"}))
+      ->check(CLI::IsMember(solvers))
       ->capture_default_str();
   run->add_option("--fallback-solver", o.fallback_solver,
                   "Solver that retries a problem the trajectory solver fails on, before the robot "
                   "falls back or is deferred: ipopt (the default) or none")
-      ->check(CLI::IsMember({"ipopt", "none"}))
+      ->check(CLI::IsMember(fallbacks))
       ->capture_default_str();
   run->add_option("--save-problems", o.save_problems,
                   "Save trajectory problems to problems.jsonl: none, failed, slow, all")
@@ -451,20 +406,22 @@ int Main(int argc, char** argv) {
   policies->add_flag("--names", policy_names_only,
                      fmt::format("Print the crossing-order policies' names only, one per line "
                                  "(not the baseline {})",
-                                 kSumoNativePolicy));
+                                 fmt::join(WorldDrivenPolicies(worlds), ", ")));
+  auto* worlds_cmd = app.add_subcommand(
+      "worlds", "List the worlds a run can be made in (--backend), with what each is");
   ReplayOptions ro;
   auto* replay =
       app.add_subcommand("replay", "Solve saved trajectory problems (problems.jsonl) again");
   replay->add_option("file", ro.file, "A problems.jsonl written by run --save-problems")
       ->required();
   replay->add_option("--solver", ro.solver, "Solver: ipm (the default) or ipopt")
-      ->check(CLI::IsMember({"ipm", "ipopt"}))
+      ->check(CLI::IsMember(solvers))
       ->capture_default_str();
   replay
       ->add_option("--compare", ro.compare,
                    "Check the solver against this reference solver on every problem "
                    "(objective within 1e-6 relative, constraints within 1e-9)")
-      ->check(CLI::IsMember({"ipm", "ipopt"}));
+      ->check(CLI::IsMember(solvers));
   replay->add_option("--csv", ro.csv, "With --compare: write one row per problem to this CSV");
   replay->add_flag("--overwrite", ro.overwrite, "Replace an existing --csv file");
   replay->add_option("--every", ro.every, "Solve every k-th problem of the file only")
@@ -472,8 +429,8 @@ int Main(int argc, char** argv) {
   replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");
   const ScenarioCommand scenario_cmd = AddScenarioCommand(app, &g_interrupted);
   const RenderCommand render_cmd = AddRenderCommand(app, &g_interrupted);
-  const CompareCommand compare_cmd = AddCompareCommand(app);
-  const OptGapCommand optgap_cmd = AddOptGapCommand(app);
+  const CompareCommand compare_cmd = AddCompareCommand(app, worlds);
+  const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
   const MocapCommand mocap_cmd = AddMocapCommand(app);
 
   // CLI11 answers a mistyped command with "A subcommand is required": name it.
@@ -518,11 +475,14 @@ int Main(int argc, char** argv) {
       for (const auto& [key, what] : e.parameters)
         std::cout << fmt::format("{:>10}=  {}\n", key, what);
     }
-    if (!policy_names_only)
-      std::cout << fmt::format("\nBaseline without IntMan's controller:\n{} {}\n",
-                               kSumoNativePolicy, kSumoNativeDescription);
+    if (!policy_names_only) {
+      std::cout << "\nBaseline without IntMan's controller:\n";
+      for (const WorldEntry& e : worlds.entries())
+        if (e.world_driven()) std::cout << fmt::format("{} {}\n", e.policy, e.description);
+    }
     return 0;
   }
+  if (*worlds_cmd) return ListWorlds(worlds);
   // The commands that stage outputs poll the interrupt and unwind, removing
   // what they staged (run does so itself; compare and optgap install their
   // own handlers, which also end their workers; mocap dump writes only to
@@ -537,7 +497,9 @@ int Main(int argc, char** argv) {
   if (*compare_cmd.app) return compare_cmd.run();
   if (*optgap_cmd.app) return optgap_cmd.run();
   if (*mocap_cmd.app) return mocap_cmd.run();
-  return Run(o);
+  o.show_progress = !quiet;
+  o.world_options = world_options.Values();
+  return Run(o, worlds);
 }
 
 }  // namespace

@@ -9,9 +9,11 @@
 #include <thread>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "compare/compare_jobs.hpp"
 #include "compare/optgap.hpp"
+#include "run/world_registry.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
@@ -94,8 +96,9 @@ int OptGap(const OptGapOptions& o) {
 
 }  // namespace
 
-OptGapCommand AddOptGapCommand(CLI::App& app) {
+OptGapCommand AddOptGapCommand(CLI::App& app, const WorldRegistry& worlds) {
   auto o = std::make_shared<OptGapOptions>();
+  o->settings.worlds = &worlds;
   CLI::App* c = app.add_subcommand(
       "optgap",
       "Optimality gap of bestseq to combined optimization on the coordinated phases of "
@@ -121,7 +124,9 @@ OptGapCommand AddOptGapCommand(CLI::App& app) {
        "--max-vp", s.max_vp,
        fmt::format("Compare the instances with |V_p| up to this (at most {})", kMaxComparedVp))
       ->capture_default_str();
-  c->add_option("--backend", s.backend, "kinematic or sumo")->capture_default_str();
+  c->add_option("--backend", s.backend,
+                fmt::format("{} (see intman worlds)", fmt::join(worlds.BatchNames(), " or ")))
+      ->capture_default_str();
   c->add_flag("!--no-bound", s.bound, "Skip the certified upper bound (CBC)");
   c->add_option("--bound-time-limit", s.bound_time_limit_s,
                 fmt::format("CBC's time limit per instance; the bound stays valid when it is hit "

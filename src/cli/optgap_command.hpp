@@ -9,10 +9,12 @@ class App;
 
 namespace intman {
 
+class WorldRegistry;
+
 struct OptGapCommand {
   CLI::App* app;             // the `optgap` subcommand: true once parsed
   std::function<int()> run;  // runs it; returns the exit status
 };
-OptGapCommand AddOptGapCommand(CLI::App& app);
+OptGapCommand AddOptGapCommand(CLI::App& app, const WorldRegistry& worlds);
 
 }  // namespace intman

@@ -5,7 +5,7 @@
 #include <fmt/format.h>
 
 #include "intman/policy_registry.hpp"
-#include "scenario/baseline_policies.hpp"
+#include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 
@@ -18,7 +18,7 @@ namespace {
 bool UsesScenarioPolicyFile(const CompareSettings& settings) {
   const PolicyRegistry registry = BuiltinPolicies();
   for (const std::string& p : settings.policies) {
-    if (p == kSumoNativePolicy) continue;
+    if (settings.Worlds().IsWorldDriven(p)) continue;
     const PolicySpec spec = PolicySpec::Parse(RegistrySpecText(p));
     const PolicyEntry* entry = registry.Find(spec.name);
     if (entry && entry->needs_file && !spec.parameters.count("file")) return true;
@@ -94,7 +94,7 @@ nlohmann::json ComparisonInputs(const CompareSettings& settings) {
   }
   nlohmann::json policy_files = nlohmann::json::object();
   for (const std::string& p : settings.policies) {
-    if (p == kSumoNativePolicy) continue;
+    if (settings.Worlds().IsWorldDriven(p)) continue;
     const PolicySpec spec = PolicySpec::Parse(RegistrySpecText(p));
     if (const auto it = spec.parameters.find("file"); it != spec.parameters.end())
       policy_files[p] = FileHash(it->second);

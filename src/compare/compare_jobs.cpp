@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "intman/policy_registry.hpp"
+#include "run/world_registry.hpp"
 #include "scenario/baseline_policies.hpp"
 #include "util/input_error.hpp"
 
@@ -130,6 +131,11 @@ std::string RegistrySpecText(std::string policy) {
   return policy;
 }
 
+const WorldRegistry& CompareSettings::Worlds() const {
+  if (!worlds) throw std::logic_error("CompareSettings::worlds is not set");
+  return *worlds;
+}
+
 void CompareSettings::Validate() const {
   if (scenarios.empty()) throw InputError("--scenario: give at least one scenario");
   if (policies.empty()) throw InputError("--policies: give at least one policy");
@@ -143,10 +149,9 @@ void CompareSettings::Validate() const {
   for (const std::string& p : policies) {
     if (p.find_first_of("\n\"") != std::string::npos)
       throw InputError(fmt::format("--policies '{}': a policy with no quote", p));
-    if (p == kSumoNativePolicy) {
-      if (backend != "sumo")
-        throw InputError(fmt::format(
-            "--policies {}: only with --backend sumo (SUMO's own logic drives the robots)", p));
+    if (Worlds().IsWorldDriven(p)) {
+      if (auto why = Worlds().WorldDrivenProblem(p, backend))
+        throw InputError("--policies " + *why);
       continue;
     }
     if (auto why = PolicyProblem(RegistrySpecText(p))) throw InputError("--policies: " + *why);
@@ -179,8 +184,7 @@ void CompareSettings::Validate() const {
         jobs, kMaxJobs));
   if (const std::string why = SeedRangeProblem(first_seed, streams); !why.empty())
     throw InputError(why);
-  if (backend != "sumo" && backend != "kinematic")
-    throw InputError(fmt::format("--backend {}: sumo or kinematic", backend));
+  if (auto why = Worlds().BatchProblem(backend)) throw InputError(*why);
   if (shard_count < 1 || shard_index < 1 || shard_index > shard_count)
     throw InputError(fmt::format("--shard {}/{}: K/N with 1 <= K <= N", shard_index, shard_count));
   bool base_listed = false;
@@ -199,8 +203,10 @@ nlohmann::json CompareSettings::ToJson() const {
   return j;
 }
 
-CompareSettings CompareSettings::FromJson(const nlohmann::json& j, const std::string& file) {
+CompareSettings CompareSettings::FromJson(const nlohmann::json& j, const std::string& file,
+                                          const WorldRegistry& worlds) {
   CompareSettings s;
+  s.worlds = &worlds;
   try {
     if (j.at("program").get<std::string>() != "intman compare") throw std::invalid_argument("");
     s.scenarios = j.at("scenarios").get<std::vector<std::string>>();

@@ -27,14 +27,20 @@ uint64_t ParseSeedOption(const std::string& text, const char* option);
 // streams do not all exist (they would wrap past 2^64 - 1), or "".
 std::string SeedRangeProblem(uint64_t first_seed, long streams);
 
+class WorldRegistry;
+
 struct CompareSettings {
   std::vector<std::string> scenarios;  // presets, TOML files or scenario directories
   std::vector<std::string> policies;   // policy specs (policy_registry.hpp)
   std::vector<double> rates;           // robots/lane/s; empty: each scenario's own traffic
   int streams = 100;                   // per scenario, policy and rate
   uint64_t first_seed = 1;             // stream i has seed first_seed + i
-  std::string backend = "sumo";        // sumo or kinematic
-  std::string base_policy = "ttr";     // E(p), B(p) against it
+  std::string backend = "sumo";        // a world that runs unattended (WorldEntry::batch)
+  // The worlds the streams run in (the composition root's: app/builtin_worlds.hpp);
+  // not recorded. Validate and the runs need them.
+  const WorldRegistry* worlds = nullptr;
+  const WorldRegistry& Worlds() const;
+  std::string base_policy = "ttr";  // E(p), B(p) against it
   // This process runs the jobs whose index % shard_count == shard_index - 1
   // (--shard K/N, for the job arrays of a batch scheduler); 1/1: all.
   int shard_index = 1, shard_count = 1;
@@ -48,9 +54,10 @@ struct CompareSettings {
   // What a resumed comparison must match (compare.json); "shard" only when
   // sharded.
   nlohmann::json ToJson() const;
-  // Back from compare.json (validated); throws InputError naming `file` when
-  // it is not one.
-  static CompareSettings FromJson(const nlohmann::json& j, const std::string& file);
+  // Back from compare.json (validated against `worlds`); throws InputError
+  // naming `file` when it is not one.
+  static CompareSettings FromJson(const nlohmann::json& j, const std::string& file,
+                                  const WorldRegistry& worlds);
 };
 
 // The --scenario list with each `intman scenario generate` manifest in it (a

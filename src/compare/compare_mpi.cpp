@@ -155,7 +155,7 @@ std::optional<CompareReport> RunComparisonOverRanks(const MpiWorld& world,
     std::error_code ec;
     CompareReport m;
     try {
-      m = MergeShards(shards, merged, &stop);
+      m = MergeShards(shards, merged, settings.Worlds(), &stop);
     } catch (...) {
       fs::remove_all(merged, ec);
       throw;

@@ -33,7 +33,7 @@
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
-#include "scenario/baseline_policies.hpp"
+#include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -86,10 +86,10 @@ StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, Network
   const auto start = std::chrono::steady_clock::now();
   const ScenarioConfig sc = JobScenario(LoadScenario(ResolveScenarioPath(job.scenario)), job);
   sc.Validate();
-  RunChoices choices;
-  choices.backend = settings.backend;
-  if (job.rate >= 0) choices.rates_option = "--rates";
-  PreparedRun run = PrepareRun(sc, choices, networks);
+  RunConfig config;
+  config.world = settings.backend;
+  if (job.rate >= 0) config.rates_option = "--rates";
+  PreparedRun run = PrepareRun(sc, config, settings.Worlds(), networks);
   OutputDirectory out((work_dir / fmt::format("stream{}", job.index)).string(), OutputKind::kRun);
   std::unique_ptr<Backend> backend = StartBackend(run);
   ScopedShutdown shutdown(*backend);
@@ -342,7 +342,7 @@ void CheckEveryJob(const CompareSettings& settings) {
           name, sc.routes));
     // Learned policies load their files (the scenario's, without file=).
     for (const std::string& policy : settings.policies) {
-      if (policy == kSumoNativePolicy) continue;
+      if (settings.Worlds().IsWorldDriven(policy)) continue;
       try {
         BuiltinPolicies().MakeStrategy(PolicySpec::Parse(RegistrySpecText(policy)),
                                        {settings.first_seed, sc.policy_file});
@@ -575,7 +575,7 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
 }
 
 CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& out,
-                          const std::atomic<bool>* stop) {
+                          const WorldRegistry& worlds, const std::atomic<bool>* stop) {
   if (shards.empty()) throw InputError("--merge: give the shard directories");
   std::error_code ec;
   if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec)))
@@ -594,7 +594,7 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
     } catch (const nlohmann::json::exception&) {
       throw InputError(fmt::format("{}: not the settings of intman compare", file.string()));
     }
-    CompareSettings s = CompareSettings::FromJson(j, file.string());
+    CompareSettings s = CompareSettings::FromJson(j, file.string(), worlds);
     CompareSettings unsharded = s;
     unsharded.shard_index = unsharded.shard_count = 1;
     if (!whole) whole = unsharded;

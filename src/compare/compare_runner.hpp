@@ -55,9 +55,10 @@ CompareReport RunComparison(const CompareSettings& settings, const std::filesyst
 // for shards of different comparisons, a shard missing or given twice, an
 // unfinished shard, or an `out` that holds anything. The merge is written
 // beside `out` and renamed into place; `stop` (when given and set) stops it
-// before that with Interrupted, leaving nothing.
+// before that with Interrupted, leaving nothing. The shards' settings are
+// checked against `worlds`.
 CompareReport MergeShards(const std::vector<std::filesystem::path>& shards,
-                          const std::filesystem::path& out,
+                          const std::filesystem::path& out, const WorldRegistry& worlds,
                           const std::atomic<bool>* stop = nullptr);
 
 }  // namespace intman

@@ -178,8 +178,8 @@ void OptGapSettings::Validate() const {
   if (jobs < 1) throw InputError(fmt::format("-j {}: at least 1", jobs));
   if (jobs > kMaxWorkerProcesses)
     throw InputError(fmt::format("-j {}: at most {} worker processes", jobs, kMaxWorkerProcesses));
-  if (backend != "sumo" && backend != "kinematic")
-    throw InputError(fmt::format("--backend {}: sumo or kinematic", backend));
+  if (!worlds) throw std::logic_error("OptGapSettings::worlds is not set");
+  if (auto why = worlds->BatchProblem(backend)) throw InputError(*why);
 }
 
 namespace {
@@ -203,11 +203,11 @@ ScenarioConfig StreamScenario(const ScenarioConfig& base, const OptGapSettings& 
   return sc;
 }
 
-RunChoices OptGapChoices(const OptGapSettings& settings) {
-  RunChoices choices;
-  choices.backend = settings.backend;
-  choices.rates_option = "--rate";
-  return choices;
+RunConfig OptGapConfig(const OptGapSettings& settings) {
+  RunConfig config;
+  config.world = settings.backend;
+  config.rates_option = "--rate";
+  return config;
 }
 
 bool IsInterrupted(const OptGapSettings& settings) {
@@ -224,10 +224,10 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
   const ScenarioConfig base = OptGapScenario(settings);
   for (int i = 0; i < settings.streams; ++i) StreamScenario(base, settings, i).Validate();
   NetworkCache networks;
-  PrepareRun(StreamScenario(base, settings, 0), OptGapChoices(settings), networks);
+  PrepareRun(StreamScenario(base, settings, 0), OptGapConfig(settings), *settings.worlds, networks);
   auto run_stream = [&](int i, std::vector<OptGapInstance>& out) {
     const ScenarioConfig sc = StreamScenario(base, settings, i);
-    PreparedRun run = PrepareRun(sc, OptGapChoices(settings), networks);
+    PreparedRun run = PrepareRun(sc, OptGapConfig(settings), *settings.worlds, networks);
     run.strategy = std::make_unique<OptGapProbe>(settings, i, sc.seed, out);
     Execute(run, {});
   };

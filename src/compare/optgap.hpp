@@ -24,15 +24,19 @@
 
 namespace intman {
 
+class WorldRegistry;
+
 struct OptGapSettings {
   std::string scenario = "sim-1";  // heterogeneous parameters, homogeneous traffic
   double rate = 0.08;              // robots/lane/s
   int streams = 3;
   uint64_t first_seed = 1;  // stream i has seed first_seed + i
   double duration_s = 500.0;
-  double horizon_s = 30.0;  // T_h
-  int max_vp = 6;           // instances with |V_p| up to this are compared
-  std::string backend = "kinematic";
+  double horizon_s = 30.0;            // T_h
+  int max_vp = 6;                     // instances with |V_p| up to this are compared
+  std::string backend = "kinematic";  // a world that runs unattended (WorldEntry::batch)
+  // The worlds the streams run in (the composition root's: app/builtin_worlds.hpp).
+  const WorldRegistry* worlds = nullptr;
   bool bound = true;                  // compute the certified upper bound
   double bound_time_limit_s = 120.0;  // CBC's limit per instance [s]
   int jobs = 1;                       // worker processes, one stream each at a time

@@ -45,7 +45,7 @@
 #include <string>
 #include <vector>
 
-#include "backends/backend.hpp"
+#include "world/backend.hpp"
 #include "lab/lab_config.hpp"
 #include "lab/lab_transport.hpp"
 #include "mocap/mocap_tracker.hpp"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "backends/backend.hpp"
+#include "world/backend.hpp"
 #include "mocap/natnet.hpp"
 
 namespace intman::lab {

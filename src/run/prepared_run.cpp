@@ -2,16 +2,10 @@
 
 #include <fmt/format.h>
 
-#include <charconv>
 #include <cmath>
 
-#include "backends/sumo_backend.hpp"
 #include "demand/route_file.hpp"
-#include "fleet/fleet_transport.hpp"
 #include "intman/policy_registry.hpp"
-#include "lab/lab_backend.hpp"
-#include "lab/lab_session.hpp"
-#include "lab/udp_transport.hpp"
 #include "network/footprint_clearance.hpp"
 #include "run/native_run.hpp"
 #include "run/run_loop.hpp"
@@ -59,84 +53,20 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
 
 namespace {
 
-// What a recorded lab session must match to be replayed by this run.
-lab::SessionIdentity LabSessionIdentity(const PreparedRun& run) {
-  const ScenarioConfig& sc = run.scenario;
-  return {sc.name,
-          sc.policy,
-          sc.seed,
-          sc.timing.sim_step_s,
-          run.lab->settings_json,
-          sc.timing.duration_s,
-          sc.timing.drain_limit_s};
+// The controller's strategy for the scenario's policy; none for a
+// world-driven entry (its world's own logic drives the robots).
+std::unique_ptr<CoordinationStrategy> MakeStrategy(const ScenarioConfig& sc,
+                                                   const WorldEntry& entry) {
+  if (entry.world_driven()) return nullptr;
+  try {
+    return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy), {sc.seed, sc.policy_file});
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("--policy: ") + e.what());
+  }
 }
 
-// Everything about a lab run that its configuration, the scenario and the
-// session to replay already decide, checked before the run writes anything:
-// the ring built on the scenario's network, the emulator's frame and bodies,
-// every robot's place on the ring (apart from the others, with the scenario's
-// footprint), and the header of the session to replay.
-void CheckLabRun(const PreparedRun& run) {
-  const ScenarioConfig& sc = run.scenario;
-  const lab::LabConfig& config = *run.lab;
-  const std::shared_ptr<const LabCircuit> circuit = MakeLabCircuit(run);
-  if (config.emulator) lab::CheckEmulatorFits(config, sc.robots.length_m, "the scenario's");
-  lab::CheckPlacement(config, *circuit, sc.robots.length_m, sc.robots.width_m);
-  if (!run.choices.lab_session_replay.empty())
-    lab::CheckSessionIdentity(run.choices.lab_session_replay, LabSessionIdentity(run));
-}
-
-}  // namespace
-
-PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache& networks) {
-  PreparedRun run;
-  run.scenario = std::move(scenario);
-  run.choices = std::move(choices);
-  const ScenarioConfig& sc = run.scenario;
-  const RunChoices& c = run.choices;
-  if (c.backend != "sumo" && c.backend != "kinematic" && c.backend != "lab")
-    throw InputError("--backend: unknown backend '" + c.backend +
-                     "' (known: sumo, kinematic, lab)");
-  if (c.backend == "lab") {
-    if (c.lab_config.empty())
-      throw InputError("--backend lab: needs --lab-config FILE (the robots, the mocap, the ring)");
-    run.lab = std::make_shared<const lab::LabConfig>(lab::LoadLabConfig(c.lab_config));
-    // The lab's parameters (paper §VII.A, or the configuration's) replace the
-    // scenario's; its robots are the lab's, looping, not a generated stream.
-    ScenarioConfig& s = run.scenario;
-    s.robots.vmax_mps = run.lab->vmax_mps;
-    for (auto& [lane, v] : s.robots.lane_vmax_mps) v = run.lab->vmax_mps;
-    s.robots.tracking_error_bound_m = run.lab->tracking_error_bound_m;
-    s.timing.coordination_period_s = run.lab->coordination_period_s;
-    s.timing.horizon_s = run.lab->horizon_s;
-    s.source_path += " (with " + c.lab_config + ")";
-    s.Validate();
-  } else if (!c.lab_config.empty()) {
-    throw InputError("--lab-config: only with --backend lab");
-  }
-  if (c.backend != "sumo" && (!c.traci.empty() || c.gui || !c.sumo_args.empty()))
-    throw InputError(std::string("--") +
-                     (!c.traci.empty() ? "traci"
-                      : c.gui          ? "gui"
-                                       : "(SUMO options after --)") +
-                     ": only with --backend sumo");
-  if (sc.policy == kSumoNativePolicy) {
-    if (c.backend != "sumo")
-      throw InputError(
-          fmt::format("--policy {}: only with --backend sumo (SUMO's own logic drives the robots)",
-                      kSumoNativePolicy));
-  } else {
-    try {
-      run.strategy = BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy),
-                                                    {sc.seed, sc.policy_file});
-    } catch (const std::invalid_argument& e) {
-      throw InputError(std::string("--policy: ") + e.what());
-    }
-  }
-
-  run.network = networks.Get(sc);
-  if (run.lab) CheckLabRun(run);
-  const Geometry& geometry = run.network->intersection.geometry;
+// Every lane's robots can stop within its approach, so that (9) can hold.
+void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry) {
   for (const auto& lane : geometry.lanes()) {
     const double v = EffectiveVmax(sc, lane);
     if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
@@ -145,18 +75,16 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
                       "of {} m, so (9) cannot hold at arrival",
                       sc.source_path, lane.id, v, lane.approach_length_m));
   }
-  // The robots: the scenario's route file (a generated scenario directory, or
-  // one's own SUMO routes) or its traffic drawn with its seed.
-  if (!sc.routes.empty() && !c.rates_option.empty())
-    throw InputError(c.rates_option + ": the robots of this scenario come from its route file " +
-                     sc.routes +
-                     "; generate a scenario with other rates instead (intman scenario generate)");
-  if (c.backend != "lab") run.stream = LoadStream(sc, run.network->intersection);
+}
 
-  RunSpec& spec = run.spec;
+// The run loop's settings: the scenario's, the configuration's, the world's.
+RunSpec MakeSpec(const PreparedRun& run) {
+  const ScenarioConfig& sc = run.scenario;
+  const RunConfig& c = run.config;
+  RunSpec spec;
   spec.scenario = sc.name;
   spec.policy = sc.policy;
-  spec.backend = c.backend;
+  spec.backend = c.world;
   spec.seed = sc.seed;
   spec.sim_step_s = sc.timing.sim_step_s;
   spec.robot_width_m = sc.robots.width_m;
@@ -172,103 +100,46 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache
   spec.show_progress = c.show_progress;
   spec.save_problems = c.save_problems;
   spec.fallback_solver = c.fallback_solver;
-  if (run.lab) {
-    // Plans from predicted states, the coordinated phase computed
-    // N_p·Δ_c + δ ahead (paper §VI); the world judged with the robots' own
-    // length L, not L + 2b.
-    spec.plan_from_predictions = true;
-    spec.coordination_lead_s =
-        run.lab->max_provisional_robots * run.lab->coordinated_per_robot_s + run.lab->link_delay_s;
-    spec.judged_tracking_bound_m = run.lab->tracking_error_bound_m;
-  }
+  spec.interrupted = c.interrupted;
+  run.world->Adjust(spec);
+  return spec;
+}
 
-  run.solver = MakeSolver(c.solver);
+}  // namespace
+
+PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldRegistry& worlds,
+                       NetworkCache& networks) {
+  config.Validate(worlds);
+  PreparedRun run;
+  run.scenario = std::move(scenario);
+  run.config = std::move(config);
+  const ScenarioConfig& sc = run.scenario;
+  const RunConfig& c = run.config;
+  const WorldEntry& entry = worlds.Select(c.world, sc.policy);
+  run.world = entry.prepare(c, run.scenario);  // may adjust the scenario (the lab's values)
+  run.strategy = MakeStrategy(sc, entry);
+  run.network = networks.Get(sc);
+  run.world->Check(run);
+  CheckApproaches(sc, run.network->intersection.geometry);
+  // The robots: the scenario's route file (a generated scenario directory, or
+  // one's own SUMO routes) or its traffic drawn with its seed.
+  const std::string rates_option = c.RatesOption();
+  if (!sc.routes.empty() && !rates_option.empty())
+    throw InputError(rates_option + ": the robots of this scenario come from its route file " +
+                     sc.routes +
+                     "; generate a scenario with other rates instead (intman scenario generate)");
+  if (run.world->uses_stream()) run.stream = LoadStream(sc, run.network->intersection);
+  run.spec = MakeSpec(run);
+  try {
+    run.solver = MakeSolver(c.solver);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("--solver: ") + e.what());
+  }
   return run;
 }
 
-std::shared_ptr<const LabCircuit> MakeLabCircuit(const PreparedRun& run) {
-  try {
-    return std::make_shared<const LabCircuit>(run.network->intersection, run.lab->ring_spur_m);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(fmt::format("{}: {}", run.lab->source_path, e.what()));
-  }
-}
-
-std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
-                                                std::shared_ptr<const LabCircuit> circuit,
-                                                std::unique_ptr<lab::LabTransport> transport) {
-  const ScenarioConfig& sc = run.scenario;
-  const lab::LabConfig& config = *run.lab;
-  if (!circuit) circuit = MakeLabCircuit(run);
-  lab::CheckPlacement(config, *circuit, sc.robots.length_m, sc.robots.width_m);
-  lab::LabRobotParams params;
-  params.length_m = sc.robots.length_m;
-  params.width_m = sc.robots.width_m;
-  params.umin_mps2 = sc.robots.umin_mps2;
-  params.umax_mps2 = sc.robots.umax_mps2;
-  params.vmax_mps = config.vmax_mps;
-  if (sc.parameter_mode == ParameterMode::kHeterogeneous) {
-    params.priorities = sc.robots.priorities;
-    params.priority_probabilities = sc.robots.priority_probabilities;
-  }
-  params.seed = sc.seed;
-  const RunChoices& c = run.choices;
-  const lab::SessionIdentity identity = LabSessionIdentity(run);
-  if (transport) {
-  } else if (!c.lab_session_replay.empty()) {
-    transport = lab::MakeReplayTransport(c.lab_session_replay, identity);
-  } else if (config.emulator) {
-    try {
-      transport =
-          std::make_unique<fleet::FleetTransport>(config, circuit, sc.robots.length_m, sc.seed);
-    } catch (const std::invalid_argument& e) {
-      throw InputError(fmt::format("{}: {}", config.source_path, e.what()));
-    }
-  } else {
-    transport = lab::MakeUdpTransport(config);
-  }
-  if (!c.lab_session_record.empty())
-    transport = lab::MakeRecordingTransport(std::move(transport), c.lab_session_record, identity);
-  return std::make_unique<lab::LabBackend>(config, run.geometry(), circuit, params,
-                                           std::move(transport), run.spec.sim_step_s);
-}
-
-std::unique_ptr<Backend> StartBackend(const PreparedRun& run) {
-  const ScenarioConfig& sc = run.scenario;
-  const RunChoices& c = run.choices;
-  std::unique_ptr<Backend> backend;
-  if (c.backend == "sumo") {
-    SumoBackendOptions so;
-    so.net_file = run.network->net_file;
-    so.step_s = run.spec.sim_step_s;
-    so.seed = sc.seed;
-    so.robot_width_m = sc.robots.width_m;
-    so.extra_args = c.sumo_args;
-    so.interrupted = run.spec.interrupted;
-    if (run.world_driven()) so.native = SumoNativeVehicles{};
-    if (!c.traci.empty()) {
-      const auto colon = c.traci.rfind(':');
-      int port = 0;
-      if (colon == std::string::npos ||
-          std::from_chars(c.traci.data() + colon + 1, c.traci.data() + c.traci.size(), port).ec !=
-              std::errc() ||
-          port <= 0 || port > 65535)
-        throw InputError("--traci: expected HOST:PORT, got '" + c.traci + "'");
-      so.connection = SumoConnection::kTraciAttach;
-      so.traci_host = c.traci.substr(0, colon);
-      so.traci_port = port;
-      so.traci_wait_s = c.traci_wait_s;
-    } else if (c.gui) {
-      so.connection = SumoConnection::kTraciLaunch;
-      so.sumo_binary = "sumo-gui";
-    }
-    backend = MakeSumoBackend(run.network->intersection, so);
-  } else if (c.backend == "lab") {
-    backend = MakeLabBackend(run, nullptr, nullptr);
-  } else {
-    backend = MakeKinematicBackend(run.geometry(), run.spec.sim_step_s);
-  }
-  return backend;
+std::unique_ptr<Backend> StartBackend(const PreparedRun& run, const WorldContext& context) {
+  return run.world->Start(run, context);
 }
 
 ScopedShutdown::~ScopedShutdown() {
@@ -285,8 +156,9 @@ void ScopedShutdown::Now() {
   backend_.Shutdown();
 }
 
-RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers) {
-  std::unique_ptr<Backend> backend = StartBackend(run);
+RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers,
+                  const WorldContext& context) {
+  std::unique_ptr<Backend> backend = StartBackend(run, context);
   ScopedShutdown shutdown(*backend);
   RunResult result = RunPrepared(run, *backend, observers);
   shutdown.Now();

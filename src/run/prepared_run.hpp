@@ -9,41 +9,18 @@
 #include <tuple>
 #include <vector>
 
-#include "backends/backend.hpp"
 #include "demand/stream_generator.hpp"
 #include "intman/coordination_strategy.hpp"
 #include "intman/trajectory_solver.hpp"
-#include "lab/lab_backend.hpp"
-#include "lab/lab_config.hpp"
 #include "network/sumo_network.hpp"
+#include "run/run_config.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
+#include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
+#include "world/backend.hpp"
 
 namespace intman {
-
-// What a run uses beyond its scenario (the options of `intman run`).
-struct RunChoices {
-  std::string backend = "sumo";  // sumo or kinematic
-  std::string solver = "ipm";
-  std::string fallback_solver = "ipopt";  // or none
-  std::string save_problems = "none";     // none, failed, slow, all
-  bool show_progress = false;
-  // The scenario's rates were overridden (--rate, --lane-rates): refused when
-  // its robots come from a route file. The name is the option, for the error.
-  std::string rates_option;
-  // SUMO only.
-  std::string traci;           // HOST:PORT of a running SUMO
-  double traci_wait_s = 60.0;  // how long to wait for it to answer [s]
-  bool gui = false;            // start sumo-gui over TraCI
-  std::vector<std::string> sumo_args;
-  // Lab only: the lab configuration file (lab/README.md).
-  std::string lab_config;
-  // Lab only: record the session to this file (lab/lab_session.hpp), or play
-  // a recorded one instead of the lab (empty: neither).
-  std::string lab_session_record;
-  std::string lab_session_replay;
-};
 
 // A network's intersection, with the footprint clearances of one robot size
 // applied (docs/design.md §2.3: the 1-D model then keeps SUMO's rectangles apart).
@@ -70,7 +47,9 @@ class NetworkCache {
 // solver and its policy (single use: a policy may keep state, as random does).
 struct PreparedRun {
   ScenarioConfig scenario;
-  RunChoices choices;
+  RunConfig config;
+  // The world it runs in, as its entry prepared it (world_registry.hpp).
+  std::shared_ptr<const World> world;
   std::shared_ptr<const PreparedNetwork> network;
   std::vector<TentativeRobot> stream;
   RunSpec spec;
@@ -78,26 +57,20 @@ struct PreparedRun {
   // The policy, as the controller's strategy; null for a baseline that runs
   // without the controller (sumo-native).
   std::unique_ptr<CoordinationStrategy> strategy;
-  // Lab: its configuration (loaded by PrepareRun).
-  std::shared_ptr<const lab::LabConfig> lab;
   const Geometry& geometry() const { return network->intersection.geometry; }
   bool world_driven() const { return !strategy; }
 };
 
-// Checks the validated scenario and the choices against each other and
-// against the network, and prepares everything but the world. Throws
+// Checks the configuration (RunConfig::Validate), the validated scenario and
+// the configuration against each other and against the network, and prepares
+// everything but the world's start: the world of `config.world` (or the
+// world-driven entry of the scenario's policy) from `worlds`. Throws
 // InputError (one line naming the file or option) on bad input.
-PreparedRun PrepareRun(ScenarioConfig scenario, RunChoices choices, NetworkCache& networks);
+PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldRegistry& worlds,
+                       NetworkCache& networks);
 
-// The prepared run's world, started.
-std::unique_ptr<Backend> StartBackend(const PreparedRun& run);
-// The lab's pieces, for harnesses that keep a hand on the transport (the
-// tests reach the emulated robots' true states): the circuit of the run's
-// network, and the backend on it over `transport` (null: the configuration's).
-std::shared_ptr<const LabCircuit> MakeLabCircuit(const PreparedRun& run);
-std::unique_ptr<lab::LabBackend> MakeLabBackend(const PreparedRun& run,
-                                                std::shared_ptr<const LabCircuit> circuit,
-                                                std::unique_ptr<lab::LabTransport> transport);
+// The prepared run's world, started (WorldContext: what the world may use).
+std::unique_ptr<Backend> StartBackend(const PreparedRun& run, const WorldContext& context = {});
 
 // Shuts a world down on every way out of a scope (an exception, an
 // interruption): stopping every robot is the lab's first safety rule. Now()
@@ -123,6 +96,7 @@ RunResult RunPrepared(PreparedRun& run, Backend& backend,
 
 // Starts the world, runs the stream with the observers, and shuts the world
 // down whatever happens (an exception, an interruption) before returning.
-RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers);
+RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers,
+                  const WorldContext& context = {});
 
 }  // namespace intman

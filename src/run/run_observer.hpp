@@ -6,7 +6,7 @@
 #include <map>
 #include <vector>
 
-#include "backends/backend.hpp"
+#include "world/backend.hpp"
 #include "intman/geometry.hpp"
 #include "intman/intersection_controller.hpp"
 #include "intman/trajectory_problem.hpp"

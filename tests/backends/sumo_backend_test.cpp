@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "backends/sumo_backend.hpp"
+#include "sumo/sumo_backend.hpp"
 #include "intman_check/checker.hpp"
 #include "network/lane_path_shape.hpp"
 #include "network/sumo_network.hpp"

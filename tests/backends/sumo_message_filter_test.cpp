@@ -1,7 +1,7 @@
 // SUMO's messages as the backend passes them on: SumoLoadFailure makes one
 // line of a refused load, SumoWarningFilter leaves out SUMO 1.15's
 // "Suspicious right_before_left junction" warning and nothing else.
-#include "backends/sumo_messages.hpp"
+#include "sumo/sumo_messages.hpp"
 
 #include <gtest/gtest.h>
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "run_helpers.hpp"
+#include "test_worlds.hpp"
 
 namespace intman {
 namespace {
@@ -20,6 +21,7 @@ using testing::Slurp;
 
 TEST(OptGap, EveryInstanceOrdersBoundOverCombinedOverBestseqOverTtr) {
   OptGapSettings s;
+  s.worlds = &TestWorlds();
   s.streams = 1;
   s.duration_s = 40.0;
   s.max_vp = 3;
@@ -49,6 +51,7 @@ TEST(OptGap, EveryInstanceOrdersBoundOverCombinedOverBestseqOverTtr) {
 
 TEST(OptGap, WorkerProcessesGiveTheInstancesOfOneProcess) {
   OptGapSettings s;
+  s.worlds = &TestWorlds();
   s.streams = 3;
   s.duration_s = 20.0;
   s.max_vp = 3;

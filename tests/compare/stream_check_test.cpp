@@ -17,6 +17,7 @@
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
 #include "run_helpers.hpp"
+#include "test_worlds.hpp"
 #include "util/data_paths.hpp"
 #include "util/output_directory.hpp"
 
@@ -75,9 +76,9 @@ intman_check::CheckReport ExpectSameReportBothWays(const std::string& backend,
                                                    const intman_check::CheckOptions& options) {
   const auto dir = testing::FreshTempDir(name);
   NetworkCache networks;
-  RunChoices choices;
-  choices.backend = backend;
-  PreparedRun run = PrepareRun(Sim2(0.15, 5, 60.0), choices, networks);
+  RunConfig choices;
+  choices.world = backend;
+  PreparedRun run = PrepareRun(Sim2(0.15, 5, 60.0), choices, TestWorlds(), networks);
   TrajectoryRowsObserver rows;
   {
     OutputDirectory out((dir / "run").string(), OutputKind::kRun);
@@ -117,9 +118,9 @@ TEST(StreamCheck, SumoRunGivesTheFilesReportViolationsIncluded) {
 TEST(StreamCheck, RowsFromMemoryGetTheFilesInputChecks) {
   const auto dir = testing::FreshTempDir("stream_check_bad");
   NetworkCache networks;
-  RunChoices choices;
-  choices.backend = "kinematic";
-  PreparedRun run = PrepareRun(Sim2(0.1, 2, 30.0), choices, networks);
+  RunConfig choices;
+  choices.world = "kinematic";
+  PreparedRun run = PrepareRun(Sim2(0.1, 2, 30.0), choices, TestWorlds(), networks);
   TrajectoryRowsObserver rows;
   {
     OutputDirectory out((dir / "run").string(), OutputKind::kRun);

@@ -11,9 +11,11 @@
 
 #include "fleet/fleet_transport.hpp"
 #include "intman_check/checker.hpp"
+#include "lab/lab_world.hpp"
 #include "run/prepared_run.hpp"
 #include "run_helpers.hpp"
 #include "scenario/scenario.hpp"
+#include "test_worlds.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 
@@ -46,15 +48,15 @@ LabHarness MakeHarness(const std::string& config_text, double duration_s, const 
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath("lab"));
   sc.timing.duration_s = duration_s;
   sc.timing.warmup_s = 0.0;
-  RunChoices choices;
-  choices.backend = "lab";
-  choices.lab_config = file.string();
+  RunConfig choices;
+  choices.world = "lab";
+  choices.world_options.text["lab-config"] = file.string();
   NetworkCache networks;
-  LabHarness h{PrepareRun(sc, choices, networks)};
+  LabHarness h{PrepareRun(sc, choices, TestWorlds(), networks)};
   auto circuit = MakeLabCircuit(h.run);
   h.circuit = circuit;
   auto transport = std::make_unique<fleet::FleetTransport>(
-      *h.run.lab, circuit, h.run.scenario.robots.length_m, h.run.scenario.seed);
+      LabConfigOf(h.run), circuit, h.run.scenario.robots.length_m, h.run.scenario.seed);
   h.emulator = transport.get();
   h.backend = MakeLabBackend(h.run, circuit, std::move(transport));
   return h;
@@ -105,7 +107,7 @@ TEST(LabBackend, EightRobotsLoopAndFollowTheirPlansOnTheEmulator) {
     crossings += st.crossings;
   }
   EXPECT_EQ(crossings, r.robots_admitted);
-  EXPECT_LT(truth.max_error, h.run.lab->tracking_error_bound_m);
+  EXPECT_LT(truth.max_error, LabConfigOf(h.run).tracking_error_bound_m);
   std::cerr << "crossings " << crossings << ", max true tracking error " << truth.max_error
             << " m\n";
 }

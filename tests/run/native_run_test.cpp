@@ -16,6 +16,7 @@
 #include "run/prepared_run.hpp"
 #include "run/run_outputs.hpp"
 #include "run_helpers.hpp"
+#include "test_worlds.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 #include "util/output_directory.hpp"
@@ -72,8 +73,8 @@ const NativeRun& TheRun() {
     NativeRun r;
     r.dir = FreshTempDir("sumo_native");
     NetworkCache networks;
-    RunChoices choices;  // the sumo backend
-    PreparedRun prepared = PrepareRun(Sim2Native(0.1, 3, 90.0), choices, networks);
+    RunConfig choices;  // the sumo backend
+    PreparedRun prepared = PrepareRun(Sim2Native(0.1, 3, 90.0), choices, TestWorlds(), networks);
     EXPECT_TRUE(prepared.world_driven());
     OutputDirectory out((r.dir / "run").string(), OutputKind::kRun);
     const auto outputs = RunFileOutputs(out, prepared.spec);

@@ -2,11 +2,14 @@
 // same files as `intman run`, checked by the independent checker; the network
 // prepared once per process; the world shut down on every way out.
 #include "run/prepared_run.hpp"
+#include "kinematic/kinematic_backend.hpp"
+#include "test_worlds.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
@@ -40,16 +43,16 @@ ScenarioConfig Sim2(const std::string& policy, double rate, uint64_t seed, doubl
   return sc;
 }
 
-RunChoices Kinematic() {
-  RunChoices c;
-  c.backend = "kinematic";
+RunConfig Kinematic() {
+  RunConfig c;
+  c.world = "kinematic";
   return c;
 }
 
 TEST(PreparedRun, WritesWhatTheCommandLineWritesAndPassesTheChecker) {
   const auto dir = FreshTempDir("prepared_run");
   NetworkCache networks;
-  PreparedRun run = PrepareRun(Sim2("cfifo", 0.1, 7, 60.0), Kinematic(), networks);
+  PreparedRun run = PrepareRun(Sim2("cfifo", 0.1, 7, 60.0), Kinematic(), TestWorlds(), networks);
   {
     OutputDirectory out((dir / "in_process").string(), OutputKind::kRun);
     const auto outputs = RunFileOutputs(out, run.spec);
@@ -97,8 +100,8 @@ class Recorder final : public RunObserver {
 
 TEST(PreparedRun, ObserversSeeEveryStepAndTheNetworkIsPreparedOnce) {
   NetworkCache networks;
-  PreparedRun a = PrepareRun(Sim2("ttr", 0.1, 1, 30.0), Kinematic(), networks);
-  PreparedRun b = PrepareRun(Sim2("random", 0.05, 2, 30.0), Kinematic(), networks);
+  PreparedRun a = PrepareRun(Sim2("ttr", 0.1, 1, 30.0), Kinematic(), TestWorlds(), networks);
+  PreparedRun b = PrepareRun(Sim2("random", 0.05, 2, 30.0), Kinematic(), TestWorlds(), networks);
   EXPECT_EQ(networks.size(), 1u);
   EXPECT_EQ(a.network.get(), b.network.get());
   Recorder recorder;
@@ -140,8 +143,8 @@ TEST(PreparedRun, ATrackingErrorBoundPlansWithTheRobotLengthOfSectionSix) {
   ScenarioConfig exact = Sim2("ttr", 0.2, 3, 120.0);
   ScenarioConfig tracked = exact;
   tracked.robots.tracking_error_bound_m = 0.1;
-  PreparedRun a = PrepareRun(exact, Kinematic(), networks);
-  PreparedRun b = PrepareRun(tracked, Kinematic(), networks);
+  PreparedRun a = PrepareRun(exact, Kinematic(), TestWorlds(), networks);
+  PreparedRun b = PrepareRun(tracked, Kinematic(), TestWorlds(), networks);
   EXPECT_EQ(networks.size(), 2u);
   for (const LaneGeometry& l : a.geometry().lanes()) {
     SCOPED_TRACE(l.id);
@@ -253,7 +256,7 @@ class SelfArrivingWorld final : public Backend {
 TEST(WorldContract, RobotsThatArriveOnTheirOwnArePlannedForAndKeptSafe) {
   const auto dir = FreshTempDir("self_arriving");
   NetworkCache networks;
-  PreparedRun run = PrepareRun(Sim2("cdt", 0.05, 3, 90.0), Kinematic(), networks);
+  PreparedRun run = PrepareRun(Sim2("cdt", 0.05, 3, 90.0), Kinematic(), TestWorlds(), networks);
   ASSERT_GT(run.stream.size(), 20u);
   SelfArrivingWorld world(run.geometry(), run.spec.sim_step_s, run.stream);
   RunResult r;
@@ -305,7 +308,7 @@ class SteadyWorld final : public Backend {
 
 TEST(WorldContract, ASteadyClockRunsInWallTimeAndReportsItsLateness) {
   NetworkCache networks;
-  PreparedRun run = PrepareRun(Sim2("fcfs", 0.05, 3, 1.5), Kinematic(), networks);
+  PreparedRun run = PrepareRun(Sim2("fcfs", 0.05, 3, 1.5), Kinematic(), TestWorlds(), networks);
   SteadyWorld world(run.geometry(), run.spec.sim_step_s);
   const RunResult r =
       RunStream(run.geometry(), world, *run.solver, *run.strategy, {}, run.spec, {});
@@ -338,7 +341,7 @@ class SlippingWorld final : public Backend {
 
 TEST(WorldContract, ASimulatedWorldOffTheRunsTimeIsAOneLineError) {
   NetworkCache networks;
-  PreparedRun run = PrepareRun(Sim2("fcfs", 0.1, 3, 10.0), Kinematic(), networks);
+  PreparedRun run = PrepareRun(Sim2("fcfs", 0.1, 3, 10.0), Kinematic(), TestWorlds(), networks);
   SlippingWorld world(run.geometry(), run.spec.sim_step_s);
   try {
     RunStream(run.geometry(), world, *run.solver, *run.strategy, run.stream, run.spec, {});
@@ -352,7 +355,7 @@ TEST(WorldContract, ASimulatedWorldOffTheRunsTimeIsAOneLineError) {
 
 TEST(PreparedRun, TheWorldIsShutDownWhenTheRunFails) {
   NetworkCache networks;
-  PreparedRun run = PrepareRun(Sim2("cdt", 0.1, 3, 30.0), Kinematic(), networks);
+  PreparedRun run = PrepareRun(Sim2("cdt", 0.1, 3, 30.0), Kinematic(), TestWorlds(), networks);
   int shutdowns = 0;
   {
     CountingWorld world(run.geometry(), run.spec.sim_step_s, &shutdowns);
@@ -374,16 +377,78 @@ TEST(PreparedRun, TheWorldIsShutDownWhenTheRunFails) {
 
 TEST(PreparedRun, BadChoicesAreOneLineErrors) {
   NetworkCache networks;
-  RunChoices lab = Kinematic();
-  lab.backend = "lab";
-  EXPECT_THROW(PrepareRun(Sim2("ttr", 0.1, 1, 30.0), lab, networks), InputError);
-  RunChoices gui = Kinematic();
-  gui.gui = true;
+  RunConfig lab = Kinematic();
+  lab.world = "lab";
+  EXPECT_THROW(PrepareRun(Sim2("ttr", 0.1, 1, 30.0), lab, TestWorlds(), networks), InputError);
+  RunConfig gui = Kinematic();
+  gui.world_options.flags.insert("gui");
   try {
-    PrepareRun(Sim2("ttr", 0.1, 1, 30.0), gui, networks);
+    PrepareRun(Sim2("ttr", 0.1, 1, 30.0), gui, TestWorlds(), networks);
     FAIL() << "expected an error";
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()), "--gui: only with --backend sumo");
+  }
+}
+
+// Item 2 of issue 30: a library caller fills RunConfig as the command line
+// does, and every bad value is refused in one line naming the option (an
+// unknown solver was a null solver, dereferenced later).
+TEST(PreparedRun, EveryBadValueOfTheConfigurationIsAnInputErrorNamingItsOption) {
+  NetworkCache networks;
+  std::vector<std::pair<RunConfig, std::string>> table;
+  const auto add = [&](const std::function<void(RunConfig&)>& set, const std::string& what) {
+    RunConfig c = Kinematic();
+    set(c);
+    table.emplace_back(c, what);
+  };
+  add([](RunConfig& c) { c.solver = "x"; }, "--solver: unknown solver 'x' (known: ipm, ipopt)");
+  add([](RunConfig& c) { c.fallback_solver = "x"; },
+      "--fallback-solver: unknown solver 'x' (known: ipm, ipopt, none)");
+  add([](RunConfig& c) { c.save_problems = "x"; },
+      "--save-problems: unknown value 'x' (known: none, failed, slow, all)");
+  add([](RunConfig& c) { c.world = "x"; },
+      "--backend: unknown backend 'x' (known: sumo, kinematic, lab)");
+  add([](RunConfig& c) { c.world_options.number["traci-wait"] = 0; },
+      "--traci-wait: must be a number of seconds in (0, 3600], got 0");
+  add([](RunConfig& c) { c.world_options.text["traci"] = "localhost:1"; },
+      "--traci: only with --backend sumo");
+  add(
+      [](RunConfig& c) {
+        c.world_options.args = {"--fcd-output", "f.xml"};
+      },
+      "--(SUMO options after --): only with --backend sumo");
+  add([](RunConfig& c) { c.world_options.text["lab-config"] = "lab.toml"; },
+      "--lab-config: only with --backend lab");
+  add(
+      [](RunConfig& c) {
+        c.world = "sumo";
+        c.world_options.text["replay-session"] = "s.jsonl.gz";
+      },
+      "--replay-session: only with --backend lab");
+  add(
+      [](RunConfig& c) {
+        c.world = "sumo";
+        c.world_options.text["traci"] = "x";
+      },
+      "--traci: expected HOST:PORT, got 'x'");
+  add([](RunConfig& c) { c.world = "lab"; },
+      "--backend lab: needs --lab-config FILE (the robots, the mocap, the ring)");
+  for (const auto& [config, what] : table) {
+    try {
+      PrepareRun(Sim2("ttr", 0.1, 1, 30.0), config, TestWorlds(), networks);
+      ADD_FAILURE() << "expected " << what;
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), what);
+    }
+  }
+  // A world-driven policy with another world.
+  try {
+    PrepareRun(Sim2("sumo-native", 0.1, 1, 30.0), Kinematic(), TestWorlds(), networks);
+    ADD_FAILURE() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--policy sumo-native: only with --backend sumo (SUMO's own logic drives the "
+              "robots)");
   }
 }
 

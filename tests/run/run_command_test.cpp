@@ -14,6 +14,7 @@
 
 #include "intman_check/checker.hpp"
 #include "run_helpers.hpp"
+#include "test_worlds.hpp"
 
 namespace intman {
 namespace {
@@ -243,9 +244,10 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(RunCommand, AnUnknownCommandIsNamed) {
   const auto r = RunCommand(IntmanExe() + " frobnicate");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_EQ(r.output,
-            "intman: error: unknown command 'frobnicate' (commands of intman: run, policies, "
-            "replay, scenario, render, compare, optgap, mocap; see intman --help)\n");
+  EXPECT_EQ(
+      r.output,
+      "intman: error: unknown command 'frobnicate' (commands of intman: run, policies, worlds, "
+      "replay, scenario, render, compare, optgap, mocap; see intman --help)\n");
   const auto nested = RunCommand(IntmanExe() + " scenario frobnicate");
   EXPECT_EQ(nested.exit_code, 2) << nested.output;
   EXPECT_NE(nested.output.find("unknown command 'frobnicate' (commands of intman scenario: "
@@ -369,6 +371,25 @@ void InterruptARun(const std::string& backend) {
 
 TEST(RunCommand, AnInterruptedKinematicRunLeavesNothingBehind) { InterruptARun("kinematic"); }
 TEST(RunCommand, AnInterruptedSumoRunLeavesNothingBehind) { InterruptARun("sumo"); }
+
+// intman worlds lists every world of the registry with its description, and
+// run --help every world and each option a world declares.
+TEST(RunCommand, WorldsAndRunHelpListEveryWorldOfTheRegistry) {
+  const auto worlds = RunCommand(IntmanExe() + " worlds");
+  const auto help = RunCommand(IntmanExe() + " run --help");
+  EXPECT_EQ(worlds.exit_code, 0) << worlds.output;
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  ASSERT_GE(TestWorlds().entries().size(), 4u);
+  for (const WorldEntry& e : TestWorlds().entries()) {
+    EXPECT_NE(worlds.output.find((e.world_driven() ? e.policy : e.name) + " "), std::string::npos)
+        << e.name;
+    EXPECT_NE(worlds.output.find(e.description), std::string::npos) << e.name;
+    if (!e.world_driven())
+      EXPECT_NE(help.output.find(e.name + " (" + e.description + ")"), std::string::npos) << e.name;
+    for (const WorldOption& o : e.options)
+      EXPECT_NE(help.output.find("--" + o.name + " "), std::string::npos) << o.name;
+  }
+}
 
 TEST(RunCommand, HelpListsTheOptions) {
   const auto r = RunCommand(IntmanExe() + " run --help");

@@ -7,7 +7,7 @@
 
 #include <algorithm>
 
-#include "backends/sumo_backend.hpp"
+#include "sumo/sumo_backend.hpp"
 #include "demand/route_file.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"

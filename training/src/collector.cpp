@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "app/builtin_worlds.hpp"
 #include "intman/learned_policy.hpp"
 #include "run/run_observer.hpp"
 #include "scenario/baseline_policies.hpp"
@@ -106,11 +107,12 @@ class TransitionBuilder final : public RunObserver {
 // The stream of `sc` (its rate and seed) on the kinematic world under `policy`.
 PreparedRun PrepareKinematicRun(ScenarioConfig sc, const std::string& policy,
                                 NetworkCache& networks) {
-  RunChoices choices;
-  choices.backend = "kinematic";
-  choices.rates_option = "--rate";
+  RunConfig config;
+  config.world = "kinematic";
+  config.rates_option = "--rate";
   sc.policy = policy;
-  return PrepareRun(std::move(sc), choices, networks);
+  static const WorldRegistry worlds = BuiltinWorlds();
+  return PrepareRun(std::move(sc), config, worlds, networks);
 }
 
 }  // namespace

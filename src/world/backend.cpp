@@ -1,4 +1,4 @@
-#include "backends/backend.hpp"
+#include "world/backend.hpp"
 
 #include <thread>
 

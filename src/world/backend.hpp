@@ -152,9 +152,4 @@ class Backend {
   virtual void Shutdown() {}
 };
 
-// The exact kinematic world (the paper's "ideal simulation"): each robot
-// integrates the double integrator exactly with the acceleration its plan
-// prescribes over the step (plans switch acceleration only on step boundaries).
-std::unique_ptr<Backend> MakeKinematicBackend(const Geometry& geometry, double step_s);
-
 }  // namespace intman

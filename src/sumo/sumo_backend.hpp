@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "backends/backend.hpp"
+#include "world/backend.hpp"
 #include "network/sumo_network.hpp"
 
 namespace intman {

@@ -1,10 +1,10 @@
-#include "backends/sumo_backend.hpp"
+#include "sumo/sumo_backend.hpp"
 
 #include <fmt/format.h>
 
 #include <string_view>
 
-#include "backends/sumo_backend_factories.hpp"
+#include "sumo/sumo_backend_factories.hpp"
 #include "network/sumo_contract.hpp"
 #include "util/input_error.hpp"
 

@@ -19,8 +19,8 @@
 #include <string_view>
 #include <vector>
 
-#include "backends/sumo_backend.hpp"
-#include "backends/sumo_messages.hpp"
+#include "sumo/sumo_backend.hpp"
+#include "sumo/sumo_messages.hpp"
 #include "network/lane_path_shape.hpp"
 #include "util/input_error.hpp"
 

@@ -1,4 +1,4 @@
-#include "backends/sumo_messages.hpp"
+#include "sumo/sumo_messages.hpp"
 
 #include <algorithm>
 #include <iterator>

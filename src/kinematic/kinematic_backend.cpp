@@ -1,7 +1,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "backends/backend.hpp"
+#include "kinematic/kinematic_backend.hpp"
 
 namespace intman {
 namespace {

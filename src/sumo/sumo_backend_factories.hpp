@@ -2,7 +2,7 @@
 // Internal to src/backends: one factory per SUMO client library.
 #include <memory>
 
-#include "backends/sumo_backend.hpp"
+#include "sumo/sumo_backend.hpp"
 
 namespace intman {
 

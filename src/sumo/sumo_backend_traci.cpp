@@ -6,8 +6,8 @@
 #include <chrono>
 #include <thread>
 
-#include "backends/sumo_backend_factories.hpp"
-#include "backends/sumo_world.hpp"
+#include "sumo/sumo_backend_factories.hpp"
+#include "sumo/sumo_world.hpp"
 #include "util/interrupt.hpp"
 
 namespace intman {

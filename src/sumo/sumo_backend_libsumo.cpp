@@ -9,9 +9,9 @@
 #include <string_view>
 #include <vector>
 
-#include "backends/sumo_backend_factories.hpp"
-#include "backends/sumo_messages.hpp"
-#include "backends/sumo_world.hpp"
+#include "sumo/sumo_backend_factories.hpp"
+#include "sumo/sumo_messages.hpp"
+#include "sumo/sumo_world.hpp"
 
 namespace intman {
 namespace {
