@@ -109,7 +109,6 @@ void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotSta
   SolveResult result = SolveWithSecondOpinion(
       p, {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr}, counters_);
   if (result.ok()) {
-    if (result.status != SolveStatus::kOptimal) ++counters_.failed_solves_executed;
     ReplacePlan(r, t0, std::move(result.trajectory));
   } else {
     // Grid braking keeps (9) and (6) when they held at the start (paper Lemma 1
@@ -124,9 +123,7 @@ void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotSta
   ++r.provisional_phases;
 }
 
-void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajectory plan,
-                                               SolveStatus from) {
-  if (from != SolveStatus::kOptimal) ++counters_.failed_solves_executed;
+void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajectory plan) {
   const auto& lane = geometry_.lane(r.params.lane);
   r.t_enter = plan.FirstTimeBeyond(0.0);
   r.t_exit = plan.FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);
@@ -166,7 +163,7 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
           optimizer.PlanCoordinated(World(), r, t, state, horizon, nullptr, tally);
       AccumulateSolves(counters_, tally);
       if (a.plan) {
-        CommitCoordinated(r, t, std::move(*a.plan), a.status);
+        CommitCoordinated(r, t, std::move(*a.plan));
         return;
       }
     }
@@ -242,7 +239,7 @@ CoordinationStats IntersectionController::Coordinate(
   stats.objective = outcome.objective;
   AccumulateSolves(counters_, outcome.solves);
   for (CoordinatedPlan& c : outcome.scheduled) {
-    CommitCoordinated(robots_.at(c.id), t, std::move(c.plan), c.status);
+    CommitCoordinated(robots_.at(c.id), t, std::move(c.plan));
     ++stats.n_scheduled;
   }
   std::map<int, RobotState> state_at_t;

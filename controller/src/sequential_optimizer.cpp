@@ -117,7 +117,6 @@ CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& wor
     return attempt;
   }
   SolveResult result = SolveWithSecondOpinion(p, solvers_, tally);
-  attempt.status = result.status;
   if (!result.ok()) {
     attempt.refusal = result.status == SolveStatus::kInfeasible ? "infeasible" : "solver_failure";
     return attempt;
@@ -221,7 +220,6 @@ std::optional<CoordinatedPlan> SequentialOptimizer::PlanInOrder(const PlanningWo
   const auto& lane = geometry_.lane(r.params.lane);
   CoordinatedPlan c;
   c.id = e.id;
-  c.status = a.status;
   c.objective = a.objective;
   c.t_enter = a.plan->FirstTimeBeyond(0.0);
   c.t_exit = *a.plan->FirstTimeAtOrBeyond(lane.intersection_length_m + r.params.length_m);

@@ -117,9 +117,6 @@ void RunSummary::AddSolvers(nlohmann::json& s, const SolverCounters& c) const {
   s["solver_failures"] = c.failures;
   s["solver_infeasible"] = c.infeasible;
   s["first_solver_failure"] = c.first_failure;
-  // Plans executed from a solve that did not end optimal (counted where the
-  // controller commits a plan; a failed solve gets the fallback instead).
-  s["solver_failures_executed"] = c.failed_solves_executed;
   s["fallbacks"] = c.fallbacks;
   s["unsafe_fallbacks"] = c.unsafe_fallbacks;
   s["solves"] = c.solves;

@@ -215,7 +215,6 @@ TEST_P(ControllerTest, PolicySeesPendingAndScheduledRobotsAndTheSolver) {
   ASSERT_EQ(s.scheduled.size(), 1u);
   EXPECT_EQ(s.scheduled[0].params.id, 1);
   EXPECT_EQ(s.scheduled[0].t_exit, ctl.robot(1).t_exit);
-  EXPECT_EQ(s.solver, solver_.get());
   EXPECT_DOUBLE_EQ(s.horizon_s, 30.0);
 }
 

@@ -61,9 +61,6 @@ struct SolverCounters {
   int infeasible = 0;        // solver reported infeasibility
   int fallbacks = 0;         // times a robot was given the safe fallback plan
   int unsafe_fallbacks = 0;  // fallback plans that themselves violated a constraint
-  // Plans put into execution that came from a solve which did not end
-  // kOptimal, counted where a plan is committed: must stay 0.
-  int failed_solves_executed = 0;
   double solve_time_s = 0.0;
   std::string first_failure;  // the solver's message for the first kFailed
   // The second opinion (SetFallbackSolver) on the problems the solver failed

@@ -89,8 +89,7 @@ class IntersectionController {
   // Problem (10) from t0 to the next coordination instant; falls back to
   // maximum braking within (9) when the solver fails.
   void PlanProvisional(RobotRecord& r, double t0, RobotState s0);
-  // `from`: the status of the solve that gave the plan.
-  void CommitCoordinated(RobotRecord& r, double t0, Trajectory plan, SolveStatus from);
+  void CommitCoordinated(RobotRecord& r, double t0, Trajectory plan);
   void ReplacePlan(RobotRecord& r, double t0, Trajectory plan);
 
   const Geometry& geometry_;

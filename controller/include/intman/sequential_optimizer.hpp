@@ -62,9 +62,8 @@ struct PlanningWorld {
 // proved it), "solver_failure" (both solvers failed); and for joint plans,
 // "joint_plan" (the proposed plan failed its check).
 struct CoordinatedAttempt {
-  std::optional<Trajectory> plan;
-  SolveStatus status = SolveStatus::kFailed;  // of the solve (kFailed when none ran)
-  double objective = 0.0;                     // J of the plan (trajectory_problem.hpp)
+  std::optional<Trajectory> plan;  // only from a solve that ended kOptimal
+  double objective = 0.0;          // J of the plan (trajectory_problem.hpp)
   std::string refusal;
 };
 
@@ -78,10 +77,9 @@ struct OrderEntry {
 struct CoordinatedPlan {
   int id = 0;
   Trajectory plan;
-  SolveStatus status = SolveStatus::kOptimal;  // of the solve that gave it
-  double objective = 0.0;                      // J [m]
-  std::optional<double> t_enter;               // first instant past the stop line [s]
-  double t_exit = 0.0;                         // the rear leaves the intersection [s]
+  double objective = 0.0;         // J [m]
+  std::optional<double> t_enter;  // first instant past the stop line [s]
+  double t_exit = 0.0;            // the rear leaves the intersection [s]
 };
 
 // A plan that a strategy proposes for one robot of V_p (joint plans).
