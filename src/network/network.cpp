@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "network/footprint_clearance.hpp"
+
 #include <stdexcept>
 #include <utility>
 
@@ -33,6 +35,21 @@ Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& optio
   network.net_file = net_xml_path;
   network.junctions = LoadSumoJunctions(net_xml_path, options.geometry, options.several_junctions);
   return network;
+}
+
+void ApplyRobotFootprint(Network& network, double robot_length_m, double robot_width_m,
+                         double tracking_error_bound_m) {
+  const double b = tracking_error_bound_m;
+  for (SumoIntersection& junction : network.junctions) {
+    FootprintClearances clearances =
+        ComputeFootprintClearances(junction, robot_length_m, robot_width_m);
+    for (LaneClearance& c : clearances.lanes) {
+      c.entry_padding_m += b;
+      c.exit_padding_m += b;
+      c.rear_end_clearance_m += 2 * b;
+    }
+    ApplyFootprintClearances(junction, clearances);
+  }
 }
 
 Network NetworkOf(SumoIntersection intersection, std::string net_file) {

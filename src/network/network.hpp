@@ -51,6 +51,15 @@ struct Network {
 // several junctions included unless options.several_junctions.
 Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& options = {});
 
+// Pads every junction for rigid robots of this size whose true front lies
+// within `tracking_error_bound_m` b of the planned one (paper §VI), as the
+// run prepares its intersection: the footprint clearances of each junction
+// (ComputeFootprintClearances), each conflict zone entered b earlier and left
+// b later and the rear-end gap 2b longer, applied (ApplyFootprintClearances).
+// Throws std::invalid_argument as those do.
+void ApplyRobotFootprint(Network& network, double robot_length_m, double robot_width_m,
+                         double tracking_error_bound_m);
+
 // The network of one intersection loaded before (padded, for instance).
 Network NetworkOf(SumoIntersection intersection, std::string net_file = {});
 

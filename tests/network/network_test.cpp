@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "chain_network.hpp"
+#include "network/footprint_clearance.hpp"
 #include "run_helpers.hpp"
 #include "util/input_error.hpp"
 
@@ -62,6 +63,41 @@ TEST(Network, WarehouseIsTheOneIntersectionOfTheOneJunctionLoader) {
   EXPECT_THROW(n.PathOf({"c", 9}), std::out_of_range);
   EXPECT_THROW(n.PathOf({"x", 1}), std::out_of_range);
   EXPECT_EQ(RouteEdges(n, {{"c", 1}}), (std::vector<std::string>{"n_in", "s_out"}));
+}
+
+// The padding the run gives its intersection (run/prepared_run.cpp), junction
+// by junction.
+TEST(Network, ApplyRobotFootprintPadsEachJunctionAsTheRunPadsItsOne) {
+  const double length = 0.75, width = 0.69, b = 0.04;
+  SumoIntersection one = LoadSumoIntersection(WarehouseNetwork().string());
+  FootprintClearances clearances = ComputeFootprintClearances(one, length, width);
+  for (LaneClearance& c : clearances.lanes) {
+    c.entry_padding_m += b;
+    c.exit_padding_m += b;
+    c.rear_end_clearance_m += 2 * b;
+  }
+  ApplyFootprintClearances(one, clearances);
+  Network n = LoadNetwork(WarehouseNetwork().string());
+  ApplyRobotFootprint(n, length, width, b);
+  const Geometry& g = n.junctions.front().geometry;
+  bool padded = false;
+  for (const LaneGeometry& lane : one.geometry.lanes()) {
+    const LaneGeometry& other = g.lane(lane.id);
+    EXPECT_EQ(other.approach_length_m, lane.approach_length_m) << lane.id;
+    EXPECT_EQ(other.intersection_length_m, lane.intersection_length_m) << lane.id;
+    EXPECT_EQ(other.exit_length_m, lane.exit_length_m) << lane.id;
+    EXPECT_EQ(other.zone_entry_offset_m, lane.zone_entry_offset_m) << lane.id;
+    EXPECT_EQ(other.rear_end_clearance_m, lane.rear_end_clearance_m) << lane.id;
+    padded = padded || lane.zone_entry_offset_m > 0;
+  }
+  EXPECT_TRUE(padded);
+  // Both junctions of a chain get theirs.
+  Network chain = LoadNetwork(TwoJunctionChain().string(), {.several_junctions = true});
+  ApplyRobotFootprint(chain, length, width, b);
+  for (const SumoIntersection& j : chain.junctions)
+    for (const LaneGeometry& lane : j.geometry.lanes())
+      EXPECT_GE(lane.rear_end_clearance_m, 2 * b) << j.junction_id << " lane " << lane.id;
+  EXPECT_THROW(ApplyRobotFootprint(chain, -1.0, width, b), std::invalid_argument);
 }
 
 TEST(Network, SeveralJunctionsAreRefusedWithTheOneJunctionLoadersMessage) {
