@@ -393,13 +393,10 @@ std::vector<double> Evaluate(const EvaluateSettings& e) {
   return means;
 }
 
-void RunCml(const CmlSettings& c, const std::string& dir_text) {
-  CheckCmlSettings(c);
-  if (dir_text.empty()) throw InputError("--out: an empty directory name");
-  const fs::path dir(dir_text);
-  std::error_code ec;
-  if (fs::exists(fs::symlink_status(dir, ec)) && !fs::is_directory(dir, ec))
-    throw InputError("--out " + dir_text + ": exists and is not a directory (give another name)");
+namespace {
+
+// train.json: the settings that name a procedure (a resumed one must match).
+json CmlSettingsJson(const CmlSettings& c) {
   json settings = {{"program", "intman-train cml"},
                    {"scenario", c.scenario},
                    {"rates", c.rates},
@@ -413,8 +410,16 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
                    {"reward", RewardName(c.reward)}};
   if (!c.from_buffer.empty()) settings["from_buffer"] = c.from_buffer;
   if (!c.validation_rates.empty()) settings["validation_rates"] = c.validation_rates;
-  const std::vector<double>& chosen_over =
-      c.validation_rates.empty() ? c.rates : c.validation_rates;
+  return settings;
+}
+
+// --out is a new or empty directory, or one of this very procedure (resumed).
+void CheckCmlDirectory(const std::string& dir_text, const json& settings) {
+  if (dir_text.empty()) throw InputError("--out: an empty directory name");
+  const fs::path dir(dir_text);
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(dir, ec)) && !fs::is_directory(dir, ec))
+    throw InputError("--out " + dir_text + ": exists and is not a directory (give another name)");
   const fs::path settings_file = dir / "train.json";
   if (fs::exists(settings_file)) {
     json found;
@@ -434,53 +439,58 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
     throw InputError("--out " + dir_text +
                      ": exists and holds no procedure of intman-train (nothing was changed)");
   }
-  // The scenario, its streams at every rate and the buffer to learn from are
-  // checked before anything is written.
-  {
-    const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
-    NetworkCache networks;
-    if (c.from_buffer.empty())
-      CheckStreams(sc, c.rates, 10 * c.seed * 100000, "--rates", networks, /*min_robots=*/1.0);
-    else
-      CheckFromBuffer(c, sc, networks);
-    CheckStreams(sc, chosen_over, EvaluateSettings{}.first_seed,
-                 c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
-  }
-  for (const char* sub : {"buffers", "policies", "checkpoints", "validation"})
-    fs::create_directories(dir / sub);
-  if (!fs::exists(settings_file))
-    WriteFileAtomically(settings_file.string(), settings.dump(2) + "\n");
-  const auto start = std::chrono::steady_clock::now();
+}
 
+// The rates validation chooses over.
+const std::vector<double>& ValidationRates(const CmlSettings& c) {
+  return c.validation_rates.empty() ? c.rates : c.validation_rates;
+}
+
+// The scenario, its streams at every rate and the buffer to learn from,
+// checked before anything is written.
+void CheckCmlInputs(const CmlSettings& c) {
+  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
+  NetworkCache networks;
+  if (c.from_buffer.empty())
+    CheckStreams(sc, c.rates, 10 * c.seed * 100000, "--rates", networks, /*min_robots=*/1.0);
+  else
+    CheckFromBuffer(c, sc, networks);
+  CheckStreams(sc, ValidationRates(c), EvaluateSettings{}.first_seed,
+               c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
+}
+
+// Collect: one buffer per rate, in parallel; then merge them. Gives the merged buffer.
+std::string CollectAndMerge(const CmlSettings& c, const fs::path& dir,
+                            std::chrono::steady_clock::time_point start) {
   std::vector<std::function<void()>> tasks;
-  std::string merged = c.from_buffer;
-  if (merged.empty()) {
-    // Collect: one buffer per rate, in parallel.
-    std::vector<std::string> buffers;
-    for (size_t i = 0; i < c.rates.size(); ++i) {
-      const std::string path =
-          (dir / "buffers" / ("rate-" + RateText(c.rates[i]) + ".imrb")).string();
-      buffers.push_back(path);
-      if (fs::exists(path)) continue;
-      CollectSettings cs;
-      cs.scenario = c.scenario;
-      cs.rate = c.rates[i];
-      cs.phases = c.phases;
-      cs.seed = 10 * c.seed + i;  // >= 10; rates apart
-      cs.kind = c.kind;
-      cs.critic = c.critic;
-      cs.reward = c.reward;
-      cs.progress = c.progress;
-      tasks.push_back([cs, path] { Collect(cs, path); });
-    }
-    RunInProcesses(tasks, c.jobs);
-    if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
-    // Merge.
-    merged = (dir / "merged.imrb").string();
-    if (!fs::exists(merged)) Merge(buffers, merged, /*overwrite=*/false);
+  std::vector<std::string> buffers;
+  for (size_t i = 0; i < c.rates.size(); ++i) {
+    const std::string path =
+        (dir / "buffers" / ("rate-" + RateText(c.rates[i]) + ".imrb")).string();
+    buffers.push_back(path);
+    if (fs::exists(path)) continue;
+    CollectSettings cs;
+    cs.scenario = c.scenario;
+    cs.rate = c.rates[i];
+    cs.phases = c.phases;
+    cs.seed = 10 * c.seed + i;  // >= 10; rates apart
+    cs.kind = c.kind;
+    cs.critic = c.critic;
+    cs.reward = c.reward;
+    cs.progress = c.progress;
+    tasks.push_back([cs, path] { Collect(cs, path); });
   }
-  // Learn: the policies from their seeds, in parallel.
-  tasks.clear();
+  RunInProcesses(tasks, c.jobs);
+  if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
+  const std::string merged = (dir / "merged.imrb").string();
+  if (!fs::exists(merged)) Merge(buffers, merged, /*overwrite=*/false);
+  return merged;
+}
+
+// Learn: the policies from their seeds, in parallel. Gives their files.
+std::vector<std::string> LearnPolicies(const CmlSettings& c, const fs::path& dir,
+                                       const std::string& merged) {
+  std::vector<std::function<void()>> tasks;
   std::vector<std::string> policies;
   for (int k = 1; k <= c.policies; ++k) {
     const uint64_t seed = 1000 * c.seed + static_cast<uint64_t>(k);
@@ -499,10 +509,14 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
     tasks.push_back([ls, path] { Learn(ls, path); });
   }
   RunInProcesses(tasks, c.jobs);
-  if (c.progress)
-    std::fprintf(stderr, "cml: %d policies learnt (%.1f s)\n", c.policies, Seconds(start));
-  // Validate each policy on streams no collection saw, and keep the best.
-  tasks.clear();
+  return policies;
+}
+
+// Validate each policy on streams no collection saw, in parallel. Gives the
+// result files, one per policy.
+std::vector<std::string> ValidatePolicies(const CmlSettings& c, const fs::path& dir,
+                                          const std::vector<std::string>& policies) {
+  std::vector<std::function<void()>> tasks;
   const std::string spec_name = c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen";
   std::vector<std::string> results;
   for (const std::string& p : policies) {
@@ -512,7 +526,7 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
     EvaluateSettings es;
     es.scenario = c.scenario;
     es.policy = spec_name + ":file=" + p;
-    es.rates = chosen_over;
+    es.rates = ValidationRates(c);
     es.streams = c.validation_streams;
     tasks.push_back([es, out] {
       const std::vector<double> j = Evaluate(es);
@@ -521,6 +535,15 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
     });
   }
   RunInProcesses(tasks, c.jobs);
+  return results;
+}
+
+// validation.csv and best.policy.json: the policy with the largest sum over
+// the rates of mean J (the first of equals).
+void KeepBest(const CmlSettings& c, const fs::path& dir, const std::vector<std::string>& policies,
+              const std::vector<std::string>& results,
+              std::chrono::steady_clock::time_point start) {
+  const std::vector<double>& chosen_over = ValidationRates(c);
   std::string csv = "policy,rate,mean_J\n";
   size_t best = 0;
   double best_sum = -1e300;
@@ -543,6 +566,27 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
   if (c.progress)
     std::fprintf(stderr, "cml: best %s (sum over the rates of mean J %.3f m), %.1f s in all\n",
                  policies[best].c_str(), best_sum, Seconds(start));
+}
+
+}  // namespace
+
+void RunCml(const CmlSettings& c, const std::string& dir_text) {
+  CheckCmlSettings(c);
+  const json settings = CmlSettingsJson(c);
+  CheckCmlDirectory(dir_text, settings);
+  CheckCmlInputs(c);
+  const fs::path dir(dir_text);
+  for (const char* sub : {"buffers", "policies", "checkpoints", "validation"})
+    fs::create_directories(dir / sub);
+  const fs::path settings_file = dir / "train.json";
+  if (!fs::exists(settings_file))
+    WriteFileAtomically(settings_file.string(), settings.dump(2) + "\n");
+  const auto start = std::chrono::steady_clock::now();
+  const std::string merged = c.from_buffer.empty() ? CollectAndMerge(c, dir, start) : c.from_buffer;
+  const std::vector<std::string> policies = LearnPolicies(c, dir, merged);
+  if (c.progress)
+    std::fprintf(stderr, "cml: %d policies learnt (%.1f s)\n", c.policies, Seconds(start));
+  KeepBest(c, dir, policies, ValidatePolicies(c, dir, policies), start);
 }
 
 }  // namespace intman::training
