@@ -46,7 +46,7 @@ target_link_libraries(replay_fuzz PRIVATE ZLIB::ZLIB)
 # The recorded lab session (src/lab/lab_session.cpp), as a replay reads it.
 add_executable(session_fuzz session_fuzz.cpp ${INTMAN_SRC}/lab/lab_session.cpp
   ${INTMAN_SRC}/mocap/natnet.cpp ${INTMAN_SRC}/mocap/natnet_encode.cpp
-  ${INTMAN_SRC}/util/hex.cpp ${INTMAN_SRC}/util/input_error.cpp ${INTMAN_SRC}/backends/backend.cpp)
+  ${INTMAN_SRC}/util/hex.cpp ${INTMAN_SRC}/util/input_error.cpp ${INTMAN_SRC}/world/backend.cpp)
 target_include_directories(session_fuzz PRIVATE ${INTMAN_SRC} ${INTMAN_CONTROLLER}/include)
 target_compile_options(session_fuzz PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
   -fno-sanitize-recover=undefined)
