@@ -1,6 +1,6 @@
 #pragma once
 // The options every SUMO run of intman sets, written once: the backend passes
-// them on SUMO's command line (backends/sumo_backend.cpp), a generated scenario
+// them on SUMO's command line (sumo/sumo_backend.cpp), a generated scenario
 // writes them into its .sumocfg (demand/route_file.cpp), and a user may not
 // override them after `--`.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Internal to src/backends: one factory per SUMO client library.
+// Internal to src/sumo: one factory per SUMO client library.
 #include <memory>
 
 #include "sumo/sumo_backend.hpp"

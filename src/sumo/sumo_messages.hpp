@@ -1,5 +1,5 @@
 #pragma once
-// SUMO's own messages in an intman run (internal to src/backends): SUMO
+// SUMO's own messages in an intman run (internal to src/sumo): SUMO
 // writes its errors and warnings to std::cerr ("Error: ...", "Warning: ...").
 // A load that SUMO refuses becomes one line; while a libsumo simulation runs,
 // one warning that says nothing about robots is left out.

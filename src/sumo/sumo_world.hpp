@@ -4,7 +4,7 @@
 // classes and functions in different namespaces, and their headers cannot
 // both be included in one translation unit. sumo_backend_libsumo.cpp and
 // sumo_backend_traci.cpp each include their API and instantiate SumoWorld
-// with it. Internal to src/backends; include only after a libsumo/libtraci
+// with it. Internal to src/sumo; include only after a libsumo/libtraci
 // header.
 #include <fmt/format.h>
 
