@@ -480,14 +480,50 @@ class Checker {
     }
   }
 
+  // What a robot's rows show, gathered row by row.
+  struct RobotTrace {
+    std::size_t lane_mismatch = 0;
+    int mismatched_lane = 0;
+    double mismatch_t = 0.0;
+    std::optional<double> first_inside, first_out, first_coordinated, last_provisional;
+  };
+
   void OneRobot(const std::vector<std::size_t>& order, std::size_t begin, std::size_t end) {
     const auto& rows = data_.rows;
     const Row& first = rows[order[begin]];
     const Robot& r = RobotOf(first);
     const Lane* lane = LaneOf(r);
     first_k_[static_cast<std::size_t>(first.robot)] = first.k;
+    CheckArrival(r, lane, first);
+    RobotTrace trace;
+    for (std::size_t n = begin; n < end; ++n) {
+      const Row& row = rows[order[n]];
+      if (row.lane != r.lane && trace.lane_mismatch++ == 0) {
+        trace.mismatched_lane = row.lane;
+        trace.mismatch_t = row.t;
+      }
+      CheckBounds(r, row);
+      CheckPhase(r, row, trace);
+      TraceEvents(r, lane, row, trace);
+      if (n + 1 == end) break;
+      CheckStep(r, row, rows[order[n + 1]]);
+    }
+    if (trace.lane_mismatch > 0) {
+      rec_.Add(Kind::kConsistency, trace.mismatch_t, r.id, -1, 0.0,
+               fmt::format("{} rows on lane {} but robots.csv says lane {}", trace.lane_mismatch,
+                           LaneName(data_, trace.mismatched_lane), r.lane_name));
+    }
+    const Row& last = rows[order[end - 1]];
+    const double slack = dt_ + Scaled(tol_, last.t);
+    CheckCoordinationTime(r, trace, last, slack);
+    if (!lane) return;
+    CheckEvent(r, "t_enter", r.t_enter, trace.first_inside, "x > 0", last.t, slack);
+    CheckEvent(r, "t_exit", r.t_exit, trace.first_out, "x >= w + L", last.t, slack);
+    CheckRowsReachTheEnd(r, *lane, last);
+  }
 
-    // Arrival.
+  // The first row is the arrival of robots.csv: its time, at the RoI entry, its speed.
+  void CheckArrival(const Robot& r, const Lane* lane, const Row& first) {
     if (std::fabs(first.t - r.t_arrival) > Scaled(tol_, r.t_arrival)) {
       rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.t - r.t_arrival),
                fmt::format("first row at t = {} but t_arrival = {}", first.t, r.t_arrival));
@@ -504,103 +540,96 @@ class Checker {
       rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
                fmt::format("first row v = {} but v_arrival = {}", first.v, r.v_arrival));
     }
+  }
 
-    std::size_t lane_mismatch = 0;
-    int mismatched_lane = 0;
-    double mismatch_t = 0.0;
-    std::optional<double> first_inside, first_out, first_coordinated, last_provisional;
-    const double w_plus_l = lane ? lane->intersection + r.length : 0.0;
-    for (std::size_t n = begin; n < end; ++n) {
-      const Row& row = rows[order[n]];
-      if (row.lane != r.lane) {
-        if (lane_mismatch++ == 0) {
-          mismatched_lane = row.lane;
-          mismatch_t = row.t;
-        }
-      }
-      // Bounds (3).
-      if (row.v < -tol_) {
-        rec_.Add(Kind::kSpeedBound, row.t, r.id, -1, -row.v, fmt::format("v = {} < 0", row.v));
-      } else if (row.v > r.vmax + tol_) {
-        rec_.Add(Kind::kSpeedBound, row.t, r.id, -1, row.v - r.vmax,
-                 fmt::format("v = {} > vmax = {}", row.v, r.vmax));
-      }
-      if (row.u < report_.umin - tol_) {
-        rec_.Add(Kind::kAccelBound, row.t, r.id, -1, report_.umin - row.u,
-                 fmt::format("u = {} < umin = {}", row.u, report_.umin));
-      } else if (row.u > report_.umax + tol_) {
-        rec_.Add(Kind::kAccelBound, row.t, r.id, -1, row.u - report_.umax,
-                 fmt::format("u = {} > umax = {}", row.u, report_.umax));
-      }
-      // Phases.
-      if (row.coordinated) {
-        if (!first_coordinated) first_coordinated = row.t;
-      } else {
-        if (first_coordinated) {
-          rec_.Add(
-              Kind::kConsistency, row.t, r.id, -1, row.t - *first_coordinated,
-              fmt::format("provisional again after being coordinated at {}", *first_coordinated));
-        }
-        last_provisional = row.t;
-        if (row.x > report_.options.zone_margin_m + tol_) {
-          rec_.Add(Kind::kProvisionalEntry, row.t, r.id, -1, row.x,
-                   fmt::format("x = {} > 0 in the provisional phase", row.x));
-        }
-        const double stop = row.v > 0.0 ? row.v * row.v / (2.0 * brake_) : 0.0;
-        if (row.x <= tol_ && stop + row.x > report_.options.zone_margin_m + tol_) {
-          rec_.Add(Kind::kStopping, row.t, r.id, -1, stop + row.x,
-                   fmt::format("stopping distance {} > distance to the intersection {}", stop,
-                               0.0 - row.x));
-        }
-      }
-      // Intersection entry and exit as the samples show them.
-      // Measured worlds (the lab): robots.csv has the plan's event times,
-      // which its x_plan samples show; x is judged by the tracking error.
-      if (lane) {
-        const bool measured_x = !report_.options.check_dynamics && !std::isnan(row.x_plan);
-        const double x = measured_x ? row.x_plan : row.x;
-        if (!first_inside && x > 0.0) first_inside = row.t;
-        if (!first_out && x >= w_plus_l) first_out = row.t;
-      }
-      if (n + 1 == end) break;
-      const Row& next = rows[order[n + 1]];
-      const std::int64_t step = next.k - row.k;
-      if (step == 0) {
-        rec_.Add(Kind::kConsistency, row.t, r.id, -1, 0.0,
-                 fmt::format("two rows at t = {}", row.t));
-        continue;
-      }
-      if (step > 1) {
-        rec_.Add(Kind::kDynamics, row.t, r.id, -1, static_cast<double>(step - 1),
-                 fmt::format("rows missing: next row at t = {} after t = {} ({} steps missing)",
-                             next.t, row.t, step - 1));
-        continue;
-      }
-      // A measured x may go back by its noise; the dynamics check says v >= 0.
-      if (report_.options.check_dynamics && next.x < row.x - Scaled(tol_, row.x)) {
-        rec_.Add(Kind::kConsistency, next.t, r.id, -1, row.x - next.x,
-                 fmt::format("x decreases from {} to {}", row.x, next.x));
-      }
-      if (report_.options.check_dynamics && dt_ > 0.0) {
-        const double x_pred = row.x + row.v * dt_ + 0.5 * row.u * dt_ * dt_;
-        const double v_pred = row.v + row.u * dt_;
-        const double ex = std::fabs(next.x - x_pred);
-        const double ev = std::fabs(next.v - v_pred);
-        if (ex > Scaled(tol_, next.x) || ev > Scaled(tol_, next.v)) {
-          rec_.Add(Kind::kDynamics, row.t, r.id, -1, std::max(ex, ev),
-                   fmt::format("step {} -> {}: x = {} (expected {}), v = {} (expected {})", row.t,
-                               next.t, next.x, x_pred, next.v, v_pred));
-        }
+  // Bounds (3).
+  void CheckBounds(const Robot& r, const Row& row) {
+    if (row.v < -tol_) {
+      rec_.Add(Kind::kSpeedBound, row.t, r.id, -1, -row.v, fmt::format("v = {} < 0", row.v));
+    } else if (row.v > r.vmax + tol_) {
+      rec_.Add(Kind::kSpeedBound, row.t, r.id, -1, row.v - r.vmax,
+               fmt::format("v = {} > vmax = {}", row.v, r.vmax));
+    }
+    if (row.u < report_.umin - tol_) {
+      rec_.Add(Kind::kAccelBound, row.t, r.id, -1, report_.umin - row.u,
+               fmt::format("u = {} < umin = {}", row.u, report_.umin));
+    } else if (row.u > report_.umax + tol_) {
+      rec_.Add(Kind::kAccelBound, row.t, r.id, -1, row.u - report_.umax,
+               fmt::format("u = {} > umax = {}", row.u, report_.umax));
+    }
+  }
+
+  // Phases: never provisional again once coordinated; provisional rows stay
+  // out of the intersection and able to stop before it.
+  void CheckPhase(const Robot& r, const Row& row, RobotTrace& trace) {
+    if (row.coordinated) {
+      if (!trace.first_coordinated) trace.first_coordinated = row.t;
+      return;
+    }
+    if (trace.first_coordinated) {
+      rec_.Add(
+          Kind::kConsistency, row.t, r.id, -1, row.t - *trace.first_coordinated,
+          fmt::format("provisional again after being coordinated at {}", *trace.first_coordinated));
+    }
+    trace.last_provisional = row.t;
+    if (row.x > report_.options.zone_margin_m + tol_) {
+      rec_.Add(Kind::kProvisionalEntry, row.t, r.id, -1, row.x,
+               fmt::format("x = {} > 0 in the provisional phase", row.x));
+    }
+    const double stop = row.v > 0.0 ? row.v * row.v / (2.0 * brake_) : 0.0;
+    if (row.x <= tol_ && stop + row.x > report_.options.zone_margin_m + tol_) {
+      rec_.Add(
+          Kind::kStopping, row.t, r.id, -1, stop + row.x,
+          fmt::format("stopping distance {} > distance to the intersection {}", stop, 0.0 - row.x));
+    }
+  }
+
+  // Intersection entry and exit as the samples show them. Measured worlds
+  // (the lab): robots.csv has the plan's event times, which its x_plan
+  // samples show; x is judged by the tracking error.
+  void TraceEvents(const Robot& r, const Lane* lane, const Row& row, RobotTrace& trace) const {
+    if (!lane) return;
+    const bool measured_x = !report_.options.check_dynamics && !std::isnan(row.x_plan);
+    const double x = measured_x ? row.x_plan : row.x;
+    if (!trace.first_inside && x > 0.0) trace.first_inside = row.t;
+    if (!trace.first_out && x >= lane->intersection + r.length) trace.first_out = row.t;
+  }
+
+  // One step to the next row: one step apart, x not going back, and (2).
+  void CheckStep(const Robot& r, const Row& row, const Row& next) {
+    const std::int64_t step = next.k - row.k;
+    if (step == 0) {
+      rec_.Add(Kind::kConsistency, row.t, r.id, -1, 0.0, fmt::format("two rows at t = {}", row.t));
+      return;
+    }
+    if (step > 1) {
+      rec_.Add(Kind::kDynamics, row.t, r.id, -1, static_cast<double>(step - 1),
+               fmt::format("rows missing: next row at t = {} after t = {} ({} steps missing)",
+                           next.t, row.t, step - 1));
+      return;
+    }
+    // A measured x may go back by its noise; the dynamics check says v >= 0.
+    if (report_.options.check_dynamics && next.x < row.x - Scaled(tol_, row.x)) {
+      rec_.Add(Kind::kConsistency, next.t, r.id, -1, row.x - next.x,
+               fmt::format("x decreases from {} to {}", row.x, next.x));
+    }
+    if (report_.options.check_dynamics && dt_ > 0.0) {
+      const double x_pred = row.x + row.v * dt_ + 0.5 * row.u * dt_ * dt_;
+      const double v_pred = row.v + row.u * dt_;
+      const double ex = std::fabs(next.x - x_pred);
+      const double ev = std::fabs(next.v - v_pred);
+      if (ex > Scaled(tol_, next.x) || ev > Scaled(tol_, next.v)) {
+        rec_.Add(Kind::kDynamics, row.t, r.id, -1, std::max(ex, ev),
+                 fmt::format("step {} -> {}: x = {} (expected {}), v = {} (expected {})", row.t,
+                             next.t, next.x, x_pred, next.v, v_pred));
       }
     }
-    if (lane_mismatch > 0) {
-      rec_.Add(Kind::kConsistency, mismatch_t, r.id, -1, 0.0,
-               fmt::format("{} rows on lane {} but robots.csv says lane {}", lane_mismatch,
-                           LaneName(data_, mismatched_lane), r.lane_name));
-    }
-    const Row& last = rows[order[end - 1]];
-    const double slack = dt_ + Scaled(tol_, last.t);
-    // Coordination time against the phase column.
+  }
+
+  // Coordination time against the phase column.
+  void CheckCoordinationTime(const Robot& r, const RobotTrace& trace, const Row& last,
+                             double slack) {
+    const std::optional<double>& first_coordinated = trace.first_coordinated;
     if (first_coordinated && !r.t_coord) {
       rec_.Add(Kind::kEventTimes, *first_coordinated, r.id, -1, 0.0,
                "coordinated rows but t_coord is empty");
@@ -616,10 +645,6 @@ class Checker {
             fmt::format("t_coord = {} but rows until {} are all provisional", *r.t_coord, last.t));
       }
     }
-    if (!lane) return;
-    CheckEvent(r, "t_enter", r.t_enter, first_inside, "x > 0", last.t, slack);
-    CheckEvent(r, "t_exit", r.t_exit, first_out, "x >= w + L", last.t, slack);
-    CheckRowsReachTheEnd(r, *lane, last);
   }
 
   // A robot's rows end where it leaves the RoI (x >= w + e, reached within
