@@ -62,7 +62,7 @@ struct PendingInstant {
   bool x_joined = false, stop_joined = false;  // among the rows, or implied (BuildRows)
 };
 
-// The free tail (see FindFreeTail in interior_point_workspace.cpp).
+// The free tail (see FindFreeTail in interior_point_generation.cpp).
 struct FreeTail {
   int head_steps = 0;     // K'
   double speed_cap = 0;   // V_K' [m/s]

@@ -22,11 +22,15 @@
 // allocates nothing from Setup to the plan's controls once it has seen a
 // problem as large. The workspace holds the problem's data, the iterate
 // (ipm::Iterate: controls, states, slacks, multipliers) and the Newton step,
-// and offers the iteration's operations as methods (interior_point_workspace.cpp):
-// generation (Setup, EvaluateRows, ComputeResiduals, Generate), Newton (the
-// Riccati factorization and solve) and step (StepLength, TakeStep). This file
-// holds the loop that calls them (SolveCore), the outcomes that are not an
-// optimum, and the TrajectorySolver around them.
+// and offers the iteration's operations as methods, one file each:
+// generation (interior_point_generation.cpp: Setup, EvaluateRows,
+// ComputeResiduals, Generate, InfeasibilityBound), Newton
+// (interior_point_newton.cpp: the Riccati factorization and solve) and step
+// (interior_point_step.cpp: the right-hand sides, StepLength, TakeStep). This
+// file holds the loop that calls them (SolveCore: Setup, then per iteration
+// the residuals, the convergence test and generation, the stopping tests and
+// one Mehrotra step), the outcomes that are not an optimum, and the
+// TrajectorySolver around them.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
