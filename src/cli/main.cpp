@@ -12,14 +12,11 @@
 #include <fmt/ranges.h>
 #include <CLI/CLI.hpp>
 
-#include <charconv>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <limits>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include "app/builtin_worlds.hpp"
