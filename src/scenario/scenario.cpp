@@ -138,8 +138,8 @@ class Checker {
   }
 };
 
-std::optional<FieldError> FindError(const ScenarioConfig& c) {
-  Checker k;
+// The scenario's names and policy.
+void CheckNames(Checker& k, const ScenarioConfig& c) {
   if (c.name.empty()) k.Fail("name", "must not be empty");
   if (c.network.empty()) k.Fail("network", "must not be empty");
   if (c.policy.empty()) {
@@ -147,8 +147,10 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   } else if (auto why = PolicyProblem(c.policy)) {
     k.Fail("policy", *why);
   }
+}
 
-  const TrafficConfig& t = c.traffic;
+// Rates and the traffic modes' periods.
+void CheckTraffic(Checker& k, const TrafficConfig& t) {
   k.Rate("traffic.rate_per_lane", t.rate_per_lane);
   for (size_t i = 0; i < t.rates.size(); ++i)
     k.Rate(fmt::format("traffic.rates[{}]", i), t.rates[i]);
@@ -166,8 +168,10 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   for (size_t i = 0; i < t.random.rate_choices.size(); ++i)
     k.Rate(fmt::format("traffic.random.rate_choices[{}]", i), t.random.rate_choices[i]);
   k.Duration("traffic.random.resample_period_s", t.random.resample_period_s, /*positive=*/true);
+}
 
-  const RobotConfig& r = c.robots;
+// The robots' size, bounds (3) and priorities.
+void CheckRobots(Checker& k, const RobotConfig& r) {
   k.Positive("robots.length_m", r.length_m);
   k.AtMost("robots.length_m", r.length_m, limits::kMaxRobotLengthM, "m");
   k.Positive("robots.width_m", r.width_m);
@@ -199,8 +203,10 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   }
   if (!k.error && std::abs(sum - 1.0) > 1e-6)
     k.Fail("robots.priority_probabilities", fmt::format("must sum to 1, got {}", sum));
+}
 
-  const TimingConfig& m = c.timing;
+// Each step, period and duration on its own.
+void CheckTimingBounds(Checker& k, const TimingConfig& m) {
   k.Positive("timing.plan_step_s", m.plan_step_s);
   k.AtMost("timing.plan_step_s", m.plan_step_s, limits::kMaxPlanStepS, "s");
   k.Positive("timing.sim_step_s", m.sim_step_s);
@@ -214,7 +220,10 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
   k.Duration("timing.duration_s", m.duration_s, /*positive=*/true);
   k.NonNegative("timing.warmup_s", m.warmup_s);
   k.Duration("timing.drain_limit_s", m.drain_limit_s, /*positive=*/false);
-  if (k.error) return k.error;  // the ratios below need positive steps
+}
+
+// The steps against each other (they are positive by now).
+void CheckTimingRatios(Checker& k, const TimingConfig& m) {
   if (m.sim_step_s > m.plan_step_s * (1 + 1e-9) || !IsPositiveMultiple(m.plan_step_s, m.sim_step_s))
     k.Fail("timing.sim_step_s",
            fmt::format("must divide timing.plan_step_s = {} (a whole number of simulation steps "
@@ -247,6 +256,16 @@ std::optional<FieldError> FindError(const ScenarioConfig& c) {
     k.Fail("timing.warmup_s", fmt::format("must be < timing.duration_s = {} (else no robot is "
                                           "counted), got {}",
                                           m.duration_s, m.warmup_s));
+}
+
+std::optional<FieldError> FindError(const ScenarioConfig& c) {
+  Checker k;
+  CheckNames(k, c);
+  CheckTraffic(k, c.traffic);
+  CheckRobots(k, c.robots);
+  CheckTimingBounds(k, c.timing);
+  if (k.error) return k.error;  // the ratios below need positive steps
+  CheckTimingRatios(k, c.timing);
   return k.error;
 }
 
