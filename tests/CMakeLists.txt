@@ -97,5 +97,10 @@ foreach(test IN ITEMS "EveryFortiethSavedInstance solver_instances 40 default"
   set_tests_properties(solver_agreement.${name} PROPERTIES TIMEOUT 3600 LABELS ${label})
 endforeach()
 
+# Every "docs/design.md §N" of the sources, tests, tools and documents names a
+# section that docs/design.md has, and nothing cites the old "DESIGN §N".
+add_test(NAME DesignDoc.EveryCitedSectionExists
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_design_citations.sh ${PROJECT_SOURCE_DIR})
+
 # Every script under tools/ on a tiny input (tests/tools/smoke.cmake).
 include(tools/smoke.cmake)
