@@ -83,6 +83,22 @@ int Report(const PreparedRun& run, const Backend& backend, const RunResult& r,
   return r.safety_violations == 0 && r.world_collisions == 0 ? 0 : 3;
 }
 
+// --video, once the run is written to `target`; the exit status when an
+// interrupt stops it.
+std::optional<int> RenderVideo(const RunConfig& c, const std::filesystem::path& target) {
+  if (c.video.empty()) return std::nullopt;
+  try {
+    RenderRunVideo(target, c.video, !c.show_progress, &g_interrupted);
+  } catch (const Interrupted& e) {
+    std::cerr << fmt::format(
+        "intman: interrupted (signal {}): the run is written to {}, the "
+        "video {} is not\n",
+        e.signal(), target.string(), c.video);
+    return 128 + e.signal();
+  }
+  return std::nullopt;
+}
+
 // The run directory: --out, or runs/NAME-POLICY-seedSEED (and the world's suffix).
 std::string RunDirectory(const PreparedRun& run) {
   const ScenarioConfig& sc = run.scenario;
@@ -139,17 +155,7 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
   }
   shutdown->Now();
   out.Commit();
-  if (!c.video.empty()) {
-    try {
-      RenderRunVideo(out.target(), c.video, !c.show_progress, &g_interrupted);
-    } catch (const Interrupted& e) {
-      std::cerr << fmt::format(
-          "intman: interrupted (signal {}): the run is written to {}, the "
-          "video {} is not\n",
-          e.signal(), out.target().string(), c.video);
-      return 128 + e.signal();
-    }
-  }
+  if (auto status = RenderVideo(c, out.target())) return *status;
   return Report(run, *backend, r, out.target());
 }
 
@@ -343,60 +349,79 @@ int ListWorlds(const WorldRegistry& worlds) {
   return 0;
 }
 
-int Main(int argc, char** argv) {
-  CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
-  app.require_subcommand(1);
-  const WorldRegistry worlds = BuiltinWorlds();
-  RunConfig o;
+// intman run's options as CLI11 fills them.
+struct RunCommandOptions {
+  RunConfig config;
   bool quiet = false;
-  auto* run = app.add_subcommand("run", "Run one stream of robots and write a run directory");
-  run->add_option("--backend", o.world, WorldsHelp(worlds))->capture_default_str();
   WorldOptionStorage world_options;
-  AddWorldOptions(*run, worlds, world_options);
-  run->add_option("--scenario", o.scenario,
+  RunConfig Config() const {
+    RunConfig c = config;
+    c.show_progress = !quiet;
+    c.world_options = world_options.Values();
+    return c;
+  }
+};
+
+// The `run` subcommand: the run's own options and every world's.
+CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOptions& o) {
+  RunConfig& c = o.config;
+  CLI::App* run = app.add_subcommand("run", "Run one stream of robots and write a run directory");
+  run->add_option("--backend", c.world, WorldsHelp(worlds))->capture_default_str();
+  AddWorldOptions(*run, worlds, o.world_options);
+  run->add_option("--scenario", c.scenario,
                   "Scenario TOML file, generated scenario directory or preset name (default, sim-1 "
                   "... sim-9, lab, long-approach)")
       ->capture_default_str();
-  run->add_option("--policy", o.overrides.policy,
+  run->add_option("--policy", c.overrides.policy,
                   fmt::format("Crossing-order policy: NAME or NAME:KEY=VALUE,... ({}; see intman "
                               "policies), or the baseline {}",
                               fmt::join(BuiltinPolicies().Names(), ", "),
                               fmt::join(WorldDrivenPolicies(worlds), ", ")));
   auto* rate =
-      run->add_option("--rate", o.overrides.rate, "Homogeneous arrival rate [robots/lane/s]");
-  run->add_option("--lane-rates", o.overrides.lane_rates,
+      run->add_option("--rate", c.overrides.rate, "Homogeneous arrival rate [robots/lane/s]");
+  run->add_option("--lane-rates", c.overrides.lane_rates,
                   "Per-lane rates, e.g. 1=0.1,2=0.05 [robots/lane/s]")
       ->excludes(rate);
-  run->add_option("--seed", o.overrides.seed,
+  run->add_option("--seed", c.overrides.seed,
                   "Seed of every random stream (an integer from 0 to 2^64 - 1)");
-  run->add_option("--duration", o.overrides.duration_s, "Arrival window [s]");
-  run->add_option("--warmup", o.overrides.warmup_s,
+  run->add_option("--duration", c.overrides.duration_s, "Arrival window [s]");
+  run->add_option("--warmup", c.overrides.warmup_s,
                   "Robots arriving before this are not counted [s]");
-  run->add_option("--plan-step", o.overrides.plan_step_s, "Plan step h [s]; must divide T_c");
-  run->add_option("--sim-step", o.overrides.sim_step_s, "Simulation step [s]; must divide h");
-  run->add_option("--horizon", o.overrides.horizon_s, "Coordinated horizon T_h [s]");
-  run->add_option("--out", o.out, "Run directory to write (replaced if it exists)");
-  run->add_flag("--quiet", quiet, "No progress lines");
+  run->add_option("--plan-step", c.overrides.plan_step_s, "Plan step h [s]; must divide T_c");
+  run->add_option("--sim-step", c.overrides.sim_step_s, "Simulation step [s]; must divide h");
+  run->add_option("--horizon", c.overrides.horizon_s, "Coordinated horizon T_h [s]");
+  run->add_option("--out", c.out, "Run directory to write (replaced if it exists)");
+  run->add_flag("--quiet", o.quiet, "No progress lines");
   run->add_option(
-      "--video", o.video,
+      "--video", c.video,
       "Also render the run as this video (.mp4) once it is written (see intman render)");
   const std::vector<std::string> solvers = TrajectorySolverNames();
   std::vector<std::string> fallbacks = solvers;
   fallbacks.emplace_back("none");
-  run->add_option("--solver", o.solver,
+  run->add_option("--solver", c.solver,
                   "Trajectory solver: ipm (interior point with a Riccati recursion, the default) "
                   "or ipopt (the reference)")
       ->check(CLI::IsMember(solvers))
       ->capture_default_str();
-  run->add_option("--fallback-solver", o.fallback_solver,
+  run->add_option("--fallback-solver", c.fallback_solver,
                   "Solver that retries a problem the trajectory solver fails on, before the robot "
                   "falls back or is deferred: ipopt (the default) or none")
       ->check(CLI::IsMember(fallbacks))
       ->capture_default_str();
-  run->add_option("--save-problems", o.save_problems,
+  run->add_option("--save-problems", c.save_problems,
                   "Save trajectory problems to problems.jsonl: none, failed, slow, all")
       ->check(CLI::IsMember({"none", "failed", "slow", "all"}))
       ->capture_default_str();
+  return run;
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
+  app.require_subcommand(1);
+  const WorldRegistry worlds = BuiltinWorlds();
+  RunCommandOptions o;
+  CLI::App* run = AddRunCommand(app, worlds, o);
+  const std::vector<std::string> solvers = TrajectorySolverNames();
   auto* policies =
       app.add_subcommand("policies", "List the crossing-order policies, with what each does");
   bool policy_names_only = false;
@@ -494,9 +519,7 @@ int Main(int argc, char** argv) {
   if (*compare_cmd.app) return compare_cmd.run();
   if (*optgap_cmd.app) return optgap_cmd.run();
   if (*mocap_cmd.app) return mocap_cmd.run();
-  o.show_progress = !quiet;
-  o.world_options = world_options.Values();
-  return Run(o, worlds);
+  return Run(o.Config(), worlds);
 }
 
 }  // namespace
