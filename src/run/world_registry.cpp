@@ -59,7 +59,8 @@ std::optional<std::string> WorldRegistry::WorldDrivenProblem(const std::string& 
                                                              const std::string& world) const {
   const WorldEntry* e = FindWorldDriven(policy);
   if (!e || e->name == world) return std::nullopt;
-  return fmt::format("{}: only with --backend {} ({})", policy, e->name, e->policy_note);
+  return fmt::format("{}: only with --backend {}{}", policy, e->name,
+                     e->policy_note.empty() ? "" : " (" + e->policy_note + ")");
 }
 
 const WorldEntry& WorldRegistry::Select(const std::string& world, const std::string& policy) const {
