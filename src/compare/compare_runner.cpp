@@ -394,172 +394,233 @@ void PrepareComparisonDirectory(const CompareSettings& settings, const fs::path&
   }
 }
 
-CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir, int workers,
-                            bool progress, const std::atomic<bool>& stop,
-                            const std::string& progress_label) {
-  const auto start = std::chrono::steady_clock::now();
-  PrepareComparisonDirectory(settings, dir);
-  std::error_code ec;
-  const std::vector<CompareJob> jobs = PlanJobs(settings);
-  const fs::path rows_file = dir / "streams.csv";
-  std::map<long, StreamRow> done = ReadDoneRows(rows_file, jobs);
-  for (const char* name : {"timings.csv", "failures.csv"}) WithoutCutLine(dir / name);
-  CompareReport report;
-  report.jobs = static_cast<long>(jobs.size());
-  report.done_before = static_cast<long>(done.size());
-  std::vector<long> pending;
-  for (const CompareJob& j : jobs)
-    if (settings.RunsJob(j.index) && !done.count(j.index)) pending.push_back(j.index);
-  report.jobs = static_cast<long>(pending.size() + done.size());  // this shard's
+namespace {
 
-  const fs::path work_dir = dir / ".runs";
-  RemoveRunLeftovers(work_dir);  // of a comparison that was killed; a user's files stay
-  if (!pending.empty()) {
-    fs::create_directories(work_dir);
-    FILE* rows = OpenAppend(rows_file, StreamRow::CsvHeader());
-    FILE* times = OpenAppend(dir / "timings.csv", StreamTimings::CsvHeader());
-    FILE* failures = OpenAppend(dir / "failures.csv", "index,command,error");
-    const int n_workers = std::max(1, std::min<int>(workers, static_cast<int>(pending.size())));
-    struct Child {
-      pid_t pid = -1;
-      int jobs_fd = -1, results_fd = -1;
-      std::string buffer;
-      bool busy = false;
-      long job = -1;
-      std::string failure;
-    };
-    std::vector<Child> children(static_cast<size_t>(n_workers));
-    std::fflush(nullptr);
-    for (int w = 0; w < n_workers; ++w) {
-      int to_child[2], from_child[2];
-      if (pipe2(to_child, O_CLOEXEC) != 0 || pipe2(from_child, O_CLOEXEC) != 0)
-        throw std::runtime_error("cannot create a pipe to a worker");
-      const pid_t pid = fork();
-      if (pid < 0) throw std::runtime_error("cannot start a worker process");
-      if (pid == 0) {
-        ::close(to_child[1]);
-        ::close(from_child[0]);
-        for (const Child& c : children) {  // the other workers' pipes
-          if (c.jobs_fd >= 0) ::close(c.jobs_fd);
-          if (c.results_fd >= 0) ::close(c.results_fd);
-        }
-        Worker(to_child[0], from_child[1], jobs, settings, work_dir / fmt::format("w{}", w));
+// A worker process as the parent sees it: its two pipes, the job it is
+// running, and the part of its answer read so far.
+struct WorkerChild {
+  pid_t pid = -1;
+  int jobs_fd = -1, results_fd = -1;
+  std::string buffer;
+  bool busy = false;
+  long job = -1;
+};
+
+// Forks `n_workers` workers, each running its streams under work_dir/wN.
+std::vector<WorkerChild> StartWorkers(int n_workers, const std::vector<CompareJob>& jobs,
+                                      const CompareSettings& settings, const fs::path& work_dir) {
+  std::vector<WorkerChild> children(static_cast<size_t>(n_workers));
+  std::fflush(nullptr);  // nothing buffered is written twice, by a child too
+  for (int w = 0; w < n_workers; ++w) {
+    int to_child[2], from_child[2];
+    if (pipe2(to_child, O_CLOEXEC) != 0 || pipe2(from_child, O_CLOEXEC) != 0)
+      throw std::runtime_error("cannot create a pipe to a worker");
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("cannot start a worker process");
+    if (pid == 0) {
+      ::close(to_child[1]);
+      ::close(from_child[0]);
+      for (const WorkerChild& c : children) {  // the other workers' pipes
+        if (c.jobs_fd >= 0) ::close(c.jobs_fd);
+        if (c.results_fd >= 0) ::close(c.results_fd);
       }
-      ::close(to_child[0]);
-      ::close(from_child[1]);
-      Child& c = children[static_cast<size_t>(w)];
-      c.pid = pid;
-      c.jobs_fd = to_child[1];
-      c.results_fd = from_child[0];
+      Worker(to_child[0], from_child[1], jobs, settings, work_dir / fmt::format("w{}", w));
     }
-    size_t next = 0;
-    auto dispatch = [&](Child& c) {
-      if (next < pending.size() && !stop) {
-        c.job = pending[next++];
-        const std::string line = fmt::format("{}\n", c.job);
-        if (::write(c.jobs_fd, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
-          throw std::runtime_error("a worker process ended early");
-        c.busy = true;
-      } else if (c.jobs_fd >= 0) {
-        ::close(c.jobs_fd);  // no more work: the worker exits
-        c.jobs_fd = -1;
-      }
-    };
-    for (Child& c : children) dispatch(c);
-    long finished_now = 0;
-    auto show = [&]() {
-      if (!progress) return;
-      const double s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double rate = s > 0 ? static_cast<double>(finished_now) / s : 0.0;
-      const long left = static_cast<long>(pending.size()) - finished_now;
-      std::cerr << fmt::format(
-                       "\r{}: {}/{} streams ({:.1f} %), {:.2f} streams/s, ETA {}, failed {}  ",
-                       progress_label, report.done_before + finished_now, report.jobs,
-                       100.0 * static_cast<double>(report.done_before + finished_now) /
-                           static_cast<double>(report.jobs),
-                       rate, rate > 0 ? Duration(static_cast<double>(left) / rate) : "?",
-                       report.failed)
-                << std::flush;
-    };
+    ::close(to_child[0]);
+    ::close(from_child[1]);
+    WorkerChild& c = children[static_cast<size_t>(w)];
+    c.pid = pid;
+    c.jobs_fd = to_child[1];
+    c.results_fd = from_child[0];
+  }
+  return children;
+}
+
+// The files a comparison appends its streams' answers to, as they come.
+struct AnswerFiles {
+  FILE* rows = nullptr;
+  FILE* times = nullptr;
+  FILE* failures = nullptr;
+};
+
+// The progress line: what it says besides the report's counts.
+struct ProgressLine {
+  bool shown = false;
+  const std::string& label;
+  std::chrono::steady_clock::time_point start;
+};
+
+// The parent's side of the streams: hands the pending jobs to the workers
+// one at a time and writes each answer into the comparison's files as it
+// comes, the row last-flushed-first so that a resumed comparison never
+// misses one.
+class StreamDispatch {
+ public:
+  StreamDispatch(const std::vector<CompareJob>& jobs, const CompareSettings& settings,
+                 const std::vector<long>& pending, const std::atomic<bool>& stop,
+                 const ProgressLine& progress, const AnswerFiles& files, CompareReport& report)
+      : jobs_(jobs),
+        settings_(settings),
+        pending_(pending),
+        stop_(stop),
+        progress_(progress),
+        files_(files),
+        report_(report) {}
+
+  // Until every worker is idle with no job left, or `stop` is set.
+  void Run(std::vector<WorkerChild>& children) {
+    for (WorkerChild& c : children) Dispatch(c);
     while (true) {
       std::vector<pollfd> fds;
-      std::vector<Child*> owners;
-      for (Child& c : children)
+      std::vector<WorkerChild*> owners;
+      for (WorkerChild& c : children)
         if (c.busy) {
           fds.push_back({c.results_fd, POLLIN, 0});
           owners.push_back(&c);
         }
       if (fds.empty()) break;
-      if (stop) break;
+      if (stop_) break;
       const int ready = ::poll(fds.data(), fds.size(), 200);
       if (ready < 0 && errno == EINTR) continue;
-      for (size_t i = 0; i < fds.size(); ++i) {
-        if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-        Child& c = *owners[i];
-        char chunk[65536];
-        const ssize_t n = ::read(c.results_fd, chunk, sizeof chunk);
-        if (n <= 0) {  // the worker died in the middle of a stream
-          const CompareJob& j = jobs[static_cast<size_t>(c.job)];
-          throw std::runtime_error(
-              fmt::format("a worker process ended while running stream {} (reproduce: {})", c.job,
-                          j.Command(settings.backend)));
-        }
-        c.buffer.append(chunk, static_cast<size_t>(n));
-        size_t eol;
-        while ((eol = c.buffer.find('\n')) != std::string::npos) {
-          const std::string line = c.buffer.substr(0, eol);
-          c.buffer.erase(0, eol + 1);
-          if (line.rfind("R ", 0) == 0) {
-            std::fprintf(rows, "%s\n", line.c_str() + 2);
-            if (line.find(",failed,") != std::string::npos) ++report.failed;
-          } else if (line.rfind("T ", 0) == 0) {
-            std::fprintf(times, "%s\n", line.c_str() + 2);
-          } else if (line.rfind("F ", 0) == 0) {
-            const CompareJob& j = jobs[static_cast<size_t>(c.job)];
-            std::fprintf(failures, "%ld,%s,%s\n", c.job,
-                         DoubledQuoted(j.Command(settings.backend), '"').c_str(),
-                         DoubledQuoted(line.substr(2), '"').c_str());
-            std::fflush(failures);
-            std::cerr << fmt::format("{}compare: stream {} failed: {} (reproduce: {})\n",
-                                     progress ? "\r" : "", c.job, line.substr(2),
-                                     j.Command(settings.backend));
-          } else if (line == "D") {
-            // The row first, so that a resumed comparison never misses one.
-            std::fflush(times);
-            std::fflush(rows);
-            c.busy = false;
-            ++finished_now;
-            ++report.ran;
-            show();
-            dispatch(c);
-          }
-        }
-      }
+      for (size_t i = 0; i < fds.size(); ++i)
+        if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) Read(*owners[i]);
     }
-    report.interrupted = static_cast<bool>(stop);
-    for (Child& c : children)
-      if (c.jobs_fd >= 0) ::close(c.jobs_fd);
-    if (report.interrupted) EndWorkers(children);
-    for (Child& c : children) {
-      int status = 0;
-      ::waitpid(c.pid, &status, 0);
-      ::close(c.results_fd);
+  }
+
+ private:
+  // The next pending job to worker `c`; with none (or stopped), its end.
+  void Dispatch(WorkerChild& c) {
+    if (next_ < pending_.size() && !stop_) {
+      c.job = pending_[next_++];
+      const std::string line = fmt::format("{}\n", c.job);
+      if (::write(c.jobs_fd, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
+        throw std::runtime_error("a worker process ended early");
+      c.busy = true;
+    } else if (c.jobs_fd >= 0) {
+      ::close(c.jobs_fd);  // no more work: the worker exits
+      c.jobs_fd = -1;
     }
-    std::fclose(rows);
-    std::fclose(times);
-    std::fclose(failures);
-    if (progress) std::cerr << "\n";
   }
-  RemoveRunLeftovers(work_dir);  // our run directories, checked or cut short
-  if (report.interrupted) {
-    report.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return report;
+
+  void Show() const {
+    if (!progress_.shown) return;
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - progress_.start).count();
+    const double rate = s > 0 ? static_cast<double>(finished_now_) / s : 0.0;
+    const long left = static_cast<long>(pending_.size()) - finished_now_;
+    std::cerr << fmt::format(
+                     "\r{}: {}/{} streams ({:.1f} %), {:.2f} streams/s, ETA {}, failed {}  ",
+                     progress_.label, report_.done_before + finished_now_, report_.jobs,
+                     100.0 * static_cast<double>(report_.done_before + finished_now_) /
+                         static_cast<double>(report_.jobs),
+                     rate, rate > 0 ? Duration(static_cast<double>(left) / rate) : "?",
+                     report_.failed)
+              << std::flush;
   }
+
+  // What worker `c` has written, its complete lines handled.
+  void Read(WorkerChild& c) {
+    char chunk[65536];
+    const ssize_t n = ::read(c.results_fd, chunk, sizeof chunk);
+    if (n <= 0)  // the worker died in the middle of a stream
+      throw std::runtime_error(
+          fmt::format("a worker process ended while running stream {} (reproduce: {})", c.job,
+                      Job(c).Command(settings_.backend)));
+    c.buffer.append(chunk, static_cast<size_t>(n));
+    size_t eol;
+    while ((eol = c.buffer.find('\n')) != std::string::npos) {
+      const std::string line = c.buffer.substr(0, eol);
+      c.buffer.erase(0, eol + 1);
+      OnAnswerLine(c, line);
+    }
+  }
+
+  // One line of Worker's answer: R <row>, T <timings>, F <message> or D.
+  void OnAnswerLine(WorkerChild& c, const std::string& line) {
+    if (line.rfind("R ", 0) == 0) {
+      std::fprintf(files_.rows, "%s\n", line.c_str() + 2);
+      if (line.find(",failed,") != std::string::npos) ++report_.failed;
+    } else if (line.rfind("T ", 0) == 0) {
+      std::fprintf(files_.times, "%s\n", line.c_str() + 2);
+    } else if (line.rfind("F ", 0) == 0) {
+      const std::string command = Job(c).Command(settings_.backend);
+      std::fprintf(files_.failures, "%ld,%s,%s\n", c.job, DoubledQuoted(command, '"').c_str(),
+                   DoubledQuoted(line.substr(2), '"').c_str());
+      std::fflush(files_.failures);
+      std::cerr << fmt::format("{}compare: stream {} failed: {} (reproduce: {})\n",
+                               progress_.shown ? "\r" : "", c.job, line.substr(2), command);
+    } else if (line == "D") {
+      // The row first, so that a resumed comparison never misses one.
+      std::fflush(files_.times);
+      std::fflush(files_.rows);
+      c.busy = false;
+      ++finished_now_;
+      ++report_.ran;
+      Show();
+      Dispatch(c);
+    }
+  }
+
+  const CompareJob& Job(const WorkerChild& c) const { return jobs_[static_cast<size_t>(c.job)]; }
+
+  const std::vector<CompareJob>& jobs_;
+  const CompareSettings& settings_;
+  const std::vector<long>& pending_;
+  const std::atomic<bool>& stop_;
+  const ProgressLine& progress_;
+  const AnswerFiles& files_;
+  CompareReport& report_;
+  size_t next_ = 0;  // in pending_
+  long finished_now_ = 0;
+};
+
+// The jobs of this shard that streams.csv has no row of yet, in order.
+std::vector<long> PendingJobs(const std::vector<CompareJob>& jobs, const CompareSettings& settings,
+                              const std::map<long, StreamRow>& done) {
+  std::vector<long> pending;
+  for (const CompareJob& j : jobs)
+    if (settings.RunsJob(j.index) && !done.count(j.index)) pending.push_back(j.index);
+  return pending;
+}
+
+// Runs the pending jobs on up to `workers` processes, appending their answers
+// to DIR's files; sets report.interrupted when `stop` ended it early.
+void RunPendingJobs(const fs::path& dir, const std::vector<CompareJob>& jobs,
+                    const CompareSettings& settings, const std::vector<long>& pending, int workers,
+                    const ProgressLine& progress, const std::atomic<bool>& stop,
+                    CompareReport& report) {
+  const fs::path work_dir = dir / ".runs";
+  fs::create_directories(work_dir);
+  const AnswerFiles files{OpenAppend(dir / "streams.csv", StreamRow::CsvHeader()),
+                          OpenAppend(dir / "timings.csv", StreamTimings::CsvHeader()),
+                          OpenAppend(dir / "failures.csv", "index,command,error")};
+  const int n_workers = std::max(1, std::min<int>(workers, static_cast<int>(pending.size())));
+  std::vector<WorkerChild> children = StartWorkers(n_workers, jobs, settings, work_dir);
+  StreamDispatch(jobs, settings, pending, stop, progress, files, report).Run(children);
+  report.interrupted = static_cast<bool>(stop);
+  for (WorkerChild& c : children)
+    if (c.jobs_fd >= 0) ::close(c.jobs_fd);
+  if (report.interrupted) EndWorkers(children);
+  for (WorkerChild& c : children) {
+    int status = 0;
+    ::waitpid(c.pid, &status, 0);
+    ::close(c.results_fd);
+  }
+  std::fclose(files.rows);
+  std::fclose(files.times);
+  std::fclose(files.failures);
+  if (progress.shown) std::cerr << "\n";
+}
+
+// The files of a finished comparison: its rows sorted, the report's totals
+// over every row, the tables and the plots.
+void FinishComparison(const fs::path& dir, const CompareSettings& settings,
+                      const std::vector<CompareJob>& jobs, CompareReport& report) {
+  const fs::path rows_file = dir / "streams.csv";
   SortByIndex(rows_file);
   SortByIndex(dir / "timings.csv");
   SortByIndex(dir / "failures.csv");
-  done = ReadDoneRows(rows_file, jobs);
+  const std::map<long, StreamRow> done = ReadDoneRows(rows_file, jobs);
   std::vector<StreamRow> all;
   for (auto& [index, row] : done) {
     all.push_back(row);
@@ -570,9 +631,169 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
       std::count_if(all.begin(), all.end(), [](const StreamRow& r) { return r.status != "ok"; }));
   WriteTables(all, settings.base_policy, dir / "tables.csv");
   report.plots_problem = WritePlots(dir, settings);
-  report.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir, int workers,
+                            bool progress, const std::atomic<bool>& stop,
+                            const std::string& progress_label) {
+  const auto start = std::chrono::steady_clock::now();
+  PrepareComparisonDirectory(settings, dir);
+  const std::vector<CompareJob> jobs = PlanJobs(settings);
+  // A comparison killed while writing leaves a cut line: dropped, its stream
+  // runs again.
+  const std::map<long, StreamRow> done = ReadDoneRows(dir / "streams.csv", jobs);
+  for (const char* name : {"timings.csv", "failures.csv"}) WithoutCutLine(dir / name);
+  CompareReport report;
+  report.done_before = static_cast<long>(done.size());
+  const std::vector<long> pending = PendingJobs(jobs, settings, done);
+  report.jobs = static_cast<long>(pending.size() + done.size());  // this shard's
+
+  const fs::path work_dir = dir / ".runs";
+  RemoveRunLeftovers(work_dir);  // of a comparison that was killed; a user's files stay
+  if (!pending.empty())
+    RunPendingJobs(dir, jobs, settings, pending, workers, {progress, progress_label, start}, stop,
+                   report);
+  RemoveRunLeftovers(work_dir);  // our run directories, checked or cut short
+  if (!report.interrupted) FinishComparison(dir, settings, jobs, report);
+  report.wall_s = SecondsSince(start);
   return report;
 }
+
+namespace {
+
+// What the shards read so far add up to.
+struct MergedShards {
+  std::optional<CompareSettings> whole;  // the settings, unsharded
+  int count = 0;                         // N of the shards K/N
+  std::map<int, fs::path> by_shard;
+  std::map<long, std::string> rows, timings, failures;  // each file's lines by job index
+  nlohmann::json inputs;  // what the streams of the first shard depended on
+};
+
+// Shard DIR's compare.json, read as settings.
+nlohmann::json ReadShardSettings(const fs::path& dir) {
+  const fs::path file = dir / "compare.json";
+  try {
+    return nlohmann::json::parse(std::ifstream(file));
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(fmt::format("{}: not the settings of intman compare", file.string()));
+  }
+}
+
+// Shard DIR (settings `s`, compare.json `j`) is one of the comparison of the
+// shards before it (the first of them `first`), with the same inputs, and
+// not given twice; throws InputError otherwise.
+void CheckShardBelongs(const fs::path& dir, const fs::path& first, const CompareSettings& s,
+                       const nlohmann::json& j, MergedShards& m) {
+  CompareSettings unsharded = s;
+  unsharded.shard_index = unsharded.shard_count = 1;
+  if (!m.whole) m.whole = unsharded;
+  if (m.whole->ToJson() != unsharded.ToJson())
+    throw InputError(
+        fmt::format("{}: a shard of another comparison than {}", dir.string(), first.string()));
+  if (m.by_shard.empty()) m.inputs = j.value("inputs", nlohmann::json());
+  if (j.value("inputs", nlohmann::json()) != m.inputs)
+    throw InputError(fmt::format(
+        "{}: a shard of the same settings as {} but other inputs (another build of intman, or "
+        "a scenario or policy file that changed in between)",
+        dir.string(), first.string()));
+  if (!m.by_shard.emplace(s.shard_index, dir).second)
+    throw InputError(fmt::format("--merge: shard {}/{} given twice ({} and {})", s.shard_index,
+                                 s.shard_count, m.by_shard[s.shard_index].string(), dir.string()));
+  if (m.count == 0) m.count = s.shard_count;
+  if (s.shard_count != m.count)
+    throw InputError(fmt::format("{}: shard {}/{} among shards of {}", dir.string(), s.shard_index,
+                                 s.shard_count, m.count));
+}
+
+// Shard DIR's rows (every one of its jobs: else InputError), timings and
+// failures, into `m`.
+void AddShardLines(const fs::path& dir, const CompareSettings& s, MergedShards& m) {
+  const std::vector<CompareJob> jobs = PlanJobs(s);
+  const std::map<long, StreamRow> done =
+      ReadDoneRows(dir / "streams.csv", jobs, /*drop_cut_line=*/false);
+  long expected = 0;
+  for (const CompareJob& job : jobs) expected += s.RunsJob(job.index);
+  if (static_cast<long>(done.size()) != expected)
+    throw InputError(
+        fmt::format("{}: shard {}/{} is not finished ({} of {} streams; run it "
+                    "again to finish it)",
+                    dir.string(), s.shard_index, s.shard_count, done.size(), expected));
+  for (const auto& [index, row] : done) m.rows[index] = row.ToCsv();
+  for (const char* name : {"timings.csv", "failures.csv"}) {
+    std::ifstream in(dir / name);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line))
+      if (!line.empty())
+        (std::string(name) == "timings.csv" ? m.timings
+                                            : m.failures)[std::strtol(line.c_str(), nullptr, 10)] =
+            line;
+  }
+}
+
+// Every shard of `shards` read and checked, in their order.
+MergedShards ReadShards(const std::vector<fs::path>& shards, const WorldRegistry& worlds) {
+  MergedShards m;
+  for (const fs::path& dir : shards) {
+    const nlohmann::json j = ReadShardSettings(dir);
+    const CompareSettings s = CompareSettings::FromJson(j, (dir / "compare.json").string(), worlds);
+    CheckShardBelongs(dir, shards.front(), s, j, m);
+    AddShardLines(dir, s, m);
+  }
+  if (static_cast<int>(m.by_shard.size()) != m.count)
+    throw InputError(fmt::format("--merge: {} of the {} shards given", m.by_shard.size(), m.count));
+  return m;
+}
+
+// A hidden directory beside the merge's target, removed unless it was moved
+// into place.
+struct StagedMerge {
+  fs::path target, staging;
+  bool moved = false;
+  ~StagedMerge() {
+    std::error_code ignored;
+    if (!moved) fs::remove_all(staging, ignored);  // made by mkdtemp: ours alone
+  }
+};
+
+// The merged comparison's files in `staging`, as one unsharded run writes
+// them; the report's totals.
+CompareReport WriteMerged(const fs::path& staging, const MergedShards& m) {
+  auto write = [&](const char* name, const std::string& header,
+                   const std::map<long, std::string>& lines) {
+    std::string text = header + "\n";
+    for (const auto& [index, line] : lines) text += line + "\n";
+    WriteTextFile(staging / name, text);
+  };
+  nlohmann::json settings_json = m.whole->ToJson();
+  if (!m.inputs.is_null()) settings_json["inputs"] = m.inputs;
+  WriteTextFile(staging / "compare.json", settings_json.dump(2) + "\n");
+  write("streams.csv", StreamRow::CsvHeader(), m.rows);
+  write("timings.csv", StreamTimings::CsvHeader(), m.timings);
+  write("failures.csv", "index,command,error", m.failures);
+  std::vector<StreamRow> all;
+  CompareReport report;
+  for (const auto& [index, line] : m.rows) {
+    all.push_back(StreamRow::FromCsv(line));
+    report.check_violations += all.back().check_violations;
+    report.world_collisions += all.back().world_collisions;
+    report.failed += all.back().status != "ok";
+  }
+  WriteTables(all, m.whole->base_policy, staging / "tables.csv");
+  report.plots_problem = WritePlots(staging, *m.whole);
+  report.jobs = static_cast<long>(all.size());
+  report.done_before = report.jobs;
+  return report;
+}
+
+}  // namespace
 
 CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& out,
                           const WorldRegistry& worlds, const std::atomic<bool>* stop) {
@@ -581,63 +802,7 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
   if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec)))
     throw InputError(
         fmt::format("{}: exists and is not empty (merge into a new directory)", out.string()));
-  std::optional<CompareSettings> whole;  // the settings, unsharded
-  int count = 0;                         // N of the shards K/N
-  std::map<int, fs::path> by_shard;
-  std::map<long, std::string> rows, timings, failures;
-  nlohmann::json inputs;  // what the streams of the first shard depended on
-  for (const fs::path& dir : shards) {
-    const fs::path file = dir / "compare.json";
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(std::ifstream(file));
-    } catch (const nlohmann::json::exception&) {
-      throw InputError(fmt::format("{}: not the settings of intman compare", file.string()));
-    }
-    CompareSettings s = CompareSettings::FromJson(j, file.string(), worlds);
-    CompareSettings unsharded = s;
-    unsharded.shard_index = unsharded.shard_count = 1;
-    if (!whole) whole = unsharded;
-    if (whole->ToJson() != unsharded.ToJson())
-      throw InputError(fmt::format("{}: a shard of another comparison than {}", dir.string(),
-                                   shards.front().string()));
-    if (by_shard.empty()) inputs = j.value("inputs", nlohmann::json());
-    if (j.value("inputs", nlohmann::json()) != inputs)
-      throw InputError(fmt::format(
-          "{}: a shard of the same settings as {} but other inputs (another build of intman, or "
-          "a scenario or policy file that changed in between)",
-          dir.string(), shards.front().string()));
-    if (!by_shard.emplace(s.shard_index, dir).second)
-      throw InputError(fmt::format("--merge: shard {}/{} given twice ({} and {})", s.shard_index,
-                                   s.shard_count, by_shard[s.shard_index].string(), dir.string()));
-    if (count == 0) count = s.shard_count;
-    if (s.shard_count != count)
-      throw InputError(fmt::format("{}: shard {}/{} among shards of {}", dir.string(),
-                                   s.shard_index, s.shard_count, count));
-    const std::vector<CompareJob> jobs = PlanJobs(s);
-    const std::map<long, StreamRow> done =
-        ReadDoneRows(dir / "streams.csv", jobs, /*drop_cut_line=*/false);
-    long expected = 0;
-    for (const CompareJob& job : jobs) expected += s.RunsJob(job.index);
-    if (static_cast<long>(done.size()) != expected)
-      throw InputError(
-          fmt::format("{}: shard {}/{} is not finished ({} of {} streams; run it "
-                      "again to finish it)",
-                      dir.string(), s.shard_index, s.shard_count, done.size(), expected));
-    for (const auto& [index, row] : done) rows[index] = row.ToCsv();
-    for (const char* name : {"timings.csv", "failures.csv"}) {
-      std::ifstream in(dir / name);
-      std::string line;
-      std::getline(in, line);  // header
-      while (std::getline(in, line))
-        if (!line.empty())
-          (std::string(name) == "timings.csv" ? timings
-                                              : failures)[std::strtol(line.c_str(), nullptr, 10)] =
-              line;
-    }
-  }
-  if (static_cast<int>(by_shard.size()) != count)
-    throw InputError(fmt::format("--merge: {} of the {} shards given", by_shard.size(), count));
+  const MergedShards merged = ReadShards(shards, worlds);
   // Written apart and renamed into place: an interrupted or failed merge
   // leaves no half-merged `out`.
   fs::path target = out.lexically_normal();
@@ -645,45 +810,14 @@ CompareReport MergeShards(const std::vector<fs::path>& shards, const fs::path& o
   const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
   if (ec) throw InputError(fmt::format("{}: cannot create: {}", parent.string(), ec.message()));
-  const fs::path staging = MakeHiddenDirectory(parent, target.filename().string() + ".partial");
-  struct RemoveUnlessMoved {
-    fs::path dir;
-    bool moved = false;
-    ~RemoveUnlessMoved() {
-      std::error_code ignored;
-      if (!moved) fs::remove_all(dir, ignored);  // made by mkdtemp above: ours alone
-    }
-  } staged{staging};
-  auto write = [&](const char* name, const std::string& header,
-                   const std::map<long, std::string>& lines) {
-    std::string text = header + "\n";
-    for (const auto& [index, line] : lines) text += line + "\n";
-    WriteTextFile(staging / name, text);
-  };
-  nlohmann::json settings_json = whole->ToJson();
-  if (!inputs.is_null()) settings_json["inputs"] = inputs;
-  WriteTextFile(staging / "compare.json", settings_json.dump(2) + "\n");
-  write("streams.csv", StreamRow::CsvHeader(), rows);
-  write("timings.csv", StreamTimings::CsvHeader(), timings);
-  write("failures.csv", "index,command,error", failures);
-  std::vector<StreamRow> all;
-  CompareReport report;
-  for (const auto& [index, line] : rows) {
-    all.push_back(StreamRow::FromCsv(line));
-    report.check_violations += all.back().check_violations;
-    report.world_collisions += all.back().world_collisions;
-    report.failed += all.back().status != "ok";
-  }
-  WriteTables(all, whole->base_policy, staging / "tables.csv");
-  report.plots_problem = WritePlots(staging, *whole);
+  StagedMerge staged{target, MakeHiddenDirectory(parent, target.filename().string() + ".partial")};
+  const CompareReport report = WriteMerged(staged.staging, merged);
   if (stop && *stop) throw Interrupted(SIGINT);
   // Onto a missing or empty directory (rename(2) replaces an empty one).
-  if (::rename(staging.c_str(), target.c_str()) != 0)
+  if (::rename(staged.staging.c_str(), target.c_str()) != 0)
     throw InputError(fmt::format("{}: cannot write the merged comparison there: {}",
                                  target.string(), std::strerror(errno)));
   staged.moved = true;
-  report.jobs = static_cast<long>(all.size());
-  report.done_before = report.jobs;
   return report;
 }
 
