@@ -6,6 +6,7 @@
 #include <csignal>
 #include <cstring>
 #include <ctime>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <stdexcept>
@@ -214,6 +215,169 @@ bool IsInterrupted(const OptGapSettings& settings) {
   return settings.interrupted && *settings.interrupted;
 }
 
+// One stream of the comparison, run as bestseq with the probe recording its
+// instances into `out`.
+void RunProbedStream(const ScenarioConfig& base, const OptGapSettings& settings,
+                     NetworkCache& networks, int i, std::vector<OptGapInstance>& out) {
+  const ScenarioConfig sc = StreamScenario(base, settings, i);
+  PreparedRun run = PrepareRun(sc, OptGapConfig(settings), *settings.worlds, networks);
+  run.strategy = std::make_unique<OptGapProbe>(settings, i, sc.seed, out);
+  Execute(run, {});
+}
+
+using StreamFn = std::function<void(int stream, std::vector<OptGapInstance>& out)>;
+
+// A worker's answer to its stream: 'K' and its instances as bytes, 'I' and
+// the one line of an input error, or 'E' and a one-line message.
+std::string StreamAnswer(const StreamFn& run_stream, int i) {
+  static_assert(std::is_trivially_copyable_v<OptGapInstance>);
+  std::string answer;
+  try {
+    std::vector<OptGapInstance> mine;
+    run_stream(i, mine);
+    answer.push_back('K');  // (not = "K": GCC 12 warns falsely on it)
+    answer.append(reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(OptGapInstance));
+  } catch (const InputError& e) {
+    answer.clear();
+    answer.push_back('I');
+    answer += e.what();
+  } catch (const std::exception& e) {
+    answer.clear();
+    answer.push_back('E');
+    answer += e.what();
+  }
+  return answer;
+}
+
+// One worker process per stream, `workers` at a time (processes, not
+// threads: MUMPS and CBC are not known to be thread-safe), each answering
+// with StreamAnswer on its pipe.
+class StreamWorkers {
+ public:
+  StreamWorkers(const OptGapSettings& settings, const StreamFn& run_stream, int workers)
+      : settings_(settings),
+        run_stream_(run_stream),
+        workers_(workers),
+        by_stream_(static_cast<size_t>(settings.streams)) {}
+
+  // Every stream's instances, in the streams' order.
+  std::vector<OptGapInstance> Run() {
+    std::fflush(nullptr);
+    while (next_ < settings_.streams && static_cast<int>(running_.size()) < workers_)
+      Start(next_++);
+    while (!running_.empty()) {
+      StopIfInterrupted();
+      std::vector<pollfd> fds;
+      for (const Worker& w : running_) fds.push_back({w.fd, POLLIN, 0});
+      if (::poll(fds.data(), fds.size(), 100) < 0) {  // a tenth of a second: the flag
+        if (errno == EINTR) continue;
+        StopAll();
+        throw std::runtime_error("optgap: poll failed");
+      }
+      for (size_t k = fds.size(); k-- > 0;)
+        if (fds[k].revents & (POLLIN | POLLHUP | POLLERR)) Read(k);
+    }
+    StopIfInterrupted();
+    std::vector<OptGapInstance> instances;
+    for (auto& mine : by_stream_) instances.insert(instances.end(), mine.begin(), mine.end());
+    return instances;
+  }
+
+ private:
+  struct Worker {
+    int stream = -1;
+    pid_t pid = -1;
+    int fd = -1;
+    std::string bytes;
+  };
+
+  void Start(int i) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("optgap: cannot create a pipe");
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("optgap: cannot start a worker process");
+    if (pid == 0) {
+      ::close(fds[0]);
+      for (const Worker& w : running_) ::close(w.fd);
+      std::signal(SIGINT, SIG_IGN);   // the parent decides, and ends us with SIGKILL
+      std::signal(SIGTERM, SIG_DFL);  // (not the parent's handler)
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() == 1) _exit(3);
+      WriteAllOrExit(fds[1], StreamAnswer(run_stream_, i));
+      std::fflush(nullptr);
+      _exit(0);
+    }
+    ::close(fds[1]);
+    running_.push_back({i, pid, fds[0], {}});
+  }
+
+  // The workers write nothing but their pipe: SIGKILL ends one at once,
+  // whatever it is computing and whatever handler its solvers installed.
+  void StopAll() {
+    for (Worker& w : running_) {
+      ::kill(w.pid, SIGKILL);
+      ::waitpid(w.pid, nullptr, 0);
+      ::close(w.fd);
+    }
+    running_.clear();
+  }
+
+  void StopIfInterrupted() {
+    if (!IsInterrupted(settings_)) return;
+    StopAll();
+    throw Interrupted(static_cast<int>(*settings_.interrupted));
+  }
+
+  // What running_[k] has written; at the end of its answer, its stream is
+  // done and the next one starts.
+  void Read(size_t k) {
+    Worker& w = running_[k];
+    char chunk[65536];
+    const ssize_t n = ::read(w.fd, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) return;
+    if (n > 0) {
+      w.bytes.append(chunk, static_cast<size_t>(n));
+      return;
+    }
+    int status = 0;  // end of the answer: the worker is done
+    ::waitpid(w.pid, &status, 0);
+    ::close(w.fd);
+    const Worker done = std::move(w);
+    running_.erase(running_.begin() + static_cast<long>(k));
+    Take(done, status);
+    if (next_ < settings_.streams) Start(next_++);
+  }
+
+  // The instances of a finished worker's stream; its error, rethrown here.
+  void Take(const Worker& done, int status) {
+    const bool exited = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    if (exited && !done.bytes.empty() && done.bytes[0] == 'I') {
+      StopAll();
+      throw InputError(done.bytes.substr(1));
+    }
+    if (!exited || done.bytes.empty() || done.bytes[0] == 'E' ||
+        (done.bytes.size() - 1) % sizeof(OptGapInstance) != 0) {
+      StopAll();
+      throw std::runtime_error(
+          fmt::format("optgap: stream {} (seed {}): {}", done.stream + 1,
+                      settings_.first_seed + static_cast<uint64_t>(done.stream),
+                      !done.bytes.empty() && done.bytes[0] == 'E'
+                          ? done.bytes.substr(1)
+                          : fmt::format("its worker process ended early (status {})", status)));
+    }
+    std::vector<OptGapInstance>& mine = by_stream_[static_cast<size_t>(done.stream)];
+    mine.resize((done.bytes.size() - 1) / sizeof(OptGapInstance));
+    if (!mine.empty()) std::memcpy(mine.data(), done.bytes.data() + 1, done.bytes.size() - 1);
+  }
+
+  const OptGapSettings& settings_;
+  const StreamFn& run_stream_;
+  int workers_;
+  std::vector<Worker> running_;
+  std::vector<std::vector<OptGapInstance>> by_stream_;
+  int next_ = 0;  // the next stream to start
+};
+
 }  // namespace
 
 std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
@@ -225,134 +389,16 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
   for (int i = 0; i < settings.streams; ++i) StreamScenario(base, settings, i).Validate();
   NetworkCache networks;
   PrepareRun(StreamScenario(base, settings, 0), OptGapConfig(settings), *settings.worlds, networks);
-  auto run_stream = [&](int i, std::vector<OptGapInstance>& out) {
-    const ScenarioConfig sc = StreamScenario(base, settings, i);
-    PreparedRun run = PrepareRun(sc, OptGapConfig(settings), *settings.worlds, networks);
-    run.strategy = std::make_unique<OptGapProbe>(settings, i, sc.seed, out);
-    Execute(run, {});
+  const StreamFn run_stream = [&](int i, std::vector<OptGapInstance>& out) {
+    RunProbedStream(base, settings, networks, i, out);
   };
-
   const int workers = std::min(settings.jobs, settings.streams);
-  std::vector<OptGapInstance> instances;
   if (workers <= 1 && !settings.interrupted) {
+    std::vector<OptGapInstance> instances;
     for (int i = 0; i < settings.streams; ++i) run_stream(i, instances);
     return instances;
   }
-
-  // One worker process per stream, `workers` at a time (processes, not
-  // threads: MUMPS and CBC are not known to be thread-safe). A worker sends
-  // back 'K' and its instances as bytes, 'I' and the one line of an input
-  // error, or 'E' and a one-line message.
-  static_assert(std::is_trivially_copyable_v<OptGapInstance>);
-  struct Worker {
-    int stream = -1;
-    pid_t pid = -1;
-    int fd = -1;
-    std::string bytes;
-  };
-  std::vector<Worker> running;
-  std::vector<std::vector<OptGapInstance>> by_stream(static_cast<size_t>(settings.streams));
-  int next = 0;
-  std::fflush(nullptr);
-  auto start = [&](int i) {
-    int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("optgap: cannot create a pipe");
-    const pid_t pid = fork();
-    if (pid < 0) throw std::runtime_error("optgap: cannot start a worker process");
-    if (pid == 0) {
-      ::close(fds[0]);
-      for (const Worker& w : running) ::close(w.fd);
-      std::signal(SIGINT, SIG_IGN);   // the parent decides, and ends us with SIGKILL
-      std::signal(SIGTERM, SIG_DFL);  // (not the parent's handler)
-      prctl(PR_SET_PDEATHSIG, SIGKILL);
-      if (getppid() == 1) _exit(3);
-      std::string answer;
-      try {
-        std::vector<OptGapInstance> mine;
-        run_stream(i, mine);
-        answer.push_back('K');  // (not = "K": GCC 12 warns falsely on it)
-        answer.append(reinterpret_cast<const char*>(mine.data()),
-                      mine.size() * sizeof(OptGapInstance));
-      } catch (const InputError& e) {
-        answer.clear();
-        answer.push_back('I');
-        answer += e.what();
-      } catch (const std::exception& e) {
-        answer.clear();
-        answer.push_back('E');
-        answer += e.what();
-      }
-      WriteAllOrExit(fds[1], answer);
-      std::fflush(nullptr);
-      _exit(0);
-    }
-    ::close(fds[1]);
-    running.push_back({i, pid, fds[0], {}});
-  };
-  // The workers write nothing but their pipe: SIGKILL ends one at once,
-  // whatever it is computing and whatever handler its solvers installed.
-  auto stop_all = [&] {
-    for (Worker& w : running) {
-      ::kill(w.pid, SIGKILL);
-      ::waitpid(w.pid, nullptr, 0);
-      ::close(w.fd);
-    }
-    running.clear();
-  };
-  auto stop_if_interrupted = [&] {
-    if (!IsInterrupted(settings)) return;
-    stop_all();
-    throw Interrupted(static_cast<int>(*settings.interrupted));
-  };
-  while (next < settings.streams && static_cast<int>(running.size()) < workers) start(next++);
-  while (!running.empty()) {
-    stop_if_interrupted();
-    std::vector<pollfd> fds;
-    for (const Worker& w : running) fds.push_back({w.fd, POLLIN, 0});
-    if (::poll(fds.data(), fds.size(), 100) < 0) {  // a tenth of a second: the flag
-      if (errno == EINTR) continue;
-      stop_all();
-      throw std::runtime_error("optgap: poll failed");
-    }
-    for (size_t k = fds.size(); k-- > 0;) {
-      if (!(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      Worker& w = running[k];
-      char chunk[65536];
-      const ssize_t n = ::read(w.fd, chunk, sizeof chunk);
-      if (n < 0 && errno == EINTR) continue;
-      if (n > 0) {
-        w.bytes.append(chunk, static_cast<size_t>(n));
-        continue;
-      }
-      int status = 0;  // end of the answer: the worker is done
-      ::waitpid(w.pid, &status, 0);
-      ::close(w.fd);
-      const Worker done = std::move(w);
-      running.erase(running.begin() + static_cast<long>(k));
-      const bool exited = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-      if (exited && !done.bytes.empty() && done.bytes[0] == 'I') {
-        stop_all();
-        throw InputError(done.bytes.substr(1));
-      }
-      if (!exited || done.bytes.empty() || done.bytes[0] == 'E' ||
-          (done.bytes.size() - 1) % sizeof(OptGapInstance) != 0) {
-        stop_all();
-        throw std::runtime_error(
-            fmt::format("optgap: stream {} (seed {}): {}", done.stream + 1,
-                        settings.first_seed + static_cast<uint64_t>(done.stream),
-                        !done.bytes.empty() && done.bytes[0] == 'E'
-                            ? done.bytes.substr(1)
-                            : fmt::format("its worker process ended early (status {})", status)));
-      }
-      std::vector<OptGapInstance>& mine = by_stream[static_cast<size_t>(done.stream)];
-      mine.resize((done.bytes.size() - 1) / sizeof(OptGapInstance));
-      if (!mine.empty()) std::memcpy(mine.data(), done.bytes.data() + 1, done.bytes.size() - 1);
-      if (next < settings.streams) start(next++);
-    }
-  }
-  stop_if_interrupted();
-  for (auto& mine : by_stream) instances.insert(instances.end(), mine.begin(), mine.end());
-  return instances;
+  return StreamWorkers(settings, run_stream, workers).Run();
 }
 
 std::vector<OptGapRow> TabulateOptGap(const std::vector<OptGapInstance>& instances, int max_vp) {
@@ -384,8 +430,10 @@ std::vector<OptGapRow> TabulateOptGap(const std::vector<OptGapInstance>& instanc
   return rows;
 }
 
-std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapSettings& settings,
-                                       const std::vector<OptGapInstance>& instances) {
+namespace {
+
+// instances.csv: one row per compared instance.
+std::string InstancesCsv(const std::vector<OptGapInstance>& instances) {
   std::string csv =
       "stream,seed,k,t,n_vp,c_ttr,c_bestseq,c_combined,opt_gap,scheduled_ttr,scheduled_bestseq,"
       "scheduled_combined,combined_joint,time_ttr_s,time_bestseq_s,time_combined_s,"
@@ -402,39 +450,49 @@ std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapS
         in.has_ub ? (in.ub_proven ? "1" : "0") : "",
         in.has_ub ? fmt::format("{:.6g}", in.time_ub_s) : "",
         in.has_ub ? fmt::format("{}", in.ub_nodes) : "");
-  WriteTextFile(out.File("instances.csv"), csv);
+  return csv;
+}
 
+// table.csv: Table 2 by |V_p|, beside the paper's.
+std::string TableCsv(const std::vector<OptGapInstance>& instances, int max_vp) {
   std::string table =
       "n_vp,instances,gap_mean_percent,gap_p90_percent,paper_instances,paper_gap_mean_percent,"
       "paper_gap_p90_percent,bound_instances,bound_gap_mean_percent,bound_gap_p90_percent\n";
   auto opt = [](const auto& v) { return v ? fmt::format("{}", *v) : std::string(); };
-  for (const OptGapRow& r : TabulateOptGap(instances, settings.max_vp))
+  for (const OptGapRow& r : TabulateOptGap(instances, max_vp))
     table += fmt::format("{},{},{:.6g},{:.6g},{},{},{},{},{},{}\n", r.n_vp, r.count,
                          r.gap_mean_percent, r.gap_p90_percent, opt(r.paper_count),
                          opt(r.paper_mean_percent), opt(r.paper_p90_percent), r.bound_count,
                          r.bound_count ? fmt::format("{:.6g}", r.bound_gap_mean_percent) : "",
                          r.bound_count ? fmt::format("{:.6g}", r.bound_gap_p90_percent) : "");
-  WriteTextFile(out.File("table.csv"), table);
+  return table;
+}
 
+// optgap.json: the settings, every seed, and the number of instances.
+nlohmann::json OptGapJson(const OptGapSettings& settings, size_t n_instances) {
   std::vector<uint64_t> seeds;
   for (int i = 0; i < settings.streams; ++i)
     seeds.push_back(settings.first_seed + static_cast<uint64_t>(i));
-  const nlohmann::json meta = {{"program", "intman optgap"},
-                               {"scenario", settings.scenario},
-                               {"rate", settings.rate},
-                               {"streams", settings.streams},
-                               {"seeds", seeds},
-                               {"duration_s", settings.duration_s},
-                               {"horizon_s", settings.horizon_s},
-                               {"max_vp", settings.max_vp},
-                               {"backend", settings.backend},
-                               {"bound", settings.bound},
-                               {"bound_time_limit_s", settings.bound_time_limit_s},
-                               {"instances", instances.size()}};
-  WriteTextFile(out.File("optgap.json"), meta.dump(2) + "\n");
+  return {{"program", "intman optgap"},
+          {"scenario", settings.scenario},
+          {"rate", settings.rate},
+          {"streams", settings.streams},
+          {"seeds", seeds},
+          {"duration_s", settings.duration_s},
+          {"horizon_s", settings.horizon_s},
+          {"max_vp", settings.max_vp},
+          {"backend", settings.backend},
+          {"bound", settings.bound},
+          {"bound_time_limit_s", settings.bound_time_limit_s},
+          {"instances", n_instances}};
+}
 
-  // Fig. 5: per-robot computation time per |V_p|, three boxes a group.
-  std::string data;
+// Fig. 5's boxes: the inline data blocks and the plot command, per-robot
+// computation time per |V_p|, three boxes a group (empty plot: no times).
+struct TimeBoxes {
+  std::string data, plot;
+};
+TimeBoxes ComputationTimeBoxes(const std::vector<OptGapInstance>& instances, int max_vp) {
   struct Series {
     const char* name;
     double OptGapInstance::*time;
@@ -444,48 +502,63 @@ std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapS
   const Series series[] = {{"combined", &OptGapInstance::time_co_s, -0.25, 1},
                            {"bestseq", &OptGapInstance::time_bs_s, 0.0, 2},
                            {"ttr", &OptGapInstance::time_ttr_s, 0.25, 3}};
-  std::string plot;
+  TimeBoxes b;
   for (const Series& ser : series) {
     bool titled = false;
-    for (int n = 1; n <= settings.max_vp; ++n) {
+    for (int n = 1; n <= max_vp; ++n) {
       std::string block;
       for (const OptGapInstance& in : instances) {
         const double per_robot = in.*ser.time / in.n_vp;
         if (in.n_vp == n && per_robot > 0) block += fmt::format("{}\n", per_robot);
       }
       if (block.empty()) continue;
-      data += fmt::format("${}{} << EOD\n{}EOD\n", ser.name, n, block);
-      plot += fmt::format("{}${}{} using ({}):1 with boxplot lt {} {}",
-                          plot.empty() ? "plot " : ", \\\n     ", ser.name, n, n + ser.offset,
-                          ser.colour,
-                          titled ? std::string("notitle") : fmt::format("title '{}'", ser.name));
+      b.data += fmt::format("${}{} << EOD\n{}EOD\n", ser.name, n, block);
+      b.plot += fmt::format("{}${}{} using ({}):1 with boxplot lt {} {}",
+                            b.plot.empty() ? "plot " : ", \\\n     ", ser.name, n, n + ser.offset,
+                            ser.colour,
+                            titled ? std::string("notitle") : fmt::format("title '{}'", ser.name));
       titled = true;
     }
   }
-  std::optional<std::string> problem;
-  if (!plot.empty()) {
-    std::string script = data + kGnuplotTerminal;
-    script +=
-        fmt::format("set output {}\n", GnuplotQuoted(out.File("computation_time.png").string()));
-    script +=
-        fmt::format("set title {} noenhanced\n",
-                    GnuplotQuoted(fmt::format("CPU time per robot, {} at {} robots/lane/s, {} "
-                                              "streams of {} s, {} instances",
-                                              settings.scenario, settings.rate, settings.streams,
-                                              settings.duration_s, instances.size())));
-    script += "set xlabel '|V_p| (robots in the coordinated phase)'\n";
-    script += "set ylabel 'CPU time per robot'\nset logscale y\nset format y '%.0s %cs'\n";
-    script += fmt::format("set xrange [0.4:{}.6]\nset xtics 1\n", settings.max_vp);
-    script +=
-        "set style boxplot outliers pointtype 7\nset pointsize 0.5\nset style fill solid 0.3\n";
-    script += "set boxwidth 0.22\n";
-    script += plot + "\n";
-    fs::path work = out.File("work");
-    fs::create_directories(work);
-    problem = RunGnuplot(script, work);
-    fs::remove_all(work);
-  }
+  return b;
+}
+
+// computation_time.png (Fig. 5), when there are times to plot.
+std::optional<std::string> PlotComputationTime(const OutputDirectory& out,
+                                               const OptGapSettings& settings,
+                                               const std::vector<OptGapInstance>& instances) {
+  const TimeBoxes boxes = ComputationTimeBoxes(instances, settings.max_vp);
+  if (boxes.plot.empty()) return std::nullopt;
+  std::string script = boxes.data + kGnuplotTerminal;
+  script +=
+      fmt::format("set output {}\n", GnuplotQuoted(out.File("computation_time.png").string()));
+  script +=
+      fmt::format("set title {} noenhanced\n",
+                  GnuplotQuoted(fmt::format("CPU time per robot, {} at {} robots/lane/s, {} "
+                                            "streams of {} s, {} instances",
+                                            settings.scenario, settings.rate, settings.streams,
+                                            settings.duration_s, instances.size())));
+  script += "set xlabel '|V_p| (robots in the coordinated phase)'\n";
+  script += "set ylabel 'CPU time per robot'\nset logscale y\nset format y '%.0s %cs'\n";
+  script += fmt::format("set xrange [0.4:{}.6]\nset xtics 1\n", settings.max_vp);
+  script += "set style boxplot outliers pointtype 7\nset pointsize 0.5\nset style fill solid 0.3\n";
+  script += "set boxwidth 0.22\n";
+  script += boxes.plot + "\n";
+  fs::path work = out.File("work");
+  fs::create_directories(work);
+  std::optional<std::string> problem = RunGnuplot(script, work);
+  fs::remove_all(work);
   return problem;
+}
+
+}  // namespace
+
+std::optional<std::string> WriteOptGap(const OutputDirectory& out, const OptGapSettings& settings,
+                                       const std::vector<OptGapInstance>& instances) {
+  WriteTextFile(out.File("instances.csv"), InstancesCsv(instances));
+  WriteTextFile(out.File("table.csv"), TableCsv(instances, settings.max_vp));
+  WriteTextFile(out.File("optgap.json"), OptGapJson(settings, instances.size()).dump(2) + "\n");
+  return PlotComputationTime(out, settings, instances);
 }
 
 }  // namespace intman
