@@ -415,23 +415,40 @@ CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOp
   return run;
 }
 
-int Main(int argc, char** argv) {
-  CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
-  app.require_subcommand(1);
-  const WorldRegistry worlds = BuiltinWorlds();
-  RunCommandOptions o;
-  CLI::App* run = AddRunCommand(app, worlds, o);
+// The policies subcommand: every crossing-order policy with its parameters,
+// and the world-driven baselines (--names: the policies' names alone).
+struct PoliciesCommand {
+  CLI::App* app = nullptr;
+  bool names_only = false;
+};
+void AddPoliciesCommand(CLI::App& app, const WorldRegistry& worlds, PoliciesCommand& c) {
+  c.app = app.add_subcommand("policies", "List the crossing-order policies, with what each does");
+  c.app->add_flag("--names", c.names_only,
+                  fmt::format("Print the crossing-order policies' names only, one per line "
+                              "(not the baseline {})",
+                              fmt::join(WorldDrivenPolicies(worlds), ", ")));
+}
+int ListPolicies(const WorldRegistry& worlds, bool names_only) {
+  const PolicyRegistry registry = BuiltinPolicies();
+  for (const PolicyEntry& e : registry.entries()) {
+    if (names_only) {
+      std::cout << e.name << '\n';
+      continue;
+    }
+    std::cout << fmt::format("{:<8} {}\n", e.name, e.description);
+    for (const auto& [key, what] : e.parameters)
+      std::cout << fmt::format("{:>10}=  {}\n", key, what);
+  }
+  if (!names_only) {
+    std::cout << "\nBaseline without IntMan's controller:\n";
+    for (const WorldEntry& e : worlds.entries())
+      if (e.world_driven()) std::cout << fmt::format("{} {}\n", e.policy, e.description);
+  }
+  return 0;
+}
+
+CLI::App* AddReplayCommand(CLI::App& app, ReplayOptions& ro) {
   const std::vector<std::string> solvers = TrajectorySolverNames();
-  auto* policies =
-      app.add_subcommand("policies", "List the crossing-order policies, with what each does");
-  bool policy_names_only = false;
-  policies->add_flag("--names", policy_names_only,
-                     fmt::format("Print the crossing-order policies' names only, one per line "
-                                 "(not the baseline {})",
-                                 fmt::join(WorldDrivenPolicies(worlds), ", ")));
-  auto* worlds_cmd = app.add_subcommand(
-      "worlds", "List the worlds a run can be made in (--backend), with what each is");
-  ReplayOptions ro;
   auto* replay =
       app.add_subcommand("replay", "Solve saved trajectory problems (problems.jsonl) again");
   replay->add_option("file", ro.file, "A problems.jsonl written by run --save-problems")
@@ -449,13 +466,12 @@ int Main(int argc, char** argv) {
   replay->add_option("--every", ro.every, "Solve every k-th problem of the file only")
       ->check(CLI::PositiveNumber);
   replay->add_flag("--quiet", ro.quiet, "Print only disagreements and the total");
-  const ScenarioCommand scenario_cmd = AddScenarioCommand(app, &g_interrupted);
-  const RenderCommand render_cmd = AddRenderCommand(app, &g_interrupted);
-  const CompareCommand compare_cmd = AddCompareCommand(app, worlds);
-  const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
-  const MocapCommand mocap_cmd = AddMocapCommand(app);
+  return replay;
+}
 
-  // CLI11 answers a mistyped command with "A subcommand is required": name it.
+// CLI11 answers a mistyped command with "A subcommand is required": name it,
+// with the commands there are (false: every command word is one of them).
+bool RefusedUnknownCommand(CLI::App& app, int argc, char** argv) {
   CLI::App* level = &app;
   std::string path = "intman";
   for (int i = 1; i < argc && argv[i][0] != '-'; ++i) {
@@ -471,11 +487,33 @@ int Main(int argc, char** argv) {
       std::cerr << fmt::format(
           "intman: error: unknown command '{}' (commands of {}: {}; see {} --help)\n", argv[i],
           path, fmt::join(names, ", "), path);
-      return 2;
+      return true;
     }
     level = found;
     path += " " + found->get_name();
   }
+  return false;
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
+  app.require_subcommand(1);
+  const WorldRegistry worlds = BuiltinWorlds();
+  RunCommandOptions o;
+  AddRunCommand(app, worlds, o);
+  PoliciesCommand policies;
+  AddPoliciesCommand(app, worlds, policies);
+  auto* worlds_cmd = app.add_subcommand(
+      "worlds", "List the worlds a run can be made in (--backend), with what each is");
+  ReplayOptions ro;
+  CLI::App* replay = AddReplayCommand(app, ro);
+  const ScenarioCommand scenario_cmd = AddScenarioCommand(app, &g_interrupted);
+  const RenderCommand render_cmd = AddRenderCommand(app, &g_interrupted);
+  const CompareCommand compare_cmd = AddCompareCommand(app, worlds);
+  const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
+  const MocapCommand mocap_cmd = AddMocapCommand(app);
+
+  if (RefusedUnknownCommand(app, argc, argv)) return 2;
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -486,24 +524,7 @@ int Main(int argc, char** argv) {
     std::cerr << "intman: error: " << e.what() << " (see --help)\n";
     return 2;
   }
-  if (*policies) {
-    const PolicyRegistry registry = BuiltinPolicies();
-    for (const PolicyEntry& e : registry.entries()) {
-      if (policy_names_only) {
-        std::cout << e.name << '\n';
-        continue;
-      }
-      std::cout << fmt::format("{:<8} {}\n", e.name, e.description);
-      for (const auto& [key, what] : e.parameters)
-        std::cout << fmt::format("{:>10}=  {}\n", key, what);
-    }
-    if (!policy_names_only) {
-      std::cout << "\nBaseline without IntMan's controller:\n";
-      for (const WorldEntry& e : worlds.entries())
-        if (e.world_driven()) std::cout << fmt::format("{} {}\n", e.policy, e.description);
-    }
-    return 0;
-  }
+  if (*policies.app) return ListPolicies(worlds, policies.names_only);
   if (*worlds_cmd) return ListWorlds(worlds);
   // The commands that stage outputs poll the interrupt and unwind, removing
   // what they staged (run does so itself; compare and optgap install their
