@@ -142,6 +142,7 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
   if (!geometry_.has_lane(params.lane)) throw std::invalid_argument("robot on unknown lane");
   RobotRecord rec;
   rec.params = params;
+  rec.junction = junction_;
   rec.t_tentative = t_tentative;
   rec.t_arrival = t;
   rec.arrival_state = state;

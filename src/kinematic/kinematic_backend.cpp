@@ -15,11 +15,14 @@ class KinematicBackend final : public Backend {
 
   WorldSample Start(const RunClock&) override { return Sample(); }
 
-  RobotReport Admit(const RobotParams& params, RobotState state) override {
+  // One junction's world: a robot leaves the RoI at the end of its first leg.
+  RobotReport Admit(const RobotParams& params, RobotState state,
+                    const std::vector<RouteLeg>& route) override {
     const auto& lane = geometry_.lane(params.lane);
     robots_.push_back({params,
                        {-lane.approach_length_m, state.v},
-                       lane.intersection_length_m + lane.exit_length_m});
+                       lane.intersection_length_m + lane.exit_length_m,
+                       route.empty() ? std::string() : route.front().junction});
     return Report(robots_.back());
   }
 
@@ -42,9 +45,10 @@ class KinematicBackend final : public Backend {
     RobotParams params;
     RobotState state;
     double roi_end_m;  // w + e: the front leaves the RoI here
+    std::string junction;
   };
   static RobotReport Report(const Robot& r) {
-    return {r.params.id, r.params.lane, r.state, std::nullopt};
+    return {r.params.id, r.params.lane, r.state, std::nullopt, r.junction};
   }
   WorldSample Sample() const {
     WorldSample out;

@@ -381,7 +381,7 @@ WorldSample LabBackend::Start(const RunClock& clock) {
   return s;
 }
 
-RobotReport LabBackend::Admit(const RobotParams&, RobotState) {
+RobotReport LabBackend::Admit(const RobotParams&, RobotState, const std::vector<RouteLeg>&) {
   throw std::logic_error("lab: robots enter on their own (EntryRequest), not through Admit");
 }
 
@@ -748,6 +748,7 @@ std::vector<RobotReport> LabBackend::Reports() const {
     RobotReport rep;
     rep.id = r.crossing.id;
     rep.lane = r.lane;
+    rep.junction = junction_;
     rep.state.x = r.x + geometry_.lane(r.lane).zone_entry_offset_m;
     rep.state.v = r.v_cmd;
     rep.pose = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);

@@ -43,13 +43,14 @@
 #include <random>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "world/backend.hpp"
 #include "lab/lab_config.hpp"
 #include "lab/lab_transport.hpp"
 #include "mocap/mocap_tracker.hpp"
 #include "network/lab_circuit.hpp"
+#include "world/backend.hpp"
 
 namespace intman::lab {
 
@@ -102,12 +103,15 @@ class LabBackend : public Backend {
   ClockKind clock() const override { return transport_->clock(); }
   bool reports_world_state() const override { return true; }
   WorldSample Start(const RunClock& clock) override;
-  RobotReport Admit(const RobotParams& params, RobotState state) override;
+  RobotReport Admit(const RobotParams& params, RobotState state,
+                    const std::vector<RouteLeg>& route) override;
   WorldSample Step(const PlanTable& plans, double until_s) override;
   void AnswerEntry(int robot, bool granted) override;
   void Shutdown() override;
 
   void SetLogDirectory(const std::filesystem::path& dir);
+  // The id of the junction that the circuit surrounds, which the reports carry.
+  void SetJunction(std::string junction) { junction_ = std::move(junction); }
   // Set (by a signal handler) to trigger an e-stop.
   void SetEStopFlag(const volatile std::sig_atomic_t* flag) { estop_flag_ = flag; }
   void TriggerEStop() { estop_requested_ = true; }
@@ -173,6 +177,7 @@ class LabBackend : public Backend {
   std::set<int> blocked_lanes_;  // lanes no robot may enter: a held robot is in the way  // by exit
                                  // lane: the lab robot in its merge (0: none)
   const volatile std::sig_atomic_t* estop_flag_ = nullptr;
+  std::string junction_;  // RobotReport::junction
   bool estop_requested_ = false;
   std::optional<double> estop_t_;
   std::ofstream log_, poses_, visits_, robots_csv_;

@@ -126,8 +126,10 @@ std::unique_ptr<lab::LabBackend> Lab::Make(const PreparedRun& run,
   if (!transport) transport = Transport(run, circuit);
   if (!record.empty())
     transport = lab::MakeRecordingTransport(std::move(transport), record, LabSessionIdentity(run));
-  return std::make_unique<lab::LabBackend>(*config_, run.geometry(), circuit, params,
-                                           std::move(transport), run.spec.sim_step_s);
+  auto backend = std::make_unique<lab::LabBackend>(*config_, run.geometry(), circuit, params,
+                                                   std::move(transport), run.spec.sim_step_s);
+  backend->SetJunction(run.network->intersection().junction_id);
+  return backend;
 }
 
 // A run with an output directory records its session there, to be replayed
@@ -191,7 +193,7 @@ const lab::LabConfig& LabConfigOf(const PreparedRun& run) { return LabOf(run).co
 std::shared_ptr<const LabCircuit> MakeLabCircuit(const PreparedRun& run) {
   const lab::LabConfig& config = LabConfigOf(run);
   try {
-    return std::make_shared<const LabCircuit>(run.network->intersection, config.ring_spur_m);
+    return std::make_shared<const LabCircuit>(run.network->intersection(), config.ring_spur_m);
   } catch (const std::invalid_argument& e) {
     throw InputError(fmt::format("{}: {}", config.source_path, e.what()));
   }

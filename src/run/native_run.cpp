@@ -45,7 +45,7 @@ class WorldDrivenLoop final : private LoopSteps {
                   const std::vector<TentativeRobot>& stream, const RunSpec& spec,
                   const std::vector<RunObserver*>& observers)
       : geometry_(geometry), frame_(backend, stream, spec, observers), monitor_(geometry) {
-    for (const auto& r : stream) tentative_[r.params.id] = r.t_tentative;
+    for (const auto& r : stream) tentative_[r.params.id] = &r;
     horizon_steps_ = std::llround(frame_.settings.controller.horizon_s / frame_.settings.step_s);
   }
   RunResult Run();
@@ -63,9 +63,9 @@ class WorldDrivenLoop final : private LoopSteps {
   const Geometry& geometry_;
   RunFrame frame_;
   SafetyMonitor monitor_;
-  long long horizon_steps_ = 0;         // T_h in steps
-  std::map<int, double> tentative_;     // robot -> t_tentative
-  std::map<int, RobotRecord> records_;  // as a controller's, from SUMO's states
+  long long horizon_steps_ = 0;                     // T_h in steps
+  std::map<int, const TentativeRobot*> tentative_;  // robot -> its entry in the stream
+  std::map<int, RobotRecord> records_;              // as a controller's, from SUMO's states
   std::map<int, Track> tracks_;
   int requested_ = 0;               // insertions asked of SUMO
   std::vector<RobotReport> shown_;  // the robots of the previous sample, rows still to write
@@ -94,7 +94,9 @@ void WorldDrivenLoop::RecordArrivals(double t, const std::vector<RobotArrival>& 
   for (const RobotArrival& a : arrivals) {
     RobotRecord& r = records_[a.params.id];
     r.params = a.params;
-    r.t_tentative = tentative_.at(a.params.id);
+    const TentativeRobot& tentative = *tentative_.at(a.params.id);
+    r.t_tentative = tentative.t_tentative;
+    if (!tentative.route.empty()) r.junction = tentative.route.front().junction;
     r.t_arrival = t;
     r.arrival_state = a.state;
     r.phase = Phase::kCoordinated;  // SUMO's own logic from the start (native_run.hpp)
@@ -151,7 +153,8 @@ bool WorldDrivenLoop::Complete(double t) const {
 // SUMO inserts each robot when its own insertion rules allow.
 void WorldDrivenLoop::BeforeWorldStep(double t) {
   frame_.queues.HandOver(t, [&](int lane, const TentativeRobot& cand) {
-    frame_.world.Admit(cand.params, {-geometry_.lane(lane).approach_length_m, cand.v_initial});
+    frame_.world.Admit(cand.params, {-geometry_.lane(lane).approach_length_m, cand.v_initial},
+                       cand.route);
     ++requested_;
     return true;
   });

@@ -6,7 +6,7 @@
 
 #include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
-#include "network/footprint_clearance.hpp"
+#include "network/network.hpp"
 #include "run/native_run.hpp"
 #include "run/run_loop.hpp"
 #include "util/data_paths.hpp"
@@ -21,12 +21,12 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
   if (auto it = networks_.find(key); it != networks_.end()) return it->second;
   auto network = std::make_shared<PreparedNetwork>();
   network->net_file = net_file;
-  network->intersection = LoadSumoIntersection(net_file);
-  SumoIntersection& intersection = network->intersection;
-  for (const auto& lane : intersection.geometry.lanes())
-    if (sc.robots.width_m > lane.width_m + 1e-9)
-      throw InputError(fmt::format("{}: robots.width_m: {} m is wider than lane {} ({} m)",
-                                   sc.source_path, sc.robots.width_m, lane.id, lane.width_m));
+  network->network = LoadNetwork(net_file);
+  for (const SumoIntersection& junction : network->network.junctions)
+    for (const auto& lane : junction.geometry.lanes())
+      if (sc.robots.width_m > lane.width_m + 1e-9)
+        throw InputError(fmt::format("{}: robots.width_m: {} m is wider than lane {} ({} m)",
+                                     sc.source_path, sc.robots.width_m, lane.id, lane.width_m));
   // Rigid bodies on the network's bends: pad the conflict zones and the
   // rear-end gap so that the 1-D model keeps SUMO's posed rectangles apart.
   // Tracking errors up to b (paper §VI): a robot's true front lies within b
@@ -34,14 +34,7 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
   // grown by b at both ends. Planning with L̂ = L + 2b: each conflict zone
   // starts b earlier and ends b later, and (6) keeps 2b more.
   try {
-    FootprintClearances clearances =
-        ComputeFootprintClearances(intersection, sc.robots.length_m, sc.robots.width_m);
-    for (LaneClearance& c : clearances.lanes) {
-      c.entry_padding_m += b;
-      c.exit_padding_m += b;
-      c.rear_end_clearance_m += 2 * b;
-    }
-    ApplyFootprintClearances(intersection, clearances);
+    ApplyRobotFootprint(network->network, sc.robots.length_m, sc.robots.width_m, b);
   } catch (const std::invalid_argument& e) {
     throw InputError(fmt::format("{}: robots {} m x {} m (tracking error bound {} m) on {}: {}",
                                  sc.source_path, sc.robots.length_m, sc.robots.width_m, b, net_file,
@@ -120,7 +113,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
   run.strategy = MakeStrategy(sc, entry);
   run.network = networks.Get(sc);
   run.world->Check(run);
-  CheckApproaches(sc, run.network->intersection.geometry);
+  CheckApproaches(sc, run.geometry());
   // The robots: the scenario's route file (a generated scenario directory, or
   // one's own SUMO routes) or its traffic drawn with its seed.
   const std::string rates_option = c.RatesOption();
@@ -128,7 +121,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
     throw InputError(rates_option + ": the robots of this scenario come from its route file " +
                      sc.routes +
                      "; generate a scenario with other rates instead (intman scenario generate)");
-  if (run.world->uses_stream()) run.stream = LoadStream(sc, run.network->intersection);
+  if (run.world->uses_stream()) run.stream = LoadStream(sc, run.network->network);
   run.spec = MakeSpec(run);
   try {
     run.solver = MakeSolver(c.solver);
@@ -169,7 +162,7 @@ RunResult RunPrepared(PreparedRun& run, Backend& backend,
                       const std::vector<RunObserver*>& observers) {
   if (run.world_driven())
     return RunWorldDrivenStream(run.geometry(), backend, run.stream, run.spec, observers);
-  return RunStream(run.geometry(), backend, *run.solver, *run.strategy, run.stream, run.spec,
+  return RunStream(run.network->network, backend, *run.solver, *run.strategy, run.stream, run.spec,
                    observers);
 }
 

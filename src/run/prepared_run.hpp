@@ -12,6 +12,7 @@
 #include "demand/stream_generator.hpp"
 #include "intman/coordination_strategy.hpp"
 #include "intman/trajectory_solver.hpp"
+#include "network/network.hpp"
 #include "network/sumo_network.hpp"
 #include "run/run_config.hpp"
 #include "run/run_observer.hpp"
@@ -22,11 +23,13 @@
 
 namespace intman {
 
-// A network's intersection, with the footprint clearances of one robot size
-// applied (docs/design.md §2.3: the 1-D model then keeps SUMO's rectangles apart).
+// A network's managed junctions, with the footprint clearances of one robot
+// size applied (docs/design.md §2.3: the 1-D model then keeps SUMO's rectangles apart).
 struct PreparedNetwork {
   std::string net_file;
-  SumoIntersection intersection;
+  Network network;  // one junction until issue 32 (LoadNetwork refuses several)
+  // The only junction, for what runs on one.
+  const SumoIntersection& intersection() const { return network.junctions.front(); }
 };
 
 // Prepared networks by (network file, robot length, robot width).
@@ -57,7 +60,7 @@ struct PreparedRun {
   // The policy, as the controller's strategy; null for a baseline that runs
   // without the controller (sumo-native).
   std::unique_ptr<CoordinationStrategy> strategy;
-  const Geometry& geometry() const { return network->intersection.geometry; }
+  const Geometry& geometry() const { return network->intersection().geometry; }
   bool world_driven() const { return !strategy; }
 };
 

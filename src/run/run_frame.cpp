@@ -80,9 +80,10 @@ WorldSample WorldLink::Start() {
   return backend_.Start(*clock_);
 }
 
-RobotReport WorldLink::Admit(const RobotParams& params, RobotState state) {
+RobotReport WorldLink::Admit(const RobotParams& params, RobotState state,
+                             const std::vector<RouteLeg>& route) {
   const ScopedTimer timer(backend_s_);
-  return backend_.Admit(params, state);
+  return backend_.Admit(params, state, route);
 }
 
 void WorldLink::AnswerEntry(int robot, bool granted) {

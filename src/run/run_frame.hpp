@@ -87,7 +87,8 @@ class WorldLink {
   const Backend& backend() const { return backend_; }
   bool steady() const { return kind_ == ClockKind::kSteady; }
   WorldSample Start();
-  RobotReport Admit(const RobotParams& params, RobotState state);
+  RobotReport Admit(const RobotParams& params, RobotState state,
+                    const std::vector<RouteLeg>& route);
   void AnswerEntry(int robot, bool granted);
   // The world to t_next, each robot following its plan; on a steady clock,
   // a step whose commands go out after t_next is a missed deadline.

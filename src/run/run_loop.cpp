@@ -61,18 +61,42 @@ JunctionControl::JunctionControl(const Geometry& geometry, const LoopSettings& s
       [&observers](const TrajectoryProblem& p, const SolveResult& r) { observers.OnSolve(p, r); });
 }
 
-RunLoop::RunLoop(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+namespace {
+
+// The network's only junction: the loop's lanes, queues and monitor are one
+// junction's until issue 32.
+const SumoIntersection& OnlyJunction(const Network& network) {
+  if (network.junctions.size() != 1)
+    throw std::invalid_argument(
+        "the run loop manages one junction (issue 32 lifts it); the network has " +
+        std::to_string(network.junctions.size()));
+  return network.junctions.front();
+}
+
+// The control of every managed junction, each robot's record naming its junction.
+JunctionControl& AddControls(JunctionControls& controls, const Network& network,
+                             const LoopSettings& settings, const TrajectorySolver& solver,
+                             CoordinationStrategy& strategy, const TrajectorySolver* fallback,
+                             RunObserver& observers) {
+  const SumoIntersection& only = OnlyJunction(network);
+  auto [it, added] = controls.try_emplace(only.junction_id, only.geometry, settings, solver,
+                                          strategy, fallback, observers);
+  it->second.controller.SetJunction(only.junction_id);
+  return it->second;
+}
+
+}  // namespace
+
+RunLoop::RunLoop(const Network& network, Backend& backend, const TrajectorySolver& solver,
                  CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
                  const RunSpec& spec, const std::vector<RunObserver*>& observers)
-    : geometry_(geometry),
+    : geometry_(OnlyJunction(network).geometry),
       frame_(backend, stream, spec, observers),
       world_state_(backend.reports_world_state()),
       period_s_(CoordinationPeriod(frame_.settings)),
       fallback_solver_(MakeFallbackSolver(frame_.settings.fallback_solver, solver)),
-      junction_(junctions_
-                    .try_emplace(kRunJunction, geometry, frame_.settings, solver, strategy,
-                                 fallback_solver_.get(), frame_.observers)
-                    .first->second) {
+      junction_(AddControls(junctions_, network, frame_.settings, solver, strategy,
+                            fallback_solver_.get(), frame_.observers)) {
   frame_.summary.SetSolvers(solver.name(),
                             fallback_solver_ ? fallback_solver_->name() : std::string("none"));
 }
@@ -105,6 +129,17 @@ void RunLoop::Sample(double t, WorldSample& sample) {
         o.id, frame_.settings.plan_from_predictions ? r.StateAt(t) : PlanningState(r, t, o));
     std::erase(pending_entries_, o.id);  // it has entered
   }
+}
+
+// The control of a robot's first junction (route[0].junction); a robot
+// without one (a stream drawn on a bare geometry) is the only junction's.
+JunctionControl& RunLoop::ControlOf(const std::vector<RouteLeg>& route) {
+  if (route.empty()) return junction_;
+  const auto it = junctions_.find(route.front().junction);
+  if (it != junctions_.end()) return it->second;
+  if (junctions_.size() == 1 && route.front().junction.empty()) return junction_;
+  throw std::invalid_argument("robot for junction '" + route.front().junction +
+                              "', which the run does not manage");
 }
 
 const RobotState* RunLoop::PlanningStateOf(int id) const {
@@ -185,8 +220,8 @@ bool RunLoop::Grants(const EntryRequest& q, double t) const {
 // Admission (docs/design.md §3.2): at the first step at or after the tentative time at
 // which (6) holds against the previous robot of the lane; lanes queue in order.
 void RunLoop::AdmitFromQueues(double t) {
-  IntersectionController& c = junction_.controller;
   frame_.queues.HandOver(t, [&](int lane, const TentativeRobot& cand) {
+    IntersectionController& c = ControlOf(cand.route).controller;
     const RobotState entry{-geometry_.lane(lane).approach_length_m, cand.v_initial};
     if (auto leader = c.LastOnLane(lane)) {
       const RobotState* planned = PlanningStateOf(*leader);
@@ -194,7 +229,7 @@ void RunLoop::AdmitFromQueues(double t) {
       if (c.AdmissionSlack(cand.params, t, entry, leader_now, c.robot(*leader).params.length_m) < 0)
         return false;
     }
-    in_roi_.push_back(frame_.world.Admit(cand.params, entry));
+    in_roi_.push_back(frame_.world.Admit(cand.params, entry, cand.route));
     c.Admit(cand.params, cand.t_tentative, t, entry);
     state_of_.emplace_back(cand.params.id, entry);
     ++frame_.result.robots_admitted;
@@ -260,10 +295,10 @@ RunResult RunLoop::Finish(long long steps) {
   return frame_.Finish(c.robots(), junction_.monitor.counts());
 }
 
-RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+RunResult RunStream(const Network& network, Backend& backend, const TrajectorySolver& solver,
                     CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
                     const RunSpec& spec, const std::vector<RunObserver*>& observers) {
-  return RunLoop(geometry, backend, solver, strategy, stream, spec, observers).Run();
+  return RunLoop(network, backend, solver, strategy, stream, spec, observers).Run();
 }
 
 }  // namespace intman

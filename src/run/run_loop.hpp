@@ -11,6 +11,7 @@
 #include "demand/stream_generator.hpp"
 #include "intman/intersection_controller.hpp"
 #include "intman/safety_monitor.hpp"
+#include "network/network.hpp"
 #include "run/run_frame.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
@@ -20,7 +21,9 @@ namespace intman {
 
 // Runs the stream on the backend and tells each observer what happens
 // (run_observer.hpp); the outputs of docs/design.md §10 are observers (run_outputs.hpp).
-RunResult RunStream(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+// The network's every managed junction gets its own control; the loop runs
+// one junction until issue 32 (std::invalid_argument for several).
+RunResult RunStream(const Network& network, Backend& backend, const TrajectorySolver& solver,
                     CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
                     const RunSpec& spec, const std::vector<RunObserver*>& observers);
 
@@ -33,11 +36,8 @@ struct JunctionControl {
   SafetyMonitor monitor;
 };
 
-// Every managed junction's control, by junction id. A run manages one
-// junction today (kRunJunction: the geometry carries no id of its own); a
-// network of junctions adds an entry per junction.
+// Every managed junction's control, by junction id (SumoIntersection::junction_id).
 using JunctionControls = std::map<std::string, JunctionControl>;
-inline constexpr const char* kRunJunction = "junction";
 
 // The loop of a run whose controller plans every robot (RunStream). Each
 // step: sample (the world's robots and the states to plan from) ->
@@ -47,7 +47,7 @@ inline constexpr const char* kRunJunction = "junction";
 // world-driven loop.
 class RunLoop final : private LoopSteps {
  public:
-  RunLoop(const Geometry& geometry, Backend& backend, const TrajectorySolver& solver,
+  RunLoop(const Network& network, Backend& backend, const TrajectorySolver& solver,
           CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,
           const RunSpec& spec, const std::vector<RunObserver*>& observers);
   RunResult Run();  // once
@@ -69,6 +69,7 @@ class RunLoop final : private LoopSteps {
   bool Complete(double t) const;
   RunResult Finish(long long steps);
   const RobotState* PlanningStateOf(int id) const;
+  JunctionControl& ControlOf(const std::vector<RouteLeg>& route);
 
   const Geometry& geometry_;
   RunFrame frame_;
@@ -77,7 +78,7 @@ class RunLoop final : private LoopSteps {
   std::unique_ptr<TrajectorySolver> fallback_solver_;
   JunctionControls junctions_;
   // The run's only junction, which every lane approaches (a network of
-  // junctions looks a robot's junction up instead).
+  // junctions looks a robot's junction up instead, as ControlOf does).
   JunctionControl& junction_;
   int next_coordination_ = 1;         // the next coordinated phase k to compute
   std::vector<int> pending_entries_;  // granted an entry that has not come yet

@@ -4,8 +4,8 @@
 
 #include <string_view>
 
-#include "sumo/sumo_backend_factories.hpp"
 #include "network/sumo_contract.hpp"
+#include "sumo/sumo_backend_factories.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -61,6 +61,10 @@ void CheckUserSumoOptions(const SumoBackendOptions& o) {
 
 std::unique_ptr<Backend> MakeSumoBackend(const SumoIntersection& net,
                                          const SumoBackendOptions& options) {
+  return MakeSumoBackend(NetworkOf(net, options.net_file), options);
+}
+
+std::unique_ptr<Backend> MakeSumoBackend(const Network& net, const SumoBackendOptions& options) {
   CheckUserSumoOptions(options);
   if (options.connection == SumoConnection::kLibsumo) return MakeLibsumoBackend(net, options);
   return MakeTraciBackend(net, options);

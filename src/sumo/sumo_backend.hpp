@@ -26,8 +26,9 @@
 #include <string>
 #include <vector>
 
-#include "world/backend.hpp"
+#include "network/network.hpp"
 #include "network/sumo_network.hpp"
+#include "world/backend.hpp"
 
 namespace intman {
 
@@ -78,6 +79,10 @@ struct SumoBackendOptions {
 // simulation is already running in this process. Once it runs, whatever SUMO
 // throws at a command or a step is a WorldError "SUMO: t = 12.0 s, robot 7:
 // <what SUMO said>".
+// The world has its own copy of the network: every managed junction's lanes
+// (a robot's route of several legs is a SUMO route of several edges).
+std::unique_ptr<Backend> MakeSumoBackend(const Network& net, const SumoBackendOptions& options);
+// The network of one intersection (NetworkOf).
 std::unique_ptr<Backend> MakeSumoBackend(const SumoIntersection& net,
                                          const SumoBackendOptions& options);
 

@@ -6,9 +6,7 @@
 
 namespace intman {
 
-std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
-                                            const SumoBackendOptions& options);
-std::unique_ptr<Backend> MakeTraciBackend(const SumoIntersection& net,
-                                          const SumoBackendOptions& options);
+std::unique_ptr<Backend> MakeLibsumoBackend(const Network& net, const SumoBackendOptions& options);
+std::unique_ptr<Backend> MakeTraciBackend(const Network& net, const SumoBackendOptions& options);
 
 }  // namespace intman

@@ -60,8 +60,7 @@ void StopFilteringCerr() {
 
 }  // namespace
 
-std::unique_ptr<Backend> MakeLibsumoBackend(const SumoIntersection& net,
-                                            const SumoBackendOptions& options) {
+std::unique_ptr<Backend> MakeLibsumoBackend(const Network& net, const SumoBackendOptions& options) {
   if (g_libsumo_running.exchange(true))
     throw std::logic_error(
         "libsumo runs one simulation per process and one is running; shut it down first, or "

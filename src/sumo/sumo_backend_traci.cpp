@@ -47,8 +47,7 @@ void AttachToSumo(const SumoBackendOptions& options) {
 
 }  // namespace
 
-std::unique_ptr<Backend> MakeTraciBackend(const SumoIntersection& net,
-                                          const SumoBackendOptions& options) {
+std::unique_ptr<Backend> MakeTraciBackend(const Network& net, const SumoBackendOptions& options) {
   std::string name;
   try {
     if (options.connection == SumoConnection::kTraciAttach) {

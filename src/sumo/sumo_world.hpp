@@ -17,11 +17,13 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
+#include "network/lane_path_shape.hpp"
+#include "network/network.hpp"
 #include "sumo/sumo_backend.hpp"
 #include "sumo/sumo_messages.hpp"
-#include "network/lane_path_shape.hpp"
 #include "util/input_error.hpp"
 
 namespace intman::sumo_detail {
@@ -67,8 +69,11 @@ template <class Api>
 class SumoWorld final : public Backend {
  public:
   // `start` starts or connects to SUMO; `close` ends it.
-  SumoWorld(const SumoIntersection& net, const SumoBackendOptions& options, std::string name)
-      : net_(net), options_(options), name_(std::move(name)), dt_(options.step_s) {}
+  SumoWorld(Network network, const SumoBackendOptions& options, std::string name)
+      : network_(std::move(network)),
+        options_(options),
+        name_(std::move(name)),
+        dt_(options.step_s) {}
 
   ~SumoWorld() override { Shutdown(); }
 
@@ -87,14 +92,23 @@ class SumoWorld final : public Backend {
     return out;
   }
 
-  RobotReport Admit(const RobotParams& params, RobotState state) override {
-    auto it = lanes_.find(params.lane);
+  // A robot of one leg takes its lane's route; one of several legs, the
+  // route of its edges (RouteEdges), added once per distinct edge list.
+  RobotReport Admit(const RobotParams& params, RobotState state,
+                    const std::vector<RouteLeg>& route) override {
+    // No junction named (a stream drawn on a bare geometry): the first one's.
+    const std::string junction = route.empty() || route.front().junction.empty()
+                                     ? network_.junctions.front().junction_id
+                                     : route.front().junction;
+    auto it = lanes_.find({junction, params.lane});
     if (it == lanes_.end())
-      throw std::logic_error(
-          fmt::format("SUMO backend: robot {} on unknown lane {}", params.id, params.lane));
+      throw std::logic_error(fmt::format("SUMO backend: robot {} on unknown lane {} of '{}'",
+                                         params.id, params.lane, junction));
     const LaneInfo& lane = it->second;
     const std::string type = Call(params.id, [&] { return VehicleTypeFor(params, *lane.path); });
-    pending_.push_back({params, state, type});
+    std::string sumo_route = lane.route;
+    if (route.size() > 1) sumo_route = Call(params.id, [&] { return RouteOf(route); });
+    pending_.push_back({params, state, type, &lane, std::move(sumo_route), junction});
     // sumo-native: SUMO inserts it when its own rules allow, and a later
     // sample brings it as an arrival; this report is where it is asked to go.
     // In SUMO from the end of the step on: until then where SUMO will put it,
@@ -104,6 +118,7 @@ class SumoWorld final : public Backend {
     rep.lane = params.lane;
     rep.state = state;
     rep.pose = lane.shape->PoseAt(state.x - lane.zone_entry_offset_m, params.length_m);
+    rep.junction = junction;
     return rep;
   }
 
@@ -127,17 +142,17 @@ class SumoWorld final : public Backend {
     // them in it, so they go in at the state their plan has at t + dt.
     std::vector<InWorld> inserting;
     for (const Pending& r : pending_) {
-      const LaneInfo& lane = lanes_.at(r.params.lane);
+      const LaneInfo& lane = *r.lane;
       const Trajectory& plan = plan_of(r.params.id);
       const double u = plan.AccelAt(t);
       const double x1 = r.state.x + r.state.v * dt_ + 0.5 * u * dt_ * dt_;
       const double v1 = std::max(0.0, r.state.v + u * dt_);
       const double depart_pos = x1 + lane.approach_length_m;
       Call(r.params.id, [&] {
-        Api::Vehicle::add(VehicleId(r.params.id), lane.route, r.type, "now",
+        Api::Vehicle::add(VehicleId(r.params.id), r.route, r.type, "now",
                           std::to_string(lane.lane_index), Exact(depart_pos), Exact(v1));
       });
-      inserting.push_back({r.params, x1, VehicleId(r.params.id)});
+      inserting.push_back({r.params, x1, VehicleId(r.params.id), r.junction});
     }
     pending_.clear();
 
@@ -167,14 +182,14 @@ class SumoWorld final : public Backend {
   // asked-for robot when its insertion check allows.
   WorldSample StepNative() {
     for (const Pending& r : pending_) {
-      const LaneInfo& lane = lanes_.at(r.params.lane);
+      const LaneInfo& lane = *r.lane;
       const std::string id = VehicleId(r.params.id);
       Call(r.params.id, [&] {
-        Api::Vehicle::add(id, lane.route, r.type, "now", std::to_string(lane.lane_index),
+        Api::Vehicle::add(id, r.route, r.type, "now", std::to_string(lane.lane_index),
                           Exact(r.state.x + lane.approach_length_m), Exact(r.state.v));
         Api::Vehicle::setLaneChangeMode(id, 0);  // one lane path per route
       });
-      waiting_.push_back({r.params, r.state.x, id});
+      waiting_.push_back({r.params, r.state.x, id, r.junction});
     }
     pending_.clear();
     WorldSample out;
@@ -229,6 +244,7 @@ class SumoWorld final : public Backend {
       RobotReport rep;
       rep.id = r.params.id;
       rep.lane = r.params.lane;
+      rep.junction = r.junction;
       Call(r.params.id, [&] {
         rep.state.x = r.depart_x + Api::Vehicle::getDistance(r.vehicle);
         rep.state.v = Api::Vehicle::getSpeed(r.vehicle);
@@ -288,7 +304,8 @@ class SumoWorld final : public Backend {
                        text.empty() ? std::string("(no message)") : text);
   }
 
-  // Setup's work: the contract checks, one route per lane.
+  // Setup's work: the contract checks, one route per lane of every junction
+  // (named by the lane alone on a network of one junction, as always).
   void SetupRoutes() {
     const double sumo_dt = Api::Simulation::getDeltaT();
     if (std::abs(sumo_dt - dt_) > 1e-9)
@@ -299,20 +316,38 @@ class SumoWorld final : public Backend {
           "SUMO: the run needs --step-method.ballistic true (setSpeed is exact only "
           "with the ballistic update)");
     t0_ = Api::Simulation::getTime();
-    for (const SumoLanePath& path : net_.paths) {
-      const std::string route = fmt::format("intman_lane{}", path.id);
-      Api::Route::add(route, {EdgeOfLane(path.incoming_lane), EdgeOfLane(path.outgoing_lane)});
-      LaneInfo info;
-      info.path = &path;
-      info.route = route;
-      info.lane_index = IndexOfLane(path.incoming_lane);
-      // The controller's x = 0 may sit before the junction (padded conflict
-      // zone); its approach length is the distance from the lane's start.
-      info.approach_length_m = net_.geometry.lane(path.id).approach_length_m;
-      info.zone_entry_offset_m = net_.geometry.lane(path.id).zone_entry_offset_m;
-      info.shape = std::make_shared<const LanePathShape>(path);
-      lanes_[path.id] = info;
+    const bool one_junction = network_.junctions.size() == 1;
+    for (const SumoIntersection& net : network_.junctions)
+      for (const SumoLanePath& path : net.paths) {
+        const std::string route = one_junction
+                                      ? fmt::format("intman_lane{}", path.id)
+                                      : fmt::format("intman_{}_lane{}", net.junction_id, path.id);
+        Api::Route::add(route, {EdgeOfLane(path.incoming_lane), EdgeOfLane(path.outgoing_lane)});
+        LaneInfo info;
+        info.path = &path;
+        info.route = route;
+        info.lane_index = IndexOfLane(path.incoming_lane);
+        // The controller's x = 0 may sit before the junction (padded conflict
+        // zone); its approach length is the distance from the lane's start.
+        info.approach_length_m = net.geometry.lane(path.id).approach_length_m;
+        info.zone_entry_offset_m = net.geometry.lane(path.id).zone_entry_offset_m;
+        info.shape = std::make_shared<const LanePathShape>(path);
+        lanes_[{net.junction_id, path.id}] = info;
+      }
+  }
+
+  // The SUMO route of a robot of several legs: its edges (RouteEdges), added
+  // the first time a robot takes them.
+  std::string RouteOf(const std::vector<RouteLeg>& legs) {
+    std::vector<std::string> edges;
+    try {
+      edges = RouteEdges(network_, legs);
+    } catch (const std::exception& e) {
+      throw std::logic_error(fmt::format("SUMO backend: {}", e.what()));
     }
+    auto [it, added] = routes_.try_emplace(edges, fmt::format("intman_route{}", routes_.size()));
+    if (added) Api::Route::add(it->second, edges);
+    return it->second;
   }
 
   struct LaneInfo {
@@ -327,11 +362,15 @@ class SumoWorld final : public Backend {
     RobotParams params;
     RobotState state;
     std::string type;
+    const LaneInfo* lane = nullptr;  // its first leg's
+    std::string route;               // its SUMO route id
+    std::string junction;            // its first leg's
   };
   struct InWorld {
     RobotParams params;
     double depart_x = 0.0;  // lane coordinate where SUMO inserted it [m]
     std::string vehicle;    // its SUMO vehicle id
+    std::string junction;   // its first leg's (RobotReport::junction)
   };
 
   // One SUMO vehicle type per robot class. Length, width and speed bound are
@@ -394,14 +433,15 @@ class SumoWorld final : public Backend {
     return key;
   }
 
-  const SumoIntersection& net_;
+  const Network network_;  // its own copy: lanes_ points into it
   SumoBackendOptions options_;
   std::string name_;
   double dt_;
   double t0_ = 0.0;
   long long steps_ = 0;
   bool running_ = false;
-  std::map<int, LaneInfo> lanes_;
+  std::map<std::pair<std::string, int>, LaneInfo> lanes_;   // by (junction, lane)
+  std::map<std::vector<std::string>, std::string> routes_;  // of several legs, by edges
   std::set<std::string> types_;
   std::vector<Pending> pending_;
   std::vector<InWorld> waiting_;  // sumo-native: added, not yet inserted by SUMO

@@ -64,7 +64,7 @@ class Sumo final : public World {
     } else if (link_.connection == SumoConnection::kTraciLaunch) {
       so.sumo_binary = link_.binary;
     }
-    return MakeSumoBackend(run.network->intersection, so);
+    return MakeSumoBackend(run.network->network, so);
   }
 
  private:

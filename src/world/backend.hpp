@@ -16,6 +16,7 @@
 #include "intman/robot.hpp"
 #include "intman/trajectory.hpp"
 #include "network/lane_path_shape.hpp"
+#include "network/network.hpp"
 
 namespace intman {
 
@@ -24,6 +25,7 @@ struct RobotReport {
   int lane = 0;
   RobotState state;               // what the world reports (lane coordinate of the front, speed)
   std::optional<PlanePose> pose;  // worlds with a plane only
+  std::string junction;           // the managed junction it crosses (network/network.hpp)
 };
 
 // A collision the world itself registered (SUMO's collision list).
@@ -138,9 +140,11 @@ class Backend {
   // the time base of every sample.
   virtual WorldSample Start(const RunClock& clock) = 0;
   // Puts a robot at the RoI entry of its lane (x = -d) with speed state.v,
-  // now; returns how the world reports it until the next sample (which holds
-  // it too).
-  virtual RobotReport Admit(const RobotParams& params, RobotState state) = 0;
+  // now, to follow `route` (its legs, the first through params.lane; empty
+  // or one leg: its lane path alone); returns how the world reports it until
+  // the next sample (which holds it too).
+  virtual RobotReport Admit(const RobotParams& params, RobotState state,
+                            const std::vector<RouteLeg>& route) = 0;
   // Every robot in the RoI follows its plan until `until_s` on the run's
   // clock (a simulated world steps once to it; a steady one waits for it);
   // returns the world then. Robots whose front passed the end of the RoI have

@@ -19,11 +19,11 @@
 #include <thread>
 #include <vector>
 
-#include "sumo/sumo_backend.hpp"
 #include "intman_check/checker.hpp"
 #include "network/lane_path_shape.hpp"
 #include "network/sumo_network.hpp"
 #include "run_helpers.hpp"
+#include "sumo/sumo_backend.hpp"
 
 namespace intman {
 namespace {
@@ -362,13 +362,13 @@ TEST(SumoBackend, SumoRegistersACollisionInsideTheJunction) {
   std::map<int, const Trajectory*> refs;
   const RunClock clock(world->clock());
   WorldSample sample = world->Start(clock);
-  world->Admit(b, {-d, v});
+  world->Admit(b, {-d, v}, {});
   plans.emplace(2, Plan(0.0, {-d, v}, std::vector<double>(300, 0.0), 0.1));
   refs[2] = &plans.at(2);
   std::vector<WorldCollision> seen;
   for (int n = 0; n < 250 && seen.empty(); ++n) {
     if (n == 17) {  // 1.7 s, then 0.05 s more of travel folded into the start
-      world->Admit(a, {-d, v});
+      world->Admit(a, {-d, v}, {});
       plans.emplace(1, Plan(sample.t_s, {-d, v}, std::vector<double>(300, 0.0), 0.1));
       refs[1] = &plans.at(1);
     }
@@ -409,7 +409,7 @@ TEST(SumoBackend, FollowsRandomAccelerationsExactly) {
       u.push_back(a);
     }
     const RobotParams p{lane.id, lane.id, 0.75, 1.5, -2.0, 2.0, 1.0};
-    const RobotReport entry = world->Admit(p, {-lane.approach_length_m, 0.5});
+    const RobotReport entry = world->Admit(p, {-lane.approach_length_m, 0.5}, {});
     EXPECT_EQ(entry.id, lane.id);
     EXPECT_EQ(entry.state.x, -lane.approach_length_m);
     ASSERT_TRUE(entry.pose.has_value());

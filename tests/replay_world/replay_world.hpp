@@ -53,7 +53,7 @@ class ReplayBackend final : public Backend {
       : recording_(std::move(recording)), step_s_(step_s) {}
   std::string name() const override { return "replay"; }
   WorldSample Start(const RunClock&) override { return Sample(); }
-  RobotReport Admit(const RobotParams& params, RobotState) override {
+  RobotReport Admit(const RobotParams& params, RobotState, const std::vector<RouteLeg>&) override {
     const auto it = recording_->find({step_, params.id});
     if (it == recording_->end())
       throw WorldError(fmt::format("replay: robot {} at t = {} s is not in the recording",

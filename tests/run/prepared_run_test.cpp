@@ -188,7 +188,10 @@ class CountingWorld final : public Backend {
       : inner_(MakeKinematicBackend(g, dt)), shutdowns_(shutdowns) {}
   std::string name() const override { return "counting"; }
   WorldSample Start(const RunClock& c) override { return inner_->Start(c); }
-  RobotReport Admit(const RobotParams& p, RobotState s) override { return inner_->Admit(p, s); }
+  RobotReport Admit(const RobotParams& p, RobotState s,
+                    const std::vector<RouteLeg>& route) override {
+    return inner_->Admit(p, s, route);
+  }
   WorldSample Step(const PlanTable& plans, double until_s) override {
     return inner_->Step(plans, until_s);
   }
@@ -212,7 +215,7 @@ class SelfArrivingWorld final : public Backend {
   }
   std::string name() const override { return "self-arriving"; }
   WorldSample Start(const RunClock& c) override { return inner_->Start(c); }
-  RobotReport Admit(const RobotParams&, RobotState) override {
+  RobotReport Admit(const RobotParams&, RobotState, const std::vector<RouteLeg>&) override {
     throw std::logic_error("robots arrive on their own here");
   }
   WorldSample Step(const PlanTable& plans, double until_s) override {
@@ -236,7 +239,7 @@ class SelfArrivingWorld final : public Backend {
         ++it;
         continue;
       }
-      const RobotReport rep = inner_->Admit(it->params, {-d, it->v_initial});
+      const RobotReport rep = inner_->Admit(it->params, {-d, it->v_initial}, it->route);
       s.robots.push_back(rep);
       s.arrivals.push_back({it->params, rep.state});
       lanes_taken.insert(lane);
@@ -266,7 +269,7 @@ TEST(WorldContract, RobotsThatArriveOnTheirOwnArePlannedForAndKeptSafe) {
     std::vector<RunObserver*> observers;
     for (const auto& o : outputs) observers.push_back(o.get());
     // No stream for the run loop to admit: every robot comes by itself.
-    r = RunStream(run.geometry(), world, *run.solver, *run.strategy, {}, run.spec, observers);
+    r = RunStream(run.network->network, world, *run.solver, *run.strategy, {}, run.spec, observers);
     out.Commit();
   }
   EXPECT_EQ(r.robots_admitted, world.arrived);
@@ -291,7 +294,10 @@ class SteadyWorld final : public Backend {
     s.t_s = c.elapsed_s();
     return s;
   }
-  RobotReport Admit(const RobotParams& p, RobotState s) override { return inner_->Admit(p, s); }
+  RobotReport Admit(const RobotParams& p, RobotState s,
+                    const std::vector<RouteLeg>& route) override {
+    return inner_->Admit(p, s, route);
+  }
   WorldSample Step(const PlanTable& plans, double until_s) override {
     WorldSample s = inner_->Step(plans, until_s);
     clock_->WaitUntil(until_s);
@@ -311,7 +317,7 @@ TEST(WorldContract, ASteadyClockRunsInWallTimeAndReportsItsLateness) {
   PreparedRun run = PrepareRun(Sim2("fcfs", 0.05, 3, 1.5), Kinematic(), TestWorlds(), networks);
   SteadyWorld world(run.geometry(), run.spec.sim_step_s);
   const RunResult r =
-      RunStream(run.geometry(), world, *run.solver, *run.strategy, {}, run.spec, {});
+      RunStream(run.network->network, world, *run.solver, *run.strategy, {}, run.spec, {});
   EXPECT_TRUE(r.completed);
   ASSERT_EQ(world.stamps.size(), static_cast<size_t>(std::llround(1.5 / run.spec.sim_step_s)));
   for (const auto& [deadline, stamp] : world.stamps) EXPECT_GE(stamp, deadline);
@@ -327,7 +333,10 @@ class SlippingWorld final : public Backend {
   SlippingWorld(const Geometry& g, double dt) : inner_(MakeKinematicBackend(g, dt)) {}
   std::string name() const override { return "slipping"; }
   WorldSample Start(const RunClock& c) override { return inner_->Start(c); }
-  RobotReport Admit(const RobotParams& p, RobotState s) override { return inner_->Admit(p, s); }
+  RobotReport Admit(const RobotParams& p, RobotState s,
+                    const std::vector<RouteLeg>& route) override {
+    return inner_->Admit(p, s, route);
+  }
   WorldSample Step(const PlanTable& plans, double until_s) override {
     WorldSample s = inner_->Step(plans, until_s);
     if (++steps == 5) s.t_s += 0.1;  // something else stepped it once
@@ -344,7 +353,7 @@ TEST(WorldContract, ASimulatedWorldOffTheRunsTimeIsAOneLineError) {
   PreparedRun run = PrepareRun(Sim2("fcfs", 0.1, 3, 10.0), Kinematic(), TestWorlds(), networks);
   SlippingWorld world(run.geometry(), run.spec.sim_step_s);
   try {
-    RunStream(run.geometry(), world, *run.solver, *run.strategy, run.stream, run.spec, {});
+    RunStream(run.network->network, world, *run.solver, *run.strategy, run.stream, run.spec, {});
     FAIL() << "expected an error";
   } catch (const WorldError& e) {
     EXPECT_EQ(std::string(e.what()),
@@ -361,8 +370,8 @@ TEST(PreparedRun, TheWorldIsShutDownWhenTheRunFails) {
     CountingWorld world(run.geometry(), run.spec.sim_step_s, &shutdowns);
     ScopedShutdown guard(world);
     Recorder failing(10.0);
-    EXPECT_THROW(RunStream(run.geometry(), world, *run.solver, *run.strategy, run.stream, run.spec,
-                           {&failing}),
+    EXPECT_THROW(RunStream(run.network->network, world, *run.solver, *run.strategy, run.stream,
+                           run.spec, {&failing}),
                  std::runtime_error);
   }
   EXPECT_EQ(shutdowns, 1);

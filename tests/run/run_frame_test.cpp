@@ -53,7 +53,7 @@ class ScriptedWorld final : public Backend {
   explicit ScriptedWorld(std::optional<int> end_at_step = std::nullopt) : end_at_(end_at_step) {}
   std::string name() const override { return "scripted"; }
   WorldSample Start(const RunClock&) override { return {}; }
-  RobotReport Admit(const RobotParams&, RobotState) override {
+  RobotReport Admit(const RobotParams&, RobotState, const std::vector<RouteLeg>&) override {
     throw std::logic_error("no robot is admitted here");
   }
   WorldSample Step(const PlanTable&, double until_s) override {

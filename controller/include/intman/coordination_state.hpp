@@ -33,6 +33,7 @@ struct ControllerConfig {
 // Everything the controller knows about one robot.
 struct RobotRecord {
   RobotParams params;
+  std::string junction;  // the junction whose controller keeps it (SetJunction)
   double t_tentative = 0.0;
   double t_arrival = 0.0;  // t^A: admission into the RoI [s]
   RobotState arrival_state;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "intman/coordination_state.hpp"
@@ -58,6 +59,11 @@ class IntersectionController {
   CoordinationStats Coordinate(int k, double t,
                                const std::function<std::optional<RobotState>(int)>& observed = {});
 
+  // The id of the junction it manages, which each robot admitted after
+  // carries in its record (none by default).
+  void SetJunction(std::string junction) { junction_ = std::move(junction); }
+  const std::string& junction() const { return junction_; }
+
   const RobotRecord& robot(int id) const { return robots_.at(id); }
   const std::map<int, RobotRecord>& robots() const { return robots_; }
   // Admission test of a robot entering at time t in `entry` behind a leader in
@@ -97,6 +103,7 @@ class IntersectionController {
   const TrajectorySolver& solver_;
   std::unique_ptr<CoordinationStrategy> owned_strategy_;  // for a policy given directly
   CoordinationStrategy& strategy_;
+  std::string junction_;
   std::map<int, RobotRecord> robots_;
   std::map<int, std::vector<int>> lane_order_;  // lane -> robot ids in arrival order
   std::map<int, double> latest_exit_;           // lane -> latest planned exit time
