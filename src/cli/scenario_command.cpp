@@ -374,6 +374,7 @@ int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interru
   std::map<std::string, SumoIntersection> networks;
   std::set<std::string> names;
   for (size_t n = 0; n < g.total; ++n) {
+    ThrowIfInterrupted(interrupted);  // a large grid takes a while to check
     GridPoint p = MakeGridPoint(g, base, n, networks);
     if (!names.insert(p.name).second)
       throw InputError(fmt::format("two grid points are both named '{}'", p.name));
