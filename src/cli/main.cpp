@@ -175,15 +175,99 @@ struct ReplayOptions {
   bool quiet = false;
 };
 
+// What a replay adds up over its problems.
+struct ReplayTotals {
+  int n = 0, ok = 0, disagree = 0, both = 0, beaten = 0;
+  double total_s = 0.0, ref_s = 0.0, worst_obj = 0.0, worst_viol = 0.0, worst_x = 0.0;
+};
+
+// Problem `line_no` solved by `solver` alone: one line unless quiet.
+void ReplayProblem(const TrajectoryProblem& p, int line_no, const TrajectorySolver& solver,
+                   const ReplayOptions& o, ReplayTotals& totals) {
+  const SolveResult r = solver.Solve(p);
+  totals.ok += r.ok() ? 1 : 0;
+  totals.total_s += r.solve_time_s;
+  if (!o.quiet)
+    std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", line_no, to_string(p.kind),
+                             p.robot.id, p.num_steps(), r.Report());
+}
+
+// Problem `line_no` solved by the reference and by the solver, compared: a
+// --csv row, and one line unless quiet and they agree.
+void CompareOnProblem(const TrajectoryProblem& p, int line_no, const TrajectorySolver& reference,
+                      const TrajectorySolver& solver, const ReplayOptions& o, std::ofstream* csv,
+                      ReplayTotals& totals) {
+  const SolverComparison c = CompareSolvers(p, reference, solver);
+  totals.ok += c.candidate.ok() ? 1 : 0;
+  totals.both += c.both_optimal() ? 1 : 0;
+  totals.total_s += c.candidate.solve_time_s;
+  totals.ref_s += c.reference.solve_time_s;
+  const bool agrees = c.Agrees();
+  const bool reference_beaten = !agrees && c.ReferenceBeaten();
+  if (!reference_beaten) {  // the bars are against a reference that found the optimum
+    totals.worst_obj = std::max(totals.worst_obj, c.objective_rel_diff);
+    totals.worst_x = std::max(totals.worst_x, c.max_x_diff_m);
+  }
+  totals.worst_viol = std::max(totals.worst_viol, c.candidate_violation);
+  totals.beaten += reference_beaten ? 1 : 0;
+  totals.disagree += agrees || reference_beaten ? 0 : 1;
+  const double h = p.node_times.size() > 2 ? p.node_times[p.node_times.size() - 1] -
+                                                 p.node_times[p.node_times.size() - 2]
+                                           : p.horizon_s();
+  if (csv)
+    *csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
+                        line_no, to_string(p.kind), p.num_steps(), h, to_string(c.reference.status),
+                        to_string(c.candidate.status), c.objective_rel_diff, c.candidate_violation,
+                        c.max_x_diff_m, c.max_v_diff_mps, c.reference.solve_time_s,
+                        c.candidate.solve_time_s, c.reference.iterations, c.candidate.iterations);
+  if (!o.quiet || !agrees)
+    std::cout << fmt::format(
+        "{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
+        "violation {:.2e}, max |dx| {:.2e} m{}\n",
+        line_no, to_string(p.kind), p.robot.id, p.num_steps(), o.compare, c.reference.Report(),
+        o.solver, c.candidate.Report(), c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
+        agrees             ? ""
+        : reference_beaten ? "  REFERENCE BEATEN"
+                           : "  DISAGREE");
+}
+
+// The last line of a replay with --compare.
+void PrintComparisonTotals(const ReplayOptions& o, const ReplayTotals& t) {
+  std::cout << fmt::format(
+      "{} problems | {} optimal by both | {} disagreements | {} where {} is beaten (it failed or "
+      "found less, and the plan of {} meets every constraint) | max objective rel diff {:.3e} | "
+      "max constraint violation {:.3e} | max |dx| {:.3e} m | {} {:.3f} s, {} {:.3f} s "
+      "(x{:.1f})\n",
+      t.n, t.both, t.disagree, t.beaten, o.compare, o.solver, t.worst_obj, t.worst_viol, t.worst_x,
+      o.compare, t.ref_s, o.solver, t.total_s, t.total_s > 0 ? t.ref_s / t.total_s : 0.0);
+}
+
+// The saved problems' file, opened; InputError naming it otherwise.
+std::ifstream OpenProblems(const std::string& file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    ThrowInputError(file,
+                    std::filesystem::exists(file, ec) ? "is not a regular file" : "does not exist");
+  std::ifstream in(file);
+  if (!in) ThrowInputError(file, "cannot open");
+  return in;
+}
+
+// The problem of one line of problems.jsonl (`where`: FILE:LINE).
+TrajectoryProblem ParseProblemLine(const std::string& line, const std::string& where) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(line);
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError(where, std::string("not JSON: ") + e.what());
+  }
+  return ProblemFromJson(j.contains("problem") ? j["problem"] : j, where);
+}
+
 // Re-solves every saved problem and prints one line per problem and a total;
 // with --compare, checks the solver against a reference on each problem.
 int Replay(const ReplayOptions& o) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(o.file, ec))
-    ThrowInputError(
-        o.file, std::filesystem::exists(o.file, ec) ? "is not a regular file" : "does not exist");
-  std::ifstream in(o.file);
-  if (!in) ThrowInputError(o.file, "cannot open");
+  std::ifstream in = OpenProblems(o.file);
   const auto solver = MakeSolver(o.solver);
   const auto reference = o.compare.empty() ? nullptr : MakeSolver(o.compare);
   if (!o.csv.empty() && !reference) throw InputError("--csv: only with --compare");
@@ -197,79 +281,27 @@ int Replay(const ReplayOptions& o) {
             "candidate_violation,max_x_diff_m,max_v_diff_mps,reference_time_s,candidate_time_s,"
             "reference_iterations,candidate_iterations\n";
   }
+  ReplayTotals totals;
   std::string line;
-  int n = 0, ok = 0, disagree = 0, both = 0, beaten = 0;
-  double total_s = 0.0, ref_s = 0.0, worst_obj = 0.0, worst_viol = 0.0, worst_x = 0.0;
   int line_no = 0;
   while (std::getline(in, line)) {
     ThrowIfInterrupted(&g_interrupted);  // the staged --csv goes with it
     if (line_no++ % o.every != 0) continue;
-    ++n;
-    const std::string where = o.file + ":" + std::to_string(line_no);
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(line);
-    } catch (const nlohmann::json::exception& e) {
-      ThrowInputError(where, std::string("not JSON: ") + e.what());
-    }
-    const TrajectoryProblem p = ProblemFromJson(j.contains("problem") ? j["problem"] : j, where);
-    if (!reference) {
-      const SolveResult r = solver->Solve(p);
-      ok += r.ok() ? 1 : 0;
-      total_s += r.solve_time_s;
-      if (!o.quiet)
-        std::cout << fmt::format("{} {} robot {} ({} steps): {}\n", line_no, to_string(p.kind),
-                                 p.robot.id, p.num_steps(), r.Report());
-      continue;
-    }
-    const SolverComparison c = CompareSolvers(p, *reference, *solver);
-    ok += c.candidate.ok() ? 1 : 0;
-    both += c.both_optimal() ? 1 : 0;
-    total_s += c.candidate.solve_time_s;
-    ref_s += c.reference.solve_time_s;
-    const bool agrees = c.Agrees();
-    const bool reference_beaten = !agrees && c.ReferenceBeaten();
-    if (!reference_beaten) {  // the bars are against a reference that found the optimum
-      worst_obj = std::max(worst_obj, c.objective_rel_diff);
-      worst_x = std::max(worst_x, c.max_x_diff_m);
-    }
-    worst_viol = std::max(worst_viol, c.candidate_violation);
-    beaten += reference_beaten ? 1 : 0;
-    disagree += agrees || reference_beaten ? 0 : 1;
-    const double h = p.node_times.size() > 2 ? p.node_times[p.node_times.size() - 1] -
-                                                   p.node_times[p.node_times.size() - 2]
-                                             : p.horizon_s();
-    if (csv)
-      *csv << fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{}\n",
-                          line_no, to_string(p.kind), p.num_steps(), h,
-                          to_string(c.reference.status), to_string(c.candidate.status),
-                          c.objective_rel_diff, c.candidate_violation, c.max_x_diff_m,
-                          c.max_v_diff_mps, c.reference.solve_time_s, c.candidate.solve_time_s,
-                          c.reference.iterations, c.candidate.iterations);
-    if (!o.quiet || !agrees)
-      std::cout << fmt::format(
-          "{} {} robot {} ({} steps): {} {} | {} {} | rel diff {:.2e}, "
-          "violation {:.2e}, max |dx| {:.2e} m{}\n",
-          line_no, to_string(p.kind), p.robot.id, p.num_steps(), o.compare, c.reference.Report(),
-          o.solver, c.candidate.Report(), c.objective_rel_diff, c.candidate_violation,
-          c.max_x_diff_m,
-          agrees             ? ""
-          : reference_beaten ? "  REFERENCE BEATEN"
-                             : "  DISAGREE");
+    ++totals.n;
+    const TrajectoryProblem p = ParseProblemLine(line, o.file + ":" + std::to_string(line_no));
+    if (reference)
+      CompareOnProblem(p, line_no, *reference, *solver, o, csv, totals);
+    else
+      ReplayProblem(p, line_no, *solver, o, totals);
   }
   if (!reference) {
-    std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", n, ok, total_s);
-    return ok == n ? 0 : 1;
+    std::cout << fmt::format("{} problems, {} optimal, {:.3f} s in the solver\n", totals.n,
+                             totals.ok, totals.total_s);
+    return totals.ok == totals.n ? 0 : 1;
   }
   if (csv_file) csv_file->Commit();
-  std::cout << fmt::format(
-      "{} problems | {} optimal by both | {} disagreements | {} where {} is beaten (it failed or "
-      "found less, and the plan of {} meets every constraint) | max objective rel diff {:.3e} | "
-      "max constraint violation {:.3e} | max |dx| {:.3e} m | {} {:.3f} s, {} {:.3f} s "
-      "(x{:.1f})\n",
-      n, both, disagree, beaten, o.compare, o.solver, worst_obj, worst_viol, worst_x, o.compare,
-      ref_s, o.solver, total_s, total_s > 0 ? ref_s / total_s : 0.0);
-  return disagree == 0 ? 0 : 1;
+  PrintComparisonTotals(o, totals);
+  return totals.disagree == 0 ? 0 : 1;
 }
 
 // --backend's help: every world with what it is.
