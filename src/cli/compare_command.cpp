@@ -111,16 +111,10 @@ int Merge(const CompareOptions& o) {
   return r.failed == 0 && r.check_violations == 0 && r.world_collisions == 0 ? 0 : 3;
 }
 
-int Compare(const CompareOptions& o) {
-  const MpiWorld world;  // one rank unless mpirun started us
-  if (world.active() && !o.merge.empty()) throw InputError("--merge: not under mpirun");
-  if (!o.merge.empty()) return Merge(o);
-  if (o.policies.empty()) throw InputError("--policies: required (or --merge SHARD_DIR...)");
-  CompareSettings s;
-  s.worlds = o.worlds;
-  s.scenarios = ExpandScenarioManifests(SplitList(o.scenarios, "scenario"));
-  s.policies = SplitList(o.policies, "policies");
-  for (const std::string& r : SplitList(o.rates, "rates")) {
+// --rates: each a number (the bounds are CompareSettings::Validate's).
+std::vector<double> ParseRates(const std::string& text) {
+  std::vector<double> rates;
+  for (const std::string& r : SplitList(text, "rates")) {
     size_t used = 0;
     double v = -1;
     try {
@@ -129,50 +123,86 @@ int Compare(const CompareOptions& o) {
       used = 0;
     }
     if (used != r.size()) throw InputError(fmt::format("--rates: '{}' is not a number", r));
-    s.rates.push_back(v);
+    rates.push_back(v);
   }
+  return rates;
+}
+
+// --shard K/N into s.shard_index and s.shard_count.
+void ParseShard(const std::string& shard, CompareSettings& s) {
+  const size_t slash = shard.find('/');
+  try {
+    size_t a = 0, b = 0;
+    if (slash == std::string::npos) throw std::invalid_argument("");
+    s.shard_index = std::stoi(shard.substr(0, slash), &a);
+    s.shard_count = std::stoi(shard.substr(slash + 1), &b);
+    if (a != slash || b != shard.size() - slash - 1) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw InputError(fmt::format("--shard {}: K/N, e.g. 3/8", shard));
+  }
+}
+
+// The comparison the options ask for, parsed (validated by RunComparison).
+CompareSettings SettingsOf(const CompareOptions& o) {
+  CompareSettings s;
+  s.worlds = o.worlds;
+  s.scenarios = ExpandScenarioManifests(SplitList(o.scenarios, "scenario"));
+  s.policies = SplitList(o.policies, "policies");
+  s.rates = ParseRates(o.rates);
   s.streams = o.streams;
   s.first_seed = ParseSeedOption(o.first_seed, "--first-seed");
   s.backend = o.backend;
   s.base_policy = o.base;
-  if (!o.shard.empty()) {
-    const size_t slash = o.shard.find('/');
-    try {
-      size_t a = 0, b = 0;
-      if (slash == std::string::npos) throw std::invalid_argument("");
-      s.shard_index = std::stoi(o.shard.substr(0, slash), &a);
-      s.shard_count = std::stoi(o.shard.substr(slash + 1), &b);
-      if (a != slash || b != o.shard.size() - slash - 1) throw std::invalid_argument("");
-    } catch (const std::exception&) {
-      throw InputError(fmt::format("--shard {}: K/N, e.g. 3/8", o.shard));
-    }
+  if (!o.shard.empty()) ParseShard(o.shard, s);
+  return s;
+}
+
+// -j, or by default the cores of this host, shared among its ranks.
+int WorkerCount(int jobs, const MpiWorld& world) {
+  if (jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", jobs));
+  if (jobs > kMaxWorkerProcesses)
+    throw InputError(fmt::format("-j {}: at most {} worker processes", jobs, kMaxWorkerProcesses));
+  return jobs > 0 ? jobs
+                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
+                                    world.ranks_on_this_host());
+}
+
+// The exit status of a comparison that `r` reports on.
+int ReportStatus(const CompareReport& r) {
+  return r.failed == 0 && r.check_violations == 0 && r.world_collisions == 0 ? 0 : 3;
+}
+
+// The comparison over the MPI ranks, its report in `r`; the exit status
+// where this rank is done (rank 0 speaks for the job).
+std::optional<int> RunOverRanks(const MpiWorld& world, const CompareSettings& s,
+                                const CompareOptions& o, int workers, CompareReport& r) {
+  std::optional<CompareReport> total;
+  try {
+    total = RunComparisonOverRanks(world, s, o.out, workers, !o.quiet && world.rank() == 0, g_stop);
+  } catch (const Interrupted&) {  // while rank 1 merged the ranks' rows: no merge written
+    r.interrupted = true;
+    total = r;
   }
-  if (o.jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", o.jobs));
-  if (o.jobs > kMaxWorkerProcesses)
-    throw InputError(
-        fmt::format("-j {}: at most {} worker processes", o.jobs, kMaxWorkerProcesses));
-  // By default the cores of this host, shared among its ranks.
-  const int workers = o.jobs > 0
-                          ? o.jobs
-                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
-                                            world.ranks_on_this_host());
+  if (!total) return 2;  // rank 0 said why
+  r = *total;
+  if (world.rank() != 0) {  // rank 0 speaks for the job
+    if (r.interrupted) return InterruptedStatus();
+    return ReportStatus(r);
+  }
+  return std::nullopt;
+}
+
+int Compare(const CompareOptions& o) {
+  const MpiWorld world;  // one rank unless mpirun started us
+  if (world.active() && !o.merge.empty()) throw InputError("--merge: not under mpirun");
+  if (!o.merge.empty()) return Merge(o);
+  if (o.policies.empty()) throw InputError("--policies: required (or --merge SHARD_DIR...)");
+  const CompareSettings s = SettingsOf(o);
+  const int workers = WorkerCount(o.jobs, world);
   StopOnSignals();
   CompareReport r;
   if (world.active()) {
-    std::optional<CompareReport> total;
-    try {
-      total =
-          RunComparisonOverRanks(world, s, o.out, workers, !o.quiet && world.rank() == 0, g_stop);
-    } catch (const Interrupted&) {  // while rank 1 merged the ranks' rows: no merge written
-      r.interrupted = true;
-      total = r;
-    }
-    if (!total) return 2;  // rank 0 said why
-    r = *total;
-    if (world.rank() != 0) {  // rank 0 speaks for the job
-      if (r.interrupted) return InterruptedStatus();
-      return r.failed == 0 && r.check_violations == 0 && r.world_collisions == 0 ? 0 : 3;
-    }
+    if (const std::optional<int> status = RunOverRanks(world, s, o, workers, r)) return *status;
   } else {
     r = RunComparison(s, o.out, workers, !o.quiet, g_stop);
   }
@@ -189,7 +219,7 @@ int Compare(const CompareOptions& o) {
       r.jobs, r.done_before, r.ran, r.wall_s, r.failed, r.check_violations, r.world_collisions);
   PrintTables(o.out, o.base);
   if (r.plots_problem) std::cerr << "intman: warning: " << *r.plots_problem << "\n";
-  return r.failed == 0 && r.check_violations == 0 && r.world_collisions == 0 ? 0 : 3;
+  return ReportStatus(r);
 }
 
 }  // namespace
