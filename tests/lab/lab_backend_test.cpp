@@ -7,7 +7,9 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
+#include <string>
 
 #include "fleet/fleet_transport.hpp"
 #include "intman_check/checker.hpp"
@@ -68,6 +70,10 @@ class TruthObserver : public RunObserver {
  public:
   TruthObserver(const LabHarness& h) : h_(h) {}
   void OnStep(const StepSample& s) override {
+    for (const StepRobot& r : *s.robots) {
+      reported.insert(r.report->junction);
+      recorded.insert(r.record->junction);
+    }
     for (const auto& st : h_.backend->robots()) {
       if (st.visit == 0) continue;
       for (const StepRobot& r : *s.robots) {
@@ -87,6 +93,7 @@ class TruthObserver : public RunObserver {
     }
   }
   double max_error = 0.0;
+  std::set<std::string> reported, recorded;  // the junction ids of reports and records
 
  private:
   const LabHarness& h_;
@@ -108,6 +115,9 @@ TEST(LabBackend, EightRobotsLoopAndFollowTheirPlansOnTheEmulator) {
   }
   EXPECT_EQ(crossings, r.robots_admitted);
   EXPECT_LT(truth.max_error, LabConfigOf(h.run).tracking_error_bound_m);
+  const std::set<std::string> junction{h.run.network->intersection().junction_id};
+  EXPECT_EQ(truth.reported, junction);
+  EXPECT_EQ(truth.recorded, junction);
   std::cerr << "crossings " << crossings << ", max true tracking error " << truth.max_error
             << " m\n";
 }
