@@ -149,98 +149,105 @@ void ReadAnalogDevices(Reader& r, const Version& v, const char* what,
   r.SectionEnd(end, fmt::format("{} byte count", what));
 }
 
-FrameOfData ReadFrame(Reader& r, const Version& v) {
-  FrameOfData f;
-  f.frame_number = r.U32("frame number");
-  {
-    const size_t n = r.Count("marker set count", 5);
-    const auto end = r.SectionSize(v, "marker set byte count");
-    for (size_t i = 0; i < n; ++i) {
-      const std::string where = Nth("marker set", i);
-      MarkerSet s;
-      s.name = r.CString(where + " name");
-      const size_t markers = r.Count(where + " marker count", 12);
-      for (size_t k = 0; k < markers; ++k) s.markers.push_back(r.V3(where + " marker"));
-      f.marker_sets.push_back(std::move(s));
-    }
-    r.SectionEnd(end, "marker set byte count");
+// Each section of a frame of data, in the order Motive sends them; each of
+// a count and (from NatNet 4.1) its byte count, which SectionEnd checks.
+void ReadMarkerSets(Reader& r, const Version& v, FrameOfData& f) {
+  const size_t n = r.Count("marker set count", 5);
+  const auto end = r.SectionSize(v, "marker set byte count");
+  for (size_t i = 0; i < n; ++i) {
+    const std::string where = Nth("marker set", i);
+    MarkerSet s;
+    s.name = r.CString(where + " name");
+    const size_t markers = r.Count(where + " marker count", 12);
+    for (size_t k = 0; k < markers; ++k) s.markers.push_back(r.V3(where + " marker"));
+    f.marker_sets.push_back(std::move(s));
   }
-  {
-    const size_t n = r.Count("unlabelled marker count", 12);
-    const auto end = r.SectionSize(v, "unlabelled marker byte count");
-    for (size_t i = 0; i < n; ++i) f.other_markers.push_back(r.V3(Nth("unlabelled marker", i)));
-    r.SectionEnd(end, "unlabelled marker byte count");
+  r.SectionEnd(end, "marker set byte count");
+}
+
+void ReadUnlabelledMarkers(Reader& r, const Version& v, FrameOfData& f) {
+  const size_t n = r.Count("unlabelled marker count", 12);
+  const auto end = r.SectionSize(v, "unlabelled marker byte count");
+  for (size_t i = 0; i < n; ++i) f.other_markers.push_back(r.V3(Nth("unlabelled marker", i)));
+  r.SectionEnd(end, "unlabelled marker byte count");
+}
+
+void ReadRigidBodies(Reader& r, const Version& v, FrameOfData& f) {
+  const size_t n = r.Count("rigid body count", 38);
+  const auto end = r.SectionSize(v, "rigid body byte count");
+  for (size_t i = 0; i < n; ++i) f.rigid_bodies.push_back(ReadRigidBody(r, Nth("rigid body", i)));
+  r.SectionEnd(end, "rigid body byte count");
+}
+
+void ReadSkeletons(Reader& r, const Version& v, FrameOfData& f) {
+  const size_t n = r.Count("skeleton count", 8);
+  const auto end = r.SectionSize(v, "skeleton byte count");
+  for (size_t i = 0; i < n; ++i) {
+    const std::string where = Nth("skeleton", i);
+    Skeleton s;
+    s.id = r.I32(where + " id");
+    const size_t bones = r.Count(where + " bone count", 38);
+    for (size_t k = 0; k < bones; ++k)
+      s.bones.push_back(ReadRigidBody(r, fmt::format("{} bone {}", where, k)));
+    f.skeletons.push_back(std::move(s));
   }
-  {
-    const size_t n = r.Count("rigid body count", 38);
-    const auto end = r.SectionSize(v, "rigid body byte count");
-    for (size_t i = 0; i < n; ++i) f.rigid_bodies.push_back(ReadRigidBody(r, Nth("rigid body", i)));
-    r.SectionEnd(end, "rigid body byte count");
+  r.SectionEnd(end, "skeleton byte count");
+}
+
+// One asset (NatNet 4.1): its rigid bodies, then its markers.
+Asset ReadAsset(Reader& r, const std::string& where) {
+  Asset a;
+  a.id = r.I32(where + " id");
+  const size_t bodies = r.Count(where + " rigid body count", 38);
+  for (size_t k = 0; k < bodies; ++k) {
+    const std::string b = fmt::format("{} rigid body {}", where, k);
+    AssetRigidBody rb;
+    rb.id = r.I32(b + " id");
+    rb.position = r.V3(b + " position");
+    rb.orientation = r.Q(b + " orientation");
+    rb.mean_error = r.F32(b + " mean error");
+    rb.params = r.I16(b + " params");
+    a.rigid_bodies.push_back(rb);
   }
-  {
-    const size_t n = r.Count("skeleton count", 8);
-    const auto end = r.SectionSize(v, "skeleton byte count");
-    for (size_t i = 0; i < n; ++i) {
-      const std::string where = Nth("skeleton", i);
-      Skeleton s;
-      s.id = r.I32(where + " id");
-      const size_t bones = r.Count(where + " bone count", 38);
-      for (size_t k = 0; k < bones; ++k)
-        s.bones.push_back(ReadRigidBody(r, fmt::format("{} bone {}", where, k)));
-      f.skeletons.push_back(std::move(s));
-    }
-    r.SectionEnd(end, "skeleton byte count");
+  const size_t markers = r.Count(where + " marker count", 26);
+  for (size_t k = 0; k < markers; ++k) {
+    const std::string m = fmt::format("{} marker {}", where, k);
+    AssetMarker am;
+    am.id = r.I32(m + " id");
+    am.position = r.V3(m + " position");
+    am.size = r.F32(m + " size");
+    am.params = r.I16(m + " params");
+    am.residual = r.F32(m + " residual");
+    a.markers.push_back(am);
   }
-  if (v >= Version{4, 1, 0, 0}) {
-    const size_t n = r.Count("asset count", 12);
-    const auto end = r.SectionSize(v, "asset byte count");
-    for (size_t i = 0; i < n; ++i) {
-      const std::string where = Nth("asset", i);
-      Asset a;
-      a.id = r.I32(where + " id");
-      const size_t bodies = r.Count(where + " rigid body count", 38);
-      for (size_t k = 0; k < bodies; ++k) {
-        const std::string b = fmt::format("{} rigid body {}", where, k);
-        AssetRigidBody rb;
-        rb.id = r.I32(b + " id");
-        rb.position = r.V3(b + " position");
-        rb.orientation = r.Q(b + " orientation");
-        rb.mean_error = r.F32(b + " mean error");
-        rb.params = r.I16(b + " params");
-        a.rigid_bodies.push_back(rb);
-      }
-      const size_t markers = r.Count(where + " marker count", 26);
-      for (size_t k = 0; k < markers; ++k) {
-        const std::string m = fmt::format("{} marker {}", where, k);
-        AssetMarker am;
-        am.id = r.I32(m + " id");
-        am.position = r.V3(m + " position");
-        am.size = r.F32(m + " size");
-        am.params = r.I16(m + " params");
-        am.residual = r.F32(m + " residual");
-        a.markers.push_back(am);
-      }
-      f.assets.push_back(std::move(a));
-    }
-    r.SectionEnd(end, "asset byte count");
+  return a;
+}
+
+void ReadAssets(Reader& r, const Version& v, FrameOfData& f) {
+  const size_t n = r.Count("asset count", 12);
+  const auto end = r.SectionSize(v, "asset byte count");
+  for (size_t i = 0; i < n; ++i) f.assets.push_back(ReadAsset(r, Nth("asset", i)));
+  r.SectionEnd(end, "asset byte count");
+}
+
+void ReadLabelledMarkers(Reader& r, const Version& v, FrameOfData& f) {
+  const size_t n = r.Count("labelled marker count", 26);
+  const auto end = r.SectionSize(v, "labelled marker byte count");
+  for (size_t i = 0; i < n; ++i) {
+    const std::string where = Nth("labelled marker", i);
+    LabeledMarker m;
+    m.id = r.I32(where + " id");
+    m.position = r.V3(where + " position");
+    m.size = r.F32(where + " size");
+    m.params = r.I16(where + " params");
+    m.residual = r.F32(where + " residual");
+    f.labeled_markers.push_back(m);
   }
-  {
-    const size_t n = r.Count("labelled marker count", 26);
-    const auto end = r.SectionSize(v, "labelled marker byte count");
-    for (size_t i = 0; i < n; ++i) {
-      const std::string where = Nth("labelled marker", i);
-      LabeledMarker m;
-      m.id = r.I32(where + " id");
-      m.position = r.V3(where + " position");
-      m.size = r.F32(where + " size");
-      m.params = r.I16(where + " params");
-      m.residual = r.F32(where + " residual");
-      f.labeled_markers.push_back(m);
-    }
-    r.SectionEnd(end, "labelled marker byte count");
-  }
-  ReadAnalogDevices(r, v, "force plate", f.force_plates);
-  ReadAnalogDevices(r, v, "device", f.devices);
+  r.SectionEnd(end, "labelled marker byte count");
+}
+
+// The frame's timecode and timestamps, after its devices.
+void ReadFrameTimes(Reader& r, const Version& v, FrameOfData& f) {
   f.timecode = r.U32("timecode");
   f.timecode_subframe = r.U32("timecode subframe");
   f.timestamp_s = r.F64("timestamp");
@@ -251,6 +258,20 @@ FrameOfData ReadFrame(Reader& r, const Version& v) {
     f.precision_timestamp_s = r.U32("precision timestamp seconds");
     f.precision_timestamp_fraction = r.U32("precision timestamp fraction");
   }
+}
+
+FrameOfData ReadFrame(Reader& r, const Version& v) {
+  FrameOfData f;
+  f.frame_number = r.U32("frame number");
+  ReadMarkerSets(r, v, f);
+  ReadUnlabelledMarkers(r, v, f);
+  ReadRigidBodies(r, v, f);
+  ReadSkeletons(r, v, f);
+  if (v >= Version{4, 1, 0, 0}) ReadAssets(r, v, f);
+  ReadLabelledMarkers(r, v, f);
+  ReadAnalogDevices(r, v, "force plate", f.force_plates);
+  ReadAnalogDevices(r, v, "device", f.devices);
+  ReadFrameTimes(r, v, f);
   f.params = r.I16("frame params");
   r.I32("end-of-data tag");
   return f;
