@@ -98,7 +98,7 @@ TEST(Collector, RecordsOneTupleForEveryPhaseWithPendingRobots) {
   // shorter than the paper's 7 m (docs/design.md §2.3): 76, not 80.
   NetworkCache networks;
   const ScenarioConfig sc = ShortSim2(0.18, 3);
-  EXPECT_EQ(b.header.n_r, MaxPendingRobots(networks.Get(sc)->intersection.geometry, 0.75));
+  EXPECT_EQ(b.header.n_r, MaxPendingRobots(networks.Get(sc)->intersection().geometry, 0.75));
   EXPECT_EQ(b.header.n_r, 76);
   const int n_r = b.header.n_r;
   const size_t width = static_cast<size_t>(n_r) * kFeatureCount;

@@ -155,7 +155,7 @@ ScenarioConfig AtRate(ScenarioConfig sc, double rate, uint64_t seed) {
 }
 
 ScenarioLayout LayoutOf(const ScenarioConfig& sc, NetworkCache& networks, RewardKind reward) {
-  const Geometry& g = networks.Get(sc)->intersection.geometry;
+  const Geometry& g = networks.Get(sc)->intersection().geometry;
   double vmax = sc.robots.vmax_mps;
   for (const auto& [lane, v] : sc.robots.lane_vmax_mps) vmax = std::max(vmax, v);
   double rmax = 1.0;
@@ -179,7 +179,7 @@ void CheckStreams(const ScenarioConfig& sc, const std::vector<double>& rates, ui
         "{}: the robots of scenario {} come from its route file {}, which no rate changes; give "
         "a scenario that draws its traffic",
         option, sc.source_path.empty() ? sc.name : sc.source_path, sc.routes));
-  const size_t lanes = networks.Get(sc)->intersection.geometry.lanes().size();
+  const size_t lanes = networks.Get(sc)->intersection().geometry.lanes().size();
   const double duration_s = sc.timing.duration_s;
   for (double rate : rates) {
     const double robots = rate * static_cast<double>(lanes) * duration_s;
