@@ -75,18 +75,22 @@ std::vector<double> LearnedPrecedencePolicy::Indices(const CoordinationSnapshot&
   return model_.Indices(RobotFeatures(snapshot));
 }
 
-LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string& source) {
-  json doc;
+namespace {
+
+// The file's text as JSON (its parse error on one line).
+json ParsePolicyJson(const std::string& text, const std::string& source) {
   try {
-    doc = json::parse(text);
+    return json::parse(text);
   } catch (const json::exception& e) {
     std::string what = e.what();
     for (char& c : what)
       if (c == '\n' || c == '\r') c = ' ';
     Fail(source, "(file)", "not JSON: " + what);
   }
-  if (!doc.is_object()) Fail(source, "(file)", "not a JSON object");
-  LearnedPolicyModel m;
+}
+
+// format and version: a policy file of the format this build reads.
+void CheckFormat(const json& doc, const std::string& source) {
   const json& format = Member(doc, "format", source, "");
   if (format != "intman-policy") Fail(source, "format", "not \"intman-policy\"");
   const json& version = Member(doc, "version", source, "");
@@ -94,13 +98,18 @@ LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string
     Fail(source, "version",
          "version " + version.dump() + " of the format; this build reads " +
              std::to_string(kFormatVersion));
+}
+
+// kind: shared (cml, one robot's features in) or central (cmlcen, N_r robots').
+LearnedPolicyKind ReadKind(const json& doc, const std::string& source) {
   const json& kind = Member(doc, "kind", source, "");
-  if (kind == "shared")
-    m.kind = LearnedPolicyKind::kShared;
-  else if (kind == "central")
-    m.kind = LearnedPolicyKind::kCentral;
-  else
-    Fail(source, "kind", "\"shared\" or \"central\", not " + kind.dump());
+  if (kind == "shared") return LearnedPolicyKind::kShared;
+  if (kind == "central") return LearnedPolicyKind::kCentral;
+  Fail(source, "kind", "\"shared\" or \"central\", not " + kind.dump());
+}
+
+// feature_layout and features: the features of this build (Remark 6), in its order.
+void CheckFeatures(const json& doc, const std::string& source) {
   const json& layout = Member(doc, "feature_layout", source, "");
   if (layout != FeatureLayoutId())
     Fail(source, "feature_layout",
@@ -112,6 +121,10 @@ LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string
     if (names[i] != FeatureNames()[i])
       Fail(source, "features[" + std::to_string(i) + "]",
            names[i].dump() + ", expected \"" + FeatureNames()[i] + "\"");
+}
+
+// feature_divisors: each feature's scale, > 0.
+void ReadDivisors(const json& doc, const std::string& source, LearnedPolicyModel& m) {
   const json& div = Member(doc, "feature_divisors", source, "");
   if (!div.is_array() || div.size() != kFeatureCount)
     Fail(source, "feature_divisors", "an array of " + std::to_string(kFeatureCount) + " numbers");
@@ -120,14 +133,48 @@ LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string
     m.scales.divisor[i] = Number(div[i], source, field);
     if (!(m.scales.divisor[i] > 0)) Fail(source, field, "must be > 0");
   }
-  const json& n_r = Member(doc, "n_r", source, "");
-  if (!n_r.is_number_integer() || n_r.get<long long>() < 1 || n_r.get<long long>() > kMaxRobots)
-    Fail(source, "n_r", "an integer in 1 ... " + std::to_string(kMaxRobots));
-  m.n_r = n_r.get<int>();
-  const json& meta = Member(doc, "metadata", source, "");
-  if (!meta.is_object()) Fail(source, "metadata", "not an object");
-  m.metadata_json = meta.dump();
+}
 
+// layers[li] (`at`), taking `expected_in` inputs; `weights` counts the
+// weights so far, bounded by kMaxWeights.
+DenseLayer ReadLayer(const json& l, const std::string& at, const std::string& source,
+                     long expected_in, long& weights) {
+  if (!l.is_object()) Fail(source, at, "not an object");
+  DenseLayer layer;
+  const json& act = Member(l, "activation", source, at + ".");
+  if (act == "relu")
+    layer.activation = Activation::kRelu;
+  else if (act == "linear")
+    layer.activation = Activation::kLinear;
+  else
+    Fail(source, at + ".activation", "\"relu\" or \"linear\", not " + act.dump());
+  const json& w = Member(l, "weight", source, at + ".");
+  if (!w.is_array() || w.empty()) Fail(source, at + ".weight", "a non-empty array of rows");
+  const long rows = static_cast<long>(w.size());
+  weights += rows * expected_in;
+  if (weights > kMaxWeights) Fail(source, at + ".weight", "too many weights");
+  layer.weight.resize(rows, expected_in);
+  for (long r = 0; r < rows; ++r) {
+    const json& row = w[static_cast<size_t>(r)];
+    const std::string rat = at + ".weight[" + std::to_string(r) + "]";
+    if (!row.is_array() || static_cast<long>(row.size()) != expected_in)
+      Fail(source, rat,
+           "a row of " + std::to_string(expected_in) + " numbers (the layer's inputs)");
+    for (long c = 0; c < expected_in; ++c)
+      layer.weight(r, c) = Number(row[static_cast<size_t>(c)], source, rat);
+  }
+  const json& b = Member(l, "bias", source, at + ".");
+  if (!b.is_array() || static_cast<long>(b.size()) != rows)
+    Fail(source, at + ".bias", "an array of " + std::to_string(rows) + " numbers");
+  layer.bias.resize(rows);
+  for (long r = 0; r < rows; ++r)
+    layer.bias[r] = Number(b[static_cast<size_t>(r)], source, at + ".bias");
+  return layer;
+}
+
+// layers: the network, each layer taking the previous one's outputs, the
+// last giving one index (shared) or one per robot (central).
+void ReadLayers(const json& doc, const std::string& source, LearnedPolicyModel& m) {
   const json& layers = Member(doc, "layers", source, "");
   if (!layers.is_array() || layers.empty()) Fail(source, "layers", "a non-empty array");
   long expected_in = m.kind == LearnedPolicyKind::kShared
@@ -135,46 +182,36 @@ LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string
                          : static_cast<long>(m.n_r) * kFeatureCount;
   long weights = 0;
   for (size_t li = 0; li < layers.size(); ++li) {
-    const std::string at = "layers[" + std::to_string(li) + "]";
-    const json& l = layers[li];
-    if (!l.is_object()) Fail(source, at, "not an object");
-    DenseLayer layer;
-    const json& act = Member(l, "activation", source, at + ".");
-    if (act == "relu")
-      layer.activation = Activation::kRelu;
-    else if (act == "linear")
-      layer.activation = Activation::kLinear;
-    else
-      Fail(source, at + ".activation", "\"relu\" or \"linear\", not " + act.dump());
-    const json& w = Member(l, "weight", source, at + ".");
-    if (!w.is_array() || w.empty()) Fail(source, at + ".weight", "a non-empty array of rows");
-    const long rows = static_cast<long>(w.size());
-    weights += rows * expected_in;
-    if (weights > kMaxWeights) Fail(source, at + ".weight", "too many weights");
-    layer.weight.resize(rows, expected_in);
-    for (long r = 0; r < rows; ++r) {
-      const json& row = w[static_cast<size_t>(r)];
-      const std::string rat = at + ".weight[" + std::to_string(r) + "]";
-      if (!row.is_array() || static_cast<long>(row.size()) != expected_in)
-        Fail(source, rat,
-             "a row of " + std::to_string(expected_in) + " numbers (the layer's inputs)");
-      for (long c = 0; c < expected_in; ++c)
-        layer.weight(r, c) = Number(row[static_cast<size_t>(c)], source, rat);
-    }
-    const json& b = Member(l, "bias", source, at + ".");
-    if (!b.is_array() || static_cast<long>(b.size()) != rows)
-      Fail(source, at + ".bias", "an array of " + std::to_string(rows) + " numbers");
-    layer.bias.resize(rows);
-    for (long r = 0; r < rows; ++r)
-      layer.bias[r] = Number(b[static_cast<size_t>(r)], source, at + ".bias");
-    m.network.layers.push_back(std::move(layer));
-    expected_in = rows;
+    m.network.layers.push_back(
+        ReadLayer(layers[li], "layers[" + std::to_string(li) + "]", source, expected_in, weights));
+    expected_in = m.network.layers.back().weight.rows();
   }
   const long outputs = m.kind == LearnedPolicyKind::kShared ? 1 : m.n_r;
   if (m.network.outputs() != outputs)
     Fail(source, "layers",
          "the last layer gives " + std::to_string(m.network.outputs()) + " outputs, a " +
-             kind.get<std::string>() + " policy " + std::to_string(outputs));
+             Member(doc, "kind", source, "").get<std::string>() + " policy " +
+             std::to_string(outputs));
+}
+
+}  // namespace
+
+LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string& source) {
+  const json doc = ParsePolicyJson(text, source);
+  if (!doc.is_object()) Fail(source, "(file)", "not a JSON object");
+  LearnedPolicyModel m;
+  CheckFormat(doc, source);
+  m.kind = ReadKind(doc, source);
+  CheckFeatures(doc, source);
+  ReadDivisors(doc, source, m);
+  const json& n_r = Member(doc, "n_r", source, "");
+  if (!n_r.is_number_integer() || n_r.get<long long>() < 1 || n_r.get<long long>() > kMaxRobots)
+    Fail(source, "n_r", "an integer in 1 ... " + std::to_string(kMaxRobots));
+  m.n_r = n_r.get<int>();
+  const json& meta = Member(doc, "metadata", source, "");
+  if (!meta.is_object()) Fail(source, "metadata", "not an object");
+  m.metadata_json = meta.dump();
+  ReadLayers(doc, source, m);
   return m;
 }
 
