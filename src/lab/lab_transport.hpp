@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "world/backend.hpp"
 #include "mocap/natnet.hpp"
+#include "world/backend.hpp"
 
 namespace intman::lab {
 

@@ -17,11 +17,11 @@
 //   - J takes x(t_A + T_h) from SUMO's samples (constant speed past the last).
 #include <vector>
 
-#include "world/backend.hpp"
 #include "demand/stream_generator.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
 #include "scenario/baseline_policies.hpp"
+#include "world/backend.hpp"
 
 namespace intman {
 

@@ -6,12 +6,12 @@
 #include <map>
 #include <vector>
 
-#include "world/backend.hpp"
 #include "intman/geometry.hpp"
 #include "intman/intersection_controller.hpp"
 #include "intman/trajectory_problem.hpp"
 #include "intman/trajectory_solver.hpp"
 #include "run/run_spec.hpp"
+#include "world/backend.hpp"
 
 namespace intman {
 

@@ -7,8 +7,8 @@
 
 #include <algorithm>
 
-#include "sumo/sumo_backend.hpp"
 #include "demand/route_file.hpp"
+#include "sumo/sumo_backend.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 
