@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "../../controller/src/interior_point_parts.hpp"
+#include "fixtures.hpp"
 #include "intman/constraints.hpp"
 #include "intman/trajectory_problem.hpp"
 #include "intman/trajectory_solver.hpp"
@@ -54,26 +55,10 @@ long CountAllocations(Fn&& fn) {
   return allocations;
 }
 
-// A robot behind a leader that waits and then leaves, (6) at every 0.1 s and
-// a minimum wait (12); `shift` moves the start, leaving the sizes alone.
+// (12) behind a leader that waits and then leaves; `shift` moves the start,
+// leaving the sizes alone.
 TrajectoryProblem Coordinated(double h, double shift) {
-  TrajectoryProblem p;
-  p.kind = ProblemKind::kCoordinated;
-  p.start = {-6.8 + shift, 1.2 - shift};
-  p.node_times = PlanNodeTimes(12.0, 72.0, h);
-  std::vector<double> lt = PlanNodeTimes(11.0, 81.0, 0.1), lu;
-  double v = 1.3;
-  for (size_t k = 0; k + 1 < lt.size(); ++k) {
-    const double t = lt[k];
-    double u = t < 13.0 ? std::max(-1.0, -v / 0.1) : (t < 15.0 ? -v / 0.1 : 1.0);
-    u = std::min(u, (1.5 - v) / 0.1);
-    lu.push_back(u);
-    v += 0.1 * u;
-  }
-  p.leader = LeaderConstraint{Trajectory::FromControls(lt, {-4.5, 1.3}, lu), 0.75};
-  p.min_wait_time = 19.37;
-  p.rear_end_check_interval_s = 0.1;
-  return p;
+  return testing::BehindAWaitingLeader(h, 72.0, shift);
 }
 
 // A provisional problem (10): stop before the intersection, grid stopping distance.

@@ -13,33 +13,14 @@
 #include <vector>
 
 #include "../../controller/src/interior_point_parts.hpp"
+#include "fixtures.hpp"
 #include "intman/constraints.hpp"
 #include "intman/trajectory_problem.hpp"
 
 namespace intman {
 namespace {
 
-// A coordinated problem behind a leader that waits and then leaves, with a
-// minimum wait inside a step and (6) at every 0.1 s, over [12, t_end] s.
-TrajectoryProblem BehindAWaitingLeader(double h, double t_end) {
-  TrajectoryProblem p;
-  p.kind = ProblemKind::kCoordinated;
-  p.start = {-6.8, 1.2};
-  p.node_times = PlanNodeTimes(12.0, t_end, h);
-  std::vector<double> lt = PlanNodeTimes(11.0, t_end + 9.0, 0.1), lu;
-  double v = 1.3;
-  for (size_t k = 0; k + 1 < lt.size(); ++k) {
-    const double t = lt[k];
-    double u = t < 13.0 ? std::max(-1.0, -v / 0.1) : (t < 15.0 ? -v / 0.1 : 1.0);
-    u = std::min(u, (1.5 - v) / 0.1);
-    lu.push_back(u);
-    v += 0.1 * u;
-  }
-  p.leader = LeaderConstraint{Trajectory::FromControls(lt, {-4.5, 1.3}, lu), 0.75};
-  p.min_wait_time = 19.37;
-  p.rear_end_check_interval_s = 0.1;
-  return p;
-}
+using testing::BehindAWaitingLeader;
 
 ipm::Workspace& ReadyWorkspace(const TrajectoryProblem& p, ipm::Workspace& ws) {
   EXPECT_EQ(ws.Setup(p, ProblemRows(p)), ipm::SetupOutcome::kReady);

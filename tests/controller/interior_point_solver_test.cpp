@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fixtures.hpp"
 #include "instances/problem_io.hpp"
 #include "instances/solver_comparison.hpp"
 #include "intman/trajectory_problem.hpp"
@@ -29,27 +30,8 @@ std::vector<TrajectoryProblem> LoadProblems(const std::string& path) {
   return out;
 }
 
-// A coordinated problem behind a leader that waits and then leaves, with a
-// minimum wait inside a step and (6) at every 0.1 s.
-TrajectoryProblem Coordinated(double h) {
-  TrajectoryProblem p;
-  p.kind = ProblemKind::kCoordinated;
-  p.start = {-6.8, 1.2};
-  p.node_times = PlanNodeTimes(12.0, 72.0, h);
-  std::vector<double> lt = PlanNodeTimes(11.0, 81.0, 0.1), lu;
-  double v = 1.3;
-  for (size_t k = 0; k + 1 < lt.size(); ++k) {
-    const double t = lt[k];
-    double u = t < 13.0 ? std::max(-1.0, -v / 0.1) : (t < 15.0 ? -v / 0.1 : 1.0);
-    u = std::min(u, (1.5 - v) / 0.1);
-    lu.push_back(u);
-    v += 0.1 * u;
-  }
-  p.leader = LeaderConstraint{Trajectory::FromControls(lt, {-4.5, 1.3}, lu), 0.75};
-  p.min_wait_time = 19.37;
-  p.rear_end_check_interval_s = 0.1;
-  return p;
-}
+// (12) behind a leader that waits and then leaves (the fixture's).
+TrajectoryProblem Coordinated(double h) { return testing::BehindAWaitingLeader(h); }
 
 TEST(InteriorPointSolver, SameProblemGivesBitwiseTheSamePlan) {
   for (double h : {1.0, 0.1}) {
@@ -74,7 +56,7 @@ TEST(InteriorPointSolver, HonoursTheOptimalityTolerance) {
   // A looser optimality_tolerance stops the iteration earlier, near the same
   // optimum (it once was ignored).
   for (double h : {1.0, 0.1}) {
-    SCOPED_TRACE(testing::Message() << "h " << h);
+    SCOPED_TRACE(::testing::Message() << "h " << h);
     const TrajectoryProblem p = Coordinated(h);
     SolverOptions loose;
     loose.optimality_tolerance = 1e-4;
@@ -169,7 +151,7 @@ TEST(InteriorPointSolver, FreeTailIsTheOptimumOfTheWholeProblem) {
   const auto ipopt = MakeIpoptSolver();
   const auto ipm = MakeInteriorPointSolver();
   for (double h : {1.0, 0.1}) {
-    SCOPED_TRACE(testing::Message() << "h " << h);
+    SCOPED_TRACE(::testing::Message() << "h " << h);
     TrajectoryProblem p = Coordinated(h);
     p.leader.reset();  // no rows of (6): only the wait near the start
     p.min_wait_time = p.node_times.front() + 3.25;
@@ -283,7 +265,7 @@ TEST(InteriorPointSolver, ProvesInfeasibilityWhereIpoptDetectsIt) {
   const auto ipopt = MakeIpoptSolver();
   const auto ipm = MakeInteriorPointSolver();
   for (const auto& p : problems) {
-    SCOPED_TRACE(testing::Message() << "robot " << p.robot.id << " at " << p.node_times.front());
+    SCOPED_TRACE(::testing::Message() << "robot " << p.robot.id << " at " << p.node_times.front());
     const SolveResult r = ipm->Solve(p);
     EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
     EXPECT_TRUE(r.message.find("dual certificate") != std::string::npos ||
@@ -309,7 +291,7 @@ TEST(InteriorPointSolver, DecidesFeasibilityToItsPrimalTolerance) {
   // braking meets the row to within ipm's primal tolerance (1e-10 m): optimal,
   // as any plan that meets the rows to that tolerance is, and safe untightened.
   for (const double gap_m : {2e-10, -1e-10, 1e-11}) {
-    SCOPED_TRACE(testing::Message() << "start " << gap_m << " m past the last feasible one");
+    SCOPED_TRACE(::testing::Message() << "start " << gap_m << " m past the last feasible one");
     TrajectoryProblem p = Coordinated(1.0);
     p.leader.reset();
     p.start = {-0.75 - p.safety_margin_m + gap_m, 1.5};
@@ -340,7 +322,7 @@ TEST(InteriorPointSolver, ProvesInfeasibilityWithADualCertificate) {
   ASSERT_EQ(problems.size(), 6u);
   const auto ipopt = MakeIpoptSolver();
   for (const auto& p : problems) {
-    SCOPED_TRACE(testing::Message() << "robot " << p.robot.id << " at " << p.node_times.front());
+    SCOPED_TRACE(::testing::Message() << "robot " << p.robot.id << " at " << p.node_times.front());
     const SolveResult r = MakeInteriorPointSolver()->Solve(p);
     EXPECT_EQ(r.status, SolveStatus::kInfeasible) << r.Report();
     EXPECT_NE(r.message.find("dual certificate"), std::string::npos) << r.message;
@@ -355,7 +337,7 @@ TEST(InteriorPointSolver, WithNoRowButTheBoundsGivesTheGreatestSpeeds) {
   // left, solved without an iteration. The plan accelerates to vmax, cruises,
   // and brakes at umin onto the terminal bound; it matches Ipopt.
   for (double h : {1.0, 0.1}) {
-    SCOPED_TRACE(testing::Message() << "h " << h);
+    SCOPED_TRACE(::testing::Message() << "h " << h);
     TrajectoryProblem p = Coordinated(h);
     p.leader.reset();
     p.min_wait_time.reset();

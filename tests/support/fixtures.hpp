@@ -3,6 +3,7 @@
 // that must not depend on the network loader), robots, and a plan checker.
 #include "intman/geometry.hpp"
 #include "intman/robot.hpp"
+#include "intman/trajectory_problem.hpp"
 
 namespace intman::testing {
 
@@ -12,5 +13,10 @@ Geometry PaperGeometry();
 
 // A robot with the paper's parameters (L = 0.75 m, ±2 m/s², vmax 1.5 m/s).
 RobotParams PaperRobot(int id, int lane, double priority = 1.0, double vmax = 1.5);
+
+// A coordinated problem (12) behind a leader that waits and then leaves, with
+// a minimum wait inside a step and (6) at every 0.1 s, over [12, t_end] s;
+// `shift` moves the start, leaving the problem's sizes alone.
+TrajectoryProblem BehindAWaitingLeader(double h, double t_end = 72.0, double shift = 0.0);
 
 }  // namespace intman::testing
