@@ -102,5 +102,10 @@ endforeach()
 add_test(NAME DesignDoc.EveryCitedSectionExists
          COMMAND bash ${PROJECT_SOURCE_DIR}/tools/check_design_citations.sh ${PROJECT_SOURCE_DIR})
 
+# CI's check of the packages a build used fails when its tool is missing.
+add_test(NAME ci.CheckInstallDepsFailsWithoutItsTool
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/check_install_deps_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR}/ci_check_install_deps)
+
 # Every script under tools/ on a tiny input (tests/tools/smoke.cmake).
 include(tools/smoke.cmake)
