@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "intman/safety_monitor.hpp"
@@ -27,6 +28,35 @@ double CrossingTime(double t0, double dt, double x0, double v0, double u, double
   return t0 + std::clamp(s, 0.0, dt);
 }
 
+// Per managed junction, its robots of `records` (RobotRecord::junction), those
+// that left its intersection by end_time_s, and the metrics over their
+// outcomes (outcomes[i] is the i-th record's; docs/design.md §11.1).
+std::vector<JunctionResult> ByJunction(const Network& network,
+                                       const std::map<int, RobotRecord>& records,
+                                       const std::vector<RobotOutcome>& outcomes,
+                                       const LoopSettings& s, double end_time_s) {
+  std::map<std::string, JunctionResult> junctions;
+  std::map<std::string, std::vector<RobotOutcome>> junction_outcomes;
+  for (const SumoIntersection& j : network.junctions) {
+    junctions[j.junction_id];
+    junction_outcomes[j.junction_id];
+  }
+  auto outcome = outcomes.begin();
+  for (const auto& [id, r] : records) {
+    JunctionResult& j = junctions[r.junction];
+    ++j.robots_admitted;
+    if (r.t_exit && *r.t_exit <= end_time_s) ++j.robots_exited;
+    junction_outcomes[r.junction].push_back(*outcome++);
+  }
+  std::vector<JunctionResult> results;
+  for (auto& [junction, j] : junctions) {
+    j.junction = junction;
+    j.metrics = EvaluateStream(junction_outcomes.at(junction), s.warmup_s, s.duration_s);
+    results.push_back(std::move(j));
+  }
+  return results;
+}
+
 // What the run saw of one robot.
 struct Track {
   RobotState last;                     // at t_last
@@ -41,10 +71,13 @@ struct Track {
 // before it steps the run asks it to insert the robots that are due.
 class WorldDrivenLoop final : private LoopSteps {
  public:
-  WorldDrivenLoop(const Geometry& geometry, Backend& backend,
+  WorldDrivenLoop(const Network& network, Backend& backend,
                   const std::vector<TentativeRobot>& stream, const RunSpec& spec,
                   const std::vector<RunObserver*>& observers)
-      : geometry_(geometry), frame_(backend, stream, spec, observers), monitor_(geometry) {
+      : network_(network),
+        geometry_(OnlyJunction(network).geometry),
+        frame_(backend, stream, spec, observers),
+        monitor_(geometry_) {
     for (const auto& r : stream) tentative_[r.params.id] = &r;
     horizon_steps_ = std::llround(frame_.settings.controller.horizon_s / frame_.settings.step_s);
   }
@@ -60,7 +93,8 @@ class WorldDrivenLoop final : private LoopSteps {
   bool Complete(double t) const;
   RunResult Finish(long long steps);
 
-  const Geometry& geometry_;
+  const Network& network_;
+  const Geometry& geometry_;  // the only junction's
   RunFrame frame_;
   SafetyMonitor monitor_;
   long long horizon_steps_ = 0;                     // T_h in steps
@@ -96,7 +130,9 @@ void WorldDrivenLoop::RecordArrivals(double t, const std::vector<RobotArrival>& 
     r.params = a.params;
     const TentativeRobot& tentative = *tentative_.at(a.params.id);
     r.t_tentative = tentative.t_tentative;
-    if (!tentative.route.empty()) r.junction = tentative.route.front().junction;
+    // A robot without a route (a stream drawn on a bare geometry) is the only junction's.
+    r.junction = tentative.route.empty() ? OnlyJunction(network_).junction_id
+                                         : tentative.route.front().junction;
     r.t_arrival = t;
     r.arrival_state = a.state;
     r.phase = Phase::kCoordinated;  // SUMO's own logic from the start (native_run.hpp)
@@ -175,6 +211,7 @@ RunResult WorldDrivenLoop::Finish(long long steps) {
     outcomes.push_back({r.params.priority, r.t_arrival, x_h - r.arrival_state.x, r.t_exit});
   }
   result.metrics = EvaluateStream(outcomes, s.warmup_s, s.duration_s);
+  result.junctions = ByJunction(network_, records_, outcomes, s, result.end_time_s);
   // Asked of SUMO, not inserted.
   return frame_.Finish(records_, monitor_.counts(),
                        {{"robots_waiting_for_sumo", requested_ - result.robots_admitted}});
@@ -182,10 +219,10 @@ RunResult WorldDrivenLoop::Finish(long long steps) {
 
 }  // namespace
 
-RunResult RunWorldDrivenStream(const Geometry& geometry, Backend& backend,
+RunResult RunWorldDrivenStream(const Network& network, Backend& backend,
                                const std::vector<TentativeRobot>& stream, const RunSpec& spec,
                                const std::vector<RunObserver*>& observers) {
-  return WorldDrivenLoop(geometry, backend, stream, spec, observers).Run();
+  return WorldDrivenLoop(network, backend, stream, spec, observers).Run();
 }
 
 }  // namespace intman

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "demand/stream_generator.hpp"
+#include "network/network.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
 #include "scenario/baseline_policies.hpp"
@@ -25,8 +26,9 @@
 
 namespace intman {
 
-// Runs the stream on a world whose own logic drives the robots.
-RunResult RunWorldDrivenStream(const Geometry& geometry, Backend& backend,
+// Runs the stream on a world whose own logic drives the robots, at the
+// network's one junction (std::invalid_argument for several, as RunStream).
+RunResult RunWorldDrivenStream(const Network& network, Backend& backend,
                                const std::vector<TentativeRobot>& stream, const RunSpec& spec,
                                const std::vector<RunObserver*>& observers);
 

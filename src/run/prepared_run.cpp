@@ -161,7 +161,7 @@ RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers,
 RunResult RunPrepared(PreparedRun& run, Backend& backend,
                       const std::vector<RunObserver*>& observers) {
   if (run.world_driven())
-    return RunWorldDrivenStream(run.geometry(), backend, run.stream, run.spec, observers);
+    return RunWorldDrivenStream(run.network->network, backend, run.stream, run.spec, observers);
   return RunStream(run.network->network, backend, *run.solver, *run.strategy, run.stream, run.spec,
                    observers);
 }

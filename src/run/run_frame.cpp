@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -26,6 +28,14 @@ class ScopedTimer {
 };
 
 }  // namespace
+
+const SumoIntersection& OnlyJunction(const Network& network) {
+  if (network.junctions.size() != 1)
+    throw std::invalid_argument(
+        "the run loop manages one junction (issue 32 lifts it); the network has " +
+        std::to_string(network.junctions.size()));
+  return network.junctions.front();
+}
 
 LoopSettings::LoopSettings(const RunSpec& source)
     : step_s(source.sim_step_s),

@@ -16,6 +16,7 @@
 #include "demand/stream_generator.hpp"
 #include "intman/coordination_state.hpp"
 #include "intman/safety_monitor.hpp"
+#include "network/network.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
 #include "run/run_summary.hpp"
@@ -39,6 +40,10 @@ struct LoopSettings {
   const volatile std::sig_atomic_t* interrupted;  // set by a signal handler
   const RunSpec* spec;                            // for the observers' RunStart only
 };
+
+// The network's only junction: the loops' lanes, queues and monitor are one
+// junction's until issue 32 (std::invalid_argument for several).
+const SumoIntersection& OnlyJunction(const Network& network);
 
 // The run's observers, told in the order given (run_observer.hpp).
 class ObserverList final : public RunObserver {

@@ -63,16 +63,6 @@ JunctionControl::JunctionControl(const Geometry& geometry, const LoopSettings& s
 
 namespace {
 
-// The network's only junction: the loop's lanes, queues and monitor are one
-// junction's until issue 32.
-const SumoIntersection& OnlyJunction(const Network& network) {
-  if (network.junctions.size() != 1)
-    throw std::invalid_argument(
-        "the run loop manages one junction (issue 32 lifts it); the network has " +
-        std::to_string(network.junctions.size()));
-  return network.junctions.front();
-}
-
 // The control of every managed junction, each robot's record naming its junction.
 JunctionControl& AddControls(JunctionControls& controls, const Network& network,
                              const LoopSettings& settings, const TrajectorySolver& solver,
@@ -83,6 +73,17 @@ JunctionControl& AddControls(JunctionControls& controls, const Network& network,
                                           strategy, fallback, observers);
   it->second.controller.SetJunction(only.junction_id);
   return it->second;
+}
+
+// What one junction's controller gave by end_time_s: its robots, those that
+// left its intersection, and the metrics over them (docs/design.md §11.1).
+JunctionResult ResultOf(const std::string& junction, const IntersectionController& c,
+                        const LoopSettings& s, double end_time_s) {
+  JunctionResult j{junction, static_cast<int>(c.robots().size()), 0,
+                   EvaluateStream(c.robots(), s.warmup_s, s.duration_s, s.controller.horizon_s)};
+  for (const auto& [id, r] : c.robots())
+    if (r.t_exit && *r.t_exit <= end_time_s) ++j.robots_exited;
+  return j;
 }
 
 }  // namespace
@@ -292,6 +293,8 @@ RunResult RunLoop::Finish(long long steps) {
     if (r.t_exit && *r.t_exit <= result.end_time_s) ++result.robots_exited;
   result.metrics = EvaluateStream(c.robots(), s.warmup_s, s.duration_s, s.controller.horizon_s);
   result.solver = c.counters();
+  for (const auto& [junction, control] : junctions_)
+    result.junctions.push_back(ResultOf(junction, control.controller, s, result.end_time_s));
   return frame_.Finish(c.robots(), junction_.monitor.counts());
 }
 

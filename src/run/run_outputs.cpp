@@ -11,6 +11,7 @@
 #include <iterator>
 #include <optional>
 #include <stdexcept>
+#include <string>
 #include <string_view>
 
 #include "instances/problem_io.hpp"
@@ -249,6 +250,12 @@ class CollisionsCsv final : public RunObserver {
   CsvFile file_;
 };
 
+// Observed event times only: a robot still in the RoI at the drain limit has
+// a planned t_exit (or t_enter) after the end, which the run never saw.
+std::optional<double> ObservedByEnd(const std::optional<double>& t, const RunResult& result) {
+  return t && *t <= result.end_time_s ? t : std::nullopt;
+}
+
 // robots.csv: one row per robot, written at the end.
 class RobotsCsv final : public RunObserver {
  public:
@@ -259,18 +266,13 @@ class RobotsCsv final : public RunObserver {
     file_.Line(
         "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
         "provisional_phases,width");
-    // Observed event times only: a robot still in the RoI at the drain limit has
-    // a planned t_exit (or t_enter) after the end, which the run never saw.
-    auto observed_by_end = [&](const std::optional<double>& t) {
-      return t && *t <= result.end_time_s ? t : std::nullopt;
-    };
     for (const auto& [id, r] : robots) {
       const double width =
           robot_width_m_ > 0 ? robot_width_m_ : geometry_->lane(r.params.lane).width_m;
       file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
                 Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative},
                 Num{r.t_arrival}, Num{r.arrival_state.v}, Opt{r.t_coord},
-                Opt{observed_by_end(r.t_enter)}, Opt{observed_by_end(r.t_exit)},
+                Opt{ObservedByEnd(r.t_enter, result)}, Opt{ObservedByEnd(r.t_exit, result)},
                 r.provisional_phases, Num{width});
     }
     file_.Close();
@@ -280,6 +282,36 @@ class RobotsCsv final : public RunObserver {
   CsvFile file_;
   double robot_width_m_;
   const Geometry* geometry_ = nullptr;
+};
+
+// A text field as a CSV reader takes it back: as it is, or quoted with its
+// quotes doubled where it holds a separator or a quote. SUMO's own ids never
+// do (it refuses them), but a network written by hand may.
+std::string CsvText(std::string_view text) {
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
+  std::string quoted = "\"";
+  for (const char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + '"';
+}
+
+// legs.csv: one row per robot and managed junction it crossed (one leg per
+// robot until issue 32), its times there as robots.csv has them.
+class LegsCsv final : public RunObserver {
+ public:
+  explicit LegsCsv(const OutputDirectory& out) : file_(out.File("legs.csv")) {}
+  void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override {
+    file_.Line("robot,junction,lane,t_arrival,t_enter,t_exit");
+    for (const auto& [id, r] : robots)
+      file_.Row("{},{},{},{},{},{}", id, CsvText(r.junction), r.params.lane, Num{r.t_arrival},
+                Opt{ObservedByEnd(r.t_enter, result)}, Opt{ObservedByEnd(r.t_exit, result)});
+    file_.Close();
+  }
+
+ private:
+  CsvFile file_;
 };
 
 // geometry.json and network.net.xml, at the start; summary.json, at the end.
@@ -355,6 +387,7 @@ std::vector<std::unique_ptr<RunObserver>> RunFileOutputs(const OutputDirectory& 
   outputs.push_back(std::make_unique<CollisionsCsv>(out));
   outputs.push_back(std::make_unique<PhasesCsv>(out));
   outputs.push_back(std::make_unique<RobotsCsv>(out, spec.robot_width_m));
+  outputs.push_back(std::make_unique<LegsCsv>(out));
   if (spec.save_problems != "none")
     outputs.push_back(std::make_unique<ProblemsJsonl>(out, spec.save_problems));
   if (spec.show_progress) outputs.push_back(std::make_unique<ProgressLines>());

@@ -1,6 +1,6 @@
 #pragma once
 // The run outputs of docs/design.md §10 as observers of a run: trajectories.csv,
-// phases.csv, collisions.csv, robots.csv, geometry.json, summary.json,
+// phases.csv, collisions.csv, robots.csv, legs.csv, geometry.json, summary.json,
 // problems.jsonl (RunSpec::save_problems), and progress lines on stderr
 // (RunSpec::show_progress).
 #include <memory>

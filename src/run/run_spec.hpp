@@ -5,6 +5,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -57,9 +58,20 @@ struct RunSpec {
 // Thrown by RunStream (and by a world's start-up) when RunSpec::interrupted is set.
 using RunInterrupted = Interrupted;
 
+// What one managed junction gave: the robots admitted into its region and
+// those that left its intersection by the end, and the metrics of
+// docs/design.md §11.1 over its robots alone (with one junction, the run's).
+struct JunctionResult {
+  std::string junction;  // SumoIntersection::junction_id
+  int robots_admitted = 0;
+  int robots_exited = 0;
+  StreamMetrics metrics;
+};
+
 // NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec
 struct RunResult {
   StreamMetrics metrics;
+  std::vector<JunctionResult> junctions;  // per managed junction, by junction id
   int safety_violations = 0;
   int world_collisions = 0;           // collisions the world registered (SUMO's list)
   double max_tracking_error_m = 0.0;  // max |x_world - x_plan| (worlds with own state)

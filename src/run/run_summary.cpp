@@ -5,6 +5,25 @@
 #include "run/run_frame.hpp"
 
 namespace intman {
+namespace {
+
+// Per managed junction, its robots and the metrics over them (docs/design.md
+// §10.2); with one junction, the run's own figures.
+nlohmann::json Junctions(const RunResult& result) {
+  nlohmann::json junctions = nlohmann::json::array();
+  for (const JunctionResult& j : result.junctions)
+    junctions.push_back({{"id", j.junction},
+                         {"robots_admitted", j.robots_admitted},
+                         {"robots_exited", j.robots_exited},
+                         {"counted_robots", j.metrics.counted_robots},
+                         {"counted_exited", j.metrics.counted_exited},
+                         {"objective", j.metrics.objective},
+                         {"ttc_weighted", j.metrics.ttc_weighted},
+                         {"throughput", j.metrics.throughput}});
+  return junctions;
+}
+
+}  // namespace
 
 RunSummary::RunSummary(const RunSpec& spec, const std::vector<TentativeRobot>& stream)
     : spec_(spec), robots_generated_(stream.size()) {
@@ -91,6 +110,7 @@ nlohmann::json RunSummary::Settings(const RunResult& result, const SafetyCounts&
     s["umax"] = accel_bounds_->second;
   }
   s["scenario_config"] = spec_.scenario_echo;
+  s["junctions"] = Junctions(result);
   return s;
 }
 
