@@ -39,6 +39,10 @@ foreach(target policy_fuzz replay_fuzz)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(${target} PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json)
 endforeach()
+# The NatNet decoder's target also prints and re-encodes what decodes.
+target_sources(natnet_fuzz PRIVATE ${INTMAN_SRC}/mocap/natnet_json.cpp
+  ${INTMAN_SRC}/mocap/natnet_encode.cpp)
+target_link_libraries(natnet_fuzz PRIVATE nlohmann_json::nlohmann_json)
 target_sources(replay_fuzz PRIVATE ${INTMAN_TRAINING}/replay_buffer.cpp
   ${INTMAN_TRAINING}/training_files.cpp)
 target_link_libraries(replay_fuzz PRIVATE ZLIB::ZLIB)

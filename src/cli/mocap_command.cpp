@@ -5,7 +5,9 @@
 #include <charconv>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <fmt/format.h>
@@ -106,41 +108,63 @@ int DumpSession(const DumpOptions& o) {
   return 0;
 }
 
-int Dump(const DumpOptions& o) {
-  if (o.pcap.empty() + o.server.empty() + o.session.empty() != 2)
-    throw InputError("mocap dump: give one of --pcap FILE, --server ADDRESS, --session FILE");
-  if (!o.session.empty()) return DumpSession(o);
-  if (!o.server.empty()) {
-    // A server that does not answer, or a socket that fails, is the world
-    // failing: one line, status 1.
-    try {
-      return DumpLive(o);
-    } catch (const InputError&) {
-      throw;
-    } catch (const WorldError&) {
-      throw;
-    } catch (const std::runtime_error& e) {
-      throw WorldError(e.what());
-    }
+// Datagrams whose id NatNet does not have, per id: how many, and the first.
+struct UnknownIds {
+  struct Seen {
+    long count = 0;
+    size_t first = 0;  // its datagram, from 1
+  };
+  std::map<uint16_t, Seen> ids;
+  void Add(uint16_t id, size_t datagram) {
+    Seen& s = ids[id];
+    if (s.count++ == 0) s.first = datagram;
   }
+  // One warning per id, after the dump.
+  void Warn(const std::string& pcap) const {
+    for (const auto& [id, s] : ids)
+      std::cerr << fmt::format(
+          "intman: warning: {}: {} datagram{} of message id {} (first: UDP datagram {}), which "
+          "is not a NatNet message id: left out\n",
+          pcap, s.count, s.count == 1 ? "" : "s", id, s.first);
+  }
+};
+
+// Datagram `i` (from 0) of the capture decoded, or nothing when it does not
+// decode and --skip-bad says to warn and go on (an InputError without it).
+std::optional<natnet::Packet> DecodeDatagram(const DumpOptions& o, size_t i,
+                                             const mocap::CapturedDatagram& d,
+                                             const natnet::Version& version) {
+  try {
+    return natnet::Decode(d.payload, version);
+  } catch (const natnet::NatNetError& e) {
+    const std::string where =
+        fmt::format("{}: UDP datagram {} ({}:{} -> {}:{}, {} bytes)", o.pcap, i + 1,
+                    mocap::Ipv4String(d.source_ip), d.source_port,
+                    mocap::Ipv4String(d.destination_ip), d.destination_port, d.payload.size());
+    if (!o.skip_bad) throw InputError(where + ": " + e.what());
+    std::cerr << "intman: warning: " << where << ": " << e.what() << '\n';
+    return std::nullopt;
+  }
+}
+
+// The NatNet messages of a packet capture, in its order.
+int DumpCapture(const DumpOptions& o) {
   natnet::Version version = natnet::kDefaultVersion;
   if (!o.natnet_version.empty()) version = ParseVersion(o.natnet_version);
   const mocap::Capture capture = mocap::ReadUdpCapture(o.pcap, static_cast<uint16_t>(o.port));
   std::optional<uint64_t> clock_hz;
   int bad = 0, frames = 0;
+  UnknownIds unknown;
   for (size_t i = 0; i < capture.datagrams.size(); ++i) {
     const mocap::CapturedDatagram& d = capture.datagrams[i];
-    natnet::Packet packet;
-    try {
-      packet = natnet::Decode(d.payload, version);
-    } catch (const natnet::NatNetError& e) {
-      const std::string where =
-          fmt::format("{}: UDP datagram {} ({}:{} -> {}:{}, {} bytes)", o.pcap, i + 1,
-                      mocap::Ipv4String(d.source_ip), d.source_port,
-                      mocap::Ipv4String(d.destination_ip), d.destination_port, d.payload.size());
-      if (!o.skip_bad) throw InputError(where + ": " + e.what());
-      std::cerr << "intman: warning: " << where << ": " << e.what() << '\n';
+    const std::optional<natnet::Packet> decoded = DecodeDatagram(o, i, d, version);
+    if (!decoded) {
       ++bad;
+      continue;
+    }
+    const natnet::Packet& packet = *decoded;
+    if (const auto* u = std::get_if<natnet::UnknownMessage>(&packet.message)) {
+      unknown.Add(u->id, i + 1);
       continue;
     }
     if (const auto* info = std::get_if<natnet::ServerInfo>(&packet.message)) {
@@ -155,6 +179,7 @@ int Dump(const DumpOptions& o) {
     j["source"] = fmt::format("{}:{}", mocap::Ipv4String(d.source_ip), d.source_port);
     std::cout << j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
   }
+  unknown.Warn(o.pcap);
   std::cerr << fmt::format(
       "{}: {} packets, {} UDP datagrams{}, {} frames of data, {} undecodable, {} cut short by "
       "the capture\n",
@@ -163,16 +188,40 @@ int Dump(const DumpOptions& o) {
   return bad == 0 ? 0 : 3;
 }
 
+int Dump(const DumpOptions& o) {
+  if (o.pcap.empty() + o.server.empty() + o.session.empty() != 2)
+    throw InputError("mocap dump: give one of --pcap FILE, --server ADDRESS, --session FILE");
+  if (!o.session.empty()) return DumpSession(o);
+  if (o.server.empty()) return DumpCapture(o);
+  // A server that does not answer, or a socket that fails, is the world
+  // failing: one line, status 1.
+  try {
+    return DumpLive(o);
+  } catch (const InputError&) {
+    throw;
+  } catch (const WorldError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw WorldError(e.what());
+  }
+}
+
 }  // namespace
 
 MocapCommand AddMocapCommand(CLI::App& app) {
   auto o = std::make_shared<DumpOptions>();
   CLI::App* mocap = app.add_subcommand("mocap", "Motion capture (OptiTrack NatNet) tools");
   mocap->require_subcommand(1);
-  CLI::App* dump = mocap->add_subcommand("dump",
-                                         "Decode the NatNet messages of a packet capture (pcap, "
-                                         "pcapng), a recorded lab session or a live server as "
-                                         "JSON lines");
+  CLI::App* dump = mocap->add_subcommand(
+      "dump",
+      "Decode the NatNet messages of a packet capture (pcap, pcapng), a recorded lab session or "
+      "a live server as JSON lines, one per message, its \"type\" naming it: every message id "
+      "of NatNet 3.0 to 4.1 (frame, model_definitions, server_info, connect, discovery, "
+      "echo_request, echo_response, request, response, message_string, keep_alive, disconnect, "
+      "disconnect_by_timeout, frame_request, model_definitions_request, unrecognized_request). "
+      "A datagram of an id NatNet does not have is left out, with one warning per id and its "
+      "count; one that does not decode is an error (exit status 2) naming the capture and the "
+      "datagram");
   dump->add_option("--pcap", o->pcap, "Packet capture to read (e.g. from tcpdump or Wireshark)")
       ->check(CLI::ExistingFile);
   dump->add_option("--session", o->session,
@@ -207,7 +256,9 @@ MocapCommand AddMocapCommand(CLI::App& app) {
                    "(default 3.0)");
   dump->add_flag("--frames-only", o->frames_only, "Print frames of data only");
   dump->add_flag("--skip-bad", o->skip_bad,
-                 "Warn about undecodable datagrams and go on (exit status 3 if any)");
+                 "Warn about each datagram that does not decode (a truncated or corrupted "
+                 "message, one read at the wrong NatNet version, UDP that is not NatNet) and go "
+                 "on (exit status 3 if any)");
   return {mocap, [o] { return Dump(*o); }};
 }
 

@@ -385,6 +385,103 @@ ModelDefinitions ReadModelDefinitions(Reader& r, const Version& v) {
   return out;
 }
 
+// The sender of a connect request, a discovery and a server info
+// (sSender): a 256-byte name field, the application's version and its
+// NatNet version.
+void ReadSender(Reader& r, std::string& application, Version& app_version, Version& natnet) {
+  application = r.FixedString(256, "application name");
+  app_version = r.Ver("application version");
+  natnet = r.Ver("NatNet version");
+}
+
+// A connect request or a discovery: the sender, then what NatNet 4 clients
+// append (sConnectionOptions: the subscribed-data-only flag and the stream
+// version asked for); bytes after those are read past, as servers do.
+ConnectRequest ReadConnect(Reader& r) {
+  ConnectRequest c;
+  ReadSender(r, c.application, c.application_version, c.natnet_version);
+  if (r.left() >= 5) {
+    c.subscribed_data_only = r.U8("subscribed-data-only flag") != 0;
+    c.bitstream_version = r.Ver("bitstream version");
+  }
+  r.Skip(r.left(), "connection options");
+  return c;
+}
+
+ServerInfo ReadServerInfo(Reader& r) {
+  ServerInfo s;
+  ReadSender(r, s.application, s.application_version, s.natnet_version);
+  if (s.natnet_version.major >= 3) {  // sSender_Server's connection fields
+    s.clock_frequency_hz = r.U64("high-resolution clock frequency");
+    s.data_port = r.U16("data port");
+    s.multicast = r.U8("multicast flag") != 0;
+    r.Need(4, "multicast group");
+    s.multicast_group = std::array<uint8_t, 4>{r.U8("multicast group"), r.U8("multicast group"),
+                                               r.U8("multicast group"), r.U8("multicast group")};
+  }
+  return s;
+}
+
+// The text of a request, a message string or an unrecognized request: up to
+// its NUL, or all of the payload when a sender left the NUL out.
+std::string ReadText(Reader& r, std::span<const uint8_t> payload) {
+  const auto* begin = reinterpret_cast<const char*>(payload.data());
+  const void* nul = std::memchr(begin, 0, payload.size());
+  std::string text(
+      begin, nul ? static_cast<size_t>(static_cast<const char*>(nul) - begin) : payload.size());
+  r.Skip(payload.size(), "text");
+  return text;
+}
+
+Response ReadResponse(Reader& r, std::span<const uint8_t> payload) {
+  Response out;
+  if (payload.size() == 4) {
+    std::memcpy(&out.value_as_float.emplace(), payload.data(), 4);
+    out.value = r.I32("value");
+  } else {
+    out.text = ReadText(r, payload);
+  }
+  return out;
+}
+
+// The payload of a message of a known id, read to its end.
+Message ReadMessage(Reader& r, MessageId id, std::span<const uint8_t> payload,
+                    const Version& version) {
+  switch (id) {
+    case MessageId::kConnect:
+      return ReadConnect(r);
+    case MessageId::kDiscovery:
+      return Discovery{ReadConnect(r)};
+    case MessageId::kServerInfo:
+      return ReadServerInfo(r);
+    case MessageId::kModelDef:
+      return ReadModelDefinitions(r, version);
+    case MessageId::kFrameOfData:
+      return ReadFrame(r, version);
+    case MessageId::kEchoRequest:
+      return EchoRequest{r.U64("client timestamp")};
+    case MessageId::kEchoResponse: {
+      const uint64_t client = r.U64("client timestamp");
+      return EchoResponse{client, r.U64("server timestamp")};
+    }
+    case MessageId::kResponse:
+      return ReadResponse(r, payload);
+    case MessageId::kRequest:
+    case MessageId::kMessageString:
+    case MessageId::kUnrecognizedRequest:
+      return Text{ReadText(r, payload)};
+    case MessageId::kRequestModelDef:
+    case MessageId::kRequestFrameOfData:
+    case MessageId::kDisconnect:
+    case MessageId::kKeepAlive:
+    case MessageId::kDisconnectByTimeout:
+      r.Skip(r.left(), "payload");  // nothing to read in it
+      return Empty{};
+  }
+  // Decode lets only NatNet's ids through (IsMessageId).
+  r.Fail("message id", fmt::format("unknown message id {}", static_cast<int>(id)));
+}
+
 }  // namespace
 
 std::string Version::str() const {
@@ -415,14 +512,23 @@ std::string to_string(MessageId id) {
       return "disconnect";
     case MessageId::kKeepAlive:
       return "keep-alive";
+    case MessageId::kDisconnectByTimeout:
+      return "disconnect by timeout";
     case MessageId::kEchoRequest:
       return "echo request";
     case MessageId::kEchoResponse:
       return "echo response";
+    case MessageId::kDiscovery:
+      return "discovery";
     case MessageId::kUnrecognizedRequest:
       return "unrecognized request";
   }
   return fmt::format("message {}", static_cast<int>(id));
+}
+
+bool IsMessageId(uint16_t raw) {
+  return raw <= static_cast<uint16_t>(MessageId::kDiscovery) ||
+         raw == static_cast<uint16_t>(MessageId::kUnrecognizedRequest);
 }
 
 Packet Decode(std::span<const uint8_t> datagram, Version version) {
@@ -437,73 +543,16 @@ Packet Decode(std::span<const uint8_t> datagram, Version version) {
                 fmt::format("{} bytes after the declared {}", header.left() - size, size));
   Packet p;
   p.id = static_cast<MessageId>(raw_id);
-  Reader r(datagram.subspan(4, size), 4, to_string(p.id));
+  if (!IsMessageId(raw_id)) {
+    p.message = UnknownMessage{raw_id, size};
+    return p;
+  }
+  const std::span<const uint8_t> payload = datagram.subspan(4, size);
+  Reader r(payload, 4, to_string(p.id));
   const bool versioned = p.id == MessageId::kModelDef || p.id == MessageId::kFrameOfData;
   if (versioned && (version < Version{3, 0, 0, 0} || version >= Version{5, 0, 0, 0}))
     r.Fail("version", fmt::format("NatNet {} is not supported (3.0 to 4.x are)", version.str()));
-  switch (p.id) {
-    case MessageId::kConnect:
-    case MessageId::kServerInfo: {
-      const std::string app = r.FixedString(256, "application name");
-      const Version app_version = r.Ver("application version");
-      const Version natnet = r.Ver("NatNet version");
-      if (p.id == MessageId::kConnect) {
-        // NatNet 4 clients append connection options; they are not needed here.
-        r.Skip(r.left(), "connection options");
-        p.message = ConnectRequest{app, app_version, natnet};
-        break;
-      }
-      ServerInfo s{app, app_version, natnet, {}, {}, {}, {}};
-      if (natnet.major >= 3) {
-        s.clock_frequency_hz = r.U64("high-resolution clock frequency");
-        s.data_port = r.U16("data port");
-        s.multicast = r.U8("multicast flag") != 0;
-        r.Need(4, "multicast group");
-        s.multicast_group =
-            std::array<uint8_t, 4>{r.U8("multicast group"), r.U8("multicast group"),
-                                   r.U8("multicast group"), r.U8("multicast group")};
-      }
-      p.message = s;
-      break;
-    }
-    case MessageId::kModelDef:
-      p.message = ReadModelDefinitions(r, version);
-      break;
-    case MessageId::kFrameOfData:
-      p.message = ReadFrame(r, version);
-      break;
-    case MessageId::kEchoRequest:
-      p.message = EchoRequest{r.U64("client timestamp")};
-      break;
-    case MessageId::kEchoResponse: {
-      const uint64_t client = r.U64("client timestamp");
-      p.message = EchoResponse{client, r.U64("server timestamp")};
-      break;
-    }
-    case MessageId::kRequest:
-    case MessageId::kResponse:
-    case MessageId::kMessageString:
-    case MessageId::kUnrecognizedRequest:
-      // Responses may carry binary payloads (e.g. a 4-byte status): keep the
-      // text up to the first NUL, or all of it.
-      {
-        const auto* begin = reinterpret_cast<const char*>(datagram.data() + 4);
-        const void* nul = std::memchr(begin, 0, size);
-        p.message = Text{std::string(
-            begin, nul ? static_cast<size_t>(static_cast<const char*>(nul) - begin) : size)};
-        r.Skip(size, "text");
-      }
-      break;
-    case MessageId::kRequestModelDef:
-    case MessageId::kRequestFrameOfData:
-    case MessageId::kDisconnect:
-    case MessageId::kKeepAlive:
-      r.Skip(r.left(), "payload");  // nothing to read in it
-      p.message = Empty{};
-      break;
-    default:
-      header.Fail("message id", fmt::format("unknown message id {}", raw_id));
-  }
+  p.message = ReadMessage(r, p.id, payload, version);
   r.ExpectEnd();
   return p;
 }

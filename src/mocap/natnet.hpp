@@ -18,6 +18,13 @@
 // payload exactly: a truncated or corrupted datagram gives a NatNetError
 // naming the message, the field and the byte offset, never a read past the
 // buffer or an allocation the datagram cannot back.
+//
+// Every message id of NatNetTypes.h (SDK 3.0 to 4.1) decodes, those no frame
+// depends on included: the discovery broadcasts clients send to the command
+// port, message strings, keep-alives, disconnects (by the client, or by the
+// server's timeout), unrecognized requests. A datagram whose header holds
+// together but whose id is none of these decodes to an UnknownMessage, for
+// the caller to count and pass over: it is not corruption of a known message.
 #include <array>
 #include <cstdint>
 #include <optional>
@@ -42,11 +49,15 @@ enum class MessageId : uint16_t {
   kMessageString = 8,
   kDisconnect = 9,
   kKeepAlive = 10,
+  kDisconnectByTimeout = 11,  // the server to a unicast client it stopped hearing
   kEchoRequest = 12,
   kEchoResponse = 13,
+  kDiscovery = 14,  // a client's broadcast to the command port, looking for servers
   kUnrecognizedRequest = 100,
 };
-std::string to_string(MessageId id);
+std::string to_string(MessageId id);  // "keep-alive"; "message 57" for an id not NatNet's
+// Whether `raw` is one of the message ids above.
+bool IsMessageId(uint16_t raw);
 
 class NatNetError : public std::runtime_error {
  public:
@@ -68,10 +79,17 @@ struct Quaternion {
 
 // --- connection messages --------------------------------------------------
 
-struct ConnectRequest {  // a client's hello (message 0)
+// A client's hello (message 0): its sender (name, version, NatNet version),
+// and from NatNet 4 on its connection options.
+struct ConnectRequest {
   std::string application;
   Version application_version, natnet_version;
+  std::optional<bool> subscribed_data_only;
+  std::optional<Version> bitstream_version;  // the stream version it asks for (0: the server's)
 };
+// A client looking for servers (message 14), which answer with their server
+// info: the same layout as a connect request.
+struct Discovery : ConnectRequest {};
 struct ServerInfo {         // message 1
   std::string application;  // e.g. "Motive"
   Version application_version, natnet_version;
@@ -87,10 +105,24 @@ struct EchoRequest {  // message 12: the client's clock
 struct EchoResponse {  // message 13: the client's clock echoed, and the server's
   uint64_t client_time = 0, server_time = 0;
 };
-struct Text {  // requests, responses and message strings: NUL-terminated text
+struct Text {  // requests, message strings, unrecognized requests: NUL-terminated text
   std::string text;
 };
-struct Empty {};  // keep-alive, disconnect, model-definition and frame requests
+// A command's answer (message 3): a 4-byte value (a status, or a number such
+// as the frame rate, whose type the command fixes: both readings are kept),
+// else text, as NaturalPoint's PacketClient reads it.
+struct Response {
+  std::string text;
+  std::optional<int32_t> value;
+  std::optional<float> value_as_float;
+};
+// Keep-alives, disconnects (both kinds), model-definition and frame requests.
+struct Empty {};
+// A datagram with an id NatNet does not have: its id and payload size.
+struct UnknownMessage {
+  uint16_t id = 0;
+  size_t payload_bytes = 0;
+};
 
 // --- frames of data (message 7) -----------------------------------------------
 
@@ -197,7 +229,7 @@ struct ModelDefinitions {
 };
 
 using Message = std::variant<ConnectRequest, ServerInfo, ModelDefinitions, FrameOfData, EchoRequest,
-                             EchoResponse, Text, Empty>;
+                             EchoResponse, Text, Empty, Discovery, Response, UnknownMessage>;
 
 struct Packet {
   MessageId id = MessageId::kConnect;
@@ -208,7 +240,10 @@ struct Packet {
 inline constexpr Version kDefaultVersion{3, 0, 0, 0};
 
 // Decodes one datagram of a stream at NatNet `version` (from its ServerInfo;
-// only frames and model definitions depend on it). Throws NatNetError.
+// only frames and model definitions depend on it). Throws NatNetError for a
+// datagram that is not a whole NatNet message (a header that does not match
+// the datagram, a payload its id's layout does not fit); an id NatNet does
+// not have gives an UnknownMessage.
 Packet Decode(std::span<const uint8_t> datagram, Version version = kDefaultVersion);
 
 }  // namespace intman::natnet

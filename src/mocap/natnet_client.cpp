@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "mocap/natnet_encode.hpp"
 #include "util/input_error.hpp"
 
 namespace intman::mocap {
@@ -63,13 +64,8 @@ NatNetClient::NatNetClient(const NatNetClientOptions& options) : options_(option
   command_socket_ = UdpSocket();
   Bind(command_socket_, INADDR_ANY, 0);
 
-  // The handshake: a connect request (as NatNetLib 3.0 sends it) until the
-  // server info answers.
-  std::vector<uint8_t> hello(256 + 8, 0);
-  std::memcpy(hello.data(), "IntMan", 6);
-  hello[256] = 1;  // application version 1.0.0.0
-  hello[260] = 3;  // NatNet 3.0.0.0
-  Send(natnet::MessageId::kConnect, hello);
+  // The handshake: a connect request until the server info answers.
+  SendHello();
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(options.timeout_s));
   for (;;) {
@@ -130,6 +126,16 @@ void NatNetClient::Send(natnet::MessageId id, const std::vector<uint8_t>& payloa
     SocketFailure("send " + natnet::to_string(id));
 }
 
+void NatNetClient::SendHello() {
+  // As NatNetLib 3.0 sends it: the sender alone, NatNet 3.0.0.0.
+  natnet::ConnectRequest hello;
+  hello.application = "IntMan";
+  hello.application_version = {1, 0, 0, 0};
+  hello.natnet_version = {3, 0, 0, 0};
+  const std::vector<uint8_t> d = natnet::EncodeConnect(hello);
+  Send(natnet::MessageId::kConnect, {d.begin() + 4, d.end()});
+}
+
 void NatNetClient::KeepAliveIfDue() {
   if (options_.multicast) return;
   const auto now = Clock::now();
@@ -160,15 +166,31 @@ std::optional<natnet::Packet> NatNetClient::Receive(Clock::time_point deadline) 
       if (!(fds[static_cast<size_t>(i)].revents & POLLIN)) continue;
       const ssize_t n = ::recv(fds[static_cast<size_t>(i)].fd, buffer.data(), buffer.size(), 0);
       if (n < 0) SocketFailure("receive");
-      try {
-        return natnet::Decode(
-            {buffer.data(), static_cast<size_t>(n)},
-            server_.natnet_version.major ? server_.natnet_version : natnet::kDefaultVersion);
-      } catch (const natnet::NatNetError&) {
-        ++undecodable_;
-      }
+      if (auto p = Take({buffer.data(), static_cast<size_t>(n)})) return p;
     }
   }
+}
+
+std::optional<natnet::Packet> NatNetClient::Take(std::span<const uint8_t> datagram) {
+  natnet::Packet p;
+  try {
+    p = natnet::Decode(
+        datagram, server_.natnet_version.major ? server_.natnet_version : natnet::kDefaultVersion);
+  } catch (const natnet::NatNetError&) {
+    ++undecodable_;
+    return std::nullopt;
+  }
+  if (std::holds_alternative<natnet::UnknownMessage>(p.message)) {
+    ++unknown_;
+    return std::nullopt;
+  }
+  // A unicast server that stopped hearing this client dropped it (its
+  // frames stop): connect again, which it answers with its server info.
+  if (p.id == natnet::MessageId::kDisconnectByTimeout && !options_.multicast) {
+    SendHello();
+    ++reconnects_;
+  }
+  return p;
 }
 
 natnet::ModelDefinitions NatNetClient::RequestModelDefinitions() {

@@ -9,10 +9,18 @@
 // joined to the multicast group in multicast mode. In unicast mode the
 // server sends frames to the client (either socket is read) for as long as
 // it hears a keep-alive from it, which the client sends every
-// keep_alive_interval_s while it waits.
+// keep_alive_interval_s while it waits; told it was dropped anyway (a
+// disconnect by timeout), the client connects again.
+//
+// Every wait takes what it waits for and passes over the rest: the other
+// NatNet messages on the sockets (message strings, other clients' discovery
+// broadcasts, responses, ...), datagrams of ids NatNet does not have
+// (counted in unknown_messages()) and datagrams that do not decode (counted
+// in undecodable()).
 #include <chrono>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "mocap/natnet.hpp"
@@ -60,11 +68,17 @@ class NatNetClient {
   // Datagrams that do not decode are counted in undecodable() and skipped.
   std::optional<natnet::FrameOfData> NextFrame(double timeout_s);
   int undecodable() const { return undecodable_; }
+  int unknown_messages() const { return unknown_; }
+  int reconnects() const { return reconnects_; }  // after a disconnect by timeout
 
  private:
   // The next decoded message on either socket before the deadline.
   std::optional<natnet::Packet> Receive(std::chrono::steady_clock::time_point deadline);
+  // A received datagram decoded, or nothing for one to pass over (which is
+  // counted); reconnects after a disconnect by timeout.
+  std::optional<natnet::Packet> Take(std::span<const uint8_t> datagram);
   void Send(natnet::MessageId id, const std::vector<uint8_t>& payload = {});
+  void SendHello();
   void KeepAliveIfDue();
 
   NatNetClientOptions options_;
@@ -72,7 +86,7 @@ class NatNetClient {
   uint32_t server_address_ = 0;  // network order
   natnet::ServerInfo server_;
   uint16_t data_port_ = 0;
-  int undecodable_ = 0;
+  int undecodable_ = 0, unknown_ = 0, reconnects_ = 0;
   std::chrono::steady_clock::time_point last_keep_alive_{};
 };
 

@@ -3,6 +3,8 @@
 #include <bit>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
+#include <variant>
 
 namespace intman::natnet {
 namespace {
@@ -102,15 +104,31 @@ void PutRigidBodyDescription(Writer& w, const Version& v, const RigidBodyDescrip
     for (const auto& m : d.markers) w.CString(m.name);
 }
 
+// sSender: the name in a 256-byte field (NUL-padded), the two versions.
+void PutSender(Writer& w, const std::string& application, const Version& app_version,
+               const Version& natnet) {
+  std::string name = application.substr(0, 255);
+  name.resize(256, '\0');
+  for (char c : name) w.Put(c);
+  w.Ver(app_version);
+  w.Ver(natnet);
+}
+
+std::vector<uint8_t> EncodeSender(MessageId id, const ConnectRequest& c) {
+  Writer w;
+  PutSender(w, c.application, c.application_version, c.natnet_version);
+  if (c.subscribed_data_only || c.bitstream_version) {
+    w.Put<uint8_t>(c.subscribed_data_only.value_or(false) ? 1 : 0);
+    w.Ver(c.bitstream_version.value_or(Version{}));
+  }
+  return w.Datagram(id);
+}
+
 }  // namespace
 
 std::vector<uint8_t> EncodeServerInfo(const ServerInfo& info) {
   Writer w;
-  std::string name = info.application.substr(0, 255);
-  name.resize(256, '\0');
-  for (char c : name) w.Put(c);
-  w.Ver(info.application_version);
-  w.Ver(info.natnet_version);
+  PutSender(w, info.application, info.application_version, info.natnet_version);
   if (info.natnet_version.major >= 3) {
     w.Put<uint64_t>(info.clock_frequency_hz.value_or(0));
     w.Put<uint16_t>(info.data_port.value_or(1511));
@@ -236,6 +254,69 @@ std::vector<uint8_t> EncodeEchoResponse(const EchoResponse& echo) {
   w.Put(echo.client_time);
   w.Put(echo.server_time);
   return w.Datagram(MessageId::kEchoResponse);
+}
+
+std::vector<uint8_t> EncodeEchoRequest(const EchoRequest& echo) {
+  Writer w;
+  w.Put(echo.client_time);
+  return w.Datagram(MessageId::kEchoRequest);
+}
+
+std::vector<uint8_t> EncodeConnect(const ConnectRequest& connect) {
+  return EncodeSender(MessageId::kConnect, connect);
+}
+
+std::vector<uint8_t> EncodeDiscovery(const Discovery& discovery) {
+  return EncodeSender(MessageId::kDiscovery, discovery);
+}
+
+std::vector<uint8_t> EncodeText(MessageId id, const std::string& text) {
+  Writer w;
+  w.CString(text);
+  return w.Datagram(id);
+}
+
+std::vector<uint8_t> EncodeResponse(const Response& response) {
+  if (!response.value) return EncodeText(MessageId::kResponse, response.text);
+  Writer w;
+  w.Put(*response.value);
+  return w.Datagram(MessageId::kResponse);
+}
+
+std::vector<uint8_t> EncodeEmpty(MessageId id) { return Writer().Datagram(id); }
+
+std::vector<uint8_t> Encode(const Packet& p, Version version) {
+  return std::visit(
+      [&](const auto& m) -> std::vector<uint8_t> {
+        using T = std::decay_t<decltype(m)>;
+        if constexpr (std::is_same_v<T, ConnectRequest>) {
+          return EncodeConnect(m);
+        } else if constexpr (std::is_same_v<T, Discovery>) {
+          return EncodeDiscovery(m);
+        } else if constexpr (std::is_same_v<T, ServerInfo>) {
+          return EncodeServerInfo(m);
+        } else if constexpr (std::is_same_v<T, ModelDefinitions>) {
+          return EncodeModelDefinitions(m, version);
+        } else if constexpr (std::is_same_v<T, FrameOfData>) {
+          return EncodeFrame(m, version);
+        } else if constexpr (std::is_same_v<T, EchoRequest>) {
+          return EncodeEchoRequest(m);
+        } else if constexpr (std::is_same_v<T, EchoResponse>) {
+          return EncodeEchoResponse(m);
+        } else if constexpr (std::is_same_v<T, Response>) {
+          return EncodeResponse(m);
+        } else if constexpr (std::is_same_v<T, Text>) {
+          return EncodeText(p.id, m.text);
+        } else if constexpr (std::is_same_v<T, Empty>) {
+          return EncodeEmpty(p.id);
+        } else {
+          static_assert(std::is_same_v<T, UnknownMessage>);
+          Writer w;
+          for (size_t i = 0; i < m.payload_bytes; ++i) w.Put<uint8_t>(0);
+          return w.Datagram(static_cast<MessageId>(m.id));
+        }
+      },
+      p.message);
 }
 
 }  // namespace intman::natnet

@@ -61,7 +61,76 @@ json ModelsJson(const ModelDefinitions& m) {
           {"others", others}};
 }
 
+json ServerInfoJson(const ServerInfo& m) {
+  json j = {{"type", "server_info"},
+            {"application", m.application},
+            {"application_version", m.application_version.str()},
+            {"natnet_version", m.natnet_version.str()}};
+  if (m.clock_frequency_hz) j["clock_frequency_hz"] = *m.clock_frequency_hz;
+  if (m.data_port) j["data_port"] = *m.data_port;
+  if (m.multicast) j["multicast"] = *m.multicast;
+  if (m.multicast_group) {
+    const auto& g = *m.multicast_group;
+    j["multicast_group"] = fmt::format("{}.{}.{}.{}", g[0], g[1], g[2], g[3]);
+  }
+  return j;
+}
+
+// A connect request or a discovery: the client's sender and options.
+json SenderJson(const char* type, const ConnectRequest& m) {
+  json j = {{"type", type},
+            {"application", m.application},
+            {"application_version", m.application_version.str()},
+            {"natnet_version", m.natnet_version.str()}};
+  if (m.subscribed_data_only) j["subscribed_data_only"] = *m.subscribed_data_only;
+  if (m.bitstream_version) j["bitstream_version"] = m.bitstream_version->str();
+  return j;
+}
+
+json ResponseJson(const Response& m) {
+  if (!m.value) return {{"type", "response"}, {"text", m.text}};
+  return {{"type", "response"}, {"value", *m.value}, {"value_as_float", *m.value_as_float}};
+}
+
 }  // namespace
+
+std::string MessageType(MessageId id) {
+  switch (id) {
+    case MessageId::kConnect:
+      return "connect";
+    case MessageId::kServerInfo:
+      return "server_info";
+    case MessageId::kRequest:
+      return "request";
+    case MessageId::kResponse:
+      return "response";
+    case MessageId::kRequestModelDef:
+      return "model_definitions_request";
+    case MessageId::kModelDef:
+      return "model_definitions";
+    case MessageId::kRequestFrameOfData:
+      return "frame_request";
+    case MessageId::kFrameOfData:
+      return "frame";
+    case MessageId::kMessageString:
+      return "message_string";
+    case MessageId::kDisconnect:
+      return "disconnect";
+    case MessageId::kKeepAlive:
+      return "keep_alive";
+    case MessageId::kDisconnectByTimeout:
+      return "disconnect_by_timeout";
+    case MessageId::kEchoRequest:
+      return "echo_request";
+    case MessageId::kEchoResponse:
+      return "echo_response";
+    case MessageId::kDiscovery:
+      return "discovery";
+    case MessageId::kUnrecognizedRequest:
+      return "unrecognized_request";
+  }
+  return "unknown";
+}
 
 json ToJson(const Packet& packet, std::optional<uint64_t> clock_frequency_hz) {
   return std::visit(
@@ -72,32 +141,25 @@ json ToJson(const Packet& packet, std::optional<uint64_t> clock_frequency_hz) {
         } else if constexpr (std::is_same_v<T, ModelDefinitions>) {
           return ModelsJson(m);
         } else if constexpr (std::is_same_v<T, ServerInfo>) {
-          json j = {{"type", "server_info"},
-                    {"application", m.application},
-                    {"application_version", m.application_version.str()},
-                    {"natnet_version", m.natnet_version.str()}};
-          if (m.clock_frequency_hz) j["clock_frequency_hz"] = *m.clock_frequency_hz;
-          if (m.data_port) j["data_port"] = *m.data_port;
-          if (m.multicast) j["multicast"] = *m.multicast;
-          if (m.multicast_group) {
-            const auto& g = *m.multicast_group;
-            j["multicast_group"] = fmt::format("{}.{}.{}.{}", g[0], g[1], g[2], g[3]);
-          }
-          return j;
+          return ServerInfoJson(m);
         } else if constexpr (std::is_same_v<T, ConnectRequest>) {
-          return {{"type", "connect"},
-                  {"application", m.application},
-                  {"natnet_version", m.natnet_version.str()}};
+          return SenderJson("connect", m);
+        } else if constexpr (std::is_same_v<T, Discovery>) {
+          return SenderJson("discovery", m);
         } else if constexpr (std::is_same_v<T, EchoRequest>) {
           return {{"type", "echo_request"}, {"client_time", m.client_time}};
         } else if constexpr (std::is_same_v<T, EchoResponse>) {
           return {{"type", "echo_response"},
                   {"client_time", m.client_time},
                   {"server_time", m.server_time}};
+        } else if constexpr (std::is_same_v<T, Response>) {
+          return ResponseJson(m);
         } else if constexpr (std::is_same_v<T, Text>) {
-          return {{"type", "text"}, {"message", to_string(packet.id)}, {"text", m.text}};
+          return {{"type", MessageType(packet.id)}, {"text", m.text}};
+        } else if constexpr (std::is_same_v<T, UnknownMessage>) {
+          return {{"type", "unknown"}, {"message_id", m.id}, {"payload_bytes", m.payload_bytes}};
         } else {
-          return {{"type", to_string(packet.id)}};
+          return {{"type", MessageType(packet.id)}};
         }
       },
       packet.message);

@@ -1,8 +1,11 @@
 // The NatNet client (mocap/natnet_client.hpp) against a fake Motive on
 // loopback that answers with the real Motive 2.1 datagrams of
 // tests/data/natnet: the handshake, model definitions, a clock echo, frames
-// in unicast mode kept alive by the client, the disconnect; and a client with
-// no server gives up at its timeout.
+// in unicast mode kept alive by the client, the disconnect; the other NatNet
+// messages a lab network holds among them (a message string, another
+// client's discovery broadcast, a datagram of an id NatNet does not have, a
+// disconnect by timeout, after which the client connects again); and a
+// client with no server gives up at its timeout.
 #include "mocap/natnet_client.hpp"
 
 #include <arpa/inet.h>
@@ -31,7 +34,9 @@ std::vector<uint8_t> Datagram(const std::string& name) {
 
 // Motive's command port on 127.0.0.1: answers connect, model-definition and
 // echo requests; sends a frame every 10 ms to a client it has heard a
-// keep-alive from in the last 0.5 s.
+// keep-alive from in the last 0.5 s. Before its server info it sends a
+// message string, a discovery and a datagram of id 57; after its 5th frame
+// it drops the client (a disconnect by timeout) until it connects again.
 class FakeMotive {
  public:
   FakeMotive() {
@@ -51,15 +56,23 @@ class FakeMotive {
     ::close(socket_);
   }
   uint16_t port() const { return port_; }
-  std::atomic<int> keep_alives{0}, disconnects{0}, frames_sent{0};
+  std::atomic<int> keep_alives{0}, disconnects{0}, frames_sent{0}, connects{0};
 
  private:
   void Serve() {
     const auto info = Datagram("serverinfo_packet_v3.bin");
     const auto models = Datagram("modeldef_packet_v3.bin");
     const auto frame = Datagram("mocapframe_packet_v3.bin");
+    // NatNet 8 ("hello"), 14 (sSender: a 256-byte name, two versions), 57.
+    std::vector<uint8_t> text = {8, 0, 6, 0, 'h', 'e', 'l', 'l', 'o', 0};
+    std::vector<uint8_t> discovery(4 + 264, 0), unknown = {57, 0, 1, 0, 7};
+    discovery[0] = 14;
+    discovery[2] = 8;  // 264 = 0x108
+    discovery[3] = 1;
+    std::memcpy(discovery.data() + 4, "MATLAB", 6);
+    const std::vector<uint8_t> timeout = {11, 0, 0, 0};
     sockaddr_in client{};
-    bool known = false;
+    bool known = false, dropped = false;
     auto last_alive = std::chrono::steady_clock::now() - std::chrono::hours(1);
     auto send = [&](const std::vector<uint8_t>& d) {
       ::sendto(socket_, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&client),
@@ -76,7 +89,12 @@ class FakeMotive {
         if (got < 4) continue;
         uint16_t id = 0;
         std::memcpy(&id, buf.data(), 2);
-        if (id == 0) send(info);
+        if (id == 0) {
+          for (const auto* d : {&text, &discovery, &unknown}) send(*d);
+          send(info);
+          dropped = false;
+          ++connects;
+        }
         if (id == 4) send(models);
         if (id == 9) ++disconnects;
         if (id == 10) {
@@ -94,9 +112,13 @@ class FakeMotive {
           send(r);
         }
       }
-      if (known && std::chrono::steady_clock::now() - last_alive < std::chrono::milliseconds(500)) {
+      if (known && !dropped &&
+          std::chrono::steady_clock::now() - last_alive < std::chrono::milliseconds(500)) {
         send(frame);
-        ++frames_sent;
+        if (++frames_sent == 5) {
+          send(timeout);
+          dropped = true;
+        }
       }
     }
   }
@@ -138,6 +160,9 @@ TEST(NatNetClient, ConnectsRequestsModelsEchoesAndReceivesUnicastFrames) {
     EXPECT_EQ(frames, 20);
     EXPECT_GT(motive.keep_alives.load(), 0);
     EXPECT_EQ(client.undecodable(), 0);
+    EXPECT_GE(client.unknown_messages(), 1);  // id 57, after each connect
+    EXPECT_EQ(client.reconnects(), 1);
+    EXPECT_EQ(motive.connects.load(), 2);
   }
   // The destructor said goodbye.
   for (int i = 0; i < 100 && motive.disconnects.load() == 0; ++i)

@@ -1,6 +1,6 @@
 // The NatNet encoder (mocap/natnet_encode.hpp): re-encoding the real Motive
-// datagrams gives their bytes back, and what it writes at NatNet 4.0 and 4.1
-// decodes to what it was given.
+// datagrams gives their bytes back, what it writes at NatNet 4.0 and 4.1
+// decodes to what it was given, and so does a message of every other id.
 #include "mocap/natnet_encode.hpp"
 
 #include <gtest/gtest.h>
@@ -71,6 +71,45 @@ TEST(NatNetEncode, WritesNatNet4FramesAndModelsThatDecodeBack) {
     EXPECT_EQ(std::get<RigidBodyDescription>(back.descriptions[0]).markers[4].name, "m4");
     EXPECT_EQ(std::get<MarkerSetDescription>(back.descriptions[2]).markers[4], "RaceQuad_5");
   }
+}
+
+// One message of each id NatNet has that frames and models do not cover:
+// written, decoded, written again, the same bytes; and the real connect
+// request re-encodes to its bytes.
+TEST(NatNetEncode, EveryOtherMessageIdDecodesBackToItsBytes) {
+  ConnectRequest hello{"NatNetLib", {4, 1, 0, 0}, {4, 1, 0, 0}, true, Version{4, 0, 0, 0}};
+  Discovery looking;
+  looking.application = "NatNetLib";
+  looking.natnet_version = {4, 0, 0, 0};
+  const std::vector<Packet> packets = {
+      {MessageId::kConnect, hello},
+      {MessageId::kDiscovery, looking},
+      {MessageId::kRequest, Text{"FrameRate"}},
+      {MessageId::kResponse, Response{"", 0x42f00000, 120.0f}},
+      {MessageId::kResponse, Response{"Unrecognized request", {}, {}}},
+      {MessageId::kMessageString, Text{"Recording started"}},
+      {MessageId::kUnrecognizedRequest, Text{""}},
+      {MessageId::kEchoRequest, EchoRequest{77}},
+      {MessageId::kRequestModelDef, Empty{}},
+      {MessageId::kRequestFrameOfData, Empty{}},
+      {MessageId::kDisconnect, Empty{}},
+      {MessageId::kKeepAlive, Empty{}},
+      {MessageId::kDisconnectByTimeout, Empty{}},
+      {static_cast<MessageId>(57), UnknownMessage{57, 3}}};
+  for (const Packet& p : packets) {
+    const std::vector<uint8_t> bytes = Encode(p, {4, 1, 0, 0});
+    const Packet back = Decode(bytes, {4, 1, 0, 0});
+    EXPECT_EQ(back.id, p.id) << to_string(p.id);
+    EXPECT_EQ(back.message.index(), p.message.index()) << to_string(p.id);
+    EXPECT_EQ(Encode(back, {4, 1, 0, 0}), bytes) << to_string(p.id);
+  }
+  const auto& c = std::get<ConnectRequest>(Decode(EncodeConnect(hello)).message);
+  EXPECT_EQ(c.application, "NatNetLib");
+  EXPECT_EQ(c.bitstream_version, (Version{4, 0, 0, 0}));
+  EXPECT_EQ(c.subscribed_data_only, true);
+  EXPECT_EQ(std::get<Response>(Decode(EncodeResponse({"", 7, {}})).message).value, 7);
+  const auto real = Datagram("connect_packet_v3.bin");
+  EXPECT_EQ(EncodeConnect(std::get<ConnectRequest>(Decode(real).message)), real);
 }
 
 }  // namespace

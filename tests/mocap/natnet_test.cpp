@@ -1,7 +1,9 @@
 // The NatNet decoder (mocap/natnet.hpp) on real Motive 2.1 datagrams
 // (tests/data/natnet, values from NaturalPoint's SampleClient), on every
-// truncation and on byte corruptions of them, and on a NatNet 4.1 frame
-// written here field by field.
+// truncation and on byte corruptions of them, on a NatNet 4.1 frame written
+// here field by field, and on every other message id of NatNet 3.0 to 4.1
+// written here from NatNetTypes.h's layouts (sSender, sSender_Server,
+// sConnectionOptions, the echo stamps, NUL-terminated strings).
 #include "mocap/natnet.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +12,9 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <map>
+
+#include "mocap/natnet_json.hpp"
 
 namespace intman::natnet {
 namespace {
@@ -247,6 +252,160 @@ TEST(NatNet, DecodesANatNet41Frame) {
   std::vector<uint8_t> wrong = bytes;
   wrong[4 + 4 + 8 + 8 + 4] = 37;  // the rigid-body section's byte count
   EXPECT_THROW(Decode(wrong, Version{4, 1, 0, 0}), NatNetError);
+}
+
+// A datagram: the header (id, payload size) and the payload.
+std::vector<uint8_t> Message(uint16_t id, const std::vector<uint8_t>& payload) {
+  Writer d;
+  d.Put(id).Put(static_cast<uint16_t>(payload.size()));
+  d.bytes.insert(d.bytes.end(), payload.begin(), payload.end());
+  return d.bytes;
+}
+
+// sSender: the name in a 256-byte field, the application's version, the
+// NatNet version; stale bytes after the NUL, as Motive leaves them.
+Writer& Sender(Writer& w, const std::string& name, std::array<uint8_t, 4> app,
+               std::array<uint8_t, 4> natnet) {
+  std::vector<uint8_t> field(256, 0x5a);
+  std::memcpy(field.data(), name.c_str(), name.size() + 1);
+  w.bytes.insert(w.bytes.end(), field.begin(), field.end());
+  for (uint8_t b : app) w.Put(b);
+  for (uint8_t b : natnet) w.Put(b);
+  return w;
+}
+
+// A NUL-terminated string.
+std::vector<uint8_t> CText(const std::string& text) {
+  std::vector<uint8_t> bytes(text.begin(), text.end());
+  bytes.push_back(0);
+  return bytes;
+}
+
+TEST(NatNet, DecodesTheSenderMessagesFromTheirLayout) {
+  Writer connect;  // a NatNet 4.1 client: the sender, then sConnectionOptions
+  Sender(connect, "NatNetLib", {4, 1, 0, 0}, {4, 1, 0, 0}).Put<uint8_t>(1);
+  connect.Put<uint8_t>(4).Put<uint8_t>(0).Put<uint8_t>(0).Put<uint8_t>(0);
+  const Packet c = Decode(Message(0, connect.bytes));
+  ASSERT_EQ(c.id, MessageId::kConnect);
+  const auto& cr = std::get<ConnectRequest>(c.message);
+  EXPECT_EQ(cr.application, "NatNetLib");
+  EXPECT_EQ(cr.application_version.str(), "4.1.0.0");
+  EXPECT_EQ(cr.natnet_version.str(), "4.1.0.0");
+  EXPECT_EQ(cr.subscribed_data_only, true);
+  EXPECT_EQ(cr.bitstream_version, (Version{4, 0, 0, 0}));
+
+  Writer discovery;  // a client looking for servers: the same sender
+  Sender(discovery, "NatNetLib", {4, 0, 0, 0}, {4, 0, 0, 0});
+  const Packet d = Decode(Message(14, discovery.bytes));
+  ASSERT_EQ(d.id, MessageId::kDiscovery);
+  const auto& dr = std::get<Discovery>(d.message);
+  EXPECT_EQ(dr.application, "NatNetLib");
+  EXPECT_EQ(dr.natnet_version.str(), "4.0.0.0");
+  EXPECT_FALSE(dr.subscribed_data_only.has_value());
+
+  Writer info;  // sSender_Server of a NatNet 4.1 Motive
+  Sender(info, "Motive", {3, 1, 0, 0}, {4, 1, 0, 0}).Put<uint64_t>(10000000);
+  info.Put<uint16_t>(1511).Put<uint8_t>(0);
+  for (uint8_t b : {239, 255, 42, 99}) info.Put(b);
+  const auto& s = std::get<ServerInfo>(Decode(Message(1, info.bytes)).message);
+  EXPECT_EQ(s.application, "Motive");
+  EXPECT_EQ(s.natnet_version.str(), "4.1.0.0");
+  EXPECT_EQ(s.clock_frequency_hz, 10000000u);
+  EXPECT_EQ(s.data_port, 1511);
+  EXPECT_EQ(s.multicast, false);
+}
+
+TEST(NatNet, DecodesTheCommandMessagesFromTheirLayout) {
+  EXPECT_EQ(std::get<Text>(Decode(Message(2, CText("FrameRate"))).message).text, "FrameRate");
+  EXPECT_EQ(std::get<Text>(Decode(Message(8, CText("Recording"))).message).text, "Recording");
+  EXPECT_EQ(std::get<Text>(Decode(Message(100, {})).message).text, "");
+  Writer rate;  // a 4-byte response: FrameRate's float
+  rate.Put(120.0f);
+  const auto& r = std::get<Response>(Decode(Message(3, rate.bytes)).message);
+  EXPECT_EQ(r.value_as_float, 120.0f);
+  EXPECT_EQ(r.value, 0x42f00000);
+  EXPECT_EQ(std::get<Response>(Decode(Message(3, CText("OK"))).message).text, "OK");
+  Writer stamp;
+  stamp.Put<uint64_t>(0x1122334455667788);
+  EXPECT_EQ(std::get<EchoRequest>(Decode(Message(12, stamp.bytes)).message).client_time,
+            0x1122334455667788u);
+  stamp.Put<uint64_t>(42);
+  const auto& e = std::get<EchoResponse>(Decode(Message(13, stamp.bytes)).message);
+  EXPECT_EQ(e.client_time, 0x1122334455667788u);
+  EXPECT_EQ(e.server_time, 42u);
+  for (uint16_t id : {4, 6, 9, 10, 11}) {
+    const Packet p = Decode(Message(id, {}));
+    EXPECT_EQ(static_cast<uint16_t>(p.id), id);
+    EXPECT_TRUE(std::holds_alternative<Empty>(p.message)) << id;
+  }
+  Writer none;  // model definitions with no description
+  none.Put<int32_t>(0);
+  EXPECT_TRUE(
+      std::get<ModelDefinitions>(Decode(Message(5, none.bytes)).message).descriptions.empty());
+}
+
+// Each message id's JSON "type", as `intman mocap dump` prints it.
+TEST(NatNet, EveryMessageIdHasItsJsonType) {
+  const std::map<uint16_t, std::string> types = {{0, "connect"},
+                                                 {1, "server_info"},
+                                                 {2, "request"},
+                                                 {3, "response"},
+                                                 {4, "model_definitions_request"},
+                                                 {5, "model_definitions"},
+                                                 {6, "frame_request"},
+                                                 {7, "frame"},
+                                                 {8, "message_string"},
+                                                 {9, "disconnect"},
+                                                 {10, "keep_alive"},
+                                                 {11, "disconnect_by_timeout"},
+                                                 {12, "echo_request"},
+                                                 {13, "echo_response"},
+                                                 {14, "discovery"},
+                                                 {100, "unrecognized_request"}};
+  for (uint16_t id = 0; id < 300; ++id) {
+    const auto it = types.find(id);
+    EXPECT_EQ(IsMessageId(id), it != types.end()) << id;
+    EXPECT_EQ(MessageType(static_cast<MessageId>(id)), it != types.end() ? it->second : "unknown");
+  }
+  Writer discovery;
+  Sender(discovery, "NatNetLib", {4, 0, 0, 0}, {4, 0, 0, 0});
+  const auto j = ToJson(Decode(Message(14, discovery.bytes)));
+  EXPECT_EQ(j["type"], "discovery");
+  EXPECT_EQ(j["application"], "NatNetLib");
+  EXPECT_EQ(j["natnet_version"], "4.0.0.0");
+  EXPECT_EQ(ToJson(Decode(Message(8, CText("hi"))))["text"], "hi");
+  EXPECT_EQ(ToJson(Decode(Message(10, {})))["type"], "keep_alive");
+}
+
+// An id NatNet does not have, in a header that matches its datagram: an
+// UnknownMessage, not an error; a header that does not match stays one.
+TEST(NatNet, AnIdNatNetDoesNotHaveIsAnUnknownMessage) {
+  const Packet p = Decode(Message(57, {1, 2, 3}));
+  EXPECT_EQ(static_cast<uint16_t>(p.id), 57);
+  const auto& u = std::get<UnknownMessage>(p.message);
+  EXPECT_EQ(u.id, 57);
+  EXPECT_EQ(u.payload_bytes, 3u);
+  EXPECT_EQ(ToJson(p)["type"], "unknown");
+  std::vector<uint8_t> lying = Message(57, {1, 2, 3});
+  lying.push_back(0);
+  EXPECT_THROW(Decode(lying), NatNetError);
+  lying.resize(5);
+  EXPECT_THROW(Decode(lying), NatNetError);
+}
+
+// Malformed payloads of the new ids are errors, like those of the others:
+// every truncation of a discovery, echo stamps of the wrong size.
+TEST(NatNet, MalformedDiscoveriesAndEchoesAreErrors) {
+  Writer discovery;
+  Sender(discovery, "NatNetLib", {4, 0, 0, 0}, {4, 0, 0, 0});
+  for (size_t n = 0; n < discovery.bytes.size(); ++n)
+    EXPECT_THROW(Decode(Message(14, {discovery.bytes.begin(), discovery.bytes.begin() + n})),
+                 NatNetError)
+        << n;
+  std::vector<uint8_t> no_nul(264, 'a');  // a name that fills its 256 bytes
+  EXPECT_THROW(Decode(Message(14, no_nul)), NatNetError);
+  EXPECT_THROW(Decode(Message(12, std::vector<uint8_t>(9))), NatNetError);
+  EXPECT_THROW(Decode(Message(13, std::vector<uint8_t>(12))), NatNetError);
 }
 
 }  // namespace
