@@ -27,12 +27,22 @@ PlanPoint LocatePlanPoint(const std::vector<double>& node_times, double t) {
 }
 
 std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem) {
+  RearEndScratch scratch;
   std::vector<RearEndPoint> out;
-  if (!problem.leader) return out;
+  RearEndPoints(problem, scratch, out);
+  return out;
+}
+
+void RearEndPoints(const TrajectoryProblem& problem, RearEndScratch& scratch,
+                   std::vector<RearEndPoint>& out) {
+  out.clear();
+  if (!problem.leader) return;
   const double brake = -problem.robot.umin_mps2;  // |umin|
   const double length = problem.leader->length_m;
-  const std::vector<double> times = RearEndCheckTimes(problem);
-  const std::vector<RobotState> lead = problem.leader->trajectory.SampleAt(times);
+  const std::vector<double>& times = scratch.times;
+  const std::vector<RobotState>& lead = scratch.lead;
+  RearEndCheckTimes(problem, scratch.check, scratch.times);
+  problem.leader->trajectory.SampleAt(times, scratch.lead);
   const auto& nodes = problem.node_times;
   out.reserve(times.size());
   size_t k = 0;  // walks the steps alongside the (increasing) instants
@@ -50,7 +60,6 @@ std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem) {
     p.stop_limit_m = lead[i].x + lead[i].v * lead[i].v / (2 * brake) - length;  // (6), second
     out.push_back(p);
   }
-  return out;
 }
 
 std::optional<PlanPoint> MinWaitPoint(const TrajectoryProblem& problem) {
@@ -66,15 +75,26 @@ bool MinWaitBeyondHorizon(const TrajectoryProblem& problem) {
 }
 
 std::vector<ConstraintRow> ProblemRows(const TrajectoryProblem& problem) {
+  RowScratch scratch;
+  std::vector<ConstraintRow> rows;
+  ProblemRows(problem, scratch, rows);
+  return rows;
+}
+
+void ProblemRows(const TrajectoryProblem& problem, RowScratch& scratch,
+                 std::vector<ConstraintRow>& rows) {
   const double margin = problem.safety_margin_m;
   const double grid_h = problem.grid_stopping_step_s;
   // With a grid stopping step the nodes use D_h(v) = max over affine pieces
   // (stopping_distance.hpp): one linear row per piece.
-  const std::vector<AffinePiece> pieces =
-      grid_h > 0 ? GridStoppingPieces(problem.robot.vmax_mps, grid_h, problem.robot.umin_mps2)
-                 : std::vector<AffinePiece>{};
-  std::vector<ConstraintRow> rows;
-  const std::vector<RearEndPoint> rear_end = RearEndPoints(problem);
+  const std::vector<AffinePiece>& pieces = scratch.pieces;
+  if (grid_h > 0)
+    GridStoppingPieces(problem.robot.vmax_mps, grid_h, problem.robot.umin_mps2, scratch.pieces);
+  else
+    scratch.pieces.clear();
+  rows.clear();
+  const std::vector<RearEndPoint>& rear_end = scratch.points;
+  RearEndPoints(problem, scratch.rear_end, scratch.points);
   rows.reserve(rear_end.size() * (pieces.size() + 1) +
                static_cast<size_t>(problem.num_steps()) * (pieces.size() + 1) + 1);
   using enum RowSource;
@@ -103,7 +123,6 @@ std::vector<ConstraintRow> ProblemRows(const TrajectoryProblem& problem) {
     }
   // Minimum wait of (12): x(τ) <= -margin, exactly at τ.
   if (const auto q = MinWaitPoint(problem)) rows.push_back({kMinWait, kPosition, *q, -margin});
-  return rows;
 }
 
 }  // namespace intman

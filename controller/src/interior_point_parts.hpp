@@ -245,8 +245,13 @@ void FreeTailControls(const TrajectoryProblem& p, const FreeTail& tail, double v
 // (ProblemRows(p)), in `ws`. On kOptimal the plan's controls are in
 // ws.controls and the result carries no trajectory (nor a message, except for
 // a problem with no row but the bounds, which needs no iteration); on any
-// other status the result says why. Only those messages allocate.
+// other status the result says why. Only the messages of the other statuses
+// allocate.
 SolveResult SolveCore(const TrajectoryProblem& p, const std::vector<ConstraintRow>& posed,
                       const SolverOptions& options, Workspace& ws);
+// The same outcome (status, message, iterations) into `result`, whose
+// trajectory is left alone and whose message keeps its storage.
+void SolveCore(const TrajectoryProblem& p, const std::vector<ConstraintRow>& posed,
+               const SolverOptions& options, Workspace& ws, SolveResult& result);
 
 }  // namespace intman::ipm

@@ -268,15 +268,15 @@ std::string BrakingProof(const TrajectoryProblem& p, const ipm::Rows& rows,
 // iteration to run: without a row it would only chase the bounds' own barrier.
 // When even they end above the terminal speed bound, braking at umin from the
 // start does too, which proves the problem infeasible. The controls go to
-// ws.controls.
-SolveResult SolveBoundsOnly(const TrajectoryProblem& p, ipm::Workspace& ws) {
+// ws.controls, the outcome to `result` (its message in the storage it has).
+void SolveBoundsOnly(const TrajectoryProblem& p, ipm::Workspace& ws, SolveResult& result) {
   ipm::FreeTail all;
   all.head_steps = 0;
   all.tail_speed = p.robot.vmax_mps;
   if (p.terminal_speed_max_mps)
     all.tail_speed =
         std::clamp(*p.terminal_speed_max_mps - p.safety_margin_m, 0.0, p.robot.vmax_mps);
-  SolveResult result;
+  result.iterations = 0;
   std::vector<double>& u = ws.controls;
   ipm::FreeTailControls(p, all, p.start.v, u);
   double v = p.start.v;
@@ -289,11 +289,22 @@ SolveResult SolveBoundsOnly(const TrajectoryProblem& p, ipm::Workspace& ws) {
                   "terminal speed bound %.9g m/s",
                   v, all.tail_speed);
     result.message = buf;
-    return result;
+    return;
   }
   result.status = SolveStatus::kOptimal;
-  result.message = "no row but the bounds: the greatest speeds";
-  return result;
+  result.message.assign("no row but the bounds: the greatest speeds");
+}
+
+// The outcome of `from` (status, message, iterations) in `result`, whose
+// trajectory and storage stay: an optimum has no message, so nothing is
+// allocated for it.
+void Adopt(SolveResult&& from, SolveResult& result) {
+  result.status = from.status;
+  result.iterations = from.iterations;
+  if (from.message.empty())
+    result.message.clear();
+  else
+    result.message = std::move(from.message);
 }
 
 // One Mehrotra step: the predictor (affine scaling) gives the centring σ, the
@@ -388,44 +399,60 @@ class InteriorPointSolver final : public TrajectorySolver {
   // (Workspace::Generate), which then continues from where it was instead of
   // restarting.
   bool GeneratesRearEndInstants() const override { return true; }
-  SolveResult DoSolve(const TrajectoryProblem& problem) const override;
+  void DoSolve(const TrajectoryProblem& problem, SolveResult& result,
+               std::vector<double>& controls) const override;
 
  private:
-  // One workspace for every solve, sized by the largest problem so far. A solve
+  // The workspace and the rows ProblemRows poses, in storage of their own.
+  struct Storage {
+    ipm::Workspace workspace;
+    RowScratch row_scratch;
+    std::vector<ConstraintRow> posed;
+  };
+  static void SolveIn(const TrajectoryProblem& p, const SolverOptions& options, Storage& s,
+                      SolveResult& result, std::vector<double>& controls);
+  // One storage for every solve, sized by the largest problem so far. A solve
   // that finds it in use (another thread's solve on the same solver) works in
-  // a workspace of its own instead.
-  mutable std::mutex workspace_mutex_;
-  mutable ipm::Workspace workspace_;
+  // a storage of its own instead.
+  mutable std::mutex storage_mutex_;
+  mutable Storage storage_;
 };
 
-// The plan of an optimal core result, from the controls in ws.
-SolveResult WithPlan(const TrajectoryProblem& p, SolveResult result, const ipm::Workspace& ws) {
-  if (result.ok()) result.trajectory = Trajectory::FromControls(p.node_times, p.start, ws.controls);
-  return result;
+void InteriorPointSolver::SolveIn(const TrajectoryProblem& p, const SolverOptions& options,
+                                  Storage& s, SolveResult& result, std::vector<double>& controls) {
+  ProblemRows(p, s.row_scratch, s.posed);
+  ipm::SolveCore(p, s.posed, options, s.workspace, result);
+  if (result.ok()) controls.assign(s.workspace.controls.begin(), s.workspace.controls.end());
 }
 
-SolveResult InteriorPointSolver::DoSolve(const TrajectoryProblem& p) const {
-  const std::vector<ConstraintRow> posed = ProblemRows(p);
-  std::unique_lock lock(workspace_mutex_, std::try_to_lock);
-  if (lock.owns_lock())
-    return WithPlan(p, ipm::SolveCore(p, posed, options(), workspace_), workspace_);
-  ipm::Workspace own;
-  return WithPlan(p, ipm::SolveCore(p, posed, options(), own), own);
+void InteriorPointSolver::DoSolve(const TrajectoryProblem& p, SolveResult& result,
+                                  std::vector<double>& controls) const {
+  std::unique_lock lock(storage_mutex_, std::try_to_lock);
+  if (lock.owns_lock()) return SolveIn(p, options(), storage_, result, controls);
+  Storage own;
+  SolveIn(p, options(), own, result, controls);
 }
 
 }  // namespace
 
-SolveResult ipm::SolveCore(const TrajectoryProblem& p, const std::vector<ConstraintRow>& posed,
-                           const SolverOptions& options, Workspace& ws) {
+void ipm::SolveCore(const TrajectoryProblem& p, const std::vector<ConstraintRow>& posed,
+                    const SolverOptions& options, Workspace& ws, SolveResult& result) {
   switch (ws.Setup(p, posed)) {
     case SetupOutcome::kStartInfeasible:
-      return StartInfeasible();
+      return Adopt(StartInfeasible(), result);
     case SetupOutcome::kBoundsOnly:
-      return SolveBoundsOnly(p, ws);
+      return SolveBoundsOnly(p, ws, result);
     case SetupOutcome::kReady:
       break;
   }
-  return RunIteration(p, options, ws);
+  Adopt(RunIteration(p, options, ws), result);
+}
+
+SolveResult ipm::SolveCore(const TrajectoryProblem& p, const std::vector<ConstraintRow>& posed,
+                           const SolverOptions& options, Workspace& ws) {
+  SolveResult result;
+  SolveCore(p, posed, options, ws, result);
+  return result;
 }
 
 std::unique_ptr<TrajectorySolver> MakeInteriorPointSolver(SolverOptions options) {

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "intman/constraints.hpp"
 #include "intman/trajectory_solver.hpp"
@@ -361,23 +363,31 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
   std::string name() const override { return "ipopt"; }
 
  protected:
-  SolveResult DoSolve(const TrajectoryProblem& problem) const override {
+  void DoSolve(const TrajectoryProblem& problem, SolveResult& result,
+               std::vector<double>& controls) const override {
     // The adaptive barrier update first: on degenerate, nearly pinned problems
     // (a robot at rest on its stop line behind a stopped leader) the monotone
     // one took up to 3000 iterations (commit 23b891f: a saturated cfifo stream
     // went from 942 s to 60 s). When the adaptive update fails, the monotone
     // one gets a second try.
-    SolveResult first = Attempt(problem, "adaptive");
-    if (first.status != SolveStatus::kFailed) return first;
-    SolveResult second = Attempt(problem, "monotone");
+    SolveResult first = Attempt(problem, "adaptive", controls);
+    if (first.status != SolveStatus::kFailed) return Adopt(std::move(first), result);
+    SolveResult second = Attempt(problem, "monotone", controls);
     second.iterations += first.iterations;
-    if (second.status != SolveStatus::kFailed) return second;
+    if (second.status != SolveStatus::kFailed) return Adopt(std::move(second), result);
     second.message = first.message + "; retry with monotone mu: " + second.message;
-    return second;
+    Adopt(std::move(second), result);
   }
 
  private:
-  SolveResult Attempt(const TrajectoryProblem& problem, const char* mu_strategy) const {
+  static void Adopt(SolveResult&& from, SolveResult& result) {
+    result.status = from.status;
+    result.message = std::move(from.message);
+    result.iterations = from.iterations;
+  }
+  // One try; on kOptimal the controls go to `controls`.
+  SolveResult Attempt(const TrajectoryProblem& problem, const char* mu_strategy,
+                      std::vector<double>& controls) const {
     SolveResult result;
     // One application per solve: nothing is shared between calls or threads.
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -412,8 +422,7 @@ class IpoptTrajectorySolver final : public TrajectorySolver {
       }
       result.status = SolveStatus::kOptimal;
       if (status == Ipopt::Solved_To_Acceptable_Level) result.message = said;
-      result.trajectory =
-          Trajectory::FromControls(problem.node_times, problem.start, tnlp->controls());
+      controls = tnlp->controls();
       return result;
     }
     result.status = status == Ipopt::Infeasible_Problem_Detected ? SolveStatus::kInfeasible

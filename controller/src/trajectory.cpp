@@ -26,30 +26,54 @@ std::optional<double> FirstReach(double x0, double v, double u, double h, double
   return s;
 }
 
-}  // namespace
-
-Trajectory Trajectory::FromControls(std::vector<double> node_times, RobotState start,
-                                    std::vector<double> controls) {
+// FromControls' checks of its arguments.
+void CheckControls(std::span<const double> node_times, std::span<const double> controls) {
   if (node_times.empty()) throw std::invalid_argument("trajectory: no nodes");
   if (controls.size() + 1 != node_times.size())
     throw std::invalid_argument("trajectory: need one control per step");
   for (size_t k = 0; k + 1 < node_times.size(); ++k)
     if (!(node_times[k + 1] > node_times[k]))
       throw std::invalid_argument("trajectory: node times must increase");
+}
+
+}  // namespace
+
+Trajectory Trajectory::FromControls(std::vector<double> node_times, RobotState start,
+                                    std::vector<double> controls) {
+  CheckControls(node_times, controls);
   Trajectory tr;
   tr.t_ = std::move(node_times);
   tr.u_ = std::move(controls);
-  const size_t n = tr.t_.size();
-  tr.x_.resize(n);
-  tr.v_.resize(n);
-  tr.x_[0] = start.x;
-  tr.v_[0] = start.v;
-  for (size_t k = 0; k + 1 < n; ++k) {
-    const double h = tr.t_[k + 1] - tr.t_[k];
-    tr.x_[k + 1] = tr.x_[k] + h * tr.v_[k] + 0.5 * h * h * tr.u_[k];
-    tr.v_[k + 1] = tr.v_[k] + h * tr.u_[k];
-  }
+  tr.Simulate(start);
   return tr;
+}
+
+void Trajectory::AssignFromControls(std::span<const double> node_times, RobotState start,
+                                    std::span<const double> controls) {
+  CheckControls(node_times, controls);
+  t_.assign(node_times.begin(), node_times.end());
+  u_.assign(controls.begin(), controls.end());
+  Simulate(start);
+}
+
+void Trajectory::Clear() {
+  t_.clear();
+  x_.clear();
+  v_.clear();
+  u_.clear();
+}
+
+void Trajectory::Simulate(RobotState start) {
+  const size_t n = t_.size();
+  x_.resize(n);
+  v_.resize(n);
+  x_[0] = start.x;
+  v_[0] = start.v;
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const double h = t_[k + 1] - t_[k];
+    x_[k + 1] = x_[k] + h * v_[k] + 0.5 * h * h * u_[k];
+    v_[k + 1] = v_[k] + h * u_[k];
+  }
 }
 
 Trajectory Trajectory::ConstantSpeed(double t0, RobotState start) {
@@ -74,6 +98,13 @@ RobotState Trajectory::At(double t) const {
 
 std::vector<RobotState> Trajectory::SampleAt(const std::vector<double>& sorted_times) const {
   std::vector<RobotState> out;
+  SampleAt(sorted_times, out);
+  return out;
+}
+
+void Trajectory::SampleAt(const std::vector<double>& sorted_times,
+                          std::vector<RobotState>& out) const {
+  out.clear();
   out.reserve(sorted_times.size());
   const size_t n = t_.size();
   size_t k = 0;  // the step of the previous time; At() picks the same
@@ -88,7 +119,6 @@ std::vector<RobotState> Trajectory::SampleAt(const std::vector<double>& sorted_t
       out.push_back({x + v * s + 0.5 * u * s * s, v + u * s});
     }
   }
-  return out;
 }
 
 double Trajectory::AccelAt(double t) const {

@@ -102,12 +102,22 @@ void TrajectoryProblem::Validate() const {
 }
 
 std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
+  CheckTimeScratch scratch;
+  std::vector<double> times;
+  RearEndCheckTimes(problem, scratch, times);
+  return times;
+}
+
+void RearEndCheckTimes(const TrajectoryProblem& problem, CheckTimeScratch& scratch,
+                       std::vector<double>& times) {
   const auto& nodes = problem.node_times;
-  std::vector<double> times(nodes.begin() + 1, nodes.end());
+  times.assign(nodes.begin() + 1, nodes.end());
+  std::vector<double>& merged = scratch.merged;
   const double dt = problem.rear_end_check_interval_s;
   if (dt > 0 && nodes.size() >= 2) {
     const double t0 = nodes.front(), tn = nodes.back();
-    std::vector<double> multiples;
+    std::vector<double>& multiples = scratch.multiples;
+    multiples.clear();
     size_t node = 0;  // walks the nodes alongside the (increasing) multiples
     auto m = static_cast<long long>(std::floor(t0 / dt));
     for (;; ++m) {
@@ -119,24 +129,24 @@ std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem) {
       if (node < nodes.size() && std::abs(nodes[node] - t) <= kTimeTol) continue;
       multiples.push_back(t);
     }
-    std::vector<double> merged(times.size() + multiples.size());
+    merged.resize(times.size() + multiples.size());
     std::merge(times.begin(), times.end(), multiples.begin(), multiples.end(), merged.begin());
-    times = std::move(merged);
+    times.assign(merged.begin(), merged.end());
   }
   if (!problem.extra_rear_end_check_times.empty()) {
-    std::vector<double> extra;
+    std::vector<double>& extra = scratch.extra;
+    extra.clear();
     for (double t : problem.extra_rear_end_check_times)
       if (nodes.size() >= 2 && t > nodes.front() + kTimeTol && t <= nodes.back() + kTimeTol)
         extra.push_back(t);
     std::sort(extra.begin(), extra.end());
-    std::vector<double> merged(times.size() + extra.size());
+    merged.resize(times.size() + extra.size());
     std::merge(times.begin(), times.end(), extra.begin(), extra.end(), merged.begin());
-    times = std::move(merged);
+    times.assign(merged.begin(), merged.end());
   }
   times.erase(std::unique(times.begin(), times.end(),
                           [](double a, double b) { return std::abs(a - b) <= kTimeTol; }),
               times.end());
-  return times;
 }
 
 namespace {
@@ -240,6 +250,12 @@ std::string ConstraintViolation::Describe() const {
 
 ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
                                         const Trajectory& trajectory) {
+  EvaluationScratch scratch;
+  return EvaluateConstraints(problem, trajectory, scratch);
+}
+
+ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
+                                        const Trajectory& trajectory, EvaluationScratch& scratch) {
   ConstraintViolation out;
   const auto& nodes = problem.node_times;
   const auto& t = trajectory.node_times();
@@ -283,9 +299,12 @@ ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
   if (problem.leader) {
     const double length = problem.leader->length_m;
     const double grid_h = problem.grid_stopping_step_s;
-    const std::vector<double> times = RearEndCheckTimes(problem);
-    const std::vector<RobotState> mine = trajectory.SampleAt(times);
-    const std::vector<RobotState> lead_states = problem.leader->trajectory.SampleAt(times);
+    const std::vector<double>& times = scratch.times;
+    RearEndCheckTimes(problem, scratch.check, scratch.times);
+    const std::vector<RobotState>& mine = scratch.mine;
+    const std::vector<RobotState>& lead_states = scratch.lead;
+    trajectory.SampleAt(times, scratch.mine);
+    problem.leader->trajectory.SampleAt(times, scratch.lead);
     size_t node = 0;
     for (size_t i = 0; i < times.size(); ++i) {
       const double tc = times[i];

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <exception>
 #include <limits>
+#include <optional>
+#include <span>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -15,6 +17,20 @@
 #include "intman/stopping_distance.hpp"
 
 namespace intman {
+
+// What a solve works in besides its result, kept from solve to solve so that
+// a solve no larger than an earlier one allocates nothing (docs/design.md §6.2).
+struct TrajectorySolver::Scratch {
+  std::vector<double> controls;                  // the plan's u_0..u_{N-1}
+  std::vector<double> pinned;                    // those of the pinned steps
+  std::vector<RearEndPoint> points;              // PinnedSteps' rear-end points,
+  RearEndScratch rear_end;                       // and where they are found
+  TrajectoryProblem rest;                        // the problem after the pinned steps
+  std::optional<LeaderConstraint> spare_leader;  // rest's leader's arrays while it has none
+  Trajectory braking;                            // the plan of the pinned steps
+  EvaluationScratch evaluation;                  // the re-check of every constraint
+};
+
 namespace {
 
 // Controls outside [umin, umax] by at most this much are rounding, and clipped;
@@ -27,10 +43,12 @@ constexpr double kClipTol = 1e-12;
 // stop line and by the leader's stopping point (non-decreasing in time, so at
 // most its value at t_N). When the start already reaches the smaller of these
 // bounds, grid braking is the only feasible plan, hence the optimum: a robot
-// waiting at the stop line, or behind a leader that waits there. It is returned
-// when it meets every constraint; an interior-point solver has no interior there.
-std::optional<Trajectory> PinnedProvisionalPlan(const TrajectoryProblem& p) {
-  if (!p.stop_before_intersection || p.grid_stopping_step_s <= 0) return std::nullopt;
+// waiting at the stop line, or behind a leader that waits there. It is written
+// to `plan` (its controls to `controls`), and true returned, when it meets every
+// constraint; an interior-point solver has no interior there.
+bool PinnedProvisionalPlan(const TrajectoryProblem& p, std::vector<double>& controls,
+                           EvaluationScratch& evaluation, Trajectory& plan) {
+  if (!p.stop_before_intersection || p.grid_stopping_step_s <= 0) return false;
   const double umin = p.robot.umin_mps2;
   const double at_start = p.start.x + GridStoppingDistance(p.start.v, p.grid_stopping_step_s, umin);
   double bound = 0.0;
@@ -38,10 +56,10 @@ std::optional<Trajectory> PinnedProvisionalPlan(const TrajectoryProblem& p) {
     const RobotState lead = p.leader->trajectory.At(p.node_times.back());
     bound = std::min(bound, lead.x + StoppingDistance(lead.v, umin) - p.leader->length_m);
   }
-  if (at_start < bound - p.safety_margin_m - 1e-12) return std::nullopt;
-  Trajectory plan = GridBrakingPlan(p.node_times, p.start, umin);
-  if (EvaluateConstraints(p, plan).max() > 1e-9) return std::nullopt;
-  return plan;
+  if (at_start < bound - p.safety_margin_m - 1e-12) return false;
+  GridBrakingControls(p.node_times, p.start, umin, controls);
+  plan.AssignFromControls(p.node_times, p.start, controls);
+  return !(EvaluateConstraints(p, plan, evaluation).max() > 1e-9);
 }
 
 // A robot at rest whose rear-end limit is within this of its position cannot
@@ -56,9 +74,10 @@ constexpr double kAtRestSpeed = 1e-9;
 // control other than that braking would cross them, and v >= 0 rules out less
 // (a follower waiting right behind a waiting leader, or at the stop line). The
 // feasible set has no interior in these steps, which interior-point solvers
-// cannot handle; they are taken out of the problem (PinnedControls), which does
-// not change its optimum.
-int PinnedSteps(const TrajectoryProblem& p) {
+// cannot handle; they are taken out of the problem (AppendPinnedControls), which
+// does not change its optimum. `scratch` and `points` hold the rear-end points.
+int PinnedSteps(const TrajectoryProblem& p, RearEndScratch& scratch,
+                std::vector<RearEndPoint>& points) {
   if (p.start.v > kAtRestSpeed) return 0;
   const double h0 = p.node_times[1] - p.node_times[0];
   const double at_rest = p.start.x + p.start.v * h0 / 2 + kPinnedTolerance;
@@ -73,7 +92,7 @@ int PinnedSteps(const TrajectoryProblem& p) {
   if (const auto q = MinWaitPoint(p); q && -p.safety_margin_m <= at_rest)
     waits = q->step + (q->at_node() ? 0 : 1);
   if (!p.leader) return waits;
-  const auto points = RearEndPoints(p);
+  RearEndPoints(p, scratch, points);
   int k = 0;
   size_t i = 0;
   while (k < p.num_steps()) {
@@ -94,11 +113,65 @@ int PinnedSteps(const TrajectoryProblem& p) {
   return std::max(k, waits);
 }
 
-// The controls of the pinned steps: brake to rest in the first, then wait.
-std::vector<double> PinnedControls(const TrajectoryProblem& p, int pinned) {
-  std::vector<double> u(static_cast<size_t>(pinned), 0.0);
-  if (pinned > 0) u[0] = -p.start.v / (p.node_times[1] - p.node_times[0]);
-  return u;
+// The controls of the pinned steps, appended to u: brake to rest in the
+// first, then wait.
+void AppendPinnedControls(const TrajectoryProblem& p, int pinned, std::vector<double>& u) {
+  const size_t first = u.size();
+  u.resize(first + static_cast<size_t>(pinned), 0.0);
+  if (pinned > 0) u[first] = -p.start.v / (p.node_times[1] - p.node_times[0]);
+}
+
+// to = from in to's storage: the leader's arrays move to `spare` and back
+// rather than being freed when a problem without a leader comes between two
+// with one (at most one of to.leader and spare holds them).
+void AssignKeepingStorage(TrajectoryProblem& to, std::optional<LeaderConstraint>& spare,
+                          const TrajectoryProblem& from) {
+  if (from.leader.has_value() != to.leader.has_value()) to.leader.swap(spare);
+  to = from;
+}
+
+// A result as a fresh SolveResult is, its storage kept.
+void ResetOutcome(SolveResult& r) {
+  r.status = SolveStatus::kFailed;
+  r.message.clear();
+  r.trajectory.Clear();
+  r.objective = 0.0;
+  r.iterations = 0;
+  r.solve_time_s = 0.0;
+}
+
+// Clips rounding-level excursions of the controls beyond the bounds (3).
+void ClipControls(const TrajectoryProblem& problem, double feasibility_tolerance,
+                  std::vector<double>& controls) {
+  const double umin = problem.robot.umin_mps2, umax = problem.robot.umax_mps2;
+  for (double& u : controls) {
+    if (u < umin && u >= umin - kClipTol) u = umin;
+    if (u > umax && u <= umax + kClipTol) u = umax;
+  }
+  // The solvers meet v <= vmax (3) to their tolerance: a node's speed may come
+  // out at vmax + 1e-10. Trim such a step's control so that the speed is vmax
+  // (as FromControls computes it), never more: vmax is also at most the lane's
+  // speed limit, which a robot must not exceed.
+  const double vmax = problem.robot.vmax_mps;
+  double v = problem.start.v;
+  for (size_t k = 0; k < controls.size(); ++k) {
+    const double h = problem.node_times[k + 1] - problem.node_times[k];
+    double next = v + h * controls[k];
+    if (next > vmax && next <= vmax + feasibility_tolerance) {
+      controls[k] = std::max(umin, (vmax - v) / h);
+      next = v + h * controls[k];
+      // (vmax - v) / h * h may round to one ulp above vmax - v.
+      if (next > vmax && controls[k] > umin) {
+        controls[k] = std::nextafter(controls[k], umin);
+        next = v + h * controls[k];
+      }
+    }
+    v = next;
+  }
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point begin) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
 }
 
 }  // namespace
@@ -126,32 +199,55 @@ std::string SolveResult::Report() const {
   return line;
 }
 
-SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& problem) const {
-  if (const int pinned = PinnedSteps(problem); pinned > 0) {
-    if (pinned == problem.num_steps()) {
-      SolveResult r;
-      r.status = SolveStatus::kOptimal;
-      r.trajectory = Trajectory::FromControls(problem.node_times, problem.start,
-                                              PinnedControls(problem, pinned));
-      r.message = "at rest behind its leader for the whole horizon";
-      return r;
+TrajectorySolver::TrajectorySolver(SolverOptions options) : options_(options) {}
+
+TrajectorySolver::~TrajectorySolver() = default;
+
+void TrajectorySolver::SolveWithPinnedSteps(const TrajectoryProblem& problem, Scratch& s,
+                                            SolveResult& result) const {
+  // What is left after the pinned steps may have pinned steps of its own (a
+  // robot that waits for τ, then for its leader): taken out in turn.
+  const TrajectoryProblem* current = &problem;
+  s.pinned.clear();
+  while (true) {
+    const int pinned = PinnedSteps(*current, s.rear_end, s.points);
+    if (pinned == 0) break;
+    const size_t first = s.pinned.size();
+    AppendPinnedControls(*current, pinned, s.pinned);
+    if (pinned == current->num_steps()) {
+      result.status = SolveStatus::kOptimal;
+      result.message.assign("at rest behind its leader for the whole horizon");
+      s.controls.assign(s.pinned.begin(), s.pinned.end());
+      return;
     }
-    std::vector<double> u = PinnedControls(problem, pinned);
-    TrajectoryProblem rest = problem;
-    rest.start =
-        Trajectory::FromControls(std::vector<double>(problem.node_times.begin(),
-                                                     problem.node_times.begin() + pinned + 1),
-                                 problem.start, u)
-            .At(problem.node_times[static_cast<size_t>(pinned)]);
-    rest.node_times.erase(rest.node_times.begin(), rest.node_times.begin() + pinned);
-    SolveResult r = SolveWithRearEndGeneration(rest);
-    if (!r.ok() || static_cast<int>(r.trajectory.u().size()) != rest.num_steps()) return r;
-    u.insert(u.end(), r.trajectory.u().begin(), r.trajectory.u().end());
-    r.trajectory = Trajectory::FromControls(problem.node_times, problem.start, std::move(u));
-    return r;
+    // The rest starts where the pinned steps leave the robot.
+    const auto steps = static_cast<size_t>(pinned);
+    s.braking.AssignFromControls(std::span(current->node_times).first(steps + 1), current->start,
+                                 std::span(s.pinned).subspan(first));
+    const RobotState start = s.braking.At(current->node_times[steps]);
+    if (current != &s.rest) AssignKeepingStorage(s.rest, s.spare_leader, *current);
+    s.rest.start = start;
+    s.rest.node_times.erase(s.rest.node_times.begin(), s.rest.node_times.begin() + pinned);
+    current = &s.rest;
   }
+  SolveWithRearEndGeneration(*current, s, result);
+  if (s.pinned.empty() || !result.ok() ||
+      static_cast<int>(s.controls.size()) != current->num_steps())
+    return;
+  s.controls.insert(s.controls.begin(), s.pinned.begin(), s.pinned.end());
+}
+
+void TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& problem, Scratch& s,
+                                                  SolveResult& result) const {
+  const auto solve = [&](const TrajectoryProblem& p) {
+    ResetOutcome(result);
+    s.controls.clear();
+    DoSolve(p, result, s.controls);
+  };
   if (!problem.leader || problem.rear_end_check_interval_s <= 0 || GeneratesRearEndInstants())
-    return DoSolve(problem);
+    return solve(problem);
+  // Only for solvers that do not generate the instants themselves (Ipopt),
+  // which allocate in any case.
   constexpr int kMaxRounds = 8;
   const std::vector<double> all_times = RearEndCheckTimes(problem);
   const double length = problem.leader->length_m;
@@ -161,12 +257,11 @@ SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem
   relaxed.rear_end_check_interval_s = 0.0;
   int iterations = 0;
   for (int round = 0; round < kMaxRounds; ++round) {
-    SolveResult r = DoSolve(relaxed);
-    iterations += r.iterations;
-    r.iterations = iterations;
-    if (!r.ok() || static_cast<int>(r.trajectory.u().size()) != problem.num_steps()) return r;
-    const Trajectory plan =
-        Trajectory::FromControls(problem.node_times, problem.start, r.trajectory.u());
+    solve(relaxed);
+    iterations += result.iterations;
+    result.iterations = iterations;
+    if (!result.ok() || static_cast<int>(s.controls.size()) != problem.num_steps()) return;
+    const Trajectory plan = Trajectory::FromControls(problem.node_times, problem.start, s.controls);
     const std::vector<double> imposed = RearEndCheckTimes(relaxed);
     std::vector<double> added;
     for (double t : all_times) {
@@ -175,102 +270,93 @@ SolveResult TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem
                                         problem.robot.umin_mps2);
       if (slack < threshold) added.push_back(t);
     }
-    if (added.empty()) return r;
+    if (added.empty()) return;
     relaxed.extra_rear_end_check_times.insert(relaxed.extra_rear_end_check_times.end(),
                                               added.begin(), added.end());
   }
-  SolveResult r = DoSolve(problem);
-  r.iterations += iterations;
-  return r;
+  solve(problem);
+  result.iterations += iterations;
 }
 
 SolveResult TrajectorySolver::Solve(const TrajectoryProblem& problem) const {
   SolveResult result;
+  Solve(problem, result);
+  return result;
+}
+
+SolveResult& TrajectorySolver::Solve(const TrajectoryProblem& problem, SolveResult& result) const {
+  std::unique_lock lock(scratch_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) {
+    Scratch own;
+    SolveIn(problem, own, result);
+    return result;
+  }
+  if (!scratch_) scratch_ = std::make_unique<Scratch>();
+  SolveIn(problem, *scratch_, result);
+  return result;
+}
+
+void TrajectorySolver::SolveIn(const TrajectoryProblem& problem, Scratch& s,
+                               SolveResult& result) const {
+  ResetOutcome(result);
   try {
     problem.Validate();
   } catch (const std::invalid_argument& e) {
-    result.status = SolveStatus::kFailed;
     result.message = std::string("invalid problem: ") + e.what();
-    return result;
+    return;
   }
   // (12) with τ past the horizon: the robot cannot enter by t_N, whatever it does.
   if (MinWaitBeyondHorizon(problem)) {
     result.status = SolveStatus::kInfeasible;
     result.message = "minimum wait time lies beyond the plan horizon";
-    return result;
+    return;
   }
 
   const auto begin = std::chrono::steady_clock::now();
-  if (auto pinned = PinnedProvisionalPlan(problem)) {
+  if (PinnedProvisionalPlan(problem, s.controls, s.evaluation, result.trajectory)) {
     // The only feasible plan, so the optimum (see PinnedProvisionalPlan).
     result.status = SolveStatus::kOptimal;
-    result.trajectory = std::move(*pinned);
     result.objective = PlanObjective(problem, result.trajectory);
-    result.message = "unique feasible plan: grid braking";
-    result.solve_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    return result;
+    result.message.assign("unique feasible plan: grid braking");
+    result.solve_time_s = SecondsSince(begin);
+    return;
   }
   try {
-    result = SolveWithRearEndGeneration(problem);
+    SolveWithPinnedSteps(problem, s, result);
   } catch (const std::exception& e) {
-    result = SolveResult{};
-    result.status = SolveStatus::kFailed;
+    ResetOutcome(result);
     result.message = name() + " threw: " + e.what();
   }
-  result.solve_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  result.solve_time_s = SecondsSince(begin);
   if (!result.ok()) {
-    result.trajectory = Trajectory{};
+    result.trajectory.Clear();
     if (result.message.empty()) result.message = name() + " returned " + to_string(result.status);
-    return result;
+    return;
   }
+  RebuildPlan(problem, s, result);
+}
 
-  // Rebuild the plan from its controls by exact forward simulation (2).
-  std::vector<double> controls = result.trajectory.u();
+void TrajectorySolver::RebuildPlan(const TrajectoryProblem& problem, Scratch& s,
+                                   SolveResult& result) const {
+  std::vector<double>& controls = s.controls;
   if (static_cast<int>(controls.size()) != problem.num_steps()) {
     result.status = SolveStatus::kFailed;
     result.message = name() + " returned " + std::to_string(controls.size()) + " controls for " +
                      std::to_string(problem.num_steps()) + " steps";
-    result.trajectory = Trajectory{};
-    return result;
+    result.trajectory.Clear();
+    return;
   }
-  const double umin = problem.robot.umin_mps2, umax = problem.robot.umax_mps2;
-  for (double& u : controls) {
-    if (u < umin && u >= umin - kClipTol) u = umin;
-    if (u > umax && u <= umax + kClipTol) u = umax;
-  }
-  // The solvers meet v <= vmax (3) to their tolerance: a node's speed may come
-  // out at vmax + 1e-10. Trim such a step's control so that the speed is vmax
-  // (as FromControls computes it), never more: vmax is also at most the lane's
-  // speed limit, which a robot must not exceed.
-  const double vmax = problem.robot.vmax_mps;
-  double v = problem.start.v;
-  for (size_t k = 0; k < controls.size(); ++k) {
-    const double h = problem.node_times[k + 1] - problem.node_times[k];
-    double next = v + h * controls[k];
-    if (next > vmax && next <= vmax + options().feasibility_tolerance) {
-      controls[k] = std::max(umin, (vmax - v) / h);
-      next = v + h * controls[k];
-      // (vmax - v) / h * h may round to one ulp above vmax - v.
-      if (next > vmax && controls[k] > umin) {
-        controls[k] = std::nextafter(controls[k], umin);
-        next = v + h * controls[k];
-      }
-    }
-    v = next;
-  }
-  result.trajectory =
-      Trajectory::FromControls(problem.node_times, problem.start, std::move(controls));
+  ClipControls(problem, options().feasibility_tolerance, controls);
+  result.trajectory.AssignFromControls(problem.node_times, problem.start, controls);
   result.objective = PlanObjective(problem, result.trajectory);
 
-  const ConstraintViolation violation = EvaluateConstraints(problem, result.trajectory);
+  const ConstraintViolation violation =
+      EvaluateConstraints(problem, result.trajectory, s.evaluation);
   if (!(violation.max() <= options().feasibility_tolerance)) {
     result.status = SolveStatus::kFailed;
     result.message = "plan violates " + violation.Describe();
-    result.trajectory = Trajectory{};
+    result.trajectory.Clear();
   }
-  return result;
 }
 
 }  // namespace intman

@@ -3,24 +3,32 @@
 // executable of its own, so nothing else sees the replacement) and counts
 // every allocation made while counting is on.
 //
-// The measured region is the solver's core, ipm::SolveCore: Setup (the rows,
-// the free tail, the objective, the bounds, the starting iterate), every
+// Two regions are measured. The solver's core, ipm::SolveCore: Setup (the
+// rows, the free tail, the objective, the bounds, the starting iterate), every
 // iteration (residuals, Newton, step, the generation of rear-end rows between
-// nodes) and the plan's controls, written into the workspace. Outside it, and
-// not measured: ProblemRows, the formulation shared with Ipopt, which returns
-// its own list of rows, and what TrajectorySolver::Solve does around DoSolve
-// (validation, the Trajectory value the SolveResult owns, the re-check of every
-// constraint). Before the workspace, the core's arrays were locals of DoSolve,
-// sized on every solve: a solve in a fresh workspace shows that count.
+// nodes) and the plan's controls, written into the workspace; before the
+// workspace, the core's arrays were locals of DoSolve, sized on every solve: a
+// solve in a fresh workspace shows that count. And the public entry,
+// TrajectorySolver::Solve into a reused SolveResult, with everything around
+// the core: validation, the pinned steps, ProblemRows (the formulation shared
+// with Ipopt), the plan rebuilt from its controls in the result's own arrays
+// and the re-check of every constraint (docs/design.md §6.2).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <new>
+#include <string>
+#include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "../../controller/src/interior_point_parts.hpp"
 #include "fixtures.hpp"
+#include "instances/problem_io.hpp"
 #include "intman/constraints.hpp"
 #include "intman/trajectory_problem.hpp"
 #include "intman/trajectory_solver.hpp"
@@ -73,6 +81,52 @@ TrajectoryProblem Provisional(double h, double shift) {
   return p;
 }
 
+struct NamedProblem {
+  std::string name;
+  TrajectoryProblem problem;
+};
+
+// The first `count` problems of a file of saved instances (tests/data).
+std::vector<TrajectoryProblem> Saved(const std::string& file, size_t count) {
+  std::ifstream in(std::string(INTMAN_SOURCE_DIR) + "/tests/data/" + file);
+  EXPECT_TRUE(in) << file;
+  std::vector<TrajectoryProblem> out;
+  std::string line;
+  while (out.size() < count && std::getline(in, line))
+    out.push_back(ProblemFromJson(nlohmann::json::parse(line).at("problem"), file));
+  return out;
+}
+
+// Every path of a successful public solve: no row but the bounds (a free
+// lane), a leader with rear-end instants between nodes and a minimum wait, a
+// minimum wait alone, the stop line (9), a robot at rest at the stop line (the
+// unique plan, grid braking), robots at rest behind a waiting leader (their
+// first steps pinned) and at their minimum wait (pinned until τ).
+std::vector<NamedProblem> EveryKindOfProblem() {
+  std::vector<NamedProblem> out;
+  for (double h : {1.0, 0.1}) {
+    const std::string at = h == 1.0 ? " (h = 1 s)" : " (h = 0.1 s)";
+    TrajectoryProblem free_lane = Coordinated(h, 0.0);
+    free_lane.leader.reset();
+    free_lane.min_wait_time.reset();
+    out.push_back({"free lane" + at, free_lane});
+    out.push_back({"leader and minimum wait" + at, Coordinated(h, 0.0)});
+    TrajectoryProblem wait = Coordinated(h, 0.0);
+    wait.leader.reset();
+    out.push_back({"minimum wait" + at, wait});
+    out.push_back({"stop line" + at, Provisional(h, 0.0)});
+    TrajectoryProblem at_line = Provisional(h, 0.0);
+    at_line.start = {-at_line.safety_margin_m, 0.0};
+    out.push_back({"at rest at the stop line" + at, at_line});
+  }
+  int i = 0;
+  for (TrajectoryProblem& p : Saved("pinned_instances.jsonl", 17))
+    out.push_back({"pinned behind a waiting leader " + std::to_string(++i), std::move(p)});
+  for (TrajectoryProblem& p : Saved("at_rest_at_the_min_wait.jsonl", 1))
+    out.push_back({"at rest at its minimum wait", std::move(p)});
+  return out;
+}
+
 TEST(InteriorPointAllocation, TheCounterCountsEveryAllocation) {
   std::vector<double> v;
   EXPECT_EQ(CountAllocations([&] {
@@ -120,6 +174,95 @@ TEST(InteriorPointAllocation, ASmallerProblemAfterALargerOneAllocatesNothing) {
       CountAllocations([&] { result = ipm::SolveCore(small, posed_small, SolverOptions{}, ws); }),
       0);
   EXPECT_TRUE(result.ok()) << result.message;
+}
+
+bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// The same result bit for bit, the time it took aside.
+void ExpectSameResult(const SolveResult& got, const SolveResult& want, const std::string& what) {
+  EXPECT_EQ(got.status, want.status) << what;
+  EXPECT_EQ(got.message, want.message) << what;
+  EXPECT_EQ(got.iterations, want.iterations) << what;
+  EXPECT_EQ(std::memcmp(&got.objective, &want.objective, sizeof(double)), 0) << what;
+  const Trajectory &a = got.trajectory, &b = want.trajectory;
+  EXPECT_TRUE(SameBits(a.node_times(), b.node_times()) && SameBits(a.x(), b.x()) &&
+              SameBits(a.v(), b.v()) && SameBits(a.u(), b.u()))
+      << what;
+}
+
+// The public entry, TrajectorySolver::Solve, with everything it does around
+// the core (validation, the pinned steps, ProblemRows, the plan rebuilt from
+// its controls, the re-check of every constraint): into a reused result it
+// allocates nothing from the second solve of a problem on, on every path of a
+// successful solve, and gives the by-value Solve's result bit for bit. Before
+// the scratch of issue 30, the same solves made 5 to 82 allocations each.
+TEST(InteriorPointAllocation, APublicSolveIntoAReusedResultAllocatesNothing) {
+  const std::vector<NamedProblem> problems = EveryKindOfProblem();
+  std::vector<SolveResult> by_value;
+  for (const NamedProblem& k : problems) {
+    const auto solver = MakeInteriorPointSolver();
+    SolveResult reused;
+    for (int solve = 1; solve <= 4; ++solve) {
+      const long count = CountAllocations([&] { solver->Solve(k.problem, reused); });
+      ASSERT_TRUE(reused.ok()) << k.name << ": " << reused.Report();
+      if (solve > 1) EXPECT_EQ(count, 0) << k.name << ", solve " << solve;
+    }
+    // By value, the solver's scratch warm: only the plan it returns allocates.
+    SolveResult value;
+    const long count = CountAllocations([&] { value = solver->Solve(k.problem); });
+    EXPECT_LE(count, 5) << k.name;
+    std::printf("%-36s %-45s by value: %ld allocations\n", k.name.c_str(),
+                value.message.empty() ? "(iterated)" : value.message.c_str(), count);
+    ExpectSameResult(reused, value, k.name);
+    by_value.push_back(std::move(value));
+  }
+  // Every path was taken: no row but the bounds, grid braking at the line,
+  // pinned for the whole horizon, and pinned steps before an iteration.
+  auto has = [&](const char* message) {
+    for (const SolveResult& r : by_value)
+      if (r.message == message) return true;
+    return false;
+  };
+  EXPECT_TRUE(has("no row but the bounds: the greatest speeds"));
+  EXPECT_TRUE(has("unique feasible plan: grid braking"));
+  EXPECT_TRUE(has("at rest behind its leader for the whole horizon"));
+  // One solver and one result for all of them, in turn: nothing after the
+  // first round, and still the same results.
+  const auto solver = MakeInteriorPointSolver();
+  SolveResult reused;
+  for (int round = 0; round < 3; ++round)
+    for (size_t i = 0; i < problems.size(); ++i) {
+      const long count = CountAllocations([&] { solver->Solve(problems[i].problem, reused); });
+      if (round > 0) EXPECT_EQ(count, 0) << problems[i].name << ", round " << round;
+      ExpectSameResult(reused, by_value[i], problems[i].name);
+    }
+}
+
+// The public Solve's scratch is the solver's: threads that share one solver
+// (each with its own result) get the plans of a solver of their own.
+TEST(InteriorPointAllocation, ThreadsThatShareASolverGetTheSameResults) {
+  const std::vector<NamedProblem> problems = EveryKindOfProblem();
+  std::vector<SolveResult> alone;
+  for (const NamedProblem& k : problems)
+    alone.push_back(MakeInteriorPointSolver()->Solve(k.problem));
+  const auto shared = MakeInteriorPointSolver();
+  std::vector<std::vector<SolveResult>> got(4, std::vector<SolveResult>(problems.size()));
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < got.size(); ++t)
+    threads.emplace_back([&, t] {
+      SolveResult reused;
+      for (int round = 0; round < 3; ++round)
+        for (size_t i = 0; i < problems.size(); ++i) {
+          shared->Solve(problems[(i + t) % problems.size()].problem, reused);
+          got[t][(i + t) % problems.size()] = reused;
+        }
+    });
+  for (std::thread& thread : threads) thread.join();
+  for (size_t t = 0; t < got.size(); ++t)
+    for (size_t i = 0; i < problems.size(); ++i)
+      ExpectSameResult(got[t][i], alone[i], problems[i].name + ", thread " + std::to_string(t));
 }
 
 }  // namespace

@@ -127,11 +127,9 @@ class AlwaysFailingSolver final : public TrajectorySolver {
   std::string name() const override { return "always-failing"; }
 
  protected:
-  SolveResult DoSolve(const TrajectoryProblem&) const override {
-    SolveResult r;
+  void DoSolve(const TrajectoryProblem&, SolveResult& r, std::vector<double>&) const override {
     r.status = SolveStatus::kNumericalError;
     r.message = "always-failing: gap is nan at iteration 1";
-    return r;
   }
 };
 

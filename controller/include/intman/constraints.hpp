@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "intman/stopping_distance.hpp"
 #include "intman/trajectory_problem.hpp"
 
 namespace intman {
@@ -36,6 +37,15 @@ struct RearEndPoint {
 };
 // One entry per RearEndCheckTimes instant; empty when the problem has no leader.
 std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem);
+// The same into `points`, in storage kept from call to call (the instants and
+// the leader's states there): no allocation once it has seen as many.
+struct RearEndScratch {
+  CheckTimeScratch check;
+  std::vector<double> times;
+  std::vector<RobotState> lead;
+};
+void RearEndPoints(const TrajectoryProblem& problem, RearEndScratch& scratch,
+                   std::vector<RearEndPoint>& points);
 
 // The instant of the minimum-wait constraint x(τ) <= 0 of (12), if it applies
 // (t_0 < τ <= t_N; a τ within 1e-9 s of t_N is t_N). A τ beyond t_N is not
@@ -68,5 +78,14 @@ struct ConstraintRow {
   double slope_s = 0.0;  // kAffine only [s]
 };
 std::vector<ConstraintRow> ProblemRows(const TrajectoryProblem& problem);
+// The same rows into `rows`, in storage kept from call to call: no allocation
+// once it has posed as many (docs/design.md §6.2).
+struct RowScratch {
+  RearEndScratch rear_end;
+  std::vector<RearEndPoint> points;
+  std::vector<AffinePiece> pieces;  // of D_h (stopping_distance.hpp)
+};
+void ProblemRows(const TrajectoryProblem& problem, RowScratch& scratch,
+                 std::vector<ConstraintRow>& rows);
 
 }  // namespace intman

@@ -30,12 +30,17 @@ struct AffinePiece {
   double offset = 0.0;  // [m]
 };
 std::vector<AffinePiece> GridStoppingPieces(double vmax, double h, double umin_mps2);
+// The same into `pieces`, reusing its storage.
+void GridStoppingPieces(double vmax, double h, double umin_mps2, std::vector<AffinePiece>& pieces);
 
 // Grid braking on the given nodes: u_k = max(umin, -v_k / h_k), the fastest
 // stop a piecewise-constant plan can make. It keeps x + D_h(v) constant, so it
 // keeps (9) and (6) in their grid forms: the safe fallback of every plan.
 Trajectory GridBrakingPlan(const std::vector<double>& node_times, RobotState start,
                            double umin_mps2);
+// Its controls u_0..u_{N-1} into `controls`, reusing their storage.
+void GridBrakingControls(const std::vector<double>& node_times, RobotState start, double umin_mps2,
+                         std::vector<double>& controls);
 
 // Distance covered by grid braking u_k = max(umin, -v_k / h_k) over the given
 // step lengths followed by steps of h until rest [m] (a first step may be short).

@@ -1,10 +1,13 @@
 #pragma once
 // A double-integrator trajectory with piecewise-constant acceleration (docs/design.md §4.1):
 //   x_{k+1} = x_k + h_k v_k + h_k^2 u_k / 2,   v_{k+1} = v_k + h_k u_k.
-// Immutable value: built once from its controls by exact forward simulation, so
-// its nodes always satisfy the dynamics. Past its last node it is extended at
-// constant speed (u = 0), as docs/design.md §4.6 prescribes for leaders.
+// A value built from its controls by exact forward simulation, so its nodes
+// always satisfy the dynamics; it changes only as a whole (AssignFromControls
+// rebuilds it in the storage it has, so that a solve into a reused result
+// allocates nothing, docs/design.md §6.2). Past its last node it is extended
+// at constant speed (u = 0), as docs/design.md §4.6 prescribes for leaders.
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "intman/robot.hpp"
@@ -18,6 +21,12 @@ class Trajectory {
   // Throws std::invalid_argument if sizes mismatch or times do not increase.
   static Trajectory FromControls(std::vector<double> node_times, RobotState start,
                                  std::vector<double> controls);
+  // The same trajectory as FromControls gives, built in this one's storage: it
+  // allocates only where the arrays it has are too short.
+  void AssignFromControls(std::span<const double> node_times, RobotState start,
+                          std::span<const double> controls);
+  // The empty trajectory, its storage kept.
+  void Clear();
   // A trajectory with no nodes after t0 (pure constant-speed extension).
   static Trajectory ConstantSpeed(double t0, RobotState start);
 
@@ -35,6 +44,8 @@ class Trajectory {
   // States at non-decreasing times, each >= start_time(): At() for each, in one
   // walk over the steps instead of a search per time.
   std::vector<RobotState> SampleAt(const std::vector<double>& sorted_times) const;
+  // The same into `states`, reusing its storage.
+  void SampleAt(const std::vector<double>& sorted_times, std::vector<RobotState>& states) const;
   // Acceleration applied at t (right-continuous; 0 past the end).
   double AccelAt(double t) const;
   // First time t >= start_time() with x(t) > position (strictly), if any (the
@@ -50,6 +61,8 @@ class Trajectory {
 
  private:
   int StepIndex(double t) const;  // k with t_k <= t < t_{k+1}; N if t >= t_N
+  // x and v from t_ and u_ and the start, by the dynamics above.
+  void Simulate(RobotState start);
   std::vector<double> t_, x_, v_, u_;
 };
 

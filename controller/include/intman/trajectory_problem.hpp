@@ -69,6 +69,13 @@ struct TrajectoryProblem {
 // rear_end_check_interval_s in (t_0, t_N] and the extra instants inside it,
 // sorted, duplicates (within 1e-9) removed.
 std::vector<double> RearEndCheckTimes(const TrajectoryProblem& problem);
+// The same into `times`, in storage kept from call to call: no allocation
+// once `times` and `scratch` have seen as many instants (docs/design.md §6.2).
+struct CheckTimeScratch {
+  std::vector<double> multiples, extra, merged;
+};
+void RearEndCheckTimes(const TrajectoryProblem& problem, CheckTimeScratch& scratch,
+                       std::vector<double>& times);
 
 // The objective J above, evaluated on a trajectory over the problem's nodes.
 double PlanObjective(const TrajectoryProblem& problem, const Trajectory& trajectory);
@@ -123,5 +130,14 @@ struct ConstraintViolation {
 };
 ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
                                         const Trajectory& trajectory);
+// The same, in storage kept from call to call (the check instants of (6) and
+// both robots' states there).
+struct EvaluationScratch {
+  CheckTimeScratch check;
+  std::vector<double> times;
+  std::vector<RobotState> mine, lead;
+};
+ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
+                                        const Trajectory& trajectory, EvaluationScratch& scratch);
 
 }  // namespace intman

@@ -4,6 +4,7 @@
 // re-checks the returned plan against every constraint; a plan that violates one
 // by more than `feasibility_tolerance` is reported as kFailed and must not be used.
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -35,32 +36,60 @@ struct SolverOptions {
 
 class TrajectorySolver {
  public:
-  virtual ~TrajectorySolver() = default;
+  virtual ~TrajectorySolver();
+  // The result, its plan in arrays of its own.
   SolveResult Solve(const TrajectoryProblem& problem) const;
+  // The same solve into `result`, bit for bit the same result, reusing its
+  // storage (the plan's arrays and the message keep their capacity). The
+  // solver keeps its own scratch (the rows, the check instants and the states
+  // there, the controls) from solve to solve: once the solver and `result`
+  // have seen a problem as large, a successful ipm solve allocates nothing
+  // (docs/design.md §6.2). One solver may be shared by threads, each with its
+  // own result: a solve that finds the scratch in use works in its own.
+  SolveResult& Solve(const TrajectoryProblem& problem, SolveResult& result) const;
   virtual std::string name() const = 0;
   const SolverOptions& options() const { return options_; }
 
  protected:
-  explicit TrajectorySolver(SolverOptions options) : options_(options) {}
+  explicit TrajectorySolver(SolverOptions options);
   // Implementations return the controls (the trajectory is rebuilt from them):
-  // on kOptimal, result.trajectory.u() holds u_0..u_{N-1} on the problem's nodes;
-  // Solve() times the call, clips rounding-level excursions, rebuilds the plan by
-  // exact forward simulation, sets `objective` and re-checks every constraint.
-  virtual SolveResult DoSolve(const TrajectoryProblem& problem) const = 0;
+  // they set result's status, message and iterations (Solve() has reset them,
+  // and the trajectory is left alone) and, on kOptimal, u_0..u_{N-1} on the
+  // problem's nodes in `controls` (cleared beforehand). Solve() times the
+  // call, clips rounding-level excursions, rebuilds the plan by exact forward
+  // simulation, sets `objective` and re-checks every constraint.
+  virtual void DoSolve(const TrajectoryProblem& problem, SolveResult& result,
+                       std::vector<double>& controls) const = 0;
   // True when DoSolve imposes (6) at the instants between nodes itself (for
   // example by generating them inside its own iteration); otherwise Solve()
   // generates them around DoSolve (SolveWithRearEndGeneration).
   virtual bool GeneratesRearEndInstants() const { return false; }
 
  private:
+  struct Scratch;  // trajectory_solver.cpp
+  void SolveIn(const TrajectoryProblem& problem, Scratch& scratch, SolveResult& result) const;
+  // The plan of an optimal result rebuilt from its controls (scratch.controls)
+  // by exact forward simulation (2), in the result's arrays, its objective, and
+  // the re-check of every constraint.
+  void RebuildPlan(const TrajectoryProblem& problem, Scratch& scratch, SolveResult& result) const;
+  // The first steps, in which a robot at rest cannot move, taken out
+  // (PinnedSteps), and the rest solved by SolveWithRearEndGeneration; the
+  // controls of the whole plan go to the scratch.
+  void SolveWithPinnedSteps(const TrajectoryProblem& problem, Scratch& scratch,
+                            SolveResult& result) const;
   // Constraint generation for the rear-end instants between nodes (docs/design.md §4.3:
   // (6) is imposed at every simulation step): solve with (6) at the nodes only,
   // add the instants the plan violates, repeat. When no instant is violated the
   // relaxed optimum is feasible for the full problem and therefore its optimum;
   // most plans need one or two rounds instead of ten times the rows.
-  SolveResult SolveWithRearEndGeneration(const TrajectoryProblem& problem) const;
+  void SolveWithRearEndGeneration(const TrajectoryProblem& problem, Scratch& scratch,
+                                  SolveResult& result) const;
 
   SolverOptions options_;
+  // The scratch of Solve, kept for the next solve; a solve that finds it in
+  // use (another thread's, on the same solver) works in a scratch of its own.
+  mutable std::mutex scratch_mutex_;
+  mutable std::unique_ptr<Scratch> scratch_;
 };
 
 // The reference solver: Ipopt with exact sparse first and second derivatives.
