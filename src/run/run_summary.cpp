@@ -7,8 +7,8 @@
 namespace intman {
 namespace {
 
-// Per managed junction, its robots and the metrics over them (docs/design.md
-// §10.2); with one junction, the run's own figures.
+// Per managed junction, its robots and the metrics over them; with one
+// junction, the run's own figures (docs/design.md §10.2).
 nlohmann::json Junctions(const RunResult& result) {
   nlohmann::json junctions = nlohmann::json::array();
   for (const JunctionResult& j : result.junctions)
