@@ -11,6 +11,11 @@ endif()
 option(INTMAN_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(INTMAN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(INTMAN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The Python module (python/): not under the sanitizers, since an ASan'd
+# extension cannot load into an interpreter that is not.
+include(CMakeDependentOption)
+cmake_dependent_option(INTMAN_BUILD_PYTHON "Build the Python module intman (pybind11)" ON
+  "NOT INTMAN_SANITIZE" OFF)
 
 if(INTMAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -77,6 +82,10 @@ function(intman_folder_library name folder)
   add_library(${name} STATIC ${sources})
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(${name} PRIVATE ${INTMAN_WARNINGS})
+  # The Python module is a shared object that links these archives.
+  if(INTMAN_BUILD_PYTHON)
+    set_target_properties(${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
 endfunction()
 intman_folder_library(intman_util util)
 target_link_libraries(intman_util PUBLIC nlohmann_json::nlohmann_json fmt::fmt)
@@ -150,6 +159,9 @@ add_dependencies(intman intman_networks)
 
 # --- tools/: the independent safety checker (shares no controller code) -----
 add_subdirectory(tools/safety_checker)
+if(INTMAN_BUILD_PYTHON)  # linked into the Python module too (intman_folder_library says why)
+  set_target_properties(intman_link intman_safety_checker PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 # intman-fleet: the fleet emulator in real time, a process of its own.
 add_executable(intman-fleet tools/fleet/intman_fleet.cpp)
 target_link_libraries(intman-fleet PRIVATE intman_fleet CLI11::CLI11)
@@ -166,6 +178,10 @@ if(INTMAN_BUILD_TESTS)
 endif()
 if(INTMAN_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+# --- python/: the module intman (pybind11), build/python/intman -------------
+if(INTMAN_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # --- install + CMake package -------------------------------------------------

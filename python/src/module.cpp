@@ -1,0 +1,484 @@
+// The compiled part of the Python module intman (_intman, docs/design.md §16):
+// scenarios, runs and comparisons in-process, the registries. A run goes
+// through the same RunConfig, PrepareRun and file outputs as `intman run`
+// (src/cli/main.cpp), with the GIL released; the package's Python part
+// (python/intman/__init__.py) checks argument types and wraps the results.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "app/builtin_worlds.hpp"
+#include "compare/compare_jobs.hpp"
+#include "compare/compare_runner.hpp"
+#include "intman/policy_registry.hpp"
+#include "records.hpp"
+#include "run/prepared_run.hpp"
+#include "run/run_config.hpp"
+#include "run/run_outputs.hpp"
+#include "run/world_registry.hpp"
+#include "scenario/scenario.hpp"
+#include "util/data_paths.hpp"
+#include "util/input_error.hpp"
+#include "util/interrupt.hpp"
+#include "util/output_directory.hpp"
+
+namespace py = pybind11;
+
+namespace intman::python {
+namespace {
+
+// A scenario name that is no file, scenario directory or preset.
+class ScenarioNotFound : public InputError {
+ public:
+  using InputError::InputError;
+};
+
+// The composition root's worlds, made once.
+const WorldRegistry& Worlds() {
+  static const WorldRegistry worlds = BuiltinWorlds();
+  return worlds;
+}
+
+// A scenario as loaded (a preset, a TOML file, a generated scenario
+// directory), with the fields Python changed: each change is a `--set
+// KEY=VALUE` of the loaded scenario, read and checked as a scenario file is.
+class Scenario {
+ public:
+  static Scenario Load(const std::string& name) {
+    std::string path;
+    try {
+      path = ResolveScenarioPath(name);
+    } catch (const InputError& e) {
+      std::error_code ec;
+      if (!std::filesystem::exists(name, ec)) throw ScenarioNotFound(e.what());
+      throw;
+    }
+    Scenario s;
+    s.base_ = LoadScenario(path);
+    s.current_ = s.base_;
+    return s;
+  }
+  // Sets the keys together (each replacing an earlier change of it); throws
+  // InputError naming the key, and nothing changes.
+  void Set(const std::vector<std::pair<std::string, std::string>>& changes) {
+    std::vector<ScenarioOverride> sets;
+    for (const ScenarioOverride& o : sets_)
+      if (std::none_of(changes.begin(), changes.end(),
+                       [&](const auto& change) { return change.first == o.key; }))
+        sets.push_back(o);
+    for (const auto& [key, value] : changes) sets.push_back({key, value});
+    current_ = ApplyOverrides(base_, sets);
+    sets_ = std::move(sets);
+  }
+  std::string Json() const { return ScenarioToJson(current_).dump(); }
+  std::string Toml() const { return ScenarioToToml(current_); }
+  const ScenarioConfig& config() const { return current_; }
+  bool operator==(const Scenario& other) const { return current_ == other.current_; }
+
+ private:
+  ScenarioConfig base_, current_;
+  std::vector<ScenarioOverride> sets_;
+};
+
+// Polls Python's signals between the run's steps (a few times a second): a
+// KeyboardInterrupt raised by Python's handler stops the run as SIGINT stops
+// `intman run`, and is raised again once the run has unwound.
+class PythonSignals final : public RunObserver {
+ public:
+  explicit PythonSignals(volatile std::sig_atomic_t& flag) : flag_(flag) {}
+  void OnStep(const StepSample&) override { Poll(); }
+  void OnCoordination(double, const CoordinationStats&) override { Poll(); }
+  void Poll() {
+    const auto now = std::chrono::steady_clock::now();
+    if (now < next_ || flag_) return;
+    next_ = now + std::chrono::milliseconds(50);
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) {
+      PyErr_Fetch(&type_, &value_, &traceback_);
+      flag_ = SIGINT;
+    }
+  }
+  // With the GIL: the error Python's handler raised, set again (true), or false.
+  bool Restore() {
+    if (!type_) return false;
+    PyErr_Restore(type_, value_, traceback_);
+    type_ = value_ = traceback_ = nullptr;
+    return true;
+  }
+
+ private:
+  volatile std::sig_atomic_t& flag_;
+  std::chrono::steady_clock::time_point next_{};
+  PyObject *type_ = nullptr, *value_ = nullptr, *traceback_ = nullptr;
+};
+
+// SIGINT's and SIGTERM's handlers, put back after a world's start (libsumo
+// installs its own over Python's).
+class SavedHandlers {
+ public:
+  SavedHandlers() {
+    sigaction(SIGINT, nullptr, &int_);
+    sigaction(SIGTERM, nullptr, &term_);
+  }
+  void Restore() const {
+    sigaction(SIGINT, &int_, nullptr);
+    sigaction(SIGTERM, &term_, nullptr);
+  }
+
+ private:
+  struct sigaction int_ {};
+  struct sigaction term_ {};
+};
+
+struct RunOutcome {
+  RunResult result;
+  std::unique_ptr<RunRecords> records;
+  std::string target;  // the run directory written, or ""
+};
+
+// `intman run` in-process (src/cli/main.cpp: Run): the run directory only
+// when config.out names one, the records always.
+RunOutcome RunInProcess(const ScenarioConfig& scenario, const RunConfig& config,
+                        PythonSignals& signals) {
+  NetworkCache networks;
+  PreparedRun run =
+      PrepareRun(ApplyOverrides(scenario, config.overrides), config, Worlds(), networks);
+  const RunConfig& c = run.config;
+  if (c.out.empty() && c.save_problems != "none")
+    throw InputError(
+        "save_problems: only with out= (problems.jsonl is a file of the run directory)");
+  std::optional<OutputDirectory> out;
+  if (!c.out.empty()) {
+    run.world->CheckOutput(c.out);
+    out.emplace(c.out, OutputKind::kRun);
+  }
+  WorldContext context;
+  if (out) context.output_dir = out->File("x").parent_path();
+  auto records = std::make_unique<RunRecords>();
+  const SavedHandlers handlers;
+  std::unique_ptr<Backend> backend = StartBackend(run, context);
+  ScopedShutdown shutdown(*backend);
+  handlers.Restore();
+  ThrowIfInterrupted(c.interrupted);
+  std::vector<std::unique_ptr<RunObserver>> outputs;
+  if (out) outputs = RunFileOutputs(*out, run.spec);
+  std::vector<RunObserver*> observers;
+  for (const auto& output : outputs) observers.push_back(output.get());
+  observers.push_back(records.get());
+  observers.push_back(&signals);
+  RunResult result = RunPrepared(run, *backend, observers);
+  shutdown.Now();
+  if (out) out->Commit();
+  return {std::move(result), std::move(records), out ? out->target().string() : ""};
+}
+
+// A table as a NumPy structured array: int64, float64 and str columns.
+py::array ToArray(const Table& table) {
+  py::list fields;
+  for (const Column& c : table.columns) {
+    std::string format = c.kind == ColumnKind::kInteger ? "<i8" : "<f8";
+    if (c.kind == ColumnKind::kText) {
+      size_t width = 1;
+      for (const std::string& s : c.texts) width = std::max(width, s.size());
+      format = fmt::format("<U{}", width);
+    }
+    fields.append(py::make_tuple(c.name, format));
+  }
+  const py::dtype dtype = py::dtype::from_args(fields);
+  const size_t rows = table.rows();
+  py::array array(dtype, std::vector<py::ssize_t>{static_cast<py::ssize_t>(rows)});
+  const auto itemsize = static_cast<size_t>(dtype.itemsize());
+  auto* data = static_cast<char*>(array.mutable_data());
+  std::memset(data, 0, rows * itemsize);
+  const py::dict offsets = dtype.attr("fields");
+  for (const Column& c : table.columns) {
+    const auto offset = offsets[py::str(c.name)].cast<py::tuple>()[1].cast<size_t>();
+    for (size_t i = 0; i < rows; ++i) {
+      char* field = data + i * itemsize + offset;
+      if (c.kind == ColumnKind::kInteger) {
+        std::memcpy(field, &c.integers[i], sizeof(int64_t));
+      } else if (c.kind == ColumnKind::kNumber) {
+        std::memcpy(field, &c.numbers[i], sizeof(double));
+      } else {
+        for (size_t k = 0; k < c.texts[i].size(); ++k) {
+          const char32_t ch = static_cast<unsigned char>(c.texts[i][k]);
+          std::memcpy(field + 4 * k, &ch, 4);
+        }
+      }
+    }
+  }
+  return array;
+}
+
+// The worlds' options given as a dict: text (str), number (float) or flag (bool).
+WorldOptionValues WorldOptionsOf(const py::dict& given, const std::vector<std::string>& args) {
+  const std::vector<WorldOption> known = Worlds().Options();
+  WorldOptionValues values;
+  for (const WorldOption& o : known)
+    if (o.kind == WorldOptionKind::kNumber) values.number[o.name] = o.default_number;
+  for (const auto& [key, value] : given) {
+    const auto name = py::str(key).cast<std::string>();
+    const auto it = std::find_if(known.begin(), known.end(),
+                                 [&](const WorldOption& o) { return o.name == name; });
+    if (it == known.end()) {
+      std::vector<std::string> names;
+      for (const WorldOption& o : known) names.push_back(o.name);
+      throw InputError(fmt::format("world_options: unknown option '{}' (known: {})", name,
+                                   fmt::join(names, ", ")));
+    }
+    if (it->kind == WorldOptionKind::kText) {
+      values.text[name] = value.cast<std::string>();
+    } else if (it->kind == WorldOptionKind::kNumber) {
+      values.number[name] = value.cast<double>();
+    } else if (value.cast<bool>()) {
+      values.flags.insert(name);
+    }
+  }
+  values.args = args;
+  return values;
+}
+
+// The run's arguments, as `intman run`'s options fill a RunConfig.
+struct RunArguments {
+  ScenarioOverrides overrides;
+  std::string world, solver, fallback_solver, save_problems, out;
+  py::dict world_options;
+  std::vector<std::string> world_args;
+  bool progress = false;
+};
+
+py::dict Run(const Scenario& scenario, const RunArguments& a) {
+  RunConfig config;
+  config.scenario = scenario.config().source_path;
+  config.overrides = a.overrides;
+  config.world = a.world;
+  config.world_options = WorldOptionsOf(a.world_options, a.world_args);
+  config.solver = a.solver;
+  config.fallback_solver = a.fallback_solver;
+  config.save_problems = a.save_problems;
+  config.out = a.out;
+  config.show_progress = a.progress;
+  volatile std::sig_atomic_t interrupted = 0;
+  config.interrupted = &interrupted;
+  PythonSignals signals(interrupted);
+  std::optional<RunOutcome> outcome;
+  try {
+    const py::gil_scoped_release release;
+    outcome = RunInProcess(scenario.config(), config, signals);
+  } catch (const Interrupted&) {
+    if (signals.Restore()) throw py::error_already_set();
+    throw;
+  }
+  py::dict d;
+  d["summary"] = outcome->result.summary.dump();
+  d["robots"] = ToArray(outcome->records->robots);
+  d["trajectories"] = ToArray(outcome->records->trajectories);
+  d["phases"] = ToArray(outcome->records->phases);
+  d["collisions"] = ToArray(outcome->records->collisions);
+  d["out"] = outcome->target;
+  return d;
+}
+
+// Worker processes of a comparison (compare_command.cpp: -j): 0 is every core.
+int WorkerCount(int jobs) {
+  if (jobs < 0) throw InputError(fmt::format("-j {}: at least 1 (0: every core)", jobs));
+  if (jobs > kMaxWorkerProcesses)
+    throw InputError(fmt::format("-j {}: at most {} worker processes", jobs, kMaxWorkerProcesses));
+  return jobs > 0 ? jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+struct CompareArguments {
+  std::vector<std::string> scenarios, policies;
+  std::vector<double> rates;
+  int streams = 100;
+  std::string first_seed = "1", backend, base, out;
+  int jobs = 0;
+  bool progress = false;
+};
+
+// `intman compare` in-process: its workers are forked from here, and it runs
+// on a thread of its own while this one polls Python's signals.
+py::dict Compare(const CompareArguments& a) {
+  if (a.policies.empty()) throw InputError("--policies: required");
+  CompareSettings s;
+  s.worlds = &Worlds();
+  s.scenarios = ExpandScenarioManifests(a.scenarios);
+  s.policies = a.policies;
+  s.rates = a.rates;
+  s.streams = a.streams;
+  s.first_seed = ParseSeedOption(a.first_seed, "--first-seed");
+  s.backend = a.backend;
+  s.base_policy = a.base;
+  const int workers = WorkerCount(a.jobs);
+  std::atomic<bool> stop{false}, done{false};
+  CompareReport r;
+  std::exception_ptr error;
+  PyObject *type = nullptr, *value = nullptr, *traceback = nullptr;
+  {
+    const py::gil_scoped_release release;
+    std::thread comparison([&] {
+      try {
+        r = RunComparison(s, a.out, workers, a.progress, stop);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      done = true;
+    });
+    while (!done) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const py::gil_scoped_acquire gil;
+      if (!type && PyErr_CheckSignals() != 0) {
+        PyErr_Fetch(&type, &value, &traceback);
+        stop = true;
+      }
+    }
+    comparison.join();
+  }
+  if (type) {
+    PyErr_Restore(type, value, traceback);
+    throw py::error_already_set();
+  }
+  if (error) std::rethrow_exception(error);
+  py::dict d;
+  d["jobs"] = r.jobs;
+  d["done_before"] = r.done_before;
+  d["ran"] = r.ran;
+  d["failed"] = r.failed;
+  d["check_violations"] = r.check_violations;
+  d["world_collisions"] = r.world_collisions;
+  d["interrupted"] = r.interrupted;
+  d["wall_s"] = r.wall_s;
+  d["plots_problem"] = r.plots_problem ? py::cast(*r.plots_problem) : py::none();
+  return d;
+}
+
+py::list Policies() {
+  py::list list;
+  const PolicyRegistry registry = BuiltinPolicies();
+  for (const PolicyEntry& e : registry.entries()) {
+    py::dict d;
+    d["name"] = e.name;
+    d["description"] = e.description;
+    d["parameters"] = e.parameters;
+    d["needs_file"] = e.needs_file;
+    list.append(d);
+  }
+  return list;
+}
+
+py::list WorldList() {
+  py::list list;
+  for (const WorldEntry& e : Worlds().entries()) {
+    py::dict d;
+    d["name"] = e.world_driven() ? e.policy : e.name;  // as `intman worlds` names it
+    d["description"] = e.description;
+    d["backend"] = e.name;
+    d["world_driven"] = e.world_driven();
+    d["batch"] = e.batch;
+    std::vector<std::string> options;
+    for (const WorldOption& o : e.options) options.push_back(o.name);
+    d["options"] = options;
+    d["takes_args"] = !e.args_label.empty();
+    list.append(d);
+  }
+  return list;
+}
+
+void RegisterExceptions(py::module_& m) {
+  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
+  py::register_exception<WorldError>(m, "WorldError", PyExc_RuntimeError);
+  static PyObject* not_found = PyErr_NewException(
+      "intman._intman.ScenarioNotFoundError",
+      py::make_tuple(input_error, py::handle(PyExc_FileNotFoundError)).release().ptr(), nullptr);
+  m.attr("ScenarioNotFoundError") = py::handle(not_found);
+  // Tried last registered first: the subclass before InputError.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Interrupted& e) {
+      PyErr_SetString(
+          PyExc_KeyboardInterrupt,
+          fmt::format("interrupted (signal {}): nothing is written", e.signal()).c_str());
+    } catch (const ScenarioNotFound& e) {
+      PyErr_SetString(not_found, e.what());
+    } catch (const InputError& e) {
+      PyErr_SetString(input_error.ptr(), e.what());
+    }
+  });
+}
+
+}  // namespace
+}  // namespace intman::python
+
+PYBIND11_MODULE(_intman, m) {
+  using namespace intman::python;
+  m.doc() = "IntMan in-process: scenarios, runs, comparisons (see python/README.md)";
+  RegisterExceptions(m);
+  py::class_<Scenario>(m, "Scenario")
+      .def_static("load", &Scenario::Load, py::arg("name"))
+      .def("set", &Scenario::Set, py::arg("changes"))
+      .def("json", &Scenario::Json)
+      .def("toml", &Scenario::Toml)
+      .def_property_readonly("source", [](const Scenario& s) { return s.config().source_path; })
+      .def("__eq__", [](const Scenario& a, const Scenario& b) { return a == b; })
+      .def("copy", [](const Scenario& s) { return s; });
+  m.def(
+      "run",
+      [](const Scenario& scenario, std::optional<std::string> policy,
+         std::optional<std::string> seed, std::optional<double> rate, std::string lane_rates,
+         std::optional<double> duration, std::optional<double> warmup,
+         std::optional<double> plan_step, std::optional<double> sim_step,
+         std::optional<double> horizon, std::string world, std::string solver,
+         std::string fallback_solver, std::string save_problems, std::string out,
+         py::dict world_options, std::vector<std::string> world_args, bool progress) {
+        RunArguments a;
+        a.overrides = {std::move(policy), rate,     std::move(lane_rates),
+                       std::move(seed),   duration, warmup,
+                       plan_step,         sim_step, horizon};
+        a.world = std::move(world);
+        a.solver = std::move(solver);
+        a.fallback_solver = std::move(fallback_solver);
+        a.save_problems = std::move(save_problems);
+        a.out = std::move(out);
+        a.world_options = std::move(world_options);
+        a.world_args = std::move(world_args);
+        a.progress = progress;
+        return Run(scenario, a);
+      },
+      py::arg("scenario"), py::arg("policy"), py::arg("seed"), py::arg("rate"),
+      py::arg("lane_rates"), py::arg("duration"), py::arg("warmup"), py::arg("plan_step"),
+      py::arg("sim_step"), py::arg("horizon"), py::arg("world"), py::arg("solver"),
+      py::arg("fallback_solver"), py::arg("save_problems"), py::arg("out"),
+      py::arg("world_options"), py::arg("world_args"), py::arg("progress"));
+  m.def(
+      "compare",
+      [](std::vector<std::string> scenarios, std::vector<std::string> policies,
+         std::vector<double> rates, int streams, std::string first_seed, std::string backend,
+         std::string base, int jobs, std::string out, bool progress) {
+        return Compare({std::move(scenarios), std::move(policies), std::move(rates), streams,
+                        std::move(first_seed), std::move(backend), std::move(base), std::move(out),
+                        jobs, progress});
+      },
+      py::arg("scenarios"), py::arg("policies"), py::arg("rates"), py::arg("streams"),
+      py::arg("first_seed"), py::arg("backend"), py::arg("base"), py::arg("jobs"), py::arg("out"),
+      py::arg("progress"));
+  m.def("policies", &Policies);
+  m.def("worlds", &WorldList);
+}
