@@ -286,6 +286,9 @@ py::dict Run(const Scenario& scenario, const RunArguments& a) {
     if (signals.Restore()) throw py::error_already_set();
     throw;
   }
+  // A world that keeps its record on an interrupt (the lab) returns its run:
+  // written, and the interrupt raised after.
+  if (signals.Restore()) throw py::error_already_set();
   py::dict d;
   d["summary"] = outcome->result.summary.dump();
   d["robots"] = ToArray(outcome->records->robots);

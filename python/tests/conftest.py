@@ -16,6 +16,14 @@ INTMAN = os.environ.get("INTMAN_EXE", str(ROOT / "build" / "intman"))
 SHORT = dict(policy="ttr", world="kinematic", seed=7, rate=0.1, duration=60.0, warmup=10.0)
 SHORT_ARGS = ["--backend", "kinematic", "--scenario", "sim-2", "--policy", "ttr", "--rate", "0.1",
               "--seed", "7", "--duration", "60", "--warmup", "10"]
+
+
+def short_args(backend="kinematic"):
+    """SHORT_ARGS with another --backend."""
+    return [backend if i > 0 and SHORT_ARGS[i - 1] == "--backend" else a
+            for i, a in enumerate(SHORT_ARGS)]
+
+
 # summary.json's timings: the only values two runs of one command differ in.
 TIMING_KEYS = {"wall_time_s", "solve_time_s", "backend_time_s", "backend_us_per_robot_step"}
 # phases.csv's two timing columns.

@@ -5,10 +5,11 @@ import math
 import os
 
 import numpy as np
+import pytest
 
 import intman
-from conftest import (PHASE_TIMINGS, SHORT, SHORT_ARGS, TIMING_KEYS, field_value, intman_cli,
-                      read_csv_columns)
+from conftest import (PHASE_TIMINGS, SHORT, TIMING_KEYS, field_value, intman_cli,
+                      read_csv_columns, short_args)
 
 FILES = ["robots.csv", "trajectories.csv", "phases.csv", "collisions.csv"]
 
@@ -17,9 +18,10 @@ def _summary_sans_timings(summary):
     return {k: v for k, v in summary.items() if k not in TIMING_KEYS}
 
 
-def test_run_directory_is_byte_identical_to_intman_run(tmp_path, intman_exe):
-    intman_cli("run", "--quiet", *SHORT_ARGS, "--out", str(tmp_path / "cli"))
-    r = intman.run(intman.Scenario.load("sim-2"), out=tmp_path / "py", **SHORT)
+@pytest.mark.parametrize("world", ["kinematic", "sumo"])
+def test_run_directory_is_byte_identical_to_intman_run(tmp_path, intman_exe, world):
+    intman_cli("run", "--quiet", *short_args(world), "--out", str(tmp_path / "cli"))
+    r = intman.run(intman.Scenario.load("sim-2"), out=tmp_path / "py", **{**SHORT, "world": world})
     assert r.out == str(tmp_path / "py")
     cli, py = tmp_path / "cli", tmp_path / "py"
     names = sorted(os.listdir(cli))
@@ -39,8 +41,10 @@ def test_run_directory_is_byte_identical_to_intman_run(tmp_path, intman_exe):
             assert a == b, name
 
 
-def test_records_equal_the_files(tmp_path):
-    r = intman.run("sim-2", out=tmp_path / "run", **SHORT)
+@pytest.mark.parametrize("world", ["kinematic", "sumo"])
+def test_records_equal_the_files(tmp_path, world):
+    # Under SUMO trajectories.csv has the plan and the plane poses as well.
+    r = intman.run("sim-2", out=tmp_path / "run", **{**SHORT, "world": world})
     tables = {"robots.csv": r.robots, "trajectories.csv": r.trajectories,
               "phases.csv": r.phases, "collisions.csv": r.collisions}
     for name, array in tables.items():
