@@ -30,8 +30,10 @@ endforeach()
 # on Debian's sys.path for the prefixes /usr and /usr/local.
 set(INTMAN_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
   CACHE STRING "Where cmake --install puts the package intman (relative: under the prefix)")
-install(TARGETS _intman LIBRARY DESTINATION ${INTMAN_PYTHON_INSTALL_DIR}/intman)
-install(FILES ${INTMAN_PYTHON_SOURCES} DESTINATION ${INTMAN_PYTHON_INSTALL_DIR}/intman)
+# Component python: also installed alone (cmake --install build --component python).
+install(TARGETS _intman LIBRARY DESTINATION ${INTMAN_PYTHON_INSTALL_DIR}/intman COMPONENT python)
+install(FILES ${INTMAN_PYTHON_SOURCES} DESTINATION ${INTMAN_PYTHON_INSTALL_DIR}/intman
+  COMPONENT python)
 
 # The pytest suites, one ctest per file, with Debian's pytest on the build tree's package.
 if(INTMAN_BUILD_TESTS)
@@ -42,6 +44,6 @@ if(INTMAN_BUILD_TESTS)
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test}
       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python.${name} PROPERTIES ENVIRONMENT
-      "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;INTMAN_EXE=$<TARGET_FILE:intman>")
+      "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1;INTMAN_EXE=$<TARGET_FILE:intman>;INTMAN_BUILD_DIR=${PROJECT_BINARY_DIR};INTMAN_PYTHON_INSTALL_DIR=${INTMAN_PYTHON_INSTALL_DIR}")
   endforeach()
 endif()
