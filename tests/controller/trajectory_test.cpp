@@ -38,6 +38,43 @@ TEST(TrajectoryTest, FromControlsRejectsBadInput) {
   EXPECT_THROW(Trajectory::FromControls({1.0, 0.5}, {}, {1.0}), std::invalid_argument);
 }
 
+TEST(TrajectoryTest, AssignFromControlsRebuildsInPlaceAsFromControlsBuilds) {
+  // A longer trajectory first, then a shorter one in its storage: the same
+  // nodes, states and controls as FromControls gives, the same refusals.
+  Trajectory tr =
+      Trajectory::FromControls({0.0, 1.0, 2.0, 3.0, 4.0}, {-9.0, 1.0}, {1.0, 0.5, -0.25, 0.0});
+  const std::vector<double> t{0.25, 1.0, 2.0, 3.0}, u{2.0, -1.0, 0.5};
+  const Trajectory fresh = Trajectory::FromControls(t, {-5.0, 0.5}, u);
+  const double* storage = tr.x().data();
+  tr.AssignFromControls(t, {-5.0, 0.5}, u);
+  EXPECT_EQ(tr.x().data(), storage);  // no new array
+  EXPECT_EQ(tr.node_times(), fresh.node_times());
+  EXPECT_EQ(tr.x(), fresh.x());
+  EXPECT_EQ(tr.v(), fresh.v());
+  EXPECT_EQ(tr.u(), fresh.u());
+  EXPECT_THROW(tr.AssignFromControls(std::vector<double>{0.0, 1.0}, {}, std::vector<double>{}),
+               std::invalid_argument);
+  EXPECT_THROW(tr.AssignFromControls(std::vector<double>{1.0, 0.5}, {}, std::vector<double>{1.0}),
+               std::invalid_argument);
+  tr.Clear();
+  EXPECT_TRUE(tr.empty());
+  EXPECT_EQ(tr.num_steps(), 0);
+}
+
+TEST(TrajectoryTest, SampleAtIntoAVectorGivesTheSameStates) {
+  const Trajectory tr = Trajectory::FromControls({0.0, 1.0, 2.0}, {-3.0, 1.0}, {0.5, -1.0});
+  const std::vector<double> times{0.0, 0.5, 1.0, 1.7, 2.0, 3.5};
+  std::vector<RobotState> into(10, RobotState{99.0, 99.0});  // leftovers are dropped
+  tr.SampleAt(times, into);
+  const std::vector<RobotState> returned = tr.SampleAt(times);
+  ASSERT_EQ(into.size(), times.size());
+  for (size_t i = 0; i < times.size(); ++i) {
+    EXPECT_EQ(into[i].x, returned[i].x);
+    EXPECT_EQ(into[i].v, returned[i].v);
+    EXPECT_EQ(into[i].x, tr.At(times[i]).x);
+  }
+}
+
 TEST(TrajectoryTest, AtIsExactInsideStepsAndConstantSpeedPastTheEnd) {
   const Trajectory tr = Trajectory::FromControls({0.0, 1.0, 2.0}, {1.0, 0.2}, {1.0, -0.1});
   // Inside step 0 at s = 0.3.
