@@ -50,12 +50,50 @@ namespace intman {
 namespace {
 
 // Set by SIGINT/SIGTERM; the run loop polls it between steps and unwinds, so
-// that the staging directory is removed and the backend shut down.
+// that the staging directory is removed and the backend shut down (a lab
+// run ends early instead: its robots stopped, what it ran written).
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void OnInterrupt(int signal) { g_interrupted = signal; }
 // Set by SIGUSR1: the operator's e-stop of the lab robots.
 volatile std::sig_atomic_t g_estop = 0;
 extern "C" void OnEStop(int) { g_estop = 1; }
+
+// A run that ended early (RunResult::ended_early: the lab's), written with
+// its robots stopped first: the line that says so, and the exit status of
+// the interrupt or of the failure; nullopt for the replay of a session that
+// ended early, which ends there too and reports as any run.
+std::optional<int> ReportEndedEarly(const EarlyEnd& e, double end_s,
+                                    const std::filesystem::path& target) {
+  if (e.signal != 0) {
+    std::cerr << fmt::format(
+        "intman: interrupted (signal {}) at t = {:.2f} s: every robot was stopped; the run up to "
+        "there is written to {}\n",
+        e.signal, end_s, target.string());
+    return 128 + e.signal;
+  }
+  if (!e.failure) {
+    std::cerr << fmt::format(
+        "intman: warning: the session ended early at t = {:.2f} s ({}); the replay ends there "
+        "too\n",
+        end_s, e.reason);
+    return std::nullopt;
+  }
+  std::string kind = "internal error";
+  int status = 1;
+  try {
+    std::rethrow_exception(e.failure);
+  } catch (const InputError&) {
+    kind = "error";
+    status = 2;
+  } catch (const WorldError&) {
+    kind = "error";
+  } catch (...) {  // NOLINT(bugprone-empty-catch): an internal error, as main() says
+  }
+  std::cerr << fmt::format(
+      "intman: {}: {}; every robot was stopped, and the run up to t = {:.2f} s is written to {}\n",
+      kind, e.reason, end_s, target.string());
+  return status;
+}
 
 // The summary line, and the exit status of the run.
 int Report(const PreparedRun& run, const Backend& backend, const RunResult& r,
@@ -74,12 +112,15 @@ int Report(const PreparedRun& run, const Backend& backend, const RunResult& r,
                         r.max_tracking_error_m)
           : std::string(),
       r.wall_time_s, target.string());
+  if (r.ended_early)
+    if (auto status = ReportEndedEarly(*r.ended_early, r.end_time_s, target)) return *status;
   if (r.ended_by_world) {
     // The outputs hold the run up to there (its lab session included).
     std::cerr << "intman: error: " << *r.ended_by_world << "; the run ended there\n";
     return 1;
   }
-  if (!r.completed) std::cerr << "intman: warning: drain limit reached before every robot left\n";
+  if (!r.completed && !r.ended_early)
+    std::cerr << "intman: warning: drain limit reached before every robot left\n";
   return r.safety_violations == 0 && r.world_collisions == 0 ? 0 : 3;
 }
 
@@ -135,13 +176,17 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
     // A peer that closes its socket (a TraCI SUMO, a lab link) is an error
     // to report, not a signal that kills the program without a word.
     std::signal(SIGPIPE, SIG_IGN);
+    // Before the world starts: an operator's stop while the lab connects is
+    // its e-stop at the first step, not the end of the program.
+    if (operator_stop) std::signal(SIGUSR1, OnEStop);
+    // An interrupt while the world starts ends its start-up (the lab stops
+    // every robot it reached) and writes nothing: no run has begun.
     backend = StartBackend(run, context);
     shutdown.emplace(*backend);
     // Again: starting libsumo installs SUMO's own handlers over ours.
     std::signal(SIGINT, OnInterrupt);
     std::signal(SIGTERM, OnInterrupt);
     ThrowIfInterrupted(&g_interrupted);
-    if (operator_stop) std::signal(SIGUSR1, OnEStop);
     const auto outputs = RunFileOutputs(out, run.spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
@@ -153,9 +198,12 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
         e.signal(), out.target().string());
     return 128 + e.signal();
   }
+  // A run that ended early (the lab's, docs/design.md §9.6) has stopped its
+  // robots already; it is written as any other, without its video.
   shutdown->Now();
   out.Commit();
-  if (auto status = RenderVideo(c, out.target())) return *status;
+  if (!r.ended_early)
+    if (auto status = RenderVideo(c, out.target())) return *status;
   return Report(run, *backend, r, out.target());
 }
 

@@ -7,10 +7,13 @@
 #include <limits>
 #include <numbers>
 
+#include <nlohmann/json.hpp>
+
 #include "link_protocol.h"
 #include "network/swept_area.hpp"
 #include "util/hex.hpp"
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 
 namespace intman::lab {
 namespace {
@@ -75,7 +78,7 @@ struct LabBackend::Robot {
 LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
                        std::shared_ptr<const LabCircuit> circuit, const LabRobotParams& params,
                        std::unique_ptr<LabTransport> transport, double step_s,
-                       double connect_timeout_s)
+                       const LabStartup& startup)
     : config_(config),
       geometry_(geometry),
       circuit_owner_(std::move(circuit)),
@@ -105,7 +108,24 @@ LabBackend::LabBackend(const LabConfig& config, const Geometry& geometry,
   frame.offset = {config_.mocap.offset_x_m, config_.mocap.offset_y_m};
   tracker_ = std::make_unique<mocap::MocapTracker>(tracked, ts, frame);
   for (int k : lanes) merge_holder_[k] = 0;
-  Connect(connect_timeout_s);
+  if (!startup.log_dir.empty()) SetLogDirectory(startup.log_dir);
+  ConnectOrStop(startup.connect_timeout_s, startup.interrupted);
+}
+
+// A start-up that does not finish (an interrupt, a robot that does not
+// answer) stops every robot before it throws: those that answered have
+// heard from the run.
+void LabBackend::ConnectOrStop(double timeout_s, const volatile std::sig_atomic_t* interrupted) {
+  try {
+    Connect(timeout_s, interrupted);
+  } catch (...) {
+    try {
+      SendStop();
+      log_.flush();
+    } catch (...) {  // NOLINT(bugprone-empty-catch): the start-up's error is the one to report
+    }
+    throw;
+  }
 }
 
 void CheckPlacement(const LabConfig& config, const LabCircuit& circuit, double length_m,
@@ -218,10 +238,11 @@ void LabBackend::SetLogDirectory(const std::filesystem::path& dir) {
 
 // Every robot must answer a ping (its clock), report its state (its
 // odometry) and be seen by the mocap where the configuration puts it.
-void LabBackend::Connect(double timeout_s) {
+void LabBackend::Connect(double timeout_s, const volatile std::sig_atomic_t* interrupted) {
   const double t0 = transport_->Now();
   const double deadline = t0 + timeout_s;
   for (;;) {
+    ThrowIfInterrupted(interrupted);
     bool all = true;
     for (auto& rp : robots_) {
       Robot& r = *rp;
@@ -244,6 +265,10 @@ void LabBackend::Connect(double timeout_s) {
         hb.sequence = r.sequence++;
         hb.heartbeat.mode = intman_link::kHold;
         Append(d, hb);
+        // Before the run's t = 0: the transport's own clock.
+        if (log_.is_open())
+          Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}","stage":"connect"}})", now, r.cfg.id,
+                          ToHex(d)));
         transport_->SendToRobot(r.cfg.id, d);
         r.last_ping = now;
       }
@@ -290,8 +315,8 @@ void LabBackend::Receive() {
     for (auto& rp : robots_)
       if (rp->cfg.id == d.robot) r = rp.get();
     if (log_.is_open())
-      Log(fmt::format(R"({{"t":{:.4f},"from":{},"hex":"{}"}})", now - origin_, d.robot,
-                      ToHex(d.bytes)));
+      Log(fmt::format(R"({{"t":{:.4f},"from":{},"hex":"{}"{}}})", now - origin_, d.robot,
+                      ToHex(d.bytes), started_ ? "" : R"(,"stage":"connect")"));
     if (!r) continue;
     intman_link::FrameReader reader;
     for (uint8_t byte : d.bytes) {
@@ -378,6 +403,7 @@ WorldSample LabBackend::Start(const RunClock& clock) {
   UpdateMerges();
   s.entry_requests = Requests(0.0);
   LogPoses();
+  s.ended_early = transport_->EndedEarly();
   return s;
 }
 
@@ -853,14 +879,18 @@ WorldSample LabBackend::Step(const PlanTable& plans, double until_s) {
   s.t_s = clock() == ClockKind::kSimulated ? until_s : now;
   s.robots = Reports();
   s.entry_requests = Requests(until_s);
+  last_step_t_ = now;
+  s.ended_early = transport_->EndedEarly();
   return s;
 }
 
-void LabBackend::Shutdown() {
-  if (shut_down_) return;
-  shut_down_ = true;
-  // Hold every robot, a few times over (a datagram may be lost).
+// Holds every robot (the latched e-stop after an e-stop), a few times over
+// (a datagram may be lost). The log has each datagram at the time read
+// after its round: the transport is called as it always was, so that
+// sessions recorded before the log had them replay the same.
+void LabBackend::SendStop() {
   for (int i = 0; i < 3; ++i) {
+    std::vector<std::pair<int, std::vector<uint8_t>>> sent;
     for (auto& rp : robots_) {
       Robot& r = *rp;
       std::vector<uint8_t> d;
@@ -872,9 +902,30 @@ void LabBackend::Shutdown() {
       hb.heartbeat.latch = estop_t_ ? 1 : 0;
       Append(d, hb);
       transport_->SendToRobot(r.cfg.id, d);
+      if (log_.is_open()) sent.emplace_back(r.cfg.id, std::move(d));
     }
-    transport_->AdvanceTo(transport_->Now() + step_s_);
+    const double now = transport_->Now();
+    for (const auto& [robot, d] : sent)
+      Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}","stage":"shutdown"}})", now - origin_,
+                      robot, ToHex(d)));
+    transport_->AdvanceTo(now + step_s_);
   }
+}
+
+void LabBackend::EndEarly(const std::string& reason) {
+  if (shut_down_) return;
+  // At the last step's time: reading the clock now would be an event of the
+  // session that its replay, which met the mark already, does not make.
+  Log(fmt::format(R"({{"t":{:.4f},"event":"ended_early","why":{}}})", last_step_t_,
+                  nlohmann::json(reason).dump()));
+  transport_->MarkEndedEarly(reason);
+  Shutdown();
+}
+
+void LabBackend::Shutdown() {
+  if (shut_down_) return;
+  shut_down_ = true;
+  SendStop();
   for (const auto& r : robots_) {
     Log(fmt::format(
         R"({{"event":"summary","lab_robot":{},"crossings":{},"max_tracking_error_m":{:.6f},"fault":"{}"}})",

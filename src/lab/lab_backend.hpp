@@ -29,8 +29,14 @@
 //   flag, or estop_file appearing) sends a latched e-stop to every robot, and
 //   the run ends (WorldSample::ended) once the mocap sees them all stopped.
 //
+// An interrupt or a failure ends the run early (EndEarly, docs/design.md
+// §9.6): every robot is sent the stop of Shutdown at once, and the session
+// is marked there, so that its replay ends at the same step.
+//
 // Logs (SetLogDirectory): lab_log.jsonl, every datagram to and from the
-// robots (hex) and every decision (grant, refusal, route, fault, e-stop);
+// robots (hex), those of the start-up ("stage":"connect") and of the
+// shutdown ("stage":"shutdown") included, and every decision (grant,
+// refusal, route, fault, e-stop, the early end);
 // world_poses.csv, every robot's mocap pose at every step, for the checker;
 // lab_visits.csv, which lab robot each crossing was; lab_robots.csv, each lab
 // robot's crossings, largest tracking error and fault.
@@ -86,17 +92,28 @@ bool FootprintsOverlap(const PlanePose& a, const PlanePose& b, double length_m, 
 // `whose` robots they are, for the message ("the scenario's").
 void CheckEmulatorFits(const LabConfig& config, double length_m, const std::string& whose);
 
+// What the backend's start-up, its connection to every robot, may use.
+struct LabStartup {
+  double connect_timeout_s = 3.0;
+  // Where the logs go from the first datagram on (SetLogDirectory); empty:
+  // nowhere yet.
+  std::filesystem::path log_dir;
+  // Polled while it connects (set by a signal handler); null: never.
+  const volatile std::sig_atomic_t* interrupted = nullptr;
+};
+
 class LabBackend : public Backend {
  public:
   // `geometry` is the controller's (its zone_entry_offset maps the controller's
   // x to the path's) and outlives the backend; `circuit` the lab circuit of
   // the same network. Connects: every robot must answer a ping and be seen
-  // by the mocap at its configured start within `connect_timeout_s`, or a
-  // WorldError names it.
+  // by the mocap at its configured start within `startup.connect_timeout_s`,
+  // or a WorldError names it; an interrupt meanwhile throws Interrupted.
+  // Either way every robot is sent the stop of Shutdown first.
   LabBackend(const LabConfig& config, const Geometry& geometry,
              std::shared_ptr<const LabCircuit> circuit, const LabRobotParams& params,
              std::unique_ptr<LabTransport> transport, double step_s,
-             double connect_timeout_s = 3.0);
+             const LabStartup& startup = {});
   ~LabBackend() override;
 
   std::string name() const override;
@@ -107,6 +124,8 @@ class LabBackend : public Backend {
                     const std::vector<RouteLeg>& route) override;
   WorldSample Step(const PlanTable& plans, double until_s) override;
   void AnswerEntry(int robot, bool granted) override;
+  // Marks the session's end there and shuts down at once (every robot stopped).
+  void EndEarly(const std::string& reason) override;
   void Shutdown() override;
 
   void SetLogDirectory(const std::filesystem::path& dir);
@@ -137,7 +156,10 @@ class LabBackend : public Backend {
  private:
   enum class Stage { kRing, kRequested, kHolding, kGranted, kInRoi };
   struct Robot;
-  void Connect(double timeout_s);
+  void Connect(double timeout_s, const volatile std::sig_atomic_t* interrupted);
+  void ConnectOrStop(double timeout_s, const volatile std::sig_atomic_t* interrupted);
+  void SendStop();
+  void LogDatagram(const char* stage, int robot, const std::vector<uint8_t>& d);
   void Receive();
   void UpdateFixes();
   void UpdateOdometry();
@@ -180,6 +202,7 @@ class LabBackend : public Backend {
   std::string junction_;  // RobotReport::junction
   bool estop_requested_ = false;
   std::optional<double> estop_t_;
+  double last_step_t_ = 0.0;  // the run's time at the end of the last step [s]
   std::ofstream log_, poses_, visits_, robots_csv_;
   uint32_t ping_nonce_ = 1;
 };

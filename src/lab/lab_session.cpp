@@ -131,6 +131,10 @@ class RecordingTransport : public LabTransport {
     if (estop) Write({{"estop", true}});
     return estop;
   }
+  void MarkEndedEarly(const std::string& reason) override {
+    live_->MarkEndedEarly(reason);
+    Write({{"ended_early", reason}});
+  }
   void Close() override {
     live_->Close();
     if (!out_) return;
@@ -163,8 +167,9 @@ class RecordingTransport : public LabTransport {
 
 // One event of the file.
 struct Event {
-  enum Kind { kNow, kAdvance, kSend, kRecv, kFrames, kEStop, kEnd } kind = kEnd;
+  enum Kind { kNow, kAdvance, kSend, kRecv, kFrames, kEStop, kEndedEarly, kEnd } kind = kEnd;
   double t = 0.0;
+  std::string reason;  // kEndedEarly
   int robot = 0;
   std::vector<uint8_t> bytes;
   std::vector<LinkDatagram> datagrams;
@@ -185,6 +190,8 @@ const char* Describe(Event::Kind k) {
       return "reads the mocap frames";
     case Event::kEStop:
       return "sees the operator's e-stop";
+    case Event::kEndedEarly:
+      return "ended early";
     case Event::kEnd:
       break;
   }
@@ -310,8 +317,12 @@ class SessionReader {
         }
       } else if (j.contains("estop")) {
         e.kind = Event::kEStop;
+      } else if (j.contains("ended_early")) {
+        e.kind = Event::kEndedEarly;
+        if (!j.at("ended_early").is_string()) Bad("ended_early: expected why, a string");
+        e.reason = j.at("ended_early").get<std::string>();
       } else {
-        Bad("an event of no known kind (now, advance, send, recv, frames, estop)");
+        Bad("an event of no known kind (now, advance, send, recv, frames, estop, ended_early)");
       }
     } catch (const json::exception& error) {
       Bad(error.what());
@@ -395,6 +406,14 @@ class ReplayTransport : public LabTransport {
     Read();
     return true;
   }
+  // The run meets the session's early end where the backend looks for it
+  // (after its start and after each step: where the run polled its interrupt).
+  std::optional<std::string> EndedEarly() override {
+    if (diverged_ || next_.kind != Event::kEndedEarly) return std::nullopt;
+    std::string reason = next_.reason;
+    Read();
+    return reason;
+  }
   void Close() override {
     if (diverged_ || next_.kind == Event::kEnd) return;
     Diverge(fmt::format("the run has ended, the session goes on (it {})", Describe(next_.kind)));
@@ -406,6 +425,9 @@ class ReplayTransport : public LabTransport {
   // runs on quietly, and the first error is the one reported.
   bool Take(Event::Kind kind) const {
     if (diverged_) return false;
+    if (next_.kind == Event::kEndedEarly)
+      Diverge(fmt::format("the session ended early here ({}), the run goes on (it {})",
+                          next_.reason, Describe(kind)));
     if (next_.kind != kind)
       Diverge(
           next_.kind == Event::kEnd
@@ -469,6 +491,9 @@ SessionStats ScanSession(const std::filesystem::path& file) {
         break;
       case Event::kEStop:
         stats.estop = true;
+        break;
+      case Event::kEndedEarly:
+        stats.ended_early = e.reason;
         break;
       case Event::kNow:
       case Event::kAdvance:

@@ -23,6 +23,9 @@
 //   {"frames":[H,...]}        mocap frames, NatNet 4.1 frame-of-data packets
 //                             (the newest layout, which holds every field)
 //   {"estop":true}            the operator's e-stop, when the backend saw it
+//   {"ended_early":WHY}       the run ended early here (an interrupt, a
+//                             failure: LabBackend::EndEarly); the stop of
+//                             every robot follows. Its replay ends here too.
 // Times are written with the digits that give the same double back.
 #include <filesystem>
 #include <functional>
@@ -71,6 +74,7 @@ struct SessionStats {
   long events = 0;
   long datagrams_to_robots = 0, datagrams_from_robots = 0, mocap_frames = 0;
   bool estop = false;
+  std::string ended_early;  // why, when the session ended early
 };
 SessionStats ScanSession(const std::filesystem::path& file);
 

@@ -7,6 +7,7 @@
 // advances it. A recording wraps either, and a replay stands in for both
 // (lab/lab_session.hpp).
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,12 @@ class LabTransport {
   // The operator's e-stop as this session has it (`asked`: the backend's
   // flag, signal or file): passed on live, the recorded one in a replay.
   virtual bool OperatorEStop(bool asked) { return asked; }
+  // The run ends early here (LabBackend::EndEarly; `reason` in one line): a
+  // recording marks the session there.
+  virtual void MarkEndedEarly(const std::string& /*reason*/) {}
+  // A replay whose session ended early here: the reason it recorded (the
+  // mark is played). Nothing otherwise, and for a live transport.
+  virtual std::optional<std::string> EndedEarly() { return std::nullopt; }
   // The session is over (the backend has shut down): a recording is written
   // out, a replay checks that it was played to its end.
   virtual void Close() {}

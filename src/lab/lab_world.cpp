@@ -29,7 +29,8 @@ class Lab final : public World {
   std::unique_ptr<lab::LabBackend> Make(const PreparedRun& run,
                                         std::shared_ptr<const LabCircuit> circuit,
                                         std::unique_ptr<lab::LabTransport> transport,
-                                        const std::filesystem::path& record) const;
+                                        const std::filesystem::path& record,
+                                        const lab::LabStartup& startup = {}) const;
 
  private:
   std::unique_ptr<lab::LabTransport> Transport(const PreparedRun& run,
@@ -78,6 +79,10 @@ void Lab::Adjust(RunSpec& spec) const {
   spec.coordination_lead_s =
       config_->max_provisional_robots * config_->coordinated_per_robot_s + config_->link_delay_s;
   spec.judged_tracking_bound_m = config_->tracking_error_bound_m;
+  // A lab run's record cannot be made again: interrupted or failed, it stops
+  // its robots and writes what it ran (docs/design.md §9.6). A replay can be
+  // made again, and ends as other runs do.
+  spec.record_ended_early = replay_.empty();
 }
 
 // A replay must not replace the run it replays (the session would go).
@@ -108,7 +113,8 @@ std::unique_ptr<lab::LabTransport> Lab::Transport(const PreparedRun& run,
 std::unique_ptr<lab::LabBackend> Lab::Make(const PreparedRun& run,
                                            std::shared_ptr<const LabCircuit> circuit,
                                            std::unique_ptr<lab::LabTransport> transport,
-                                           const std::filesystem::path& record) const {
+                                           const std::filesystem::path& record,
+                                           const lab::LabStartup& startup) const {
   const ScenarioConfig& sc = run.scenario;
   if (!circuit) circuit = MakeLabCircuit(run);
   lab::CheckPlacement(*config_, *circuit, sc.robots.length_m, sc.robots.width_m);
@@ -126,20 +132,24 @@ std::unique_ptr<lab::LabBackend> Lab::Make(const PreparedRun& run,
   if (!transport) transport = Transport(run, circuit);
   if (!record.empty())
     transport = lab::MakeRecordingTransport(std::move(transport), record, LabSessionIdentity(run));
-  auto backend = std::make_unique<lab::LabBackend>(*config_, run.geometry(), circuit, params,
-                                                   std::move(transport), run.spec.sim_step_s);
+  auto backend =
+      std::make_unique<lab::LabBackend>(*config_, run.geometry(), circuit, params,
+                                        std::move(transport), run.spec.sim_step_s, startup);
   backend->SetJunction(run.network->intersection().junction_id);
   return backend;
 }
 
 // A run with an output directory records its session there, to be replayed
 // (a replay does not record itself: its lab_log.jsonl is the one to compare),
-// and writes its logs beside it; the operator's stop is its e-stop.
+// and writes its logs beside it from its first datagram on; the operator's
+// stop is its e-stop, and an interrupt ends its start-up (every robot stopped).
 std::unique_ptr<Backend> Lab::Start(const PreparedRun& run, const WorldContext& context) const {
   const bool record = !context.output_dir.empty() && replay_.empty();
-  auto backend =
-      Make(run, nullptr, nullptr, record ? context.output_dir / "lab_session.jsonl.gz" : "");
-  if (!context.output_dir.empty()) backend->SetLogDirectory(context.output_dir);
+  lab::LabStartup startup;
+  startup.log_dir = context.output_dir;
+  startup.interrupted = run.spec.interrupted;
+  auto backend = Make(run, nullptr, nullptr,
+                      record ? context.output_dir / "lab_session.jsonl.gz" : "", startup);
   if (context.operator_stop) backend->SetEStopFlag(context.operator_stop);
   return backend;
 }

@@ -48,6 +48,7 @@ LoopSettings::LoopSettings(const RunSpec& source)
       coordination_lead_s(source.coordination_lead_s),
       judged_tracking_bound_m(source.judged_tracking_bound_m),
       interrupted(source.interrupted),
+      record_ended_early(source.record_ended_early),
       spec(&source) {}
 
 void ObserverList::OnStart(const RunStart& s) {
@@ -142,27 +143,52 @@ void RunFrame::Start(const Geometry& geometry, bool world_state, bool has_plans)
 }
 
 long long RunFrame::Drive(LoopSteps& steps) {
-  WorldSample sample = world.Start();
   long long n = 0;
-  for (;; ++n) {
-    if (settings.interrupted && *settings.interrupted)
-      throw RunInterrupted(static_cast<int>(*settings.interrupted));
-    const double t = static_cast<double>(n) * settings.step_s;
-    world.CheckTime(sample, t);
-    if (steps.Step(t, sample)) {
-      result.completed = true;
-      break;
+  try {
+    WorldSample sample = world.Start();
+    for (;; ++n) {
+      // Polled right after the world's sample, so that a replay of a session
+      // that ended early here ends at the same place (WorldSample::ended_early).
+      if (sample.ended_early) {
+        EndEarly({*sample.ended_early, 0, nullptr});
+        break;
+      }
+      if (settings.interrupted && *settings.interrupted)
+        throw RunInterrupted(static_cast<int>(*settings.interrupted));
+      const double t = static_cast<double>(n) * settings.step_s;
+      world.CheckTime(sample, t);
+      if (steps.Step(t, sample)) {
+        result.completed = true;
+        break;
+      }
+      if (n >= settings.last_step) break;
+      steps.BeforeWorldStep(t);
+      sample = world.Step(steps.plans(), static_cast<double>(n + 1) * settings.step_s);
+      if (sample.ended) {
+        result.ended_by_world = *sample.ended;
+        ++n;  // the world is at t_next
+        break;
+      }
     }
-    if (n >= settings.last_step) break;
-    steps.BeforeWorldStep(t);
-    sample = world.Step(steps.plans(), static_cast<double>(n + 1) * settings.step_s);
-    if (sample.ended) {
-      result.ended_by_world = *sample.ended;
-      ++n;  // the world is at t_next
-      break;
-    }
+  } catch (const RunInterrupted& e) {
+    if (!settings.record_ended_early) throw;
+    EndEarly({fmt::format("interrupted (signal {})", e.signal()), e.signal(), nullptr});
+  } catch (const std::exception& e) {
+    if (!settings.record_ended_early) throw;
+    EndEarly({e.what(), 0, std::current_exception()});
   }
   return n;
+}
+
+void RunFrame::EndEarly(EarlyEnd end) {
+  try {
+    world.EndEarly(end.reason);
+  } catch (const std::exception& e) {
+    // The run is still written; the failure to stop is what the user hears of first.
+    if (!end.failure) end.failure = std::current_exception();
+    end.reason += fmt::format("; then stopping the world failed: {}", e.what());
+  }
+  result.ended_early = std::move(end);
 }
 
 RunResult RunFrame::Finish(const std::map<int, RobotRecord>& robots, const SafetyCounts& safety,
@@ -174,6 +200,7 @@ RunResult RunFrame::Finish(const std::map<int, RobotRecord>& robots, const Safet
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.summary = summary.Json(result, safety, world);
   result.summary.update(extra);
+  if (result.ended_early) result.summary["ended_early"] = result.ended_early->reason;
   observers.OnFinish(robots, result);
   return result;
 }

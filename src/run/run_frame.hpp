@@ -38,6 +38,7 @@ struct LoopSettings {
   double coordination_lead_s;      // phase k is computed this long before kT_c [s]
   double judged_tracking_bound_m;  // b, by which the monitor judges measured states [m]
   const volatile std::sig_atomic_t* interrupted;  // set by a signal handler
+  bool record_ended_early;                        // RunSpec::record_ended_early
   const RunSpec* spec;                            // for the observers' RunStart only
 };
 
@@ -95,6 +96,7 @@ class WorldLink {
   RobotReport Admit(const RobotParams& params, RobotState state,
                     const std::vector<RouteLeg>& route);
   void AnswerEntry(int robot, bool granted);
+  void EndEarly(const std::string& reason) { backend_.EndEarly(reason); }
   // The world to t_next, each robot following its plan; on a steady clock,
   // a step whose commands go out after t_next is a missed deadline.
   WorldSample Step(const PlanTable& plans, double t_next);
@@ -145,13 +147,18 @@ struct RunFrame {
   // From the world's first sample: each step checks for an interrupt and the
   // clock, takes `steps`' phases, and ends the run when they say it is
   // complete, at the drain limit or when the world ends it; otherwise the
-  // world steps. Returns n, the steps taken (the run ends at n·dt).
+  // world steps. Returns n, the steps taken (the run ends at n·dt). With
+  // record_ended_early, an interrupt or a failure ends the run early
+  // (EndEarly) where it would otherwise throw.
   long long Drive(LoopSteps& steps);
   // What both loops do at the end: the safety counts, the world's collisions
   // and the wall time into the result, its summary (with `extra` merged in),
   // and every observer's OnFinish.
   RunResult Finish(const std::map<int, RobotRecord>& robots, const SafetyCounts& safety,
                    const nlohmann::json& extra = nlohmann::json::object());
+  // The run ends here before its end: the world is told at once (it stops
+  // its robots), the result says why.
+  void EndEarly(EarlyEnd end);
 
   std::chrono::steady_clock::time_point wall_start;
   LoopSettings settings;

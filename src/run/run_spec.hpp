@@ -2,6 +2,7 @@
 // What a run is asked to do (RunSpec) and what it gave (RunResult).
 #include <csignal>
 #include <cstdint>
+#include <exception>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -53,10 +54,24 @@ struct RunSpec {
   // safety monitor judges measured states (SafetyMonitor::SetTrackingBound):
   // the lab plans with L + 2b and is judged with L.
   double judged_tracking_bound_m = 0.0;
+  // Worlds whose record cannot be made again (the lab's robots): an interrupt
+  // or a failure during the run ends it early instead of unwinding it; the
+  // world stops its robots (Backend::EndEarly) and the run writes what it ran
+  // (RunResult::ended_early).
+  bool record_ended_early = false;
 };
 
 // Thrown by RunStream (and by a world's start-up) when RunSpec::interrupted is set.
 using RunInterrupted = Interrupted;
+
+// Why a run with RunSpec::record_ended_early ended before its end.
+struct EarlyEnd {
+  std::string reason;  // one line: "interrupted (signal 2)", the failure's message
+  int signal = 0;      // the interrupt's signal; 0: none
+  // The failure, to be reported once the run is written; null for an
+  // interrupt, and for the replay of a session that ended early.
+  std::exception_ptr failure;
+};
 
 // What one managed junction gave: the robots admitted into its region and
 // those that left its intersection by the end, and the metrics of
@@ -82,6 +97,8 @@ struct RunResult {
   bool completed = false;  // every robot left the RoI before the drain limit
   // The world ended the run (WorldSample::ended): why.
   std::optional<std::string> ended_by_world;
+  // It ended early (RunSpec::record_ended_early): why.
+  std::optional<EarlyEnd> ended_early;
   double end_time_s = 0.0;
   double wall_time_s = 0.0;
   nlohmann::json summary;  // what summary.json holds

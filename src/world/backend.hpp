@@ -125,6 +125,9 @@ struct WorldSample {
   // The world ended the run here (the lab's e-stop, once every robot stood
   // still): why, in one line. The run stops and writes what it has.
   std::optional<std::string> ended;
+  // A recorded session that ended early (Backend::EndEarly) ends here in its
+  // replay too: the reason the session gives. The run ends as that run did.
+  std::optional<std::string> ended_early;
 };
 
 class Backend {
@@ -152,6 +155,11 @@ class Backend {
   virtual WorldSample Step(const PlanTable& plans, double until_s) = 0;
   // The answer to an EntryRequest of the last sample (worlds that ask).
   virtual void AnswerEntry(int /*robot*/, bool /*granted*/) {}
+  // The run ends here, before its end (an interrupt, a failure; `reason`
+  // in one line): a world of real robots stops them now, before the run
+  // writes its outputs, and a world that records its session marks the end
+  // there (docs/design.md §9.6). Shutdown follows.
+  virtual void EndEarly(const std::string& /*reason*/) {}
   // Ends the world's run (stops every robot); safe to call more than once.
   virtual void Shutdown() {}
 };

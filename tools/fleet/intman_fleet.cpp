@@ -2,7 +2,8 @@
 // UDP (fleet/fleet_server.hpp): lab robots on the lanes of a network, each an
 // XBee at its own port, and an emulated Motive on a NatNet command port.
 // Prints one JSON line with the ports once it listens, and one with its
-// statistics when it ends (after --duration seconds, or SIGINT/SIGTERM).
+// statistics when it ends (after --duration seconds, or SIGINT/SIGTERM),
+// each robot's state then among them (what the PC last told it).
 //
 // Bad input (an option, the lab configuration) is one line "intman-fleet:
 // error: ...", exit status 2, before any socket is bound: every option is
@@ -209,6 +210,21 @@ void OnLabCircuit(const Options& o, const intman::SumoIntersection& net, Robots&
   server.natnet_command_port = static_cast<uint16_t>(config.mocap.command_port);
 }
 
+// Each robot as the PC left it: what its last heartbeat said (holding:
+// hold; e-stop), whether its own watchdog stopped it, and its speed.
+nlohmann::json RobotsAtTheEnd(const intman::fleet::Fleet& fleet, const std::vector<int>& ids) {
+  nlohmann::json out = nlohmann::json::array();
+  for (int id : ids) {
+    const uint8_t status = fleet.core(id).status();
+    out.push_back({{"id", id},
+                   {"holding", (status & intman_link::kStatusHolding) != 0},
+                   {"estop", (status & intman_link::kStatusEStop) != 0},
+                   {"link_timeout", (status & intman_link::kStatusLinkTimeout) != 0},
+                   {"v_mps", fleet.v(id)}});
+  }
+  return out;
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"Lab robots emulated in real time: XBee links over UDP and a NatNet motion capture"};
   Options o;
@@ -300,7 +316,8 @@ int Main(int argc, char** argv) {
                               {"frames_published", s.frames_published},
                               {"datagrams_to_robots", s.datagrams_to_robots},
                               {"datagrams_from_robots", s.datagrams_from_robots},
-                              {"max_lateness_s", s.max_lateness_s}}
+                              {"max_lateness_s", s.max_lateness_s},
+                              {"robots", RobotsAtTheEnd(fleet, robots.ids)}}
                    .dump()
             << std::endl;
   return 0;
