@@ -15,11 +15,13 @@
 #include "intman_check/checker.hpp"
 #include "lab/lab_world.hpp"
 #include "run/prepared_run.hpp"
+#include "run/run_outputs.hpp"
 #include "run_helpers.hpp"
 #include "scenario/scenario.hpp"
 #include "test_worlds.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
+#include "util/output_directory.hpp"
 
 namespace intman {
 namespace {
@@ -316,6 +318,73 @@ TEST(LabBackend, AnEStopStopsEveryRobotWithin300MsAndStaysLatched) {
   }
   std::cerr << estop.moving << " robots moving; every robot below 1 mm/s " << stopped_after
             << " s after the e-stop\n";
+}
+
+// world_poses.csv with robot `b` put on robot `a`'s pose at the last time.
+void PutOnAnother(const std::filesystem::path& file, const std::string& a, const std::string& b) {
+  std::istringstream in(testing::Slurp(file));
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  const std::string t = rows.back()[0];
+  const std::vector<std::string>* pose = nullptr;
+  for (const auto& r : rows)
+    if (r[0] == t && r[1] == a) pose = &r;
+  ASSERT_NE(pose, nullptr) << "no row of robot " << a << " at " << t;
+  std::ofstream out(file);
+  for (auto r : rows) {
+    if (r[0] == t && r[1] == b)
+      for (size_t c = 2; c <= 4; ++c) r[c] = (*pose)[c];
+    for (size_t c = 0; c < r.size(); ++c) out << (c ? "," : "") << r[c];
+    out << '\n';
+  }
+}
+
+// The checker after an e-stop (docs/design.md §12): every robot brakes off
+// its plan, which is what the e-stop asks for, not a violation; a collision
+// there still is one, and the report names the e-stop.
+TEST(LabBackend, TheCheckerJudgesOnlyCollisionsAfterAnEStopAndReportsIt) {
+  LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_estop_check");
+  const auto run_dir = testing::FreshTempDir("run") / "run";
+  {
+    OutputDirectory out(run_dir.string(), OutputKind::kRun);
+    h.backend->SetLogDirectory(out.File("x").parent_path());
+    {
+      const auto outputs = RunFileOutputs(out, h.run.spec);
+      EStopObserver estop(h, 100.0);
+      std::vector<RunObserver*> observers{&estop};
+      for (const auto& o : outputs) observers.push_back(o.get());
+      const RunResult r = RunPrepared(h.run, *h.backend, observers);
+      ASSERT_TRUE(r.ended_by_world) << "the run went on";
+      h.backend->Shutdown();
+    }
+    out.Commit();
+  }
+  intman_check::CheckOptions o;
+  o.check_dynamics = false;
+  o.zone_margin_m = 0.075;
+  o.max_tracking_error_m = 0.075;
+  o.pose_tol_m = 0.005;
+  const auto report = intman_check::CheckRunDirectory(run_dir, o);
+  const std::string text = intman_check::FormatReport(report);
+  ASSERT_TRUE(report.estop_t) << text;
+  EXPECT_NEAR(*report.estop_t, 100.0, 0.1);
+  EXPECT_TRUE(report.ok()) << text;
+  size_t apart = 0;
+  for (size_t n : report.after_estop) apart += n;
+  EXPECT_GT(apart, 0u) << "the braking broke nothing the checker judges: this shows nothing\n"
+                       << text;
+  EXPECT_NE(text.find("e-stop: at t = "), std::string::npos) << text;
+
+  // Two robots on each other after the e-stop: a collision, judged as ever.
+  PutOnAnother(run_dir / "world_poses.csv", "1", "2");
+  const auto tampered = intman_check::CheckRunDirectory(run_dir, o);
+  EXPECT_GT(tampered.count(intman_check::Kind::kPoseOverlap), 0u)
+      << intman_check::FormatReport(tampered);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <numbers>
 #include <numeric>
@@ -9,6 +10,8 @@
 #include <tuple>
 #include <utility>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "intman_check/checker.hpp"
 #include "run_data.hpp"
@@ -140,6 +143,10 @@ class Recorder {
 
   void Add(Kind kind, double t, std::int64_t robot, std::int64_t other, double amount,
            std::string detail) {
+    if (AfterEStop(kind, t)) {
+      ++report_.after_estop[static_cast<std::size_t>(kind)];
+      return;
+    }
     KindSummary& s = report_.kinds[static_cast<int>(kind)];
     ++s.count;
     if (s.count == 1 || amount > s.worst) s.worst = amount;
@@ -161,6 +168,14 @@ class Recorder {
   }
 
  private:
+  // Braking after the e-stop is what the e-stop asks for: from its time on
+  // only collisions (and a record that falls short) are violations.
+  bool AfterEStop(Kind kind, double t) const {
+    if (!report_.estop_t || !std::isfinite(t) || t < *report_.estop_t - report_.options.tol)
+      return false;
+    return kind != Kind::kOverlap && kind != Kind::kPoseOverlap && kind != Kind::kMissingData;
+  }
+
   CheckReport& report_;
 };
 
@@ -1023,6 +1038,29 @@ void RequireAnInsideForEveryRobot(const detail::RunData& data, const CheckOption
   }
 }
 
+// The time of the lab's e-stop in `file` (lab_log.jsonl: one JSON object a
+// line, {"t":T,"event":"estop"}), if it has one.
+std::optional<double> ReadEStop(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw InputError(fmt::format("{}: cannot open", file.string()));
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (line.find("\"estop\"") == std::string::npos) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(line);
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(fmt::format("{}:{}: not JSON", file.filename().string(), n));
+    }
+    if (!j.is_object() || j.value("event", "") != "estop") continue;
+    if (!j.contains("t") || !j["t"].is_number() || !std::isfinite(j["t"].get<double>()))
+      throw InputError(
+          fmt::format("{}:{}: an e-stop without its time t", file.filename().string(), n));
+    return j["t"].get<double>();
+  }
+  return std::nullopt;
+}
+
 CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* trajectories,
                   const CheckOptions& options) {
   if (!(options.tol >= 0.0) || !std::isfinite(options.tol)) {
@@ -1078,6 +1116,14 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
     detail::ReadWorldPoses(run_dir / "world_poses.csv", data);
   }
   report.has_world_poses = data.has_world_poses;
+  if (std::filesystem::exists(run_dir / "lab_log.jsonl")) {
+    report.estop_t = ReadEStop(run_dir / "lab_log.jsonl");
+    if (report.estop_t)
+      report.checks_run.push_back(fmt::format(
+          "after the e-stop at t = {} s (lab_log.jsonl): collisions only (overlap on a lane, "
+          "pose and world-pose footprints) and missing data",
+          *report.estop_t));
+  }
   if (data.has_world_poses && options.check_poses)
     report.checks_run.push_back("world poses (world_poses.csv): every pair of bodies per time");
   if (options.zone_margin_m > 0)

@@ -48,6 +48,17 @@ std::string FormatReport(const CheckReport& r) {
   if (r.has_world_poses)
     line(fmt::format("  world poses: {} rows, {} pairs tested, pose_tol = {} m", r.world_pose_rows,
                      r.world_pose_pairs_tested, r.options.pose_tol_m));
+  if (r.estop_t) {
+    std::string apart;
+    for (int k = 0; k < kNumKinds; ++k)
+      if (r.after_estop[static_cast<std::size_t>(k)] > 0)
+        apart += fmt::format("{}{} {}", apart.empty() ? "" : ", ", KindName(static_cast<Kind>(k)),
+                             r.after_estop[static_cast<std::size_t>(k)]);
+    line(
+        fmt::format("  e-stop: at t = {} s; the braking after it is not judged ({}), its "
+                    "collisions are",
+                    *r.estop_t, apart.empty() ? "nothing else found" : apart));
+  }
   for (const std::string& note : r.notes) line(fmt::format("  note: {}", note));
   line("  checks:");
   for (const std::string& check : r.checks_run) line(fmt::format("    {}", check));
@@ -131,7 +142,15 @@ std::string ReportToJson(const CheckReport& r) {
       {"notes", r.notes},
       {"checks", r.checks_run},
       {"violations", kinds}};
-  return json.dump(2) + "\n";
+  if (!r.estop_t) return json.dump(2) + "\n";
+  Json with_estop = json;
+  Json apart = Json::object();
+  for (int k = 0; k < kNumKinds; ++k)
+    if (r.after_estop[static_cast<std::size_t>(k)] > 0)
+      apart[std::string(KindName(static_cast<Kind>(k)))] =
+          r.after_estop[static_cast<std::size_t>(k)];
+  with_estop["estop"] = {{"t", number(*r.estop_t)}, {"not_judged_after", apart}};
+  return with_estop.dump(2) + "\n";
 }
 
 }  // namespace intman_check

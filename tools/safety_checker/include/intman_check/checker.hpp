@@ -24,6 +24,9 @@
 //    lanes the geometry calls compatible that still touch, e.g. a turning
 //    body sticking out of its lane.
 //
+// The lab's e-stop (lab_log.jsonl): from its time on, only collisions and
+// missing data are violations (CheckReport::estop_t).
+//
 // Missing data is a violation (Kind::kMissingData), never a pass: the files
 // must cover what the run says it did. Every robot of robots.csv that arrived
 // while the run recorded has rows; a robot's rows reach its leaving of the
@@ -153,6 +156,13 @@ struct CheckReport {
   bool has_world_poses = false;
   std::size_t world_pose_rows = 0;
   std::size_t world_pose_pairs_tested = 0;
+  // The lab's e-stop (lab_log.jsonl, "event":"estop"), when the run had one
+  // [s]. From then on every robot brakes off its plan to a stop: only
+  // collisions (overlap on a lane, pose and world-pose footprints) and
+  // missing data are violations; what else the rows show from then on is
+  // counted here by kind, apart (docs/design.md §12).
+  std::optional<double> estop_t;
+  std::array<std::size_t, kNumKinds> after_estop{};
   std::vector<std::string> notes;       // where values came from, defaults used
   std::vector<std::string> checks_run;  // names of the checks that ran
   std::array<KindSummary, kNumKinds> kinds{};
