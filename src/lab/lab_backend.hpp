@@ -29,9 +29,9 @@
 //   flag, or estop_file appearing) sends a latched e-stop to every robot, and
 //   the run ends (WorldSample::ended) once the mocap sees them all stopped.
 //
-// An interrupt or a failure ends the run early (EndEarly, docs/design.md
-// §9.6): every robot is sent the stop of Shutdown at once, and the session
-// is marked there, so that its replay ends at the same step.
+// An interrupt or a failure ends the run early (EndEarly; docs/design.md §9.6):
+// every robot is sent the stop of Shutdown at once, and the session is
+// marked there, so that its replay ends at the same step.
 //
 // Logs (SetLogDirectory): lab_log.jsonl, every datagram to and from the
 // robots (hex), those of the start-up ("stage":"connect") and of the
