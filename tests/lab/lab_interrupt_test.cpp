@@ -240,5 +240,31 @@ TEST(LabInterrupt, AnInterruptWhileTheLabConnectsStopsEveryRobotAndWritesNothing
   }
 }
 
+// The operator's e-stop (SIGUSR1) while the lab connects: its handler is
+// there before the world starts, so it neither kills intman (leaving the
+// staging directory and the robots unstopped) nor ends the start-up; this
+// one ends as a start-up whose robot does not answer does, every robot
+// stopped and nothing written.
+TEST(LabInterrupt, AnEStopWhileTheLabConnectsNeitherKillsTheRunNorLeavesItsStagingDirectory) {
+  const fs::path dir = FreshTempDir("estop");
+  const std::vector<int> ports = FreePorts(9);
+  std::ofstream(dir / "fleet.toml") << RealtimeConfig(ports, 7);
+  std::ofstream(dir / "lab.toml") << RealtimeConfig(ports, 8);
+  const Child fleet = StartFleet(dir, dir / "fleet.toml");
+  const Child run = Start(LabRun(dir / "lab.toml", "--out run"), dir, "intman");
+  ASSERT_TRUE(WaitFor(run, [&] { return StagedFile(dir, "lab_session.jsonl.gz").has_value(); }))
+      << Slurp(run.err);
+  kill(run.pid, SIGUSR1);
+  EXPECT_EQ(Wait(run), 1) << "killed by the e-stop's signal, or " << Slurp(run.err);
+  StopFleet(fleet);
+  EXPECT_NE(Slurp(run.err).find("lab: robot 8 does not answer on its link"), std::string::npos)
+      << Slurp(run.err);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name.ends_with(".toml") || name.ends_with(".out") || name.ends_with(".err"))
+        << name << " is left";
+  }
+}
+
 }  // namespace
 }  // namespace intman
