@@ -204,17 +204,19 @@ TEST(InteriorPointAllocation, APublicSolveIntoAReusedResultAllocatesNothing) {
   for (const NamedProblem& k : problems) {
     const auto solver = MakeInteriorPointSolver();
     SolveResult reused;
+    long first = 0, later = 0;  // allocations of solve 1, and of solves 2 to 4
     for (int solve = 1; solve <= 4; ++solve) {
       const long count = CountAllocations([&] { solver->Solve(k.problem, reused); });
       ASSERT_TRUE(reused.ok()) << k.name << ": " << reused.Report();
       if (solve > 1) EXPECT_EQ(count, 0) << k.name << ", solve " << solve;
+      (solve == 1 ? first : later) += count;
     }
     // By value, the solver's scratch warm: only the plan it returns allocates.
     SolveResult value;
     const long count = CountAllocations([&] { value = solver->Solve(k.problem); });
     EXPECT_LE(count, 5) << k.name;
-    std::printf("%-36s %-45s by value: %ld allocations\n", k.name.c_str(),
-                value.message.empty() ? "(iterated)" : value.message.c_str(), count);
+    std::printf("%-36s %-45s reused: %ld then %ld; by value: %ld\n", k.name.c_str(),
+                value.message.empty() ? "(iterated)" : value.message.c_str(), first, later, count);
     ExpectSameResult(reused, value, k.name);
     by_value.push_back(std::move(value));
   }
