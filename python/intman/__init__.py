@@ -28,7 +28,8 @@ __all__ = [
 
 # Bad input: a ValueError whose message is the command line's one line
 # (without "intman: error: "); a scenario that is no file, directory or preset
-# is also a FileNotFoundError. A world that fails during a run: WorldError.
+# is also a FileNotFoundError. A world that fails during a run: WorldError
+# (a lab run's failure after its record is written, the message saying where).
 InputError = _intman.InputError
 ScenarioNotFoundError = _intman.ScenarioNotFoundError
 WorldError = _intman.WorldError
@@ -83,7 +84,10 @@ def _toml_value(value, where):
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(value, str):
-        return json.dumps(value)  # a TOML basic string
+        # A TOML basic string: JSON's escapes but for the surrogate pairs,
+        # which TOML rejects (characters outside the BMP go as they are), and
+        # DEL, which TOML wants escaped.
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v, where) for v in value) + "]"
     if isinstance(value, dict):
@@ -91,7 +95,7 @@ def _toml_value(value, where):
         for k, v in value.items():
             if not _is_int(k) and not isinstance(k, str):
                 raise _type_error(where, "lane ids (int) as keys", k)
-            items.append(f"{json.dumps(str(k))} = {_toml_value(v, where)}")
+            items.append(f"{_toml_value(str(k), where)} = {_toml_value(v, where)}")
         return "{" + ", ".join(items) + "}"
     raise _type_error(where, "a number, bool, str, list or dict", value)
 
@@ -253,12 +257,14 @@ for _name, (_key, _kind) in _FIELDS.items():
 
 class RunResult:
     """What a run gave: summary (summary.json as a dict) and its records as
-    Records (robots.csv, trajectories.csv, phases.csv, collisions.csv: the same
-    columns and values); out is the run directory written, or None."""
+    Records (robots.csv, legs.csv, trajectories.csv, phases.csv,
+    collisions.csv: the same columns and values); out is the run directory
+    written, or None."""
 
     def __init__(self, native):
         self.summary = json.loads(native["summary"])
         self.robots = _records(native["robots"])
+        self.legs = _records(native["legs"])
         self.trajectories = _records(native["trajectories"])
         self.phases = _records(native["phases"])
         self.collisions = _records(native["collisions"])
@@ -271,9 +277,10 @@ class RunResult:
         return self.summary["safety_violations"] == 0 and self.summary["world_collisions"] == 0
 
     def to_pandas(self):
-        """The records as DataFrames, by file stem: robots, trajectories, phases, collisions."""
+        """The records as DataFrames, by file stem: robots, legs, trajectories, phases,
+        collisions."""
         return {name: getattr(self, name).to_pandas()
-                for name in ("robots", "trajectories", "phases", "collisions")}
+                for name in ("robots", "legs", "trajectories", "phases", "collisions")}
 
     def __repr__(self):
         s = self.summary
@@ -335,7 +342,11 @@ def run(scenario="default", *, policy=None, world="kinematic", seed=None, rate=N
     `intman run --out DIR` does. world_options: the worlds' options by name
     without the dashes ({"traci": "localhost:8813", "gui": True}), world_args:
     what follows `--`. Ctrl-C stops the run (KeyboardInterrupt; nothing is
-    written). Returns a RunResult."""
+    written, but for a lab run: its robots stopped, what it ran is written,
+    then KeyboardInterrupt). A lab run that fails during the run writes its
+    record too, then raises the failure (WorldError, InputError); a world
+    that ends the run itself (the lab's e-stop) raises WorldError after the
+    run is written. Returns a RunResult."""
     sc = _scenario(scenario, "run(): scenario")
     number = (_is_number, "a number", float)
     args = {

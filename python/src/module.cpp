@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -99,10 +100,20 @@ class Scenario {
 
 // Polls Python's signals between the run's steps (a few times a second): a
 // KeyboardInterrupt raised by Python's handler stops the run as SIGINT stops
-// `intman run`, and is raised again once the run has unwound.
+// `intman run`, and is raised again once the run has unwound. Not polled
+// while the world starts (the lab's connect): a Ctrl-C then is seen at the
+// first step. Made and destroyed with the GIL held.
 class PythonSignals final : public RunObserver {
  public:
   explicit PythonSignals(volatile std::sig_atomic_t& flag) : flag_(flag) {}
+  PythonSignals(const PythonSignals&) = delete;
+  PythonSignals& operator=(const PythonSignals&) = delete;
+  // An error fetched but never raised again (the run unwound otherwise) is released.
+  ~PythonSignals() override {
+    Py_XDECREF(type_);
+    Py_XDECREF(value_);
+    Py_XDECREF(traceback_);
+  }
   void OnStep(const StepSample&) override { Poll(); }
   void OnCoordination(double, const CoordinationStats&) override { Poll(); }
   void Poll() {
@@ -122,6 +133,15 @@ class PythonSignals final : public RunObserver {
     type_ = value_ = traceback_ = nullptr;
     return true;
   }
+  // With the GIL: as Restore, but a KeyboardInterrupt is raised with `message`.
+  bool Restore(const std::string& message) {
+    if (!type_ || !PyErr_GivenExceptionMatches(type_, PyExc_KeyboardInterrupt)) return Restore();
+    Py_CLEAR(type_);
+    Py_CLEAR(value_);
+    Py_CLEAR(traceback_);
+    PyErr_SetString(PyExc_KeyboardInterrupt, message.c_str());
+    return true;
+  }
 
  private:
   volatile std::sig_atomic_t& flag_;
@@ -129,15 +149,18 @@ class PythonSignals final : public RunObserver {
   PyObject *type_ = nullptr, *value_ = nullptr, *traceback_ = nullptr;
 };
 
-// SIGINT's and SIGTERM's handlers, put back after a world's start (libsumo
-// installs its own over Python's).
+// SIGINT's and SIGTERM's handlers, put back when it goes out of scope after
+// a world's start, which returned or threw (libsumo installs its own over
+// Python's).
 class SavedHandlers {
  public:
   SavedHandlers() {
     sigaction(SIGINT, nullptr, &int_);
     sigaction(SIGTERM, nullptr, &term_);
   }
-  void Restore() const {
+  SavedHandlers(const SavedHandlers&) = delete;
+  SavedHandlers& operator=(const SavedHandlers&) = delete;
+  ~SavedHandlers() {
     sigaction(SIGINT, &int_, nullptr);
     sigaction(SIGTERM, &term_, nullptr);
   }
@@ -172,10 +195,12 @@ RunOutcome RunInProcess(const ScenarioConfig& scenario, const RunConfig& config,
   WorldContext context;
   if (out) context.output_dir = out->File("x").parent_path();
   auto records = std::make_unique<RunRecords>();
-  const SavedHandlers handlers;
-  std::unique_ptr<Backend> backend = StartBackend(run, context);
+  std::unique_ptr<Backend> backend;
+  {
+    const SavedHandlers handlers;
+    backend = StartBackend(run, context);
+  }
   ScopedShutdown shutdown(*backend);
-  handlers.Restore();
   ThrowIfInterrupted(c.interrupted);
   std::vector<std::unique_ptr<RunObserver>> outputs;
   if (out) outputs = RunFileOutputs(*out, run.spec);
@@ -189,6 +214,26 @@ RunOutcome RunInProcess(const ScenarioConfig& scenario, const RunConfig& config,
   return {std::move(result), std::move(records), out ? out->target().string() : ""};
 }
 
+// UTF-8 text (a junction id of the network, a lane name) as the code points
+// NumPy's str fields hold; a byte that is no UTF-8 is taken as Latin-1.
+std::u32string CodePoints(const std::string& text) {
+  std::u32string out;
+  for (size_t i = 0; i < text.size();) {
+    const auto b = static_cast<unsigned char>(text[i]);
+    const size_t n = b >= 0xF0 ? 4 : b >= 0xE0 ? 3 : b >= 0xC0 ? 2 : 1;
+    char32_t c = n == 1 ? b : b & (0x7F >> n);
+    bool ok = n == 1 || i + n <= text.size();
+    for (size_t k = 1; ok && k < n; ++k) {
+      const auto next = static_cast<unsigned char>(text[i + k]);
+      ok = (next & 0xC0) == 0x80;
+      c = (c << 6) | (next & 0x3F);
+    }
+    out.push_back(ok ? c : b);
+    i += ok ? n : 1;
+  }
+  return out;
+}
+
 // A table as a NumPy structured array: int64, float64 and str columns.
 py::array ToArray(const Table& table) {
   py::list fields;
@@ -196,7 +241,7 @@ py::array ToArray(const Table& table) {
     std::string format = c.kind == ColumnKind::kInteger ? "<i8" : "<f8";
     if (c.kind == ColumnKind::kText) {
       size_t width = 1;
-      for (const std::string& s : c.texts) width = std::max(width, s.size());
+      for (const std::string& s : c.texts) width = std::max(width, CodePoints(s).size());
       format = fmt::format("<U{}", width);
     }
     fields.append(py::make_tuple(c.name, format));
@@ -217,10 +262,8 @@ py::array ToArray(const Table& table) {
       } else if (c.kind == ColumnKind::kNumber) {
         std::memcpy(field, &c.numbers[i], sizeof(double));
       } else {
-        for (size_t k = 0; k < c.texts[i].size(); ++k) {
-          const char32_t ch = static_cast<unsigned char>(c.texts[i][k]);
-          std::memcpy(field + 4 * k, &ch, 4);
-        }
+        const std::u32string text = CodePoints(c.texts[i]);
+        std::memcpy(field, text.data(), 4 * text.size());
       }
     }
   }
@@ -255,6 +298,52 @@ WorldOptionValues WorldOptionsOf(const py::dict& given, const std::vector<std::s
   return values;
 }
 
+// Where a run that ended before its end is: "is written to DIR", or, without
+// out=, that nothing is.
+std::string WrittenTo(const std::string& target) {
+  return target.empty() ? "is not written (no out=)" : "is written to " + target;
+}
+
+// A run that returned but did not end at its end raises, as `intman run`
+// exits non-zero (src/cli/main.cpp: Report): the lab's run ended early
+// (docs/design.md §9.6) by an interrupt, KeyboardInterrupt, or by a failure,
+// the failure's error, its robots stopped and its record written first; a
+// world that ended the run (the lab's e-stop), WorldError. A replay of a
+// session that ended early ends there too: a RuntimeWarning. With the GIL.
+void RaiseIfEndedEarly(const RunResult& r, const std::string& target, PythonSignals& signals) {
+  if (r.ended_early && r.ended_early->signal != 0) {
+    const std::string message = fmt::format(
+        "interrupted (signal {}) at t = {:.2f} s: every robot was stopped; the run up to there {}",
+        r.ended_early->signal, r.end_time_s, WrittenTo(target));
+    if (!signals.Restore(message)) PyErr_SetString(PyExc_KeyboardInterrupt, message.c_str());
+    throw py::error_already_set();
+  }
+  if (signals.Restore()) throw py::error_already_set();
+  if (r.ended_early && r.ended_early->failure) {
+    const std::string message =
+        fmt::format("{}; every robot was stopped, and the run up to t = {:.2f} s {}",
+                    r.ended_early->reason, r.end_time_s, WrittenTo(target));
+    try {
+      std::rethrow_exception(r.ended_early->failure);
+    } catch (const InputError&) {
+      throw InputError(message);
+    } catch (const WorldError&) {
+      throw WorldError(message);
+    } catch (...) {
+      throw std::runtime_error("internal error: " + message);
+    }
+  }
+  if (r.ended_early) {
+    const std::string message =
+        fmt::format("the session ended early at t = {:.2f} s ({}); the replay ends there too",
+                    r.end_time_s, r.ended_early->reason);
+    if (PyErr_WarnEx(PyExc_RuntimeWarning, message.c_str(), 1) != 0) throw py::error_already_set();
+  }
+  if (r.ended_by_world)
+    throw WorldError(
+        fmt::format("{}; the run ended there, and {}", *r.ended_by_world, WrittenTo(target)));
+}
+
 // The run's arguments, as `intman run`'s options fill a RunConfig.
 struct RunArguments {
   ScenarioOverrides overrides;
@@ -278,20 +367,22 @@ py::dict Run(const Scenario& scenario, const RunArguments& a) {
   volatile std::sig_atomic_t interrupted = 0;
   config.interrupted = &interrupted;
   PythonSignals signals(interrupted);
+  // A copy: the scenario (a Python object's) is not read without the GIL.
+  const ScenarioConfig scenario_config = scenario.config();
   std::optional<RunOutcome> outcome;
   try {
     const py::gil_scoped_release release;
-    outcome = RunInProcess(scenario.config(), config, signals);
-  } catch (const Interrupted&) {
+    outcome = RunInProcess(scenario_config, config, signals);
+  } catch (...) {
+    // Ctrl-C came first: it is what is raised, whatever the run unwound with.
     if (signals.Restore()) throw py::error_already_set();
     throw;
   }
-  // A world that keeps its record on an interrupt (the lab) returns its run:
-  // written, and the interrupt raised after.
-  if (signals.Restore()) throw py::error_already_set();
+  RaiseIfEndedEarly(outcome->result, outcome->target, signals);
   py::dict d;
   d["summary"] = outcome->result.summary.dump();
   d["robots"] = ToArray(outcome->records->robots);
+  d["legs"] = ToArray(outcome->records->legs);
   d["trajectories"] = ToArray(outcome->records->trajectories);
   d["phases"] = ToArray(outcome->records->phases);
   d["collisions"] = ToArray(outcome->records->collisions);
@@ -370,6 +461,22 @@ py::dict Compare(const CompareArguments& a) {
   d["wall_s"] = r.wall_s;
   d["plots_problem"] = r.plots_problem ? py::cast(*r.plots_problem) : py::none();
   return d;
+}
+
+// For the tests: what a run that ended early at t = 12.5 s with a failure of
+// this kind ("input", "world", another) raises; no emulated lab fails on demand.
+void RaiseEndedEarlyForTest(const std::string& kind, const std::string& reason,
+                            const std::string& target) {
+  RunResult r;
+  r.end_time_s = 12.5;
+  const std::exception_ptr failure = kind == "input" ? std::make_exception_ptr(InputError(reason))
+                                     : kind == "world"
+                                         ? std::make_exception_ptr(WorldError(reason))
+                                         : std::make_exception_ptr(std::logic_error(reason));
+  r.ended_early = EarlyEnd{reason, 0, failure};
+  volatile std::sig_atomic_t flag = 0;
+  PythonSignals signals(flag);
+  RaiseIfEndedEarly(r, target, signals);
 }
 
 py::list Policies() {
@@ -482,6 +589,8 @@ PYBIND11_MODULE(_intman, m) {
       py::arg("scenarios"), py::arg("policies"), py::arg("rates"), py::arg("streams"),
       py::arg("first_seed"), py::arg("backend"), py::arg("base"), py::arg("jobs"), py::arg("out"),
       py::arg("progress"));
+  m.def("_raise_ended_early", &RaiseEndedEarlyForTest, py::arg("kind"), py::arg("reason"),
+        py::arg("target"));
   m.def("policies", &Policies);
   m.def("worlds", &WorldList);
 }

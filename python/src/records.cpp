@@ -114,6 +114,7 @@ void RunRecords::OnStart(const RunStart& start) {
   world_state_ = start.world_state;
   has_plans_ = start.has_plans;
   robots = RobotsTable();
+  legs = Table::Of({"robot:i", "junction:s", "lane:i", "t_arrival:f", "t_enter:f", "t_exit:f"});
   trajectories = TrajectoriesTable(world_state_);
   phases = Table::Of({"k:i", "t:f", "n_provisional:i", "n_scheduled:i", "n_deferred:i",
                       "precedence_s:f", "solve_s:f", "objective_m:f", "upper_bound_m:f"});
@@ -191,6 +192,14 @@ void RunRecords::OnFinish(const std::map<int, RobotRecord>& records, const RunRe
         .Number(Optional(observed(r.t_exit)))
         .Integer(r.provisional_phases)
         .Number(AsWritten(width));
+    // As legs.csv: one leg per robot until issue 32; the junction id unquoted.
+    RowWriter(legs)
+        .Integer(id)
+        .Text(r.junction)
+        .Integer(r.params.lane)
+        .Number(AsWritten(r.t_arrival))
+        .Number(Optional(observed(r.t_enter)))
+        .Number(Optional(observed(r.t_exit)));
   }
 }
 

@@ -35,8 +35,8 @@ struct Table {
 double AsWritten(double v);
 double AsWrittenFixed9(double v);
 
-// robots.csv, trajectories.csv, phases.csv and collisions.csv, as the run's
-// file outputs (run/run_outputs.cpp) write them, kept in memory.
+// robots.csv, legs.csv, trajectories.csv, phases.csv and collisions.csv, as
+// the run's file outputs (run/run_outputs.cpp) write them, kept in memory.
 class RunRecords final : public RunObserver {
  public:
   void OnStart(const RunStart& start) override;
@@ -45,7 +45,7 @@ class RunRecords final : public RunObserver {
   void OnCollision(const WorldCollision& collision) override;
   void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override;
 
-  Table robots, trajectories, phases, collisions;
+  Table robots, legs, trajectories, phases, collisions;
 
  private:
   const Geometry* geometry_ = nullptr;

@@ -11,7 +11,7 @@ import intman
 from conftest import (PHASE_TIMINGS, SHORT, TIMING_KEYS, field_value, intman_cli,
                       read_csv_columns, short_args)
 
-FILES = ["robots.csv", "trajectories.csv", "phases.csv", "collisions.csv"]
+FILES = ["robots.csv", "legs.csv", "trajectories.csv", "phases.csv", "collisions.csv"]
 
 
 def _summary_sans_timings(summary):
@@ -45,7 +45,7 @@ def test_run_directory_is_byte_identical_to_intman_run(tmp_path, intman_exe, wor
 def test_records_equal_the_files(tmp_path, world):
     # Under SUMO trajectories.csv has the plan and the plane poses as well.
     r = intman.run("sim-2", out=tmp_path / "run", **{**SHORT, "world": world})
-    tables = {"robots.csv": r.robots, "trajectories.csv": r.trajectories,
+    tables = {"robots.csv": r.robots, "legs.csv": r.legs, "trajectories.csv": r.trajectories,
               "phases.csv": r.phases, "collisions.csv": r.collisions}
     for name, array in tables.items():
         columns = read_csv_columns(tmp_path / "run" / name)
@@ -63,6 +63,7 @@ def test_records_equal_the_files(tmp_path, world):
             else:
                 assert got == expected, (name, col)
     assert len(r.robots) > 10 and len(r.trajectories) > 1000
+    assert len(r.legs) == len(r.robots) and set(r.legs["junction"]) == {"c"}
 
 
 def test_summary_is_summary_json(tmp_path):
@@ -77,7 +78,7 @@ def test_a_run_without_out_writes_nothing_and_gives_the_same_records(tmp_path, m
     r = intman.run("sim-2", **SHORT)
     assert r.out is None and os.listdir(tmp_path) == []
     w = intman.run("sim-2", out=tmp_path / "run", **SHORT)
-    for name in ("robots", "trajectories", "collisions"):
+    for name in ("robots", "legs", "trajectories", "collisions"):
         assert np.array_equal(getattr(r, name), getattr(w, name)), name
     assert _summary_sans_timings(r.summary) == _summary_sans_timings(w.summary)
 
@@ -87,7 +88,7 @@ def test_to_pandas_reads_as_read_csv(tmp_path):
 
     r = intman.run("sim-2", out=tmp_path / "run", **SHORT)
     frames = r.to_pandas()
-    for name in ("robots", "trajectories", "collisions"):
+    for name in ("robots", "legs", "trajectories", "collisions"):
         expected = pd.read_csv(tmp_path / "run" / f"{name}.csv", keep_default_na=False,
                                na_values=[""])
         got = frames[name]

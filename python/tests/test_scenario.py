@@ -53,3 +53,15 @@ def test_a_toml_file_and_a_generated_directory_load(tmp_path, intman_exe):
     assert generated.routes.endswith(".rou.xml")
     r = intman.run(generated, world="kinematic")
     assert r.summary["scenario"] == generated.name and len(r.robots) > 0
+
+
+def test_a_string_field_takes_any_unicode_text(tmp_path):
+    # A character outside the BMP (an emoji) is no JSON surrogate pair, which
+    # TOML rejects; quotes, backslashes and tabs are escaped.
+    text = 'robots \U0001F916 at a crossing: "é" \\ \t'
+    sc = intman.Scenario.load("sim-2")
+    sc.description = text
+    sc.update({"name": "sim-2-\U0001F916"})
+    assert sc.description == text and sc.name == "sim-2-\U0001F916"
+    (tmp_path / "s.toml").write_text(sc.to_toml(), encoding="utf-8")
+    assert intman.Scenario.load(tmp_path / "s.toml").description == text
