@@ -345,8 +345,8 @@ def run(scenario="default", *, policy=None, world="kinematic", seed=None, rate=N
     written, but for a lab run: its robots stopped, what it ran is written,
     then KeyboardInterrupt). A lab run that fails during the run writes its
     record too, then raises the failure (WorldError, InputError); a world
-    that ends the run itself (the lab's e-stop) raises WorldError after the
-    run is written. Returns a RunResult."""
+    that ends the run itself raises WorldError after the run is written.
+    Returns a RunResult."""
     sc = _scenario(scenario, "run(): scenario")
     number = (_is_number, "a number", float)
     args = {
