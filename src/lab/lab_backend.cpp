@@ -34,6 +34,15 @@ void Append(std::vector<uint8_t>& datagram, const intman_link::Message& m) {
   datagram.insert(datagram.end(), frame, frame + n);
 }
 
+// `text` with each byte that is not UTF-8 replaced by U+FFFD: a reason from
+// outside (an exception's message) that the log, the session and
+// summary.json, strict JSON all, can hold.
+std::string ValidUtf8(const std::string& text) {
+  const auto quoted =
+      nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return nlohmann::json::parse(quoted).get<std::string>();
+}
+
 }  // namespace
 
 struct LabBackend::Robot {
@@ -224,6 +233,15 @@ void LabBackend::Log(const std::string& line) {
   if (log_.is_open()) log_ << line << '\n';
 }
 
+// A datagram sent at `t_s`; `stage` (connect, shutdown) where it is not the run's.
+void LabBackend::LogDatagram(double t_s, int robot, const std::vector<uint8_t>& d,
+                             const char* stage) {
+  if (!log_.is_open()) return;
+  Log(stage ? fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}","stage":"{}"}})", t_s, robot, ToHex(d),
+                          stage)
+            : fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}"}})", t_s, robot, ToHex(d)));
+}
+
 void LabBackend::SetLogDirectory(const std::filesystem::path& dir) {
   log_.open(dir / "lab_log.jsonl");
   poses_.open(dir / "world_poses.csv");
@@ -266,9 +284,7 @@ void LabBackend::Connect(double timeout_s, const volatile std::sig_atomic_t* int
         hb.heartbeat.mode = intman_link::kHold;
         Append(d, hb);
         // Before the run's t = 0: the transport's own clock.
-        if (log_.is_open())
-          Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}","stage":"connect"}})", now, r.cfg.id,
-                          ToHex(d)));
+        LogDatagram(now, r.cfg.id, d, "connect");
         transport_->SendToRobot(r.cfg.id, d);
         r.last_ping = now;
       }
@@ -627,8 +643,7 @@ void LabBackend::SendCommands(const PlanTable& plans) {
       Append(d, ping);
       r.last_ping = t_transport;
     }
-    if (log_.is_open())
-      Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}"}})", now, r.cfg.id, ToHex(d)));
+    LogDatagram(now, r.cfg.id, d, nullptr);
     transport_->SendToRobot(r.cfg.id, d);
   }
 }
@@ -905,20 +920,26 @@ void LabBackend::SendStop() {
       if (log_.is_open()) sent.emplace_back(r.cfg.id, std::move(d));
     }
     const double now = transport_->Now();
-    for (const auto& [robot, d] : sent)
-      Log(fmt::format(R"({{"t":{:.4f},"to":{},"hex":"{}","stage":"shutdown"}})", now - origin_,
-                      robot, ToHex(d)));
+    for (const auto& [robot, d] : sent) LogDatagram(now - origin_, robot, d, "shutdown");
     transport_->AdvanceTo(now + step_s_);
   }
 }
 
+// The mark comes before the stop, where the replay meets it; whatever fails
+// in marking, every robot is stopped all the same.
 void LabBackend::EndEarly(const std::string& reason) {
   if (shut_down_) return;
-  // At the last step's time: reading the clock now would be an event of the
-  // session that its replay, which met the mark already, does not make.
-  Log(fmt::format(R"({{"t":{:.4f},"event":"ended_early","why":{}}})", last_step_t_,
-                  nlohmann::json(reason).dump()));
-  transport_->MarkEndedEarly(reason);
+  try {
+    const std::string why = ValidUtf8(reason);
+    // At the last step's time: reading the clock now would be an event of the
+    // session that its replay, which met the mark already, does not make.
+    Log(fmt::format(R"({{"t":{:.4f},"event":"ended_early","why":{}}})", last_step_t_,
+                    nlohmann::json(why).dump()));
+    transport_->MarkEndedEarly(why);
+  } catch (...) {
+    Shutdown();
+    throw;
+  }
   Shutdown();
 }
 

@@ -124,7 +124,9 @@ class LabBackend : public Backend {
                     const std::vector<RouteLeg>& route) override;
   WorldSample Step(const PlanTable& plans, double until_s) override;
   void AnswerEntry(int robot, bool granted) override;
-  // Marks the session's end there and shuts down at once (every robot stopped).
+  // Marks the session's end there and shuts down at once: every robot is
+  // stopped even if the marking throws. Bytes of `reason` that are not UTF-8
+  // are logged and marked as U+FFFD.
   void EndEarly(const std::string& reason) override;
   void Shutdown() override;
 
@@ -159,7 +161,7 @@ class LabBackend : public Backend {
   void Connect(double timeout_s, const volatile std::sig_atomic_t* interrupted);
   void ConnectOrStop(double timeout_s, const volatile std::sig_atomic_t* interrupted);
   void SendStop();
-  void LogDatagram(const char* stage, int robot, const std::vector<uint8_t>& d);
+  void LogDatagram(double t_s, int robot, const std::vector<uint8_t>& d, const char* stage);
   void Receive();
   void UpdateFixes();
   void UpdateOdometry();

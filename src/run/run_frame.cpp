@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -26,6 +28,14 @@ class ScopedTimer {
   double& total_s_;
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
+
+// `text` with each byte that is not UTF-8 replaced by U+FFFD: an exception's
+// message goes to the world's log and session and to summary.json, JSON all.
+std::string ValidUtf8(const std::string& text) {
+  const auto quoted =
+      nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return nlohmann::json::parse(quoted).get<std::string>();
+}
 
 }  // namespace
 
@@ -181,12 +191,13 @@ long long RunFrame::Drive(LoopSteps& steps) {
 }
 
 void RunFrame::EndEarly(EarlyEnd end) {
+  end.reason = ValidUtf8(end.reason);
   try {
     world.EndEarly(end.reason);
   } catch (const std::exception& e) {
     // The run is still written; the failure to stop is what the user hears of first.
     if (!end.failure) end.failure = std::current_exception();
-    end.reason += fmt::format("; then stopping the world failed: {}", e.what());
+    end.reason = ValidUtf8(end.reason + "; then stopping the world failed: " + e.what());
   }
   result.ended_early = std::move(end);
 }

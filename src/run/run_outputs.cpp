@@ -333,7 +333,10 @@ class JsonFiles final : public RunObserver {
     }
   }
   void OnFinish(const std::map<int, RobotRecord>&, const RunResult& result) override {
-    WriteTextFile(summary_, result.summary.dump(2) + '\n');
+    // Replaced, not thrown on: a lab run's ended_early is an exception's message.
+    WriteTextFile(
+        summary_,
+        result.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + '\n');
   }
 
  private:

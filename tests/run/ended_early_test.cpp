@@ -7,6 +7,7 @@
 
 #include <csignal>
 #include <memory>
+#include <string>
 
 #include "run/prepared_run.hpp"
 #include "scenario/scenario.hpp"
@@ -21,15 +22,16 @@ namespace {
 // when negative), and what the run told it.
 class Failing final : public Backend {
  public:
-  Failing(std::unique_ptr<Backend> world, double fail_at_s)
-      : world_(std::move(world)), fail_at_s_(fail_at_s) {}
+  Failing(std::unique_ptr<Backend> world, double fail_at_s,
+          std::string message = "the link to robot 3 is lost")
+      : world_(std::move(world)), fail_at_s_(fail_at_s), message_(std::move(message)) {}
   std::string name() const override { return world_->name(); }
   WorldSample Start(const RunClock& clock) override { return world_->Start(clock); }
   RobotReport Admit(const RobotParams& p, RobotState s, const std::vector<RouteLeg>& r) override {
     return world_->Admit(p, s, r);
   }
   WorldSample Step(const PlanTable& plans, double until_s) override {
-    if (fail_at_s_ >= 0 && until_s >= fail_at_s_) throw WorldError("the link to robot 3 is lost");
+    if (fail_at_s_ >= 0 && until_s >= fail_at_s_) throw WorldError(message_);
     return world_->Step(plans, until_s);
   }
   void EndEarly(const std::string& reason) override {
@@ -43,6 +45,7 @@ class Failing final : public Backend {
  private:
   std::unique_ptr<Backend> world_;
   double fail_at_s_;
+  std::string message_;
 };
 
 // Whether the world had been told when the run finished; sets the interrupt at a time.
@@ -94,6 +97,20 @@ TEST(EndedEarly, AFailureTellsTheWorldFirstThenFinishesWithWhatItRan) {
   EXPECT_EQ(r.summary["ended_early"], "the link to robot 3 is lost");
   EXPECT_NEAR(r.end_time_s, 4.9, 1e-9);  // the last step it completed: 5 s failed
   EXPECT_FALSE(r.completed);
+  world.Shutdown();
+}
+
+// An exception's message may hold bytes that are not UTF-8: the world is
+// told, and summary.json written, with them replaced (JSON is UTF-8).
+TEST(EndedEarly, AReasonThatIsNotUtf8IsToldAndWrittenWithItsBytesReplaced) {
+  PreparedRun run = Prepare(true, nullptr);
+  Failing world(StartBackend(run), 5.0, "robot 3 says \xff\xfe");
+  const RunResult r = RunPrepared(run, world, {});
+  ASSERT_TRUE(r.ended_early);
+  EXPECT_EQ(world.ended_early, 1);
+  EXPECT_EQ(world.why, "robot 3 says \uFFFD\uFFFD");
+  EXPECT_EQ(r.ended_early->reason, world.why);
+  EXPECT_NO_THROW(EXPECT_NE(r.summary.dump().find("robot 3 says"), std::string::npos));
   world.Shutdown();
 }
 
