@@ -7,6 +7,8 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -320,6 +322,30 @@ TEST(LabBackend, AnEStopStopsEveryRobotWithin300MsAndStaysLatched) {
             << " s after the e-stop\n";
 }
 
+// An early end whose reason is not UTF-8 (an exception's message may hold
+// anything): every robot is told to hold all the same, and the log, JSON,
+// holds the reason with those bytes replaced.
+TEST(LabBackend, AnEarlyEndWhoseReasonIsNotUtf8StillStopsEveryRobot) {
+  LabHarness h = MakeHarness(EightRobots(), 10.0, "lab_bad_reason");
+  const auto logs = testing::FreshTempDir("lab_bad_reason_logs");
+  h.backend->SetLogDirectory(logs);
+  RunPrepared(h.run, *h.backend, {});
+  ASSERT_NO_THROW(h.backend->EndEarly("the link is lost \xff\xfe here"));
+  h.emulator->AdvanceTo(h.emulator->Now() + 0.1);
+  for (int id = 1; id <= 8; ++id)
+    EXPECT_NE(h.emulator->fleet().core(id).status() & intman_link::kStatusHolding, 0) << id;
+  std::istringstream log(testing::Slurp(logs / "lab_log.jsonl"));
+  int shutdown = 0;
+  std::optional<std::string> why;
+  for (std::string line; std::getline(log, line);) {
+    const auto j = nlohmann::json::parse(line);
+    if (j.value("stage", "") == "shutdown") ++shutdown;
+    if (j.value("event", "") == "ended_early") why = j.at("why").get<std::string>();
+  }
+  EXPECT_EQ(shutdown, 3 * 8);
+  EXPECT_EQ(why, "the link is lost \uFFFD\uFFFD here");
+}
+
 // world_poses.csv with robot `b` put on robot `a`'s pose at the last time.
 void PutOnAnother(const std::filesystem::path& file, const std::string& a, const std::string& b) {
   std::istringstream in(testing::Slurp(file));
@@ -346,8 +372,9 @@ void PutOnAnother(const std::filesystem::path& file, const std::string& a, const
 
 // The checker after an e-stop (docs/design.md §12): every robot brakes off
 // its plan, which is what the e-stop asks for, not a violation; a collision
-// there still is one, and the report names the e-stop.
-TEST(LabBackend, TheCheckerJudgesOnlyCollisionsAfterAnEStopAndReportsIt) {
+// there still is one, and so is a record that disagrees with itself, and
+// the report names the e-stop.
+TEST(LabBackend, TheCheckerExcusesOnlyTheBrakingAfterAnEStopAndReportsIt) {
   LabHarness h = MakeHarness(EightRobots(), 240.0, "lab_estop_check");
   const auto run_dir = testing::FreshTempDir("run") / "run";
   {
@@ -385,6 +412,14 @@ TEST(LabBackend, TheCheckerJudgesOnlyCollisionsAfterAnEStopAndReportsIt) {
   const auto tampered = intman_check::CheckRunDirectory(run_dir, o);
   EXPECT_GT(tampered.count(intman_check::Kind::kPoseOverlap), 0u)
       << intman_check::FormatReport(tampered);
+
+  // A record that disagrees with itself after the e-stop (its last row
+  // twice): no braking does that, it is judged as ever.
+  const std::string rows = testing::Slurp(run_dir / "trajectories.csv");
+  const size_t last = rows.rfind('\n', rows.size() - 2) + 1;
+  std::ofstream(run_dir / "trajectories.csv", std::ios::app) << rows.substr(last);
+  const auto twice = intman_check::CheckRunDirectory(run_dir, o);
+  EXPECT_GT(twice.count(intman_check::Kind::kConsistency), 0u) << intman_check::FormatReport(twice);
 }
 
 }  // namespace

@@ -141,9 +141,20 @@ class Recorder {
  public:
   explicit Recorder(CheckReport& report) : report_(report) {}
 
+  // A check of another kind that braking off the plans breaks too: counted
+  // apart after the e-stop all the same.
+  void AddOffThePlans(Kind kind, double t, std::int64_t robot, std::int64_t other, double amount,
+                      std::string detail) {
+    if (AfterEStop(t)) {
+      ++report_.after_estop[static_cast<std::size_t>(kind)];
+      return;
+    }
+    Add(kind, t, robot, other, amount, std::move(detail));
+  }
+
   void Add(Kind kind, double t, std::int64_t robot, std::int64_t other, double amount,
            std::string detail) {
-    if (AfterEStop(kind, t)) {
+    if (AfterEStop(t) && BrakingOffThePlans(kind)) {
       ++report_.after_estop[static_cast<std::size_t>(kind)];
       return;
     }
@@ -168,12 +179,27 @@ class Recorder {
   }
 
  private:
-  // Braking after the e-stop is what the e-stop asks for: from its time on
-  // only collisions (and a record that falls short) are violations.
-  bool AfterEStop(Kind kind, double t) const {
-    if (!report_.estop_t || !std::isfinite(t) || t < *report_.estop_t - report_.options.tol)
-      return false;
-    return kind != Kind::kOverlap && kind != Kind::kPoseOverlap && kind != Kind::kMissingData;
+  // Braking after the e-stop is what the e-stop asks for, docs/design.md §12:
+  // from its time on what braking off the plans causes is counted apart;
+  // everything else (collisions, the speed bound, the record's integrity)
+  // is judged as ever.
+  bool AfterEStop(double t) const {
+    return report_.estop_t && std::isfinite(t) && t >= *report_.estop_t - report_.options.tol;
+  }
+  static bool BrakingOffThePlans(Kind kind) {
+    switch (kind) {
+      case Kind::kTracking:          // off the plan, by definition
+      case Kind::kAccelBound:        // the e-stop brakes harder than the plans' umin
+      case Kind::kRearEnd:           // (6) is a property of the plans' motion
+      case Kind::kAdmission:         // ditto, at an entry during the braking
+      case Kind::kStopping:          // (9) of the provisional plans
+      case Kind::kProvisionalEntry:  // a robot that stops past its line
+      case Kind::kIntersection:      // a robot stopped in the intersection: its
+      case Kind::kInterval:          // timing (4), not a collision (the footprints are)
+        return true;
+      default:
+        return false;
+    }
   }
 
   CheckReport& report_;
@@ -552,8 +578,15 @@ class Checker {
                            measured ? "x_plan" : "x", x0, lane->approach));
     }
     if (std::fabs(first.v - r.v_arrival) > Scaled(tol_, r.v_arrival)) {
-      rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
-               fmt::format("first row v = {} but v_arrival = {}", first.v, r.v_arrival));
+      // A measured robot that arrives while it brakes for the e-stop is
+      // slower than the speed it was commanded to enter with (v_arrival).
+      std::string what = fmt::format("first row v = {} but v_arrival = {}", first.v, r.v_arrival);
+      if (measured)
+        rec_.AddOffThePlans(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
+                            std::move(what));
+      else
+        rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
+                 std::move(what));
     }
   }
 
@@ -1120,8 +1153,9 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
     report.estop_t = ReadEStop(run_dir / "lab_log.jsonl");
     if (report.estop_t)
       report.checks_run.push_back(fmt::format(
-          "after the e-stop at t = {} s (lab_log.jsonl): collisions only (overlap on a lane, "
-          "pose and world-pose footprints) and missing data",
+          "after the e-stop at t = {} s (lab_log.jsonl): what braking off the plans breaks "
+          "(tracking, acceleration, (6), (9), (4), a measured arrival speed) counted apart; "
+          "collisions, speed, dynamics and the record's integrity judged",
           *report.estop_t));
   }
   if (data.has_world_poses && options.check_poses)

@@ -55,8 +55,8 @@ std::string FormatReport(const CheckReport& r) {
         apart += fmt::format("{}{} {}", apart.empty() ? "" : ", ", KindName(static_cast<Kind>(k)),
                              r.after_estop[static_cast<std::size_t>(k)]);
     line(
-        fmt::format("  e-stop: at t = {} s; the braking after it is not judged ({}), its "
-                    "collisions are",
+        fmt::format("  e-stop: at t = {} s; what the braking after it breaks is not judged "
+                    "({}), all else is",
                     *r.estop_t, apart.empty() ? "nothing else found" : apart));
   }
   for (const std::string& note : r.notes) line(fmt::format("  note: {}", note));

@@ -24,8 +24,8 @@
 //    lanes the geometry calls compatible that still touch, e.g. a turning
 //    body sticking out of its lane.
 //
-// The lab's e-stop (lab_log.jsonl): from its time on, only collisions and
-// missing data are violations (CheckReport::estop_t).
+// The lab's e-stop (lab_log.jsonl): from its time on, what braking off the
+// plans breaks is counted apart, all else judged (CheckReport::estop_t).
 //
 // Missing data is a violation (Kind::kMissingData), never a pass: the files
 // must cover what the run says it did. Every robot of robots.csv that arrived
@@ -157,10 +157,10 @@ struct CheckReport {
   std::size_t world_pose_rows = 0;
   std::size_t world_pose_pairs_tested = 0;
   // The lab's e-stop (lab_log.jsonl, "event":"estop"), when the run had one
-  // [s]. From then on every robot brakes off its plan to a stop: only
-  // collisions (overlap on a lane, pose and world-pose footprints) and
-  // missing data are violations; what else the rows show from then on is
-  // counted here by kind, apart (docs/design.md §12).
+  // [s]. From then on every robot brakes off its plan to a stop: what that
+  // breaks (tracking, acceleration, (6), (9), (4), a measured arrival speed)
+  // is counted here by kind, apart; collisions, the speed bound, the
+  // dynamics and the record's integrity are judged (docs/design.md §12).
   std::optional<double> estop_t;
   std::array<std::size_t, kNumKinds> after_estop{};
   std::vector<std::string> notes;       // where values came from, defaults used
