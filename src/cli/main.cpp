@@ -140,6 +140,34 @@ std::optional<int> RenderVideo(const RunConfig& c, const std::filesystem::path& 
   return std::nullopt;
 }
 
+// A run of a world that keeps its record (the lab's, docs/design.md §9.6)
+// whose outputs could not be written: its robots stopped, what it staged (its
+// session and logs, recorded from robots, which cannot be made again) kept
+// beside the target, and the error rethrown naming where.
+[[noreturn]] void KeepRecord(OutputDirectory& out, std::optional<ScopedShutdown>& shutdown) {
+  const std::exception_ptr failure = std::current_exception();
+  try {
+    if (shutdown) shutdown->Now();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): the first error is the one to report
+  }
+  const std::string kept = out.Keep().string();
+  auto with_place = [&](const std::exception& e) {
+    return fmt::format("{}; what the run recorded is kept in {}", e.what(), kept);
+  };
+  try {
+    std::rethrow_exception(failure);
+  } catch (const InputError& e) {
+    throw InputError(with_place(e));
+  } catch (const WorldError& e) {
+    throw WorldError(with_place(e));
+  } catch (const Interrupted&) {
+    std::cerr << "intman: what the run recorded is kept in " << kept << '\n';
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(with_place(e));
+  }
+}
+
 // The run directory: --out, or runs/NAME-POLICY-seedSEED (and the world's suffix).
 std::string RunDirectory(const PreparedRun& run) {
   const ScenarioConfig& sc = run.scenario;
@@ -171,6 +199,7 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
   RunResult r;
   std::unique_ptr<Backend> backend;
   std::optional<ScopedShutdown> shutdown;
+  bool begun = false;  // from here on a lab run has a record to keep
   try {
     ThrowIfInterrupted(&g_interrupted);
     // A peer that closes its socket (a TraCI SUMO, a lab link) is an error
@@ -190,6 +219,7 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
     const auto outputs = RunFileOutputs(out, run.spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
+    begun = true;
     r = RunPrepared(run, *backend, observers);
   } catch (const RunInterrupted& e) {
     if (shutdown) shutdown->Now();
@@ -197,11 +227,19 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
         "intman: interrupted (signal {}): {} is not written (an earlier run there is kept)\n",
         e.signal(), out.target().string());
     return 128 + e.signal();
+  } catch (...) {
+    if (begun && run.spec.record_ended_early) KeepRecord(out, shutdown);
+    throw;
   }
   // A run that ended early (the lab's, docs/design.md §9.6) has stopped its
   // robots already; it is written as any other, without its video.
-  shutdown->Now();
-  out.Commit();
+  try {
+    shutdown->Now();
+    out.Commit();
+  } catch (...) {
+    if (run.spec.record_ended_early) KeepRecord(out, shutdown);
+    throw;
+  }
   if (!r.ended_early)
     if (auto status = RenderVideo(c, out.target())) return *status;
   return Report(run, *backend, r, out.target());

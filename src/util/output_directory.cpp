@@ -246,6 +246,24 @@ OutputDirectory::~OutputDirectory() {
     fs::remove(*c, ec);  // only while empty
 }
 
+std::filesystem::path OutputDirectory::Keep() {
+  committed_ = true;  // the destructor removes nothing
+  try {
+    WriteMarker(staging_, kind_);  // a later run may replace it
+  } catch (...) {  // NOLINT(bugprone-empty-catch): kept all the same; the failure is reported
+  }
+  std::string kept = target_.string() + ".failed-XXXXXX";
+  if (::mkdtemp(kept.data()) == nullptr) return staging_;
+  // Onto the empty directory just made: rename replaces it in one step.
+  if (::rename(staging_.c_str(), kept.c_str()) != 0) {
+    std::error_code ec;
+    fs::remove(kept, ec);
+    return staging_;
+  }
+  staging_ = kept;
+  return staging_;
+}
+
 void OutputDirectory::Commit() {
   auto refuse = [&](const std::string& why) {
     throw InputError(fmt::format("--out {}: {}; the new output is not written", given_, why));

@@ -5,7 +5,8 @@
 // Files are written into a hidden staging directory beside the target, which
 // Commit() moves into place. Without Commit() the staging directory (and any
 // parent directory this object created) is removed, so a failed run leaves
-// nothing half-written.
+// nothing half-written; Keep() keeps it instead, for a record that cannot be
+// made again.
 //
 // An existing target is replaced only when it is an empty directory or an
 // output of the same kind that this program wrote, recognised by its marker
@@ -69,6 +70,11 @@ class OutputDirectory {
   // Throws InputError (and keeps the previous target) if the target has become
   // something that may not be replaced since the constructor looked.
   void Commit();
+  // Instead of Commit(), after a failure: keeps what was staged (a record
+  // that cannot be made again, the lab's session) as NAME.failed-XXXXXX
+  // beside the target, or where it was staged if it cannot be moved, and
+  // returns where. The target is left as it was.
+  std::filesystem::path Keep();
 
  private:
   std::string given_;

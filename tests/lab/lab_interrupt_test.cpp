@@ -214,6 +214,44 @@ TEST(LabInterrupt, ARunInterruptedStopsEveryRobotThenWritesItsRecordAndItsReplay
   EXPECT_EQ(Decisions(out / "summary.json"), Decisions(dir / "replay" / "summary.json"));
 }
 
+// The outputs of an interrupted run that cannot be written (here its
+// summary.json, where a directory stands): the robots stopped, the record
+// (session and logs) kept beside the target, the error line naming where.
+TEST(LabInterrupt, ARunWhoseOutputsCannotBeWrittenKeepsItsRecordAndSaysWhere) {
+  const fs::path dir = FreshTempDir("unwritable");
+  const fs::path config = dir / "lab.toml";
+  std::ofstream(config) << RealtimeConfig(FreePorts(9), 8);
+  const Child fleet = StartFleet(dir, config);
+  const Child run = Start(LabRun(config, "--out run"), dir, "intman");
+  std::optional<fs::path> log;
+  ASSERT_TRUE(WaitFor(run, [&] {
+    log = StagedFile(dir, "lab_log.jsonl");
+    return log && Slurp(*log).find("\"event\":\"grant\"") != std::string::npos;
+  })) << Slurp(run.err);
+  fs::create_directory(log->parent_path() / "summary.json");
+  kill(run.pid, SIGINT);
+  EXPECT_EQ(Wait(run), 1) << Slurp(run.err);
+  const nlohmann::json robots = StopFleet(fleet)["robots"];
+  ASSERT_EQ(robots.size(), 8u) << robots;
+  for (const auto& r : robots) EXPECT_TRUE(r["holding"].get<bool>()) << r;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+  std::optional<fs::path> kept;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".partial-"), std::string::npos) << name << " is left";
+    if (name.starts_with("run.failed-")) kept = e.path();
+  }
+  ASSERT_TRUE(kept) << Slurp(run.err);
+  for (const char* file : {"lab_session.jsonl.gz", "lab_log.jsonl", "world_poses.csv"})
+    EXPECT_TRUE(fs::exists(*kept / file)) << file;
+  EXPECT_NE(Slurp(*kept / "lab_log.jsonl").find("\"stage\":\"shutdown\""), std::string::npos);
+  const std::string err = Slurp(run.err);
+  EXPECT_NE(err.find("summary.json: cannot write; what the run recorded is kept in " +
+                     kept->string() + "\n"),
+            std::string::npos)
+      << err;
+}
+
 TEST(LabInterrupt, AnInterruptWhileTheLabConnectsStopsEveryRobotAndWritesNothing) {
   const fs::path dir = FreshTempDir("connect");
   const std::vector<int> ports = FreePorts(9);

@@ -374,6 +374,34 @@ TEST(OutputDirectory, WithoutCommitNothingIsLeftNotEvenTheParentsItCreated) {
   EXPECT_TRUE(fs::is_empty(scratch));
 }
 
+// A record that cannot be made again (the lab's session) is kept when the
+// work fails: beside the target, marked, with the parents it created; the
+// target as it was.
+TEST(OutputDirectory, KeptAfterAFailureItStaysBesideTheTargetAndTheTargetAsItWas) {
+  const fs::path scratch = FreshTempDir("keep");
+  WriteOutput(scratch / "a" / "run", OutputKind::kRun, "old");
+  fs::path kept;
+  {
+    OutputDirectory out((scratch / "a" / "run").string(), OutputKind::kRun);
+    WriteBytes(out.File("lab_session.jsonl.gz"), "session");
+    kept = out.Keep();
+  }
+  EXPECT_EQ(kept.parent_path(), scratch / "a");
+  EXPECT_TRUE(kept.filename().string().starts_with("run.failed-")) << kept;
+  EXPECT_EQ(Slurp(kept / "lab_session.jsonl.gz"), "session");
+  EXPECT_TRUE(fs::exists(kept / std::string(kOutputMarker)));
+  EXPECT_EQ(Slurp(scratch / "a" / "run" / "point" / "robots.csv"), "robot\nold\n");
+  for (const auto& e : fs::directory_iterator(scratch / "a"))
+    EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+  // Where no output was: the parents it created stay, holding it.
+  {
+    OutputDirectory out((scratch / "b" / "c" / "run").string(), OutputKind::kRun);
+    kept = out.Keep();
+  }
+  EXPECT_EQ(kept.parent_path(), scratch / "b" / "c");
+  EXPECT_FALSE(fs::exists(scratch / "b" / "c" / "run"));
+}
+
 TEST(OutputDirectory, ARunDoesNotReplaceAScenarioGridNorTheReverse) {
   const fs::path scratch = FreshTempDir("kinds");
   WriteOutput(scratch / "grid", OutputKind::kScenarioGrid, "g");
