@@ -278,15 +278,24 @@ TEST(BadInput, AnInterruptEndsEveryStagingCommandAndLeavesNothing) {
     for (int i = 0; i < 20; ++i) p << problems;
   }
   const auto before = testing::Tree(dir);
-  const std::vector<std::vector<std::string>> commands = {
-      {"render", "r", "-o", "v.mp4", "--size", "1920x1080", "--quiet"},
-      {"scenario", "generate", "--quiet", "--rates", "0.1,0.2,0.05,0.15", "--seeds", "1-2000",
-       "--out", "g"},
-      {"replay", "p.jsonl", "--compare", "ipopt", "--quiet", "--csv", "c.csv"},
+  // The signal comes after `delay_s`. scenario generate writes about 1,000
+  // scenario directories a second from 0.4 s on, and what it wrote goes with
+  // it: after 2 s that was 200 MB to delete, which took 1.4 s on a loaded CI
+  // machine; after 1 s it is still busy (8,000 points) with a quarter of it.
+  struct Command {
+    std::vector<std::string> args;
+    double delay_s;
   };
-  for (const auto& args : commands) {
+  const std::vector<Command> commands = {
+      {{"render", "r", "-o", "v.mp4", "--size", "1920x1080", "--quiet"}, 2.0},
+      {{"scenario", "generate", "--quiet", "--rates", "0.1,0.2,0.05,0.15", "--seeds", "1-2000",
+        "--out", "g"},
+       1.0},
+      {{"replay", "p.jsonl", "--compare", "ipopt", "--quiet", "--csv", "c.csv"}, 2.0},
+  };
+  for (const auto& [args, delay_s] : commands) {
     SCOPED_TRACE(args.front());
-    const auto r = testing::InterruptAfter(IntmanExe(), args, dir, 2.0, SIGTERM);
+    const auto r = testing::InterruptAfter(IntmanExe(), args, dir, delay_s, SIGTERM);
     EXPECT_LT(r.after_signal_s, 1.0);
     ASSERT_TRUE(r.exited) << "killed by signal " << r.status;
     EXPECT_EQ(r.status, 128 + SIGTERM);
