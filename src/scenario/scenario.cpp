@@ -669,8 +669,14 @@ std::string TomlNumber(double v) {
 }
 
 // A TOML basic string: JSON's escapes are a subset of TOML's.
+// A JSON string is a TOML basic string but for DEL, which JSON leaves as it
+// is and TOML allows only escaped.
 std::string TomlString(const std::string& s) {
-  return nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  std::string out =
+      nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  for (size_t i = out.find('\x7f'); i != std::string::npos; i = out.find('\x7f', i))
+    out.replace(i, 1, "\\u007f");
+  return out;
 }
 
 std::string TomlArray(const std::vector<double>& v) {

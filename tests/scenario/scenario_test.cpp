@@ -265,7 +265,7 @@ TEST(Scenario, TomlAndJsonEchoRoundTrip) {
   c.seed = 18446744073709551615ull;  // above what a TOML integer holds
   c.timing.sim_step_s = 0.05;
   c.traffic.rate_per_lane = 0.1 + 0.2;  // not a short decimal
-  c.description = "quotes \" and \\ backslash\nand a newline";
+  c.description = "quotes \" and \\ backslash\nand a newline, a DEL \x7f and \xf0\x9f\x9a\x97";
   c.traffic.lane_rates = {};
   c.robots.priorities = {1e-7, 3};
   c.robots.priority_probabilities = {0.25, 0.75};
