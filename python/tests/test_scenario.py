@@ -57,8 +57,8 @@ def test_a_toml_file_and_a_generated_directory_load(tmp_path, intman_exe):
 
 def test_a_string_field_takes_any_unicode_text(tmp_path):
     # A character outside the BMP (an emoji) is no JSON surrogate pair, which
-    # TOML rejects; quotes, backslashes and tabs are escaped.
-    text = 'robots \U0001F916 at a crossing: "é" \\ \t'
+    # TOML rejects; quotes, backslashes, tabs and DEL are escaped.
+    text = 'robots \U0001F916 at a crossing: "é" \\ \t and a DEL \x7f'
     sc = intman.Scenario.load("sim-2")
     sc.description = text
     sc.update({"name": "sim-2-\U0001F916"})
