@@ -103,7 +103,7 @@ TEST(NatNetEncode, EveryOtherMessageIdDecodesBackToItsBytes) {
     EXPECT_EQ(back.message.index(), p.message.index()) << to_string(p.id);
     EXPECT_EQ(Encode(back, {4, 1, 0, 0}), bytes) << to_string(p.id);
   }
-  const auto& c = std::get<ConnectRequest>(Decode(EncodeConnect(hello)).message);
+  const auto c = std::get<ConnectRequest>(Decode(EncodeConnect(hello)).message);
   EXPECT_EQ(c.application, "NatNetLib");
   EXPECT_EQ(c.bitstream_version, (Version{4, 0, 0, 0}));
   EXPECT_EQ(c.subscribed_data_only, true);

@@ -307,7 +307,7 @@ TEST(NatNet, DecodesTheSenderMessagesFromTheirLayout) {
   Sender(info, "Motive", {3, 1, 0, 0}, {4, 1, 0, 0}).Put<uint64_t>(10000000);
   info.Put<uint16_t>(1511).Put<uint8_t>(0);
   for (uint8_t b : {239, 255, 42, 99}) info.Put(b);
-  const auto& s = std::get<ServerInfo>(Decode(Message(1, info.bytes)).message);
+  const auto s = std::get<ServerInfo>(Decode(Message(1, info.bytes)).message);
   EXPECT_EQ(s.application, "Motive");
   EXPECT_EQ(s.natnet_version.str(), "4.1.0.0");
   EXPECT_EQ(s.clock_frequency_hz, 10000000u);
@@ -321,7 +321,7 @@ TEST(NatNet, DecodesTheCommandMessagesFromTheirLayout) {
   EXPECT_EQ(std::get<Text>(Decode(Message(100, {})).message).text, "");
   Writer rate;  // a 4-byte response: FrameRate's float
   rate.Put(120.0f);
-  const auto& r = std::get<Response>(Decode(Message(3, rate.bytes)).message);
+  const auto r = std::get<Response>(Decode(Message(3, rate.bytes)).message);
   EXPECT_EQ(r.value_as_float, 120.0f);
   EXPECT_EQ(r.value, 0x42f00000);
   EXPECT_EQ(std::get<Response>(Decode(Message(3, CText("OK"))).message).text, "OK");
@@ -330,7 +330,7 @@ TEST(NatNet, DecodesTheCommandMessagesFromTheirLayout) {
   EXPECT_EQ(std::get<EchoRequest>(Decode(Message(12, stamp.bytes)).message).client_time,
             0x1122334455667788u);
   stamp.Put<uint64_t>(42);
-  const auto& e = std::get<EchoResponse>(Decode(Message(13, stamp.bytes)).message);
+  const auto e = std::get<EchoResponse>(Decode(Message(13, stamp.bytes)).message);
   EXPECT_EQ(e.client_time, 0x1122334455667788u);
   EXPECT_EQ(e.server_time, 42u);
   for (uint16_t id : {4, 6, 9, 10, 11}) {
