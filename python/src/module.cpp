@@ -98,6 +98,40 @@ class Scenario {
   std::vector<ScenarioOverride> sets_;
 };
 
+// A Python error taken out of the interpreter when a signal handler raised
+// it, to be raised again once the C++ below has unwound; released if it never
+// is. Used, made and destroyed with the GIL held.
+class FetchedError {
+ public:
+  FetchedError() = default;
+  FetchedError(const FetchedError&) = delete;
+  FetchedError& operator=(const FetchedError&) = delete;
+  ~FetchedError() { Clear(); }
+  bool empty() const { return type_ == nullptr; }
+  // Runs Python's signal handlers; true when one raised (the error is taken).
+  bool CheckSignals() {
+    if (!empty() || PyErr_CheckSignals() == 0) return false;
+    PyErr_Fetch(&type_, &value_, &traceback_);
+    return true;
+  }
+  bool IsKeyboardInterrupt() const {
+    return !empty() && PyErr_GivenExceptionMatches(type_, PyExc_KeyboardInterrupt);
+  }
+  // The error set again as Python's current one.
+  void Restore() {
+    PyErr_Restore(type_, value_, traceback_);
+    type_ = value_ = traceback_ = nullptr;
+  }
+  void Clear() {
+    Py_CLEAR(type_);
+    Py_CLEAR(value_);
+    Py_CLEAR(traceback_);
+  }
+
+ private:
+  PyObject *type_ = nullptr, *value_ = nullptr, *traceback_ = nullptr;
+};
+
 // Polls Python's signals between the run's steps (a few times a second): a
 // KeyboardInterrupt raised by Python's handler stops the run as SIGINT stops
 // `intman run`, and is raised again once the run has unwound. Not polled
@@ -108,12 +142,6 @@ class PythonSignals final : public RunObserver {
   explicit PythonSignals(volatile std::sig_atomic_t& flag) : flag_(flag) {}
   PythonSignals(const PythonSignals&) = delete;
   PythonSignals& operator=(const PythonSignals&) = delete;
-  // An error fetched but never raised again (the run unwound otherwise) is released.
-  ~PythonSignals() override {
-    Py_XDECREF(type_);
-    Py_XDECREF(value_);
-    Py_XDECREF(traceback_);
-  }
   void OnStep(const StepSample&) override { Poll(); }
   void OnCoordination(double, const CoordinationStats&) override { Poll(); }
   void Poll() {
@@ -121,24 +149,18 @@ class PythonSignals final : public RunObserver {
     if (now < next_ || flag_) return;
     next_ = now + std::chrono::milliseconds(50);
     py::gil_scoped_acquire gil;
-    if (PyErr_CheckSignals() != 0) {
-      PyErr_Fetch(&type_, &value_, &traceback_);
-      flag_ = SIGINT;
-    }
+    if (raised_.CheckSignals()) flag_ = SIGINT;
   }
   // With the GIL: the error Python's handler raised, set again (true), or false.
   bool Restore() {
-    if (!type_) return false;
-    PyErr_Restore(type_, value_, traceback_);
-    type_ = value_ = traceback_ = nullptr;
+    if (raised_.empty()) return false;
+    raised_.Restore();
     return true;
   }
   // With the GIL: as Restore, but a KeyboardInterrupt is raised with `message`.
   bool Restore(const std::string& message) {
-    if (!type_ || !PyErr_GivenExceptionMatches(type_, PyExc_KeyboardInterrupt)) return Restore();
-    Py_CLEAR(type_);
-    Py_CLEAR(value_);
-    Py_CLEAR(traceback_);
+    if (!raised_.IsKeyboardInterrupt()) return Restore();
+    raised_.Clear();
     PyErr_SetString(PyExc_KeyboardInterrupt, message.c_str());
     return true;
   }
@@ -146,7 +168,7 @@ class PythonSignals final : public RunObserver {
  private:
   volatile std::sig_atomic_t& flag_;
   std::chrono::steady_clock::time_point next_{};
-  PyObject *type_ = nullptr, *value_ = nullptr, *traceback_ = nullptr;
+  FetchedError raised_;
 };
 
 // SIGINT's and SIGTERM's handlers, put back when it goes out of scope after
@@ -424,7 +446,7 @@ py::dict Compare(const CompareArguments& a) {
   std::atomic<bool> stop{false}, done{false};
   CompareReport r;
   std::exception_ptr error;
-  PyObject *type = nullptr, *value = nullptr, *traceback = nullptr;
+  FetchedError raised;
   {
     const py::gil_scoped_release release;
     std::thread comparison([&] {
@@ -438,15 +460,12 @@ py::dict Compare(const CompareArguments& a) {
     while (!done) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       const py::gil_scoped_acquire gil;
-      if (!type && PyErr_CheckSignals() != 0) {
-        PyErr_Fetch(&type, &value, &traceback);
-        stop = true;
-      }
+      if (raised.CheckSignals()) stop = true;
     }
     comparison.join();
   }
-  if (type) {
-    PyErr_Restore(type, value, traceback);
+  if (!raised.empty()) {
+    raised.Restore();
     throw py::error_already_set();
   }
   if (error) std::rethrow_exception(error);
