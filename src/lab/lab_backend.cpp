@@ -14,6 +14,7 @@
 #include "util/hex.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
+#include "util/valid_utf8.hpp"
 
 namespace intman::lab {
 namespace {
@@ -32,15 +33,6 @@ void Append(std::vector<uint8_t>& datagram, const intman_link::Message& m) {
   uint8_t frame[intman_link::kMaxFrameSize];
   const size_t n = intman_link::Encode(m, frame, sizeof(frame));
   datagram.insert(datagram.end(), frame, frame + n);
-}
-
-// `text` with each byte that is not UTF-8 replaced by U+FFFD: a reason from
-// outside (an exception's message) that the log, the session and
-// summary.json, strict JSON all, can hold.
-std::string ValidUtf8(const std::string& text) {
-  const auto quoted =
-      nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  return nlohmann::json::parse(quoted).get<std::string>();
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "util/input_error.hpp"
+#include "util/valid_utf8.hpp"
 
 namespace intman {
 namespace {
@@ -28,14 +29,6 @@ class ScopedTimer {
   double& total_s_;
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
-
-// `text` with each byte that is not UTF-8 replaced by U+FFFD: an exception's
-// message goes to the world's log and session and to summary.json, JSON all.
-std::string ValidUtf8(const std::string& text) {
-  const auto quoted =
-      nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-  return nlohmann::json::parse(quoted).get<std::string>();
-}
 
 }  // namespace
 
