@@ -11,9 +11,9 @@ find_package(pybind11 2.10 CONFIG REQUIRED)  # uses the Python3 found above
 
 set(INTMAN_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/intman)
 # NO_EXTRAS: no link-time optimization (the archives it links have none).
-pybind11_add_module(_intman MODULE NO_EXTRAS src/module.cpp src/records.cpp)
+pybind11_add_module(_intman MODULE NO_EXTRAS src/module.cpp src/records.cpp src/env.cpp)
 target_include_directories(_intman PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(_intman PRIVATE intman_app intman_compare)
+target_link_libraries(_intman PRIVATE intman_app intman_compare intman_environment)
 target_compile_options(_intman PRIVATE ${INTMAN_WARNINGS})
 # The archives' symbols stay inside the extension (no clash with another's fmt or JSON).
 target_link_options(_intman PRIVATE -Wl,--exclude-libs,ALL)

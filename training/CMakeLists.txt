@@ -1,6 +1,7 @@
 # training/: intman-train, the learning program (paper §IV, docs/design.md §8).
 #   intman_replay   replay buffers (no libtorch: the fuzzer and the tests read them)
-#   intman_training the environment (collector) and MAJA-DDPG (libtorch)
+#   intman_environment  the environment (collector; no libtorch: the Python module steps it)
+#   intman_training MAJA-DDPG and the CML procedure (libtorch)
 #   intman-train    collect | merge | learn | evaluate | cml
 # Only this folder links libtorch; intman runs the policy files with Eigen.
 find_package(ZLIB REQUIRED)
@@ -9,6 +10,16 @@ target_include_directories(intman_replay PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(intman_replay PUBLIC intman_controller PRIVATE ZLIB::ZLIB
   nlohmann_json::nlohmann_json)
 target_compile_options(intman_replay PRIVATE ${INTMAN_WARNINGS})
+# The environment of §IV.A (collector: streams, the joint state, the rewards),
+# without libtorch: intman-train collects with it, and the Python module's
+# CrossingOrderEnv (python/src/env.cpp) steps it.
+add_library(intman_environment STATIC src/collector.cpp)
+target_include_directories(intman_environment PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(intman_environment PUBLIC intman_replay intman_app)
+target_compile_options(intman_environment PRIVATE ${INTMAN_WARNINGS})
+if(INTMAN_BUILD_PYTHON)  # linked into the module, a shared object
+  set_target_properties(intman_replay intman_environment PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endif()
 
 if(NOT INTMAN_BUILD_TRAINING)
   return()
@@ -30,13 +41,12 @@ function(intman_use_openblas target)
       "${target} will learn about 12 times slower")
   endif()
 endfunction()
-add_library(intman_training STATIC src/collector.cpp src/maja_ddpg.cpp src/cml_procedure.cpp)
+add_library(intman_training STATIC src/maja_ddpg.cpp src/cml_procedure.cpp)
 target_include_directories(intman_training PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(intman_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(intman_training PUBLIC intman_replay intman_app PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(intman_training PUBLIC intman_environment PRIVATE ${TORCH_LIBRARIES})
 target_compile_definitions(intman_training PRIVATE INTMAN_TRAIN_VERSION="${PROJECT_VERSION}")
-set_source_files_properties(src/collector.cpp src/cml_procedure.cpp PROPERTIES
-  COMPILE_OPTIONS "${INTMAN_WARNINGS}")
+set_source_files_properties(src/cml_procedure.cpp PROPERTIES COMPILE_OPTIONS "${INTMAN_WARNINGS}")
 
 add_executable(intman-train src/train_main.cpp)
 target_link_libraries(intman-train PRIVATE intman_training CLI11::CLI11)

@@ -492,3 +492,10 @@ def worlds():
     """The worlds a run can be made in (`intman worlds`): dicts with name,
     description, backend (run's world=), world_driven, batch, options."""
     return _intman.worlds()
+
+
+# The learning environment (env.py) and its spaces (spaces.py).
+from . import spaces  # noqa: E402
+from .env import CrossingOrderEnv, VectorCrossingOrderEnv  # noqa: E402
+
+__all__ += ["spaces", "CrossingOrderEnv", "VectorCrossingOrderEnv"]

@@ -28,7 +28,9 @@
 #include "app/builtin_worlds.hpp"
 #include "compare/compare_jobs.hpp"
 #include "compare/compare_runner.hpp"
+#include "env.hpp"
 #include "intman/policy_registry.hpp"
+#include "python_policy.hpp"
 #include "records.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_config.hpp"
@@ -560,6 +562,7 @@ PYBIND11_MODULE(_intman, m) {
   using namespace intman::python;
   m.doc() = "IntMan in-process: scenarios, runs, comparisons (see python/README.md)";
   RegisterExceptions(m);
+  BindPythonPolicies(m);  // after RegisterExceptions: its error is an InputError
   py::class_<Scenario>(m, "Scenario")
       .def_static("load", &Scenario::Load, py::arg("name"))
       .def("set", &Scenario::Set, py::arg("changes"))
@@ -612,4 +615,5 @@ PYBIND11_MODULE(_intman, m) {
         py::arg("target"));
   m.def("policies", &Policies);
   m.def("worlds", &WorldList);
+  BindEnv(m, {[](py::handle s) { return s.cast<const Scenario&>().config(); }, ToArray});
 }

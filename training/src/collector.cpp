@@ -19,7 +19,7 @@ namespace {
 struct RecordedPhase {
   double t = 0;
   std::vector<int> ids;
-  std::vector<double> priority, progress_now;  // x(kT_c) - x(t_A) = distance covered
+  std::vector<double> progress_now;  // x(kT_c) - x(t_A) = distance covered
   std::vector<float> state, action;
 };
 
@@ -42,7 +42,6 @@ class CollectingPolicy final : public PrecedencePolicy {
     std::vector<double> indices;
     for (size_t i = 0; i < raw.size(); ++i) {
       p.ids.push_back(s.pending[i].params.id);
-      p.priority.push_back(s.pending[i].params.priority);
       p.progress_now.push_back(raw[i][0]);
       indices.push_back(p.action[i]);
     }
@@ -66,22 +65,13 @@ class TransitionBuilder final : public RunObserver {
     const std::vector<RecordedPhase>& ph = policy_.phases;
     for (size_t k = 0; k < ph.size(); ++k) {
       const RecordedPhase& p = ph[k];
-      std::vector<bool> in_vc;
-      std::vector<double> progress_tr, progress_th;
-      for (int id : p.ids) {
-        const RobotRecord& r = robots.at(id);
-        in_vc.push_back(r.t_coord && std::abs(*r.t_coord - p.t) < 1e-6);
-        progress_tr.push_back(r.StateAt(r.t_arrival + layout_.reward_horizon_s).x -
-                              r.arrival_state.x);
-        progress_th.push_back(r.StateAt(r.t_arrival + layout_.horizon_s).x - r.arrival_state.x);
-      }
+      std::vector<const RobotRecord*> records;
+      for (int id : p.ids) records.push_back(&robots.at(id));
       Transition t;
       t.state = p.state;
       t.action = p.action;
       t.reward = static_cast<float>(
-          layout_.reward == RewardKind::kPaper
-              ? PhaseReward(in_vc, p.priority, progress_tr, p.progress_now, layout_.max_priority)
-              : ProgressReward(in_vc, p.priority, progress_th));
+          PhaseRewardOf(layout_, OutcomeOf(layout_, p.t, records, p.progress_now)));
       t.n_real = static_cast<uint16_t>(p.ids.size());
       if (k + 1 < ph.size()) {
         t.next_state = ph[k + 1].state;
@@ -134,6 +124,27 @@ double ProgressReward(const std::vector<bool>& in_vc, const std::vector<double>&
   for (size_t i = 0; i < in_vc.size(); ++i)
     if (in_vc[i]) r += priority[i] * progress_th[i];
   return r;
+}
+
+PhaseOutcome OutcomeOf(const ScenarioLayout& layout, double t,
+                       const std::vector<const RobotRecord*>& robots,
+                       const std::vector<double>& progress_now) {
+  PhaseOutcome o;
+  o.progress_now = progress_now;
+  for (const RobotRecord* r : robots) {
+    o.in_vc.push_back(r->t_coord && std::abs(*r->t_coord - t) < 1e-6);
+    o.priority.push_back(r->params.priority);
+    o.progress_tr.push_back(r->StateAt(r->t_arrival + layout.reward_horizon_s).x -
+                            r->arrival_state.x);
+    o.progress_th.push_back(r->StateAt(r->t_arrival + layout.horizon_s).x - r->arrival_state.x);
+  }
+  return o;
+}
+
+double PhaseRewardOf(const ScenarioLayout& layout, const PhaseOutcome& o) {
+  return layout.reward == RewardKind::kPaper
+             ? PhaseReward(o.in_vc, o.priority, o.progress_tr, o.progress_now, layout.max_priority)
+             : ProgressReward(o.in_vc, o.priority, o.progress_th);
 }
 
 const char* RewardName(RewardKind kind) {

@@ -86,4 +86,22 @@ double PhaseReward(const std::vector<bool>& in_vc, const std::vector<double>& pr
 double ProgressReward(const std::vector<bool>& in_vc, const std::vector<double>& priority,
                       const std::vector<double>& progress_th);
 
+// What the reward of a phase at kT_c = t is computed from, for the robots of
+// V_p in their order. Read from their records, which hold it as soon as the
+// phase is coordinated: a robot of V_c then has its coordinated plan, which
+// runs past t_A + T_h (t_A <= kT_c) and is not replaced; so it is the same
+// right after the phase (the Python module's environment) and at the stream's
+// end (the collector).
+struct PhaseOutcome {
+  std::vector<bool> in_vc;  // began its coordinated phase at t
+  std::vector<double> priority;
+  std::vector<double> progress_tr, progress_th;  // x(t_A + T_r) - x(t_A), x(t_A + T_h) - x(t_A)
+  std::vector<double> progress_now;              // x(kT_c) - x(t_A)
+};
+PhaseOutcome OutcomeOf(const ScenarioLayout& layout, double t,
+                       const std::vector<const RobotRecord*>& robots,
+                       const std::vector<double>& progress_now);
+// The layout's reward (PhaseReward or ProgressReward) of the outcome.
+double PhaseRewardOf(const ScenarioLayout& layout, const PhaseOutcome& outcome);
+
 }  // namespace intman::training
