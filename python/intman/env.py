@@ -29,9 +29,12 @@ __all__ = ["CrossingOrderEnv", "VectorCrossingOrderEnv"]
 
 # Bounds of the scaled features (FeatureScales, docs/design.md §8.1): each
 # divided by its largest value, but the times (no bound: a robot may wait
-# long), and distance_covered_m, which a pseudo robot holds at -1.
-_FEATURE_LOW = np.array([-1, 0, 0, 0, 0, 0, 0, 0, 0, 0], dtype=np.float32)
-_FEATURE_HIGH = np.array([1, 1, 1, 1, 1, 1, np.inf, np.inf, 1, 1], dtype=np.float32)
+# long), and distance_covered_m, which a pseudo robot holds at -1. The
+# position and speed come from the plans, whose rounding may pass a bound by
+# 1e-16: 1e-6 of slack.
+_FEATURE_LOW = np.array([-1, -1e-6, 0, 0, 0, 0, 0, 0, 0, 0], dtype=np.float32)
+_FEATURE_HIGH = np.array([1 + 1e-6, 1 + 1e-6, 1, 1, 1, 1, np.inf, np.inf, 1, 1],
+                         dtype=np.float32)
 _FEATURE_NAMES = ["distance_covered_m", "speed_mps", "priority", "lane", "vmax_mps", "umax_mps2",
                   "time_since_arrival_s", "min_wait_s", "followers", "follower_spacing_m"]
 _MAX_SEED = 2**64 - 1

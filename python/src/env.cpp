@@ -317,6 +317,15 @@ void CheckReference(const std::string& reference, const ScenarioConfig& sc) {
         reference));
 }
 
+// The networks of every env of the process, loaded once (0.3 s for sim-2's):
+// an env prepares its episodes on the agent's thread, under this lock.
+NetworkCache& SharedNetworks(std::unique_lock<std::mutex>& lock) {
+  static std::mutex mutex;
+  static NetworkCache networks;
+  lock = std::unique_lock(mutex);
+  return networks;
+}
+
 // The env's settings from Python's arguments; throws InputError (one line).
 EnvSettings SettingsOf(const ScenarioConfig& scenario, std::optional<double> rate,
                        std::optional<double> duration_s, std::optional<double> warmup_s,
@@ -351,11 +360,11 @@ EnvSettings SettingsOf(const ScenarioConfig& scenario, std::optional<double> rat
 // vector form): its settings, its networks and its current episode.
 class EnvStream {
  public:
-  EnvStream(EnvSettings settings, std::unique_ptr<NetworkCache> networks)
-      : networks_(std::move(networks)), settings_(std::move(settings)) {}
+  explicit EnvStream(EnvSettings settings) : settings_(std::move(settings)) {}
   void Start(uint64_t seed) {
     episode_.reset();
-    episode_ = std::make_unique<Episode>(settings_, seed, *networks_);
+    std::unique_lock<std::mutex> lock;
+    episode_ = std::make_unique<Episode>(settings_, seed, SharedNetworks(lock));
   }
   void Close() { episode_.reset(); }
   bool started() const { return episode_ != nullptr; }
@@ -366,7 +375,6 @@ class EnvStream {
   const EnvSettings& settings() const { return settings_; }
 
  private:
-  std::unique_ptr<NetworkCache> networks_;
   EnvSettings settings_;
   std::unique_ptr<Episode> episode_;
 };
@@ -380,7 +388,7 @@ void WaitAll(const std::vector<EnvStream*>& streams) {
     const py::gil_scoped_release release;
     const auto wait = [&](Episode& e) {
       while (!e.Ready()) {
-        e.WaitFor(std::chrono::milliseconds(50));
+        e.WaitFor(std::chrono::milliseconds(20));
         if (e.Ready()) break;
         const py::gil_scoped_acquire gil;
         if (PyErr_CheckSignals() != 0) {
@@ -492,10 +500,10 @@ void BindEnv(py::module_& m, EnvHooks hooks) {
       .def(py::init([h](py::handle scenario, std::optional<double> rate,
                         std::optional<double> duration_s, std::optional<double> warmup_s,
                         const std::string& reward, const std::string& reference) {
-             auto networks = std::make_unique<NetworkCache>();
-             EnvSettings s = SettingsOf(h->scenario_of(scenario), rate, duration_s, warmup_s,
-                                        reward, reference, *networks);
-             return std::make_unique<EnvStream>(std::move(s), std::move(networks));
+             const ScenarioConfig sc = h->scenario_of(scenario);
+             std::unique_lock<std::mutex> lock;
+             return std::make_unique<EnvStream>(SettingsOf(sc, rate, duration_s, warmup_s, reward,
+                                                           reference, SharedNetworks(lock)));
            }),
            py::arg("scenario"), py::arg("rate"), py::arg("duration_s"), py::arg("warmup_s"),
            py::arg("reward"), py::arg("reference_policy"))

@@ -1,0 +1,290 @@
+"""intman.CrossingOrderEnv and its vectorized form (docs/design.md §16): the
+API's shapes and bounds, determinism, the reference policy that reproduces
+`intman run`, the return that is J, the workers' ends and bad input."""
+
+import math
+import os
+import signal
+import threading
+
+import numpy as np
+import pytest
+
+import intman
+from conftest import intman_cli
+
+# Short sim-2 streams: a window [10 s, 60 s) of arrivals, so that J leaves
+# out the robots that arrived before 10 s and those admitted after 60 s.
+ENV = dict(rate=0.1, duration_s=60.0, warmup_s=10.0)
+
+
+def episode(env, seed, policy):
+    """One episode acted on by policy(obs, info): its observations, rewards
+    and infos (the last one's info holds the summary)."""
+    obs, info = env.reset(seed=seed)
+    observations, rewards, infos = [obs], [], [info]
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy(obs, info))
+        assert not terminated
+        observations.append(obs)
+        rewards.append(reward)
+        infos.append(info)
+        if truncated:
+            return observations, rewards, infos
+
+
+def reference(obs, info):
+    return info["reference_action"]
+
+
+def test_spaces_shapes_and_bounds():
+    env = intman.CrossingOrderEnv("sim-2", reward="paper-14", **ENV)
+    assert env.n_r == 76 and env.feature_layout == "remark6-v1"
+    assert env.feature_names[0] == "distance_covered_m" and len(env.feature_names) == 10
+    assert env.feature_divisors.shape == (10,) and env.feature_divisors.dtype == np.float64
+    features, mask = env.observation_space["features"], env.observation_space["mask"]
+    assert features.shape == (76, 10) and features.dtype == np.float32
+    assert mask.shape == (76,) and mask.dtype == np.int8
+    assert (env.action_space.shape, env.action_space.dtype) == ((76,), np.float32)
+    rng = np.random.default_rng(1)
+    assert env.action_space.sample(rng) in env.action_space
+    assert env.observation_space.sample(rng) in env.observation_space
+    assert np.zeros(75) not in env.action_space
+    observations, rewards, infos = episode(env, 3, lambda o, i: env.action_space.sample(rng))
+    assert len(rewards) > 5
+    for obs, info in zip(observations[:-1], infos[:-1]):
+        n = info["n_real"]
+        assert obs in env.observation_space
+        assert obs["features"].dtype == np.float32 and obs["mask"].dtype == np.int8
+        assert n >= 1 and obs["mask"].sum() == n and obs["mask"][:n].all()
+        # Pseudo robots as JointState pads them: -1, then zeros.
+        assert (obs["features"][n:, 0] == -1).all() and (obs["features"][n:, 1:] == 0).all()
+        assert info["robot_ids"].dtype == np.int64 and len(info["robot_ids"]) == n
+        assert info["t"] == pytest.approx(6.0 * info["k"])
+    assert all(isinstance(r, float) for r in rewards)
+    last = infos[-1]
+    assert observations[-1]["mask"].sum() == 0 and last["n_real"] == 0
+    assert last["summary"]["scenario"] == "sim-2" and last["summary"]["duration_s"] == 60.0
+    assert last["episode_return"] == pytest.approx(sum(rewards), rel=1e-12)
+    # Each reward as the collector computes it at the stream's end.
+    assert list(last["rewards_at_end"]) == rewards
+
+
+def test_the_same_seed_and_actions_give_the_same_episode():
+    def run(seed):
+        env = intman.CrossingOrderEnv("sim-2", **ENV)
+        rng = np.random.default_rng(5)
+        return episode(env, seed, lambda o, i: rng.uniform(-1, 1, env.n_r))
+
+    a, b, c = run(4), run(4), run(5)
+    assert a[1] == b[1] and len(a[0]) == len(b[0])
+    for x, y in zip(a[0], b[0]):
+        assert np.array_equal(x["features"], y["features"]) and np.array_equal(x["mask"], y["mask"])
+    assert a[1] != c[1]
+
+
+@pytest.mark.parametrize("policy", ["random", "ttr"])
+def test_taking_the_reference_action_is_intman_run(tmp_path, intman_exe, policy):
+    env = intman.CrossingOrderEnv("sim-2", reference_policy=policy, **ENV)
+    observations, rewards, infos = episode(env, 7, reference)
+    last = infos[-1]
+    out = tmp_path / "run"
+    intman_cli("run", "--quiet", "--backend", "kinematic", "--scenario", "sim-2", "--policy",
+               policy, "--rate", "0.1", "--seed", "7", "--duration", "60", "--warmup", "10",
+               "--out", str(out))
+    # robots.csv and phases.csv as `intman run` wrote them (but phases' timings).
+    robots = intman.read_csv(out / "robots.csv")
+    phases = intman.read_csv(out / "phases.csv")
+    for name in robots.dtype.names:
+        assert np.array_equal(robots[name], last["robots"][name], equal_nan=True), name
+    for name in set(phases.dtype.names) - {"precedence_s", "solve_s"}:
+        assert np.array_equal(phases[name], last["phases"][name], equal_nan=True), name
+    # One step per phase with V_p non-empty.
+    assert len(rewards) == int((phases["n_provisional"] > 0).sum())
+    # The progress reward's terms: r_i (x_i(t_A + T_h) - x_i(t_A)) of each
+    # robot of V_c, every robot of the stream once.
+    term = {}
+    for info, next_info in zip(infos[:-1], infos[1:]):
+        for rid, coordinated, value in zip(info["robot_ids"], next_info["coordinated"],
+                                           next_info["reward_terms"]):
+            if coordinated:
+                assert rid not in term
+                term[int(rid)] = value
+            else:
+                assert value == 0.0
+    assert sorted(term) == sorted(robots["robot"].tolist())
+    assert last["episode_return"] == pytest.approx(math.fsum(term.values()), rel=1e-12)
+    # J counts the robots that arrived in [warmup, duration); the return, all.
+    arrival = dict(zip(robots["robot"].tolist(), robots["t_arrival"].tolist()))
+    window = [t for rid, t in term.items() if 10.0 <= arrival[rid] < 60.0]
+    outside = [t for rid, t in term.items() if not 10.0 <= arrival[rid] < 60.0]
+    summary = intman.run("sim-2", policy=policy, world="kinematic", seed=7, rate=0.1,
+                         duration=60.0, warmup=10.0).summary
+    assert len(window) == summary["counted_robots"] and outside
+    assert math.fsum(window) == pytest.approx(summary["objective"], rel=1e-9)
+    assert last["summary"]["objective"] == summary["objective"]
+    assert last["episode_return"] == pytest.approx(summary["objective"] + math.fsum(outside),
+                                                   rel=1e-9)
+
+
+def test_the_vector_env_steps_each_stream_as_a_single_env():
+    rng = np.random.default_rng(2)
+    actions = rng.uniform(-1, 1, (40, 3, 76))
+    vec = intman.VectorCrossingOrderEnv(3, "sim-2", reward="paper-14", **ENV)
+    assert vec.observation_space["features"].shape == (3, 76, 10)
+    assert vec.action_space.shape == (3, 76)
+    obs, infos = vec.reset(seed=20)
+    assert obs["features"].shape == (3, 76, 10) and obs["mask"].shape == (3, 76)
+    assert [i["seed"] for i in infos] == [20, 21, 22]
+    # Per stream: (seed, reward, the next observation's features, ended).
+    steps = [[] for _ in range(3)]
+    for a in actions:
+        seeds = [i["seed"] for i in infos]
+        obs, rewards, terminated, truncated, infos = vec.step(a)
+        assert rewards.shape == (3,) and truncated.shape == (3,) and not terminated.any()
+        for i in range(3):
+            info = infos[i]["final_info"] if truncated[i] else infos[i]
+            seen = infos[i]["final_observation"] if truncated[i] else obs
+            features = seen["features"] if truncated[i] else seen["features"][i]
+            steps[i].append((seeds[i], rewards[i], features, bool(truncated[i])))
+            if truncated[i]:
+                assert info["seed"] == seeds[i] and "summary" in info
+                assert infos[i]["seed"] == seeds[i] + 3  # the next stream, started
+    assert sum(s[3] for stream in steps for s in stream) >= 3
+    # Each stream as a single env acting the same.
+    env = intman.CrossingOrderEnv("sim-2", reward="paper-14", **ENV)
+    for i in range(3):
+        running = False
+        for k, (seed, reward, features, ended) in enumerate(steps[i]):
+            if not running:
+                env.reset(seed=seed)
+                running = True
+            obs, r, _, truncated, _ = env.step(actions[k][i])
+            assert (r, truncated) == (reward, ended)
+            assert np.array_equal(obs["features"], features)
+            running = not truncated
+
+
+def tasks():
+    """This process's threads (the workers are C++ threads)."""
+    return len(os.listdir("/proc/self/task"))
+
+
+def test_close_reset_and_destruction_mid_episode_end_the_worker():
+    env = intman.CrossingOrderEnv("sim-2", **ENV)
+    env.reset(seed=1)
+    env.close()  # any thread a library starts once is started
+    before = tasks()
+    env = intman.CrossingOrderEnv("sim-2", **ENV)
+    env.reset(seed=1)
+    env.step(np.zeros(76))
+    assert tasks() == before + 1
+    env.reset(seed=2)  # the first stream's worker ends
+    assert tasks() == before + 1
+    env.close()
+    assert tasks() == before
+    with pytest.raises(ValueError, match="closed"):
+        env.step(np.zeros(76))
+    for _ in range(3):
+        e = intman.CrossingOrderEnv("sim-2", **ENV)
+        e.reset(seed=3)
+        del e
+    assert tasks() == before
+    vec = intman.VectorCrossingOrderEnv(2, "sim-2", **ENV)
+    vec.reset(seed=1)
+    del vec
+    assert tasks() == before
+
+
+def test_ctrl_c_interrupts_a_step():
+    # Steps of a long stream until SIGINT: KeyboardInterrupt, raised from the
+    # wait for the worker (most of a step's time: 0.05 s with these long
+    # plans), which then ends.
+    sc = intman.Scenario.load("sim-2")
+    sc.update(plan_step_s=0.1, horizon_s=600.0)
+    env = intman.CrossingOrderEnv(sc, rate=0.5, duration_s=3000.0)
+    in_wait = 0
+    for _ in range(5):
+        env.reset(seed=1)
+        pid = os.getpid()
+        timer = threading.Timer(0.2, lambda: os.kill(pid, signal.SIGINT))
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            for _ in range(100000):
+                env.step(np.zeros(76))
+        timer.join()
+        in_wait += not env._native.started
+        if in_wait:
+            break
+    assert in_wait
+    with pytest.raises(ValueError, match="before reset"):
+        env.step(np.zeros(76))
+    obs, info = env.reset(seed=1)
+    assert info["n_real"] >= 1
+
+
+def bad_step(action):
+    def f():
+        env = intman.CrossingOrderEnv("sim-2", **ENV)
+        env.reset(seed=1)
+        env.step(action)
+    return f
+
+
+def step_after_the_end():
+    env = intman.CrossingOrderEnv("sim-2", rate=0.1, duration_s=12.0, warmup_s=0.0)
+    episode(env, 1, lambda o, i: np.zeros(76))
+    env.step(np.zeros(76))
+
+
+BAD = [
+    ("unknown scenario", lambda: intman.CrossingOrderEnv("nope"), FileNotFoundError),
+    ("scenario of a wrong type", lambda: intman.CrossingOrderEnv(7), TypeError),
+    ("negative rate", lambda: intman.CrossingOrderEnv("sim-2", rate=-0.1), ValueError),
+    ("NaN rate", lambda: intman.CrossingOrderEnv("sim-2", rate=math.nan), ValueError),
+    ("rate as text", lambda: intman.CrossingOrderEnv("sim-2", rate="0.1"), TypeError),
+    ("duration beyond bounds", lambda: intman.CrossingOrderEnv("sim-2", duration_s=1e9),
+     ValueError),
+    ("warmup after the end", lambda: intman.CrossingOrderEnv("sim-2", **{**ENV, "warmup_s": 90}),
+     ValueError),
+    ("unknown reward", lambda: intman.CrossingOrderEnv("sim-2", reward="j"), ValueError),
+    ("unknown reference", lambda: intman.CrossingOrderEnv("sim-2", reference_policy="nope"),
+     ValueError),
+    ("reference without a provisional phase",
+     lambda: intman.CrossingOrderEnv("sim-2", reference_policy="fcfs"), ValueError),
+    ("reference that optimizes",
+     lambda: intman.CrossingOrderEnv("sim-2", reference_policy="ocp"), ValueError),
+    ("reference file missing",
+     lambda: intman.CrossingOrderEnv("sim-2", reference_policy="cml:file=/nonexistent.json"),
+     ValueError),
+    ("step before reset", lambda: intman.CrossingOrderEnv("sim-2", **ENV).step(np.zeros(76)),
+     ValueError),
+    ("step after the end", step_after_the_end, ValueError),
+    ("action of the wrong shape", bad_step(np.zeros(75)), ValueError),
+    ("action of two dimensions", bad_step(np.zeros((1, 76))), ValueError),
+    ("action with NaN", bad_step(np.full(76, math.nan)), ValueError),
+    ("action of text", bad_step("fast"), TypeError),
+    ("action of strings", bad_step(["a"] * 76), TypeError),
+    ("negative seed", lambda: intman.CrossingOrderEnv("sim-2", **ENV).reset(seed=-1), ValueError),
+    ("seed as text", lambda: intman.CrossingOrderEnv("sim-2", **ENV).reset(seed="1"), TypeError),
+    ("vector actions of the wrong shape",
+     lambda: intman.VectorCrossingOrderEnv(2, "sim-2", **ENV).step(np.zeros(76)), ValueError),
+    ("no vector streams", lambda: intman.VectorCrossingOrderEnv(0, "sim-2"), ValueError),
+]
+
+
+@pytest.mark.parametrize("call,error", [c[1:] for c in BAD], ids=[c[0] for c in BAD])
+def test_bad_input_raises_one_line(call, error):
+    with pytest.raises(error) as e:
+        call()
+    message = str(e.value)
+    assert message and "\n" not in message
+
+
+def test_an_infinite_index_of_a_pseudo_robot_is_taken():
+    # A masked policy may give -inf to the padding: only the real robots' count.
+    env = intman.CrossingOrderEnv("sim-2", **ENV)
+    obs, info = env.reset(seed=1)
+    a = np.full(76, -np.inf)
+    a[:info["n_real"]] = 0.5
+    env.step(a)
