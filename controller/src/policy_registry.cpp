@@ -1,6 +1,7 @@
 #include "intman/policy_registry.hpp"
 
 #include <charconv>
+#include <mutex>
 #include <stdexcept>
 
 namespace intman {
@@ -19,13 +20,36 @@ PolicyEntry CombinedPolicyEntry();
 PolicyEntry CmlPolicyEntry();
 PolicyEntry CmlCentralPolicyEntry();
 
+namespace {
+
+// The entries AddBuiltinPolicy added, in order.
+std::vector<PolicyEntry>& AddedEntries() {
+  static std::vector<PolicyEntry> entries;
+  return entries;
+}
+std::mutex& AddedEntriesMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+}  // namespace
+
 PolicyRegistry BuiltinPolicies() {
   PolicyRegistry r;
   for (auto entry : {FcfsPolicyEntry, CfifoPolicyEntry, TtrPolicyEntry, PdtPolicyEntry,
                      CdtPolicyEntry, OcpPolicyEntry, BestSequencePolicyEntry, CombinedPolicyEntry,
                      RandomPolicyEntry, CmlPolicyEntry, CmlCentralPolicyEntry})
     r.Add(entry());
+  const std::lock_guard lock(AddedEntriesMutex());
+  for (const PolicyEntry& e : AddedEntries()) r.Add(e);
   return r;
+}
+
+void AddBuiltinPolicy(PolicyEntry entry) {
+  const std::lock_guard lock(AddedEntriesMutex());
+  std::vector<PolicyEntry>& entries = AddedEntries();
+  std::erase_if(entries, [&](const PolicyEntry& e) { return e.name == entry.name; });
+  entries.push_back(std::move(entry));
 }
 
 PolicySpec PolicySpec::Parse(const std::string& text) {
@@ -35,10 +59,18 @@ PolicySpec PolicySpec::Parse(const std::string& text) {
   if (spec.name.empty()) throw std::invalid_argument("empty policy name in '" + text + "'");
   if (colon == std::string::npos) return spec;
   const std::string rest = text.substr(colon + 1);
+  const bool path_policy = spec.name == kPathPolicyName;
   size_t begin = 0;
   while (begin <= rest.size()) {
     const size_t comma = std::min(rest.find(',', begin), rest.size());
-    const std::string item = rest.substr(begin, comma - begin);
+    std::string item = rest.substr(begin, comma - begin);
+    // python:PATH: the first item without '=' is the path (a dotted name has none).
+    if (path_policy && begin == 0 && item.find('=') == std::string::npos) {
+      if (item.empty())
+        throw std::invalid_argument("policy 'python': expected python:MODULE.FUNCTION, got '" +
+                                    text + "'");
+      item = std::string(kPathPolicyParameter) + "=" + item;
+    }
     const size_t eq = item.find('=');
     if (eq == std::string::npos || eq == 0)
       throw std::invalid_argument("policy '" + spec.name + "': expected key=value, got '" + item +
@@ -54,7 +86,14 @@ PolicySpec PolicySpec::Parse(const std::string& text) {
 std::string PolicySpec::ToString() const {
   std::string s = name;
   char sep = ':';
+  const auto path = parameters.find(kPathPolicyParameter);
+  const bool path_first = name == kPathPolicyName && path != parameters.end();
+  if (path_first) {
+    s += sep + path->second;
+    sep = ',';
+  }
   for (const auto& [key, value] : parameters) {
+    if (path_first && key == kPathPolicyParameter) continue;
     s += sep + key + "=" + value;
     sep = ',';
   }

@@ -17,14 +17,21 @@
 
 namespace intman {
 
-// A policy named with its parameters: "name" or "name:key=value,key=value".
+// The policy of a callable named by a dotted path ("python:MODULE.FUNCTION"),
+// whose entry the composition root adds (AddBuiltinPolicy): its first item
+// is the path itself, kept as the parameter "callable".
+inline constexpr char kPathPolicyName[] = "python";
+inline constexpr char kPathPolicyParameter[] = "callable";
+
+// A policy named with its parameters: "name" or "name:key=value,key=value";
+// "python:PATH[,key=value...]" too.
 struct PolicySpec {
   std::string name;
   std::map<std::string, std::string> parameters;
   // Throws std::invalid_argument on a malformed spec (an empty name, a
-  // parameter without '=', a parameter given twice).
+  // parameter without '=' but python's path, a parameter given twice).
   static PolicySpec Parse(const std::string& text);
-  std::string ToString() const;  // back to the text form
+  std::string ToString() const;  // back to the text form (python's path first)
 };
 
 // What a run gives the policies: the stream's seed (random's order). Those that
@@ -49,6 +56,9 @@ struct PolicyEntry {
   std::function<std::unique_ptr<PrecedencePolicy>(const PolicySpec&, const PolicyContext&)> make;
   std::function<std::unique_ptr<CoordinationStrategy>(const PolicySpec&, const PolicyContext&)>
       make_strategy;
+  // Its policies live in this process (a Python callable): a comparison
+  // runs its streams here, not in forked workers.
+  bool in_process = false;
 };
 
 class PolicyRegistry {
@@ -82,8 +92,14 @@ class PolicyRegistry {
 inline constexpr long kDefaultMaxOrders = 5000;
 long MaxOrdersParameter(const PolicySpec& spec);
 
-// The registry of every policy this build has (policy_registry.cpp).
+// The registry of every policy this build has (policy_registry.cpp), and
+// the entries the composition root added after them.
 PolicyRegistry BuiltinPolicies();
+// The one plug-in point for policies whose code the controller does not
+// link (docs/design.md §7.5): the program (src/cli/main.cpp) or the Python
+// module adds the entry "python" once at start-up, before any
+// BuiltinPolicies(); an entry of the same name replaces the earlier one.
+void AddBuiltinPolicy(PolicyEntry entry);
 
 // BuiltinPolicies().Make(PolicySpec::Parse(spec), {seed}).
 std::unique_ptr<PrecedencePolicy> MakePolicy(const std::string& spec, uint64_t seed = 0);
