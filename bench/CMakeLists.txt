@@ -1,5 +1,6 @@
 find_package(benchmark REQUIRED)
 file(GLOB INTMAN_BENCHES CONFIGURE_DEPENDS *_bench.cpp)
+list(FILTER INTMAN_BENCHES EXCLUDE REGEX "python_policy_bench")  # python/CMakeLists.txt builds it
 foreach(bench_src ${INTMAN_BENCHES})
   get_filename_component(bench_name ${bench_src} NAME_WE)
   add_executable(${bench_name} ${bench_src})

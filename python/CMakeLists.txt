@@ -6,7 +6,7 @@
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module intman is built for")
 endif()
-find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
+find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module Development.Embed NumPy)
 find_package(pybind11 2.10 CONFIG REQUIRED)  # uses the Python3 found above
 
 set(INTMAN_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/intman)
@@ -17,6 +17,26 @@ target_link_libraries(_intman PRIVATE intman_app intman_compare intman_environme
 target_compile_options(_intman PRIVATE ${INTMAN_WARNINGS})
 # The archives' symbols stay inside the extension (no clash with another's fmt or JSON).
 target_link_options(_intman PRIVATE -Wl,--exclude-libs,ALL)
+
+# Policies written in Python (src/python_policy.hpp): a static library of the
+# module and of the intman program, which embeds the interpreter for them
+# (pybind11::embed, only here: a build without Python has none); the library
+# itself links no libpython.
+add_library(intman_python_policy STATIC src/python_policy.cpp)
+target_include_directories(intman_python_policy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(intman_python_policy PUBLIC intman_controller intman_util pybind11::pybind11)
+target_compile_options(intman_python_policy PRIVATE ${INTMAN_WARNINGS})
+set_target_properties(intman_python_policy PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden)
+target_link_libraries(_intman PRIVATE intman_python_policy)
+target_link_libraries(intman PRIVATE intman_python_policy pybind11::embed)
+target_compile_definitions(intman PRIVATE INTMAN_HAVE_PYTHON)
+if(INTMAN_BUILD_BENCHMARKS)  # bench/python_policy_bench.cpp: needs the embedded interpreter
+  find_package(benchmark REQUIRED)
+  add_executable(python_policy_bench ${PROJECT_SOURCE_DIR}/bench/python_policy_bench.cpp)
+  target_link_libraries(python_policy_bench PRIVATE intman_python_policy intman_app
+    benchmark::benchmark pybind11::embed)
+endif()
 set_target_properties(_intman PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${INTMAN_PYTHON_PACKAGE_DIR})
 add_dependencies(_intman intman_networks)
 

@@ -10,6 +10,7 @@ A run goes through the same configuration, checks and outputs as
 `intman run` (docs/design.md §16); see python/README.md.
 """
 
+import contextlib
 import json
 import math
 import numbers
@@ -23,7 +24,7 @@ from . import _intman
 
 __all__ = [
     "InputError", "ScenarioNotFoundError", "WorldError", "Records", "Scenario", "RunResult",
-    "CompareResult", "run", "compare", "policies", "worlds",
+    "CompareResult", "run", "compare", "policies", "worlds", "feature_names",
 ]
 
 # Bad input: a ValueError whose message is the command line's one line
@@ -331,6 +332,33 @@ def _scenario(value, where):
     raise _type_error(where, "an intman.Scenario, a preset name or a path", value)
 
 
+def _is_python_policy(value):
+    """A policy written in Python: a callable, a class, or an object with a
+    precedence(snapshot) method (docs/design.md §16)."""
+    return not isinstance(value, (str, os.PathLike)) and (
+        callable(value) or hasattr(value, "precedence"))
+
+
+@contextlib.contextmanager
+def _python_policies(policies):
+    """The policies with each Python one replaced by its label ("python:" +
+    its qualified name), by which the C++ side finds it during the call."""
+    labels = []
+    try:
+        for p in policies:
+            labels.append(_intman._register_policy(p) if _is_python_policy(p) else None)
+        yield [label or p for label, p in zip(labels, policies)]
+    finally:
+        for label in labels:
+            if label:
+                _intman._forget_policy(label)
+
+
+def feature_names():
+    """The 10 features of Remark 6 (snapshot.features' columns), in order."""
+    return _intman.feature_names()
+
+
 def run(scenario="default", *, policy=None, world="kinematic", seed=None, rate=None,
         lane_rates=None, duration=None, warmup=None, plan_step=None, sim_step=None,
         horizon=None, solver="ipm", fallback_solver="ipopt", save_problems="none", out=None,
@@ -346,11 +374,23 @@ def run(scenario="default", *, policy=None, world="kinematic", seed=None, rate=N
     then KeyboardInterrupt). A lab run that fails during the run writes its
     record too, then raises the failure (WorldError, InputError); a world
     that ends the run itself raises WorldError after the run is written.
+    policy: a spec ("ttr", "python:MODULE.FUNCTION") or a Python policy (a
+    callable of the snapshot, a class or an object with precedence()).
     Returns a RunResult."""
+    with _python_policies([policy]) as (spec,):
+        return _run(scenario, spec, world, seed, rate, lane_rates, duration, warmup, plan_step,
+                    sim_step, horizon, solver, fallback_solver, save_problems, out,
+                    world_options, world_args, progress)
+
+
+def _run(scenario, policy, world, seed, rate, lane_rates, duration, warmup, plan_step, sim_step,
+         horizon, solver, fallback_solver, save_problems, out, world_options, world_args,
+         progress):
     sc = _scenario(scenario, "run(): scenario")
     number = (_is_number, "a number", float)
     args = {
-        "policy": _optional("run(): policy", policy, lambda v: isinstance(v, str), "a str"),
+        "policy": _optional("run(): policy", policy, lambda v: isinstance(v, str),
+                            "a str or a Python policy (a callable)"),
         "seed": _optional("run(): seed", seed, _is_int, "an int", lambda v: str(int(v))),
         "rate": _optional("run(): rate", rate, *number),
         "lane_rates": _lane_rates(lane_rates),
@@ -452,6 +492,9 @@ def compare(scenarios="default", policies=None, *, rates=None, streams=100, firs
         policy_list = []
     elif isinstance(policies, str):
         policy_list = policies.split(",")
+    elif isinstance(policies, (list, tuple)):  # Python policies too (their labels: run())
+        policy_list = [p if _is_python_policy(p) else _names([p], "compare(): policies")[0]
+                       for p in policies]
     else:
         policy_list = _names(policies, "compare(): policies")
     rate_list = [] if rates is None else rates
@@ -471,9 +514,10 @@ def compare(scenarios="default", policies=None, *, rates=None, streams=100, firs
     if temporary:
         directory = tempfile.mkdtemp(prefix="intman-compare-")
     try:
-        report = _intman.compare(scenario_list, policy_list, [float(r) for r in rate_list],
-                                 int(streams), str(int(first_seed)), backend, base,
-                                 0 if jobs is None else int(jobs), directory, progress)
+        with _python_policies(policy_list) as specs:
+            report = _intman.compare(scenario_list, specs, [float(r) for r in rate_list],
+                                     int(streams), str(int(first_seed)), backend, base,
+                                     0 if jobs is None else int(jobs), directory, progress)
         tables = read_csv(os.path.join(directory, "tables.csv"))
         rows = read_csv(os.path.join(directory, "streams.csv"))
     finally:

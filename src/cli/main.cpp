@@ -6,6 +6,7 @@
 //   intman scenario generate  write SUMO scenario directories and a manifest
 //   intman compare   compare policies over scenarios, rates and streams
 //   intman optgap    bestseq against combined optimization (paper Table 2, Fig. 5)
+//   intman capacity  the capacity bound of a junction and its robots
 //   intman mocap dump  the NatNet messages of a packet capture as JSON lines
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
 #include <fmt/format.h>
@@ -16,10 +17,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "app/builtin_worlds.hpp"
+#include "cli/capacity_command.hpp"
 #include "cli/compare_command.hpp"
 #include "cli/mocap_command.hpp"
 #include "cli/optgap_command.hpp"
@@ -45,6 +49,9 @@
 #include "util/output_directory.hpp"
 #include "util/output_file.hpp"
 #include "world/backend.hpp"
+#ifdef INTMAN_HAVE_PYTHON
+#include "python_policy.hpp"
+#endif
 
 namespace intman {
 namespace {
@@ -613,7 +620,28 @@ bool RefusedUnknownCommand(CLI::App& app, int argc, char** argv) {
   return false;
 }
 
+// The policy "python" (docs/design.md §7.5): policies written in Python when
+// the program embeds the interpreter (INTMAN_BUILD_PYTHON), else an entry
+// that says why there are none.
+PolicyEntry PythonPolicies() {
+#ifdef INTMAN_HAVE_PYTHON
+  return python::PythonPolicyEntry();
+#else
+  PolicyEntry e;
+  e.name = kPathPolicyName;
+  e.description = "a policy written in Python (not in this build: INTMAN_BUILD_PYTHON=OFF)";
+  e.parameters = {{kPathPolicyParameter, "the dotted path MODULE.FUNCTION"},
+                  {"timeout_s", "the limit of one call [s]"}};
+  e.make = [](const PolicySpec&, const PolicyContext&) -> std::unique_ptr<PrecedencePolicy> {
+    throw std::invalid_argument(
+        "policy 'python': this intman is built without Python (INTMAN_BUILD_PYTHON=OFF)");
+  };
+  return e;
+#endif
+}
+
 int Main(int argc, char** argv) {
+  AddBuiltinPolicy(PythonPolicies());
   CLI::App app{"IntMan: unsignalized intersection management of robot traffic"};
   app.require_subcommand(1);
   const WorldRegistry worlds = BuiltinWorlds();
@@ -629,6 +657,7 @@ int Main(int argc, char** argv) {
   const RenderCommand render_cmd = AddRenderCommand(app, &g_interrupted);
   const CompareCommand compare_cmd = AddCompareCommand(app, worlds);
   const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
+  const CapacityCommand capacity_cmd = AddCapacityCommand(app);
   const MocapCommand mocap_cmd = AddMocapCommand(app);
 
   if (RefusedUnknownCommand(app, argc, argv)) return 2;
@@ -657,6 +686,7 @@ int Main(int argc, char** argv) {
   if (*render_cmd.app) return render_cmd.run();
   if (*compare_cmd.app) return compare_cmd.run();
   if (*optgap_cmd.app) return optgap_cmd.run();
+  if (*capacity_cmd.app) return capacity_cmd.run();
   if (*mocap_cmd.app) return mocap_cmd.run();
   return Run(o.Config(), worlds);
 }

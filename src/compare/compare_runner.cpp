@@ -135,20 +135,13 @@ std::string OneLine(std::string text) {
   return text;
 }
 
-// A worker: reads job indices, one per line, and answers each with
+// Reads job indices, one per line, until the parent closes `jobs_fd`, and
+// answers each with
 //   R <row>\n T <timings>\n [F <message>\n] D\n
-[[noreturn]] void Worker(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
-                         const CompareSettings& settings, const fs::path& work_dir) {
-  std::signal(SIGINT, SIG_IGN);   // the parent decides; it ends us with SIGTERM,
-  std::signal(SIGTERM, SIG_DFL);  // whatever handler it had when it forked us
-  prctl(PR_SET_PDEATHSIG, SIGTERM);
-  if (getppid() == 1) _exit(3);  // the parent died before prctl
-  NetworkCache networks;         // each network prepared once per process
-  // A stream allocates and frees tens of megabytes (its rows, twice): keep
-  // them in the heap for the next stream instead of returning them to the
-  // kernel and faulting them in again (about 15 MB of page faults a stream).
-  mallopt(M_MMAP_THRESHOLD, 512 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
+// then closes both pipes.
+void ServeJobs(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
+               const CompareSettings& settings, const fs::path& work_dir) {
+  NetworkCache networks;  // each network prepared once per worker
   FILE* in = fdopen(jobs_fd, "r");
   char* line = nullptr;
   size_t capacity = 0;
@@ -170,6 +163,24 @@ std::string OneLine(std::string text) {
     if (!message.empty()) answer += "F " + message + "\n";
     WriteAllOrExit(results_fd, answer + "D\n");
   }
+  std::free(line);
+  std::fclose(in);
+  ::close(results_fd);
+}
+
+// A worker process.
+[[noreturn]] void Worker(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
+                         const CompareSettings& settings, const fs::path& work_dir) {
+  std::signal(SIGINT, SIG_IGN);   // the parent decides; it ends us with SIGTERM,
+  std::signal(SIGTERM, SIG_DFL);  // whatever handler it had when it forked us
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (getppid() == 1) _exit(3);  // the parent died before prctl
+  // A stream allocates and frees tens of megabytes (its rows, twice): keep
+  // them in the heap for the next stream instead of returning them to the
+  // kernel and faulting them in again (about 15 MB of page faults a stream).
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1024 << 20);
+  ServeJobs(jobs_fd, results_fd, jobs, settings, work_dir);
   std::fflush(nullptr);
   _exit(0);
 }
@@ -399,22 +410,47 @@ namespace {
 // A worker process as the parent sees it: its two pipes, the job it is
 // running, and the part of its answer read so far.
 struct WorkerChild {
-  pid_t pid = -1;
+  pid_t pid = -1;      // a worker process, or -1 for
+  std::thread thread;  // the worker thread of a comparison run in this process
   int jobs_fd = -1, results_fd = -1;
   std::string buffer;
   bool busy = false;
   long job = -1;
 };
 
-// Forks `n_workers` workers, each running its streams under work_dir/wN.
+// Whether a policy of the comparison lives in this process (a Python
+// callable, PolicyEntry::in_process): its streams then run here, on one
+// thread, since a forked interpreter could deadlock.
+bool RunsInProcess(const CompareSettings& settings) {
+  const PolicyRegistry registry = BuiltinPolicies();
+  for (const std::string& policy : settings.policies) {
+    if (settings.Worlds().IsWorldDriven(policy)) continue;
+    const PolicyEntry* e = registry.Find(PolicySpec::Parse(RegistrySpecText(policy)).name);
+    if (e && e->in_process) return true;
+  }
+  return false;
+}
+
+// Forks `n_workers` workers, each running its streams under work_dir/wN
+// (one thread instead when RunsInProcess).
 std::vector<WorkerChild> StartWorkers(int n_workers, const std::vector<CompareJob>& jobs,
                                       const CompareSettings& settings, const fs::path& work_dir) {
+  const bool in_process = RunsInProcess(settings);
+  if (in_process) n_workers = 1;
   std::vector<WorkerChild> children(static_cast<size_t>(n_workers));
   std::fflush(nullptr);  // nothing buffered is written twice, by a child too
   for (int w = 0; w < n_workers; ++w) {
     int to_child[2], from_child[2];
     if (pipe2(to_child, O_CLOEXEC) != 0 || pipe2(from_child, O_CLOEXEC) != 0)
       throw std::runtime_error("cannot create a pipe to a worker");
+    if (in_process) {
+      WorkerChild& c = children[static_cast<size_t>(w)];
+      c.thread = std::thread(ServeJobs, to_child[0], from_child[1], std::cref(jobs),
+                             std::cref(settings), work_dir / fmt::format("w{}", w));
+      c.jobs_fd = to_child[1];
+      c.results_fd = from_child[0];
+      continue;
+    }
     const pid_t pid = fork();
     if (pid < 0) throw std::runtime_error("cannot start a worker process");
     if (pid == 0) {
@@ -596,14 +632,27 @@ void RunPendingJobs(const fs::path& dir, const std::vector<CompareJob>& jobs,
                           OpenAppend(dir / "failures.csv", "index,command,error")};
   const int n_workers = std::max(1, std::min<int>(workers, static_cast<int>(pending.size())));
   std::vector<WorkerChild> children = StartWorkers(n_workers, jobs, settings, work_dir);
-  StreamDispatch(jobs, settings, pending, stop, progress, files, report).Run(children);
+  try {
+    StreamDispatch(jobs, settings, pending, stop, progress, files, report).Run(children);
+  } catch (...) {
+    for (WorkerChild& c : children)
+      if (c.thread.joinable()) {  // no more jobs: it ends after its stream
+        if (c.jobs_fd >= 0) ::close(c.jobs_fd);
+        c.jobs_fd = -1;
+        c.thread.join();
+      }
+    throw;
+  }
   report.interrupted = static_cast<bool>(stop);
   for (WorkerChild& c : children)
     if (c.jobs_fd >= 0) ::close(c.jobs_fd);
-  if (report.interrupted) EndWorkers(children);
+  // A worker thread ends after its stream (it cannot be killed).
+  const bool processes = !children.empty() && children.front().pid > 0;
+  if (report.interrupted && processes) EndWorkers(children);
   for (WorkerChild& c : children) {
     int status = 0;
-    ::waitpid(c.pid, &status, 0);
+    if (c.pid > 0) ::waitpid(c.pid, &status, 0);
+    if (c.thread.joinable()) c.thread.join();
     ::close(c.results_fd);
   }
   std::fclose(files.rows);

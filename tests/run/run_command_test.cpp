@@ -117,6 +117,8 @@ TEST(RunCommand, EveryPolicyRunsSafelyAtPlanStepOne) {
     if (!line.empty()) policies.push_back(line);
   EXPECT_GE(policies.size(), 6u) << names.output;
   for (const std::string& name : policies) {
+    // python runs a Python callable it is named with: python/tests/test_policy.py.
+    if (name == "python") continue;
     // bestseq's and combined's searches capped, so that the test stays quick under the
     // sanitizers (combined solves one joint NLP per order).
     // cml runs the scenario's policy_file (the shipped Sim-2 policy), cmlcen
