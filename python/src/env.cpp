@@ -132,6 +132,21 @@ struct EpisodeEnd {
   std::vector<double> rewards, rewards_at_end;
 };
 
+// robots.csv's and phases.csv's records (RunRecords) without the
+// trajectories, which an episode does not hand out (the most of its rows).
+class EpisodeRecords final : public RunObserver {
+ public:
+  void OnStart(const RunStart& start) override { records.OnStart(start); }
+  void OnCoordination(double t, const CoordinationStats& stats) override {
+    records.OnCoordination(t, stats);
+  }
+  void OnCollision(const WorldCollision& collision) override { records.OnCollision(collision); }
+  void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override {
+    records.OnFinish(robots, result);
+  }
+  RunRecords records;
+};
+
 // One episode: its run on the worker, which alternates with the agent.
 class Episode final : public PrecedencePolicy, public RunObserver {
  public:
@@ -201,7 +216,7 @@ class Episode final : public PrecedencePolicy, public RunObserver {
   volatile std::sig_atomic_t interrupted_ = 0;
   PreparedRun run_;
   std::unique_ptr<PrecedencePolicy> reference_;
-  RunRecords records_;
+  EpisodeRecords records_;
   std::mutex mutex_;
   std::condition_variable changed_;
   Turn turn_ = Turn::kWorker;  // under mutex_
@@ -280,8 +295,8 @@ void Episode::OnFinish(const std::map<int, RobotRecord>& robots, const RunResult
 void Episode::Work() {
   try {
     Execute(run_, {this, &records_});
-    end_.robots = std::move(records_.robots);
-    end_.phases = std::move(records_.phases);
+    end_.robots = std::move(records_.records.robots);
+    end_.phases = std::move(records_.records.phases);
   } catch (const EpisodeStopped&) {  // NOLINT(bugprone-empty-catch): the env ended it
   } catch (...) {
     error_ = std::current_exception();
