@@ -150,7 +150,9 @@ class CrossingOrderEnv:
         self._last_view = view
         return self._observation(view), self._info(view)
 
-    def _begin_step(self, action):
+    def _checked_action(self, action):
+        """The action as float64, refused (as the native submit would) before
+        any stream of a vector env is given its own."""
         if self._state == "new":
             raise ValueError("step(): before reset()")
         if self._state == "closed":
@@ -158,14 +160,25 @@ class CrossingOrderEnv:
         if self._state == "ended":
             raise ValueError("step(): the episode has ended; call reset()")
         a = _action(action, self.n_r)
+        if a.shape != (self.n_r,):
+            raise ValueError(f"action: expected shape ({self.n_r},) (N_r indices), got {a.shape}")
+        real = a[:self._last_view["n_real"]]
+        if not np.isfinite(real).all():
+            i = int(np.flatnonzero(~np.isfinite(real))[0])
+            raise ValueError(f"action[{i}]: {real[i]} for a real robot (the first {len(real)} "
+                             f"entries must be finite)")
+        return a
+
+    def _begin_step(self, action):
         if not self._empty:
-            self._native.submit(a)
+            self._native.submit(action)
 
     def _finish_step(self):
         if self._empty:  # a stream without a phase: it ends at its first step
             view, reward = self._last_view, 0.0
         else:
             view = self._native.view()
+            self._last_view = view
             reward = float(view["reward"])
         self._return += reward
         info = self._info(view)
@@ -218,7 +231,7 @@ class CrossingOrderEnv:
         the reward of this one (info["reward_terms"]: each robot's term,
         info["coordinated"]: which began their coordinated phase), and at the
         stream's end truncated=True."""
-        self._begin_step(action)
+        self._begin_step(self._checked_action(action))
         self._wait()
         return self._finish_step()
 
@@ -293,7 +306,7 @@ class VectorCrossingOrderEnv:
         seed = _seed("reset(): seed", seed)
         for i, e in enumerate(self.envs):
             e._begin_reset((seed + i) & _MAX_SEED)
-        _intman._EnvStream.wait(self._natives)
+        self._wait(self._natives)
         results = [e._finish_reset() for e in self.envs]
         return self._stack([o for o, _ in results]), [i for _, i in results]
 
@@ -306,15 +319,16 @@ class VectorCrossingOrderEnv:
         if a.shape != (self.num_envs, self.n_r):
             raise ValueError(f"step(): actions: expected shape ({self.num_envs}, {self.n_r}), "
                              f"got {a.shape}")
-        for i, e in enumerate(self.envs):
-            e._begin_step(a[i])
-        _intman._EnvStream.wait(self._natives)
+        checked = [e._checked_action(a[i]) for i, e in enumerate(self.envs)]
+        for e, action in zip(self.envs, checked):
+            e._begin_step(action)
+        self._wait(self._natives)
         results = [list(e._finish_step()) for e in self.envs]
         ended = [i for i, r in enumerate(results) if r[3]]
         for i in ended:
             e = self.envs[i]
             e._begin_reset((e._seed + self.num_envs) & _MAX_SEED)
-        _intman._EnvStream.wait([self._natives[i] for i in ended])
+        self._wait([self._natives[i] for i in ended])
         for i in ended:
             obs, info = self.envs[i]._finish_reset()
             info["final_observation"], info["final_info"] = results[i][0], results[i][4]
@@ -323,6 +337,15 @@ class VectorCrossingOrderEnv:
                 np.array([r[1] for r in results], dtype=np.float64),
                 np.array([r[2] for r in results], dtype=bool),
                 np.array([r[3] for r in results], dtype=bool), [r[4] for r in results])
+
+    def _wait(self, natives):
+        try:
+            _intman._EnvStream.wait(natives)
+        except BaseException:  # Ctrl-C or a run's error: every stream is reset
+            for e in self.envs:
+                e._native.close()
+                e._state = "new" if e._state != "closed" else "closed"
+            raise
 
     def close(self):
         for e in self.envs:

@@ -62,6 +62,10 @@ def test_spaces_shapes_and_bounds():
         assert info["robot_ids"].dtype == np.int64 and len(info["robot_ids"]) == n
         assert info["t"] == pytest.approx(6.0 * info["k"])
     assert all(isinstance(r, float) for r in rewards)
+    # (14)'s terms: r_i progress / n for V_c, -r_max distance^2 / n for the others.
+    for reward, info in zip(rewards, infos[1:]):
+        assert math.fsum(info["reward_terms"]) == pytest.approx(reward, rel=1e-12, abs=1e-12)
+        assert info["coordinated"].dtype == bool
     last = infos[-1]
     assert observations[-1]["mask"].sum() == 0 and last["n_real"] == 0
     assert last["summary"]["scenario"] == "sim-2" and last["summary"]["duration_s"] == 60.0
@@ -163,6 +167,21 @@ def test_the_vector_env_steps_each_stream_as_a_single_env():
             assert (r, truncated) == (reward, ended)
             assert np.array_equal(obs["features"], features)
             running = not truncated
+
+
+def test_a_bad_action_of_one_stream_steps_none():
+    vec = intman.VectorCrossingOrderEnv(2, "sim-2", **ENV)
+    obs, infos = vec.reset(seed=1)
+    actions = np.zeros((2, 76))
+    actions[1, 0] = math.nan
+    with pytest.raises(ValueError, match=r"action\[0\]"):
+        vec.step(actions)
+    obs2, rewards, _, _, infos2 = vec.step(np.zeros((2, 76)))  # the phases observed above
+    single = intman.CrossingOrderEnv("sim-2", **ENV)
+    for i in range(2):
+        single.reset(seed=1 + i)
+        o, r, _, _, _ = single.step(np.zeros(76))
+        assert r == rewards[i] and np.array_equal(o["features"], obs2["features"][i])
 
 
 def tasks():
