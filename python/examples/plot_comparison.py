@@ -57,13 +57,17 @@ def label(policy):
 def plot(tables, scenario, png):
     rows = tables[tables["scenario"] == scenario]
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
-    for policy in dict.fromkeys(rows["policy"]):  # first-seen order
+    policies = list(dict.fromkeys(rows["policy"]))  # first-seen order
+    # Each policy's points a little apart along the rate, so that the intervals show.
+    span = np.ptp(rows["rate"]) if len(rows) else 0.0
+    step = 0.012 * (span if span > 0 else 0.1)
+    for i, policy in enumerate(policies):
         r = np.sort(rows[rows["policy"] == policy], order="rate")
-        ax.errorbar(r["rate"], r["objective_mean"], yerr=r["objective_ci95"], marker="o",
-                    capsize=3, label=label(policy))
+        ax.errorbar(r["rate"] + (i - (len(policies) - 1) / 2) * step, r["objective_mean"],
+                    yerr=r["objective_ci95"], marker="o", capsize=3, label=label(policy))
     ax.set_xlabel("arrival rate [robots/lane/s]")
     ax.set_ylabel("mean objective J [m]")
-    ax.set_title(f"{scenario}: J against rate (95 % intervals)")
+    ax.set_title(f"{os.path.basename(scenario)}: J against rate (95 % intervals)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
     fig.tight_layout()
@@ -90,11 +94,12 @@ def main(argv=None):
     png = args.png or os.path.join(directory or ".", "comparison.png")
     scenarios = list(dict.fromkeys(tables["scenario"]))
     for scenario in scenarios:
-        target = png if len(scenarios) == 1 else f"{os.path.splitext(png)[0]}_{scenario}.png"
+        stem = os.path.splitext(os.path.basename(scenario))[0]
+        target = png if len(scenarios) == 1 else f"{os.path.splitext(png)[0]}_{stem}.png"
         plot(tables, scenario, target)
         print(f"wrote {target}")
     for r in tables:
-        print(f"  {r['scenario']} {label(r['policy']):28s} rate {r['rate']:<5g} "
+        print(f"  {os.path.basename(r['scenario'])} {label(r['policy']):28s} rate {r['rate']:<5g} "
               f"J {r['objective_mean']:8.1f} +- {r['objective_ci95']:.1f} m ({r['streams']} streams)")
     return 0
 
