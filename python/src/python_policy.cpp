@@ -259,18 +259,21 @@ py::array FeatureArray(const std::vector<FeatureVector>& features) {
 // ---- the per-call limit ----
 
 // Ends a Python call that runs past its limit: a thread that looks a few
-// times per limit, and when a call is still running past it, takes the GIL
-// (which the looping Python code gives up every few milliseconds) and
-// raises TimeoutError inside it (PyThreadState_SetAsyncExc). A call costs
-// two atomic stores and a clock reading, no wake-up.
+// times per limit (at least every 100 ms), and when a call is still running
+// past it, takes the GIL (which the looping Python code gives up every few
+// milliseconds) and raises TimeoutError inside it (PyThreadState_SetAsyncExc);
+// KeyboardInterrupt when the program's interrupt flag is set (intman run's
+// SIGINT, which Python's handlers do not see there). A call costs two
+// atomic stores and a clock reading, no wake-up.
 class Watchdog {
  public:
-  explicit Watchdog(double timeout_s)
+  Watchdog(double timeout_s, const volatile std::sig_atomic_t* interrupted)
       : timeout_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
             std::chrono::duration<double>(timeout_s))),
         poll_(std::clamp(timeout_ / 10,
                          std::chrono::steady_clock::duration(std::chrono::milliseconds(5)),
-                         std::chrono::steady_clock::duration(std::chrono::seconds(1)))) {}
+                         std::chrono::steady_clock::duration(std::chrono::milliseconds(100)))),
+        interrupted_(interrupted) {}
   Watchdog(const Watchdog&) = delete;
   Watchdog& operator=(const Watchdog&) = delete;
   // Without the GIL (the thread may be waiting for it).
@@ -295,10 +298,10 @@ class Watchdog {
   // TimeoutError not yet raised is withdrawn).
   bool End() {
     in_call_ = false;
-    if (!timed_out_) return false;
-    timed_out_ = false;
+    if (!fired_) return false;
+    fired_ = false;
     PyThreadState_SetAsyncExc(caller_, nullptr);
-    return true;
+    return timed_out_.exchange(false);
   }
 
  private:
@@ -309,12 +312,15 @@ class Watchdog {
       if (stop_ || !in_call_) continue;
       const uint64_t call = call_;
       const auto since = std::chrono::steady_clock::now().time_since_epoch().count() - started_;
-      if (std::chrono::steady_clock::duration(since) < timeout_) continue;
+      const bool interrupt = interrupted_ && *interrupted_;
+      if (!interrupt && std::chrono::steady_clock::duration(since) < timeout_) continue;
       lock.unlock();
       const PyGILState_STATE gil = PyGILState_Ensure();
-      if (in_call_ && call_ == call && !timed_out_) {  // the same call, still running
-        timed_out_ = true;
-        PyThreadState_SetAsyncExc(caller_, PyExc_TimeoutError);
+      if (in_call_ && call_ == call && !fired_) {  // the same call, still running
+        fired_ = true;
+        timed_out_ = !interrupt;
+        PyThreadState_SetAsyncExc(caller_,
+                                  interrupt ? PyExc_KeyboardInterrupt : PyExc_TimeoutError);
       }
       PyGILState_Release(gil);
       lock.lock();
@@ -322,7 +328,8 @@ class Watchdog {
   }
 
   const std::chrono::steady_clock::duration timeout_, poll_;
-  std::atomic<bool> in_call_{false}, timed_out_{false};
+  const volatile std::sig_atomic_t* interrupted_;
+  std::atomic<bool> in_call_{false}, fired_{false}, timed_out_{false};
   std::atomic<uint64_t> call_{0};
   std::atomic<std::chrono::steady_clock::rep> started_{0};
   std::atomic<unsigned long> caller_{0};
@@ -337,8 +344,13 @@ class Watchdog {
 class PythonPolicy final : public PrecedencePolicy {
  public:
   // With the GIL.
-  PythonPolicy(std::string label, py::object target, double timeout_s)
-      : label_(std::move(label)), timeout_s_(timeout_s), target_(std::move(target)) {}
+  PythonPolicy(std::string label, py::object target, double timeout_s,
+               const volatile std::sig_atomic_t* interrupted)
+      : label_(std::move(label)),
+        timeout_s_(timeout_s),
+        target_(std::move(target)),
+        interrupted_(interrupted),
+        watchdog_(std::make_unique<Watchdog>(timeout_s, interrupted)) {}
   PythonPolicy(const PythonPolicy&) = delete;
   PythonPolicy& operator=(const PythonPolicy&) = delete;
   ~PythonPolicy() override {
@@ -371,7 +383,8 @@ class PythonPolicy final : public PrecedencePolicy {
   py::object target_;  // the callable, or the object's precedence method
   py::object geometry_;
   const Geometry* geometry_of_ = nullptr;
-  std::unique_ptr<Watchdog> watchdog_ = std::make_unique<Watchdog>(timeout_s_);
+  const volatile std::sig_atomic_t* interrupted_;
+  std::unique_ptr<Watchdog> watchdog_;
 };
 
 py::object PythonPolicy::Snapshot(const CoordinationSnapshot& s) {
@@ -406,9 +419,9 @@ std::vector<double> PythonPolicy::Indices(const CoordinationSnapshot& s) {
     PyObject* cause = nullptr;
     const bool interrupt = !result && PyErr_ExceptionMatches(PyExc_KeyboardInterrupt);
     const std::string error = result ? "" : TakeError(&cause);
-    if (interrupt) {  // Ctrl-C under the module: the run stops as on SIGINT
+    if (interrupt) {  // Ctrl-C (the module's, or the program's flag): the run stops
       Py_XDECREF(cause);
-      throw Interrupted(SIGINT);
+      throw Interrupted(interrupted_ && *interrupted_ ? static_cast<int>(*interrupted_) : SIGINT);
     }
     if (timed_out)
       Fail(s, fmt::format("took longer than timeout_s = {:g} s", timeout_s_),
@@ -542,7 +555,8 @@ py::object Target(py::object found, const std::string& label) {
   return found;
 }
 
-std::unique_ptr<PrecedencePolicy> MakePythonPolicy(const PolicySpec& spec, const PolicyContext&) {
+std::unique_ptr<PrecedencePolicy> MakePythonPolicy(const PolicySpec& spec,
+                                                   const volatile std::sig_atomic_t* interrupted) {
   const auto path = spec.parameters.find(kPathPolicyParameter);
   if (path == spec.parameters.end())
     throw PythonPolicyError(
@@ -554,12 +568,12 @@ std::unique_ptr<PrecedencePolicy> MakePythonPolicy(const PolicySpec& spec, const
   EnsureInterpreter();
   const py::gil_scoped_acquire gil;
   return std::make_unique<PythonPolicy>(label, Target(Lookup(path->second, label), label),
-                                        timeout_s);
+                                        timeout_s, interrupted);
 }
 
 }  // namespace
 
-PolicyEntry PythonPolicyEntry() {
+PolicyEntry PythonPolicyEntry(const volatile std::sig_atomic_t* interrupted) {
   PolicyEntry e;
   e.name = kPathPolicyName;
   e.description =
@@ -567,7 +581,9 @@ PolicyEntry PythonPolicyEntry() {
       "precedence()) given the snapshot, returning the indices";
   e.parameters = {{kPathPolicyParameter, "the dotted path MODULE.FUNCTION (written first, no key)"},
                   {"timeout_s", "the limit of one call [s] (default 10)"}};
-  e.make = MakePythonPolicy;
+  e.make = [interrupted](const PolicySpec& spec, const PolicyContext&) {
+    return MakePythonPolicy(spec, interrupted);
+  };
   e.in_process = true;
   return e;
 }

@@ -7,6 +7,7 @@
 // embeds the interpreter, started at the first python policy); it links no
 // libpython itself. The controller knows nothing of it: the composition root
 // adds the entry (AddBuiltinPolicy).
+#include <csignal>
 #include <memory>
 #include <string>
 
@@ -25,7 +26,9 @@ namespace intman::python {
 // Python (RegisterPolicyObject) is found by its label first. Starts the
 // interpreter when none runs (the intman program): the current directory
 // first on sys.path, Python's signal handlers not installed (intman's stay).
-PolicyEntry PythonPolicyEntry();
+// `interrupted` (the program's SIGINT flag; null: none) ends a call that
+// runs when it is set, as an interrupt of the run.
+PolicyEntry PythonPolicyEntry(const volatile std::sig_atomic_t* interrupted = nullptr);
 
 // A phase the Python policy failed at, or its callable that could not be
 // made: one line naming the policy (and the phase). An InputError, so that

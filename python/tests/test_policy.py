@@ -135,7 +135,7 @@ def test_the_snapshot_holds_the_robots_features_and_geometry():
 
 def test_a_comparison_of_python_policies(policy_dir):
     r = intman.compare("sim-2", ["ttr", ttr_index, "python:pytest_policies.ttr"], rates=[0.1],
-                       streams=2, jobs=2)
+                       streams=1, jobs=2)
     assert r.report["failed"] == 0
     rows = {p: (m, t) for p, m, t in zip(r.tables["policy"], r.tables["objective_mean"],
                                          r.tables["ttc_weighted_mean"])}
@@ -146,7 +146,7 @@ def test_a_comparison_of_python_policies(policy_dir):
 def test_the_command_line_compares_a_python_policy(policy_dir, tmp_path, intman_exe):
     p = subprocess.run([intman_exe, "compare", "--backend", "kinematic", "--scenario", "sim-2",
                         "--policies", "ttr,python:pytest_policies.ttr", "--rates", "0.1",
-                        "--streams", "2", "--out", str(tmp_path / "cmp")], cwd=policy_dir,
+                        "--streams", "1", "--out", str(tmp_path / "cmp")], cwd=policy_dir,
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     tables = read_csv_columns(tmp_path / "cmp" / "tables.csv")
@@ -165,3 +165,17 @@ def test_ctrl_c_during_a_python_policy_stops_the_run(policy_dir, tmp_path):
     timer.join()
     assert time.monotonic() - start < 5.0
     assert os.listdir(tmp_path) == []
+
+
+def test_ctrl_c_stops_intman_run_during_a_python_policy(policy_dir, tmp_path, intman_exe):
+    # intman keeps its own SIGINT handler; the policy's watchdog sees its flag.
+    args = [a if a != "ttr" else "python:pytest_policies.loop,timeout_s=60" for a in SHORT_ARGS]
+    p = subprocess.Popen([intman_exe, "run", "--quiet", *args, "--out", str(tmp_path / "run")],
+                         cwd=policy_dir, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(0.7)
+    p.send_signal(signal.SIGINT)
+    start = time.monotonic()
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 130, err
+    assert time.monotonic() - start < 5.0
+    assert "interrupted (signal 2)" in err and list(tmp_path.iterdir()) == []

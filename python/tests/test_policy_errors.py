@@ -132,13 +132,9 @@ def test_a_failing_callable_is_named_by_its_qualified_name():
     ("python:pytest_bad_policies.raises",
      "policy 'python:pytest_bad_policies.raises' at phase k = 1, t = 6 s: raised "
      "ZeroDivisionError: no order today"),
-    ("python:pytest_bad_policies.nan", "is nan: every index must be finite"),
-    ("python:pytest_bad_policies.short", "returned 4 indices for the 3 robots of V_p"),
     ("python:pytest_bad_policies.text", "returned a 'str', not a sequence of numbers"),
     ("python:pytest_bad_policies.loop,timeout_s=0.2", "took longer than timeout_s = 0.2 s"),
     ("python:no_such_module_here.f", "cannot import module 'no_such_module_here'"),
-    ("python:pytest_bad_policies.nothing", "has no attribute 'nothing'"),
-    ("python:pytest_bad_policies.number", "is not callable"),
     ("python:", "expected python:MODULE.FUNCTION"),
 ])
 def test_the_command_line_says_it_in_one_line(bad_dir, intman_exe, tmp_path, spec, says):

@@ -625,7 +625,7 @@ bool RefusedUnknownCommand(CLI::App& app, int argc, char** argv) {
 // that says why there are none.
 PolicyEntry PythonPolicies() {
 #ifdef INTMAN_HAVE_PYTHON
-  return python::PythonPolicyEntry();
+  return python::PythonPolicyEntry(&g_interrupted);
 #else
   PolicyEntry e;
   e.name = kPathPolicyName;
