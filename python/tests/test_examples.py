@@ -5,13 +5,12 @@ example draws a PNG from a comparison it runs and from one it reads."""
 
 import json
 import os
-import pathlib
 import subprocess
 import sys
 
 import pytest
 
-from conftest import INTMAN, ROOT, intman_cli
+from conftest import ROOT, intman_cli
 
 EXAMPLES = ROOT / "python" / "examples"
 
@@ -61,15 +60,23 @@ def test_exported_policy_runs_in_cpp(learned, tmp_path):
     assert summary["policy"].startswith("cml") and summary["robots_exited"] > 0
 
 
-def test_plot_example_runs_and_reads_a_comparison(learned, tmp_path):
+def test_plot_example_runs_and_reads_a_comparison(tmp_path):
     pytest.importorskip("matplotlib", reason="the plot example needs matplotlib "
                                              "(python3-matplotlib)")
-    out, _ = learned
+    ran = tmp_path / "ran"
+    run_example("plot_comparison.py", "--policies", "fcfs,ttr", "--rates", "0.15,0.2",
+                "--streams", "1", "--jobs", "1", "--out", str(ran))
     png = tmp_path / "read.png"
+    stdout = run_example("plot_comparison.py", "--from", str(ran), "--png", str(png))
+    assert stdout.count(" J ") == 4, stdout  # 2 policies x 2 rates
+    for p in (ran / "comparison.png", png):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p
+
+
+def test_plot_example_reads_the_learning_examples_comparison(learned, tmp_path):
+    pytest.importorskip("matplotlib", reason="the plot example needs matplotlib")
+    out, _ = learned
+    png = tmp_path / "learned.png"
     stdout = run_example("plot_comparison.py", "--from", str(out / "compare"), "--png", str(png))
     assert "cml (policy.json)" in stdout and "cml (untrained.policy.json)" in stdout
-    ran = tmp_path / "ran"
-    run_example("plot_comparison.py", "--policies", "fcfs,ttr", "--rates", "0.2", "--streams",
-                "1", "--jobs", "1", "--out", str(ran))
-    for p in (png, ran / "comparison.png"):
-        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
