@@ -2,9 +2,10 @@
 sim-2 streams (300 s) acted on by ttr's indices (reference_action), and the
 same streams run by intman.run(policy="ttr") in C++ alone (summary.json's
 wall_time_s: the run loop, without the network's loading, which an env does
-once), interleaved, each the best of --repeat tries (a shared machine is
-noisy). The difference per step is the env's own cost: the hand-over between
-the worker and the agent, the arrays, the episode's start.
+once; it also records the trajectories, which an env does not), interleaved,
+each the best of --repeat tries (a shared machine is noisy). "Python" is the
+time of a step outside the wait for the worker: the arrays, the dicts, the
+checks.
 
     PYTHONPATH=build/python taskset -c 0 python3 bench/env_steps.py
     PYTHONPATH=build/python python3 bench/env_steps.py --rates 0.2 --vector 2
@@ -19,13 +20,25 @@ import intman
 
 
 def env_stream(env, seed):
+    """Steps, seconds, seconds outside the wait for the worker."""
+    waited = [0.0]
+    wait = env._wait
+
+    def timed_wait():
+        t = time.perf_counter()
+        wait()
+        waited[0] += time.perf_counter() - t
+
+    env._wait = timed_wait
     start, steps = time.perf_counter(), 0
     _, info = env.reset(seed=seed)
     while True:
         _, _, _, truncated, info = env.step(info["reference_action"])
         steps += 1
         if truncated:
-            return steps, time.perf_counter() - start
+            elapsed = time.perf_counter() - start
+            env._wait = wait
+            return steps, elapsed, elapsed - waited[0]
 
 
 def run_stream(rate, seed):
@@ -55,15 +68,16 @@ def main():
     for rate in a.rates:
         env = intman.CrossingOrderEnv("sim-2", rate=rate, reward=a.reward,
                                       reference_policy="ttr")
-        steps = env_s = run_s = 0
+        steps = env_s = python_s = run_s = 0
         for seed in range(1, a.streams + 1):
             tries = [(env_stream(env, seed), run_stream(rate, seed)) for _ in range(a.repeat)]
-            steps += tries[0][0][0]
-            env_s += min(t[0][1] for t in tries)
+            best = min(tries, key=lambda t: t[0][1])[0]
+            steps += best[0]
+            env_s += best[1]
+            python_s += best[2]
             run_s += min(t[1] for t in tries)
-        print(f"rate {rate}: {steps} steps in {env_s:.3f} s = {steps / env_s:.0f} steps/s; "
-              f"intman.run alone {run_s:.3f} s; the env's own cost "
-              f"{(env_s - run_s) / steps * 1e6:.0f} us/step")
+        print(f"rate {rate}: {steps} steps in {env_s:.3f} s = {steps / env_s:.0f} steps/s "
+              f"(Python {python_s / steps * 1e6:.0f} us/step); intman.run alone {run_s:.3f} s")
         if a.vector:
             print(f"  vector env of {a.vector}: "
                   f"{vector_steps_per_s(rate, a.vector, 300):.0f} steps/s in all")
