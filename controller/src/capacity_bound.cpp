@@ -74,7 +74,7 @@ std::vector<int> Ids(const Geometry& g, const Set& positions) {
   return ids;
 }
 
-// h_q and τ_q of §11.4 for every lane, in the geometry's order.
+// h_q and τ_q (docs/design.md §11.4) for every lane, in the geometry's order.
 std::vector<LaneCapacity> LaneTimes(const Geometry& g, const std::vector<LaneRobots>& robots) {
   std::map<int, LaneRobots> by_lane;
   for (const LaneRobots& r : robots) by_lane[r.lane] = r;

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include "compare/compare_mpi.hpp"
 #include "compare/compare_runner.hpp"
 #include "compare/compare_tables.hpp"
+#include "run/scenario_capacity.hpp"
 #include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
@@ -72,9 +74,11 @@ std::vector<std::string> SplitList(const std::string& text, const char* option) 
 
 // Prints the tables of the comparison in `out` to stdout.
 void PrintTables(const std::string& out, const std::string& base) {
-  std::cout << fmt::format("{:<14} {:<12} {:>6} {:>7} {:>22} {:>18} {:>19} {:>19} {:>10}\n",
-                           "scenario", "policy", "rate", "streams", "J [m]", "weighted TTC [s]",
-                           fmt::format("E(p) vs {} %", base), "B(p) %", "collisions");
+  std::cout << fmt::format(
+      "{:<14} {:<12} {:>6} {:>7} {:>22} {:>18} {:>19} {:>19} {:>10} {:>16} {:>11} {:>11}\n",
+      "scenario", "policy", "rate", "streams", "J [m]", "weighted TTC [s]",
+      fmt::format("E(p) vs {} %", base), "B(p) %", "collisions", "thr. [robots/s]", "of capacity",
+      "of eq. flow");
   std::vector<StreamRow> rows;
   {
     std::ifstream in(std::filesystem::path(out) / "streams.csv");
@@ -82,13 +86,21 @@ void PrintTables(const std::string& out, const std::string& base) {
     std::getline(in, line);
     while (std::getline(in, line)) rows.push_back(StreamRow::FromCsv(line));
   }
-  for (const TableRow& t : Tabulate(rows, base))
+  std::vector<std::string> scenarios;
+  for (const StreamRow& r : rows)
+    if (std::find(scenarios.begin(), scenarios.end(), r.scenario) == scenarios.end())
+      scenarios.push_back(r.scenario);
+  for (const TableRow& t : Tabulate(rows, base, ScenarioCapacities(scenarios)))
     std::cout << fmt::format(
         "{:<14} {:<12} {:>6} {:>7} {:>11.2f} ± {:<8.2f} {:>8.2f} ± {:<7.2f} {:>8.2f} ± {:<8.2f} "
-        "{:>8.2f} ± {:<8.2f} {:>10}\n",
+        "{:>8.2f} ± {:<8.2f} {:>10} {:>16.4f} {:>11} {:>11}\n",
         t.scenario, t.policy, t.rate >= 0 ? fmt::format("{}", t.rate) : "own", t.streams,
         t.objective_mean, t.objective_ci95, t.ttc_mean, t.ttc_ci95, t.e_mean, t.e_ci95, t.b_mean,
-        t.b_ci95, t.world_collisions);
+        t.b_ci95, t.world_collisions, t.throughput_mean,
+        t.capacity > 0 ? fmt::format("{:.3f}", t.throughput_fraction_of_capacity) : "",
+        t.equal_flow_capacity > 0
+            ? fmt::format("{:.3f}", t.throughput_fraction_of_equal_flow_capacity)
+            : "");
   std::cout << fmt::format("-> {}/tables.csv, {}/streams.csv\n", out, out);
 }
 

@@ -7,7 +7,6 @@
 //   intman compare   compare policies over scenarios, rates and streams
 //   intman optgap    bestseq against combined optimization (paper Table 2, Fig. 5)
 //   intman capacity  the capacity bound of a junction and its robots
-//   intman capacity  the capacity bound of a junction and its robots
 //   intman mocap dump  the NatNet messages of a packet capture as JSON lines
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
 #include <fmt/format.h>
@@ -24,7 +23,6 @@
 #include <string>
 
 #include "app/builtin_worlds.hpp"
-#include "cli/capacity_command.hpp"
 #include "cli/capacity_command.hpp"
 #include "cli/compare_command.hpp"
 #include "cli/mocap_command.hpp"
@@ -660,7 +658,6 @@ int Main(int argc, char** argv) {
   const CompareCommand compare_cmd = AddCompareCommand(app, worlds);
   const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
   const CapacityCommand capacity_cmd = AddCapacityCommand(app);
-  const CapacityCommand capacity_cmd = AddCapacityCommand(app);
   const MocapCommand mocap_cmd = AddMocapCommand(app);
 
   if (RefusedUnknownCommand(app, argc, argv)) return 2;
@@ -689,7 +686,6 @@ int Main(int argc, char** argv) {
   if (*render_cmd.app) return render_cmd.run();
   if (*compare_cmd.app) return compare_cmd.run();
   if (*optgap_cmd.app) return optgap_cmd.run();
-  if (*capacity_cmd.app) return capacity_cmd.run();
   if (*capacity_cmd.app) return capacity_cmd.run();
   if (*mocap_cmd.app) return mocap_cmd.run();
   return Run(o.Config(), worlds);

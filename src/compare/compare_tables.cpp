@@ -50,7 +50,8 @@ double ConfidenceHalfWidth95(const std::vector<double>& values) {
   return StudentT975(static_cast<int>(n - 1)) * sd / std::sqrt(static_cast<double>(n));
 }
 
-std::vector<TableRow> Tabulate(const std::vector<StreamRow>& rows, const std::string& base_policy) {
+std::vector<TableRow> Tabulate(const std::vector<StreamRow>& rows, const std::string& base_policy,
+                               const ScenarioCapacityMap& capacity) {
   using Cell = std::tuple<std::string, double, std::string>;  // scenario, rate, policy
   std::map<Cell, std::vector<const StreamRow*>> cells;
   std::map<std::tuple<std::string, double, int>, const StreamRow*> base;  // scenario, rate, stream
@@ -95,6 +96,12 @@ std::vector<TableRow> Tabulate(const std::vector<StreamRow>& rows, const std::st
     t.e_ci95 = ConfidenceHalfWidth95(e);
     t.b_mean = Mean(b);
     t.b_ci95 = ConfidenceHalfWidth95(b);
+    if (const auto c = capacity.find(t.scenario); c != capacity.end()) {
+      t.capacity = c->second.capacity;
+      t.throughput_fraction_of_capacity = t.throughput_mean / t.capacity;
+      t.equal_flow_capacity = c->second.equal_flow_capacity;
+      t.throughput_fraction_of_equal_flow_capacity = t.throughput_mean / t.equal_flow_capacity;
+    }
     out.push_back(t);
   }
   return out;
@@ -104,22 +111,26 @@ std::string TablesCsvHeader() {
   return "scenario,policy,rate,streams,failed,objective_mean,objective_ci95,ttc_weighted_mean,"
          "ttc_weighted_ci95,throughput_mean,throughput_ci95,paired_streams,E_percent_mean,"
          "E_percent_ci95,B_percent_mean,B_percent_ci95,check_violations,world_collisions,"
-         "solver_failures";
+         "solver_failures,capacity,throughput_fraction_of_capacity,equal_flow_capacity,"
+         "throughput_fraction_of_equal_flow_capacity";
 }
 
 std::string ToCsv(const TableRow& t) {
-  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t.scenario,
-                     t.policy, t.rate >= 0 ? Exact(t.rate) : std::string(), t.streams, t.failed,
-                     Exact(t.objective_mean), Exact(t.objective_ci95), Exact(t.ttc_mean),
+  const auto known = [](double v) { return v >= 0 ? Exact(v) : std::string(); };
+  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                     t.scenario, t.policy, t.rate >= 0 ? Exact(t.rate) : std::string(), t.streams,
+                     t.failed, Exact(t.objective_mean), Exact(t.objective_ci95), Exact(t.ttc_mean),
                      Exact(t.ttc_ci95), Exact(t.throughput_mean), Exact(t.throughput_ci95),
                      t.paired, Exact(t.e_mean), Exact(t.e_ci95), Exact(t.b_mean), Exact(t.b_ci95),
-                     t.check_violations, t.world_collisions, t.solver_failures);
+                     t.check_violations, t.world_collisions, t.solver_failures, known(t.capacity),
+                     known(t.throughput_fraction_of_capacity), known(t.equal_flow_capacity),
+                     known(t.throughput_fraction_of_equal_flow_capacity));
 }
 
 void WriteTables(const std::vector<StreamRow>& rows, const std::string& base_policy,
-                 const std::filesystem::path& file) {
+                 const std::filesystem::path& file, const ScenarioCapacityMap& capacity) {
   std::string text = TablesCsvHeader() + "\n";
-  for (const TableRow& t : Tabulate(rows, base_policy)) text += ToCsv(t) + "\n";
+  for (const TableRow& t : Tabulate(rows, base_policy, capacity)) text += ToCsv(t) + "\n";
   const std::filesystem::path partial =
       file.parent_path() / fmt::format(".{}.partial", file.filename().string());
   WriteTextFile(partial, text);

@@ -108,6 +108,9 @@ TEST(Compare, EveryRowIsWhatIntmanRunGivesAndPassesTheChecker) {
   EXPECT_EQ(std::count(tables.begin(), tables.end(), '\n'), 1 + 3 * 2);
   EXPECT_NE(tables.find((dir / "short.toml").string() + ",ttr,0.08,3,0,"), std::string::npos)
       << tables;
+  // The capacity columns (docs/design.md §11.4): the scenario's bound, on every row.
+  EXPECT_EQ(tables.substr(0, tables.find('\n')), TablesCsvHeader());
+  EXPECT_EQ(tables.find(",,\n"), std::string::npos) << tables;
   for (const TableRow& t : Tabulate(rows, "ttr")) {
     EXPECT_EQ(t.streams, 3);
     EXPECT_EQ(t.paired, 3);
@@ -378,6 +381,31 @@ TEST(CompareTables, ConfidenceIntervalsAndPairedRatios) {
   EXPECT_NEAR(t[1].e_mean, 0.0, 1e-12);
   EXPECT_NEAR(t[1].b_mean, (25.0 - 50.0) / 2, 1e-12);
   EXPECT_NEAR(t[1].e_ci95, 12.706 * std::sqrt(200.0) / std::sqrt(2.0), 1e-2);
+}
+
+TEST(CompareTables, ThroughputAsAFractionOfTheScenariosCapacity) {
+  auto row = [](const char* scenario, int stream, double throughput) {
+    StreamRow r;
+    r.scenario = scenario;
+    r.policy = "ttr";
+    r.rate = 0.2;
+    r.stream = stream;
+    r.throughput = throughput;
+    return r;
+  };
+  CapacityBound bound;
+  bound.capacity = 4.0;
+  bound.equal_flow_capacity = 2.5;
+  const std::vector<StreamRow> rows{row("s", 0, 0.8), row("s", 1, 1.2), row("u", 0, 1.0)};
+  const auto t = Tabulate(rows, "ttr", {{"s", bound}});
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_DOUBLE_EQ(t[0].capacity, 4.0);
+  EXPECT_DOUBLE_EQ(t[0].throughput_fraction_of_capacity, 1.0 / 4.0);
+  EXPECT_DOUBLE_EQ(t[0].throughput_fraction_of_equal_flow_capacity, 1.0 / 2.5);
+  EXPECT_TRUE(ToCsv(t[0]).ends_with(",4,0.25,2.5,0.4")) << ToCsv(t[0]);
+  // A scenario without a known bound leaves the four columns empty.
+  EXPECT_LT(t[1].capacity, 0.0);
+  EXPECT_TRUE(ToCsv(t[1]).ends_with(",,,,")) << ToCsv(t[1]);
 }
 
 }  // namespace

@@ -1,9 +1,9 @@
 #pragma once
 // The capacity bound of a junction (docs/design.md §11.4): an upper bound on
 // the long-run throughput [robots/s] that any crossing order and any safe
-// trajectories can reach under the model of §2 and §4.2, from the conflict
-// zones (4), the smallest platoon headway (6) allows and each lane path's
-// crossing time. It knows nothing of how the geometry was made.
+// trajectories can reach under the model of docs/design.md §2 and §4.2, from
+// the conflict zones (4), the smallest platoon headway (6) allows and each
+// lane path's crossing time. It knows nothing of how the geometry was made.
 //
 // Per lane q, with L_q the smallest robot length and v̄_q the largest speed
 // bound a robot has there:

@@ -1,0 +1,53 @@
+#include "run/scenario_capacity.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "demand/route_file.hpp"
+#include "demand/stream_generator.hpp"
+#include "util/data_paths.hpp"
+#include "util/input_error.hpp"
+
+namespace intman {
+
+std::vector<LaneRobots> ScenarioLaneRobots(const ScenarioConfig& sc,
+                                           const PreparedNetwork& network) {
+  const Geometry& geometry = network.intersection().geometry;
+  std::vector<LaneRobots> out;
+  for (const LaneGeometry& lane : geometry.lanes())
+    out.push_back({lane.id, sc.robots.length_m, EffectiveVmax(sc, lane)});
+  if (sc.routes.empty()) return out;
+  // A route file's robots carry their own vTypes: the bound takes the
+  // shortest and fastest of each lane (still a bound for every other mix).
+  for (const TentativeRobot& r : LoadStream(sc, network.network))
+    for (LaneRobots& l : out)
+      if (l.lane == r.params.lane) {
+        l.length_m = std::min(l.length_m, r.params.length_m);
+        l.vmax_mps = std::max(l.vmax_mps, r.params.vmax_mps);
+      }
+  return out;
+}
+
+CapacityBound ScenarioCapacity(const ScenarioConfig& sc, NetworkCache& networks) {
+  const auto network = networks.Get(sc);
+  try {
+    return ComputeCapacityBound(network->intersection().geometry, ScenarioLaneRobots(sc, *network));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(sc.source_path + ": " + e.what());
+  }
+}
+
+std::map<std::string, CapacityBound> ScenarioCapacities(const std::vector<std::string>& scenarios) {
+  NetworkCache networks;
+  std::map<std::string, CapacityBound> out;
+  for (const std::string& name : scenarios) {
+    try {
+      out[name] = ScenarioCapacity(LoadScenario(ResolveScenarioPath(name)), networks);
+    } catch (const InputError&) {
+      // The tables then leave its capacity columns empty.
+    }
+  }
+  return out;
+}
+
+}  // namespace intman
