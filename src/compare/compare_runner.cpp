@@ -33,6 +33,7 @@
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
+#include "run/scenario_capacity.hpp"
 #include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
@@ -678,7 +679,8 @@ void FinishComparison(const fs::path& dir, const CompareSettings& settings,
   }
   report.failed = static_cast<long>(
       std::count_if(all.begin(), all.end(), [](const StreamRow& r) { return r.status != "ok"; }));
-  WriteTables(all, settings.base_policy, dir / "tables.csv");
+  WriteTables(all, settings.base_policy, dir / "tables.csv",
+              ScenarioCapacities(settings.scenarios));
   report.plots_problem = WritePlots(dir, settings);
 }
 
@@ -835,7 +837,8 @@ CompareReport WriteMerged(const fs::path& staging, const MergedShards& m) {
     report.world_collisions += all.back().world_collisions;
     report.failed += all.back().status != "ok";
   }
-  WriteTables(all, m.whole->base_policy, staging / "tables.csv");
+  WriteTables(all, m.whole->base_policy, staging / "tables.csv",
+              ScenarioCapacities(m.whole->scenarios));
   report.plots_problem = WritePlots(staging, *m.whole);
   report.jobs = static_cast<long>(all.size());
   report.done_before = report.jobs;
