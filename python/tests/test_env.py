@@ -307,3 +307,19 @@ def test_an_infinite_index_of_a_pseudo_robot_is_taken():
     a = np.full(76, -np.inf)
     a[:info["n_real"]] = 0.5
     env.step(a)
+
+
+def test_spaces_box_and_dict():
+    rng = np.random.default_rng(3)
+    box = intman.spaces.Box([-1, 0], [1, np.inf], (2,), np.float32)
+    for _ in range(20):
+        x = box.sample(rng)
+        assert x.dtype == np.float32 and x in box and x[1] >= 0
+    assert np.array([0.0, -0.5], dtype=np.float32) not in box
+    assert np.zeros(3, dtype=np.float32) not in box
+    ints = intman.spaces.Box(0, 1, (5,), np.int8)
+    assert set(np.concatenate([ints.sample(rng) for _ in range(10)]).tolist()) == {0, 1}
+    d = intman.spaces.Dict({"a": box, "b": ints})
+    assert d.sample(rng) in d and {"a": box.sample(rng)} not in d
+    with pytest.raises(ValueError):
+        intman.spaces.Box(1, 0, (1,))
