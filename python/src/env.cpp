@@ -447,6 +447,7 @@ py::array_t<T> Array(const std::vector<T>& values, size_t size) {
 // reward of the phase it acted on last.
 py::dict View(EnvStream& stream, const EnvHooks& hooks) {
   Episode& e = stream.episode();
+  if (!e.Ready()) throw std::logic_error("env: view() while the stream runs (wait() first)");
   const ScenarioLayout& layout = stream.settings().layout;
   const auto n_r = static_cast<size_t>(layout.n_r);
   if (static_cast<long>(e.end().rewards.size()) != e.decisions())
