@@ -11,9 +11,10 @@ docs/design.md §7.4): one small MLP g applied to each robot's ten scaled
 features (Remark 6), its output the robot's precedence index. It is learnt by
 evolution strategies (OpenAI-ES: antithetic Gaussian perturbations of the
 weights, rank-shaped fitness, Adam): each candidate drives the same training
-streams of the vector environment (common random numbers, so that candidates
-differ by their policy, not by their traffic), its fitness the mean objective
-J of those streams (info["summary"] at the episode's end; --fitness return: the
+streams of the vector environments, at each training rate (common random
+numbers, so that candidates differ by their policy, not by their traffic), and
+each stream ranks the candidates by their objective J on it (info["summary"]
+at the episode's end), a candidate's fitness its mean rank (--fitness return: the
 episode return of the `progress` reward, which counts every robot of the
 stream, warm-up and drain included, and which in a trial raised the return but
 not J on the test streams). ES needs no critic and no gradient through the
@@ -61,9 +62,11 @@ def parse_args(argv):
     p.add_argument("--seed", type=int, default=1, help="torch, NumPy and training-stream seed")
     p.add_argument("--scenario", default="sim-2", help="scenario: preset, TOML file or directory")
     p.add_argument("--rate", type=float, default=0.2,
-                   help="training and test rate [robots/lane/s]; default 0.2 (saturated sim-2)")
+                   help="test rate [robots/lane/s]; default 0.2 (saturated sim-2)")
     p.add_argument("--light-rate", type=float, default=0.1,
                    help="a lighter test rate [robots/lane/s]; default 0.1")
+    p.add_argument("--train-rates", default=None,
+                   help="training rates, comma-separated (default: --light-rate and --rate)")
     p.add_argument("--duration", type=float, default=None,
                    help="arrival window of every stream [s], training and test (default: the "
                         "scenario's); the scenario so changed is written to OUT/scenario.toml")
@@ -76,13 +79,17 @@ def parse_args(argv):
     p.add_argument("--hidden", type=int, default=8, help="hidden ReLU units of g (10 -> H -> 1)")
     p.add_argument("--population", type=int, default=8,
                    help="antithetic pairs per generation (2P candidates)")
-    p.add_argument("--streams", type=int, default=4, help="training streams per candidate")
+    p.add_argument("--streams", type=int, default=2,
+                   help="training streams per candidate and training rate")
     p.add_argument("--sigma", type=float, default=0.1, help="ES perturbation scale")
     p.add_argument("--lr", type=float, default=0.05, help="Adam step size on the weights")
-    p.add_argument("--test-streams", type=int, default=20, help="test streams per rate")
+    p.add_argument("--test-streams", type=int, default=40, help="test streams per rate")
     p.add_argument("--check-streams", type=int, default=3,
                    help="test streams per rate of the same-decisions check")
     p.add_argument("--jobs", type=int, default=2, help="worker processes of the comparison")
+    p.add_argument("--evaluate", action="store_true",
+                   help="no training: test and check OUT/policy.json (and compare it with "
+                        "OUT/untrained.policy.json) as an earlier run left them")
     return p.parse_args(argv)
 
 
@@ -105,23 +112,24 @@ def indices(net, scaled):
         return net(x).squeeze(-1).numpy()
 
 
-def episode_fitness(env, net, seed, fitness):
-    """Drives every stream of the vector env once from reset(seed), with net
-    as the policy; returns the mean over the streams of the episode return
-    (or the objective J) and the mean J."""
-    obs, _ = env.reset(seed=seed)
-    n = env.num_envs
-    done = [None] * n
-    while any(d is None for d in done):
-        actions = indices(net, obs["features"]).astype(np.float32)
-        obs, _, terminated, truncated, infos = env.step(actions)
-        for i in range(n):
-            if done[i] is None and (terminated[i] or truncated[i]):
-                done[i] = infos[i].get("final_info", infos[i])
-    returns = [d["episode_return"] for d in done]
-    objectives = [d["summary"]["objective"] for d in done]
-    value = np.mean(returns) if fitness == "return" else np.mean(objectives)
-    return float(value), float(np.mean(objectives))
+def episode_values(envs, net, seed, fitness):
+    """Drives every stream of each vector env once from reset(seed), with net
+    as the policy; returns each stream's fitness (its objective J or its
+    episode return) and its J, as arrays over the streams of all envs."""
+    values, objectives = [], []
+    for env in envs:
+        obs, _ = env.reset(seed=seed)
+        done = [None] * env.num_envs
+        while any(d is None for d in done):
+            actions = indices(net, obs["features"]).astype(np.float32)
+            obs, _, terminated, truncated, infos = env.step(actions)
+            for i, info in enumerate(infos):
+                if done[i] is None and (terminated[i] or truncated[i]):
+                    done[i] = info.get("final_info", info)
+        objectives += [d["summary"]["objective"] for d in done]
+        values += [d["episode_return"] if fitness == "return" else d["summary"]["objective"]
+                   for d in done]
+    return np.array(values), np.array(objectives)
 
 
 class Adam:
@@ -144,46 +152,56 @@ def centred_ranks(values):
     return ranks / max(len(values) - 1, 1) - 0.5
 
 
-def train(args, env, net, log_path):
+def es_generation(args, envs, net, theta, eps, seed):
+    """One generation's candidates theta +- sigma eps on the same streams.
+    Fitness shaping: each stream ranks the candidates by their fitness on it
+    (centred ranks), and a candidate's shaped fitness is its mean rank, so
+    that no stream (a busier one, a lighter rate's larger J) outweighs the
+    others. Returns the gradient estimate and the candidates' mean J."""
+    values, objectives = [], []
+    for sign in (1.0, -1.0):
+        for e in eps:
+            set_weights(net, theta + sign * args.sigma * e)
+            v, j = episode_values(envs, net, seed, args.fitness)
+            values.append(v)
+            objectives.append(j)
+    shaped = np.mean([centred_ranks(col) for col in np.array(values).T], axis=0)
+    diff = shaped[:args.population] - shaped[args.population:]
+    grad = (diff[:, None] * eps).sum(axis=0) / (2 * args.population * args.sigma)
+    return grad, np.array(objectives).mean(axis=1)
+
+
+def train(args, envs, net, log_path):
     """OpenAI-ES on the weights of net; returns (theta, generations, seconds)."""
     rng = np.random.default_rng(args.seed)
     theta = torch.nn.utils.parameters_to_vector(net.parameters()).detach().numpy().copy()
     adam = Adam(theta.size, args.lr)
-    budget_s = args.minutes * 60.0
     start = time.monotonic()
     g = 0
     with open(log_path, "w", newline="") as log:
         w = csv.writer(log)
-        w.writerow(["generation", "elapsed_s", "first_seed", "centre_fitness", "centre_J",
-                    "population_mean_fitness", "population_best_fitness"])
+        w.writerow(["generation", "elapsed_s", "first_seed", "centre_J", "population_mean_J",
+                    "population_best_J"])
         while True:
             elapsed = time.monotonic() - start
             if args.generations > 0 and g >= args.generations:
                 break
             # Stop before a generation that would overrun the budget (the mean so far).
-            if args.generations == 0 and g > 0 and elapsed + elapsed / g > budget_s:
+            if args.generations == 0 and g > 0 and elapsed + elapsed / g > args.minutes * 60:
                 break
             g += 1
-            seed = 100000 * (args.seed + 1) + (g - 1) * env.num_envs
+            seed = 100000 * (args.seed + 1) + (g - 1) * args.streams
             eps = rng.standard_normal((args.population, theta.size))
-            scores = []
-            for sign in (1.0, -1.0):
-                for e in eps:
-                    set_weights(net, theta + sign * args.sigma * e)
-                    scores.append(episode_fitness(env, net, seed, args.fitness)[0])
+            grad, pop_j = es_generation(args, envs, net, theta, eps, seed)
             set_weights(net, theta)
-            centre, centre_j = episode_fitness(env, net, seed, args.fitness)
-            shaped = centred_ranks(np.array(scores))
-            diff = shaped[:args.population] - shaped[args.population:]
-            grad = (diff[:, None] * eps).sum(axis=0) / (2 * args.population * args.sigma)
+            centre_j = episode_values(envs, net, seed, args.fitness)[1].mean()
             theta = adam.step(theta, grad)
             elapsed = time.monotonic() - start
-            w.writerow([g, f"{elapsed:.1f}", seed, centre, centre_j, np.mean(scores),
-                        np.max(scores)])
+            w.writerow([g, f"{elapsed:.1f}", seed, centre_j, pop_j.mean(), pop_j.max()])
             log.flush()
-            print(f"generation {g:3d}  {elapsed:6.1f} s  streams {seed}..{seed + env.num_envs - 1}"
-                  f"  fitness: centre {centre:9.1f} (J {centre_j:7.1f} m)  population mean "
-                  f"{np.mean(scores):9.1f}  best {np.max(scores):9.1f}", flush=True)
+            print(f"generation {g:3d}  {elapsed:6.1f} s  streams {seed}..{seed + args.streams - 1}"
+                  f"  mean J [m]: centre {centre_j:7.1f}  population {pop_j.mean():7.1f}"
+                  f"  best {pop_j.max():7.1f}", flush=True)
     set_weights(net, theta)
     return theta, g, time.monotonic() - start
 
@@ -339,37 +357,75 @@ def export(env, net, path, metadata):
     return f"cml:file={path}"
 
 
+def training_rates(args):
+    """--train-rates, or the two test rates (the light one first)."""
+    if args.train_rates:
+        return [float(r) for r in args.train_rates.split(",")]
+    return sorted({args.light_rate, args.rate})
+
+
+def load_network(path):
+    """The network of a shared policy file this script wrote."""
+    with open(path) as f:
+        layers = json.load(f)["layers"]
+    net = make_network(len(layers[0]["bias"]))
+    with torch.no_grad():
+        for m, layer in zip([m for m in net if isinstance(m, torch.nn.Linear)], layers):
+            m.weight.copy_(torch.tensor(layer["weight"], dtype=torch.float64))
+            m.bias.copy_(torch.tensor(layer["bias"], dtype=torch.float64))
+    return net
+
+
+def learn(args, scenario):
+    """Trains and exports; returns the network and the specs of the learned
+    and the untrained policy files."""
+    rates = training_rates(args)
+    envs = [intman.VectorCrossingOrderEnv(args.streams, scenario, rate=r, reward="progress")
+            for r in rates]
+    env = envs[0]
+    net = make_network(args.hidden)
+    n_weights = sum(p.numel() for p in net.parameters())
+    print(f"{args.scenario} at {', '.join(f'{r:g}' for r in rates)} robots/lane/s, N_r "
+          f"{env.n_r}; g: 10 -> {args.hidden} (ReLU) -> 1, {n_weights} weights; ES: "
+          f"{2 * args.population} candidates x {args.streams} streams x {len(rates)} rates a "
+          f"generation, fitness {args.fitness}; seeds: "
+          f"torch.manual_seed({args.seed}), NumPy default_rng({args.seed}), training streams "
+          f"from {100000 * (args.seed + 1)}; budget {args.minutes:g} min", flush=True)
+    metadata = {"trainer": "python/examples/learn_crossing_order.py", "method": "OpenAI-ES",
+                "scenario": args.scenario, "rates": rates, "fitness": args.fitness,
+                "reward": "progress", "seed": args.seed, "hidden": args.hidden,
+                "generations": 0, "population": 2 * args.population, "streams": args.streams,
+                "sigma": args.sigma, "lr": args.lr, "torch": torch.__version__,
+                "numpy": np.__version__}
+    untrained = export(env, net, os.path.join(args.out, "untrained.policy.json"), metadata)
+    _, generations, seconds = train(args, envs, net, os.path.join(args.out, "training.csv"))
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(f"trained {generations} generations in {seconds:.1f} s on {os.cpu_count()} cores "
+          f"(load average {load}; reproduce: --seed {args.seed} --generations {generations})",
+          flush=True)
+    metadata.update(generations=generations, training_s=round(seconds, 1))
+    learned = export(env, net, os.path.join(args.out, "policy.json"), metadata)
+    for e in envs:
+        e.close()
+    print(f"exported {learned[len('cml:file='):]} (intman run --policy {learned})")
+    return net, learned, untrained
+
+
 def main(argv=None):
     args = parse_args(argv)
     torch.manual_seed(args.seed)
     torch.set_num_threads(1)  # the environment's streams take the cores
     os.makedirs(args.out, exist_ok=True)
     scenario, compared = load_scenario(args)
-    env = intman.VectorCrossingOrderEnv(args.streams, scenario, rate=args.rate,
-                                        reward="progress")
-    net = make_network(args.hidden)
-    n_weights = sum(p.numel() for p in net.parameters())
-    print(f"{args.scenario} at {args.rate:g} robots/lane/s, N_r {env.n_r}; g: 10 -> "
-          f"{args.hidden} (ReLU) -> 1, {n_weights} weights; ES: {2 * args.population} "
-          f"candidates x {args.streams} streams a generation, fitness {args.fitness}; seeds: "
-          f"torch.manual_seed({args.seed}), NumPy default_rng({args.seed}), training streams "
-          f"from {100000 * (args.seed + 1)}; budget {args.minutes:g} min", flush=True)
-    metadata = {"trainer": "python/examples/learn_crossing_order.py", "method": "OpenAI-ES",
-                "scenario": args.scenario, "rate": args.rate, "fitness": args.fitness,
-                "reward": "progress", "seed": args.seed, "hidden": args.hidden,
-                "generations": 0, "population": 2 * args.population, "streams": args.streams,
-                "sigma": args.sigma, "lr": args.lr, "torch": torch.__version__,
-                "numpy": np.__version__}
-    untrained = export(env, net, os.path.join(args.out, "untrained.policy.json"), metadata)
-    _, generations, seconds = train(args, env, net, os.path.join(args.out, "training.csv"))
-    print(f"trained {generations} generations in {seconds:.1f} s on {os.cpu_count()} cores "
-          f"(reproduce: --seed {args.seed} --generations {generations})", flush=True)
-    metadata.update(generations=generations, training_s=round(seconds, 1))
-    learned = export(env, net, os.path.join(args.out, "policy.json"), metadata)
-    divisors = np.asarray(env.feature_divisors, dtype=np.float64)
-    env.close()
-    print(f"exported {learned[len('cml:file='):]} (intman run --policy {learned})")
-
+    if args.evaluate:
+        files = [os.path.abspath(os.path.join(args.out, f))
+                 for f in ("policy.json", "untrained.policy.json")]
+        net, (learned, untrained) = load_network(files[0]), [f"cml:file={f}" for f in files]
+        print(f"testing {files[0]} again (no training)")
+    else:
+        net, learned, untrained = learn(args, scenario)
+    with open(learned[len("cml:file="):]) as f:
+        divisors = np.asarray(json.load(f)["feature_divisors"], dtype=np.float64)
     beats = test_on_unseen(args, compared, learned, untrained, os.path.join(args.out, "compare"))
     same = check_orders_in_env(args, scenario, net, learned)
     same = check_same_decisions(args, scenario, net, divisors, learned,
