@@ -16,6 +16,7 @@
 
 #include "intman/policy_registry.hpp"
 #include "scenario/baseline_policies.hpp"
+#include "scenario/fault_toml.hpp"
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -292,7 +293,8 @@ bool ScenarioConfig::operator==(const ScenarioConfig& o) const {
   return name == o.name && description == o.description && network == o.network &&
          routes == o.routes && traffic == o.traffic && robots == o.robots &&
          parameter_mode == o.parameter_mode && timing == o.timing && seed == o.seed &&
-         policy == o.policy && policy_file == o.policy_file && rear_end_check == o.rear_end_check;
+         policy == o.policy && policy_file == o.policy_file && rear_end_check == o.rear_end_check &&
+         faults == o.faults;
 }
 
 // --- TOML loading ----------------------------------------------------------
@@ -459,13 +461,19 @@ class Reader {
 
   std::string source_;
   bool report_lines_ = true;
+
+ public:
+  bool report_lines() const { return report_lines_; }
+
+ private:
   std::unordered_map<std::string, toml::source_index> lines_;
 };
 
 void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
-  rd.CheckKeys(doc, "",
-               {"name", "description", "network", "routes", "seed", "policy", "policy_file",
-                "parameter_mode", "rear_end_check", "traffic", "robots", "timing"});
+  rd.CheckKeys(
+      doc, "",
+      {"name", "description", "network", "routes", "seed", "policy", "policy_file",
+       "parameter_mode", "rear_end_check", "traffic", "robots", "timing", "faults", "fault_seed"});
   rd.String(doc, "", "name", c.name);
   rd.String(doc, "", "description", c.description);
   rd.String(doc, "", "network", c.network);
@@ -553,6 +561,7 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
 ScenarioConfig FromDocument(const toml::table& doc, Reader& rd, ScenarioConfig c,
                             const std::string& base_dir) {
   ReadDocument(doc, rd, c);
+  c.faults = ReadFaultList(doc, rd.source(), rd.report_lines());
   if (!base_dir.empty()) {
     auto resolve = [&base_dir](std::string& path) {
       const std::filesystem::path p(path);
@@ -697,7 +706,7 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
   const TrafficConfig& t = c.traffic;
   const RobotConfig& r = c.robots;
   const TimingConfig& m = c.timing;
-  return {
+  nlohmann::json j = {
       {"name", c.name},
       {"description", c.description},
       {"network", c.network},
@@ -740,6 +749,10 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
         {"warmup_s", m.warmup_s},
         {"drain_limit_s", m.drain_limit_s}}},
   };
+  // Only with faults: the echo of a run without them is as it was.
+  if (!c.faults.faults.empty()) j["faults"] = FaultsToJson(c.faults);
+  if (c.faults.seed) j["fault_seed"] = *c.faults.seed;
+  return j;
 }
 
 std::string ScenarioToToml(const ScenarioConfig& c) {
@@ -763,6 +776,10 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
                    ? std::to_string(c.seed)
                    : TomlString(std::to_string(c.seed)));
   line("rear_end_check", c.rear_end_check ? "true" : "false");
+  if (c.faults.seed)
+    line("fault_seed", *c.faults.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())
+                           ? std::to_string(*c.faults.seed)
+                           : TomlString(std::to_string(*c.faults.seed)));
   out += "\n[traffic]\n";
   line("mode", TomlString(std::string(to_string(t.mode))));
   num("rate_per_lane", t.rate_per_lane);
@@ -795,6 +812,7 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
   num("duration_s", m.duration_s);
   num("warmup_s", m.warmup_s);
   num("drain_limit_s", m.drain_limit_s);
+  out += FaultsToToml(c.faults);  // [[faults]] last: a table array ends the document
   return out;
 }
 

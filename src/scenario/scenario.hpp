@@ -14,6 +14,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "scenario/fault_spec.hpp"
+
 namespace intman {
 
 // How the average arrival rate λ_l(t) [robots/lane/s] depends on the lane and
@@ -166,6 +168,9 @@ struct ScenarioConfig {
   // empty: none.
   std::string policy_file;
   bool rear_end_check = true;  // check rear-end safety (6) at every simulation step
+  // The faults injected into the run ([[faults]], fault_seed; docs/design.md §17);
+  // empty: none, and the run is as without them.
+  FaultList faults;
 
   // The file this came from, for error messages; empty if built in code.
   // Not part of the scenario's value (operator== ignores it).
