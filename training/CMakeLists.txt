@@ -41,15 +41,20 @@ function(intman_use_openblas target)
       "${target} will learn about 12 times slower")
   endif()
 endfunction()
-add_library(intman_training STATIC src/maja_ddpg.cpp src/cml_procedure.cpp)
+# cml over the ranks of mpirun: Open MPI, as intman compare (the top level finds it).
+add_library(intman_training STATIC src/maja_ddpg.cpp src/cml_procedure.cpp src/train_ranks.cpp)
 target_include_directories(intman_training PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(intman_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
-target_link_libraries(intman_training PUBLIC intman_environment PRIVATE ${TORCH_LIBRARIES})
+target_link_libraries(intman_training PUBLIC intman_environment PRIVATE ${TORCH_LIBRARIES}
+  MPI::MPI_CXX)
 target_compile_definitions(intman_training PRIVATE INTMAN_TRAIN_VERSION="${PROJECT_VERSION}")
-set_source_files_properties(src/cml_procedure.cpp PROPERTIES COMPILE_OPTIONS "${INTMAN_WARNINGS}")
+set_source_files_properties(src/cml_procedure.cpp src/train_ranks.cpp PROPERTIES
+  COMPILE_OPTIONS "${INTMAN_WARNINGS}")
 
 add_executable(intman-train src/train_main.cpp)
-target_link_libraries(intman-train PRIVATE intman_training CLI11::CLI11)
+# libmpi first: Ipopt's MUMPS (libdmumps_seq) defines a do-nothing MPI_Init of
+# its own, which would be bound instead when it comes first.
+target_link_libraries(intman-train PRIVATE MPI::MPI_CXX intman_training CLI11::CLI11)
 target_compile_options(intman-train PRIVATE ${INTMAN_WARNINGS})
 add_dependencies(intman-train intman_networks)
 intman_use_openblas(intman-train)

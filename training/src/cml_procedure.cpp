@@ -5,11 +5,14 @@
 #include <unistd.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -19,6 +22,7 @@
 #include "collector.hpp"
 #include "maja_ddpg.hpp"
 #include "replay_buffer.hpp"
+#include "train_ranks.hpp"
 #include "training_files.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -135,6 +139,25 @@ void CheckEvaluateSettings(const EvaluateSettings& e) {
   CheckSeed("--first-seed", e.first_seed, 0, train_limits::kMaxFirstSeed);
 }
 
+// Mean J per rate of the validation streams of `e`, each run by `run_stream`.
+std::vector<double> MeanObjectives(
+    const EvaluateSettings& e, const ScenarioConfig& sc,
+    const std::function<RunResult(const ScenarioConfig&)>& run_stream) {
+  std::vector<double> means;
+  for (double rate : e.rates) {
+    double sum = 0;
+    for (int n = 0; n < e.streams; ++n) {
+      const RunResult r = run_stream(AtRate(sc, rate, e.first_seed + n));
+      if (r.safety_violations > 0)
+        throw std::runtime_error(fmt::format("evaluate: a safety violation at rate {}, seed {}: {}",
+                                             rate, e.first_seed + n, r.first_violation));
+      sum += r.metrics.objective;
+    }
+    means.push_back(sum / e.streams);
+  }
+  return means;
+}
+
 void CheckCmlSettings(const CmlSettings& c) {
   CheckRates("--rates", c.rates);
   if (!c.validation_rates.empty()) CheckRates("--validation-rates", c.validation_rates);
@@ -199,15 +222,14 @@ void CheckSeed(const std::string& option, uint64_t value, uint64_t min, uint64_t
       min >= 10 && option == "--seed" ? " (its streams then avoid the test seeds)" : "", value));
 }
 
-void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
+std::string CollectBufferBytes(const CollectSettings& c, const std::function<void()>& checked) {
   CheckCollectSettings(c);
-  RefuseOutputFile(out, "--out", overwrite);
   const auto start = std::chrono::steady_clock::now();
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
   NetworkCache networks;
   CheckStreams(sc, {c.rate}, c.seed * 100000, "--rate", networks, /*min_robots=*/1.0);
   const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
-  OutputFile file(out, "--out", overwrite);
+  if (checked) checked();
   DdpgConfig dc;
   dc.kind = c.kind;
   dc.critic = c.critic;
@@ -267,8 +289,16 @@ void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
                    c.phases, static_cast<unsigned long long>(n + 1), Seconds(start));
   }
   buffer.header.count = static_cast<long>(buffer.transitions.size());
-  file.stream() << SerializeReplayBuffer(buffer);
-  file.Commit();
+  return SerializeReplayBuffer(buffer);
+}
+
+void Collect(const CollectSettings& c, const std::string& out, bool overwrite) {
+  CheckCollectSettings(c);
+  RefuseOutputFile(out, "--out", overwrite);
+  std::optional<OutputFile> file;  // staged once the settings and the scenario are checked
+  const std::string bytes = CollectBufferBytes(c, [&] { file.emplace(out, "--out", overwrite); });
+  file->stream() << bytes;
+  file->Commit();
 }
 
 void Merge(const std::vector<std::string>& inputs, const std::string& out, bool overwrite) {
@@ -299,10 +329,25 @@ void Learn(const LearnSettings& l, const std::string& out, bool overwrite) {
     // A checkpoint is replaced as learning goes on: a regular file or none.
     RefuseOutputFile(l.checkpoint, "--checkpoint", /*overwrite=*/true);
   }
-  const auto start = std::chrono::steady_clock::now();
   const ReplayBuffer buffer = LoadBufferOf("--buffer", l.buffer);
   if (buffer.transitions.empty())
     throw InputError("--buffer " + l.buffer + ": holds no tuple to learn from");
+  std::optional<OutputFile> file;  // staged once the checkpoint is checked
+  bool own_checkpoint = false;
+  const std::string text =
+      LearnPolicyText(l, buffer, own_checkpoint, [&] { file.emplace(out, "--out", overwrite); });
+  file->stream() << text;
+  file->Commit();
+  if (own_checkpoint) {
+    std::error_code ec;
+    fs::remove(l.checkpoint, ec);  // the learner's own checkpoint
+  }
+}
+
+std::string LearnPolicyText(const LearnSettings& l, const ReplayBuffer& buffer,
+                            bool& own_checkpoint, const std::function<void()>& checked) {
+  CheckLearnSettings(l);
+  const auto start = std::chrono::steady_clock::now();
   DdpgConfig dc;
   dc.kind = l.kind;
   dc.critic = l.critic;
@@ -312,7 +357,7 @@ void Learn(const LearnSettings& l, const std::string& out, bool overwrite) {
   learner.SetData(buffer.transitions);
   // Only a checkpoint of this learning is resumed from (and so removed at the
   // end); anything else at the path is refused as it is.
-  bool own_checkpoint = false;
+  own_checkpoint = false;
   if (!l.checkpoint.empty() && fs::exists(l.checkpoint)) {
     try {
       learner.LoadCheckpoint(l.checkpoint);
@@ -325,7 +370,7 @@ void Learn(const LearnSettings& l, const std::string& out, bool overwrite) {
           l.checkpoint, learner.iterations(), l.iterations));
     own_checkpoint = true;
   }
-  OutputFile file(out, "--out", overwrite);
+  if (checked) checked();
   UpdateStats stats;
   while (learner.iterations() < l.iterations) {
     ThrowIfInterrupted(l.interrupted);
@@ -364,12 +409,7 @@ void Learn(const LearnSettings& l, const std::string& out, bool overwrite) {
                                              EIGEN_MINOR_VERSION)}}},
                      {"program", "intman-train " INTMAN_TRAIN_VERSION}};
   const LearnedPolicyModel model = learner.ExportPolicy(buffer.header.scales, meta.dump());
-  file.stream() << SerializeLearnedPolicy(model);
-  file.Commit();
-  if (own_checkpoint) {
-    std::error_code ec;
-    fs::remove(l.checkpoint, ec);  // the learner's own checkpoint
-  }
+  return SerializeLearnedPolicy(model);
 }
 
 std::vector<double> Evaluate(const EvaluateSettings& e) {
@@ -378,19 +418,21 @@ std::vector<double> Evaluate(const EvaluateSettings& e) {
   NetworkCache networks;
   CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
   CheckPolicy(AtRate(sc, e.rates.front(), e.first_seed), e.policy, networks);
-  std::vector<double> means;
-  for (double rate : e.rates) {
-    double sum = 0;
-    for (int n = 0; n < e.streams; ++n) {
-      const RunResult r = EvaluateStream(AtRate(sc, rate, e.first_seed + n), e.policy, networks);
-      if (r.safety_violations > 0)
-        throw std::runtime_error(fmt::format("evaluate: a safety violation at rate {}, seed {}: {}",
-                                             rate, e.first_seed + n, r.first_violation));
-      sum += r.metrics.objective;
-    }
-    means.push_back(sum / e.streams);
-  }
-  return means;
+  return MeanObjectives(e, sc, [&](const ScenarioConfig& stream) {
+    return EvaluateStream(stream, e.policy, networks);
+  });
+}
+
+std::vector<double> EvaluateModel(const EvaluateSettings& e, const std::string& policy_text) {
+  CheckEvaluateSettings(e);
+  const LearnedPolicyModel model = ParseLearnedPolicy(policy_text, e.policy);
+  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
+  NetworkCache networks;
+  CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
+  const std::string name = model.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen";
+  return MeanObjectives(e, sc, [&](const ScenarioConfig& stream) {
+    return EvaluateStream(stream, std::make_unique<LearnedPrecedencePolicy>(name, model), networks);
+  });
 }
 
 namespace {
@@ -459,26 +501,71 @@ void CheckCmlInputs(const CmlSettings& c) {
                c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
 }
 
+// The settings of buffer i (its rate's), of policy k and of a policy's validation.
+CollectSettings BufferSettings(const CmlSettings& c, size_t i) {
+  CollectSettings cs;
+  cs.scenario = c.scenario;
+  cs.rate = c.rates[i];
+  cs.phases = c.phases;
+  cs.seed = 10 * c.seed + i;  // >= 10; rates apart
+  cs.kind = c.kind;
+  cs.critic = c.critic;
+  cs.reward = c.reward;
+  cs.progress = c.progress;
+  return cs;
+}
+std::string BufferPath(const CmlSettings& c, const fs::path& dir, size_t i) {
+  return (dir / "buffers" / ("rate-" + RateText(c.rates[i]) + ".imrb")).string();
+}
+
+uint64_t PolicySeed(const CmlSettings& c, int k) {
+  return 1000 * c.seed + static_cast<uint64_t>(k);
+}
+std::string PolicyPath(const fs::path& dir, uint64_t seed) {
+  return (dir / "policies" / fmt::format("seed-{}.policy.json", seed)).string();
+}
+std::string CheckpointPath(const fs::path& dir, uint64_t seed) {
+  return (dir / "checkpoints" / fmt::format("seed-{}.ckpt", seed)).string();
+}
+LearnSettings PolicySettings(const CmlSettings& c, const fs::path& dir, const std::string& merged,
+                             uint64_t seed) {
+  LearnSettings ls;
+  ls.buffer = merged;
+  ls.kind = c.kind;
+  ls.critic = c.critic;
+  ls.iterations = c.iterations;
+  ls.seed = seed;
+  ls.checkpoint = CheckpointPath(dir, seed);
+  ls.progress = c.progress;
+  ls.label = fmt::format("seed {}", seed);
+  return ls;
+}
+
+std::string ValidationPath(const fs::path& dir, const std::string& policy) {
+  return (dir / "validation" / (fs::path(policy).stem().string() + ".json")).string();
+}
+EvaluateSettings ValidationSettings(const CmlSettings& c, const std::string& policy) {
+  EvaluateSettings es;
+  es.scenario = c.scenario;
+  es.policy = (c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen") + (":file=" + policy);
+  es.rates = ValidationRates(c);
+  es.streams = c.validation_streams;
+  return es;
+}
+std::string ValidationText(const EvaluateSettings& es, const std::vector<double>& mean_j) {
+  return json({{"policy", es.policy}, {"rates", es.rates}, {"mean_J", mean_j}}).dump() + "\n";
+}
+
 // Collect: one buffer per rate, in parallel; then merge them. Gives the merged buffer.
 std::string CollectAndMerge(const CmlSettings& c, const fs::path& dir,
                             std::chrono::steady_clock::time_point start) {
   std::vector<std::function<void()>> tasks;
   std::vector<std::string> buffers;
   for (size_t i = 0; i < c.rates.size(); ++i) {
-    const std::string path =
-        (dir / "buffers" / ("rate-" + RateText(c.rates[i]) + ".imrb")).string();
+    const std::string path = BufferPath(c, dir, i);
     buffers.push_back(path);
     if (fs::exists(path)) continue;
-    CollectSettings cs;
-    cs.scenario = c.scenario;
-    cs.rate = c.rates[i];
-    cs.phases = c.phases;
-    cs.seed = 10 * c.seed + i;  // >= 10; rates apart
-    cs.kind = c.kind;
-    cs.critic = c.critic;
-    cs.reward = c.reward;
-    cs.progress = c.progress;
-    tasks.push_back([cs, path] { Collect(cs, path); });
+    tasks.push_back([cs = BufferSettings(c, i), path] { Collect(cs, path); });
   }
   RunInProcesses(tasks, c.jobs);
   if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
@@ -493,20 +580,11 @@ std::vector<std::string> LearnPolicies(const CmlSettings& c, const fs::path& dir
   std::vector<std::function<void()>> tasks;
   std::vector<std::string> policies;
   for (int k = 1; k <= c.policies; ++k) {
-    const uint64_t seed = 1000 * c.seed + static_cast<uint64_t>(k);
-    const std::string path = (dir / "policies" / fmt::format("seed-{}.policy.json", seed)).string();
+    const uint64_t seed = PolicySeed(c, k);
+    const std::string path = PolicyPath(dir, seed);
     policies.push_back(path);
     if (fs::exists(path)) continue;
-    LearnSettings ls;
-    ls.buffer = merged;
-    ls.kind = c.kind;
-    ls.critic = c.critic;
-    ls.iterations = c.iterations;
-    ls.seed = seed;
-    ls.checkpoint = (dir / "checkpoints" / fmt::format("seed-{}.ckpt", seed)).string();
-    ls.progress = c.progress;
-    ls.label = fmt::format("seed {}", seed);
-    tasks.push_back([ls, path] { Learn(ls, path); });
+    tasks.push_back([ls = PolicySettings(c, dir, merged, seed), path] { Learn(ls, path); });
   }
   RunInProcesses(tasks, c.jobs);
   return policies;
@@ -517,21 +595,13 @@ std::vector<std::string> LearnPolicies(const CmlSettings& c, const fs::path& dir
 std::vector<std::string> ValidatePolicies(const CmlSettings& c, const fs::path& dir,
                                           const std::vector<std::string>& policies) {
   std::vector<std::function<void()>> tasks;
-  const std::string spec_name = c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen";
   std::vector<std::string> results;
   for (const std::string& p : policies) {
-    const std::string out = (dir / "validation" / (fs::path(p).stem().string() + ".json")).string();
+    const std::string out = ValidationPath(dir, p);
     results.push_back(out);
     if (fs::exists(out)) continue;
-    EvaluateSettings es;
-    es.scenario = c.scenario;
-    es.policy = spec_name + ":file=" + p;
-    es.rates = ValidationRates(c);
-    es.streams = c.validation_streams;
-    tasks.push_back([es, out] {
-      const std::vector<double> j = Evaluate(es);
-      WriteFileAtomically(
-          out, json({{"policy", es.policy}, {"rates", es.rates}, {"mean_J", j}}).dump() + "\n");
+    tasks.push_back([es = ValidationSettings(c, p), out] {
+      WriteFileAtomically(out, ValidationText(es, Evaluate(es)));
     });
   }
   RunInProcesses(tasks, c.jobs);
@@ -568,9 +638,8 @@ void KeepBest(const CmlSettings& c, const fs::path& dir, const std::vector<std::
                  policies[best].c_str(), best_sum, Seconds(start));
 }
 
-}  // namespace
-
-void RunCml(const CmlSettings& c, const std::string& dir_text) {
+// Every setting, DIR and the inputs checked; DIR and its train.json made.
+void PrepareCml(const CmlSettings& c, const std::string& dir_text) {
   CheckCmlSettings(c);
   const json settings = CmlSettingsJson(c);
   CheckCmlDirectory(dir_text, settings);
@@ -581,6 +650,254 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
   const fs::path settings_file = dir / "train.json";
   if (!fs::exists(settings_file))
     WriteFileAtomically(settings_file.string(), settings.dump(2) + "\n");
+}
+
+// ---- Under mpirun (docs/design.md §8.3): each step's tasks spread over the
+// ranks. Rank 0 reads and writes every file; the others get what they need
+// (the merged buffer, the policies to validate) and give back their results
+// as bytes. A task is the same computation on whichever rank (its own seed,
+// its own inputs), so the split changes where the work runs, never its files.
+
+// A failure every rank knows of: rank 0 throws it as the one line of the job.
+struct JobStopped {
+  int status;
+  std::string why;
+};
+
+// Ends the job on every rank when `status` (rank 0's) is not 0.
+void Agree(const TrainRanks& ranks, int status, const std::string& why) {
+  status = ranks.BroadcastStatus(status);
+  if (status == 0) return;
+  if (ranks.rank() != 0) throw RankStopped(status);
+  throw JobStopped{status, why};
+}
+
+// Runs `f` on rank 0 alone; every rank learns whether it failed.
+void OnRank0(const TrainRanks& ranks, const std::function<void()>& f) {
+  int status = 0;
+  std::string why;
+  if (ranks.rank() == 0) try {
+      f();
+    } catch (const InputError& e) {
+      status = 2;
+      why = e.what();
+    } catch (const std::exception& e) {
+      status = 1;
+      why = e.what();
+    }
+  Agree(ranks, status, why);
+}
+
+// Records: a status ('0' done, '1' failed, '2' bad input) and bytes, one
+// after another in a message.
+void PutRecord(std::string& out, char status, const std::string& bytes) {
+  const uint64_t n = bytes.size();
+  out += status;
+  out.append(reinterpret_cast<const char*>(&n), sizeof n);
+  out += bytes;
+}
+bool NextRecord(const std::string& in, size_t& at, char& status, std::string& bytes) {
+  uint64_t n = 0;
+  if (at + 1 + sizeof n > in.size()) return false;
+  status = in[at];
+  std::memcpy(&n, in.data() + at + 1, sizeof n);
+  bytes = in.substr(at + 1 + sizeof n, n);
+  at += 1 + sizeof n + n;
+  return true;
+}
+
+// Which of `paths` rank 0 finds done, on every rank: they are not redone.
+std::vector<bool> DoneOnRank0(const TrainRanks& ranks, const std::vector<std::string>& paths) {
+  std::string mask;
+  if (ranks.rank() == 0)
+    for (const std::string& p : paths) mask += fs::exists(p) ? '1' : '0';
+  mask = ranks.Broadcast(mask);
+  std::vector<bool> done;
+  for (char m : mask) done.push_back(m == '1');
+  return done;
+}
+
+struct RankTask {
+  std::string path;                  // the file it gives, on rank 0
+  std::function<std::string()> run;  // its bytes
+};
+
+// The k-th task on rank k % N. Rank 0 writes the results in task order (and
+// calls `written` with each task's index); when a task failed, the first
+// failure in task order ends the job, after the results before it are kept.
+void RunOverRanks(const TrainRanks& ranks, const std::vector<RankTask>& tasks,
+                  const std::function<void(size_t)>& written = {}) {
+  const int n = ranks.size();
+  std::string mine;
+  for (size_t k = static_cast<size_t>(ranks.rank()); k < tasks.size(); k += n) {
+    char status = '0';
+    std::string bytes;
+    try {
+      bytes = tasks[k].run();
+    } catch (const InputError& e) {
+      status = '2';
+      bytes = e.what();
+    } catch (const std::exception& e) {
+      status = '1';
+      bytes = e.what();
+    }
+    PutRecord(mine, status, bytes);
+    if (status != '0') break;  // the job ends at this step's end
+  }
+  const std::vector<std::string> all = ranks.GatherToRank0(mine);
+  int status = 0;
+  std::string why;
+  if (ranks.rank() == 0) try {
+      std::vector<size_t> at(all.size(), 0);
+      for (size_t k = 0; k < tasks.size() && status == 0; ++k) {
+        const int r = static_cast<int>(k % n);
+        char s = 0;
+        std::string bytes;
+        if (!NextRecord(all[r], at[r], s, bytes)) continue;  // its rank stopped before it
+        if (s == '0') {
+          WriteFileAtomically(tasks[k].path, bytes);
+          if (written) written(k);
+        } else {
+          status = s - '0';
+          why = fmt::format("MPI rank {} of {}: {}", r + 1, n, bytes);
+        }
+      }
+    } catch (const std::exception& e) {
+      status = 1;
+      why = e.what();
+    }
+  Agree(ranks, status, why);
+}
+
+// Every rank has a task in some step: more ranks than that is a mistake.
+void CheckRanksForWork(const CmlSettings& c, int ranks) {
+  const size_t buffers = c.from_buffer.empty() ? c.rates.size() : 0;
+  const size_t most = std::max(buffers, static_cast<size_t>(c.policies));
+  if (static_cast<size_t>(ranks) > most)
+    throw InputError(fmt::format(
+        "mpirun -np {}: more ranks than this procedure has tasks in any step ({} buffers, {} "
+        "policies); give -np {} or fewer",
+        ranks, buffers, c.policies, most));
+}
+
+void CollectOverRanks(const CmlSettings& c, const TrainRanks& ranks, const fs::path& dir,
+                      std::chrono::steady_clock::time_point start) {
+  std::vector<std::string> buffers;
+  for (size_t i = 0; i < c.rates.size(); ++i) buffers.push_back(BufferPath(c, dir, i));
+  const std::vector<bool> done = DoneOnRank0(ranks, buffers);
+  std::vector<RankTask> tasks;
+  for (size_t i = 0; i < buffers.size(); ++i)
+    if (!done[i])
+      tasks.push_back({buffers[i], [cs = BufferSettings(c, i)] { return CollectBufferBytes(cs); }});
+  RunOverRanks(ranks, tasks);
+  if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
+  const std::string merged = (dir / "merged.imrb").string();
+  OnRank0(ranks, [&] {
+    if (!fs::exists(merged)) Merge(buffers, merged, /*overwrite=*/false);
+  });
+}
+
+std::vector<std::string> LearnOverRanks(const CmlSettings& c, const TrainRanks& ranks,
+                                        const fs::path& dir, const std::string& merged) {
+  std::vector<std::string> policies;
+  for (int k = 1; k <= c.policies; ++k) policies.push_back(PolicyPath(dir, PolicySeed(c, k)));
+  const std::vector<bool> done = DoneOnRank0(ranks, policies);
+  if (std::all_of(done.begin(), done.end(), [](bool d) { return d; })) return policies;
+  std::string bytes;
+  OnRank0(ranks, [&] { bytes = ReadWholeFile(merged); });
+  const ReplayBuffer buffer = ParseReplayBuffer(ranks.Broadcast(bytes), merged);
+  std::vector<RankTask> tasks;
+  std::vector<uint64_t> seeds;
+  for (int k = 1; k <= c.policies; ++k) {
+    if (done[k - 1]) continue;
+    LearnSettings ls = PolicySettings(c, dir, merged, PolicySeed(c, k));
+    // Checkpoints are files: rank 0's policies alone have them.
+    if (ranks.rank() != 0) ls.checkpoint.clear();
+    seeds.push_back(ls.seed);
+    tasks.push_back({policies[k - 1], [ls, &buffer] {
+                       bool own_checkpoint = false;
+                       return LearnPolicyText(ls, buffer, own_checkpoint);
+                     }});
+  }
+  RunOverRanks(ranks, tasks, [&](size_t k) {
+    std::error_code ec;
+    fs::remove(CheckpointPath(dir, seeds[k]), ec);  // its policy is written
+  });
+  return policies;
+}
+
+std::vector<std::string> ValidateOverRanks(const CmlSettings& c, const TrainRanks& ranks,
+                                           const fs::path& dir,
+                                           const std::vector<std::string>& policies) {
+  std::vector<std::string> results;
+  for (const std::string& p : policies) results.push_back(ValidationPath(dir, p));
+  const std::vector<bool> done = DoneOnRank0(ranks, results);
+  // The policies to validate, from rank 0's files to every rank.
+  std::string texts;
+  OnRank0(ranks, [&] {
+    for (size_t i = 0; i < policies.size(); ++i)
+      if (!done[i]) PutRecord(texts, '0', ReadWholeFile(policies[i]));
+  });
+  texts = ranks.Broadcast(texts);
+  std::vector<RankTask> tasks;
+  size_t at = 0;
+  for (size_t i = 0; i < policies.size(); ++i) {
+    if (done[i]) continue;
+    char s = 0;
+    std::string text;
+    NextRecord(texts, at, s, text);
+    tasks.push_back({results[i], [es = ValidationSettings(c, policies[i]), text] {
+                       return ValidationText(es, EvaluateModel(es, text));
+                     }});
+  }
+  RunOverRanks(ranks, tasks);
+  return results;
+}
+
+// RunCml over the ranks: rank 0 checks and prepares DIR as a local run does,
+// then every step spreads over the ranks.
+void RunCmlSteps(const CmlSettings& given, const TrainRanks& ranks, const std::string& dir_text) {
+  const fs::path dir(dir_text);
+  OnRank0(ranks, [&] {
+    CheckCmlSettings(given);
+    CheckRanksForWork(given, ranks.size());  // before DIR is made
+    PrepareCml(given, dir_text);
+  });
+  CmlSettings c = given;
+  c.progress = given.progress && ranks.rank() == 0;  // rank 1 speaks for the job
+  const auto start = std::chrono::steady_clock::now();
+  if (c.from_buffer.empty()) CollectOverRanks(c, ranks, dir, start);
+  const std::string merged = c.from_buffer.empty() ? (dir / "merged.imrb").string() : c.from_buffer;
+  const std::vector<std::string> policies = LearnOverRanks(c, ranks, dir, merged);
+  if (c.progress)
+    std::fprintf(stderr, "cml: %d policies learnt (%.1f s)\n", c.policies, Seconds(start));
+  const std::vector<std::string> results = ValidateOverRanks(c, ranks, dir, policies);
+  OnRank0(ranks, [&] { KeepBest(c, dir, policies, results, start); });
+}
+
+void RunCmlOverRanks(const CmlSettings& c, const TrainRanks& ranks, const std::string& dir_text) {
+  try {
+    RunCmlSteps(c, ranks, dir_text);
+  } catch (const JobStopped& stop) {  // rank 0: every rank knows, and ends
+    if (stop.status == 2) throw InputError(stop.why);
+    throw std::runtime_error(stop.why);
+  } catch (const RankStopped&) {
+    throw;
+  } catch (const std::exception& e) {
+    // Outside a step's agreement (this rank alone): the others may wait for it.
+    std::fprintf(stderr, "intman-train: error: MPI rank %d of %d: %s\n", ranks.rank() + 1,
+                 ranks.size(), e.what());
+    std::fflush(stderr);
+    ranks.Abort(1);
+  }
+}
+
+}  // namespace
+
+void RunCml(const CmlSettings& c, const std::string& dir_text) {
+  if (c.ranks != nullptr && c.ranks->active()) return RunCmlOverRanks(c, *c.ranks, dir_text);
+  PrepareCml(c, dir_text);
+  const fs::path dir(dir_text);
   const auto start = std::chrono::steady_clock::now();
   const std::string merged = c.from_buffer.empty() ? CollectAndMerge(c, dir, start) : c.from_buffer;
   const std::vector<std::string> policies = LearnPolicies(c, dir, merged);

@@ -17,6 +17,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,8 @@
 #include "maja_ddpg.hpp"
 
 namespace intman::training {
+
+class TrainRanks;
 
 // The largest (and smallest) values intman-train takes (training/README.md
 // "Bounds"). Beyond them a command is not one this program can do in the
@@ -78,6 +81,10 @@ struct CollectSettings {
 // unless `overwrite`. Every setting, the scenario and its stream at the rate
 // are checked before any work (InputError).
 void Collect(const CollectSettings& settings, const std::string& out, bool overwrite = false);
+// The buffer's bytes, collected in memory (what Collect writes); `checked` is
+// called once the settings, the scenario and its stream are checked.
+std::string CollectBufferBytes(const CollectSettings& settings,
+                               const std::function<void()>& checked = {});
 
 // The buffers in one (atomically); an existing `out` is refused unless
 // `overwrite`. Throws InputError for a buffer that cannot be read or merged.
@@ -103,6 +110,12 @@ struct LearnSettings {
 // one of this learning (MajaDdpg::LoadCheckpoint); anything else there is
 // refused untouched. The checkpoint is removed once the policy is written.
 void Learn(const LearnSettings& settings, const std::string& out, bool overwrite = false);
+// The policy file's text learnt from `buffer` (what Learn writes), with the
+// checkpoint of `settings` if any; `own_checkpoint` says whether it was
+// resumed from or written (Learn removes it then). `checked` is called once
+// the checkpoint is checked.
+std::string LearnPolicyText(const LearnSettings& settings, const ReplayBuffer& buffer,
+                            bool& own_checkpoint, const std::function<void()>& checked = {});
 
 struct EvaluateSettings {
   std::string scenario;
@@ -114,6 +127,8 @@ struct EvaluateSettings {
 // Mean J per rate, in the order of `rates`. The settings, the policy and the
 // streams are checked first (InputError).
 std::vector<double> Evaluate(const EvaluateSettings& settings);
+// The same for a policy file's text (settings.policy names it in messages).
+std::vector<double> EvaluateModel(const EvaluateSettings& settings, const std::string& policy_text);
 
 struct CmlSettings {
   std::string scenario;
@@ -134,6 +149,10 @@ struct CmlSettings {
   // Learn from this merged buffer instead of collecting one (e.g. cmlcen from
   // the buffer of a cml procedure: the tuples are off-policy data for both).
   std::string from_buffer;
+  // The ranks of `mpirun -np N` (train_ranks.hpp): when active, each step's
+  // tasks spread over them instead of `jobs` processes, and rank 0 writes
+  // every file. Null or inactive: this process and its children.
+  const TrainRanks* ranks = nullptr;
 };
 // DIR/train.json (the settings; a resumed procedure must match them),
 // DIR/buffers/rate-R.imrb, DIR/merged.imrb (or settings.from_buffer),

@@ -236,4 +236,12 @@ RunResult EvaluateStream(const ScenarioConfig& sc, const std::string& policy,
   return Execute(run, {});
 }
 
+RunResult EvaluateStream(const ScenarioConfig& sc, std::unique_ptr<PrecedencePolicy> policy,
+                         NetworkCache& networks) {
+  // ttr is replaced below, as the registry would make `policy` (PolicyRegistry::MakeStrategy).
+  PreparedRun run = PrepareKinematicRun(sc, "ttr", networks);
+  run.strategy = std::make_unique<PrecedenceOrderStrategy>(std::move(policy));
+  return Execute(run, {});
+}
+
 }  // namespace intman::training

@@ -6,6 +6,7 @@
 // reward needs x_i(t_A + T_r), which lies in the future of kT_c).
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,11 @@ CollectedStream CollectStream(const ScenarioConfig& scenario, const ScenarioLayo
 // J of the stream under a policy of the registry (e.g. "cml:file=P"), on the
 // kinematic world.
 RunResult EvaluateStream(const ScenarioConfig& scenario, const std::string& policy,
+                         NetworkCache& networks);
+// The same for a policy object: what the registry makes of its spec, e.g. a
+// LearnedPrecedencePolicy of a policy file's text that is not on this host's
+// disk (an MPI rank's, cml_procedure.cpp).
+RunResult EvaluateStream(const ScenarioConfig& scenario, std::unique_ptr<PrecedencePolicy> policy,
                          NetworkCache& networks);
 
 // The reward (14) of one phase: `in_vc[i]` whether robot i of V_p began its

@@ -21,6 +21,7 @@
 
 #include "cml_procedure.hpp"
 #include "scenario/scenario.hpp"
+#include "train_ranks.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
 
@@ -317,6 +318,10 @@ struct CmlCommand {
     s.kind = KindOf(shared.kind);
     s.critic = CriticOf(shared.critic);
     s.reward = RewardOf(shared.reward);
+    if (s.ranks != nullptr && s.ranks->active() && app->count("--jobs") > 0)
+      throw InputError(
+          "-j: not with mpirun (each rank runs one task at a time; give the processes as "
+          "mpirun -np N)");
     RunCml(s, out);
   }
 };
@@ -337,7 +342,7 @@ bool KnownCommand(const CLI::App& app, int argc, char** argv) {
   return false;
 }
 
-int Main(int argc, char** argv) {
+int Main(const TrainRanks& ranks, int argc, char** argv) {
   CLI::App app{
       "intman-train: learn crossing-order policies with MAJA-DDPG and Collect-Merge-Learn"};
   app.require_subcommand(1);
@@ -374,6 +379,13 @@ int Main(int argc, char** argv) {
     }
     return 2;
   }
+  // Under mpirun only cml shares its work; the others would write one file from every rank.
+  if (ranks.active() && !*cml.app)
+    throw InputError(
+        fmt::format("mpirun: only intman-train cml runs over MPI ranks; run {} "
+                    "without mpirun",
+                    app.get_subcommands().front()->get_name()));
+  cml.s.ranks = &ranks;
   if (*collect.app) collect.Run();
   if (*merge.app) merge.Run();
   if (*learn.app) learn.Run();
@@ -388,8 +400,17 @@ int Main(int argc, char** argv) {
 // status 2; anything else that stops the work (a stream with a safety
 // violation, a disk that is full) one line and status 1.
 int main(int argc, char** argv) {
+  // Under mpirun every rank parses the same command; rank 1 alone says what
+  // stops it, and the others end with its status (train_ranks.hpp).
+  const TrainRanks ranks;
+  if (ranks.rank() != 0) {
+    std::cerr.setstate(std::ios::badbit);
+    std::cout.setstate(std::ios::badbit);
+  }
   try {
-    return Main(argc, argv);
+    return Main(ranks, argc, argv);
+  } catch (const RankStopped& e) {
+    return e.status();
   } catch (const InputError& e) {
     std::cerr << "intman-train: error: " << e.what() << '\n';
     return 2;

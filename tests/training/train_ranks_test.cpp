@@ -1,0 +1,132 @@
+// intman-train cml end to end (issue 35 item 5, docs/design.md §8.3): the same
+// command twice from nothing gives the same files, byte for byte, and
+// `mpirun -np 2` gives those of `-j 2`; a bad -np or a failing rank ends every
+// rank with one line.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "run_helpers.hpp"
+#include "scenario/scenario.hpp"
+#include "util/data_paths.hpp"
+
+namespace intman::training {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Train() { return std::string("'") + INTMAN_TRAIN_EXE + "' "; }
+
+// mpirun as root, on one host whatever its cores, with shared memory only
+// (as tests/compare's); -q: Open MPI's own notice of a non-zero exit left out.
+std::string Mpirun(int ranks) {
+  return "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader "
+         "OMPI_MCA_btl_vader_single_copy_mechanism=none mpirun -q --oversubscribe -np " +
+         std::to_string(ranks) + " ";
+}
+
+// The smallest procedure that has every step: two buffers (collection), two
+// policies (learning) and the choice between them (validation), on Sim-2
+// with 30 s streams. `--out c` in a directory of its own: the validation
+// files name the policies by path.
+const char* kCml =
+    "cml --scenario ../short.toml --rates 0.12,0.18 --phases 4 --policies 2 --iterations 20 "
+    "--validation-streams 1 --reward progress --out c";
+
+fs::path RunDir(const fs::path& dir, const std::string& run) {
+  if (!fs::exists(dir / "short.toml")) {
+    ScenarioConfig sc = LoadScenario(ResolveScenarioPath("sim-2"));
+    sc.timing.duration_s = 30;
+    sc.timing.warmup_s = 0;
+    std::ofstream(dir / "short.toml") << ScenarioToToml(sc);
+  }
+  fs::create_directories(dir / run);
+  return dir / run;
+}
+
+testing::CommandResult RunIn(const fs::path& where, const std::string& command) {
+  return testing::RunCommand("cd '" + where.string() + "' && " + command + " 2>&1");
+}
+
+// Every file under `dir/c`, by its path there.
+std::map<std::string, std::string> Files(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "c"))
+    if (e.is_regular_file())
+      files[fs::relative(e.path(), dir / "c").string()] = testing::Slurp(e.path());
+  return files;
+}
+
+void ExpectSameFiles(const fs::path& a, const fs::path& b) {
+  const auto fa = Files(a), fb = Files(b);
+  for (const char* f : {"buffers/rate-0.12.imrb", "buffers/rate-0.18.imrb", "merged.imrb",
+                        "policies/seed-1001.policy.json", "policies/seed-1002.policy.json",
+                        "validation.csv", "best.policy.json", "train.json"})
+    EXPECT_TRUE(fa.count(f) == 1) << f;
+  EXPECT_EQ(fa.size(), fb.size());
+  for (const auto& [name, bytes] : fa) {
+    ASSERT_TRUE(fb.count(name) == 1) << name;
+    EXPECT_TRUE(bytes == fb.at(name)) << name << " differs";
+  }
+}
+
+long Lines(const std::string& s) { return std::count(s.begin(), s.end(), '\n'); }
+
+// The lines of `output` that are not rank 1's progress ("cml: ...", "learn ...").
+long OtherLines(const std::string& output) {
+  long n = 0;
+  size_t at = 0;
+  while (at < output.size()) {
+    const size_t end = std::min(output.find('\n', at), output.size());
+    const std::string line = output.substr(at, end - at);
+    if (line.rfind("cml: ", 0) != 0 && line.rfind("learn ", 0) != 0 &&
+        line.rfind("collect ", 0) != 0)
+      ++n;
+    at = end + 1;
+  }
+  return n;
+}
+
+TEST(TrainEndToEnd, TheSameCmlTwiceFromNothingGivesTheSameFiles) {
+  const fs::path dir = testing::FreshTempDir("train_twice");
+  for (const char* run : {"a", "b"}) {
+    const auto r = RunIn(RunDir(dir, run), Train() + kCml + " -j 2");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  ExpectSameFiles(dir / "a", dir / "b");
+}
+
+TEST(TrainEndToEnd, MpirunGivesTheFilesOfJobs2AndStopsEveryRankInOneLine) {
+  const fs::path dir = testing::FreshTempDir("train_mpi");
+  const auto local = RunIn(RunDir(dir, "j2"), Train() + kCml + " -j 2");
+  ASSERT_EQ(local.exit_code, 0) << local.output;
+  const auto mpi = RunIn(RunDir(dir, "np2"), Mpirun(2) + Train() + kCml);
+  ASSERT_EQ(mpi.exit_code, 0) << mpi.output;
+  ExpectSameFiles(dir / "j2", dir / "np2");
+  // More ranks than any step has tasks: refused in one line, nothing written.
+  const auto three = RunIn(RunDir(dir, "np3"), Mpirun(3) + Train() + kCml);
+  EXPECT_EQ(three.exit_code, 2) << three.output;
+  EXPECT_EQ(Lines(three.output), 1) << three.output;
+  EXPECT_NE(three.output.find("mpirun -np 3: more ranks than"), std::string::npos) << three.output;
+  EXPECT_FALSE(fs::exists(dir / "np3" / "c"));
+  // A rank whose task fails (rank 2 validates seed 1002, whose file is
+  // broken): one line naming it, every rank ends; the rest stays to resume.
+  for (const char* f : {"seed-1001.policy.json", "seed-1002.policy.json"})
+    fs::remove(dir / "np2" / "c" / "validation" / f);
+  fs::remove(dir / "np2" / "c" / "validation.csv");
+  std::ofstream(dir / "np2" / "c" / "policies" / "seed-1002.policy.json") << "{broken";
+  const auto failed = RunIn(dir / "np2", Mpirun(2) + Train() + kCml);
+  EXPECT_EQ(failed.exit_code, 1) << failed.output;
+  EXPECT_EQ(OtherLines(failed.output), 1) << failed.output;
+  EXPECT_NE(failed.output.find("intman-train: error: MPI rank 2 of 2: "), std::string::npos)
+      << failed.output;
+  EXPECT_TRUE(fs::exists(dir / "np2" / "c" / "validation" / "seed-1001.policy.json"));
+  EXPECT_FALSE(fs::exists(dir / "np2" / "c" / "validation.csv"));
+}
+
+}  // namespace
+}  // namespace intman::training
