@@ -5,8 +5,10 @@
 // the agent and waits for the indices. The reward of a phase is computed as
 // soon as it is coordinated (training/src/collector.hpp: PhaseOutcome), from
 // the robots' records at the next step, and handed out with the next phase.
-// The worker never touches Python; the agent's thread waits for it with the
-// GIL released, polling Python's signals.
+// The worker touches Python only through a Python reference policy, which
+// takes the GIL itself at each phase: so the agent's thread waits for the
+// worker, starts it and joins it with the GIL released (polling Python's
+// signals while it waits), never holding the GIL that the worker may need.
 #include "env.hpp"
 
 #include <pybind11/stl.h>
@@ -376,6 +378,15 @@ EnvSettings SettingsOf(const ScenarioConfig& scenario, std::optional<double> rat
 class EnvStream {
  public:
   explicit EnvStream(EnvSettings settings) : settings_(std::move(settings)) {}
+  EnvStream(const EnvStream&) = delete;
+  EnvStream& operator=(const EnvStream&) = delete;
+  ~EnvStream() {
+    if (!PyGILState_Check()) return;  // episode_ goes without it
+    const py::gil_scoped_release release;
+    episode_.reset();
+  }
+  // Both without the GIL: they join the episode's worker, which may wait
+  // for it (a Python reference policy) before it reaches its end.
   void Start(uint64_t seed) {
     episode_.reset();
     std::unique_lock<std::mutex> lock;
@@ -417,14 +428,20 @@ void WaitAll(const std::vector<EnvStream*>& streams) {
       if (!wait(s->episode())) break;
   }
   if (type) {
-    for (EnvStream* s : streams) s->Close();
+    {
+      const py::gil_scoped_release release;  // a worker may wait for it to end
+      for (EnvStream* s : streams) s->Close();
+    }
     PyErr_Restore(type, value, trace);
     throw py::error_already_set();
   }
   for (EnvStream* s : streams)
     if (s->episode().ended() && s->episode().error()) {
       const std::exception_ptr error = s->episode().error();
-      s->Close();
+      {
+        const py::gil_scoped_release release;
+        s->Close();
+      }
       std::rethrow_exception(error);
     }
 }
@@ -517,6 +534,8 @@ void BindEnv(py::module_& m, EnvHooks hooks) {
                         std::optional<double> duration_s, std::optional<double> warmup_s,
                         const std::string& reward, const std::string& reference) {
              const ScenarioConfig sc = h->scenario_of(scenario);
+             // Without the GIL, as Start: the networks' lock is never taken holding it.
+             const py::gil_scoped_release release;
              std::unique_lock<std::mutex> lock;
              return std::make_unique<EnvStream>(SettingsOf(sc, rate, duration_s, warmup_s, reward,
                                                            reference, SharedNetworks(lock)));
@@ -531,10 +550,10 @@ void BindEnv(py::module_& m, EnvHooks hooks) {
                              })
       .def_property_readonly("seed", [](const EnvStream& s) { return s.settings().scenario.seed; })
       .def_property_readonly("started", &EnvStream::started)
-      .def("start", &EnvStream::Start, py::arg("seed"))
+      .def("start", &EnvStream::Start, py::arg("seed"), py::call_guard<py::gil_scoped_release>())
       .def("submit", &Submit, py::arg("action"))
       .def("view", [h](EnvStream& s) { return View(s, *h); })
-      .def("close", &EnvStream::Close)
+      .def("close", &EnvStream::Close, py::call_guard<py::gil_scoped_release>())
       .def_static(
           "wait", [](const py::list& streams) { WaitAll(StreamsOf(streams)); }, py::arg("streams"));
 }

@@ -5,6 +5,8 @@ API's shapes and bounds, determinism, the reference policy that reproduces
 import math
 import os
 import signal
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -323,3 +325,77 @@ def test_spaces_box_and_dict():
     assert d.sample(rng) in d and {"a": box.sample(rng)} not in d
     with pytest.raises(ValueError):
         intman.spaces.Box(1, 0, (1,))
+
+
+# A reference policy in Python (its worker takes the GIL at each phase), and
+# an error raised in the agent's thread while it waits for that worker: the
+# env ends the episode, the error is raised, reset() and close() end the
+# workers. Run apart with a timeout, so that a deadlock fails the test.
+SLOW_REFERENCE = '''
+import os
+import signal
+import time
+import numpy as np
+
+calls = 0
+
+def slow(s):
+    # At its 5th call it raises SIGALRM in the agent's thread (waiting for
+    # it), and goes on in Python a while: the handler's error comes then.
+    global calls
+    calls += 1
+    if calls == 5:
+        os.kill(os.getpid(), signal.SIGALRM)
+    t = time.perf_counter()
+    while time.perf_counter() - t < (0.3 if calls == 5 else 0.001):
+        pass
+    return -np.asarray(s.pending["t_arrival"])
+'''
+
+ERROR_WHILE_WAITING = '''
+import signal
+import intman
+import slowref
+
+class Boom(Exception):
+    pass
+
+def boom(*args):
+    raise Boom()
+
+signal.signal(signal.SIGALRM, boom)
+for n in (1, 2):
+    slowref.calls = 0
+    kw = dict(rate=0.3, duration_s=200.0, warmup_s=10.0, reference_policy="python:slowref.slow")
+    env = intman.CrossingOrderEnv("sim-2", **kw) if n == 1 else \\
+        intman.VectorCrossingOrderEnv(2, "sim-2", **kw)
+    obs, info = env.reset(seed=7)
+    try:
+        while True:
+            act = info["reference_action"] if n == 1 else [i["reference_action"] for i in info]
+            obs, r, te, tr, info = env.step(act)
+    except Boom:
+        print("raised", n, flush=True)
+    env.reset(seed=8)
+    env.close()
+    env2 = intman.CrossingOrderEnv("sim-2", **kw)
+    env2.reset(seed=9)
+    del env2  # destroyed mid-episode
+print("done", flush=True)
+'''
+
+
+def test_an_error_while_a_python_reference_policy_runs_ends_the_episode(tmp_path):
+    (tmp_path / "slowref.py").write_text(SLOW_REFERENCE)
+    (tmp_path / "script.py").write_text(ERROR_WHILE_WAITING)
+    p = subprocess.Popen([sys.executable, str(tmp_path / "script.py")], cwd=tmp_path,
+                         env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        out, err = p.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        pytest.fail(f"the env hung (a join holding the GIL): {out} {err}")
+    assert p.returncode == 0, err
+    assert out.split("\n") == ["raised 1", "raised 2", "done", ""]
