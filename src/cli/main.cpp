@@ -516,6 +516,9 @@ CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOp
   run->add_option("--sim-step", c.overrides.sim_step_s, "Simulation step [s]; must divide h");
   run->add_option("--horizon", c.overrides.horizon_s, "Coordinated horizon T_h [s]");
   run->add_option("--out", c.out, "Run directory to write (replaced if it exists)");
+  run->add_option("--faults", c.faults_file,
+                  "TOML file of [[faults]] (stalls, lags, closures, random) injected after the "
+                  "scenario's (docs/design.md §17)");
   run->add_flag("--quiet", o.quiet, "No progress lines");
   run->add_option(
       "--video", c.video,

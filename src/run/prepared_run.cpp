@@ -7,6 +7,7 @@
 #include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
 #include "network/network.hpp"
+#include "run/fault_injection.hpp"
 #include "run/native_run.hpp"
 #include "run/run_loop.hpp"
 #include "util/data_paths.hpp"
@@ -123,6 +124,16 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
                      "; generate a scenario with other rates instead (intman scenario generate)");
   if (run.world->uses_stream()) run.stream = LoadStream(sc, run.network->network);
   run.spec = MakeSpec(run);
+  if (!sc.faults.faults.empty()) {
+    // Faults change what a robot does with its plan; a world-driven run has none.
+    if (run.world_driven())
+      throw InputError(
+          fmt::format("{}: faults: not with --policy {}, whose world drives the robots",
+                      sc.source_path.empty() ? "scenario" : sc.source_path, sc.policy));
+    CheckFaults(sc.faults, run.geometry(), run.world->uses_stream() ? &run.stream : nullptr);
+    run.spec.faults =
+        std::make_shared<FaultInjection>(sc.faults, FaultSeed(sc.faults, sc.seed), run.geometry());
+  }
   try {
     run.solver = MakeSolver(c.solver);
   } catch (const std::invalid_argument& e) {
@@ -132,7 +143,10 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
 }
 
 std::unique_ptr<Backend> StartBackend(const PreparedRun& run, const WorldContext& context) {
-  return run.world->Start(run, context);
+  std::unique_ptr<Backend> world = run.world->Start(run, context);
+  // The same faults under every world: a layer on the contract (docs/design.md §17).
+  if (run.spec.faults) return WithFaults(std::move(world), run.spec.faults);
+  return world;
 }
 
 ScopedShutdown::~ScopedShutdown() {

@@ -151,7 +151,11 @@ ScenarioConfig ApplyOverrides(ScenarioConfig sc, const ScenarioOverrides& o) {
 }
 
 ScenarioConfig LoadRunScenario(const RunConfig& config) {
-  return ApplyOverrides(LoadScenario(ResolveScenarioPath(config.scenario)), config.overrides);
+  ScenarioConfig sc =
+      ApplyOverrides(LoadScenario(ResolveScenarioPath(config.scenario)), config.overrides);
+  if (!config.faults_file.empty())
+    sc.faults = MergeFaults(std::move(sc.faults), LoadFaultFile(config.faults_file));
+  return sc;
 }
 
 }  // namespace intman

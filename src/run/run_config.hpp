@@ -58,6 +58,9 @@ struct RunConfig {
   std::string rates_option;
   std::string out;    // --out: the run directory (empty: runs/NAME-POLICY-seedSEED)
   std::string video;  // --video: render the run to this file afterwards (empty: no)
+  // --faults: a TOML file of [[faults]], injected after the scenario's
+  // (scenario/fault_spec.hpp); empty: none.
+  std::string faults_file;
   // Set (to the signal's number) by a signal handler to stop the run between
   // steps (RunSpec::interrupted).
   const volatile std::sig_atomic_t* interrupted = nullptr;

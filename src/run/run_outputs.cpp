@@ -1,5 +1,7 @@
 #include "run/run_outputs.hpp"
 
+#include "run/fault_injection.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -314,6 +316,31 @@ class LegsCsv final : public RunObserver {
   CsvFile file_;
 };
 
+// faults.csv: one row per fault, as it happened (docs/design.md §17).
+class FaultsCsv final : public RunObserver {
+ public:
+  FaultsCsv(const OutputDirectory& out, std::shared_ptr<const FaultInjection> faults)
+      : file_(out.File("faults.csv")), faults_(std::move(faults)) {}
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override {
+    file_.Line("fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin");
+    for (const FaultRecord& r : faults_->records()) {
+      std::string region;
+      for (const LaneStretch& s : r.region)
+        region += fmt::format("{}{}:{}:{}", region.empty() ? "" : " ", s.lane, Num{s.from_m},
+                              Num{s.to_m});
+      file_.Row("{},{},{},{},{},{},{},{},{},{},{}", r.fault, to_string(r.kind),
+                r.robot ? std::to_string(*r.robot) : "", r.lane ? std::to_string(*r.lane) : "",
+                region, Opt{r.begin_s}, Opt{r.end_s}, Opt{r.known_s}, r.announced ? 1 : 0,
+                Num{r.fraction}, CsvText(r.origin));
+    }
+    file_.Close();
+  }
+
+ private:
+  CsvFile file_;
+  std::shared_ptr<const FaultInjection> faults_;
+};
+
 // geometry.json and network.net.xml, at the start; summary.json, at the end.
 class JsonFiles final : public RunObserver {
  public:
@@ -391,6 +418,7 @@ std::vector<std::unique_ptr<RunObserver>> RunFileOutputs(const OutputDirectory& 
   outputs.push_back(std::make_unique<PhasesCsv>(out));
   outputs.push_back(std::make_unique<RobotsCsv>(out, spec.robot_width_m));
   outputs.push_back(std::make_unique<LegsCsv>(out));
+  if (spec.faults) outputs.push_back(std::make_unique<FaultsCsv>(out, spec.faults));
   if (spec.save_problems != "none")
     outputs.push_back(std::make_unique<ProblemsJsonl>(out, spec.save_problems));
   if (spec.show_progress) outputs.push_back(std::make_unique<ProgressLines>());

@@ -3,6 +3,7 @@
 #include <csignal>
 #include <cstdint>
 #include <exception>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,8 @@
 #include "util/interrupt.hpp"
 
 namespace intman {
+
+class FaultInjection;  // run/fault_injection.hpp
 
 // NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members; copies may allocate
 struct RunSpec {
@@ -59,6 +62,9 @@ struct RunSpec {
   // world stops its robots (Backend::EndEarly) and the run writes what it ran
   // (RunResult::ended_early).
   bool record_ended_early = false;
+  // The faults injected into the world (docs/design.md §17), and what became of
+  // them (faults.csv, summary.json); null: none, and nothing is changed.
+  std::shared_ptr<FaultInjection> faults;
 };
 
 // Thrown by RunStream (and by a world's start-up) when RunSpec::interrupted is set.

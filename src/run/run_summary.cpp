@@ -1,5 +1,7 @@
 #include "run/run_summary.hpp"
 
+#include "run/fault_injection.hpp"
+
 #include <algorithm>
 
 #include "run/run_frame.hpp"
@@ -56,6 +58,10 @@ nlohmann::json RunSummary::Json(const RunResult& result, const SafetyCounts& saf
                          {"orders_evaluated", search_orders_},
                          {"capped_phases", search_capped_phases_}};
   if (world.steady()) AddClock(s, world);
+  if (spec_.faults) {  // docs/design.md §17: per kind, and the seed of the drawn ones
+    s["faults"] = spec_.faults->Summary();
+    s["fault_seed"] = spec_.faults->seed();
+  }
   s["backend_time_s"] = world.backend_s();  // wall time inside the world (Start, Admit, Step)
   s["robot_steps"] = world.robot_steps();   // robots in the RoI summed over the steps
   s["backend_us_per_robot_step"] =

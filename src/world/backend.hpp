@@ -53,6 +53,9 @@ class PlanTable {
     next_ = 0;
   }
   void Add(int robot, const Trajectory* plan) { entries_.emplace_back(robot, plan); }
+  // Every (robot, plan), in the order added (a layer over the world, such as
+  // the fault injection of run/fault_injection.hpp, rewrites some of them).
+  const std::vector<std::pair<int, const Trajectory*>>& entries() const { return entries_; }
   // The plan of the robot, or nullptr when it has none.
   const Trajectory* Find(int robot) const {
     const size_t n = entries_.size();
@@ -115,6 +118,26 @@ struct EntryRequest {
   RobotState entry;
 };
 
+// A stretch [from_m, to_m] of a lane, in the lane's coordinate (the
+// controller's: x = 0 at its padded conflict zone's entry).
+struct LaneStretch {
+  int lane = 0;
+  double from_m = 0.0;
+  double to_m = 0.0;
+};
+
+// A region closed during [start_s, end_s) (a person crossing an aisle, a
+// pallet; docs/design.md §17), as it is known at a sample: since known_s,
+// its announcement, or for an unannounced one the first step a robot was in it.
+struct ClosureNotice {
+  int fault = 0;                    // its row in faults.csv
+  std::vector<LaneStretch> region;  // a lane's conflict zone is [0, w] of the lane
+  double start_s = 0.0;
+  std::optional<double> end_s;  // none: to the end of the run
+  double known_s = 0.0;
+  bool announced = false;
+};
+
 // What a world reports at one instant.
 struct WorldSample {
   double t_s = 0.0;                          // when the reports hold, on the run's clock [s]
@@ -122,6 +145,8 @@ struct WorldSample {
   std::vector<RobotArrival> arrivals;        // entered on their own since the last sample
   std::vector<EntryRequest> entry_requests;  // ask to enter at a later step
   std::vector<WorldCollision> collisions;    // registered by the world since the last sample
+  // The closures known by now and not over yet (a run with faults only).
+  std::vector<ClosureNotice> closures;
   // The world ended the run here (the lab's e-stop, once every robot stood
   // still): why, in one line. The run stops and writes what it has.
   std::optional<std::string> ended;

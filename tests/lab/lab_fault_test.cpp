@@ -1,0 +1,79 @@
+// A fault through the lab world on the fleet emulator in lock step
+// (docs/design.md §17): the first robot to pass x = -0.3 m on lane 1 stalls
+// there for 3 s, and the lab robot brakes at the braking bound to a
+// standstill, v^2 / (2 |u_min|) on, where the mocap sees it stay while its
+// plan goes on, as a stalled robot of the kinematic world and SUMO does.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "run_helpers.hpp"
+
+namespace intman {
+namespace {
+
+using testing::FreshTempDir;
+using testing::IntmanExe;
+using testing::RunCommand;
+using testing::SourceDir;
+
+std::vector<std::vector<std::string>> Rows(const std::filesystem::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);  // the header
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> row;
+    std::stringstream ss(line);
+    for (std::string field; std::getline(ss, field, ',');) row.push_back(field);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(LabFault, AStalledLabRobotBrakesAtItsBoundAndStaysWhileItsPlanGoesOn) {
+  const auto dir = FreshTempDir("stall");
+  std::ofstream(dir / "faults.toml")
+      << "[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 1\nat_m = -0.3\nduration_s = 3\n";
+  const auto run = dir / "run";
+  const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                            (SourceDir() / "lab" / "emulator.toml").string() +
+                            " --duration 30 --warmup 0 --quiet --faults " +
+                            (dir / "faults.toml").string() + " --out " + run.string());
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
+  const auto faults = Rows(run / "faults.csv");
+  ASSERT_EQ(faults.size(), 1u);
+  ASSERT_GE(faults[0].size(), 7u);
+  const int robot = std::stoi(faults[0][2]);
+  const double begin = std::stod(faults[0][5]), end = std::stod(faults[0][6]);
+  EXPECT_NEAR(end - begin, 3.0, 1e-9);
+  // The lab's robots: u_min = -0.5 m/s^2, 0.25 m/s on the approach.
+  double x_begin = NAN, v_begin = NAN;
+  int held = 0;
+  for (const auto& row : Rows(run / "trajectories.csv")) {
+    if (std::stoi(row[1]) != robot) continue;
+    const double t = std::stod(row[0]), x = std::stod(row[3]), v = std::stod(row[4]);
+    const double x_plan = std::stod(row[7]);
+    if (std::abs(t - begin) < 1e-6) {
+      x_begin = x;
+      v_begin = v;
+      EXPECT_GE(x, -0.3 - 1e-9);
+    }
+    if (t > begin + v_begin / 0.5 + 0.1 && t < end - 1e-6) {
+      ++held;
+      // The mocap's noise on a standstill is a few millimetres.
+      EXPECT_NEAR(x, x_begin + v_begin * v_begin / (2 * 0.5), 0.01) << "t = " << t;
+      EXPECT_NEAR(v, 0.0, 1e-9) << "t = " << t;
+      EXPECT_GT(x_plan, x + 0.05) << "t = " << t << ": its plan did not go on";
+    }
+  }
+  EXPECT_GT(v_begin, 0.2);
+  EXPECT_GT(held, 40);  // 2.4 s of 50 ms steps
+}
+
+}  // namespace
+}  // namespace intman
