@@ -8,7 +8,8 @@
 //   learn    a policy from a fresh initialization, offline on the merged
 //            buffer (100 000 iterations by default), with checkpoints;
 //   evaluate a policy file on validation streams at each rate;
-//   cml      all of it: the buffers in parallel processes, ten policies from
+//   cml      all of it: the buffers in parallel processes (or over the ranks of
+//            mpirun: train_ranks.hpp), ten policies from
 //            different seeds, and the best by the paper's rule (§VII.B: the
 //            highest sum over the rates of the average objective).
 // Seeds: the collection streams of a buffer with seed S are S * 100000 + n,
