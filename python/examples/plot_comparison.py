@@ -56,7 +56,7 @@ def label(policy):
 
 def plot(tables, scenario, png):
     rows = tables[tables["scenario"] == scenario]
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    fig, ax = plt.subplots(figsize=(8.0, 4.2), dpi=120)
     policies = list(dict.fromkeys(rows["policy"]))  # first-seen order
     # Each policy's points a little apart along the rate, so that the intervals show.
     span = np.ptp(rows["rate"]) if len(rows) else 0.0
@@ -69,7 +69,7 @@ def plot(tables, scenario, png):
     ax.set_ylabel("mean objective J [m]")
     ax.set_title(f"{os.path.basename(scenario)}: J against rate (95 % intervals)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the lines
     fig.tight_layout()
     fig.savefig(png)
     plt.close(fig)
