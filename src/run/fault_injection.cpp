@@ -117,14 +117,15 @@ void FaultInjection::Begin(FaultRecord record, double t) {
 void FaultInjection::Trigger(const RobotReport& r, double t) {
   const bool first_seen = !last_state_.count(r.id);
   if (first_seen) ++lane_count_[r.lane];
-  for (Listed& l : listed_) {
+  for (size_t i = 0; i < listed_.size(); ++i) {
+    Listed& l = listed_[i];
     if (l.begun) continue;
     const FaultSpec& f = specs_[l.spec];
     if (!l.robot && f.target.lane == r.lane) {
       if (f.at_m) {  // the nth robot to pass at_m on the lane
         const auto it = last_x_.find(r.id);
         const bool passes = r.state.x >= *f.at_m && (it == last_x_.end() || it->second < *f.at_m);
-        if (passes && ++place_count_[{r.lane, *f.at_m}] == f.target.nth) l.robot = r.id;
+        if (passes && ++place_count_[i] == f.target.nth) l.robot = r.id;
       } else if (first_seen && lane_count_[r.lane] == f.target.nth) {
         l.robot = r.id;
       }

@@ -94,12 +94,12 @@ class FaultInjection {
   const Geometry& geometry_;
   std::vector<FaultRecord> records_;
   std::vector<Listed> listed_;
-  std::map<int, RobotParams> params_;                  // every robot admitted or seen
-  std::map<int, RobotState> last_state_;               // at the last sample
-  std::map<int, double> last_x_;                       // the sample before (crossing at_m)
-  std::map<int, int> lane_count_;                      // robots seen per lane so far
-  std::map<std::pair<int, double>, int> place_count_;  // robots past (lane, at_m)
-  std::map<std::pair<int, int>, Drawn> drawn_;         // (random fault, robot)
+  std::map<int, RobotParams> params_;           // every robot admitted or seen
+  std::map<int, RobotState> last_state_;        // at the last sample
+  std::map<int, double> last_x_;                // the sample before (crossing at_m)
+  std::map<int, int> lane_count_;               // robots seen per lane so far
+  std::map<size_t, int> place_count_;           // per listed fault: robots past its (lane, at_m)
+  std::map<std::pair<int, int>, Drawn> drawn_;  // (random fault, robot)
   std::vector<Active> active_;
   std::vector<Trajectory> rewritten_;
   PlanTable table_;

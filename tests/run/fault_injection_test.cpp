@@ -244,6 +244,36 @@ TEST(FaultInjection, ClosuresAreToldFromTheirAnnouncementOrWhenARobotIsFoundInTh
   EXPECT_EQ(told[81], 2u);
 }
 
+TEST(FaultInjection, TheNthRobotToReachALaneOrAPlaceOnItIsTheOneFaulted) {
+  const SumoIntersection net = Warehouse();
+  FaultInjection faults(Faults("[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 2\nat_m = -3\n"
+                               "[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 1\nat_m = -3\n"
+                               "[[faults]]\nkind = \"lag\"\nlane = 2\nnth = 2\nfraction = 0.5\n"
+                               "at_s = 4\n"),
+                        1, net.geometry);
+  for (int k = 0; k <= 100; ++k) {
+    WorldSample s;
+    s.t_s = k * kDt;
+    // Robots 1 and 2 on lane 1 pass x = -3 m at 2 s and 5 s; 3 and 4 enter lane 2 at 0 s and 1 s.
+    s.robots.push_back({1, 1, {-5.0 + s.t_s, 1.0}, {}, ""});
+    if (s.t_s >= 3.0 - 1e-9) s.robots.push_back({2, 1, {-8.0 + s.t_s, 1.0}, {}, ""});
+    s.robots.push_back({3, 2, {-5.0 + s.t_s, 1.0}, {}, ""});
+    if (s.t_s >= 1.0 - 1e-9) s.robots.push_back({4, 2, {-6.0 + s.t_s, 1.0}, {}, ""});
+    faults.Observe(s);
+  }
+  const auto& r = faults.records();
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_EQ(r[0].robot, 2);
+  EXPECT_NEAR(*r[0].begin_s, 5.0, 1e-9);
+  EXPECT_EQ(r[1].robot, 1);
+  EXPECT_NEAR(*r[1].begin_s, 2.0, 1e-9);
+  EXPECT_FALSE(r[1].end_s.has_value());  // for good
+  EXPECT_EQ(r[2].robot, 4);
+  EXPECT_NEAR(*r[2].begin_s, 4.0, 1e-9);
+  EXPECT_EQ(faults.Summary()["stall"], 2);
+  EXPECT_EQ(faults.Summary()["lag"], 1);
+}
+
 // --- through intman run ------------------------------------------------------
 
 std::string RunSim2(const std::filesystem::path& out, const std::string& extra) {
