@@ -100,7 +100,8 @@ def main(argv=None):
         print(f"wrote {target}")
     for r in tables:
         print(f"  {os.path.basename(r['scenario'])} {label(r['policy']):28s} rate {r['rate']:<5g} "
-              f"J {r['objective_mean']:8.1f} +- {r['objective_ci95']:.1f} m ({r['streams']} streams)")
+              f"J {r['objective_mean']:8.1f} +- {r['objective_ci95']:.1f} m "
+              f"({r['streams']} streams)")
     return 0
 
 

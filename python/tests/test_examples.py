@@ -19,7 +19,8 @@ def run_example(script, *args):
     """The example with `args` under this interpreter and PYTHONPATH: its stdout."""
     p = subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True,
                        text=True, timeout=120, env=dict(os.environ))
-    assert p.returncode == 0, f"{script} {' '.join(args)}: exit {p.returncode}\n{p.stdout}\n{p.stderr}"
+    assert p.returncode == 0, (f"{script} {' '.join(args)}: exit {p.returncode}\n"
+                               f"{p.stdout}\n{p.stderr}")
     return p.stdout
 
 
