@@ -16,6 +16,7 @@ $SUDO apt-get install -y -qq --no-install-recommends \
   libgtest-dev libgmock-dev libbenchmark-dev \
   clang-format jq python3 time universal-ctags \
   pybind11-dev python3-dev python3-numpy python3-pytest python3-pandas \
+  python3-torch python3-matplotlib \
   libtorch-dev zlib1g-dev libopenblas0-serial
 # libopenblas0-serial is for intman-train alone (its RPATH, training/CMakeLists.txt).
 # Installing it makes it the system's libblas.so.3 when the choice is automatic;
