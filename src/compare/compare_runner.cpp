@@ -154,6 +154,8 @@ void ServeJobs(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
     StreamRow row;
     try {
       row = RunJob(job, settings, networks, work_dir, timings);
+    } catch (const Interrupted&) {  // an in-process stream's Python policy: no row, it runs again
+      break;
     } catch (const std::exception& e) {
       message = OneLine(e.what());
       row = StreamRow::Of(job);
@@ -559,6 +561,10 @@ class StreamDispatch {
   void Read(WorkerChild& c) {
     char chunk[65536];
     const ssize_t n = ::read(c.results_fd, chunk, sizeof chunk);
+    if (n <= 0 && stop_) {  // an in-process stream ended by the interrupt, without its row
+      c.busy = false;
+      return;
+    }
     if (n <= 0)  // the worker died in the middle of a stream
       throw std::runtime_error(
           fmt::format("a worker process ended while running stream {} (reproduce: {})", c.job,
@@ -636,12 +642,19 @@ void RunPendingJobs(const fs::path& dir, const std::vector<CompareJob>& jobs,
   try {
     StreamDispatch(jobs, settings, pending, stop, progress, files, report).Run(children);
   } catch (...) {
-    for (WorkerChild& c : children)
-      if (c.thread.joinable()) {  // no more jobs: it ends after its stream
-        if (c.jobs_fd >= 0) ::close(c.jobs_fd);
-        c.jobs_fd = -1;
-        c.thread.join();
-      }
+    for (WorkerChild& c : children) {
+      if (c.jobs_fd >= 0) ::close(c.jobs_fd);  // no more jobs: a thread ends after its stream
+      c.jobs_fd = -1;
+    }
+    if (!children.empty() && children.front().pid > 0) EndWorkers(children);
+    for (WorkerChild& c : children) {
+      if (c.pid > 0) ::waitpid(c.pid, nullptr, 0);
+      if (c.thread.joinable()) c.thread.join();
+      ::close(c.results_fd);
+    }
+    std::fclose(files.rows);
+    std::fclose(files.times);
+    std::fclose(files.failures);
     throw;
   }
   report.interrupted = static_cast<bool>(stop);
