@@ -462,9 +462,13 @@ py::dict Compare(const CompareArguments& a) {
     while (!done) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       const py::gil_scoped_acquire gil;
-      if (raised.CheckSignals()) stop = true;
+      if (raised.CheckSignals()) {
+        stop = true;
+        g_process_interrupted = SIGINT;  // a Python policy's call in a stream ends too
+      }
     }
     comparison.join();
+    g_process_interrupted = 0;  // the next run of this process goes on
   }
   if (!raised.empty()) {
     raised.Restore();

@@ -261,10 +261,14 @@ py::array FeatureArray(const std::vector<FeatureVector>& features) {
 // Ends a Python call that runs past its limit: a thread that looks a few
 // times per limit (at least every 100 ms), and when a call is still running
 // past it, takes the GIL (which the looping Python code gives up every few
-// milliseconds) and raises TimeoutError inside it (PyThreadState_SetAsyncExc);
-// KeyboardInterrupt when the program's interrupt flag is set (intman run's
-// SIGINT, which Python's handlers do not see there). A call costs two
-// atomic stores and a clock reading, no wake-up.
+// milliseconds) and raises TimeoutError inside it (PyThreadState_SetAsyncExc),
+// then, at each later look while it still runs, PolicyTimeout (not an
+// Exception: a policy that catches TimeoutError or Exception and goes on is
+// stopped too); KeyboardInterrupt at every look while an interrupt flag is
+// set (the program's SIGINT, which Python's handlers do not see there, or the
+// process's, util/interrupt.hpp). Code blocked in C (time.sleep, a lock) gets
+// it only when it returns. A call costs two atomic stores and a clock
+// reading, no wake-up.
 class Watchdog {
  public:
   Watchdog(double timeout_s, const volatile std::sig_atomic_t* interrupted)
@@ -312,19 +316,33 @@ class Watchdog {
       if (stop_ || !in_call_) continue;
       const uint64_t call = call_;
       const auto since = std::chrono::steady_clock::now().time_since_epoch().count() - started_;
-      const bool interrupt = interrupted_ && *interrupted_;
+      const bool interrupt = (interrupted_ && *interrupted_) || g_process_interrupted;
       if (!interrupt && std::chrono::steady_clock::duration(since) < timeout_) continue;
       lock.unlock();
       const PyGILState_STATE gil = PyGILState_Ensure();
-      if (in_call_ && call_ == call && !fired_) {  // the same call, still running
-        fired_ = true;
-        timed_out_ = !interrupt;
-        PyThreadState_SetAsyncExc(caller_,
-                                  interrupt ? PyExc_KeyboardInterrupt : PyExc_TimeoutError);
+      if (in_call_ && call_ == call) {  // the same call, still running: again at every look
+        const bool again = fired_.exchange(true);
+        if (!interrupt) timed_out_ = true;
+        PyThreadState_SetAsyncExc(caller_, interrupt ? PyExc_KeyboardInterrupt
+                                           : again   ? PolicyTimeout()
+                                                     : PyExc_TimeoutError);
       }
       PyGILState_Release(gil);
       lock.lock();
     }
+  }
+  // With the GIL: the exception a call that went on past its TimeoutError gets.
+  static PyObject* PolicyTimeout() {
+    static PyObject* type = [] {
+      PyObject* t = PyErr_NewExceptionWithDoc(
+          "intman.PolicyTimeout",
+          "Raised again in a Python policy still running after its TimeoutError "
+          "(a BaseException, which `except Exception` does not catch).",
+          PyExc_BaseException, nullptr);
+      if (!t) PyErr_Clear();
+      return t;
+    }();
+    return type ? type : PyExc_SystemExit;
   }
 
   const std::chrono::steady_clock::duration timeout_, poll_;
@@ -421,7 +439,9 @@ std::vector<double> PythonPolicy::Indices(const CoordinationSnapshot& s) {
     const std::string error = result ? "" : TakeError(&cause);
     if (interrupt) {  // Ctrl-C (the module's, or the program's flag): the run stops
       Py_XDECREF(cause);
-      throw Interrupted(interrupted_ && *interrupted_ ? static_cast<int>(*interrupted_) : SIGINT);
+      throw Interrupted(interrupted_ && *interrupted_ ? static_cast<int>(*interrupted_)
+                        : g_process_interrupted       ? static_cast<int>(g_process_interrupted)
+                                                      : SIGINT);
     }
     if (timed_out)
       Fail(s, fmt::format("took longer than timeout_s = {:g} s", timeout_s_),

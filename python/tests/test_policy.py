@@ -19,6 +19,7 @@ from conftest import PHASE_TIMINGS, SHORT, SHORT_ARGS, intman_cli, read_csv_colu
 # ttr's index exactly as TimeToReactIndex (controller/src/precedence_policy.cpp):
 # -d / v with d = -x (not below 0) and v clamped to 1e-6.
 POLICIES = '''
+import os
 import numpy as np
 
 def ttr(snapshot):
@@ -34,8 +35,25 @@ class Ttr:
         return [float(i) for i in ttr(snapshot)]
 
 def loop(snapshot):
-    while True:
-        pass
+    marker = os.environ.get("INTMAN_TEST_MARKER")
+    if marker:  # the test's sign that the call runs, and what ended it
+        open(marker, "w").close()
+    try:
+        while True:
+            pass
+    except BaseException as e:
+        if marker:
+            with open(marker + ".end", "w") as f:
+                f.write(type(e).__name__)
+        raise
+
+def stubborn(snapshot):
+    while True:  # goes on after each TimeoutError (an Exception)
+        try:
+            while True:
+                pass
+        except Exception:
+            pass
 '''
 
 FILES = ["robots.csv", "trajectories.csv", "collisions.csv"]
@@ -154,28 +172,122 @@ def test_the_command_line_compares_a_python_policy(policy_dir, tmp_path, intman_
     assert tables["objective_mean"][0] == tables["objective_mean"][1]
 
 
-def test_ctrl_c_during_a_python_policy_stops_the_run(policy_dir, tmp_path):
+def wait_for(marker, process=None):
+    """Until `marker` is there (the policy's call runs), or `process` ended."""
+    for _ in range(3000):
+        if marker.exists() or (process is not None and process.poll() is not None):
+            return
+        time.sleep(0.01)
+
+
+def ended(p, timeout=30):
+    """(stdout, stderr) of `p`; the test fails if it does not end within `timeout` s."""
+    try:
+        return p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        pytest.fail(f"still running after {timeout} s: {out} {err}")
+
+
+def test_ctrl_c_during_a_python_policy_stops_the_run(policy_dir, tmp_path, monkeypatch):
+    # timeout_s=20: without Ctrl-C, the call would end as an InputError instead.
+    marker = tmp_path / "started"
+    monkeypatch.setenv("INTMAN_TEST_MARKER", str(marker))
     pid = os.getpid()
-    timer = threading.Timer(0.5, lambda: os.kill(pid, signal.SIGINT))
-    timer.start()
-    start = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        intman.run("sim-2", policy="python:pytest_policies.loop,timeout_s=60", world="kinematic",
-                   seed=7, rate=0.1, out=tmp_path / "run")
-    timer.join()
-    assert time.monotonic() - start < 5.0
-    assert os.listdir(tmp_path) == []
+
+    def interrupt():
+        wait_for(marker)
+        os.kill(pid, signal.SIGINT)
+
+    thread = threading.Thread(target=interrupt)
+    thread.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            intman.run("sim-2", policy="python:pytest_policies.loop,timeout_s=20",
+                       world="kinematic", seed=7, rate=0.1, out=tmp_path / "run")
+    finally:
+        thread.join()
+    assert sorted(os.listdir(tmp_path)) == ["started", "started.end"]
+    assert (tmp_path / "started.end").read_text() == "KeyboardInterrupt"
+
+
+def policy_process(intman_exe, args, policy_dir, marker):
+    return subprocess.Popen([intman_exe, *args], cwd=policy_dir, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "INTMAN_TEST_MARKER": str(marker)})
 
 
 def test_ctrl_c_stops_intman_run_during_a_python_policy(policy_dir, tmp_path, intman_exe):
     # intman keeps its own SIGINT handler; the policy's watchdog sees its flag.
+    marker = tmp_path / "started"
     args = [a if a != "ttr" else "python:pytest_policies.loop,timeout_s=60" for a in SHORT_ARGS]
-    p = subprocess.Popen([intman_exe, "run", "--quiet", *args, "--out", str(tmp_path / "run")],
-                         cwd=policy_dir, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(0.7)
+    p = policy_process(intman_exe, ["run", "--quiet", *args, "--out", str(tmp_path / "run")],
+                       policy_dir, marker)
+    wait_for(marker, p)
     p.send_signal(signal.SIGINT)
-    start = time.monotonic()
-    _, err = p.communicate(timeout=30)
+    _, err = ended(p)
     assert p.returncode == 130, err
-    assert time.monotonic() - start < 5.0
-    assert "interrupted (signal 2)" in err and list(tmp_path.iterdir()) == []
+    assert "interrupted (signal 2)" in err
+    assert sorted(os.listdir(tmp_path)) == ["started", "started.end"]
+    assert (tmp_path / "started.end").read_text() == "KeyboardInterrupt"
+
+
+def test_a_policy_that_catches_its_timeout_error_is_stopped_still(policy_dir, tmp_path,
+                                                                 intman_exe):
+    args = [a if a != "ttr" else "python:pytest_policies.stubborn,timeout_s=0.2"
+            for a in SHORT_ARGS]
+    p = policy_process(intman_exe, ["run", "--quiet", *args, "--out", str(tmp_path / "run")],
+                       policy_dir, tmp_path / "started")
+    _, err = ended(p)
+    assert p.returncode == 2, err
+    assert "took longer than timeout_s = 0.2 s" in err and list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_stops_intman_compare_during_a_python_policy(policy_dir, tmp_path, intman_exe):
+    # intman compare's own SIGINT flag reaches the policy's call in its in-process
+    # stream, which leaves no row: the same command goes on with it.
+    marker, out = tmp_path / "started", tmp_path / "cmp"
+    p = policy_process(intman_exe, ["compare", "--backend", "kinematic", "--scenario", "sim-2",
+                                    "--policies", "python:pytest_policies.loop,ttr",
+                                    "--rates", "0.1", "--streams", "1", "--out", str(out)],
+                       policy_dir, marker)
+    wait_for(marker, p)
+    p.send_signal(signal.SIGINT)
+    _, err = ended(p)
+    assert p.returncode == 130, err
+    # Ended by the interrupt, not by its timeout_s (10 s): no row, none failed.
+    assert (tmp_path / "started.end").read_text() == "KeyboardInterrupt"
+    assert (out / "streams.csv").read_text().count("\n") == 1  # its header alone
+
+
+COMPARE_INTERRUPTED = '''
+import os, signal, sys, threading, time
+import intman
+
+def interrupt():
+    while not os.path.exists(os.environ["INTMAN_TEST_MARKER"]):
+        time.sleep(0.01)
+    os.kill(os.getpid(), signal.SIGINT)
+
+threading.Thread(target=interrupt, daemon=True).start()
+try:
+    intman.compare("sim-2", ["python:pytest_policies.loop,timeout_s=60", "ttr"], rates=[0.1],
+                   streams=1, out=sys.argv[1])
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+'''
+
+
+def test_ctrl_c_stops_intman_compare_of_the_module_during_a_python_policy(policy_dir,
+                                                                         tmp_path):
+    (tmp_path / "script.py").write_text(COMPARE_INTERRUPTED)
+    marker = tmp_path / "started"
+    p = subprocess.Popen([sys.executable, str(tmp_path / "script.py"), str(tmp_path / "cmp")],
+                         cwd=policy_dir, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env={**os.environ, "INTMAN_TEST_MARKER": str(marker),
+                                         "PYTHONPATH": os.pathsep.join(sys.path)})
+    out, err = ended(p)
+    assert p.returncode == 0 and out == "interrupted\n", err
+    assert (tmp_path / "started.end").read_text() == "KeyboardInterrupt"
+    assert (tmp_path / "cmp" / "streams.csv").read_text().count("\n") == 1

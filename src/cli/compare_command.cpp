@@ -49,6 +49,7 @@ volatile std::sig_atomic_t g_signal = 0;
 extern "C" void OnCompareSignal(int signal) {
   g_signal = signal;
   g_stop = true;
+  g_process_interrupted = signal;  // a Python policy's call in an in-process stream ends too
 }
 
 void StopOnSignals() {

@@ -19,6 +19,12 @@ class Interrupted : public std::runtime_error {
   int signal_;
 };
 
+// The process's interrupt, for what no command's flag reaches (a Python
+// policy's watchdog in a comparison's in-process streams): the comparison's
+// SIGINT/SIGTERM handler sets it besides its own, and the Python module's
+// comparison while it stops (then clears it).
+inline volatile std::sig_atomic_t g_process_interrupted = 0;
+
 // Throws Interrupted when `flag` is set (to the signal's number); null: never.
 inline void ThrowIfInterrupted(const volatile std::sig_atomic_t* flag) {
   if (flag && *flag) throw Interrupted(static_cast<int>(*flag));
