@@ -22,7 +22,6 @@
 #include "compare/compare_mpi.hpp"
 #include "compare/compare_runner.hpp"
 #include "compare/compare_tables.hpp"
-#include "run/scenario_capacity.hpp"
 #include "run/world_registry.hpp"
 #include "scenario/scenario.hpp"
 #include "util/input_error.hpp"
@@ -73,6 +72,37 @@ std::vector<std::string> SplitList(const std::string& text, const char* option) 
   return items;
 }
 
+// The scenarios' capacity bounds as tables.csv holds them: computed when it
+// was written, from the scenarios as the comparison resolved them (this
+// directory may not resolve their names again).
+ScenarioCapacityMap TablesCapacities(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  if (!std::getline(in, line) || line != TablesCsvHeader())
+    throw InputError(fmt::format("{}: not intman compare's tables", file.string()));
+  const auto split = [](const std::string& text) {
+    std::vector<std::string> fields;
+    std::stringstream ss(text);
+    for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+    if (!text.empty() && text.back() == ',') fields.emplace_back();
+    return fields;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const char* name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t scenario = column("scenario"), capacity = column("capacity"),
+               equal_flow = column("equal_flow_capacity");
+  ScenarioCapacityMap out;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = split(line);
+    if (f.size() != header.size() || f[capacity].empty() || f[equal_flow].empty()) continue;
+    out[f[scenario]].capacity = std::stod(f[capacity]);
+    out[f[scenario]].equal_flow_capacity = std::stod(f[equal_flow]);
+  }
+  return out;
+}
+
 // Prints the tables of the comparison in `out` to stdout.
 void PrintTables(const std::string& out, const std::string& base) {
   std::cout << fmt::format(
@@ -87,11 +117,9 @@ void PrintTables(const std::string& out, const std::string& base) {
     std::getline(in, line);
     while (std::getline(in, line)) rows.push_back(StreamRow::FromCsv(line));
   }
-  std::vector<std::string> scenarios;
-  for (const StreamRow& r : rows)
-    if (std::find(scenarios.begin(), scenarios.end(), r.scenario) == scenarios.end())
-      scenarios.push_back(r.scenario);
-  for (const TableRow& t : Tabulate(rows, base, ScenarioCapacities(scenarios)))
+  const ScenarioCapacityMap capacities =
+      TablesCapacities(std::filesystem::path(out) / "tables.csv");
+  for (const TableRow& t : Tabulate(rows, base, capacities))
     std::cout << fmt::format(
         "{:<14} {:<12} {:>6} {:>7} {:>11.2f} ± {:<8.2f} {:>8.2f} ± {:<7.2f} {:>8.2f} ± {:<8.2f} "
         "{:>8.2f} ± {:<8.2f} {:>10} {:>16.4f} {:>11} {:>11}\n",

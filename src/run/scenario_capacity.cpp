@@ -1,7 +1,10 @@
 #include "run/scenario_capacity.hpp"
 
 #include <algorithm>
+#include <iostream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "demand/route_file.hpp"
 #include "demand/stream_generator.hpp"
@@ -43,8 +46,10 @@ std::map<std::string, CapacityBound> ScenarioCapacities(const std::vector<std::s
   for (const std::string& name : scenarios) {
     try {
       out[name] = ScenarioCapacity(LoadScenario(ResolveScenarioPath(name)), networks);
-    } catch (const InputError&) {
-      // The tables then leave its capacity columns empty.
+    } catch (const InputError& e) {  // the tables leave its capacity columns empty: said so
+      std::cerr << fmt::format(
+          "intman: warning: scenario {}: no capacity bound, its capacity columns are empty: {}\n",
+          name, e.what());
     }
   }
   return out;

@@ -23,7 +23,8 @@ CapacityBound ScenarioCapacity(const ScenarioConfig& scenario, NetworkCache& net
 
 // The bound of each named scenario (preset, TOML file or scenario directory,
 // as intman compare takes them), by name; one that does not load
-// (a merged shard's scenario directory that is not on this machine) is left out.
+// (a merged shard's scenario directory that is not on this machine) is left
+// out, with a warning on stderr naming it.
 std::map<std::string, CapacityBound> ScenarioCapacities(const std::vector<std::string>& scenarios);
 
 }  // namespace intman

@@ -70,5 +70,19 @@ TEST(CapacityCommand, TextNamesTheBoundAndBadInputIsOneLine) {
   }
 }
 
+// A scenario whose bound cannot be had (intman compare's tables then leave
+// its columns empty) is said on stderr, not dropped silently.
+TEST(CapacityCommand, AScenarioWithoutABoundIsSaid) {
+  ::testing::internal::CaptureStderr();
+  const auto bounds = ScenarioCapacities({"sim-2", "no-such-scenario.toml"});
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(bounds.count("sim-2"), 1u);
+  EXPECT_EQ(bounds.count("no-such-scenario.toml"), 0u);
+  EXPECT_NE(err.find("intman: warning: scenario no-such-scenario.toml: no capacity bound"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
 }  // namespace
 }  // namespace intman
