@@ -429,7 +429,10 @@ std::vector<double> EvaluateModel(const EvaluateSettings& e, const std::string& 
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
   NetworkCache networks;
   CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
-  const std::string name = model.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen";
+  // The policy's name in the spec (cml or cmlcen) takes a model of its kind.
+  const std::string name = e.policy.substr(0, e.policy.find(':'));
+  if ((name == "cmlcen") != (model.kind == LearnedPolicyKind::kCentral))
+    throw std::invalid_argument(e.policy + ": kind: not the kind of policy '" + name + "' takes");
   return MeanObjectives(e, sc, [&](const ScenarioConfig& stream) {
     return EvaluateStream(stream, std::make_unique<LearnedPrecedencePolicy>(name, model), networks);
   });
