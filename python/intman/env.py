@@ -69,6 +69,8 @@ def _action(value, n_r):
         raise TypeError(f"step(): action: expected an array of {n_r} numbers ({e})") from None
     if a.dtype.kind not in "fiub":
         raise TypeError(f"step(): action: expected numbers, got an array of {a.dtype}")
+    if a.shape != (n_r,):  # before the conversion, which makes a scalar 1-D
+        raise ValueError(f"action: expected shape ({n_r},) (N_r indices), got {a.shape}")
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
@@ -160,8 +162,6 @@ class CrossingOrderEnv:
         if self._state == "ended":
             raise ValueError("step(): the episode has ended; call reset()")
         a = _action(action, self.n_r)
-        if a.shape != (self.n_r,):
-            raise ValueError(f"action: expected shape ({self.n_r},) (N_r indices), got {a.shape}")
         real = a[:self._last_view["n_real"]]
         if not np.isfinite(real).all():
             i = int(np.flatnonzero(~np.isfinite(real))[0])
@@ -319,7 +319,12 @@ class VectorCrossingOrderEnv:
         if a.shape != (self.num_envs, self.n_r):
             raise ValueError(f"step(): actions: expected shape ({self.num_envs}, {self.n_r}), "
                              f"got {a.shape}")
-        checked = [e._checked_action(a[i]) for i, e in enumerate(self.envs)]
+        checked = []
+        for i, e in enumerate(self.envs):
+            try:
+                checked.append(e._checked_action(a[i]))
+            except (TypeError, ValueError) as error:  # named by its stream
+                raise type(error)(f"step(): actions[{i}]: {error}") from None
         for e, action in zip(self.envs, checked):
             e._begin_step(action)
         self._wait(self._natives)

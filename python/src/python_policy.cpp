@@ -483,6 +483,13 @@ std::vector<double> PythonPolicy::Checked(const CoordinationSnapshot& s, py::han
       const bool number = PyFloat_Check(items[i]) || PyLong_Check(items[i]) ||
                           (!PyUnicode_Check(items[i]) && PyNumber_Check(items[i]));
       const double value = number ? PyFloat_AsDouble(items[i]) : -1.0;
+      if (number && value == -1.0 && PyErr_ExceptionMatches(PyExc_OverflowError)) {
+        PyErr_Clear();  // an int past 1.8e308
+        Fail(s,
+             fmt::format("returned a '{}' at {} that overflows a double",
+                         Py_TYPE(items[i])->tp_name, i),
+             PythonPolicyError::Kind::kValue);
+      }
       if (!number || (value == -1.0 && PyErr_Occurred())) {
         PyErr_Clear();
         Fail(s, fmt::format("returned a '{}' at {}, not a number", Py_TYPE(items[i])->tp_name, i),

@@ -176,7 +176,7 @@ def test_a_bad_action_of_one_stream_steps_none():
     obs, infos = vec.reset(seed=1)
     actions = np.zeros((2, 76))
     actions[1, 0] = math.nan
-    with pytest.raises(ValueError, match=r"action\[0\]"):
+    with pytest.raises(ValueError, match=r"^step\(\): actions\[1\]: action\[0\]: nan"):
         vec.step(actions)
     obs2, rewards, _, _, infos2 = vec.step(np.zeros((2, 76)))  # the phases observed above
     single = intman.CrossingOrderEnv("sim-2", **ENV)
@@ -286,6 +286,7 @@ BAD = [
     ("action with NaN", bad_step(np.full(76, math.nan)), ValueError),
     ("action of text", bad_step("fast"), TypeError),
     ("action of strings", bad_step(["a"] * 76), TypeError),
+    ("action a scalar", bad_step(np.float64(3)), ValueError),
     ("negative seed", lambda: intman.CrossingOrderEnv("sim-2", **ENV).reset(seed=-1), ValueError),
     ("seed as text", lambda: intman.CrossingOrderEnv("sim-2", **ENV).reset(seed="1"), TypeError),
     ("vector actions of the wrong shape",
@@ -300,6 +301,13 @@ def test_bad_input_raises_one_line(call, error):
         call()
     message = str(e.value)
     assert message and "\n" not in message
+
+
+def test_an_action_of_another_shape_is_named_by_its_own():
+    with pytest.raises(ValueError, match=r"expected shape \(76,\) \(N_r indices\), got \(\)$"):
+        bad_step(np.float64(3))()
+    with pytest.raises(ValueError, match=r"got \(1, 76\)$"):
+        bad_step(np.zeros((1, 76)))()
 
 
 def test_an_infinite_index_of_a_pseudo_robot_is_taken():

@@ -40,6 +40,9 @@ def none(s):
 def strings(s):
     return ["a"] * len(s.pending)
 
+def huge(s):
+    return [10**400] * len(s.pending)
+
 def matrix(s):
     return np.zeros((len(s.pending), 2))
 
@@ -78,6 +81,7 @@ PHASE = "at phase k = 1, t = 6 s: "
     ("text", TypeError, PHASE + "returned a 'str', not a sequence of numbers", None),
     ("none", TypeError, PHASE + "returned a 'NoneType', not a sequence of numbers", None),
     ("strings", TypeError, PHASE + "returned a 'str' at 0, not a number", None),
+    ("huge", ValueError, PHASE + "returned a 'int' at 0 that overflows a double", None),
     ("matrix", TypeError, PHASE + "returned an array of 2 dimension(s)", None),
     ("loop,timeout_s=0.2", ValueError, PHASE + "took longer than timeout_s = 0.2 s", TimeoutError),
     ("BadInit", ValueError, "making an instance of its class raised RuntimeError", RuntimeError),
