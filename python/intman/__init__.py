@@ -24,7 +24,7 @@ from . import _intman
 
 __all__ = [
     "InputError", "ScenarioNotFoundError", "WorldError", "Records", "Scenario", "RunResult",
-    "CompareResult", "run", "compare", "policies", "worlds", "feature_names",
+    "CompareResult", "run", "compare", "policies", "worlds", "feature_names", "PolicyTimeout",
 ]
 
 # Bad input: a ValueError whose message is the command line's one line
@@ -34,6 +34,9 @@ __all__ = [
 InputError = _intman.InputError
 ScenarioNotFoundError = _intman.ScenarioNotFoundError
 WorldError = _intman.WorldError
+# Raised again in a Python policy that goes on past its TimeoutError (a
+# BaseException, which `except Exception` does not catch; docs/design.md §16).
+PolicyTimeout = _intman.PolicyTimeout
 
 
 def _pandas():

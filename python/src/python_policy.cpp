@@ -258,6 +258,21 @@ py::array FeatureArray(const std::vector<FeatureVector>& features) {
 
 // ---- the per-call limit ----
 
+// With the GIL: the exception a call that went on past its TimeoutError
+// gets (the module's intman.PolicyTimeout), made once.
+PyObject* PolicyTimeout() {
+  static PyObject* type = [] {
+    PyObject* t = PyErr_NewExceptionWithDoc(
+        "intman.PolicyTimeout",
+        "Raised again in a Python policy still running after its TimeoutError "
+        "(a BaseException, which `except Exception` does not catch).",
+        PyExc_BaseException, nullptr);
+    if (!t) PyErr_Clear();
+    return t;
+  }();
+  return type ? type : PyExc_SystemExit;
+}
+
 // Ends a Python call that runs past its limit: a thread that looks a few
 // times per limit (at least every 100 ms), and when a call is still running
 // past it, takes the GIL (which the looping Python code gives up every few
@@ -330,19 +345,6 @@ class Watchdog {
       PyGILState_Release(gil);
       lock.lock();
     }
-  }
-  // With the GIL: the exception a call that went on past its TimeoutError gets.
-  static PyObject* PolicyTimeout() {
-    static PyObject* type = [] {
-      PyObject* t = PyErr_NewExceptionWithDoc(
-          "intman.PolicyTimeout",
-          "Raised again in a Python policy still running after its TimeoutError "
-          "(a BaseException, which `except Exception` does not catch).",
-          PyExc_BaseException, nullptr);
-      if (!t) PyErr_Clear();
-      return t;
-    }();
-    return type ? type : PyExc_SystemExit;
   }
 
   const std::chrono::steady_clock::duration timeout_, poll_;
@@ -656,6 +658,7 @@ void BindPythonPolicies(py::module_& m) {
       "_register_policy", [](py::object o) { return RegisterPolicyObject(o.ptr()); },
       py::arg("policy"));
   m.def("_forget_policy", &ForgetPolicyObject, py::arg("label"));
+  m.attr("PolicyTimeout") = py::reinterpret_borrow<py::object>(PolicyTimeout());
   m.def("feature_names", [] {
     py::list names;
     for (const std::string& name : FeatureNames()) names.append(name);

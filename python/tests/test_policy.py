@@ -244,6 +244,28 @@ def test_a_policy_that_catches_its_timeout_error_is_stopped_still(policy_dir, tm
     assert "took longer than timeout_s = 0.2 s" in err and list(tmp_path.iterdir()) == []
 
 
+STUBBORN = '''
+import intman
+try:
+    intman.run("sim-2", policy="python:pytest_policies.stubborn,timeout_s=0.2", world="kinematic",
+               seed=7, rate=0.1)
+except intman.InputError as e:
+    print(type(e.__cause__).__name__, e, flush=True)
+'''
+
+
+def test_a_policy_that_catches_its_timeout_error_gets_policy_timeout(policy_dir, tmp_path):
+    assert issubclass(intman.PolicyTimeout, BaseException)
+    assert not issubclass(intman.PolicyTimeout, Exception)
+    (tmp_path / "script.py").write_text(STUBBORN)
+    p = subprocess.Popen([sys.executable, str(tmp_path / "script.py")], cwd=policy_dir,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    out, err = ended(p)
+    assert out.startswith("PolicyTimeout policy 'python:pytest_policies.stubborn' at phase"), err
+    assert "took longer than timeout_s = 0.2 s" in out
+
+
 def test_ctrl_c_stops_intman_compare_during_a_python_policy(policy_dir, tmp_path, intman_exe):
     # intman compare's own SIGINT flag reaches the policy's call in its in-process
     # stream, which leaves no row: the same command goes on with it.
