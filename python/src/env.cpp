@@ -326,6 +326,8 @@ void CheckReference(const std::string& reference, const ScenarioConfig& sc) {
     policy = BuiltinPolicies().Make(spec, {sc.seed, sc.policy_file});
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("reference_policy: ") + e.what());
+  } catch (const InputError& e) {  // a Python policy's: kept nested, for its cause
+    std::throw_with_nested(InputError(std::string("reference_policy: ") + e.what()));
   }
   if (policy->schedules_on_arrival())
     throw InputError(fmt::format(

@@ -638,20 +638,45 @@ void ForgetPolicyObject(const std::string& label) {
   if (PyDict_DelItemString(ObjectTable(), label.c_str()) != 0) PyErr_Clear();
 }
 
+namespace {
+
+PyObject* g_input_error = nullptr;  // the module's intman.InputError, as long as it
+
+// `e` as the Python exception: TypeError or intman.InputError saying `message`,
+// from the policy's own exception where it raised one.
+void Raise(const PythonPolicyError& e, const char* message) {
+  PyObject* type = e.kind() == PythonPolicyError::Kind::kType ? PyExc_TypeError : g_input_error;
+  if (!e.cause()) {
+    PyErr_SetString(type, message);
+    return;
+  }
+  PyErr_SetObject(reinterpret_cast<PyObject*>(Py_TYPE(e.cause())), e.cause());
+  py::raise_from(type, message);
+}
+
+}  // namespace
+
 void BindPythonPolicies(py::module_& m) {
   AddBuiltinPolicy(PythonPolicyEntry());
-  static PyObject* input_error = m.attr("InputError").ptr();  // the module's, as long as it
+  g_input_error = m.attr("InputError").ptr();
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const PythonPolicyError& e) {
-      PyObject* type = e.kind() == PythonPolicyError::Kind::kType ? PyExc_TypeError : input_error;
-      if (!e.cause()) {
-        PyErr_SetString(type, e.what());
+      Raise(e, e.what());
+    } catch (const InputError& e) {
+      // Raised again with the option it came through ("--policy: ..."): the
+      // policy's own error nested in it, with its kind and cause.
+      const auto* nested = dynamic_cast<const std::nested_exception*>(&e);
+      if (!nested || !nested->nested_ptr()) throw;
+      try {
+        std::rethrow_exception(nested->nested_ptr());
+      } catch (const PythonPolicyError& inner) {
+        Raise(inner, e.what());
         return;
+      } catch (...) {  // NOLINT(bugprone-empty-catch): not ours, the outer one goes on
       }
-      PyErr_SetObject(reinterpret_cast<PyObject*>(Py_TYPE(e.cause())), e.cause());
-      py::raise_from(type, e.what());
+      throw;
     }
   });
   m.def(

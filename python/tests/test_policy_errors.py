@@ -96,7 +96,9 @@ def test_a_bad_policy_is_one_python_exception(bad_dir, name, error, says, cause,
                    **RUN)
     message = str(e.value)
     label = "python:pytest_bad_policies." + name.split(",")[0]
-    assert message.startswith(f"policy '{label}'") and says in message, message
+    # One that cannot be made is refused as every bad --policy is.
+    prefix = "" if says.startswith(PHASE) else "--policy: "
+    assert message.startswith(f"{prefix}policy '{label}'") and says in message, message
     assert "\n" not in message
     if error is ValueError:
         assert isinstance(e.value, intman.InputError)
@@ -117,6 +119,23 @@ def test_a_spec_that_names_no_callable_is_a_value_error(spec, says):
     with pytest.raises(intman.InputError) as e:
         intman.run("sim-2", policy=spec, **RUN)
     assert says in str(e.value) and "\n" not in str(e.value), str(e.value)
+
+
+@pytest.mark.parametrize("call, prefix", [
+    (lambda: intman.run("sim-2", policy="python:no_such_module_here.f", **RUN), "--policy: "),
+    (lambda: intman.CrossingOrderEnv("sim-2", reference_policy="python:no_such_module_here.f"),
+     "reference_policy: "),
+    (lambda: intman.compare("sim-2", ["python:no_such_module_here.f"], rates=[0.1], streams=1,
+                            backend="kinematic"), "--policies: "),
+])
+def test_a_callable_that_cannot_be_made_is_named_as_other_bad_policies(call, prefix, tmp_path,
+                                                                        monkeypatch):
+    monkeypatch.chdir(tmp_path)  # intman.compare's default --out
+    with pytest.raises(intman.InputError) as e:
+        call()
+    assert str(e.value).startswith(prefix + "policy 'python:no_such_module_here.f': cannot "
+                                   "import module"), str(e.value)
+    assert isinstance(e.value.__cause__, ModuleNotFoundError)
 
 
 def test_a_failing_callable_is_named_by_its_qualified_name():

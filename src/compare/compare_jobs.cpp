@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -163,6 +164,8 @@ void CompareSettings::Validate() const {
       registry.MakeStrategy(spec, {first_seed, {}});  // refuses bad parameter values
     } catch (const std::invalid_argument& e) {
       throw InputError(std::string("--policies: ") + e.what());
+    } catch (const InputError& e) {  // a plug-in's (a Python policy's): kept nested, for its cause
+      std::throw_with_nested(InputError(std::string("--policies: ") + e.what()));
     }
   }
   for (const double r : rates)

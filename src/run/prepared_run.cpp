@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <exception>
 
 #include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
@@ -56,6 +57,8 @@ std::unique_ptr<CoordinationStrategy> MakeStrategy(const ScenarioConfig& sc,
     return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy), {sc.seed, sc.policy_file});
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("--policy: ") + e.what());
+  } catch (const InputError& e) {  // a plug-in's (a Python policy's): kept nested, for its cause
+    std::throw_with_nested(InputError(std::string("--policy: ") + e.what()));
   }
 }
 
