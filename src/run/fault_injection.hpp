@@ -91,7 +91,6 @@ class FaultInjection {
 
   std::vector<FaultSpec> specs_;
   uint64_t seed_;
-  const Geometry& geometry_;
   std::vector<FaultRecord> records_;
   std::vector<Listed> listed_;
   std::map<int, RobotParams> params_;           // every robot admitted or seen
