@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 
 #include <fmt/format.h>
@@ -34,6 +35,19 @@ void CheckPlace(const FaultSpec& f, std::string_view key, int lane, double x, co
                     -l.approach_length_m, end));
 }
 
+// x lies in some lane's RoI: a robot whose lane is not known before the run
+// (the lab's) is checked against the longest.
+void CheckAnyPlace(const FaultSpec& f, double x, const Geometry& g) {
+  double lo = 0.0, hi = 0.0;
+  for (const LaneGeometry& l : g.lanes()) {
+    lo = std::min(lo, -l.approach_length_m);
+    hi = std::max(hi, l.intersection_length_m + l.exit_length_m);
+  }
+  if (x < lo || x > hi)
+    Bad(f, "at_m",
+        fmt::format("{} m is outside every lane's region of interest [{}, {}] m", x, lo, hi));
+}
+
 // The region of a closure: each lane's stretch (a lane's conflict zone: [0, w]).
 std::vector<LaneStretch> Region(const FaultSpec& f, const Geometry& g) {
   std::vector<LaneStretch> region;
@@ -55,9 +69,9 @@ double Gap(std::mt19937_64& e, double rate) {
 
 void CheckFaults(const FaultList& faults, const Geometry& g,
                  const std::vector<TentativeRobot>* stream) {
-  std::set<int> ids;
+  std::map<int, int> lane_of;  // each robot's lane (its first leg's)
   if (stream)
-    for (const TentativeRobot& r : *stream) ids.insert(r.params.id);
+    for (const TentativeRobot& r : *stream) lane_of[r.params.id] = r.params.lane;
   for (const FaultSpec& f : faults.faults) {
     if (f.kind == FaultKind::kClosure) {
       for (int lane : f.lanes) CheckLane(f, "lanes", lane, g);
@@ -67,18 +81,25 @@ void CheckFaults(const FaultList& faults, const Geometry& g,
         CheckPlace(f, "to_m", *f.lane, f.to_m, g);
       }
     } else if (f.kind != FaultKind::kRandom) {
-      if (f.target.robot && stream && !ids.count(*f.target.robot))
+      const auto robot = f.target.robot ? lane_of.find(*f.target.robot) : lane_of.end();
+      if (f.target.robot && stream && robot == lane_of.end())
         Bad(f, "robot",
             fmt::format("no robot {} in the run's stream ({} robots)", *f.target.robot,
-                        ids.size()));
+                        lane_of.size()));
       if (f.target.lane) CheckLane(f, "lane", *f.target.lane, g);
-      if (f.at_m && f.target.lane) CheckPlace(f, "at_m", *f.target.lane, *f.at_m, g);
+      // The place on the robot's lane: the given lane, or the robot's own.
+      const std::optional<int> lane =
+          f.target.lane
+              ? f.target.lane
+              : (robot != lane_of.end() ? std::optional<int>(robot->second) : std::nullopt);
+      if (f.at_m && lane) CheckPlace(f, "at_m", *lane, *f.at_m, g);
+      if (f.at_m && !lane) CheckAnyPlace(f, *f.at_m, g);
     }
   }
 }
 
 FaultInjection::FaultInjection(const FaultList& faults, uint64_t seed, const Geometry& geometry)
-    : specs_(faults.faults), seed_(seed), geometry_(geometry) {
+    : specs_(faults.faults), seed_(seed) {
   for (size_t i = 0; i < specs_.size(); ++i) {
     const FaultSpec& f = specs_[i];
     if (f.kind == FaultKind::kRandom) continue;

@@ -326,6 +326,9 @@ TEST(FaultInjection, BadFaultsAreRefusedInOneLineAndNothingIsWritten) {
            file("kind = \"lag\"\nrobot = 100000\nfraction = 0.5\n")},
           {run + "--faults f.toml", "faults[0].to_m: 99 m is outside lane 1's region of interest",
            file("kind = \"closure\"\nlane = 1\nfrom_m = 0\nto_m = 99\n")},
+          // A robot's place is checked against its own lane's RoI.
+          {run + "--faults f.toml", "f.toml: faults[0].at_m: 1e+300 m is outside lane",
+           file("kind = \"stall\"\nrobot = 1\nat_m = 1e300\n")},
           {run + "--faults f.toml", "f.toml:2: faults[0].kind: unknown kind 'jam'",
            file("kind = \"jam\"\n")},
           {run + "--faults none.toml", "none.toml: faults file does not exist"},
