@@ -176,9 +176,12 @@ void FaultReader::Closure() {
     const toml::array* a = n->as_array();
     if (!a || a->empty()) Fail(n, "lanes", "expected a non-empty array of lane ids");
     for (const toml::node& e : *a) {
-      if (!e.is_integer() || e.as_integer()->get() < 1)
-        Fail(n, "lanes", "expected lane ids (positive integers)");
-      f_.lanes.push_back(static_cast<int>(e.as_integer()->get()));
+      if (!e.is_integer()) Fail(n, "lanes", "expected lane ids (positive integers)");
+      const int64_t v = e.as_integer()->get();
+      // As Integer: a lane id past int's range is refused, not narrowed.
+      if (v < 1 || v > std::numeric_limits<int>::max())
+        Fail(n, "lanes", fmt::format("must be an integer >= 1, got {}", v));
+      f_.lanes.push_back(static_cast<int>(v));
     }
   }
   f_.lane = Integer("lane", 1);

@@ -171,7 +171,12 @@ TEST(FaultSpec, EveryBadFaultIsOneLineNamingTheFileLineIndexAndKey) {
       {"kind = \"lag\"\nrobot = 3\nfraction = 1.5", "faults[1].fraction: must be in (0, 1]"},
       {"kind = \"closure\"\nstart_s = 1", "exactly one of lanes (their conflict zones)"},
       {"kind = \"closure\"\nlanes = []", "faults[1].lanes: expected a non-empty array"},
-      {"kind = \"closure\"\nlanes = [0]", "faults[1].lanes: expected lane ids"},
+      {"kind = \"closure\"\nlanes = [0]", "faults[1].lanes: must be an integer >= 1, got 0"},
+      {"kind = \"closure\"\nlanes = [1.5]", "faults[1].lanes: expected lane ids"},
+      // Past int's range: refused, not narrowed to lane 1.
+      {"kind = \"closure\"\nlanes = [4294967297]",
+       "lanes: must be an integer >= 1, got 4294967297"},
+      {"kind = \"stall\"\nlane = 4294967297", "faults[1].lane: must be an integer >= 1, got 42949"},
       {"kind = \"closure\"\nlane = 2\nfrom_m = 1", "faults[1].to_m: a stretch of a lane needs"},
       {"kind = \"closure\"\nlane = 2\nfrom_m = 1\nto_m = 1", "faults[1].to_m: must be > from_m"},
       {"kind = \"closure\"\nlanes = [1]\nfrom_m = 1", "faults[1].from_m: only with lane"},
