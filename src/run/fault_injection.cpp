@@ -110,7 +110,7 @@ FaultInjection::FaultInjection(const FaultList& faults, uint64_t seed, const Geo
     if (f.kind == FaultKind::kClosure) {
       r.region = Region(f, geometry);
       if (f.lane) r.lane = f.lane;
-      r.begin_s = f.start_s;
+      closure_start_s_[records_.size()] = f.start_s;  // begins once the clock is there
       r.end_s = f.end_s;
       r.announced = f.announce_s.has_value();
       if (f.announce_s) r.known_s = std::max(0.0, f.start_s - *f.announce_s);
@@ -203,11 +203,14 @@ void FaultInjection::Draw(const RobotReport& r, double t, double dt) {
 }
 
 // An unannounced closure is known from the first step a robot's body is in it.
+// A closure takes effect once the run's clock reaches its start_s.
 void FaultInjection::FindClosures(const WorldSample& sample) {
+  const double t = sample.t_s;
+  for (const auto& [i, start_s] : closure_start_s_)
+    if (!records_[i].begin_s && t >= start_s - 1e-9) records_[i].begin_s = start_s;
   for (FaultRecord& rec : records_) {
-    if (rec.kind != FaultKind::kClosure || rec.known_s) continue;
-    const double t = sample.t_s;
-    if (t < *rec.begin_s - 1e-9 || (rec.end_s && t >= *rec.end_s)) continue;
+    if (rec.kind != FaultKind::kClosure || rec.known_s || !rec.begin_s) continue;
+    if (rec.end_s && t >= *rec.end_s) continue;
     for (const RobotReport& r : sample.robots) {
       const auto p = params_.find(r.id);
       const double length = p == params_.end() ? 0.0 : p->second.length_m;
@@ -233,11 +236,12 @@ void FaultInjection::Observe(WorldSample& sample) {
   for (const auto& [id, s] : now) last_x_[id] = s.x;
   for (const auto& [id, s] : now) last_state_[id] = s;
   FindClosures(sample);
-  for (const FaultRecord& rec : records_)
-    if (rec.kind == FaultKind::kClosure && rec.known_s && t >= *rec.known_s - 1e-9 &&
-        !(rec.end_s && t >= *rec.end_s))
+  for (const auto& [i, start_s] : closure_start_s_) {
+    const FaultRecord& rec = records_[i];
+    if (rec.known_s && t >= *rec.known_s - 1e-9 && !(rec.end_s && t >= *rec.end_s))
       sample.closures.push_back(
-          {rec.fault, rec.region, *rec.begin_s, rec.end_s, *rec.known_s, rec.announced});
+          {rec.fault, rec.region, start_s, rec.end_s, *rec.known_s, rec.announced});
+  }
   last_t_ = t;
 }
 
@@ -290,8 +294,9 @@ const PlanTable& FaultInjection::Rewrite(const PlanTable& plans, double t, doubl
 nlohmann::json FaultInjection::Summary() const {
   nlohmann::json j = {{"stall", 0}, {"lag", 0}, {"closure", 0}, {"never_began", 0}};
   for (const FaultRecord& r : records_) {
-    // A closure takes effect by its times alone; a robot's fault once its robot is there.
-    const bool began = r.kind == FaultKind::kClosure || r.begin_s.has_value();
+    // A closure takes effect once the clock reaches its start; a robot's
+    // fault once its robot is there.
+    const bool began = r.begin_s.has_value();
     auto& count = j[began ? std::string(to_string(r.kind)) : std::string("never_began")];
     count = count.get<int>() + 1;
   }

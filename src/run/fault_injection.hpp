@@ -99,6 +99,7 @@ class FaultInjection {
   std::map<int, int> lane_count_;               // robots seen per lane so far
   std::map<size_t, int> place_count_;           // per listed fault: robots past its (lane, at_m)
   std::map<std::pair<int, int>, Drawn> drawn_;  // (random fault, robot)
+  std::map<size_t, double> closure_start_s_;    // per closure's record: its start_s
   std::vector<Active> active_;
   std::vector<Trajectory> rewritten_;
   PlanTable table_;

@@ -244,6 +244,26 @@ TEST(FaultInjection, ClosuresAreToldFromTheirAnnouncementOrWhenARobotIsFoundInTh
   EXPECT_EQ(told[81], 2u);
 }
 
+TEST(FaultInjection, AClosureBeginsOnlyOnceTheClockReachesItsStart) {
+  const SumoIntersection net = Warehouse();
+  FaultInjection faults(Faults("[[faults]]\nkind = \"closure\"\nlanes = [1]\nstart_s = 5\n"
+                               "[[faults]]\nkind = \"closure\"\nlanes = [2]\nstart_s = 1000\n"
+                               "announce_s = 995\n"),
+                        1, net.geometry);
+  for (int k = 0; k <= 100; ++k) {
+    WorldSample s;
+    s.t_s = k * kDt;
+    faults.Observe(s);
+    if (k == 49) EXPECT_FALSE(faults.records()[0].begin_s.has_value());
+    if (k == 60) ASSERT_EQ(s.closures.size(), 1u);  // the second, told from 5 s
+    if (k == 60) EXPECT_NEAR(s.closures[0].start_s, 1000.0, 0);
+  }
+  EXPECT_NEAR(*faults.records()[0].begin_s, 5.0, 1e-12);
+  EXPECT_FALSE(faults.records()[1].begin_s.has_value());  // the run ended at 10 s
+  EXPECT_EQ(faults.Summary()["closure"], 1);
+  EXPECT_EQ(faults.Summary()["never_began"], 1);
+}
+
 TEST(FaultInjection, TheNthRobotToReachALaneOrAPlaceOnItIsTheOneFaulted) {
   const SumoIntersection net = Warehouse();
   FaultInjection faults(Faults("[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 2\nat_m = -3\n"
