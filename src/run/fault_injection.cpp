@@ -247,8 +247,8 @@ void FaultInjection::Observe(WorldSample& sample) {
 
 // The trajectory a faulty robot follows from its reported state s at t:
 // stalled, braking at umin to a standstill and held there; lagging, a
-// fraction of the commanded acceleration with its speed capped at that
-// fraction of its bound (docs/design.md §17).
+// fraction of the commanded acceleration (u > 0) with its speed capped at
+// that fraction of its bound (docs/design.md §17.2).
 Trajectory FaultInjection::Faulty(const Active& a, const RobotParams& p, const RobotState& s,
                                   const Trajectory* plan, double t, double dt) const {
   std::vector<double> times{t}, controls;
@@ -261,9 +261,16 @@ Trajectory FaultInjection::Faulty(const Active& a, const RobotParams& p, const R
       v = std::max(0.0, v + u * dt);
     } while (v > 0.0 && controls.size() < 100000);
   } else {
+    // A weak battery weakens the drive, not the brakes: only u > 0 is
+    // scaled. Above its cap (a lag that begins faster), it slows at
+    // fraction * u_min, or harder where its plan brakes harder.
     const double cap = a.fraction * p.vmax_mps;
-    double u = a.fraction * (plan ? plan->AccelAt(t) : 0.0);
-    if (s.v + u * dt > cap) u = std::max(p.umin_mps2, (cap - s.v) / dt);
+    double u = plan ? plan->AccelAt(t) : 0.0;
+    if (u > 0) u *= a.fraction;
+    if (s.v > cap)
+      u = std::min(u, std::max(a.fraction * p.umin_mps2, (cap - s.v) / dt));
+    else if (s.v + u * dt > cap)
+      u = (cap - s.v) / dt;
     if (s.v + u * dt < 0) u = -s.v / dt;
     controls.push_back(u);
     times.push_back(t + dt);

@@ -136,6 +136,35 @@ TEST(FaultInjection, ALaggingRobotOfTheKinematicWorldReachesTheFraction) {
   ExpectLag(track, 1e-12);
 }
 
+// A lag weakens the drive, not the brakes: at 0.3 of u, a robot whose plan
+// brakes at -1 m/s^2 to a stop 0.5 m on stops there, as planned.
+TEST(FaultInjection, ALagLeavesThePlannedBrakingAsItIs) {
+  const SumoIntersection net = Warehouse();
+  const double d = net.geometry.lane(1).approach_length_m;
+  const Trajectory plan = Accelerating(-d, 1.0, -1.0, 1.0);
+  const Track track =
+      Drive([&] { return MakeKinematicBackend(net.geometry, kDt); }, net,
+            "[[faults]]\nkind = \"lag\"\nrobot = 1\nfraction = 0.3\n", 1.0, plan, 2.0);
+  for (size_t i = 0; i < track.t.size(); ++i) {
+    const double t = std::min(track.t[i], 1.0);
+    EXPECT_NEAR(track.s[i].v, 1.0 - t, 1e-12) << "t = " << track.t[i];
+    EXPECT_NEAR(track.s[i].x, -d + t - 0.5 * t * t, 1e-12) << "t = " << track.t[i];
+  }
+}
+
+// A lag that begins above its cap, 0.5 of 1.5 m/s: the robot slows at 0.5 of
+// u_min = -2 m/s^2 to 0.75 m/s, its plan going on at 1 m/s.
+TEST(FaultInjection, ALagThatBeginsAboveItsCapSlowsAtTheFractionOfTheBrakingBound) {
+  const SumoIntersection net = Warehouse();
+  const double d = net.geometry.lane(1).approach_length_m;
+  const Track track = Drive([&] { return MakeKinematicBackend(net.geometry, kDt); }, net,
+                            "[[faults]]\nkind = \"lag\"\nrobot = 1\nfraction = 0.5\n", 1.0,
+                            Trajectory::ConstantSpeed(0.0, {-d, 1.0}), 1.0);
+  // Seen, and faulted, from its first sample at 0.1 s.
+  const std::vector<double> v = {1.0, 0.9, 0.8, 0.75, 0.75};
+  for (size_t i = 0; i < v.size(); ++i) EXPECT_NEAR(track.s[i].v, v[i], 1e-12) << i;
+}
+
 SumoBackendOptions SumoOptions() {
   SumoBackendOptions o;
   o.net_file = testing::WarehouseNetwork().string();
