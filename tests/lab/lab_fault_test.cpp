@@ -2,7 +2,8 @@
 // (docs/design.md §17): the first robot to pass x = -0.3 m on lane 1 stalls
 // there for 3 s, and the lab robot brakes at the braking bound to a
 // standstill, v^2 / (2 |u_min|) on, where the mocap sees it stay while its
-// plan goes on, as a stalled robot of the kinematic world and SUMO does.
+// plan goes on, as a stalled robot of the kinematic world and SUMO does; after
+// the stall it moves again, at its plan's speed.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -53,7 +54,7 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundAndStaysWhileItsPlanGoesOn) {
   EXPECT_NEAR(end - begin, 3.0, 1e-9);
   // The lab's robots: u_min = -0.5 m/s^2, 0.25 m/s on the approach.
   double x_begin = NAN, v_begin = NAN;
-  int held = 0;
+  int held = 0, recovered = 0;
   for (const auto& row : Rows(run / "trajectories.csv")) {
     if (std::stoi(row[1]) != robot) continue;
     const double t = std::stod(row[0]), x = std::stod(row[3]), v = std::stod(row[4]);
@@ -70,9 +71,15 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundAndStaysWhileItsPlanGoesOn) {
       EXPECT_NEAR(v, 0.0, 1e-9) << "t = " << t;
       EXPECT_GT(x_plan, x + 0.05) << "t = " << t << ": its plan did not go on";
     }
+    if (t > end + 1e-6) {
+      // After the stall it moves again, never faster than 0.25 m/s, at its plan's speed.
+      EXPECT_LE(v, 0.25 + 1e-6) << "t = " << t;
+      if (v > 0.2 && std::abs(v - std::stod(row[8])) < 1e-3) ++recovered;
+    }
   }
   EXPECT_GT(v_begin, 0.2);
-  EXPECT_GT(held, 40);  // 2.4 s of 50 ms steps
+  EXPECT_GT(held, 40);       // 2.4 s of 50 ms steps
+  EXPECT_GT(recovered, 40);  // at its plan's speed for 2 s after
 }
 
 }  // namespace

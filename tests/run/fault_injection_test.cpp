@@ -71,11 +71,22 @@ Trajectory Accelerating(double x0, double v0, double u, double until_s) {
   return Trajectory::FromControls(times, {x0, v0}, controls);
 }
 
+// From rest at x0, accelerating at 1 m/s^2 to v_max = 1.5 m/s, then at it.
+Trajectory ToTopSpeed(double x0, double until_s) {
+  std::vector<double> times, controls;
+  for (int k = 0; k * kDt <= until_s + 1e-9; ++k) times.push_back(k * kDt);
+  for (size_t k = 0; k + 1 < times.size(); ++k) controls.push_back(times[k] < 1.5 - 1e-9 ? 1.0 : 0);
+  return Trajectory::FromControls(times, {x0, 0.0}, controls);
+}
+
 // Stalled at 1 s for 2 s: from x(1) it brakes at -2 m/s^2 to a standstill
-// v^2 / 4 further on and stays there, behind its plan, until 3 s.
+// v^2 / 4 further on and stays there, behind its plan, until 3 s; then it
+// moves again, at u_max = 2 m/s^2 to its plan's 1 m/s (3.5 s), and goes on
+// at it, the 2 m it lost (0.25 + 1.5 + 0.25) behind its plan.
 void ExpectStall(const Track& track, double d, double tol) {
   const double x1 = -d + 1.0, x_stop = x1 + 1.0 * 1.0 / (2 * 2.0);
-  ASSERT_GT(track.t.size(), 25u);
+  ASSERT_GT(track.t.size(), 45u);
+  EXPECT_NEAR(track.t.back(), 5.0, 1e-9);
   for (size_t i = 0; i < track.t.size(); ++i) {
     const double t = track.t[i];
     const RobotState& s = track.s[i];
@@ -87,13 +98,22 @@ void ExpectStall(const Track& track, double d, double tol) {
       EXPECT_NEAR(s.v, 0.0, tol) << "t = " << t;
       EXPECT_NEAR(s.x, x_stop, tol) << "t = " << t;
       EXPECT_LT(s.x, -d + t) << "t = " << t << ": not behind its plan";
+    } else if (t <= 3.5 + 1e-9) {
+      EXPECT_NEAR(s.v, 2.0 * (t - 3.0), tol) << "t = " << t << ": not moving again";
+    } else {
+      EXPECT_NEAR(s.v, 1.0, tol) << "t = " << t << ": not at its plan's speed";
+      EXPECT_NEAR(s.x, -d + t - 2.0, tol) << "t = " << t;
     }
   }
 }
 
 // Lagging at half from 0.5 s for 2 s, its plan accelerating at 1 m/s^2 from
-// rest: half the acceleration, and no faster than half of 1.5 m/s.
+// rest to 1.5 m/s: half the acceleration, and no faster than half of
+// 1.5 m/s; then at u_max = 2 m/s^2 to its plan's 1.5 m/s (the last step
+// 1.5 m/s^2, 2.9 s) and at it.
 void ExpectLag(const Track& track, double tol) {
+  ASSERT_GT(track.t.size(), 35u);
+  EXPECT_NEAR(track.t.back(), 4.0, 1e-9);
   for (size_t i = 0; i < track.t.size(); ++i) {
     const double t = track.t[i];
     const double v = track.s[i].v;
@@ -103,6 +123,10 @@ void ExpectLag(const Track& track, double tol) {
       EXPECT_NEAR(v, 0.5 + 0.5 * (t - 0.5), tol) << "t = " << t;
     else if (t <= 2.5 + 1e-9)
       EXPECT_NEAR(v, 0.75, tol) << "t = " << t;
+    else if (t <= 2.8 + 1e-9)
+      EXPECT_NEAR(v, 0.75 + 2.0 * (t - 2.5), tol) << "t = " << t << ": not recovering";
+    else
+      EXPECT_NEAR(v, 1.5, tol) << "t = " << t << ": not at its plan's speed";
   }
 }
 
@@ -117,7 +141,7 @@ TEST(FaultInjection, AStalledRobotOfTheKinematicWorldStopsAtItsBrakingBoundAndSt
   const double d = net.geometry.lane(1).approach_length_m;
   std::shared_ptr<FaultInjection> faults;
   const Track track = Drive([&] { return MakeKinematicBackend(net.geometry, kDt); }, net, kStall,
-                            1.0, Trajectory::ConstantSpeed(0.0, {-d, 1.0}), 4.0, &faults);
+                            1.0, Trajectory::ConstantSpeed(0.0, {-d, 1.0}), 5.0, &faults);
   ExpectStall(track, d, 1e-12);
   ASSERT_EQ(faults->records().size(), 1u);
   const FaultRecord& r = faults->records()[0];
@@ -132,7 +156,7 @@ TEST(FaultInjection, ALaggingRobotOfTheKinematicWorldReachesTheFraction) {
   const SumoIntersection net = Warehouse();
   const double d = net.geometry.lane(1).approach_length_m;
   const Track track = Drive([&] { return MakeKinematicBackend(net.geometry, kDt); }, net, kLag, 0.0,
-                            Accelerating(-d, 0.0, 1.0, 3.0), 3.0);
+                            ToTopSpeed(-d, 4.0), 4.0);
   ExpectLag(track, 1e-12);
 }
 
@@ -176,7 +200,7 @@ TEST(FaultInjection, AStalledRobotOfSumoStopsAtItsBrakingBoundAndStays) {
   const SumoIntersection net = Warehouse();
   const double d = net.geometry.lane(1).approach_length_m;
   const Track track = Drive([&] { return MakeSumoBackend(net, SumoOptions()); }, net, kStall, 1.0,
-                            Trajectory::ConstantSpeed(0.0, {-d, 1.0}), 4.0);
+                            Trajectory::ConstantSpeed(0.0, {-d, 1.0}), 5.0);
   ExpectStall(track, d, 1e-9);
 }
 
@@ -184,7 +208,7 @@ TEST(FaultInjection, ALaggingRobotOfSumoReachesTheFraction) {
   const SumoIntersection net = Warehouse();
   const double d = net.geometry.lane(1).approach_length_m;
   const Track track = Drive([&] { return MakeSumoBackend(net, SumoOptions()); }, net, kLag, 0.0,
-                            Accelerating(-d, 0.0, 1.0, 3.0), 3.0);
+                            ToTopSpeed(-d, 4.0), 4.0);
   ExpectLag(track, 1e-9);
 }
 
