@@ -5,7 +5,8 @@ find_package(Threads REQUIRED)  # libfccp reads ahead on a thread
 add_library(intman_safety_checker STATIC
   src/run_data.cpp
   src/checker.cpp
-  src/report.cpp)
+  src/report.cpp
+  src/faults.cpp)
 target_include_directories(intman_safety_checker PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(intman_safety_checker

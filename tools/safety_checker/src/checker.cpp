@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "faults.hpp"
 #include "intman_check/checker.hpp"
 #include "run_data.hpp"
 
@@ -50,6 +51,10 @@ std::string_view KindName(Kind kind) {
       return "tracking";
     case Kind::kMissingData:
       return "missing_data";
+    case Kind::kClosure:
+      return "closure";
+    case Kind::kStillInRoi:
+      return "still_in_roi";
     case Kind::kCount:
       break;
   }
@@ -88,6 +93,12 @@ std::string_view KindDescription(Kind kind) {
       return "|x - x_plan| above the tracking limit, amount = excess in m";
     case Kind::kMissingData:
       return "the files do not cover what the run did (rows, records, poses missing): unchecked";
+    case Kind::kClosure:
+      return "in a closed stretch it could have stopped before when it was known, amount = depth "
+             "in m";
+    case Kind::kStillInRoi:
+      return "still in the RoI at the run's end, its faults over, amount = distance to its end in "
+             "m";
     case Kind::kCount:
       break;
   }
@@ -139,7 +150,7 @@ using detail::RunData;
 
 class Recorder {
  public:
-  explicit Recorder(CheckReport& report) : report_(report) {}
+  Recorder(CheckReport& report, detail::FaultLedger* faults) : report_(report), faults_(faults) {}
 
   // A check of another kind that braking off the plans breaks too: counted
   // apart after the e-stop all the same.
@@ -158,6 +169,9 @@ class Recorder {
       ++report_.after_estop[static_cast<std::size_t>(kind)];
       return;
     }
+    // A collision that a stall or lag without fault tolerance caused is
+    // outside the design: reported apart, docs/design.md §12.
+    if (faults_ && faults_->Outside(kind, t, robot, other, amount, detail)) return;
     KindSummary& s = report_.kinds[static_cast<int>(kind)];
     ++s.count;
     if (s.count == 1 || amount > s.worst) s.worst = amount;
@@ -203,6 +217,7 @@ class Recorder {
   }
 
   CheckReport& report_;
+  detail::FaultLedger* faults_;
 };
 
 double Scaled(double tol, double value) { return tol * std::max(1.0, std::fabs(value)); }
@@ -245,8 +260,12 @@ std::string LaneName(const RunData& data, int lane) {
 
 class Checker {
  public:
-  Checker(RunData& data, CheckReport& report)
-      : data_(data), report_(report), rec_(report), tol_(report.options.tol) {}
+  Checker(RunData& data, CheckReport& report, detail::FaultLedger* faults)
+      : data_(data),
+        report_(report),
+        rec_(report, faults),
+        tol_(report.options.tol),
+        faults_(faults) {}
 
   void Run() {
     SetUp();
@@ -258,6 +277,7 @@ class Checker {
     Tracking();
     if (report_.options.check_poses) WorldPoses();
     Completeness();
+    if (faults_) Faults();
   }
 
  private:
@@ -963,6 +983,16 @@ class Checker {
     }
   }
 
+  // The closures and every robot out of the RoI at the end (docs/design.md §12).
+  void Faults() {
+    const detail::RunFrame frame{dt_, last_observable_, brake_, tol_,
+                                 report_.options.zone_margin_m};
+    faults_->CheckAfterRun(
+        data_, frame,
+        [this](Kind kind, double t, std::int64_t robot, std::int64_t other, double amount,
+               std::string detail) { rec_.Add(kind, t, robot, other, amount, std::move(detail)); });
+  }
+
   // What the run says it recorded against what the files hold, and the poses
   // of a world that records them.
   void Completeness() {
@@ -1049,6 +1079,7 @@ class Checker {
   std::vector<bool> conflict_;
   std::vector<int> rank_;
   std::vector<std::int64_t> first_k_;
+  detail::FaultLedger* faults_;
 };
 
 }  // namespace
@@ -1177,7 +1208,19 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
   } else {
     report.checks_run.push_back("tracking error |x - x_plan| (reported, no limit)");
   }
-  Checker(data, report).Run();
+  std::optional<detail::FaultLedger> faults;
+  if (std::filesystem::exists(run_dir / "faults.csv")) {
+    detail::ReadFaults(run_dir / "faults.csv", data);
+    faults.emplace(data, report);
+    report.checks_run.push_back(fmt::format(
+        "faults (faults.csv, docs/design.md §12): collisions at or after the first stall or lag "
+        "{}; closed stretches entered by robots that could stop before them; every robot out of "
+        "the RoI at the end",
+        data.summary.fault_tolerance_enabled
+            ? "judged (fault tolerance enabled)"
+            : "outside the design, counted apart (fault tolerance not enabled)"));
+  }
+  Checker(data, report, faults ? &*faults : nullptr).Run();
   return report;
 }
 

@@ -97,6 +97,14 @@ int Main(int argc, char** argv) {
       "on every robot brakes off its plan, and only collisions (overlap on a lane, pose and "
       "world-pose footprints) and missing data are violations: the report gives the e-stop and "
       "counts what else it found after it apart.\n"
+      "faults.csv, when present (a run with faults): a collision at or after the first stall or "
+      "lag is a violation when summary.json's \"fault_tolerance\" is enabled, else outside the "
+      "design (reported per fault, apart, not a violation); a robot in a closed stretch while it "
+      "is closed and known is a violation (kind \"closure\") when it could have stopped before "
+      "it when the closure became known, else outside the design; a robot still in the RoI at "
+      "the run's end is a violation (kind \"still_in_roi\") unless a fault of it, or a stall or "
+      "closure ahead of it on its lane, lasts for good. The report's faults section gives each "
+      "fault's kind, whether it is inside the design, its violations and what is outside it.\n"
       "Missing data is a violation (kind \"missing_data\"), never a pass: a robot of robots.csv "
       "without rows, rows that stop while the robot is still in the RoI before the run's end "
       "(summary.json \"end_time_s\"), counts of summary.json (robots_admitted, robots_exited, "
@@ -159,10 +167,14 @@ int Main(int argc, char** argv) {
   const intman_check::CheckReport report = intman_check::CheckRunDirectory(run_dir, options);
   if (json) json->Write(intman_check::ReportToJson(report));
   if (quiet) {
+    const std::size_t outside = report.faults.outside_total();
+    const std::string apart =
+        outside > 0 ? fmt::format("; {} outside the design (faults)", outside) : "";
     if (report.ok()) {
-      fmt::print("intman-check: {}: OK, no violations\n", run_dir);
+      fmt::print("intman-check: {}: OK, no violations{}\n", run_dir, apart);
     } else {
-      fmt::print("intman-check: {}: FAILED, {} violations\n", run_dir, report.total_violations());
+      fmt::print("intman-check: {}: FAILED, {} violations{}\n", run_dir, report.total_violations(),
+                 apart);
     }
   } else {
     fmt::print("{}", intman_check::FormatReport(report));

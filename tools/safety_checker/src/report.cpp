@@ -1,7 +1,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "intman_check/checker.hpp"
 
@@ -12,6 +14,60 @@ std::string Robots(const Violation& v) {
   if (v.robot < 0) return "-";
   if (v.other < 0) return fmt::format("{}", v.robot);
   return fmt::format("{},{}", v.robot, v.other);
+}
+
+std::string Time(double t) { return std::isnan(t) ? "-" : fmt::format("{}", t); }
+
+std::string Tolerance(const FaultsReport& f) {
+  if (!f.tolerance_given) return "not enabled (summary.json has no \"fault_tolerance\")";
+  if (!f.tolerance_enabled) return "not enabled";
+  auto value = [](const std::optional<double>& v) { return v ? fmt::format("{}", *v) : "-"; };
+  return fmt::format(
+      "enabled (off-plan tolerance {} m, rear-end margin {} m, crossing margin {} s)",
+      value(f.off_plan_tolerance_m), value(f.rear_end_margin_m), value(f.crossing_margin_s));
+}
+
+std::string Who(const FaultCheck& f) {
+  if (f.kind == "closure")
+    return fmt::format("region {}, known at {}{}", f.region, Time(f.t_known),
+                       f.announced ? " (announced)" : "");
+  return fmt::format("robot {}, lane {}", f.robot >= 0 ? std::to_string(f.robot) : "-",
+                     f.lane.empty() ? "-" : f.lane);
+}
+
+std::string OutsideByKind(const FaultCheck& f) {
+  std::string out;
+  for (int k = 0; k < kNumKinds; ++k)
+    if (f.outside_by_kind[static_cast<std::size_t>(k)] > 0)
+      out += fmt::format("{}{} {}", out.empty() ? " (" : ", ", KindName(static_cast<Kind>(k)),
+                         f.outside_by_kind[static_cast<std::size_t>(k)]);
+  return out.empty() ? out : out + ")";
+}
+
+// The faults section: each fault, whether it is inside the design, what its
+// checks found (docs/design.md §12).
+void FormatFaults(const CheckReport& r, const std::function<void(const std::string&)>& line) {
+  const FaultsReport& f = r.faults;
+  line(fmt::format("  faults (faults.csv): {} faults; fault tolerance {}", f.faults.size(),
+                   Tolerance(f)));
+  for (const FaultCheck& c : f.faults) {
+    line(fmt::format(
+        "    fault {} {} ({}), t = [{}, {}){}: {}; {} violations, {} outside the "
+        "design{}",
+        c.fault, c.kind, Who(c), Time(c.t_begin), std::isnan(c.t_end) ? "for good" : Time(c.t_end),
+        std::isnan(c.t_detected) ? "" : fmt::format(", detected at {}", c.t_detected),
+        c.inside_design ? "inside the design" : "outside the design (no fault tolerance)",
+        c.violations, c.outside, OutsideByKind(c)));
+    for (const FaultFinding& e : c.examples)
+      line(fmt::format("      {:<18} t = {:<10.6g} {}{}", KindName(e.kind), e.t,
+                       e.outside ? "" : "VIOLATION ", e.detail));
+  }
+  line(
+      fmt::format("    robots still in the RoI at the end: {} violations, {} held by a fault for "
+                  "good (outside the design)",
+                  f.still_in_roi, f.still_in_roi_outside));
+  line(fmt::format("    outside the design in all: {} (reported apart, not violations)",
+                   f.outside_total()));
 }
 
 }  // namespace
@@ -60,6 +116,7 @@ std::string FormatReport(const CheckReport& r) {
                     *r.estop_t, apart.empty() ? "nothing else found" : apart));
   }
   for (const std::string& note : r.notes) line(fmt::format("  note: {}", note));
+  if (r.faults.present) FormatFaults(r, line);
   line("  checks:");
   for (const std::string& check : r.checks_run) line(fmt::format("    {}", check));
   line("  violations by kind:");
@@ -82,13 +139,74 @@ std::string FormatReport(const CheckReport& r) {
       }
     }
   }
+  const std::string apart = r.faults.outside_total() > 0
+                                ? fmt::format("; {} outside the design (faults, reported apart)",
+                                              r.faults.outside_total())
+                                : "";
   if (r.ok()) {
-    line("  result: OK, no violations");
+    line("  result: OK, no violations" + apart);
   } else {
-    line(fmt::format("  result: FAILED, {} violations", r.total_violations()));
+    line(fmt::format("  result: FAILED, {} violations{}", r.total_violations(), apart));
   }
   return out;
 }
+
+namespace {
+
+nlohmann::json FaultsJson(const CheckReport& r) {
+  using Json = nlohmann::json;
+  auto number = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
+  auto optional = [&](const std::optional<double>& x) { return x ? number(*x) : Json(nullptr); };
+  const FaultsReport& f = r.faults;
+  Json list = Json::array();
+  for (const FaultCheck& c : f.faults) {
+    Json findings = Json::array();
+    for (const FaultFinding& e : c.examples) {
+      Json robots = Json::array();
+      if (e.robot >= 0) robots.push_back(e.robot);
+      if (e.other >= 0) robots.push_back(e.other);
+      findings.push_back({{"kind", std::string(KindName(e.kind))},
+                          {"t", number(e.t)},
+                          {"robots", robots},
+                          {"amount", number(e.amount)},
+                          {"outside_design", e.outside},
+                          {"detail", e.detail}});
+    }
+    Json by_kind = Json::object();
+    for (int k = 0; k < kNumKinds; ++k)
+      if (c.outside_by_kind[static_cast<std::size_t>(k)] > 0)
+        by_kind[std::string(KindName(static_cast<Kind>(k)))] =
+            c.outside_by_kind[static_cast<std::size_t>(k)];
+    list.push_back({{"fault", c.fault},
+                    {"kind", c.kind},
+                    {"robot", c.robot >= 0 ? Json(c.robot) : Json(nullptr)},
+                    {"lane", c.lane},
+                    {"region", c.region},
+                    {"origin", c.origin},
+                    {"t_begin", number(c.t_begin)},
+                    {"t_end", number(c.t_end)},
+                    {"t_known", number(c.t_known)},
+                    {"t_detected", number(c.t_detected)},
+                    {"announced", c.announced},
+                    {"inside_design", c.inside_design},
+                    {"violations", c.violations},
+                    {"outside_design", c.outside},
+                    {"outside_design_by_kind", by_kind},
+                    {"findings", findings}});
+  }
+  return {{"fault_tolerance",
+           {{"given", f.tolerance_given},
+            {"enabled", f.tolerance_enabled},
+            {"off_plan_tolerance_m", optional(f.off_plan_tolerance_m)},
+            {"rear_end_margin_m", optional(f.rear_end_margin_m)},
+            {"crossing_margin_s", optional(f.crossing_margin_s)}}},
+          {"outside_design", f.outside_total()},
+          {"still_in_roi", f.still_in_roi},
+          {"still_in_roi_outside_design", f.still_in_roi_outside},
+          {"list", list}};
+}
+
+}  // namespace
 
 std::string ReportToJson(const CheckReport& r) {
   using Json = nlohmann::json;
@@ -142,7 +260,12 @@ std::string ReportToJson(const CheckReport& r) {
       {"notes", r.notes},
       {"checks", r.checks_run},
       {"violations", kinds}};
-  if (!r.estop_t) return json.dump(2) + "\n";
+  if (!r.estop_t && !r.faults.present) return json.dump(2) + "\n";
+  if (!r.estop_t) {
+    Json with_faults = json;
+    with_faults["faults"] = FaultsJson(r);
+    return with_faults.dump(2) + "\n";
+  }
   Json with_estop = json;
   Json apart = Json::object();
   for (int k = 0; k < kNumKinds; ++k)
@@ -150,6 +273,7 @@ std::string ReportToJson(const CheckReport& r) {
       apart[std::string(KindName(static_cast<Kind>(k)))] =
           r.after_estop[static_cast<std::size_t>(k)];
   with_estop["estop"] = {{"t", number(*r.estop_t)}, {"not_judged_after", apart}};
+  if (r.faults.present) with_estop["faults"] = FaultsJson(r);
   return with_estop.dump(2) + "\n";
 }
 

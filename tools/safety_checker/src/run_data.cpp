@@ -139,6 +139,52 @@ double JsonNumber(const std::filesystem::path& file, const Json& object, const c
   return it->get<double>();
 }
 
+// summary.json "fault_tolerance": {"enabled": bool, and its margins} (docs/design.md §12).
+void ReadFaultTolerance(const std::filesystem::path& file, const Json& json, Summary& summary) {
+  const auto it = json.find("fault_tolerance");
+  if (it == json.end() || it->is_null()) return;
+  if (!it->is_object() || !it->contains("enabled") || !(*it)["enabled"].is_boolean())
+    throw InputError(
+        fmt::format("{}: \"fault_tolerance\" must be an object with a boolean \"enabled\", got {}",
+                    file.string(), it->dump()));
+  summary.fault_tolerance_given = true;
+  summary.fault_tolerance_enabled = (*it)["enabled"].get<bool>();
+  for (auto [key, value] : {std::pair{"off_plan_tolerance_m", &summary.off_plan_tolerance_m},
+                            std::pair{"rear_end_margin_m", &summary.rear_end_margin_m},
+                            std::pair{"crossing_margin_s", &summary.crossing_margin_s}}) {
+    if (!it->contains(key) || (*it)[key].is_null()) continue;
+    *value = JsonNumber(file, *it, key, "fault_tolerance");
+  }
+}
+
+// A closure's region: stretches LANE:FROM:TO separated by blanks (a lane id
+// may hold ':', so FROM and TO are the last two fields).
+std::vector<Stretch> ParseRegion(const FieldParser& p, const RunData& data, const char* text) {
+  std::vector<Stretch> region;
+  const std::string all = text ? text : "";
+  std::size_t pos = 0;
+  while (pos < all.size()) {
+    const std::size_t end = std::min(all.find(' ', pos), all.size());
+    const std::string item = all.substr(pos, end - pos);
+    pos = end + 1;
+    if (item.empty()) continue;
+    const std::size_t b = item.rfind(':');
+    const std::size_t a =
+        b == std::string::npos || b == 0 ? std::string::npos : item.rfind(':', b - 1);
+    if (a == std::string::npos || a == 0) p.Fail("region", text, "a stretch must be LANE:FROM:TO");
+    Stretch s;
+    s.lane_name = item.substr(0, a);
+    const auto lane = data.lane_index.find(s.lane_name);
+    if (lane == data.lane_index.end()) p.Fail("region", text, "names a lane not in geometry.json");
+    s.lane = lane->second;
+    s.from = p.Number("region", item.substr(a + 1, b - a - 1).c_str());
+    s.to = p.Number("region", item.substr(b + 1).c_str());
+    if (!(s.from <= s.to)) p.Fail("region", text, "a stretch must have FROM <= TO");
+    region.push_back(std::move(s));
+  }
+  return region;
+}
+
 }  // namespace
 
 int LaneIndex(RunData& data, const std::string& name) {
@@ -268,6 +314,7 @@ void ReadSummary(const std::filesystem::path& file, RunData& data) {
           fmt::format("{}: \"backend\" must be a string, got {}", file.string(), it->dump()));
     data.summary.backend = it->get<std::string>();
   }
+  ReadFaultTolerance(file, json, data.summary);
   if (data.summary.end_time && *data.summary.end_time < 0.0) {
     throw InputError(fmt::format("{}: \"end_time_s\" must be >= 0, got {}", file.string(),
                                  *data.summary.end_time));
@@ -364,6 +411,60 @@ void ReadWorldPoses(const std::filesystem::path& file, RunData& data) {
       data.world_poses.push_back(w);
     }
     data.has_world_poses = true;
+  } catch (const io::error::base& e) {
+    throw CsvError(file, e);
+  }
+}
+
+void ReadFaults(const std::filesystem::path& file, RunData& data) {
+  RequireFile(file);
+  try {
+    constexpr unsigned kColumns = 12;
+    static const char* const kNames[kColumns] = {"fault",     "kind",     "robot",  "lane",
+                                                 "region",    "t_begin",  "t_end",  "t_known",
+                                                 "announced", "fraction", "origin", "t_detected"};
+    CsvReader<kColumns> in(file.string());
+    in.read_header(io::ignore_extra_column | io::ignore_missing_column, kNames[0], kNames[1],
+                   kNames[2], kNames[3], kNames[4], kNames[5], kNames[6], kNames[7], kNames[8],
+                   kNames[9], kNames[10], kNames[11]);
+    for (unsigned c = 0; c < 8; ++c)
+      if (!in.has_column(kNames[c]))
+        throw InputError(fmt::format("{}: missing column \"{}\"", file.string(), kNames[c]));
+    char* f[kColumns] = {};
+    while (true) {
+      std::fill(std::begin(f), std::end(f), nullptr);
+      if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10], f[11]))
+        break;
+      const FieldParser p(file, in.get_file_line());
+      Fault fault;
+      fault.line = in.get_file_line();
+      fault.id = p.Integer("fault", f[0]);
+      fault.kind = p.Text("kind", f[1]);
+      if (fault.kind != "stall" && fault.kind != "lag" && fault.kind != "closure")
+        p.Fail("kind", f[1], "must be stall, lag or closure");
+      if (f[2] != nullptr && *f[2] != '\0') fault.robot = p.Integer("robot", f[2]);
+      fault.lane = f[3] ? f[3] : "";
+      fault.region_text = f[4] ? f[4] : "";
+      fault.region = ParseRegion(p, data, f[4]);
+      if (fault.kind == "closure" && fault.region.empty())
+        p.Fail("region", f[4], "a closure needs its stretches LANE:FROM:TO");
+      fault.t_begin = p.OptionalNumber("t_begin", f[5]);
+      fault.t_end = p.OptionalNumber("t_end", f[6]);
+      fault.t_known = p.OptionalNumber("t_known", f[7]);
+      const std::string_view announced = f[8] ? f[8] : "";
+      if (announced == "1" || announced == "true") {
+        fault.announced = true;
+      } else if (!announced.empty() && announced != "0" && announced != "false") {
+        p.Fail("announced", f[8], "must be 0 or 1");
+      }
+      fault.fraction = p.OptionalNumber("fraction", f[9]);
+      fault.origin = f[10] ? f[10] : "";
+      fault.t_detected = p.OptionalNumber("t_detected", f[11]);
+      if (fault.t_begin && fault.t_end && *fault.t_end < *fault.t_begin)
+        p.Fail("t_end", f[6], "before t_begin");
+      data.faults.push_back(std::move(fault));
+    }
+    data.has_faults = true;
   } catch (const io::error::base& e) {
     throw CsvError(file, e);
   }

@@ -70,6 +70,28 @@ struct Summary {
   std::optional<std::int64_t> robots_exited;    // robots.csv rows with a t_exit
   std::optional<std::int64_t> robot_steps;      // rows trajectories.csv must have
   std::string backend;                          // "sumo" and "lab" record poses; "" when not given
+  // "fault_tolerance" (docs/design.md §12); absent: not enabled.
+  bool fault_tolerance_given = false, fault_tolerance_enabled = false;
+  std::optional<double> off_plan_tolerance_m, rear_end_margin_m, crossing_margin_s;
+};
+
+// One stretch of a closure's region: lane LANE, fronts in (from, to).
+struct Stretch {
+  std::string lane_name;
+  int lane = -1;  // index into lanes
+  double from = 0.0, to = 0.0;
+};
+
+// A row of faults.csv (docs/design.md §17.3); blank fields are nullopt.
+struct Fault {
+  std::int64_t id = 0;
+  std::string kind;  // stall, lag, closure
+  std::optional<std::int64_t> robot;
+  std::string lane, region_text, origin;
+  std::vector<Stretch> region;
+  std::optional<double> t_begin, t_end, t_known, t_detected, fraction;
+  bool announced = false;
+  unsigned line = 0;
 };
 
 struct RunData {
@@ -85,6 +107,8 @@ struct RunData {
   Summary summary;
   std::vector<WorldPose> world_poses;  // in file order (by time)
   bool has_world_poses = false;
+  std::vector<Fault> faults;  // faults.csv, in file order
+  bool has_faults = false;    // the run directory has faults.csv
 };
 
 // Each throws InputError naming the file (and line) on missing or malformed input.
@@ -95,6 +119,8 @@ int LaneIndex(RunData& data, const std::string& name);              // negative 
 void ReadTrajectories(const std::filesystem::path& file, RunData& data);  // after ReadRobots
 // world_poses.csv: t, robot, pos_x, pos_y, angle, length, width (extra columns ignored).
 void ReadWorldPoses(const std::filesystem::path& file, RunData& data);
+// faults.csv (after ReadGeometry): columns by header name, extra ones ignored.
+void ReadFaults(const std::filesystem::path& file, RunData& data);
 // The same from rows held in memory (after ReadRobots).
 void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data);
 

@@ -27,6 +27,16 @@
 // The lab's e-stop (lab_log.jsonl): from its time on, what braking off the
 // plans breaks is counted apart, all else judged (CheckReport::estop_t).
 //
+// Faults (faults.csv, when present; docs/design.md §12, §17): a collision
+// (overlap, (6), (4) by samples and intervals, pose footprints) at or after
+// the first stall or lag is that fault's; it is a violation when summary.json
+// says "fault_tolerance": {"enabled": true}, else outside the design,
+// counted apart. A robot in a closed stretch during its closure is a
+// kClosure violation when it could have stopped before the stretch when the
+// closure became known, else outside the design. Every robot is out of the
+// RoI at the run's end (kStillInRoi), unless a fault of it, or a stall or
+// closure ahead of it on its lane, lasts for good (then outside the design).
+//
 // Missing data is a violation (Kind::kMissingData), never a pass: the files
 // must cover what the run says it did. Every robot of robots.csv that arrived
 // while the run recorded has rows; a robot's rows reach its leaving of the
@@ -87,6 +97,11 @@ enum class Kind : int {
   // a world which records them left out. What is missing was not checked, so
   // it cannot pass.
   kMissingData,
+  // Faults (faults.csv, docs/design.md §12, §17): a robot in a closed
+  // stretch that could have stopped before it when the closure became known.
+  kClosure,
+  // A robot still in the RoI at the run's end while its faults were over.
+  kStillInRoi,
   kCount
 };
 inline constexpr int kNumKinds = static_cast<int>(Kind::kCount);
@@ -131,6 +146,51 @@ struct CheckOptions {
   double zone_margin_m = 0.0;
 };
 
+// What the check of a fault found: a violation, or outside the design
+// (reported apart, never counted as a violation).
+struct FaultFinding {
+  Kind kind = Kind::kConsistency;
+  double t = 0.0;
+  std::int64_t robot = -1, other = -1;
+  double amount = 0.0;
+  bool outside = false;  // outside the design
+  std::string detail;
+};
+
+// One row of faults.csv and what its check found (docs/design.md §12).
+struct FaultCheck {
+  std::int64_t fault = 0;  // its number in faults.csv
+  std::string kind;        // "stall", "lag" or "closure"
+  std::int64_t robot = -1;
+  std::string lane, region, origin;
+  // NaN where faults.csv leaves the field blank (t_end: for good).
+  double t_begin = std::numeric_limits<double>::quiet_NaN();
+  double t_end = std::numeric_limits<double>::quiet_NaN();
+  double t_known = std::numeric_limits<double>::quiet_NaN();
+  double t_detected = std::numeric_limits<double>::quiet_NaN();
+  bool announced = false;
+  // A stall or lag is inside the design only with fault tolerance; a closure
+  // is a constraint of the plans, each intrusion judged by whether the robot
+  // could stop before it.
+  bool inside_design = true;
+  std::size_t violations = 0;
+  std::size_t outside = 0;
+  std::array<std::size_t, kNumKinds> outside_by_kind{};
+  std::vector<FaultFinding> examples;  // the earliest, at most max_examples
+};
+
+// The faults section: present when the run directory has faults.csv.
+struct FaultsReport {
+  bool present = false;
+  bool tolerance_enabled = false;  // summary.json "fault_tolerance.enabled"
+  bool tolerance_given = false;    // summary.json has "fault_tolerance"
+  std::optional<double> off_plan_tolerance_m, rear_end_margin_m, crossing_margin_s;
+  std::vector<FaultCheck> faults;
+  // Robots still in the RoI at the run's end: violations and apart.
+  std::size_t still_in_roi = 0, still_in_roi_outside = 0;
+  std::size_t outside_total() const;
+};
+
 struct CheckReport {
   std::filesystem::path run_dir;
   CheckOptions options;
@@ -166,6 +226,7 @@ struct CheckReport {
   std::vector<std::string> notes;       // where values came from, defaults used
   std::vector<std::string> checks_run;  // names of the checks that ran
   std::array<KindSummary, kNumKinds> kinds{};
+  FaultsReport faults;
 
   const KindSummary& operator[](Kind kind) const { return kinds[static_cast<int>(kind)]; }
   std::size_t count(Kind kind) const { return (*this)[kind].count; }

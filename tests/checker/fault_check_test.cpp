@@ -1,0 +1,222 @@
+// The checker's faults section (docs/design.md §12): small synthetic run
+// directories with faults.csv, exact double-integrator samples on lane 3 (a
+// lane that conflicts with nothing), d = 7, w = 2.8, e = 3, dt = 0.125 s.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <intman_check/checker.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "run_helpers.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using intman_check::CheckReport;
+using intman_check::CheckRunDirectory;
+using intman_check::Kind;
+
+constexpr double kDt = 0.125;
+constexpr double kApproach = 7.0, kWidth = 2.8, kExit = 3.0, kLength = 0.75;
+
+struct Segment {
+  double t, u;  // from time t on, acceleration u
+};
+
+struct Spec {
+  std::int64_t id;
+  double t_arrival, v0;
+  std::vector<Segment> u;
+};
+
+struct Run {
+  std::string robots, rows;
+  double end = 0.0;
+};
+
+// Samples of each robot from its arrival until it leaves the RoI or t_stop.
+Run Simulate(const std::vector<Spec>& specs, double t_stop) {
+  Run run;
+  run.robots =
+      "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
+      "provisional_phases\n";
+  run.rows = "t,robot,lane,x,v,u,phase\n";
+  for (const Spec& s : specs) {
+    std::optional<double> t_enter, t_exit;
+    double x = -kApproach, v = s.v0;
+    for (auto k = std::llround(s.t_arrival / kDt); x < kWidth + kExit; ++k) {
+      const double t = static_cast<double>(k) * kDt;
+      if (t > t_stop + 1e-9) break;
+      double u = 0.0;
+      for (const Segment& seg : s.u)
+        if (seg.t <= t + 1e-9) u = seg.u;
+      if (!t_enter && x > 0.0) t_enter = t;
+      if (!t_exit && x >= kWidth + kLength) t_exit = t;
+      run.rows += fmt::format("{},{},3,{},{},{},coordinated\n", t, s.id, x, v, u);
+      run.end = std::max(run.end, t);
+      x += v * kDt + 0.5 * u * kDt * kDt;
+      v += u * kDt;
+    }
+    auto opt = [](const std::optional<double>& t) { return t ? fmt::format("{}", *t) : ""; };
+    run.robots += fmt::format("{},3,1,1.5,{},{},{},{},{},{},{},1\n", s.id, kLength, s.t_arrival,
+                              s.t_arrival, s.v0, s.t_arrival, opt(t_enter), opt(t_exit));
+  }
+  return run;
+}
+
+void Write(const fs::path& file, const std::string& text) { std::ofstream(file) << text; }
+
+// The run directory, with `faults` as the rows of faults.csv and
+// `tolerance` as summary.json's "fault_tolerance" (empty: none).
+fs::path WriteRun(const std::string& name, const Run& run, const std::string& faults,
+                  const std::string& tolerance) {
+  const fs::path dir = intman::testing::FreshTempDir(name);
+  Write(dir / "geometry.json", fmt::format(R"({{"lanes": [
+  {{"id": 1, "approach_length": {0}, "intersection_length": {1}, "exit_length": {2}, "conflicts": [2]}},
+  {{"id": 2, "approach_length": {0}, "intersection_length": {1}, "exit_length": {2}, "conflicts": []}},
+  {{"id": 3, "approach_length": {0}, "intersection_length": {1}, "exit_length": {2}, "conflicts": []}}
+]}})",
+                                           kApproach, kWidth, kExit));
+  Write(dir / "summary.json",
+        fmt::format(R"({{"umin": -2, "umax": 2, "plan_step_s": 0.5, "sim_step_s": {}, )"
+                    R"("end_time_s": {}{}}})",
+                    kDt, run.end, tolerance.empty() ? "" : ", \"fault_tolerance\": " + tolerance));
+  Write(dir / "robots.csv", run.robots);
+  Write(dir / "trajectories.csv", run.rows);
+  // An extra column (t_detected) that the checker takes by its name.
+  Write(
+      dir / "faults.csv",
+      "fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin,t_detected\n" +
+          faults);
+  return dir;
+}
+
+std::string Report(const CheckReport& r) { return intman_check::FormatReport(r); }
+
+// Robot 1 stalls at t = 3 (brakes from 1 m/s to a stop in 0.5 s), stands
+// until t = 8, then drives on; robot 2 follows at 1 m/s and runs into it.
+Run StallCollision() {
+  return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}, {8.0, 1.0}, {8.5, 0.0}}},
+                   {2, 1.0, 1.0, {{1.0, 0.0}}}},
+                  100.0);
+}
+const char* kStall = "1,stall,1,3,,3,8,,0,1,test faults[0],3.125\n";
+const char* kTolerance =
+    R"({"enabled": true, "off_plan_tolerance_m": 0.1, "rear_end_margin_m": 0.2, "crossing_margin_s": 0.5})";
+
+TEST(FaultCheck, StallCollisionIsAViolationWithFaultTolerance) {
+  const CheckReport r =
+      CheckRunDirectory(WriteRun("tolerant", StallCollision(), kStall, kTolerance));
+  EXPECT_GT(r.count(Kind::kOverlap), 0u) << Report(r);
+  EXPECT_FALSE(r.ok());
+  ASSERT_TRUE(r.faults.present);
+  EXPECT_TRUE(r.faults.tolerance_enabled);
+  ASSERT_EQ(r.faults.faults.size(), 1u);
+  EXPECT_TRUE(r.faults.faults[0].inside_design);
+  EXPECT_EQ(r.faults.faults[0].violations, r.count(Kind::kOverlap) + r.count(Kind::kRearEnd));
+  EXPECT_EQ(r.faults.outside_total(), 0u) << Report(r);
+  EXPECT_DOUBLE_EQ(r.faults.faults[0].t_detected, 3.125);
+}
+
+TEST(FaultCheck, StallCollisionWithoutFaultToleranceIsOutsideTheDesign) {
+  const fs::path dir = WriteRun("intolerant", StallCollision(), kStall, "");
+  const CheckReport r = CheckRunDirectory(dir);
+  EXPECT_TRUE(r.ok()) << Report(r);
+  ASSERT_EQ(r.faults.faults.size(), 1u);
+  EXPECT_FALSE(r.faults.faults[0].inside_design);
+  EXPECT_GT(r.faults.faults[0].outside_by_kind[static_cast<std::size_t>(Kind::kOverlap)], 0u);
+  EXPECT_EQ(r.faults.faults[0].violations, 0u);
+  // The program: exit status 0, the collision reported apart, never hidden.
+  const auto run = intman::testing::RunCommand(intman::testing::CheckerExe() + " " + dir.string());
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("outside the design (fault 1, stall of robot 1 without fault "
+                            "tolerance): robot 2"),
+            std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("result: OK, no violations; "), std::string::npos) << run.output;
+}
+
+TEST(FaultCheck, CollisionBeforeTheFirstStallStaysAViolation) {
+  // The stall begins only at t = 20, after the collision.
+  const CheckReport r = CheckRunDirectory(
+      WriteRun("before", StallCollision(), "1,stall,1,3,,20,25,,0,1,test faults[0],\n", ""));
+  EXPECT_GT(r.count(Kind::kOverlap), 0u) << Report(r);
+  ASSERT_TRUE(r.faults.present);
+  EXPECT_EQ(r.faults.outside_total(), 0u) << Report(r);
+}
+
+// Robot 1 drives at 1 m/s through lane 3's conflict zone, closed from t = 5.
+Run ThroughTheZone() { return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}}}}, 100.0); }
+
+TEST(FaultCheck, ClosureIntrusionThatCouldStopIsAViolation) {
+  // Announced at t = 2, when robot 1 is at x = -5 at 1 m/s: it could stop.
+  const CheckReport r = CheckRunDirectory(WriteRun(
+      "closure_stop", ThroughTheZone(), "1,closure,,,3:0:2.8,5,20,2,1,1,test faults[0],\n", ""));
+  EXPECT_EQ(r.count(Kind::kClosure), 1u) << Report(r);
+  EXPECT_FALSE(r.ok());
+  ASSERT_EQ(r.faults.faults.size(), 1u);
+  EXPECT_EQ(r.faults.faults[0].violations, 1u);
+  EXPECT_EQ(r.faults.faults[0].outside, 0u);
+}
+
+TEST(FaultCheck, ClosureIntrusionThatCouldNotStopIsOutsideTheDesign) {
+  // Unannounced, found at t = 7.25 with robot 1 in it (x = 0.25): too late.
+  const CheckReport r = CheckRunDirectory(WriteRun(
+      "closure_late", ThroughTheZone(), "1,closure,,,3:0:2.8,5,20,7.25,0,1,test faults[0],\n", ""));
+  EXPECT_EQ(r.count(Kind::kClosure), 0u) << Report(r);
+  EXPECT_TRUE(r.ok()) << Report(r);
+  ASSERT_EQ(r.faults.faults.size(), 1u);
+  EXPECT_EQ(r.faults.faults[0].outside, 1u) << Report(r);
+  EXPECT_NE(Report(r).find("outside the design (fault 1, closure of 3:0:2.8, it could not stop"),
+            std::string::npos)
+      << Report(r);
+}
+
+// Robot 1 stalls at t = 3 and never moves again; the run ends at t = 10.
+Run Stuck() {
+  return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}}},
+                   {2, 4.0, 0.5, {{4.0, -2.0}, {4.25, 0.0}}}},
+                  10.0);
+}
+
+TEST(FaultCheck, RobotLeftInTheRoiAfterItsFaultEndedIsAViolation) {
+  const CheckReport r =
+      CheckRunDirectory(WriteRun("left", Stuck(), "1,stall,1,3,,3,5,,0,1,test faults[0],\n", ""));
+  EXPECT_EQ(r.count(Kind::kStillInRoi), 2u) << Report(r);
+  EXPECT_EQ(r.faults.still_in_roi, 2u);
+  EXPECT_FALSE(r.ok());
+}
+
+TEST(FaultCheck, RobotLeftInTheRoiByAStallForGoodIsOutsideTheDesign) {
+  // For good: robot 1 and robot 2, stopped behind it, are held by it.
+  const CheckReport r =
+      CheckRunDirectory(WriteRun("held", Stuck(), "1,stall,1,3,,3,,,0,1,test faults[0],\n", ""));
+  EXPECT_EQ(r.count(Kind::kStillInRoi), 0u) << Report(r);
+  EXPECT_EQ(r.faults.still_in_roi_outside, 2u) << Report(r);
+  EXPECT_TRUE(r.ok()) << Report(r);
+}
+
+TEST(FaultCheck, ReportAndJsonHaveTheFaultsSection) {
+  const CheckReport r = CheckRunDirectory(WriteRun("json", StallCollision(), kStall, kTolerance));
+  const std::string text = Report(r);
+  EXPECT_NE(text.find("faults (faults.csv): 1 faults; fault tolerance enabled"), std::string::npos)
+      << text;
+  const std::string json = intman_check::ReportToJson(r);
+  EXPECT_NE(json.find("\"inside_design\": true"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"t_detected\": 3.125"), std::string::npos) << json;
+}
+
+TEST(FaultCheck, MalformedFaultsCsvIsAnInputError) {
+  EXPECT_THROW(CheckRunDirectory(
+                   WriteRun("bad_kind", ThroughTheZone(), "1,flood,,,3:0:2.8,5,20,2,1,1,x,\n", "")),
+               intman_check::InputError);
+  EXPECT_THROW(CheckRunDirectory(WriteRun("bad_region", ThroughTheZone(),
+                                          "1,closure,,,9:0:2.8,5,20,2,1,1,x,\n", "")),
+               intman_check::InputError);
+}
+
+}  // namespace
