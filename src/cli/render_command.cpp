@@ -21,7 +21,7 @@ namespace {
 // CLI11, which takes "" for 0 or for no value at all.
 struct RenderOptions {
   std::string run_dir, out;
-  std::optional<std::string> size, frames_dir, codec, fps, speed, from_s, to_s;
+  std::optional<std::string> size, frames_dir, codec, fps, speed, from_s, to_s, still;
   bool space_time = false, overwrite = false, quiet = false;
   std::vector<std::string> video_only_given;  // video-only options given, for --space-time
 };
@@ -86,9 +86,24 @@ std::function<void(long, long)> Progress(bool quiet,
   };
 }
 
+// --still T: one frame, as the video shows it at T, as a PNG.
+int RenderStillFrame(const RenderOptions& o) {
+  if (o.space_time) throw InputError("--still: not with --space-time");
+  if (!o.video_only_given.empty())
+    throw InputError(
+        fmt::format("{}: only for a video, not with --still", o.video_only_given.front()));
+  const cv::Size size = o.size ? ParseSize(*o.size) : cv::Size(1280, 720);
+  const double t_s = ParseNumber("--still", *o.still);
+  CheckStillOptions(Name("-o", o.out), size, t_s, o.overwrite);
+  RenderStill(LoadRunScene(o.run_dir), o.out, size, t_s, o.overwrite);
+  std::cout << fmt::format("frame of {} at {} s -> {}\n", o.run_dir, t_s, o.out);
+  return 0;
+}
+
 // Every option checked before the run directory is read and before anything
 // is written.
 int Render(const RenderOptions& o, const volatile std::sig_atomic_t* interrupted) {
+  if (o.still) return RenderStillFrame(o);
   if (o.space_time) {
     if (!o.video_only_given.empty())
       throw InputError(
@@ -128,10 +143,14 @@ RenderCommand AddRenderCommand(CLI::App& app, const volatile std::sig_atomic_t* 
       "Render a run directory as a video (MP4) or, with --space-time, as a space-time "
       "picture (PNG); headless");
   render->add_option("run_dir", o->run_dir, "Run directory written by intman run")->required();
-  render->add_option("-o,--out", o->out, "Video (.mp4, .mkv, .avi or .mov) or picture (.png)")
+  render
+      ->add_option("-o,--out", o->out,
+                   "Video (.mp4, .mkv, .avi or .mov) or picture (.png: --space-time, --still)")
       ->required();
   render->add_flag("--space-time", o->space_time,
                    "Write the space-time picture: one panel per lane, position against time");
+  render->add_option("--still", o->still,
+                     "Write one frame, the video's at this time [s] (within the run), as a PNG");
   render->add_option(
       "--size", o->size,
       fmt::format("Frame size WIDTHxHEIGHT [pixels] (default: 1280x720, from {}x{}, even; "

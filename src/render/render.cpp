@@ -132,6 +132,14 @@ double NiceStep(double range, int ticks) {
   return 10.0 * decade;
 }
 
+// What the frame of time t shows, given `shown`, the latest step at or before
+// t: a step without rows is a step with nobody in the RoI, so the frame shows
+// the step of its own time or, when that step had no rows, no robot.
+const TrajectoryStep& StepAt(const RunScene& scene, double t, const TrajectoryStep& shown,
+                             const TrajectoryStep& empty) {
+  return shown.t > t - scene.sim_step_s + 1e-9 ? shown : empty;
+}
+
 }  // namespace
 
 void CheckVideoOptions(const fs::path& out, const VideoOptions& o) {
@@ -197,10 +205,7 @@ VideoReport RenderVideo(const RunScene& scene, const fs::path& out, const VideoO
       std::swap(shown, next);
       has_next = reader.Next(next);
     }
-    // A step without rows is a step with nobody in the RoI: the frame shows
-    // the step of its own time or, when that step had no rows, no robot.
-    const bool current = shown.t > t - scene.sim_step_s + 1e-9;
-    renderer.Draw(t, current ? shown : empty, frame);
+    renderer.Draw(t, StepAt(scene, t, shown, empty), frame);
     encoder.Write(frame);
     frames_dir.Write(i, frame);
     if (o.progress) o.progress(i + 1, total);
@@ -430,6 +435,30 @@ void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, 
   for (const auto& [id, lane] : scene.lanes) DrawPanelAxes(layout, id, img);
   DrawSpaceTimeTitle(scene, img);
   WritePicture(img, out);
+}
+
+void CheckStillOptions(const fs::path& out, cv::Size size, double t_s, bool overwrite) {
+  CheckSize(size, kMinVideoWidth, kMinVideoHeight, "still");
+  CheckTime("still", t_s);
+  if (out.extension() != ".png" && out.extension() != ".PNG")
+    throw InputError(fmt::format("-o {}: a still is a PNG (give a name ending in .png)",
+                                 out.empty() ? "''" : out.string()));
+  if (auto why = PictureOutputProblem(out, "-o", overwrite)) throw InputError(*why);
+}
+
+void RenderStill(const RunScene& scene, const fs::path& out, cv::Size size, double t_s,
+                 bool overwrite) {
+  CheckStillOptions(out, size, t_s, overwrite);
+  if (t_s > scene.end_time_s + 1e-9)
+    throw InputError(fmt::format("--still {}: after the run's end ({} s)", t_s, scene.end_time_s));
+  const SceneRenderer renderer(scene, size);
+  TrajectoryReader reader(scene.dir / "trajectories.csv");
+  const TrajectoryStep empty;
+  TrajectoryStep shown, next;
+  while (reader.Next(next) && next.t <= t_s + 1e-9) std::swap(shown, next);
+  cv::Mat frame;
+  renderer.Draw(t_s, StepAt(scene, t_s, shown, empty), frame);
+  WritePicture(frame, out);
 }
 
 }  // namespace intman

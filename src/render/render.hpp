@@ -1,6 +1,7 @@
 #pragma once
-// Run directory -> video (intman render, intman run --video) and -> the
-// space-time picture (intman render --space-time). Headless; the same run
+// Run directory -> video (intman render, intman run --video), -> one frame of
+// it (intman render --still) and -> the space-time picture (intman render
+// --space-time). Headless; the same run
 // gives the same frames; trajectories.csv is streamed, so memory does not
 // grow with the run's length. Outputs are written under a temporary name and
 // renamed at the end: a failed render leaves nothing behind.
@@ -61,6 +62,16 @@ VideoReport RenderVideo(const RunScene& scene, const std::filesystem::path& out,
 // Throws InputError for a size outside [kMinPictureWidth x kMinPictureHeight,
 // kMaxFrameSide] or an output that is not a new .png (without `overwrite`).
 void CheckSpaceTimeOptions(const std::filesystem::path& out, cv::Size size, bool overwrite);
+
+// Throws InputError for a size outside the video's bounds (any parity), a
+// time that is not finite and >= 0, or an output that is not a new .png
+// (without `overwrite`).
+void CheckStillOptions(const std::filesystem::path& out, cv::Size size, double t_s, bool overwrite);
+
+// The frame the video shows at time t_s (within the run), as a PNG (intman
+// render --still).
+void RenderStill(const RunScene& scene, const std::filesystem::path& out, cv::Size size, double t_s,
+                 bool overwrite);
 
 // One panel per lane: each robot's front position against time, the
 // intersection band shaded where a robot of the lane (red) or of a conflicting

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <system_error>
 
 #include "render/csv_field.hpp"
@@ -102,6 +103,70 @@ void ReadRobots(const fs::path& file, RunScene& scene) {
   }
 }
 
+SceneFaultKind FaultKind(const fs::path& file, unsigned line, const std::string& kind) {
+  if (kind == "stall") return SceneFaultKind::kStall;
+  if (kind == "lag") return SceneFaultKind::kLag;
+  if (kind == "closure") return SceneFaultKind::kClosure;
+  throw InputError(fmt::format("{}:{}: kind {}: must be stall, lag or closure", file.string(), line,
+                               kind.empty() ? "''" : kind));
+}
+
+// A closure's region: stretches LANE:FROM:TO separated by blanks (§17.3).
+std::vector<ClosedStretch> Region(const fs::path& file, unsigned line, const std::string& text,
+                                  const RunScene& scene) {
+  std::vector<ClosedStretch> out;
+  std::istringstream in(text);
+  std::string item;
+  while (in >> item) {
+    const auto a = item.find(':'), b = item.find(':', a == std::string::npos ? a : a + 1);
+    if (a == std::string::npos || b == std::string::npos)
+      throw InputError(
+          fmt::format("{}:{}: region {}: a stretch is LANE:FROM:TO", file.string(), line, item));
+    const std::string lane = item.substr(0, a), from = item.substr(a + 1, b - a - 1),
+                      to = item.substr(b + 1);
+    ClosedStretch s;
+    s.lane = render_csv::Integer(file, line, "region", lane.c_str());
+    s.from_m = render_csv::Number(file, line, "region", from.c_str());
+    s.to_m = render_csv::Number(file, line, "region", to.c_str());
+    if (!scene.lanes.count(s.lane))
+      throw InputError(fmt::format("{}:{}: region {}: lane {} is not in geometry.json",
+                                   file.string(), line, item, s.lane));
+    if (!(s.from_m <= s.to_m))
+      throw InputError(
+          fmt::format("{}:{}: region {}: FROM must not exceed TO", file.string(), line, item));
+    out.push_back(s);
+  }
+  return out;
+}
+
+// faults.csv, columns by name (others, e.g. t_detected, are ignored).
+void ReadFaults(const fs::path& file, RunScene& scene) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return;  // a run without faults
+  RequireFile(file);
+  try {
+    render_csv::Reader<8> in(file.string());
+    in.read_header(io::ignore_extra_column, "fault", "kind", "robot", "region", "t_begin", "t_end",
+                   "t_known", "announced");
+    char* f[8] = {};
+    while (in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7])) {
+      const unsigned line = in.get_file_line();
+      SceneFault x;
+      x.id = render_csv::Integer(file, line, "fault", f[0]);
+      x.kind = FaultKind(file, line, f[1]);
+      if (*f[2] != '\0') x.robot = render_csv::Integer(file, line, "robot", f[2]);
+      x.region = Region(file, line, f[3], scene);
+      x.t_begin = render_csv::OptionalNumber(file, line, "t_begin", f[4]);
+      x.t_end = render_csv::OptionalNumber(file, line, "t_end", f[5]);
+      x.t_known = render_csv::OptionalNumber(file, line, "t_known", f[6]);
+      x.announced = std::string(f[7]) == "1";
+      scene.faults.push_back(std::move(x));
+    }
+  } catch (const io::error::base& e) {
+    throw render_csv::CsvError(file, e);
+  }
+}
+
 }  // namespace
 
 RunScene LoadRunScene(const fs::path& run_dir) {
@@ -162,6 +227,7 @@ RunScene LoadRunScene(const fs::path& run_dir) {
   scene.end_time_s = Number(summary_file, summary, "end_time_s", "", 0.0, kMaxTimeS);
 
   ReadRobots(run_dir / "robots.csv", scene);
+  ReadFaults(run_dir / "faults.csv", scene);
   return scene;
 }
 

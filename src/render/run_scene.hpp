@@ -3,7 +3,7 @@
 // trajectories it streams: the network the run used (network.net.xml, which
 // every run copies there, so a run renders after it has been moved), the
 // controller's lanes (geometry.json), the robots (robots.csv) and the run's
-// settings (summary.json).
+// settings (summary.json) and, where the run has them, its faults (faults.csv).
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -39,6 +39,32 @@ inline bool InsideIntersection(const SceneLane& lane, const SceneRobot& robot, d
   return x > 0 && x - robot.length_m < lane.intersection_length_m;
 }
 
+// A fault of faults.csv (docs/design.md §17.3), as the frames draw it.
+enum class SceneFaultKind { kStall, kLag, kClosure };
+
+// A closed stretch of a lane, in the controller's lane coordinate (§2.1).
+struct ClosedStretch {
+  int lane = 0;
+  double from_m = 0.0, to_m = 0.0;
+};
+
+struct SceneFault {
+  int id = 0;
+  SceneFaultKind kind = SceneFaultKind::kStall;
+  std::optional<int> robot;           // a stall's or lag's, once known
+  std::vector<ClosedStretch> region;  // a closure's
+  // When it took effect (nullopt: never), ended (nullopt: for good) and, for
+  // a closure, became known [s].
+  std::optional<double> t_begin, t_end, t_known;
+  bool announced = false;
+  // In effect at t: t in [t_begin, t_end).
+  bool ActiveAt(double t) const { return t_begin && *t_begin <= t && (!t_end || t < *t_end); }
+  // A closure known at t that has not begun yet (an announced one).
+  bool AnnouncedAt(double t) const {
+    return t_known && *t_known <= t && (!t_begin || t < *t_begin);
+  }
+};
+
 struct RunScene {
   std::filesystem::path dir;
   SumoIntersection net;
@@ -47,11 +73,12 @@ struct RunScene {
   std::string scenario, policy, backend;
   double coordination_period_s = 0.0;
   double sim_step_s = 0.0;
-  double end_time_s = 0.0;  // the run's last step [s]
+  double end_time_s = 0.0;         // the run's last step [s]
+  std::vector<SceneFault> faults;  // empty without faults.csv
 };
 
 // Throws InputError (one line naming the file and the problem) when a file is
-// missing or malformed.
+// missing or malformed (faults.csv may be missing: a run without faults).
 RunScene LoadRunScene(const std::filesystem::path& run_dir);
 
 }  // namespace intman

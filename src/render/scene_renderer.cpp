@@ -59,6 +59,18 @@ cv::Scalar PhaseColor(DrawnPhase phase) {
   return {255, 255, 255};
 }
 
+cv::Scalar FaultColor(SceneFaultKind kind) {
+  switch (kind) {
+    case SceneFaultKind::kStall:
+      return {255, 0, 255};  // magenta
+    case SceneFaultKind::kLag:
+      return {255, 255, 0};  // cyan
+    case SceneFaultKind::kClosure:
+      return {40, 40, 235};  // red
+  }
+  return {255, 255, 255};
+}
+
 SceneView::SceneView(const RunScene& scene, cv::Size canvas) {
   hud_ = std::max(40, canvas.height / 14);
   double min_x = std::numeric_limits<double>::infinity(), max_x = -min_x, min_y = min_x,
@@ -159,18 +171,109 @@ void SceneRenderer::DrawBackground() {
               0.45, kText, 1, cv::LINE_AA);
   // The heads-up strip; the legend in the bottom right corner.
   cv::rectangle(img, cv::Rect(0, 0, img.cols, view_.hud_height()), kHud, cv::FILLED);
-  int y = img.rows - 44 - 3 * 18;
-  for (const auto& [phase, name] : {std::pair{DrawnPhase::kProvisional, "provisional"},
-                                    std::pair{DrawnPhase::kCoordinated, "coordinated"},
-                                    std::pair{DrawnPhase::kInside, "in the intersection"}}) {
+  DrawLegend();
+}
+
+// The phases, and above them the kinds of fault the run has (none: the
+// legend of a run before faults existed).
+void SceneRenderer::DrawLegend() {
+  cv::Mat& img = background_;
+  bool has[3] = {false, false, false};
+  for (const SceneFault& f : scene_.faults) has[static_cast<int>(f.kind)] = true;
+  const bool announced = std::any_of(scene_.faults.begin(), scene_.faults.end(),
+                                     [](const SceneFault& f) { return f.t_known && f.announced; });
+  const int rows = has[0] + has[1] + has[2] + (has[2] && announced);
+  const int x = img.cols - 170;
+  int y = img.rows - 44 - (3 + rows) * 18;
+  auto entry = [&](const cv::Scalar& colour, const char* name, bool hatched) {
     y += 18;
-    const int x = img.cols - 170;
-    cv::rectangle(img, cv::Rect(x, y - 6, 12, 12), PhaseColor(phase), cv::FILLED);
+    const cv::Rect box(x, y - 6, 12, 12);
+    if (hatched) {
+      cv::rectangle(img, box, colour, 1);
+      cv::line(img, box.tl(), box.br() - cv::Point(1, 1), colour, 1);
+    } else {
+      cv::rectangle(img, box, colour, cv::FILLED);
+    }
     cv::putText(img, name, cv::Point(x + 18, y + 5), cv::FONT_HERSHEY_SIMPLEX, 0.42, kText, 1,
                 cv::LINE_AA);
-  }
+  };
+  if (has[0]) entry(FaultColor(SceneFaultKind::kStall), "stalled (STALL)", false);
+  if (has[1]) entry(FaultColor(SceneFaultKind::kLag), "lagging (LAG)", false);
+  if (has[2]) entry(FaultColor(SceneFaultKind::kClosure), "closed", false);
+  if (has[2] && announced) entry(FaultColor(SceneFaultKind::kClosure), "closure announced", true);
+  entry(PhaseColor(DrawnPhase::kProvisional), "provisional", false);
+  entry(PhaseColor(DrawnPhase::kCoordinated), "coordinated", false);
+  entry(PhaseColor(DrawnPhase::kInside), "in the intersection", false);
   cv::putText(img, "p: priority, #: rank in the crossing order", cv::Point(img.cols - 290, y + 24),
               cv::FONT_HERSHEY_SIMPLEX, 0.4, kText, 1, cv::LINE_AA);
+}
+
+std::optional<SceneFaultKind> SceneRenderer::RobotFaultAt(int robot, double t) const {
+  std::optional<SceneFaultKind> out;
+  for (const SceneFault& f : scene_.faults)
+    if (f.kind != SceneFaultKind::kClosure && f.robot == robot && f.ActiveAt(t))
+      if (!out || f.kind == SceneFaultKind::kStall) out = f.kind;
+  return out;
+}
+
+void SceneRenderer::FillStretch(const ClosedStretch& stretch, cv::Mat& mask) const {
+  const SceneLane& lane = scene_.lanes.at(stretch.lane);
+  const LanePathShape& shape = lane.shape;
+  // Path coordinate = controller x - a (§2.1); the band's samples: its ends,
+  // every vertex of the path between them (a chord turn's corner), and
+  // points 5 cm apart along curves.
+  const double a = lane.zone_entry_offset_m;
+  const double lo = std::clamp(stretch.from_m - a, shape.x_min(), shape.x_max());
+  const double hi = std::clamp(stretch.to_m - a, shape.x_min(), shape.x_max());
+  if (!(hi > lo)) return;
+  std::vector<double> xs{lo, hi};
+  for (double x = lo + 0.05; x < hi; x += 0.05) xs.push_back(x);
+  for (const auto& piece : shape.pieces())
+    for (const double arc : piece.arc)
+      if (const double x = piece.x0 + arc / piece.factor; x > lo && x < hi) xs.push_back(x);
+  std::sort(xs.begin(), xs.end());
+  const double hw = lane.width_m / 2;
+  for (size_t i = 0; i + 1 < xs.size(); ++i) {
+    const Point2 p = shape.At(xs[i]).p, q = shape.At(xs[i + 1], false).p;
+    const double len = std::hypot(q.x - p.x, q.y - p.y);
+    if (!(len > 1e-9)) continue;
+    const Point2 n{-(q.y - p.y) / len * hw, (q.x - p.x) / len * hw};
+    std::vector<cv::Point> quad;
+    for (const Point2& c : {Point2{p.x + n.x, p.y + n.y}, Point2{q.x + n.x, q.y + n.y},
+                            Point2{q.x - n.x, q.y - n.y}, Point2{p.x - n.x, p.y - n.y}}) {
+      const cv::Point2d px = view_.ToPixel(c);
+      if (FarOff(px)) return;
+      quad.emplace_back(cvRound(px.x), cvRound(px.y));
+    }
+    cv::fillConvexPoly(mask, quad, cv::Scalar(255), cv::LINE_8);
+  }
+}
+
+void SceneRenderer::DrawClosures(double t, cv::Mat& frame) const {
+  cv::Mat closed, announced;
+  for (const SceneFault& f : scene_.faults) {
+    if (f.kind != SceneFaultKind::kClosure) continue;
+    cv::Mat* mask = f.ActiveAt(t) ? &closed : f.AnnouncedAt(t) ? &announced : nullptr;
+    if (mask == nullptr) continue;
+    if (mask->empty()) *mask = cv::Mat::zeros(frame.size(), CV_8UC1);
+    for (const ClosedStretch& s : f.region) FillStretch(s, *mask);
+  }
+  const cv::Scalar red = FaultColor(SceneFaultKind::kClosure);
+  if (!closed.empty()) {  // translucent: the lane's markings show through
+    cv::Mat mixed;
+    cv::addWeighted(frame, 0.45, cv::Mat(frame.size(), frame.type(), red), 0.55, 0.0, mixed);
+    mixed.copyTo(frame, closed);
+  }
+  if (!announced.empty()) {  // outlined and hatched: not closed yet
+    cv::Mat hatch = cv::Mat::zeros(frame.size(), CV_8UC1);
+    for (int d = -frame.rows; d < frame.cols; d += 8)
+      cv::line(hatch, {d, frame.rows}, {d + frame.rows, 0}, cv::Scalar(255), 1);
+    cv::bitwise_and(hatch, announced, hatch);
+    frame.setTo(red, hatch);
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(announced, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::drawContours(frame, contours, -1, red, 2, cv::LINE_AA);
+  }
 }
 
 std::vector<DrawnRobot> SceneRenderer::Robots(const TrajectoryStep& step) const {
@@ -225,6 +328,8 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     return 0;
   };
   auto to = [&](Point2 p) { return view_.ToPixel(p); };
+  if (!scene_.faults.empty()) DrawClosures(t, frame);
+  std::vector<std::pair<cv::Point, SceneFaultKind>> fault_labels;  // above a body's top
   for (const DrawnRobot& d : robots) {
     const SceneRobot& r = scene_.robots.at(d.id);
     const Point2 dir = Direction(d.pose.heading_deg), n{-dir.y, dir.x};
@@ -237,7 +342,13 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     if (std::any_of(std::begin(corners), std::end(corners), FarOff)) continue;
     std::vector<cv::Point> poly;
     for (const auto& q : corners) poly.emplace_back(cvRound(q.x), cvRound(q.y));
-    cv::fillConvexPoly(frame, poly, PhaseColor(d.phase), cv::LINE_8);
+    const std::optional<SceneFaultKind> fault = RobotFaultAt(d.id, t);
+    cv::fillConvexPoly(frame, poly, fault ? FaultColor(*fault) : PhaseColor(d.phase), cv::LINE_8);
+    if (fault) {
+      const auto top =
+          std::min_element(poly.begin(), poly.end(), [](auto& p, auto& q) { return p.y < q.y; });
+      fault_labels.emplace_back(cv::Point(cvRound(to(d.centre).x), top->y - 4), *fault);
+    }
     // The front edge, so that heading reads at a glance.
     cv::line(frame, poly[0], poly[1], cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
@@ -270,6 +381,14 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     };
     if (!rank_text.empty()) put(rank_text, true);
     put(priority, false);
+  }
+  for (const auto& [at, kind] : fault_labels) {  // dark-edged, legible on any ground
+    const char* text = kind == SceneFaultKind::kStall ? "STALL" : "LAG";
+    int b = 0;
+    const cv::Size ts = cv::getTextSize(text, kLabelFont, 0.4, 1, &b);
+    const cv::Point org(at.x - ts.width / 2, at.y);
+    cv::putText(frame, text, org, kLabelFont, 0.4, kHud, 3, cv::LINE_AA);
+    cv::putText(frame, text, org, kLabelFont, 0.4, FaultColor(kind), 1, cv::LINE_AA);
   }
   const double period = scene_.coordination_period_s;
   const double next = period > 0 ? (std::floor(t / period + 1e-9) + 1) * period : 0.0;

@@ -4,6 +4,12 @@
 // a scale bar) with each robot as an oriented rectangle at its pose, coloured
 // by phase and labelled with its priority and its rank in the crossing order,
 // under a heads-up line (time, policy, |V_p|, |V_s|, exited, next coordination).
+// A run's faults (faults.csv, docs/design.md §17.3) are drawn while they are
+// in effect: a stalled or lagging robot in a colour of its own, labelled
+// STALL or LAG; a closed stretch of a lane as a translucent red band, and as
+// a hatched outline from its announcement until it begins.
+#include <optional>
+
 #include <opencv2/core.hpp>
 
 #include "render/run_scene.hpp"
@@ -14,6 +20,9 @@ namespace intman {
 // What a robot is doing, as the video colours it.
 enum class DrawnPhase { kProvisional, kCoordinated, kInside };
 cv::Scalar PhaseColor(DrawnPhase phase);  // BGR
+// A stalled or lagging robot's colour, in place of its phase colour; a
+// closure's band (BGR).
+cv::Scalar FaultColor(SceneFaultKind kind);
 
 // The network frame [m] -> pixels of the canvas (y up -> y down), fitting
 // every lane of the scene below the heads-up strip.
@@ -49,9 +58,16 @@ class SceneRenderer {
   void Draw(double t, const TrajectoryStep& step, cv::Mat& frame) const;
   // Robots that have left the RoI by t.
   int ExitedBy(double t) const;
+  // The stall (over a lag) or lag of a robot in effect at t, if any.
+  std::optional<SceneFaultKind> RobotFaultAt(int robot, double t) const;
 
  private:
   void DrawBackground();
+  void DrawLegend();
+  // The closures of t: closed stretches filled, announced ones hatched.
+  void DrawClosures(double t, cv::Mat& frame) const;
+  // The pixels of a stretch's band: its lane's width along its path.
+  void FillStretch(const ClosedStretch& stretch, cv::Mat& mask) const;
   const RunScene& scene_;
   SceneView view_;
   cv::Mat background_;
