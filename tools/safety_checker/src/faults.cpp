@@ -134,8 +134,17 @@ void FaultLedger::CheckAfterRun(const RunData& data, const RunFrame& frame,
   CheckStillInRoi(data, frame, violation);
 }
 
-// A body in a closed stretch while it is closed and known (docs/design.md §12): a
-// violation when the robot could have stopped before it when it became known.
+// The first of robot r's rows at or after t (nullptr: none).
+const Row* FaultLedger::FirstRowFrom(const RunData& data, std::size_t r, double t,
+                                     double tol) const {
+  for (std::size_t n : rows_[r])
+    if (data.rows[n].t >= t - tol) return &data.rows[n];
+  return nullptr;
+}
+
+// A body in a closed stretch while it is closed and known (docs/design.md
+// §12): a violation when the robot could have stopped before it when it
+// became known, at its first sample then.
 void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::size_t fault,
                                const ViolationSink& violation) {
   const Fault& closure = data.faults[fault];
@@ -158,35 +167,25 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
         depth = std::max(depth, in);
       }
       if (!first) continue;
-      // The first sample at or after t_known: could it stop before `from`?
-      const Row* known = nullptr;
-      if (closure.t_known)
-        for (std::size_t n : rows_[r])
-          if (data.rows[n].t >= *closure.t_known - tol) {
-            known = &data.rows[n];
-            break;
-          }
+      const Row* known = closure.t_known ? FirstRowFrom(data, r, *closure.t_known, tol) : nullptr;
       const double v = known ? std::max(known->v, 0.0) : 0.0;
       const double stop = known ? known->x + v * v / (2.0 * frame.brake) : kNaN;
       const bool could_stop = known && known->x <= s.from + tol && stop <= s.from + tol;
-      std::string what = fmt::format(
+      const std::string what = fmt::format(
           "robot {} (lane {}) in closed stretch {}:{}:{} at t = {} (x = {}, L = {}), {} m deep",
           robot.id, robot.lane_name, s.lane_name, s.from, s.to, first->t, first->x, robot.length,
           depth);
-      std::string when =
+      const std::string when =
           !known ? std::string("the closure was never known")
                  : fmt::format("when it became known (t = {}): x = {}, v = {}, stops at x = {}",
                                known->t, known->x, known->v, stop);
-      if (could_stop) {
-        std::string detail = fmt::format("{} ({}): it could have stopped before {} {}", what,
-                                         Name(fault), s.from, when);
-        Note(fault, {Kind::kClosure, first->t, robot.id, -1, depth, false, detail});
-        violation(Kind::kClosure, first->t, robot.id, -1, depth, std::move(detail));
-      } else {
-        Note(fault, {Kind::kClosure, first->t, robot.id, -1, depth, true,
-                     fmt::format("outside the design ({}, it could not stop before {}: {}): {}",
-                                 Name(fault), s.from, when, what)});
-      }
+      std::string detail =
+          could_stop ? fmt::format("{} ({}): it could have stopped before {} {}", what, Name(fault),
+                                   s.from, when)
+                     : fmt::format("outside the design ({}, it could not stop before {}: {}): {}",
+                                   Name(fault), s.from, when, what);
+      Note(fault, {Kind::kClosure, first->t, robot.id, -1, depth, !could_stop, detail});
+      if (could_stop) violation(Kind::kClosure, first->t, robot.id, -1, depth, std::move(detail));
     }
   }
 }

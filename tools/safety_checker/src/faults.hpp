@@ -4,6 +4,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "intman_check/checker.hpp"
 #include "run_data.hpp"
@@ -42,6 +43,7 @@ class FaultLedger {
  private:
   std::optional<std::size_t> Attribute(double t, std::int64_t robot, std::int64_t other) const;
   void Note(std::size_t fault, FaultFinding finding);
+  const Row* FirstRowFrom(const RunData& data, std::size_t r, double t, double tol) const;
   void CheckClosure(const RunData& data, const RunFrame& frame, std::size_t fault,
                     const ViolationSink& violation);
   void CheckStillInRoi(const RunData& data, const RunFrame& frame, const ViolationSink& violation);

@@ -185,6 +185,36 @@ std::vector<Stretch> ParseRegion(const FieldParser& p, const RunData& data, cons
   return region;
 }
 
+// One row of faults.csv, its fields in ReadFaults' column order.
+Fault ParseFault(const FieldParser& p, const RunData& data, char* const* f) {
+  Fault fault;
+  fault.id = p.Integer("fault", f[0]);
+  fault.kind = p.Text("kind", f[1]);
+  if (fault.kind != "stall" && fault.kind != "lag" && fault.kind != "closure")
+    p.Fail("kind", f[1], "must be stall, lag or closure");
+  if (f[2] != nullptr && *f[2] != '\0') fault.robot = p.Integer("robot", f[2]);
+  fault.lane = f[3] ? f[3] : "";
+  fault.region_text = f[4] ? f[4] : "";
+  fault.region = ParseRegion(p, data, f[4]);
+  if (fault.kind == "closure" && fault.region.empty())
+    p.Fail("region", f[4], "a closure needs its stretches LANE:FROM:TO");
+  fault.t_begin = p.OptionalNumber("t_begin", f[5]);
+  fault.t_end = p.OptionalNumber("t_end", f[6]);
+  fault.t_known = p.OptionalNumber("t_known", f[7]);
+  const std::string_view announced = f[8] ? f[8] : "";
+  if (announced == "1" || announced == "true") {
+    fault.announced = true;
+  } else if (!announced.empty() && announced != "0" && announced != "false") {
+    p.Fail("announced", f[8], "must be 0 or 1");
+  }
+  fault.fraction = p.OptionalNumber("fraction", f[9]);
+  fault.origin = f[10] ? f[10] : "";
+  fault.t_detected = p.OptionalNumber("t_detected", f[11]);
+  if (fault.t_begin && fault.t_end && *fault.t_end < *fault.t_begin)
+    p.Fail("t_end", f[6], "before t_begin");
+  return fault;
+}
+
 }  // namespace
 
 int LaneIndex(RunData& data, const std::string& name) {
@@ -436,32 +466,8 @@ void ReadFaults(const std::filesystem::path& file, RunData& data) {
       if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10], f[11]))
         break;
       const FieldParser p(file, in.get_file_line());
-      Fault fault;
+      Fault fault = ParseFault(p, data, f);
       fault.line = in.get_file_line();
-      fault.id = p.Integer("fault", f[0]);
-      fault.kind = p.Text("kind", f[1]);
-      if (fault.kind != "stall" && fault.kind != "lag" && fault.kind != "closure")
-        p.Fail("kind", f[1], "must be stall, lag or closure");
-      if (f[2] != nullptr && *f[2] != '\0') fault.robot = p.Integer("robot", f[2]);
-      fault.lane = f[3] ? f[3] : "";
-      fault.region_text = f[4] ? f[4] : "";
-      fault.region = ParseRegion(p, data, f[4]);
-      if (fault.kind == "closure" && fault.region.empty())
-        p.Fail("region", f[4], "a closure needs its stretches LANE:FROM:TO");
-      fault.t_begin = p.OptionalNumber("t_begin", f[5]);
-      fault.t_end = p.OptionalNumber("t_end", f[6]);
-      fault.t_known = p.OptionalNumber("t_known", f[7]);
-      const std::string_view announced = f[8] ? f[8] : "";
-      if (announced == "1" || announced == "true") {
-        fault.announced = true;
-      } else if (!announced.empty() && announced != "0" && announced != "false") {
-        p.Fail("announced", f[8], "must be 0 or 1");
-      }
-      fault.fraction = p.OptionalNumber("fraction", f[9]);
-      fault.origin = f[10] ? f[10] : "";
-      fault.t_detected = p.OptionalNumber("t_detected", f[11]);
-      if (fault.t_begin && fault.t_end && *fault.t_end < *fault.t_begin)
-        p.Fail("t_end", f[6], "before t_begin");
       data.faults.push_back(std::move(fault));
     }
     data.has_faults = true;
