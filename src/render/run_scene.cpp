@@ -111,7 +111,7 @@ SceneFaultKind FaultKind(const fs::path& file, unsigned line, const std::string&
                                kind.empty() ? "''" : kind));
 }
 
-// A closure's region: stretches LANE:FROM:TO separated by blanks (§17.3).
+// A closure's region: stretches LANE:FROM:TO separated by blanks (docs/design.md §17.3).
 std::vector<ClosedStretch> Region(const fs::path& file, unsigned line, const std::string& text,
                                   const RunScene& scene) {
   std::vector<ClosedStretch> out;

@@ -42,7 +42,7 @@ inline bool InsideIntersection(const SceneLane& lane, const SceneRobot& robot, d
 // A fault of faults.csv (docs/design.md §17.3), as the frames draw it.
 enum class SceneFaultKind { kStall, kLag, kClosure };
 
-// A closed stretch of a lane, in the controller's lane coordinate (§2.1).
+// A closed stretch of a lane, in the controller's lane coordinate (docs/design.md §2.1).
 struct ClosedStretch {
   int lane = 0;
   double from_m = 0.0, to_m = 0.0;

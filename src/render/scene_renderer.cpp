@@ -219,7 +219,7 @@ std::optional<SceneFaultKind> SceneRenderer::RobotFaultAt(int robot, double t) c
 void SceneRenderer::FillStretch(const ClosedStretch& stretch, cv::Mat& mask) const {
   const SceneLane& lane = scene_.lanes.at(stretch.lane);
   const LanePathShape& shape = lane.shape;
-  // Path coordinate = controller x - a (§2.1); the band's samples: its ends,
+  // Path coordinate = controller x - a (docs/design.md §2.1); the band's samples: its ends,
   // every vertex of the path between them (a chord turn's corner), and
   // points 5 cm apart along curves.
   const double a = lane.zone_entry_offset_m;
