@@ -31,16 +31,18 @@ struct Spec {
   std::int64_t id;
   double t_arrival, v0;
   std::vector<Segment> u;
+  // Rows in [from, to) are provisional again (t_coord: to); none when to < 0.
+  double provisional_from = -1.0, provisional_to = -1.0;
 };
 
-struct Run {
+struct SynthRun {
   std::string robots, rows;
   double end = 0.0;
 };
 
 // Samples of each robot from its arrival until it leaves the RoI or t_stop.
-Run Simulate(const std::vector<Spec>& specs, double t_stop) {
-  Run run;
+SynthRun Simulate(const std::vector<Spec>& specs, double t_stop) {
+  SynthRun run;
   run.robots =
       "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
       "provisional_phases\n";
@@ -56,14 +58,17 @@ Run Simulate(const std::vector<Spec>& specs, double t_stop) {
         if (seg.t <= t + 1e-9) u = seg.u;
       if (!t_enter && x > 0.0) t_enter = t;
       if (!t_exit && x >= kWidth + kLength) t_exit = t;
-      run.rows += fmt::format("{},{},3,{},{},{},coordinated\n", t, s.id, x, v, u);
+      const bool provisional = t >= s.provisional_from - 1e-9 && t < s.provisional_to - 1e-9;
+      run.rows += fmt::format("{},{},3,{},{},{},{}\n", t, s.id, x, v, u,
+                              provisional ? "provisional" : "coordinated");
       run.end = std::max(run.end, t);
       x += v * kDt + 0.5 * u * kDt * kDt;
       v += u * kDt;
     }
     auto opt = [](const std::optional<double>& t) { return t ? fmt::format("{}", *t) : ""; };
-    run.robots += fmt::format("{},3,1,1.5,{},{},{},{},{},{},{},1\n", s.id, kLength, s.t_arrival,
-                              s.t_arrival, s.v0, s.t_arrival, opt(t_enter), opt(t_exit));
+    run.robots +=
+        fmt::format("{},3,1,1.5,{},{},{},{},{},{},{},1\n", s.id, kLength, s.t_arrival, s.t_arrival,
+                    s.v0, std::max(s.t_arrival, s.provisional_to), opt(t_enter), opt(t_exit));
   }
   return run;
 }
@@ -72,7 +77,7 @@ void Write(const fs::path& file, const std::string& text) { std::ofstream(file) 
 
 // The run directory, with `faults` as the rows of faults.csv and
 // `tolerance` as summary.json's "fault_tolerance" (empty: none).
-fs::path WriteRun(const std::string& name, const Run& run, const std::string& faults,
+fs::path WriteRun(const std::string& name, const SynthRun& run, const std::string& faults,
                   const std::string& tolerance) {
   const fs::path dir = intman::testing::FreshTempDir(name);
   Write(dir / "geometry.json", fmt::format(R"({{"lanes": [
@@ -99,7 +104,7 @@ std::string Report(const CheckReport& r) { return intman_check::FormatReport(r);
 
 // Robot 1 stalls at t = 3 (brakes from 1 m/s to a stop in 0.5 s), stands
 // until t = 8, then drives on; robot 2 follows at 1 m/s and runs into it.
-Run StallCollision() {
+SynthRun StallCollision() {
   return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}, {8.0, 1.0}, {8.5, 0.0}}},
                    {2, 1.0, 1.0, {{1.0, 0.0}}}},
                   100.0);
@@ -150,7 +155,7 @@ TEST(FaultCheck, CollisionBeforeTheFirstStallStaysAViolation) {
 }
 
 // Robot 1 drives at 1 m/s through lane 3's conflict zone, closed from t = 5.
-Run ThroughTheZone() { return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}}}}, 100.0); }
+SynthRun ThroughTheZone() { return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}}}}, 100.0); }
 
 TEST(FaultCheck, ClosureIntrusionThatCouldStopIsAViolation) {
   // Announced at t = 2, when robot 1 is at x = -5 at 1 m/s: it could stop.
@@ -176,8 +181,27 @@ TEST(FaultCheck, ClosureIntrusionThatCouldNotStopIsOutsideTheDesign) {
       << Report(r);
 }
 
+TEST(FaultCheck, ProvisionalAgainOnceAFaultIsKnownIsTheReaction) {
+  // Coordinated on arrival, provisional again in [2, 3) once the closure is
+  // announced at t = 2, coordinated again at 3 (t_coord).
+  const SynthRun run = Simulate({{1, 0.0, 1.0, {{0.0, 0.0}}, 2.0, 3.0}}, 100.0);
+  const char* closure = "1,closure,,,3:0:2.8,5,20,2,1,1,test faults[0],\n";
+  const fs::path dir = WriteRun("reprovisioned", run, closure, "");
+  const CheckReport with_faults = CheckRunDirectory(dir);
+  EXPECT_EQ(with_faults.count(Kind::kConsistency), 0u) << Report(with_faults);
+  EXPECT_EQ(with_faults.count(Kind::kEventTimes), 0u) << Report(with_faults);
+  // Without faults a coordinated robot never goes back.
+  fs::remove(dir / "faults.csv");
+  const CheckReport without = CheckRunDirectory(dir);
+  EXPECT_GT(without.count(Kind::kConsistency), 0u) << Report(without);
+  // Nor before the first fault is known.
+  const fs::path early = WriteRun("reprovisioned_early", run,
+                                  "1,closure,,,3:0:2.8,5,20,2.5,1,1,test faults[0],\n", "");
+  EXPECT_GT(CheckRunDirectory(early).count(Kind::kConsistency), 0u);
+}
+
 // Robot 1 stalls at t = 3 and never moves again; the run ends at t = 10.
-Run Stuck() {
+SynthRun Stuck() {
   return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}}},
                    {2, 4.0, 0.5, {{4.0, -2.0}, {4.25, 0.0}}}},
                   10.0);

@@ -265,7 +265,9 @@ class Checker {
         report_(report),
         rec_(report, faults),
         tol_(report.options.tol),
-        faults_(faults) {}
+        faults_(faults) {
+    if (faults_) first_fault_known_ = FirstFaultKnown(data_);
+  }
 
   void Run() {
     SetUp();
@@ -547,6 +549,10 @@ class Checker {
     int mismatched_lane = 0;
     double mismatch_t = 0.0;
     std::optional<double> first_inside, first_out, first_coordinated, last_provisional;
+    // A run with faults: the reaction may make a coordinated robot
+    // provisional again; t_coord is then its last coordination.
+    bool reprovisioned = false;
+    std::optional<double> last_coordination;
   };
 
   void OneRobot(const std::vector<std::size_t>& order, std::size_t begin, std::size_t end) {
@@ -632,9 +638,13 @@ class Checker {
   void CheckPhase(const Robot& r, const Row& row, RobotTrace& trace) {
     if (row.coordinated) {
       if (!trace.first_coordinated) trace.first_coordinated = row.t;
+      if (!trace.last_coordination || trace.last_provisional > trace.last_coordination)
+        trace.last_coordination = row.t;
       return;
     }
-    if (trace.first_coordinated) {
+    if (trace.first_coordinated && MayBeProvisionalAgain(row.t)) {
+      trace.reprovisioned = true;
+    } else if (trace.first_coordinated) {
       rec_.Add(
           Kind::kConsistency, row.t, r.id, -1, row.t - *trace.first_coordinated,
           fmt::format("provisional again after being coordinated at {}", *trace.first_coordinated));
@@ -661,6 +671,20 @@ class Checker {
     const double x = measured_x ? row.x_plan : row.x;
     if (!trace.first_inside && x > 0.0) trace.first_inside = row.t;
     if (!trace.first_out && x >= lane->intersection + r.length) trace.first_out = row.t;
+  }
+
+  // A run with faults goes through a provisional phase again once a fault
+  // is known (a closure announced or begun, a stall or lag begun): the
+  // reaction, docs/design.md §12, not an inconsistency.
+  bool MayBeProvisionalAgain(double t) const {
+    return first_fault_known_ && t >= *first_fault_known_ - tol_;
+  }
+  static std::optional<double> FirstFaultKnown(const RunData& data) {
+    std::optional<double> first;
+    for (const detail::Fault& f : data.faults)
+      for (const auto& when : {f.t_begin, f.t_known})
+        if (when && (!first || *when < *first)) first = when;
+    return first;
   }
 
   // One step to the next row: one step apart, x not going back, and (2).
@@ -697,7 +721,8 @@ class Checker {
   // Coordination time against the phase column.
   void CheckCoordinationTime(const Robot& r, const RobotTrace& trace, const Row& last,
                              double slack) {
-    const std::optional<double>& first_coordinated = trace.first_coordinated;
+    const std::optional<double>& first_coordinated =
+        trace.reprovisioned ? trace.last_coordination : trace.first_coordinated;
     if (first_coordinated && !r.t_coord) {
       rec_.Add(Kind::kEventTimes, *first_coordinated, r.id, -1, 0.0,
                "coordinated rows but t_coord is empty");
@@ -1080,6 +1105,7 @@ class Checker {
   std::vector<int> rank_;
   std::vector<std::int64_t> first_k_;
   detail::FaultLedger* faults_;
+  std::optional<double> first_fault_known_;  // when the run's first fault was known
 };
 
 }  // namespace

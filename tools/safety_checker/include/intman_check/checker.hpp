@@ -36,6 +36,8 @@
 // closure became known, else outside the design. Every robot is out of the
 // RoI at the run's end (kStillInRoi), unless a fault of it, or a stall or
 // closure ahead of it on its lane, lasts for good (then outside the design).
+// Once a fault is known a coordinated robot may be provisional again (the
+// reaction), and t_coord is then its last coordination.
 //
 // Missing data is a violation (Kind::kMissingData), never a pass: the files
 // must cover what the run says it did. Every robot of robots.csv that arrived
