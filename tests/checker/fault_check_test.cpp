@@ -33,6 +33,7 @@ struct Spec {
   std::vector<Segment> u;
   // Rows in [from, to) are provisional again (t_coord: to); none when to < 0.
   double provisional_from = -1.0, provisional_to = -1.0;
+  int lane = 3;
 };
 
 struct SynthRun {
@@ -59,16 +60,16 @@ SynthRun Simulate(const std::vector<Spec>& specs, double t_stop) {
       if (!t_enter && x > 0.0) t_enter = t;
       if (!t_exit && x >= kWidth + kLength) t_exit = t;
       const bool provisional = t >= s.provisional_from - 1e-9 && t < s.provisional_to - 1e-9;
-      run.rows += fmt::format("{},{},3,{},{},{},{}\n", t, s.id, x, v, u,
+      run.rows += fmt::format("{},{},{},{},{},{},{}\n", t, s.id, s.lane, x, v, u,
                               provisional ? "provisional" : "coordinated");
       run.end = std::max(run.end, t);
       x += v * kDt + 0.5 * u * kDt * kDt;
       v += u * kDt;
     }
     auto opt = [](const std::optional<double>& t) { return t ? fmt::format("{}", *t) : ""; };
-    run.robots +=
-        fmt::format("{},3,1,1.5,{},{},{},{},{},{},{},1\n", s.id, kLength, s.t_arrival, s.t_arrival,
-                    s.v0, std::max(s.t_arrival, s.provisional_to), opt(t_enter), opt(t_exit));
+    run.robots += fmt::format("{},{},1,1.5,{},{},{},{},{},{},{},1\n", s.id, s.lane, kLength,
+                              s.t_arrival, s.t_arrival, s.v0,
+                              std::max(s.t_arrival, s.provisional_to), opt(t_enter), opt(t_exit));
   }
   return run;
 }
@@ -89,14 +90,15 @@ fs::path WriteRun(const std::string& name, const SynthRun& run, const std::strin
   Write(dir / "summary.json",
         fmt::format(R"({{"umin": -2, "umax": 2, "plan_step_s": 0.5, "sim_step_s": {}, )"
                     R"("end_time_s": {}{}}})",
-                    kDt, run.end, tolerance.empty() ? "" : ", \"fault_tolerance\": " + tolerance));
+                    kDt, run.end,
+                    tolerance.empty() ? "" : fmt::format(", \"fault_tolerance\": {}", tolerance)));
   Write(dir / "robots.csv", run.robots);
   Write(dir / "trajectories.csv", run.rows);
   // An extra column (t_detected) that the checker takes by its name.
-  Write(
-      dir / "faults.csv",
-      "fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin,t_detected\n" +
-          faults);
+  Write(dir / "faults.csv",
+        fmt::format("fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin,"
+                    "t_detected\n{}",
+                    faults));
   return dir;
 }
 
@@ -241,6 +243,27 @@ TEST(FaultCheck, MalformedFaultsCsvIsAnInputError) {
   EXPECT_THROW(CheckRunDirectory(WriteRun("bad_region", ThroughTheZone(),
                                           "1,closure,,,9:0:2.8,5,20,2,1,1,x,\n", "")),
                intman_check::InputError);
+}
+
+// Robot 1 (lane 1) stalls in the intersection at t = 7.5; robot 2 (lane 2,
+// which conflicts with lane 1) waits before it, robot 3 behind robot 2.
+SynthRun StalledInTheIntersection() {
+  return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {7.5, -2.0}, {8.0, 0.0}}, -1, -1, 1},
+                   {2, 0.0, 1.0, {{0.0, 0.0}, {5.0, -2.0}, {5.5, 0.0}}, -1, -1, 2},
+                   {3, 2.0, 1.0, {{2.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}}, -1, -1, 2}},
+                  15.0);
+}
+
+TEST(FaultCheck, StallForGoodInTheIntersectionHoldsConflictingLanes) {
+  const CheckReport held = CheckRunDirectory(WriteRun(
+      "zone_held", StalledInTheIntersection(), "1,stall,1,1,,7.5,,,0,1,test faults[0],\n", ""));
+  EXPECT_EQ(held.count(Kind::kStillInRoi), 0u) << Report(held);
+  EXPECT_EQ(held.faults.still_in_roi_outside, 3u) << Report(held);
+  EXPECT_TRUE(held.ok()) << Report(held);
+  // Over at t = 12: nothing holds them any longer.
+  const CheckReport over = CheckRunDirectory(WriteRun(
+      "zone_over", StalledInTheIntersection(), "1,stall,1,1,,7.5,12,,0,1,test faults[0],\n", ""));
+  EXPECT_EQ(over.count(Kind::kStillInRoi), 3u) << Report(over);
 }
 
 }  // namespace

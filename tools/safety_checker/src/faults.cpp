@@ -190,9 +190,11 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
   }
 }
 
-// A fault that keeps robot `robot` (its front at x) in the RoI for good: its
-// own stall or lag, a stall of a robot ahead of it on its lane or a closure
-// of its lane ahead of its rear, none over before the run's end.
+// A fault that keeps robot `robot` (its front at x) in the RoI for good,
+// none over before the run's end: its own stall or lag, a stall of a robot
+// ahead of it on its lane, a stall of a robot in the intersection of a
+// conflicting lane while it has not entered its own, or a closure of its
+// lane ahead of its rear (docs/design.md §12).
 std::optional<std::size_t> FaultLedger::HeldForGood(const RunData& data, const RunFrame& frame,
                                                     int robot, double x) const {
   const Robot& r = data.robots[static_cast<std::size_t>(robot)];
@@ -203,25 +205,33 @@ std::optional<std::size_t> FaultLedger::HeldForGood(const RunData& data, const R
     const Fault& f = data.faults[n];
     if (!for_good(f)) continue;
     if (f.kind != "closure" && f.robot && *f.robot == r.id) return n;
-    if (f.kind == "stall" && f.robot) {
-      const auto it = data.robot_index.find(*f.robot);
-      if (it == data.robot_index.end() || rows_[static_cast<std::size_t>(it->second)].empty())
-        continue;
-      const Robot& other = data.robots[static_cast<std::size_t>(it->second)];
-      const Row& last = data.rows[rows_[static_cast<std::size_t>(it->second)].back()];
-      if (other.lane == r.lane && last.x > x) return n;
-    }
     if (f.kind == "closure")
       for (const Stretch& s : f.region)
         if (s.lane == r.lane && s.to > x - r.length) return n;
+    if (f.kind != "stall" || !f.robot) continue;
+    const auto it = data.robot_index.find(*f.robot);
+    if (it == data.robot_index.end() || rows_[static_cast<std::size_t>(it->second)].empty())
+      continue;
+    const Robot& other = data.robots[static_cast<std::size_t>(it->second)];
+    const double other_x = data.rows[rows_[static_cast<std::size_t>(it->second)].back()].x;
+    if (other.lane == r.lane && other_x > x) return n;
+    if (other.lane < 0 || r.lane < 0 || x > frame.tol) continue;
+    const Lane& lane = data.lanes[static_cast<std::size_t>(other.lane)];
+    const bool inside = other_x > frame.tol && other_x < lane.intersection + other.length;
+    const auto& conflicts = lane.conflicts;
+    if (inside && std::find(conflicts.begin(), conflicts.end(), r.lane) != conflicts.end())
+      return n;
   }
   return std::nullopt;
 }
 
-// Every robot has left the RoI by the run's end (docs/design.md §12).
+// Every robot has left the RoI by the run's end (docs/design.md §12): those
+// still in it, front first on each lane, are held by a fault for good or
+// behind one that is, else violations.
 void FaultLedger::CheckStillInRoi(const RunData& data, const RunFrame& frame,
                                   const ViolationSink& violation) {
   if (!frame.last_observable) return;
+  std::vector<std::pair<std::size_t, const Row*>> still;
   for (std::size_t r = 0; r < data.robots.size(); ++r) {
     const Robot& robot = data.robots[r];
     if (rows_[r].empty() || robot.lane < 0) continue;
@@ -229,23 +239,39 @@ void FaultLedger::CheckStillInRoi(const RunData& data, const RunFrame& frame,
     // Rows that stop earlier inside the RoI are missing data, checked apart.
     if (last.t < *frame.last_observable - 0.5 * frame.dt - frame.tol) continue;
     const Lane& lane = data.lanes[static_cast<std::size_t>(robot.lane)];
-    const double roi_end = lane.intersection + lane.exit;
     // As the coverage check: a world removes a robot up to a few steps early.
     const double reach = 3.0 * robot.vmax * frame.dt + frame.zone_margin;
-    if (last.x >= roi_end - reach - frame.tol) continue;
-    std::string what = fmt::format(
-        "robot {} (lane {}) still in the RoI at the run's end: x = {} "
-        "at t = {} (the RoI ends at w + e = {})",
-        robot.id, robot.lane_name, last.x, last.t, roi_end);
-    if (const auto held = HeldForGood(data, frame, static_cast<int>(r), last.x)) {
-      ++report_.faults.still_in_roi_outside;
-      Note(*held, {Kind::kStillInRoi, last.t, robot.id, -1, roi_end - last.x, true,
-                   fmt::format("outside the design ({} lasts for good): {}", Name(*held), what)});
+    if (last.x < lane.intersection + lane.exit - reach - frame.tol) still.emplace_back(r, &last);
+  }
+  std::stable_sort(still.begin(), still.end(), [&](const auto& a, const auto& b) {
+    const int la = data.robots[a.first].lane, lb = data.robots[b.first].lane;
+    return la != lb ? la < lb : a.second->x > b.second->x;
+  });
+  // What holds the robot ahead on the lane (kNone: nothing).
+  constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+  std::size_t ahead = kNone;
+  for (std::size_t n = 0; n < still.size(); ++n) {
+    const auto [r, last] = still[n];
+    const Robot& robot = data.robots[r];
+    if (n == 0 || data.robots[still[n - 1].first].lane != robot.lane) ahead = kNone;
+    const Lane& lane = data.lanes[static_cast<std::size_t>(robot.lane)];
+    const double roi_end = lane.intersection + lane.exit;
+    const std::string what = fmt::format(
+        "robot {} (lane {}) still in the RoI at the run's end: x = {} at t = {} (the RoI ends at "
+        "w + e = {})",
+        robot.id, robot.lane_name, last->x, last->t, roi_end);
+    const auto held = HeldForGood(data, frame, static_cast<int>(r), last->x);
+    if (held) ahead = *held;
+    if (ahead == kNone) {
+      ++report_.faults.still_in_roi;
+      violation(Kind::kStillInRoi, last->t, robot.id, -1, roi_end - last->x,
+                what + ", though its faults were over");
       continue;
     }
-    ++report_.faults.still_in_roi;
-    violation(Kind::kStillInRoi, last.t, robot.id, -1, roi_end - last.x,
-              what + ", though its faults were over");
+    ++report_.faults.still_in_roi_outside;
+    Note(ahead, {Kind::kStillInRoi, last->t, robot.id, -1, roi_end - last->x, true,
+                 fmt::format("outside the design ({} lasts for good{}): {}", Name(ahead),
+                             held ? "" : ", ahead of it", what)});
   }
 }
 
