@@ -64,15 +64,17 @@ IntersectionController::IntersectionController(const Geometry& geometry, Control
 }
 
 double IntersectionController::AdmissionSlack(const RobotParams& params, double t, RobotState entry,
-                                              RobotState leader, double leader_length_m) const {
+                                              RobotState leader,
+                                              const RobotParams& leader_params) const {
   // (6) with the follower's stopping distance on its first plan's grid (a
   // short first step to the next multiple of h, then steps of h), so that its
   // first provisional problem is feasible; see stopping_distance.hpp.
   const double h = config_.plan_step_s;
   const double next_node = (std::floor(t / h + 1e-9) + 1.0) * h;
   const double stop = GridBrakingDistance(entry.v, {next_node - t}, h, params.umin_mps2);
-  const double gap =
-      leader.x - entry.x - leader_length_m - geometry_.lane(params.lane).rear_end_clearance_m;
+  const double gap = leader.x - entry.x - leader_params.length_m -
+                     geometry_.lane(params.lane).rear_end_clearance_m -
+                     RearEndMargin(leader_params, params, config_.fault_tolerance);
   return std::min(gap, gap + StoppingDistance(leader.v, params.umin_mps2) - stop);
 }
 
@@ -87,7 +89,17 @@ SequentialOptimizer IntersectionController::Optimizer() const {
                              {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr});
 }
 
-PlanningWorld IntersectionController::World() const { return {&robots_, latest_exit_}; }
+PlanningWorld IntersectionController::World() const {
+  PlanningWorld world{&robots_, latest_exit_, {}};
+  // A closed zone or exit: its lane's robots wait before the intersection (docs/design.md §17.4).
+  for (const ClosedStretch& c : closures_) {
+    if (!(c.to_m > 0)) continue;
+    double& until = world.closed_until.try_emplace(c.lane, -std::numeric_limits<double>::infinity())
+                        .first->second;
+    until = std::max(until, c.end_s.value_or(std::numeric_limits<double>::infinity()));
+  }
+  return world;
+}
 
 void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory plan) {
   if (!r.plan.empty() && t0 > r.plan.start_time() + 1e-12)
@@ -150,7 +162,13 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
   auto& r = robots_.emplace(params.id, std::move(rec)).first->second;
   lane_order_[params.lane].push_back(params.id);
 
-  if (strategy_.schedules_on_arrival()) {
+  // FCFS coordinates on arrival, but never behind a leader that is not
+  // coordinated (re-planned or held after a fault, docs/design.md §17.4): its plan ends at
+  // the next coordination instant, not in a constant-speed extension.
+  const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
+  const bool behind_uncoordinated =
+      leader && (leader->held || (leader->reacted && leader->phase != Phase::kCoordinated));
+  if (strategy_.schedules_on_arrival() && !behind_uncoordinated) {
     // FCFS: solve (12) with V_p = {i} and every earlier robot in V_s,
     // extending the horizon until the robot crosses. The horizon also covers
     // the leader's plan, so that both are in constant-speed extension after it.
@@ -172,12 +190,26 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
   PlanProvisional(r, t, state);
 }
 
+// A robot behind a held one, or of a lane that a held robot or a closure
+// (for good, or beyond the horizon) keeps out of the intersection, is not in V_p: its plan would
+// assume a standing leader, and Remark 2 would defer every robot after it in the order
+// (docs/design.md §17.4).
+bool IntersectionController::WaitsForHeld(const RobotRecord& r, const PlanningWorld& world,
+                                          double t) const {
+  if (r.leader && robots_.at(*r.leader).held) return true;
+  const double tau = world.MinimumWait(geometry_, r.params.lane);
+  if (tau == std::numeric_limits<double>::infinity()) return true;  // held, or for good
+  const auto closed = world.closed_until.find(r.params.lane);  // longer than the horizon
+  return closed != world.closed_until.end() && closed->second >= t + config_.horizon_s;
+}
+
 CoordinationStats IntersectionController::Coordinate(
     int k, double t, const std::function<std::optional<RobotState>(int)>& observed) {
   CoordinationStats stats;
   stats.k = k;
   stats.t = t;
   const double solve_before = counters_.solve_time_s;
+  last_release_ = ReleaseHeld(t, observed);
 
   // V_p(k): provisional robots that arrived before kT_c, per lane, front first.
   CoordinationSnapshot snapshot;
@@ -194,10 +226,18 @@ CoordinationStats IntersectionController::Coordinate(
     snapshot.scheduled.push_back({r.params, &r.plan, r.t_exit});
   }
   std::vector<int> ids;
+  const PlanningWorld blockers = World();
+  std::vector<int> waiting;  // provisional robots kept out of V_p, re-planned below
   for (const auto& [lane, order] : lane_order_) {
+    bool lane_waits = false;  // behind one that waits, a robot waits too
     for (int id : order) {
       const RobotRecord& r = robots_.at(id);
-      if (r.phase != Phase::kProvisional || !(r.t_arrival < t - 1e-9)) continue;
+      if (r.phase != Phase::kProvisional || r.held || !(r.t_arrival < t - 1e-9)) continue;
+      if (lane_waits || WaitsForHeld(r, blockers, t)) {
+        lane_waits = true;
+        waiting.push_back(id);
+        continue;
+      }
       std::optional<RobotState> s = observed ? observed(id) : std::nullopt;
       snapshot.pending.push_back(
           {r.params, s ? *s : r.plan.At(t), r.t_arrival, r.provisional_phases});
@@ -205,7 +245,10 @@ CoordinationStats IntersectionController::Coordinate(
     }
   }
   stats.n_provisional = static_cast<int>(ids.size());
-  if (ids.empty()) return stats;
+  if (ids.empty()) {
+    ReplanWaiting(waiting, t, observed);
+    return stats;
+  }
 
   const auto t_policy = std::chrono::steady_clock::now();
   const SequentialOptimizer optimizer = Optimizer();
@@ -257,8 +300,21 @@ CoordinationStats IntersectionController::Coordinate(
     PlanProvisional(r, t, state_at_t.at(id));
     ++stats.n_deferred;
   }
+  ReplanWaiting(waiting, t, observed);
   stats.solve_s = counters_.solve_time_s - solve_before;
   return stats;
+}
+
+// A provisional phase again for the robots kept out of V_p, front first,
+// behind their leaders' plans of this phase.
+void IntersectionController::ReplanWaiting(
+    const std::vector<int>& waiting, double t,
+    const std::function<std::optional<RobotState>(int)>& observed) {
+  for (int id : waiting) {
+    RobotRecord& r = robots_.at(id);
+    const std::optional<RobotState> s = observed ? observed(id) : std::nullopt;
+    PlanProvisional(r, t, s ? *s : r.plan.At(t));
+  }
 }
 
 }  // namespace intman

@@ -60,7 +60,8 @@ TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig&
   p.tie_break_weight = config.tie_break_weight;
   if (leader && leader_plan)
     p.leader = LeaderConstraint{
-        *leader_plan, leader->length_m + geometry.lane(leader->lane).rear_end_clearance_m};
+        *leader_plan, leader->length_m + geometry.lane(leader->lane).rear_end_clearance_m +
+                          RearEndMargin(*leader, robot, config.fault_tolerance)};
   return p;
 }
 
@@ -68,6 +69,8 @@ double PlanningWorld::MinimumWait(const Geometry& geometry, int lane) const {
   double tau = -std::numeric_limits<double>::infinity();
   for (const auto& [other, t_exit] : latest_exit)
     if (geometry.Conflict(lane, other)) tau = std::max(tau, t_exit);
+  if (const auto it = closed_until.find(lane); it != closed_until.end())
+    tau = std::max(tau, it->second);
   return tau;
 }
 
@@ -82,18 +85,24 @@ TrajectoryProblem SequentialOptimizer::CoordinatedProblem(const PlanningWorld& w
                                                           double* exit_x) const {
   const double h = config_.plan_step_s;
   const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
-  const double tau = world.MinimumWait(geometry_, r.params.lane);
+  const double tau = WaitUntil(world, r.params);
   const RobotRecord* leader = r.leader ? &world.robots->at(*r.leader) : nullptr;
   if (leader && !leader_plan) leader_plan = &leader->plan;
   TrajectoryProblem p = RobotProblem(geometry_, config_, r.params, s0,
                                      leader ? &leader->params : nullptr, leader_plan);
   p.kind = ProblemKind::kCoordinated;
   p.node_times = PlanNodeTimes(t0, t_end, h);
-  if (tau > t0) p.min_wait_time = tau;
+  if (tau > t0) p.min_wait_time = std::isfinite(tau) ? tau : t_end + h;  // held: beyond reach
   if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
     p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
   *exit_x = geometry_.lane(r.params.lane).intersection_length_m + r.params.length_m;
   return p;
+}
+
+// τ, and with fault tolerance the crossing margin after it (docs/design.md §17.4).
+double SequentialOptimizer::WaitUntil(const PlanningWorld& world, const RobotParams& robot) const {
+  const double tau = world.MinimumWait(geometry_, robot.lane);
+  return std::isfinite(tau) ? tau + CrossingMargin(robot, config_.fault_tolerance) : tau;
 }
 
 CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& world,
@@ -106,7 +115,7 @@ CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& wor
   const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
   attempt.refusal = "horizon";
   // Cannot even enter within the horizon.
-  if (world.MinimumWait(geometry_, r.params.lane) >= t_end) return attempt;
+  if (WaitUntil(world, r.params) >= t_end) return attempt;
   double exit_x = 0.0;
   const TrajectoryProblem p = CoordinatedProblem(world, r, t0, s0, horizon, leader_plan, &exit_x);
   // No plan can leave the intersection by t_end (typically: τ is close to it):

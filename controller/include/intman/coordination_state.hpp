@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "intman/fault_tolerance.hpp"
 #include "intman/robot.hpp"
 #include "intman/trajectory.hpp"
 
@@ -27,7 +28,8 @@ struct ControllerConfig {
   int fcfs_max_horizon_multiples = 10;
   double safety_margin_m = 1e-7;
   double tie_break_weight = 1e-3;
-  void Validate() const;  // throws std::invalid_argument
+  FaultTolerance fault_tolerance;  // docs/design.md §17.4
+  void Validate() const;           // throws std::invalid_argument
 };
 
 // Everything the controller knows about one robot.
@@ -50,6 +52,15 @@ struct RobotRecord {
   // row, and how many of them had each cause (see SolverCounters).
   int deferral_streak = 0;
   std::map<std::string, int> deferral_streak_causes;
+  // Held (docs/design.md §17.4): braking to a standstill and standing, its
+  // future unknown (it was off its plan) or kept clear of one that is, until
+  // a coordination instant releases it; and how many times it was.
+  bool held = false;
+  int holds = 0;
+  // Re-planned or held by the reaction at least once; and, while held, the
+  // entry it was scheduled for when it was (none: it was not coordinated).
+  bool reacted = false;
+  std::optional<double> scheduled_entry;
   // State at any time t >= t_arrival from the executed plans (constant-speed
   // extension past the last one).
   RobotState StateAt(double t) const;

@@ -38,6 +38,25 @@ struct CoordinationStats {
   bool search_capped = false;         // its search stopped at its cap
 };
 
+// A stretch of a lane closed during [start_s, end_s) as the controller knows
+// it (from its announcement, or from when a robot found it): docs/design.md §17.4.
+struct ClosedStretch {
+  int lane = 0;
+  double from_m = 0.0;  // lane coordinate of docs/design.md §2.1 [m]
+  double to_m = 0.0;
+  double start_s = 0.0;
+  std::optional<double> end_s;  // none: for good
+};
+
+// What one Supervise call did (docs/design.md §17.4).
+struct Supervision {
+  std::vector<int> off_plan;   // robots found off their plan, each then held
+  std::vector<int> held;       // robots held (the off-plan ones included)
+  std::vector<int> replanned;  // robots given a new provisional plan to keep clear
+  std::vector<int> released;   // held robots given a plan again (at a coordination instant)
+  bool empty() const { return held.empty() && replanned.empty() && released.empty(); }
+};
+
 class IntersectionController {
  public:
   // The strategy decides each coordinated phase (coordination_strategy.hpp);
@@ -56,8 +75,26 @@ class IntersectionController {
   // Coordinated phase at t = kT_c (Algorithm 2) on every provisional robot that
   // arrived before t. `observed` gives the world's state of a robot at t (the
   // plans start from it); robots not found there start from their plan.
+  // Held robots at rest are released first (docs/design.md §17.4).
   CoordinationStats Coordinate(int k, double t,
                                const std::function<std::optional<RobotState>(int)>& observed = {});
+  // The robots released by the last Coordinate.
+  const Supervision& last_release() const { return last_release_; }
+
+  // Each sample at t, before Coordinate (docs/design.md §17.4): a robot whose
+  // reported state is off its plan is held (braked to a standstill from where
+  // it is); every robot whose plan no longer keeps clear of a held robot, or
+  // of a known closure, gets a provisional plan when it can still stop before
+  // the intersection, else is held too, and so on down the lanes. Robots not
+  // reported keep their plans. Nothing happens while every robot is on its
+  // plan and no closure is known.
+  Supervision Supervise(double t, const std::map<int, RobotState>& reported,
+                        std::vector<ClosedStretch> closures);
+
+  // A closed stretch of an approach as a stop line (docs/design.md §17.4): a
+  // robot before it whose plan would take its stopping point past it by the
+  // next sample is held. Called last in each step, once every plan is made.
+  Supervision GuardClosedApproaches(double t, const std::map<int, RobotState>& reported);
 
   // The id of the junction it manages, which each robot admitted after
   // carries in its record (none by default).
@@ -70,7 +107,7 @@ class IntersectionController {
   // state `leader`: the rear-end condition (6) with the follower's stopping
   // distance on its plan grid; admit when >= 0 [m].
   double AdmissionSlack(const RobotParams& params, double t, RobotState entry, RobotState leader,
-                        double leader_length_m) const;
+                        const RobotParams& leader_params) const;
   // Last robot admitted on a lane (the leader of the next arrival), if any.
   std::optional<int> LastOnLane(int lane) const;
   const SolverCounters& counters() const { return counters_; }
@@ -97,6 +134,29 @@ class IntersectionController {
   void PlanProvisional(RobotRecord& r, double t0, RobotState s0);
   void CommitCoordinated(RobotRecord& r, double t0, Trajectory plan);
   void ReplacePlan(RobotRecord& r, double t0, Trajectory plan);
+  // The reaction of Supervise and the release of Coordinate (supervision.cpp).
+  void Hold(RobotRecord& r, double t, RobotState s, Supervision& out);
+  void KeepClear(RobotRecord& r, double t, RobotState s, Supervision& out);
+  void ReplaceFrom(RobotRecord& r, double t, Trajectory plan);
+  void Uncross(RobotRecord& r, RobotState s);
+  void Settle(double t, const std::map<int, RobotState>& reported, Supervision& out,
+              std::vector<int>& changed);
+  bool FollowsClear(const RobotRecord& f, const RobotRecord& leader, double t) const;
+  Trajectory FollowedFrom(const RobotRecord& r, double t) const;
+  bool TryProvisional(RobotRecord& r, double t, RobotState s);
+  bool TryExit(RobotRecord& r, double t, RobotState s);
+  void Propagate(int id, double t, const std::map<int, RobotState>& reported, Supervision& out,
+                 std::vector<int>& changed);
+  bool MeetsClosure(const RobotRecord& r, const ClosedStretch& c, double t, RobotState s) const;
+  bool ClosedAhead(const RobotRecord& r, RobotState s) const;
+  bool Blocks(const RobotRecord& r) const;
+  bool WaitsForHeld(const RobotRecord& r, const PlanningWorld& world, double t) const;
+  void ReplanWaiting(const std::vector<int>& waiting, double t,
+                     const std::function<std::optional<RobotState>(int)>& observed);
+  void RecomputeLatestExit();
+  Supervision ReleaseHeld(double t, const std::function<std::optional<RobotState>(int)>& observed);
+  RobotState StateOf(const RobotRecord& r, double t,
+                     const std::map<int, RobotState>& reported) const;
 
   const Geometry& geometry_;
   ControllerConfig config_;
@@ -106,10 +166,12 @@ class IntersectionController {
   std::string junction_;
   std::map<int, RobotRecord> robots_;
   std::map<int, std::vector<int>> lane_order_;  // lane -> robot ids in arrival order
-  std::map<int, double> latest_exit_;           // lane -> latest planned exit time
+  std::map<int, double> latest_exit_;           // lane -> latest planned exit time (+inf: held)
+  std::vector<ClosedStretch> closures_;         // known and not over (Supervise)
   SolverCounters counters_;
   SolveObserver observer_;
   const TrajectorySolver* fallback_solver_ = nullptr;
+  Supervision last_release_;
 };
 
 }  // namespace intman

@@ -50,9 +50,11 @@ TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig&
 // the latest planned exit of each lane.
 struct PlanningWorld {
   const std::map<int, RobotRecord>* robots = nullptr;
-  std::map<int, double> latest_exit;  // lane -> latest planned exit [s]
+  std::map<int, double> latest_exit;  // lane -> latest planned exit [s]; +inf: held there
+  // lane -> the end of a known closure of its zone or exit (+inf: for good)
+  std::map<int, double> closed_until;
   // τ of problem (12) for a robot of `lane`: the latest planned exit of the
-  // conflicting lanes (-inf when none).
+  // conflicting lanes and the end of its own lane's closure (-inf when none).
   double MinimumWait(const Geometry& geometry, int lane) const;
 };
 
@@ -147,6 +149,7 @@ class SequentialOptimizer {
   const Geometry& geometry() const { return geometry_; }
 
  private:
+  double WaitUntil(const PlanningWorld& world, const RobotParams& robot) const;
   const Geometry& geometry_;
   const ControllerConfig& config_;
   PlanningSolvers solvers_;
