@@ -38,6 +38,7 @@
 #include "intman/trajectory_solver.hpp"
 #include "network/sumo_network.hpp"
 #include "render/video_output.hpp"
+#include "run/fault_costs.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_outputs.hpp"
@@ -198,6 +199,13 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
   if (!c.video.empty())
     if (auto why = VideoOutputProblem(c.video, "--video", /*overwrite=*/false))
       throw InputError(*why);
+  // What the faults cost is measured against the same stream without them,
+  // run first, writing nothing (docs/design.md §17.5).
+  if (run.spec.faults && !run.world_driven() && worlds.Select(c.world, run.scenario.policy).batch) {
+    if (c.show_progress) std::cerr << "intman: the stream without its faults first\n";
+    run.spec.fault_costs = std::make_shared<FaultCosts>(RunWithoutFaults(run, worlds, networks),
+                                                        run.spec.faults, run.geometry());
+  }
   OutputDirectory out(out_dir, OutputKind::kRun);
   // The world may write files of its own into the staging directory (the
   // lab's logs and session); SIGUSR1 is the operator's stop of its robots.
@@ -226,6 +234,7 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
     const auto outputs = RunFileOutputs(out, run.spec);
     std::vector<RunObserver*> observers;
     for (const auto& output : outputs) observers.push_back(output.get());
+    if (run.spec.fault_costs) observers.push_back(run.spec.fault_costs.get());
     begun = true;
     r = RunPrepared(run, *backend, observers);
   } catch (const RunInterrupted& e) {
@@ -516,6 +525,9 @@ CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOp
   run->add_option("--sim-step", c.overrides.sim_step_s, "Simulation step [s]; must divide h");
   run->add_option("--horizon", c.overrides.horizon_s, "Coordinated horizon T_h [s]");
   run->add_option("--out", c.out, "Run directory to write (replaced if it exists)");
+  run->add_flag("--fault-tolerant", c.overrides.fault_tolerant,
+                "Plan with the margins that make a stall or a lag of any robot safe (the "
+                "scenario's fault_tolerant = true; docs/design.md §17.4)");
   run->add_option("--faults", c.faults_file,
                   "TOML file of [[faults]] (stalls, lags, closures, random) injected after the "
                   "scenario's (docs/design.md §17)");

@@ -225,8 +225,6 @@ void FaultInjection::Observe(WorldSample& sample) {
   const double t = sample.t_s, dt = t - last_t_;
   for (const RobotArrival& a : sample.arrivals) params_[a.params.id] = a.params;
   for (const EntryRequest& e : sample.entry_requests) params_[e.params.id] = e.params;
-  for (const Active& a : active_)
-    if (a.end_s && t >= *a.end_s - 1e-9) recovering_.insert(a.robot);
   std::erase_if(active_, [t](const Active& a) { return a.end_s && t >= *a.end_s - 1e-9; });
   std::map<int, RobotState> now;
   for (const RobotReport& r : sample.robots) {
@@ -280,22 +278,6 @@ Trajectory FaultInjection::Faulty(const Active& a, const RobotParams& p, const R
   return Trajectory::FromControls(std::move(times), s, std::move(controls));
 }
 
-// The trajectory a robot follows from its reported state s at t once its
-// faults are over, until item 2 of issue 33 re-plans it: toward its plan's
-// speed within its bounds, then its plan's controls from where it is, behind
-// its plan by what the faults cost (docs/design.md §17.2).
-Trajectory FaultInjection::Recovering(const RobotParams& p, const RobotState& s,
-                                      const Trajectory& plan, double t, double dt) {
-  constexpr double kMatch_mps = 1e-6;  // its speed is its plan's
-  double u = plan.AccelAt(t);
-  if (std::abs(s.v - plan.At(t).v) > kMatch_mps) {
-    const double v_next = std::min(plan.At(t + dt).v, p.vmax_mps);
-    u = std::clamp((v_next - s.v) / dt, p.umin_mps2, p.umax_mps2);
-  }
-  if (s.v + u * dt < 0) u = -s.v / dt;
-  return Trajectory::FromControls({t, t + dt}, s, {u});
-}
-
 const PlanTable& FaultInjection::Rewrite(const PlanTable& plans, double t, double dt) {
   rewritten_.clear();
   rewritten_.reserve(plans.entries().size());
@@ -306,13 +288,20 @@ const PlanTable& FaultInjection::Rewrite(const PlanTable& plans, double t, doubl
       if (a.robot == robot && (!fault || a.kind == FaultKind::kStall)) fault = &a;
     const auto p = params_.find(robot);
     const auto s = last_state_.find(robot);
-    const bool recovering = !fault && plan && recovering_.count(robot);
-    if ((!fault && !recovering) || p == params_.end() || s == last_state_.end()) {
+    // Once its faults are over a robot follows its plans again: the
+    // controller re-plans a robot it found off its plan (docs/design.md §17.4).
+    if (!fault || p == params_.end() || s == last_state_.end()) {
+      // A robot a fault left a hair off its plan (within the controller's
+      // tolerance) must not reverse where its plan brakes to rest.
+      if (plan && s != last_state_.end() && s->second.v + plan->AccelAt(t) * dt < 0) {
+        rewritten_.push_back(Trajectory::FromControls({t, t + dt}, s->second, {-s->second.v / dt}));
+        table_.Add(robot, &rewritten_.back());
+        continue;
+      }
       table_.Add(robot, plan);
       continue;
     }
-    rewritten_.push_back(fault ? Faulty(*fault, p->second, s->second, plan, t, dt)
-                               : Recovering(p->second, s->second, *plan, t, dt));
+    rewritten_.push_back(Faulty(*fault, p->second, s->second, plan, t, dt));
     table_.Add(robot, &rewritten_.back());
   }
   return table_;

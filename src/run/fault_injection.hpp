@@ -5,8 +5,8 @@
 // world, SUMO and the lab's robots all do the same faulty thing. A stall
 // brakes the robot at its braking bound to a standstill and holds it; a lag
 // scales its commanded acceleration (u > 0) and caps its speed at the fraction
-// of its speed bound; once its faults are over it is brought back to its
-// plan's speed (until the controller re-plans faulty robots). Closures change
+// of its speed bound; once its faults are over it follows its plans again
+// (the controller re-plans a robot off its plan, docs/design.md §17.4). Closures change
 // no robot: they are told to the controller's side in every sample
 // (WorldSample::closures) from when they are known.
 #include <cstdint>
@@ -91,8 +91,6 @@ class FaultInjection {
   void FindClosures(const WorldSample& sample);
   Trajectory Faulty(const Active& a, const RobotParams& p, const RobotState& s,
                     const Trajectory* plan, double t, double dt) const;
-  static Trajectory Recovering(const RobotParams& p, const RobotState& s, const Trajectory& plan,
-                               double t, double dt);
 
   std::vector<FaultSpec> specs_;
   uint64_t seed_;
@@ -106,7 +104,6 @@ class FaultInjection {
   std::map<std::pair<int, int>, Drawn> drawn_;  // (random fault, robot)
   std::map<size_t, double> closure_start_s_;    // per closure's record: its start_s
   std::vector<Active> active_;
-  std::set<int> recovering_;  // robots whose faults are over (docs/design.md §17.2)
   std::vector<Trajectory> rewritten_;
   PlanTable table_;
   double last_t_ = 0.0;

@@ -74,6 +74,10 @@ void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry) {
   }
 }
 
+// A robot farther than b plus this from its plan is off it: far above an exact
+// world's rounding (1e-13 m), far below anything a fault does in a step.
+constexpr double kOffPlanTolerance_m = 1e-6;
+
 // The run loop's settings: the scenario's, the configuration's, the world's.
 RunSpec MakeSpec(const PreparedRun& run) {
   const ScenarioConfig& sc = run.scenario;
@@ -92,6 +96,9 @@ RunSpec MakeSpec(const PreparedRun& run) {
   spec.controller.coordination_period_s = sc.timing.coordination_period_s;
   spec.controller.horizon_s = sc.timing.horizon_s;
   spec.controller.rear_end_check_interval_s = sc.rear_end_check ? sc.timing.sim_step_s : 0.0;
+  // Off its plan beyond b, plus the rounding of an exact world (docs/design.md §17.4).
+  spec.controller.fault_tolerance = {sc.fault_tolerant, sc.timing.sim_step_s,
+                                     sc.robots.tracking_error_bound_m + kOffPlanTolerance_m};
   spec.scenario_echo = ScenarioToJson(sc);
   spec.net_file = run.network->net_file;
   spec.show_progress = c.show_progress;

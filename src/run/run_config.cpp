@@ -33,8 +33,8 @@ bool WorldOptionValues::Given(const std::string& name) const {
 }
 
 bool ScenarioOverrides::any() const {
-  return policy || rate || !lane_rates.empty() || seed || duration_s || warmup_s || plan_step_s ||
-         sim_step_s || horizon_s;
+  return fault_tolerant || policy || rate || !lane_rates.empty() || seed || duration_s ||
+         warmup_s || plan_step_s || sim_step_s || horizon_s;
 }
 
 std::string RunConfig::RatesOption() const {
@@ -143,6 +143,7 @@ ScenarioConfig ApplyOverrides(ScenarioConfig sc, const ScenarioOverrides& o) {
   if (o.plan_step_s) sc.timing.plan_step_s = *o.plan_step_s;
   if (o.sim_step_s) sc.timing.sim_step_s = *o.sim_step_s;
   if (o.horizon_s) sc.timing.horizon_s = *o.horizon_s;
+  if (o.fault_tolerant) sc.fault_tolerant = true;
   if (o.rate && !(*o.rate >= 0))
     throw InputError(fmt::format("--rate: must be a rate >= 0 [robots/lane/s], got {}", *o.rate));
   if (o.any()) sc.source_path += " (with command-line options)";

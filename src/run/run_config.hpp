@@ -40,6 +40,7 @@ struct ScenarioOverrides {
   std::string lane_rates;           // "1=0.1,2=0.2"
   std::optional<std::string> seed;  // parsed strictly (CLI11 wraps "-1" around)
   std::optional<double> duration_s, warmup_s, plan_step_s, sim_step_s, horizon_s;
+  bool fault_tolerant = false;  // --fault-tolerant: the scenario's fault_tolerant = true
   bool any() const;
 };
 

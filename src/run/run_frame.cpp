@@ -63,6 +63,9 @@ void ObserverList::OnSolve(const TrajectoryProblem& p, const SolveResult& r) {
 void ObserverList::OnCoordination(double t, const CoordinationStats& stats) {
   for (RunObserver* o : observers_) o->OnCoordination(t, stats);
 }
+void ObserverList::OnSupervision(double t, const Supervision& s) {
+  for (RunObserver* o : observers_) o->OnSupervision(t, s);
+}
 void ObserverList::OnStep(const StepSample& s) {
   for (RunObserver* o : observers_) o->OnStep(s);
 }

@@ -54,6 +54,7 @@ class ObserverList final : public RunObserver {
   void OnStart(const RunStart& s) override;
   void OnSolve(const TrajectoryProblem& p, const SolveResult& r) override;
   void OnCoordination(double t, const CoordinationStats& stats) override;
+  void OnSupervision(double t, const Supervision& s) override;
   void OnStep(const StepSample& s) override;
   void OnCollision(const WorldCollision& c) override;
   void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override;

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "intman/stream_metrics.hpp"
+#include "run/fault_costs.hpp"
 
 namespace intman {
 namespace {
@@ -29,6 +30,20 @@ RobotState PlanningState(const RobotRecord& robot, double t, const RobotReport& 
       std::abs(report.state.v - planned.v) <= kExactTrackingTolerance)
     return planned;
   return report.state;
+}
+
+bool ArrivesNow(const WorldSample& sample, int id) {
+  return std::any_of(sample.arrivals.begin(), sample.arrivals.end(),
+                     [&](const RobotArrival& a) { return a.params.id == id; });
+}
+
+// The closures the world told of, as the controller plans against them.
+std::vector<ClosedStretch> ClosedStretches(const std::vector<ClosureNotice>& notices) {
+  std::vector<ClosedStretch> out;
+  for (const ClosureNotice& n : notices)
+    for (const LaneStretch& s : n.region)
+      out.push_back({s.lane, s.from_m, s.to_m, n.start_s, n.end_s});
+  return out;
 }
 
 // T_c, which the simulation step must divide.
@@ -116,15 +131,19 @@ bool RunLoop::Step(double t, WorldSample& sample) {
   return Complete(t);
 }
 
-// The robots the world reports, and the state the controller plans each from.
+// The robots the world reports, the controller's supervision of them
+// (docs/design.md §17.4), and the state the controller plans each from.
 void RunLoop::Sample(double t, WorldSample& sample) {
   in_roi_ = std::move(sample.robots);
   state_of_.clear();
+  std::map<int, RobotState> reported;
+  for (const auto& o : in_roi_)
+    if (!ArrivesNow(sample, o.id)) reported.emplace(o.id, o.state);
+  const Supervision supervision =
+      junction_.controller.Supervise(t, reported, ClosedStretches(sample.closures));
+  if (!supervision.empty()) frame_.observers.OnSupervision(t, supervision);
   for (const auto& o : in_roi_) {
-    const bool arrived_now =
-        std::any_of(sample.arrivals.begin(), sample.arrivals.end(),
-                    [&](const RobotArrival& a) { return a.params.id == o.id; });
-    if (arrived_now) continue;  // admitted below
+    if (ArrivesNow(sample, o.id)) continue;  // admitted below
     const RobotRecord& r = junction_.controller.robot(o.id);
     state_of_.emplace_back(
         o.id, frame_.settings.plan_from_predictions ? r.StateAt(t) : PlanningState(r, t, o));
@@ -164,14 +183,28 @@ void RunLoop::Coordinate(double t) {
     if (!state) return std::nullopt;
     return *state;
   };
-  for (auto& [junction, control] : junctions_)
-    frame_.observers.OnCoordination(t_coord, control.controller.Coordinate(k, t_coord, observed));
+  for (auto& [junction, control] : junctions_) {
+    const CoordinationStats stats = control.controller.Coordinate(k, t_coord, observed);
+    if (!control.controller.last_release().empty())
+      frame_.observers.OnSupervision(t_coord, control.controller.last_release());
+    frame_.observers.OnCoordination(t_coord, stats);
+  }
 }
 
 void RunLoop::Admit(double t, const WorldSample& sample) {
   AdmitArrivals(t, sample.arrivals);
   AnswerEntryRequests(t, sample.entry_requests);
   AdmitFromQueues(t);
+  GuardClosedApproaches(t);
+}
+
+// Once every plan of the step is made: closed stretches of approaches as stop
+// lines (docs/design.md §17.4).
+void RunLoop::GuardClosedApproaches(double t) {
+  std::map<int, RobotState> reported;
+  for (const auto& o : in_roi_) reported.emplace(o.id, o.state);
+  const Supervision s = junction_.controller.GuardClosedApproaches(t, reported);
+  if (!s.empty()) frame_.observers.OnSupervision(t, s);
 }
 
 // Robots that came into the RoI on their own are there whatever (6) says:
@@ -214,8 +247,7 @@ bool RunLoop::Grants(const EntryRequest& q, double t) const {
   const auto leader = c.LastOnLane(q.params.lane);
   if (!leader) return true;
   const RobotRecord& lr = c.robot(*leader);
-  return c.AdmissionSlack(q.params, q.t_entry_s, q.entry, lr.plan.At(q.t_entry_s),
-                          lr.params.length_m) >= 0;
+  return c.AdmissionSlack(q.params, q.t_entry_s, q.entry, lr.plan.At(q.t_entry_s), lr.params) >= 0;
 }
 
 // Admission (docs/design.md §3.2): at the first step at or after the tentative time at
@@ -227,7 +259,7 @@ void RunLoop::AdmitFromQueues(double t) {
     if (auto leader = c.LastOnLane(lane)) {
       const RobotState* planned = PlanningStateOf(*leader);
       const RobotState leader_now = planned ? *planned : c.robot(*leader).StateAt(t);
-      if (c.AdmissionSlack(cand.params, t, entry, leader_now, c.robot(*leader).params.length_m) < 0)
+      if (c.AdmissionSlack(cand.params, t, entry, leader_now, c.robot(*leader).params) < 0)
         return false;
     }
     in_roi_.push_back(frame_.world.Admit(cand.params, entry, cand.route));
@@ -295,7 +327,12 @@ RunResult RunLoop::Finish(long long steps) {
   result.solver = c.counters();
   for (const auto& [junction, control] : junctions_)
     result.junctions.push_back(ResultOf(junction, control.controller, s, result.end_time_s));
-  return frame_.Finish(c.robots(), junction_.monitor.counts());
+  nlohmann::json extra = nlohmann::json::object();
+  if (const auto& costs = frame_.settings.spec->fault_costs) {
+    costs->Compute(c.robots(), result.end_time_s);
+    extra["fault_costs"] = costs->Summary();
+  }
+  return frame_.Finish(c.robots(), junction_.monitor.counts(), extra);
 }
 
 RunResult RunStream(const Network& network, Backend& backend, const TrajectorySolver& solver,

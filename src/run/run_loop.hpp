@@ -59,6 +59,7 @@ class RunLoop final : private LoopSteps {
   void Sample(double t, WorldSample& sample);
   void Coordinate(double t);
   void Admit(double t, const WorldSample& sample);
+  void GuardClosedApproaches(double t);
   void AdmitArrivals(double t, const std::vector<RobotArrival>& arrivals);
   void AnswerEntryRequests(double t, const std::vector<EntryRequest>& requests);
   bool Grants(const EntryRequest& q, double t) const;

@@ -49,6 +49,10 @@ class RunObserver {
   virtual void OnSolve(const TrajectoryProblem&, const SolveResult&) {}
   // The coordinated phase at t = kT_c.
   virtual void OnCoordination(double /*t*/, const CoordinationStats&) {}
+  // What the controller's supervision did at t (docs/design.md §17.4): robots
+  // found off their plan, held, re-planned, released; called only when it did
+  // something.
+  virtual void OnSupervision(double /*t*/, const Supervision&) {}
   // Every step, after admission, before the world steps.
   virtual void OnStep(const StepSample&) {}
   virtual void OnCollision(const WorldCollision&) {}

@@ -1,5 +1,6 @@
 #include "run/run_outputs.hpp"
 
+#include "run/fault_costs.hpp"
 #include "run/fault_injection.hpp"
 
 #include <fmt/format.h>
@@ -319,26 +320,87 @@ class LegsCsv final : public RunObserver {
 // faults.csv: one row per fault, as it happened (docs/design.md §17).
 class FaultsCsv final : public RunObserver {
  public:
-  FaultsCsv(const OutputDirectory& out, std::shared_ptr<const FaultInjection> faults)
-      : file_(out.File("faults.csv")), faults_(std::move(faults)) {}
+  FaultsCsv(const OutputDirectory& out, std::shared_ptr<const FaultInjection> faults,
+            std::shared_ptr<const FaultCosts> costs)
+      : file_(out.File("faults.csv")), faults_(std::move(faults)), costs_(std::move(costs)) {}
+  void OnSupervision(double t, const Supervision& s) override {
+    for (int id : s.off_plan) off_plan_[id].push_back(t);
+  }
   void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override {
-    file_.Line("fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin");
+    file_.Line(
+        "fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin,t_detected,"
+        "robots_delayed,delayed,delay_s,recovery_s,distance_lost_m,throughput_lost");
     for (const FaultRecord& r : faults_->records()) {
       std::string region;
       for (const LaneStretch& s : r.region)
         region += fmt::format("{}{}:{}:{}", region.empty() ? "" : " ", s.lane, Num{s.from_m},
                               Num{s.to_m});
-      file_.Row("{},{},{},{},{},{},{},{},{},{},{}", r.fault, to_string(r.kind),
+      file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", r.fault, to_string(r.kind),
                 r.robot ? std::to_string(*r.robot) : "", r.lane ? std::to_string(*r.lane) : "",
                 region, Opt{r.begin_s}, Opt{r.end_s}, Opt{r.known_s}, r.announced ? 1 : 0,
-                Num{r.fraction}, CsvText(r.origin));
+                Num{r.fraction}, CsvText(r.origin), Opt{Detected(r)}, Costs(r.fault));
     }
     file_.Close();
   }
 
  private:
+  // When the controller first found the fault's robot off its plan, from the
+  // fault's begin on (docs/design.md §17.4).
+  // What it cost (docs/design.md §17.5): blank where it was not measured.
+  std::string Costs(int fault) const {
+    const FaultCost* c = costs_ ? costs_->cost(fault) : nullptr;
+    if (!c) return ",,,,,";
+    std::string ids;
+    for (int id : c->delayed) ids += (ids.empty() ? "" : " ") + std::to_string(id);
+    return fmt::format("{},{},{},{},{},{}", c->delayed.size(), ids, Num{c->delay_s},
+                       Opt{c->recovery_s}, Num{c->distance_lost_m}, Num{c->throughput_lost});
+  }
+  std::optional<double> Detected(const FaultRecord& r) const {
+    if (!r.robot || !r.begin_s) return std::nullopt;
+    const auto it = off_plan_.find(*r.robot);
+    if (it == off_plan_.end()) return std::nullopt;
+    for (double t : it->second)
+      if (t >= *r.begin_s - 1e-9 && (!r.end_s || t <= *r.end_s + 1e-9)) return t;
+    return std::nullopt;
+  }
   CsvFile file_;
   std::shared_ptr<const FaultInjection> faults_;
+  std::shared_ptr<const FaultCosts> costs_;
+  std::map<int, std::vector<double>> off_plan_;  // robot -> when found off its plan
+};
+
+// supervision.csv: what the controller did about robots off their plans and
+// closures (docs/design.md §17.4), a row per robot and action; written when it
+// did anything or the run has faults, so that a run without either has the
+// files it always had.
+class SupervisionCsv final : public RunObserver {
+ public:
+  SupervisionCsv(const OutputDirectory& out, bool has_faults)
+      : path_(out.File("supervision.csv")), has_faults_(has_faults) {}
+  void OnSupervision(double t, const Supervision& s) override {
+    for (const auto& [action, ids] : {std::pair{"off_plan", &s.off_plan},
+                                      {"held", &s.held},
+                                      {"replanned", &s.replanned},
+                                      {"released", &s.released}})
+      for (int id : *ids) rows_.push_back({t, id, action});
+  }
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override {
+    if (rows_.empty() && !has_faults_) return;
+    CsvFile file(path_);
+    file.Line("t,robot,action");
+    for (const Row& r : rows_) file.Row("{},{},{}", Num{r.t}, r.robot, r.action);
+    file.Close();
+  }
+
+ private:
+  struct Row {
+    double t;
+    int robot;
+    const char* action;
+  };
+  std::filesystem::path path_;
+  bool has_faults_;
+  std::vector<Row> rows_;
 };
 
 // geometry.json and network.net.xml, at the start; summary.json, at the end.
@@ -418,7 +480,9 @@ std::vector<std::unique_ptr<RunObserver>> RunFileOutputs(const OutputDirectory& 
   outputs.push_back(std::make_unique<PhasesCsv>(out));
   outputs.push_back(std::make_unique<RobotsCsv>(out, spec.robot_width_m));
   outputs.push_back(std::make_unique<LegsCsv>(out));
-  if (spec.faults) outputs.push_back(std::make_unique<FaultsCsv>(out, spec.faults));
+  if (spec.faults)
+    outputs.push_back(std::make_unique<FaultsCsv>(out, spec.faults, spec.fault_costs));
+  outputs.push_back(std::make_unique<SupervisionCsv>(out, spec.faults != nullptr));
   if (spec.save_problems != "none")
     outputs.push_back(std::make_unique<ProblemsJsonl>(out, spec.save_problems));
   if (spec.show_progress) outputs.push_back(std::make_unique<ProgressLines>());

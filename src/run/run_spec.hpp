@@ -18,6 +18,7 @@
 namespace intman {
 
 class FaultInjection;  // run/fault_injection.hpp
+class FaultCosts;      // run/fault_costs.hpp
 
 // NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members; copies may allocate
 struct RunSpec {
@@ -65,6 +66,11 @@ struct RunSpec {
   // The faults injected into the world (docs/design.md §17), and what became of
   // them (faults.csv, summary.json); null: none, and nothing is changed.
   std::shared_ptr<FaultInjection> faults;
+  // What the faults cost against the stream without them (see
+  // docs/design.md §17.5); null: not measured (no faults, or a world that
+  // cannot run the stream again). An observer of the run, which the run loop
+  // gives the robots' records at its end.
+  std::shared_ptr<FaultCosts> fault_costs;
 };
 
 // Thrown by RunStream (and by a world's start-up) when RunSpec::interrupted is set.

@@ -49,6 +49,13 @@ void RunSummary::OnCoordination(double /*t*/, const CoordinationStats& stats) {
   if (stats.search_capped) ++search_capped_phases_;
 }
 
+void RunSummary::OnSupervision(double /*t*/, const Supervision& s) {
+  off_plan_ += static_cast<int>(s.off_plan.size());
+  held_ += static_cast<int>(s.held.size());
+  replanned_ += static_cast<int>(s.replanned.size());
+  released_ += static_cast<int>(s.released.size());
+}
+
 nlohmann::json RunSummary::Json(const RunResult& result, const SafetyCounts& safety,
                                 const WorldLink& world) const {
   nlohmann::json s = Settings(result, safety, world);
@@ -61,6 +68,17 @@ nlohmann::json RunSummary::Json(const RunResult& result, const SafetyCounts& saf
   if (spec_.faults) {  // docs/design.md §17: per kind, and the seed of the drawn ones
     s["faults"] = spec_.faults->Summary();
     s["fault_seed"] = spec_.faults->seed();
+  }
+  // With faults, or whenever the controller found a robot off its plan.
+  const FaultTolerance& ft = spec_.controller.fault_tolerance;
+  if (spec_.faults || ft.enabled || held_ + replanned_ > 0) {
+    s["fault_tolerance"] = {{"enabled", ft.enabled},
+                            {"off_plan_tolerance_m", ft.off_plan_threshold_m},
+                            {"sample_period_s", ft.sample_period_s}};
+    s["supervision"] = {{"off_plan", off_plan_},
+                        {"held", held_},
+                        {"replanned", replanned_},
+                        {"released", released_}};
   }
   s["backend_time_s"] = world.backend_s();  // wall time inside the world (Start, Admit, Step)
   s["robot_steps"] = world.robot_steps();   // robots in the RoI summed over the steps

@@ -26,6 +26,7 @@ class RunSummary final : public RunObserver {
   void SetSolvers(std::string solver, std::string fallback_solver);
   void OnStart(const RunStart& start) override;
   void OnCoordination(double t, const CoordinationStats& stats) override;
+  void OnSupervision(double t, const Supervision& s) override;
   // The summary of the finished run.
   nlohmann::json Json(const RunResult& result, const SafetyCounts& safety,
                       const WorldLink& world) const;
@@ -43,6 +44,8 @@ class RunSummary final : public RunObserver {
   bool world_state_ = false, has_plans_ = true;
   long search_orders_ = 0;  // crossing orders evaluated by a searching strategy
   int search_phases_ = 0, search_capped_phases_ = 0;
+  // What the controller's supervision did (docs/design.md §17.4).
+  int off_plan_ = 0, held_ = 0, replanned_ = 0, released_ = 0;
 };
 
 }  // namespace intman

@@ -294,7 +294,7 @@ bool ScenarioConfig::operator==(const ScenarioConfig& o) const {
          routes == o.routes && traffic == o.traffic && robots == o.robots &&
          parameter_mode == o.parameter_mode && timing == o.timing && seed == o.seed &&
          policy == o.policy && policy_file == o.policy_file && rear_end_check == o.rear_end_check &&
-         faults == o.faults;
+         fault_tolerant == o.fault_tolerant && faults == o.faults;
 }
 
 // --- TOML loading ----------------------------------------------------------
@@ -470,10 +470,10 @@ class Reader {
 };
 
 void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
-  rd.CheckKeys(
-      doc, "",
-      {"name", "description", "network", "routes", "seed", "policy", "policy_file",
-       "parameter_mode", "rear_end_check", "traffic", "robots", "timing", "faults", "fault_seed"});
+  rd.CheckKeys(doc, "",
+               {"name", "description", "network", "routes", "seed", "policy", "policy_file",
+                "parameter_mode", "rear_end_check", "fault_tolerant", "traffic", "robots", "timing",
+                "faults", "fault_seed"});
   rd.String(doc, "", "name", c.name);
   rd.String(doc, "", "description", c.description);
   rd.String(doc, "", "network", c.network);
@@ -492,6 +492,7 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
     c.parameter_mode = *mode;
   }
   rd.Bool(doc, "", "rear_end_check", c.rear_end_check);
+  rd.Bool(doc, "", "fault_tolerant", c.fault_tolerant);
 
   if (const toml::table* t = rd.Table(doc, "", "traffic")) {
     const std::string p = "traffic.";
@@ -752,6 +753,7 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
   // Only with faults: the echo of a run without them is as it was.
   if (!c.faults.faults.empty()) j["faults"] = FaultsToJson(c.faults);
   if (c.faults.seed) j["fault_seed"] = *c.faults.seed;
+  if (c.fault_tolerant) j["fault_tolerant"] = true;
   return j;
 }
 
@@ -776,6 +778,7 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
                    ? std::to_string(c.seed)
                    : TomlString(std::to_string(c.seed)));
   line("rear_end_check", c.rear_end_check ? "true" : "false");
+  if (c.fault_tolerant) line("fault_tolerant", "true");
   if (c.faults.seed)
     line("fault_seed", *c.faults.seed <= static_cast<uint64_t>(std::numeric_limits<int64_t>::max())
                            ? std::to_string(*c.faults.seed)

@@ -168,6 +168,9 @@ struct ScenarioConfig {
   // empty: none.
   std::string policy_file;
   bool rear_end_check = true;  // check rear-end safety (6) at every simulation step
+  // Plans keep the margins that make a stall or a lag of any robot safe
+  // (docs/design.md §17.4); the paper's plans when false.
+  bool fault_tolerant = false;
   // The faults injected into the run ([[faults]], fault_seed; docs/design.md §17);
   // empty: none, and the run is as without them.
   FaultList faults;

@@ -1,9 +1,10 @@
 // A fault through the lab world on the fleet emulator in lock step
 // (docs/design.md §17): the first robot to pass x = -0.3 m on lane 1 stalls
 // there for 3 s, and the lab robot brakes at the braking bound to a
-// standstill, v^2 / (2 |u_min|) on, where the mocap sees it stay while its
-// plan goes on, as a stalled robot of the kinematic world and SUMO does; after
-// the stall it moves again, at its plan's speed.
+// standstill, v^2 / (2 |u_min|) on, where the mocap sees it stay, as a
+// stalled robot of the kinematic world and SUMO does; the controller finds it
+// off its plan and holds it there (docs/design.md §17.4), and after the stall
+// releases it: it moves again, at its plan's speed.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,7 +37,7 @@ std::vector<std::vector<std::string>> Rows(const std::filesystem::path& csv) {
   return rows;
 }
 
-TEST(LabFault, AStalledLabRobotBrakesAtItsBoundAndStaysWhileItsPlanGoesOn) {
+TEST(LabFault, AStalledLabRobotBrakesAtItsBoundIsHeldThereAndMovesOnAfter) {
   const auto dir = FreshTempDir("stall");
   std::ofstream(dir / "faults.toml")
       << "[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 1\nat_m = -0.3\nduration_s = 3\n";
@@ -69,7 +70,7 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundAndStaysWhileItsPlanGoesOn) {
       // The mocap's noise on a standstill is a few millimetres.
       EXPECT_NEAR(x, x_begin + v_begin * v_begin / (2 * 0.5), 0.01) << "t = " << t;
       EXPECT_NEAR(v, 0.0, 1e-9) << "t = " << t;
-      EXPECT_GT(x_plan, x + 0.05) << "t = " << t << ": its plan did not go on";
+      EXPECT_NEAR(x_plan, x, 0.02) << "t = " << t << ": the controller did not hold it";
     }
     if (t > end + 1e-6) {
       // After the stall it moves again, never faster than 0.25 m/s, at its plan's speed.
@@ -77,6 +78,14 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundAndStaysWhileItsPlanGoesOn) {
       if (v > 0.2 && std::abs(v - std::stod(row[8])) < 1e-3) ++recovered;
     }
   }
+  // Found off its plan once its position or stopping point is b = 7.5 cm
+  // from its plan's: braking at 0.5 m/s^2 from 0.25 m/s, in about 0.3 s.
+  double detected = NAN;
+  for (const auto& row : Rows(run / "supervision.csv"))
+    if (std::stoi(row[1]) == robot && row[2] == "off_plan" && std::isnan(detected))
+      detected = std::stod(row[0]);
+  EXPECT_GE(detected, begin - 1e-9);
+  EXPECT_LE(detected, begin + 0.4);
   EXPECT_GT(v_begin, 0.2);
   EXPECT_GT(held, 40);       // 2.4 s of 50 ms steps
   EXPECT_GT(recovered, 40);  // at its plan's speed for 2 s after

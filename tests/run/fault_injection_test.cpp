@@ -81,8 +81,8 @@ Trajectory ToTopSpeed(double x0, double until_s) {
 
 // Stalled at 1 s for 2 s: from x(1) it brakes at -2 m/s^2 to a standstill
 // v^2 / 4 further on and stays there, behind its plan, until 3 s; then it
-// moves again, at u_max = 2 m/s^2 to its plan's 1 m/s (3.5 s), and goes on
-// at it, the 2 m it lost (0.25 + 1.5 + 0.25) behind its plan.
+// does what its plan says from where it is (here u = 0: it stays at rest;
+// the controller is what re-plans a robot off its plan, docs/design.md §17.4).
 void ExpectStall(const Track& track, double d, double tol) {
   const double x1 = -d + 1.0, x_stop = x1 + 1.0 * 1.0 / (2 * 2.0);
   ASSERT_GT(track.t.size(), 45u);
@@ -94,23 +94,17 @@ void ExpectStall(const Track& track, double d, double tol) {
       EXPECT_NEAR(s.x, -d + t, tol) << "t = " << t;
     } else if (t <= 1.5 + 1e-9) {
       EXPECT_NEAR(s.v, 1.0 - 2.0 * (t - 1.0), tol) << "t = " << t;
-    } else if (t <= 3.0 + 1e-9) {
+    } else {
       EXPECT_NEAR(s.v, 0.0, tol) << "t = " << t;
       EXPECT_NEAR(s.x, x_stop, tol) << "t = " << t;
       EXPECT_LT(s.x, -d + t) << "t = " << t << ": not behind its plan";
-    } else if (t <= 3.5 + 1e-9) {
-      EXPECT_NEAR(s.v, 2.0 * (t - 3.0), tol) << "t = " << t << ": not moving again";
-    } else {
-      EXPECT_NEAR(s.v, 1.0, tol) << "t = " << t << ": not at its plan's speed";
-      EXPECT_NEAR(s.x, -d + t - 2.0, tol) << "t = " << t;
     }
   }
 }
 
 // Lagging at half from 0.5 s for 2 s, its plan accelerating at 1 m/s^2 from
 // rest to 1.5 m/s: half the acceleration, and no faster than half of
-// 1.5 m/s; then at u_max = 2 m/s^2 to its plan's 1.5 m/s (the last step
-// 1.5 m/s^2, 2.9 s) and at it.
+// 1.5 m/s; then its plan's u = 0 from where it is: on at 0.75 m/s.
 void ExpectLag(const Track& track, double tol) {
   ASSERT_GT(track.t.size(), 35u);
   EXPECT_NEAR(track.t.back(), 4.0, 1e-9);
@@ -121,12 +115,8 @@ void ExpectLag(const Track& track, double tol) {
       EXPECT_NEAR(v, t, tol) << "t = " << t;
     else if (t <= 1.0 + 1e-9)
       EXPECT_NEAR(v, 0.5 + 0.5 * (t - 0.5), tol) << "t = " << t;
-    else if (t <= 2.5 + 1e-9)
-      EXPECT_NEAR(v, 0.75, tol) << "t = " << t;
-    else if (t <= 2.8 + 1e-9)
-      EXPECT_NEAR(v, 0.75 + 2.0 * (t - 2.5), tol) << "t = " << t << ": not recovering";
     else
-      EXPECT_NEAR(v, 1.5, tol) << "t = " << t << ": not at its plan's speed";
+      EXPECT_NEAR(v, 0.75, tol) << "t = " << t;
   }
 }
 
@@ -358,25 +348,42 @@ std::string RunSim2(const std::filesystem::path& out, const std::string& extra) 
   return r.output;
 }
 
-TEST(FaultInjection, ARunWithoutFaultsOrWithAClosureOnlyIsUnchangedAndFaultsCsvSaysWhatHappened) {
+// A closure (for good from 20 s, announced at 15 s) keeps the robots of its lanes out of their
+// zones from then on (docs/design.md §17.4); a faults file without faults
+// changes nothing.
+TEST(FaultInjection, ARunWithoutFaultsIsUnchangedAndAClosureKeepsItsLanesOutOfTheirZones) {
   const auto dir = testing::FreshTempDir("runs");
   std::ofstream(dir / "none.toml") << "# no faults\n";
   std::ofstream(dir / "closure.toml")
-      << "fault_seed = 3\n[[faults]]\nkind = \"closure\"\nlanes = [1, 2]\nstart_s = 20\n";
+      << "fault_seed = 3\n[[faults]]\nkind = \"closure\"\nlanes = [1, 2]\nstart_s = 20\n"
+         "announce_s = 5\n";
   RunSim2(dir / "plain", "");
   RunSim2(dir / "none", "--faults " + (dir / "none.toml").string());
   RunSim2(dir / "closure", "--faults " + (dir / "closure.toml").string());
-  for (const char* file : {"robots.csv", "trajectories.csv", "collisions.csv"}) {
+  for (const char* file : {"robots.csv", "trajectories.csv", "collisions.csv"})
     EXPECT_EQ(Slurp(dir / "plain" / file), Slurp(dir / "none" / file)) << file;
-    EXPECT_EQ(Slurp(dir / "plain" / file), Slurp(dir / "closure" / file)) << file;
-  }
   EXPECT_FALSE(std::filesystem::exists(dir / "none" / "faults.csv"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "none" / "supervision.csv"));
   const std::string csv = Slurp(dir / "closure" / "faults.csv");
   EXPECT_EQ(csv.rfind("fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,"
-                      "origin\n1,closure,,,1:0:",
+                      "origin,t_detected,robots_delayed,delayed,delay_s,recovery_s,"
+                      "distance_lost_m,throughput_lost\n1,closure,,,1:0:",
                       0),
             0u)
       << csv;
+  std::istringstream robots(Slurp(dir / "closure" / "robots.csv"));
+  std::string line;
+  std::getline(robots, line);
+  int kept_out = 0;
+  while (std::getline(robots, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f[1] != "1" && f[1] != "2") continue;
+    if (!f[9].empty()) EXPECT_LT(std::stod(f[9]), 20.0) << "robot " << f[0] << " entered";
+    if (f[9].empty() || std::stod(f[9]) >= 20.0) ++kept_out;
+  }
+  EXPECT_GT(kept_out, 0);
   const auto summary = nlohmann::json::parse(Slurp(dir / "closure" / "summary.json"));
   EXPECT_EQ(summary["faults"]["closure"], 1);
   EXPECT_EQ(summary["fault_seed"], 3u);
