@@ -183,6 +183,23 @@ policy_matrix)
   has_line out/table.csv "^ttr,0.1,1.0,kinematic,[0-9]+,[0-9]+,.*,0,0,0,0,0,"
   [ -f out/ttr-r0.1-h1.0/check.json ] || fail "the run was not checked"
   ;;
+fault_campaign)
+  POLICIES=ttr RATES=0.1 BACKENDS=kinematic DURATION=60 JOBS=1 \
+    bash "$tools/fault_campaign.sh" out "$bin" > log.txt 2>&1 || { cat log.txt >&2; fail "exit"; }
+  [ -f out/runs/kinematic-ttr-0.1/faults.csv ] || fail "no run"
+  [ -f out/runs/kinematic-ttr-0.1.check ] || fail "the run was not checked"
+  [ "$(tail -n +2 out/runs.csv | wc -l)" -eq 1 ] || fail "runs.csv: not one run"
+  has_line log.txt "^runs: 1 "
+  has_line log.txt "^collisions: 0;"
+  ;;
+fault_campaign_report)
+  from_setup out
+  rm out/runs.csv out/faults.csv
+  python3 "$tools/fault_campaign_report.py" out > log.txt
+  [ "$(tail -n +2 out/runs.csv | wc -l)" -eq 1 ] || fail "runs.csv: not one run"
+  lines_at_least out/faults.csv 2
+  has_line log.txt "^faults that began: stalls "
+  ;;
 stream_campaign)
   POLICIES=ttr RATES=0.1 SEEDS="1 1" DURATION=30 JOBS=1 \
     bash "$tools/stream_campaign.sh" out "$bin" -- --warmup 0 > log.txt 2>&1 ||
