@@ -22,6 +22,10 @@ bool IsOffPlan(RobotState reported, RobotState planned, double umin_mps2, double
              threshold_m;
 }
 
+bool WouldReverse(RobotState reported, RobotState planned, double u_mps2, double dt) {
+  return std::abs(reported.v - planned.v) > 1e-9 && reported.v + u_mps2 * dt < 0.0;
+}
+
 double RearEndMargin(const RobotParams& leader, const RobotParams& follower,
                      const FaultTolerance& tolerance) {
   if (!tolerance.enabled) return 0.0;

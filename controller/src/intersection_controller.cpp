@@ -163,11 +163,13 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
   lane_order_[params.lane].push_back(params.id);
 
   // FCFS coordinates on arrival, but never behind a leader that is not
-  // coordinated (re-planned or held after a fault, docs/design.md §17.4): its plan ends at
-  // the next coordination instant, not in a constant-speed extension.
+  // coordinated (one it could not schedule, or one re-planned or held after a
+  // fault, docs/design.md §17.4): the leader's provisional plan ends at the
+  // next coordination instant, and its next one may stop where the follower's
+  // plan assumed it goes on at constant speed.
   const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
   const bool behind_uncoordinated =
-      leader && (leader->held || (leader->reacted && leader->phase != Phase::kCoordinated));
+      leader && (leader->held || leader->phase != Phase::kCoordinated);
   if (strategy_.schedules_on_arrival() && !behind_uncoordinated) {
     // FCFS: solve (12) with V_p = {i} and every earlier robot in V_s,
     // extending the horizon until the robot crosses. The horizon also covers
@@ -199,7 +201,7 @@ bool IntersectionController::WaitsForHeld(const RobotRecord& r, const PlanningWo
   if (r.leader && robots_.at(*r.leader).held) return true;
   const double tau = world.MinimumWait(geometry_, r.params.lane);
   if (tau == std::numeric_limits<double>::infinity()) return true;  // held, or for good
-  const auto closed = world.closed_until.find(r.params.lane);  // longer than the horizon
+  const auto closed = world.closed_until.find(r.params.lane);       // longer than the horizon
   return closed != world.closed_until.end() && closed->second >= t + config_.horizon_s;
 }
 

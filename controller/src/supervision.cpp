@@ -38,7 +38,10 @@ Supervision IntersectionController::Supervise(double t, const std::map<int, Robo
     // on its own may report it where its plan does not start yet.
     if (it == robots_.end() || t < it->second.t_arrival + 1e-9) continue;
     RobotRecord& r = it->second;
-    if (!IsOffPlan(s, r.StateAt(t), r.params.umin_mps2, ft.off_plan_threshold_m)) continue;
+    const RobotState planned = r.StateAt(t);
+    if (!IsOffPlan(s, planned, r.params.umin_mps2, ft.off_plan_threshold_m) &&
+        !WouldReverse(s, planned, FollowedFrom(r, t).AccelAt(t), ft.sample_period_s))
+      continue;
     out.off_plan.push_back(id);
     Hold(r, t, s, out);
     changed.push_back(id);
@@ -122,6 +125,9 @@ void IntersectionController::Hold(RobotRecord& r, double t, RobotState s, Superv
   ReplaceFrom(r, t, HoldPlan(t, s, r.params.umin_mps2, config_.fault_tolerance.sample_period_s));
   if (!r.held) r.scheduled_entry = r.phase == Phase::kCoordinated ? r.t_enter : std::nullopt;
   Uncross(r, s);
+  // One that stands before its zone has no crossing any more: provisional
+  // (it takes part in a coordinated phase again once released).
+  if (r.plan.At(r.plan.end_time()).x <= 0) r.phase = Phase::kProvisional;
   r.held = true;
   r.reacted = true;
   ++r.holds;
@@ -208,15 +214,31 @@ bool IntersectionController::TryExit(RobotRecord& r, double t, RobotState s) {
   if (!result.ok()) return false;
   const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
   if (!exit || *exit > t_end + 1e-9) return false;  // it cannot leave yet (its leader stands)
-  // It was coordinated and is in or past its zone: its coordination, entry
-  // and (past it) exit are those it made.
-  const auto coordinated = r.t_coord, entered = r.t_enter, left = r.t_exit;
+  // It was coordinated and is in or past its zone: its coordination is the
+  // one it had, its entry (and, past its zone, its exit) when it made them.
+  const auto coordinated = r.t_coord;
+  const auto entered = ExecutedReach(r, 0.0, /*strictly=*/true, t);
+  const auto left = ExecutedReach(r, exit_x, /*strictly=*/false, t);
   CommitCoordinated(r, t, std::move(result.trajectory));
   if (coordinated) r.t_coord = coordinated;
   if (entered) r.t_enter = entered;
-  if (left && s.x >= exit_x) r.t_exit = left;
+  if (left) r.t_exit = left;
   r.held = false;
   return true;
+}
+
+// When the robot's executed plans (its history) first took its front beyond
+// x (or to it), if they did.
+std::optional<double> IntersectionController::ExecutedReach(const RobotRecord& r, double x,
+                                                            bool strictly, double t) const {
+  const auto reach = [&](const Trajectory& seg, double until) -> std::optional<double> {
+    const auto at = strictly ? seg.FirstTimeBeyond(x) : seg.FirstTimeAtOrBeyond(x);
+    if (at && *at <= until + 1e-9) return at;
+    return std::nullopt;
+  };
+  for (const Trajectory& seg : r.history)
+    if (const auto at = reach(seg, seg.end_time())) return at;
+  return reach(r.plan, t);  // the plan it followed until now
 }
 
 // A robot whose plan changed: its follower keeps clear of its new plan (again

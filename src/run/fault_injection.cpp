@@ -291,13 +291,6 @@ const PlanTable& FaultInjection::Rewrite(const PlanTable& plans, double t, doubl
     // Once its faults are over a robot follows its plans again: the
     // controller re-plans a robot it found off its plan (docs/design.md §17.4).
     if (!fault || p == params_.end() || s == last_state_.end()) {
-      // A robot a fault left a hair off its plan (within the controller's
-      // tolerance) must not reverse where its plan brakes to rest.
-      if (plan && s != last_state_.end() && s->second.v + plan->AccelAt(t) * dt < 0) {
-        rewritten_.push_back(Trajectory::FromControls({t, t + dt}, s->second, {-s->second.v / dt}));
-        table_.Add(robot, &rewritten_.back());
-        continue;
-      }
       table_.Add(robot, plan);
       continue;
     }

@@ -32,6 +32,11 @@ double StoppingPoint(RobotState s, double umin_mps2);
 // position shows it).
 bool IsOffPlan(RobotState reported, RobotState planned, double umin_mps2, double threshold_m);
 
+// A robot a hair off its plan (a fault left it within the threshold, but
+// not on the plan to rounding) that its plan's u would make reverse in the
+// next sample: off its plan too, held where it is.
+bool WouldReverse(RobotState reported, RobotState planned, double u_mps2, double dt);
+
 // The extra gap in (6) [m]: the threshold, the advance of a leader's planned
 // stopping point over one sample (what the follower may have used of it before
 // the leader is seen off its plan), and the rounding of braking to the

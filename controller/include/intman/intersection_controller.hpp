@@ -143,6 +143,8 @@ class IntersectionController {
               std::vector<int>& changed);
   bool FollowsClear(const RobotRecord& f, const RobotRecord& leader, double t) const;
   Trajectory FollowedFrom(const RobotRecord& r, double t) const;
+  std::optional<double> ExecutedReach(const RobotRecord& r, double x, bool strictly,
+                                      double t) const;
   bool TryProvisional(RobotRecord& r, double t, RobotState s);
   bool TryExit(RobotRecord& r, double t, RobotState s);
   void Propagate(int id, double t, const std::map<int, RobotState>& reported, Supervision& out,
