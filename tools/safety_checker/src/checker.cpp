@@ -280,6 +280,10 @@ class Checker {
     if (report_.options.check_poses) WorldPoses();
     Completeness();
     if (faults_) Faults();
+    if (dynamics_under_faults_ > 0)
+      report_.notes.push_back(fmt::format(
+          "dynamics (2) not judged on {} steps of robots under a stall or lag (faults.csv)",
+          dynamics_under_faults_));
   }
 
  private:
@@ -676,6 +680,16 @@ class Checker {
   // A run with faults goes through a provisional phase again once a fault
   // is known (a closure announced or begun, a stall or lag begun): the
   // reaction, docs/design.md §12, not an inconsistency.
+  // A stall or a lag of the robot is in effect over the step from t.
+  bool UnderFault(std::int64_t robot, double t) const {
+    if (!faults_) return false;
+    for (const detail::Fault& f : data_.faults)
+      if ((f.kind == "stall" || f.kind == "lag") && f.robot == robot && f.t_begin &&
+          t >= *f.t_begin - tol_ && (!f.t_end || t < *f.t_end - tol_))
+        return true;
+    return false;
+  }
+
   bool MayBeProvisionalAgain(double t) const {
     return first_fault_known_ && t >= *first_fault_known_ - tol_;
   }
@@ -704,6 +718,12 @@ class Checker {
     if (report_.options.check_dynamics && next.x < row.x - Scaled(tol_, row.x)) {
       rec_.Add(Kind::kConsistency, next.t, r.id, -1, row.x - next.x,
                fmt::format("x decreases from {} to {}", row.x, next.x));
+    }
+    // Under a stall or a lag a robot does what its fault makes of its
+    // commands, not the u recorded (the plan's): (2) is not judged then.
+    if (report_.options.check_dynamics && dt_ > 0.0 && UnderFault(r.id, row.t)) {
+      ++dynamics_under_faults_;
+      return;
     }
     if (report_.options.check_dynamics && dt_ > 0.0) {
       const double x_pred = row.x + row.v * dt_ + 0.5 * row.u * dt_ * dt_;
@@ -1106,6 +1126,7 @@ class Checker {
   std::vector<std::int64_t> first_k_;
   detail::FaultLedger* faults_;
   std::optional<double> first_fault_known_;  // when the run's first fault was known
+  long dynamics_under_faults_ = 0;           // steps (2) was not judged on (UnderFault)
 };
 
 }  // namespace

@@ -142,8 +142,8 @@ const Row* FaultLedger::FirstRowFrom(const RunData& data, std::size_t r, double 
   return nullptr;
 }
 
-// A body in a closed stretch while it is closed and known (docs/design.md
-// §12): a violation when the robot could have stopped before it when it
+// A body in a closed stretch while it is closed and known
+// (docs/design.md §12): a violation when the robot could have stopped before it when it
 // became known, at its first sample then.
 void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::size_t fault,
                                const ViolationSink& violation) {
