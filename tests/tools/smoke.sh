@@ -184,7 +184,7 @@ policy_matrix)
   [ -f out/ttr-r0.1-h1.0/check.json ] || fail "the run was not checked"
   ;;
 fault_campaign)
-  POLICIES=ttr RATES=0.1 BACKENDS=kinematic DURATION=60 JOBS=1 \
+  POLICIES=ttr RATES=0.1 BACKENDS=kinematic DURATION=120 JOBS=1 \
     bash "$tools/fault_campaign.sh" out "$bin" > log.txt 2>&1 || { cat log.txt >&2; fail "exit"; }
   [ -f out/runs/kinematic-ttr-0.1/faults.csv ] || fail "no run"
   [ -f out/runs/kinematic-ttr-0.1.check ] || fail "the run was not checked"
