@@ -266,4 +266,37 @@ TEST(FaultCheck, StallForGoodInTheIntersectionHoldsConflictingLanes) {
   EXPECT_EQ(over.count(Kind::kStillInRoi), 3u) << Report(over);
 }
 
+// Robot 1 crosses lane 3's zone at 1 m/s and stalls in it at t = 7.5 (x = 0.5)
+// until t = 9; the zone is closed from t = 8, announced at t = 2, when it
+// could have stopped.
+SynthRun StalledBeforeTheClosure() {
+  return Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {7.5, -2.0}, {8.0, 0.0}, {9.0, 1.0}, {9.5, 0.0}}}},
+                  100.0);
+}
+
+TEST(FaultCheck, AClosedStretchHeldByTheRobotsOwnStallIsOutsideTheDesign) {
+  const std::string closure = "1,closure,,,3:0:2.8,8,20,2,1,1,test faults[0],\n";
+  const CheckReport stalled = CheckRunDirectory(
+      WriteRun("closure_own_stall", StalledBeforeTheClosure(),
+               closure + "2,stall,1,3,,7.5,9,,0,1,test faults[1],7.625\n", kTolerance));
+  EXPECT_EQ(stalled.count(Kind::kClosure), 0u) << Report(stalled);
+  EXPECT_TRUE(stalled.ok()) << Report(stalled);
+  // The same motion without the stall in faults.csv: it entered a closure it could avoid.
+  const CheckReport entered = CheckRunDirectory(
+      WriteRun("closure_no_stall", StalledBeforeTheClosure(), closure, kTolerance));
+  EXPECT_EQ(entered.count(Kind::kClosure), 1u) << Report(entered);
+}
+
+TEST(FaultCheck, ARobotStillMovingWhenTheRunEndsIsReportedNotAViolation) {
+  // Robot 2 drives at 1 m/s and the run ends at t = 6 with it on its way.
+  const SynthRun run = Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}, {4.0, 1.0},
+                                                {4.5, 0.0}}},
+                                 {2, 1.0, 1.0, {{1.0, 0.0}}, -1.0, -1.0, 1}},
+                                6.0);
+  const CheckReport r =
+      CheckRunDirectory(WriteRun("moving", run, "1,stall,1,3,,3,4,,0,1,test faults[0],\n", ""));
+  EXPECT_EQ(r.count(Kind::kStillInRoi), 0u) << Report(r);
+  EXPECT_EQ(r.faults.still_moving_at_drain_limit, 2u) << Report(r);
+}
+
 }  // namespace

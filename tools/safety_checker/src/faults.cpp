@@ -170,7 +170,15 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
       const Row* known = closure.t_known ? FirstRowFrom(data, r, *closure.t_known, tol) : nullptr;
       const double v = known ? std::max(known->v, 0.0) : 0.0;
       const double stop = known ? known->x + v * v / (2.0 * frame.brake) : kNaN;
-      const bool could_stop = known && known->x <= s.from + tol && stop <= s.from + tol;
+      // A robot its own stall or lag holds in the stretch did not enter it:
+      // that fault put it there, not a plan (outside the design).
+      const bool own_fault =
+          std::any_of(data.faults.begin(), data.faults.end(), [&](const Fault& f) {
+            return (f.kind == "stall" || f.kind == "lag") && f.robot == robot.id && f.t_begin &&
+                   *f.t_begin <= first->t + tol && (!f.t_end || first->t < *f.t_end - tol);
+          });
+      const bool could_stop =
+          !own_fault && known && known->x <= s.from + tol && stop <= s.from + tol;
       const std::string what = fmt::format(
           "robot {} (lane {}) in closed stretch {}:{}:{} at t = {} (x = {}, L = {}), {} m deep",
           robot.id, robot.lane_name, s.lane_name, s.from, s.to, first->t, first->x, robot.length,
@@ -182,8 +190,10 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
       std::string detail =
           could_stop ? fmt::format("{} ({}): it could have stopped before {} {}", what, Name(fault),
                                    s.from, when)
-                     : fmt::format("outside the design ({}, it could not stop before {}: {}): {}",
-                                   Name(fault), s.from, when, what);
+                     : fmt::format("outside the design ({}, {}: {}): {}", Name(fault),
+                                   own_fault ? std::string("its own stall or lag holds it there")
+                                             : fmt::format("it could not stop before {}", s.from),
+                                   when, what);
       Note(fault, {Kind::kClosure, first->t, robot.id, -1, depth, !could_stop, detail});
       if (could_stop) violation(Kind::kClosure, first->t, robot.id, -1, depth, std::move(detail));
     }
@@ -262,6 +272,10 @@ void FaultLedger::CheckStillInRoi(const RunData& data, const RunFrame& frame,
         robot.id, robot.lane_name, last->x, last->t, roi_end);
     const auto held = HeldForGood(data, frame, static_cast<int>(r), last->x);
     if (held) ahead = *held;
+    if (ahead == kNone && last->v > 1e-6) {
+      ++report_.faults.still_moving_at_drain_limit;
+      continue;
+    }
     if (ahead == kNone) {
       ++report_.faults.still_in_roi;
       violation(Kind::kStillInRoi, last->t, robot.id, -1, roi_end - last->x,

@@ -62,10 +62,10 @@ void FormatFaults(const CheckReport& r, const std::function<void(const std::stri
       line(fmt::format("      {:<18} t = {:<10.6g} {}{}", KindName(e.kind), e.t,
                        e.outside ? "" : "VIOLATION ", e.detail));
   }
-  line(
-      fmt::format("    robots still in the RoI at the end: {} violations, {} held by a fault for "
-                  "good (outside the design)",
-                  f.still_in_roi, f.still_in_roi_outside));
+  line(fmt::format(
+      "    robots still in the RoI at the end: {} violations, {} held by a fault for good (outside "
+      "the design), {} still moving when the drain limit ended the run",
+      f.still_in_roi, f.still_in_roi_outside, f.still_moving_at_drain_limit));
   line(fmt::format("    outside the design in all: {} (reported apart, not violations)",
                    f.outside_total()));
 }
@@ -203,6 +203,7 @@ nlohmann::json FaultsJson(const CheckReport& r) {
           {"outside_design", f.outside_total()},
           {"still_in_roi", f.still_in_roi},
           {"still_in_roi_outside_design", f.still_in_roi_outside},
+          {"still_moving_at_drain_limit", f.still_moving_at_drain_limit},
           {"list", list}};
 }
 

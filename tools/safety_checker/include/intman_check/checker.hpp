@@ -190,6 +190,9 @@ struct FaultsReport {
   std::vector<FaultCheck> faults;
   // Robots still in the RoI at the run's end: violations and apart.
   std::size_t still_in_roi = 0, still_in_roi_outside = 0;
+  // Still moving when the drain limit ended the run (a stream that had not
+  // drained, not a robot held): reported, never a violation.
+  std::size_t still_moving_at_drain_limit = 0;
   std::size_t outside_total() const;
 };
 
