@@ -84,9 +84,12 @@ std::optional<int> IntersectionController::LastOnLane(int lane) const {
   return it->second.back();
 }
 
+PlanningSolvers IntersectionController::Solvers() const {
+  return {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr};
+}
+
 SequentialOptimizer IntersectionController::Optimizer() const {
-  return SequentialOptimizer(geometry_, config_,
-                             {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr});
+  return SequentialOptimizer(geometry_, config_, Solvers());
 }
 
 PlanningWorld IntersectionController::World() const {
@@ -107,7 +110,9 @@ void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory p
   r.plan = std::move(plan);
 }
 
-void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotState s0) {
+// Problem (10) of robot r from (t0, s0) to the next coordination instant.
+TrajectoryProblem IntersectionController::ProvisionalProblem(const RobotRecord& r, double t0,
+                                                             RobotState s0) const {
   const double tc = config_.coordination_period_s;
   const double t_end = (std::floor(t0 / tc + 1e-9) + 1.0) * tc;
   const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
@@ -118,8 +123,12 @@ void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotSta
   p.stop_before_intersection = true;
   p.grid_stopping_step_s = config_.plan_step_s;
   p.node_times = PlanNodeTimes(t0, t_end, config_.plan_step_s);
-  SolveResult result = SolveWithSecondOpinion(
-      p, {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr}, counters_);
+  return p;
+}
+
+void IntersectionController::PlanProvisional(RobotRecord& r, double t0, RobotState s0) {
+  const TrajectoryProblem p = ProvisionalProblem(r, t0, s0);
+  SolveResult result = SolveWithSecondOpinion(p, Solvers(), counters_);
   if (result.ok()) {
     ReplacePlan(r, t0, std::move(result.trajectory));
   } else {

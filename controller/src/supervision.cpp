@@ -173,18 +173,7 @@ void IntersectionController::KeepClear(RobotRecord& r, double t, RobotState s, S
 // the solver finds it (the grid braking fallback of PlanProvisional might not
 // keep (9) from a state that only the sample grid's braking keeps).
 bool IntersectionController::TryProvisional(RobotRecord& r, double t, RobotState s) {
-  const double tc = config_.coordination_period_s;
-  const double t_end = (std::floor(t / tc + 1e-9) + 1.0) * tc;
-  const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
-  TrajectoryProblem p =
-      RobotProblem(geometry_, config_, r.params, s, leader ? &leader->params : nullptr,
-                   leader ? &leader->plan : nullptr);
-  p.kind = ProblemKind::kProvisional;
-  p.stop_before_intersection = true;
-  p.grid_stopping_step_s = config_.plan_step_s;
-  p.node_times = PlanNodeTimes(t, t_end, config_.plan_step_s);
-  SolveResult result = SolveWithSecondOpinion(
-      p, {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr}, counters_);
+  SolveResult result = SolveWithSecondOpinion(ProvisionalProblem(r, t, s), Solvers(), counters_);
   if (!result.ok()) return false;
   ReplaceFrom(r, t, std::move(result.trajectory));
   Uncross(r, s);
@@ -198,19 +187,12 @@ bool IntersectionController::TryProvisional(RobotRecord& r, double t, RobotState
 // A held robot inside or past its intersection leaves it: problem (12)
 // without the wait (every conflicting robot was kept out while it was held).
 bool IntersectionController::TryExit(RobotRecord& r, double t, RobotState s) {
-  const double h = config_.plan_step_s;
-  const double t_end = std::ceil((t + config_.horizon_s) / h - 1e-9) * h;
-  const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
-  TrajectoryProblem p =
-      RobotProblem(geometry_, config_, r.params, s, leader ? &leader->params : nullptr,
-                   leader ? &leader->plan : nullptr);
-  p.kind = ProblemKind::kCoordinated;
-  p.node_times = PlanNodeTimes(t, t_end, h);
-  if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
-    p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
-  SolveResult result = SolveWithSecondOpinion(
-      p, {&solver_, fallback_solver_, observer_ ? &observer_ : nullptr}, counters_);
-  const double exit_x = geometry_.lane(r.params.lane).intersection_length_m + r.params.length_m;
+  // Problem (12) in a world with no exit to wait for.
+  double exit_x = 0.0;
+  const TrajectoryProblem p = Optimizer().CoordinatedProblem(
+      PlanningWorld{&robots_, {}, {}}, r, t, s, config_.horizon_s, nullptr, &exit_x);
+  const double t_end = p.node_times.back();
+  SolveResult result = SolveWithSecondOpinion(p, Solvers(), counters_);
   if (!result.ok()) return false;
   const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
   if (!exit || *exit > t_end + 1e-9) return false;  // it cannot leave yet (its leader stands)

@@ -289,10 +289,10 @@ TEST(FaultCheck, AClosedStretchHeldByTheRobotsOwnStallIsOutsideTheDesign) {
 
 TEST(FaultCheck, ARobotStillMovingWhenTheRunEndsIsReportedNotAViolation) {
   // Robot 2 drives at 1 m/s and the run ends at t = 6 with it on its way.
-  const SynthRun run = Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}, {4.0, 1.0},
-                                                {4.5, 0.0}}},
-                                 {2, 1.0, 1.0, {{1.0, 0.0}}, -1.0, -1.0, 1}},
-                                6.0);
+  const SynthRun run =
+      Simulate({{1, 0.0, 1.0, {{0.0, 0.0}, {3.0, -2.0}, {3.5, 0.0}, {4.0, 1.0}, {4.5, 0.0}}},
+                {2, 1.0, 1.0, {{1.0, 0.0}}, -1.0, -1.0, 1}},
+               6.0);
   const CheckReport r =
       CheckRunDirectory(WriteRun("moving", run, "1,stall,1,3,,3,4,,0,1,test faults[0],\n", ""));
   EXPECT_EQ(r.count(Kind::kStillInRoi), 0u) << Report(r);

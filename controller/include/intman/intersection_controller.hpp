@@ -132,6 +132,8 @@ class IntersectionController {
   // Problem (10) from t0 to the next coordination instant; falls back to
   // maximum braking within (9) when the solver fails.
   void PlanProvisional(RobotRecord& r, double t0, RobotState s0);
+  TrajectoryProblem ProvisionalProblem(const RobotRecord& r, double t0, RobotState s0) const;
+  PlanningSolvers Solvers() const;
   void CommitCoordinated(RobotRecord& r, double t0, Trajectory plan);
   void ReplacePlan(RobotRecord& r, double t0, Trajectory plan);
   // The reaction of Supervise and the release of Coordinate (supervision.cpp).
