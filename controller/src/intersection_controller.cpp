@@ -110,11 +110,16 @@ void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory p
   r.plan = std::move(plan);
 }
 
-// Problem (10) of robot r from (t0, s0) to the next coordination instant.
+// Problem (10) of robot r from (t0, s0) to the next coordination instant
+// whose phase is not computed yet: with a lead (paper §VI), a robot re-planned
+// between phase k's computation and kT_c is not in V_p(k) and must keep (9)
+// until (k+1)T_c.
 TrajectoryProblem IntersectionController::ProvisionalProblem(const RobotRecord& r, double t0,
                                                              RobotState s0) const {
   const double tc = config_.coordination_period_s;
-  const double t_end = (std::floor(t0 / tc + 1e-9) + 1.0) * tc;
+  const double next_k =
+      std::max(std::floor(t0 / tc + 1e-9), static_cast<double>(last_coordination_k_)) + 1.0;
+  const double t_end = next_k * tc;
   const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
   TrajectoryProblem p =
       RobotProblem(geometry_, config_, r.params, s0, leader ? &leader->params : nullptr,
@@ -219,6 +224,7 @@ CoordinationStats IntersectionController::Coordinate(
   CoordinationStats stats;
   stats.k = k;
   stats.t = t;
+  last_coordination_k_ = k;
   const double solve_before = counters_.solve_time_s;
   last_release_ = ReleaseHeld(t, observed);
 

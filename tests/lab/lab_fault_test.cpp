@@ -91,5 +91,36 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundIsHeldThereAndMovesOnAfter) {
   EXPECT_GT(recovered, 40);  // at its plan's speed for 2 s after
 }
 
+// A stall in the intersection and a lag on the fleet emulator, with and
+// without fault tolerance: intman-check passes the run with the lab's
+// options (tracking within b, zones judged b inside their padding). The
+// controller plans a lead ahead of each coordination instant (paper §VI): a
+// robot it keeps clear of the stalled one between phase k's computation and
+// kT_c must keep (9) until (k+1)T_c, not only until kT_c, or it drives into
+// the intersection on the end of its provisional plan (docs/design.md §17.4).
+TEST(LabFault, ALabRunWithAStallInTheIntersectionAndALagPassesTheChecker) {
+  const auto dir = FreshTempDir("checked");
+  std::ofstream(dir / "faults.toml")
+      << "[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 1\nat_m = 0.3\nduration_s = 4\n"
+      << "[[faults]]\nkind = \"lag\"\nlane = 3\nnth = 1\nat_s = 10\nduration_s = 5\n"
+      << "fraction = 0.5\n";
+  for (const std::string tolerant : {"", " --fault-tolerant"}) {
+    const auto run = dir / ("run" + std::to_string(tolerant.size()));
+    const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                              (SourceDir() / "lab" / "emulator.toml").string() +
+                              " --duration 40 --warmup 0 --quiet --faults " +
+                              (dir / "faults.toml").string() + tolerant + " --out " + run.string());
+    ASSERT_EQ(r.exit_code, 0) << tolerant << "\n" << r.output;
+    const auto faults = Rows(run / "faults.csv");
+    ASSERT_EQ(faults.size(), 2u);
+    for (const auto& f : faults) EXPECT_FALSE(f[11].empty()) << "fault " << f[0] << " not detected";
+    const auto check = RunCommand(testing::CheckerExe() +
+                                  " --no-dynamics --zone-margin 0.075 --max-tracking-error 0.075"
+                                  " --pose-tol 0.005 " +
+                                  run.string());
+    EXPECT_EQ(check.exit_code, 0) << tolerant << "\n" << check.output;
+  }
+}
+
 }  // namespace
 }  // namespace intman

@@ -176,6 +176,7 @@ class IntersectionController {
   SolveObserver observer_;
   const TrajectorySolver* fallback_solver_ = nullptr;
   Supervision last_release_;
+  int last_coordination_k_ = -1;  // the last phase computed (with a lead, before its instant)
 };
 
 }  // namespace intman
