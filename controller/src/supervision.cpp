@@ -19,10 +19,13 @@ bool Contains(const std::vector<int>& ids, int id) {
 
 }  // namespace
 
-RobotState IntersectionController::StateOf(const RobotRecord& r, double t,
-                                           const std::map<int, RobotState>& reported) const {
-  const auto it = reported.find(r.params.id);
-  return it != reported.end() ? it->second : r.StateAt(t);
+// A robot on its plan (within θ of it) is re-planned from its plan's state,
+// the one the other robots' plans were made against: a world that tracks
+// within b reports noise (a lab robot at rest at its stop line is seen
+// millimetres past it). Only a robot found off its plan is held from what the
+// world reports (docs/design.md §17.4).
+RobotState IntersectionController::StateOf(const RobotRecord& r, double t) const {
+  return r.StateAt(t);
 }
 
 Supervision IntersectionController::Supervise(double t, const std::map<int, RobotState>& reported,
@@ -56,20 +59,19 @@ Supervision IntersectionController::Supervise(double t, const std::map<int, Robo
     for (int id : lane->second) {
       RobotRecord& r = robots_.at(id);
       if (!reported.count(id) || r.held || Contains(changed, id)) continue;
-      const RobotState s = reported.at(id);
+      const RobotState s = StateOf(r, t);
       if (!MeetsClosure(r, c, t, s)) continue;
       KeepClear(r, t, s, out);
       changed.push_back(id);
     }
   }
-  Settle(t, reported, out, changed);
+  Settle(t, out, changed);
   return out;
 }
 
 // The followers and conflicting robots of every robot whose plan changed.
-void IntersectionController::Settle(double t, const std::map<int, RobotState>& reported,
-                                    Supervision& out, std::vector<int>& changed) {
-  for (size_t i = 0; i < changed.size(); ++i) Propagate(changed[i], t, reported, out, changed);
+void IntersectionController::Settle(double t, Supervision& out, std::vector<int>& changed) {
+  for (size_t i = 0; i < changed.size(); ++i) Propagate(changed[i], t, out, changed);
   if (!out.empty()) RecomputeLatestExit();
 }
 
@@ -88,9 +90,8 @@ Supervision IntersectionController::GuardClosedApproaches(
     if (lane == lane_order_.end()) continue;
     for (int id : lane->second) {
       RobotRecord& r = robots_.at(id);
-      const auto seen = reported.find(id);
-      if (seen == reported.end() || r.held || Contains(changed, id)) continue;
-      const RobotState now = seen->second;
+      if (!reported.count(id) || r.held || Contains(changed, id)) continue;
+      const RobotState now = StateOf(r, t);
       if (now.x - r.params.length_m >= c.to_m) continue;  // past it
       // It clears the stretch by its start on its plan (not its extension).
       const double plan_end = r.plan.end_time();
@@ -105,7 +106,7 @@ Supervision IntersectionController::GuardClosedApproaches(
       changed.push_back(id);
     }
   }
-  Settle(t, reported, out, changed);
+  Settle(t, out, changed);
   return out;
 }
 
@@ -227,8 +228,8 @@ std::optional<double> IntersectionController::ExecutedReach(const RobotRecord& r
 // if it changed already in this step: its leader's plan is new), and a held
 // robot that may be in its intersection keeps every robot of a conflicting
 // lane that has not entered and is not scheduled before it out of it.
-void IntersectionController::Propagate(int id, double t, const std::map<int, RobotState>& reported,
-                                       Supervision& out, std::vector<int>& changed) {
+void IntersectionController::Propagate(int id, double t, Supervision& out,
+                                       std::vector<int>& changed) {
   const RobotRecord& r = robots_.at(id);
   const std::vector<int>& lane = lane_order_.at(r.params.lane);
   const auto me = std::find(lane.begin(), lane.end(), id);
@@ -237,9 +238,9 @@ void IntersectionController::Propagate(int id, double t, const std::map<int, Rob
     if (!f.held && !FollowsClear(f, r, t)) {
       // Held for good the third time in a step: the cascade ends.
       if (std::count(changed.begin(), changed.end(), f.params.id) >= 2)
-        Hold(f, t, StateOf(f, t, reported), out);
+        Hold(f, t, StateOf(f, t), out);
       else
-        KeepClear(f, t, StateOf(f, t, reported), out);
+        KeepClear(f, t, StateOf(f, t), out);
       changed.push_back(f.params.id);
     }
   }
@@ -252,7 +253,7 @@ void IntersectionController::Propagate(int id, double t, const std::map<int, Rob
       // One scheduled to cross before r keeps its plan: r, slower than
       // planned, enters later still (docs/design.md §17.4).
       if (c.t_exit && r.scheduled_entry && *c.t_exit <= *r.scheduled_entry + 1e-9) continue;
-      const RobotState s = StateOf(c, t, reported);
+      const RobotState s = StateOf(c, t);
       if (s.x > 0) continue;
       KeepClear(c, t, s, out);
       changed.push_back(j);

@@ -37,12 +37,21 @@ bool ArrivesNow(const WorldSample& sample, int id) {
                      [&](const RobotArrival& a) { return a.params.id == id; });
 }
 
-// The closures the world told of, as the controller plans against them.
-std::vector<ClosedStretch> ClosedStretches(const std::vector<ClosureNotice>& notices) {
+// The closures the world told of, as the controller plans against them: in
+// a world whose robots track their plans within b, a stretch b wider at each
+// end, as the conflict zones are padded (a closed zone, [0, w] of its lane,
+// is padded already; docs/design.md §17.4).
+std::vector<ClosedStretch> ClosedStretches(const std::vector<ClosureNotice>& notices,
+                                           const Geometry& geometry, double tracking_bound_m) {
   std::vector<ClosedStretch> out;
   for (const ClosureNotice& n : notices)
-    for (const LaneStretch& s : n.region)
-      out.push_back({s.lane, s.from_m, s.to_m, n.start_s, n.end_s});
+    for (const LaneStretch& s : n.region) {
+      const bool zone = s.from_m == 0.0 && s.to_m == geometry.lane(s.lane).intersection_length_m;
+      const double pad = zone ? 0.0 : tracking_bound_m;
+      // A stretch of the approach stays one (a stop line, not a zone's wait).
+      const double to = s.to_m <= 0.0 ? std::min(0.0, s.to_m + pad) : s.to_m + pad;
+      out.push_back({s.lane, s.from_m - pad, to, n.start_s, n.end_s});
+    }
   return out;
 }
 
@@ -140,7 +149,9 @@ void RunLoop::Sample(double t, WorldSample& sample) {
   for (const auto& o : in_roi_)
     if (!ArrivesNow(sample, o.id)) reported.emplace(o.id, o.state);
   const Supervision supervision =
-      junction_.controller.Supervise(t, reported, ClosedStretches(sample.closures));
+      junction_.controller.Supervise(
+      t, reported,
+      ClosedStretches(sample.closures, geometry_, frame_.settings.judged_tracking_bound_m));
   if (!supervision.empty()) frame_.observers.OnSupervision(t, supervision);
   for (const auto& o : in_roi_) {
     if (ArrivesNow(sample, o.id)) continue;  // admitted below

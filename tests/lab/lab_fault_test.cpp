@@ -122,5 +122,35 @@ TEST(LabFault, ALabRunWithAStallInTheIntersectionAndALagPassesTheChecker) {
   }
 }
 
+// scenarios/faults/lab-campaign.toml on the fleet emulator over twelve
+// streams, with and without fault tolerance: every run passes intman-check
+// with the lab's options. Before the fixes of docs/design.md §17.4 (the
+// provisional horizon under a lead, re-planning on-plan robots from their
+// plans, closed stretches padded by b) and of §12 (closed zones judged b
+// inside, event times under a robot's own fault) some of these runs failed.
+TEST(LabFault, TheLabCampaignPassesTheCheckerOnEveryStream) {
+  const auto dir = FreshTempDir("campaign");
+  const std::string faults = (SourceDir() / "scenarios" / "faults" / "lab-campaign.toml").string();
+  int runs = 0;
+  for (int seed = 1; seed <= 12; ++seed)
+    for (const std::string tolerant : {"", " --fault-tolerant"}) {
+      const auto run = dir / ("s" + std::to_string(seed) + (tolerant.empty() ? "" : "ft"));
+      const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                                (SourceDir() / "lab" / "emulator.toml").string() +
+                                " --duration 120 --warmup 0 --quiet --seed " +
+                                std::to_string(seed) + " --faults " + faults + tolerant +
+                                " --out " + run.string());
+      ASSERT_EQ(r.exit_code, 0) << run << "\n" << r.output;
+      const auto check = RunCommand(testing::CheckerExe() +
+                                    " --no-dynamics --zone-margin 0.075 --max-tracking-error"
+                                    " 0.075 --pose-tol 0.005 " +
+                                    run.string());
+      EXPECT_EQ(check.exit_code, 0) << run << "\n" << check.output;
+      EXPECT_GE(Rows(run / "faults.csv").size(), 7u) << run;
+      ++runs;
+    }
+  EXPECT_EQ(runs, 24);
+}
+
 }  // namespace
 }  // namespace intman

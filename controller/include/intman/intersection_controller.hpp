@@ -141,16 +141,14 @@ class IntersectionController {
   void KeepClear(RobotRecord& r, double t, RobotState s, Supervision& out);
   void ReplaceFrom(RobotRecord& r, double t, Trajectory plan);
   void Uncross(RobotRecord& r, RobotState s);
-  void Settle(double t, const std::map<int, RobotState>& reported, Supervision& out,
-              std::vector<int>& changed);
+  void Settle(double t, Supervision& out, std::vector<int>& changed);
   bool FollowsClear(const RobotRecord& f, const RobotRecord& leader, double t) const;
   Trajectory FollowedFrom(const RobotRecord& r, double t) const;
   std::optional<double> ExecutedReach(const RobotRecord& r, double x, bool strictly,
                                       double t) const;
   bool TryProvisional(RobotRecord& r, double t, RobotState s);
   bool TryExit(RobotRecord& r, double t, RobotState s);
-  void Propagate(int id, double t, const std::map<int, RobotState>& reported, Supervision& out,
-                 std::vector<int>& changed);
+  void Propagate(int id, double t, Supervision& out, std::vector<int>& changed);
   bool MeetsClosure(const RobotRecord& r, const ClosedStretch& c, double t, RobotState s) const;
   bool ClosedAhead(const RobotRecord& r, RobotState s) const;
   bool Blocks(const RobotRecord& r) const;
@@ -159,8 +157,7 @@ class IntersectionController {
                      const std::function<std::optional<RobotState>(int)>& observed);
   void RecomputeLatestExit();
   Supervision ReleaseHeld(double t, const std::function<std::optional<RobotState>(int)>& observed);
-  RobotState StateOf(const RobotRecord& r, double t,
-                     const std::map<int, RobotState>& reported) const;
+  RobotState StateOf(const RobotRecord& r, double t) const;
 
   const Geometry& geometry_;
   ControllerConfig config_;

@@ -359,11 +359,16 @@ class Checker {
                  r.v_arrival < 0 ? -r.v_arrival : r.v_arrival - r.vmax,
                  fmt::format("v_arrival {} outside [0, vmax {}]", r.v_arrival, r.vmax));
       }
-      if (r.t_enter && !r.t_coord) {
+      // An entry under the robot's own stall or lag was not its plan's (a lab
+      // robot held from where it stands, inside its zone's padding): what
+      // the robot did there is judged by the provisional phase's check.
+      const bool own_fault = r.t_enter && UnderFault(r.id, *r.t_enter);
+      if (r.t_enter && !r.t_coord && !own_fault) {
         rec_.Add(Kind::kConsistency, *r.t_enter, r.id, -1, 0.0,
                  "t_enter without t_coord: entered the intersection without coordination");
       }
-      if (r.t_enter && r.t_coord && *r.t_enter < *r.t_coord - Scaled(tol_, *r.t_coord)) {
+      if (r.t_enter && r.t_coord && !own_fault &&
+          *r.t_enter < *r.t_coord - Scaled(tol_, *r.t_coord)) {
         rec_.Add(Kind::kConsistency, *r.t_enter, r.id, -1, *r.t_coord - *r.t_enter,
                  fmt::format("t_enter {} before t_coord {}", *r.t_enter, *r.t_coord));
       }
@@ -553,6 +558,8 @@ class Checker {
     int mismatched_lane = 0;
     double mismatch_t = 0.0;
     std::optional<double> first_inside, first_out, first_coordinated, last_provisional;
+    // Measured states under the robot's own stall or lag: by its plan alone.
+    std::optional<double> planned_inside, planned_out;
     // A run with faults: the reaction may make a coordinated robot
     // provisional again; t_coord is then its last coordination.
     bool reprovisioned = false;
@@ -588,8 +595,18 @@ class Checker {
     const double slack = dt_ + Scaled(tol_, last.t);
     CheckCoordinationTime(r, trace, last, slack);
     if (!lane) return;
-    CheckEvent(r, "t_enter", r.t_enter, trace.first_inside, "x > 0", last.t, slack);
-    CheckEvent(r, "t_exit", r.t_exit, trace.first_out, "x >= w + L", last.t, slack);
+    // Under its own fault either is the time of the event: its plan went on
+    // without it until the fault was found.
+    const auto either = [&](const std::optional<double>& sampled,
+                            const std::optional<double>& planned,
+                            const std::optional<double>& recorded) {
+      if (planned && recorded && std::fabs(*planned - *recorded) <= slack) return planned;
+      return sampled;
+    };
+    CheckEvent(r, "t_enter", r.t_enter, either(trace.first_inside, trace.planned_inside, r.t_enter),
+               "x > 0", last.t, slack);
+    CheckEvent(r, "t_exit", r.t_exit, either(trace.first_out, trace.planned_out, r.t_exit),
+               "x >= w + L", last.t, slack);
     CheckRowsReachTheEnd(r, *lane, last);
   }
 
@@ -671,10 +688,20 @@ class Checker {
   // samples show; x is judged by the tracking error.
   void TraceEvents(const Robot& r, const Lane* lane, const Row& row, RobotTrace& trace) const {
     if (!lane) return;
+    // A world that reports measured states (the lab): the plan's x, which the
+    // robot tracks within b (its measured x is noisy). Under its own stall or
+    // lag the plan goes on without it until the fault is found, then starts
+    // again from where it is: it is in when both say so.
     const bool measured_x = !report_.options.check_dynamics && !std::isnan(row.x_plan);
-    const double x = measured_x ? row.x_plan : row.x;
+    const double x = !measured_x              ? row.x
+                     : UnderFault(r.id, row.t) ? std::min(row.x, row.x_plan)
+                                               : row.x_plan;
     if (!trace.first_inside && x > 0.0) trace.first_inside = row.t;
     if (!trace.first_out && x >= lane->intersection + r.length) trace.first_out = row.t;
+    if (!measured_x) return;
+    if (!trace.planned_inside && row.x_plan > 0.0) trace.planned_inside = row.t;
+    if (!trace.planned_out && row.x_plan >= lane->intersection + r.length)
+      trace.planned_out = row.t;
   }
 
   // A run with faults goes through a provisional phase again once a fault

@@ -154,8 +154,18 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
   const double tol = frame.tol;
   for (std::size_t r = 0; r < data.robots.size(); ++r) {
     const Robot& robot = data.robots[r];
-    for (const Stretch& s : closure.region) {
-      if (s.lane != robot.lane) continue;
+    for (const Stretch& closed : closure.region) {
+      if (closed.lane != robot.lane) continue;
+      // A closed conflict zone ([0, w] of its lane) is entered the zone
+      // margin inside it, as (4) is judged: a world that tracks within b
+      // plans with zones padded by b. Whether the robot could stop is judged
+      // before the padded zone, which its plan must keep out of (docs/design.md §12).
+      Stretch s = closed;
+      const double w = data.lanes[static_cast<std::size_t>(s.lane)].intersection;
+      if (std::abs(s.from) <= tol && std::abs(s.to - w) <= 1e-6 && frame.zone_margin > 0) {
+        s.from += frame.zone_margin;
+        s.to -= frame.zone_margin;
+      }
       const Row* first = nullptr;
       double depth = 0.0;
       for (std::size_t n : rows_[r]) {
@@ -178,7 +188,7 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
                    *f.t_begin <= first->t + tol && (!f.t_end || first->t < *f.t_end - tol);
           });
       const bool could_stop =
-          !own_fault && known && known->x <= s.from + tol && stop <= s.from + tol;
+          !own_fault && known && known->x <= closed.from + tol && stop <= closed.from + tol;
       const std::string what = fmt::format(
           "robot {} (lane {}) in closed stretch {}:{}:{} at t = {} (x = {}, L = {}), {} m deep",
           robot.id, robot.lane_name, s.lane_name, s.from, s.to, first->t, first->x, robot.length,
@@ -189,10 +199,10 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
                                known->t, known->x, known->v, stop);
       std::string detail =
           could_stop ? fmt::format("{} ({}): it could have stopped before {} {}", what, Name(fault),
-                                   s.from, when)
+                                   closed.from, when)
                      : fmt::format("outside the design ({}, {}: {}): {}", Name(fault),
                                    own_fault ? std::string("its own stall or lag holds it there")
-                                             : fmt::format("it could not stop before {}", s.from),
+                                             : fmt::format("it could not stop before {}", closed.from),
                                    when, what);
       Note(fault, {Kind::kClosure, first->t, robot.id, -1, depth, !could_stop, detail});
       if (could_stop) violation(Kind::kClosure, first->t, robot.id, -1, depth, std::move(detail));
