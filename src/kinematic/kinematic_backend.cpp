@@ -48,7 +48,7 @@ class KinematicBackend final : public Backend {
     std::string junction;
   };
   static RobotReport Report(const Robot& r) {
-    return {r.params.id, r.params.lane, r.state, std::nullopt, r.junction};
+    return {r.params.id, r.params.lane, r.state, std::nullopt, r.junction, std::nullopt};
   }
   WorldSample Sample() const {
     WorldSample out;

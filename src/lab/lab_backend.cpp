@@ -63,7 +63,9 @@ struct LabBackend::Robot {
   uint16_t sequence = 0;
   // Safety.
   bool held = false;
-  std::string fault;  // why it is held; empty when held because of another
+  bool stalled = false;  // a stall fault on the ring (StallBody): brakes, then stands
+  double stall_x = 0.0;  // ... at this x of its leg
+  std::string fault;     // why it is held; empty when held because of another
   int held_by = 0;    // the held robot it is held behind or around
   double v_at_hold = 0.0;
   int crossings = 0;
@@ -447,7 +449,20 @@ int LabBackend::ChooseNextLane(const Robot& r) {
 // (path coordinate): before its entry, before the body ahead on its path,
 // before a merge that a robot coming out of the RoI is about to take.
 double LabBackend::StopPoint(const Robot& r) const {
-  double s = circuit_.LegEnd(r.lane, r.next_lane);
+  double s = std::min(circuit_.LegEnd(r.lane, r.next_lane), BodiesAhead(r));
+  // Merges ahead that it does not hold: it stops before their zone.
+  for (int k : circuit_.lanes()) {
+    const auto zone = MergeZone(r, k);
+    if (!zone || merge_holder_.at(k) == r.cfg.id) continue;
+    if (zone->first - r.x < kLookAhead) s = std::min(s, zone->first);
+  }
+  return s;
+}
+
+// How far along its leg a robot may go before the body ahead of it on its
+// path (+inf: none within the look-ahead).
+double LabBackend::BodiesAhead(const Robot& r) const {
+  double s = kInf;
   const LanePathShape& leg = r.leg(circuit_);
   for (const auto& op : robots_) {
     const Robot& o = *op;
@@ -459,12 +474,6 @@ double LabBackend::StopPoint(const Robot& r) const {
     const LanePathShape::Projection p = leg.Project(centre);
     if (p.distance_m < kOnPath && p.x > r.x - 0.01 && p.x - r.x < kLookAhead)
       s = std::min(s, p.x - 0.5 * params_.length_m - config_.ring_gap_m);
-  }
-  // Merges ahead that it does not hold: it stops before their zone.
-  for (int k : circuit_.lanes()) {
-    const auto zone = MergeZone(r, k);
-    if (!zone || merge_holder_.at(k) == r.cfg.id) continue;
-    if (zone->first - r.x < kLookAhead) s = std::min(s, zone->first);
   }
   return s;
 }
@@ -513,6 +522,10 @@ void LabBackend::UpdateMerges() {
       if (distance > ask) continue;
       const int rank = distance < -kZoneHysteresis ? 0 : exiting ? 1 : 2;
       if (rank == 2 && exit_coming) continue;
+      // A ring robot takes a merge only when the body ahead leaves it room to
+      // clear it: standing in it, it would close the exit (a robot stalled
+      // ahead on the ring).
+      if (rank == 2 && BodiesAhead(o) < zone->second) continue;
       if (rank < best_rank || (rank == best_rank && distance < best_distance)) {
         best = &o;
         best_rank = rank;
@@ -559,6 +572,20 @@ std::vector<double> LabBackend::CommandProfile(Robot& r, const PlanTable& plans,
         X.push_back(from_plan(*plan, r.crossing.lane, next_base, t));
     }
     r.v_cmd = r.v_entry;
+    return X;
+  }
+  if (r.stalled) {  // braking at its bound to a standstill, then standing there
+    double x = std::min(r.x, r.stall_x), v = r.v_cmd, t_prev = now, v_next_step = v;
+    for (double t : times) {
+      const double dt = t - t_prev;
+      const double v1 = std::max(0.0, v + params_.umin_mps2 * dt);
+      x = std::min(r.stall_x, x + 0.5 * (v + v1) * dt);
+      v = v1;
+      if (t <= now + step_s_ + 1e-9) v_next_step = v;
+      t_prev = t;
+      X.push_back(r.X(circuit_, x));
+    }
+    r.v_cmd = v_next_step;
     return X;
   }
   // The ring: cruise, and brake in time for the stop point.
@@ -647,7 +674,7 @@ std::vector<EntryRequest> LabBackend::Requests(double now) {
   const double lead = config_.provisional_s + config_.link_delay_s;
   for (auto& rp : robots_) {
     Robot& r = *rp;
-    if (r.held || (r.stage != Stage::kRing && r.stage != Stage::kHolding)) continue;
+    if (r.held || r.stalled || (r.stage != Stage::kRing && r.stage != Stage::kHolding)) continue;
     if (config_.crossings_per_robot > 0 && r.crossings >= config_.crossings_per_robot) continue;
     if (blocked_lanes_.count(r.next_lane)) continue;  // a held robot is in its way
     if (r.stage == Stage::kRing && r.x < circuit_.RoiEnd(r.lane)) continue;
@@ -707,6 +734,35 @@ void LabBackend::AnswerEntry(int visit, bool granted) {
   if (granted && visits_.is_open())
     visits_ << fmt::format("{},{},{},{},{:.4f},{:.4f}\n", visit, r->cfg.id, r->cfg.rigid_body,
                            r->crossing.lane, r->t_entry, r->v_entry);
+}
+
+// A stall on the ring (docs/design.md §17.2): only where, standing, it
+// closes no exit of the RoI (not on its exit spur, not in a merge's zone)
+// and has no entry granted; in the RoI its plan carries the stall.
+bool LabBackend::StallBody(int body, bool stalled) {
+  Robot* r = nullptr;
+  for (auto& rp : robots_)
+    if (rp->cfg.id == body) r = rp.get();
+  if (!r) return false;
+  if (!stalled) {
+    if (r->stalled)
+      Log(fmt::format(R"({{"t":{:.4f},"event":"stall_end","lab_robot":{}}})", RunTime(), body));
+    r->stalled = false;
+    return true;
+  }
+  if (r->stage != Stage::kRing && r->stage != Stage::kHolding) return false;
+  const double x_stop = r->x + r->v_cmd * r->v_cmd / (2.0 * -params_.umin_mps2);
+  for (int k : circuit_.lanes()) {
+    const auto zone = MergeZone(*r, k);
+    if (!zone) continue;
+    if (k == r->lane) return false;  // on its exit spur, or in its merge
+    if (x_stop >= zone->first && r->x <= zone->second) return false;
+  }
+  r->stalled = true;
+  r->stall_x = x_stop;
+  Log(fmt::format(R"({{"t":{:.4f},"event":"stall","lab_robot":{},"x":{:.4f}}})", RunTime(), body,
+                  r->x));
+  return true;
 }
 
 void LabBackend::Fault(Robot& r, const std::string& why) {
@@ -782,6 +838,7 @@ std::vector<RobotReport> LabBackend::Reports() const {
     rep.id = r.crossing.id;
     rep.lane = r.lane;
     rep.junction = junction_;
+    rep.body = r.cfg.id;
     rep.state.x = r.x + geometry_.lane(r.lane).zone_entry_offset_m;
     rep.state.v = r.v_cmd;
     rep.pose = r.mocap_pose ? *r.mocap_pose : r.leg(circuit_).PoseAt(r.x, params_.length_m);

@@ -124,6 +124,7 @@ class LabBackend : public Backend {
                     const std::vector<RouteLeg>& route) override;
   WorldSample Step(const PlanTable& plans, double until_s) override;
   void AnswerEntry(int robot, bool granted) override;
+  bool StallBody(int body, bool stalled) override;
   // Marks the session's end there and shuts down at once: every robot is
   // stopped even if the marking throws. Bytes of `reason` that are not UTF-8
   // are logged and marked as U+FFFD.
@@ -170,6 +171,7 @@ class LabBackend : public Backend {
   std::vector<double> CommandProfile(Robot& r, const PlanTable& plans,
                                      const std::vector<double>& times) const;
   double StopPoint(const Robot& r) const;
+  double BodiesAhead(const Robot& r) const;
   std::optional<std::pair<double, double>> MergeZone(const Robot& r, int lane) const;
   void UpdateMerges();
   std::vector<RobotReport> Reports() const;
@@ -197,9 +199,8 @@ class LabBackend : public Backend {
   double origin_ = 0.0;  // transport time of the run's t = 0
   bool started_ = false, shut_down_ = false;
   int next_visit_ = 1;
-  std::map<int, int> merge_holder_;
-  std::set<int> blocked_lanes_;  // lanes no robot may enter: a held robot is in the way  // by exit
-                                 // lane: the lab robot in its merge (0: none)
+  std::map<int, int> merge_holder_;  // by exit lane: the lab robot in its merge (0: none)
+  std::set<int> blocked_lanes_;      // lanes no robot may enter: a held robot is in the way
   const volatile std::sig_atomic_t* estop_flag_ = nullptr;
   std::string junction_;  // RobotReport::junction
   bool estop_requested_ = false;

@@ -21,6 +21,11 @@ class Lab final : public World {
   const lab::LabConfig& config() const { return *config_; }
   void Check(const PreparedRun& run) const override;
   bool uses_stream() const override { return false; }  // the lab's robots, looping
+  std::vector<int> bodies() const override {
+    std::vector<int> ids;
+    for (const lab::LabRobotConfig& r : config_->robots) ids.push_back(r.id);
+    return ids;
+  }
   void Adjust(RunSpec& spec) const override;
   std::string out_suffix() const override { return replay_.empty() ? "" : "-replay"; }
   void CheckOutput(const std::filesystem::path& out_dir) const override;

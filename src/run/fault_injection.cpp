@@ -7,6 +7,7 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "util/input_error.hpp"
 
@@ -68,7 +69,7 @@ double Gap(std::mt19937_64& e, double rate) {
 }  // namespace
 
 void CheckFaults(const FaultList& faults, const Geometry& g,
-                 const std::vector<TentativeRobot>* stream) {
+                 const std::vector<TentativeRobot>* stream, const std::vector<int>& bodies) {
   std::map<int, int> lane_of;  // each robot's lane (its first leg's)
   if (stream)
     for (const TentativeRobot& r : *stream) lane_of[r.params.id] = r.params.lane;
@@ -87,6 +88,13 @@ void CheckFaults(const FaultList& faults, const Geometry& g,
             fmt::format("no robot {} in the run's stream ({} robots)", *f.target.robot,
                         lane_of.size()));
       if (f.target.lane) CheckLane(f, "lane", *f.target.lane, g);
+      if (f.target.lab_robot && bodies.empty())
+        Bad(f, "lab_robot", "only the lab world (--backend lab) has lab robots");
+      if (f.target.lab_robot &&
+          std::find(bodies.begin(), bodies.end(), *f.target.lab_robot) == bodies.end())
+        Bad(f, "lab_robot",
+            fmt::format("no robot {} in the lab configuration (robots {})", *f.target.lab_robot,
+                        fmt::join(bodies, ", ")));
       // The place on the robot's lane: the given lane, or the robot's own.
       const std::optional<int> lane =
           f.target.lane
@@ -117,6 +125,7 @@ FaultInjection::FaultInjection(const FaultList& faults, uint64_t seed, const Geo
     } else {
       r.robot = f.target.robot;
       r.lane = f.target.lane;
+      r.lab_robot = f.target.lab_robot;
       r.fraction = f.fraction;
       listed_.push_back({i, records_.size(), f.target.robot, false});
     }
@@ -142,6 +151,10 @@ void FaultInjection::Trigger(const RobotReport& r, double t) {
     Listed& l = listed_[i];
     if (l.begun) continue;
     const FaultSpec& f = specs_[l.spec];
+    if (f.target.lab_robot) {  // wherever it is at at_s: here, in the RoI
+      if (r.body != f.target.lab_robot || t < *f.at_s - 1e-9) continue;
+      l.robot = r.id;
+    }
     if (!l.robot && f.target.lane == r.lane) {
       if (f.at_m) {  // the nth robot to pass at_m on the lane
         const auto it = last_x_.find(r.id);
@@ -278,6 +291,24 @@ Trajectory FaultInjection::Faulty(const Active& a, const RobotParams& p, const R
   return Trajectory::FromControls(std::move(times), s, std::move(controls));
 }
 
+void FaultInjection::StallBodies(double t, const std::function<bool(int, bool)>& stall) {
+  std::erase_if(body_stalls_, [&](const BodyStall& b) {
+    if (!b.end_s || t < *b.end_s - 1e-9) return false;
+    stall(b.body, false);
+    return true;
+  });
+  for (Listed& l : listed_) {
+    const FaultSpec& f = specs_[l.spec];
+    if (l.begun || !f.target.lab_robot || t < *f.at_s - 1e-9) continue;
+    if (!stall(*f.target.lab_robot, true)) continue;  // not where it can stall yet
+    l.begun = true;
+    FaultRecord& rec = records_[l.record];
+    rec.begin_s = t;
+    if (f.duration_s) rec.end_s = t + *f.duration_s;
+    body_stalls_.push_back({*f.target.lab_robot, rec.end_s});
+  }
+}
+
 const PlanTable& FaultInjection::Rewrite(const PlanTable& plans, double t, double dt) {
   rewritten_.clear();
   rewritten_.reserve(plans.entries().size());
@@ -329,8 +360,12 @@ class FaultyWorld final : public Backend {
     return world_->Admit(params, state, route);
   }
   WorldSample Step(const PlanTable& plans, double until_s) override {
+    faults_->StallBodies(t_, [this](int body, bool stalled) {
+      return world_->StallBody(body, stalled);
+    });
     return Seen(world_->Step(faults_->Rewrite(plans, t_, until_s - t_), until_s));
   }
+  bool StallBody(int body, bool stalled) override { return world_->StallBody(body, stalled); }
   void AnswerEntry(int robot, bool granted) override { world_->AnswerEntry(robot, granted); }
   void EndEarly(const std::string& reason) override { world_->EndEarly(reason); }
   void Shutdown() override { world_->Shutdown(); }

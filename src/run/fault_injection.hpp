@@ -10,6 +10,7 @@
 // no robot: they are told to the controller's side in every sample
 // (WorldSample::closures) from when they are known.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -28,17 +29,19 @@
 
 namespace intman {
 
-// Checks the faults against the network's lanes and the stream's robots
+// Checks the faults against the network's lanes, the stream's robots
 // (`stream` null: robots that come on their own, whose ids are not known
-// before): InputError "SOURCE: faults[I].KEY: problem".
+// before) and the bodies the world drives itself (World::bodies, the lab's
+// robots): InputError "SOURCE: faults[I].KEY: problem".
 void CheckFaults(const FaultList& faults, const Geometry& geometry,
-                 const std::vector<TentativeRobot>* stream);
+                 const std::vector<TentativeRobot>* stream, const std::vector<int>& bodies = {});
 
 // One row of faults.csv: a fault as it happened (or did not).
 struct FaultRecord {
   int fault = 0;  // 1, 2, ...: the listed faults in order, then the drawn ones as drawn
   FaultKind kind = FaultKind::kStall;    // stall, lag or closure (a drawn one: its kind)
-  std::optional<int> robot;              // stall, lag: whose, once known
+  std::optional<int> robot;              // stall, lag: whose, once known (a stall on the lab's ring: none)
+  std::optional<int> lab_robot;          // a stall of a lab robot: its id in the lab configuration
   std::optional<int> lane;               // its lane, or the closure's one lane
   std::vector<LaneStretch> region;       // closure
   std::optional<double> begin_s, end_s;  // begin: when it took effect; end: none, for good
@@ -65,6 +68,10 @@ class FaultInjection {
   void Observe(WorldSample& sample);
   // The plans the world is given from t to t + dt: faulty robots' rewritten.
   const PlanTable& Rewrite(const PlanTable& plans, double t, double dt);
+  // Before the step from t: stalls of lab robots outside the RoI begin
+  // (where the world can stall them: `stall(body, true)`) and end
+  // (`stall(body, false)`), through Backend::StallBody.
+  void StallBodies(double t, const std::function<bool(int body, bool stalled)>& stall);
 
  private:
   struct Active {  // a fault of one robot in effect
@@ -104,6 +111,11 @@ class FaultInjection {
   std::map<std::pair<int, int>, Drawn> drawn_;  // (random fault, robot)
   std::map<size_t, double> closure_start_s_;    // per closure's record: its start_s
   std::vector<Active> active_;
+  struct BodyStall {  // a lab robot stalled outside the RoI
+    int body = 0;
+    std::optional<double> end_s;
+  };
+  std::vector<BodyStall> body_stalls_;
   std::vector<Trajectory> rewritten_;
   PlanTable table_;
   double last_t_ = 0.0;

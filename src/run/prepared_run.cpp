@@ -140,7 +140,8 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
       throw InputError(
           fmt::format("{}: faults: not with --policy {}, whose world drives the robots",
                       sc.source_path.empty() ? "scenario" : sc.source_path, sc.policy));
-    CheckFaults(sc.faults, run.geometry(), run.world->uses_stream() ? &run.stream : nullptr);
+    CheckFaults(sc.faults, run.geometry(), run.world->uses_stream() ? &run.stream : nullptr,
+                run.world->bodies());
     run.spec.faults =
         std::make_shared<FaultInjection>(sc.faults, FaultSeed(sc.faults, sc.seed), run.geometry());
   }

@@ -329,16 +329,17 @@ class FaultsCsv final : public RunObserver {
   void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override {
     file_.Line(
         "fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,origin,t_detected,"
-        "robots_delayed,delayed,delay_s,recovery_s,distance_lost_m,throughput_lost");
+        "robots_delayed,delayed,delay_s,recovery_s,distance_lost_m,throughput_lost,lab_robot");
     for (const FaultRecord& r : faults_->records()) {
       std::string region;
       for (const LaneStretch& s : r.region)
         region += fmt::format("{}{}:{}:{}", region.empty() ? "" : " ", s.lane, Num{s.from_m},
                               Num{s.to_m});
-      file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", r.fault, to_string(r.kind),
+      file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{},{}", r.fault, to_string(r.kind),
                 r.robot ? std::to_string(*r.robot) : "", r.lane ? std::to_string(*r.lane) : "",
                 region, Opt{r.begin_s}, Opt{r.end_s}, Opt{r.known_s}, r.announced ? 1 : 0,
-                Num{r.fraction}, CsvText(r.origin), Opt{Detected(r)}, Costs(r.fault));
+                Num{r.fraction}, CsvText(r.origin), Opt{Detected(r)}, Costs(r.fault),
+                r.lab_robot ? std::to_string(*r.lab_robot) : "");
     }
     file_.Close();
   }

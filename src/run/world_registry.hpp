@@ -53,6 +53,9 @@ class World {
   // False when the robots come on their own (the lab's), not from the
   // scenario's stream.
   virtual bool uses_stream() const { return true; }
+  // The bodies it drives itself outside the RoI, by id (the lab's robots on
+  // their ring, which a stall may name: Backend::StallBody).
+  virtual std::vector<int> bodies() const { return {}; }
   // The run loop's settings this world changes (the lab plans from predicted
   // states, a lead time ahead, and is judged with its own bound).
   virtual void Adjust(RunSpec& /*spec*/) const {}

@@ -138,19 +138,28 @@ void FaultReader::Robot() {
   if (f_.kind == FaultKind::kLag)
     Keys({"robot", "lane", "nth", "at_s", "at_m", "duration_s", "fraction"});
   else
-    Keys({"robot", "lane", "nth", "at_s", "at_m", "duration_s"});
+    Keys({"robot", "lane", "nth", "lab_robot", "at_s", "at_m", "duration_s"});
   f_.target.robot = Integer("robot", 0);
   f_.target.lane = Integer("lane", 1);
   if (auto n = Integer("nth", 1)) {
     if (!f_.target.lane) Fail(Get("nth"), "nth", "needs lane (the nth robot to reach it)");
     f_.target.nth = *n;
   }
-  if (f_.target.robot.has_value() == f_.target.lane.has_value())
-    Fail(Get("lane"), f_.target.robot ? "lane" : "robot",
-         "a stall or lag needs exactly one of robot (an id) and lane (with nth)");
+  f_.target.lab_robot = Integer("lab_robot", 1);
+  const int whose = static_cast<int>(f_.target.robot.has_value()) +
+                    static_cast<int>(f_.target.lane.has_value()) +
+                    static_cast<int>(f_.target.lab_robot.has_value());
+  if (whose != 1)
+    Fail(Get(f_.target.lab_robot ? "lab_robot" : "lane"),
+         f_.target.lab_robot ? "lab_robot" : f_.target.robot ? "lane" : "robot",
+         f_.kind == FaultKind::kLag
+             ? "a lag needs exactly one of robot (an id) and lane (with nth)"
+             : "a stall needs exactly one of robot (an id), lane (with nth) and lab_robot");
   f_.at_s = NonNegative("at_s");
   f_.at_m = Number("at_m");
   if (f_.at_s && f_.at_m) Fail(Get("at_m"), "at_m", "give at_s or at_m, not both");
+  if (f_.target.lab_robot && !f_.at_s)
+    Fail(Get("lab_robot"), "at_s", "a stall of a lab robot needs at_s (it may be anywhere)");
   f_.duration_s = Positive("duration_s");
   if (f_.kind == FaultKind::kLag) {
     const toml::node* n = Get("fraction");
@@ -341,6 +350,7 @@ nlohmann::json FaultJson(const FaultSpec& f) {
       opt("robot", f.target.robot);
       opt("lane", f.target.lane);
       if (f.target.lane) j["nth"] = f.target.nth;
+      opt("lab_robot", f.target.lab_robot);
       opt("at_s", f.at_s);
       opt("at_m", f.at_m);
       opt("duration_s", f.duration_s);

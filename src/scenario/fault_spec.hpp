@@ -19,11 +19,14 @@ enum class FaultKind { kStall, kLag, kClosure, kRandom };
 std::string_view to_string(FaultKind kind);
 
 // Which robot a stall or a lag is of: by id, or the nth robot to reach a
-// lane (its RoI entry) or a position on it (at_m, the lane's coordinate).
+// lane (its RoI entry) or a position on it (at_m, the lane's coordinate);
+// a stall also of a lab robot (its id in the lab configuration) wherever it
+// is at at_s, on the ring or in the RoI.
 struct FaultTarget {
-  std::optional<int> robot;  // by id
-  std::optional<int> lane;   // the nth robot to reach this lane ...
-  int nth = 1;               // 1: the first
+  std::optional<int> robot;      // by id
+  std::optional<int> lane;       // the nth robot to reach this lane ...
+  int nth = 1;                   // 1: the first
+  std::optional<int> lab_robot;  // a stall of this lab robot (`[[robot]] id`)
   bool operator==(const FaultTarget&) const = default;
 };
 

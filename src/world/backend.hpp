@@ -26,6 +26,7 @@ struct RobotReport {
   RobotState state;               // what the world reports (lane coordinate of the front, speed)
   std::optional<PlanePose> pose;  // worlds with a plane only
   std::string junction;           // the managed junction it crosses (network/network.hpp)
+  std::optional<int> body;        // the world's own body, where it is not the robot (a lab robot)
 };
 
 // A collision the world itself registered (SUMO's collision list).
@@ -180,6 +181,14 @@ class Backend {
   virtual WorldSample Step(const PlanTable& plans, double until_s) = 0;
   // The answer to an EntryRequest of the last sample (worlds that ask).
   virtual void AnswerEntry(int /*robot*/, bool /*granted*/) {}
+  // A stall of a body the world drives itself outside the RoI (a lab robot
+  // on its ring, RobotReport::body): stalled, it brakes at its braking bound
+  // to a standstill and stands until let go (stalled = false). Returns false
+  // where the world has no such body, or cannot stall it there now (in the
+  // RoI its plan carries a stall; between its entry's grant and the entry;
+  // where, standing, it would close an exit of the RoI). Worlds without such
+  // bodies keep this default.
+  virtual bool StallBody(int /*body*/, bool /*stalled*/) { return false; }
   // The run ends here, before its end (an interrupt, a failure; `reason`
   // in one line): a world of real robots stops them now, before the run
   // writes its outputs, and a world that records its session marks the end

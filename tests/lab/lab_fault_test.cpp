@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -89,6 +90,90 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundIsHeldThereAndMovesOnAfter) {
   EXPECT_GT(v_begin, 0.2);
   EXPECT_GT(held, 40);       // 2.4 s of 50 ms steps
   EXPECT_GT(recovered, 40);  // at its plan's speed for 2 s after
+}
+
+// Lab robot 2 stalls on the ring at t = 1 s, cruising to its place behind
+// robot 1 before lane 1's entry (docs/design.md §17.2): the lab world brakes
+// it at its bound to a standstill and holds it there, a robot that comes
+// round behind it waits behind it, and after the stall it goes on. No plan of
+// the controller is involved (the ring is the lab's own), and intman-check
+// passes the run (every pair of bodies of world_poses.csv included).
+TEST(LabFault, ALabRobotStalledOnTheRingStandsThereTheRobotsBehindItWaitAndItMovesOnAfter) {
+  const auto dir = FreshTempDir("ring");
+  std::ofstream(dir / "faults.toml")
+      << "[[faults]]\nkind = \"stall\"\nlab_robot = 2\nat_s = 1\nduration_s = 40\n";
+  const auto run = dir / "run";
+  const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                            (SourceDir() / "lab" / "emulator.toml").string() +
+                            " --duration 80 --warmup 0 --quiet --faults " +
+                            (dir / "faults.toml").string() + " --out " + run.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto faults = Rows(run / "faults.csv");
+  ASSERT_EQ(faults.size(), 1u);
+  ASSERT_EQ(faults[0].size(), 19u);
+  EXPECT_EQ(faults[0][2], "") << "a stall on the ring is of no robot of the controller";
+  EXPECT_EQ(faults[0][18], "2");
+  EXPECT_EQ(std::stod(faults[0][5]), 1.0);
+  EXPECT_EQ(std::stod(faults[0][6]), 41.0);
+  // world_poses.csv: t, robot (the lab robot), pos_x, pos_y, angle, length,
+  // width, lane, x (on its leg), held.
+  std::map<std::string, std::map<int, std::vector<double>>> at;  // t -> robot -> row
+  for (const auto& row : Rows(run / "world_poses.csv")) {
+    std::vector<double> v;
+    for (const auto& f : row) v.push_back(std::stod(f));
+    at[row[0]][std::stoi(row[1])] = v;
+  }
+  double x_stood = NAN, after = NAN, closest = 1e9;
+  int stood = 0;
+  for (const auto& [t_text, robots] : at) {
+    const double t = std::stod(t_text);
+    const auto me = robots.find(2);
+    ASSERT_NE(me, robots.end()) << t_text;
+    const double x = me->second[8];
+    if (t >= 2.0 - 1e-9 && t < 41.0 - 1e-9) {
+      if (std::isnan(x_stood)) x_stood = x;
+      EXPECT_NEAR(x, x_stood, 0.01) << "t = " << t << ": it moved during its stall";
+      ++stood;
+      for (const auto& [other, v] : robots)
+        if (other != 2)
+          closest = std::min(closest, std::hypot(v[2] - me->second[2], v[3] - me->second[3]));
+    }
+    if (std::abs(t - 44.0) < 1e-6) after = x;
+  }
+  EXPECT_GT(stood, 700);  // 39 s of 50 ms steps
+  EXPECT_LT(closest, 0.4) << "no robot came round behind it";
+  EXPECT_GT(after, x_stood + 0.3) << "it did not go on after its stall";
+  const auto check = RunCommand(testing::CheckerExe() +
+                                " --no-dynamics --zone-margin 0.075 --max-tracking-error 0.075"
+                                " --pose-tol 0.005 " +
+                                run.string());
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+}
+
+// A lab robot named where there are none, or one the configuration lacks:
+// one line naming the field, exit status 2, nothing written.
+TEST(LabFault, ALabRobotThatIsNotThereIsRefusedInOneLine) {
+  const auto dir = FreshTempDir("refused");
+  std::ofstream(dir / "nine.toml")
+      << "[[faults]]\nkind = \"stall\"\nlab_robot = 9\nat_s = 1\nduration_s = 4\n";
+  const std::string lab = " --scenario lab --backend lab --lab-config " +
+                          (SourceDir() / "lab" / "emulator.toml").string();
+  const auto nine = RunCommand(IntmanExe() + " run" + lab + " --duration 10 --warmup 0 --quiet --faults " +
+                               (dir / "nine.toml").string() + " --out " + (dir / "a").string());
+  EXPECT_EQ(nine.exit_code, 2) << nine.output;
+  EXPECT_NE(nine.output.find("faults[0].lab_robot: no robot 9 in the lab configuration"),
+            std::string::npos)
+      << nine.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "a"));
+  std::ofstream(dir / "two.toml")
+      << "[[faults]]\nkind = \"stall\"\nlab_robot = 2\nat_s = 1\nduration_s = 4\n";
+  const auto kinematic =
+      RunCommand(IntmanExe() + " run --scenario sim-2 --duration 10 --warmup 0 --quiet --faults " +
+                 (dir / "two.toml").string() + " --out " + (dir / "b").string());
+  EXPECT_EQ(kinematic.exit_code, 2) << kinematic.output;
+  EXPECT_NE(kinematic.output.find("faults[0].lab_robot: only the lab world"), std::string::npos)
+      << kinematic.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b"));
 }
 
 // A stall in the intersection and a lag on the fleet emulator, with and

@@ -367,7 +367,7 @@ TEST(FaultInjection, ARunWithoutFaultsIsUnchangedAndAClosureKeepsItsLanesOutOfTh
   const std::string csv = Slurp(dir / "closure" / "faults.csv");
   EXPECT_EQ(csv.rfind("fault,kind,robot,lane,region,t_begin,t_end,t_known,announced,fraction,"
                       "origin,t_detected,robots_delayed,delayed,delay_s,recovery_s,"
-                      "distance_lost_m,throughput_lost\n1,closure,,,1:0:",
+                      "distance_lost_m,throughput_lost,lab_robot\n1,closure,,,1:0:",
                       0),
             0u)
       << csv;
