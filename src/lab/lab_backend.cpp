@@ -66,7 +66,7 @@ struct LabBackend::Robot {
   bool stalled = false;  // a stall fault on the ring (StallBody): brakes, then stands
   double stall_x = 0.0;  // ... at this x of its leg
   std::string fault;     // why it is held; empty when held because of another
-  int held_by = 0;    // the held robot it is held behind or around
+  int held_by = 0;       // the held robot it is held behind or around
   double v_at_hold = 0.0;
   int crossings = 0;
   double max_tracking_error_m = 0.0;

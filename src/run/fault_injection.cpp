@@ -360,9 +360,8 @@ class FaultyWorld final : public Backend {
     return world_->Admit(params, state, route);
   }
   WorldSample Step(const PlanTable& plans, double until_s) override {
-    faults_->StallBodies(t_, [this](int body, bool stalled) {
-      return world_->StallBody(body, stalled);
-    });
+    faults_->StallBodies(
+        t_, [this](int body, bool stalled) { return world_->StallBody(body, stalled); });
     return Seen(world_->Step(faults_->Rewrite(plans, t_, until_s - t_), until_s));
   }
   bool StallBody(int body, bool stalled) override { return world_->StallBody(body, stalled); }

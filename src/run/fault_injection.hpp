@@ -39,10 +39,10 @@ void CheckFaults(const FaultList& faults, const Geometry& geometry,
 // One row of faults.csv: a fault as it happened (or did not).
 struct FaultRecord {
   int fault = 0;  // 1, 2, ...: the listed faults in order, then the drawn ones as drawn
-  FaultKind kind = FaultKind::kStall;    // stall, lag or closure (a drawn one: its kind)
-  std::optional<int> robot;              // stall, lag: whose, once known (a stall on the lab's ring: none)
-  std::optional<int> lab_robot;          // a stall of a lab robot: its id in the lab configuration
-  std::optional<int> lane;               // its lane, or the closure's one lane
+  FaultKind kind = FaultKind::kStall;  // stall, lag or closure (a drawn one: its kind)
+  std::optional<int> robot;      // stall, lag: whose, once known (a stall on the lab's ring: none)
+  std::optional<int> lab_robot;  // a stall of a lab robot: its id in the lab configuration
+  std::optional<int> lane;       // its lane, or the closure's one lane
   std::vector<LaneStretch> region;       // closure
   std::optional<double> begin_s, end_s;  // begin: when it took effect; end: none, for good
   std::optional<double> known_s;         // closure: announced or found

@@ -148,8 +148,7 @@ void RunLoop::Sample(double t, WorldSample& sample) {
   std::map<int, RobotState> reported;
   for (const auto& o : in_roi_)
     if (!ArrivesNow(sample, o.id)) reported.emplace(o.id, o.state);
-  const Supervision supervision =
-      junction_.controller.Supervise(
+  const Supervision supervision = junction_.controller.Supervise(
       t, reported,
       ClosedStretches(sample.closures, geometry_, frame_.settings.judged_tracking_bound_m));
   if (!supervision.empty()) frame_.observers.OnSupervision(t, supervision);

@@ -151,7 +151,9 @@ void FaultReader::Robot() {
                     static_cast<int>(f_.target.lab_robot.has_value());
   if (whose != 1)
     Fail(Get(f_.target.lab_robot ? "lab_robot" : "lane"),
-         f_.target.lab_robot ? "lab_robot" : f_.target.robot ? "lane" : "robot",
+         f_.target.lab_robot ? "lab_robot"
+         : f_.target.robot   ? "lane"
+                             : "robot",
          f_.kind == FaultKind::kLag
              ? "a lag needs exactly one of robot (an id) and lane (with nth)"
              : "a stall needs exactly one of robot (an id), lane (with nth) and lab_robot");

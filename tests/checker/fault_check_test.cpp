@@ -177,8 +177,8 @@ TEST(FaultCheck, AClosedZoneIsJudgedTheZoneMarginInsideIt) {
   // Braking at 2 m/s^2 from 1 m/s at x = -0.125: at rest at x = 0.125 until t = 20.
   const SynthRun run = Simulate(
       {{1, 0.0, 1.0, {{0.0, 0.0}, {6.875, -2.0}, {7.375, 0.0}, {20.0, 1.0}, {21.5, 0.0}}}}, 100.0);
-  const fs::path dir = WriteRun("closure_margin", run,
-                                "1,closure,,,3:0:2.8,5,20,2,1,1,test faults[0],\n", "");
+  const fs::path dir =
+      WriteRun("closure_margin", run, "1,closure,,,3:0:2.8,5,20,2,1,1,test faults[0],\n", "");
   const CheckReport plain = CheckRunDirectory(dir);
   EXPECT_EQ(plain.count(Kind::kClosure), 1u) << Report(plain);
   intman_check::CheckOptions o;
@@ -186,8 +186,8 @@ TEST(FaultCheck, AClosedZoneIsJudgedTheZoneMarginInsideIt) {
   const CheckReport margin = CheckRunDirectory(dir, o);
   EXPECT_EQ(margin.count(Kind::kClosure), 0u) << Report(margin);
   // A stretch of the approach is no padded zone: judged as it is.
-  const fs::path stretch = WriteRun("closure_stretch", run,
-                                    "1,closure,,,3:-0.1:0.05,5,20,2,1,1,test faults[0],\n", "");
+  const fs::path stretch =
+      WriteRun("closure_stretch", run, "1,closure,,,3:-0.1:0.05,5,20,2,1,1,test faults[0],\n", "");
   EXPECT_EQ(CheckRunDirectory(stretch, o).count(Kind::kClosure), 1u);
 }
 

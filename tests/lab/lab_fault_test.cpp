@@ -158,8 +158,9 @@ TEST(LabFault, ALabRobotThatIsNotThereIsRefusedInOneLine) {
       << "[[faults]]\nkind = \"stall\"\nlab_robot = 9\nat_s = 1\nduration_s = 4\n";
   const std::string lab = " --scenario lab --backend lab --lab-config " +
                           (SourceDir() / "lab" / "emulator.toml").string();
-  const auto nine = RunCommand(IntmanExe() + " run" + lab + " --duration 10 --warmup 0 --quiet --faults " +
-                               (dir / "nine.toml").string() + " --out " + (dir / "a").string());
+  const auto nine =
+      RunCommand(IntmanExe() + " run" + lab + " --duration 10 --warmup 0 --quiet --faults " +
+                 (dir / "nine.toml").string() + " --out " + (dir / "a").string());
   EXPECT_EQ(nine.exit_code, 2) << nine.output;
   EXPECT_NE(nine.output.find("faults[0].lab_robot: no robot 9 in the lab configuration"),
             std::string::npos)
@@ -220,11 +221,11 @@ TEST(LabFault, TheLabCampaignPassesTheCheckerOnEveryStream) {
   for (int seed = 1; seed <= 12; ++seed)
     for (const std::string tolerant : {"", " --fault-tolerant"}) {
       const auto run = dir / ("s" + std::to_string(seed) + (tolerant.empty() ? "" : "ft"));
-      const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                                (SourceDir() / "lab" / "emulator.toml").string() +
-                                " --duration 120 --warmup 0 --quiet --seed " +
-                                std::to_string(seed) + " --faults " + faults + tolerant +
-                                " --out " + run.string());
+      const auto r =
+          RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                     (SourceDir() / "lab" / "emulator.toml").string() +
+                     " --duration 120 --warmup 0 --quiet --seed " + std::to_string(seed) +
+                     " --faults " + faults + tolerant + " --out " + run.string());
       ASSERT_EQ(r.exit_code, 0) << run << "\n" << r.output;
       const auto check = RunCommand(testing::CheckerExe() +
                                     " --no-dynamics --zone-margin 0.075 --max-tracking-error"

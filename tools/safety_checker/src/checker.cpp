@@ -693,7 +693,7 @@ class Checker {
     // lag the plan goes on without it until the fault is found, then starts
     // again from where it is: it is in when both say so.
     const bool measured_x = !report_.options.check_dynamics && !std::isnan(row.x_plan);
-    const double x = !measured_x              ? row.x
+    const double x = !measured_x               ? row.x
                      : UnderFault(r.id, row.t) ? std::min(row.x, row.x_plan)
                                                : row.x_plan;
     if (!trace.first_inside && x > 0.0) trace.first_inside = row.t;

@@ -198,12 +198,13 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
                  : fmt::format("when it became known (t = {}): x = {}, v = {}, stops at x = {}",
                                known->t, known->x, known->v, stop);
       std::string detail =
-          could_stop ? fmt::format("{} ({}): it could have stopped before {} {}", what, Name(fault),
-                                   closed.from, when)
-                     : fmt::format("outside the design ({}, {}: {}): {}", Name(fault),
-                                   own_fault ? std::string("its own stall or lag holds it there")
-                                             : fmt::format("it could not stop before {}", closed.from),
-                                   when, what);
+          could_stop
+              ? fmt::format("{} ({}): it could have stopped before {} {}", what, Name(fault),
+                            closed.from, when)
+              : fmt::format("outside the design ({}, {}: {}): {}", Name(fault),
+                            own_fault ? std::string("its own stall or lag holds it there")
+                                      : fmt::format("it could not stop before {}", closed.from),
+                            when, what);
       Note(fault, {Kind::kClosure, first->t, robot.id, -1, depth, !could_stop, detail});
       if (could_stop) violation(Kind::kClosure, first->t, robot.id, -1, depth, std::move(detail));
     }
