@@ -1016,7 +1016,8 @@ std::vector<LabBackend::RobotStatus> LabBackend::robots() const {
   for (const auto& r : robots_)
     out.push_back({r->cfg.id, r->lane, r->next_lane, r->stage == Stage::kInRoi ? r->crossing.id : 0,
                    r->crossings, r->held, r->fault, r->max_tracking_error_m, r->x,
-                   r->stage == Stage::kRing || r->stage == Stage::kHolding, r->held_by});
+                   r->stage == Stage::kRing || r->stage == Stage::kHolding, r->held_by,
+                   r->stage == Stage::kGranted ? std::optional<double>(r->t_entry) : std::nullopt});
   return out;
 }
 

@@ -147,9 +147,10 @@ class LabBackend : public Backend {
     bool held = false;
     std::string fault;
     double max_tracking_error_m = 0.0;
-    double x = 0.0;        // measured front on its leg [m]
-    bool on_ring = false;  // outside the RoI and not granted an entry
-    int held_by = 0;       // held behind or around this held robot
+    double x = 0.0;                 // measured front on its leg [m]
+    bool on_ring = false;           // outside the RoI and not granted an entry
+    int held_by = 0;                // held behind or around this held robot
+    std::optional<double> t_entry;  // granted an entry it has not reached: when [s]
   };
   std::vector<RobotStatus> robots() const;
   double now_s() const;  // on the run's clock

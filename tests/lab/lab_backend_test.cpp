@@ -267,9 +267,13 @@ TEST(LabBackend, ARobotCutOffInTheIntersectionIsAStoppedBodyTheOthersAreHeldArou
 
 class EStopObserver : public RunObserver {
  public:
-  EStopObserver(LabHarness& h, double t) : h_(h), t_(t) {}
+  // At the first step at or after t (with `entering`: at which a robot has
+  // been granted an entry it has not reached; braking, it reaches it late,
+  // off the plan it was admitted with).
+  EStopObserver(LabHarness& h, double t, bool entering = false)
+      : h_(h), t_(t), entering_(entering) {}
   void OnStep(const StepSample& s) override {
-    if (!triggered_at && s.t >= t_) {
+    if (!triggered_at && s.t >= t_ && (!entering_ || SomeoneEntering(s.t))) {
       h_.backend->TriggerEStop();
       triggered_at = h_.emulator->Now();  // the emulator's clock
       for (int id = 1; id <= 8; ++id) moving += h_.emulator->fleet().v(id) > 0.1 ? 1 : 0;
@@ -284,8 +288,16 @@ class EStopObserver : public RunObserver {
   int moving = 0;  // robots faster than 0.1 m/s when it came
 
  private:
+  // Granted an entry that is at most two steps away: braking, it reaches the
+  // RoI late and slow, off the plan it was admitted with.
+  bool SomeoneEntering(double t) const {
+    for (const auto& r : h_.backend->robots())
+      if (r.t_entry && *r.t_entry - t <= 0.1 + 1e-9) return true;
+    return false;
+  }
   LabHarness& h_;
   double t_;
+  bool entering_;
 };
 
 TEST(LabBackend, AnEStopStopsEveryRobotWithin300MsAndStaysLatched) {
@@ -382,7 +394,7 @@ TEST(LabBackend, TheCheckerExcusesOnlyTheBrakingAfterAnEStopAndReportsIt) {
     h.backend->SetLogDirectory(out.File("x").parent_path());
     {
       const auto outputs = RunFileOutputs(out, h.run.spec);
-      EStopObserver estop(h, 100.0);
+      EStopObserver estop(h, 100.0, /*entering=*/true);
       std::vector<RunObserver*> observers{&estop};
       for (const auto& o : outputs) observers.push_back(o.get());
       const RunResult r = RunPrepared(h.run, *h.backend, observers);
@@ -399,7 +411,8 @@ TEST(LabBackend, TheCheckerExcusesOnlyTheBrakingAfterAnEStopAndReportsIt) {
   const auto report = intman_check::CheckRunDirectory(run_dir, o);
   const std::string text = intman_check::FormatReport(report);
   ASSERT_TRUE(report.estop_t) << text;
-  EXPECT_NEAR(*report.estop_t, 100.0, 0.1);
+  EXPECT_GE(*report.estop_t, 100.0 - 0.1);
+  EXPECT_LT(*report.estop_t, 140.0) << "no robot was granted an entry from t = 100 s on";
   EXPECT_TRUE(report.ok()) << text;
   size_t apart = 0;
   for (size_t n : report.after_estop) apart += n;

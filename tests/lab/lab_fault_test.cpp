@@ -210,10 +210,11 @@ TEST(LabFault, ALabRunWithAStallInTheIntersectionAndALagPassesTheChecker) {
 
 // scenarios/faults/lab-campaign.toml on the fleet emulator over twelve
 // streams, with and without fault tolerance: every run passes intman-check
-// with the lab's options. Before the fixes of docs/design.md §17.4 (the
-// provisional horizon under a lead, re-planning on-plan robots from their
-// plans, closed stretches padded by b) and of §12 (closed zones judged b
-// inside, event times under a robot's own fault) some of these runs failed.
+// with the lab's options. Some of these runs failed before the fixes of
+// docs/design.md §17.4 (the provisional horizon under a lead, re-planning
+// on-plan robots from their plans, closed stretches padded by b) and of
+// docs/design.md §12 (closed zones judged b inside, event times under a
+// robot's own fault).
 TEST(LabFault, TheLabCampaignPassesTheCheckerOnEveryStream) {
   const auto dir = FreshTempDir("campaign");
   const std::string faults = (SourceDir() / "scenarios" / "faults" / "lab-campaign.toml").string();
