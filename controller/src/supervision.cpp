@@ -11,6 +11,7 @@ namespace intman {
 namespace {
 
 constexpr double kAtRest_mps = 1e-6;
+constexpr double kRounding_m = 1e-9;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 bool Contains(const std::vector<int>& ids, int id) {
@@ -46,6 +47,8 @@ Supervision IntersectionController::Supervise(double t, const std::map<int, Robo
         !WouldReverse(s, planned, FollowedFrom(r, t).AccelAt(t), ft.sample_period_s))
       continue;
     out.off_plan.push_back(id);
+    r.found_off_plan_s = t;
+    r.found_off_plan_x = s.x;
     Hold(r, t, s, out);
     changed.push_back(id);
   }
@@ -211,12 +214,17 @@ bool IntersectionController::TryExit(RobotRecord& r, double t, RobotState s) {
 }
 
 // When the robot's executed plans (its history) first took its front beyond
-// x (or to it), if they did.
+// x (or to it), if they did; not before the world last saw it short of x
+// when it was found off its plan (the plans it had not followed went on).
 std::optional<double> IntersectionController::ExecutedReach(const RobotRecord& r, double x,
                                                             bool strictly, double t) const {
+  const bool short_of_x = strictly ? r.found_off_plan_x <= x : r.found_off_plan_x < x;
+  const double after = short_of_x ? r.found_off_plan_s : -kInfinity;
+  // Beyond x by more than rounding: a hold plan may come to rest 1e-12 m past
+  // the stop line, which is no entry (trajectories.csv shows it at 0).
   const auto reach = [&](const Trajectory& seg, double until) -> std::optional<double> {
-    const auto at = strictly ? seg.FirstTimeBeyond(x) : seg.FirstTimeAtOrBeyond(x);
-    if (at && *at <= until + 1e-9) return at;
+    const auto at = strictly ? seg.FirstTimeBeyond(x + kRounding_m) : seg.FirstTimeAtOrBeyond(x);
+    if (at && *at <= until + 1e-9 && *at >= after - 1e-9) return at;
     return std::nullopt;
   };
   for (const Trajectory& seg : r.history)

@@ -63,10 +63,11 @@ struct LabBackend::Robot {
   uint16_t sequence = 0;
   // Safety.
   bool held = false;
-  bool stalled = false;  // a stall fault on the ring (StallBody): brakes, then stands
-  double stall_x = 0.0;  // ... at this x of its leg
-  std::string fault;     // why it is held; empty when held because of another
-  int held_by = 0;       // the held robot it is held behind or around
+  bool stalled = false;        // a stall fault on the ring (StallBody): brakes, then stands
+  double stall_x = 0.0;        // ... at this x of its leg
+  bool stall_settled = false;  // at rest, stall_x where it stopped
+  std::string fault;           // why it is held; empty when held because of another
+  int held_by = 0;             // the held robot it is held behind or around
   double v_at_hold = 0.0;
   int crossings = 0;
   double max_tracking_error_m = 0.0;
@@ -514,7 +515,7 @@ void LabBackend::UpdateMerges() {
     for (const auto& op : robots_) {
       const Robot& o = *op;
       const auto zone = MergeZone(o, k);
-      if (!zone) continue;
+      if (!zone || o.stalled) continue;           // a stalled robot takes no merge
       const double distance = zone->first - o.x;  // < 0: in the zone
       const bool exiting = o.lane == k;
       const double v = std::max(o.v_cmd, config_.ring_speed_mps);
@@ -584,6 +585,11 @@ std::vector<double> LabBackend::CommandProfile(Robot& r, const PlanTable& plans,
       if (t <= now + step_s_ + 1e-9) v_next_step = v;
       t_prev = t;
       X.push_back(r.X(circuit_, x));
+    }
+    // At rest, where the mocap saw it stop (never commanded back from there).
+    if (r.v_cmd == 0.0 && !r.stall_settled) {
+      r.stall_x = std::max(r.stall_x, r.x);
+      r.stall_settled = true;
     }
     r.v_cmd = v_next_step;
     return X;
@@ -750,7 +756,10 @@ bool LabBackend::StallBody(int body, bool stalled) {
     r->stalled = false;
     return true;
   }
+  if (r->stalled) return false;  // stalled already: the next stall waits for this one's end
   if (r->stage != Stage::kRing && r->stage != Stage::kHolding) return false;
+  for (const auto& [lane, holder] : merge_holder_)
+    if (holder == body) return false;  // about to take a merge: it would close an exit
   const double x_stop = r->x + r->v_cmd * r->v_cmd / (2.0 * -params_.umin_mps2);
   for (int k : circuit_.lanes()) {
     const auto zone = MergeZone(*r, k);
@@ -760,6 +769,7 @@ bool LabBackend::StallBody(int body, bool stalled) {
   }
   r->stalled = true;
   r->stall_x = x_stop;
+  r->stall_settled = false;
   Log(fmt::format(R"({{"t":{:.4f},"event":"stall","lab_robot":{},"x":{:.4f}}})", RunTime(), body,
                   r->x));
   return true;

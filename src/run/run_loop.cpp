@@ -48,9 +48,12 @@ std::vector<ClosedStretch> ClosedStretches(const std::vector<ClosureNotice>& not
     for (const LaneStretch& s : n.region) {
       const bool zone = s.from_m == 0.0 && s.to_m == geometry.lane(s.lane).intersection_length_m;
       const double pad = zone ? 0.0 : tracking_bound_m;
-      // A stretch of the approach stays one (a stop line, not a zone's wait).
+      // A stretch of the approach stays one (a stop line, not a zone's wait),
+      // and one past the stop line x = 0 starts no earlier than it: a robot
+      // waiting there is before it.
       const double to = s.to_m <= 0.0 ? std::min(0.0, s.to_m + pad) : s.to_m + pad;
-      out.push_back({s.lane, s.from_m - pad, to, n.start_s, n.end_s});
+      const double from = s.from_m >= 0.0 ? std::max(0.0, s.from_m - pad) : s.from_m - pad;
+      out.push_back({s.lane, from, to, n.start_s, n.end_s});
     }
   return out;
 }

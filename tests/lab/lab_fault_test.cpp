@@ -101,7 +101,9 @@ TEST(LabFault, AStalledLabRobotBrakesAtItsBoundIsHeldThereAndMovesOnAfter) {
 TEST(LabFault, ALabRobotStalledOnTheRingStandsThereTheRobotsBehindItWaitAndItMovesOnAfter) {
   const auto dir = FreshTempDir("ring");
   std::ofstream(dir / "faults.toml")
-      << "[[faults]]\nkind = \"stall\"\nlab_robot = 2\nat_s = 1\nduration_s = 40\n";
+      << "[[faults]]\nkind = \"stall\"\nlab_robot = 2\nat_s = 1\nduration_s = 40\n"
+      // A second stall of a robot stalled already begins when the first ends.
+      << "[[faults]]\nkind = \"stall\"\nlab_robot = 2\nat_s = 10\nduration_s = 0.5\n";
   const auto run = dir / "run";
   const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
                             (SourceDir() / "lab" / "emulator.toml").string() +
@@ -109,12 +111,14 @@ TEST(LabFault, ALabRobotStalledOnTheRingStandsThereTheRobotsBehindItWaitAndItMov
                             (dir / "faults.toml").string() + " --out " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto faults = Rows(run / "faults.csv");
-  ASSERT_EQ(faults.size(), 1u);
+  ASSERT_EQ(faults.size(), 2u);
   ASSERT_EQ(faults[0].size(), 19u);
   EXPECT_EQ(faults[0][2], "") << "a stall on the ring is of no robot of the controller";
   EXPECT_EQ(faults[0][18], "2");
   EXPECT_EQ(std::stod(faults[0][5]), 1.0);
   EXPECT_EQ(std::stod(faults[0][6]), 41.0);
+  EXPECT_EQ(std::stod(faults[1][5]), 41.0);
+  EXPECT_EQ(std::stod(faults[1][6]), 41.5);
   // world_poses.csv: t, robot (the lab robot), pos_x, pos_y, angle, length,
   // width, lane, x (on its leg), held.
   std::map<std::string, std::map<int, std::vector<double>>> at;  // t -> robot -> row

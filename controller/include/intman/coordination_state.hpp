@@ -3,6 +3,7 @@
 // record of each robot, and the tally of its trajectory solves. Shared by
 // IntersectionController (which owns them) and SequentialOptimizer (which
 // reads them).
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -61,6 +62,10 @@ struct RobotRecord {
   // entry it was scheduled for when it was (none: it was not coordinated).
   bool reacted = false;
   std::optional<double> scheduled_entry;
+  // The last time it was found off its plan, and where the world saw its
+  // front then: its executed plans had it farther on than it was.
+  double found_off_plan_s = -std::numeric_limits<double>::infinity();
+  double found_off_plan_x = -std::numeric_limits<double>::infinity();
   // State at any time t >= t_arrival from the executed plans (constant-speed
   // extension past the last one).
   RobotState StateAt(double t) const;

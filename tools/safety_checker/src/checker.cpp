@@ -558,8 +558,11 @@ class Checker {
     int mismatched_lane = 0;
     double mismatch_t = 0.0;
     std::optional<double> first_inside, first_out, first_coordinated, last_provisional;
-    // Measured states under the robot's own stall or lag: by its plan alone.
-    std::optional<double> planned_inside, planned_out;
+    // Measured states (the lab) under the robot's own stall or lag tell no
+    // event time: where an event is first seen after (or only during) such
+    // rows, it happened in [window start, first seen].
+    std::optional<double> fault_rows_from;  // the first of the current such rows
+    std::optional<double> inside_window, out_window;
     // A run with faults: the reaction may make a coordinated robot
     // provisional again; t_coord is then its last coordination.
     bool reprovisioned = false;
@@ -595,17 +598,20 @@ class Checker {
     const double slack = dt_ + Scaled(tol_, last.t);
     CheckCoordinationTime(r, trace, last, slack);
     if (!lane) return;
-    // Under its own fault either is the time of the event: its plan went on
-    // without it until the fault was found.
-    const auto either = [&](const std::optional<double>& sampled,
-                            const std::optional<double>& planned,
-                            const std::optional<double>& recorded) {
-      if (planned && recorded && std::fabs(*planned - *recorded) <= slack) return planned;
+    // An event first seen right after rows that cannot show it, or not seen
+    // by rows that end so: any time from the first of those rows on is its time.
+    const auto within = [&](const std::optional<double>& sampled,
+                            const std::optional<double>& window,
+                            const std::optional<double>& recorded) -> std::optional<double> {
+      const std::optional<double> from = sampled ? window : trace.fault_rows_from;
+      const double to = sampled ? *sampled : last.t;
+      if (from && recorded && *recorded >= *from - slack && *recorded <= to + slack)
+        return recorded;
       return sampled;
     };
-    CheckEvent(r, "t_enter", r.t_enter, either(trace.first_inside, trace.planned_inside, r.t_enter),
+    CheckEvent(r, "t_enter", r.t_enter, within(trace.first_inside, trace.inside_window, r.t_enter),
                "x > 0", last.t, slack);
-    CheckEvent(r, "t_exit", r.t_exit, either(trace.first_out, trace.planned_out, r.t_exit),
+    CheckEvent(r, "t_exit", r.t_exit, within(trace.first_out, trace.out_window, r.t_exit),
                "x >= w + L", last.t, slack);
     CheckRowsReachTheEnd(r, *lane, last);
   }
@@ -689,19 +695,25 @@ class Checker {
   void TraceEvents(const Robot& r, const Lane* lane, const Row& row, RobotTrace& trace) const {
     if (!lane) return;
     // A world that reports measured states (the lab): the plan's x, which the
-    // robot tracks within b (its measured x is noisy). Under its own stall or
-    // lag the plan goes on without it until the fault is found, then starts
-    // again from where it is: it is in when both say so.
+    // robot tracks within b (its measured x is noisy by millimetres). Under
+    // its own stall or lag neither says when it entered or left: its plan goes
+    // on without it until the fault is found, then starts again from where it
+    // is, and its measured x is noise at a stop line.
     const bool measured_x = !report_.options.check_dynamics && !std::isnan(row.x_plan);
-    const double x = !measured_x               ? row.x
-                     : UnderFault(r.id, row.t) ? std::min(row.x, row.x_plan)
-                                               : row.x_plan;
-    if (!trace.first_inside && x > 0.0) trace.first_inside = row.t;
-    if (!trace.first_out && x >= lane->intersection + r.length) trace.first_out = row.t;
-    if (!measured_x) return;
-    if (!trace.planned_inside && row.x_plan > 0.0) trace.planned_inside = row.t;
-    if (!trace.planned_out && row.x_plan >= lane->intersection + r.length)
-      trace.planned_out = row.t;
+    if (measured_x && UnderFault(r.id, row.t)) {
+      if (!trace.fault_rows_from) trace.fault_rows_from = row.t;
+      return;
+    }
+    const double x = measured_x ? row.x_plan : row.x;
+    if (!trace.first_inside && x > 0.0) {
+      trace.first_inside = row.t;
+      trace.inside_window = trace.fault_rows_from;
+    }
+    if (!trace.first_out && x >= lane->intersection + r.length) {
+      trace.first_out = row.t;
+      trace.out_window = trace.fault_rows_from;
+    }
+    trace.fault_rows_from.reset();
   }
 
   // A run with faults goes through a provisional phase again once a fault
@@ -1057,8 +1069,12 @@ class Checker {
 
   // The closures and every robot out of the RoI at the end (docs/design.md §12).
   void Faults() {
-    const detail::RunFrame frame{dt_, last_observable_, brake_, tol_,
-                                 report_.options.zone_margin_m};
+    const detail::RunFrame frame{dt_,
+                                 last_observable_,
+                                 brake_,
+                                 tol_,
+                                 report_.options.zone_margin_m,
+                                 report_.options.check_dynamics};
     faults_->CheckAfterRun(
         data_, frame,
         [this](Kind kind, double t, std::int64_t robot, std::int64_t other, double amount,

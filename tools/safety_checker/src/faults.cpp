@@ -178,8 +178,13 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
       }
       if (!first) continue;
       const Row* known = closure.t_known ? FirstRowFrom(data, r, *closure.t_known, tol) : nullptr;
+      // Measured rows (the lab): where its plan had it, which it tracks within
+      // b; its measured x is noisy (at rest at a stop line, millimetres past it).
+      const double x_known = !known                                              ? kNaN
+                             : std::isnan(known->x_plan) || frame.judge_dynamics ? known->x
+                                                                                 : known->x_plan;
       const double v = known ? std::max(known->v, 0.0) : 0.0;
-      const double stop = known ? known->x + v * v / (2.0 * frame.brake) : kNaN;
+      const double stop = known ? x_known + v * v / (2.0 * frame.brake) : kNaN;
       // A robot its own stall or lag holds in the stretch did not enter it:
       // that fault put it there, not a plan (outside the design).
       const bool own_fault =
@@ -188,7 +193,7 @@ void FaultLedger::CheckClosure(const RunData& data, const RunFrame& frame, std::
                    *f.t_begin <= first->t + tol && (!f.t_end || first->t < *f.t_end - tol);
           });
       const bool could_stop =
-          !own_fault && known && known->x <= closed.from + tol && stop <= closed.from + tol;
+          !own_fault && known && x_known <= closed.from + tol && stop <= closed.from + tol;
       const std::string what = fmt::format(
           "robot {} (lane {}) in closed stretch {}:{}:{} at t = {} (x = {}, L = {}), {} m deep",
           robot.id, robot.lane_name, s.lane_name, s.from, s.to, first->t, first->x, robot.length,

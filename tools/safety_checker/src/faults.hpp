@@ -22,6 +22,7 @@ struct RunFrame {
   double brake = 2.0;                     // |umin| [m/s^2]
   double tol = 1e-9;
   double zone_margin = 0.0;
+  bool judge_dynamics = true;  // false: the rows are measured (--no-dynamics)
 };
 
 // The faults of faults.csv in report.faults, and the attribution of the
