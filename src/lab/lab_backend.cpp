@@ -472,7 +472,11 @@ double LabBackend::BodiesAhead(const Robot& r) const {
     const double h = front.heading_deg * std::numbers::pi / 180.0;
     const Point2 centre{front.x_m - 0.5 * params_.length_m * std::sin(h),
                         front.y_m - 0.5 * params_.length_m * std::cos(h)};
-    const LanePathShape::Projection p = leg.Project(centre);
+    LanePathShape::Projection p = leg.Project(centre);
+    // A leg back to its own lane ends where it began: a body at that entry
+    // projects onto the leg's start, behind the robot, yet stands ahead.
+    if (r.next_lane == r.lane && p.x < r.x - 0.01)
+      p.x += circuit_.LegEnd(r.lane, r.next_lane) - circuit_.RoiStart(r.lane);
     if (p.distance_m < kOnPath && p.x > r.x - 0.01 && p.x - r.x < kLookAhead)
       s = std::min(s, p.x - 0.5 * params_.length_m - config_.ring_gap_m);
   }
