@@ -38,15 +38,30 @@ std::vector<std::vector<std::string>> Rows(const std::filesystem::path& csv) {
   return rows;
 }
 
+// `intman run` of the lab scenario on the fleet emulator in lock step
+// (lab/emulator.toml), from t = 0, quiet, with `options`.
+testing::CommandResult RunOnEmulator(const std::string& options) {
+  return RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
+                    (SourceDir() / "lab" / "emulator.toml").string() + " --warmup 0 --quiet " +
+                    options);
+}
+
+// intman-check with the lab's options: measured states, zones judged b
+// inside their padding, tracking within b, poses to 5 mm.
+testing::CommandResult CheckLabRun(const std::filesystem::path& run) {
+  return RunCommand(testing::CheckerExe() +
+                    " --no-dynamics --zone-margin 0.075 --max-tracking-error 0.075"
+                    " --pose-tol 0.005 " +
+                    run.string());
+}
+
 TEST(LabFault, AStalledLabRobotBrakesAtItsBoundIsHeldThereAndMovesOnAfter) {
   const auto dir = FreshTempDir("stall");
   std::ofstream(dir / "faults.toml")
       << "[[faults]]\nkind = \"stall\"\nlane = 1\nnth = 1\nat_m = -0.3\nduration_s = 3\n";
   const auto run = dir / "run";
-  const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                            (SourceDir() / "lab" / "emulator.toml").string() +
-                            " --duration 30 --warmup 0 --quiet --faults " +
-                            (dir / "faults.toml").string() + " --out " + run.string());
+  const auto r = RunOnEmulator("--duration 30 --faults " + (dir / "faults.toml").string() +
+                               " --out " + run.string());
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
   const auto faults = Rows(run / "faults.csv");
   ASSERT_EQ(faults.size(), 1u);
@@ -105,10 +120,8 @@ TEST(LabFault, ALabRobotStalledOnTheRingStandsThereTheRobotsBehindItWaitAndItMov
       // A second stall of a robot stalled already begins when the first ends.
       << "[[faults]]\nkind = \"stall\"\nlab_robot = 2\nat_s = 10\nduration_s = 0.5\n";
   const auto run = dir / "run";
-  const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                            (SourceDir() / "lab" / "emulator.toml").string() +
-                            " --duration 80 --warmup 0 --quiet --faults " +
-                            (dir / "faults.toml").string() + " --out " + run.string());
+  const auto r = RunOnEmulator("--duration 80 --faults " + (dir / "faults.toml").string() +
+                               " --out " + run.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto faults = Rows(run / "faults.csv");
   ASSERT_EQ(faults.size(), 2u);
@@ -147,10 +160,7 @@ TEST(LabFault, ALabRobotStalledOnTheRingStandsThereTheRobotsBehindItWaitAndItMov
   EXPECT_GT(stood, 700);  // 39 s of 50 ms steps
   EXPECT_LT(closest, 0.4) << "no robot came round behind it";
   EXPECT_GT(after, x_stood + 0.3) << "it did not go on after its stall";
-  const auto check = RunCommand(testing::CheckerExe() +
-                                " --no-dynamics --zone-margin 0.075 --max-tracking-error 0.075"
-                                " --pose-tol 0.005 " +
-                                run.string());
+  const auto check = CheckLabRun(run);
   EXPECT_EQ(check.exit_code, 0) << check.output;
 }
 
@@ -160,11 +170,8 @@ TEST(LabFault, ALabRobotThatIsNotThereIsRefusedInOneLine) {
   const auto dir = FreshTempDir("refused");
   std::ofstream(dir / "nine.toml")
       << "[[faults]]\nkind = \"stall\"\nlab_robot = 9\nat_s = 1\nduration_s = 4\n";
-  const std::string lab = " --scenario lab --backend lab --lab-config " +
-                          (SourceDir() / "lab" / "emulator.toml").string();
-  const auto nine =
-      RunCommand(IntmanExe() + " run" + lab + " --duration 10 --warmup 0 --quiet --faults " +
-                 (dir / "nine.toml").string() + " --out " + (dir / "a").string());
+  const auto nine = RunOnEmulator("--duration 10 --faults " + (dir / "nine.toml").string() +
+                                  " --out " + (dir / "a").string());
   EXPECT_EQ(nine.exit_code, 2) << nine.output;
   EXPECT_NE(nine.output.find("faults[0].lab_robot: no robot 9 in the lab configuration"),
             std::string::npos)
@@ -196,18 +203,13 @@ TEST(LabFault, ALabRunWithAStallInTheIntersectionAndALagPassesTheChecker) {
       << "fraction = 0.5\n";
   for (const std::string tolerant : {"", " --fault-tolerant"}) {
     const auto run = dir / ("run" + std::to_string(tolerant.size()));
-    const auto r = RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                              (SourceDir() / "lab" / "emulator.toml").string() +
-                              " --duration 40 --warmup 0 --quiet --faults " +
-                              (dir / "faults.toml").string() + tolerant + " --out " + run.string());
+    const auto r = RunOnEmulator("--duration 40 --faults " + (dir / "faults.toml").string() +
+                                 tolerant + " --out " + run.string());
     ASSERT_EQ(r.exit_code, 0) << tolerant << "\n" << r.output;
     const auto faults = Rows(run / "faults.csv");
     ASSERT_EQ(faults.size(), 2u);
     for (const auto& f : faults) EXPECT_FALSE(f[11].empty()) << "fault " << f[0] << " not detected";
-    const auto check = RunCommand(testing::CheckerExe() +
-                                  " --no-dynamics --zone-margin 0.075 --max-tracking-error 0.075"
-                                  " --pose-tol 0.005 " +
-                                  run.string());
+    const auto check = CheckLabRun(run);
     EXPECT_EQ(check.exit_code, 0) << tolerant << "\n" << check.output;
   }
 }
@@ -226,16 +228,10 @@ TEST(LabFault, TheLabCampaignPassesTheCheckerOnEveryStream) {
   for (int seed = 1; seed <= 12; ++seed)
     for (const std::string tolerant : {"", " --fault-tolerant"}) {
       const auto run = dir / ("s" + std::to_string(seed) + (tolerant.empty() ? "" : "ft"));
-      const auto r =
-          RunCommand(IntmanExe() + " run --scenario lab --backend lab --lab-config " +
-                     (SourceDir() / "lab" / "emulator.toml").string() +
-                     " --duration 120 --warmup 0 --quiet --seed " + std::to_string(seed) +
-                     " --faults " + faults + tolerant + " --out " + run.string());
+      const auto r = RunOnEmulator("--duration 120 --seed " + std::to_string(seed) + " --faults " +
+                                   faults + tolerant + " --out " + run.string());
       ASSERT_EQ(r.exit_code, 0) << run << "\n" << r.output;
-      const auto check = RunCommand(testing::CheckerExe() +
-                                    " --no-dynamics --zone-margin 0.075 --max-tracking-error"
-                                    " 0.075 --pose-tol 0.005 " +
-                                    run.string());
+      const auto check = CheckLabRun(run);
       EXPECT_EQ(check.exit_code, 0) << run << "\n" << check.output;
       EXPECT_GE(Rows(run / "faults.csv").size(), 7u) << run;
       ++runs;
