@@ -415,16 +415,17 @@ void WaitAll(const std::vector<EnvStream*>& streams) {
   {
     const py::gil_scoped_release release;
     const auto wait = [&](Episode& e) {
-      while (!e.Ready()) {
-        e.WaitFor(std::chrono::milliseconds(20));
-        if (e.Ready()) break;
+      // Signals are checked every 5 ms and once more when the worker hands
+      // over: a Ctrl-C during a step of any length is raised here.
+      for (;;) {
+        e.WaitFor(std::chrono::milliseconds(5));
         const py::gil_scoped_acquire gil;
         if (PyErr_CheckSignals() != 0) {
           PyErr_Fetch(&type, &value, &trace);
           return false;
         }
+        if (e.Ready()) return true;
       }
-      return true;
     };
     for (EnvStream* s : streams)
       if (!wait(s->episode())) break;

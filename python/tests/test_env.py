@@ -219,13 +219,15 @@ def test_close_reset_and_destruction_mid_episode_end_the_worker():
 
 def test_ctrl_c_interrupts_a_step():
     # Steps of a long stream until SIGINT: KeyboardInterrupt, raised from the
-    # wait for the worker (most of a step's time: 0.05 s with these long
-    # plans), which then ends.
+    # wait for the worker (most of a step's time: 0.02 to 0.08 s with these
+    # long plans), which then ends. A signal that lands between two steps is
+    # raised by Python (the episode goes on), so it is tried until one lands
+    # in a wait: up to 20 times (each lands there with a chance of about 0.9).
     sc = intman.Scenario.load("sim-2")
     sc.update(plan_step_s=0.1, horizon_s=600.0)
     env = intman.CrossingOrderEnv(sc, rate=0.5, duration_s=3000.0)
     in_wait = 0
-    for _ in range(5):
+    for _ in range(20):
         env.reset(seed=1)
         pid = os.getpid()
         timer = threading.Timer(0.2, lambda: os.kill(pid, signal.SIGINT))
