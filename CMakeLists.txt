@@ -152,7 +152,7 @@ target_include_directories(intman_render SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 add_executable(intman src/cli/main.cpp src/cli/scenario_command.cpp src/cli/render_command.cpp
   src/cli/compare_command.cpp src/cli/optgap_command.cpp src/cli/mocap_command.cpp
-  src/cli/capacity_command.cpp)
+  src/cli/capacity_command.cpp src/cli/network_command.cpp)
 target_include_directories(intman PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(intman PRIVATE intman_app intman_compare intman_render intman_mocap CLI11::CLI11)
 target_compile_options(intman PRIVATE ${INTMAN_WARNINGS})

@@ -37,3 +37,25 @@ intman_add_network(warehouse)
 intman_add_network(lab)
 # The warehouse with 40 m approaches: long queues, for the |V_p| scaling benchmark.
 intman_add_network(warehouse_long)
+
+# Warehouse grids of the paper's junction (docs/design.md §18.1), made by
+# `intman network grid` (netgenerate lays them out) at build time, not
+# committed: ${CMAKE_CURRENT_BINARY_DIR}/<name>/<name>.net.xml and its plain
+# sources, built by the target intman_grid_networks (after intman itself).
+add_custom_target(intman_grid_networks ALL)
+function(intman_add_grid_network name)
+  set(output_dir ${CMAKE_CURRENT_BINARY_DIR}/${name})
+  set(output ${output_dir}/${name}.net.xml)
+  add_custom_command(
+    OUTPUT ${output}
+    COMMAND ${INTMAN_NETCONVERT_ENV} $<TARGET_FILE:intman> network grid ${ARGN} --out ${output_dir} --quiet
+    DEPENDS intman
+    COMMENT "intman network grid: ${name}"
+    VERBATIM)
+  add_custom_target(intman_grid_network_${name} DEPENDS ${output})
+  add_dependencies(intman_grid_networks intman_grid_network_${name})
+endfunction()
+
+# The 3 x 3 warehouse grid: links of 14 m (the paper's 7 m exit and 7 m
+# approach end to end), boundary roads of 7 m.
+intman_add_grid_network(grid3x3 --columns 3 --rows 3 --link-length 14 --boundary-length 7)

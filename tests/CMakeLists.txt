@@ -46,7 +46,8 @@ foreach(test_src ${INTMAN_TESTS})
   add_executable(${test_name} ${test_src})
   target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT
     ${INTMAN_TESTS_LINK_${test_folder}})
-  add_dependencies(${test_name} intman intman-check intman-fleet intman_networks)
+  add_dependencies(${test_name} intman intman-check intman-fleet intman_networks
+    intman_grid_networks)
   gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
   if(test_folder STREQUAL "training")
     intman_use_openblas(${test_name})  # training/CMakeLists.txt

@@ -8,6 +8,7 @@
 //   intman optgap    bestseq against combined optimization (paper Table 2, Fig. 5)
 //   intman capacity  the capacity bound of a junction and its robots
 //   intman mocap dump  the NatNet messages of a packet capture as JSON lines
+//   intman network grid  a warehouse grid of the paper's junction (SUMO network)
 // Bad input is reported as one line "intman: error: ..." with exit status 2.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -26,6 +27,7 @@
 #include "cli/capacity_command.hpp"
 #include "cli/compare_command.hpp"
 #include "cli/mocap_command.hpp"
+#include "cli/network_command.hpp"
 #include "cli/optgap_command.hpp"
 #include "cli/render_command.hpp"
 #include "cli/scenario_command.hpp"
@@ -674,6 +676,7 @@ int Main(int argc, char** argv) {
   const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
   const CapacityCommand capacity_cmd = AddCapacityCommand(app);
   const MocapCommand mocap_cmd = AddMocapCommand(app);
+  const NetworkCommand network_cmd = AddNetworkCommand(app);
 
   if (RefusedUnknownCommand(app, argc, argv)) return 2;
   try {
@@ -692,7 +695,7 @@ int Main(int argc, char** argv) {
   // what they staged (run does so itself; compare and optgap install their
   // own handlers, which also end their workers; mocap dump writes only to
   // stdout and ends at an interrupt as any program does).
-  if (*replay || *scenario_cmd.app || *render_cmd.app) {
+  if (*replay || *scenario_cmd.app || *render_cmd.app || *network_cmd.app) {
     std::signal(SIGINT, OnInterrupt);
     std::signal(SIGTERM, OnInterrupt);
   }
@@ -703,6 +706,7 @@ int Main(int argc, char** argv) {
   if (*optgap_cmd.app) return optgap_cmd.run();
   if (*capacity_cmd.app) return capacity_cmd.run();
   if (*mocap_cmd.app) return mocap_cmd.run();
+  if (*network_cmd.app) return network_cmd.run();
   return Run(o.Config(), worlds);
 }
 

@@ -67,9 +67,12 @@ std::string ResolveNetworkPath(const std::string& network) {
   if (network.empty() || network[0] != '@') return network;
   const std::string name = network.substr(1);
   for (const auto& dir : SearchDirs("INTMAN_NETWORK_DIR", INTMAN_BUILD_NET_DIR, "networks")) {
-    const auto p = dir / (name + ".net.xml");
-    std::error_code ec;
-    if (fs::is_regular_file(p, ec)) return p.string();
+    // A network of plain XML sources (sumo_net/NAME.net.xml), or one the
+    // build made with its sources beside it (sumo_net/NAME/NAME.net.xml: the grids).
+    for (const auto& p : {dir / (name + ".net.xml"), dir / name / (name + ".net.xml")}) {
+      std::error_code ec;
+      if (fs::is_regular_file(p, ec)) return p.string();
+    }
   }
   ThrowInputError(network, "built-in network not found (was the project built and installed?)");
 }

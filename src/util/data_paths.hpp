@@ -10,8 +10,9 @@ namespace intman {
 // scenario.toml), or a preset name such as "sim-2" or "default"
 // (scenarios/NAME.toml). Throws InputError if none of these.
 std::string ResolveScenarioPath(const std::string& scenario);
-// A network value of a scenario: "@NAME" is the built network NAME.net.xml;
-// anything else is returned unchanged (a file path).
+// A network value of a scenario: "@NAME" is the built network NAME.net.xml
+// (or NAME/NAME.net.xml, a grid the build made); anything else is returned
+// unchanged (a file path).
 std::string ResolveNetworkPath(const std::string& network);
 
 }  // namespace intman

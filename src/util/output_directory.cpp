@@ -151,6 +151,8 @@ std::string_view to_string(OutputKind kind) {
       return "scenario-grid";
     case OutputKind::kOptGap:
       return "optgap";
+    case OutputKind::kNetwork:
+      return "network";
   }
   return "unknown";
 }

@@ -31,6 +31,7 @@ enum class OutputKind {
   kScenario,      // one scenario directory (network, routes, .sumocfg, .toml)
   kScenarioGrid,  // intman scenario generate: scenario directories and a manifest
   kOptGap,        // intman optgap: its instances, table and plot
+  kNetwork,       // intman network grid: a SUMO network and its plain sources
 };
 std::string_view to_string(OutputKind kind);
 

@@ -1,0 +1,38 @@
+#pragma once
+// A warehouse grid of the paper's junction (docs/design.md §18.1): columns x
+// rows junctions of two roads crossing, each road 2 + 2 lanes, every junction
+// the warehouse intersection of §2.4 (lane 0 straight, lane 1 turning left
+// along a straight chord), links of one length between junctions, and a road
+// of the boundary length out to a dead end beyond every junction of the edge.
+// SUMO's netgenerate lays the grid out; the connections are written here;
+// netconvert builds the network.
+#include <filesystem>
+#include <string>
+
+namespace intman {
+
+struct GridNetworkSpec {
+  int columns = 3;                 // junctions along x
+  int rows = 3;                    // junctions along y
+  double link_length_m = 14.0;     // lane length between two junctions: one's exit, the next's
+                                   // approach [m]
+  double boundary_length_m = 7.0;  // lane length from a dead end to the junction beyond [m]
+  double lane_width_m = 0.7;
+  double speed_limit_mps = 1.5;
+};
+
+// Throws InputError naming the field (e.g. "--rows: ...") for a spec out of range.
+void CheckGridNetworkSpec(const GridNetworkSpec& spec);
+
+// netgenerate's junction spacing for the spec: the link plus the junction's
+// width (four lanes) [m].
+double GridSpacing(const GridNetworkSpec& spec);
+
+// Writes NAME.nod.xml, NAME.edg.xml, NAME.con.xml, NAME.netccfg (the plain
+// sources, for SUMO's own tools) and NAME.net.xml into `dir`, which exists. Runs netgenerate and
+// netconvert (from PATH, or SUMO_HOME/bin); throws InputError with the tool's last line if one
+// fails. The same spec gives the same bytes (no date in the files).
+void WriteGridNetwork(const GridNetworkSpec& spec, const std::filesystem::path& dir,
+                      const std::string& name);
+
+}  // namespace intman
