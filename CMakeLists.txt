@@ -36,6 +36,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(fmt REQUIRED)
 find_package(pugixml REQUIRED)
 find_program(NETCONVERT netconvert REQUIRED)
+find_program(NETGENERATE netgenerate REQUIRED)  # intman network grid lays grids out with it
 # SUMO's C++ clients: libsumo (in-process) and libtraci (TraCI), Debian's sumo package.
 find_package(SUMO CONFIG REQUIRED PATHS /usr/share/sumo/cmake)
 find_program(SUMO_BINARY sumo REQUIRED)

@@ -676,7 +676,7 @@ int Main(int argc, char** argv) {
   const OptGapCommand optgap_cmd = AddOptGapCommand(app, worlds);
   const CapacityCommand capacity_cmd = AddCapacityCommand(app);
   const MocapCommand mocap_cmd = AddMocapCommand(app);
-  const NetworkCommand network_cmd = AddNetworkCommand(app);
+  const NetworkCommand network_cmd = AddNetworkCommand(app, &g_interrupted);
 
   if (RefusedUnknownCommand(app, argc, argv)) return 2;
   try {

@@ -2,14 +2,18 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include <fmt/format.h>
 
 #include "network/grid_network.hpp"
 #include "network/network.hpp"
+#include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -21,15 +25,38 @@ struct GridOptions {
   bool quiet = false;
 };
 
-int WriteGrid(const GridOptions& o) {
+// What netconvert built is what was asked for: every junction the paper's
+// (§2.4), with links and boundary roads of the spec's lengths (SUMO rounds to
+// millimetres and keeps lanes at least 0.1 m long).
+void CheckBuilt(const Network& network, const GridNetworkSpec& spec) {
+  const size_t junctions = static_cast<size_t>(spec.columns) * static_cast<size_t>(spec.rows);
+  if (network.junctions.size() != junctions)
+    throw std::runtime_error(
+        fmt::format("netconvert built {} junctions, not {}", network.junctions.size(), junctions));
+  for (const SumoIntersection& j : network.junctions)
+    for (const SumoLanePath& p : j.paths) {
+      const bool chained = network.Entered(EdgeOfSumoLane(p.outgoing_lane)) != nullptr;
+      const double asked = chained ? spec.link_length_m : spec.boundary_length_m;
+      if (std::abs(p.exit_length_m - asked) > 2e-3)
+        throw InputError(fmt::format(
+            "{}: netconvert built lane '{}' {:.3f} m long, not the {} m asked for (SUMO keeps "
+            "lanes at least 0.1 m long)",
+            chained ? "--link-length" : "--boundary-length", p.outgoing_lane, p.exit_length_m,
+            asked));
+    }
+}
+
+int WriteGrid(const GridOptions& o, const volatile std::sig_atomic_t* interrupted) {
   CheckGridNetworkSpec(o.spec);
   OutputDirectory out(o.out, OutputKind::kNetwork);
   const std::string name = out.target().filename().string();
-  WriteGridNetwork(o.spec, out.File(""), name);
+  CheckGridNetworkName(name);
+  WriteGridNetwork(o.spec, out.File(""), name, interrupted);
   // What the run will load: every junction managed, the paper's (§2.4).
-  NetworkOptions load;
-  load.several_junctions = true;
-  const Network network = LoadNetwork(out.File(name + ".net.xml").string(), load);
+  const Network network =
+      LoadNetwork(out.File(name + ".net.xml").string(), {.several_junctions = true});
+  CheckBuilt(network, o.spec);
+  ThrowIfInterrupted(interrupted);
   out.Commit();
   if (!o.quiet)
     std::cout << fmt::format(
@@ -41,7 +68,7 @@ int WriteGrid(const GridOptions& o) {
 
 }  // namespace
 
-NetworkCommand AddNetworkCommand(CLI::App& app) {
+NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t* interrupted) {
   CLI::App* c = app.add_subcommand("network", "Make SUMO networks of several junctions");
   c->require_subcommand(1);
   auto o = std::make_shared<GridOptions>();
@@ -65,7 +92,7 @@ NetworkCommand AddNetworkCommand(CLI::App& app) {
   grid->add_option("--out", o->out, "Directory to write (an earlier network there is replaced)")
       ->required();
   grid->add_flag("--quiet", o->quiet, "No summary line");
-  return {c, [o] { return WriteGrid(*o); }};
+  return {c, [o, interrupted] { return WriteGrid(*o, interrupted); }};
 }
 
 }  // namespace intman

@@ -1,6 +1,7 @@
 #pragma once
 // `intman network grid`: writes a warehouse grid of the paper's junction
 // (docs/design.md §18.1) as a SUMO network with its plain sources.
+#include <csignal>
 #include <functional>
 
 namespace CLI {
@@ -13,6 +14,7 @@ struct NetworkCommand {
   CLI::App* app;             // the `network` subcommand: true once parsed
   std::function<int()> run;  // runs the parsed subcommand; returns the exit status
 };
-NetworkCommand AddNetworkCommand(CLI::App& app);
+// `interrupted` (set by the signal handler) is polled between SUMO's tools.
+NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t* interrupted);
 
 }  // namespace intman

@@ -4,13 +4,18 @@
 
 #include <pugixml.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <csignal>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <vector>
 
 #include "util/input_error.hpp"
+#include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
 #include "util/subprocess.hpp"
 
@@ -30,19 +35,25 @@ struct GridEdge {
 };
 
 void CheckRange(const char* field, double value, double low, double high, const char* unit) {
-  if (!(value > low && value <= high && std::isfinite(value)))
+  if (!(value >= low && value <= high && std::isfinite(value)))
     throw InputError(
-        fmt::format("{}: must be in ({}, {}] {}, got {}", field, low, high, unit, value));
+        fmt::format("{}: must be in [{}, {}] {}, got {}", field, low, high, unit, value));
 }
 
-void RunTool(const std::vector<std::string>& argv, const fs::path& log) {
-  const int status = RunProgram(argv, log);
-  if (status == 127 && !fs::exists(log))
-    throw InputError(fmt::format("{}: cannot be started (is SUMO installed?)", argv[0]));
-  if (status != 0) {
-    const std::string last = LastLineOf(log);
-    throw InputError(
-        fmt::format("{} failed (exit {}){}{}", argv[0], status, last.empty() ? "" : ": ", last));
+// Runs one of SUMO's tools in `dir`; an interrupt that ended it ends the command.
+void RunTool(const std::vector<std::string>& argv, const fs::path& dir, const std::string& log,
+             const volatile std::sig_atomic_t* interrupted) {
+  const ProgramEnd end = RunProgram(argv, dir, log, interrupted);
+  ThrowIfInterrupted(interrupted);
+  if (end.spawn_errno != 0)
+    throw InputError(fmt::format("{}: cannot be started: {} (is SUMO installed?)", argv[0],
+                                 std::strerror(end.spawn_errno)));
+  if (end.signal == SIGINT || end.signal == SIGTERM) throw Interrupted(end.signal);
+  if (!end.ok()) {
+    const std::string said = ErrorLineOf(dir / log);
+    throw InputError(fmt::format("{} failed ({} {}){}{}", argv[0], end.signal ? "signal" : "exit",
+                                 end.signal ? end.signal : end.exit_code, said.empty() ? "" : ": ",
+                                 said));
   }
 }
 
@@ -174,9 +185,10 @@ void DropHeader(const fs::path& file, const std::string& name) {
   std::string xml = text.str();
   const size_t begin = xml.find("<!-- generated on ");
   const size_t end = begin == std::string::npos ? begin : xml.find("-->", begin);
-  if (end != std::string::npos)
-    xml.replace(begin, end + 3 - begin,
-                fmt::format("<!-- built by netconvert from {}.netccfg -->", name));
+  if (end == std::string::npos)
+    throw std::runtime_error(file.string() + ": no netconvert header to replace");
+  xml.replace(begin, end + 3 - begin,
+              fmt::format("<!-- built by netconvert from {}.netccfg -->", name));
   WriteTextFile(file, xml);
 }
 
@@ -187,20 +199,35 @@ void CheckGridNetworkSpec(const GridNetworkSpec& spec) {
     throw InputError(fmt::format("--columns: must be 1 ... 100 junctions, got {}", spec.columns));
   if (spec.rows < 1 || spec.rows > 100)
     throw InputError(fmt::format("--rows: must be 1 ... 100 junctions, got {}", spec.rows));
-  CheckRange("--link-length", spec.link_length_m, 0.0, 10000.0, "m");
-  CheckRange("--boundary-length", spec.boundary_length_m, 0.0, 10000.0, "m");
-  CheckRange("--lane-width", spec.lane_width_m, 0.0, 10.0, "m");
-  CheckRange("--speed-limit", spec.speed_limit_mps, 0.0, 50.0, "m/s");
+  // SUMO keeps a lane at least 0.1 m long, and the files hold millimetres.
+  CheckRange("--link-length", spec.link_length_m, 0.1, 10000.0, "m");
+  CheckRange("--boundary-length", spec.boundary_length_m, 0.1, 10000.0, "m");
+  CheckRange("--lane-width", spec.lane_width_m, 0.05, 10.0, "m");
+  CheckRange("--speed-limit", spec.speed_limit_mps, 0.01, 50.0, "m/s");
+}
+
+void CheckGridNetworkName(const std::string& name) {
+  const bool plain =
+      !name.empty() && name.find("--") == std::string::npos && name[0] != '-' && name[0] != '.' &&
+      std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+      });
+  if (!plain)
+    throw InputError(fmt::format(
+        "--out: the directory's name '{}' names the network's files: letters, digits, '.', '_' "
+        "and '-' only (not first, and no '--')",
+        name));
 }
 
 double GridSpacing(const GridNetworkSpec& spec) {
   return spec.link_length_m + 4 * spec.lane_width_m;
 }
 
-void WriteGridNetwork(const GridNetworkSpec& spec, const fs::path& dir, const std::string& name) {
+void WriteGridNetwork(const GridNetworkSpec& spec, const fs::path& dir, const std::string& name,
+                      const volatile std::sig_atomic_t* interrupted) {
   CheckGridNetworkSpec(spec);
-  const fs::path work = dir / ".netgenerate";
-  fs::create_directories(work);
+  CheckGridNetworkName(name);
+  fs::create_directories(dir / ".netgenerate");
   const double w = spec.lane_width_m;
   RunTool({"netgenerate",
            "--grid",
@@ -220,23 +247,22 @@ void WriteGridNetwork(const GridNetworkSpec& spec, const fs::path& dir, const st
            "--xml-validation",
            "never",
            "--plain-output-prefix",
-           (work / "g").string(),
+           ".netgenerate/g",
            "--output-file",
-           (work / "g.net.xml").string()},
-          work / "netgenerate.log");
+           ".netgenerate/g.net.xml"},
+          dir, ".netgenerate/netgenerate.log", interrupted);
   std::vector<GridNode> nodes;
   std::vector<GridEdge> edges;
-  ReadPlain(work / "g", nodes, edges);
+  ReadPlain(dir / ".netgenerate" / "g", nodes, edges);
   WriteTextFile(dir / (name + ".nod.xml"), NodesXml(nodes, w));
   WriteTextFile(dir / (name + ".edg.xml"), EdgesXml(edges, spec));
   WriteTextFile(dir / (name + ".con.xml"), ConnectionsXml(nodes, edges, w));
   WriteTextFile(dir / (name + ".netccfg"), ConfigXml(name));
-  const fs::path net = fs::absolute(dir / (name + ".net.xml"));
-  RunTool({"netconvert", "--configuration-file", fs::absolute(dir / (name + ".netccfg")).string(),
-           "--output-file", net.string()},
-          work / "netconvert.log");
-  DropHeader(net, name);
-  fs::remove_all(work);
+  RunTool(
+      {"netconvert", "--configuration-file", name + ".netccfg", "--output-file", name + ".net.xml"},
+      dir, ".netgenerate/netconvert.log", interrupted);
+  DropHeader(dir / (name + ".net.xml"), name);
+  fs::remove_all(dir / ".netgenerate");
 }
 
 }  // namespace intman

@@ -6,6 +6,7 @@
 // of the boundary length out to a dead end beyond every junction of the edge.
 // SUMO's netgenerate lays the grid out; the connections are written here;
 // netconvert builds the network.
+#include <csignal>
 #include <filesystem>
 #include <string>
 
@@ -23,16 +24,23 @@ struct GridNetworkSpec {
 
 // Throws InputError naming the field (e.g. "--rows: ...") for a spec out of range.
 void CheckGridNetworkSpec(const GridNetworkSpec& spec);
+// Throws InputError ("--out: ...") for a NAME that cannot name the files:
+// letters, digits, '.', '_' and '-' only, not first, and no "--" (which an XML
+// comment cannot hold).
+void CheckGridNetworkName(const std::string& name);
 
 // netgenerate's junction spacing for the spec: the link plus the junction's
 // width (four lanes) [m].
 double GridSpacing(const GridNetworkSpec& spec);
 
 // Writes NAME.nod.xml, NAME.edg.xml, NAME.con.xml, NAME.netccfg (the plain
-// sources, for SUMO's own tools) and NAME.net.xml into `dir`, which exists. Runs netgenerate and
-// netconvert (from PATH, or SUMO_HOME/bin); throws InputError with the tool's last line if one
-// fails. The same spec gives the same bytes (no date in the files).
+// sources, for SUMO's own tools) and NAME.net.xml into `dir`, which exists.
+// Runs netgenerate and netconvert (found on PATH) in `dir`; throws InputError
+// with the tool's error line if one fails or cannot be started, and
+// Interrupted when `interrupted` is set (or a SIGINT or SIGTERM ended the
+// tool). The same spec gives the same bytes (no date in the files).
 void WriteGridNetwork(const GridNetworkSpec& spec, const std::filesystem::path& dir,
-                      const std::string& name);
+                      const std::string& name,
+                      const volatile std::sig_atomic_t* interrupted = nullptr);
 
 }  // namespace intman

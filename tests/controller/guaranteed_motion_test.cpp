@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "intman/rear_end.hpp"
@@ -85,6 +87,12 @@ TEST(GuaranteedMotion, AnInstantBeforeThePlanOrPastItOrAtRestIsHandled) {
   EXPECT_NEAR(late.At(4.0).x, end.x + 2.0 * end.v, 1e-12);
   EXPECT_NEAR(late.At(100.0).x, end.x + 2.0 * end.v + end.v * end.v / 4.0, 1e-12);
   EXPECT_NEAR(late.At(100.0).v, 0.0, 1e-12);
+  // Never replaced: the plan itself; a braking bound that is none is refused.
+  const Trajectory never = GuaranteedMotion(plan, INFINITY, kUmin);
+  EXPECT_EQ(never.node_times(), plan.node_times());
+  EXPECT_EQ(never.x(), plan.x());
+  EXPECT_THROW(GuaranteedMotion(plan, 1.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(GuaranteedMotion(plan, 1.0, NAN), std::invalid_argument);
   // At rest it stands.
   const Trajectory rest = Trajectory::FromControls({0.0, 1.0}, {-2.0, 1.0}, {-1.0});
   EXPECT_NEAR(GuaranteedMotion(rest, 1.0, kUmin).At(50.0).x, -1.5, 1e-12);

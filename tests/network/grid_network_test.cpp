@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
 #include <set>
 #include <string>
 #include <vector>
@@ -197,11 +198,27 @@ TEST(GridNetworkBadInput, TheCommandRefusesInOneLineAndWritesNothing) {
       "intman", {{grid + " --columns 0 --out g", "--columns"},
                  {grid + " --rows 1000000 --out g", "--rows"},
                  {grid + " --link-length -2 --out g", "--link-length"},
+                 {grid + " --link-length 0.05 --out g", "--link-length"},
                  {grid + " --boundary-length nan --out g", "--boundary-length"},
-                 {grid + " --lane-width 0 --out g", "--lane-width"},
+                 {grid + " --lane-width 0.0004 --out g", "--lane-width"},
                  {grid + " --speed-limit 1e300 --out g", "--speed-limit"},
+                 {grid + " --out 'a&b'", "--out: the directory's name 'a&b'"},
+                 {grid + " --out x--y", "--out: the directory's name 'x--y'"},
                  {grid + " --out mine", "mine", {{"mine/notes.txt", "a user's file"}}},
+                 {"env PATH=/nonexistent " + grid + " --out g",
+                  "netgenerate: cannot be started: No such file or directory (is SUMO installed?)"},
                  {grid, "--out"}});
+}
+
+TEST(GridNetworkBadInput, AnInterruptEndsItWithNothingWritten) {
+  const fs::path dir = FreshTempDir("interrupt");
+  const auto r = intman::testing::InterruptAfter(
+      intman::testing::IntmanExe(),
+      {"network", "grid", "--columns", "60", "--rows", "60", "--out", "g"}, dir, 1.5, SIGINT);
+  EXPECT_TRUE(r.exited);
+  EXPECT_EQ(r.status, 128 + SIGINT);
+  EXPECT_LT(r.after_signal_s, 1.0);
+  EXPECT_TRUE(fs::is_empty(dir)) << "something was left in " << dir;
 }
 
 }  // namespace

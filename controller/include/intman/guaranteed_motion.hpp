@@ -14,7 +14,8 @@ namespace intman {
 
 // `plan` up to t_replan (its start, if t_replan is earlier), then u = u_min
 // until v = 0, then standing (the constant-speed extension past the end, at
-// v = 0). `umin_mps2` < 0 is the robot's braking bound.
+// v = 0); `plan` itself for t_replan = +inf (never replaced). `umin_mps2` < 0
+// is the robot's braking bound (std::invalid_argument otherwise).
 Trajectory GuaranteedMotion(const Trajectory& plan, double t_replan, double umin_mps2);
 
 }  // namespace intman
