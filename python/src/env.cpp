@@ -412,23 +412,27 @@ class EnvStream {
 // KeyboardInterrupt) ends every one's episode, and its error is raised.
 void WaitAll(const std::vector<EnvStream*>& streams) {
   PyObject *type = nullptr, *value = nullptr, *trace = nullptr;
+  bool closed = false;
   {
     const py::gil_scoped_release release;
-    const auto wait = [&](Episode& e) {
+    const auto wait = [&](EnvStream& s) {
       // Signals are checked every 5 ms and once more when the worker hands
-      // over: a Ctrl-C during a step of any length is raised here.
-      for (;;) {
-        e.WaitFor(std::chrono::milliseconds(5));
+      // over: a Ctrl-C during a step of any length is raised here. A handler
+      // that closes the env ends the wait (step() then says it is closed).
+      while (s.started()) {
+        s.episode().WaitFor(std::chrono::milliseconds(5));
         const py::gil_scoped_acquire gil;
         if (PyErr_CheckSignals() != 0) {
           PyErr_Fetch(&type, &value, &trace);
           return false;
         }
-        if (e.Ready()) return true;
+        if (s.started() && s.episode().Ready()) return true;
       }
+      closed = true;
+      return false;
     };
     for (EnvStream* s : streams)
-      if (!wait(s->episode())) break;
+      if (!wait(*s)) break;
   }
   if (type) {
     {
@@ -438,6 +442,7 @@ void WaitAll(const std::vector<EnvStream*>& streams) {
     PyErr_Restore(type, value, trace);
     throw py::error_already_set();
   }
+  if (closed) throw InputError("step(): the env was closed during the step (by a signal handler)");
   for (EnvStream* s : streams)
     if (s->episode().ended() && s->episode().error()) {
       const std::exception_ptr error = s->episode().error();

@@ -246,6 +246,33 @@ def test_ctrl_c_interrupts_a_step():
     assert info["n_real"] >= 1
 
 
+def test_a_signal_handler_that_closes_the_env_ends_its_step():
+    # The handler runs inside step()'s wait (or, landing between two steps,
+    # in Python): the step ends, saying the env was closed during it, instead
+    # of waiting on an episode that is gone. Tried until one lands in a wait.
+    sc = intman.Scenario.load("sim-2")
+    sc.update(plan_step_s=0.1, horizon_s=600.0)
+    env = intman.CrossingOrderEnv(sc, rate=0.5, duration_s=3000.0)
+    previous = signal.signal(signal.SIGUSR1, lambda *_: env.close())
+    during = 0
+    try:
+        for _ in range(20):
+            env.reset(seed=1)
+            pid = os.getpid()
+            timer = threading.Timer(0.2, lambda: os.kill(pid, signal.SIGUSR1))
+            timer.start()
+            with pytest.raises(ValueError, match="close") as e:
+                for _ in range(100000):
+                    env.step(np.zeros(76))
+            timer.join()
+            during += "during the step" in str(e.value)
+            if during:
+                break
+    finally:
+        signal.signal(signal.SIGUSR1, previous)
+    assert during
+
+
 def bad_step(action):
     def f():
         env = intman.CrossingOrderEnv("sim-2", **ENV)
