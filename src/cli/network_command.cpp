@@ -7,11 +7,16 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "network/grid_network.hpp"
 #include "network/network.hpp"
+#include "run/network_links.hpp"
+#include "run/prepared_run.hpp"
+#include "scenario/scenario.hpp"
+#include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
 #include "util/output_directory.hpp"
@@ -26,7 +31,7 @@ struct GridOptions {
 };
 
 // What netconvert built is what was asked for: every junction the paper's
-// (§2.4), with links and boundary roads of the spec's lengths (SUMO rounds to
+// (docs/design.md §2.4), with links and boundary roads of the spec's lengths (SUMO rounds to
 // millimetres and keeps lanes at least 0.1 m long).
 void CheckBuilt(const Network& network, const GridNetworkSpec& spec) {
   const size_t junctions = static_cast<size_t>(spec.columns) * static_cast<size_t>(spec.rows);
@@ -52,7 +57,7 @@ int WriteGrid(const GridOptions& o, const volatile std::sig_atomic_t* interrupte
   const std::string name = out.target().filename().string();
   CheckGridNetworkName(name);
   WriteGridNetwork(o.spec, out.File(""), name, interrupted);
-  // What the run will load: every junction managed, the paper's (§2.4).
+  // What the run will load: every junction managed, the paper's (docs/design.md §2.4).
   const Network network =
       LoadNetwork(out.File(name + ".net.xml").string(), {.several_junctions = true});
   CheckBuilt(network, o.spec);
@@ -66,6 +71,35 @@ int WriteGrid(const GridOptions& o, const volatile std::sig_atomic_t* interrupte
   return 0;
 }
 
+struct CheckOptions {
+  std::string scenario = "default";
+  std::string network;  // empty: the scenario's
+};
+
+// The links of a network of junctions for a scenario's robots, as CSV, once
+// condition (C) of docs/design.md §18.2 holds for every one of them.
+int CheckLinks(const CheckOptions& o) {
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
+  if (!o.network.empty()) sc.network = o.network;
+  sc.Validate();
+  const PreparedNetwork prepared = PrepareNetwork(sc, ResolveNetworkPath(sc.network), true);
+  const double planned_length_m = sc.robots.length_m + 2 * sc.robots.tracking_error_bound_m;
+  const std::vector<ChainedLink> links = ChainedLinks(prepared.network, planned_length_m);
+  // The links first, so that a short link is named as one; then the
+  // approaches from the boundary.
+  CheckChainedApproaches(sc, prepared.network, links);
+  for (const SumoIntersection& j : prepared.network.junctions)
+    CheckApproaches(sc, j.geometry, j.junction_id);
+  std::cout << "lane,from_junction,from_path,to_junction,to_path,length_m,offset_m,split_m,"
+               "approach_m,needed_m\n";
+  for (const ChainedLink& l : links)
+    std::cout << fmt::format("{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n", l.lane,
+                             l.from_junction, l.from_path, l.to_junction, l.to_path, l.length_m,
+                             l.offset_m, l.split_m, l.approach_m,
+                             NeededApproach(sc, prepared.network, l));
+  return 0;
+}
+
 }  // namespace
 
 NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t* interrupted) {
@@ -74,9 +108,9 @@ NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t
   auto o = std::make_shared<GridOptions>();
   CLI::App* grid = c->add_subcommand(
       "grid",
-      "Write a warehouse grid of the paper's junction (2 + 2 lanes per road, docs/design.md "
-      "§18.1), laid out by SUMO's netgenerate and built by netconvert: DIR/NAME.net.xml and its "
-      "plain sources (NAME is DIR's name)");
+      "Write a warehouse grid of the paper's junction (2 + 2 lanes per road), laid out by SUMO's "
+      "netgenerate and built by netconvert: DIR/NAME.net.xml and its plain sources (NAME is "
+      "DIR's name; docs/design.md §18.1)");
   grid->add_option("--columns", o->spec.columns, "Junctions along x")->capture_default_str();
   grid->add_option("--rows", o->spec.rows, "Junctions along y")->capture_default_str();
   grid->add_option("--link-length", o->spec.link_length_m,
@@ -92,7 +126,21 @@ NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t
   grid->add_option("--out", o->out, "Directory to write (an earlier network there is replaced)")
       ->required();
   grid->add_flag("--quiet", o->quiet, "No summary line");
-  return {c, [o, interrupted] { return WriteGrid(*o, interrupted); }};
+  auto k = std::make_shared<CheckOptions>();
+  CLI::App* check = c->add_subcommand(
+      "check",
+      "Check every link between two junctions of a network for a scenario's robots (its chained "
+      "approach holds a stop from the speed bound, docs/design.md §18.2) and print the links as "
+      "CSV");
+  check
+      ->add_option("--scenario", k->scenario,
+                   "Scenario: preset name, TOML file or scenario directory (its robots and plan "
+                   "step)")
+      ->capture_default_str();
+  check->add_option("--network", k->network,
+                    "SUMO network (.net.xml, or @NAME of a built one) instead of the scenario's");
+  return {
+      c, [o, k, grid, interrupted] { return *grid ? WriteGrid(*o, interrupted) : CheckLinks(*k); }};
 }
 
 }  // namespace intman

@@ -1,7 +1,7 @@
 #pragma once
 // A warehouse grid of the paper's junction (docs/design.md §18.1): columns x
 // rows junctions of two roads crossing, each road 2 + 2 lanes, every junction
-// the warehouse intersection of §2.4 (lane 0 straight, lane 1 turning left
+// the warehouse intersection (docs/design.md §2.4: lane 0 straight, lane 1 left
 // along a straight chord), links of one length between junctions, and a road
 // of the boundary length out to a dead end beyond every junction of the edge.
 // SUMO's netgenerate lays the grid out; the connections are written here;

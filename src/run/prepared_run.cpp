@@ -16,15 +16,13 @@
 
 namespace intman {
 
-std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& sc) {
-  const std::string net_file = ResolveNetworkPath(sc.network);
+PreparedNetwork PrepareNetwork(const ScenarioConfig& sc, const std::string& net_file,
+                               bool several_junctions) {
   const double b = sc.robots.tracking_error_bound_m;
-  const auto key = std::make_tuple(net_file, sc.robots.length_m, sc.robots.width_m, b);
-  if (auto it = networks_.find(key); it != networks_.end()) return it->second;
-  auto network = std::make_shared<PreparedNetwork>();
-  network->net_file = net_file;
-  network->network = LoadNetwork(net_file);
-  for (const SumoIntersection& junction : network->network.junctions)
+  PreparedNetwork network;
+  network.net_file = net_file;
+  network.network = LoadNetwork(net_file, {.several_junctions = several_junctions});
+  for (const SumoIntersection& junction : network.network.junctions)
     for (const auto& lane : junction.geometry.lanes())
       if (sc.robots.width_m > lane.width_m + 1e-9)
         throw InputError(fmt::format("{}: robots.width_m: {} m is wider than lane {} ({} m)",
@@ -36,12 +34,34 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
   // grown by b at both ends. Planning with L̂ = L + 2b: each conflict zone
   // starts b earlier and ends b later, and (6) keeps 2b more.
   try {
-    ApplyRobotFootprint(network->network, sc.robots.length_m, sc.robots.width_m, b);
+    ApplyRobotFootprint(network.network, sc.robots.length_m, sc.robots.width_m, b);
   } catch (const std::invalid_argument& e) {
     throw InputError(fmt::format("{}: robots {} m x {} m (tracking error bound {} m) on {}: {}",
                                  sc.source_path, sc.robots.length_m, sc.robots.width_m, b, net_file,
                                  e.what()));
   }
+  return network;
+}
+
+void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry,
+                     const std::string& junction) {
+  for (const auto& lane : geometry.lanes()) {
+    const double v = EffectiveVmax(sc, lane);
+    if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
+      throw InputError(
+          fmt::format("{}: {}lane {}: a robot at {} m/s cannot stop within the approach "
+                      "of {} m, so (9) cannot hold at arrival",
+                      sc.source_path, junction.empty() ? "" : "junction '" + junction + "', ",
+                      lane.id, v, lane.approach_length_m));
+  }
+}
+
+std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& sc) {
+  const std::string net_file = ResolveNetworkPath(sc.network);
+  const double b = sc.robots.tracking_error_bound_m;
+  const auto key = std::make_tuple(net_file, sc.robots.length_m, sc.robots.width_m, b);
+  if (auto it = networks_.find(key); it != networks_.end()) return it->second;
+  auto network = std::make_shared<PreparedNetwork>(PrepareNetwork(sc, net_file, false));
   networks_.emplace(key, network);
   return network;
 }
@@ -59,18 +79,6 @@ std::unique_ptr<CoordinationStrategy> MakeStrategy(const ScenarioConfig& sc,
     throw InputError(std::string("--policy: ") + e.what());
   } catch (const InputError& e) {  // a plug-in's (a Python policy's): kept nested, for its cause
     std::throw_with_nested(InputError(std::string("--policy: ") + e.what()));
-  }
-}
-
-// Every lane's robots can stop within its approach, so that (9) can hold.
-void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry) {
-  for (const auto& lane : geometry.lanes()) {
-    const double v = EffectiveVmax(sc, lane);
-    if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
-      throw InputError(
-          fmt::format("{}: lane {}: a robot at {} m/s cannot stop within the approach "
-                      "of {} m, so (9) cannot hold at arrival",
-                      sc.source_path, lane.id, v, lane.approach_length_m));
   }
 }
 

@@ -32,6 +32,19 @@ struct PreparedNetwork {
   const SumoIntersection& intersection() const { return network.junctions.front(); }
 };
 
+// Loads `net_file` and pads its junctions for the scenario's robots, as a
+// run does (docs/design.md §2.3); `several_junctions` as LoadNetwork's option.
+// Throws InputError naming the scenario file.
+PreparedNetwork PrepareNetwork(const ScenarioConfig& scenario, const std::string& net_file,
+                               bool several_junctions);
+
+// Every lane's robots can stop within its approach (a robot at its speed
+// bound at the RoI entry), so that (9) can hold at arrival; throws
+// InputError naming the scenario file and the lane (and `junction`, when
+// given) otherwise.
+void CheckApproaches(const ScenarioConfig& scenario, const Geometry& geometry,
+                     const std::string& junction = {});
+
 // Prepared networks by (network file, robot length, robot width).
 class NetworkCache {
  public:

@@ -133,7 +133,7 @@ TEST(GridNetwork, LanesChainThroughTheGridStraightOnAndTurningLeft) {
   ASSERT_EQ(straight.size(), 3u);
   EXPECT_EQ(RouteEdges(net, straight),
             (std::vector<std::string>{"left1A1", "A1B1", "B1C1", "C1right1"}));
-  // Lane 1 turns left at every junction (one movement per lane, §2.4): from
+  // Lane 1 turns left at every junction (one movement per lane, docs/design.md §2.4): from
   // the west into A1, north to A2, west out of the grid.
   const std::vector<RouteLeg> turning = LegsFrom(net, "left1A1_1");
   ASSERT_EQ(turning.size(), 2u);

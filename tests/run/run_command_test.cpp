@@ -249,7 +249,7 @@ TEST(RunCommand, AnUnknownCommandIsNamed) {
   EXPECT_EQ(
       r.output,
       "intman: error: unknown command 'frobnicate' (commands of intman: run, policies, worlds, "
-      "replay, scenario, render, compare, optgap, capacity, mocap; see intman --help)\n");
+      "replay, scenario, render, compare, optgap, capacity, mocap, network; see intman --help)\n");
   const auto nested = RunCommand(IntmanExe() + " scenario frobnicate");
   EXPECT_EQ(nested.exit_code, 2) << nested.output;
   EXPECT_NE(nested.output.find("unknown command 'frobnicate' (commands of intman scenario: "

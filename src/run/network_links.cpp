@@ -1,0 +1,63 @@
+#include "run/network_links.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "demand/stream_generator.hpp"
+#include "intman/stopping_distance.hpp"
+#include "util/input_error.hpp"
+
+namespace intman {
+namespace {
+
+// K's lane path whose approach is `lane`, or null.
+const SumoLanePath* PathFrom(const SumoIntersection& k, const std::string& lane) {
+  for (const SumoLanePath& q : k.paths)
+    if (q.incoming_lane == lane) return &q;
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<ChainedLink> ChainedLinks(const Network& padded, double planned_length_m) {
+  std::vector<ChainedLink> links;
+  for (const SumoIntersection& j : padded.junctions)
+    for (const SumoLanePath& p : j.paths) {
+      const SumoIntersection* k = padded.Entered(EdgeOfSumoLane(p.outgoing_lane));
+      const SumoLanePath* q = k ? PathFrom(*k, p.outgoing_lane) : nullptr;
+      if (!q) continue;  // it leaves the network (or its lane has no path on)
+      const LaneGeometry& exit = j.geometry.lane(p.id);
+      const LaneGeometry& approach = k->geometry.lane(q->id);
+      ChainedLink l{p.outgoing_lane, j.junction_id, p.id, k->junction_id, q->id};
+      l.length_m = p.exit_length_m;
+      // x_J at the end of J's exit (K's drawn edge) is w_J + e_J; x_K there is a_K.
+      l.offset_m = exit.intersection_length_m + exit.exit_length_m - approach.zone_entry_offset_m;
+      l.split_m = exit.intersection_length_m + planned_length_m;
+      l.approach_m = l.offset_m - l.split_m;
+      l.rear_end_clearance_m = std::max(exit.rear_end_clearance_m, approach.rear_end_clearance_m);
+      links.push_back(std::move(l));
+    }
+  return links;
+}
+
+double NeededApproach(const ScenarioConfig& sc, const Network& padded, const ChainedLink& link) {
+  const LaneGeometry& lane = padded.Find(link.to_junction)->geometry.lane(link.to_path);
+  return GridStoppingDistance(EffectiveVmax(sc, lane), sc.timing.plan_step_s, sc.robots.umin_mps2);
+}
+
+void CheckChainedApproaches(const ScenarioConfig& sc, const Network& padded,
+                            const std::vector<ChainedLink>& links) {
+  for (const ChainedLink& l : links) {
+    const double need = NeededApproach(sc, padded, l);
+    if (l.approach_m < need)
+      throw InputError(fmt::format(
+          "{}: link '{}' from junction '{}' to '{}' ({:.3f} m) leaves '{}' an approach of "
+          "{:.3f} m once a robot has left '{}', and a robot at its speed bound needs {:.3f} m to "
+          "stop there (docs/design.md §18.2: a longer link, or slower robots)",
+          sc.source_path, l.lane, l.from_junction, l.to_junction, l.length_m, l.to_junction,
+          l.approach_m, l.from_junction, need));
+  }
+}
+
+}  // namespace intman
