@@ -110,17 +110,19 @@ void ProblemRows(const TrajectoryProblem& problem, RowScratch& scratch,
       rows.push_back({kRearEnd, kStopping, q.point, stop_upper});
     }
   }
-  // (9) at the nodes k >= 1: x_k + v_k^2 / (2|umin|) <= -margin, or on the grid
-  // x_k + D_h(v_k) <= -margin.
-  if (problem.stop_before_intersection)
+  // (9) at the nodes k >= 1: x_k + v_k^2 / (2|umin|) <= line - margin, or on
+  // the grid x_k + D_h(v_k) <= line - margin (line: the stop line, 0 but for N1).
+  if (problem.stop_before_intersection) {
+    const double line = problem.stop_line_m;
     for (int k = 1; k <= problem.num_steps(); ++k) {
       if (grid_h > 0) {
         for (const AffinePiece& piece : pieces)
-          rows.push_back({kStopLine, kAffine, {k, 0.0}, -piece.offset - margin, piece.slope});
+          rows.push_back({kStopLine, kAffine, {k, 0.0}, line - piece.offset - margin, piece.slope});
       } else {
-        rows.push_back({kStopLine, kStopping, {k, 0.0}, -margin});
+        rows.push_back({kStopLine, kStopping, {k, 0.0}, line - margin});
       }
     }
+  }
   // Minimum wait of (12): x(τ) <= -margin, exactly at τ.
   if (const auto q = MinWaitPoint(problem)) rows.push_back({kMinWait, kPosition, *q, -margin});
 }

@@ -82,6 +82,7 @@ void TrajectoryProblem::Validate() const {
       Fail("leader trajectory starts at " + Num(leader->trajectory.start_time()) +
            ", after the plan start " + Num(node_times.front()));
   }
+  if (!(Finite(stop_line_m))) Fail("stop line is not finite");
   if (min_wait_time)
     if (!(Finite(*min_wait_time))) Fail("minimum wait time is not finite");
   if (terminal_speed_max_mps)
@@ -327,7 +328,7 @@ ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
           problem.grid_stopping_step_s > 0
               ? GridStoppingDistance(v[k], problem.grid_stopping_step_s, robot.umin_mps2)
               : v[k] * v[k] / (2 * brake);
-      Worsen(out.stop_line, 2 * brake * (x[k] + stop));
+      Worsen(out.stop_line, 2 * brake * (x[k] - problem.stop_line_m + stop));
     }
   // Minimum wait of (12): x(τ) <= 0, exactly at τ, when t_0 < τ <= t_N.
   if (problem.min_wait_time) {

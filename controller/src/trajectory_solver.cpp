@@ -51,7 +51,7 @@ bool PinnedProvisionalPlan(const TrajectoryProblem& p, std::vector<double>& cont
   if (!p.stop_before_intersection || p.grid_stopping_step_s <= 0) return false;
   const double umin = p.robot.umin_mps2;
   const double at_start = p.start.x + GridStoppingDistance(p.start.v, p.grid_stopping_step_s, umin);
-  double bound = 0.0;
+  double bound = p.stop_line_m;
   if (p.leader) {
     const RobotState lead = p.leader->trajectory.At(p.node_times.back());
     bound = std::min(bound, lead.x + StoppingDistance(lead.v, umin) - p.leader->length_m);
@@ -81,8 +81,9 @@ int PinnedSteps(const TrajectoryProblem& p, RearEndScratch& scratch,
   if (p.start.v > kAtRestSpeed) return 0;
   const double h0 = p.node_times[1] - p.node_times[0];
   const double at_rest = p.start.x + p.start.v * h0 / 2 + kPinnedTolerance;
-  // (9), tightened: x_k <= -margin for a robot at rest, at every node.
-  if (p.stop_before_intersection && -p.safety_margin_m <= at_rest) return p.num_steps();
+  // (9), tightened: x_k <= line - margin for a robot at rest, at every node.
+  if (p.stop_before_intersection && p.stop_line_m - p.safety_margin_m <= at_rest)
+    return p.num_steps();
   // The minimum wait of (12), tightened: x(τ) <= -margin. A robot at rest
   // already there (the previous plan left it within rounding of that point)
   // cannot move before τ: every step up to the one that holds τ is pinned. The

@@ -34,6 +34,7 @@ nlohmann::json ProblemToJson(const TrajectoryProblem& p) {
     j["leader"] = {{"length_m", p.leader->length_m},
                    {"trajectory", TrajectoryToJson(p.leader->trajectory)}};
   j["stop_before_intersection"] = p.stop_before_intersection;
+  if (p.stop_line_m != 0.0) j["stop_line_m"] = p.stop_line_m;  // files before N1 have none
   j["grid_stopping_step_s"] = p.grid_stopping_step_s;
   if (p.min_wait_time) j["min_wait_time"] = *p.min_wait_time;
   if (p.terminal_speed_max_mps) j["terminal_speed_max_mps"] = *p.terminal_speed_max_mps;
@@ -65,6 +66,7 @@ TrajectoryProblem ProblemFromJson(const nlohmann::json& j, const std::string& so
       p.leader = LeaderConstraint{TrajectoryFromJson(j["leader"].at("trajectory")),
                                   j["leader"].at("length_m").get<double>()};
     p.stop_before_intersection = j.at("stop_before_intersection");
+    if (j.contains("stop_line_m")) p.stop_line_m = j["stop_line_m"].get<double>();
     p.grid_stopping_step_s = j.at("grid_stopping_step_s");
     if (j.contains("min_wait_time")) p.min_wait_time = j["min_wait_time"].get<double>();
     if (j.contains("terminal_speed_max_mps"))

@@ -33,6 +33,11 @@ struct TrajectoryProblem {
   std::optional<LeaderConstraint> leader;
   // (9): v_k^2 <= 2|umin| (-x_k) at every node k >= 1 (provisional phase).
   bool stop_before_intersection = false;
+  // Where (9) stops the robot: x_k + v_k^2/(2|umin|) <= stop_line_m (or its
+  // grid form). 0, the intersection's own stop line; a plan (12) for a robot
+  // that goes on to the next junction of a network stops before that one's
+  // (docs/design.md §18.2, N1) [m].
+  double stop_line_m = 0.0;
   // When > 0 (the plan step h), (9) and the second inequality of (6) are imposed
   // at the nodes k >= 1 with the grid stopping distance D_h(v) of
   // stopping_distance.hpp in place of v^2/(2|umin|): x_k + D_h(v_k) <= 0 and
