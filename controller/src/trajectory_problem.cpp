@@ -83,6 +83,8 @@ void TrajectoryProblem::Validate() const {
            ", after the plan start " + Num(node_times.front()));
   }
   if (!(Finite(stop_line_m))) Fail("stop line is not finite");
+  if (stop_line_m != 0.0 && !stop_before_intersection)
+    Fail("a stop line at " + Num(stop_line_m) + " without (9) (stop_before_intersection)");
   if (min_wait_time)
     if (!(Finite(*min_wait_time))) Fail("minimum wait time is not finite");
   if (terminal_speed_max_mps)
@@ -320,8 +322,8 @@ ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
       Worsen(out.rear_end, (me.x + my_stop) - (lead.x + lead.v * lead.v / (2 * brake) - length));
     }
   }
-  // (9): v_k^2 <= 2|umin| (-x_k) at nodes k >= 1.
-  // With a grid stopping step: x_k + D_h(v_k) <= 0, reported in the same unit.
+  // (9): v_k^2 <= 2|umin| (line - x_k) at nodes k >= 1 (line: stop_line_m).
+  // With a grid stopping step: x_k + D_h(v_k) <= line, reported in the same unit.
   if (problem.stop_before_intersection)
     for (size_t k = 1; k < nodes.size(); ++k) {
       const double stop =

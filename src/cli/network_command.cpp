@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -73,23 +74,24 @@ int WriteGrid(const GridOptions& o, const volatile std::sig_atomic_t* interrupte
 
 struct CheckOptions {
   std::string scenario = "default";
-  std::string network;  // empty: the scenario's
+  std::optional<std::string> network;  // none: the scenario's
 };
 
 // The links of a network of junctions for a scenario's robots, as CSV, once
 // condition (C) of docs/design.md §18.2 holds for every one of them.
 int CheckLinks(const CheckOptions& o) {
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
-  if (!o.network.empty()) sc.network = o.network;
+  if (o.network) {
+    if (o.network->empty()) throw InputError("--network: empty (a .net.xml, or @NAME)");
+    sc.network = *o.network;
+  }
   sc.Validate();
   const PreparedNetwork prepared = PrepareNetwork(sc, ResolveNetworkPath(sc.network), true);
-  const double planned_length_m = sc.robots.length_m + 2 * sc.robots.tracking_error_bound_m;
-  const std::vector<ChainedLink> links = ChainedLinks(prepared.network, planned_length_m);
+  const std::vector<ChainedLink> links = ChainedLinks(prepared.network, sc.robots.length_m);
   // The links first, so that a short link is named as one; then the
   // approaches from the boundary.
   CheckChainedApproaches(sc, prepared.network, links);
-  for (const SumoIntersection& j : prepared.network.junctions)
-    CheckApproaches(sc, j.geometry, j.junction_id);
+  CheckBoundaryApproaches(sc, prepared.network, links);
   std::cout << "lane,from_junction,from_path,to_junction,to_path,length_m,offset_m,split_m,"
                "approach_m,needed_m\n";
   for (const ChainedLink& l : links)

@@ -41,14 +41,19 @@ void ApplyRobotFootprint(Network& network, double robot_length_m, double robot_w
                          double tracking_error_bound_m) {
   const double b = tracking_error_bound_m;
   for (SumoIntersection& junction : network.junctions) {
-    FootprintClearances clearances =
-        ComputeFootprintClearances(junction, robot_length_m, robot_width_m);
-    for (LaneClearance& c : clearances.lanes) {
-      c.entry_padding_m += b;
-      c.exit_padding_m += b;
-      c.rear_end_clearance_m += 2 * b;
+    try {
+      FootprintClearances clearances =
+          ComputeFootprintClearances(junction, robot_length_m, robot_width_m);
+      for (LaneClearance& c : clearances.lanes) {
+        c.entry_padding_m += b;
+        c.exit_padding_m += b;
+        c.rear_end_clearance_m += 2 * b;
+      }
+      ApplyFootprintClearances(junction, clearances);
+    } catch (const std::invalid_argument& e) {
+      if (network.junctions.size() == 1) throw;  // the message of one junction, as before
+      throw std::invalid_argument(fmt::format("junction '{}': {}", junction.junction_id, e.what()));
     }
-    ApplyFootprintClearances(junction, clearances);
   }
 }
 

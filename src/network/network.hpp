@@ -56,7 +56,8 @@ Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& optio
 // run prepares its intersection: the footprint clearances of each junction
 // (ComputeFootprintClearances), each conflict zone entered b earlier and left
 // b later and the rear-end gap 2b longer, applied (ApplyFootprintClearances).
-// Throws std::invalid_argument as those do.
+// Throws std::invalid_argument as those do (naming the junction, on a network
+// of several).
 void ApplyRobotFootprint(Network& network, double robot_length_m, double robot_width_m,
                          double tracking_error_bound_m);
 

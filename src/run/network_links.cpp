@@ -20,7 +20,7 @@ const SumoLanePath* PathFrom(const SumoIntersection& k, const std::string& lane)
 
 }  // namespace
 
-std::vector<ChainedLink> ChainedLinks(const Network& padded, double planned_length_m) {
+std::vector<ChainedLink> ChainedLinks(const Network& padded, double robot_length_m) {
   std::vector<ChainedLink> links;
   for (const SumoIntersection& j : padded.junctions)
     for (const SumoLanePath& p : j.paths) {
@@ -33,7 +33,7 @@ std::vector<ChainedLink> ChainedLinks(const Network& padded, double planned_leng
       l.length_m = p.exit_length_m;
       // x_J at the end of J's exit (K's drawn edge) is w_J + e_J; x_K there is a_K.
       l.offset_m = exit.intersection_length_m + exit.exit_length_m - approach.zone_entry_offset_m;
-      l.split_m = exit.intersection_length_m + planned_length_m;
+      l.split_m = exit.intersection_length_m + robot_length_m;
       l.approach_m = l.offset_m - l.split_m;
       l.rear_end_clearance_m = std::max(exit.rear_end_clearance_m, approach.rear_end_clearance_m);
       links.push_back(std::move(l));
@@ -42,8 +42,29 @@ std::vector<ChainedLink> ChainedLinks(const Network& padded, double planned_leng
 }
 
 double NeededApproach(const ScenarioConfig& sc, const Network& padded, const ChainedLink& link) {
-  const LaneGeometry& lane = padded.Find(link.to_junction)->geometry.lane(link.to_path);
-  return GridStoppingDistance(EffectiveVmax(sc, lane), sc.timing.plan_step_s, sc.robots.umin_mps2);
+  // A robot may leave J at p's bound and must stop before K whatever q's is.
+  const LaneGeometry& from = padded.Find(link.from_junction)->geometry.lane(link.from_path);
+  const LaneGeometry& to = padded.Find(link.to_junction)->geometry.lane(link.to_path);
+  const double v = std::max(EffectiveVmax(sc, from), EffectiveVmax(sc, to));
+  return GridStoppingDistance(v, sc.timing.plan_step_s, sc.robots.umin_mps2);
+}
+
+void CheckBoundaryApproaches(const ScenarioConfig& sc, const Network& padded,
+                             const std::vector<ChainedLink>& links) {
+  for (const SumoIntersection& j : padded.junctions)
+    for (const LaneGeometry& lane : j.geometry.lanes()) {
+      const bool chained = std::any_of(links.begin(), links.end(), [&](const ChainedLink& l) {
+        return l.to_junction == j.junction_id && l.to_path == lane.id;
+      });
+      const double v = EffectiveVmax(sc, lane);
+      const double need = GridStoppingDistance(v, sc.timing.plan_step_s, sc.robots.umin_mps2);
+      if (!chained && lane.approach_length_m < need)
+        throw InputError(fmt::format(
+            "{}: junction '{}', lane {} ('{}'): its approach from the boundary is {:.3f} m, and a "
+            "robot that enters at {} m/s needs {:.3f} m to stop (docs/design.md §18.2)",
+            sc.source_path, j.junction_id, lane.id, lane.incoming_lane, lane.approach_length_m, v,
+            need));
+    }
 }
 
 void CheckChainedApproaches(const ScenarioConfig& sc, const Network& padded,
@@ -52,11 +73,16 @@ void CheckChainedApproaches(const ScenarioConfig& sc, const Network& padded,
     const double need = NeededApproach(sc, padded, l);
     if (l.approach_m < need)
       throw InputError(fmt::format(
-          "{}: link '{}' from junction '{}' to '{}' ({:.3f} m) leaves '{}' an approach of "
-          "{:.3f} m once a robot has left '{}', and a robot at its speed bound needs {:.3f} m to "
-          "stop there (docs/design.md §18.2: a longer link, or slower robots)",
-          sc.source_path, l.lane, l.from_junction, l.to_junction, l.length_m, l.to_junction,
-          l.approach_m, l.from_junction, need));
+          "{}: link '{}' from junction '{}' to '{}' ({:.3f} m): {}, and a robot at its speed "
+          "bound needs {:.3f} m to stop before '{}' (docs/design.md §18.2: a longer link, or "
+          "slower robots)",
+          sc.source_path, l.lane, l.from_junction, l.to_junction, l.length_m,
+          l.approach_m < 0
+              ? fmt::format("a robot that has left '{}' is already {:.3f} m past '{}''s stop line",
+                            l.from_junction, -l.approach_m, l.to_junction)
+              : fmt::format("it leaves '{}' an approach of {:.3f} m once a robot has left '{}'",
+                            l.to_junction, l.approach_m, l.from_junction),
+          need, l.to_junction));
   }
 }
 

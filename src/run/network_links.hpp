@@ -20,17 +20,18 @@ struct ChainedLink {
   int to_path = 0;                    // q, K's lane path from it
   double length_m = 0.0;              // the lane's length [m]
   double offset_m = 0.0;              // Δ: x_K = x_J - Δ, so K's stop line is x_J = Δ [m]
-  double split_m = 0.0;               // J's region of p ends at x_J = w_J + L̂ [m]
+  double split_m = 0.0;               // J's region of p ends at x_J = w_J + L [m]
   double approach_m = 0.0;            // d'_K = Δ - split: K's approach region [m]
   double rear_end_clearance_m = 0.0;  // the larger of p's and q's [m]
 };
 
 // Every link of a padded network (PrepareNetwork), by junction and path of
-// J; `planned_length_m` is L̂, the longest robot's planned length (with 2b).
-std::vector<ChainedLink> ChainedLinks(const Network& padded, double planned_length_m);
+// J; `robot_length_m` is L, the longest robot's (the padded zone holds the
+// tracking-error bound b at both ends already, so its rear leaves it at w + L).
+std::vector<ChainedLink> ChainedLinks(const Network& padded, double robot_length_m);
 
 // What a link's approach must hold for (C): D_h(v̄) of the fastest robot on
-// K's lane path, on the scenario's plan grid [m].
+// J's lane path or K's, on the scenario's plan grid [m].
 double NeededApproach(const ScenarioConfig& scenario, const Network& padded,
                       const ChainedLink& link);
 
@@ -40,5 +41,11 @@ double NeededApproach(const ScenarioConfig& scenario, const Network& padded,
 // before K.
 void CheckChainedApproaches(const ScenarioConfig& scenario, const Network& padded,
                             const std::vector<ChainedLink>& links);
+
+// The same for every approach from the network's boundary (a lane path that
+// no link leads onto): D_h(v̄) of its fastest robot; throws InputError naming
+// the junction, the lane and both lengths.
+void CheckBoundaryApproaches(const ScenarioConfig& scenario, const Network& padded,
+                             const std::vector<ChainedLink>& links);
 
 }  // namespace intman

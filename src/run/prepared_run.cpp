@@ -43,16 +43,14 @@ PreparedNetwork PrepareNetwork(const ScenarioConfig& sc, const std::string& net_
   return network;
 }
 
-void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry,
-                     const std::string& junction) {
+void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry) {
   for (const auto& lane : geometry.lanes()) {
     const double v = EffectiveVmax(sc, lane);
     if (v * v > 2.0 * std::abs(sc.robots.umin_mps2) * lane.approach_length_m)
       throw InputError(
-          fmt::format("{}: {}lane {}: a robot at {} m/s cannot stop within the approach "
+          fmt::format("{}: lane {}: a robot at {} m/s cannot stop within the approach "
                       "of {} m, so (9) cannot hold at arrival",
-                      sc.source_path, junction.empty() ? "" : "junction '" + junction + "', ",
-                      lane.id, v, lane.approach_length_m));
+                      sc.source_path, lane.id, v, lane.approach_length_m));
   }
 }
 

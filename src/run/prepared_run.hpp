@@ -40,10 +40,8 @@ PreparedNetwork PrepareNetwork(const ScenarioConfig& scenario, const std::string
 
 // Every lane's robots can stop within its approach (a robot at its speed
 // bound at the RoI entry), so that (9) can hold at arrival; throws
-// InputError naming the scenario file and the lane (and `junction`, when
-// given) otherwise.
-void CheckApproaches(const ScenarioConfig& scenario, const Geometry& geometry,
-                     const std::string& junction = {});
+// InputError naming the scenario file and the lane otherwise.
+void CheckApproaches(const ScenarioConfig& scenario, const Geometry& geometry);
 
 // Prepared networks by (network file, robot length, robot width).
 class NetworkCache {

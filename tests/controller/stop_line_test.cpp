@@ -52,8 +52,16 @@ Trajectory Shifted(const Trajectory& t, double s) {
   return Trajectory::FromControls(t.node_times(), {t.x().front() + s, t.v().front()}, t.u());
 }
 
-// A problem whose start keeps (9) at `line` and (6) behind a leader with slack.
-TrajectoryProblem RandomProblem(Rng& rng, ProblemKind kind, double line) {
+// A leader standing at xl from tl on.
+Trajectory StandingLeader(double tl, double t_end, double xl) {
+  return Trajectory::FromControls({tl, t_end + 1.0}, {xl, 0.0}, {0.0});
+}
+
+// A problem whose start keeps (9) at `line` and (6) behind a leader with
+// slack: a quarter of them at rest (a quarter of those right at the line,
+// where every step is pinned), a sixth of the leaders standing just before
+// the line (the robot's own bound is then the leader's).
+TrajectoryProblem RandomProblem(Rng& rng, ProblemKind kind, double line, double x_max = 1e9) {
   TrajectoryProblem p;
   p.kind = kind;
   const double h = rng.Pick(2) ? 1.0 : 0.5;
@@ -61,14 +69,22 @@ TrajectoryProblem RandomProblem(Rng& rng, ProblemKind kind, double line) {
   const double t_end = h * (std::floor(t0 / h + 1e-9) + 4 + rng.Pick(10));
   p.node_times = PlanNodeTimes(t0, t_end, h);
   p.robot.vmax_mps = rng.Pick(2) ? 1.5 : 1.0;
-  const double v0 = rng(0.0, p.robot.vmax_mps);
+  const bool at_rest = rng.Pick(4) == 0;
+  const double v0 = at_rest ? 0.0 : rng(0.0, p.robot.vmax_mps);
   const double room = GridStoppingDistance(v0, h, p.robot.umin_mps2);
-  p.start = {line - room - rng(0.0, 6.0), v0};
+  const double gap = at_rest && rng.Pick(4) == 0 ? 0.0 : rng(0.0, 6.0);
+  p.start = {std::min(line - room - gap, x_max), v0};
   p.stop_before_intersection = true;
   p.stop_line_m = line;
   p.grid_stopping_step_s = h;
   p.rear_end_check_interval_s = rng.Pick(2) ? 0.1 : 0.0;
-  if (rng.Pick(4) != 0) {
+  const unsigned leader = rng.Pick(6);
+  if (leader == 0) {
+    // Standing before the line, the robot behind it with room to move.
+    const double xl = std::min(line - 0.05, p.start.x + 0.75 + room + rng(0.3, 2.0));
+    if (xl - 0.75 - room >= p.start.x + 0.3)
+      p.leader = LeaderConstraint{StandingLeader(t0 - 0.5, t_end, xl), 0.75};
+  } else if (leader <= 4) {
     const double need = std::max(0.0, (v0 * v0) / 4.0);
     p.leader = LeaderConstraint{
         RandomLeader(rng, t0 - rng(0.0, 1.0), t0, t_end, p.start.x + 0.75 + need + rng(0.3, 4.0)),
@@ -79,7 +95,7 @@ TrajectoryProblem RandomProblem(Rng& rng, ProblemKind kind, double line) {
 
 TEST(StopLine, AProvisionalProblemMovedAlongItsLaneHasThePlanMovedAlong) {
   Rng rng{std::mt19937(20261224)};
-  int compared = 0;
+  int compared = 0, at_rest = 0;
   for (const char* name : {"ipm", "ipopt"}) {
     const auto solver = MakeSolver(name);
     for (int trial = 0; trial < 60; ++trial) {
@@ -95,6 +111,7 @@ TEST(StopLine, AProvisionalProblemMovedAlongItsLaneHasThePlanMovedAlong) {
       ASSERT_EQ(a.ok(), b.ok()) << a.Report() << " / " << b.Report();
       if (!a.ok()) continue;
       ++compared;
+      at_rest += p.start.v == 0.0;
       EXPECT_LE(EvaluateConstraints(moved, b.trajectory).max(), 1e-9);
       // J does not change along the lane; the plans agree to the solvers'
       // tolerance (a line misplaced by the offset moves them by centimetres).
@@ -107,17 +124,19 @@ TEST(StopLine, AProvisionalProblemMovedAlongItsLaneHasThePlanMovedAlong) {
     }
   }
   EXPECT_GE(compared, 100);
+  EXPECT_GE(at_rest, 20);
 }
 
 TEST(StopLine, ACoordinatedPlanThatGoesOnStopsBeforeTheNextLineAsIpoptPlansIt) {
   Rng rng{std::mt19937(18022026)};
   const auto ipm = MakeSolver("ipm"), ipopt = MakeSolver("ipopt");
-  int compared = 0, past_own_line = 0;
-  for (int trial = 0; trial < 120; ++trial) {
+  int compared = 0, crossed = 0, bound = 0;
+  for (int trial = 0; trial < 160; ++trial) {
     SCOPED_TRACE(testing::Message() << "trial " << trial);
-    // The next junction's stop line 2.5 ... 20 m past this one's (x = 0).
-    TrajectoryProblem p = RandomProblem(rng, ProblemKind::kCoordinated, rng(2.5, 20.0));
-    p.start.x = std::min(p.start.x, -rng(0.0, 3.0));  // before this junction's zone
+    // Before this junction's zone (x <= 0), the next junction's stop line
+    // 2.5 ... 20 m past this one's.
+    TrajectoryProblem p =
+        RandomProblem(rng, ProblemKind::kCoordinated, rng(2.5, 20.0), -rng(0.0, 3.0));
     if (rng.Pick(3) != 0) p.min_wait_time = rng(p.node_times.front(), p.node_times.back());
     ASSERT_NO_THROW(p.Validate());
     const SolveResult a = ipm->Solve(p), r = ipopt->Solve(p);
@@ -129,15 +148,19 @@ TEST(StopLine, ACoordinatedPlanThatGoesOnStopsBeforeTheNextLineAsIpoptPlansIt) {
     EXPECT_NEAR(a.objective, r.objective, 1e-6 * std::max(1.0, std::abs(r.objective)));
     EXPECT_LE(EvaluateConstraints(p, a.trajectory).max(), 1e-9);
     const Trajectory& plan = a.trajectory;
-    for (size_t k = 1; k < plan.x().size(); ++k)
-      EXPECT_LE(plan.x()[k] +
-                    GridStoppingDistance(plan.v()[k], p.grid_stopping_step_s, p.robot.umin_mps2),
-                p.stop_line_m + 1e-9)
-          << k;
-    past_own_line += plan.x().back() > 0.0;
+    double closest = -1e9;
+    for (size_t k = 1; k < plan.x().size(); ++k) {
+      const double stop = plan.x()[k] + GridStoppingDistance(plan.v()[k], p.grid_stopping_step_s,
+                                                             p.robot.umin_mps2);
+      EXPECT_LE(stop, p.stop_line_m + 1e-9) << k;
+      closest = std::max(closest, stop);
+    }
+    crossed += plan.x().back() > 0.0;
+    bound += closest > p.stop_line_m - 1e-3;
   }
-  EXPECT_GE(compared, 80);
-  EXPECT_GE(past_own_line, 20);  // plans that do cross this junction, then stop
+  EXPECT_GE(compared, 100);
+  EXPECT_GE(crossed, 20);  // plans that do cross this junction, then stop
+  EXPECT_GE(bound, 10);    // plans that the next line holds back
 }
 
 TEST(StopLine, ProblemFilesKeepTheLineAndOldFilesHaveNone) {

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "bad_input.hpp"
+#include "intman/stopping_distance.hpp"
 #include "network/grid_network.hpp"
 #include "run_helpers.hpp"
 #include "util/data_paths.hpp"
@@ -36,8 +37,8 @@ ScenarioConfig OnNetwork(const std::string& network) {
 TEST(NetworkLinks, TheThreeByThreeGridHasALinkPerLaneBetweenJunctions) {
   const ScenarioConfig sc = OnNetwork("@grid3x3");
   const PreparedNetwork net = PrepareNetwork(sc, ResolveNetworkPath(sc.network), true);
-  const double lhat = sc.robots.length_m + 2 * sc.robots.tracking_error_bound_m;
-  const std::vector<ChainedLink> links = ChainedLinks(net.network, lhat);
+  const double length = sc.robots.length_m;
+  const std::vector<ChainedLink> links = ChainedLinks(net.network, length);
   // 12 roads between junctions, two directions, two lanes each.
   ASSERT_EQ(links.size(), 48u);
   std::set<std::string> lanes;
@@ -51,7 +52,7 @@ TEST(NetworkLinks, TheThreeByThreeGridHasALinkPerLaneBetweenJunctions) {
     EXPECT_EQ(q.incoming_lane, l.lane);
     EXPECT_NEAR(l.length_m, 14.0, 1e-9);
     const LaneGeometry& exit = net.network.Find(l.from_junction)->geometry.lane(l.from_path);
-    EXPECT_NEAR(l.split_m, exit.intersection_length_m + lhat, 1e-12);
+    EXPECT_NEAR(l.split_m, exit.intersection_length_m + length, 1e-12);
     EXPECT_NEAR(l.approach_m, l.offset_m - l.split_m, 1e-12);
     if (l.from_path % 2 == 1) {
       // Straight on through J and K: no padding, so K's stop line is one
@@ -65,9 +66,15 @@ TEST(NetworkLinks, TheThreeByThreeGridHasALinkPerLaneBetweenJunctions) {
       EXPECT_NEAR(l.offset_m, 2.475 + 14.0, 2e-3);
     }
     EXPECT_GE(l.approach_m, NeededApproach(sc, net.network, l));
+    // A robot leaves J at p's bound: the default scenario's turning lane 8
+    // (1.5 m/s) onto lane 6 (1.0 m/s) needs the stop from 1.5 m/s.
+    if (l.from_path == 8 && l.to_path == 6)
+      EXPECT_DOUBLE_EQ(NeededApproach(sc, net.network, l),
+                       GridStoppingDistance(1.5, sc.timing.plan_step_s, sc.robots.umin_mps2));
   }
   EXPECT_EQ(lanes.size(), 48u);
   EXPECT_NO_THROW(CheckChainedApproaches(sc, net.network, links));
+  EXPECT_NO_THROW(CheckBoundaryApproaches(sc, net.network, links));
 }
 
 TEST(NetworkLinks, ALinkTooShortForAStopFromTheSpeedBoundIsNamed) {
@@ -105,12 +112,13 @@ TEST(NetworkCheck, PrintsTheLinksAsCsvAndRefusesShortOnesInOneLine) {
   WriteGridNetwork({.columns = 2, .rows = 1, .link_length_m = 1.5}, dir, "short");
   WriteGridNetwork({.columns = 2, .rows = 1, .boundary_length_m = 0.6}, dir, "edge");
   const std::string check = IntmanExe() + " network check --network ";
-  testing::ExpectCleanRefusals("intman",
-                               {{check + (dir / "short.net.xml").string(), "link '"},
-                                {check + (dir / "edge.net.xml").string(), "junction 'A0', lane"},
-                                {check + "nowhere.net.xml", "nowhere.net.xml"},
-                                {IntmanExe() + " network check --scenario nosuch", "nosuch"},
-                                {IntmanExe() + " network", "A subcommand is required"}});
+  testing::ExpectCleanRefusals(
+      "intman", {{check + (dir / "short.net.xml").string(), "link '"},
+                 {check + (dir / "edge.net.xml").string(), "its approach from the boundary is"},
+                 {check + "nowhere.net.xml", "nowhere.net.xml"},
+                 {check + "''", "--network: empty"},
+                 {IntmanExe() + " network check --scenario nosuch", "nosuch"},
+                 {IntmanExe() + " network", "A subcommand is required"}});
 }
 
 }  // namespace

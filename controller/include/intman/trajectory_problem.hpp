@@ -1,7 +1,9 @@
 #pragma once
 // The per-robot trajectory problems of the paper (docs/design.md §4.5):
 //   Problem (10), provisional phase: max ∫v dt  s.t. (2), (3), (6), (9);
-//   Problem (12), coordinated phase: max ∫v dt  s.t. (2), (3), (6), x(τ) <= 0.
+//   Problem (12), coordinated phase: max ∫v dt  s.t. (2), (3), (6), x(τ) <= 0
+//   (and, for a robot that goes on to the next junction of a network, (9) at
+//   that junction's stop line: docs/design.md §18.2, N1).
 // Decision variables are the accelerations u_k on the plan nodes; states follow
 // from the exact dynamics. Objective (to MAXIMIZE), with the tie-break of docs/design.md §4.4:
 //   J = (x_N - x_0) + tie_break_weight / T * ∫_{t_0}^{t_N} (x(t) - x_0) dt,
@@ -31,16 +33,17 @@ struct TrajectoryProblem {
   RobotState start;                // state at node_times.front()
   std::vector<double> node_times;  // plan nodes t_0 < ... < t_N (see PlanNodeTimes)
   std::optional<LeaderConstraint> leader;
-  // (9): v_k^2 <= 2|umin| (-x_k) at every node k >= 1 (provisional phase).
+  // (9): v_k^2 <= 2|umin| (stop_line_m - x_k) at every node k >= 1
+  // (provisional phase; and N1's plans (12)).
   bool stop_before_intersection = false;
   // Where (9) stops the robot: x_k + v_k^2/(2|umin|) <= stop_line_m (or its
   // grid form). 0, the intersection's own stop line; a plan (12) for a robot
   // that goes on to the next junction of a network stops before that one's
-  // (docs/design.md §18.2, N1) [m].
+  // (docs/design.md §18.2, N1). Only with stop_before_intersection [m].
   double stop_line_m = 0.0;
   // When > 0 (the plan step h), (9) and the second inequality of (6) are imposed
   // at the nodes k >= 1 with the grid stopping distance D_h(v) of
-  // stopping_distance.hpp in place of v^2/(2|umin|): x_k + D_h(v_k) <= 0 and
+  // stopping_distance.hpp in place of v^2/(2|umin|): x_k + D_h(v_k) <= stop_line_m and
   // x_k + D_h(v_k) <= x_j + v_j^2/(2|umin|) - L_j. This is what keeps the next
   // provisional problem feasible (recursive feasibility, paper Theorem 1) on a
   // coarse grid. Between nodes (6) keeps its continuous form.
