@@ -6,6 +6,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -39,9 +40,11 @@ void CheckBuilt(const Network& network, const GridNetworkSpec& spec) {
   if (network.junctions.size() != junctions)
     throw std::runtime_error(
         fmt::format("netconvert built {} junctions, not {}", network.junctions.size(), junctions));
+  std::set<std::string> links;  // the lanes between two junctions
+  for (const ChainedLink& l : ChainedLinks(network, 0.0)) links.insert(l.lane);
   for (const SumoIntersection& j : network.junctions)
     for (const SumoLanePath& p : j.paths) {
-      const bool chained = network.Entered(EdgeOfSumoLane(p.outgoing_lane)) != nullptr;
+      const bool chained = links.count(p.outgoing_lane) > 0;
       const double asked = chained ? spec.link_length_m : spec.boundary_length_m;
       if (std::abs(p.exit_length_m - asked) > 2e-3)
         throw InputError(fmt::format(

@@ -116,11 +116,12 @@ std::string ConnectionsXml(const std::vector<GridNode>& nodes, const std::vector
     const double dx = to.x - from.x, dy = to.y - from.y, l = std::hypot(dx, dy);
     return std::pair{dx / l, dy / l};
   };
+  std::map<std::string, std::vector<const GridEdge*>> out_of;  // by the node they leave
+  for (const GridEdge& e : edges) out_of[e.from].push_back(&e);
   const auto leaving = [&](const GridNode& j, double ux, double uy) -> const GridEdge* {
-    for (const GridEdge& e : edges) {
-      if (e.from != j.id) continue;
-      const auto [ex, ey] = unit(j, *by_id.at(e.to));
-      if (std::abs(ex - ux) < 1e-6 && std::abs(ey - uy) < 1e-6) return &e;
+    for (const GridEdge* e : out_of[j.id]) {
+      const auto [ex, ey] = unit(j, *by_id.at(e->to));
+      if (std::abs(ex - ux) < 1e-6 && std::abs(ey - uy) < 1e-6) return e;
     }
     return nullptr;
   };

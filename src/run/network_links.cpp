@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <map>
+#include <set>
+#include <utility>
 
 #include "demand/stream_generator.hpp"
 #include "intman/stopping_distance.hpp"
@@ -11,22 +14,26 @@
 namespace intman {
 namespace {
 
-// K's lane path whose approach is `lane`, or null.
-const SumoLanePath* PathFrom(const SumoIntersection& k, const std::string& lane) {
-  for (const SumoLanePath& q : k.paths)
-    if (q.incoming_lane == lane) return &q;
-  return nullptr;
+// Every lane path by its approach lane (one path per incoming lane, §2.2).
+using PathsByApproach =
+    std::map<std::string, std::pair<const SumoIntersection*, const SumoLanePath*>>;
+PathsByApproach ByApproach(const Network& network) {
+  PathsByApproach out;
+  for (const SumoIntersection& k : network.junctions)
+    for (const SumoLanePath& q : k.paths) out[q.incoming_lane] = {&k, &q};
+  return out;
 }
 
 }  // namespace
 
 std::vector<ChainedLink> ChainedLinks(const Network& padded, double robot_length_m) {
   std::vector<ChainedLink> links;
+  const PathsByApproach by_approach = ByApproach(padded);
   for (const SumoIntersection& j : padded.junctions)
     for (const SumoLanePath& p : j.paths) {
-      const SumoIntersection* k = padded.Entered(EdgeOfSumoLane(p.outgoing_lane));
-      const SumoLanePath* q = k ? PathFrom(*k, p.outgoing_lane) : nullptr;
-      if (!q) continue;  // it leaves the network (or its lane has no path on)
+      const auto next = by_approach.find(p.outgoing_lane);
+      if (next == by_approach.end()) continue;  // it leaves the network
+      const auto [k, q] = next->second;
       const LaneGeometry& exit = j.geometry.lane(p.id);
       const LaneGeometry& approach = k->geometry.lane(q->id);
       ChainedLink l{p.outgoing_lane, j.junction_id, p.id, k->junction_id, q->id};
@@ -51,11 +58,11 @@ double NeededApproach(const ScenarioConfig& sc, const Network& padded, const Cha
 
 void CheckBoundaryApproaches(const ScenarioConfig& sc, const Network& padded,
                              const std::vector<ChainedLink>& links) {
+  std::set<std::pair<std::string, int>> chained_approaches;
+  for (const ChainedLink& l : links) chained_approaches.emplace(l.to_junction, l.to_path);
   for (const SumoIntersection& j : padded.junctions)
     for (const LaneGeometry& lane : j.geometry.lanes()) {
-      const bool chained = std::any_of(links.begin(), links.end(), [&](const ChainedLink& l) {
-        return l.to_junction == j.junction_id && l.to_path == lane.id;
-      });
+      const bool chained = chained_approaches.count({j.junction_id, lane.id}) > 0;
       const double v = EffectiveVmax(sc, lane);
       const double need = GridStoppingDistance(v, sc.timing.plan_step_s, sc.robots.umin_mps2);
       if (!chained && lane.approach_length_m < need)
