@@ -341,15 +341,16 @@ class JointTnlp final : public Ipopt::TNLP {
         AddLinear(dv, U(r, k), -h);
         rows_.push_back(dv);
       }
-      // Its rows of (12) against V_s: (6) behind a leader of V_s, x(τ) <= 0.
+      // Its rows of (12) against V_s: (6) behind a leader of V_s, x(τ) <= 0,
+      // and on a network (9) at the next junction's stop line in its grid
+      // form, affine rows at the nodes (N1 of docs/design.md §18.2).
       for (const ConstraintRow& c : ProblemRows(p)) {
         if (c.source == RowSource::kRearEnd && jr.leader_in_set) continue;
-        if (c.form == RowForm::kAffine || c.source == RowSource::kStopLine)
-          throw std::invalid_argument("joint problem: a coordinated problem has no (9) rows");
         Row row;
         row.upper = c.upper_m;
         AddX(row, r, c.point, 1.0);
         if (c.form == RowForm::kStopping) AddSpeedSquare(row, r, c.point, 1.0 / (2 * brake));
+        if (c.form == RowForm::kAffine) AddLinear(row, V(r, c.point.step), c.slope_s);
         rows_.push_back(row);
       }
       // (6) behind a leader of the set, at the instants (12) checks it.

@@ -121,9 +121,10 @@ TrajectoryProblem IntersectionController::ProvisionalProblem(const RobotRecord& 
       std::max(std::floor(t0 / tc + 1e-9), static_cast<double>(last_coordination_k_)) + 1.0;
   const double t_end = next_k * tc;
   const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
+  Trajectory floored;
   TrajectoryProblem p =
       RobotProblem(geometry_, config_, r.params, s0, leader ? &leader->params : nullptr,
-                   leader ? &leader->plan : nullptr);
+                   leader ? &LeaderMotion(*leader, leader->plan, t0, floored) : nullptr);
   p.kind = ProblemKind::kProvisional;
   p.stop_before_intersection = true;
   p.grid_stopping_step_s = config_.plan_step_s;
@@ -162,10 +163,13 @@ void IntersectionController::CommitCoordinated(RobotRecord& r, double t0, Trajec
   latest = std::max(latest, *r.t_exit);
 }
 
-void IntersectionController::Admit(const RobotParams& params, double t_tentative, double t,
-                                   RobotState state) {
+RobotRecord& IntersectionController::AddRecord(const RobotParams& params, double t_tentative,
+                                               double t, RobotState state,
+                                               std::optional<OnwardLink> onward) {
   if (robots_.count(params.id)) throw std::invalid_argument("robot id admitted twice");
   if (!geometry_.has_lane(params.lane)) throw std::invalid_argument("robot on unknown lane");
+  if (onward && !(onward->next_period_s > 0 && onward->region_end_m > 0))
+    throw std::invalid_argument("onward link without a region end or a next period");
   RobotRecord rec;
   rec.params = params;
   rec.junction = junction_;
@@ -173,8 +177,39 @@ void IntersectionController::Admit(const RobotParams& params, double t_tentative
   rec.t_arrival = t;
   rec.arrival_state = state;
   rec.leader = LastOnLane(params.lane);
+  rec.onward = onward;
   auto& r = robots_.emplace(params.id, std::move(rec)).first->second;
   lane_order_[params.lane].push_back(params.id);
+  return r;
+}
+
+void IntersectionController::AdmitHandedOver(const RobotParams& params, double t_tentative,
+                                             double t, RobotState state, Trajectory plan,
+                                             std::optional<OnwardLink> onward) {
+  if (plan.empty() || plan.start_time() > t + 1e-9)
+    throw std::invalid_argument("a robot handed over needs the plan it follows at t");
+  RobotRecord& r = AddRecord(params, t_tentative, t, state, onward);
+  r.plan = std::move(plan);
+  r.phase = Phase::kProvisional;
+  ++r.provisional_phases;
+}
+
+void IntersectionController::HandOut(int id, double t, Trajectory assumed_motion) {
+  RobotRecord& r = robots_.at(id);
+  if (r.handed_over_s) throw std::logic_error("robot handed over twice");
+  r.handed_over_s = t;
+  r.assumed_motion = std::move(assumed_motion);
+}
+
+void IntersectionController::UpdateAssumedMotion(int id, Trajectory assumed_motion) {
+  RobotRecord& r = robots_.at(id);
+  if (!r.handed_over_s) throw std::logic_error("robot not handed over");
+  r.assumed_motion = std::move(assumed_motion);
+}
+
+void IntersectionController::Admit(const RobotParams& params, double t_tentative, double t,
+                                   RobotState state, std::optional<OnwardLink> onward) {
+  RobotRecord& r = AddRecord(params, t_tentative, t, state, onward);
 
   // FCFS coordinates on arrival, but never behind a leader that is not
   // coordinated (one it could not schedule, or one re-planned or held after a
@@ -237,7 +272,7 @@ CoordinationStats IntersectionController::Coordinate(
   snapshot.horizon_s = config_.horizon_s;
   for (const auto& [id, r] : robots_) {
     // V_s(k): coordinated robots still in the RoI.
-    if (r.phase != Phase::kCoordinated) continue;
+    if (r.phase != Phase::kCoordinated || r.handed_over_s) continue;
     const auto& lane = geometry_.lane(r.params.lane);
     if (r.plan.At(t).x >= lane.intersection_length_m + lane.exit_length_m) continue;
     snapshot.scheduled.push_back({r.params, &r.plan, r.t_exit});
@@ -308,7 +343,10 @@ CoordinationStats IntersectionController::Coordinate(
   for (int id : outcome.deferred) {
     RobotRecord& r = robots_.at(id);
     ++r.deferral_streak;
-    ++r.deferral_streak_causes[outcome.refused == id ? outcome.refusal : std::string("queued")];
+    const auto waits = outcome.waiting_for_room.find(id);
+    ++r.deferral_streak_causes[outcome.refused == id                     ? outcome.refusal
+                               : waits != outcome.waiting_for_room.end() ? waits->second
+                                                                         : std::string("queued")];
     if (r.deferral_streak > counters_.max_deferral_streak) {
       counters_.max_deferral_streak = r.deferral_streak;
       counters_.max_deferral_streak_robot = id;

@@ -7,6 +7,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "intman/guaranteed_motion.hpp"
+
 namespace intman {
 
 void AccumulateSolves(SolverCounters& into, const SolverCounters& more) {
@@ -65,6 +67,37 @@ TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig&
   return p;
 }
 
+double OnwardReplanInstant(const Trajectory& plan, const OnwardLink& onward, double t0) {
+  const std::optional<double> hand_over = plan.FirstTimeAtOrBeyond(onward.region_end_m);
+  if (!hand_over) return std::numeric_limits<double>::infinity();
+  const double n = std::ceil((*hand_over - 1e-9 - onward.next_offset_s) / onward.next_period_s);
+  return std::max(t0, onward.next_offset_s + n * onward.next_period_s);
+}
+
+const Trajectory& LeaderMotion(const RobotRecord& leader, const Trajectory& plan, double t0,
+                               Trajectory& floored) {
+  if (leader.handed_over_s) return leader.assumed_motion;
+  if (!leader.onward) return plan;
+  const double t_replan = OnwardReplanInstant(plan, *leader.onward, t0);
+  if (std::isinf(t_replan)) return plan;
+  floored = GuaranteedMotion(plan, t_replan, leader.params.umin_mps2);
+  return floored;
+}
+
+bool MeetsOnwardReach(const RobotRecord& r, const Trajectory& plan, double t_end,
+                      double zone_exit_m) {
+  if (!r.onward) return true;
+  const std::optional<double> reach = plan.FirstTimeAtOrBeyond(r.onward->region_end_m);
+  if (!reach || *reach > t_end - r.onward->next_period_s + 1e-9) return false;
+  // The speed is linear between nodes: its least inside the zone is at a node.
+  // (Within 0.1 mm of the zone's edges a plan may creep: the solver's precision.)
+  constexpr double kRest = 1e-6, kEdge = 1e-4;  // [m/s], [m]
+  for (size_t k = 0; k < plan.x().size(); ++k)
+    if (plan.x()[k] > kEdge && plan.x()[k] < zone_exit_m - kEdge && plan.v()[k] < kRest)
+      return false;
+  return true;
+}
+
 double PlanningWorld::MinimumWait(const Geometry& geometry, int lane) const {
   double tau = -std::numeric_limits<double>::infinity();
   for (const auto& [other, t_exit] : latest_exit)
@@ -87,14 +120,23 @@ TrajectoryProblem SequentialOptimizer::CoordinatedProblem(const PlanningWorld& w
   const double t_end = std::ceil((t0 + horizon) / h - 1e-9) * h;
   const double tau = WaitUntil(world, r.params);
   const RobotRecord* leader = r.leader ? &world.robots->at(*r.leader) : nullptr;
-  if (leader && !leader_plan) leader_plan = &leader->plan;
+  Trajectory floored;
+  if (leader)
+    leader_plan = &LeaderMotion(*leader, leader_plan ? *leader_plan : leader->plan, t0, floored);
   TrajectoryProblem p = RobotProblem(geometry_, config_, r.params, s0,
                                      leader ? &leader->params : nullptr, leader_plan);
   p.kind = ProblemKind::kCoordinated;
   p.node_times = PlanNodeTimes(t0, t_end, h);
+  if (r.onward) {  // N1: it can stop before the next junction (docs/design.md §18.2)
+    p.stop_before_intersection = true;
+    p.stop_line_m = r.onward->next_stop_line_m;
+    p.grid_stopping_step_s = h;
+  }
   if (tau > t0) p.min_wait_time = std::isfinite(tau) ? tau : t_end + h;  // held: beyond reach
   if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
-    p.terminal_speed_max_mps = p.leader->trajectory.At(t_end).v;
+    // (a leader braked to a standstill by GuaranteedMotion may end a
+    // rounding below 0)
+    p.terminal_speed_max_mps = std::max(0.0, p.leader->trajectory.At(t_end).v);
   *exit_x = geometry_.lane(r.params.lane).intersection_length_m + r.params.length_m;
   return p;
 }
@@ -120,7 +162,8 @@ CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& wor
   const TrajectoryProblem p = CoordinatedProblem(world, r, t0, s0, horizon, leader_plan, &exit_x);
   // No plan can leave the intersection by t_end (typically: τ is close to it):
   // the solve would end in the same refusal, so skip it.
-  if (ReachBound(p) < exit_x - 1e-6) {
+  const double reach_x = r.onward ? std::max(exit_x, r.onward->region_end_m) : exit_x;
+  if (ReachBound(p) < reach_x - 1e-6) {
     ++tally.skipped;
     attempt.refusal = "reach_bound";
     return attempt;
@@ -132,6 +175,10 @@ CoordinatedAttempt SequentialOptimizer::PlanCoordinated(const PlanningWorld& wor
   }
   const auto exit = result.trajectory.FirstTimeAtOrBeyond(exit_x);
   if (!exit || *exit > t_end + 1e-9) return attempt;  // "horizon"
+  if (!MeetsOnwardReach(r, result.trajectory, t_end, exit_x)) {
+    attempt.refusal = "downstream";
+    return attempt;
+  }
   attempt.refusal.clear();
   attempt.objective = result.objective;
   attempt.plan = std::move(result.trajectory);
@@ -200,15 +247,24 @@ SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double
       seen.insert(e.id);
     }
   }
+  std::set<int> in_order;
+  for (const OrderEntry& e : order) in_order.insert(e.id);
   AcceptedPlans accepted(world, order.size());
   SequenceOutcome& out = accepted.outcome();
+  std::set<int> waiting_lanes;  // N4: lanes whose front waits for room on its way on
   for (const OrderEntry& e : order) {
     const RobotRecord& r = robots.at(e.id);
+    if (waiting_lanes.count(r.params.lane)) continue;
     const Trajectory* leader_plan = r.leader ? accepted.PlanOf(*r.leader) : nullptr;
     CoordinatedAttempt a;
     std::optional<CoordinatedPlan> c =
         PlanInOrder(accepted.world(), t, e, leader_plan, out.solves, a);
     if (!c) {
+      if (r.onward && r.leader && !in_order.count(*r.leader)) {
+        waiting_lanes.insert(r.params.lane);
+        out.waiting_for_room[e.id] = a.refusal;
+        continue;
+      }
       out.refused = e.id;
       out.refusal = a.refusal;
       break;
@@ -310,7 +366,8 @@ SequenceOutcome SequentialOptimizer::VerifyJointPlans(const PlanningWorld& world
                     std::abs(start.x - p.start.x) <= 1e-9 &&
                     std::abs(start.v - p.start.v) <= 1e-9 &&
                     EvaluateConstraints(p, j->plan).max() <= 1e-9 && exit &&
-                    *exit <= p.node_times.back() + 1e-9;
+                    *exit <= p.node_times.back() + 1e-9 &&
+                    MeetsOnwardReach(r, j->plan, p.node_times.back(), exit_x);
     if (!ok) {
       out.refused = j->id;
       out.refusal = "joint_plan";

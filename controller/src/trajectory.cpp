@@ -164,6 +164,12 @@ Trajectory Trajectory::TruncatedAt(double t_cut) const {
   return FromControls(std::move(times), {x_.front(), v_.front()}, std::move(controls));
 }
 
+Trajectory Trajectory::ShiftedBy(double dx_m) const {
+  Trajectory out = *this;
+  for (double& x : out.x_) x += dx_m;
+  return out;
+}
+
 Trajectory Trajectory::Concatenate(const Trajectory& first, const Trajectory& next) {
   if (first.empty()) return next;
   const double t_join = next.start_time();

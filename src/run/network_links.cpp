@@ -14,7 +14,7 @@
 namespace intman {
 namespace {
 
-// Every lane path by its approach lane (one path per incoming lane, §2.2).
+// Every lane path by its approach lane (one path per incoming lane, docs/design.md §2.2).
 using PathsByApproach =
     std::map<std::string, std::pair<const SumoIntersection*, const SumoLanePath*>>;
 PathsByApproach ByApproach(const Network& network) {

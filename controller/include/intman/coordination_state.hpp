@@ -33,6 +33,21 @@ struct ControllerConfig {
   void Validate() const;           // throws std::invalid_argument
 };
 
+// Where a robot goes on from this junction to the next of a network
+// (docs/design.md §18.2), in this junction's coordinate: its plans (12) keep
+// (9) at the next junction's stop line (N1), reach the end of this
+// junction's region in time for the next one to re-plan it, and its
+// followers plan against its plan only until the next junction may replace
+// it, then against braking (N2, guaranteed_motion.hpp).
+struct OnwardLink {
+  double next_stop_line_m = 0.0;  // Δ: the next junction's stop line [m]
+  double region_end_m = 0.0;      // the split w + L, where it is handed over [m]
+  // The next junction's coordination instants, offset + n * period [s]: a
+  // plan (12) reaches region_end_m one period before it ends (N1).
+  double next_period_s = 0.0;
+  double next_offset_s = 0.0;
+};
+
 // Everything the controller knows about one robot.
 struct RobotRecord {
   RobotParams params;
@@ -69,6 +84,15 @@ struct RobotRecord {
   // State at any time t >= t_arrival from the executed plans (constant-speed
   // extension past the last one).
   RobotState StateAt(double t) const;
+  // On a network (docs/design.md §18.2): where it goes on after this
+  // junction, and, once it has been handed to that junction (N3), when, and
+  // the motion this junction's robots behind it plan against from then on
+  // (its new junction's plan in this one's coordinate, floored by N2). A
+  // handed-over robot is no longer planned here; `plan` then is the one it
+  // left with.
+  std::optional<OnwardLink> onward;
+  std::optional<double> handed_over_s;
+  Trajectory assumed_motion;
 };
 
 struct SolverCounters {

@@ -70,7 +70,22 @@ class IntersectionController {
   // A robot enters the RoI at time t in `state` (x = -d(lane)). Gives it a
   // provisional plan to the next coordination instant (or, for FCFS, a
   // coordinated plan). Robot ids must be unique.
-  void Admit(const RobotParams& params, double t_tentative, double t, RobotState state);
+  // On a network, `onward` says where it goes on after this junction
+  // (docs/design.md §18.2).
+  void Admit(const RobotParams& params, double t_tentative, double t, RobotState state,
+             std::optional<OnwardLink> onward = std::nullopt);
+
+  // Hand-over on a network (docs/design.md §18.2, N3): a robot that left the
+  // previous junction's region enters this one's at t in `state`, following
+  // `plan` (its previous junction's, in this one's coordinate), which it keeps
+  // as its provisional plan until the next coordination instant.
+  void AdmitHandedOver(const RobotParams& params, double t_tentative, double t, RobotState state,
+                       Trajectory plan, std::optional<OnwardLink> onward);
+  // The robot left this junction's region at t for the next junction, which
+  // plans it from now on; its followers here plan against `assumed_motion`
+  // (N2), which UpdateAssumedMotion replaces when the next junction re-plans it.
+  void HandOut(int id, double t, Trajectory assumed_motion);
+  void UpdateAssumedMotion(int id, Trajectory assumed_motion);
 
   // Coordinated phase at t = kT_c (Algorithm 2) on every provisional robot that
   // arrived before t. `observed` gives the world's state of a robot at t (the
@@ -129,6 +144,8 @@ class IntersectionController {
   const CoordinationStrategy& strategy() const { return strategy_; }
 
  private:
+  RobotRecord& AddRecord(const RobotParams& params, double t_tentative, double t, RobotState state,
+                         std::optional<OnwardLink> onward);
   // Problem (10) from t0 to the next coordination instant; falls back to
   // maximum braking within (9) when the solver fails.
   void PlanProvisional(RobotRecord& r, double t0, RobotState s0);

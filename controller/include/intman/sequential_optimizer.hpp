@@ -46,6 +46,31 @@ TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig&
                                const RobotParams& robot, RobotState s0, const RobotParams* leader,
                                const Trajectory* leader_plan);
 
+// The first coordination instant of the junction a robot is handed to at or
+// after its planned hand-over (where `plan` reaches onward.region_end_m; one
+// within 1e-9 s of an instant counts as before it), and not before t0: until
+// then no controller but this one may replace the plan (docs/design.md §18.2,
+// N2). +inf when the plan never gets there.
+double OnwardReplanInstant(const Trajectory& plan, const OnwardLink& onward, double t0);
+
+// The motion of `leader` that a robot behind it plans against from t0, given
+// `plan`, the plan the leader follows (docs/design.md §18.2, N2): `plan` for
+// a robot that stays in this junction's region; for one that goes on, `plan`
+// until OnwardReplanInstant, then braking at its u_min (GuaranteedMotion);
+// for one handed over already, its assumed motion. The result is `plan`
+// itself or `floored`, which holds it.
+const Trajectory& LeaderMotion(const RobotRecord& leader, const Trajectory& plan, double t0,
+                               Trajectory& floored);
+
+// Whether a plan (12) of robot r that ends at t_end meets N1's reach and N4:
+// a robot that goes on reaches its region's end one period of the next
+// junction before t_end, so that it is handed over and re-planned before its
+// plan ends, and it does not come to rest inside the zone (0 < x <
+// zone_exit_m) on the way, where a queue from the next junction would hold it
+// (docs/design.md §18.2). True for a robot that does not go on.
+bool MeetsOnwardReach(const RobotRecord& r, const Trajectory& plan, double t_end,
+                      double zone_exit_m);
+
 // What Algorithm 2 plans against: every robot's record (its current plan) and
 // the latest planned exit of each lane.
 struct PlanningWorld {
@@ -94,6 +119,9 @@ struct SequenceOutcome {
   std::vector<CoordinatedPlan> scheduled;  // in crossing order
   std::optional<int> refused;              // the robot that could not cross
   std::string refusal;                     // its cause (CoordinatedAttempt)
+  // On a network, robots refused while waiting for room on their way on
+  // (N4 of docs/design.md §18.2: only their lane waits), with their causes.
+  std::map<int, std::string> waiting_for_room;
   // The refused robot and every robot after it, lane by lane (ascending),
   // front first: the order in which Remark 2 re-plans them.
   std::vector<int> deferred;
@@ -116,6 +144,10 @@ class SequentialOptimizer {
   // Algorithm 2 at t = kT_c on `order`, over the horizon T_h. Each lane's
   // robots must come front first (a leader of V_p before its followers);
   // throws std::invalid_argument otherwise. Changes nothing in `world`.
+  // A robot that goes on to the next junction of a network and is refused
+  // behind a leader that is not in V_p (its way on is full: N4 of
+  // docs/design.md §18.2) stops only its own lane: the order goes on without
+  // the robots behind it on its lane.
   SequenceOutcome Evaluate(const PlanningWorld& world, double t,
                            const std::vector<OrderEntry>& order) const;
 

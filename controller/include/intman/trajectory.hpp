@@ -56,6 +56,9 @@ class Trajectory {
 
   // The trajectory restricted to [start_time(), t_cut] with a node at t_cut.
   Trajectory TruncatedAt(double t_cut) const;
+  // The same motion dx_m farther along the lane: every position plus dx_m
+  // (a point of a link in the next junction's coordinate, docs/design.md §18.2).
+  Trajectory ShiftedBy(double dx_m) const;
   // This trajectory up to t_join followed by `next` (which must start at t_join).
   static Trajectory Concatenate(const Trajectory& first, const Trajectory& next);
 

@@ -1,0 +1,501 @@
+// NetworkCoordinator (docs/design.md §18.2) on a row of three junctions: robots
+// that cross all three eastbound and westbound, and cross traffic northbound at
+// each, followed exactly (each robot executes its plan). Every run is checked
+// here, without the controller's constraint code: no two robots of
+// conflicting lane paths inside a junction's padded zone at once, no overlap
+// and the braking form of (6) between consecutive robots of every physical
+// lane (across the links too), the bounds (3), nobody standing inside a zone,
+// and everybody out of the network in time (no gridlock).
+#include "intman/network_coordinator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <deque>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "intman/guaranteed_motion.hpp"
+#include "intman/policy_registry.hpp"
+#include "intman/sequential_optimizer.hpp"
+#include "intman/trajectory_solver.hpp"
+
+namespace intman {
+namespace {
+
+constexpr int kEast = 1, kNorth = 2, kWest = 3;
+constexpr double kW = 2.8;          // zone length of every lane path [m]
+constexpr double kLength = 0.75;    // every robot's length [m]
+constexpr double kLink = 14.0;      // zone end of one junction to zone start of the next [m]
+constexpr double kShortLink = 3.0;  // shorter than a robot covers in T_c [m]
+constexpr double kBoundary = 7.0;   // approach and exit at the network's boundary [m]
+constexpr double kDt = 0.1;         // sample step: the rear-end check interval [s]
+constexpr int kPerPeriod = 60;      // samples per T_c = 6 s
+
+// One junction of the row: lanes east- and westbound, which go on along the
+// row (their exits and approaches are the links' halves), and a northbound
+// lane from the boundary to the boundary that conflicts with both.
+Geometry RowJunction(int index, int count, double link_m = kLink) {
+  const double chained_approach = link_m - kLength, chained_exit = kLength;
+  auto lane = [&](int id, double approach, double exit) {
+    LaneGeometry g;
+    g.id = id;
+    g.approach_length_m = approach;
+    g.intersection_length_m = kW;
+    g.exit_length_m = exit;
+    g.width_m = 0.7;
+    g.conflicts = id == kNorth ? std::vector<int>{kEast, kWest} : std::vector<int>{kNorth};
+    return g;
+  };
+  const bool first = index == 0, last = index == count - 1;
+  return Geometry(
+      {lane(kEast, first ? kBoundary : chained_approach, last ? kBoundary : chained_exit),
+       lane(kNorth, kBoundary, kBoundary),
+       lane(kWest, last ? kBoundary : chained_approach, first ? kBoundary : chained_exit)});
+}
+
+struct Demand {
+  double east_per_s = 0.1, west_per_s = 0.1, north_per_s = 0.05;
+  std::vector<double> north_per_s_at;  // per junction, overrides north_per_s where given
+  double until_s = 120.0;
+};
+
+struct Arrival {
+  RobotParams params;
+  std::vector<RouteLeg> route;
+  double t = 0.0;
+};
+
+// Poisson arrivals per entry lane from `seed`.
+std::vector<Arrival> Arrivals(int junctions, const Demand& d, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<Arrival> out;
+  int id = 0;
+  auto stream = [&](double rate, const std::vector<RouteLeg>& route) {
+    if (rate <= 0) return;
+    std::exponential_distribution<double> gap(rate);
+    std::uniform_real_distribution<double> vmax(1.0, 1.5);
+    for (double t = gap(rng); t < d.until_s; t += gap(rng)) {
+      Arrival a;
+      a.params.id = ++id;
+      a.params.length_m = kLength;
+      a.params.vmax_mps = vmax(rng);
+      a.route = route;
+      a.t = t;
+      out.push_back(a);
+    }
+  };
+  std::vector<RouteLeg> east, west;
+  for (int j = 0; j < junctions; ++j) east.push_back({j, kEast});
+  for (int j = junctions - 1; j >= 0; --j) west.push_back({j, kWest});
+  stream(d.east_per_s, east);
+  stream(d.west_per_s, west);
+  for (int j = 0; j < junctions; ++j)
+    stream(j < static_cast<int>(d.north_per_s_at.size()) ? d.north_per_s_at[j] : d.north_per_s,
+           {{j, kNorth}});
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Arrival& a, const Arrival& b) { return a.t < b.t; });
+  return out;
+}
+
+// A robot's samples: where it is on its route, as (leg, x in that leg's
+// junction's coordinate, v, u).
+struct Sample {
+  double t;
+  int leg;
+  double x, v, u;
+};
+
+struct RunResult {
+  std::map<int, std::vector<Sample>> samples;
+  std::map<int, std::vector<RouteLeg>> routes;
+  std::map<std::pair<int, int>, double> leg_origin;
+  std::map<int, double> entered, left;  // network entry and exit times
+  int still_in = 0;
+  double longest_wait_s = 0.0;  // from tentative arrival to admission
+  int max_deferrals = 0;
+};
+
+class Row {
+ public:
+  Row(int count, const std::string& policy, double link_m = kLink) : link_m_(link_m) {
+    config_.plan_step_s = 1.0;
+    config_.coordination_period_s = 6.0;
+    config_.horizon_s = 30.0;
+    config_.rear_end_check_interval_s = 0.1;
+    solver_ = MakeSolver("ipm");
+    ipopt_ = MakeSolver("ipopt");
+    std::vector<IntersectionController*> controllers;
+    for (int j = 0; j < count; ++j) {
+      geometries_.push_back(std::make_unique<Geometry>(RowJunction(j, count, link_m)));
+      strategies_.push_back(MakeStrategy(policy, 7));
+      controllers_.push_back(std::make_unique<IntersectionController>(
+          *geometries_.back(), config_, *solver_, *strategies_.back()));
+      controllers_.back()->SetFallbackSolver(ipopt_.get());
+      controllers_.back()->SetSolveObserver([](const TrajectoryProblem& p, const SolveResult& r) {
+        if (!r.ok() && std::getenv("INTMAN_NETWORK_DIAG"))
+          std::cout << "failed: " << to_string(p.kind) << " status " << static_cast<int>(r.status)
+                    << " " << r.message << " t0 " << p.node_times.front() << " x0 " << p.start.x
+                    << " v0 " << p.start.v << " line " << p.stop_line_m << " (9) "
+                    << p.stop_before_intersection << " leader " << (p.leader ? 1 : 0) << "\n";
+      });
+      controllers.push_back(controllers_.back().get());
+    }
+    std::vector<NetworkLink> links;
+    for (int j = 0; j + 1 < count; ++j) {
+      links.push_back({j, kEast, j + 1, kEast, kW + link_m, kW + kLength});
+      links.push_back({j + 1, kWest, j, kWest, kW + link_m, kW + kLength});
+    }
+    network_ = std::make_unique<NetworkCoordinator>(controllers, links);
+  }
+
+  RunResult Run(std::vector<Arrival> arrivals, double end_s) {
+    RunResult out;
+    std::map<std::pair<int, int>, std::deque<Arrival>> queues;  // (junction, lane) -> waiting
+    size_t next = 0;
+    const int steps = static_cast<int>(std::lround(end_s / kDt));
+    for (int n = 0; n <= steps; ++n) {
+      const double t = n * kDt;
+      network_->HandOver(t);
+      if (n > 0 && n % kPerPeriod == 0) network_->Coordinate(n / kPerPeriod, t);
+      for (; next < arrivals.size() && arrivals[next].t <= t; ++next) {
+        const RouteLeg& first = arrivals[next].route.front();
+        queues[{first.junction, first.lane}].push_back(arrivals[next]);
+      }
+      for (auto& [entry, queue] : queues)
+        if (!queue.empty() && AdmitFront(entry.first, entry.second, queue.front(), t, out))
+          queue.pop_front();
+      Record(t, out);
+    }
+    for (const auto& [entry, queue] : queues) out.still_in += static_cast<int>(queue.size());
+    for (const auto& [id, s] : out.samples)
+      if (!out.left.count(id)) ++out.still_in;
+    for (int j = 0; j < network_->num_junctions(); ++j)
+      out.max_deferrals =
+          std::max(out.max_deferrals, network_->junction(j).counters().max_deferral_streak);
+    return out;
+  }
+
+  NetworkCoordinator& network() { return *network_; }
+  const Geometry& geometry(int j) const { return *geometries_[j]; }
+
+ private:
+  bool AdmitFront(int j, int lane, const Arrival& a, double t, RunResult& out) {
+    const IntersectionController& c = network_->junction(j);
+    const double d = c.geometry().lane(lane).approach_length_m;
+    RobotParams params = a.params;
+    params.lane = lane;
+    const RobotState entry{-d, params.vmax_mps};
+    if (const auto leader = network_->LastOnLane(j, lane)) {
+      const RobotState l = network_->StateOnLeg(*leader, 0, t);
+      const RobotParams& lp = network_->record(*leader).params;
+      if (c.AdmissionSlack(params, t, entry, l, lp) < 0) return false;
+    }
+    network_->Admit(params, a.route, a.t, t, entry);
+    out.routes[params.id] = a.route;
+    out.entered[params.id] = t;
+    out.longest_wait_s = std::max(out.longest_wait_s, t - a.t);
+    double origin = 0.0;
+    for (size_t i = 0; i < a.route.size(); ++i) {
+      out.leg_origin[{params.id, static_cast<int>(i)}] = origin;
+      origin += kW + link_m_;
+    }
+    return true;
+  }
+
+  void Record(double t, RunResult& out) {
+    for (auto& [id, route] : out.routes) {
+      if (out.left.count(id)) continue;
+      const int leg = network_->current_leg(id);
+      const RobotRecord& r = network_->record(id);
+      const RobotState s = r.plan.At(t);
+      out.samples[id].push_back({t, leg, s.x, s.v, r.plan.AccelAt(t)});
+      const LaneGeometry& g = geometry(route[leg].junction).lane(route[leg].lane);
+      if (leg + 1 == static_cast<int>(route.size()) &&
+          s.x >= g.intersection_length_m + g.exit_length_m)
+        out.left[id] = t;
+    }
+  }
+
+  double link_m_;
+  ControllerConfig config_;
+  std::unique_ptr<TrajectorySolver> solver_, ipopt_;
+  std::vector<std::unique_ptr<Geometry>> geometries_;
+  std::vector<std::unique_ptr<CoordinationStrategy>> strategies_;
+  std::vector<std::unique_ptr<IntersectionController>> controllers_;
+  std::unique_ptr<NetworkCoordinator> network_;
+};
+
+// The physical lane a robot is on at a sample, and its front's position along
+// it: east- and westbound robots share one corridor per direction across the
+// row; a northbound lane is its junction's own.
+struct Place {
+  std::string lane;
+  double x;
+};
+Place PlaceOf(const RunResult& run, int id, const Sample& s) {
+  const std::vector<RouteLeg>& route = run.routes.at(id);
+  const RouteLeg& leg = route[s.leg];
+  if (leg.lane == kNorth) return {"north" + std::to_string(leg.junction), s.x};
+  return {leg.lane == kEast ? "east" : "west", s.x + run.leg_origin.at({id, s.leg})};
+}
+
+struct Violations {
+  int zone = 0, overlap = 0, braking = 0, bounds = 0, standing_in_zone = 0;
+  std::string first;
+  int total() const { return zone + overlap + braking + bounds + standing_in_zone; }
+};
+
+Violations Check(const RunResult& run, const std::vector<Arrival>& arrivals) {
+  Violations v;
+  std::map<int, RobotParams> params;
+  for (const Arrival& a : arrivals) params[a.params.id] = a.params;
+  auto note = [&](int& count, const std::string& what) {
+    if (count++ == 0 && v.first.empty()) v.first = what;
+  };
+  // By sample index (all robots are sampled on one clock).
+  std::map<long, std::vector<std::pair<int, const Sample*>>> at;
+  for (const auto& [id, samples] : run.samples)
+    for (const Sample& s : samples) at[std::lround(s.t / kDt)].push_back({id, &s});
+  for (const auto& [n, here] : at) {
+    std::map<std::string, std::vector<std::pair<double, int>>> lanes;
+    std::map<int, std::vector<std::pair<int, int>>> in_zone;  // junction -> (lane, robot)
+    for (const auto& [id, s] : here) {
+      const RobotParams& p = params.at(id);
+      if (s->v < -1e-9 || s->v > p.vmax_mps + 1e-9 || s->u < p.umin_mps2 - 1e-9 ||
+          s->u > p.umax_mps2 + 1e-9)
+        note(v.bounds, "bounds: robot " + std::to_string(id) + " at t = " + std::to_string(s->t));
+      const Place place = PlaceOf(run, id, *s);
+      lanes[place.lane].push_back({place.x, id});
+      const RouteLeg& leg = run.routes.at(id)[s->leg];
+      if (s->x > 1e-9 && s->x < kW + p.length_m - 1e-9) {
+        in_zone[leg.junction].push_back({leg.lane, id});
+        // (a robot may wait on the zone's edges, within the solver's
+        // precision: its plan creeps the micrometres at the edge)
+        if (s->v < 1e-6 && s->x > 1e-4 && s->x < kW + p.length_m - 1e-4)
+          note(v.standing_in_zone, "robot " + std::to_string(id) + " stands in junction " +
+                                       std::to_string(leg.junction) +
+                                       " at t = " + std::to_string(s->t));
+      }
+    }
+    for (auto& [j, robots] : in_zone)
+      for (size_t a = 0; a < robots.size(); ++a)
+        for (size_t b = a + 1; b < robots.size(); ++b) {
+          const int la = robots[a].first, lb = robots[b].first;
+          if (la != lb && (la == kNorth || lb == kNorth))
+            note(v.zone, "robots " + std::to_string(robots[a].second) + " and " +
+                             std::to_string(robots[b].second) + " in junction " +
+                             std::to_string(j) + " at t = " + std::to_string(n * kDt));
+        }
+    for (auto& [lane, robots] : lanes) {
+      std::sort(robots.begin(), robots.end());
+      for (size_t i = 0; i + 1 < robots.size(); ++i) {
+        const auto [xf, f] = robots[i];
+        const auto [xl, l] = robots[i + 1];
+        const RobotParams& pl = params.at(l);
+        const RobotParams& pf = params.at(f);
+        const double gap = xl - xf - pl.length_m;
+        const Sample* sf = nullptr;
+        const Sample* sl = nullptr;
+        for (const auto& [id, s] : here) {
+          if (id == f) sf = s;
+          if (id == l) sl = s;
+        }
+        if (gap < -1e-6)
+          note(v.overlap, lane + ": robots " + std::to_string(f) + " and " + std::to_string(l) +
+                              " overlap at t = " + std::to_string(n * kDt));
+        const double braking =
+            gap + sl->v * sl->v / (-2 * pl.umin_mps2) - sf->v * sf->v / (-2 * pf.umin_mps2);
+        if (braking < -1e-6)
+          note(v.braking, lane + ": robot " + std::to_string(f) + " cannot stop behind " +
+                              std::to_string(l) + " at t = " + std::to_string(n * kDt) + " by " +
+                              std::to_string(-braking) + " m");
+      }
+    }
+  }
+  return v;
+}
+
+TEST(NetworkCoordinator, RefusesLinksThatDoNotFit) {
+  ControllerConfig config;
+  config.coordination_period_s = 6.0;
+  config.horizon_s = 30.0;
+  auto solver = MakeSolver("ipm");
+  auto strategy = MakeStrategy("ttr");
+  const Geometry a = RowJunction(0, 2), b = RowJunction(1, 2);
+  IntersectionController ca(a, config, *solver, *strategy), cb(b, config, *solver, *strategy);
+  const NetworkLink good{0, kEast, 1, kEast, kW + kLink, kW + kLength};
+  EXPECT_NO_THROW(NetworkCoordinator({&ca, &cb}, {good}));
+  NetworkLink bad = good;
+  bad.to_junction = 2;
+  EXPECT_THROW(NetworkCoordinator({&ca, &cb}, {bad}), std::invalid_argument);
+  bad = good;
+  bad.split_m = kW;  // inside the zone
+  EXPECT_THROW(NetworkCoordinator({&ca, &cb}, {bad}), std::invalid_argument);
+  EXPECT_THROW(NetworkCoordinator({&ca, &cb}, {good, good}), std::invalid_argument);
+  ControllerConfig slower = config;
+  slower.coordination_period_s = 12.0;
+  IntersectionController cc(b, slower, *solver, *strategy);
+  EXPECT_THROW(NetworkCoordinator({&ca, &cc}, {good}), std::invalid_argument);
+
+  NetworkCoordinator network({&ca, &cb}, {good});
+  EXPECT_EQ(network.coordination_order(), (std::vector<int>{1, 0}));  // downstream first
+  RobotParams p;
+  p.id = 1;
+  // Not linked, and ending on a lane that goes on.
+  EXPECT_THROW(network.Admit(p, {{0, kEast}, {1, kWest}}, 0, 0, {-7, 1}), std::invalid_argument);
+  EXPECT_THROW(network.Admit(p, {{0, kEast}}, 0, 0, {-7, 1}), std::invalid_argument);
+}
+
+TEST(NetworkCoordinator, LeaderMotionFollowsThePlanUntilTheNextJunctionMayReplanIt) {
+  RobotRecord leader;
+  leader.params.umin_mps2 = -2.0;
+  // At 1 m/s from x = 0: reaches the split at 3.55 m at t = 3.55 s.
+  const Trajectory plan = Trajectory::FromControls({0.0, 10.0}, {0.0, 1.0}, {0.0});
+  Trajectory floored;
+  EXPECT_EQ(&LeaderMotion(leader, plan, 0.0, floored), &plan);  // stays: its plan
+  leader.onward = OnwardLink{kW + kLink, kW + kLength, 6.0, 0.0};
+  EXPECT_DOUBLE_EQ(OnwardReplanInstant(plan, *leader.onward, 0.0), 6.0);
+  EXPECT_DOUBLE_EQ(OnwardReplanInstant(plan, *leader.onward, 7.0), 7.0);  // not before t0
+  const Trajectory& motion = LeaderMotion(leader, plan, 0.0, floored);
+  EXPECT_DOUBLE_EQ(motion.At(6.0).x, 6.0);
+  EXPECT_DOUBLE_EQ(motion.At(20.0).x, 6.25);  // then it brakes at u_min: 1 / 4 m
+  EXPECT_DOUBLE_EQ(motion.At(20.0).v, 0.0);
+  // A hand-over within 1e-9 s of an instant is before it.
+  const Trajectory to_six = Trajectory::FromControls({0.0, 10.0}, {kW + kLength - 6.0, 1.0}, {0.0});
+  EXPECT_DOUBLE_EQ(OnwardReplanInstant(to_six, *leader.onward, 0.0), 6.0);
+  leader.handed_over_s = 3.0;
+  leader.assumed_motion = Trajectory::ConstantSpeed(3.0, {9.0, 0.0});
+  EXPECT_EQ(&LeaderMotion(leader, plan, 3.0, floored), &leader.assumed_motion);
+}
+
+struct RowCase {
+  std::string policy;
+  uint64_t seed;
+  double link_m = kLink;
+};
+
+class NetworkRow : public ::testing::TestWithParam<RowCase> {};
+
+TEST_P(NetworkRow, ThreeJunctionsRunSafelyAndEveryoneLeaves) {
+  const RowCase c = GetParam();
+  Row row(3, c.policy, c.link_m);
+  Demand demand;
+  demand.east_per_s = demand.west_per_s = 0.12;
+  demand.north_per_s = 0.06;
+  demand.until_s = 180.0;
+  const std::vector<Arrival> arrivals = Arrivals(3, demand, c.seed);
+  const RunResult run = row.Run(arrivals, demand.until_s + 240.0);
+  const Violations v = Check(run, arrivals);
+  EXPECT_EQ(v.total(), 0) << v.first;
+  EXPECT_EQ(run.still_in, 0) << "robots still in the network at the end";
+  EXPECT_EQ(run.entered.size(), arrivals.size());
+  // Robots crossed all three junctions, handed over twice each.
+  int through = 0;
+  for (const auto& [id, route] : run.routes)
+    if (route.size() == 3 && run.left.count(id)) ++through;
+  EXPECT_GT(through, 20);
+  if (std::getenv("INTMAN_NETWORK_DIAG")) {
+    for (int j = 0; j < 3; ++j) {
+      const SolverCounters& k = row.network().junction(j).counters();
+      std::cout << "junction " << j << ": max streak " << k.max_deferral_streak << " robot "
+                << k.max_deferral_streak_robot;
+      for (const auto& [cause, n] : k.max_deferral_streak_causes)
+        std::cout << " " << cause << "=" << n;
+      std::cout << "\n";
+    }
+    for (const auto& [id, route] : run.routes)
+      if (!run.left.count(id)) {
+        const Sample& s = run.samples.at(id).back();
+        const auto& all = run.samples.at(id);
+        for (size_t i = 0; i < all.size(); i += 20)
+          std::cout << "  t " << all[i].t << " leg " << all[i].leg << " x " << all[i].x << " v "
+                    << all[i].v << "\n";
+        const RobotRecord& r = row.network().record(id);
+        std::cout << "  phase " << to_string(r.phase) << " plan " << r.plan.start_time() << ".."
+                  << r.plan.end_time() << " arrival " << r.t_arrival << "\n";
+        std::cout << "stuck robot " << id << " leg " << s.leg << " junction "
+                  << route[s.leg].junction << " lane " << route[s.leg].lane << " x " << s.x << " v "
+                  << s.v << "\n";
+      }
+  }
+  std::cout << c.policy << " seed " << c.seed << ": " << arrivals.size() << " robots, " << through
+            << " through all three, longest wait " << run.longest_wait_s
+            << " s, most deferrals in a row " << run.max_deferrals << "\n";
+}
+
+// Every policy that orders robots one at a time, on links of the paper's
+// length and on links shorter than a robot covers in T_c (where N1 binds).
+// (The combined optimization runs too, but its joint solves take minutes here.)
+std::vector<RowCase> RowCases() {
+  std::vector<RowCase> cases;
+  for (uint64_t seed = 1; seed <= 6; ++seed)
+    for (const char* policy : {"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp", "bestseq", "random"})
+      for (double link : {kLink, kShortLink}) cases.push_back({policy, seed, link});
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Policies, NetworkRow, ::testing::ValuesIn(RowCases()),
+                         [](const auto& info) {
+                           return info.param.policy + "_seed" + std::to_string(info.param.seed) +
+                                  (info.param.link_m == kShortLink ? "_short_link" : "");
+                         });
+
+// Spill-back: the last junction's cross traffic saturates it, so eastbound
+// robots queue before it and back along the link into the junction behind;
+// they wait before that junction's stop line, never in its zone, its other
+// lanes go on, and the queue drains when the demand stops.
+TEST(NetworkCoordinator, ASaturatedJunctionHoldsTheRobotsBehindSafely) {
+  Row row(3, "ttr");
+  Demand demand;
+  demand.east_per_s = 0.25;
+  demand.west_per_s = 0.0;
+  demand.north_per_s = 0.05;
+  demand.north_per_s_at = {0.05, 0.15, 0.6};
+  demand.until_s = 150.0;
+  const std::vector<Arrival> arrivals = Arrivals(3, demand, 11);
+  const RunResult run = row.Run(arrivals, demand.until_s + 400.0);
+  const Violations v = Check(run, arrivals);
+  EXPECT_EQ(v.total(), 0) << v.first;
+  EXPECT_EQ(run.still_in, 0);
+  // The queue reached back over the link to the junction behind: some
+  // eastbound robot stood on junction 1's approach (leg 1, x < 0) while
+  // another stood on the link before junction 2.
+  std::map<long, std::pair<bool, bool>> standing;  // sample -> (before 1, before 2)
+  for (const auto& [id, samples] : run.samples) {
+    if (run.routes.at(id).size() != 3) continue;
+    for (const Sample& s : samples) {
+      if (s.v > 1e-6) continue;
+      auto& st = standing[std::lround(s.t / kDt)];
+      if (s.leg == 1 && s.x < 0) st.first = true;
+      if (s.leg == 2 && s.x < 0) st.second = true;
+    }
+  }
+  std::set<long> spill;
+  for (const auto& [n, st] : standing)
+    if (st.first && st.second) spill.insert(n);
+  EXPECT_FALSE(spill.empty()) << "the queue before junction 2 never reached junction 1";
+  // Junction 1's cross traffic crossed while the queue stood before it.
+  int crossing = 0;
+  for (const auto& [id, samples] : run.samples)
+    for (const Sample& s : samples)
+      if (run.routes.at(id).front().junction == 1 && run.routes.at(id).front().lane == kNorth &&
+          s.x > 0 && s.x < kW && s.v > 0.1 && spill.count(std::lround(s.t / kDt)))
+        ++crossing;
+  EXPECT_GT(crossing, 0) << "junction 1's other lanes stopped with the queue (" << spill.size()
+                         << " samples)";
+  std::cout << arrivals.size() << " robots, longest wait " << run.longest_wait_s
+            << " s, most deferrals in a row " << run.max_deferrals << "; the queue reached back "
+            << spill.size() * kDt << " s, junction 1's cross traffic crossed meanwhile in "
+            << crossing << " samples\n";
+}
+
+}  // namespace
+}  // namespace intman
