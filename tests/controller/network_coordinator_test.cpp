@@ -1,6 +1,6 @@
-// NetworkCoordinator (docs/design.md §18.2) on a row of three junctions: robots
-// that cross all three eastbound and westbound, and cross traffic northbound at
-// each, followed exactly (each robot executes its plan). Every run is checked
+// NetworkCoordinator (docs/design.md §18.2, §18.3) on grids of junctions (a row
+// of three, and 3 x 3): robots that cross a whole row or column in each of the
+// four directions, followed exactly (each robot executes its plan). Every run is checked
 // here, without the controller's constraint code: no two robots of
 // conflicting lane paths inside a junction's padded zone at once, no overlap
 // and the braking form of (6) between consecutive robots of every physical
@@ -30,7 +30,7 @@
 namespace intman {
 namespace {
 
-constexpr int kEast = 1, kNorth = 2, kWest = 3;
+constexpr int kEast = 1, kNorth = 2, kWest = 3, kSouth = 4;
 constexpr double kW = 2.8;          // zone length of every lane path [m]
 constexpr double kLength = 0.75;    // every robot's length [m]
 constexpr double kLink = 14.0;      // zone end of one junction to zone start of the next [m]
@@ -39,31 +39,55 @@ constexpr double kBoundary = 7.0;   // approach and exit at the network's bounda
 constexpr double kDt = 0.1;         // sample step: the rear-end check interval [s]
 constexpr int kPerPeriod = 60;      // samples per T_c = 6 s
 
-// One junction of the row: lanes east- and westbound, which go on along the
-// row (their exits and approaches are the links' halves), and a northbound
-// lane from the boundary to the boundary that conflicts with both.
-Geometry RowJunction(int index, int count, double link_m = kLink) {
+bool Crosses(int a, int b) { return (a == kEast || a == kWest) != (b == kEast || b == kWest); }
+
+// A grid of `cols` x `rows` four-way junctions, numbered row by row from the
+// south-west; every lane goes straight on, east- and westbound along a row,
+// north- and southbound along a column (their exits and approaches between two
+// junctions are the links' halves), and each crosses the two of the other axis.
+struct GridShape {
+  int cols = 3, rows = 1;
+  int junctions() const { return cols * rows; }
+  int index(int c, int r) const { return r * cols + c; }
+};
+
+Geometry GridJunction(const GridShape& grid, int c, int r, double link_m) {
   const double chained_approach = link_m - kLength, chained_exit = kLength;
-  auto lane = [&](int id, double approach, double exit) {
+  auto lane = [&](int id, bool approach_chained, bool exit_chained) {
     LaneGeometry g;
     g.id = id;
-    g.approach_length_m = approach;
+    g.approach_length_m = approach_chained ? chained_approach : kBoundary;
     g.intersection_length_m = kW;
-    g.exit_length_m = exit;
+    g.exit_length_m = exit_chained ? chained_exit : kBoundary;
     g.width_m = 0.7;
-    g.conflicts = id == kNorth ? std::vector<int>{kEast, kWest} : std::vector<int>{kNorth};
+    for (int other : {kEast, kNorth, kWest, kSouth})
+      if (Crosses(id, other)) g.conflicts.push_back(other);
     return g;
   };
-  const bool first = index == 0, last = index == count - 1;
-  return Geometry(
-      {lane(kEast, first ? kBoundary : chained_approach, last ? kBoundary : chained_exit),
-       lane(kNorth, kBoundary, kBoundary),
-       lane(kWest, last ? kBoundary : chained_approach, first ? kBoundary : chained_exit)});
+  const bool west = c == 0, east = c == grid.cols - 1, south = r == 0, north = r == grid.rows - 1;
+  return Geometry({lane(kEast, !west, !east), lane(kNorth, !south, !north),
+                   lane(kWest, !east, !west), lane(kSouth, !north, !south)});
+}
+
+std::vector<NetworkLink> GridLinks(const GridShape& grid, double link_m) {
+  std::vector<NetworkLink> links;
+  const double offset = kW + link_m, split = kW + kLength;
+  for (int r = 0; r < grid.rows; ++r)
+    for (int c = 0; c + 1 < grid.cols; ++c) {
+      links.push_back({grid.index(c, r), kEast, grid.index(c + 1, r), kEast, offset, split});
+      links.push_back({grid.index(c + 1, r), kWest, grid.index(c, r), kWest, offset, split});
+    }
+  for (int c = 0; c < grid.cols; ++c)
+    for (int r = 0; r + 1 < grid.rows; ++r) {
+      links.push_back({grid.index(c, r), kNorth, grid.index(c, r + 1), kNorth, offset, split});
+      links.push_back({grid.index(c, r + 1), kSouth, grid.index(c, r), kSouth, offset, split});
+    }
+  return links;
 }
 
 struct Demand {
-  double east_per_s = 0.1, west_per_s = 0.1, north_per_s = 0.05;
-  std::vector<double> north_per_s_at;  // per junction, overrides north_per_s where given
+  double east_per_s = 0.1, west_per_s = 0.1, north_per_s = 0.05, south_per_s = 0.05;
+  std::vector<double> north_per_s_at;  // per column, overrides north_per_s where given
   double until_s = 120.0;
 };
 
@@ -73,8 +97,8 @@ struct Arrival {
   double t = 0.0;
 };
 
-// Poisson arrivals per entry lane from `seed`.
-std::vector<Arrival> Arrivals(int junctions, const Demand& d, uint64_t seed) {
+// Poisson arrivals per entry lane from `seed`: straight across the grid.
+std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::vector<Arrival> out;
   int id = 0;
@@ -92,14 +116,21 @@ std::vector<Arrival> Arrivals(int junctions, const Demand& d, uint64_t seed) {
       out.push_back(a);
     }
   };
-  std::vector<RouteLeg> east, west;
-  for (int j = 0; j < junctions; ++j) east.push_back({j, kEast});
-  for (int j = junctions - 1; j >= 0; --j) west.push_back({j, kWest});
-  stream(d.east_per_s, east);
-  stream(d.west_per_s, west);
-  for (int j = 0; j < junctions; ++j)
-    stream(j < static_cast<int>(d.north_per_s_at.size()) ? d.north_per_s_at[j] : d.north_per_s,
-           {{j, kNorth}});
+  for (int r = 0; r < grid.rows; ++r) {
+    std::vector<RouteLeg> east, west;
+    for (int c = 0; c < grid.cols; ++c) east.push_back({grid.index(c, r), kEast});
+    for (int c = grid.cols - 1; c >= 0; --c) west.push_back({grid.index(c, r), kWest});
+    stream(d.east_per_s, east);
+    stream(d.west_per_s, west);
+  }
+  for (int c = 0; c < grid.cols; ++c) {
+    std::vector<RouteLeg> north, south;
+    for (int r = 0; r < grid.rows; ++r) north.push_back({grid.index(c, r), kNorth});
+    for (int r = grid.rows - 1; r >= 0; --r) south.push_back({grid.index(c, r), kSouth});
+    stream(c < static_cast<int>(d.north_per_s_at.size()) ? d.north_per_s_at[c] : d.north_per_s,
+           north);
+    stream(d.south_per_s, south);
+  }
   std::stable_sort(out.begin(), out.end(),
                    [](const Arrival& a, const Arrival& b) { return a.t < b.t; });
   return out;
@@ -123,9 +154,10 @@ struct RunResult {
   int max_deferrals = 0;
 };
 
-class Row {
+class Grid {
  public:
-  Row(int count, const std::string& policy, double link_m = kLink) : link_m_(link_m) {
+  Grid(GridShape shape, const std::string& policy, double link_m = kLink)
+      : shape_(shape), link_m_(link_m) {
     config_.plan_step_s = 1.0;
     config_.coordination_period_s = 6.0;
     config_.horizon_s = 30.0;
@@ -133,8 +165,9 @@ class Row {
     solver_ = MakeSolver("ipm");
     ipopt_ = MakeSolver("ipopt");
     std::vector<IntersectionController*> controllers;
-    for (int j = 0; j < count; ++j) {
-      geometries_.push_back(std::make_unique<Geometry>(RowJunction(j, count, link_m)));
+    for (int j = 0; j < shape.junctions(); ++j) {
+      geometries_.push_back(
+          std::make_unique<Geometry>(GridJunction(shape, j % shape.cols, j / shape.cols, link_m)));
       strategies_.push_back(MakeStrategy(policy, 7));
       controllers_.push_back(std::make_unique<IntersectionController>(
           *geometries_.back(), config_, *solver_, *strategies_.back()));
@@ -148,12 +181,7 @@ class Row {
       });
       controllers.push_back(controllers_.back().get());
     }
-    std::vector<NetworkLink> links;
-    for (int j = 0; j + 1 < count; ++j) {
-      links.push_back({j, kEast, j + 1, kEast, kW + link_m, kW + kLength});
-      links.push_back({j + 1, kWest, j, kWest, kW + link_m, kW + kLength});
-    }
-    network_ = std::make_unique<NetworkCoordinator>(controllers, links);
+    network_ = std::make_unique<NetworkCoordinator>(controllers, GridLinks(shape, link_m));
   }
 
   RunResult Run(std::vector<Arrival> arrivals, double end_s) {
@@ -224,6 +252,7 @@ class Row {
     }
   }
 
+  GridShape shape_;
   double link_m_;
   ControllerConfig config_;
   std::unique_ptr<TrajectorySolver> solver_, ipopt_;
@@ -234,17 +263,16 @@ class Row {
 };
 
 // The physical lane a robot is on at a sample, and its front's position along
-// it: east- and westbound robots share one corridor per direction across the
-// row; a northbound lane is its junction's own.
+// it: every route runs along one row or column in one direction, its own
+// corridor of lanes chained by the links.
 struct Place {
   std::string lane;
   double x;
 };
 Place PlaceOf(const RunResult& run, int id, const Sample& s) {
   const std::vector<RouteLeg>& route = run.routes.at(id);
-  const RouteLeg& leg = route[s.leg];
-  if (leg.lane == kNorth) return {"north" + std::to_string(leg.junction), s.x};
-  return {leg.lane == kEast ? "east" : "west", s.x + run.leg_origin.at({id, s.leg})};
+  return {std::to_string(route[s.leg].lane) + "@" + std::to_string(route.front().junction),
+          s.x + run.leg_origin.at({id, s.leg})};
 }
 
 struct Violations {
@@ -289,7 +317,7 @@ Violations Check(const RunResult& run, const std::vector<Arrival>& arrivals) {
       for (size_t a = 0; a < robots.size(); ++a)
         for (size_t b = a + 1; b < robots.size(); ++b) {
           const int la = robots[a].first, lb = robots[b].first;
-          if (la != lb && (la == kNorth || lb == kNorth))
+          if (Crosses(la, lb))
             note(v.zone, "robots " + std::to_string(robots[a].second) + " and " +
                              std::to_string(robots[b].second) + " in junction " +
                              std::to_string(j) + " at t = " + std::to_string(n * kDt));
@@ -329,7 +357,8 @@ TEST(NetworkCoordinator, RefusesLinksThatDoNotFit) {
   config.horizon_s = 30.0;
   auto solver = MakeSolver("ipm");
   auto strategy = MakeStrategy("ttr");
-  const Geometry a = RowJunction(0, 2), b = RowJunction(1, 2);
+  const GridShape two{2, 1};
+  const Geometry a = GridJunction(two, 0, 0, kLink), b = GridJunction(two, 1, 0, kLink);
   IntersectionController ca(a, config, *solver, *strategy), cb(b, config, *solver, *strategy);
   const NetworkLink good{0, kEast, 1, kEast, kW + kLink, kW + kLength};
   EXPECT_NO_THROW(NetworkCoordinator({&ca, &cb}, {good}));
@@ -376,35 +405,40 @@ TEST(NetworkCoordinator, LeaderMotionFollowsThePlanUntilTheNextJunctionMayReplan
   EXPECT_EQ(&LeaderMotion(leader, plan, 3.0, floored), &leader.assumed_motion);
 }
 
-struct RowCase {
+struct NetworkCase {
   std::string policy;
   uint64_t seed;
   double link_m = kLink;
+  GridShape shape;
 };
 
-class NetworkRow : public ::testing::TestWithParam<RowCase> {};
+class NetworkGrid : public ::testing::TestWithParam<NetworkCase> {};
 
-TEST_P(NetworkRow, ThreeJunctionsRunSafelyAndEveryoneLeaves) {
-  const RowCase c = GetParam();
-  Row row(3, c.policy, c.link_m);
+TEST_P(NetworkGrid, RunsSafelyAndEveryoneLeaves) {
+  const NetworkCase c = GetParam();
+  Grid grid(c.shape, c.policy, c.link_m);
   Demand demand;
-  demand.east_per_s = demand.west_per_s = 0.12;
-  demand.north_per_s = 0.06;
+  if (c.shape.rows == 1) {
+    demand.east_per_s = demand.west_per_s = 0.12;
+    demand.north_per_s = demand.south_per_s = 0.06;
+  } else {
+    demand.east_per_s = demand.west_per_s = demand.north_per_s = demand.south_per_s = 0.08;
+  }
   demand.until_s = 180.0;
-  const std::vector<Arrival> arrivals = Arrivals(3, demand, c.seed);
-  const RunResult run = row.Run(arrivals, demand.until_s + 240.0);
+  const std::vector<Arrival> arrivals = Arrivals(c.shape, demand, c.seed);
+  const RunResult run = grid.Run(arrivals, demand.until_s + 240.0);
   const Violations v = Check(run, arrivals);
   EXPECT_EQ(v.total(), 0) << v.first;
   EXPECT_EQ(run.still_in, 0) << "robots still in the network at the end";
   EXPECT_EQ(run.entered.size(), arrivals.size());
-  // Robots crossed all three junctions, handed over twice each.
+  // Robots crossed three junctions, handed over twice each.
   int through = 0;
   for (const auto& [id, route] : run.routes)
     if (route.size() == 3 && run.left.count(id)) ++through;
   EXPECT_GT(through, 20);
   if (std::getenv("INTMAN_NETWORK_DIAG")) {
-    for (int j = 0; j < 3; ++j) {
-      const SolverCounters& k = row.network().junction(j).counters();
+    for (int j = 0; j < c.shape.junctions(); ++j) {
+      const SolverCounters& k = grid.network().junction(j).counters();
       std::cout << "junction " << j << ": max streak " << k.max_deferral_streak << " robot "
                 << k.max_deferral_streak_robot;
       for (const auto& [cause, n] : k.max_deferral_streak_causes)
@@ -418,7 +452,7 @@ TEST_P(NetworkRow, ThreeJunctionsRunSafelyAndEveryoneLeaves) {
         for (size_t i = 0; i < all.size(); i += 20)
           std::cout << "  t " << all[i].t << " leg " << all[i].leg << " x " << all[i].x << " v "
                     << all[i].v << "\n";
-        const RobotRecord& r = row.network().record(id);
+        const RobotRecord& r = grid.network().record(id);
         std::cout << "  phase " << to_string(r.phase) << " plan " << r.plan.start_time() << ".."
                   << r.plan.end_time() << " arrival " << r.t_arrival << "\n";
         std::cout << "stuck robot " << id << " leg " << s.leg << " junction "
@@ -427,25 +461,30 @@ TEST_P(NetworkRow, ThreeJunctionsRunSafelyAndEveryoneLeaves) {
       }
   }
   std::cout << c.policy << " seed " << c.seed << ": " << arrivals.size() << " robots, " << through
-            << " through all three, longest wait " << run.longest_wait_s
+            << " through three junctions, longest wait " << run.longest_wait_s
             << " s, most deferrals in a row " << run.max_deferrals << "\n";
 }
 
 // Every policy that orders robots one at a time, on links of the paper's
-// length and on links shorter than a robot covers in T_c (where N1 binds).
-// (The combined optimization runs too, but its joint solves take minutes here.)
-std::vector<RowCase> RowCases() {
-  std::vector<RowCase> cases;
-  for (uint64_t seed = 1; seed <= 6; ++seed)
-    for (const char* policy : {"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp", "bestseq", "random"})
-      for (double link : {kLink, kShortLink}) cases.push_back({policy, seed, link});
+// length and on links shorter than a robot covers in T_c (where N1 binds), on
+// a row (its junctions coordinate downstream first for one direction of
+// travel, not the other) and on a 3 x 3 grid. (The combined optimization
+// runs too, but its joint solves take minutes here.)
+std::vector<NetworkCase> NetworkCases() {
+  std::vector<NetworkCase> cases;
+  for (const GridShape shape : {GridShape{3, 1}, GridShape{3, 3}})
+    for (uint64_t seed = 1; seed <= (shape.rows == 1 ? 6u : 2u); ++seed)
+      for (const char* policy : {"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp", "bestseq", "random"})
+        for (double link : {kLink, kShortLink}) cases.push_back({policy, seed, link, shape});
   return cases;
 }
 
-INSTANTIATE_TEST_SUITE_P(Policies, NetworkRow, ::testing::ValuesIn(RowCases()),
+INSTANTIATE_TEST_SUITE_P(Policies, NetworkGrid, ::testing::ValuesIn(NetworkCases()),
                          [](const auto& info) {
-                           return info.param.policy + "_seed" + std::to_string(info.param.seed) +
-                                  (info.param.link_m == kShortLink ? "_short_link" : "");
+                           const NetworkCase& c = info.param;
+                           return std::string(c.shape.rows == 1 ? "row_" : "grid_") + c.policy +
+                                  "_seed" + std::to_string(c.seed) +
+                                  (c.link_m == kShortLink ? "_short_link" : "");
                          });
 
 // Spill-back: the last junction's cross traffic saturates it, so eastbound
@@ -453,15 +492,17 @@ INSTANTIATE_TEST_SUITE_P(Policies, NetworkRow, ::testing::ValuesIn(RowCases()),
 // they wait before that junction's stop line, never in its zone, its other
 // lanes go on, and the queue drains when the demand stops.
 TEST(NetworkCoordinator, ASaturatedJunctionHoldsTheRobotsBehindSafely) {
-  Row row(3, "ttr");
+  const GridShape row{3, 1};
+  Grid grid(row, "ttr");
   Demand demand;
   demand.east_per_s = 0.25;
   demand.west_per_s = 0.0;
   demand.north_per_s = 0.05;
+  demand.south_per_s = 0.0;
   demand.north_per_s_at = {0.05, 0.15, 0.6};
   demand.until_s = 150.0;
-  const std::vector<Arrival> arrivals = Arrivals(3, demand, 11);
-  const RunResult run = row.Run(arrivals, demand.until_s + 400.0);
+  const std::vector<Arrival> arrivals = Arrivals(row, demand, 11);
+  const RunResult run = grid.Run(arrivals, demand.until_s + 400.0);
   const Violations v = Check(run, arrivals);
   EXPECT_EQ(v.total(), 0) << v.first;
   EXPECT_EQ(run.still_in, 0);
