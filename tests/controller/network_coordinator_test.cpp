@@ -1,11 +1,11 @@
 // NetworkCoordinator (docs/design.md §18.2, §18.3) on grids of junctions (a row
 // of three, and 3 x 3): robots that cross a whole row or column in each of the
-// four directions, followed exactly (each robot executes its plan). Every run is checked
-// here, without the controller's constraint code: no two robots of
-// conflicting lane paths inside a junction's padded zone at once, no overlap
-// and the braking form of (6) between consecutive robots of every physical
-// lane (across the links too), the bounds (3), nobody standing inside a zone,
-// and everybody out of the network in time (no gridlock).
+// four directions, followed exactly (each robot executes its plan; the grid
+// is tests/support/network_grid.hpp). Every run is checked here, without the controller's
+// constraint code: no two robots of conflicting lane paths inside a junction's padded zone at once,
+// no overlap and the braking form of (6) between consecutive robots of every physical lane (across
+// the links too), the bounds (3), nobody standing inside a zone, and everybody out of the network
+// in time (no gridlock).
 #include "intman/network_coordinator.hpp"
 
 #include <gtest/gtest.h>
@@ -13,254 +13,21 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <deque>
 #include <iostream>
 #include <map>
-#include <memory>
-#include <random>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "intman/guaranteed_motion.hpp"
 #include "intman/policy_registry.hpp"
 #include "intman/sequential_optimizer.hpp"
 #include "intman/trajectory_solver.hpp"
+#include "network_grid.hpp"
 
 namespace intman {
 namespace {
 
-constexpr int kEast = 1, kNorth = 2, kWest = 3, kSouth = 4;
-constexpr double kW = 2.8;          // zone length of every lane path [m]
-constexpr double kLength = 0.75;    // every robot's length [m]
-constexpr double kLink = 14.0;      // zone end of one junction to zone start of the next [m]
-constexpr double kShortLink = 3.0;  // shorter than a robot covers in T_c [m]
-constexpr double kBoundary = 7.0;   // approach and exit at the network's boundary [m]
-constexpr double kDt = 0.1;         // sample step: the rear-end check interval [s]
-constexpr int kPerPeriod = 60;      // samples per T_c = 6 s
-
-bool Crosses(int a, int b) { return (a == kEast || a == kWest) != (b == kEast || b == kWest); }
-
-// A grid of `cols` x `rows` four-way junctions, numbered row by row from the
-// south-west; every lane goes straight on, east- and westbound along a row,
-// north- and southbound along a column (their exits and approaches between two
-// junctions are the links' halves), and each crosses the two of the other axis.
-struct GridShape {
-  int cols = 3, rows = 1;
-  int junctions() const { return cols * rows; }
-  int index(int c, int r) const { return r * cols + c; }
-};
-
-Geometry GridJunction(const GridShape& grid, int c, int r, double link_m) {
-  const double chained_approach = link_m - kLength, chained_exit = kLength;
-  auto lane = [&](int id, bool approach_chained, bool exit_chained) {
-    LaneGeometry g;
-    g.id = id;
-    g.approach_length_m = approach_chained ? chained_approach : kBoundary;
-    g.intersection_length_m = kW;
-    g.exit_length_m = exit_chained ? chained_exit : kBoundary;
-    g.width_m = 0.7;
-    for (int other : {kEast, kNorth, kWest, kSouth})
-      if (Crosses(id, other)) g.conflicts.push_back(other);
-    return g;
-  };
-  const bool west = c == 0, east = c == grid.cols - 1, south = r == 0, north = r == grid.rows - 1;
-  return Geometry({lane(kEast, !west, !east), lane(kNorth, !south, !north),
-                   lane(kWest, !east, !west), lane(kSouth, !north, !south)});
-}
-
-std::vector<NetworkLink> GridLinks(const GridShape& grid, double link_m) {
-  std::vector<NetworkLink> links;
-  const double offset = kW + link_m, split = kW + kLength;
-  for (int r = 0; r < grid.rows; ++r)
-    for (int c = 0; c + 1 < grid.cols; ++c) {
-      links.push_back({grid.index(c, r), kEast, grid.index(c + 1, r), kEast, offset, split});
-      links.push_back({grid.index(c + 1, r), kWest, grid.index(c, r), kWest, offset, split});
-    }
-  for (int c = 0; c < grid.cols; ++c)
-    for (int r = 0; r + 1 < grid.rows; ++r) {
-      links.push_back({grid.index(c, r), kNorth, grid.index(c, r + 1), kNorth, offset, split});
-      links.push_back({grid.index(c, r + 1), kSouth, grid.index(c, r), kSouth, offset, split});
-    }
-  return links;
-}
-
-struct Demand {
-  double east_per_s = 0.1, west_per_s = 0.1, north_per_s = 0.05, south_per_s = 0.05;
-  std::vector<double> north_per_s_at;  // per column, overrides north_per_s where given
-  double until_s = 120.0;
-};
-
-struct Arrival {
-  RobotParams params;
-  std::vector<RouteLeg> route;
-  double t = 0.0;
-};
-
-// Poisson arrivals per entry lane from `seed`: straight across the grid.
-std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::vector<Arrival> out;
-  int id = 0;
-  auto stream = [&](double rate, const std::vector<RouteLeg>& route) {
-    if (rate <= 0) return;
-    std::exponential_distribution<double> gap(rate);
-    std::uniform_real_distribution<double> vmax(1.0, 1.5);
-    for (double t = gap(rng); t < d.until_s; t += gap(rng)) {
-      Arrival a;
-      a.params.id = ++id;
-      a.params.length_m = kLength;
-      a.params.vmax_mps = vmax(rng);
-      a.route = route;
-      a.t = t;
-      out.push_back(a);
-    }
-  };
-  for (int r = 0; r < grid.rows; ++r) {
-    std::vector<RouteLeg> east, west;
-    for (int c = 0; c < grid.cols; ++c) east.push_back({grid.index(c, r), kEast});
-    for (int c = grid.cols - 1; c >= 0; --c) west.push_back({grid.index(c, r), kWest});
-    stream(d.east_per_s, east);
-    stream(d.west_per_s, west);
-  }
-  for (int c = 0; c < grid.cols; ++c) {
-    std::vector<RouteLeg> north, south;
-    for (int r = 0; r < grid.rows; ++r) north.push_back({grid.index(c, r), kNorth});
-    for (int r = grid.rows - 1; r >= 0; --r) south.push_back({grid.index(c, r), kSouth});
-    stream(c < static_cast<int>(d.north_per_s_at.size()) ? d.north_per_s_at[c] : d.north_per_s,
-           north);
-    stream(d.south_per_s, south);
-  }
-  std::stable_sort(out.begin(), out.end(),
-                   [](const Arrival& a, const Arrival& b) { return a.t < b.t; });
-  return out;
-}
-
-// A robot's samples: where it is on its route, as (leg, x in that leg's
-// junction's coordinate, v, u).
-struct Sample {
-  double t;
-  int leg;
-  double x, v, u;
-};
-
-struct RunResult {
-  std::map<int, std::vector<Sample>> samples;
-  std::map<int, std::vector<RouteLeg>> routes;
-  std::map<std::pair<int, int>, double> leg_origin;
-  std::map<int, double> entered, left;  // network entry and exit times
-  int still_in = 0;
-  double longest_wait_s = 0.0;  // from tentative arrival to admission
-  int max_deferrals = 0;
-};
-
-class Grid {
- public:
-  Grid(GridShape shape, const std::string& policy, double link_m = kLink)
-      : shape_(shape), link_m_(link_m) {
-    config_.plan_step_s = 1.0;
-    config_.coordination_period_s = 6.0;
-    config_.horizon_s = 30.0;
-    config_.rear_end_check_interval_s = 0.1;
-    solver_ = MakeSolver("ipm");
-    ipopt_ = MakeSolver("ipopt");
-    std::vector<IntersectionController*> controllers;
-    for (int j = 0; j < shape.junctions(); ++j) {
-      geometries_.push_back(
-          std::make_unique<Geometry>(GridJunction(shape, j % shape.cols, j / shape.cols, link_m)));
-      strategies_.push_back(MakeStrategy(policy, 7));
-      controllers_.push_back(std::make_unique<IntersectionController>(
-          *geometries_.back(), config_, *solver_, *strategies_.back()));
-      controllers_.back()->SetFallbackSolver(ipopt_.get());
-      controllers_.back()->SetSolveObserver([](const TrajectoryProblem& p, const SolveResult& r) {
-        if (!r.ok() && std::getenv("INTMAN_NETWORK_DIAG"))
-          std::cout << "failed: " << to_string(p.kind) << " status " << static_cast<int>(r.status)
-                    << " " << r.message << " t0 " << p.node_times.front() << " x0 " << p.start.x
-                    << " v0 " << p.start.v << " line " << p.stop_line_m << " (9) "
-                    << p.stop_before_intersection << " leader " << (p.leader ? 1 : 0) << "\n";
-      });
-      controllers.push_back(controllers_.back().get());
-    }
-    network_ = std::make_unique<NetworkCoordinator>(controllers, GridLinks(shape, link_m));
-  }
-
-  RunResult Run(std::vector<Arrival> arrivals, double end_s) {
-    RunResult out;
-    std::map<std::pair<int, int>, std::deque<Arrival>> queues;  // (junction, lane) -> waiting
-    size_t next = 0;
-    const int steps = static_cast<int>(std::lround(end_s / kDt));
-    for (int n = 0; n <= steps; ++n) {
-      const double t = n * kDt;
-      network_->HandOver(t);
-      if (n > 0 && n % kPerPeriod == 0) network_->Coordinate(n / kPerPeriod, t);
-      for (; next < arrivals.size() && arrivals[next].t <= t; ++next) {
-        const RouteLeg& first = arrivals[next].route.front();
-        queues[{first.junction, first.lane}].push_back(arrivals[next]);
-      }
-      for (auto& [entry, queue] : queues)
-        if (!queue.empty() && AdmitFront(entry.first, entry.second, queue.front(), t, out))
-          queue.pop_front();
-      Record(t, out);
-    }
-    for (const auto& [entry, queue] : queues) out.still_in += static_cast<int>(queue.size());
-    for (const auto& [id, s] : out.samples)
-      if (!out.left.count(id)) ++out.still_in;
-    for (int j = 0; j < network_->num_junctions(); ++j)
-      out.max_deferrals =
-          std::max(out.max_deferrals, network_->junction(j).counters().max_deferral_streak);
-    return out;
-  }
-
-  NetworkCoordinator& network() { return *network_; }
-  const Geometry& geometry(int j) const { return *geometries_[j]; }
-
- private:
-  bool AdmitFront(int j, int lane, const Arrival& a, double t, RunResult& out) {
-    const IntersectionController& c = network_->junction(j);
-    const double d = c.geometry().lane(lane).approach_length_m;
-    RobotParams params = a.params;
-    params.lane = lane;
-    const RobotState entry{-d, params.vmax_mps};
-    if (const auto leader = network_->LastOnLane(j, lane)) {
-      const RobotState l = network_->StateOnLeg(*leader, 0, t);
-      const RobotParams& lp = network_->record(*leader).params;
-      if (c.AdmissionSlack(params, t, entry, l, lp) < 0) return false;
-    }
-    network_->Admit(params, a.route, a.t, t, entry);
-    out.routes[params.id] = a.route;
-    out.entered[params.id] = t;
-    out.longest_wait_s = std::max(out.longest_wait_s, t - a.t);
-    double origin = 0.0;
-    for (size_t i = 0; i < a.route.size(); ++i) {
-      out.leg_origin[{params.id, static_cast<int>(i)}] = origin;
-      origin += kW + link_m_;
-    }
-    return true;
-  }
-
-  void Record(double t, RunResult& out) {
-    for (auto& [id, route] : out.routes) {
-      if (out.left.count(id)) continue;
-      const int leg = network_->current_leg(id);
-      const RobotRecord& r = network_->record(id);
-      const RobotState s = r.plan.At(t);
-      out.samples[id].push_back({t, leg, s.x, s.v, r.plan.AccelAt(t)});
-      const LaneGeometry& g = geometry(route[leg].junction).lane(route[leg].lane);
-      if (leg + 1 == static_cast<int>(route.size()) &&
-          s.x >= g.intersection_length_m + g.exit_length_m)
-        out.left[id] = t;
-    }
-  }
-
-  GridShape shape_;
-  double link_m_;
-  ControllerConfig config_;
-  std::unique_ptr<TrajectorySolver> solver_, ipopt_;
-  std::vector<std::unique_ptr<Geometry>> geometries_;
-  std::vector<std::unique_ptr<CoordinationStrategy>> strategies_;
-  std::vector<std::unique_ptr<IntersectionController>> controllers_;
-  std::unique_ptr<NetworkCoordinator> network_;
-};
+using namespace intman::testing;  // the grid harness (network_grid.hpp)
 
 // The physical lane a robot is on at a sample, and its front's position along
 // it: every route runs along one row or column in one direction, its own
