@@ -71,7 +71,7 @@ std::vector<int> NetworkCoordinator::OrderDownstreamFirst() const {
   return order;
 }
 
-const NetworkLink& NetworkCoordinator::LinkOf(const RouteLeg& leg) const {
+const NetworkLink& NetworkCoordinator::LinkOf(const JunctionPath& leg) const {
   return links_.at({leg.junction, leg.lane});
 }
 
@@ -81,15 +81,15 @@ std::optional<OnwardLink> NetworkCoordinator::OnwardOf(const Travel& travel, siz
   return OnwardLink{l.offset_m, l.split_m, period_s_, 0.0};
 }
 
-void NetworkCoordinator::Admit(RobotParams params, std::vector<RouteLeg> route, double t_tentative,
-                               double t, RobotState state) {
+void NetworkCoordinator::Admit(RobotParams params, std::vector<JunctionPath> route,
+                               double t_tentative, double t, RobotState state) {
   const std::string who = "robot " + std::to_string(params.id);
   if (route.empty()) throw std::invalid_argument(who + ": an empty route");
   if (travels_.count(params.id)) throw std::invalid_argument(who + ": admitted twice");
   Travel travel;
   travel.origin_m.push_back(0.0);
   for (size_t i = 0; i < route.size(); ++i) {
-    const RouteLeg& leg = route[i];
+    const JunctionPath& leg = route[i];
     if (leg.junction < 0 || leg.junction >= num_junctions() ||
         !junctions_[leg.junction]->geometry().has_lane(leg.lane))
       throw std::invalid_argument(who + ": leg " + std::to_string(i) + " names no lane path");
@@ -139,7 +139,7 @@ std::vector<int> NetworkCoordinator::HandOver(double t) {
   std::vector<std::pair<double, int>> due;
   for (int id : going_on_) {
     const Travel& travel = travels_.at(id);
-    const RouteLeg& leg = travel.route[travel.leg];
+    const JunctionPath& leg = travel.route[travel.leg];
     const RobotRecord& r = junctions_[leg.junction]->robot(id);
     const std::optional<double> at = r.plan.FirstTimeAtOrBeyond(LinkOf(leg).split_m);
     if (at && *at <= t + 1e-12) due.emplace_back(std::max(*at, r.plan.start_time()), id);
@@ -148,7 +148,7 @@ std::vector<int> NetworkCoordinator::HandOver(double t) {
   std::vector<int> handed;
   for (const auto& [t_hand, id] : due) {
     Travel& travel = travels_.at(id);
-    const RouteLeg from = travel.route[travel.leg];
+    const JunctionPath from = travel.route[travel.leg];
     const NetworkLink& link = LinkOf(from);
     IntersectionController& j = *junctions_[from.junction];
     const RobotRecord& r = j.robot(id);

@@ -37,7 +37,7 @@ struct Place {
   double x;
 };
 Place PlaceOf(const RunResult& run, int id, const Sample& s) {
-  const std::vector<RouteLeg>& route = run.routes.at(id);
+  const std::vector<JunctionPath>& route = run.routes.at(id);
   return {std::to_string(route[s.leg].lane) + "@" + std::to_string(route.front().junction),
           s.x + run.leg_origin.at({id, s.leg})};
 }
@@ -69,7 +69,7 @@ Violations Check(const RunResult& run, const std::vector<Arrival>& arrivals) {
         note(v.bounds, "bounds: robot " + std::to_string(id) + " at t = " + std::to_string(s->t));
       const Place place = PlaceOf(run, id, *s);
       lanes[place.lane].push_back({place.x, id});
-      const RouteLeg& leg = run.routes.at(id)[s->leg];
+      const JunctionPath& leg = run.routes.at(id)[s->leg];
       if (s->x > 1e-9 && s->x < kW + p.length_m - 1e-9) {
         in_zone[leg.junction].push_back({leg.lane, id});
         // (a robot may wait on the zone's edges, within the solver's

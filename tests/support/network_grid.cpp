@@ -46,7 +46,7 @@ std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t s
   std::mt19937_64 rng(seed);
   std::vector<Arrival> out;
   int id = 0;
-  auto stream = [&](double rate, const std::vector<RouteLeg>& route) {
+  auto stream = [&](double rate, const std::vector<JunctionPath>& route) {
     if (rate <= 0) return;
     std::exponential_distribution<double> gap(rate);
     std::uniform_real_distribution<double> vmax(1.0, 1.5);
@@ -61,14 +61,14 @@ std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t s
     }
   };
   for (int r = 0; r < grid.rows; ++r) {
-    std::vector<RouteLeg> east, west;
+    std::vector<JunctionPath> east, west;
     for (int c = 0; c < grid.cols; ++c) east.push_back({grid.index(c, r), kEast});
     for (int c = grid.cols - 1; c >= 0; --c) west.push_back({grid.index(c, r), kWest});
     stream(d.east_per_s, east);
     stream(d.west_per_s, west);
   }
   for (int c = 0; c < grid.cols; ++c) {
-    std::vector<RouteLeg> north, south;
+    std::vector<JunctionPath> north, south;
     for (int r = 0; r < grid.rows; ++r) north.push_back({grid.index(c, r), kNorth});
     for (int r = grid.rows - 1; r >= 0; --r) south.push_back({grid.index(c, r), kSouth});
     stream(c < static_cast<int>(d.north_per_s_at.size()) ? d.north_per_s_at[c] : d.north_per_s,
@@ -111,7 +111,7 @@ RunResult Grid::Run(std::vector<Arrival> arrivals, double end_s, bool keep_sampl
     network_->HandOver(t);
     if (n > 0 && n % kPerPeriod == 0) network_->Coordinate(n / kPerPeriod, t);
     for (; next < arrivals.size() && arrivals[next].t <= t; ++next) {
-      const RouteLeg& first = arrivals[next].route.front();
+      const JunctionPath& first = arrivals[next].route.front();
       queues[{first.junction, first.lane}].push_back(arrivals[next]);
     }
     for (auto& [entry, queue] : queues)
@@ -153,7 +153,7 @@ bool Grid::AdmitFront(int j, int lane, const Arrival& a, double t, RunResult& ou
 
 void Grid::Record(double t, bool keep_samples, RunResult& out) {
   std::erase_if(in_network_, [&](int id) {
-    const std::vector<RouteLeg>& route = out.routes.at(id);
+    const std::vector<JunctionPath>& route = out.routes.at(id);
     const int leg = network_->current_leg(id);
     const RobotRecord& r = network_->record(id);
     const RobotState s = r.plan.At(t);

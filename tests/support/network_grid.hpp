@@ -55,7 +55,7 @@ struct Demand {
 
 struct Arrival {
   RobotParams params;
-  std::vector<RouteLeg> route;
+  std::vector<JunctionPath> route;
   double t = 0.0;
 };
 
@@ -72,7 +72,7 @@ struct Sample {
 
 struct RunResult {
   std::map<int, std::vector<Sample>> samples;
-  std::map<int, std::vector<RouteLeg>> routes;
+  std::map<int, std::vector<JunctionPath>> routes;
   std::map<std::pair<int, int>, double> leg_origin;
   std::map<int, double> entered, left;  // network entry and exit times
   int still_in = 0;

@@ -39,8 +39,10 @@ struct NetworkLink {
   double split_m = 0.0;   // [m], in from_junction's coordinate
 };
 
-// One junction a robot's route crosses, on one of its lane paths.
-struct RouteLeg {
+// One junction a robot's route crosses (by its index in the coordinator), on
+// one of its lane paths. (The run's RouteLeg, network/network.hpp, names the
+// junction by its SUMO id.)
+struct JunctionPath {
   int junction = 0;
   int lane = 0;
 };
@@ -58,7 +60,7 @@ class NetworkCoordinator {
   // coordinate) on `route`; params.lane is ignored (each leg names its lane).
   // Throws std::invalid_argument for a route whose consecutive legs are not
   // linked.
-  void Admit(RobotParams params, std::vector<RouteLeg> route, double t_tentative, double t,
+  void Admit(RobotParams params, std::vector<JunctionPath> route, double t_tentative, double t,
              RobotState state);
 
   // Hands every robot whose plan has reached its junction's split by t to
@@ -76,7 +78,7 @@ class NetworkCoordinator {
   const std::vector<int>& coordination_order() const { return order_; }
 
   // A robot's route, the leg it is on, and its record there.
-  const std::vector<RouteLeg>& route(int id) const { return travels_.at(id).route; }
+  const std::vector<JunctionPath>& route(int id) const { return travels_.at(id).route; }
   int current_leg(int id) const { return static_cast<int>(travels_.at(id).leg); }
   const RobotRecord& record(int id) const;
   // The plan a robot follows, in its current junction's coordinate.
@@ -91,12 +93,12 @@ class NetworkCoordinator {
 
  private:
   struct Travel {
-    std::vector<RouteLeg> route;
+    std::vector<JunctionPath> route;
     size_t leg = 0;
     std::vector<double> origin_m;  // leg i's x = 0 in leg 0's coordinate: Σ of Δ before it
   };
   std::optional<OnwardLink> OnwardOf(const Travel& travel, size_t leg) const;
-  const NetworkLink& LinkOf(const RouteLeg& leg) const;
+  const NetworkLink& LinkOf(const JunctionPath& leg) const;
   // The motion of robot `id` that the robots of junction `j` behind it plan
   // against (N2), in j's coordinate; `computed`: the junctions whose phase at
   // t is computed already.
