@@ -170,6 +170,10 @@ RobotRecord& IntersectionController::AddRecord(const RobotParams& params, double
   if (!geometry_.has_lane(params.lane)) throw std::invalid_argument("robot on unknown lane");
   if (onward && !(onward->next_period_s > 0 && onward->region_end_m > 0))
     throw std::invalid_argument("onward link without a region end or a next period");
+  // Handed over at the split, its rear must have left the zone by then.
+  if (onward && params.length_m > onward->region_end_m -
+                                      geometry_.lane(params.lane).intersection_length_m + 1e-12)
+    throw std::invalid_argument("a robot longer than its region's end leaves room behind the zone");
   RobotRecord rec;
   rec.params = params;
   rec.junction = junction_;

@@ -27,9 +27,13 @@ NetworkCoordinator::NetworkCoordinator(std::vector<IntersectionController*> junc
   for (const IntersectionController* c : junctions_)
     if (!c) throw std::invalid_argument("a network junction without a controller");
   period_s_ = junctions_.front()->config().coordination_period_s;
+  const double h = junctions_.front()->config().plan_step_s;
+  // N1's plans keep J's grid braking; the next junction's first (10) from them
+  // is feasible on the same grid.
   for (const IntersectionController* c : junctions_)
-    if (std::abs(c->config().coordination_period_s - period_s_) > 1e-12)
-      throw std::invalid_argument("the junctions of a network must share T_c");
+    if (std::abs(c->config().coordination_period_s - period_s_) > 1e-12 ||
+        std::abs(c->config().plan_step_s - h) > 1e-12)
+      throw std::invalid_argument("the junctions of a network must share T_c and the plan step");
   const int n = num_junctions();
   for (const NetworkLink& l : links) {
     if (l.from_junction < 0 || l.from_junction >= n || l.to_junction < 0 || l.to_junction >= n)
@@ -40,8 +44,13 @@ NetworkCoordinator::NetworkCoordinator(std::vector<IntersectionController*> junc
     const double w = from.lane(l.from_lane).intersection_length_m;
     if (!(l.split_m > w && l.split_m <= l.offset_m))
       throw std::invalid_argument(LinkName(l) + ": the split must lie in (w, Δ]");
+    if (l.from_junction == l.to_junction)
+      throw std::invalid_argument(LinkName(l) + ": a link back to its own junction");
     if (!links_.emplace(std::make_pair(l.from_junction, l.from_lane), l).second)
       throw std::invalid_argument(LinkName(l) + ": a second link out of one lane path");
+    // Robots from two lane paths onto one would meet on it unplanned.
+    if (!linked_into_.insert({l.to_junction, l.to_lane}).second)
+      throw std::invalid_argument(LinkName(l) + ": a second link into one lane path");
   }
   order_ = OrderDownstreamFirst();
 }
@@ -86,13 +95,19 @@ void NetworkCoordinator::Admit(RobotParams params, std::vector<JunctionPath> rou
   const std::string who = "robot " + std::to_string(params.id);
   if (route.empty()) throw std::invalid_argument(who + ": an empty route");
   if (travels_.count(params.id)) throw std::invalid_argument(who + ": admitted twice");
+  if (linked_into_.count({route.front().junction, route.front().lane}))
+    throw std::invalid_argument(who + ": its route starts on a lane path that a link leads onto");
   Travel travel;
   travel.origin_m.push_back(0.0);
+  std::set<int> crossed;
   for (size_t i = 0; i < route.size(); ++i) {
     const JunctionPath& leg = route[i];
     if (leg.junction < 0 || leg.junction >= num_junctions() ||
         !junctions_[leg.junction]->geometry().has_lane(leg.lane))
       throw std::invalid_argument(who + ": leg " + std::to_string(i) + " names no lane path");
+    if (!crossed.insert(leg.junction).second)
+      throw std::invalid_argument(who + ": its route crosses junction " +
+                                  std::to_string(leg.junction) + " twice");
     const auto link = links_.find({leg.junction, leg.lane});
     if (i + 1 == route.size()) {
       if (link != links_.end())
@@ -109,10 +124,9 @@ void NetworkCoordinator::Admit(RobotParams params, std::vector<JunctionPath> rou
   travel.route = std::move(route);
   params.lane = travel.route.front().lane;
   const std::optional<OnwardLink> onward = OnwardOf(travel, 0);
-  const int j = travel.route.front().junction;
+  junctions_[travel.route.front().junction]->Admit(params, t_tentative, t, state, onward);
   if (onward) going_on_.insert(params.id);
   travels_.emplace(params.id, std::move(travel));
-  junctions_[j]->Admit(params, t_tentative, t, state, onward);
 }
 
 const RobotRecord& NetworkCoordinator::record(int id) const {
@@ -178,7 +192,7 @@ Trajectory NetworkCoordinator::AssumedMotion(int id, int j, double t,
   const Travel& travel = travels_.at(id);
   const int now_at = travel.route[travel.leg].junction;
   const RobotRecord& r = junctions_[now_at]->robot(id);
-  // Its leg at j: the last one before the current leg (a route may come back).
+  // Its leg at j (a route crosses a junction once).
   int leg = static_cast<int>(travel.leg) - 1;
   while (leg >= 0 && travel.route[leg].junction != j) --leg;
   if (leg < 0)
@@ -202,15 +216,21 @@ void NetworkCoordinator::RefreshAssumedMotions(int j, double t, const std::set<i
 }
 
 std::vector<CoordinationStats> NetworkCoordinator::Coordinate(int k, double t) {
+  // A robot that reached its split by t is in its next junction's records
+  // before that junction's phase: its plan may end before the next instant.
+  HandOver(t);
   std::vector<CoordinationStats> stats(junctions_.size());
   std::set<int> computed;
   in_coordination_k_ = k;
+  struct Done {  // the phase is over, also when a junction throws
+    std::optional<int>& k;
+    ~Done() { k.reset(); }
+  } done{in_coordination_k_};
   for (int j : order_) {
     RefreshAssumedMotions(j, t, computed);
     stats[j] = junctions_[j]->Coordinate(k, t);
     computed.insert(j);
   }
-  in_coordination_k_.reset();
   last_k_ = k;
   for (int j = 0; j < num_junctions(); ++j) RefreshAssumedMotions(j, t, computed);
   return stats;

@@ -249,7 +249,15 @@ SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double
   }
   std::set<int> in_order;
   for (const OrderEntry& e : order) in_order.insert(e.id);
+  // N4: refused for want of room on its way on (no conflicting robot's
+  // crossing to wait for, its leader not in V_p), a robot stops only its lane.
+  // Waiting for a crossing, it stops the order as Remark 2 does, or the
+  // crossings after it would push its τ back at every phase.
   AcceptedPlans accepted(world, order.size());
+  auto waits_for_room = [&](const RobotRecord& r, const CoordinatedAttempt& a) {
+    if (!r.onward || !r.leader || in_order.count(*r.leader)) return false;
+    return a.refusal == "downstream" || WaitUntil(accepted.world(), r.params) <= t;
+  };
   SequenceOutcome& out = accepted.outcome();
   std::set<int> waiting_lanes;  // N4: lanes whose front waits for room on its way on
   for (const OrderEntry& e : order) {
@@ -260,7 +268,7 @@ SequenceOutcome SequentialOptimizer::Evaluate(const PlanningWorld& world, double
     std::optional<CoordinatedPlan> c =
         PlanInOrder(accepted.world(), t, e, leader_plan, out.solves, a);
     if (!c) {
-      if (r.onward && r.leader && !in_order.count(*r.leader)) {
+      if (waits_for_room(r, a)) {
         waiting_lanes.insert(r.params.lane);
         out.waiting_for_room[e.id] = a.refusal;
         continue;

@@ -148,6 +148,27 @@ TEST(NetworkCoordinator, RefusesLinksThatDoNotFit) {
   // Not linked, and ending on a lane that goes on.
   EXPECT_THROW(network.Admit(p, {{0, kEast}, {1, kWest}}, 0, 0, {-7, 1}), std::invalid_argument);
   EXPECT_THROW(network.Admit(p, {{0, kEast}}, 0, 0, {-7, 1}), std::invalid_argument);
+  // Starting where a link leads on: robots would meet there unplanned.
+  EXPECT_THROW(network.Admit(p, {{1, kEast}}, 0, 0, {-7, 1}), std::invalid_argument);
+  EXPECT_NO_THROW(network.Admit(p, {{0, kEast}, {1, kEast}}, 0, 0, {-7, 1}));
+
+  // A link back to its own junction, two links into one lane path, and a
+  // route that crosses a junction twice.
+  EXPECT_THROW(NetworkCoordinator({&ca, &cb}, {{0, kEast, 0, kWest, kW + kLink, kW + kLength}}),
+               std::invalid_argument);
+  const NetworkLink west{1, kWest, 0, kWest, kW + kLink, kW + kLength};
+  NetworkLink merge = west;
+  merge.from_lane = kNorth;
+  EXPECT_THROW(NetworkCoordinator({&ca, &cb}, {good, west, merge}), std::invalid_argument);
+  NetworkCoordinator both_ways({&ca, &cb}, {good, west});
+  RobotParams q;
+  q.id = 2;
+  EXPECT_THROW(both_ways.Admit(q, {{1, kWest}, {0, kWest}, {0, kEast}, {1, kEast}}, 0, 0, {-7, 1}),
+               std::invalid_argument);
+  ControllerConfig finer = config;
+  finer.plan_step_s = 0.5;
+  IntersectionController cf(b, finer, *solver, *strategy);
+  EXPECT_THROW(NetworkCoordinator({&ca, &cf}, {good}), std::invalid_argument);
 }
 
 TEST(NetworkCoordinator, LeaderMotionFollowsThePlanUntilTheNextJunctionMayReplanIt) {
@@ -164,9 +185,12 @@ TEST(NetworkCoordinator, LeaderMotionFollowsThePlanUntilTheNextJunctionMayReplan
   EXPECT_DOUBLE_EQ(motion.At(6.0).x, 6.0);
   EXPECT_DOUBLE_EQ(motion.At(20.0).x, 6.25);  // then it brakes at u_min: 1 / 4 m
   EXPECT_DOUBLE_EQ(motion.At(20.0).v, 0.0);
-  // A hand-over within 1e-9 s of an instant is before it.
-  const Trajectory to_six = Trajectory::FromControls({0.0, 10.0}, {kW + kLength - 6.0, 1.0}, {0.0});
-  EXPECT_DOUBLE_EQ(OnwardReplanInstant(to_six, *leader.onward, 0.0), 6.0);
+  // A hand-over within 1e-9 s after an instant counts as before it; later, not.
+  auto reaching_at = [](double t) {
+    return Trajectory::FromControls({0.0, 10.0}, {kW + kLength - t, 1.0}, {0.0});
+  };
+  EXPECT_DOUBLE_EQ(OnwardReplanInstant(reaching_at(6.0 + 0.5e-9), *leader.onward, 0.0), 6.0);
+  EXPECT_DOUBLE_EQ(OnwardReplanInstant(reaching_at(6.0 + 2e-9), *leader.onward, 0.0), 12.0);
   leader.handed_over_s = 3.0;
   leader.assumed_motion = Trajectory::ConstantSpeed(3.0, {9.0, 0.0});
   EXPECT_EQ(&LeaderMotion(leader, plan, 3.0, floored), &leader.assumed_motion);

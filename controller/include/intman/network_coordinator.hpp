@@ -49,17 +49,19 @@ struct JunctionPath {
 
 class NetworkCoordinator {
  public:
-  // The junctions' controllers (not owned; they must share T_c and outlive
-  // this) and the links between them. Throws std::invalid_argument for a link
-  // naming an unknown junction or lane, two links out of one lane path, a
-  // split outside (w, Δ], or controllers with different T_c.
+  // The junctions' controllers (not owned; they must share T_c and the plan
+  // step, and outlive this) and the links between them. Throws
+  // std::invalid_argument for a link naming an unknown junction or lane, a
+  // link back to its own junction, two links out of one lane path or into
+  // one, a split outside (w, Δ], or controllers with different T_c or h.
   NetworkCoordinator(std::vector<IntersectionController*> junctions,
                      std::vector<NetworkLink> links);
 
   // A robot enters the network at t in `state` (its first junction's
   // coordinate) on `route`; params.lane is ignored (each leg names its lane).
   // Throws std::invalid_argument for a route whose consecutive legs are not
-  // linked.
+  // linked, that starts on a lane path a link leads onto, crosses a junction
+  // twice, or ends on a lane path that goes on.
   void Admit(RobotParams params, std::vector<JunctionPath> route, double t_tentative, double t,
              RobotState state);
 
@@ -67,9 +69,10 @@ class NetworkCoordinator {
   // the next junction (N3), at the instant its plan reaches it. Returns them.
   std::vector<int> HandOver(double t);
 
-  // The coordinated phase of every junction at t = kT_c, the next junction
-  // of a link before the one behind it where the links allow (so that the
-  // robots behind plan against the new plans); the stats by junction.
+  // The coordinated phase of every junction at t = kT_c (HandOver(t) first),
+  // the next junction of a link before the one behind it where the links
+  // allow (so that the robots behind plan against the new plans); the stats
+  // by junction.
   std::vector<CoordinationStats> Coordinate(int k, double t);
 
   int num_junctions() const { return static_cast<int>(junctions_.size()); }
@@ -87,8 +90,8 @@ class NetworkCoordinator {
   // than the current one: a point past that junction's region).
   RobotState StateOnLeg(int id, int leg, double t) const;
   // The robot last admitted to lane `lane` of junction j (handed over or
-  // not), and its planned state at t in j's coordinate: the leader of the
-  // next robot to enter there.
+  // not): the leader of the next robot to enter there (StateOnLeg gives its
+  // state in j's coordinate).
   std::optional<int> LastOnLane(int j, int lane) const;
 
  private:
@@ -108,6 +111,7 @@ class NetworkCoordinator {
 
   std::vector<IntersectionController*> junctions_;
   std::map<std::pair<int, int>, NetworkLink> links_;  // (junction, lane) -> the link out of it
+  std::set<std::pair<int, int>> linked_into_;         // (junction, lane) a link leads onto
   std::map<int, Travel> travels_;                     // every robot admitted
   std::set<int> going_on_;                            // robots with a leg after the current one
   // Per junction, the robots handed out of it whose motion its robots may
