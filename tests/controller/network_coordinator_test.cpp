@@ -43,9 +43,9 @@ Place PlaceOf(const RunResult& run, int id, const Sample& s) {
 }
 
 struct Violations {
-  int zone = 0, overlap = 0, braking = 0, bounds = 0, standing_in_zone = 0;
+  int zone = 0, overlap = 0, braking = 0, bounds = 0, standing_in_zone = 0, jump = 0;
   std::string first;
-  int total() const { return zone + overlap + braking + bounds + standing_in_zone; }
+  int total() const { return zone + overlap + braking + bounds + standing_in_zone + jump; }
 };
 
 Violations Check(const RunResult& run, const std::vector<Arrival>& arrivals) {
@@ -55,6 +55,19 @@ Violations Check(const RunResult& run, const std::vector<Arrival>& arrivals) {
   auto note = [&](int& count, const std::string& what) {
     if (count++ == 0 && v.first.empty()) v.first = what;
   };
+  // Each robot moves by the double integrator from sample to sample, along
+  // its route (across hand-overs too): no plan replaced from another state,
+  // no hand-over that moves it.
+  for (const auto& [id, samples] : run.samples)
+    for (size_t i = 0; i + 1 < samples.size(); ++i) {
+      const Sample& a = samples[i];
+      const Sample& b = samples[i + 1];
+      const double dt = b.t - a.t;
+      const double xa = PlaceOf(run, id, a).x, xb = PlaceOf(run, id, b).x;
+      if (std::abs(xb - (xa + a.v * dt + 0.5 * a.u * dt * dt)) > 1e-9 ||
+          std::abs(b.v - (a.v + a.u * dt)) > 1e-9)
+        note(v.jump, "robot " + std::to_string(id) + " jumps at t = " + std::to_string(b.t));
+    }
   // By sample index (all robots are sampled on one clock).
   std::map<long, std::vector<std::pair<int, const Sample*>>> at;
   for (const auto& [id, samples] : run.samples)

@@ -49,11 +49,11 @@ std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t s
   auto stream = [&](double rate, const std::vector<JunctionPath>& route) {
     if (rate <= 0) return;
     std::exponential_distribution<double> gap(rate);
-    std::uniform_real_distribution<double> vmax(1.0, 1.5);
+    std::uniform_real_distribution<double> vmax(1.0, 1.5), length(0.6, kLength);
     for (double t = gap(rng); t < d.until_s; t += gap(rng)) {
       Arrival a;
       a.params.id = ++id;
-      a.params.length_m = kLength;
+      a.params.length_m = length(rng);
       a.params.vmax_mps = vmax(rng);
       a.route = route;
       a.t = t;

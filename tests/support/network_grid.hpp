@@ -22,7 +22,7 @@ namespace intman::testing {
 
 inline constexpr int kEast = 1, kNorth = 2, kWest = 3, kSouth = 4;
 inline constexpr double kW = 2.8;          // zone length of every lane path [m]
-inline constexpr double kLength = 0.75;    // every robot's length [m]
+inline constexpr double kLength = 0.75;    // the longest robot's length [m] (from 0.6)
 inline constexpr double kLink = 14.0;      // zone end of one junction to zone start of the next [m]
 inline constexpr double kShortLink = 3.0;  // shorter than a robot covers in T_c [m]
 inline constexpr double kBoundary = 7.0;   // approach and exit at the network's boundary [m]
@@ -59,7 +59,8 @@ struct Arrival {
   double t = 0.0;
 };
 
-// Poisson arrivals per entry lane from `seed`: straight across the grid.
+// Poisson arrivals per entry lane from `seed`: straight across the grid,
+// speed bounds from 1 to 1.5 m/s and lengths from 0.6 m to kLength.
 std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t seed);
 
 // A robot's samples: where it is on its route, as (leg, x in that leg's
