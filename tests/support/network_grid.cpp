@@ -80,8 +80,7 @@ std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t s
   return out;
 }
 
-Grid::Grid(GridShape shape, const std::string& policy, double link_m)
-    : shape_(shape), link_m_(link_m) {
+Grid::Grid(GridShape shape, const std::string& policy, double link_m) : link_m_(link_m) {
   config_.plan_step_s = 1.0;
   config_.coordination_period_s = 6.0;
   config_.horizon_s = 30.0;

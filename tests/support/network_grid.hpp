@@ -98,7 +98,6 @@ class Grid {
   bool AdmitFront(int j, int lane, const Arrival& a, double t, RunResult& out);
   void Record(double t, bool keep_samples, RunResult& out);
 
-  GridShape shape_;
   double link_m_;
   ControllerConfig config_;
   std::unique_ptr<TrajectorySolver> solver_, ipopt_;
