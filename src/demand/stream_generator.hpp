@@ -84,6 +84,7 @@ enum class StreamPurpose : uint32_t {
   kInitialSpeed = 2,  // uniform initial speeds
   kPriority = 3,      // priority draws
   kRateSchedule = 4,  // random time-varying rate draws
+  kJunctionSeed = 5,  // a network's junction's stream seed (its index in the "lane" slot)
 };
 // The sub-stream of `lane` for `purpose`: mt19937_64 seeded with
 // std::seed_seq{seed low 32 bits, seed high 32 bits, lane, purpose}.

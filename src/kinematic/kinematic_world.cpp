@@ -9,7 +9,14 @@ namespace {
 class Kinematic final : public World {
  public:
   std::unique_ptr<Backend> Start(const PreparedRun& run, const WorldContext&) const override {
-    return MakeKinematicBackend(run.geometry(), run.spec.sim_step_s);
+    const PreparedNetwork& network = *run.network;
+    if (!network.several_junctions())
+      return MakeKinematicBackend(run.geometry(), run.spec.sim_step_s);
+    std::vector<KinematicLink> links;
+    for (const ChainedLink& l : network.links)
+      links.push_back(
+          {{l.from_junction, l.from_path}, {l.to_junction, l.to_path}, l.offset_m, l.split_m});
+    return MakeKinematicNetworkBackend(network.network, std::move(links), run.spec.sim_step_s);
   }
 };
 

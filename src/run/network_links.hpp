@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "network/network.hpp"
-#include "run/prepared_run.hpp"
 #include "scenario/scenario.hpp"
 
 namespace intman {

@@ -10,6 +10,8 @@
 #include "network/network.hpp"
 #include "run/fault_injection.hpp"
 #include "run/native_run.hpp"
+#include "run/network_routes.hpp"
+#include "run/network_run_loop.hpp"
 #include "run/run_loop.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -54,12 +56,26 @@ void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry) {
   }
 }
 
-std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& sc) {
+std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& sc,
+                                                         bool several_junctions) {
   const std::string net_file = ResolveNetworkPath(sc.network);
   const double b = sc.robots.tracking_error_bound_m;
   const auto key = std::make_tuple(net_file, sc.robots.length_m, sc.robots.width_m, b);
-  if (auto it = networks_.find(key); it != networks_.end()) return it->second;
-  auto network = std::make_shared<PreparedNetwork>(PrepareNetwork(sc, net_file, false));
+  if (auto it = networks_.find(key); it != networks_.end()) {
+    if (it->second->several_junctions() && !several_junctions)
+      PrepareNetwork(sc, net_file, false);  // throws the one-junction refusal
+    return it->second;
+  }
+  auto network = std::make_shared<PreparedNetwork>(PrepareNetwork(sc, net_file, several_junctions));
+  if (network->several_junctions()) {
+    network->links = ChainedLinks(network->network, sc.robots.length_m);
+    try {
+      network->network = ChainedRegions(std::move(network->network), network->links);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(
+          fmt::format("{}: the regions of {}'s links: {}", sc.source_path, net_file, e.what()));
+    }
+  }
   networks_.emplace(key, network);
   return network;
 }
@@ -115,6 +131,24 @@ RunSpec MakeSpec(const PreparedRun& run) {
   return spec;
 }
 
+// What a run on a network of several junctions needs (docs/design.md §18.4):
+// the kinematic world and the controller (SUMO's routes of many edges and the
+// world-driven baselines come with the rest of issue 32), no faults, and
+// approaches, from the boundary and on every link, in which a robot can stop.
+void CheckNetworkRun(const PreparedRun& run) {
+  const ScenarioConfig& sc = run.scenario;
+  const std::string source = sc.source_path.empty() ? "scenario" : sc.source_path;
+  if (run.config.world != "kinematic" || run.world_driven())
+    throw InputError(fmt::format(
+        "--backend {} --policy {}: {} has {} managed junctions, and a network of junctions runs "
+        "in the kinematic world under the controller's policies for now (--backend kinematic)",
+        run.config.world, sc.policy, run.network->net_file, run.network->network.junctions.size()));
+  if (!sc.faults.faults.empty())
+    throw InputError(source + ": faults: not on a network of several junctions yet");
+  CheckBoundaryApproaches(sc, run.network->network, run.network->links);
+  CheckChainedApproaches(sc, run.network->network, run.network->links);
+}
+
 }  // namespace
 
 PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldRegistry& worlds,
@@ -128,9 +162,12 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
   const WorldEntry& entry = worlds.Select(c.world, sc.policy);
   run.world = entry.prepare(c, run.scenario);  // may adjust the scenario (the lab's values)
   run.strategy = MakeStrategy(sc, entry);
-  run.network = networks.Get(sc);
+  run.network = networks.Get(sc, /*several_junctions=*/true);
   run.world->Check(run);
-  CheckApproaches(sc, run.geometry());
+  if (run.network->several_junctions())
+    CheckNetworkRun(run);
+  else
+    CheckApproaches(sc, run.geometry());
   // The robots: the scenario's route file (a generated scenario directory, or
   // one's own SUMO routes) or its traffic drawn with its seed.
   const std::string rates_option = c.RatesOption();
@@ -138,7 +175,10 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
     throw InputError(rates_option + ": the robots of this scenario come from its route file " +
                      sc.routes +
                      "; generate a scenario with other rates instead (intman scenario generate)");
-  if (run.world->uses_stream()) run.stream = LoadStream(sc, run.network->network);
+  if (run.world->uses_stream())
+    run.stream = run.network->several_junctions() && sc.routes.empty()
+                     ? NetworkStream(sc, run.network->network, run.network->links, sc.seed)
+                     : LoadStream(sc, run.network->network);
   run.spec = MakeSpec(run);
   if (!sc.faults.faults.empty()) {
     // Faults change what a robot does with its plan; a world-driven run has none.
@@ -191,6 +231,9 @@ RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers,
 
 RunResult RunPrepared(PreparedRun& run, Backend& backend,
                       const std::vector<RunObserver*>& observers) {
+  if (run.network->several_junctions())
+    return RunNetworkStream(run.network->network, run.network->links, backend, *run.solver,
+                            *run.strategy, run.stream, run.spec, observers);
   if (run.world_driven())
     return RunWorldDrivenStream(run.network->network, backend, run.stream, run.spec, observers);
   return RunStream(run.network->network, backend, *run.solver, *run.strategy, run.stream, run.spec,

@@ -14,6 +14,7 @@
 #include "intman/trajectory_solver.hpp"
 #include "network/network.hpp"
 #include "network/sumo_network.hpp"
+#include "run/network_links.hpp"
 #include "run/run_config.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
@@ -27,8 +28,12 @@ namespace intman {
 // size applied (docs/design.md §2.3: the 1-D model then keeps SUMO's rectangles apart).
 struct PreparedNetwork {
   std::string net_file;
-  Network network;  // one junction until issue 32 (LoadNetwork refuses several)
-  // The only junction, for what runs on one.
+  // Its junctions; on a network of several, with the regions a network run
+  // plans in (ChainedRegions, docs/design.md §18.4).
+  Network network;
+  std::vector<ChainedLink> links;  // of the padded network; none on one junction
+  bool several_junctions() const { return network.junctions.size() > 1; }
+  // The only junction, for what runs on one (the first on a network).
   const SumoIntersection& intersection() const { return network.junctions.front(); }
 };
 
@@ -46,9 +51,11 @@ void CheckApproaches(const ScenarioConfig& scenario, const Geometry& geometry);
 // Prepared networks by (network file, robot length, robot width).
 class NetworkCache {
  public:
-  // Loads and pads the scenario's network, or gives the one prepared before.
-  // Throws InputError naming the scenario file.
-  std::shared_ptr<const PreparedNetwork> Get(const ScenarioConfig& scenario);
+  // Loads and pads the scenario's network, or gives the one prepared before;
+  // a network of several junctions only with `several_junctions`, its links
+  // found and its regions chained. Throws InputError naming the scenario file.
+  std::shared_ptr<const PreparedNetwork> Get(const ScenarioConfig& scenario,
+                                             bool several_junctions = false);
   size_t size() const { return networks_.size(); }
 
  private:

@@ -77,7 +77,9 @@ void ObserverList::OnFinish(const std::map<int, RobotRecord>& robots, const RunR
 }
 
 StreamQueues::StreamQueues(const std::vector<TentativeRobot>& stream) {
-  for (const auto& r : stream) lanes_[r.params.lane].push_back(&r);
+  for (const auto& r : stream)
+    lanes_[{r.route.empty() ? std::string() : r.route.front().junction, r.params.lane}].push_back(
+        &r);
   for (auto& [lane, q] : lanes_)
     std::stable_sort(q.begin(), q.end(),
                      [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
@@ -207,6 +209,9 @@ RunResult RunFrame::Finish(const std::map<int, RobotRecord>& robots, const Safet
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.summary = summary.Json(result, safety, world);
   result.summary.update(extra);
+  if (result.legs.empty())  // a run of one junction: one leg per robot
+    for (const auto& [id, r] : robots)
+      result.legs.push_back({id, r.junction, r.params.lane, r.t_arrival, r.t_enter, r.t_exit});
   if (result.ended_early) result.summary["ended_early"] = result.ended_early->reason;
   observers.OnFinish(robots, result);
   return result;

@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "demand/stream_generator.hpp"
@@ -63,8 +64,9 @@ class ObserverList final : public RunObserver {
   std::vector<RunObserver*> observers_;
 };
 
-// The robots of the stream not yet handed to the world, per lane, in order
-// of tentative arrival (a tie keeps the stream's order).
+// The robots of the stream not yet handed to the world, per entry (the
+// first leg's junction and lane path), in order of tentative arrival (a tie
+// keeps the stream's order).
 class StreamQueues {
  public:
   explicit StreamQueues(const std::vector<TentativeRobot>& stream);
@@ -73,16 +75,16 @@ class StreamQueues {
   // (lanes queue in order).
   template <class Hand>
   void HandOver(double t, Hand&& hand) {
-    for (auto& [lane, q] : lanes_)
+    for (auto& [entry, q] : lanes_)
       while (!q.empty() && q.front()->t_tentative <= t + 1e-9) {
-        if (!hand(lane, *q.front())) break;
+        if (!hand(entry.second, *q.front())) break;
         q.pop_front();
       }
   }
   bool empty() const;  // every robot handed over
 
  private:
-  std::map<int, std::deque<const TentativeRobot*>> lanes_;
+  std::map<std::pair<std::string, int>, std::deque<const TentativeRobot*>> lanes_;
 };
 
 // The world as the loops call it: every call timed (the world's own cost),

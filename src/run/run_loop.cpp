@@ -58,7 +58,8 @@ std::vector<ClosedStretch> ClosedStretches(const std::vector<ClosureNotice>& not
   return out;
 }
 
-// T_c, which the simulation step must divide.
+}  // namespace
+
 double CoordinationPeriod(const LoopSettings& s) {
   const double period = s.controller.coordination_period_s;
   const long long steps_per_period = std::llround(period / s.step_s);
@@ -68,15 +69,11 @@ double CoordinationPeriod(const LoopSettings& s) {
   return period;
 }
 
-// The solver that retries the trajectory solver's failures, if any
-// (RunSpec::fallback_solver; never the trajectory solver itself).
 std::unique_ptr<TrajectorySolver> MakeFallbackSolver(const std::string& name,
                                                      const TrajectorySolver& solver) {
   if (name == "none" || name == solver.name()) return nullptr;
   return MakeSolver(name);
 }
-
-}  // namespace
 
 JunctionControl::JunctionControl(const Geometry& geometry, const LoopSettings& settings,
                                  const TrajectorySolver& solver, CoordinationStrategy& strategy,
@@ -102,8 +99,8 @@ JunctionControl& AddControls(JunctionControls& controls, const Network& network,
   return it->second;
 }
 
-// What one junction's controller gave by end_time_s: its robots, those that
-// left its intersection, and the metrics over them (docs/design.md §11.1).
+}  // namespace
+
 JunctionResult ResultOf(const std::string& junction, const IntersectionController& c,
                         const LoopSettings& s, double end_time_s) {
   JunctionResult j{junction, static_cast<int>(c.robots().size()), 0,
@@ -112,8 +109,6 @@ JunctionResult ResultOf(const std::string& junction, const IntersectionControlle
     if (r.t_exit && *r.t_exit <= end_time_s) ++j.robots_exited;
   return j;
 }
-
-}  // namespace
 
 RunLoop::RunLoop(const Network& network, Backend& backend, const TrajectorySolver& solver,
                  CoordinationStrategy& strategy, const std::vector<TentativeRobot>& stream,

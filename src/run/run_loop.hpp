@@ -39,6 +39,19 @@ struct JunctionControl {
 // Every managed junction's control, by junction id (SumoIntersection::junction_id).
 using JunctionControls = std::map<std::string, JunctionControl>;
 
+// T_c, which the simulation step must divide (std::invalid_argument otherwise).
+double CoordinationPeriod(const LoopSettings& settings);
+
+// The solver that retries the trajectory solver's failures, if any
+// (RunSpec::fallback_solver; never the trajectory solver itself).
+std::unique_ptr<TrajectorySolver> MakeFallbackSolver(const std::string& name,
+                                                     const TrajectorySolver& solver);
+
+// What one junction's controller gave by end_time_s: its robots, those that
+// left its intersection, and the metrics over them (docs/design.md §11.1).
+JunctionResult ResultOf(const std::string& junction, const IntersectionController& c,
+                        const LoopSettings& settings, double end_time_s);
+
 // The loop of a run whose controller plans every robot (RunStream). Each
 // step: sample (the world's robots and the states to plan from) ->
 // coordinate (the coordinated phase, every T_c) -> admit (by (6)) ->

@@ -300,16 +300,16 @@ std::string CsvText(std::string_view text) {
   return quoted + '"';
 }
 
-// legs.csv: one row per robot and managed junction it crossed (one leg per
-// robot until issue 32), its times there as robots.csv has them.
+// legs.csv: one row per robot and managed junction it crossed, its times
+// there as robots.csv has them (RunResult::legs).
 class LegsCsv final : public RunObserver {
  public:
   explicit LegsCsv(const OutputDirectory& out) : file_(out.File("legs.csv")) {}
-  void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override {
+  void OnFinish(const std::map<int, RobotRecord>&, const RunResult& result) override {
     file_.Line("robot,junction,lane,t_arrival,t_enter,t_exit");
-    for (const auto& [id, r] : robots)
-      file_.Row("{},{},{},{},{},{}", id, CsvText(r.junction), r.params.lane, Num{r.t_arrival},
-                Opt{ObservedByEnd(r.t_enter, result)}, Opt{ObservedByEnd(r.t_exit, result)});
+    for (const LegTimes& leg : result.legs)
+      file_.Row("{},{},{},{},{},{}", leg.robot, CsvText(leg.junction), leg.lane, Num{leg.t_arrival},
+                Opt{ObservedByEnd(leg.t_enter, result)}, Opt{ObservedByEnd(leg.t_exit, result)});
     file_.Close();
   }
 

@@ -95,10 +95,23 @@ struct JunctionResult {
   StreamMetrics metrics;
 };
 
+// One robot's crossing of one managed junction (a row of legs.csv): when it
+// came into that junction's region and when its coordinated plan had it
+// enter and leave the junction's intersection.
+struct LegTimes {
+  int robot = 0;
+  std::string junction;  // SumoIntersection::junction_id
+  int lane = 0;          // its lane path there
+  double t_arrival = 0.0;
+  std::optional<double> t_enter;
+  std::optional<double> t_exit;
+};
+
 // NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec
 struct RunResult {
   StreamMetrics metrics;
   std::vector<JunctionResult> junctions;  // per managed junction, by junction id
+  std::vector<LegTimes> legs;             // by robot, each robot's in route order
   int safety_violations = 0;
   int world_collisions = 0;           // collisions the world registered (SUMO's list)
   double max_tracking_error_m = 0.0;  // max |x_world - x_plan| (worlds with own state)

@@ -6,6 +6,7 @@
 // link too short for a stop from the speed bound, or a boundary approach, is
 // refused in one line naming it, and the CSV reads back as the links.
 #include "run/network_links.hpp"
+#include "run/prepared_run.hpp"
 
 #include <gtest/gtest.h>
 

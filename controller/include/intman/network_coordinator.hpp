@@ -89,6 +89,9 @@ class NetworkCoordinator {
   // Its planned state at t in the coordinate of its leg `leg` (an earlier leg
   // than the current one: a point past that junction's region).
   RobotState StateOnLeg(int id, int leg, double t) const;
+  // Where leg `leg`'s x = 0 lies in the coordinate of the robot's first leg
+  // (the sum of the offsets Δ of the links before it) [m].
+  double LegOrigin(int id, int leg) const { return travels_.at(id).origin_m.at(leg); }
   // The robot last admitted to lane `lane` of junction j (handed over or
   // not): the leader of the next robot to enter there (StateOnLeg gives its
   // state in j's coordinate).

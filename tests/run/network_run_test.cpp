@@ -1,0 +1,222 @@
+// A run on a network of junctions (docs/design.md §18.4): the shipped 3 x 3
+// grid in the kinematic world under every crossing-order policy. Robots enter
+// at the grid's boundary, cross up to three junctions, and leave; the run's
+// monitor finds no violation, every robot leaves, each robot's legs follow
+// its route, one leg starting where the one before ends, and no two robots on
+// one lane overlap at any step, across the links' hand-overs too (checked
+// here from the world's reports alone). The same stream gives the same files
+// twice; the command line runs it, and refuses the worlds that do not run
+// networks yet in one line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "run/network_routes.hpp"
+#include "run/prepared_run.hpp"
+#include "run/run_outputs.hpp"
+#include "run_helpers.hpp"
+#include "test_worlds.hpp"
+#include "util/data_paths.hpp"
+#include "util/output_directory.hpp"
+
+namespace intman {
+namespace {
+
+using testing::FreshTempDir;
+using testing::IntmanExe;
+using testing::RunCommand;
+using testing::Slurp;
+
+ScenarioConfig Grid(const std::string& policy, double rate, uint64_t seed, double duration_s) {
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath("grid3x3"));
+  sc.policy = policy;
+  sc.traffic.rate_per_lane = rate;
+  sc.seed = seed;
+  sc.timing.duration_s = duration_s;
+  sc.timing.warmup_s = 0.0;
+  sc.Validate();
+  return sc;
+}
+
+RunConfig Kinematic() {
+  RunConfig c;
+  c.world = "kinematic";
+  return c;
+}
+
+// The smallest gap x_leader - L_leader - x_follower between robots on one
+// lane of one junction, or on the two sides of a link (the leader past the
+// split, in the next junction's coordinate), over every step [m].
+class LaneGaps final : public RunObserver {
+ public:
+  explicit LaneGaps(const std::vector<ChainedLink>& links) {
+    for (const ChainedLink& l : links) into_[{l.to_junction, l.to_path}] = l;
+  }
+  void OnStep(const StepSample& s) override {
+    std::map<std::pair<std::string, int>, std::vector<std::pair<double, double>>> lanes;
+    for (const StepRobot& r : *s.robots)
+      lanes[{r.report->junction, r.report->lane}].push_back(
+          {r.report->state.x, r.record->params.length_m});
+    for (auto& [lane, robots] : lanes) {
+      std::sort(robots.begin(), robots.end());
+      for (size_t i = 0; i + 1 < robots.size(); ++i)
+        Note(robots[i + 1].first - robots[i + 1].second - robots[i].first, s.t);
+      // The last robot here and the first behind it on the link into this lane.
+      const auto link = into_.find(lane);
+      if (link == into_.end() || robots.empty()) continue;
+      const auto behind = lanes.find({link->second.from_junction, link->second.from_path});
+      if (behind == lanes.end() || behind->second.empty()) continue;
+      const double follower = std::max_element(behind->second.begin(), behind->second.end())->first;
+      Note(robots.front().first + link->second.offset_m - robots.front().second - follower, s.t);
+    }
+  }
+  double min_gap_m = 1e9;
+  double at_s = 0.0;
+
+ private:
+  void Note(double gap, double t) {
+    if (gap < min_gap_m) min_gap_m = gap, at_s = t;
+  }
+  std::map<std::pair<std::string, int>, ChainedLink> into_;
+};
+
+struct Case {
+  std::string policy;
+  double rate;
+};
+void PrintTo(const Case& c, std::ostream* os) { *os << c.policy << " at " << c.rate; }
+
+class NetworkRun : public ::testing::TestWithParam<Case> {};
+
+TEST_P(NetworkRun, EveryRobotCrossesItsJunctionsSafelyAndLeaves) {
+  const Case c = GetParam();
+  NetworkCache networks;
+  PreparedRun run =
+      PrepareRun(Grid(c.policy, c.rate, 3, 120.0), Kinematic(), TestWorlds(), networks);
+  ASSERT_TRUE(run.network->several_junctions());
+  LaneGaps gaps(run.network->links);
+  const RunResult r = Execute(run, {&gaps});
+  EXPECT_GT(r.robots_admitted, 60);
+  EXPECT_EQ(r.robots_admitted, static_cast<int>(run.stream.size()));
+  EXPECT_EQ(r.safety_violations, 0) << r.first_violation;
+  EXPECT_TRUE(r.completed);
+  EXPECT_EQ(r.robots_exited, r.robots_admitted);
+  EXPECT_EQ(r.solver.failures, 0) << r.solver.first_failure;
+  EXPECT_GE(gaps.min_gap_m, -1e-9) << "at t = " << gaps.at_s;
+  EXPECT_EQ(r.junctions.size(), 9u);
+  // Each robot's legs: its route's junctions in order, the next one's arrival
+  // at the instant it left the one before (the split is where its rear
+  // leaves the zone), every leg entered and left.
+  std::map<int, const TentativeRobot*> by_id;
+  for (const TentativeRobot& t : run.stream) by_id[t.params.id] = &t;
+  std::map<int, std::vector<const LegTimes*>> legs;
+  for (const LegTimes& l : r.legs) legs[l.robot].push_back(&l);
+  ASSERT_EQ(legs.size(), run.stream.size());
+  int crossed_several = 0;
+  for (const auto& [id, robot_legs] : legs) {
+    const std::vector<RouteLeg>& route = by_id.at(id)->route;
+    ASSERT_EQ(robot_legs.size(), route.size()) << "robot " << id;
+    crossed_several += route.size() > 1;
+    for (size_t i = 0; i < route.size(); ++i) {
+      EXPECT_EQ(robot_legs[i]->junction, route[i].junction);
+      EXPECT_EQ(robot_legs[i]->lane, route[i].lane);
+      ASSERT_TRUE(robot_legs[i]->t_enter && robot_legs[i]->t_exit) << "robot " << id;
+      EXPECT_LT(*robot_legs[i]->t_enter, *robot_legs[i]->t_exit);
+      if (i > 0) EXPECT_NEAR(robot_legs[i]->t_arrival, *robot_legs[i - 1]->t_exit, 1e-6);
+    }
+  }
+  EXPECT_GT(crossed_several, r.robots_admitted / 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Policies, NetworkRun,
+    ::testing::Values(Case{"fcfs", 0.05}, Case{"cfifo", 0.05}, Case{"ttr", 0.05}, Case{"pdt", 0.05},
+                      Case{"cdt", 0.05}, Case{"random", 0.05}, Case{"ocp", 0.05},
+                      Case{"bestseq", 0.05}, Case{"fcfs", 0.12}, Case{"ttr", 0.12},
+                      Case{"cdt", 0.12}, Case{"random", 0.12}),
+    [](const auto& info) {
+      return info.param.policy + "_" + std::to_string(static_cast<int>(info.param.rate * 100));
+    });
+
+// phases.csv without its two timing columns (precedence_s, solve_s).
+std::string Untimed(const std::filesystem::path& phases) {
+  std::istringstream lines(Slurp(phases));
+  std::string out;
+  for (std::string line; std::getline(lines, line);) {
+    std::vector<std::string> fields;
+    std::istringstream row(line);
+    for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+    for (size_t i = 0; i < fields.size(); ++i)
+      if (i != 5 && i != 6) out += fields[i] + ',';
+    out += '\n';
+  }
+  return out;
+}
+
+TEST(NetworkRun, TheSameStreamGivesTheSameFiles) {
+  const auto dir = FreshTempDir("network_run_same");
+  for (const char* name : {"a", "b"}) {
+    NetworkCache networks;
+    PreparedRun run = PrepareRun(Grid("ttr", 0.08, 5, 60.0), Kinematic(), TestWorlds(), networks);
+    OutputDirectory out((dir / name).string(), OutputKind::kRun);
+    const auto outputs = RunFileOutputs(out, run.spec);
+    std::vector<RunObserver*> observers;
+    for (const auto& o : outputs) observers.push_back(o.get());
+    Execute(run, observers);
+    out.Commit();
+  }
+  for (const char* file : {"robots.csv", "legs.csv", "trajectories.csv"})
+    EXPECT_EQ(Slurp(dir / "a" / file), Slurp(dir / "b" / file)) << file;
+  EXPECT_EQ(Untimed(dir / "a" / "phases.csv"), Untimed(dir / "b" / "phases.csv"));
+}
+
+TEST(NetworkRun, TheStreamEntersAtTheBoundaryOnRoutesAlongTheLinks) {
+  NetworkCache networks;
+  const ScenarioConfig sc = Grid("ttr", 0.1, 9, 200.0);
+  const auto network = networks.Get(sc, true);
+  const std::vector<RouteLeg> entries = EntryPaths(network->network, network->links);
+  // 3 x 3: 12 boundary roads of 2 lanes each.
+  EXPECT_EQ(entries.size(), 24u);
+  const std::vector<TentativeRobot> a = NetworkStream(sc, network->network, network->links, 9);
+  const std::vector<TentativeRobot> b = NetworkStream(sc, network->network, network->links, 9);
+  const std::vector<TentativeRobot> other = NetworkStream(sc, network->network, network->links, 10);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_NE(a.size(), 0u);
+  // About 24 lanes x 0.1/s x 200 s = 480.
+  EXPECT_NEAR(static_cast<double>(a.size()), 480.0, 4 * std::sqrt(480.0));
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].params.id, static_cast<int>(i + 1));
+    EXPECT_EQ(a[i].t_tentative, b[i].t_tentative);
+    EXPECT_EQ(a[i].route, b[i].route);
+    if (i > 0) EXPECT_LE(a[i - 1].t_tentative, a[i].t_tentative);
+    EXPECT_EQ(a[i].route, StraightRoute(a[i].route.front(), network->links));
+    EXPECT_EQ(a[i].params.lane, a[i].route.front().lane);
+  }
+  EXPECT_NE(a.front().t_tentative, other.front().t_tentative);
+}
+
+TEST(NetworkRun, TheCommandLineRunsAGridAndRefusesWorldsThatDoNotRunNetworksYet) {
+  const auto dir = FreshTempDir("network_run_cli");
+  const auto ok =
+      RunCommand(IntmanExe() +
+                 " run --quiet --backend kinematic --scenario grid3x3 --duration 60 --warmup 10 "
+                 "--out " +
+                 (dir / "grid").string());
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const std::string legs = Slurp(dir / "grid" / "legs.csv");
+  EXPECT_NE(legs.find(",B1,"), std::string::npos) << "no robot crossed the middle junction";
+  const auto sumo = RunCommand(IntmanExe() + " run --quiet --scenario grid3x3 --out " +
+                               (dir / "sumo").string() + " 2>&1");
+  EXPECT_EQ(sumo.exit_code, 2) << sumo.output;
+  EXPECT_NE(sumo.output.find("--backend kinematic"), std::string::npos) << sumo.output;
+  EXPECT_EQ(std::count(sumo.output.begin(), sumo.output.end(), '\n'), 1) << sumo.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "sumo"));
+}
+
+}  // namespace
+}  // namespace intman
