@@ -114,7 +114,8 @@ void RunRecords::OnStart(const RunStart& start) {
   world_state_ = start.world_state;
   has_plans_ = start.has_plans;
   robots = RobotsTable();
-  legs = Table::Of({"robot:i", "junction:s", "lane:i", "t_arrival:f", "t_enter:f", "t_exit:f"});
+  legs = Table::Of(
+      {"robot:i", "junction:s", "lane:i", "t_arrival:f", "t_enter:f", "t_exit:f", "t_coord:f"});
   trajectories = TrajectoriesTable(world_state_);
   phases = Table::Of({"k:i", "t:f", "n_provisional:i", "n_scheduled:i", "n_deferred:i",
                       "precedence_s:f", "solve_s:f", "objective_m:f", "upper_bound_m:f"});
@@ -192,7 +193,7 @@ void RunRecords::OnFinish(const std::map<int, RobotRecord>& records, const RunRe
         .Number(Optional(observed(r.t_exit)))
         .Integer(r.provisional_phases)
         .Number(AsWritten(width));
-    // As legs.csv: one leg per robot until issue 32; the junction id unquoted.
+    // As legs.csv of a run on one junction: one leg per robot; the junction id unquoted.
     RowWriter(legs)
         .Integer(id)
         .Text(r.junction)

@@ -62,6 +62,7 @@ NetworkRunLoop::NetworkRunLoop(const Network& chained, const std::vector<Chained
                                const std::vector<TentativeRobot>& stream, const RunSpec& spec,
                                const std::vector<RunObserver*>& observers)
     : network_(chained),
+      links_(links),
       frame_(backend, stream, CheckNetworkSpec(spec), observers),
       world_state_(backend.reports_world_state()),
       period_s_(CoordinationPeriod(frame_.settings)),
@@ -78,7 +79,8 @@ NetworkRunLoop::NetworkRunLoop(const Network& chained, const std::vector<Chained
 }
 
 RunResult NetworkRunLoop::Run() {
-  frame_.Start(network_.junctions.front().geometry, world_state_, /*has_plans=*/true);
+  frame_.Start(network_.junctions.front().geometry, world_state_, /*has_plans=*/true, &network_,
+               &links_);
   return Finish(frame_.Drive(*this));
 }
 
@@ -154,26 +156,34 @@ int NetworkRunLoop::LegOfReport(const RobotReport& report) const {
                          " on a leg its plan is not near");
 }
 
-// Each robot follows its current junction's plan, in the coordinate of the
-// leg the world reports it on.
+// Each robot follows its current junction's plan. Where the world and the
+// plan round a split differently, the world gets the plan in the coordinate
+// of the leg it reports, and the run records the robot where the controller
+// has it (the same place: x_current = x_reported + origin_reported −
+// origin_current), so that every row agrees with its junction's record.
 void NetworkRunLoop::Command(double t) {
   frame_.world.CountRobotSteps(in_network_.size());
   plans_.Clear();
   step_robots_.clear();
   shifted_.clear();
-  for (const RobotReport& o : in_network_) {
+  for (RobotReport& o : in_network_) {
     const int current = coordinator_.current_leg(o.id);
     const int reported = LegOfReport(o);
-    const Trajectory* plan = &coordinator_.PlanOf(o.id);
-    if (reported != current)  // x_reported = x_current + origin_current − origin_reported
-      plan = &shifted_
-                  .emplace(o.id, plan->ShiftedBy(coordinator_.LegOrigin(o.id, current) -
-                                                 coordinator_.LegOrigin(o.id, reported)))
-                  .first->second;
-    StepRobot s{&o, &coordinator_.record(o.id), plan->AccelAt(t), {}};
-    if (world_state_) s.planned = plan->At(t);
+    const Trajectory& plan = coordinator_.PlanOf(o.id);
+    const Trajectory* followed = &plan;
+    if (reported != current) {
+      const double shift =
+          coordinator_.LegOrigin(o.id, current) - coordinator_.LegOrigin(o.id, reported);
+      followed = &shifted_.emplace(o.id, plan.ShiftedBy(shift)).first->second;
+      const JunctionPath& leg = coordinator_.route(o.id)[current];
+      o.junction = network_.junctions[leg.junction].junction_id;
+      o.lane = leg.lane;
+      o.state.x -= shift;
+    }
+    StepRobot s{&o, &coordinator_.record(o.id), plan.AccelAt(t), {}};
+    if (world_state_) s.planned = plan.At(t);
     step_robots_.push_back(s);
-    plans_.Add(o.id, plan);
+    plans_.Add(o.id, followed);
   }
 }
 
@@ -239,7 +249,7 @@ RunResult NetworkRunLoop::Finish(long long steps) {
            leg < route.size() && static_cast<int>(leg) <= coordinator_.current_leg(id); ++leg) {
         const RobotRecord& r = coordinator_.junction(route[leg].junction).robot(id);
         result.legs.push_back({id, network_.junctions[route[leg].junction].junction_id,
-                               route[leg].lane, r.t_arrival, r.t_enter, r.t_exit});
+                               route[leg].lane, r.t_arrival, r.t_enter, r.t_exit, r.t_coord});
       }
       robots.emplace(id, std::move(merged));
     }

@@ -51,6 +51,7 @@ class NetworkRunLoop final : private LoopSteps {
   int IndexOf(const std::string& junction) const;
 
   const Network& network_;
+  const std::vector<ChainedLink>& links_;
   RunFrame frame_;
   const bool world_state_;
   const double period_s_;

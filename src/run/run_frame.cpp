@@ -146,8 +146,9 @@ RunFrame::RunFrame(Backend& backend, const std::vector<TentativeRobot>& stream, 
   observers.Add(&summary);
 }
 
-void RunFrame::Start(const Geometry& geometry, bool world_state, bool has_plans) {
-  observers.OnStart({&geometry, settings.spec, world_state, has_plans});
+void RunFrame::Start(const Geometry& geometry, bool world_state, bool has_plans,
+                     const Network* network, const std::vector<ChainedLink>* links) {
+  observers.OnStart({&geometry, settings.spec, world_state, has_plans, network, links});
 }
 
 long long RunFrame::Drive(LoopSteps& steps) {
@@ -211,7 +212,8 @@ RunResult RunFrame::Finish(const std::map<int, RobotRecord>& robots, const Safet
   result.summary.update(extra);
   if (result.legs.empty())  // a run of one junction: one leg per robot
     for (const auto& [id, r] : robots)
-      result.legs.push_back({id, r.junction, r.params.lane, r.t_arrival, r.t_enter, r.t_exit});
+      result.legs.push_back(
+          {id, r.junction, r.params.lane, r.t_arrival, r.t_enter, r.t_exit, r.t_coord});
   if (result.ended_early) result.summary["ended_early"] = result.ended_early->reason;
   observers.OnFinish(robots, result);
   return result;

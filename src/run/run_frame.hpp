@@ -146,7 +146,8 @@ struct RunFrame {
   RunFrame(Backend& backend, const std::vector<TentativeRobot>& stream, const RunSpec& spec,
            const std::vector<RunObserver*>& observers);
   // Tells every observer that the run starts.
-  void Start(const Geometry& geometry, bool world_state, bool has_plans);
+  void Start(const Geometry& geometry, bool world_state, bool has_plans,
+             const Network* network = nullptr, const std::vector<ChainedLink>* links = nullptr);
   // From the world's first sample: each step checks for an interrupt and the
   // clock, takes `steps`' phases, and ends the run when they say it is
   // complete, at the drain limit or when the world ends it; otherwise the

@@ -10,6 +10,8 @@
 #include "intman/intersection_controller.hpp"
 #include "intman/trajectory_problem.hpp"
 #include "intman/trajectory_solver.hpp"
+#include "network/network.hpp"
+#include "run/network_links.hpp"
 #include "run/run_spec.hpp"
 #include "world/backend.hpp"
 
@@ -24,6 +26,10 @@ struct RunStart {
   // The robots follow IntMan's plans; false when the world's own logic drives
   // them (sumo-native): then there is no plan to record (x_plan stays empty).
   bool has_plans = true;
+  // A run on a network of several junctions: the network as the run plans it
+  // (geometry is its first junction's) and its links; null on one junction.
+  const Network* network = nullptr;
+  const std::vector<ChainedLink>* links = nullptr;
 };
 
 // A robot of the RoI at one step: what the world reported and what it executes.

@@ -172,6 +172,19 @@ std::string_view PhaseName(Phase phase) {
   return phase == Phase::kCoordinated ? "coordinated" : "provisional";
 }
 
+// A text field as a CSV reader takes it back: as it is, or quoted with its
+// quotes doubled where it holds a separator or a quote. SUMO's own ids never
+// do (it refuses them), but a network written by hand may.
+std::string CsvText(std::string_view text) {
+  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
+  std::string quoted = "\"";
+  for (const char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + '"';
+}
+
 // trajectories.csv: one row per robot of the RoI and step.
 class TrajectoriesCsv final : public RunObserver {
  public:
@@ -181,8 +194,11 @@ class TrajectoriesCsv final : public RunObserver {
     // plane pose next to what they report (docs/design.md §10.2: x_plan; poses for the checker).
     world_state_ = start.world_state;
     has_plans_ = start.has_plans;
-    file_.Line(world_state_ ? "t,robot,lane,x,v,u,phase,x_plan,v_plan,pos_x,pos_y,angle"
-                            : "t,robot,lane,x,v,u,phase");
+    // On a network, the junction whose region the robot is in: lane and x are its.
+    network_ = start.network != nullptr;
+    file_.Line(std::string(world_state_ ? "t,robot,lane,x,v,u,phase,x_plan,v_plan,pos_x,pos_y,angle"
+                                        : "t,robot,lane,x,v,u,phase") +
+               (network_ ? ",junction" : ""));
   }
   void OnStep(const StepSample& s) override {
     for (const StepRobot& robot : *s.robots) {
@@ -207,6 +223,7 @@ class TrajectoriesCsv final : public RunObserver {
         file_.Number(pose_field(pose.x_m)).Number(pose_field(pose.y_m));
         file_.Number(pose_field(pose.heading_deg));
       }
+      if (network_) file_.Text(CsvText(o.junction));
       file_.EndRow();
     }
   }
@@ -216,6 +233,7 @@ class TrajectoriesCsv final : public RunObserver {
   CsvFile file_;
   bool world_state_ = false;
   bool has_plans_ = true;
+  bool network_ = false;
 };
 
 // phases.csv: one row per coordination instant.
@@ -287,29 +305,17 @@ class RobotsCsv final : public RunObserver {
   const Geometry* geometry_ = nullptr;
 };
 
-// A text field as a CSV reader takes it back: as it is, or quoted with its
-// quotes doubled where it holds a separator or a quote. SUMO's own ids never
-// do (it refuses them), but a network written by hand may.
-std::string CsvText(std::string_view text) {
-  if (text.find_first_of(",\"\r\n") == std::string_view::npos) return std::string(text);
-  std::string quoted = "\"";
-  for (const char c : text) {
-    if (c == '"') quoted += '"';
-    quoted += c;
-  }
-  return quoted + '"';
-}
-
 // legs.csv: one row per robot and managed junction it crossed, its times
 // there as robots.csv has them (RunResult::legs).
 class LegsCsv final : public RunObserver {
  public:
   explicit LegsCsv(const OutputDirectory& out) : file_(out.File("legs.csv")) {}
   void OnFinish(const std::map<int, RobotRecord>&, const RunResult& result) override {
-    file_.Line("robot,junction,lane,t_arrival,t_enter,t_exit");
+    file_.Line("robot,junction,lane,t_arrival,t_enter,t_exit,t_coord");
     for (const LegTimes& leg : result.legs)
-      file_.Row("{},{},{},{},{},{}", leg.robot, CsvText(leg.junction), leg.lane, Num{leg.t_arrival},
-                Opt{ObservedByEnd(leg.t_enter, result)}, Opt{ObservedByEnd(leg.t_exit, result)});
+      file_.Row("{},{},{},{},{},{},{}", leg.robot, CsvText(leg.junction), leg.lane,
+                Num{leg.t_arrival}, Opt{ObservedByEnd(leg.t_enter, result)},
+                Opt{ObservedByEnd(leg.t_exit, result)}, Opt{leg.t_coord});
     file_.Close();
   }
 
@@ -404,15 +410,41 @@ class SupervisionCsv final : public RunObserver {
   std::vector<Row> rows_;
 };
 
+// junctions.json, on a network of several junctions (docs/design.md §10.2):
+// each junction's lanes as geometry.json has them, in the regions the run
+// plans in, and the links, so that a checker can judge every junction and
+// the lanes across them.
+std::string JunctionsJson(const Network& network, const std::vector<ChainedLink>& links) {
+  nlohmann::json out;
+  out["junctions"] = nlohmann::json::array();
+  for (const SumoIntersection& j : network.junctions) {
+    nlohmann::json junction = GeometryToJsonValue(j.geometry);
+    junction["id"] = j.junction_id;
+    out["junctions"].push_back(std::move(junction));
+  }
+  out["links"] = nlohmann::json::array();
+  for (const ChainedLink& l : links)
+    out["links"].push_back({{"lane", l.lane},
+                            {"from_junction", l.from_junction},
+                            {"from_lane", l.from_path},
+                            {"to_junction", l.to_junction},
+                            {"to_lane", l.to_path},
+                            {"offset", l.offset_m},
+                            {"split", l.split_m}});
+  return out.dump(2) + '\n';
+}
+
 // geometry.json and network.net.xml, at the start; summary.json, at the end.
 class JsonFiles final : public RunObserver {
  public:
   explicit JsonFiles(const OutputDirectory& out)
       : geometry_(out.File("geometry.json")),
         network_(out.File("network.net.xml")),
+        junctions_(out.File("junctions.json")),
         summary_(out.File("summary.json")) {}
   void OnStart(const RunStart& start) override {
     WriteTextFile(geometry_, GeometryToJson(*start.geometry));
+    if (start.network) WriteTextFile(junctions_, JunctionsJson(*start.network, *start.links));
     if (!start.spec->net_file.empty()) {
       std::error_code ec;
       std::filesystem::copy_file(start.spec->net_file, network_,
@@ -430,7 +462,7 @@ class JsonFiles final : public RunObserver {
   }
 
  private:
-  std::filesystem::path geometry_, network_, summary_;
+  std::filesystem::path geometry_, network_, junctions_, summary_;
 };
 
 // problems.jsonl: the solves that `which` (failed, slow, all) selects.

@@ -105,6 +105,7 @@ struct LegTimes {
   double t_arrival = 0.0;
   std::optional<double> t_enter;
   std::optional<double> t_exit;
+  std::optional<double> t_coord;  // the start of its coordinated phase there
 };
 
 // NOLINTNEXTLINE(bugprone-exception-escape): as RunSpec

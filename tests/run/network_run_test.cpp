@@ -4,7 +4,8 @@
 // monitor finds no violation, every robot leaves, each robot's legs follow
 // its route, one leg starting where the one before ends, and no two robots on
 // one lane overlap at any step, across the links' hand-overs too (checked
-// here from the world's reports alone). The same stream gives the same files
+// here from the world's reports alone), and the independent checker passes
+// the files. The same stream gives the same files
 // twice; the command line runs it, and refuses the worlds that do not run
 // networks yet in one line.
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "intman_check/checker.hpp"
 #include "run/network_routes.hpp"
 #include "run/prepared_run.hpp"
 #include "run/run_outputs.hpp"
@@ -100,7 +102,19 @@ TEST_P(NetworkRun, EveryRobotCrossesItsJunctionsSafelyAndLeaves) {
       PrepareRun(Grid(c.policy, c.rate, 3, 120.0), Kinematic(), TestWorlds(), networks);
   ASSERT_TRUE(run.network->several_junctions());
   LaneGaps gaps(run.network->links);
-  const RunResult r = Execute(run, {&gaps});
+  const auto dir = FreshTempDir("network_run");
+  RunResult r;
+  {
+    OutputDirectory out((dir / "run").string(), OutputKind::kRun);
+    const auto outputs = RunFileOutputs(out, run.spec);
+    std::vector<RunObserver*> observers{&gaps};
+    for (const auto& o : outputs) observers.push_back(o.get());
+    r = Execute(run, observers);
+    out.Commit();
+  }
+  const auto report = intman_check::CheckRunDirectory(dir / "run");
+  EXPECT_TRUE(report.ok()) << intman_check::FormatReport(report);
+  EXPECT_GT(report.hand_overs, 0u);
   EXPECT_GT(r.robots_admitted, 60);
   EXPECT_EQ(r.robots_admitted, static_cast<int>(run.stream.size()));
   EXPECT_EQ(r.safety_violations, 0) << r.first_violation;

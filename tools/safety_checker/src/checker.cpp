@@ -4,9 +4,12 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <numeric>
 #include <optional>
+#include <set>
+#include <string>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -150,7 +153,8 @@ using detail::RunData;
 
 class Recorder {
  public:
-  Recorder(CheckReport& report, detail::FaultLedger* faults) : report_(report), faults_(faults) {}
+  Recorder(CheckReport& report, detail::FaultLedger* faults, std::string prefix = {})
+      : report_(report), faults_(faults), prefix_(std::move(prefix)) {}
 
   // A check of another kind that braking off the plans breaks too: counted
   // apart after the e-stop all the same.
@@ -172,6 +176,7 @@ class Recorder {
     // A collision that a stall or lag without fault tolerance caused is
     // outside the design: reported apart, docs/design.md §12.
     if (faults_ && faults_->Outside(kind, t, robot, other, amount, detail)) return;
+    if (!prefix_.empty()) detail = prefix_ + detail;
     KindSummary& s = report_.kinds[static_cast<int>(kind)];
     ++s.count;
     if (s.count == 1 || amount > s.worst) s.worst = amount;
@@ -218,6 +223,7 @@ class Recorder {
 
   CheckReport& report_;
   detail::FaultLedger* faults_;
+  std::string prefix_;  // what each violation's text starts with (a network's junction)
 };
 
 double Scaled(double tol, double value) { return tol * std::max(1.0, std::fabs(value)); }
@@ -260,10 +266,11 @@ std::string LaneName(const RunData& data, int lane) {
 
 class Checker {
  public:
-  Checker(RunData& data, CheckReport& report, detail::FaultLedger* faults)
+  // `prefix` starts every violation's text (on a network: the junction).
+  Checker(RunData& data, CheckReport& report, detail::FaultLedger* faults, std::string prefix = {})
       : data_(data),
         report_(report),
-        rec_(report, faults),
+        rec_(report, faults, std::move(prefix)),
         tol_(report.options.tol),
         faults_(faults) {
     if (faults_) first_fault_known_ = FirstFaultKnown(data_);
@@ -618,6 +625,10 @@ class Checker {
 
   // The first row is the arrival of robots.csv: its time, at the RoI entry, its speed.
   void CheckArrival(const Robot& r, const Lane* lane, const Row& first) {
+    if (r.handed_over) {
+      CheckHandedOverArrival(r, lane, first);
+      return;
+    }
     if (std::fabs(first.t - r.t_arrival) > Scaled(tol_, r.t_arrival)) {
       rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.t - r.t_arrival),
                fmt::format("first row at t = {} but t_arrival = {}", first.t, r.t_arrival));
@@ -640,6 +651,28 @@ class Checker {
       else
         rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.v - r.v_arrival),
                  std::move(what));
+    }
+  }
+
+  // On a network, a leg after the first: the robot came from the junction
+  // behind when its front passed the split, which is this region's start, in
+  // the step before its first row here. (Its motion across the hand-over is
+  // judged with the network's links, NetworkChecker.)
+  void CheckHandedOverArrival(const Robot& r, const Lane* lane, const Row& first) {
+    if (r.t_arrival > first.t + Scaled(tol_, first.t) ||
+        r.t_arrival < first.t - dt_ - Scaled(tol_, first.t)) {
+      rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.t - r.t_arrival),
+               fmt::format("handed over at t_arrival = {} (legs.csv), but its first row here is "
+                           "at t = {}, not within the step after it",
+                           r.t_arrival, first.t));
+    }
+    if (!lane) return;
+    const double start = -lane->approach, reach = r.vmax * dt_;
+    if (first.x < start - Scaled(tol_, start) || first.x > start + reach + Scaled(tol_, start)) {
+      rec_.Add(Kind::kConsistency, first.t, r.id, -1, std::fabs(first.x - start),
+               fmt::format("handed over, its first row here is at x = {}, not within a step "
+                           "({} m) of the region's start {}",
+                           first.x, reach, start));
     }
   }
 
@@ -1176,6 +1209,326 @@ class Checker {
 
 namespace {
 
+// A network's run (junctions.json, docs/design.md §18.4): what lies between
+// its junctions, which the per-junction checks cannot see. Every robot's legs
+// (legs.csv) follow the links from where robots.csv has it enter; where its
+// rows go from one junction to the next, they do by a link, at its split, in
+// consecutive steps and by the double integrator (2) across the change of
+// coordinate; (6) holds between the last robot past a link's split and the
+// first robot behind it; and summary.json's counts hold for the network.
+class NetworkChecker {
+ public:
+  NetworkChecker(const RunData& all, const detail::NetworkData& net,
+                 const std::vector<detail::Leg>& legs, CheckReport& report)
+      : all_(all),
+        net_(net),
+        legs_(legs),
+        report_(report),
+        rec_(report, nullptr),
+        tol_(report.options.tol) {
+    for (const detail::Link& l : net_.links) link_out_[{l.from, l.from_lane}] = &l;
+    dt_ = all_.summary.sim_step.value_or(report.dt);
+    brake_ = std::fabs(report.umin);
+  }
+
+  void Run() {
+    Legs();
+    HandOvers();
+    LinkGaps();
+    Counts();
+  }
+
+ private:
+  using LaneKey = std::pair<int, std::string>;  // (junction index, lane id)
+
+  const std::string& LaneName(const Row& row) const {
+    static const std::string unknown = "?";
+    return row.lane >= 0 ? all_.lanes[static_cast<std::size_t>(row.lane)].id : unknown;
+  }
+  std::int64_t Step(const Row& row) const {
+    return dt_ > 0 ? std::llround((row.t - t0_) / dt_) : 0;
+  }
+
+  // Each robot's legs, in order of arrival, from its entry along the links.
+  void Legs() {
+    for (const detail::Leg& leg : legs_) by_robot_[leg.robot].push_back(&leg);
+    for (auto& [id, legs] : by_robot_) {
+      std::stable_sort(legs.begin(), legs.end(),
+                       [](const auto* a, const auto* b) { return a->t_arrival < b->t_arrival; });
+      const auto robot = all_.robot_index.find(id);
+      if (robot == all_.robot_index.end()) {
+        rec_.Add(
+            Kind::kConsistency, legs.front()->t_arrival, id, -1, 0.0,
+            fmt::format("legs.csv line {}: robot {} is not in robots.csv", legs.front()->line, id));
+        continue;
+      }
+      const Robot& r = all_.robots[static_cast<std::size_t>(robot->second)];
+      const detail::Leg& first = *legs.front();
+      if (first.lane != r.lane_name ||
+          std::fabs(first.t_arrival - r.t_arrival) > Scaled(tol_, r.t_arrival))
+        rec_.Add(Kind::kConsistency, first.t_arrival, id, -1, 0.0,
+                 fmt::format("legs.csv line {}: its first leg (lane {}, t_arrival {}) is not "
+                             "where robots.csv has it enter (lane {}, t_arrival {})",
+                             first.line, first.lane, first.t_arrival, r.lane_name, r.t_arrival));
+      for (std::size_t n = 0; n + 1 < legs.size(); ++n) {
+        const auto from = Junction(*legs[n]), to = Junction(*legs[n + 1]);
+        const auto link = from ? link_out_.find({*from, legs[n]->lane}) : link_out_.end();
+        if (link == link_out_.end() || !to || link->second->to != *to ||
+            link->second->to_lane != legs[n + 1]->lane)
+          rec_.Add(Kind::kConsistency, legs[n + 1]->t_arrival, id, -1, 0.0,
+                   fmt::format("legs.csv lines {} and {}: from junction {} lane {} to junction "
+                               "{} lane {}, which no link of junctions.json joins",
+                               legs[n]->line, legs[n + 1]->line, legs[n]->junction, legs[n]->lane,
+                               legs[n + 1]->junction, legs[n + 1]->lane));
+      }
+    }
+    for (const Robot& r : all_.robots)
+      if (!by_robot_.count(r.id))
+        rec_.Add(Kind::kMissingData, r.t_arrival, r.id, -1, 0.0,
+                 fmt::format("robots.csv line {}: robot {} has no leg in legs.csv", r.line, r.id));
+  }
+
+  std::optional<int> Junction(const detail::Leg& leg) const {
+    for (std::size_t j = 0; j < net_.ids.size(); ++j)
+      if (net_.ids[j] == leg.junction) return static_cast<int>(j);
+    return std::nullopt;
+  }
+
+  // Rows of each robot in step order; where the junction changes, a link's hand-over.
+  void HandOvers() {
+    if (all_.rows.empty()) return;
+    t0_ = all_.rows.front().t;
+    for (const Row& row : all_.rows) t0_ = std::min(t0_, row.t);
+    std::vector<std::size_t> order(all_.rows.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      const Row& ra = all_.rows[a];
+      const Row& rb = all_.rows[b];
+      return ra.robot_id != rb.robot_id ? ra.robot_id < rb.robot_id : ra.t < rb.t;
+    });
+    for (std::size_t n = 0; n + 1 < order.size(); ++n) {
+      const Row& row = all_.rows[order[n]];
+      const Row& next = all_.rows[order[n + 1]];
+      if (row.robot_id != next.robot_id || row.junction == next.junction) continue;
+      HandOver(row, next);
+    }
+  }
+
+  void HandOver(const Row& row, const Row& next) {
+    const auto link = link_out_.find({row.junction, LaneName(row)});
+    if (link == link_out_.end() || link->second->to != next.junction ||
+        link->second->to_lane != LaneName(next)) {
+      rec_.Add(
+          Kind::kConsistency, next.t, row.robot_id, -1, 0.0,
+          fmt::format("from junction {} lane {} at t = {} to junction {} lane {} at t = {}, "
+                      "which no link of junctions.json joins",
+                      net_.ids[static_cast<std::size_t>(row.junction)], LaneName(row), row.t,
+                      net_.ids[static_cast<std::size_t>(next.junction)], LaneName(next), next.t));
+      return;
+    }
+    const detail::Link& l = *link->second;
+    ++report_.hand_overs;
+    if (Step(next) - Step(row) != 1) {
+      rec_.Add(Kind::kDynamics, row.t, row.robot_id, -1, 0.0,
+               fmt::format("handed from junction {} to {}: rows at t = {} and {}, not one step "
+                           "apart",
+                           net_.ids[static_cast<std::size_t>(l.from)],
+                           net_.ids[static_cast<std::size_t>(l.to)], row.t, next.t));
+      return;
+    }
+    // In the coordinate of the junction behind, by (2): x_to + offset.
+    const double x_next = next.x + l.offset;
+    const double x_pred = row.x + row.v * dt_ + 0.5 * row.u * dt_ * dt_;
+    const double v_pred = row.v + row.u * dt_;
+    const double ex = std::fabs(x_next - x_pred), ev = std::fabs(next.v - v_pred);
+    if (ex > Scaled(tol_, x_next) || ev > Scaled(tol_, next.v))
+      rec_.Add(Kind::kDynamics, row.t, row.robot_id, -1, std::max(ex, ev),
+               fmt::format("handed from junction {} to {} (offset {}): x = {} (expected {} in "
+                           "{}'s coordinate), v = {} (expected {})",
+                           net_.ids[static_cast<std::size_t>(l.from)],
+                           net_.ids[static_cast<std::size_t>(l.to)], l.offset, x_next, x_pred,
+                           net_.ids[static_cast<std::size_t>(l.from)], next.v, v_pred));
+    // At the split: before it at the last row behind, past it at the first ahead.
+    if (row.x >= l.split + Scaled(tol_, l.split) || x_next < l.split - Scaled(tol_, l.split))
+      rec_.Add(Kind::kConsistency, next.t, row.robot_id, -1, 0.0,
+               fmt::format("handed from junction {} to {} between x = {} and {} (in {}'s "
+                           "coordinate), not where it passes the split {}",
+                           net_.ids[static_cast<std::size_t>(l.from)],
+                           net_.ids[static_cast<std::size_t>(l.to)], row.x, x_next,
+                           net_.ids[static_cast<std::size_t>(l.from)], l.split));
+  }
+
+  // (6) across each link: the robot past the split that is last on the lane
+  // ahead leads the first robot behind it on the link.
+  void LinkGaps() {
+    std::map<std::int64_t, std::vector<std::size_t>> by_step;
+    for (std::size_t n = 0; n < all_.rows.size(); ++n) by_step[Step(all_.rows[n])].push_back(n);
+    std::map<LaneKey, std::pair<std::size_t, std::size_t>> ends;  // (rearmost, frontmost) rows
+    for (const auto& [k, rows] : by_step) {
+      ends.clear();
+      for (std::size_t n : rows) {
+        const Row& row = all_.rows[n];
+        auto [it, added] = ends.try_emplace({row.junction, LaneName(row)}, n, n);
+        if (added) continue;
+        if (row.x < all_.rows[it->second.first].x) it->second.first = n;
+        if (row.x > all_.rows[it->second.second].x) it->second.second = n;
+      }
+      for (const detail::Link& l : net_.links) {
+        const auto ahead = ends.find({l.to, l.to_lane});
+        const auto behind = ends.find({l.from, l.from_lane});
+        if (ahead == ends.end() || behind == ends.end()) continue;
+        ++report_.link_pairs_tested;
+        Gap(all_.rows[ahead->second.first], all_.rows[behind->second.second], l);
+      }
+    }
+  }
+
+  void Gap(const Row& leader, const Row& follower, const detail::Link& l) {
+    if (leader.robot < 0 || follower.robot < 0) return;  // reported as not in robots.csv
+    const Robot& rj = all_.robots[static_cast<std::size_t>(leader.robot)];
+    const Robot& ri = all_.robots[static_cast<std::size_t>(follower.robot)];
+    const double gap = leader.x + l.offset - follower.x;
+    const double vi = std::max(follower.v, 0.0), vj = std::max(leader.v, 0.0);
+    const double required = rj.length + std::max(0.0, (vi * vi - vj * vj) / (2.0 * brake_));
+    if (gap >= required - tol_) return;
+    rec_.Add(gap < rj.length - tol_ ? Kind::kOverlap : Kind::kRearEnd, follower.t, ri.id, rj.id,
+             required - gap,
+             fmt::format("across the link from junction {} to {}: robot {} (x = {}, v = {}) "
+                         "behind {} (x = {} in {}'s coordinate, v = {}): gap {} < {}",
+                         net_.ids[static_cast<std::size_t>(l.from)],
+                         net_.ids[static_cast<std::size_t>(l.to)], ri.id, follower.x, follower.v,
+                         rj.id, leader.x + l.offset, net_.ids[static_cast<std::size_t>(l.from)],
+                         leader.v, gap, required));
+  }
+
+  void Counts() {
+    constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
+    const auto& s = all_.summary;
+    std::int64_t exited = 0;
+    for (const Robot& r : all_.robots) exited += r.t_exit ? 1 : 0;
+    for (const auto& [key, said, held, what] :
+         {std::tuple{"robots_admitted", s.robots_admitted,
+                     static_cast<std::int64_t>(all_.robots.size()), "rows of robots.csv"},
+          std::tuple{"robots_exited", s.robots_exited, exited, "robots.csv rows with a t_exit"},
+          std::tuple{"robot_steps", s.robot_steps, static_cast<std::int64_t>(all_.rows.size()),
+                     "rows of trajectories.csv"}}) {
+      if (!said || *said == held) continue;
+      rec_.Add(
+          Kind::kMissingData, kNoTime, -1, -1, static_cast<double>(*said - held),
+          fmt::format("summary.json says \"{}\": {} but there are {} {}", key, *said, held, what));
+    }
+  }
+
+  const RunData& all_;
+  const detail::NetworkData& net_;
+  const std::vector<detail::Leg>& legs_;
+  CheckReport& report_;
+  Recorder rec_;
+  double tol_;
+  double dt_ = 0.0, t0_ = 0.0, brake_ = 2.0;
+  std::map<LaneKey, const detail::Link*> link_out_;
+  std::map<std::int64_t, std::vector<const detail::Leg*>> by_robot_;
+};
+
+// Junction j's part of a network's run, as a run of its own: its lanes, each
+// robot's leg there as one of its robots (the first leg as robots.csv has it,
+// a later one handed over), and the rows in its region.
+RunData JunctionRun(const RunData& all, const detail::NetworkData& net,
+                    const std::vector<detail::Leg>& legs, int j) {
+  RunData sub = net.junctions[static_cast<std::size_t>(j)];
+  sub.summary = all.summary;
+  sub.summary.robots_admitted.reset();  // counted for the network (NetworkChecker)
+  sub.summary.robots_exited.reset();
+  sub.summary.robot_steps.reset();
+  sub.has_x_plan = all.has_x_plan;
+  sub.has_pose = all.has_pose;
+  std::map<std::int64_t, double> first_arrival;
+  for (const detail::Leg& leg : legs) {
+    const auto [it, added] = first_arrival.try_emplace(leg.robot, leg.t_arrival);
+    if (!added) it->second = std::min(it->second, leg.t_arrival);
+  }
+  for (const detail::Leg& leg : legs) {
+    if (leg.junction != net.ids[static_cast<std::size_t>(j)]) continue;
+    const auto in_all = all.robot_index.find(leg.robot);
+    if (in_all == all.robot_index.end()) continue;  // NetworkChecker reports it
+    Robot r = all.robots[static_cast<std::size_t>(in_all->second)];
+    r.handed_over = leg.t_arrival > first_arrival.at(leg.robot);
+    r.lane_name = leg.lane;
+    r.lane = LaneIndex(sub, leg.lane);
+    r.t_arrival = leg.t_arrival;
+    if (r.handed_over) r.t_tentative = leg.t_arrival;
+    r.t_coord = leg.t_coord;
+    r.t_enter = leg.t_enter;
+    r.t_exit = leg.t_exit;
+    r.line = leg.line;
+    if (!sub.robot_index.emplace(r.id, static_cast<int>(sub.robots.size())).second)
+      throw InputError(fmt::format("legs.csv line {}: robot {} crosses junction {} twice", leg.line,
+                                   leg.robot, leg.junction));
+    sub.robots.push_back(std::move(r));
+  }
+  for (const Row& row : all.rows) {
+    if (row.junction != j) continue;
+    Row mine = row;
+    const auto robot = sub.robot_index.find(row.robot_id);
+    mine.robot = robot == sub.robot_index.end() ? -1 : robot->second;
+    mine.lane =
+        row.lane >= 0 ? LaneIndex(sub, all.lanes[static_cast<std::size_t>(row.lane)].id) : row.lane;
+    sub.rows.push_back(mine);
+  }
+  return sub;
+}
+
+// The lane names of every junction, for reading robots.csv and trajectories.csv
+// (their geometry is each junction's, JunctionRun), and the junctions by name.
+void UnionOfLanes(const detail::NetworkData& network, RunData& data) {
+  for (std::size_t j = 0; j < network.ids.size(); ++j) {
+    data.junction_index.emplace(network.ids[j], static_cast<int>(j));
+    for (const Lane& lane : network.junctions[j].lanes)
+      if (data.lane_index.emplace(lane.id, static_cast<int>(data.lanes.size())).second) {
+        data.lanes.push_back(lane);
+        data.lanes.back().conflicts.clear();
+      }
+  }
+}
+
+void RequireAnInsideForEveryRobot(const detail::RunData& data, const CheckOptions& options);
+
+// Every junction judged as a run of its own, then what lies between them.
+void CheckNetwork(const RunData& all, const detail::NetworkData& network,
+                  const std::vector<detail::Leg>& legs, const CheckOptions& options,
+                  CheckReport& report) {
+  report.checks_run.push_back(
+      fmt::format("network of {} junctions, {} links (junctions.json): each junction judged as "
+                  "a run of its own (violations name it); legs along the links, hand-overs at "
+                  "the split by (2), (6) across every link, summary.json's counts",
+                  network.ids.size(), network.links.size()));
+  std::size_t lanes = 0;
+  for (std::size_t j = 0; j < network.ids.size(); ++j) {
+    RunData sub = JunctionRun(all, network, legs, static_cast<int>(j));
+    RequireAnInsideForEveryRobot(sub, options);
+    Checker(sub, report, nullptr, fmt::format("junction {}: ", network.ids[j])).Run();
+    lanes += sub.lanes.size();
+  }
+  NetworkChecker(all, network, legs, report).Run();
+  report.lanes = lanes;
+  report.robots = all.robots.size();
+  report.rows = all.rows.size();
+  std::set<std::int64_t> with_rows;
+  std::set<double> times;
+  for (const Row& row : all.rows) {
+    with_rows.insert(row.robot_id);
+    times.insert(row.t);
+  }
+  report.robots_with_rows = with_rows.size();
+  report.steps = times.size();
+  if (!times.empty()) report.t_first = *times.begin(), report.t_last = *times.rbegin();
+  std::vector<std::string> notes;
+  for (std::string& note : report.notes)
+    if (std::find(notes.begin(), notes.end(), note) == notes.end())
+      notes.push_back(std::move(note));
+  report.notes = std::move(notes);
+}
+
 // A zone margin m judges a robot inside its lane's zone while m < x < w + L - m:
 // with 2 m >= w + L nothing is ever inside, and (4) would pass unchecked.
 void RequireAnInsideForEveryRobot(const detail::RunData& data, const CheckOptions& options) {
@@ -1240,11 +1593,20 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
     throw InputError(fmt::format("{}: not a run directory (no such directory)", run_dir.string()));
   }
   detail::RunData data;
-  detail::ReadGeometry(run_dir / "geometry.json", data);
+  std::optional<detail::NetworkData> network;
+  if (std::filesystem::exists(run_dir / "junctions.json")) {
+    network = detail::ReadJunctions(run_dir / "junctions.json");
+    UnionOfLanes(*network, data);
+  } else {
+    detail::ReadGeometry(run_dir / "geometry.json", data);
+  }
   detail::ReadSummary(run_dir / "summary.json", data);
   detail::ReadRobots(run_dir / "robots.csv", data);
-  RequireAnInsideForEveryRobot(data, options);
-  if (trajectories) {
+  if (!network) RequireAnInsideForEveryRobot(data, options);
+  if (trajectories && network) {
+    throw InputError(fmt::format("{}: a network's run (junctions.json) is checked from its files",
+                                 run_dir.string()));
+  } else if (trajectories) {
     detail::TakeTrajectories(*trajectories, data);
   } else {
     detail::ReadTrajectories(run_dir / "trajectories.csv", data);
@@ -1309,6 +1671,13 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
         data.summary.fault_tolerance_enabled
             ? "judged (fault tolerance enabled)"
             : "outside the design, counted apart (fault tolerance not enabled)"));
+  }
+  if (network) {
+    if (faults)
+      throw InputError(
+          fmt::format("{}: faults.csv on a network's run: not judged yet", run_dir.string()));
+    CheckNetwork(data, *network, detail::ReadLegs(run_dir / "legs.csv"), options, report);
+    return report;
   }
   Checker(data, report, faults ? &*faults : nullptr).Run();
   return report;

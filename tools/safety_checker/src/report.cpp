@@ -104,6 +104,9 @@ std::string FormatReport(const CheckReport& r) {
   if (r.has_world_poses)
     line(fmt::format("  world poses: {} rows, {} pairs tested, pose_tol = {} m", r.world_pose_rows,
                      r.world_pose_pairs_tested, r.options.pose_tol_m));
+  if (r.hand_overs > 0 || r.link_pairs_tested > 0)
+    line(fmt::format("  network: {} hand-overs, {} pairs across links tested for (6)", r.hand_overs,
+                     r.link_pairs_tested));
   if (r.estop_t) {
     std::string apart;
     for (int k = 0; k < kNumKinds; ++k)
@@ -257,6 +260,8 @@ std::string ReportToJson(const CheckReport& r) {
       {"pose_tol", number(r.options.pose_tol_m)},
       {"world_pose_rows", r.world_pose_rows},
       {"world_pose_pairs_tested", r.world_pose_pairs_tested},
+      {"hand_overs", r.hand_overs},
+      {"link_pairs_tested", r.link_pairs_tested},
       {"zone_margin", number(r.options.zone_margin_m)},
       {"notes", r.notes},
       {"checks", r.checks_run},

@@ -224,8 +224,16 @@ int LaneIndex(RunData& data, const std::string& name) {
   return it->second;
 }
 
+namespace {
+void ReadGeometryJson(const std::filesystem::path& file, const Json& json, RunData& data);
+}  // namespace
+
 void ReadGeometry(const std::filesystem::path& file, RunData& data) {
-  const Json json = ReadJson(file);
+  ReadGeometryJson(file, ReadJson(file), data);
+}
+
+namespace {
+void ReadGeometryJson(const std::filesystem::path& file, const Json& json, RunData& data) {
   if (!json.is_object() || !json.contains("lanes") || !json["lanes"].is_array()) {
     throw InputError(fmt::format("{}: expected an object with an array \"lanes\"", file.string()));
   }
@@ -287,6 +295,80 @@ void ReadGeometry(const std::filesystem::path& file, RunData& data) {
   for (std::size_t a = 0; a < data.lanes.size(); ++a) {
     data.lanes[a].conflicts.assign(sets[a].begin(), sets[a].end());
   }
+}
+}  // namespace
+
+NetworkData ReadJunctions(const std::filesystem::path& file) {
+  const Json json = ReadJson(file);
+  if (!json.is_object() || !json.contains("junctions") || !json["junctions"].is_array() ||
+      !json.contains("links") || !json["links"].is_array())
+    throw InputError(fmt::format("{}: expected an object with arrays \"junctions\" and \"links\"",
+                                 file.string()));
+  NetworkData out;
+  std::unordered_map<std::string, int> index;
+  for (const Json& j : json["junctions"]) {
+    if (!j.is_object() || !j.contains("id") || !j["id"].is_string())
+      throw InputError(fmt::format("{}: a junction without a string \"id\"", file.string()));
+    const std::string id = j["id"].get<std::string>();
+    if (!index.emplace(id, static_cast<int>(out.ids.size())).second)
+      throw InputError(fmt::format("{}: junction {} appears twice", file.string(), id));
+    out.ids.push_back(id);
+    RunData lanes;
+    ReadGeometryJson(fmt::format("{} (junction {})", file.string(), id), j, lanes);
+    out.junctions.push_back(std::move(lanes));
+  }
+  for (std::size_t n = 0; n < json["links"].size(); ++n) {
+    const Json& l = json["links"][n];
+    const std::string where = fmt::format("links[{}]", n);
+    auto junction = [&](const char* key) {
+      const auto it = l.is_object() ? l.find(key) : l.end();
+      if (it == l.end() || !it->is_string() || !index.count(it->get<std::string>()))
+        throw InputError(fmt::format("{}: {}: \"{}\" must name a junction of the file",
+                                     file.string(), where, key));
+      return index.at(it->get<std::string>());
+    };
+    Link link;
+    link.from = junction("from_junction");
+    link.to = junction("to_junction");
+    link.from_lane = LaneId(file, l.value("from_lane", Json()), where);
+    link.to_lane = LaneId(file, l.value("to_lane", Json()), where);
+    link.offset = JsonNumber(file, l, "offset", where);
+    link.split = JsonNumber(file, l, "split", where);
+    for (const auto& [j, lane] :
+         {std::pair{link.from, link.from_lane}, std::pair{link.to, link.to_lane}})
+      if (!out.junctions[static_cast<std::size_t>(j)].lane_index.count(lane))
+        throw InputError(fmt::format("{}: {}: junction {} has no lane {}", file.string(), where,
+                                     out.ids[static_cast<std::size_t>(j)], lane));
+    out.links.push_back(std::move(link));
+  }
+  return out;
+}
+
+std::vector<Leg> ReadLegs(const std::filesystem::path& file) {
+  RequireFile(file);
+  std::vector<Leg> legs;
+  try {
+    CsvReader<7> in(file.string());
+    in.read_header(io::ignore_extra_column, "robot", "junction", "lane", "t_arrival", "t_enter",
+                   "t_exit", "t_coord");
+    char* f[7] = {};
+    while (in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6])) {
+      const FieldParser p(file, in.get_file_line());
+      Leg leg;
+      leg.line = in.get_file_line();
+      leg.robot = p.Integer("robot", f[0]);
+      leg.junction = p.Text("junction", f[1]);
+      leg.lane = p.Text("lane", f[2]);
+      leg.t_arrival = p.Number("t_arrival", f[3]);
+      leg.t_enter = p.OptionalNumber("t_enter", f[4]);
+      leg.t_exit = p.OptionalNumber("t_exit", f[5]);
+      leg.t_coord = p.OptionalNumber("t_coord", f[6]);
+      legs.push_back(std::move(leg));
+    }
+  } catch (const io::error::base& e) {
+    throw CsvError(file, e);
+  }
+  return legs;
 }
 
 void ReadSummary(const std::filesystem::path& file, RunData& data) {
@@ -508,13 +590,19 @@ void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
   try {
     // The first 7 columns are required (docs/design.md §10.2); x_plan and the pose
     // columns are optional extras of the sumo and lab backends.
-    constexpr unsigned kColumns = 11;
-    static const char* const kNames[kColumns] = {"t",     "robot",  "lane",  "x",     "v",    "u",
-                                                 "phase", "x_plan", "pos_x", "pos_y", "angle"};
+    // On a network, `junction` names the junction whose region the row is in.
+    constexpr unsigned kColumns = 12;
+    static const char* const kNames[kColumns] = {"t",     "robot", "lane",  "x",
+                                                 "v",     "u",     "phase", "x_plan",
+                                                 "pos_x", "pos_y", "angle", "junction"};
     CsvReader<kColumns> in(file.string());
     in.read_header(io::ignore_extra_column | io::ignore_missing_column, kNames[0], kNames[1],
                    kNames[2], kNames[3], kNames[4], kNames[5], kNames[6], kNames[7], kNames[8],
-                   kNames[9], kNames[10]);
+                   kNames[9], kNames[10], kNames[11]);
+    const bool network = !data.junction_index.empty();
+    if (network != in.has_column("junction"))
+      throw InputError(file.string() + (network ? ": a network's rows need the column \"junction\""
+                                                : ": a column \"junction\" but no junctions.json"));
     for (unsigned c = 0; c < 7; ++c) {
       if (!in.has_column(kNames[c])) {
         throw InputError(
@@ -535,7 +623,8 @@ void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
     RowIndexer index(data);
     while (true) {
       std::fill(std::begin(f), std::end(f), nullptr);  // a missing column leaves its field alone
-      if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10])) break;
+      if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10], f[11]))
+        break;
       const FieldParser p(file, in.get_file_line());
       Row row;
       row.t = p.Number("t", f[0]);
@@ -568,6 +657,12 @@ void ReadTrajectories(const std::filesystem::path& file, RunData& data) {
                "", "empty while other pose columns of the row are set; a pose needs all three");
       }
       row.robot = index.Robot(row.robot_id);
+      if (network) {
+        const auto j = data.junction_index.find(p.Text("junction", f[11]));
+        if (j == data.junction_index.end())
+          p.Fail("junction", f[11], "not a junction of junctions.json");
+        row.junction = j->second;
+      }
       data.rows.push_back(row);
     }
   } catch (const io::error::base& e) {

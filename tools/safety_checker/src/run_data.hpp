@@ -35,6 +35,9 @@ struct Robot {
   std::optional<double> t_coord, t_enter, t_exit;
   std::optional<double> width;  // body width [m], when robots.csv gives it (else the lane's)
   unsigned line = 0;            // line in robots.csv
+  // On a network: this is one leg of the robot, which came into the
+  // junction's region from the junction behind (not at its RoI entry).
+  bool handed_over = false;
 };
 
 struct Row {
@@ -43,6 +46,7 @@ struct Row {
   std::int64_t robot_id = 0;  // as written
   int robot = -1;             // index into robots, -1 when robots.csv has no such robot
   int lane = -1;              // index into lanes, negative when unknown
+  int junction = -1;          // on a network: index into RunData::junction_index's
   bool coordinated = false;
   // Optional columns; NaN where the file has no such column or the field is empty.
   double x_plan = std::numeric_limits<double>::quiet_NaN();  // planned x [m]
@@ -95,6 +99,9 @@ struct Fault {
 };
 
 struct RunData {
+  // On a network (junctions.json): the junctions by name, for the rows'
+  // junction column; empty otherwise.
+  std::unordered_map<std::string, int> junction_index;
   std::vector<Lane> lanes;
   std::unordered_map<std::string, int> lane_index;
   std::vector<Robot> robots;
@@ -111,8 +118,35 @@ struct RunData {
   bool has_faults = false;    // the run directory has faults.csv
 };
 
+// One robot's crossing of one junction of a network (legs.csv).
+struct Leg {
+  std::int64_t robot = 0;
+  std::string junction, lane;
+  double t_arrival = 0.0;
+  std::optional<double> t_enter, t_exit, t_coord;
+  unsigned line = 0;
+};
+
+// A link of a network (junctions.json): lane `from_lane` of junction `from`
+// goes on as lane `to_lane` of `to`; x_to = x_from - offset, and the regions
+// meet at x_from = split.
+struct Link {
+  int from = 0, to = 0;
+  std::string from_lane, to_lane;
+  double offset = 0.0, split = 0.0;
+};
+
+// junctions.json: each junction's lanes (as geometry.json), and the links.
+struct NetworkData {
+  std::vector<std::string> ids;
+  std::vector<RunData> junctions;  // lanes and lane_index only
+  std::vector<Link> links;
+};
+
 // Each throws InputError naming the file (and line) on missing or malformed input.
 void ReadGeometry(const std::filesystem::path& file, RunData& data);
+NetworkData ReadJunctions(const std::filesystem::path& file);
+std::vector<Leg> ReadLegs(const std::filesystem::path& file);
 void ReadSummary(const std::filesystem::path& file, RunData& data);
 void ReadRobots(const std::filesystem::path& file, RunData& data);  // after ReadGeometry
 int LaneIndex(RunData& data, const std::string& name);              // negative if not in geometry

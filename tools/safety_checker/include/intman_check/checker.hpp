@@ -221,6 +221,10 @@ struct CheckReport {
   bool has_world_poses = false;
   std::size_t world_pose_rows = 0;
   std::size_t world_pose_pairs_tested = 0;
+  // A network's run (junctions.json): robots handed from one junction to the
+  // next, and (leader past a split, follower behind it) pairs tested for (6).
+  std::size_t hand_overs = 0;
+  std::size_t link_pairs_tested = 0;
   // The lab's e-stop (lab_log.jsonl, "event":"estop"), when the run had one
   // [s]. From then on every robot brakes off its plan to a stop: what that
   // breaks (tracking, acceleration, (6), (9), (4), a measured arrival speed)
