@@ -526,6 +526,9 @@ CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOp
   run->add_option("--plan-step", c.overrides.plan_step_s, "Plan step h [s]; must divide T_c");
   run->add_option("--sim-step", c.overrides.sim_step_s, "Simulation step [s]; must divide h");
   run->add_option("--horizon", c.overrides.horizon_s, "Coordinated horizon T_h [s]");
+  run->add_option("--network", c.overrides.network,
+                  "SUMO network (.net.xml, or @NAME of a built-in one) in place of the scenario's; "
+                  "one of several junctions runs each of them (docs/design.md §18)");
   run->add_option("--out", c.out, "Run directory to write (replaced if it exists)");
   run->add_flag("--fault-tolerant", c.overrides.fault_tolerant,
                 "Plan with the margins that make a stall or a lag of any robot safe (the "

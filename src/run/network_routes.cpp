@@ -38,7 +38,7 @@ std::vector<RouteLeg> EntryPaths(const Network& network, const std::vector<Chain
   return out;
 }
 
-std::vector<RouteLeg> StraightRoute(const RouteLeg& entry, const std::vector<ChainedLink>& links) {
+std::vector<RouteLeg> OnwardRoute(const RouteLeg& entry, const std::vector<ChainedLink>& links) {
   const auto out = LinksOut(links);
   std::vector<RouteLeg> route{entry};
   // Links into one lane path are refused where they are built, so a chain
@@ -104,7 +104,7 @@ std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Ne
     for (TentativeRobot& r :
          GenerateStream(config, junction.geometry, junction_seed, junction.junction_id)) {
       if (!entry_set.count({junction.junction_id, r.params.lane})) continue;
-      r.route = StraightRoute(r.route.front(), links);
+      r.route = OnwardRoute(r.route.front(), links);
       // The lowest bound along the route; the initial speed stays uniform on [0, bound].
       double vmax = r.params.vmax_mps;
       for (const RouteLeg& leg : r.route)

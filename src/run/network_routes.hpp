@@ -20,9 +20,9 @@ namespace intman {
 std::vector<RouteLeg> EntryPaths(const Network& network, const std::vector<ChainedLink>& links);
 
 // The route from `entry`: on along the link out of each leg's lane path
-// until one leaves the network (one path per incoming lane, docs/design.md
-// §2.2, so straight on is the only way on).
-std::vector<RouteLeg> StraightRoute(const RouteLeg& entry, const std::vector<ChainedLink>& links);
+// until one leaves the network. An incoming lane has one path (see
+// docs/design.md §2.2), so the path it has is the only way on.
+std::vector<RouteLeg> OnwardRoute(const RouteLeg& entry, const std::vector<ChainedLink>& links);
 
 // The padded network as a network run plans it: on every link, J's exit
 // region ends at the split (its exit length becomes split - w) and K's
@@ -35,7 +35,7 @@ Network ChainedRegions(Network padded, const std::vector<ChainedLink>& links);
 // entry lane path's Poisson arrivals as GenerateStream draws them on its
 // junction's geometry, with a seed of its own per junction (StreamPurpose::
 // kJunctionSeed of `seed` and the junction's index), every robot on its
-// StraightRoute with the lowest speed bound along it; ids 1..n in order of
+// OnwardRoute with the lowest speed bound along it; ids 1..n in order of
 // tentative arrival (ties: junction, lane). Throws InputError as
 // GenerateStream does, and for more than limits::kMaxExpectedRobots expected.
 std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Network& chained,

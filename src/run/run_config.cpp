@@ -34,7 +34,7 @@ bool WorldOptionValues::Given(const std::string& name) const {
 
 bool ScenarioOverrides::any() const {
   return fault_tolerant || policy || rate || !lane_rates.empty() || seed || duration_s ||
-         warmup_s || plan_step_s || sim_step_s || horizon_s;
+         warmup_s || plan_step_s || sim_step_s || horizon_s || !network.empty();
 }
 
 std::string RunConfig::RatesOption() const {
@@ -144,6 +144,7 @@ ScenarioConfig ApplyOverrides(ScenarioConfig sc, const ScenarioOverrides& o) {
   if (o.sim_step_s) sc.timing.sim_step_s = *o.sim_step_s;
   if (o.horizon_s) sc.timing.horizon_s = *o.horizon_s;
   if (o.fault_tolerant) sc.fault_tolerant = true;
+  if (!o.network.empty()) sc.network = o.network;
   if (o.rate && !(*o.rate >= 0))
     throw InputError(fmt::format("--rate: must be a rate >= 0 [robots/lane/s], got {}", *o.rate));
   if (o.any()) sc.source_path += " (with command-line options)";

@@ -41,6 +41,7 @@ struct ScenarioOverrides {
   std::optional<std::string> seed;  // parsed strictly (CLI11 wraps "-1" around)
   std::optional<double> duration_s, warmup_s, plan_step_s, sim_step_s, horizon_s;
   bool fault_tolerant = false;  // --fault-tolerant: the scenario's fault_tolerant = true
+  std::string network;  // --network: a .net.xml (relative to the working directory) or @NAME
   bool any() const;
 };
 

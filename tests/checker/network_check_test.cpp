@@ -1,5 +1,5 @@
-// The independent checker on a network's run (junctions.json; docs/design.md
-// §18.4): a run of the 3 x 3 grid passes, with its hand-overs and the pairs
+// The independent checker on a network's run (junctions.json; see
+// docs/design.md §18.4): a run of the 3 x 3 grid passes, with its hand-overs and the pairs
 // across links counted; each way of breaking what lies between junctions is
 // found (a jump at a hand-over, a hand-over no link explains, a follower too
 // close behind a leader past the split, a leg that does not follow the

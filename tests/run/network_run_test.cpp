@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "chain_network.hpp"
 #include "intman_check/checker.hpp"
 #include "run/network_routes.hpp"
 #include "run/prepared_run.hpp"
@@ -208,10 +209,28 @@ TEST(NetworkRun, TheStreamEntersAtTheBoundaryOnRoutesAlongTheLinks) {
     EXPECT_EQ(a[i].t_tentative, b[i].t_tentative);
     EXPECT_EQ(a[i].route, b[i].route);
     if (i > 0) EXPECT_LE(a[i - 1].t_tentative, a[i].t_tentative);
-    EXPECT_EQ(a[i].route, StraightRoute(a[i].route.front(), network->links));
+    EXPECT_EQ(a[i].route, OnwardRoute(a[i].route.front(), network->links));
     EXPECT_EQ(a[i].params.lane, a[i].route.front().lane);
   }
   EXPECT_NE(a.front().t_tentative, other.front().t_tentative);
+}
+
+// A network drawn by hand, not a grid: a four-way junction and two
+// T-junctions on links of 20 m and 25 m, run as a user would (--network),
+// checked by intman-check; robots cross one or two junctions.
+TEST(NetworkRun, ANetworkDrawnByHandRunsAndPassesTheChecker) {
+  const auto net = testing::HandDrawnNetwork();
+  const auto dir = FreshTempDir("network_run_hand");
+  const auto run =
+      RunCommand(IntmanExe() + " run --quiet --backend kinematic --scenario grid3x3 --network " +
+                 net.string() + " --duration 300 --warmup 10 --out " + (dir / "run").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto check = RunCommand(testing::CheckerExe() + " " + (dir / "run").string());
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("hand-overs"), std::string::npos) << check.output;
+  const std::string legs = Slurp(dir / "run" / "legs.csv");
+  for (const char* junction : {",A,", ",B,", ",C,"})
+    EXPECT_NE(legs.find(junction), std::string::npos) << junction;
 }
 
 TEST(NetworkRun, TheCommandLineRunsAGridAndRefusesWorldsThatDoNotRunNetworksYet) {

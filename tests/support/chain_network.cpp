@@ -55,4 +55,17 @@ std::filesystem::path TwoJunctionChain(bool two_lane_link) {
   return net;
 }
 
+std::filesystem::path HandDrawnNetwork() {
+  const std::filesystem::path dir = FreshTempDir("hand_drawn_network");
+  const std::filesystem::path data = SourceDir() / "tests" / "data" / "hand_network";
+  const std::filesystem::path net = dir / "hand.net.xml";
+  const CommandResult r = RunCommand(
+      std::string(INTMAN_NETCONVERT) +
+      " --xml-validation never --offset.disable-normalization --precision 3 --no-turnarounds -n " +
+      (data / "hand.nod.xml").string() + " -e " + (data / "hand.edg.xml").string() + " -x " +
+      (data / "hand.con.xml").string() + " -o " + net.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return net;
+}
+
 }  // namespace intman::testing

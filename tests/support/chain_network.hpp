@@ -16,4 +16,10 @@ namespace intman::testing {
 // on to be (path 2) and ab_1 turns to bs (path 3).
 std::filesystem::path TwoJunctionChain(bool two_lane_link = false);
 
+// A network drawn by hand that is not a grid (tests/data/hand_network): a
+// four-way junction A, a T-junction B 20 m east of it and a T-junction C
+// 25 m south of it, one lane of 0.7 m per road, one movement per incoming
+// lane (B and C turn); built with netconvert into a fresh scratch directory.
+std::filesystem::path HandDrawnNetwork();
+
 }  // namespace intman::testing
