@@ -200,7 +200,8 @@ void RunRecords::OnFinish(const std::map<int, RobotRecord>& records, const RunRe
         .Integer(r.params.lane)
         .Number(AsWritten(r.t_arrival))
         .Number(Optional(observed(r.t_enter)))
-        .Number(Optional(observed(r.t_exit)));
+        .Number(Optional(observed(r.t_exit)))
+        .Number(Optional(r.t_coord));
   }
 }
 

@@ -52,18 +52,34 @@ std::vector<RouteLeg> OnwardRoute(const RouteLeg& entry, const std::vector<Chain
 }
 
 Network ChainedRegions(Network padded, const std::vector<ChainedLink>& links) {
+  // The clearance of a chain of links is its largest: J's robots behind a
+  // leader that has gone on to K, or on to M past it, plan with their own
+  // lane's clearance, and K's and M's monitors judge them with theirs.
+  std::map<PathKey, double> clearance;
+  for (const ChainedLink& l : links)
+    for (const PathKey& key :
+         {PathKey{l.from_junction, l.from_path}, PathKey{l.to_junction, l.to_path}})
+      clearance[key] = std::max(clearance[key], l.rear_end_clearance_m);
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (const ChainedLink& l : links) {
+      double& a = clearance[{l.from_junction, l.from_path}];
+      double& b = clearance[{l.to_junction, l.to_path}];
+      if (a != b) a = b = std::max(a, b), changed = true;
+    }
+  }
   for (SumoIntersection& j : padded.junctions) {
     std::vector<LaneGeometry> lanes = j.geometry.lanes();
     for (const ChainedLink& l : links) {
       if (l.from_junction == j.junction_id) {
         LaneGeometry& p = LaneOf(lanes, l.from_path);
         p.exit_length_m = l.split_m - p.intersection_length_m;
-        p.rear_end_clearance_m = l.rear_end_clearance_m;
+        p.rear_end_clearance_m = clearance.at({l.from_junction, l.from_path});
       }
       if (l.to_junction == j.junction_id) {
         LaneGeometry& q = LaneOf(lanes, l.to_path);
         q.approach_length_m = l.approach_m;
-        q.rear_end_clearance_m = l.rear_end_clearance_m;
+        q.rear_end_clearance_m = clearance.at({l.to_junction, l.to_path});
       }
     }
     j.geometry = Geometry(std::move(lanes));

@@ -26,9 +26,9 @@ std::vector<RouteLeg> OnwardRoute(const RouteLeg& entry, const std::vector<Chain
 
 // The padded network as a network run plans it: on every link, J's exit
 // region ends at the split (its exit length becomes split - w) and K's
-// approach region starts there (d'_K), and both lane paths keep the larger
-// rear-end clearance of the two, so that (6) on the link is one rule
-// whichever junction plans the follower.
+// approach region starts there (d'_K), and every lane path of a chain of
+// links keeps the largest rear-end clearance along it, so that (6) on a link
+// is one rule whichever junction plans the follower.
 Network ChainedRegions(Network padded, const std::vector<ChainedLink>& links);
 
 // The stream of the scenario's [traffic] on the network's entries: each

@@ -123,6 +123,7 @@ void NetworkRunLoop::Coordinate(double t) {
 // lane's last robot, wherever it has gone on, as the leader of (6).
 void NetworkRunLoop::AdmitFromQueues(double t) {
   frame_.queues.HandOver(t, [&](int lane, const TentativeRobot& cand) {
+    if (cand.route.empty()) throw std::invalid_argument("a robot without a route on a network");
     const int j = IndexOf(cand.route.front().junction);
     const IntersectionController& c = coordinator_.junction(j);
     const RobotState entry{-c.geometry().lane(lane).approach_length_m, cand.v_initial};
@@ -188,9 +189,11 @@ void NetworkRunLoop::Command(double t) {
 }
 
 // Every junction's monitor judges the robots the world reports in its
-// region and those on the links into it, in its coordinate: (6) is judged
-// along every lane, across the hand-over. The world reports robots in order
-// of admission, which is each lane's order of arrival.
+// region and, on each link into it, the front-most robot of the junction
+// behind, in its coordinate: (6) is judged along every lane, across the
+// hand-over (that robot's bounds are judged twice). The world reports robots
+// in order of admission, which is each lane's order of arrival, and the
+// robot behind a link is behind every robot past its split.
 void NetworkRunLoop::Monitor(double t) {
   RunResult& result = frame_.result;
   for (auto& m : monitored_) m.clear();
@@ -203,15 +206,51 @@ void NetworkRunLoop::Monitor(double t) {
     RobotParams params = s.record->params;
     params.lane = o.lane;
     monitored_[j].push_back({params, o.state, s.u});
-    if (const auto link = link_out_.find({j, o.lane}); link != link_out_.end()) {
-      params.lane = link->second.to_lane;
-      RobotState there = o.state;
-      there.x -= link->second.offset_m;
-      monitored_[link->second.to_junction].push_back({params, there, s.u});
+    if (link_out_.count({j, o.lane})) {
+      const auto [front, added] = front_on_link_.try_emplace({j, o.lane}, monitored_[j].back());
+      if (!added && o.state.x > front->second.state.x) front->second = monitored_[j].back();
     }
   }
+  for (const auto& [lane, front] : front_on_link_) {
+    const NetworkLink& link = link_out_.at(lane);
+    MonitoredRobot there = front;
+    there.params.lane = link.to_lane;
+    there.state.x -= link.offset_m;
+    monitored_[link.to_junction].push_back(there);
+  }
+  front_on_link_.clear();
   for (size_t j = 0; j < controls_.size(); ++j) controls_[j]->monitor.Check(t, monitored_[j]);
+  NoteWaits(t);
   frame_.observers.OnStep({t, &step_robots_, result.robots_admitted});
+}
+
+// A robot slower than this stands [m/s].
+constexpr double kStanding_mps = 1e-6;
+
+void NetworkRunLoop::NoteWaits(double t) {
+  for (const RobotReport& o : in_network_) {
+    if (o.state.v > kStanding_mps) {
+      standing_since_.erase(o.id);
+      last_motion_s_ = t;
+      continue;
+    }
+    const double since = standing_since_.try_emplace(o.id, t).first->second;
+    if (t - since > longest_wait_s_) longest_wait_s_ = t - since, longest_wait_robot_ = o.id;
+  }
+}
+
+// Liveness over the network: who is still in it at the end, the longest a
+// robot stood, and a gridlock: robots left at the end, none of which moved
+// during the last kGridlock_s of the run.
+nlohmann::json NetworkRunLoop::Liveness() const {
+  constexpr double kGridlock_s = 60.0;
+  const double end = frame_.result.end_time_s;
+  const bool gridlock = !in_network_.empty() && end - last_motion_s_ >= kGridlock_s;
+  return {{"robots_in_network_at_end", in_network_.size()},
+          {"longest_wait_s", longest_wait_s_},
+          {"longest_wait_robot", longest_wait_robot_},
+          {"max_consecutive_deferrals", frame_.result.solver.max_deferral_streak},
+          {"gridlock", gridlock}};
 }
 
 bool NetworkRunLoop::Complete(double t) const {
@@ -278,7 +317,7 @@ RunResult NetworkRunLoop::Finish(long long steps) {
     safety.bounds += m.bounds;
     if (safety.first_violation.empty()) safety.first_violation = m.first_violation;
   }
-  return frame_.Finish(robots, safety);
+  return frame_.Finish(robots, safety, {{"liveness", Liveness()}});
 }
 
 RunResult RunNetworkStream(const Network& chained, const std::vector<ChainedLink>& links,

@@ -46,6 +46,8 @@ class NetworkRunLoop final : private LoopSteps {
   void Command(double t);
   int LegOfReport(const RobotReport& report) const;
   void Monitor(double t);
+  void NoteWaits(double t);
+  nlohmann::json Liveness() const;
   bool Complete(double t) const;
   RunResult Finish(long long steps);
   int IndexOf(const std::string& junction) const;
@@ -66,7 +68,14 @@ class NetworkRunLoop final : private LoopSteps {
   PlanTable plans_;
   std::map<int, Trajectory> shifted_;  // plans given in the world's leg where it differs
   std::vector<StepRobot> step_robots_;
-  std::vector<std::vector<MonitoredRobot>> monitored_;  // by junction index
+  std::vector<std::vector<MonitoredRobot>> monitored_;           // by junction index
+  std::map<std::pair<int, int>, MonitoredRobot> front_on_link_;  // per linked lane, this step
+  // Liveness (summary.json "liveness"): since when each robot stands, the
+  // longest any stood, and the last step at which any robot moved.
+  std::map<int, double> standing_since_;
+  double longest_wait_s_ = 0.0;
+  int longest_wait_robot_ = -1;
+  double last_motion_s_ = 0.0;
 };
 
 // Runs the stream on a network of several junctions (RunStream's network case).

@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
+#include <map>
 
 #include "demand/route_file.hpp"
 #include "intman/policy_registry.hpp"
@@ -56,6 +58,25 @@ void CheckApproaches(const ScenarioConfig& sc, const Geometry& geometry) {
   }
 }
 
+namespace {
+
+// Two lane paths of one junction onto one lane would bring their robots
+// together on the link unplanned (docs/design.md §18.3): refused in one line.
+void CheckOneLinkIntoEachPath(const ScenarioConfig& sc, const PreparedNetwork& network) {
+  std::map<std::pair<std::string, int>, const ChainedLink*> into;
+  for (const ChainedLink& l : network.links) {
+    const auto [it, added] = into.try_emplace({l.to_junction, l.to_path}, &l);
+    if (!added)
+      throw InputError(fmt::format(
+          "{}: {}: lane paths {} and {} of junction '{}' both go onto lane '{}' into '{}': a "
+          "network run needs one lane path onto each link (give each its own lane)",
+          sc.source_path, network.net_file, it->second->from_path, l.from_path, l.from_junction,
+          l.lane, l.to_junction));
+  }
+}
+
+}  // namespace
+
 std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& sc,
                                                          bool several_junctions) {
   const std::string net_file = ResolveNetworkPath(sc.network);
@@ -69,6 +90,7 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
   auto network = std::make_shared<PreparedNetwork>(PrepareNetwork(sc, net_file, several_junctions));
   if (network->several_junctions()) {
     network->links = ChainedLinks(network->network, sc.robots.length_m);
+    CheckOneLinkIntoEachPath(sc, *network);
     try {
       network->network = ChainedRegions(std::move(network->network), network->links);
     } catch (const std::invalid_argument& e) {
@@ -149,6 +171,26 @@ void CheckNetworkRun(const PreparedRun& run) {
   CheckChainedApproaches(sc, run.network->network, run.network->links);
 }
 
+// A route file's routes on a network: each starts where robots enter (a lane
+// path no link leads onto) and goes on along the links until it leaves.
+void CheckNetworkRoutes(const PreparedRun& run) {
+  const std::vector<RouteLeg> entries = EntryPaths(run.network->network, run.network->links);
+  for (const TentativeRobot& r : run.stream) {
+    if (r.route.empty())
+      throw InputError(fmt::format("{}: robot {}: no route", run.scenario.routes, r.params.id));
+    const RouteLeg& first = r.route.front();
+    const bool entry = std::find(entries.begin(), entries.end(), first) != entries.end();
+    if (!entry || r.route != OnwardRoute(first, run.network->links))
+      throw InputError(fmt::format(
+          "{}: robot {}: its route {} junction '{}' lane path {}{} (docs/design.md §18.4: a "
+          "route enters where no link leads on and goes on along the links)",
+          run.scenario.routes, r.params.id, entry ? "from" : "starts at", first.junction,
+          first.lane,
+          entry ? " does not go on along the links to the network's boundary"
+                : ", where a link leads on"));
+  }
+}
+
 }  // namespace
 
 PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldRegistry& worlds,
@@ -179,6 +221,7 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
     run.stream = run.network->several_junctions() && sc.routes.empty()
                      ? NetworkStream(sc, run.network->network, run.network->links, sc.seed)
                      : LoadStream(sc, run.network->network);
+  if (run.network->several_junctions() && !sc.routes.empty()) CheckNetworkRoutes(run);
   run.spec = MakeSpec(run);
   if (!sc.faults.faults.empty()) {
     // Faults change what a robot does with its plan; a world-driven run has none.

@@ -186,6 +186,30 @@ TEST(NetworkCheck, ALegThatDoesNotFollowTheLinksAndAJunctionsOwnChecksNameIt) {
   EXPECT_NE(text.find("junction " + legs[second - 1][junction] + ": "), std::string::npos) << text;
 }
 
+TEST(NetworkCheck, ARobotWhoseRowsEndAtASplitIsMissingData) {
+  const fs::path dir = GridRun("cut_at_split");
+  Csv rows = ReadCsv(dir / "trajectories.csv");
+  const auto hand = HandOvers(rows);
+  ASSERT_FALSE(hand.empty());
+  const int robot = Column(rows, "robot"), junction = Column(rows, "junction");
+  const std::string id = rows[hand.front().first][robot];
+  const std::string first = rows[hand.front().first][junction];
+  // Its rows and legs after the first junction are gone.
+  Csv kept{rows.front()};
+  for (size_t n = 1; n < rows.size(); ++n)
+    if (rows[n][robot] != id || rows[n][junction] == first) kept.push_back(rows[n]);
+  WriteCsv(dir / "trajectories.csv", kept);
+  Csv legs = ReadCsv(dir / "legs.csv");
+  Csv kept_legs{legs.front()};
+  for (size_t n = 1; n < legs.size(); ++n)
+    if (legs[n][0] != id || legs[n][1] == first) kept_legs.push_back(legs[n]);
+  WriteCsv(dir / "legs.csv", kept_legs);
+  const auto report = intman_check::CheckRunDirectory(dir);
+  const std::string text = intman_check::FormatReport(report);
+  EXPECT_GT(report.count(Kind::kMissingData), 0u) << text;
+  EXPECT_NE(text.find("the rest of its way is not in the files"), std::string::npos) << text;
+}
+
 TEST(NetworkCheck, ANetworksRowsWithoutTheirJunctionAreBadInput) {
   const fs::path dir = GridRun("no_junction_column");
   Csv rows = ReadCsv(dir / "trajectories.csv");

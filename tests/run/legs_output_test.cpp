@@ -77,20 +77,21 @@ TEST_P(LegsOutput, NameTheNetworksJunctionAndAgreeWithRobotsCsvAndTheSummary) {
   const Rows robots = ReadCsv(out / "robots.csv");
   ASSERT_FALSE(legs.empty());
   EXPECT_EQ(legs[0], (std::vector<std::string>{"robot", "junction", "lane", "t_arrival", "t_enter",
-                                               "t_exit"}));
+                                               "t_exit", "t_coord"}));
   ASSERT_EQ(legs.size(), robots.size());  // one leg per robot: one junction
   ASSERT_GT(legs.size(), 20u);
   int blank_exits = 0;
   for (size_t i = 1; i < legs.size(); ++i) {
-    ASSERT_EQ(legs[i].size(), 6u) << "legs.csv line " << i + 1;
+    ASSERT_EQ(legs[i].size(), 7u) << "legs.csv line " << i + 1;
     ASSERT_EQ(robots[i].size(), 13u) << "robots.csv line " << i + 1;
-    // robot, lane; robots.csv's t_arrival, t_enter, t_exit: columns 6, 9, 10.
+    // robot, lane; robots.csv's t_arrival, t_enter, t_exit, t_coord: columns 6, 9, 10, 8.
     EXPECT_EQ(legs[i][0], robots[i][0]) << "line " << i + 1;
     EXPECT_EQ(legs[i][1], junction) << "line " << i + 1;
     EXPECT_EQ(legs[i][2], robots[i][1]) << "line " << i + 1;
     EXPECT_EQ(legs[i][3], robots[i][6]) << "line " << i + 1;
     EXPECT_EQ(legs[i][4], robots[i][9]) << "line " << i + 1;
     EXPECT_EQ(legs[i][5], robots[i][10]) << "line " << i + 1;
+    EXPECT_EQ(legs[i][6], robots[i][8]) << "line " << i + 1;
     blank_exits += legs[i][5].empty();
   }
   EXPECT_GT(blank_exits, 0) << "the cut run left every robot out: nothing blank to compare";

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -231,6 +232,27 @@ TEST(NetworkRun, ANetworkDrawnByHandRunsAndPassesTheChecker) {
   const std::string legs = Slurp(dir / "run" / "legs.csv");
   for (const char* junction : {",A,", ",B,", ",C,"})
     EXPECT_NE(legs.find(junction), std::string::npos) << junction;
+}
+
+// A route file's route that starts where a link leads on (A1 -> A0 is the
+// link from A1 into A0) is refused before the run, in one line naming it.
+TEST(NetworkRun, ARouteFromTheMiddleOfTheNetworkIsRefused) {
+  const auto dir = FreshTempDir("network_run_mid_route");
+  std::ofstream(dir / "mid.rou.xml")
+      << "<routes>\n  <vType id=\"robot\" length=\"0.75\" width=\"0.69\" maxSpeed=\"1.5\" "
+         "accel=\"2\" decel=\"2\"/>\n"
+         "  <vehicle id=\"r1\" type=\"robot\" depart=\"1.0\" departLane=\"0\" "
+         "departSpeed=\"0.5\">\n    <route edges=\"A1A0 A0bottom0\"/>\n  </vehicle>\n</routes>\n";
+  std::ofstream(dir / "mid.toml") << "name = \"mid\"\nnetwork = \"@grid3x3\"\nroutes = \""
+                                  << (dir / "mid.rou.xml").string()
+                                  << "\"\n[timing]\nduration_s = 100.0\nwarmup_s = 10.0\n";
+  const auto r =
+      RunCommand(IntmanExe() + " run --quiet --backend kinematic --scenario " +
+                 (dir / "mid.toml").string() + " --out " + (dir / "out").string() + " 2>&1");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("where a link leads on"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 TEST(NetworkRun, TheCommandLineRunsAGridAndRefusesWorldsThatDoNotRunNetworksYet) {

@@ -98,6 +98,11 @@ TEST(Scenario, EveryPresetLoadsAndValidates) {
       ++count;
       continue;
     }
+    if (c.name == "grid3x3") {  // docs/design.md §18.4: the shipped grid of the paper's junction
+      EXPECT_EQ(c.network, "@grid3x3");
+      ++count;
+      continue;
+    }
     // long-approach: the warehouse with 40 m approaches (the |V_p| scaling run).
     EXPECT_EQ(c.network, c.name == "long-approach" ? "@warehouse_long" : "@warehouse");
     EXPECT_EQ(c.timing.plan_step_s, 1.0);

@@ -1226,7 +1226,14 @@ class NetworkChecker {
         report_(report),
         rec_(report, nullptr),
         tol_(report.options.tol) {
-    for (const detail::Link& l : net_.links) link_out_[{l.from, l.from_lane}] = &l;
+    for (const detail::Link& l : net_.links) {
+      link_out_[{l.from, l.from_lane}] = &l;
+      linked_into_.emplace(l.to, l.to_lane);
+    }
+    for (const Row& row : all_.rows) {
+      const auto [it, added] = last_row_t_.try_emplace(row.robot_id, row.t);
+      if (!added) it->second = std::max(it->second, row.t);
+    }
     dt_ = all_.summary.sim_step.value_or(report.dt);
     brake_ = std::fabs(report.umin);
   }
@@ -1270,6 +1277,7 @@ class NetworkChecker {
                  fmt::format("legs.csv line {}: its first leg (lane {}, t_arrival {}) is not "
                              "where robots.csv has it enter (lane {}, t_arrival {})",
                              first.line, first.lane, first.t_arrival, r.lane_name, r.t_arrival));
+      EntersAndLeaves(r, legs);
       for (std::size_t n = 0; n + 1 < legs.size(); ++n) {
         const auto from = Junction(*legs[n]), to = Junction(*legs[n + 1]);
         const auto link = from ? link_out_.find({*from, legs[n]->lane}) : link_out_.end();
@@ -1286,6 +1294,28 @@ class NetworkChecker {
       if (!by_robot_.count(r.id))
         rec_.Add(Kind::kMissingData, r.t_arrival, r.id, -1, 0.0,
                  fmt::format("robots.csv line {}: robot {} has no leg in legs.csv", r.line, r.id));
+  }
+
+  // A robot enters on a lane no link leads onto, and its last leg leaves the
+  // network, unless the run ended first: rows that end at a split with no leg
+  // after it would leave the rest of its way unchecked.
+  void EntersAndLeaves(const Robot& r, const std::vector<const detail::Leg*>& legs) {
+    const auto first = Junction(*legs.front()), last = Junction(*legs.back());
+    if (first && linked_into_.count({*first, legs.front()->lane}))
+      rec_.Add(Kind::kConsistency, legs.front()->t_arrival, r.id, -1, 0.0,
+               fmt::format("legs.csv line {}: its first leg, junction {} lane {}, is where a "
+                           "link leads on, not where robots enter",
+                           legs.front()->line, legs.front()->junction, legs.front()->lane));
+    if (!last || !link_out_.count({*last, legs.back()->lane})) return;
+    const auto& end = all_.summary.end_time;
+    const auto it = last_row_t_.find(r.id);
+    const double last_row = it == last_row_t_.end() ? r.t_arrival : it->second;
+    if (end && last_row < *end - 1.5 * dt_ - Scaled(tol_, *end))
+      rec_.Add(Kind::kMissingData, last_row, r.id, -1, 0.0,
+               fmt::format("its last leg, junction {} lane {}, goes on along a link, but its rows "
+                           "end at t = {} while the run goes on to {}: the rest of its way is "
+                           "not in the files",
+                           legs.back()->junction, legs.back()->lane, last_row, *end));
   }
 
   std::optional<int> Junction(const detail::Leg& leg) const {
@@ -1427,6 +1457,8 @@ class NetworkChecker {
   double tol_;
   double dt_ = 0.0, t0_ = 0.0, brake_ = 2.0;
   std::map<LaneKey, const detail::Link*> link_out_;
+  std::set<LaneKey> linked_into_;
+  std::map<std::int64_t, double> last_row_t_;  // each robot's last row [s]
   std::map<std::int64_t, std::vector<const detail::Leg*>> by_robot_;
 };
 
