@@ -240,13 +240,24 @@ void NetworkRunLoop::NoteWaits(double t) {
 }
 
 // Liveness over the network: who is still in it at the end, the longest a
-// robot stood, and a gridlock: robots left at the end, none of which moved
-// during the last kGridlock_s of the run.
+// robot stood in it, the longest one waited at an entry for (6) to let it in
+// (t_arrival − t_tentative), and a gridlock: robots left at the end, none of
+// which moved during the last kGridlock_s of the run.
 nlohmann::json NetworkRunLoop::Liveness() const {
   constexpr double kGridlock_s = 60.0;
   const double end = frame_.result.end_time_s;
   const bool gridlock = !in_network_.empty() && end - last_motion_s_ >= kGridlock_s;
+  double longest_entry_wait_s = 0.0;
+  int longest_entry_wait_robot = -1;
+  for (int j = 0; j < coordinator_.num_junctions(); ++j)
+    for (const auto& [id, r] : coordinator_.junction(j).robots())
+      if (coordinator_.route(id).front().junction == j &&
+          r.t_arrival - r.t_tentative > longest_entry_wait_s)
+        longest_entry_wait_s = r.t_arrival - r.t_tentative, longest_entry_wait_robot = id;
   return {{"robots_in_network_at_end", in_network_.size()},
+          {"robots_waiting_to_enter_at_end", frame_.queues.size()},
+          {"longest_entry_wait_s", longest_entry_wait_s},
+          {"longest_entry_wait_robot", longest_entry_wait_robot},
           {"longest_wait_s", longest_wait_s_},
           {"longest_wait_robot", longest_wait_robot_},
           {"max_consecutive_deferrals", frame_.result.solver.max_deferral_streak},

@@ -85,6 +85,12 @@ StreamQueues::StreamQueues(const std::vector<TentativeRobot>& stream) {
                      [](auto* a, auto* b) { return a->t_tentative < b->t_tentative; });
 }
 
+size_t StreamQueues::size() const {
+  size_t n = 0;
+  for (const auto& [entry, q] : lanes_) n += q.size();
+  return n;
+}
+
 bool StreamQueues::empty() const {
   return std::all_of(lanes_.begin(), lanes_.end(),
                      [](const auto& lq) { return lq.second.empty(); });

@@ -81,7 +81,8 @@ class StreamQueues {
         q.pop_front();
       }
   }
-  bool empty() const;  // every robot handed over
+  bool empty() const;   // every robot handed over
+  size_t size() const;  // the robots not handed over
 
  private:
   std::map<std::pair<std::string, int>, std::deque<const TentativeRobot*>> lanes_;
