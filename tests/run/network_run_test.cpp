@@ -13,12 +13,15 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include "chain_network.hpp"
+
 #include "intman_check/checker.hpp"
 #include "run/network_routes.hpp"
 #include "run/prepared_run.hpp"
@@ -232,6 +235,97 @@ TEST(NetworkRun, ANetworkDrawnByHandRunsAndPassesTheChecker) {
   const std::string legs = Slurp(dir / "run" / "legs.csv");
   for (const char* junction : {",A,", ",B,", ",C,"})
     EXPECT_NE(legs.find(junction), std::string::npos) << junction;
+}
+
+// Spill-back at run level (docs/design.md §18.2, N4): on a row of three
+// junctions A0 - B0 - C0 (links of 14 m), eastbound robots cross all three
+// while C0's north-south traffic is saturated for the first 200 s. A queue
+// forms on C0's eastbound approach and eastbound robots wait at B0's stop
+// line (they are not planned out of B0 onto the link until C0 can take them)
+// while B0's own cross traffic keeps crossing; nothing collides, the checker
+// passes, nothing gridlocks, and once C0's demand stops the queue drains and
+// the last eastbound robots cross at close to free flow.
+TEST(NetworkRun, ASaturatedJunctionHoldsTheOneBehindItAndTheQueueDrains) {
+  const auto dir = FreshTempDir("network_run_spill_back");
+  const auto grid = RunCommand(IntmanExe() +
+                               " network grid --quiet --columns 3 --rows 1 --link-length 14 "
+                               "--boundary-length 7 --out " +
+                               (dir / "row").string());
+  ASSERT_EQ(grid.exit_code, 0) << grid.output;
+  struct Vehicle {
+    double depart;
+    std::string edges;
+  };
+  std::vector<Vehicle> vehicles;
+  for (double t = 0.5; t < 300.0; t += 5.0) vehicles.push_back({t, "left0A0 A0B0 B0C0 C0right0"});
+  for (double t = 0.2; t < 200.0; t += 1.6) {  // C0 north-south, both ways: saturated
+    vehicles.push_back({t, "bottom2C0 C0top2"});
+    vehicles.push_back({t + 0.8, "top2C0 C0bottom2"});
+  }
+  for (double t = 1.0; t < 300.0; t += 9.0) vehicles.push_back({t, "bottom1B0 B0top1"});
+  std::stable_sort(vehicles.begin(), vehicles.end(),
+                   [](const Vehicle& a, const Vehicle& b) { return a.depart < b.depart; });
+  {
+    std::ofstream routes(dir / "spill.rou.xml");
+    routes << "<routes>\n  <vType id=\"robot\" length=\"0.75\" width=\"0.69\" maxSpeed=\"1.5\" "
+              "accel=\"2\" decel=\"2\"/>\n";
+    for (size_t i = 0; i < vehicles.size(); ++i)
+      routes << "  <vehicle id=\"r" << i + 1 << "\" type=\"robot\" depart=\"" << vehicles[i].depart
+             << "\" departLane=\"0\" departSpeed=\"1\">\n    <route edges=\"" << vehicles[i].edges
+             << "\"/>\n  </vehicle>\n";
+    routes << "</routes>\n";
+  }
+  std::ofstream(dir / "spill.toml")
+      << "name = \"spill\"\nnetwork = \"" << (dir / "row" / "row.net.xml").string()
+      << "\"\nroutes = \"" << (dir / "spill.rou.xml").string()
+      << "\"\npolicy = \"ttr\"\n[timing]\nduration_s = 300.0\n"
+         "warmup_s = 10.0\n";
+  const auto run = RunCommand(IntmanExe() + " run --quiet --backend kinematic --scenario " +
+                              (dir / "spill.toml").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto check = RunCommand(testing::CheckerExe() + " " + (dir / "out").string());
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  const auto summary = nlohmann::json::parse(Slurp(dir / "out" / "summary.json"));
+  EXPECT_TRUE(summary["completed"].get<bool>());
+  EXPECT_FALSE(summary["liveness"]["gridlock"].get<bool>());
+  EXPECT_EQ(summary["robots_exited"], summary["robots_admitted"]);
+  // The rows: eastbound robots waiting at B0's stop line while the link
+  // ahead is full, and B0's cross traffic crossing meanwhile.
+  std::istringstream rows(Slurp(dir / "out" / "trajectories.csv"));
+  std::string line;
+  std::getline(rows, line);
+  std::map<std::string, int> waiting_at_c0;  // t -> eastbound robots on C0's approach
+  std::set<std::string> held_at_b0;          // t at which one stood at B0's stop line
+  std::set<std::string> crossing_b0;         // t at which a cross robot was in B0's zone
+  while (std::getline(rows, line)) {
+    std::vector<std::string> f;
+    std::istringstream fields(line);
+    for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+    const double x = std::stod(f[3]), v = std::stod(f[4]);
+    if (f[7] == "C0" && f[2] == "7" && x <= 0.0) ++waiting_at_c0[f[0]];
+    if (f[7] == "B0" && f[2] == "7" && v < 1e-6 && x > -0.5 && x <= 1e-6) held_at_b0.insert(f[0]);
+    if (f[7] == "B0" && f[2] == "5" && x > 0.0 && x < 2.8) crossing_b0.insert(f[0]);
+  }
+  int longest_queue = 0;
+  for (const auto& [t, n] : waiting_at_c0) longest_queue = std::max(longest_queue, n);
+  EXPECT_GE(longest_queue, 4) << "no queue formed on C0's eastbound approach";
+  int crossed_while_held = 0;
+  for (const std::string& t : held_at_b0) crossed_while_held += crossing_b0.count(t);
+  EXPECT_GT(held_at_b0.size(), 10u) << "no eastbound robot waited at B0 for the full link";
+  EXPECT_GT(crossed_while_held, 0) << "B0's cross traffic never crossed while eastbound waited";
+  // After C0's demand stops, the last eastbound robots cross near free flow.
+  std::istringstream legs(Slurp(dir / "out" / "robots.csv"));
+  std::getline(legs, line);
+  double last_eastbound_ttc = 0.0;
+  while (std::getline(legs, line)) {
+    std::vector<std::string> f;
+    std::istringstream fields(line);
+    for (std::string x; std::getline(fields, x, ',');) f.push_back(x);
+    if (std::stod(f[6]) > 280.0 && f[1] == "7" && !f[10].empty())
+      last_eastbound_ttc = std::stod(f[10]) - std::stod(f[6]);
+  }
+  EXPECT_GT(last_eastbound_ttc, 0.0);
+  EXPECT_LT(last_eastbound_ttc, 60.0) << "the queue did not drain";
 }
 
 // A route file's route that starts where a link leads on (A1 -> A0 is the
