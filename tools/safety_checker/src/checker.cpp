@@ -228,6 +228,14 @@ class Recorder {
 
 double Scaled(double tol, double value) { return tol * std::max(1.0, std::fabs(value)); }
 
+// The gap (6) asks of a follower at v_follower behind a leader at v_leader,
+// front to front, braking at `brake` [m]: the leader's length, and the
+// difference of their braking distances where the follower is faster.
+double RequiredRearGap(double leader_length, double v_follower, double v_leader, double brake) {
+  const double vi = std::max(v_follower, 0.0), vj = std::max(v_leader, 0.0);
+  return leader_length + std::max(0.0, (vi * vi - vj * vj) / (2.0 * brake));
+}
+
 // `items` ordered stably by key(item), a dense key in [0, buckets): a counting
 // sort, linear where a comparison sort of a run's million rows is not.
 template <typename Key>
@@ -262,6 +270,25 @@ std::string LaneName(const RunData& data, int lane) {
     if (index == lane) return name;
   }
   return "?";
+}
+
+// summary.json's counts against what the files hold.
+void CheckSummaryCounts(const RunData& data, Recorder& rec) {
+  constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
+  const auto& s = data.summary;
+  std::int64_t exited = 0;
+  for (const Robot& r : data.robots) exited += r.t_exit ? 1 : 0;
+  const auto robots = static_cast<std::int64_t>(data.robots.size());
+  const auto rows = static_cast<std::int64_t>(data.rows.size());
+  for (const auto& [key, said, held, what] :
+       {std::tuple{"robots_admitted", s.robots_admitted, robots, "rows of robots.csv"},
+        std::tuple{"robots_exited", s.robots_exited, exited, "robots.csv rows with a t_exit"},
+        std::tuple{"robot_steps", s.robot_steps, rows, "rows of trajectories.csv"}}) {
+    if (!said || *said == held) continue;
+    rec.Add(
+        Kind::kMissingData, kNoTime, -1, -1, static_cast<double>(*said - held),
+        fmt::format("summary.json says \"{}\": {} but there are {} {}", key, *said, held, what));
+  }
 }
 
 class Checker {
@@ -1051,8 +1078,7 @@ class Checker {
                            follower.x, rj.id, leader.x, rj.length));
       return;
     }
-    const double vi = std::max(follower.v, 0.0), vj = std::max(leader.v, 0.0);
-    const double required = rj.length + std::max(0.0, (vi * vi - vj * vj) / (2.0 * brake_));
+    const double required = RequiredRearGap(rj.length, follower.v, leader.v, brake_);
     if (gap < required - tol_) {
       const bool arrival = follower.k == first_k_[static_cast<std::size_t>(follower.robot)];
       rec_.Add(arrival ? Kind::kAdmission : Kind::kRearEnd, follower.t, ri.id, rj.id,
@@ -1119,19 +1145,7 @@ class Checker {
   void Completeness() {
     constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
     const auto& s = data_.summary;
-    std::int64_t exited = 0;
-    for (const Robot& r : data_.robots) exited += r.t_exit ? 1 : 0;
-    const auto robots = static_cast<std::int64_t>(data_.robots.size());
-    const auto rows = static_cast<std::int64_t>(data_.rows.size());
-    for (const auto& [key, said, held, what] :
-         {std::tuple{"robots_admitted", s.robots_admitted, robots, "rows of robots.csv"},
-          std::tuple{"robots_exited", s.robots_exited, exited, "robots.csv rows with a t_exit"},
-          std::tuple{"robot_steps", s.robot_steps, rows, "rows of trajectories.csv"}}) {
-      if (!said || *said == held) continue;
-      rec_.Add(
-          Kind::kMissingData, kNoTime, -1, -1, static_cast<double>(*said - held),
-          fmt::format("summary.json says \"{}\": {} but there are {} {}", key, *said, held, what));
-    }
+    CheckSummaryCounts(data_, rec_);
     if (!report_.options.check_poses) return;
     // SUMO and the lab report where each robot is (README "Run outputs").
     const bool world_poses = s.backend == "sumo" || s.backend == "lab";
@@ -1242,7 +1256,7 @@ class NetworkChecker {
     Legs();
     HandOvers();
     LinkGaps();
-    Counts();
+    CheckSummaryCounts(all_, rec_);
   }
 
  private:
@@ -1319,9 +1333,9 @@ class NetworkChecker {
   }
 
   std::optional<int> Junction(const detail::Leg& leg) const {
-    for (std::size_t j = 0; j < net_.ids.size(); ++j)
-      if (net_.ids[j] == leg.junction) return static_cast<int>(j);
-    return std::nullopt;
+    const auto it = all_.junction_index.find(leg.junction);
+    if (it == all_.junction_index.end()) return std::nullopt;
+    return it->second;
   }
 
   // Rows of each robot in step order; where the junction changes, a link's hand-over.
@@ -1418,8 +1432,7 @@ class NetworkChecker {
     const Robot& rj = all_.robots[static_cast<std::size_t>(leader.robot)];
     const Robot& ri = all_.robots[static_cast<std::size_t>(follower.robot)];
     const double gap = leader.x + l.offset - follower.x;
-    const double vi = std::max(follower.v, 0.0), vj = std::max(leader.v, 0.0);
-    const double required = rj.length + std::max(0.0, (vi * vi - vj * vj) / (2.0 * brake_));
+    const double required = RequiredRearGap(rj.length, follower.v, leader.v, brake_);
     if (gap >= required - tol_) return;
     rec_.Add(gap < rj.length - tol_ ? Kind::kOverlap : Kind::kRearEnd, follower.t, ri.id, rj.id,
              required - gap,
@@ -1429,24 +1442,6 @@ class NetworkChecker {
                          net_.ids[static_cast<std::size_t>(l.to)], ri.id, follower.x, follower.v,
                          rj.id, leader.x + l.offset, net_.ids[static_cast<std::size_t>(l.from)],
                          leader.v, gap, required));
-  }
-
-  void Counts() {
-    constexpr double kNoTime = std::numeric_limits<double>::quiet_NaN();
-    const auto& s = all_.summary;
-    std::int64_t exited = 0;
-    for (const Robot& r : all_.robots) exited += r.t_exit ? 1 : 0;
-    for (const auto& [key, said, held, what] :
-         {std::tuple{"robots_admitted", s.robots_admitted,
-                     static_cast<std::int64_t>(all_.robots.size()), "rows of robots.csv"},
-          std::tuple{"robots_exited", s.robots_exited, exited, "robots.csv rows with a t_exit"},
-          std::tuple{"robot_steps", s.robot_steps, static_cast<std::int64_t>(all_.rows.size()),
-                     "rows of trajectories.csv"}}) {
-      if (!said || *said == held) continue;
-      rec_.Add(
-          Kind::kMissingData, kNoTime, -1, -1, static_cast<double>(*said - held),
-          fmt::format("summary.json says \"{}\": {} but there are {} {}", key, *said, held, what));
-    }
   }
 
   const RunData& all_;
@@ -1465,8 +1460,27 @@ class NetworkChecker {
 // Junction j's part of a network's run, as a run of its own: its lanes, each
 // robot's leg there as one of its robots (the first leg as robots.csv has it,
 // a later one handed over), and the rows in its region.
-RunData JunctionRun(const RunData& all, const detail::NetworkData& net,
-                    const std::vector<detail::Leg>& legs, int j) {
+// A network's legs and rows by junction, and each robot's first arrival:
+// sorted out once for every JunctionRun.
+struct ByJunction {
+  ByJunction(const RunData& all, const std::vector<detail::Leg>& all_legs, std::size_t junctions)
+      : legs(junctions), rows(junctions) {
+    for (const detail::Leg& leg : all_legs) {
+      const auto [it, added] = first_arrival.try_emplace(leg.robot, leg.t_arrival);
+      if (!added) it->second = std::min(it->second, leg.t_arrival);
+      if (const auto j = all.junction_index.find(leg.junction); j != all.junction_index.end())
+        legs[static_cast<std::size_t>(j->second)].push_back(&leg);
+    }
+    for (std::size_t n = 0; n < all.rows.size(); ++n)
+      rows[static_cast<std::size_t>(all.rows[n].junction)].push_back(n);
+  }
+  std::map<std::int64_t, double> first_arrival;
+  std::vector<std::vector<const detail::Leg*>> legs;  // by junction index
+  std::vector<std::vector<std::size_t>> rows;         // indices into RunData::rows
+};
+
+RunData JunctionRun(const RunData& all, const detail::NetworkData& net, const ByJunction& parts,
+                    int j) {
   RunData sub = net.junctions[static_cast<std::size_t>(j)];
   sub.summary = all.summary;
   sub.summary.robots_admitted.reset();  // counted for the network (NetworkChecker)
@@ -1474,17 +1488,12 @@ RunData JunctionRun(const RunData& all, const detail::NetworkData& net,
   sub.summary.robot_steps.reset();
   sub.has_x_plan = all.has_x_plan;
   sub.has_pose = all.has_pose;
-  std::map<std::int64_t, double> first_arrival;
-  for (const detail::Leg& leg : legs) {
-    const auto [it, added] = first_arrival.try_emplace(leg.robot, leg.t_arrival);
-    if (!added) it->second = std::min(it->second, leg.t_arrival);
-  }
-  for (const detail::Leg& leg : legs) {
-    if (leg.junction != net.ids[static_cast<std::size_t>(j)]) continue;
+  for (const detail::Leg* in_legs : parts.legs[static_cast<std::size_t>(j)]) {
+    const detail::Leg& leg = *in_legs;
     const auto in_all = all.robot_index.find(leg.robot);
     if (in_all == all.robot_index.end()) continue;  // NetworkChecker reports it
     Robot r = all.robots[static_cast<std::size_t>(in_all->second)];
-    r.handed_over = leg.t_arrival > first_arrival.at(leg.robot);
+    r.handed_over = leg.t_arrival > parts.first_arrival.at(leg.robot);
     r.lane_name = leg.lane;
     r.lane = LaneIndex(sub, leg.lane);
     r.t_arrival = leg.t_arrival;
@@ -1498,8 +1507,8 @@ RunData JunctionRun(const RunData& all, const detail::NetworkData& net,
                                    leg.robot, leg.junction));
     sub.robots.push_back(std::move(r));
   }
-  for (const Row& row : all.rows) {
-    if (row.junction != j) continue;
+  for (std::size_t n : parts.rows[static_cast<std::size_t>(j)]) {
+    const Row& row = all.rows[n];
     Row mine = row;
     const auto robot = sub.robot_index.find(row.robot_id);
     mine.robot = robot == sub.robot_index.end() ? -1 : robot->second;
@@ -1534,9 +1543,10 @@ void CheckNetwork(const RunData& all, const detail::NetworkData& network,
                   "a run of its own (violations name it); legs along the links, hand-overs at "
                   "the split by (2), (6) across every link, summary.json's counts",
                   network.ids.size(), network.links.size()));
+  const ByJunction parts(all, legs, network.ids.size());
   std::size_t lanes = 0;
   for (std::size_t j = 0; j < network.ids.size(); ++j) {
-    RunData sub = JunctionRun(all, network, legs, static_cast<int>(j));
+    RunData sub = JunctionRun(all, network, parts, static_cast<int>(j));
     RequireAnInsideForEveryRobot(sub, options);
     Checker(sub, report, nullptr, fmt::format("junction {}: ", network.ids[j])).Run();
     lanes += sub.lanes.size();
