@@ -1,7 +1,6 @@
 #include "kinematic/kinematic_backend.hpp"
 
 #include <cmath>
-#include <map>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -24,18 +23,18 @@ class KinematicBackend final : public Backend {
   KinematicBackend(const Geometry& geometry, double step_s) : single_(&geometry), dt_(step_s) {
     CheckStep();
   }
-  KinematicBackend(const Network& network, std::vector<KinematicLink> links, double step_s)
+  KinematicBackend(const Network& network, std::vector<LegLink> links, double step_s)
       : network_(&network), dt_(step_s) {
     CheckStep();
-    for (KinematicLink& l : links) {
+    for (const LegLink& l : links)
       if (!Has(l.from) || !Has(l.to))
         throw std::invalid_argument("kinematic backend: a link from " + l.from.junction +
                                     " lane path " + std::to_string(l.from.lane) +
                                     " names a lane path the network lacks");
-      const RouteLeg from = l.from;
-      if (!links_.emplace(Key(from), std::move(l)).second)
-        throw std::invalid_argument("kinematic backend: two links out of " + from.junction +
-                                    " lane path " + std::to_string(from.lane));
+    try {
+      links_ = LegLinks(links);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("kinematic backend: ") + e.what());
     }
   }
   std::string name() const override { return "kinematic"; }
@@ -58,12 +57,7 @@ class KinematicBackend final : public Backend {
       if (plan == nullptr) throw std::logic_error("kinematic backend: robot without a plan");
       Integrate(r.state, *plan, t, dt_);
       // On to the next leg where its region ends (docs/design.md §18.2).
-      while (r.leg + 1 < r.route.size()) {
-        const KinematicLink& link = links_.at(Key(r.route[r.leg]));
-        if (r.state.x < link.split_m) break;
-        r.state.x -= link.offset_m;
-        ++r.leg;
-      }
+      links_.Advance(r.route, r.leg, r.state.x);
     }
     ++steps_;
     std::erase_if(robots_, [&](const Robot& r) {
@@ -88,15 +82,12 @@ class KinematicBackend final : public Backend {
     if (legs.empty() || !Has(legs.front()))
       throw std::invalid_argument("kinematic backend: robot " + std::to_string(id) +
                                   " needs a route through the network's lane paths");
-    for (size_t i = 0; i + 1 < legs.size(); ++i) {
-      const auto link = links_.find(Key(legs[i]));
-      if (link == links_.end() || !(link->second.to == legs[i + 1]))
-        throw std::invalid_argument("kinematic backend: legs " + std::to_string(i) + " and " +
-                                    std::to_string(i + 1) + " of robot " + std::to_string(id) +
-                                    "'s route are not linked");
+    try {
+      links_.CheckRoute(id, legs);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("kinematic backend: ") + e.what());
     }
   }
-  static std::pair<std::string, int> Key(const RouteLeg& leg) { return {leg.junction, leg.lane}; }
   bool Has(const RouteLeg& leg) const {
     if (single_) return single_->has_lane(leg.lane);
     const SumoIntersection* j = network_->Find(leg.junction);
@@ -120,7 +111,7 @@ class KinematicBackend final : public Backend {
 
   const Geometry* single_ = nullptr;
   const Network* network_ = nullptr;
-  std::map<std::pair<std::string, int>, KinematicLink> links_;
+  LegLinks links_;
   double dt_;
   long long steps_ = 0;
   std::vector<Robot> robots_;
@@ -129,8 +120,7 @@ class KinematicBackend final : public Backend {
 }  // namespace
 
 std::unique_ptr<Backend> MakeKinematicNetworkBackend(const Network& network,
-                                                     std::vector<KinematicLink> links,
-                                                     double step_s) {
+                                                     std::vector<LegLink> links, double step_s) {
   return std::make_unique<KinematicBackend>(network, std::move(links), step_s);
 }
 

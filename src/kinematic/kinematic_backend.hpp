@@ -14,23 +14,12 @@ namespace intman {
 
 std::unique_ptr<Backend> MakeKinematicBackend(const Geometry& geometry, double step_s);
 
-// Where a lane path of one junction goes on as a lane path of the next
-// (docs/design.md §18.2): x_next = x − offset_m, and the robot leaves this
-// junction's region for the next one's where x reaches split_m.
-struct KinematicLink {
-  RouteLeg from;
-  RouteLeg to;
-  double offset_m = 0.0;  // Δ [m]
-  double split_m = 0.0;   // w + L [m]
-};
-
 // The same world on a network of junctions: a robot follows its route leg
 // by leg, reported on its current leg (junction, lane path, that junction's
 // coordinate), and leaves the world at the end of its last leg's exit.
 // Throws std::invalid_argument for a link naming a junction or lane path the
 // network lacks; Admit throws it for a route whose legs are not linked.
 std::unique_ptr<Backend> MakeKinematicNetworkBackend(const Network& network,
-                                                     std::vector<KinematicLink> links,
-                                                     double step_s);
+                                                     std::vector<LegLink> links, double step_s);
 
 }  // namespace intman

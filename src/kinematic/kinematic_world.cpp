@@ -1,6 +1,7 @@
 #include "kinematic/kinematic_world.hpp"
 
 #include "kinematic/kinematic_backend.hpp"
+#include "run/network_links.hpp"
 #include "run/prepared_run.hpp"
 
 namespace intman {
@@ -12,11 +13,8 @@ class Kinematic final : public World {
     const PreparedNetwork& network = *run.network;
     if (!network.several_junctions())
       return MakeKinematicBackend(run.geometry(), run.spec.sim_step_s);
-    std::vector<KinematicLink> links;
-    for (const ChainedLink& l : network.links)
-      links.push_back(
-          {{l.from_junction, l.from_path}, {l.to_junction, l.to_path}, l.offset_m, l.split_m});
-    return MakeKinematicNetworkBackend(network.network, std::move(links), run.spec.sim_step_s);
+    return MakeKinematicNetworkBackend(network.network, LegLinksOf(network.links),
+                                       run.spec.sim_step_s);
   }
 };
 

@@ -4,6 +4,7 @@
 
 #include "network/footprint_clearance.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <utility>
 
@@ -87,6 +88,49 @@ std::vector<std::string> RouteEdges(const Network& network, const std::vector<Ro
     previous = &path;
   }
   return edges;
+}
+
+namespace {
+bool LegBefore(const RouteLeg& a, const RouteLeg& b) {
+  return a.junction != b.junction ? a.junction < b.junction : a.lane < b.lane;
+}
+}  // namespace
+
+LegLinks::LegLinks(const std::vector<LegLink>& links) : links_(links) {
+  std::sort(links_.begin(), links_.end(),
+            [](const LegLink& a, const LegLink& b) { return LegBefore(a.from, b.from); });
+  for (size_t i = 0; i + 1 < links_.size(); ++i)
+    if (links_[i].from == links_[i + 1].from)
+      throw std::invalid_argument(fmt::format("two links out of junction '{}' lane path {}",
+                                              links_[i].from.junction, links_[i].from.lane));
+}
+
+const LegLink* LegLinks::Out(const RouteLeg& leg) const {
+  const auto it = std::lower_bound(
+      links_.begin(), links_.end(), leg,
+      [](const LegLink& l, const RouteLeg& key) { return LegBefore(l.from, key); });
+  return it != links_.end() && it->from == leg ? &*it : nullptr;
+}
+
+void LegLinks::CheckRoute(int id, const std::vector<RouteLeg>& route) const {
+  for (size_t i = 0; i + 1 < route.size(); ++i) {
+    const LegLink* link = Out(route[i]);
+    if (link == nullptr || !(link->to == route[i + 1]))
+      throw std::invalid_argument(
+          fmt::format("legs {} and {} of robot {}'s route are not linked", i, i + 1, id));
+  }
+}
+
+double LegLinks::Advance(const std::vector<RouteLeg>& route, size_t& leg, double& x) const {
+  double moved = 0.0;
+  while (leg + 1 < route.size()) {
+    const LegLink* link = Out(route[leg]);
+    if (link == nullptr || x < link->split_m) break;
+    x -= link->offset_m;
+    moved += link->offset_m;
+    ++leg;
+  }
+  return moved;
 }
 
 }  // namespace intman

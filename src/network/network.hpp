@@ -24,6 +24,37 @@ struct RouteLeg {
   bool operator==(const RouteLeg&) const = default;
 };
 
+// Where a lane path of one junction goes on as a lane path of the next
+// (docs/design.md §18.2): x_next = x − offset_m, and a robot leaves this
+// junction's region for the next one's where x reaches split_m.
+struct LegLink {
+  RouteLeg from;
+  RouteLeg to;
+  double offset_m = 0.0;  // Δ [m]
+  double split_m = 0.0;   // w + L [m]
+};
+
+// A network's links by the leg they leave, for a world that moves a robot
+// along its route leg by leg and reports it on its current leg.
+class LegLinks {
+ public:
+  LegLinks() = default;
+  // Throws std::invalid_argument for two links out of one leg.
+  explicit LegLinks(const std::vector<LegLink>& links);
+  // The link out of `leg`, or null where it leaves the network.
+  const LegLink* Out(const RouteLeg& leg) const;
+  // Throws std::invalid_argument (naming robot `id`) where two successive
+  // legs of `route` are not linked.
+  void CheckRoute(int id, const std::vector<RouteLeg>& route) const;
+  // A robot at x on leg `leg` of `route`: on to the leg whose region it has
+  // reached, x in that leg's coordinate. Returns how far its coordinate moved
+  // (the sum of the offsets passed) [m].
+  double Advance(const std::vector<RouteLeg>& route, size_t& leg, double& x) const;
+
+ private:
+  std::vector<LegLink> links_;  // sorted by (from.junction, from.lane)
+};
+
 struct NetworkOptions {
   SumoNetworkOptions geometry;
   // Load a network of several managed junctions. Off (the run's setting):

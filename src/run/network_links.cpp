@@ -48,6 +48,14 @@ std::vector<ChainedLink> ChainedLinks(const Network& padded, double robot_length
   return links;
 }
 
+std::vector<LegLink> LegLinksOf(const std::vector<ChainedLink>& links) {
+  std::vector<LegLink> out;
+  for (const ChainedLink& l : links)
+    out.push_back(
+        {{l.from_junction, l.from_path}, {l.to_junction, l.to_path}, l.offset_m, l.split_m});
+  return out;
+}
+
 double NeededApproach(const ScenarioConfig& sc, const Network& padded, const ChainedLink& link) {
   // A robot may leave J at p's bound and must stop before K whatever q's is.
   const LaneGeometry& from = padded.Find(link.from_junction)->geometry.lane(link.from_path);

@@ -24,6 +24,9 @@ struct ChainedLink {
   double rear_end_clearance_m = 0.0;  // the larger of p's and q's [m]
 };
 
+// What a world needs of the links to move robots leg by leg.
+std::vector<LegLink> LegLinksOf(const std::vector<ChainedLink>& links);
+
 // Every link of a padded network (PrepareNetwork), by junction and path of
 // J; `robot_length_m` is L, the longest robot's (the padded zone holds the
 // tracking-error bound b at both ends already, so its rear leaves it at w + L).

@@ -154,16 +154,19 @@ RunSpec MakeSpec(const PreparedRun& run) {
 }
 
 // What a run on a network of several junctions needs (docs/design.md §18.4):
-// the kinematic world and the controller (SUMO's routes of many edges and the
-// world-driven baselines come with the rest of issue 32), no faults, and
-// approaches, from the boundary and on every link, in which a robot can stop.
+// a world that moves robots leg by leg (the kinematic world, SUMO on routes
+// of many edges) under the controller's policies (the world-driven baselines
+// come with the rest of issue 32), no faults, and approaches, from the
+// boundary and on every link, in which a robot can stop.
 void CheckNetworkRun(const PreparedRun& run) {
   const ScenarioConfig& sc = run.scenario;
   const std::string source = sc.source_path.empty() ? "scenario" : sc.source_path;
-  if (run.config.world != "kinematic" || run.world_driven())
+  const bool leg_by_leg = run.config.world == "kinematic" || run.config.world == "sumo";
+  if (!leg_by_leg || run.world_driven())
     throw InputError(fmt::format(
         "--backend {} --policy {}: {} has {} managed junctions, and a network of junctions runs "
-        "in the kinematic world under the controller's policies for now (--backend kinematic)",
+        "in the kinematic world or SUMO under the controller's policies for now (--backend "
+        "kinematic or sumo)",
         run.config.world, sc.policy, run.network->net_file, run.network->network.junctions.size()));
   if (!sc.faults.faults.empty())
     throw InputError(source + ": faults: not on a network of several junctions yet");

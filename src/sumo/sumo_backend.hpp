@@ -71,6 +71,10 @@ struct SumoBackendOptions {
   // state SUMO gave it); Step imposes no speed. SUMO's insertion is not made
   // lenient (no --emergency-insert).
   std::optional<SumoNativeVehicles> native;
+  // On a network of several junctions: where each lane path goes on as the
+  // next junction's, so that a robot is reported on its current leg in that
+  // junction's coordinate, as the kinematic world reports it.
+  std::vector<LegLink> links;
 };
 
 // Starts SUMO. Throws InputError for options SUMO rejects (one line, SUMO's

@@ -73,7 +73,8 @@ class SumoWorld final : public Backend {
       : network_(std::move(network)),
         options_(options),
         name_(std::move(name)),
-        dt_(options.step_s) {}
+        dt_(options.step_s),
+        links_(options.links) {}
 
   ~SumoWorld() override { Shutdown(); }
 
@@ -107,8 +108,12 @@ class SumoWorld final : public Backend {
     const LaneInfo& lane = it->second;
     const std::string type = Call(params.id, [&] { return VehicleTypeFor(params, *lane.path); });
     std::string sumo_route = lane.route;
-    if (route.size() > 1) sumo_route = Call(params.id, [&] { return RouteOf(route); });
-    pending_.push_back({params, state, type, &lane, std::move(sumo_route), junction});
+    std::vector<RouteLeg> legs{{junction, params.lane}};
+    if (route.size() > 1) {
+      sumo_route = Call(params.id, [&] { return RouteOf(route); });
+      legs = route;
+    }
+    pending_.push_back({params, state, type, &lane, std::move(sumo_route), std::move(legs)});
     // sumo-native: SUMO inserts it when its own rules allow, and a later
     // sample brings it as an arrival; this report is where it is asked to go.
     // In SUMO from the end of the step on: until then where SUMO will put it,
@@ -152,7 +157,7 @@ class SumoWorld final : public Backend {
         Api::Vehicle::add(VehicleId(r.params.id), r.route, r.type, "now",
                           std::to_string(lane.lane_index), Exact(depart_pos), Exact(v1));
       });
-      inserting.push_back({r.params, x1, VehicleId(r.params.id), r.junction});
+      inserting.push_back({r.params, x1, VehicleId(r.params.id), r.legs});
     }
     pending_.clear();
 
@@ -189,7 +194,7 @@ class SumoWorld final : public Backend {
                           Exact(r.state.x + lane.approach_length_m), Exact(r.state.v));
         Api::Vehicle::setLaneChangeMode(id, 0);  // one lane path per route
       });
-      waiting_.push_back({r.params, r.state.x, id, r.junction});
+      waiting_.push_back({r.params, r.state.x, id, r.legs});
     }
     pending_.clear();
     WorldSample out;
@@ -240,13 +245,17 @@ class SumoWorld final : public Backend {
     // SUMO's state changes only in a step: read it once, here.
     last_.clear();
     last_.reserve(in_world_.size());
-    for (const InWorld& r : in_world_) {
+    for (InWorld& r : in_world_) {
       RobotReport rep;
       rep.id = r.params.id;
-      rep.lane = r.params.lane;
-      rep.junction = r.junction;
       Call(r.params.id, [&] {
-        rep.state.x = r.depart_x + Api::Vehicle::getDistance(r.vehicle);
+        // SUMO's odometer runs along the whole route; on to the leg whose
+        // region the robot has reached (docs/design.md §18.2).
+        double x = r.depart_x + Api::Vehicle::getDistance(r.vehicle) - r.leg_origin_m;
+        r.leg_origin_m += links_.Advance(r.legs, r.leg, x);
+        rep.state.x = x;
+        rep.lane = r.legs[r.leg].lane;
+        rep.junction = r.legs[r.leg].junction;
         rep.state.v = Api::Vehicle::getSpeed(r.vehicle);
         const auto p = Api::Vehicle::getPosition(r.vehicle);
         rep.pose = PlanePose{p.x, p.y, Api::Vehicle::getAngle(r.vehicle)};
@@ -364,13 +373,15 @@ class SumoWorld final : public Backend {
     std::string type;
     const LaneInfo* lane = nullptr;  // its first leg's
     std::string route;               // its SUMO route id
-    std::string junction;            // its first leg's
+    std::vector<RouteLeg> legs;      // its route (one leg: the first leg's junction)
   };
   struct InWorld {
     RobotParams params;
-    double depart_x = 0.0;  // lane coordinate where SUMO inserted it [m]
+    double depart_x = 0.0;  // first leg's coordinate where SUMO inserted it [m]
     std::string vehicle;    // its SUMO vehicle id
-    std::string junction;   // its first leg's (RobotReport::junction)
+    std::vector<RouteLeg> legs;
+    size_t leg = 0;             // the leg it is reported on
+    double leg_origin_m = 0.0;  // that leg's x = 0 in the first leg's coordinate [m]
   };
 
   // One SUMO vehicle type per robot class. Length, width and speed bound are
@@ -437,6 +448,7 @@ class SumoWorld final : public Backend {
   SumoBackendOptions options_;
   std::string name_;
   double dt_;
+  LegLinks links_;
   double t0_ = 0.0;
   long long steps_ = 0;
   bool running_ = false;

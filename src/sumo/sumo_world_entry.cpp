@@ -4,6 +4,7 @@
 
 #include <charconv>
 
+#include "run/network_links.hpp"
 #include "run/prepared_run.hpp"
 #include "scenario/baseline_policies.hpp"
 #include "sumo/sumo_backend.hpp"
@@ -56,6 +57,7 @@ class Sumo final : public World {
     so.extra_args = args_;
     so.interrupted = run.spec.interrupted;
     if (native_) so.native = SumoNativeVehicles{};
+    so.links = LegLinksOf(run.network->links);
     so.connection = link_.connection;
     if (link_.connection == SumoConnection::kTraciAttach) {
       so.traci_host = link_.host;

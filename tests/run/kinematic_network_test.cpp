@@ -34,15 +34,15 @@ struct GridWorld {
   }
   // A route of three legs: a link, and the link out of its end.
   std::vector<RouteLeg> ThreeLegs() const {
-    for (const KinematicLink& first : links) {
+    for (const LegLink& first : links) {
       const auto second = by_from.find({first.to.junction, first.to.lane});
       if (second != by_from.end()) return {first.from, first.to, second->second.to};
     }
     return {};
   }
   Network network;
-  std::vector<KinematicLink> links;
-  std::map<std::pair<std::string, int>, KinematicLink> by_from;
+  std::vector<LegLink> links;
+  std::map<std::pair<std::string, int>, LegLink> by_from;
 };
 
 TEST(KinematicNetwork, ARobotIsReportedOnEachLegInTurnAndLeavesAtTheEnd) {
@@ -63,8 +63,8 @@ TEST(KinematicNetwork, ARobotIsReportedOnEachLegInTurnAndLeavesAtTheEnd) {
   EXPECT_DOUBLE_EQ(admitted.state.x, -first.approach_length_m);
   const Trajectory plan = Trajectory::ConstantSpeed(0.0, {admitted.state.x, v});
   const PlanTable plans(std::map<int, const Trajectory*>{{7, &plan}});
-  const KinematicLink& a = grid.by_from.at({route[0].junction, route[0].lane});
-  const KinematicLink& b = grid.by_from.at({route[1].junction, route[1].lane});
+  const LegLink& a = grid.by_from.at({route[0].junction, route[0].lane});
+  const LegLink& b = grid.by_from.at({route[1].junction, route[1].lane});
   int legs_seen = 1;
   std::string junction = route[0].junction;
   for (int n = 1; n < 100000; ++n) {
@@ -107,7 +107,7 @@ TEST(KinematicNetwork, UnlinkedRoutesAndUnknownLanePathsAreRefused) {
   params.lane = route[0].lane;
   EXPECT_THROW(world->Admit(params, {0.0, 1.0}, {route[0], route[2]}), std::invalid_argument);
   EXPECT_THROW(world->Admit(params, {0.0, 1.0}, {}), std::invalid_argument);
-  std::vector<KinematicLink> bad = grid.links;
+  std::vector<LegLink> bad = grid.links;
   bad.front().to.lane = 99;
   EXPECT_THROW(MakeKinematicNetworkBackend(grid.network, bad, 0.1), std::invalid_argument);
   bad = grid.links;

@@ -359,12 +359,14 @@ TEST(NetworkRun, TheCommandLineRunsAGridAndRefusesWorldsThatDoNotRunNetworksYet)
   ASSERT_EQ(ok.exit_code, 0) << ok.output;
   const std::string legs = Slurp(dir / "grid" / "legs.csv");
   EXPECT_NE(legs.find(",B1,"), std::string::npos) << "no robot crossed the middle junction";
-  const auto sumo = RunCommand(IntmanExe() + " run --quiet --scenario grid3x3 --out " +
-                               (dir / "sumo").string() + " 2>&1");
-  EXPECT_EQ(sumo.exit_code, 2) << sumo.output;
-  EXPECT_NE(sumo.output.find("--backend kinematic"), std::string::npos) << sumo.output;
-  EXPECT_EQ(std::count(sumo.output.begin(), sumo.output.end(), '\n'), 1) << sumo.output;
-  EXPECT_FALSE(std::filesystem::exists(dir / "sumo"));
+  const auto native = RunCommand(IntmanExe() +
+                                 " run --quiet --backend sumo --policy sumo-native --scenario "
+                                 "grid3x3 --out " +
+                                 (dir / "native").string() + " 2>&1");
+  EXPECT_EQ(native.exit_code, 2) << native.output;
+  EXPECT_NE(native.output.find("--backend kinematic or sumo"), std::string::npos) << native.output;
+  EXPECT_EQ(std::count(native.output.begin(), native.output.end(), '\n'), 1) << native.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "native"));
 }
 
 }  // namespace
