@@ -322,6 +322,37 @@ StreamRow StreamRow::FromCsv(const std::string& line) {
   return r;
 }
 
+std::string JunctionStreamRow::CsvHeader() {
+  return "index,scenario,policy,rate,stream,seed,junction,objective,ttc_weighted,throughput,"
+         "counted_robots,counted_exited";
+}
+
+std::string JunctionStreamRow::ToCsv() const {
+  return fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}", index, scenario, policy,
+                     rate >= 0 ? Exact(rate) : std::string(), stream, seed, junction,
+                     Exact(objective), Exact(ttc_weighted), Exact(throughput), counted_robots,
+                     counted_exited);
+}
+
+JunctionStreamRow JunctionStreamRow::FromCsv(const std::string& line) {
+  const std::vector<std::string> f = Split(line);
+  if (f.size() != 12) throw std::invalid_argument(fmt::format("{} fields, not 12", f.size()));
+  JunctionStreamRow r;
+  r.index = Number<long>(f[0]);
+  r.scenario = f[1];
+  r.policy = f[2];
+  r.rate = f[3].empty() ? -1.0 : Number<double>(f[3]);
+  r.stream = Number<int>(f[4]);
+  r.seed = Number<uint64_t>(f[5]);
+  r.junction = f[6];
+  r.objective = Number<double>(f[7]);
+  r.ttc_weighted = Number<double>(f[8]);
+  r.throughput = Number<double>(f[9]);
+  r.counted_robots = Number<int>(f[10]);
+  r.counted_exited = Number<int>(f[11]);
+  return r;
+}
+
 std::string StreamTimings::CsvHeader() {
   return "index,wall_s,phases,precedence_mean_s,precedence_max_s,solve_s";
 }

@@ -111,6 +111,25 @@ struct StreamRow {
   static StreamRow FromCsv(const std::string& line);
 };
 
+// One junction's figures in a finished stream on a network of several
+// junctions (junction_streams.csv; summary.json's `junctions`): J, weighted
+// TTC and throughput over the robots that crossed it.
+struct JunctionStreamRow {
+  long index = 0;  // the stream's job
+  std::string scenario, policy;
+  double rate = -1.0;
+  int stream = 0;
+  uint64_t seed = 0;
+  std::string junction;  // SUMO junction id
+  double objective = 0, ttc_weighted = 0, throughput = 0;
+  int counted_robots = 0, counted_exited = 0;
+
+  static std::string CsvHeader();
+  std::string ToCsv() const;
+  // Throws std::invalid_argument when `line` is not a row of CsvHeader().
+  static JunctionStreamRow FromCsv(const std::string& line);
+};
+
 // `text` between `quote`s, each `quote` inside doubled: a CSV field ('"') or
 // a gnuplot string (\').
 std::string DoubledQuoted(const std::string& text, char quote);

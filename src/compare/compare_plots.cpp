@@ -85,6 +85,16 @@ std::vector<StreamRow> ReadRows(const fs::path& file) {
   return rows;
 }
 
+std::vector<JunctionStreamRow> ReadJunctionRows(const fs::path& file) {
+  std::vector<JunctionStreamRow> rows;
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line))
+    if (!line.empty()) rows.push_back(JunctionStreamRow::FromCsv(line));
+  return rows;
+}
+
 // Each stream's mean precedence time per phase and total solve time [s],
 // from timings.csv, by job index.
 struct StreamTimes {
@@ -181,6 +191,64 @@ void AddRatePlots(PlotScript& script, const fs::path& dir, const CompareSettings
            "\nset offsets 0, 0, 0, 0\n";
     }
   }
+}
+
+// SCENARIO_junctions_ttc_RATE.png (SCENARIO_junctions_ttc.png at the
+// scenarios' own traffic) for every scenario on a network of several
+// junctions: the weighted time to cross at each junction, one line per
+// policy, 95 % intervals as error bars.
+void AddJunctionPlots(PlotScript& script, const fs::path& dir, const CompareSettings& settings,
+                      const std::vector<JunctionTableRow>& tables) {
+  std::vector<double> rates = settings.rates;
+  if (rates.empty()) rates = {-1.0};
+  for (const std::string& scenario : settings.scenarios)
+    for (const double rate : rates) {
+      std::vector<std::string> junctions;  // in the tables' order, each once
+      for (const JunctionTableRow& j : tables)
+        if (j.table.scenario == scenario && j.table.rate == rate &&
+            std::find(junctions.begin(), junctions.end(), j.junction) == junctions.end())
+          junctions.push_back(j.junction);
+      if (junctions.empty()) continue;
+      std::string plot, tics;
+      for (size_t k = 0; k < junctions.size(); ++k)
+        tics += fmt::format("{}{} {}", k == 0 ? "" : ", ", Quoted(junctions[k]), k + 1);
+      // The policies side by side at each junction (a junction is a
+      // category: no line joins them).
+      const double n = static_cast<double>(settings.policies.size());
+      for (size_t p = 0; p < settings.policies.size(); ++p) {
+        const std::string& policy = settings.policies[p];
+        const double shift = 0.6 * ((static_cast<double>(p) + 0.5) / n - 0.5);
+        std::string text;
+        for (size_t k = 0; k < junctions.size(); ++k)
+          for (const JunctionTableRow& j : tables)
+            if (j.table.scenario == scenario && j.table.rate == rate && j.table.policy == policy &&
+                j.junction == junctions[k] && j.table.streams > 0)
+              text += fmt::format("{},{},{}\n", static_cast<double>(k + 1) + shift,
+                                  j.table.ttc_mean, j.table.ttc_ci95);
+        if (text.empty()) continue;
+        plot += fmt::format("{}{} using 1:2:3 with yerrorbars lw 2 pt 7 lt {} title {}",
+                            plot.empty() ? "plot " : ", \\\n     ", script.Data(text),
+                            LineType(settings.policies, policy), Quoted(PlotLabel(policy)));
+      }
+      if (plot.empty()) continue;
+      const std::string name = rate >= 0
+                                   ? fmt::format("{}_junctions_ttc_{}.png", PlotName(scenario),
+                                                 FileName(fmt::format("{}", rate)))
+                                   : fmt::format("{}_junctions_ttc.png", PlotName(scenario));
+      std::string& s = script.text;
+      s += kGnuplotTerminal;
+      s += fmt::format("set output {}\n", Quoted((dir / name).string()));
+      s +=
+          fmt::format("set title {} noenhanced\n",
+                      Quoted(fmt::format("{}{}: weighted TTC per junction, {} ({}; bars: 95 %)",
+                                         PlotName(scenario),
+                                         rate >= 0 ? fmt::format(" at {} robots/lane/s", rate) : "",
+                                         StreamsPer(settings), settings.backend)));
+      s += "set xlabel 'junction'\nset ylabel 'weighted TTC [s]'\n";
+      s += fmt::format("set xtics ({}) rotate by 90 right noenhanced\nset xrange [0.5:{}.5]\n",
+                       tics, junctions.size());
+      s += "unset logscale\n" + plot + "\nunset xrange\nset xtics autofreq norotate\n";
+    }
 }
 
 // One box plot of timings: a box per group of `order` that has values.
@@ -280,6 +348,10 @@ std::optional<std::string> WritePlots(const fs::path& dir, const CompareSettings
   const fs::path work = MakeHiddenDirectory(dir, "plot");
   PlotScript script(work);
   AddRatePlots(script, dir, settings, tables);
+  if (std::error_code ec; fs::exists(dir / "junction_streams.csv", ec))
+    AddJunctionPlots(
+        script, dir, settings,
+        TabulateJunctions(ReadJunctionRows(dir / "junction_streams.csv"), settings.base_policy));
   const TimingGroups g = GroupTimings(rows, timing);
   const std::string pooled = PooledScenarios(settings);
   const std::string streams = StreamsPer(settings);

@@ -7,6 +7,9 @@
 //                               time per coordinated phase (stream means) [s]
 //   solve_time.png              box plot per rate of the trajectory solve time
 //                               per robot [s]
+//   <scenario>_junctions_ttc_<rate>.png  on a network of several junctions:
+//                               the weighted TTC at each junction [s], one
+//                               line per policy (junction_tables.csv)
 #include <filesystem>
 #include <optional>
 #include <string>

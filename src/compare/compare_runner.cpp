@@ -49,8 +49,9 @@ namespace fs = std::filesystem;
 
 // The files of a comparison directory (compare_runner.hpp), each a regular
 // file when it is there.
-constexpr const char* kComparisonFiles[] = {"compare.json", "streams.csv", "timings.csv",
-                                            "failures.csv", "tables.csv"};
+constexpr const char* kComparisonFiles[] = {
+    "compare.json", "streams.csv",          "timings.csv",        "failures.csv",
+    "tables.csv",   "junction_streams.csv", "junction_tables.csv"};
 
 // The scenario of one job, as `intman run` gets it from Command(): the
 // comparison's policy, rate and seed over the scenario's own values.
@@ -82,8 +83,10 @@ class PhaseTimes final : public RunObserver {
 
 // One stream, in the worker's process: the run as `intman run` makes it, its
 // directory checked by intman-check (its rows from memory), then removed.
+// On a network of several junctions, `junction_rows` gets each junction's figures.
 StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, NetworkCache& networks,
-                 const fs::path& work_dir, StreamTimings& timings) {
+                 const fs::path& work_dir, StreamTimings& timings,
+                 std::vector<JunctionStreamRow>& junction_rows) {
   const auto start = std::chrono::steady_clock::now();
   const ScenarioConfig sc = JobScenario(LoadScenario(ResolveScenarioPath(job.scenario)), job);
   sc.Validate();
@@ -120,6 +123,22 @@ StreamRow RunJob(const CompareJob& job, const CompareSettings& settings, Network
   row.check_violations = static_cast<long>(check.total_violations());
   row.world_collisions = r.world_collisions;
   row.solver_failures = r.solver.failures;
+  if (r.junctions.size() > 1)
+    for (const JunctionResult& j : r.junctions) {
+      JunctionStreamRow& jr = junction_rows.emplace_back();
+      jr.index = job.index;
+      jr.scenario = job.scenario;
+      jr.policy = job.policy;
+      jr.rate = job.rate;
+      jr.stream = job.stream;
+      jr.seed = job.seed;
+      jr.junction = j.junction;
+      jr.objective = j.metrics.objective;
+      jr.ttc_weighted = j.metrics.ttc_weighted;
+      jr.throughput = j.metrics.throughput;
+      jr.counted_robots = j.metrics.counted_robots;
+      jr.counted_exited = j.metrics.counted_exited;
+    }
   timings.index = job.index;
   timings.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   timings.phases = phase_times.phases;
@@ -138,7 +157,7 @@ std::string OneLine(std::string text) {
 
 // Reads job indices, one per line, until the parent closes `jobs_fd`, and
 // answers each with
-//   R <row>\n T <timings>\n [F <message>\n] D\n
+//   [J <junction row>\n ...] R <row>\n T <timings>\n [F <message>\n] D\n
 // then closes both pipes.
 void ServeJobs(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
                const CompareSettings& settings, const fs::path& work_dir) {
@@ -152,8 +171,9 @@ void ServeJobs(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
     StreamTimings timings;
     std::string message;
     StreamRow row;
+    std::vector<JunctionStreamRow> junction_rows;
     try {
-      row = RunJob(job, settings, networks, work_dir, timings);
+      row = RunJob(job, settings, networks, work_dir, timings, junction_rows);
     } catch (const Interrupted&) {  // an in-process stream's Python policy: no row, it runs again
       break;
     } catch (const std::exception& e) {
@@ -161,8 +181,11 @@ void ServeJobs(int jobs_fd, int results_fd, const std::vector<CompareJob>& jobs,
       row = StreamRow::Of(job);
       row.status = "failed";
       timings.index = job.index;
+      junction_rows.clear();
     }
-    std::string answer = "R " + row.ToCsv() + "\nT " + timings.ToCsv() + "\n";
+    std::string answer;
+    for (const JunctionStreamRow& j : junction_rows) answer += "J " + j.ToCsv() + "\n";
+    answer += "R " + row.ToCsv() + "\nT " + timings.ToCsv() + "\n";
     if (!message.empty()) answer += "F " + message + "\n";
     WriteAllOrExit(results_fd, answer + "D\n");
   }
@@ -480,6 +503,18 @@ struct AnswerFiles {
   FILE* rows = nullptr;
   FILE* times = nullptr;
   FILE* failures = nullptr;
+  // junction_streams.csv, opened at the first stream on a network.
+  fs::path junctions_file;
+  FILE* junctions = nullptr;
+  FILE* Junctions() {
+    if (!junctions) junctions = OpenAppend(junctions_file, JunctionStreamRow::CsvHeader());
+    return junctions;
+  }
+  void Close() {
+    for (FILE* f : {rows, times, failures, junctions})
+      if (f) std::fclose(f);
+    rows = times = failures = junctions = nullptr;
+  }
 };
 
 // The progress line: what it says besides the report's counts.
@@ -497,7 +532,7 @@ class StreamDispatch {
  public:
   StreamDispatch(const std::vector<CompareJob>& jobs, const CompareSettings& settings,
                  const std::vector<long>& pending, const std::atomic<bool>& stop,
-                 const ProgressLine& progress, const AnswerFiles& files, CompareReport& report)
+                 const ProgressLine& progress, AnswerFiles& files, CompareReport& report)
       : jobs_(jobs),
         settings_(settings),
         pending_(pending),
@@ -578,9 +613,12 @@ class StreamDispatch {
     }
   }
 
-  // One line of Worker's answer: R <row>, T <timings>, F <message> or D.
+  // One line of Worker's answer: J <junction row>, R <row>, T <timings>, F
+  // <message> or D.
   void OnAnswerLine(WorkerChild& c, const std::string& line) {
-    if (line.rfind("R ", 0) == 0) {
+    if (line.rfind("J ", 0) == 0) {
+      std::fprintf(files_.Junctions(), "%s\n", line.c_str() + 2);
+    } else if (line.rfind("R ", 0) == 0) {
       std::fprintf(files_.rows, "%s\n", line.c_str() + 2);
       if (line.find(",failed,") != std::string::npos) ++report_.failed;
     } else if (line.rfind("T ", 0) == 0) {
@@ -593,7 +631,9 @@ class StreamDispatch {
       std::cerr << fmt::format("{}compare: stream {} failed: {} (reproduce: {})\n",
                                progress_.shown ? "\r" : "", c.job, line.substr(2), command);
     } else if (line == "D") {
-      // The row first, so that a resumed comparison never misses one.
+      // The row last, so that a resumed comparison never misses one (a
+      // junction's rows without their stream's row are dropped).
+      if (files_.junctions) std::fflush(files_.junctions);
       std::fflush(files_.times);
       std::fflush(files_.rows);
       c.busy = false;
@@ -611,7 +651,7 @@ class StreamDispatch {
   const std::vector<long>& pending_;
   const std::atomic<bool>& stop_;
   const ProgressLine& progress_;
-  const AnswerFiles& files_;
+  AnswerFiles& files_;
   CompareReport& report_;
   size_t next_ = 0;  // in pending_
   long finished_now_ = 0;
@@ -634,9 +674,10 @@ void RunPendingJobs(const fs::path& dir, const std::vector<CompareJob>& jobs,
                     CompareReport& report) {
   const fs::path work_dir = dir / ".runs";
   fs::create_directories(work_dir);
-  const AnswerFiles files{OpenAppend(dir / "streams.csv", StreamRow::CsvHeader()),
-                          OpenAppend(dir / "timings.csv", StreamTimings::CsvHeader()),
-                          OpenAppend(dir / "failures.csv", "index,command,error")};
+  AnswerFiles files{OpenAppend(dir / "streams.csv", StreamRow::CsvHeader()),
+                    OpenAppend(dir / "timings.csv", StreamTimings::CsvHeader()),
+                    OpenAppend(dir / "failures.csv", "index,command,error"),
+                    dir / "junction_streams.csv"};
   const int n_workers = std::max(1, std::min<int>(workers, static_cast<int>(pending.size())));
   std::vector<WorkerChild> children = StartWorkers(n_workers, jobs, settings, work_dir);
   try {
@@ -652,9 +693,7 @@ void RunPendingJobs(const fs::path& dir, const std::vector<CompareJob>& jobs,
       if (c.thread.joinable()) c.thread.join();
       ::close(c.results_fd);
     }
-    std::fclose(files.rows);
-    std::fclose(files.times);
-    std::fclose(files.failures);
+    files.Close();
     throw;
   }
   report.interrupted = static_cast<bool>(stop);
@@ -669,10 +708,51 @@ void RunPendingJobs(const fs::path& dir, const std::vector<CompareJob>& jobs,
     if (c.thread.joinable()) c.thread.join();
     ::close(c.results_fd);
   }
-  std::fclose(files.rows);
-  std::fclose(files.times);
-  std::fclose(files.failures);
+  files.Close();
   if (progress.shown) std::cerr << "\n";
+}
+
+// junction_streams.csv's lines by (job, junction), of the streams `done` has
+// an ok row of: a line of a stream killed before its row was written, or
+// written again when it ran again, counts once.
+std::map<std::pair<long, std::string>, std::string> JunctionLines(
+    const fs::path& file, const std::map<long, StreamRow>& done) {
+  std::map<std::pair<long, std::string>, std::string> lines;
+  std::istringstream in(WithoutCutLine(file, /*drop_cut_line=*/false));
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    JunctionStreamRow r;
+    try {
+      r = JunctionStreamRow::FromCsv(line);
+    } catch (const std::exception& e) {
+      throw InputError(
+          fmt::format("{}: not a row of intman compare ({}): {}", file.string(), e.what(), line));
+    }
+    const auto it = done.find(r.index);
+    if (it != done.end() && it->second.status == "ok") lines[{r.index, r.junction}] = line;
+  }
+  return lines;
+}
+
+// junction_streams.csv with only JunctionLines, sorted, and its tables; nothing
+// where no stream ran on a network.
+void FinishJunctionRows(const fs::path& dir, const std::map<long, StreamRow>& done,
+                        const std::string& base_policy) {
+  const fs::path file = dir / "junction_streams.csv";
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return;
+  std::string text = JunctionStreamRow::CsvHeader() + "\n";
+  std::vector<JunctionStreamRow> rows;
+  for (const auto& [key, line] : JunctionLines(file, done)) {
+    text += line + "\n";
+    rows.push_back(JunctionStreamRow::FromCsv(line));
+  }
+  OutputFile sorted(file, "", /*overwrite=*/true);
+  sorted.stream() << text;
+  sorted.Commit();
+  WriteJunctionTables(rows, base_policy, dir / "junction_tables.csv");
 }
 
 // The files of a finished comparison: its rows sorted, the report's totals
@@ -694,6 +774,7 @@ void FinishComparison(const fs::path& dir, const CompareSettings& settings,
       std::count_if(all.begin(), all.end(), [](const StreamRow& r) { return r.status != "ok"; }));
   WriteTables(all, settings.base_policy, dir / "tables.csv",
               ScenarioCapacities(settings.scenarios));
+  FinishJunctionRows(dir, done, settings.base_policy);
   report.plots_problem = WritePlots(dir, settings);
 }
 
@@ -712,7 +793,8 @@ CompareReport RunComparison(const CompareSettings& settings, const fs::path& dir
   // A comparison killed while writing leaves a cut line: dropped, its stream
   // runs again.
   const std::map<long, StreamRow> done = ReadDoneRows(dir / "streams.csv", jobs);
-  for (const char* name : {"timings.csv", "failures.csv"}) WithoutCutLine(dir / name);
+  for (const char* name : {"timings.csv", "failures.csv", "junction_streams.csv"})
+    WithoutCutLine(dir / name);
   CompareReport report;
   report.done_before = static_cast<long>(done.size());
   const std::vector<long> pending = PendingJobs(jobs, settings, done);
@@ -737,6 +819,7 @@ struct MergedShards {
   int count = 0;                         // N of the shards K/N
   std::map<int, fs::path> by_shard;
   std::map<long, std::string> rows, timings, failures;  // each file's lines by job index
+  std::map<std::pair<long, std::string>, std::string> junction_rows;  // by job and junction
   nlohmann::json inputs;  // what the streams of the first shard depended on
 };
 
@@ -790,6 +873,7 @@ void AddShardLines(const fs::path& dir, const CompareSettings& s, MergedShards& 
                     "again to finish it)",
                     dir.string(), s.shard_index, s.shard_count, done.size(), expected));
   for (const auto& [index, row] : done) m.rows[index] = row.ToCsv();
+  m.junction_rows.merge(JunctionLines(dir / "junction_streams.csv", done));
   for (const char* name : {"timings.csv", "failures.csv"}) {
     std::ifstream in(dir / name);
     std::string line;
@@ -842,6 +926,16 @@ CompareReport WriteMerged(const fs::path& staging, const MergedShards& m) {
   write("streams.csv", StreamRow::CsvHeader(), m.rows);
   write("timings.csv", StreamTimings::CsvHeader(), m.timings);
   write("failures.csv", "index,command,error", m.failures);
+  if (!m.junction_rows.empty()) {
+    std::string text = JunctionStreamRow::CsvHeader() + "\n";
+    std::vector<JunctionStreamRow> rows;
+    for (const auto& [key, line] : m.junction_rows) {
+      text += line + "\n";
+      rows.push_back(JunctionStreamRow::FromCsv(line));
+    }
+    WriteTextFile(staging / "junction_streams.csv", text);
+    WriteJunctionTables(rows, m.whole->base_policy, staging / "junction_tables.csv");
+  }
   std::vector<StreamRow> all;
   CompareReport report;
   for (const auto& [index, line] : m.rows) {

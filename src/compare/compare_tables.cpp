@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -127,14 +128,69 @@ std::string ToCsv(const TableRow& t) {
                      known(t.throughput_fraction_of_equal_flow_capacity));
 }
 
-void WriteTables(const std::vector<StreamRow>& rows, const std::string& base_policy,
-                 const std::filesystem::path& file, const ScenarioCapacityMap& capacity) {
-  std::string text = TablesCsvHeader() + "\n";
-  for (const TableRow& t : Tabulate(rows, base_policy, capacity)) text += ToCsv(t) + "\n";
+namespace {
+void WriteRenamed(const std::filesystem::path& file, const std::string& text) {
   const std::filesystem::path partial =
       file.parent_path() / fmt::format(".{}.partial", file.filename().string());
   WriteTextFile(partial, text);
   std::filesystem::rename(partial, file);
+}
+}  // namespace
+
+void WriteTables(const std::vector<StreamRow>& rows, const std::string& base_policy,
+                 const std::filesystem::path& file, const ScenarioCapacityMap& capacity) {
+  std::string text = TablesCsvHeader() + "\n";
+  for (const TableRow& t : Tabulate(rows, base_policy, capacity)) text += ToCsv(t) + "\n";
+  WriteRenamed(file, text);
+}
+
+std::vector<JunctionTableRow> TabulateJunctions(const std::vector<JunctionStreamRow>& rows,
+                                                const std::string& base_policy) {
+  // Each junction's figures as a stream's, tabulated as the streams are.
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<StreamRow>> by_junction;
+  for (const JunctionStreamRow& j : rows) {
+    if (!by_junction.count(j.junction)) order.push_back(j.junction);
+    StreamRow& r = by_junction[j.junction].emplace_back();
+    r.index = j.index;
+    r.scenario = j.scenario;
+    r.policy = j.policy;
+    r.rate = j.rate;
+    r.stream = j.stream;
+    r.seed = j.seed;
+    r.objective = j.objective;
+    r.ttc_weighted = j.ttc_weighted;
+    r.throughput = j.throughput;
+    r.counted_robots = j.counted_robots;
+    r.counted_exited = j.counted_exited;
+  }
+  std::vector<JunctionTableRow> out;
+  for (const std::string& junction : order)
+    for (const TableRow& t : Tabulate(by_junction[junction], base_policy))
+      out.push_back({junction, t});
+  std::stable_sort(out.begin(), out.end(),
+                   [](const JunctionTableRow& a, const JunctionTableRow& b) {
+                     return a.table.scenario < b.table.scenario;
+                   });
+  return out;
+}
+
+void WriteJunctionTables(const std::vector<JunctionStreamRow>& rows, const std::string& base_policy,
+                         const std::filesystem::path& file) {
+  std::string text =
+      "scenario,junction,policy,rate,streams,objective_mean,objective_ci95,ttc_weighted_mean,"
+      "ttc_weighted_ci95,throughput_mean,throughput_ci95,paired_streams,E_percent_mean,"
+      "E_percent_ci95,B_percent_mean,B_percent_ci95\n";
+  for (const JunctionTableRow& j : TabulateJunctions(rows, base_policy)) {
+    const TableRow& t = j.table;
+    text +=
+        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", t.scenario, j.junction,
+                    t.policy, t.rate >= 0 ? Exact(t.rate) : std::string(), t.streams,
+                    Exact(t.objective_mean), Exact(t.objective_ci95), Exact(t.ttc_mean),
+                    Exact(t.ttc_ci95), Exact(t.throughput_mean), Exact(t.throughput_ci95), t.paired,
+                    Exact(t.e_mean), Exact(t.e_ci95), Exact(t.b_mean), Exact(t.b_ci95));
+  }
+  WriteRenamed(file, text);
 }
 
 }  // namespace intman

@@ -51,4 +51,17 @@ void WriteTables(const std::vector<StreamRow>& rows, const std::string& base_pol
 std::string TablesCsvHeader();
 std::string ToCsv(const TableRow& row);
 
+// On networks of several junctions: the same figures per junction, over each
+// stream's figures at that junction (E(p), B(p) paired stream by stream at
+// the junction), junctions in their first stream's order.
+struct JunctionTableRow {
+  std::string junction;
+  TableRow table;  // its capacity and failure columns unused
+};
+std::vector<JunctionTableRow> TabulateJunctions(const std::vector<JunctionStreamRow>& rows,
+                                                const std::string& base_policy);
+// junction_tables.csv (written under a temporary name, then renamed).
+void WriteJunctionTables(const std::vector<JunctionStreamRow>& rows, const std::string& base_policy,
+                         const std::filesystem::path& file);
+
 }  // namespace intman

@@ -11,6 +11,7 @@ void TrajectoryRowsObserver::OnStart(const RunStart& start) {
   rows_.has_x_plan = start.world_state;
   rows_.has_pose = start.world_state;
   has_plans_ = start.has_plans;
+  network_ = start.network != nullptr;
   rows_.rows.clear();
 }
 
@@ -26,6 +27,7 @@ void TrajectoryRowsObserver::OnStep(const StepSample& s) {
     row.v = TrajectoryNumberAsRead(o.state.v);
     row.u = TrajectoryNumberAsRead(robot.u);
     row.coordinated = robot.record->phase == Phase::kCoordinated;
+    if (network_) row.junction = o.junction;
     if (rows_.has_x_plan && has_plans_) row.x_plan = TrajectoryNumberAsRead(robot.planned.x);
     if (rows_.has_pose && o.pose) {
       row.pos_x = TrajectoryNumberAsRead(o.pose->x_m);

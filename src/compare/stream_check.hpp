@@ -21,6 +21,7 @@ class TrajectoryRowsObserver final : public RunObserver {
  private:
   intman_check::TrajectoryRows rows_;
   bool has_plans_ = true;  // RunStart::has_plans: x_plan filled
+  bool network_ = false;   // RunStart::network: the junction column
 };
 
 }  // namespace intman

@@ -45,7 +45,11 @@ std::map<std::string, CapacityBound> ScenarioCapacities(const std::vector<std::s
   std::map<std::string, CapacityBound> out;
   for (const std::string& name : scenarios) {
     try {
-      out[name] = ScenarioCapacity(LoadScenario(ResolveScenarioPath(name)), networks);
+      const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(name));
+      // The bound is one junction's (docs/design.md §11.4): a network's
+      // tables leave its columns empty, as the docs say.
+      if (networks.Get(sc, /*several_junctions=*/true)->several_junctions()) continue;
+      out[name] = ScenarioCapacity(sc, networks);
     } catch (const InputError& e) {  // the tables leave its capacity columns empty: said so
       std::cerr << fmt::format(
           "intman: warning: scenario {}: no capacity bound, its capacity columns are empty: {}\n",

@@ -57,8 +57,9 @@ TEST(StreamCheck, NumbersAsReadAreBitForBitWhatTheFileGivesBack) {
   EXPECT_EQ(tested, 200000);
 }
 
-ScenarioConfig Sim2(double rate, uint64_t seed, double duration_s) {
-  ScenarioConfig sc = LoadScenario(ResolveScenarioPath("sim-2"));
+ScenarioConfig Sim2(double rate, uint64_t seed, double duration_s,
+                    const std::string& name = "sim-2") {
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath(name));
   sc.policy = "ttr";
   sc.traffic.mode = TrafficMode::kHomogeneous;
   sc.traffic.rate_per_lane = rate;
@@ -73,12 +74,14 @@ ScenarioConfig Sim2(double rate, uint64_t seed, double duration_s) {
 // the directory both ways.
 intman_check::CheckReport ExpectSameReportBothWays(const std::string& backend,
                                                    const std::string& name,
-                                                   const intman_check::CheckOptions& options) {
+                                                   const intman_check::CheckOptions& options,
+                                                   const std::string& scenario = "sim-2") {
   const auto dir = testing::FreshTempDir(name);
   NetworkCache networks;
   RunConfig choices;
   choices.world = backend;
-  PreparedRun run = PrepareRun(Sim2(0.15, 5, 60.0), choices, TestWorlds(), networks);
+  PreparedRun run = PrepareRun(Sim2(scenario == "sim-2" ? 0.15 : 0.1, 5, 60.0, scenario), choices,
+                               TestWorlds(), networks);
   TrajectoryRowsObserver rows;
   {
     OutputDirectory out((dir / "run").string(), OutputKind::kRun);
@@ -111,6 +114,18 @@ TEST(StreamCheck, SumoRunGivesTheFilesReportViolationsIncluded) {
   const auto report = ExpectSameReportBothWays("sumo", "stream_check_sumo", strict);
   EXPECT_TRUE(report.has_poses);
   EXPECT_GT(report.pose_pairs_tested, 0u);
+  EXPECT_GT(report.count(intman_check::Kind::kDynamics), 100u)
+      << intman_check::FormatReport(report);
+}
+
+// A network's rows carry their junction (docs/design.md §18.4): SUMO on
+// the 3 x 3 grid, every junction and link judged both ways alike.
+TEST(StreamCheck, ANetworksRunGivesTheFilesReportViolationsIncluded) {
+  intman_check::CheckOptions strict;
+  strict.tol = 0.0;
+  strict.max_tracking_error_m = 0.0;
+  const auto report = ExpectSameReportBothWays("sumo", "stream_check_network", strict, "grid3x3");
+  EXPECT_GT(report.hand_overs, 100u);
   EXPECT_GT(report.count(intman_check::Kind::kDynamics), 100u)
       << intman_check::FormatReport(report);
 }

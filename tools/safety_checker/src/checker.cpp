@@ -1645,10 +1645,7 @@ CheckReport Check(const std::filesystem::path& run_dir, const TrajectoryRows* tr
   detail::ReadSummary(run_dir / "summary.json", data);
   detail::ReadRobots(run_dir / "robots.csv", data);
   if (!network) RequireAnInsideForEveryRobot(data, options);
-  if (trajectories && network) {
-    throw InputError(fmt::format("{}: a network's run (junctions.json) is checked from its files",
-                                 run_dir.string()));
-  } else if (trajectories) {
+  if (trajectories) {
     detail::TakeTrajectories(*trajectories, data);
   } else {
     detail::ReadTrajectories(run_dir / "trajectories.csv", data);

@@ -676,6 +676,7 @@ void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data) {
   data.rows.reserve(trajectories.rows.size());
   RowIndexer index(data);
   const std::filesystem::path name = "trajectories.csv (in memory)";
+  const bool network = !data.junction_index.empty();
   unsigned line = 1;  // as in the file: the header is line 1
   for (const TrajectoryRow& in : trajectories.rows) {
     ++line;
@@ -716,6 +717,17 @@ void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data) {
           name.string(), line, poses));
     }
     row.robot = index.Robot(row.robot_id);
+    if (network) {
+      const auto j = data.junction_index.find(in.junction);
+      if (j == data.junction_index.end())
+        throw InputError(fmt::format("{}:{}: column \"junction\": not a junction of "
+                                     "junctions.json (\"{}\")",
+                                     name.string(), line, in.junction));
+      row.junction = j->second;
+    } else if (!in.junction.empty()) {
+      throw InputError(fmt::format("{}:{}: column \"junction\" but no junctions.json",
+                                   name.string(), line));
+    }
     data.rows.push_back(row);
   }
 }

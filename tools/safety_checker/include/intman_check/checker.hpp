@@ -280,6 +280,7 @@ struct TrajectoryRow {
   double pos_x = std::numeric_limits<double>::quiet_NaN();
   double pos_y = std::numeric_limits<double>::quiet_NaN();
   double angle = std::numeric_limits<double>::quiet_NaN();
+  std::string junction;  // on a network (junctions.json): the junction column
 };
 
 // The rows of trajectories.csv, and which optional columns its header has.
