@@ -21,7 +21,7 @@ namespace {
 // CLI11, which takes "" for 0 or for no value at all.
 struct RenderOptions {
   std::string run_dir, out;
-  std::optional<std::string> size, frames_dir, codec, fps, speed, from_s, to_s, still;
+  std::optional<std::string> size, frames_dir, codec, fps, speed, from_s, to_s, still, junction;
   bool space_time = false, overwrite = false, quiet = false;
   std::vector<std::string> video_only_given;  // video-only options given, for --space-time
 };
@@ -103,6 +103,7 @@ int RenderStillFrame(const RenderOptions& o) {
 // Every option checked before the run directory is read and before anything
 // is written.
 int Render(const RenderOptions& o, const volatile std::sig_atomic_t* interrupted) {
+  if (o.junction && !o.space_time) throw InputError("--junction: only with --space-time");
   if (o.still) return RenderStillFrame(o);
   if (o.space_time) {
     if (!o.video_only_given.empty())
@@ -110,7 +111,9 @@ int Render(const RenderOptions& o, const volatile std::sig_atomic_t* interrupted
           fmt::format("{}: only for a video, not with --space-time", o.video_only_given.front()));
     const cv::Size size = o.size ? ParseSize(*o.size) : cv::Size(1600, 900);
     CheckSpaceTimeOptions(Name("-o", o.out), size, o.overwrite);
-    RenderSpaceTime(LoadRunScene(o.run_dir), o.out, size, o.overwrite);
+    const RunScene scene = LoadRunScene(o.run_dir);
+    RenderSpaceTime(o.junction ? JunctionScene(scene, *o.junction) : scene, o.out, size,
+                    o.overwrite);
     std::cout << fmt::format("space-time picture of {} -> {}\n", o.run_dir, o.out);
     return 0;
   }
@@ -149,6 +152,9 @@ RenderCommand AddRenderCommand(CLI::App& app, const volatile std::sig_atomic_t* 
       ->required();
   render->add_flag("--space-time", o->space_time,
                    "Write the space-time picture: one panel per lane, position against time");
+  render->add_option("--junction", o->junction,
+                     "With --space-time: the junction of a network run to draw (its lane paths' "
+                     "panels; junctions.json names them)");
   render->add_option("--still", o->still,
                      "Write one frame, the video's at this time [s] (within the run), as a PNG");
   render->add_option(

@@ -328,12 +328,12 @@ void TraceTrajectories(const RunScene& scene, const SpaceTimeLayout& layout, Ban
   while (reader.Next(step)) {
     inside_lanes.clear();
     for (const TrajectoryRow& row : step.robots) {
-      const auto lane_it = scene.lanes.find(row.lane);
+      const std::optional<int> lane_id = SceneLaneOf(scene, row.junction, row.lane);
       const auto robot_it = scene.robots.find(row.robot);
-      if (lane_it == scene.lanes.end() || robot_it == scene.robots.end()) continue;
-      const SceneLane& lane = lane_it->second;
-      if (InsideIntersection(lane, robot_it->second, row.x)) inside_lanes.push_back(row.lane);
-      const SpaceTimeLayout::Panel& p = layout.panel(row.lane);
+      if (!lane_id || robot_it == scene.robots.end()) continue;
+      const SceneLane& lane = scene.lanes.at(*lane_id);
+      if (InsideIntersection(lane, robot_it->second, row.x)) inside_lanes.push_back(*lane_id);
+      const SpaceTimeLayout::Panel& p = layout.panel(*lane_id);
       const auto it = last.find(row.robot);
       if (it != last.end()) {
         const cv::Point2d a = layout.Px(p, it->second.first, it->second.second),
@@ -398,8 +398,9 @@ void DrawPanelAxes(const SpaceTimeLayout& layout, int id, cv::Mat& img) {
 
 void DrawSpaceTimeTitle(const RunScene& scene, cv::Mat& img) {
   cv::putText(img,
-              fmt::format("{} / {} / {}: front position x of each robot against time",
-                          scene.scenario, scene.policy, scene.backend),
+              fmt::format("{} / {} / {}{}: front position x of each robot against time",
+                          scene.scenario, scene.policy, scene.backend,
+                          scene.focus.empty() ? "" : ", junction " + scene.focus),
               cv::Point(10, 20), cv::FONT_HERSHEY_SIMPLEX, 0.55, kInk, 1, cv::LINE_AA);
   cv::putText(
       img,
@@ -424,6 +425,13 @@ void WritePicture(const cv::Mat& img, const fs::path& out) {
 
 void RenderSpaceTime(const RunScene& scene, const fs::path& out, cv::Size size, bool overwrite) {
   CheckSpaceTimeOptions(out, size, overwrite);
+  if (scene.junctions.size() > 1) {
+    std::string names;
+    for (const SceneJunction& j : scene.junctions) names += (names.empty() ? "" : ", ") + j.id;
+    throw InputError(fmt::format(
+        "--space-time: the run is on a network of {} junctions: name one with --junction ({})",
+        scene.junctions.size(), names));
+  }
   const SpaceTimeLayout layout(scene, size);
   cv::Mat img(size, CV_8UC3, cv::Scalar(255, 255, 255));
   BandOccupancy bands(layout);

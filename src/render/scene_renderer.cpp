@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -113,9 +114,10 @@ void SceneRenderer::DrawBackground() {
     const cv::Point2d q = view_.ToPixel(p);
     return cv::Point(cvRound(q.x), cvRound(q.y));
   };
-  if (scene_.net.junction_shape.size() >= 3) {
+  for (const SceneJunction& j : scene_.junctions) {
+    if (j.shape.size() < 3) continue;
     std::vector<cv::Point> poly;
-    for (const Point2& p : scene_.net.junction_shape) poly.push_back(to(p));
+    for (const Point2& p : j.shape) poly.push_back(to(p));
     cv::fillPoly(img, std::vector<std::vector<cv::Point>>{poly}, kJunction, cv::LINE_AA);
   }
   // Lanes as bands of their width, then their centre lines.
@@ -158,6 +160,15 @@ void SceneRenderer::DrawBackground() {
     const double len_px = std::max(1.0, cv::norm(head - tail));
     cv::arrowedLine(img, tail, head, kMarking, 1, cv::LINE_AA, 0, std::min(0.5, 7.0 / len_px));
   }
+  // A network's junctions by name, beside their polygon's top right corner.
+  if (scene_.junctions.size() > 1)
+    for (const SceneJunction& j : scene_.junctions) {
+      if (j.shape.empty()) continue;
+      Point2 corner = j.shape.front();
+      for (const Point2& p : j.shape) corner = {std::max(corner.x, p.x), std::max(corner.y, p.y)};
+      cv::putText(img, j.id, to(corner) + cv::Point(3, -3), cv::FONT_HERSHEY_SIMPLEX, 0.45, kText,
+                  1, cv::LINE_AA);
+    }
   // Scale bar: the largest of 0.5, 1, 2, 5, 10 m under a sixth of the width.
   double bar = 0.5;
   for (const double b : {1.0, 2.0, 5.0, 10.0, 20.0, 50.0})
@@ -280,13 +291,14 @@ std::vector<DrawnRobot> SceneRenderer::Robots(const TrajectoryStep& step) const 
   std::vector<DrawnRobot> out;
   out.reserve(step.robots.size());
   for (const TrajectoryRow& row : step.robots) {
-    const auto lane_it = scene_.lanes.find(row.lane);
+    const std::optional<int> lane_id = SceneLaneOf(scene_, row.junction, row.lane);
     const auto robot_it = scene_.robots.find(row.robot);
-    if (lane_it == scene_.lanes.end() || robot_it == scene_.robots.end()) continue;
-    const SceneLane& lane = lane_it->second;
+    if (!lane_id || robot_it == scene_.robots.end()) continue;
+    const SceneLane& lane = scene_.lanes.at(*lane_id);
     const SceneRobot& robot = robot_it->second;
     DrawnRobot d;
     d.id = row.robot;
+    d.lane = *lane_id;
     d.pose =
         row.pose ? *row.pose : lane.shape.PoseAt(row.x - lane.zone_entry_offset_m, robot.length_m);
     const bool inside = InsideIntersection(lane, robot, row.x);
@@ -308,9 +320,9 @@ int SceneRenderer::ExitedBy(double t) const {
 void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) const {
   background_.copyTo(frame);
   const std::vector<DrawnRobot> robots = Robots(step);
-  // The crossing order: coordinated robots that have not entered yet, by
-  // their planned entry.
-  std::vector<std::pair<double, int>> order;
+  // The crossing order of each junction: its coordinated robots that have
+  // not entered yet, by their planned entry.
+  std::map<std::string, std::vector<std::pair<double, int>>> order;
   int n_provisional = 0, n_coordinated = 0;
   for (const DrawnRobot& d : robots) {
     if (d.phase == DrawnPhase::kProvisional) {
@@ -318,13 +330,16 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
       continue;
     }
     ++n_coordinated;
-    const SceneRobot& r = scene_.robots.at(d.id);
-    if (r.t_enter && *r.t_enter > t) order.emplace_back(*r.t_enter, d.id);
+    const auto t_enter = EnterTimeOn(scene_.robots.at(d.id), d.lane);
+    if (t_enter && *t_enter > t)
+      order[scene_.lanes.at(d.lane).junction].emplace_back(*t_enter, d.id);
   }
-  std::sort(order.begin(), order.end());
-  auto rank_of = [&](int id) -> int {
-    for (size_t i = 0; i < order.size(); ++i)
-      if (order[i].second == id) return static_cast<int>(i) + 1;
+  for (auto& [junction, o] : order) std::sort(o.begin(), o.end());
+  auto rank_of = [&](const DrawnRobot& d) -> int {
+    const auto it = order.find(scene_.lanes.at(d.lane).junction);
+    if (it == order.end()) return 0;
+    for (size_t i = 0; i < it->second.size(); ++i)
+      if (it->second[i].second == d.id) return static_cast<int>(i) + 1;
     return 0;
   };
   auto to = [&](Point2 p) { return view_.ToPixel(p); };
@@ -362,7 +377,7 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     const cv::Point2d centre = view_.ToPixel(d.centre);
     if (FarOff(centre)) continue;
     const cv::Point c(cvRound(centre.x), cvRound(centre.y));
-    const int rank = rank_of(d.id);
+    const int rank = rank_of(d);
     const std::string priority = fmt::format("p{:g}", r.priority);
     const std::string rank_text = rank > 0 ? fmt::format("#{}", rank) : std::string();
     int baseline = 0;  // at scale 1: the text sizes scale linearly

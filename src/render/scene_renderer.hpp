@@ -4,6 +4,8 @@
 // a scale bar) with each robot as an oriented rectangle at its pose, coloured
 // by phase and labelled with its priority and its rank in the crossing order,
 // under a heads-up line (time, policy, |V_p|, |V_s|, exited, next coordination).
+// A network run shows every junction, each named, and each junction's own
+// crossing order.
 // A run's faults (faults.csv, docs/design.md §17.3) are drawn while they are
 // in effect: a stalled or lagging robot in a colour of its own, labelled
 // STALL or LAG; a closed stretch of a lane as a translucent red band, and as
@@ -41,6 +43,7 @@ class SceneView {
 // A robot as drawn: where, how it is posed, its phase.
 struct DrawnRobot {
   int id = 0;
+  int lane = 0;  // scene lane id
   PlanePose pose;
   DrawnPhase phase = DrawnPhase::kProvisional;
   Point2 centre;  // of its rectangle [m]

@@ -8,7 +8,7 @@
 namespace intman {
 namespace {
 
-constexpr unsigned kColumns = 9;
+constexpr unsigned kColumns = 10;
 
 }  // namespace
 
@@ -16,6 +16,7 @@ struct TrajectoryReader::Impl {
   std::filesystem::path file;
   render_csv::Reader<kColumns> in;
   bool has_pose = false;
+  bool has_junction = false;   // a network's rows
   bool pending_valid = false;  // a row of the next step, read ahead
   double pending_t = 0.0;
   TrajectoryRow pending;
@@ -32,7 +33,7 @@ struct TrajectoryReader::Impl {
   // Reads one row into `pending`; false at the end of the file.
   bool ReadRow() {
     char* f[kColumns] = {};
-    if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8])) return false;
+    if (!in.read_row(f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9])) return false;
     pending_t = Number("t", f[0]);
     pending.robot = Integer("robot", f[1]);
     pending.lane = Integer("lane", f[2]);
@@ -50,6 +51,11 @@ struct TrajectoryReader::Impl {
     pending.pose.reset();
     if (has_pose && f[6] && *f[6] != '\0')
       pending.pose = PlanePose{Number("pos_x", f[6]), Number("pos_y", f[7]), Number("angle", f[8])};
+    if (has_junction) {
+      if (f[9] == nullptr || *f[9] == '\0')
+        throw InputError(fmt::format("{}:{}: junction: empty", file.string(), in.get_file_line()));
+      if (pending.junction != f[9]) pending.junction = f[9];
+    }
     return true;
   }
 };
@@ -61,12 +67,13 @@ TrajectoryReader::TrajectoryReader(const std::filesystem::path& file) {
   try {
     impl_ = std::make_unique<Impl>(file);
     impl_->in.read_header(io::ignore_extra_column | io::ignore_missing_column, "t", "robot", "lane",
-                          "x", "v", "phase", "pos_x", "pos_y", "angle");
+                          "x", "v", "phase", "pos_x", "pos_y", "angle", "junction");
     for (const char* c : {"t", "robot", "lane", "x", "v", "phase"})
       if (!impl_->in.has_column(c))
         throw InputError(fmt::format("{}: missing column \"{}\" in the header", file.string(), c));
     impl_->has_pose = impl_->in.has_column("pos_x") && impl_->in.has_column("pos_y") &&
                       impl_->in.has_column("angle");
+    impl_->has_junction = impl_->in.has_column("junction");
     impl_->pending_valid = impl_->ReadRow();
   } catch (const io::error::base& e) {
     throw render_csv::CsvError(file, e);

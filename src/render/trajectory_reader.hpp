@@ -18,6 +18,7 @@ struct TrajectoryRow {
   double x = 0.0, v = 0.0;  // lane coordinate of the front [m], speed [m/s]
   TrajectoryPhase phase = TrajectoryPhase::kProvisional;
   std::optional<PlanePose> pose;  // the world's own (SUMO runs: pos_x, pos_y, angle)
+  std::string junction;           // on a network: whose region (lane and x are its); else ""
 };
 
 struct TrajectoryStep {

@@ -31,12 +31,13 @@ using testing::IntmanExe;
 using testing::RunCommand;
 using testing::Slurp;
 
-fs::path WriteRun(const fs::path& dir, const std::string& backend, int duration_s) {
+fs::path WriteRun(const fs::path& dir, const std::string& backend, int duration_s,
+                  const std::string& scenario = "sim-2") {
   const fs::path run = dir / ("run_" + backend);
   const auto r = RunCommand(fmt::format(
-      "{} run --quiet --backend {} --scenario sim-2 --policy ttr --rate 0.1 --seed 3 --duration "
+      "{} run --quiet --backend {} --scenario {} --policy ttr --rate 0.1 --seed 3 --duration "
       "{} --warmup 10 --out {}",
-      IntmanExe(), backend, duration_s, run.string()));
+      IntmanExe(), backend, scenario, duration_s, run.string()));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   return run;
 }
@@ -53,7 +54,7 @@ int ProbeFrames(const fs::path& video) {
 // The phase a row shows, from the row and geometry.json's lane alone.
 DrawnPhase ExpectedPhase(const RunScene& scene, const TrajectoryRow& row) {
   if (row.phase == TrajectoryPhase::kProvisional) return DrawnPhase::kProvisional;
-  const SceneLane& lane = scene.lanes.at(row.lane);
+  const SceneLane& lane = scene.lanes.at(SceneLaneOf(scene, row.junction, row.lane).value());
   const double length = scene.robots.at(row.robot).length_m;
   return row.x > 0 && row.x - length < lane.intersection_length_m ? DrawnPhase::kInside
                                                                   : DrawnPhase::kCoordinated;
@@ -92,7 +93,7 @@ void CheckRobotPixels(const RunScene& scene, const fs::path& video, const fs::pa
     const cv::Mat png = cv::imread((frames / fmt::format("frame_{:06d}.png", i)).string());
     ASSERT_FALSE(png.empty());
     for (const TrajectoryRow& row : s.robots) {
-      const SceneLane& lane = scene.lanes.at(row.lane);
+      const SceneLane& lane = scene.lanes.at(SceneLaneOf(scene, row.junction, row.lane).value());
       const SceneRobot& robot = scene.robots.at(row.robot);
       const PlanePose pose =
           row.pose ? *row.pose
@@ -186,6 +187,49 @@ int CountColour(const cv::Mat& img, cv::Scalar c) {
   for (int y = 0; y < img.rows; ++y)
     for (int x = 0; x < img.cols; ++x) n += ColourDistance(img.at<cv::Vec3b>(y, x), c) == 0.0;
   return n;
+}
+
+// A run on the 3 x 3 grid (docs/design.md §18.4): one scene of every
+// junction, each robot drawn on its current junction's lane in its phase
+// colour, in both worlds; the space-time picture of one junction, which a
+// network's run must name.
+TEST(Render, ANetworkRunShowsEveryJunctionAndEachRobotOnItsLeg) {
+  for (const std::string backend : {"kinematic", "sumo"}) {
+    const fs::path dir = FreshTempDir("render_network_" + backend);
+    const RunScene scene = LoadRunScene(WriteRun(dir, backend, 60, "grid3x3"));
+    EXPECT_EQ(scene.junctions.size(), 9u);
+    EXPECT_EQ(scene.lanes.size(), 72u);  // 8 lane paths at each of 9 junctions
+    VideoOptions o;
+    o.from_s = 30.0;
+    o.to_s = 60.0;
+    o.frames_dir = dir / "frames";
+    const VideoReport r = RenderVideo(scene, dir / "run.mp4", o);
+    EXPECT_EQ(ProbeFrames(dir / "run.mp4"), r.frames);
+    int checked = 0;
+    CheckRobotPixels(scene, dir / "run.mp4", o.frames_dir, 30.0, r.frames, &checked);
+    EXPECT_GT(checked, 200) << backend;
+  }
+  const fs::path dir = FreshTempDir("render_network_space_time");
+  const fs::path run = WriteRun(dir, "kinematic", 60, "grid3x3");
+  const auto whole = RunCommand(IntmanExe() + " render " + run.string() + " --space-time -o " +
+                                (dir / "all.png").string() + " 2>&1");
+  EXPECT_EQ(whole.exit_code, 2) << whole.output;
+  EXPECT_NE(whole.output.find("--junction (A0, A1"), std::string::npos) << whole.output;
+  EXPECT_FALSE(fs::exists(dir / "all.png"));
+  const auto unknown =
+      RunCommand(IntmanExe() + " render " + run.string() + " --space-time --junction Z9 -o " +
+                 (dir / "z.png").string() + " 2>&1");
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
+  EXPECT_FALSE(fs::exists(dir / "z.png"));
+  const RunScene b1 = JunctionScene(LoadRunScene(run), "B1");
+  EXPECT_EQ(b1.lanes.size(), 8u);
+  RenderSpaceTime(b1, dir / "b1.png", {1600, 900}, false);
+  const cv::Mat img = cv::imread((dir / "b1.png").string());
+  ASSERT_EQ(img.cols, 1600);
+  const cv::Scalar own(80, 80, 230), other(185, 185, 185), breach(200, 0, 200);
+  EXPECT_GT(CountColour(img, own), 500);
+  EXPECT_GT(CountColour(img, other), 500);
+  EXPECT_EQ(CountColour(img, breach), 0);
 }
 
 TEST(Render, TheSpaceTimePictureShowsOccupancyAndABreachOfFour) {
