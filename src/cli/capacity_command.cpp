@@ -133,7 +133,8 @@ CapacityCommand AddCapacityCommand(CLI::App& app) {
       "Upper bound on the throughput a scenario's junction can carry with its robots: conflict "
       "zones exclusive, platoons at the smallest headway (6) allows (docs/design.md §11.4)");
   c->add_option("--scenario", o->scenario,
-                "Scenario: preset name (default, sim-1 ... sim-9, lab, long-approach), TOML file "
+                "Scenario: preset name (default, sim-1 ... sim-9, lab, long-approach, grid3x3, "
+                "grid3x3-heterogeneous, grid3x3-hotspot), TOML file "
                 "or scenario directory")
       ->capture_default_str();
   c->add_option("--set", o->sets,

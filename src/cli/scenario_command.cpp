@@ -419,7 +419,8 @@ ScenarioCommand AddScenarioCommand(CLI::App& app, const volatile std::sig_atomic
       "manifest.csv / manifest.json");
   generate
       ->add_option("--scenario", o->scenario,
-                   "Base scenario: preset name (default, sim-1 ... sim-9, lab, long-approach), "
+                   "Base scenario: preset name (default, sim-1 ... sim-9, lab, long-approach, "
+                   "grid3x3, grid3x3-heterogeneous, grid3x3-hotspot), "
                    "TOML file or scenario "
                    "directory")
       ->capture_default_str();

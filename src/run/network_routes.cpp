@@ -26,6 +26,48 @@ LaneGeometry& LaneOf(std::vector<LaneGeometry>& lanes, int id) {
                        [&](const LaneGeometry& l) { return l.id == id; });
 }
 
+// The scenario as junction `j` draws its traffic: traffic.entry_rates's
+// rate on each entry lane of a named edge (heterogeneous traffic with that
+// lane's rate, the others' as the mode gives them).
+ScenarioConfig JunctionTraffic(const ScenarioConfig& config, const SumoIntersection& j,
+                               const std::set<PathKey>& entries) {
+  ScenarioConfig out = config;
+  TrafficConfig& t = out.traffic;
+  bool changed = false;
+  std::map<int, double> rates;
+  for (const LaneGeometry& lane : j.geometry.lanes()) {
+    if (!entries.count({j.junction_id, lane.id})) continue;
+    const auto named = t.entry_rates.find(EdgeOfSumoLane(lane.incoming_lane));
+    if (named == t.entry_rates.end()) continue;
+    rates[lane.id] = named->second;
+    changed = true;
+  }
+  if (!changed) return out;
+  // Lanes heterogeneous traffic does not list take rate_per_lane, as
+  // homogeneous traffic gives every lane.
+  if (t.mode == TrafficMode::kHomogeneous) t.lane_rates.clear();
+  for (const auto& [lane, rate] : rates) t.lane_rates[lane] = rate;
+  t.mode = TrafficMode::kHeterogeneous;
+  return out;
+}
+
+// Each edge traffic.entry_rates names is one where robots enter: else
+// InputError naming the scenario file, the edge and the entry edges.
+void CheckEntryRates(const ScenarioConfig& config, const Network& chained,
+                     const std::vector<RouteLeg>& entries) {
+  std::set<std::string> edges;
+  for (const RouteLeg& e : entries) edges.insert(EdgeOfSumoLane(chained.PathOf(e).incoming_lane));
+  for (const auto& [edge, rate] : config.traffic.entry_rates)
+    if (!edges.count(edge)) {
+      std::string known;
+      for (const std::string& e : edges) known += (known.empty() ? "" : ", ") + e;
+      ThrowInputError(config.source_path.empty() ? std::string("scenario") : config.source_path,
+                      fmt::format("traffic.entry_rates: edge '{}' is not one where robots enter "
+                                  "{} (those are {})",
+                                  edge, chained.net_file, known));
+    }
+}
+
 }  // namespace
 
 std::vector<RouteLeg> EntryPaths(const Network& network, const std::vector<ChainedLink>& links) {
@@ -95,6 +137,7 @@ std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Ne
     for (const RouteLeg& e : entries) s.emplace(e.junction, e.lane);
     return s;
   }();
+  CheckEntryRates(config, chained, entries);
   struct Drawn {
     TentativeRobot robot;
     size_t junction;
@@ -103,12 +146,13 @@ std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Ne
   double expected = 0.0;
   for (size_t j = 0; j < chained.junctions.size(); ++j) {
     const SumoIntersection& junction = chained.junctions[j];
+    const ScenarioConfig traffic = JunctionTraffic(config, junction, entry_set);
     const uint64_t junction_seed =
         SubStream(seed, static_cast<int>(j), StreamPurpose::kJunctionSeed)();
     for (const LaneGeometry& lane : junction.geometry.lanes())
       if (entry_set.count({junction.junction_id, lane.id}))
         for (const RateSegment& s :
-             LaneRateSchedule(config.traffic, lane.id, config.timing.duration_s, junction_seed))
+             LaneRateSchedule(traffic.traffic, lane.id, config.timing.duration_s, junction_seed))
           expected += s.rate * (s.t1 - s.t0);
     if (expected > limits::kMaxExpectedRobots)
       ThrowInputError(config.source_path.empty() ? std::string("scenario") : config.source_path,
@@ -118,7 +162,7 @@ std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Ne
                                   config.timing.duration_s, entries.size(), chained.net_file,
                                   limits::kMaxExpectedRobots));
     for (TentativeRobot& r :
-         GenerateStream(config, junction.geometry, junction_seed, junction.junction_id)) {
+         GenerateStream(traffic, junction.geometry, junction_seed, junction.junction_id)) {
       if (!entry_set.count({junction.junction_id, r.params.lane})) continue;
       r.route = OnwardRoute(r.route.front(), links);
       // The lowest bound along the route; the initial speed stays uniform on [0, bound].

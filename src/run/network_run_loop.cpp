@@ -228,6 +228,8 @@ void NetworkRunLoop::Monitor(double t) {
 constexpr double kStanding_mps = 1e-6;
 
 void NetworkRunLoop::NoteWaits(double t) {
+  if (in_network_.size() > max_in_network_)
+    max_in_network_ = in_network_.size(), max_in_network_s_ = t;
   for (const RobotReport& o : in_network_) {
     if (o.state.v > kStanding_mps) {
       standing_since_.erase(o.id);
@@ -239,7 +241,8 @@ void NetworkRunLoop::NoteWaits(double t) {
   }
 }
 
-// Liveness over the network: who is still in it at the end, the longest a
+// Liveness over the network: who is still in it at the end (and the most at
+// once, with the first step it was reached), the longest a
 // robot stood in it, the longest one waited at an entry for (6) to let it in
 // (t_arrival − t_tentative), and a gridlock: robots left at the end, none of
 // which moved during the last kGridlock_s of the run.
@@ -255,6 +258,8 @@ nlohmann::json NetworkRunLoop::Liveness() const {
           r.t_arrival - r.t_tentative > longest_entry_wait_s)
         longest_entry_wait_s = r.t_arrival - r.t_tentative, longest_entry_wait_robot = id;
   return {{"robots_in_network_at_end", in_network_.size()},
+          {"max_robots_in_network", max_in_network_},
+          {"max_robots_in_network_t_s", max_in_network_s_},
           {"robots_waiting_to_enter_at_end", frame_.queues.size()},
           {"longest_entry_wait_s", longest_entry_wait_s},
           {"longest_entry_wait_robot", longest_entry_wait_robot},

@@ -209,10 +209,16 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
   run.strategy = MakeStrategy(sc, entry);
   run.network = networks.Get(sc, /*several_junctions=*/true);
   run.world->Check(run);
-  if (run.network->several_junctions())
+  if (run.network->several_junctions()) {
     CheckNetworkRun(run);
-  else
+  } else {
     CheckApproaches(sc, run.geometry());
+    if (!sc.traffic.entry_rates.empty())
+      throw InputError(fmt::format(
+          "{}: traffic.entry_rates: for a network of several junctions ({} has one: give its "
+          "lanes' rates in traffic.lane_rates)",
+          sc.source_path.empty() ? "scenario" : sc.source_path, run.network->net_file));
+  }
   // The robots: the scenario's route file (a generated scenario directory, or
   // one's own SUMO routes) or its traffic drawn with its seed.
   const std::string rates_option = c.RatesOption();

@@ -157,6 +157,11 @@ void CheckTraffic(Checker& k, const TrafficConfig& t) {
     k.Rate(fmt::format("traffic.rates[{}]", i), t.rates[i]);
   k.LaneMap("traffic.lane_rates", t.lane_rates, /*strictly_positive=*/false,
             limits::kMaxRatePerLane, "robots/lane/s");
+  for (const auto& [edge, rate] : t.entry_rates) k.Rate("traffic.entry_rates." + edge, rate);
+  if (!t.entry_rates.empty() && t.mode != TrafficMode::kHomogeneous &&
+      t.mode != TrafficMode::kHeterogeneous)
+    k.Fail("traffic.entry_rates",
+           "only with traffic.mode = \"homogeneous\" or \"heterogeneous\" (constant rates)");
   k.Rate("traffic.burst.high_rate", t.burst.high_rate);
   k.Rate("traffic.burst.low_rate", t.burst.low_rate);
   k.Duration("traffic.burst.period_s", t.burst.period_s, /*positive=*/true);
@@ -414,6 +419,24 @@ class Reader {
       out[lane] = AsDouble(v, sub);
     }
   }
+  // A table { EDGE = number, ... } of SUMO edge ids.
+  void EdgeMap(const toml::table& t, const std::string& prefix, std::string_view key,
+               std::map<std::string, double>& out) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return;
+    const std::string field = prefix + std::string(key);
+    if (!n->is_table())
+      Fail(n->source(), fmt::format("{}: expected a table {{ EDGE = number, ... }}, got {}", field,
+                                    TypeName(*n)));
+    out.clear();
+    for (auto&& [k, v] : *n->as_table()) {
+      const std::string edge(k.str());
+      if (edge.empty()) Fail(k.source(), fmt::format("{}: an empty edge id", field));
+      const std::string sub = fmt::format("{}.{}", field, edge);
+      lines_[sub] = v.source().begin.line;
+      out[edge] = AsDouble(v, sub);
+    }
+  }
   // A sub-table, or nullptr if absent; throws if the key holds something else.
   const toml::table* Table(const toml::table& t, const std::string& prefix, std::string_view key) {
     const toml::node* n = Find(t, prefix, key);
@@ -496,7 +519,8 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
 
   if (const toml::table* t = rd.Table(doc, "", "traffic")) {
     const std::string p = "traffic.";
-    rd.CheckKeys(*t, p, {"mode", "rate_per_lane", "rates", "lane_rates", "burst", "random"});
+    rd.CheckKeys(
+        *t, p, {"mode", "rate_per_lane", "rates", "lane_rates", "entry_rates", "burst", "random"});
     if (const toml::node* n = rd.Find(*t, p, "mode")) {
       rd.String(*t, p, "mode", text);
       auto mode = TryParseTrafficMode(text);
@@ -509,6 +533,7 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
     rd.Double(*t, p, "rate_per_lane", c.traffic.rate_per_lane);
     rd.DoubleArray(*t, p, "rates", c.traffic.rates);
     rd.LaneMap(*t, p, "lane_rates", c.traffic.lane_rates);
+    rd.EdgeMap(*t, p, "entry_rates", c.traffic.entry_rates);
     if (const toml::table* b = rd.Table(*t, p, "burst")) {
       const std::string q = "traffic.burst.";
       rd.CheckKeys(*b, q, {"high_rate", "low_rate", "period_s", "high_duration_s"});
@@ -754,6 +779,7 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
   if (!c.faults.faults.empty()) j["faults"] = FaultsToJson(c.faults);
   if (c.faults.seed) j["fault_seed"] = *c.faults.seed;
   if (c.fault_tolerant) j["fault_tolerant"] = true;
+  if (!t.entry_rates.empty()) j["traffic"]["entry_rates"] = t.entry_rates;
   return j;
 }
 
@@ -788,6 +814,12 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
   num("rate_per_lane", t.rate_per_lane);
   line("rates", TomlArray(t.rates));
   line("lane_rates", TomlLaneMap(t.lane_rates));
+  if (!t.entry_rates.empty()) {
+    std::string m = "{ ";
+    for (const auto& [edge, rate] : t.entry_rates)
+      m += fmt::format("{}{} = {}", m.size() > 2 ? ", " : "", TomlString(edge), TomlNumber(rate));
+    line("entry_rates", m + " }");
+  }
   out += "\n[traffic.burst]\n";
   num("high_rate", t.burst.high_rate);
   num("low_rate", t.burst.low_rate);

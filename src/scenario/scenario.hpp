@@ -75,6 +75,10 @@ struct TrafficConfig {
                                       {5, 0.19}, {6, 0.09}, {7, 0.05}, {8, 0.16}};
   BurstConfig burst;
   RandomRateConfig random;
+  // On a network of several junctions: SUMO edge id -> rate on each lane of
+  // that edge where robots enter the network, in place of what the mode gives
+  // it [robots/lane/s] (a hot-spot aisle; homogeneous or heterogeneous mode).
+  std::map<std::string, double> entry_rates;
 
   bool operator==(const TrafficConfig&) const = default;
 };

@@ -29,6 +29,7 @@
 #include "run_helpers.hpp"
 #include "test_worlds.hpp"
 #include "util/data_paths.hpp"
+#include "util/input_error.hpp"
 #include "util/output_directory.hpp"
 
 namespace intman {
@@ -217,6 +218,47 @@ TEST(NetworkRun, TheStreamEntersAtTheBoundaryOnRoutesAlongTheLinks) {
     EXPECT_EQ(a[i].params.lane, a[i].route.front().lane);
   }
   EXPECT_NE(a.front().t_tentative, other.front().t_tentative);
+}
+
+// A hot-spot aisle (scenarios/grid3x3-hotspot.toml): traffic.entry_rates
+// gives the lanes of the named entry edges their own rate; the other entries
+// keep the scenario's. An edge where no robot enters is refused in one line,
+// and so is the key on one junction.
+TEST(NetworkRun, EntryRatesMakeAHotSpotAisle) {
+  NetworkCache networks;
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath("grid3x3-hotspot"));
+  sc.timing.duration_s = 2000.0;
+  sc.Validate();
+  const auto network = networks.Get(sc, true);
+  const std::vector<TentativeRobot> stream = NetworkStream(sc, network->network, network->links, 4);
+  std::map<std::string, int> by_edge;
+  for (const TentativeRobot& r : stream)
+    ++by_edge[EdgeOfSumoLane(network->network.PathOf(r.route.front()).incoming_lane)];
+  EXPECT_EQ(by_edge.size(), 12u);  // every boundary road
+  for (const auto& [edge, n] : by_edge) {
+    const double expected = (edge == "left1A1" || edge == "right1C1" ? 0.15 : 0.05) * 2 * 2000.0;
+    EXPECT_NEAR(n, expected, 4 * std::sqrt(expected)) << edge;
+  }
+  sc.traffic.entry_rates["A1B1"] = 0.1;  // a link: no robot enters there
+  try {
+    NetworkStream(sc, network->network, network->links, 4);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("edge 'A1B1' is not one where robots enter"),
+              std::string::npos)
+        << e.what();
+  }
+  const auto dir = FreshTempDir("network_run_entry_rates");
+  std::ofstream(dir / "one.toml") << "name = \"one\"\nnetwork = \"@warehouse\"\n[traffic]\n"
+                                     "entry_rates = { x = 0.1 }\n";
+  const auto one =
+      RunCommand(IntmanExe() + " run --quiet --backend kinematic --scenario " +
+                 (dir / "one.toml").string() + " --out " + (dir / "out").string() + " 2>&1");
+  EXPECT_EQ(one.exit_code, 2) << one.output;
+  EXPECT_NE(one.output.find("traffic.entry_rates: for a network of several junctions"),
+            std::string::npos)
+      << one.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 // A network drawn by hand, not a grid: a four-way junction and two

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -98,7 +99,8 @@ TEST(Scenario, EveryPresetLoadsAndValidates) {
       ++count;
       continue;
     }
-    if (c.name == "grid3x3") {  // docs/design.md §18.4: the shipped grid of the paper's junction
+    // docs/design.md §18.4: the shipped grid of the paper's junction, and its variants.
+    if (c.name.rfind("grid3x3", 0) == 0) {
       EXPECT_EQ(c.network, "@grid3x3");
       ++count;
       continue;
@@ -284,6 +286,28 @@ TEST(Scenario, TomlAndJsonEchoRoundTrip) {
   EXPECT_EQ(j.at("timing").at("horizon_s"), 30.0);
   EXPECT_EQ(j.at("robots").at("lane_vmax_mps").at("2"), 1.0);
   EXPECT_EQ(j.at("traffic").at("burst").at("period_s"), 30.0);
+}
+
+// A network's entry rates (scenarios/grid3x3-hotspot.toml) echo too, edge
+// ids with characters TOML quotes; burst traffic refuses them.
+TEST(Scenario, EntryRatesRoundTripAndNeedConstantRates) {
+  ScenarioConfig c = LoadScenario((ScenarioDir() / "grid3x3-hotspot.toml").string());
+  EXPECT_EQ(c.traffic.entry_rates,
+            (std::map<std::string, double>{{"left1A1", 0.15}, {"right1C1", 0.15}}));
+  c.traffic.entry_rates["-edge.#1 \"q\""] = 0.07;
+  const std::string text = ScenarioToToml(c);
+  const ScenarioConfig back = LoadScenario(WriteScenario("entry", text));
+  EXPECT_EQ(back, c) << text;
+  EXPECT_EQ(ScenarioToJson(c).at("traffic").at("entry_rates").at("left1A1"), 0.15);
+  EXPECT_FALSE(ScenarioToJson(ScenarioConfig{}).at("traffic").contains("entry_rates"));
+  c.traffic.mode = TrafficMode::kBurst;
+  try {
+    c.Validate();
+    ADD_FAILURE() << "burst traffic took entry rates";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("traffic.entry_rates: only with"), std::string::npos)
+        << e.what();
+  }
 }
 
 // --- errors: one line naming the file, the field and the problem -----------
