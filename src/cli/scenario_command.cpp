@@ -1,5 +1,7 @@
 #include "cli/scenario_command.hpp"
 
+#include <unistd.h>
+
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -19,7 +21,10 @@
 
 #include "demand/route_file.hpp"
 #include "demand/stream_generator.hpp"
+#include "network/grid_network.hpp"
 #include "network/sumo_network.hpp"
+#include "run/network_routes.hpp"
+#include "run/prepared_run.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -40,6 +45,7 @@ struct GenerateOptions {
   std::optional<std::string> rates;  // given but empty is an error, not "not given"
   std::optional<std::string> seeds;
   std::vector<std::string> sets;
+  std::optional<std::string> grid_sizes, link_lengths;  // warehouse grids of the network dimension
   std::string out;
   bool quiet = false;
 };
@@ -127,6 +133,9 @@ std::vector<uint64_t> ParseSeeds(const std::string& text) {
 struct SetDimension {
   std::string key;
   std::vector<std::string> values;
+  // What names and the manifest show of each value (empty: the values).
+  std::vector<std::string> labels;
+  const std::string& Label(size_t i) const { return labels.empty() ? values[i] : labels[i]; }
 };
 
 std::vector<SetDimension> ParseSets(const std::vector<std::string>& sets) {
@@ -165,6 +174,11 @@ struct GridPoint {
   std::optional<uint64_t> seed;
   std::vector<ScenarioOverride> overrides;
   ScenarioConfig config;
+  // On a network of several junctions: its robots (vehicles form) and how
+  // many it expects.
+  std::shared_ptr<const PreparedNetwork> network;
+  std::vector<TentativeRobot> robots;
+  double expected_robots = 0.0;
 };
 
 // The mean specified arrival rate over the lanes and the arrival window [robots/lane/s].
@@ -252,7 +266,10 @@ std::string GridPointName(const GridRequest& g, const GridPoint& p, const Scenar
   for (size_t d = 0; d < g.sets.size(); ++d) {
     if (g.sets[d].values.size() < 2 || g.sets[d].key == "name") continue;
     const std::string& key = g.sets[d].key;
-    name += "_" + Sanitize(key.substr(key.rfind('.') + 1)) + "-" + Sanitize(p.overrides[d].value);
+    const size_t i = static_cast<size_t>(
+        std::find(g.sets[d].values.begin(), g.sets[d].values.end(), p.overrides[d].value) -
+        g.sets[d].values.begin());
+    name += "_" + Sanitize(key.substr(key.rfind('.') + 1)) + "-" + Sanitize(g.sets[d].Label(i));
   }
   return name;
 }
@@ -277,7 +294,7 @@ void CheckRoutesDemandFixed(const GridRequest& g, const GridPoint& p, const Scen
 
 // The n-th grid point's scenario, validated against its network and lanes.
 GridPoint MakeGridPoint(const GridRequest& g, const ScenarioConfig& base, size_t n,
-                        std::map<std::string, SumoIntersection>& networks) {
+                        NetworkCache& networks) {
   GridPoint p = GridPointChoices(g, n);
   ScenarioConfig sc = p.overrides.empty() ? base : ApplyOverrides(base, p.overrides);
   const std::string name = GridPointName(g, p, sc);
@@ -290,23 +307,119 @@ GridPoint MakeGridPoint(const GridRequest& g, const ScenarioConfig& base, size_t
   sc.name = name;
   if (p.rate || p.seed) sc.source_path += fmt::format(" (grid point {})", name);
   sc.Validate();
-  const std::string net_path = ResolveNetworkPath(sc.network);
-  auto net = networks.find(net_path);
-  if (net == networks.end()) net = networks.emplace(net_path, LoadSumoIntersection(net_path)).first;
-  CheckScenarioLanes(sc, net->second.geometry);
-  if (sc.routes.empty()) CheckStreamSize(sc, net->second.geometry, sc.seed);
-  if (!sc.routes.empty() && g.form == DemandForm::kVehicles)
-    (void)ReadVehicleRouteFile(sc.routes, net->second, sc);
+  const auto network = networks.Get(sc, /*several_junctions=*/true);
+  for (const SumoIntersection& j : network->network.junctions) CheckScenarioLanes(sc, j.geometry);
+  if (network->several_junctions()) {
+    if (g.form != DemandForm::kVehicles)
+      throw InputError(fmt::format(
+          "--form {}: {} has {} managed junctions; a network's robots are written as vehicles on "
+          "their routes (--form vehicles)",
+          to_string(g.form), network->net_file, network->network.junctions.size()));
+    p.network = network;
+    p.robots = sc.routes.empty() ? NetworkStream(sc, network->network, network->links, sc.seed,
+                                                 &p.expected_robots)
+                                 : LoadStream(sc, network->network);
+  } else {
+    const SumoIntersection& net = network->network.junctions.front();
+    if (sc.routes.empty()) CheckStreamSize(sc, net.geometry, sc.seed);
+    if (!sc.routes.empty() && g.form == DemandForm::kVehicles)
+      (void)ReadVehicleRouteFile(sc.routes, net, sc);
+  }
   p.name = name;
   p.config = std::move(sc);
   return p;
 }
 
+// --grid-sizes and --link-lengths: warehouse grids (`intman network grid`)
+// built in a scratch directory of our own, removed when done (each scenario
+// directory keeps its copy), as a dimension of the grid over `network`.
+class GridNetworks {
+ public:
+  GridNetworks(const GenerateOptions& o, const GridRequest& g,
+               const volatile std::sig_atomic_t* interrupted) {
+    if (!o.grid_sizes && !o.link_lengths) return;
+    for (const SetDimension& d : g.sets)
+      if (d.key == "network")
+        throw InputError("--set network: --grid-sizes and --link-lengths give the networks");
+    const std::vector<std::pair<int, int>> sizes = Sizes(o.grid_sizes.value_or("3x3"));
+    const std::vector<double> links = Lengths(o.link_lengths.value_or("14"));
+    char pattern[] = "/tmp/intman-grids-XXXXXX";
+    if (::mkdtemp(pattern) == nullptr)
+      throw InputError("--grid-sizes: cannot make a scratch directory in /tmp");
+    dir_ = pattern;
+    dimension_.key = "network";
+    for (const auto& [columns, rows] : sizes)
+      for (const double link : links) {
+        GridNetworkSpec spec;
+        spec.columns = columns;
+        spec.rows = rows;
+        spec.link_length_m = link;
+        CheckGridNetworkSpec(spec);
+        const std::string label = fmt::format("grid{}x{}-link{}", columns, rows, Num(link));
+        const fs::path at = dir_ / label;
+        fs::create_directories(at);
+        WriteGridNetwork(spec, at, label, interrupted);
+        dimension_.values.push_back((at / (label + ".net.xml")).string());
+        dimension_.labels.push_back(label);
+      }
+  }
+  ~GridNetworks() {
+    std::error_code ignored;
+    if (!dir_.empty()) fs::remove_all(dir_, ignored);  // made by mkdtemp: ours alone
+  }
+  GridNetworks(const GridNetworks&) = delete;
+  GridNetworks& operator=(const GridNetworks&) = delete;
+  // Adds the networks to the grid's dimensions.
+  void AddTo(GridRequest& g) const {
+    if (dimension_.values.empty()) return;
+    g.sets.push_back(dimension_);
+    g.total *= dimension_.values.size();
+  }
+
+ private:
+  static std::vector<std::pair<int, int>> Sizes(const std::string& text) {
+    std::vector<std::pair<int, int>> out;
+    for (const std::string& item : SplitTopLevel(text)) {
+      int c = 0, r = 0;
+      const size_t x = item.find('x');
+      const auto number = [&](std::string_view t, int& v) {
+        auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+        return ec == std::errc() && end == t.data() + t.size() && v >= 1;
+      };
+      if (x == std::string::npos || !number(std::string_view(item).substr(0, x), c) ||
+          !number(std::string_view(item).substr(x + 1), r))
+        throw InputError(
+            fmt::format("--grid-sizes: '{}' is not COLUMNSxROWS (expected e.g. 3x3,4x2)", item));
+      if (std::find(out.begin(), out.end(), std::make_pair(c, r)) != out.end())
+        throw InputError(fmt::format("--grid-sizes: {} is given twice", item));
+      out.emplace_back(c, r);
+    }
+    return out;
+  }
+  static std::vector<double> Lengths(const std::string& text) {
+    std::vector<double> out;
+    for (const std::string& item : SplitTopLevel(text)) {
+      double v = 0.0;
+      auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), v);
+      if (item.empty() || ec != std::errc() || end != item.data() + item.size() ||
+          !std::isfinite(v) || v <= 0)
+        throw InputError(fmt::format(
+            "--link-lengths: '{}' is not a length > 0 [m] (expected e.g. 14,20)", item));
+      if (std::find(out.begin(), out.end(), v) != out.end())
+        throw InputError(fmt::format("--link-lengths: {} is given twice", item));
+      out.push_back(v);
+    }
+    return out;
+  }
+  fs::path dir_;
+  SetDimension dimension_;
+};
+
 // manifest.csv and manifest.json, row by row.
 class Manifest {
  public:
   Manifest(const GridRequest& g, std::string base_scenario)
-      : form_(to_string(g.form)), base_scenario_(std::move(base_scenario)) {
+      : form_(to_string(g.form)), base_scenario_(std::move(base_scenario)), sets_(g.sets) {
     std::vector<std::string> header = {"name",         "path", "base_scenario", "form",
                                        "traffic_mode", "rate", "seed"};
     for (const auto& d : g.sets) header.push_back(d.key);
@@ -331,9 +444,13 @@ class Manifest {
                                     std::string(to_string(sc.traffic.mode)),
                                     Num(rate),
                                     std::to_string(sc.seed)};
-    for (const auto& ov : p.overrides) {
-      rec[ov.key] = ov.value;
-      row.push_back(CsvField(ov.value));
+    for (size_t d = 0; d < p.overrides.size(); ++d) {
+      const SetDimension& dim = sets_[d];
+      const size_t i = static_cast<size_t>(
+          std::find(dim.values.begin(), dim.values.end(), p.overrides[d].value) -
+          dim.values.begin());
+      rec[dim.key] = dim.Label(i);
+      row.push_back(CsvField(dim.Label(i)));
     }
     // SUMO draws the robots of the flows form itself: none are known here.
     if (vehicles) {
@@ -358,20 +475,23 @@ class Manifest {
 
  private:
   std::string form_, base_scenario_;
+  std::vector<SetDimension> sets_;
   std::string csv_;
   nlohmann::ordered_json records_ = nlohmann::ordered_json::array();
 };
 
 int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interrupted) {
-  const GridRequest g = ParseGridRequest(o);
+  GridRequest g = ParseGridRequest(o);
   const ScenarioConfig base = LoadScenario(ResolveScenarioPath(o.scenario));
+  const GridNetworks grid_networks(o, g, interrupted);
+  grid_networks.AddTo(g);
   if (g.total > kMaxGridPoints)
     throw InputError(fmt::format("the grid has more than {} points; split it", kMaxGridPoints));
 
   // Every grid point's scenario, checked before anything is written: the
   // overrides, the values, the network and its lanes.
   std::vector<GridPoint> points;
-  std::map<std::string, SumoIntersection> networks;
+  NetworkCache networks;
   std::set<std::string> names;
   for (size_t n = 0; n < g.total; ++n) {
     ThrowIfInterrupted(interrupted);  // a large grid takes a while to check
@@ -389,8 +509,17 @@ int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interru
     ThrowIfInterrupted(interrupted);  // the staging directory goes with the grid
     const GridPoint& p = points[i];
     const ScenarioConfig& sc = p.config;
-    const ScenarioDirectoryInfo info = WriteScenarioDirectory(grid.File(p.name), sc, g.form);
-    const double rate = MeanSpecifiedRate(sc, networks.at(ResolveNetworkPath(sc.network)).geometry);
+    const ScenarioDirectoryInfo info =
+        p.network ? WriteNetworkScenarioDirectory(grid.File(p.name), sc, p.network->network,
+                                                  p.robots, p.expected_robots)
+                  : WriteScenarioDirectory(grid.File(p.name), sc, g.form);
+    // A network's: the mean over its entry lanes.
+    const double rate =
+        p.network
+            ? p.expected_robots /
+                  (static_cast<double>(EntryPaths(p.network->network, p.network->links).size()) *
+                   sc.timing.duration_s)
+            : MeanSpecifiedRate(sc, networks.Get(sc)->network.junctions.front().geometry);
     manifest.Add(p, rate, info, vehicles);
     if (!o.quiet)
       std::cerr << fmt::format(
@@ -438,6 +567,13 @@ ScenarioCommand AddScenarioCommand(CLI::App& app, const volatile std::sig_atomic
                    "traffic.mode=burst; several values make a grid dimension (repeatable)")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  generate->add_option("--grid-sizes", o->grid_sizes,
+                       "Warehouse grids of the paper's junction (intman network grid) as a "
+                       "dimension of the grid, COLUMNSxROWS, e.g. 3x3,4x2 (default with "
+                       "--link-lengths: 3x3)");
+  generate->add_option(
+      "--link-lengths", o->link_lengths,
+      "Link lengths of those grids, e.g. 14,20 [m] (default with --grid-sizes: 14)");
   generate->add_option("--out", o->out, "Grid directory to write (an earlier grid is replaced)")
       ->required();
   generate->add_flag("--quiet", o->quiet, "No progress lines");

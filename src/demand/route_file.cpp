@@ -984,6 +984,12 @@ std::string NetworkCopyName(const std::filesystem::path& net_path) {
 
 }  // namespace
 
+namespace {
+void WriteScenarioFiles(const std::filesystem::path& dir, const ScenarioConfig& config,
+                        const std::string& net_path, const std::string& routes_text,
+                        DemandForm form, ScenarioDirectoryInfo& info);
+}  // namespace
+
 ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
                                              const ScenarioConfig& config, DemandForm form) {
   config.Validate();
@@ -1012,6 +1018,34 @@ ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
     routes_text = FlowRouteFileText(config, net, config.seed);
   }
 
+  WriteScenarioFiles(dir, config, net_path, routes_text, form, info);
+  return info;
+}
+
+ScenarioDirectoryInfo WriteNetworkScenarioDirectory(const std::filesystem::path& dir,
+                                                    const ScenarioConfig& config,
+                                                    const Network& network,
+                                                    const std::vector<TentativeRobot>& robots,
+                                                    double expected_robots) {
+  config.Validate();
+  const std::string net_path = ResolveNetworkPath(config.network);
+  ScenarioDirectoryInfo info;
+  info.net_file = NetworkCopyName(net_path);
+  info.robots = robots.size();
+  info.expected_robots =
+      config.routes.empty() ? expected_robots : static_cast<double>(robots.size());
+  WriteScenarioFiles(dir, config, net_path, VehicleRouteFileText(config, network, robots),
+                     DemandForm::kVehicles, info);
+  return info;
+}
+
+namespace {
+
+// The directory's files: the network's copy, the routes, the SUMO
+// configuration and the effective scenario, atomically.
+void WriteScenarioFiles(const std::filesystem::path& dir, const ScenarioConfig& config,
+                        const std::string& net_path, const std::string& routes_text,
+                        DemandForm form, ScenarioDirectoryInfo& info) {
   ScenarioConfig effective = config;
   effective.network = info.net_file;
   effective.routes = std::string(kRobotsRouteFile);
@@ -1028,7 +1062,7 @@ ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
                             to_string(form), ScenarioToToml(effective)));
   out.Commit();
   info.dir = out.target();
-  return info;
 }
 
+}  // namespace
 }  // namespace intman

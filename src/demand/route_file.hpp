@@ -140,4 +140,13 @@ struct ScenarioDirectoryInfo {
 ScenarioDirectoryInfo WriteScenarioDirectory(const std::filesystem::path& dir,
                                              const ScenarioConfig& config, DemandForm form);
 
+// The same for a network of several junctions, in the vehicles form: the
+// robots drawn on it by the caller (their routes of many edges), `expected`
+// of them on average.
+ScenarioDirectoryInfo WriteNetworkScenarioDirectory(const std::filesystem::path& dir,
+                                                    const ScenarioConfig& config,
+                                                    const Network& network,
+                                                    const std::vector<TentativeRobot>& robots,
+                                                    double expected_robots);
+
 }  // namespace intman

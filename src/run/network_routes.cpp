@@ -130,7 +130,8 @@ Network ChainedRegions(Network padded, const std::vector<ChainedLink>& links) {
 }
 
 std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Network& chained,
-                                          const std::vector<ChainedLink>& links, uint64_t seed) {
+                                          const std::vector<ChainedLink>& links, uint64_t seed,
+                                          double* expected_robots) {
   const std::vector<RouteLeg> entries = EntryPaths(chained, links);
   const std::set<PathKey> entry_set = [&] {
     std::set<PathKey> s;
@@ -181,6 +182,7 @@ std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Ne
     if (a.junction != b.junction) return a.junction < b.junction;
     return a.robot.params.lane < b.robot.params.lane;
   });
+  if (expected_robots) *expected_robots = expected;
   std::vector<TentativeRobot> stream;
   stream.reserve(drawn.size());
   for (Drawn& d : drawn) {

@@ -37,8 +37,11 @@ Network ChainedRegions(Network padded, const std::vector<ChainedLink>& links);
 // kJunctionSeed of `seed` and the junction's index), every robot on its
 // OnwardRoute with the lowest speed bound along it; ids 1..n in order of
 // tentative arrival (ties: junction, lane). Throws InputError as
-// GenerateStream does, and for more than limits::kMaxExpectedRobots expected.
+// GenerateStream does, for more than limits::kMaxExpectedRobots expected, and
+// for a traffic.entry_rates edge where no robot enters. `expected_robots`,
+// when given, gets the expected number of robots.
 std::vector<TentativeRobot> NetworkStream(const ScenarioConfig& config, const Network& chained,
-                                          const std::vector<ChainedLink>& links, uint64_t seed);
+                                          const std::vector<ChainedLink>& links, uint64_t seed,
+                                          double* expected_robots = nullptr);
 
 }  // namespace intman

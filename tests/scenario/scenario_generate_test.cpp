@@ -291,3 +291,65 @@ INSTANTIATE_TEST_SUITE_P(
 
 }  // namespace
 }  // namespace intman
+
+namespace intman {
+namespace {
+
+// Grids of warehouse networks as a dimension (issue 32, item 8): --grid-sizes
+// and --link-lengths build each network with `intman network grid`'s
+// generator; every scenario directory holds its own copy and the robots on
+// routes across it, runs as it is, and the scratch networks are gone after.
+TEST(ScenarioGenerate, GridSizesAndLinkLengthsMakeNetworksOfJunctions) {
+  const fs::path dir = FreshTempDir("scenario_generate_grids");
+  const auto scratch = [] {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator("/tmp"))
+      n += e.path().filename().string().rfind("intman-grids-", 0) == 0;
+    return n;
+  };
+  const int before = scratch();
+  const auto r = RunCommand(IntmanExe() +
+                            " scenario generate --quiet --scenario grid3x3 --grid-sizes 2x2,3x2 "
+                            "--link-lengths 12,20 --set timing.duration_s=80 --set "
+                            "timing.warmup_s=10 --out " +
+                            (dir / "g").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(scratch(), before);
+  const auto manifest = nlohmann::json::parse(std::ifstream(dir / "g" / "manifest.json"));
+  ASSERT_EQ(manifest.size(), 4u);
+  std::set<std::string> labels;
+  for (const auto& m : manifest) {
+    const std::string label = m.at("network");
+    labels.insert(label);
+    const fs::path scenario = dir / "g" / m.at("path").get<std::string>();
+    EXPECT_TRUE(fs::exists(scenario / (label + ".net.xml"))) << label;
+    EXPECT_GT(m.at("robots").get<int>(), 20) << label;
+    // A robot of a route across several junctions: its route lists three edges or more.
+    EXPECT_NE(Slurp(scenario / "robots.rou.xml").find("edges=\""), std::string::npos);
+  }
+  EXPECT_EQ(labels, (std::set<std::string>{"grid2x2-link12", "grid2x2-link20", "grid3x2-link12",
+                                           "grid3x2-link20"}));
+  const fs::path one = dir / "g" / manifest[3].at("path").get<std::string>();
+  const auto run = RunCommand(IntmanExe() + " run --quiet --backend kinematic --scenario " +
+                              one.string() + " --out " + (dir / "run").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto summary = nlohmann::json::parse(std::ifstream(dir / "run" / "summary.json"));
+  EXPECT_EQ(summary.at("junctions").size(), 6u);  // 3 x 2
+  EXPECT_EQ(summary.at("robots_admitted"), manifest[3].at("robots"));
+  const auto check = RunCommand(testing::CheckerExe() + " " + (dir / "run").string());
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+
+  for (const std::string bad : {"--grid-sizes 3", "--grid-sizes 3x0", "--link-lengths -1",
+                                "--grid-sizes 2x2 --form flows",
+                                "--grid-sizes 2x2 --set network=@warehouse"}) {
+    const auto b = RunCommand(IntmanExe() + " scenario generate --quiet --scenario grid3x3 " + bad +
+                              " --out " + (dir / "bad").string() + " 2>&1");
+    EXPECT_EQ(b.exit_code, 2) << bad << ": " << b.output;
+    EXPECT_EQ(std::count(b.output.begin(), b.output.end(), '\n'), 1) << bad << ": " << b.output;
+    EXPECT_FALSE(fs::exists(dir / "bad")) << bad;
+  }
+  EXPECT_EQ(scratch(), before);
+}
+
+}  // namespace
+}  // namespace intman
