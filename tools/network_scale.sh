@@ -13,19 +13,22 @@
 #                              [--policy ttr] [--seed 1]
 #
 # Writes OUT/scale.csv (pandas reads it) and prints it as a table. One run at
-# a time, on one core: run it on an idle machine. Needs GNU time
+# a time (a run is one thread): run it on an idle machine. Needs GNU time
 # (/usr/bin/time, Debian package `time`) for the peak memory.
 set -euo pipefail
 
 usage() {
-  sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'
   exit "${1:-2}"
 }
+[[ ${1:-} == -h || ${1:-} == --help ]] && usage 0
 [[ $# -ge 1 && $1 != -* ]] || usage
 out=$1
 shift
 sizes=1,2,3,5,10 rate=0.12 duration=600 worlds=kinematic,sumo policy=ttr seed=1
 while [[ $# -gt 0 ]]; do
+  [[ $1 == -h || $1 == --help ]] && usage 0
+  [[ $# -ge 2 ]] || { echo "network_scale.sh: $1 needs a value" >&2; exit 2; }
   case $1 in
     --sizes) sizes=$2 ;;
     --rate) rate=$2 ;;
@@ -33,7 +36,6 @@ while [[ $# -gt 0 ]]; do
     --worlds) worlds=$2 ;;
     --policy) policy=$2 ;;
     --seed) seed=$2 ;;
-    -h | --help) usage 0 ;;
     *) echo "network_scale.sh: unknown option $1" >&2 && exit 2 ;;
   esac
   shift 2

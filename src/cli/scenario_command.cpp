@@ -316,10 +316,13 @@ GridPoint MakeGridPoint(const GridRequest& g, const ScenarioConfig& base, size_t
           "their routes (--form vehicles)",
           to_string(g.form), network->net_file, network->network.junctions.size()));
     p.network = network;
+    CheckEntryRatesApply(sc, *network);
     p.robots = sc.routes.empty() ? NetworkStream(sc, network->network, network->links, sc.seed,
                                                  &p.expected_robots)
                                  : LoadStream(sc, network->network);
+    if (!sc.routes.empty()) p.expected_robots = static_cast<double>(p.robots.size());
   } else {
+    CheckEntryRatesApply(sc, *network);
     const SumoIntersection& net = network->network.junctions.front();
     if (sc.routes.empty()) CheckStreamSize(sc, net.geometry, sc.seed);
     if (!sc.routes.empty() && g.form == DemandForm::kVehicles)
@@ -335,41 +338,50 @@ GridPoint MakeGridPoint(const GridRequest& g, const ScenarioConfig& base, size_t
 // directory keeps its copy), as a dimension of the grid over `network`.
 class GridNetworks {
  public:
-  GridNetworks(const GenerateOptions& o, const GridRequest& g,
-               const volatile std::sig_atomic_t* interrupted) {
+  // Parses and checks the options; builds nothing yet.
+  GridNetworks(const GenerateOptions& o, const GridRequest& g) {
     if (!o.grid_sizes && !o.link_lengths) return;
     for (const SetDimension& d : g.sets)
       if (d.key == "network")
         throw InputError("--set network: --grid-sizes and --link-lengths give the networks");
-    const std::vector<std::pair<int, int>> sizes = Sizes(o.grid_sizes.value_or("3x3"));
-    const std::vector<double> links = Lengths(o.link_lengths.value_or("14"));
-    char pattern[] = "/tmp/intman-grids-XXXXXX";
-    if (::mkdtemp(pattern) == nullptr)
-      throw InputError("--grid-sizes: cannot make a scratch directory in /tmp");
-    dir_ = pattern;
-    dimension_.key = "network";
-    for (const auto& [columns, rows] : sizes)
-      for (const double link : links) {
+    for (const auto& [columns, rows] : Sizes(o.grid_sizes.value_or("3x3")))
+      for (const double link : Lengths(o.link_lengths.value_or("14"))) {
         GridNetworkSpec spec;
         spec.columns = columns;
         spec.rows = rows;
         spec.link_length_m = link;
-        CheckGridNetworkSpec(spec);
-        const std::string label = fmt::format("grid{}x{}-link{}", columns, rows, Num(link));
-        const fs::path at = dir_ / label;
-        fs::create_directories(at);
-        WriteGridNetwork(spec, at, label, interrupted);
-        dimension_.values.push_back((at / (label + ".net.xml")).string());
-        dimension_.labels.push_back(label);
+        try {
+          CheckGridNetworkSpec(spec);
+        } catch (const InputError& e) {
+          throw InputError(fmt::format("--grid-sizes {}x{} --link-lengths {}: {}", columns, rows,
+                                       Num(link), e.what()));
+        }
+        specs_.push_back(spec);
+        dimension_.labels.push_back(fmt::format("grid{}x{}-link{}", columns, rows, Num(link)));
       }
-  }
-  ~GridNetworks() {
-    std::error_code ignored;
-    if (!dir_.empty()) fs::remove_all(dir_, ignored);  // made by mkdtemp: ours alone
+    dimension_.key = "network";
+    dimension_.values = dimension_.labels;  // the networks' paths once built
   }
   GridNetworks(const GridNetworks&) = delete;
   GridNetworks& operator=(const GridNetworks&) = delete;
-  // Adds the networks to the grid's dimensions.
+
+  // Builds every network (netgenerate, netconvert) in the scratch directory.
+  void Build(const volatile std::sig_atomic_t* interrupted) {
+    if (specs_.empty()) return;
+    char pattern[] = "/tmp/intman-grids-XXXXXX";
+    if (::mkdtemp(pattern) == nullptr)
+      throw InputError("--grid-sizes: cannot make a scratch directory in /tmp");
+    scratch_.path = pattern;
+    for (size_t i = 0; i < specs_.size(); ++i) {
+      const std::string& label = dimension_.labels[i];
+      const fs::path at = scratch_.path / label;
+      fs::create_directories(at);
+      WriteGridNetwork(specs_[i], at, label, interrupted);
+      dimension_.values[i] = (at / (label + ".net.xml")).string();
+    }
+  }
+  size_t size() const { return specs_.size(); }
+  // Adds the built networks to the grid's dimensions.
   void AddTo(GridRequest& g) const {
     if (dimension_.values.empty()) return;
     g.sets.push_back(dimension_);
@@ -411,8 +423,17 @@ class GridNetworks {
     }
     return out;
   }
-  fs::path dir_;
+  // Removed with everything in it when the command ends, however it ends.
+  struct Scratch {
+    fs::path path;
+    ~Scratch() {
+      std::error_code ignored;
+      if (!path.empty()) fs::remove_all(path, ignored);  // made by mkdtemp: ours alone
+    }
+  };
+  std::vector<GridNetworkSpec> specs_;
   SetDimension dimension_;
+  Scratch scratch_;
 };
 
 // manifest.csv and manifest.json, row by row.
@@ -483,7 +504,11 @@ class Manifest {
 int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interrupted) {
   GridRequest g = ParseGridRequest(o);
   const ScenarioConfig base = LoadScenario(ResolveScenarioPath(o.scenario));
-  const GridNetworks grid_networks(o, g, interrupted);
+  // The networks are a dimension: counted before they are built, added after.
+  GridNetworks grid_networks(o, g);
+  if (g.total * std::max<size_t>(1, grid_networks.size()) > kMaxGridPoints)
+    throw InputError(fmt::format("the grid has more than {} points; split it", kMaxGridPoints));
+  grid_networks.Build(interrupted);
   grid_networks.AddTo(g);
   if (g.total > kMaxGridPoints)
     throw InputError(fmt::format("the grid has more than {} points; split it", kMaxGridPoints));

@@ -247,7 +247,7 @@ void AddJunctionPlots(PlotScript& script, const fs::path& dir, const CompareSett
       s += "set xlabel 'junction'\nset ylabel 'weighted TTC [s]'\n";
       s += fmt::format("set xtics ({}) rotate by 90 right noenhanced\nset xrange [0.5:{}.5]\n",
                        tics, junctions.size());
-      s += "unset logscale\n" + plot + "\nunset xrange\nset xtics autofreq norotate\n";
+      s += "unset logscale\n" + plot + "\nunset xrange\nset xtics autofreq norotate autojustify\n";
     }
 }
 

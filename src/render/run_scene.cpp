@@ -320,6 +320,11 @@ RunScene JunctionScene(const RunScene& scene, const std::string& junction) {
   }
   if (out.junctions.empty())
     throw InputError(fmt::format("--junction {}: not a junction of the run ({})", junction, known));
+  if (scene.lane_of.empty()) {  // one junction: the scene itself, its rows name no junction
+    RunScene same = scene;
+    same.focus = junction;
+    return same;
+  }
   std::map<int, int> path_of;  // scene lane -> its path
   for (const auto& [id, lane] : scene.lanes)
     if (lane.junction == junction) path_of[id] = lane.path;

@@ -213,12 +213,8 @@ PreparedRun PrepareRun(ScenarioConfig scenario, RunConfig config, const WorldReg
     CheckNetworkRun(run);
   } else {
     CheckApproaches(sc, run.geometry());
-    if (!sc.traffic.entry_rates.empty())
-      throw InputError(fmt::format(
-          "{}: traffic.entry_rates: for a network of several junctions ({} has one: give its "
-          "lanes' rates in traffic.lane_rates)",
-          sc.source_path.empty() ? "scenario" : sc.source_path, run.network->net_file));
   }
+  CheckEntryRatesApply(sc, *run.network);
   // The robots: the scenario's route file (a generated scenario directory, or
   // one's own SUMO routes) or its traffic drawn with its seed.
   const std::string rates_option = c.RatesOption();
@@ -290,6 +286,21 @@ RunResult RunPrepared(PreparedRun& run, Backend& backend,
     return RunWorldDrivenStream(run.network->network, backend, run.stream, run.spec, observers);
   return RunStream(run.network->network, backend, *run.solver, *run.strategy, run.stream, run.spec,
                    observers);
+}
+
+void CheckEntryRatesApply(const ScenarioConfig& sc, const PreparedNetwork& network) {
+  if (sc.traffic.entry_rates.empty()) return;
+  const std::string source = sc.source_path.empty() ? "scenario" : sc.source_path;
+  if (!network.several_junctions())
+    throw InputError(fmt::format(
+        "{}: traffic.entry_rates: for a network of several junctions ({} has one: give its "
+        "lanes' rates in traffic.lane_rates)",
+        source, network.net_file));
+  if (!sc.routes.empty())
+    throw InputError(fmt::format(
+        "{}: traffic.entry_rates: the robots come from the route file {}, which entry rates do "
+        "not change",
+        source, sc.routes));
 }
 
 }  // namespace intman

@@ -48,6 +48,11 @@ PreparedNetwork PrepareNetwork(const ScenarioConfig& scenario, const std::string
 // InputError naming the scenario file and the lane otherwise.
 void CheckApproaches(const ScenarioConfig& scenario, const Geometry& geometry);
 
+// Throws InputError (one line naming the scenario file) where the scenario's
+// traffic.entry_rates cannot apply: on one junction, or to robots of a route
+// file.
+void CheckEntryRatesApply(const ScenarioConfig& scenario, const PreparedNetwork& network);
+
 // Prepared networks by (network file, robot length, robot width).
 class NetworkCache {
  public:

@@ -242,6 +242,11 @@ TEST(Render, TheSpaceTimePictureShowsOccupancyAndABreachOfFour) {
   EXPECT_GT(CountColour(img, own), 1000);
   EXPECT_GT(CountColour(img, other), 1000);
   EXPECT_EQ(CountColour(img, breach), 0);  // (4) holds
+  // --junction names the one junction of a run on one junction: the same panels.
+  const RunScene whole = LoadRunScene(run);
+  RenderSpaceTime(JunctionScene(whole, whole.junctions.front().id), dir / "one.png", {1600, 900},
+                  false);
+  EXPECT_GT(CountColour(cv::imread((dir / "one.png").string()), own), 1000);
   // A copy of the run where one robot sits inside the intersection while a
   // robot of a conflicting lane is in it: the picture shows the breach.
   const fs::path bad = dir / "breach";

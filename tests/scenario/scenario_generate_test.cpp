@@ -339,9 +339,10 @@ TEST(ScenarioGenerate, GridSizesAndLinkLengthsMakeNetworksOfJunctions) {
   const auto check = RunCommand(testing::CheckerExe() + " " + (dir / "run").string());
   EXPECT_EQ(check.exit_code, 0) << check.output;
 
-  for (const std::string bad : {"--grid-sizes 3", "--grid-sizes 3x0", "--link-lengths -1",
-                                "--grid-sizes 2x2 --form flows",
-                                "--grid-sizes 2x2 --set network=@warehouse"}) {
+  for (const std::string bad :
+       {"--grid-sizes 3", "--grid-sizes 3x0", "--link-lengths -1", "--grid-sizes 101x1",
+        "--link-lengths 0.01", "--grid-sizes 2x2 --form flows",
+        "--grid-sizes 2x2 --set network=@warehouse"}) {
     const auto b = RunCommand(IntmanExe() + " scenario generate --quiet --scenario grid3x3 " + bad +
                               " --out " + (dir / "bad").string() + " 2>&1");
     EXPECT_EQ(b.exit_code, 2) << bad << ": " << b.output;
