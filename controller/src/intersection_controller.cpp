@@ -263,6 +263,7 @@ CoordinationStats IntersectionController::Coordinate(
   CoordinationStats stats;
   stats.k = k;
   stats.t = t;
+  stats.junction = junction_;
   last_coordination_k_ = k;
   const double solve_before = counters_.solve_time_s;
   last_release_ = ReleaseHeld(t, observed);

@@ -239,21 +239,28 @@ class TrajectoriesCsv final : public RunObserver {
 // phases.csv: one row per coordination instant.
 class PhasesCsv final : public RunObserver {
  public:
-  explicit PhasesCsv(const OutputDirectory& out) : file_(out.File("phases.csv")) {
+  explicit PhasesCsv(const OutputDirectory& out) : file_(out.File("phases.csv")) {}
+  void OnStart(const RunStart& start) override {
     // docs/design.md §10.2's columns, then Σ J of the robots the phase scheduled and the
-    // strategy's upper bound on it (combined:bound=1), empty when it has none.
+    // strategy's upper bound on it (combined:bound=1), empty when it has none; on a
+    // network, last, the junction whose phase the row is.
+    network_ = start.network != nullptr;
     file_.Line(
-        "k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s,objective_m,upper_bound_m");
+        "k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s,objective_m,upper_bound_m" +
+        std::string(network_ ? ",junction" : ""));
   }
   void OnCoordination(double t, const CoordinationStats& stats) override {
-    file_.Row("{},{},{},{},{},{:.9f},{:.9f},{},{}", stats.k, Num{t}, stats.n_provisional,
+    const std::string junction =
+        network_ ? "," + std::string(CsvText(stats.junction)) : std::string();
+    file_.Row("{},{},{},{},{},{:.9f},{:.9f},{},{}{}", stats.k, Num{t}, stats.n_provisional,
               stats.n_scheduled, stats.n_deferred, stats.precedence_s, stats.solve_s,
-              Num{stats.objective}, Opt{stats.upper_bound});
+              Num{stats.objective}, Opt{stats.upper_bound}, junction);
   }
   void OnFinish(const std::map<int, RobotRecord>&, const RunResult&) override { file_.Close(); }
 
  private:
   CsvFile file_;
+  bool network_ = false;
 };
 
 // collisions.csv: the collisions the world registered.

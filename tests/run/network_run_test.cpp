@@ -277,6 +277,13 @@ TEST(NetworkRun, ANetworkDrawnByHandRunsAndPassesTheChecker) {
   const std::string legs = Slurp(dir / "run" / "legs.csv");
   for (const char* junction : {",A,", ",B,", ",C,"})
     EXPECT_NE(legs.find(junction), std::string::npos) << junction;
+  // phases.csv: a row per junction and instant, the junction last.
+  const std::string phases = Slurp(dir / "run" / "phases.csv");
+  EXPECT_EQ(phases.substr(0, phases.find('\n')),
+            "k,t,n_provisional,n_scheduled,n_deferred,precedence_s,solve_s,objective_m,"
+            "upper_bound_m,junction");
+  for (const char* junction : {",A\n", ",B\n", ",C\n"})
+    EXPECT_NE(phases.find(junction), std::string::npos) << junction;
 }
 
 // Spill-back at run level (docs/design.md §18.2, N4): on a row of three

@@ -27,6 +27,7 @@ namespace intman {
 struct CoordinationStats {
   int k = 0;
   double t = 0.0;
+  std::string junction;               // SetJunction's id (on a network: whose phase)
   int n_provisional = 0;              // |V_p(k)|
   int n_scheduled = 0;                // robots that entered the coordinated phase
   int n_deferred = 0;                 // robots given a new provisional phase (Remark 2)
