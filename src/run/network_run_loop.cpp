@@ -219,7 +219,15 @@ void NetworkRunLoop::Monitor(double t) {
     monitored_[link.to_junction].push_back(there);
   }
   front_on_link_.clear();
-  for (size_t j = 0; j < controls_.size(); ++j) controls_[j]->monitor.Check(t, monitored_[j]);
+  for (size_t j = 0; j < controls_.size(); ++j) {
+    SafetyMonitor& monitor = controls_[j]->monitor;
+    const bool clean = monitor.counts().total() == 0;
+    monitor.Check(t, monitored_[j]);
+    // The network's first violation: the earliest step's, by junction index.
+    if (clean && monitor.counts().total() > 0 && first_violation_.empty())
+      first_violation_ =
+          "junction " + network_.junctions[j].junction_id + ": " + monitor.counts().first_violation;
+  }
   NoteWaits(t);
   frame_.observers.OnStep({t, &step_robots_, result.robots_admitted});
 }
@@ -331,8 +339,8 @@ RunResult NetworkRunLoop::Finish(long long steps) {
     safety.rear_end += m.rear_end;
     safety.intersection += m.intersection;
     safety.bounds += m.bounds;
-    if (safety.first_violation.empty()) safety.first_violation = m.first_violation;
   }
+  safety.first_violation = first_violation_;
   return frame_.Finish(robots, safety, {{"liveness", Liveness()}});
 }
 

@@ -76,6 +76,7 @@ class NetworkRunLoop final : private LoopSteps {
   double longest_wait_s_ = 0.0;
   int longest_wait_robot_ = -1;
   double last_motion_s_ = 0.0;
+  std::string first_violation_;    // the earliest a monitor found, naming its junction
   size_t max_in_network_ = 0;      // the most robots in the network at one step
   double max_in_network_s_ = 0.0;  // the first step with that many
 };
