@@ -289,14 +289,25 @@ class RobotsCsv final : public RunObserver {
  public:
   RobotsCsv(const OutputDirectory& out, double robot_width_m)
       : file_(out.File("robots.csv")), robot_width_m_(robot_width_m) {}
-  void OnStart(const RunStart& start) override { geometry_ = start.geometry; }
+  void OnStart(const RunStart& start) override {
+    geometry_ = start.geometry;
+    network_ = start.network;
+  }
   void OnFinish(const std::map<int, RobotRecord>& robots, const RunResult& result) override {
     file_.Line(
         "robot,lane,priority,vmax,length,t_tentative,t_arrival,v_arrival,t_coord,t_enter,t_exit,"
         "provisional_phases,width");
+    // On a network a robot's lane is its first leg's, at that leg's junction.
+    std::map<int, const Geometry*> entered;
+    if (network_)
+      for (const LegTimes& leg : result.legs)
+        if (const SumoIntersection* j = network_->Find(leg.junction))
+          entered.try_emplace(leg.robot, &j->geometry);
     for (const auto& [id, r] : robots) {
+      const auto at = entered.find(id);
+      const Geometry& geometry = at == entered.end() ? *geometry_ : *at->second;
       const double width =
-          robot_width_m_ > 0 ? robot_width_m_ : geometry_->lane(r.params.lane).width_m;
+          robot_width_m_ > 0 ? robot_width_m_ : geometry.lane(r.params.lane).width_m;
       file_.Row("{},{},{},{},{},{},{},{},{},{},{},{},{}", id, r.params.lane, Num{r.params.priority},
                 Num{r.params.vmax_mps}, Num{r.params.length_m}, Num{r.t_tentative},
                 Num{r.t_arrival}, Num{r.arrival_state.v}, Opt{r.t_coord},
@@ -310,6 +321,7 @@ class RobotsCsv final : public RunObserver {
   CsvFile file_;
   double robot_width_m_;
   const Geometry* geometry_ = nullptr;
+  const Network* network_ = nullptr;  // on a network of several junctions
 };
 
 // legs.csv: one row per robot and managed junction it crossed, its times
