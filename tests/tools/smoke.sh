@@ -235,6 +235,22 @@ tracking_error_report)
   [ -s out/fig14.png ] || fail "no fig14.png"
   has_line log.txt "^sim-1  rate 0.1 +b 0 "
   ;;
+network_scale)
+  # Grids of 1 and 4 junctions, both worlds, short streams: a row each, the
+  # most robots at once within what was admitted; its usage line.
+  INTMAN=$bin/intman bash "$tools/network_scale.sh" out --sizes 1,2 --duration 30 > log.txt 2>&1 ||
+    { cat log.txt >&2; fail "exit"; }
+  [ "$(wc -l < out/scale.csv)" -eq 5 ] || fail "out/scale.csv: $(wc -l < out/scale.csv) lines, expected 5"
+  for row in "kinematic,1x1,1," "sumo,1x1,1," "kinematic,2x2,4," "sumo,2x2,4,"; do
+    has_line out/scale.csv "^$row[0-9]+,[0-9]+,"
+  done
+  awk -F, 'NR > 1 && !($5 > 0 && $5 <= $4 && $10 > 0) { exit 1 }' out/scale.csv ||
+    { cat out/scale.csv >&2; fail "out/scale.csv: a row without robots, or more at once than admitted"; }
+  bash "$tools/network_scale.sh" --help > help.txt
+  has_line help.txt "^  tools/network_scale.sh OUT"
+  if bash "$tools/network_scale.sh" out2 --rate > bad.txt 2>&1; then fail "--rate without a value: exit 0"; fi
+  has_line bad.txt "needs a value"
+  ;;
 vp_scaling)
   DURATION=40 bash "$tools/vp_scaling.sh" out "$bin" > log.txt 2>&1 || { cat log.txt >&2; fail "exit"; }
   has_line log.txt "^phases [0-9]+ \| max \|V_p\| [0-9]+ \| log-log slope of phase time against \|V_p\|: -?[0-9.]+$"
