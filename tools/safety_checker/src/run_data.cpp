@@ -720,13 +720,14 @@ void TakeTrajectories(const TrajectoryRows& trajectories, RunData& data) {
     if (network) {
       const auto j = data.junction_index.find(in.junction);
       if (j == data.junction_index.end())
-        throw InputError(fmt::format("{}:{}: column \"junction\": not a junction of "
-                                     "junctions.json (\"{}\")",
-                                     name.string(), line, in.junction));
+        throw InputError(
+            fmt::format("{}:{}: column \"junction\": not a junction of "
+                        "junctions.json (\"{}\")",
+                        name.string(), line, in.junction));
       row.junction = j->second;
     } else if (!in.junction.empty()) {
-      throw InputError(fmt::format("{}:{}: column \"junction\" but no junctions.json",
-                                   name.string(), line));
+      throw InputError(
+          fmt::format("{}:{}: column \"junction\" but no junctions.json", name.string(), line));
     }
     data.rows.push_back(row);
   }
