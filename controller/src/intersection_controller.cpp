@@ -32,6 +32,10 @@ void ControllerConfig::Validate() const {
     throw std::invalid_argument("plan step must divide the coordination period");
   if (!IsMultiple(horizon_s, plan_step_s))
     throw std::invalid_argument("plan step must divide the horizon T_h");
+  if (!(coordination_offset_s >= 0 && coordination_offset_s < coordination_period_s - 1e-9) ||
+      (coordination_offset_s > 0 && !IsMultiple(coordination_offset_s, plan_step_s)))
+    throw std::invalid_argument(
+        "the coordination offset must lie in [0, T_c) and be a multiple of the plan step");
   if (rear_end_check_interval_s < 0) throw std::invalid_argument("check interval must be >= 0");
   if (fcfs_max_horizon_multiples < 1) throw std::invalid_argument("fcfs horizon multiples >= 1");
 }
@@ -116,10 +120,11 @@ void IntersectionController::ReplacePlan(RobotRecord& r, double t0, Trajectory p
 // until (k+1)T_c.
 TrajectoryProblem IntersectionController::ProvisionalProblem(const RobotRecord& r, double t0,
                                                              RobotState s0) const {
-  const double tc = config_.coordination_period_s;
+  const double tc = config_.coordination_period_s, offset = config_.coordination_offset_s;
   const double next_k =
-      std::max(std::floor(t0 / tc + 1e-9), static_cast<double>(last_coordination_k_)) + 1.0;
-  const double t_end = next_k * tc;
+      std::max(std::floor((t0 - offset) / tc + 1e-9), static_cast<double>(last_coordination_k_)) +
+      1.0;
+  const double t_end = offset + next_k * tc;
   const RobotRecord* leader = r.leader ? &robots_.at(*r.leader) : nullptr;
   Trajectory floored;
   TrajectoryProblem p =

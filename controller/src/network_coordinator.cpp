@@ -34,6 +34,9 @@ NetworkCoordinator::NetworkCoordinator(std::vector<IntersectionController*> junc
     if (std::abs(c->config().coordination_period_s - period_s_) > 1e-12 ||
         std::abs(c->config().plan_step_s - h) > 1e-12)
       throw std::invalid_argument("the junctions of a network must share T_c and the plan step");
+  // Each junction's first instant after 0 (phase 0 where it has an offset).
+  for (const IntersectionController* c : junctions_)
+    next_k_.push_back(c->config().coordination_offset_s > 1e-9 ? 0 : 1);
   const int n = num_junctions();
   for (const NetworkLink& l : links) {
     if (l.from_junction < 0 || l.from_junction >= n || l.to_junction < 0 || l.to_junction >= n)
@@ -87,7 +90,8 @@ const NetworkLink& NetworkCoordinator::LinkOf(const JunctionPath& leg) const {
 std::optional<OnwardLink> NetworkCoordinator::OnwardOf(const Travel& travel, size_t leg) const {
   if (leg + 1 >= travel.route.size()) return std::nullopt;
   const NetworkLink& l = LinkOf(travel.route[leg]);
-  return OnwardLink{l.offset_m, l.split_m, period_s_, 0.0};
+  return OnwardLink{l.offset_m, l.split_m, period_s_,
+                    junctions_[l.to_junction]->config().coordination_offset_s};
 }
 
 void NetworkCoordinator::Admit(RobotParams params, std::vector<JunctionPath> route,
@@ -176,19 +180,18 @@ std::vector<int> NetworkCoordinator::HandOver(double t) {
     // Its leader gone on before it is no one's leader here any more.
     if (r.leader && j.robot(*r.leader).handed_over_s) gone_on_[from.junction].erase(*r.leader);
     if (++travel.leg + 1 == travel.route.size()) going_on_.erase(id);
-    j.HandOut(id, t_hand, AssumedMotion(id, from.junction, t, {}));
+    j.HandOut(id, t_hand, AssumedMotion(id, from.junction, t));
     gone_on_[from.junction].insert(id);
     // Where it was a leader gone on already, its motion there has a new source.
     for (int k = 0; k < num_junctions(); ++k)
       if (k != from.junction && gone_on_[k].count(id))
-        junctions_[k]->UpdateAssumedMotion(id, AssumedMotion(id, k, t, {}));
+        junctions_[k]->UpdateAssumedMotion(id, AssumedMotion(id, k, t));
     handed.push_back(id);
   }
   return handed;
 }
 
-Trajectory NetworkCoordinator::AssumedMotion(int id, int j, double t,
-                                             const std::set<int>& computed) const {
+Trajectory NetworkCoordinator::AssumedMotion(int id, int j, double t) const {
   const Travel& travel = travels_.at(id);
   const int now_at = travel.route[travel.leg].junction;
   const RobotRecord& r = junctions_[now_at]->robot(id);
@@ -203,36 +206,40 @@ Trajectory NetworkCoordinator::AssumedMotion(int id, int j, double t,
   if (r.phase == Phase::kCoordinated) return LeaderMotion(r, r.plan, t, floored).ShiftedBy(shift);
   // In the V_p of its junction: re-planned at that junction's next instant
   // whose phase is not computed yet (N2).
-  const int k_next = in_coordination_k_
-                         ? (computed.count(now_at) ? *in_coordination_k_ + 1 : *in_coordination_k_)
-                         : last_k_ + 1;
-  const double t_replan = std::max(t, k_next * period_s_);
+  const double t_replan = std::max(t, InstantOf(now_at, next_k_[now_at]));
   return GuaranteedMotion(r.plan, t_replan, r.params.umin_mps2).ShiftedBy(shift);
 }
 
-void NetworkCoordinator::RefreshAssumedMotions(int j, double t, const std::set<int>& computed) {
-  for (int id : gone_on_[j])
-    junctions_[j]->UpdateAssumedMotion(id, AssumedMotion(id, j, t, computed));
+void NetworkCoordinator::RefreshAssumedMotions(int j, double t) {
+  for (int id : gone_on_[j]) junctions_[j]->UpdateAssumedMotion(id, AssumedMotion(id, j, t));
 }
 
-std::vector<CoordinationStats> NetworkCoordinator::Coordinate(int k, double t) {
-  // A robot that reached its split by t is in its next junction's records
-  // before that junction's phase: its plan may end before the next instant.
-  HandOver(t);
-  std::vector<CoordinationStats> stats(junctions_.size());
-  std::set<int> computed;
-  in_coordination_k_ = k;
-  struct Done {  // the phase is over, also when a junction throws
-    std::optional<int>& k;
-    ~Done() { k.reset(); }
-  } done{in_coordination_k_};
-  for (int j : order_) {
-    RefreshAssumedMotions(j, t, computed);
-    stats[j] = junctions_[j]->Coordinate(k, t);
-    computed.insert(j);
+double NetworkCoordinator::InstantOf(int j, int k) const {
+  return junctions_[j]->config().coordination_offset_s + k * period_s_;
+}
+
+double NetworkCoordinator::NextCoordinationInstant() const {
+  double t = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < num_junctions(); ++j) t = std::min(t, InstantOf(j, next_k_[j]));
+  return t;
+}
+
+std::vector<CoordinationStats> NetworkCoordinator::Coordinate(double t) {
+  std::vector<CoordinationStats> stats;
+  for (double t_c = NextCoordinationInstant(); t_c <= t + 1e-9; t_c = NextCoordinationInstant()) {
+    // A robot that reached its split by t_c is in its next junction's records
+    // before that junction's phase: its plan may end before the next instant.
+    HandOver(t_c);
+    std::map<int, CoordinationStats> at_instant;  // by junction index
+    for (int j : order_) {
+      if (std::abs(InstantOf(j, next_k_[j]) - t_c) > 1e-9) continue;
+      RefreshAssumedMotions(j, t_c);
+      at_instant.emplace(j, junctions_[j]->Coordinate(next_k_[j], t_c));
+      ++next_k_[j];  // its robots' motions are floored at its next instant now (N2)
+    }
+    for (int j = 0; j < num_junctions(); ++j) RefreshAssumedMotions(j, t_c);
+    for (auto& [j, s] : at_instant) stats.push_back(std::move(s));
   }
-  last_k_ = k;
-  for (int j = 0; j < num_junctions(); ++j) RefreshAssumedMotions(j, t, computed);
   return stats;
 }
 

@@ -526,6 +526,11 @@ CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOp
   run->add_option("--plan-step", c.overrides.plan_step_s, "Plan step h [s]; must divide T_c");
   run->add_option("--sim-step", c.overrides.sim_step_s, "Simulation step [s]; must divide h");
   run->add_option("--horizon", c.overrides.horizon_s, "Coordinated horizon T_h [s]");
+  run->add_option("--coordination-offsets", c.overrides.coordination_offsets,
+                  "On a network of several junctions, when each coordinates (the scenario's "
+                  "timing.coordination_offsets): in_phase (every junction at kT_c), staggered "
+                  "(the i-th junction at (i mod T_c/h) h + kT_c) or JUNCTION=SECONDS,... (the "
+                  "rest at 0); docs/design.md §18.2");
   run->add_option("--network", c.overrides.network,
                   "SUMO network (.net.xml, or @NAME of a built-in one) in place of the scenario's; "
                   "one of several junctions runs each of them (docs/design.md §18)");

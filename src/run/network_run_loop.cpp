@@ -14,8 +14,12 @@ std::vector<std::unique_ptr<JunctionControl>> MakeControls(
     CoordinationStrategy& strategy, const TrajectorySolver* fallback, RunObserver& observers) {
   std::vector<std::unique_ptr<JunctionControl>> out;
   for (const SumoIntersection& j : network.junctions) {
-    out.push_back(std::make_unique<JunctionControl>(j.geometry, settings, solver, strategy,
-                                                    fallback, observers));
+    LoopSettings own = settings;  // its coordination offset (docs/design.md §18.2)
+    const auto offset = settings.coordination_offsets_s.find(j.junction_id);
+    if (offset != settings.coordination_offsets_s.end())
+      own.controller.coordination_offset_s = offset->second;
+    out.push_back(
+        std::make_unique<JunctionControl>(j.geometry, own, solver, strategy, fallback, observers));
     out.back()->controller.SetJunction(j.junction_id);
   }
   return out;
@@ -110,13 +114,11 @@ void NetworkRunLoop::Sample(double t, WorldSample& sample) {
   coordinator_.HandOver(t);
 }
 
-// Every junction's coordinated phase at kT_c, at the first step at or after it.
+// Each junction's coordinated phase at its offset + kT_c, at the first step
+// at or after it.
 void NetworkRunLoop::Coordinate(double t) {
-  const double t_coord = static_cast<double>(next_coordination_) * period_s_;
-  if (!(t + 1e-9 >= t_coord)) return;
-  const int k = next_coordination_++;
-  const std::vector<CoordinationStats> stats = coordinator_.Coordinate(k, t_coord);
-  for (const CoordinationStats& s : stats) frame_.observers.OnCoordination(t_coord, s);
+  for (const CoordinationStats& s : coordinator_.Coordinate(t))
+    frame_.observers.OnCoordination(s.t, s);
 }
 
 // Admission at the network's entries (docs/design.md §3.2): as RunLoop's, the

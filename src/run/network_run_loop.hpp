@@ -63,7 +63,6 @@ class NetworkRunLoop final : private LoopSteps {
   // (junction index, lane path) -> the link out of it.
   std::map<std::pair<int, int>, NetworkLink> link_out_;
   NetworkCoordinator coordinator_;
-  int next_coordination_ = 1;
   std::vector<RobotReport> in_network_;
   PlanTable plans_;
   std::map<int, Trajectory> shifted_;  // plans given in the world's leg where it differs

@@ -122,6 +122,42 @@ std::unique_ptr<CoordinationStrategy> MakeStrategy(const ScenarioConfig& sc,
 // world's rounding (1e-13 m), far below anything a fault does in a step.
 constexpr double kOffPlanTolerance_m = 1e-6;
 
+// Each junction's coordination offset (docs/design.md §18.2): junction i of
+// the network staggered at (i mod T_c/h) h, or as the scenario names them.
+// Throws InputError where offsets are asked of one junction or name a
+// junction the network does not manage.
+std::map<std::string, double> JunctionOffsets(const ScenarioConfig& sc,
+                                              const PreparedNetwork& network) {
+  const CoordinationOffsets& o = sc.timing.coordination_offsets;
+  if (o.mode == "in_phase") return {};
+  const std::string source = sc.source_path.empty() ? "scenario" : sc.source_path;
+  if (!network.several_junctions())
+    throw InputError(fmt::format(
+        "{}: timing.coordination_offsets: for a network of several junctions ({} has one, which "
+        "coordinates at kT_c)",
+        source, network.net_file));
+  std::map<std::string, double> out;
+  const auto& junctions = network.network.junctions;
+  if (o.mode == "staggered") {
+    const long per_period = std::lround(sc.timing.coordination_period_s / sc.timing.plan_step_s);
+    for (size_t i = 0; i < junctions.size(); ++i)
+      out[junctions[i].junction_id] =
+          static_cast<double>(static_cast<long>(i) % per_period) * sc.timing.plan_step_s;
+    return out;
+  }
+  for (const auto& [junction, offset] : o.by_junction_s) {
+    const bool managed = std::any_of(junctions.begin(), junctions.end(),
+                                     [&](const auto& j) { return j.junction_id == junction; });
+    if (!managed)
+      throw InputError(fmt::format(
+          "{}: timing.coordination_offsets.{}: {} manages no junction '{}' (see intman network "
+          "check)",
+          source, junction, network.net_file, junction));
+    out[junction] = offset;
+  }
+  return out;
+}
+
 // The run loop's settings: the scenario's, the configuration's, the world's.
 RunSpec MakeSpec(const PreparedRun& run) {
   const ScenarioConfig& sc = run.scenario;
@@ -139,6 +175,7 @@ RunSpec MakeSpec(const PreparedRun& run) {
   spec.controller.plan_step_s = sc.timing.plan_step_s;
   spec.controller.coordination_period_s = sc.timing.coordination_period_s;
   spec.controller.horizon_s = sc.timing.horizon_s;
+  spec.coordination_offsets_s = JunctionOffsets(sc, *run.network);
   spec.controller.rear_end_check_interval_s = sc.rear_end_check ? sc.timing.sim_step_s : 0.0;
   // Off its plan beyond b, plus the rounding of an exact world (docs/design.md §17.4).
   spec.controller.fault_tolerance = {sc.fault_tolerant, sc.timing.sim_step_s,

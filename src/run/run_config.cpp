@@ -34,7 +34,8 @@ bool WorldOptionValues::Given(const std::string& name) const {
 
 bool ScenarioOverrides::any() const {
   return fault_tolerant || policy || rate || !lane_rates.empty() || seed || duration_s ||
-         warmup_s || plan_step_s || sim_step_s || horizon_s || !network.empty();
+         warmup_s || plan_step_s || sim_step_s || horizon_s || !network.empty() ||
+         !coordination_offsets.empty();
 }
 
 std::string RunConfig::RatesOption() const {
@@ -124,6 +125,36 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
   return rates;
 }
 
+// --coordination-offsets: "in_phase", "staggered" or JUNCTION=SECONDS,...
+CoordinationOffsets ParseCoordinationOffsets(const std::string& text) {
+  if (text == "in_phase" || text == "staggered") return {text, {}};
+  CoordinationOffsets out{"by_junction", {}};
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto eq = item.find('=');
+    try {
+      if (eq == std::string::npos || eq == 0) throw std::invalid_argument("no junction");
+      const std::string value = item.substr(eq + 1);
+      size_t used = 0;
+      const double offset = std::stod(value, &used);
+      if (used != value.size()) throw std::invalid_argument("offset");
+      if (!out.by_junction_s.emplace(item.substr(0, eq), offset).second)
+        throw InputError(
+            fmt::format("--coordination-offsets: junction {} is given twice", item.substr(0, eq)));
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception&) {
+      throw InputError(
+          "--coordination-offsets: expected in_phase, staggered or JUNCTION=SECONDS[,...], got '" +
+          item + "'");
+    }
+  }
+  if (out.by_junction_s.empty())
+    throw InputError("--coordination-offsets: expected in_phase, staggered or JUNCTION=SECONDS");
+  return out;
+}
+
 ScenarioConfig ApplyOverrides(ScenarioConfig sc, const ScenarioOverrides& o) {
   if (o.policy) {
     if (auto why = PolicyProblem(*o.policy)) throw InputError("--policy: " + *why);
@@ -145,6 +176,8 @@ ScenarioConfig ApplyOverrides(ScenarioConfig sc, const ScenarioOverrides& o) {
   if (o.horizon_s) sc.timing.horizon_s = *o.horizon_s;
   if (o.fault_tolerant) sc.fault_tolerant = true;
   if (!o.network.empty()) sc.network = o.network;
+  if (!o.coordination_offsets.empty())
+    sc.timing.coordination_offsets = ParseCoordinationOffsets(o.coordination_offsets);
   if (o.rate && !(*o.rate >= 0))
     throw InputError(fmt::format("--rate: must be a rate >= 0 [robots/lane/s], got {}", *o.rate));
   if (o.any()) sc.source_path += " (with command-line options)";

@@ -42,6 +42,8 @@ struct ScenarioOverrides {
   std::optional<double> duration_s, warmup_s, plan_step_s, sim_step_s, horizon_s;
   bool fault_tolerant = false;  // --fault-tolerant: the scenario's fault_tolerant = true
   std::string network;  // --network: a .net.xml (relative to the working directory) or @NAME
+  // --coordination-offsets: in_phase, staggered or JUNCTION=s,... (timing.coordination_offsets)
+  std::string coordination_offsets;
   bool any() const;
 };
 

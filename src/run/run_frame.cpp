@@ -46,6 +46,7 @@ LoopSettings::LoopSettings(const RunSpec& source)
       warmup_s(source.warmup_s),
       last_step(std::llround((source.duration_s + source.drain_limit_s) / source.sim_step_s)),
       controller(source.controller),
+      coordination_offsets_s(source.coordination_offsets_s),
       fallback_solver(source.fallback_solver),
       plan_from_predictions(source.plan_from_predictions),
       coordination_lead_s(source.coordination_lead_s),

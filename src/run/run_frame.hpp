@@ -29,13 +29,14 @@ namespace intman {
 // settings summary.json echoes).
 struct LoopSettings {
   explicit LoopSettings(const RunSpec& source);
-  double step_s;                   // simulation step dt [s]
-  double duration_s;               // arrival window [s]
-  double warmup_s;                 // robots arriving before are not counted [s]
-  long long last_step;             // the drain limit after the window, in steps
-  ControllerConfig controller;     // T_c, T_h, the plan step and the rest
-  std::string fallback_solver;     // ipopt or none
-  bool plan_from_predictions;      // plan from the plans' states (the lab)
+  double step_s;                // simulation step dt [s]
+  double duration_s;            // arrival window [s]
+  double warmup_s;              // robots arriving before are not counted [s]
+  long long last_step;          // the drain limit after the window, in steps
+  ControllerConfig controller;  // T_c, T_h, the plan step and the rest
+  std::map<std::string, double> coordination_offsets_s;  // by junction, on a network [s]
+  std::string fallback_solver;                           // ipopt or none
+  bool plan_from_predictions;                            // plan from the plans' states (the lab)
   double coordination_lead_s;      // phase k is computed this long before kT_c [s]
   double judged_tracking_bound_m;  // b, by which the monitor judges measured states [m]
   const volatile std::sig_atomic_t* interrupted;  // set by a signal handler

@@ -3,6 +3,7 @@
 #include <csignal>
 #include <cstdint>
 #include <exception>
+#include <map>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -32,6 +33,9 @@ struct RunSpec {
   double warmup_s = 90.0;        // robots arriving before are not counted [s]
   double drain_limit_s = 600.0;  // the run may continue this long after the window [s]
   ControllerConfig controller;
+  // On a network, each junction's coordination offset by junction id
+  // (timing.coordination_offsets, docs/design.md §18.2); absent: 0.
+  std::map<std::string, double> coordination_offsets_s;
   nlohmann::json scenario_echo;  // the effective scenario, copied into summary.json
   // The SUMO network the geometry comes from, copied into the run directory as
   // network.net.xml so that the run renders anywhere (empty: none).

@@ -180,6 +180,9 @@ void RunSummary::AddSolvers(nlohmann::json& s, const SolverCounters& c) const {
   s["solver"] = solver_;
   s["plan_step_s"] = spec_.controller.plan_step_s;
   s["coordination_period_s"] = spec_.controller.coordination_period_s;
+  // A network's junctions off phase, each by its offset (absent: all at kT_c).
+  if (!spec_.coordination_offsets_s.empty())
+    s["coordination_offsets_s"] = spec_.coordination_offsets_s;
 }
 
 }  // namespace intman

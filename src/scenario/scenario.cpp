@@ -258,6 +258,13 @@ void CheckTimingRatios(Checker& k, const TimingConfig& m) {
   if (m.horizon_s < m.coordination_period_s)
     k.Fail("timing.horizon_s", fmt::format("must be >= timing.coordination_period_s = {}, got {}",
                                            m.coordination_period_s, m.horizon_s));
+  for (const auto& [junction, offset] : m.coordination_offsets.by_junction_s)
+    if (!(offset >= 0 && offset < m.coordination_period_s - 1e-9) ||
+        (offset > 0 && !IsPositiveMultiple(offset, m.plan_step_s)))
+      k.Fail("timing.coordination_offsets." + junction,
+             fmt::format("must lie in [0, timing.coordination_period_s = {}) and be a multiple of "
+                         "timing.plan_step_s = {}, got {}",
+                         m.coordination_period_s, m.plan_step_s, offset));
   if (m.warmup_s >= m.duration_s)
     k.Fail("timing.warmup_s", fmt::format("must be < timing.duration_s = {} (else no robot is "
                                           "counted), got {}",
@@ -421,7 +428,7 @@ class Reader {
   }
   // A table { EDGE = number, ... } of SUMO edge ids.
   void EdgeMap(const toml::table& t, const std::string& prefix, std::string_view key,
-               std::map<std::string, double>& out) {
+               std::map<std::string, double>& out, std::string_view what = "edge") {
     const toml::node* n = Find(t, prefix, key);
     if (!n) return;
     const std::string field = prefix + std::string(key);
@@ -431,11 +438,33 @@ class Reader {
     out.clear();
     for (auto&& [k, v] : *n->as_table()) {
       const std::string edge(k.str());
-      if (edge.empty()) Fail(k.source(), fmt::format("{}: an empty edge id", field));
+      if (edge.empty()) Fail(k.source(), fmt::format("{}: an empty {} id", field, what));
       const std::string sub = fmt::format("{}.{}", field, edge);
       lines_[sub] = v.source().begin.line;
       out[edge] = AsDouble(v, sub);
     }
+  }
+  // "in_phase", "staggered" or { JUNCTION = seconds, ... }.
+  void Offsets(const toml::table& t, const std::string& prefix, std::string_view key,
+               CoordinationOffsets& out) {
+    const toml::node* n = Find(t, prefix, key);
+    if (!n) return;
+    const std::string field = prefix + std::string(key);
+    if (n->is_string()) {
+      const std::string mode = n->as_string()->get();
+      if (mode != "in_phase" && mode != "staggered")
+        Fail(n->source(), fmt::format("{}: expected \"in_phase\", \"staggered\" or a table {{ "
+                                      "JUNCTION = seconds, ... }}, got \"{}\"",
+                                      field, mode));
+      out = {mode, {}};
+      return;
+    }
+    if (!n->is_table())
+      Fail(n->source(), fmt::format("{}: expected \"in_phase\", \"staggered\" or a table {{ "
+                                    "JUNCTION = seconds, ... }}, got {}",
+                                    field, TypeName(*n)));
+    EdgeMap(t, prefix, key, out.by_junction_s, "junction");
+    out.mode = "by_junction";
   }
   // A sub-table, or nullptr if absent; throws if the key holds something else.
   const toml::table* Table(const toml::table& t, const std::string& prefix, std::string_view key) {
@@ -568,9 +597,10 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
 
   if (const toml::table* t = rd.Table(doc, "", "timing")) {
     const std::string p = "timing.";
-    rd.CheckKeys(*t, p,
-                 {"plan_step_s", "sim_step_s", "coordination_period_s", "horizon_s",
-                  "reward_horizon_s", "duration_s", "warmup_s", "drain_limit_s"});
+    rd.CheckKeys(
+        *t, p,
+        {"plan_step_s", "sim_step_s", "coordination_period_s", "horizon_s", "reward_horizon_s",
+         "duration_s", "warmup_s", "drain_limit_s", "coordination_offsets"});
     rd.Double(*t, p, "plan_step_s", c.timing.plan_step_s);
     rd.Double(*t, p, "sim_step_s", c.timing.sim_step_s);
     rd.Double(*t, p, "coordination_period_s", c.timing.coordination_period_s);
@@ -579,6 +609,7 @@ void ReadDocument(const toml::table& doc, Reader& rd, ScenarioConfig& c) {
     rd.Double(*t, p, "duration_s", c.timing.duration_s);
     rd.Double(*t, p, "warmup_s", c.timing.warmup_s);
     rd.Double(*t, p, "drain_limit_s", c.timing.drain_limit_s);
+    rd.Offsets(*t, p, "coordination_offsets", c.timing.coordination_offsets);
   }
 }
 
@@ -775,6 +806,10 @@ nlohmann::json ScenarioToJson(const ScenarioConfig& c) {
         {"warmup_s", m.warmup_s},
         {"drain_limit_s", m.drain_limit_s}}},
   };
+  // Only where asked: the echo of an in-phase run is as it was.
+  if (m.coordination_offsets.mode == "staggered") j["timing"]["coordination_offsets"] = "staggered";
+  if (m.coordination_offsets.mode == "by_junction")
+    j["timing"]["coordination_offsets"] = m.coordination_offsets.by_junction_s;
   // Only with faults: the echo of a run without them is as it was.
   if (!c.faults.faults.empty()) j["faults"] = FaultsToJson(c.faults);
   if (c.faults.seed) j["fault_seed"] = *c.faults.seed;
@@ -847,6 +882,15 @@ std::string ScenarioToToml(const ScenarioConfig& c) {
   num("duration_s", m.duration_s);
   num("warmup_s", m.warmup_s);
   num("drain_limit_s", m.drain_limit_s);
+  if (m.coordination_offsets.mode == "staggered")
+    line("coordination_offsets", TomlString("staggered"));
+  if (m.coordination_offsets.mode == "by_junction") {
+    std::string o = "{ ";
+    for (const auto& [junction, offset] : m.coordination_offsets.by_junction_s)
+      o += fmt::format("{}{} = {}", o.size() > 2 ? ", " : "", TomlString(junction),
+                       TomlNumber(offset));
+    line("coordination_offsets", o + " }");
+  }
   out += FaultsToToml(c.faults);  // [[faults]] last: a table array ends the document
   return out;
 }

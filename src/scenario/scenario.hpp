@@ -109,17 +109,29 @@ struct RobotConfig {
   bool operator==(const RobotConfig&) const = default;
 };
 
+// When each junction of a network coordinates (docs/design.md §18.2): every
+// junction at kT_c (in_phase), junction i of the network at (i mod T_c/h) h +
+// kT_c (staggered), or the junctions named at their offsets [s] and the rest
+// at 0 (by_junction: timing.coordination_offsets = { JUNCTION = s, ... }).
+struct CoordinationOffsets {
+  std::string mode = "in_phase";  // in_phase, staggered or by_junction
+  std::map<std::string, double> by_junction_s;
+
+  bool operator==(const CoordinationOffsets&) const = default;
+};
+
 struct TimingConfig {
-  double plan_step_s = 1.0;            // h: plan discretization [s]
-  double sim_step_s = 0.1;             // simulation step [s]; must divide h
-  double coordination_period_s = 6.0;  // T_c [s]; a multiple of h
-  double horizon_s = 60.0;             // T_h: coordinated-phase horizon [s]; a multiple of
-                                       // h, >= T_c
-  double reward_horizon_s = 30.0;      // T_r: reward look-ahead (eq. 14) [s]
-  double duration_s = 300.0;           // arrival window: tentative times in [0, duration) [s]
-  double warmup_s = 90.0;              // robots arriving before this are not counted [s]
-  double drain_limit_s = 600.0;        // the run may continue this long after the window
-                                       // so that counted robots finish crossing [s]
+  double plan_step_s = 1.0;                  // h: plan discretization [s]
+  double sim_step_s = 0.1;                   // simulation step [s]; must divide h
+  double coordination_period_s = 6.0;        // T_c [s]; a multiple of h
+  double horizon_s = 60.0;                   // T_h: coordinated-phase horizon [s]; a multiple of
+                                             // h, >= T_c
+  double reward_horizon_s = 30.0;            // T_r: reward look-ahead (eq. 14) [s]
+  double duration_s = 300.0;                 // arrival window: tentative times in [0, duration) [s]
+  double warmup_s = 90.0;                    // robots arriving before this are not counted [s]
+  double drain_limit_s = 600.0;              // the run may continue this long after the window
+                                             // so that counted robots finish crossing [s]
+  CoordinationOffsets coordination_offsets;  // a network's, per junction
 
   bool operator==(const TimingConfig&) const = default;
 };

@@ -88,6 +88,7 @@ struct Case {
   std::string policy;
   double rate;
   int duration_s;
+  std::string offsets = "in_phase";  // --coordination-offsets
 };
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
@@ -108,12 +109,12 @@ TEST_P(SumoOnNetwork, FollowsEveryPlanAcrossTheJunctionsAndGivesTheKinematicRun)
     network = testing::HandDrawnNetwork().string();
   }
   const auto run = [&](const std::string& world) {
-    return RunCommand(IntmanExe() + " run --quiet --backend " + world +
-                      " --scenario grid3x3 --policy " + c.policy + " --rate " +
-                      std::to_string(c.rate) + " --seed 21 --duration " +
-                      std::to_string(c.duration_s) + " --warmup 10" +
-                      (network.empty() ? "" : " --network " + network) + " --out " +
-                      (dir / (world == "sumo" ? "sumo" : "kin")).string());
+    return RunCommand(
+        IntmanExe() + " run --quiet --backend " + world + " --scenario grid3x3 --policy " +
+        c.policy + " --rate " + std::to_string(c.rate) + " --seed 21 --duration " +
+        std::to_string(c.duration_s) + " --warmup 10" +
+        (network.empty() ? "" : " --network " + network) + " --coordination-offsets " + c.offsets +
+        " --out " + (dir / (world == "sumo" ? "sumo" : "kin")).string());
   };
   const auto sumo = run("sumo");
   ASSERT_EQ(sumo.exit_code, 0) << sumo.output;
@@ -143,7 +144,9 @@ INSTANTIATE_TEST_SUITE_P(Networks, SumoOnNetwork,
                          ::testing::Values(Case{"grid3x3_ttr", "", "ttr", 0.12, 200},
                                            Case{"grid3x3_pdt_saturated", "", "pdt", 0.15, 120},
                                            Case{"generated_4x2", "generated", "fcfs", 0.1, 150},
-                                           Case{"hand_drawn", "hand", "cml", 0.1, 200}),
+                                           Case{"hand_drawn", "hand", "cml", 0.1, 200},
+                                           Case{"grid3x3_cdt_staggered", "", "cdt", 0.12, 150,
+                                                "staggered"}),
                          [](const auto& info) { return info.param.name; });
 
 }  // namespace

@@ -184,6 +184,42 @@ TEST(NetworkCoordinator, RefusesLinksThatDoNotFit) {
   EXPECT_THROW(NetworkCoordinator({&ca, &cf}, {good}), std::invalid_argument);
 }
 
+// Staggered instants (docs/design.md §18.2): each junction coordinates at its
+// own offset + kT_c, in time order; a robot's provisional plan ends at its
+// junction's next instant, and an onward link names the next junction's offset.
+TEST(NetworkCoordinator, EachJunctionCoordinatesAtItsOwnOffset) {
+  Grid grid(GridShape{3, 1}, "ttr", kLink, /*staggered=*/true);  // offsets 0, 5, 4 s
+  NetworkCoordinator& network = grid.network();
+  EXPECT_DOUBLE_EQ(network.NextCoordinationInstant(), 4.0);
+  RobotParams p;
+  p.id = 1;
+  p.length_m = 0.7;
+  network.Admit(p, {{2, kWest}, {1, kWest}, {0, kWest}}, 0.5, 0.5, {-7, 1});
+  EXPECT_DOUBLE_EQ(network.PlanOf(1).end_time(), 4.0);  // junction 2's phase 0
+  ASSERT_TRUE(network.record(1).onward);
+  EXPECT_DOUBLE_EQ(network.record(1).onward->next_offset_s, 5.0);  // junction 1's
+  std::vector<std::pair<double, std::string>> seen;
+  for (const CoordinationStats& s : network.Coordinate(12.5)) seen.emplace_back(s.t, s.junction);
+  EXPECT_EQ(seen.size(), 6u);
+  const std::vector<double> instants{4.0, 5.0, 6.0, 10.0, 11.0, 12.0};
+  for (size_t i = 0; i < seen.size() && i < instants.size(); ++i)
+    EXPECT_DOUBLE_EQ(seen[i].first, instants[i]);
+  EXPECT_DOUBLE_EQ(network.NextCoordinationInstant(), 16.0);
+  EXPECT_TRUE(network.Coordinate(15.9).empty());
+  // Coordinated by junction 2 at 4 s, handed over, and by junction 1 at 11 s.
+  EXPECT_EQ(network.current_leg(1), 1);
+  EXPECT_EQ(network.record(1).phase, Phase::kCoordinated);
+  EXPECT_DOUBLE_EQ(*network.record(1).t_coord, 11.0);
+
+  ControllerConfig config;
+  config.coordination_offset_s = 6.0;  // not below T_c
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
+  config.coordination_offset_s = 0.5;  // not on the plan grid
+  EXPECT_THROW(config.Validate(), std::invalid_argument);
+  config.coordination_offset_s = 2.0;
+  EXPECT_NO_THROW(config.Validate());
+}
+
 TEST(NetworkCoordinator, LeaderMotionFollowsThePlanUntilTheNextJunctionMayReplanIt) {
   RobotRecord leader;
   leader.params.umin_mps2 = -2.0;
@@ -214,13 +250,14 @@ struct NetworkCase {
   uint64_t seed;
   double link_m = kLink;
   GridShape shape;
+  bool staggered = false;  // each junction at its own coordination offset
 };
 
 class NetworkGrid : public ::testing::TestWithParam<NetworkCase> {};
 
 TEST_P(NetworkGrid, RunsSafelyAndEveryoneLeaves) {
   const NetworkCase c = GetParam();
-  Grid grid(c.shape, c.policy, c.link_m);
+  Grid grid(c.shape, c.policy, c.link_m, c.staggered);
   Demand demand;
   if (c.shape.rows == 1) {
     demand.east_per_s = demand.west_per_s = 0.12;
@@ -280,6 +317,12 @@ std::vector<NetworkCase> NetworkCases() {
     for (uint64_t seed = 1; seed <= (shape.rows == 1 ? 6u : 2u); ++seed)
       for (const char* policy : {"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp", "bestseq", "random"})
         for (double link : {kLink, kShortLink}) cases.push_back({policy, seed, link, shape});
+  // Each junction at its own offset (docs/design.md §18.2): a row for 3 seeds
+  // and the grid for 1.
+  for (const GridShape shape : {GridShape{3, 1}, GridShape{3, 3}})
+    for (uint64_t seed = 1; seed <= (shape.rows == 1 ? 3u : 1u); ++seed)
+      for (const char* policy : {"fcfs", "cfifo", "ttr", "pdt", "cdt", "ocp", "bestseq", "random"})
+        for (double link : {kLink, kShortLink}) cases.push_back({policy, seed, link, shape, true});
   return cases;
 }
 
@@ -288,7 +331,8 @@ INSTANTIATE_TEST_SUITE_P(Policies, NetworkGrid, ::testing::ValuesIn(NetworkCases
                            const NetworkCase& c = info.param;
                            return std::string(c.shape.rows == 1 ? "row_" : "grid_") + c.policy +
                                   "_seed" + std::to_string(c.seed) +
-                                  (c.link_m == kShortLink ? "_short_link" : "");
+                                  (c.link_m == kShortLink ? "_short_link" : "") +
+                                  (c.staggered ? "_staggered" : "");
                          });
 
 // Spill-back: the last junction's cross traffic saturates it, so eastbound

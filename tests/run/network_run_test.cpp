@@ -96,27 +96,53 @@ class LaneGaps final : public RunObserver {
 struct Case {
   std::string policy;
   double rate;
+  std::string offsets = "in_phase";  // timing.coordination_offsets
 };
-void PrintTo(const Case& c, std::ostream* os) { *os << c.policy << " at " << c.rate; }
+void PrintTo(const Case& c, std::ostream* os) {
+  *os << c.policy << " at " << c.rate << " " << c.offsets;
+}
+
+// Each junction's coordination instants, as the run tells its observers.
+class Instants final : public RunObserver {
+ public:
+  void OnCoordination(double t, const CoordinationStats& s) override {
+    EXPECT_DOUBLE_EQ(t, s.t);
+    by_junction[s.junction].push_back(t);
+  }
+  std::map<std::string, std::vector<double>> by_junction;
+};
 
 class NetworkRun : public ::testing::TestWithParam<Case> {};
 
 TEST_P(NetworkRun, EveryRobotCrossesItsJunctionsSafelyAndLeaves) {
   const Case c = GetParam();
   NetworkCache networks;
-  PreparedRun run =
-      PrepareRun(Grid(c.policy, c.rate, 3, 120.0), Kinematic(), TestWorlds(), networks);
+  ScenarioConfig sc = Grid(c.policy, c.rate, 3, 120.0);
+  sc.timing.coordination_offsets.mode = c.offsets;
+  PreparedRun run = PrepareRun(sc, Kinematic(), TestWorlds(), networks);
   ASSERT_TRUE(run.network->several_junctions());
   LaneGaps gaps(run.network->links);
+  Instants instants;
   const auto dir = FreshTempDir("network_run");
   RunResult r;
   {
     OutputDirectory out((dir / "run").string(), OutputKind::kRun);
     const auto outputs = RunFileOutputs(out, run.spec);
-    std::vector<RunObserver*> observers{&gaps};
+    std::vector<RunObserver*> observers{&gaps, &instants};
     for (const auto& o : outputs) observers.push_back(o.get());
     r = Execute(run, observers);
     out.Commit();
+  }
+  // Every junction at its own offset + kT_c (docs/design.md §18.2): staggered,
+  // junction i of the network at i mod 6 s.
+  ASSERT_EQ(instants.by_junction.size(), 9u);
+  for (size_t i = 0; i < run.network->network.junctions.size(); ++i) {
+    const std::vector<double>& at =
+        instants.by_junction[run.network->network.junctions[i].junction_id];
+    const double offset = c.offsets == "staggered" ? static_cast<double>(i % 6) : 0.0;
+    ASSERT_GT(at.size(), 20u);
+    for (size_t k = 0; k < at.size(); ++k)
+      EXPECT_DOUBLE_EQ(at[k], offset + 6.0 * static_cast<double>(k + (offset > 0 ? 0 : 1)));
   }
   const auto report = intman_check::CheckRunDirectory(dir / "run");
   EXPECT_TRUE(report.ok()) << intman_check::FormatReport(report);
@@ -158,10 +184,54 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"fcfs", 0.05}, Case{"cfifo", 0.05}, Case{"ttr", 0.05}, Case{"pdt", 0.05},
                       Case{"cdt", 0.05}, Case{"random", 0.05}, Case{"ocp", 0.05},
                       Case{"bestseq", 0.05}, Case{"fcfs", 0.12}, Case{"ttr", 0.12},
-                      Case{"cdt", 0.12}, Case{"random", 0.12}),
+                      Case{"cdt", 0.12}, Case{"random", 0.12}, Case{"fcfs", 0.12, "staggered"},
+                      Case{"ttr", 0.12, "staggered"}, Case{"ocp", 0.05, "staggered"}),
     [](const auto& info) {
-      return info.param.policy + "_" + std::to_string(static_cast<int>(info.param.rate * 100));
+      return info.param.policy + "_" + std::to_string(static_cast<int>(info.param.rate * 100)) +
+             (info.param.offsets == "staggered" ? "_staggered" : "");
     });
+
+// timing.coordination_offsets: a junction the network does not manage, and
+// offsets on one junction, are refused in one line naming the field; the
+// junctions named get their offset, the rest 0, echoed in summary.json.
+TEST(NetworkRun, CoordinationOffsetsNameTheNetworksJunctions) {
+  NetworkCache networks;
+  ScenarioConfig sc = Grid("ttr", 0.05, 3, 30.0);
+  sc.timing.coordination_offsets = {"by_junction", {{"B1", 3.0}, {"Z9", 1.0}}};
+  try {
+    PrepareRun(sc, Kinematic(), TestWorlds(), networks);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("timing.coordination_offsets.Z9"), std::string::npos)
+        << e.what();
+  }
+  sc.timing.coordination_offsets.by_junction_s.erase("Z9");
+  const PreparedRun run = PrepareRun(sc, Kinematic(), TestWorlds(), networks);
+  EXPECT_EQ(run.spec.coordination_offsets_s, (std::map<std::string, double>{{"B1", 3.0}}));
+  sc.timing.coordination_offsets.by_junction_s["B1"] = 2.5;  // not on the plan grid
+  EXPECT_THROW(sc.Validate(), InputError);
+
+  const auto dir = FreshTempDir("network_run_offsets");
+  std::ofstream(dir / "one.toml") << "name = \"one\"\nnetwork = \"@warehouse\"\n[timing]\n"
+                                     "coordination_offsets = \"staggered\"\n";
+  const auto one =
+      RunCommand(IntmanExe() + " run --quiet --backend kinematic --scenario " +
+                 (dir / "one.toml").string() + " --out " + (dir / "out").string() + " 2>&1");
+  EXPECT_EQ(one.exit_code, 2) << one.output;
+  EXPECT_NE(one.output.find("timing.coordination_offsets: for a network of several junctions"),
+            std::string::npos)
+      << one.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  const auto bad = RunCommand(IntmanExe() +
+                              " run --quiet --backend kinematic --scenario grid3x3 "
+                              "--coordination-offsets B1 --out " +
+                              (dir / "out").string() + " 2>&1");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--coordination-offsets: expected in_phase, staggered or"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
 
 // phases.csv without its two timing columns (precedence_s, solve_s).
 std::string Untimed(const std::filesystem::path& phases) {

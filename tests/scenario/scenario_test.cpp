@@ -310,6 +310,40 @@ TEST(Scenario, EntryRatesRoundTripAndNeedConstantRates) {
   }
 }
 
+// timing.coordination_offsets (docs/design.md §18.2): "staggered" or a table
+// of junctions, echoed both ways; a bad mode, an offset off the plan grid or
+// not below T_c are refused naming the field.
+TEST(Scenario, CoordinationOffsetsRoundTripAndStayOnThePlanGrid) {
+  ScenarioConfig c = LoadScenario((ScenarioDir() / "grid3x3.toml").string());
+  EXPECT_EQ(c.timing.coordination_offsets.mode, "in_phase");
+  EXPECT_FALSE(ScenarioToJson(c).at("timing").contains("coordination_offsets"));
+  for (const CoordinationOffsets& o :
+       {CoordinationOffsets{"staggered", {}},
+        CoordinationOffsets{"by_junction", {{"B1", 3.0}, {"-j.#1", 5.0}}}}) {
+    c.timing.coordination_offsets = o;
+    const std::string text = ScenarioToToml(c);
+    EXPECT_EQ(LoadScenario(WriteScenario("offsets", text)), c) << text;
+  }
+  EXPECT_EQ(ScenarioToJson(c).at("timing").at("coordination_offsets").at("B1"), 3.0);
+  EXPECT_MSG(
+      ErrorOf([] {
+        LoadScenario(WriteScenario("bad_mode", "[timing]\ncoordination_offsets = \"wave\"\n"));
+      }),
+      AllOf(HasSubstr("timing.coordination_offsets"), HasSubstr("\"wave\"")));
+  EXPECT_MSG(
+      ErrorOf([] {
+        LoadScenario(WriteScenario(
+            "off_grid", "[timing]\nplan_step_s = 1.0\ncoordination_offsets = { A0 = 1.5 }\n"));
+      }),
+      AllOf(HasSubstr("timing.coordination_offsets.A0"), HasSubstr("multiple")));
+  EXPECT_MSG(ErrorOf([] {
+               LoadScenario(WriteScenario(
+                   "past_tc",
+                   "[timing]\ncoordination_period_s = 6.0\ncoordination_offsets = { A0 = 6.0 }\n"));
+             }),
+             HasSubstr("timing.coordination_offsets.A0"));
+}
+
 // --- errors: one line naming the file, the field and the problem -----------
 
 TEST(ScenarioErrors, MissingFile) {

@@ -80,7 +80,8 @@ std::vector<Arrival> Arrivals(const GridShape& grid, const Demand& d, uint64_t s
   return out;
 }
 
-Grid::Grid(GridShape shape, const std::string& policy, double link_m) : link_m_(link_m) {
+Grid::Grid(GridShape shape, const std::string& policy, double link_m, bool staggered)
+    : link_m_(link_m) {
   config_.plan_step_s = 1.0;
   config_.coordination_period_s = 6.0;
   config_.horizon_s = 30.0;
@@ -92,7 +93,9 @@ Grid::Grid(GridShape shape, const std::string& policy, double link_m) : link_m_(
     geometries_.push_back(
         std::make_unique<Geometry>(GridJunction(shape, j % shape.cols, j / shape.cols, link_m)));
     strategies_.push_back(MakeStrategy(policy, 7));
-    controllers_.push_back(std::make_unique<IntersectionController>(*geometries_.back(), config_,
+    ControllerConfig config = config_;
+    if (staggered) config.coordination_offset_s = (5 * j) % 6 * config.plan_step_s;
+    controllers_.push_back(std::make_unique<IntersectionController>(*geometries_.back(), config,
                                                                     *solver_, *strategies_.back()));
     controllers_.back()->SetFallbackSolver(ipopt_.get());
     controllers.push_back(controllers_.back().get());
@@ -108,7 +111,7 @@ RunResult Grid::Run(std::vector<Arrival> arrivals, double end_s, bool keep_sampl
   for (int n = 0; n <= steps; ++n) {
     const double t = n * kDt;
     network_->HandOver(t);
-    if (n > 0 && n % kPerPeriod == 0) network_->Coordinate(n / kPerPeriod, t);
+    network_->Coordinate(t);
     for (; next < arrivals.size() && arrivals[next].t <= t; ++next) {
       const JunctionPath& first = arrivals[next].route.front();
       queues[{first.junction, first.lane}].push_back(arrivals[next]);

@@ -85,10 +85,11 @@ struct RunResult {
 class Grid {
  public:
   // One controller per junction with `policy`, ipm behind Ipopt, T_c = 6 s,
-  // T_h = 30 s, h = 1 s.
-  Grid(GridShape shape, const std::string& policy, double link_m = kLink);
+  // T_h = 30 s, h = 1 s; staggered: junction j coordinates at its own
+  // offset (5j mod 6) s + kT_c, where in phase every junction's is 0.
+  Grid(GridShape shape, const std::string& policy, double link_m = kLink, bool staggered = false);
   // Admits the arrivals at their entry lanes by (6), in order per lane, hands
-  // over, coordinates every T_c and samples every robot (when keep_samples)
+  // over, coordinates each junction at its instants and samples every robot (when keep_samples)
   // until end_s.
   RunResult Run(std::vector<Arrival> arrivals, double end_s, bool keep_samples = true);
   NetworkCoordinator& network() { return *network_; }

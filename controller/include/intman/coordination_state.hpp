@@ -21,7 +21,11 @@ std::string to_string(Phase phase);
 struct ControllerConfig {
   double plan_step_s = 1.0;            // h: plan grid [s]
   double coordination_period_s = 6.0;  // T_c [s]
-  double horizon_s = 60.0;             // T_h of problem (12) [s]
+  // The instants of the coordinated phase are offset + kT_c: a junction of a
+  // network may coordinate out of phase with the others; in [0, T_c), a
+  // multiple of h (docs/design.md §18.2). One junction coordinates at kT_c.
+  double coordination_offset_s = 0.0;
+  double horizon_s = 60.0;  // T_h of problem (12) [s]
   // (6) is also imposed at every multiple of this inside a plan (the
   // simulation step), so that it holds at every sampled instant; 0: nodes only.
   double rear_end_check_interval_s = 0.1;
@@ -43,7 +47,9 @@ struct OnwardLink {
   double next_stop_line_m = 0.0;  // Δ: the next junction's stop line [m]
   double region_end_m = 0.0;      // the split w + L, where it is handed over [m]
   // The next junction's coordination instants, offset + n * period [s]: a
-  // plan (12) reaches region_end_m one period before it ends (N1).
+  // plan (12) reaches region_end_m one period before it ends (N1), so that
+  // one of them comes after its hand-over and before its end, whatever the
+  // offset.
   double next_period_s = 0.0;
   double next_offset_s = 0.0;
 };

@@ -88,7 +88,7 @@ class IntersectionController {
   void HandOut(int id, double t, Trajectory assumed_motion);
   void UpdateAssumedMotion(int id, Trajectory assumed_motion);
 
-  // Coordinated phase at t = kT_c (Algorithm 2) on every provisional robot that
+  // Coordinated phase at t = offset + kT_c (Algorithm 2) on every provisional robot that
   // arrived before t. `observed` gives the world's state of a robot at t (the
   // plans start from it); robots not found there start from their plan.
   // Held robots at rest are released first (docs/design.md §17.4).

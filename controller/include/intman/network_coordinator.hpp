@@ -5,13 +5,14 @@
 // their regions meet on a link (N3), keeps the motion that a junction's robots
 // plan against for a leader that has gone on up to date (N2), and runs the
 // junctions' coordinations at their shared instants, the next junction of a
-// link first where it can. The plans a robot goes on with keep (9) at the
-// next junction's stop line and reach the split in time (N1: OnwardLink, set
-// here from the links); a junction that cannot take a robot makes it wait
-// before the junction behind (N4's spill-back).
+// link first where it can; each junction at its own instants offset + kT_c
+// (ControllerConfig::coordination_offset_s), in phase by default. The plans a robot goes on with
+// keep (9) at the next junction's stop line and reach the split in time (N1: OnwardLink, set here
+// from the links); a junction that cannot take a robot makes it wait before the junction behind
+// (N4's spill-back).
 //
 // It knows nothing of the world: a run loop admits robots at the network's
-// boundary, calls HandOver each sample and Coordinate at every kT_c, and
+// boundary, calls HandOver and Coordinate each sample, and
 // makes each robot follow PlanOf(id) in its current junction's coordinate.
 #include <map>
 #include <optional>
@@ -50,7 +51,8 @@ struct JunctionPath {
 class NetworkCoordinator {
  public:
   // The junctions' controllers (not owned; they must share T_c and the plan
-  // step, and outlive this) and the links between them. Throws
+  // step, and outlive this; each may have its own coordination offset) and
+  // the links between them. Throws
   // std::invalid_argument for a link naming an unknown junction or lane, a
   // link back to its own junction, two links out of one lane path or into
   // one, a split outside (w, Δ], or controllers with different T_c or h.
@@ -69,11 +71,14 @@ class NetworkCoordinator {
   // the next junction (N3), at the instant its plan reaches it. Returns them.
   std::vector<int> HandOver(double t);
 
-  // The coordinated phase of every junction at t = kT_c (HandOver(t) first),
-  // the next junction of a link before the one behind it where the links
-  // allow (so that the robots behind plan against the new plans); the stats
-  // by junction.
-  std::vector<CoordinationStats> Coordinate(int k, double t);
+  // Every coordinated phase due by t, in time order: at each instant
+  // (HandOver there first), every junction whose instant it is, the next
+  // junction of a link before the one behind it where the links allow (so
+  // that the robots behind plan against the new plans). Their stats, by
+  // instant and within one by junction index.
+  std::vector<CoordinationStats> Coordinate(double t);
+  // The earliest coordination instant of any junction not computed yet [s].
+  double NextCoordinationInstant() const;
 
   int num_junctions() const { return static_cast<int>(junctions_.size()); }
   const IntersectionController& junction(int j) const { return *junctions_.at(j); }
@@ -106,10 +111,11 @@ class NetworkCoordinator {
   std::optional<OnwardLink> OnwardOf(const Travel& travel, size_t leg) const;
   const NetworkLink& LinkOf(const JunctionPath& leg) const;
   // The motion of robot `id` that the robots of junction `j` behind it plan
-  // against (N2), in j's coordinate; `computed`: the junctions whose phase at
-  // t is computed already.
-  Trajectory AssumedMotion(int id, int j, double t, const std::set<int>& computed) const;
-  void RefreshAssumedMotions(int j, double t, const std::set<int>& computed);
+  // against (N2), in j's coordinate.
+  Trajectory AssumedMotion(int id, int j, double t) const;
+  void RefreshAssumedMotions(int j, double t);
+  // Junction j's coordination instant k: offset + kT_c [s].
+  double InstantOf(int j, int k) const;
   std::vector<int> OrderDownstreamFirst() const;
 
   std::vector<IntersectionController*> junctions_;
@@ -122,8 +128,7 @@ class NetworkCoordinator {
   std::vector<std::set<int>> gone_on_;
   std::vector<int> order_;
   double period_s_ = 0.0;
-  int last_k_ = -1;                       // the last phase computed
-  std::optional<int> in_coordination_k_;  // the phase being computed, during Coordinate
+  std::vector<int> next_k_;  // per junction, the next phase k to compute
 };
 
 }  // namespace intman
