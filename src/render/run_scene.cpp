@@ -393,8 +393,12 @@ RunScene LoadRunScene(const fs::path& run_dir) {
   scene.scenario = Field<std::string>(summary_file, summary, "scenario", "");
   scene.policy = Field<std::string>(summary_file, summary, "policy", "");
   scene.backend = Field<std::string>(summary_file, summary, "backend", "");
-  scene.coordination_period_s =
-      Number(summary_file, summary, "coordination_period_s", "", 0.0, kMaxTimeS);
+  // A run SUMO drives (sumo-native) has no coordination instants, and a
+  // network's junctions with offsets each have their own: the frame names
+  // the next only where every junction shares it.
+  if (summary.contains("coordination_period_s") && !summary.contains("coordination_offsets_s"))
+    scene.coordination_period_s =
+        Number(summary_file, summary, "coordination_period_s", "", 0.0, kMaxTimeS);
   scene.sim_step_s = Number(summary_file, summary, "sim_step_s", "", 0.0, kMaxTimeS, true);
   scene.end_time_s = Number(summary_file, summary, "end_time_s", "", 0.0, kMaxTimeS);
 

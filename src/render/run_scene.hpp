@@ -92,7 +92,7 @@ struct RunScene {
   std::string focus;  // JunctionScene's junction
   std::map<int, SceneRobot> robots;
   std::string scenario, policy, backend;
-  double coordination_period_s = 0.0;
+  double coordination_period_s = 0.0;  // 0: no instants shared by the whole scene
   double sim_step_s = 0.0;
   double end_time_s = 0.0;         // the run's last step [s]
   std::vector<SceneFault> faults;  // empty without faults.csv

@@ -406,12 +406,12 @@ void SceneRenderer::Draw(double t, const TrajectoryStep& step, cv::Mat& frame) c
     cv::putText(frame, text, org, kLabelFont, 0.4, FaultColor(kind), 1, cv::LINE_AA);
   }
   const double period = scene_.coordination_period_s;
-  const double next = period > 0 ? (std::floor(t / period + 1e-9) + 1) * period : 0.0;
-  const std::string hud = fmt::format(
-      "t = {:.1f} s   {} / {} / {}   |V_p| = {}   |V_s| = {}   exited {}   next "
-      "coordination {:.1f} s",
-      t, scene_.scenario, scene_.policy, scene_.backend, n_provisional, n_coordinated, ExitedBy(t),
-      next);
+  std::string hud = fmt::format("t = {:.1f} s   {} / {} / {}   |V_p| = {}   |V_s| = {}   exited {}",
+                                t, scene_.scenario, scene_.policy, scene_.backend, n_provisional,
+                                n_coordinated, ExitedBy(t));
+  if (period > 0)
+    hud +=
+        fmt::format("   next coordination {:.1f} s", (std::floor(t / period + 1e-9) + 1) * period);
   cv::putText(frame, hud, cv::Point(12, view_.hud_height() / 2 + 6), cv::FONT_HERSHEY_SIMPLEX, 0.5,
               kText, 1, cv::LINE_AA);
 }

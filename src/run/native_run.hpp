@@ -14,11 +14,14 @@
 //     more); x_plan is empty (there is no plan);
 //   - t_enter and t_exit are the instants, inside their step, at which the
 //     sampled motion passes x = 0 and x = w + L;
-//   - J takes x(t_A + T_h) from SUMO's samples (constant speed past the last).
+//   - J takes x(t_A + T_h) from SUMO's samples (constant speed past the last);
+//   - on a network, a robot's leg after the first arrives at the instant,
+//     inside its step, at which the sampled motion passes the link's split.
 #include <vector>
 
 #include "demand/stream_generator.hpp"
 #include "network/network.hpp"
+#include "run/network_links.hpp"
 #include "run/run_observer.hpp"
 #include "run/run_spec.hpp"
 #include "scenario/baseline_policies.hpp"
@@ -26,10 +29,14 @@
 
 namespace intman {
 
-// Runs the stream on a world whose own logic drives the robots, at the
-// network's one junction (std::invalid_argument for several, as RunStream).
-RunResult RunWorldDrivenStream(const Network& network, Backend& backend,
-                               const std::vector<TentativeRobot>& stream, const RunSpec& spec,
-                               const std::vector<RunObserver*>& observers);
+// Runs the stream on a world whose own logic drives the robots, on one
+// junction or on a network of several (`network` its chained regions,
+// `links` its ChainedLinks, docs/design.md §18.4): a robot's record per leg
+// starts where the world reports it past a link's split, legs.csv and
+// junctions.json are written, and every junction's monitor judges its
+// region and the links into it.
+RunResult RunWorldDrivenStream(const Network& network, const std::vector<ChainedLink>& links,
+                               Backend& backend, const std::vector<TentativeRobot>& stream,
+                               const RunSpec& spec, const std::vector<RunObserver*>& observers);
 
 }  // namespace intman

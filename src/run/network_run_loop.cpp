@@ -74,10 +74,8 @@ NetworkRunLoop::NetworkRunLoop(const Network& chained, const std::vector<Chained
       controls_(MakeControls(chained, frame_.settings, solver, strategy, fallback_solver_.get(),
                              frame_.observers)),
       index_of_(Indexes(chained)),
-      coordinator_(Controllers(controls_), CoordinatorLinks(links, index_of_)) {
-  for (const NetworkLink& l : CoordinatorLinks(links, index_of_))
-    link_out_.emplace(std::make_pair(l.from_junction, l.from_lane), l);
-  monitored_.resize(controls_.size());
+      coordinator_(Controllers(controls_), CoordinatorLinks(links, index_of_)),
+      monitor_(chained, links, frame_.settings.judged_tracking_bound_m) {
   frame_.summary.SetSolvers(solver.name(),
                             fallback_solver_ ? fallback_solver_->name() : std::string("none"));
 }
@@ -192,91 +190,37 @@ void NetworkRunLoop::Command(double t) {
 
 // Every junction's monitor judges the robots the world reports in its
 // region and, on each link into it, the front-most robot of the junction
-// behind, in its coordinate: (6) is judged along every lane, across the
-// hand-over (that robot's bounds are judged twice). The world reports robots
-// in order of admission, which is each lane's order of arrival, and the
-// robot behind a link is behind every robot past its split.
+// behind (NetworkMonitor); the world reports robots in order of admission,
+// which is each lane's order of arrival.
 void NetworkRunLoop::Monitor(double t) {
   RunResult& result = frame_.result;
-  for (auto& m : monitored_) m.clear();
+  std::vector<std::pair<int, double>> speeds;
   for (const StepRobot& s : step_robots_) {
     const RobotReport& o = *s.report;
     if (world_state_)
       result.max_tracking_error_m =
           std::max(result.max_tracking_error_m, std::abs(o.state.x - s.planned.x));
-    const int j = IndexOf(o.junction);
     RobotParams params = s.record->params;
     params.lane = o.lane;
-    monitored_[j].push_back({params, o.state, s.u});
-    if (link_out_.count({j, o.lane})) {
-      const auto [front, added] = front_on_link_.try_emplace({j, o.lane}, monitored_[j].back());
-      if (!added && o.state.x > front->second.state.x) front->second = monitored_[j].back();
-    }
+    monitor_.Add(o.junction, {params, o.state, s.u});
+    speeds.emplace_back(o.id, o.state.v);
   }
-  for (const auto& [lane, front] : front_on_link_) {
-    const NetworkLink& link = link_out_.at(lane);
-    MonitoredRobot there = front;
-    there.params.lane = link.to_lane;
-    there.state.x -= link.offset_m;
-    monitored_[link.to_junction].push_back(there);
-  }
-  front_on_link_.clear();
-  for (size_t j = 0; j < controls_.size(); ++j) {
-    SafetyMonitor& monitor = controls_[j]->monitor;
-    const bool clean = monitor.counts().total() == 0;
-    monitor.Check(t, monitored_[j]);
-    // The network's first violation: the earliest step's, by junction index.
-    if (clean && monitor.counts().total() > 0 && first_violation_.empty())
-      first_violation_ =
-          "junction " + network_.junctions[j].junction_id + ": " + monitor.counts().first_violation;
-  }
-  NoteWaits(t);
+  monitor_.Check(t);
+  liveness_.Note(t, speeds);
   frame_.observers.OnStep({t, &step_robots_, result.robots_admitted});
 }
 
-// A robot slower than this stands [m/s].
-constexpr double kStanding_mps = 1e-6;
-
-void NetworkRunLoop::NoteWaits(double t) {
-  if (in_network_.size() > max_in_network_)
-    max_in_network_ = in_network_.size(), max_in_network_s_ = t;
-  for (const RobotReport& o : in_network_) {
-    if (o.state.v > kStanding_mps) {
-      standing_since_.erase(o.id);
-      last_motion_s_ = t;
-      continue;
-    }
-    const double since = standing_since_.try_emplace(o.id, t).first->second;
-    if (t - since > longest_wait_s_) longest_wait_s_ = t - since, longest_wait_robot_ = o.id;
-  }
-}
-
-// Liveness over the network: who is still in it at the end (and the most at
-// once, with the first step it was reached), the longest a
-// robot stood in it, the longest one waited at an entry for (6) to let it in
-// (t_arrival − t_tentative), and a gridlock: robots left at the end, none of
-// which moved during the last kGridlock_s of the run.
+// Liveness over the network (NetworkLiveness), with the longest a robot
+// waited at an entry for (6) to let it in (t_arrival − t_tentative).
 nlohmann::json NetworkRunLoop::Liveness() const {
-  constexpr double kGridlock_s = 60.0;
-  const double end = frame_.result.end_time_s;
-  const bool gridlock = !in_network_.empty() && end - last_motion_s_ >= kGridlock_s;
-  double longest_entry_wait_s = 0.0;
-  int longest_entry_wait_robot = -1;
+  std::pair<double, int> longest_entry_wait{0.0, -1};
   for (int j = 0; j < coordinator_.num_junctions(); ++j)
     for (const auto& [id, r] : coordinator_.junction(j).robots())
       if (coordinator_.route(id).front().junction == j &&
-          r.t_arrival - r.t_tentative > longest_entry_wait_s)
-        longest_entry_wait_s = r.t_arrival - r.t_tentative, longest_entry_wait_robot = id;
-  return {{"robots_in_network_at_end", in_network_.size()},
-          {"max_robots_in_network", max_in_network_},
-          {"max_robots_in_network_t_s", max_in_network_s_},
-          {"robots_waiting_to_enter_at_end", frame_.queues.size()},
-          {"longest_entry_wait_s", longest_entry_wait_s},
-          {"longest_entry_wait_robot", longest_entry_wait_robot},
-          {"longest_wait_s", longest_wait_s_},
-          {"longest_wait_robot", longest_wait_robot_},
-          {"max_consecutive_deferrals", frame_.result.solver.max_deferral_streak},
-          {"gridlock", gridlock}};
+          r.t_arrival - r.t_tentative > longest_entry_wait.first)
+        longest_entry_wait = {r.t_arrival - r.t_tentative, id};
+  return liveness_.Json(frame_.result.end_time_s, in_network_.size(), frame_.queues.size(),
+                        longest_entry_wait, frame_.result.solver.max_deferral_streak);
 }
 
 bool NetworkRunLoop::Complete(double t) const {
@@ -291,7 +235,6 @@ RunResult NetworkRunLoop::Finish(long long steps) {
   // and the distance along its route covered in T_h from its entry.
   std::map<int, RobotRecord> robots;
   std::vector<RobotOutcome> outcomes;
-  SafetyCounts safety;
   for (int j = 0; j < coordinator_.num_junctions(); ++j) {
     const IntersectionController& c = coordinator_.junction(j);
     for (const auto& [id, first] : c.robots()) {
@@ -336,14 +279,8 @@ RunResult NetworkRunLoop::Finish(long long steps) {
       result.solver.max_deferral_streak_robot = n.max_deferral_streak_robot;
       result.solver.max_deferral_streak_causes = n.max_deferral_streak_causes;
     }
-    const SafetyCounts& m = controls_[j]->monitor.counts();
-    safety.overlap += m.overlap;
-    safety.rear_end += m.rear_end;
-    safety.intersection += m.intersection;
-    safety.bounds += m.bounds;
   }
-  safety.first_violation = first_violation_;
-  return frame_.Finish(robots, safety, {{"liveness", Liveness()}});
+  return frame_.Finish(robots, monitor_.counts(), {{"liveness", Liveness()}});
 }
 
 RunResult RunNetworkStream(const Network& chained, const std::vector<ChainedLink>& links,

@@ -17,6 +17,7 @@
 #include "intman/network_coordinator.hpp"
 #include "network/network.hpp"
 #include "run/network_links.hpp"
+#include "run/network_watch.hpp"
 #include "run/run_frame.hpp"
 #include "run/run_loop.hpp"
 #include "run/run_spec.hpp"
@@ -46,7 +47,6 @@ class NetworkRunLoop final : private LoopSteps {
   void Command(double t);
   int LegOfReport(const RobotReport& report) const;
   void Monitor(double t);
-  void NoteWaits(double t);
   nlohmann::json Liveness() const;
   bool Complete(double t) const;
   RunResult Finish(long long steps);
@@ -60,24 +60,13 @@ class NetworkRunLoop final : private LoopSteps {
   std::unique_ptr<TrajectorySolver> fallback_solver_;
   std::vector<std::unique_ptr<JunctionControl>> controls_;  // by junction index
   std::map<std::string, int> index_of_;                     // junction id -> index
-  // (junction index, lane path) -> the link out of it.
-  std::map<std::pair<int, int>, NetworkLink> link_out_;
   NetworkCoordinator coordinator_;
   std::vector<RobotReport> in_network_;
   PlanTable plans_;
   std::map<int, Trajectory> shifted_;  // plans given in the world's leg where it differs
   std::vector<StepRobot> step_robots_;
-  std::vector<std::vector<MonitoredRobot>> monitored_;           // by junction index
-  std::map<std::pair<int, int>, MonitoredRobot> front_on_link_;  // per linked lane, this step
-  // Liveness (summary.json "liveness"): since when each robot stands, the
-  // longest any stood, and the last step at which any robot moved.
-  std::map<int, double> standing_since_;
-  double longest_wait_s_ = 0.0;
-  int longest_wait_robot_ = -1;
-  double last_motion_s_ = 0.0;
-  std::string first_violation_;    // the earliest a monitor found, naming its junction
-  size_t max_in_network_ = 0;      // the most robots in the network at one step
-  double max_in_network_s_ = 0.0;  // the first step with that many
+  NetworkMonitor monitor_;
+  NetworkLiveness liveness_;  // summary.json "liveness"
 };
 
 // Runs the stream on a network of several junctions (RunStream's network case).

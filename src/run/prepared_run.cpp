@@ -192,19 +192,18 @@ RunSpec MakeSpec(const PreparedRun& run) {
 
 // What a run on a network of several junctions needs (docs/design.md §18.4):
 // a world that moves robots leg by leg (the kinematic world, SUMO on routes
-// of many edges) under the controller's policies (the world-driven baselines
-// come with the rest of issue 32), no faults, and approaches, from the
-// boundary and on every link, in which a robot can stop.
+// of many edges, under the controller's policies or SUMO's own), no faults,
+// and approaches, from the boundary and on every link, in which a robot can
+// stop.
 void CheckNetworkRun(const PreparedRun& run) {
   const ScenarioConfig& sc = run.scenario;
   const std::string source = sc.source_path.empty() ? "scenario" : sc.source_path;
   const bool leg_by_leg = run.config.world == "kinematic" || run.config.world == "sumo";
-  if (!leg_by_leg || run.world_driven())
+  if (!leg_by_leg)
     throw InputError(fmt::format(
-        "--backend {} --policy {}: {} has {} managed junctions, and a network of junctions runs "
-        "in the kinematic world or SUMO under the controller's policies for now (--backend "
-        "kinematic or sumo)",
-        run.config.world, sc.policy, run.network->net_file, run.network->network.junctions.size()));
+        "--backend {}: {} has {} managed junctions, and a network of junctions runs in the "
+        "kinematic world or SUMO for now (--backend kinematic or sumo)",
+        run.config.world, run.network->net_file, run.network->network.junctions.size()));
   if (!sc.faults.faults.empty())
     throw InputError(source + ": faults: not on a network of several junctions yet");
   CheckBoundaryApproaches(sc, run.network->network, run.network->links);
@@ -316,11 +315,12 @@ RunResult Execute(PreparedRun& run, const std::vector<RunObserver*>& observers,
 
 RunResult RunPrepared(PreparedRun& run, Backend& backend,
                       const std::vector<RunObserver*>& observers) {
+  if (run.world_driven())
+    return RunWorldDrivenStream(run.network->network, run.network->links, backend, run.stream,
+                                run.spec, observers);
   if (run.network->several_junctions())
     return RunNetworkStream(run.network->network, run.network->links, backend, *run.solver,
                             *run.strategy, run.stream, run.spec, observers);
-  if (run.world_driven())
-    return RunWorldDrivenStream(run.network->network, backend, run.stream, run.spec, observers);
   return RunStream(run.network->network, backend, *run.solver, *run.strategy, run.stream, run.spec,
                    observers);
 }

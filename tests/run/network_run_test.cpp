@@ -6,8 +6,7 @@
 // one lane overlap at any step, across the links' hand-overs too (checked
 // here from the world's reports alone), and the independent checker passes
 // the files. The same stream gives the same files
-// twice; the command line runs it, and refuses the worlds that do not run
-// networks yet in one line.
+// twice; the command line runs it, and runs the sumo-native baseline on it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -468,7 +467,7 @@ TEST(NetworkRun, ARouteFromTheMiddleOfTheNetworkIsRefused) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
-TEST(NetworkRun, TheCommandLineRunsAGridAndRefusesWorldsThatDoNotRunNetworksYet) {
+TEST(NetworkRun, TheCommandLineRunsAGrid) {
   const auto dir = FreshTempDir("network_run_cli");
   const auto ok =
       RunCommand(IntmanExe() +
@@ -478,14 +477,39 @@ TEST(NetworkRun, TheCommandLineRunsAGridAndRefusesWorldsThatDoNotRunNetworksYet)
   ASSERT_EQ(ok.exit_code, 0) << ok.output;
   const std::string legs = Slurp(dir / "grid" / "legs.csv");
   EXPECT_NE(legs.find(",B1,"), std::string::npos) << "no robot crossed the middle junction";
-  const auto native = RunCommand(IntmanExe() +
-                                 " run --quiet --backend sumo --policy sumo-native --scenario "
-                                 "grid3x3 --out " +
-                                 (dir / "native").string() + " 2>&1");
-  EXPECT_EQ(native.exit_code, 2) << native.output;
-  EXPECT_NE(native.output.find("--backend kinematic or sumo"), std::string::npos) << native.output;
-  EXPECT_EQ(std::count(native.output.begin(), native.output.end(), '\n'), 1) << native.output;
-  EXPECT_FALSE(std::filesystem::exists(dir / "native"));
+}
+
+// The sumo-native baseline on the grid (docs/design.md §18.4): SUMO's own
+// junction logic drives every robot along its route of many edges; the run
+// records a leg per junction from where SUMO has the robot past each split,
+// and the checker finds the files consistent with themselves and with the
+// links (what it counts otherwise is SUMO's doing, as on one junction).
+TEST(NetworkRun, SumoNativeDrivesTheGridAndItsRecordIsConsistent) {
+  const auto dir = FreshTempDir("network_run_native");
+  const auto run = RunCommand(IntmanExe() +
+                              " run --quiet --backend sumo --policy sumo-native --scenario grid3x3 "
+                              "--rate 0.05 --duration 150 --warmup 10 --seed 3 --out " +
+                              (dir / "native").string() + " 2>/dev/null");
+  ASSERT_TRUE(run.exit_code == 0 || run.exit_code == 3) << run.output;  // 3: unsafe, SUMO's
+  const auto report = intman_check::CheckRunDirectory(dir / "native");
+  using intman_check::Kind;
+  for (Kind kind : {Kind::kConsistency, Kind::kEventTimes, Kind::kSpeedBound, Kind::kAccelBound,
+                    Kind::kProvisionalEntry, Kind::kStopping, Kind::kTracking, Kind::kMissingData})
+    EXPECT_EQ(report.count(kind), 0u) << intman_check::KindName(kind) << "\n"
+                                      << intman_check::FormatReport(report);
+  EXPECT_GT(report.hand_overs, 50u);
+  std::ifstream summary_file(dir / "native" / "summary.json");
+  const auto summary = nlohmann::json::parse(summary_file);
+  EXPECT_EQ(summary["policy"], "sumo-native");
+  EXPECT_EQ(summary["junctions"].size(), 9u);
+  EXPECT_EQ(summary["liveness"]["robots_in_network_at_end"], 0);
+  EXPECT_EQ(summary["robots_exited"], summary["robots_generated"]);
+  // Legs: every robot's route, one leg starting where the one before ends.
+  const std::string legs = Slurp(dir / "native" / "legs.csv");
+  const std::string robots = Slurp(dir / "native" / "robots.csv");
+  EXPECT_GT(std::count(legs.begin(), legs.end(), '\n'),
+            std::count(robots.begin(), robots.end(), '\n') + 50);
+  EXPECT_TRUE(std::filesystem::exists(dir / "native" / "junctions.json"));
 }
 
 }  // namespace
