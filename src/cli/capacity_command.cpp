@@ -134,7 +134,7 @@ CapacityCommand AddCapacityCommand(CLI::App& app) {
       "zones exclusive, platoons at the smallest headway (6) allows (docs/design.md §11.4)");
   c->add_option("--scenario", o->scenario,
                 "Scenario: preset name (default, sim-1 ... sim-9, lab, long-approach, grid3x3, "
-                "grid3x3-heterogeneous, grid3x3-hotspot), TOML file "
+                "grid3x3-heterogeneous, grid3x3-hotspot, grid3x3-staggered), TOML file "
                 "or scenario directory")
       ->capture_default_str();
   c->add_option("--set", o->sets,

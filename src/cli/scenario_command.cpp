@@ -574,7 +574,7 @@ ScenarioCommand AddScenarioCommand(CLI::App& app, const volatile std::sig_atomic
   generate
       ->add_option("--scenario", o->scenario,
                    "Base scenario: preset name (default, sim-1 ... sim-9, lab, long-approach, "
-                   "grid3x3, grid3x3-heterogeneous, grid3x3-hotspot), "
+                   "grid3x3, grid3x3-heterogeneous, grid3x3-hotspot, grid3x3-staggered), "
                    "TOML file or scenario "
                    "directory")
       ->capture_default_str();

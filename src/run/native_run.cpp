@@ -100,6 +100,7 @@ class WorldDrivenLoop final : private LoopSteps {
   void BeforeWorldStep(double t) override;
   const PlanTable& plans() const override { return no_plans_; }
   bool several_junctions() const { return network_.junctions.size() > 1; }
+  const std::string& FirstJunction(const TentativeRobot& robot) const;
   const Geometry& GeometryOf(const std::string& junction) const;
   void RecordArrivals(double t, const std::vector<RobotArrival>& arrivals);
   void RecordEvents(double t, const std::vector<RobotReport>& robots);
@@ -126,6 +127,14 @@ class WorldDrivenLoop final : private LoopSteps {
   const PlanTable no_plans_;  // SUMO's own logic drives every robot
   std::vector<StepRobot> step_robots_;
 };
+
+// A robot without a route, or whose route names no junction (a stream drawn
+// on a bare geometry), is the only junction's.
+const std::string& WorldDrivenLoop::FirstJunction(const TentativeRobot& robot) const {
+  if (robot.route.empty() || robot.route.front().junction.empty())
+    return OnlyJunction(network_).junction_id;
+  return robot.route.front().junction;
+}
 
 const Geometry& WorldDrivenLoop::GeometryOf(const std::string& junction) const {
   for (const SumoIntersection& j : network_.junctions)
@@ -159,9 +168,7 @@ void WorldDrivenLoop::RecordArrivals(double t, const std::vector<RobotArrival>& 
     r.params = a.params;
     const TentativeRobot& tentative = *tentative_.at(a.params.id);
     r.t_tentative = tentative.t_tentative;
-    // A robot without a route (a stream drawn on a bare geometry) is the only junction's.
-    r.junction = tentative.route.empty() ? OnlyJunction(network_).junction_id
-                                         : tentative.route.front().junction;
+    r.junction = FirstJunction(tentative);
     r.t_arrival = t;
     r.arrival_state = a.state;
     r.phase = Phase::kCoordinated;  // SUMO's own logic from the start (native_run.hpp)
@@ -191,14 +198,17 @@ void WorldDrivenLoop::RecordEvents(double t, const std::vector<RobotReport>& rob
       r.t_enter = CrossingTime(track.t_last, dt, track.last.x, track.last.v, u, 0.0);
     if (!r.t_exit && o.state.x >= exit_x)
       r.t_exit = CrossingTime(track.t_last, dt, track.last.x, track.last.v, u, exit_x);
-    // J's sample of each leg: its first leg's at the step T_h after arrival,
-    // a later one's (which arrives inside a step) at the first step after.
-    const double route_x = o.state.x + track.origin_m;
+    // J's sample of each leg: its first leg's at the step T_h after arrival;
+    // a later one's (which arrives inside a step) inside the step that
+    // reaches t_A + T_h, by the step's constant acceleration.
     if (std::llround((t - legs.front().t_arrival) / dt) == horizon_steps_)
-      track.x_at_horizon[0] = route_x;
+      track.x_at_horizon[0] = o.state.x + track.origin_m;
     for (size_t leg = 1; leg < legs.size(); ++leg)
-      if (!track.x_at_horizon[leg] && t >= legs[leg].t_arrival + horizon_s)
-        track.x_at_horizon[leg] = route_x;
+      if (!track.x_at_horizon[leg] && t >= legs[leg].t_arrival + horizon_s) {
+        const double into = legs[leg].t_arrival + horizon_s - track.t_last;
+        track.x_at_horizon[leg] =
+            track.last.x + track.origin_m + track.last.v * into + 0.5 * u * into * into;
+      }
     track.last = o.state;
     track.t_last = t;
   }
@@ -286,8 +296,7 @@ bool WorldDrivenLoop::Complete(double t) const {
 // SUMO inserts each robot when its own insertion rules allow.
 void WorldDrivenLoop::BeforeWorldStep(double t) {
   frame_.queues.HandOver(t, [&](int lane, const TentativeRobot& cand) {
-    const Geometry& g = cand.route.empty() ? OnlyJunction(network_).geometry
-                                           : GeometryOf(cand.route.front().junction);
+    const Geometry& g = GeometryOf(FirstJunction(cand));
     frame_.world.Admit(cand.params, {-g.lane(lane).approach_length_m, cand.v_initial}, cand.route);
     ++requested_;
     return true;

@@ -129,6 +129,9 @@ std::map<int, double> ParseLaneRates(const std::string& text) {
 CoordinationOffsets ParseCoordinationOffsets(const std::string& text) {
   if (text == "in_phase" || text == "staggered") return {text, {}};
   CoordinationOffsets out{"by_junction", {}};
+  if (text.back() == ',')
+    throw InputError("--coordination-offsets: expected JUNCTION=SECONDS[,...], got '" + text +
+                     "' (a trailing comma)");
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {

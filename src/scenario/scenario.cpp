@@ -464,7 +464,7 @@ class Reader {
                                     "JUNCTION = seconds, ... }}, got {}",
                                     field, TypeName(*n)));
     EdgeMap(t, prefix, key, out.by_junction_s, "junction");
-    out.mode = "by_junction";
+    out.mode = out.by_junction_s.empty() ? "in_phase" : "by_junction";  // {}: every one at 0
   }
   // A sub-table, or nullptr if absent; throws if the key holds something else.
   const toml::table* Table(const toml::table& t, const std::string& prefix, std::string_view key) {

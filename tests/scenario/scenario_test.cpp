@@ -325,6 +325,10 @@ TEST(Scenario, CoordinationOffsetsRoundTripAndStayOnThePlanGrid) {
     EXPECT_EQ(LoadScenario(WriteScenario("offsets", text)), c) << text;
   }
   EXPECT_EQ(ScenarioToJson(c).at("timing").at("coordination_offsets").at("B1"), 3.0);
+  // An empty table: every junction at 0, as in phase.
+  EXPECT_EQ(LoadScenario(WriteScenario("offsets_empty", "[timing]\ncoordination_offsets = {}\n"))
+                .timing.coordination_offsets,
+            CoordinationOffsets{});
   EXPECT_MSG(
       ErrorOf([] {
         LoadScenario(WriteScenario("bad_mode", "[timing]\ncoordination_offsets = \"wave\"\n"));
