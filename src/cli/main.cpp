@@ -506,7 +506,8 @@ CLI::App* AddRunCommand(CLI::App& app, const WorldRegistry& worlds, RunCommandOp
   AddWorldOptions(*run, worlds, o.world_options);
   run->add_option("--scenario", c.scenario,
                   "Scenario TOML file, generated scenario directory or preset name (default, sim-1 "
-                  "... sim-9, lab, long-approach, grid3x3, grid3x3-heterogeneous, grid3x3-hotspot, grid3x3-staggered)")
+                  "... sim-9, lab, long-approach, grid3x3, grid3x3-heterogeneous, grid3x3-hotspot, "
+                  "grid3x3-staggered)")
       ->capture_default_str();
   run->add_option("--policy", c.overrides.policy,
                   fmt::format("Crossing-order policy: NAME or NAME:KEY=VALUE,... ({}; see intman "

@@ -51,9 +51,10 @@ std::string ResolveScenarioPath(const std::string& scenario) {
       if (is_file(p)) return p.string();
     }
     if (!is_dir(scenario))
-      ThrowInputError(Shown(scenario),
-                      "no such scenario file or preset (presets: default, sim-1 ... sim-9, lab, "
-                      "long-approach, grid3x3, grid3x3-heterogeneous, grid3x3-hotspot, grid3x3-staggered)");
+      ThrowInputError(
+          Shown(scenario),
+          "no such scenario file or preset (presets: default, sim-1 ... sim-9, lab, "
+          "long-approach, grid3x3, grid3x3-heterogeneous, grid3x3-hotspot, grid3x3-staggered)");
   }
   if (is_dir(scenario))
     ThrowInputError(scenario,
