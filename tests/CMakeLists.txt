@@ -32,6 +32,16 @@ set(INTMAN_TESTS_LINK_fleet intman_fleet)
 set(INTMAN_TESTS_LINK_lab intman_app intman_safety_checker ZLIB::ZLIB)
 set(INTMAN_TESTS_LINK_training intman_training)
 set(INTMAN_TESTS_LINK_replay_world intman_compare intman_app)
+# The test programs' own code is compiled for compile time, not speed: what
+# they test (the libraries and the programs they run) keeps the build's flags.
+# -Og halves a test file's compile time against -O3; under the sanitizers, -O0
+# (still instrumented) halves it against -O1 -g1. CI's two builds spend most of
+# their time on the test files.
+if(INTMAN_SANITIZE)
+  set(INTMAN_TEST_COMPILE_OPTIONS -O0 -g0)
+else()
+  set(INTMAN_TEST_COMPILE_OPTIONS -Og)
+endif()
 file(GLOB_RECURSE INTMAN_TESTS CONFIGURE_DEPENDS *_test.cpp)
 if(NOT TARGET intman_training)  # built without libtorch (INTMAN_BUILD_TRAINING=OFF)
   list(FILTER INTMAN_TESTS EXCLUDE REGEX "/training/")
@@ -44,6 +54,7 @@ foreach(test_src ${INTMAN_TESTS})
     message(FATAL_ERROR "tests/${test_folder}: say what its tests link (INTMAN_TESTS_LINK_${test_folder})")
   endif()
   add_executable(${test_name} ${test_src})
+  target_compile_options(${test_name} PRIVATE ${INTMAN_TEST_COMPILE_OPTIONS})
   target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT
     ${INTMAN_TESTS_LINK_${test_folder}})
   add_dependencies(${test_name} intman intman-check intman-fleet intman_networks
