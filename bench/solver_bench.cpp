@@ -40,7 +40,7 @@ TrajectoryProblem Coordinated(double h) {
   p.kind = ProblemKind::kCoordinated;
   p.start = {-6.8, 1.2};
   p.node_times = PlanNodeTimes(12.0, 72.0, h);  // T_h = 60 s from kT_c = 12 s
-  p.leader = LeaderConstraint{MakeLeader(11.0, 70.0, {-4.5, 1.3}, 13.0, 15.0), 0.75};
+  p.leaders = {LeaderConstraint{MakeLeader(11.0, 70.0, {-4.5, 1.3}, 13.0, 15.0), 0.75}};
   p.min_wait_time = 19.37;            // strictly inside a plan step for h = 0.1 and 1.0
   p.rear_end_check_interval_s = 0.1;  // the simulation step
   return p;
@@ -54,7 +54,7 @@ TrajectoryProblem Provisional(double h) {
   p.start = {-7.0, 1.0};
   // From arrival (off-grid) to the next coordination instant plus two plan steps.
   p.node_times = PlanNodeTimes(6.05, 12.0 + 2 * h, h);
-  p.leader = LeaderConstraint{MakeLeader(5.0, 12.0, {-4.0, 1.2}, 30.0, 30.0), 0.75};
+  p.leaders = {LeaderConstraint{MakeLeader(5.0, 12.0, {-4.0, 1.2}, 30.0, 30.0), 0.75}};
   p.rear_end_check_interval_s = 0.1;
   return p;
 }

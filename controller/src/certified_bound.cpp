@@ -331,7 +331,7 @@ class RelaxationBuilder {
                        -length + a * a / (2 * brake) + slack_, b.s);
       }
       milp_.AddRow({{V(b, n_), 1.0}, {V(j, n_), -1.0}}, slack_, b.s);
-    } else if (p.leader) {
+    } else if (!p.leaders.empty()) {
       for (const RearEndPoint& rp : RearEndPoints(p)) {
         if (!rp.point.at_node() || rp.point.step == 0) continue;
         const int k = rp.point.step;

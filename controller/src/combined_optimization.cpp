@@ -496,22 +496,28 @@ std::vector<double> BrokenRearEndInstants(const JointRobot& jr, const Trajectory
                                           const Trajectory* leader_plan) {
   std::vector<double> broken;
   const TrajectoryProblem& p = jr.problem;
-  const Trajectory* lead = jr.leader_in_set ? leader_plan
-                           : p.leader       ? &p.leader->trajectory
-                                            : nullptr;
-  if (!lead) return broken;
-  const double length = jr.leader_in_set ? jr.leader_length_m : p.leader->length_m;
+  std::vector<LeaderConstraint> in_set;
+  if (jr.leader_in_set && leader_plan) in_set.push_back({*leader_plan, jr.leader_length_m});
+  const std::vector<LeaderConstraint>& leaders = jr.leader_in_set ? in_set : p.leaders;
+  if (leaders.empty()) return broken;
   const double brake = -p.robot.umin_mps2;
   const std::vector<double> times = RearEndCheckTimes(p);
   const std::vector<RobotState> mine = plan.SampleAt(times);
-  const std::vector<RobotState> theirs = lead->SampleAt(times);
-  for (size_t i = 0; i < times.size(); ++i) {
-    const RobotState& a = mine[i];
-    const RobotState& b = theirs[i];
-    const bool first = a.x > b.x - length;
-    const bool second = a.x + a.v * a.v / (2 * brake) > b.x + b.v * b.v / (2 * brake) - length;
-    if (first || second) broken.push_back(times[i]);
+  std::vector<bool> is_broken(times.size(), false);
+  for (const LeaderConstraint& leader : leaders) {
+    const std::vector<RobotState> theirs = leader.trajectory.SampleAt(times);
+    for (size_t i = 0; i < times.size(); ++i) {
+      if (!leader.ActiveAt(times[i])) continue;
+      const RobotState& a = mine[i];
+      const RobotState& b = theirs[i];
+      const double length = leader.length_m;
+      const bool first = a.x > b.x - length;
+      const bool second = a.x + a.v * a.v / (2 * brake) > b.x + b.v * b.v / (2 * brake) - length;
+      if (first || second) is_broken[i] = true;
+    }
   }
+  for (size_t i = 0; i < times.size(); ++i)
+    if (is_broken[i]) broken.push_back(times[i]);
   return broken;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -36,18 +37,16 @@ std::vector<RearEndPoint> RearEndPoints(const TrajectoryProblem& problem) {
 void RearEndPoints(const TrajectoryProblem& problem, RearEndScratch& scratch,
                    std::vector<RearEndPoint>& out) {
   out.clear();
-  if (!problem.leader) return;
+  if (problem.leaders.empty()) return;
   const double brake = -problem.robot.umin_mps2;  // |umin|
-  const double length = problem.leader->length_m;
   const std::vector<double>& times = scratch.times;
   const std::vector<RobotState>& lead = scratch.lead;
   RearEndCheckTimes(problem, scratch.check, scratch.times);
-  problem.leader->trajectory.SampleAt(times, scratch.lead);
   const auto& nodes = problem.node_times;
   out.reserve(times.size());
   size_t k = 0;  // walks the steps alongside the (increasing) instants
-  for (size_t i = 0; i < times.size(); ++i) {
-    const double t = times[i];
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  for (const double t : times) {
     RearEndPoint p;
     p.t = t;
     // As LocatePlanPoint: a node within the tolerance, else the step holding t.
@@ -56,10 +55,26 @@ void RearEndPoints(const TrajectoryProblem& problem, RearEndScratch& scratch,
       p.point = {static_cast<int>(k), 0.0};
     else
       p.point = {static_cast<int>(k), t - nodes[k]};
-    p.x_limit_m = lead[i].x - length;                                           // (6), first
-    p.stop_limit_m = lead[i].x + lead[i].v * lead[i].v / (2 * brake) - length;  // (6), second
+    p.x_limit_m = kNone;
+    p.stop_limit_m = kNone;
     out.push_back(p);
   }
+  // (6) against every leader is (6) against the smallest of their limits.
+  for (const LeaderConstraint& leader : problem.leaders) {
+    const double length = leader.length_m;
+    leader.trajectory.SampleAt(times, scratch.lead);
+    for (size_t i = 0; i < times.size(); ++i) {
+      if (!leader.ActiveAt(times[i])) continue;
+      RearEndPoint& p = out[i];
+      p.x_limit_m = std::min(p.x_limit_m, lead[i].x - length);  // (6), first
+      p.stop_limit_m =
+          std::min(p.stop_limit_m, lead[i].x + lead[i].v * lead[i].v / (2 * brake) - length);
+    }
+  }
+  // An instant at which no leader binds has no row.
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [](const RearEndPoint& p) { return p.x_limit_m == kNone; }),
+            out.end());
 }
 
 std::optional<PlanPoint> MinWaitPoint(const TrajectoryProblem& problem) {

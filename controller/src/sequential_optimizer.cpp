@@ -61,9 +61,9 @@ TrajectoryProblem RobotProblem(const Geometry& geometry, const ControllerConfig&
   p.safety_margin_m = config.safety_margin_m;
   p.tie_break_weight = config.tie_break_weight;
   if (leader && leader_plan)
-    p.leader = LeaderConstraint{
+    p.leaders.push_back(LeaderConstraint{
         *leader_plan, leader->length_m + geometry.lane(leader->lane).rear_end_clearance_m +
-                          RearEndMargin(*leader, robot, config.fault_tolerance)};
+                          RearEndMargin(*leader, robot, config.fault_tolerance)});
   return p;
 }
 
@@ -133,10 +133,14 @@ TrajectoryProblem SequentialOptimizer::CoordinatedProblem(const PlanningWorld& w
     p.grid_stopping_step_s = h;
   }
   if (tau > t0) p.min_wait_time = std::isfinite(tau) ? tau : t_end + h;  // held: beyond reach
-  if (p.leader && p.leader->trajectory.end_time() <= t_end + 1e-9)
-    // (a leader braked to a standstill by GuaranteedMotion may end a
-    // rounding below 0)
-    p.terminal_speed_max_mps = std::max(0.0, p.leader->trajectory.At(t_end).v);
+  // A follower no faster than each leader whose plan has ended keeps (6)
+  // behind it for ever after the horizon (a leader braked to a standstill by
+  // GuaranteedMotion may end a rounding below 0).
+  constexpr double kNoBound = std::numeric_limits<double>::infinity();
+  for (const LeaderConstraint& ahead : p.leaders)
+    if (ahead.trajectory.end_time() <= t_end + 1e-9 && ahead.active_until_s >= t_end)
+      p.terminal_speed_max_mps = std::min(p.terminal_speed_max_mps.value_or(kNoBound),
+                                          std::max(0.0, ahead.trajectory.At(t_end).v));
   *exit_x = geometry_.lane(r.params.lane).intersection_length_m + r.params.length_m;
   return p;
 }

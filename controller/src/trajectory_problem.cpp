@@ -74,13 +74,17 @@ void TrajectoryProblem::Validate() const {
   if (!(Finite(start.x))) Fail("start position is not finite");
   if (!(Finite(start.v) && start.v >= -kStartTol && start.v <= robot.vmax_mps + kStartTol))
     Fail("start speed " + Num(start.v) + " is outside [0, vmax = " + Num(robot.vmax_mps) + "]");
-  if (leader) {
-    if (!(!leader->trajectory.empty())) Fail("leader trajectory is empty");
-    if (!(Finite(leader->length_m) && leader->length_m >= 0))
-      Fail("leader length must be non-negative, got " + Num(leader->length_m));
-    if (!(leader->trajectory.start_time() <= node_times.front() + kTimeTol))
-      Fail("leader trajectory starts at " + Num(leader->trajectory.start_time()) +
+  for (const LeaderConstraint& leader : leaders) {
+    if (!(!leader.trajectory.empty())) Fail("leader trajectory is empty");
+    if (!(Finite(leader.length_m) && leader.length_m >= 0))
+      Fail("leader length must be non-negative, got " + Num(leader.length_m));
+    if (!(leader.trajectory.start_time() <= node_times.front() + kTimeTol))
+      Fail("leader trajectory starts at " + Num(leader.trajectory.start_time()) +
            ", after the plan start " + Num(node_times.front()));
+    if (std::isnan(leader.active_from_s) || std::isnan(leader.active_until_s) ||
+        !(leader.active_from_s <= leader.active_until_s))
+      Fail("leader active from " + Num(leader.active_from_s) + " until " +
+           Num(leader.active_until_s) + " is not an interval");
   }
   if (!(Finite(stop_line_m))) Fail("stop line is not finite");
   if (stop_line_m != 0.0 && !stop_before_intersection)
@@ -201,7 +205,8 @@ ReachEnvelope UpperEnvelopeAt(const TrajectoryProblem& p, double t) {
 double ReachBound(const TrajectoryProblem& p) {
   const double tn = p.node_times.back();
   double bound = UpperEnvelopeAt(p, tn).x_max;
-  if (p.leader) bound = std::min(bound, p.leader->trajectory.At(tn).x - p.leader->length_m);
+  for (const LeaderConstraint& leader : p.leaders)
+    if (leader.ActiveAt(tn)) bound = std::min(bound, leader.trajectory.At(tn).x - leader.length_m);
   return bound;
 }
 
@@ -299,21 +304,22 @@ ConstraintViolation EvaluateConstraints(const TrajectoryProblem& problem,
     Worsen(out.bounds, uk - robot.umax_mps2);
   }
   // Rear-end safety (6) at every check instant, both inequalities.
-  if (problem.leader) {
-    const double length = problem.leader->length_m;
+  for (const LeaderConstraint& leader : problem.leaders) {
+    const double length = leader.length_m;
     const double grid_h = problem.grid_stopping_step_s;
     const std::vector<double>& times = scratch.times;
     RearEndCheckTimes(problem, scratch.check, scratch.times);
     const std::vector<RobotState>& mine = scratch.mine;
     const std::vector<RobotState>& lead_states = scratch.lead;
     trajectory.SampleAt(times, scratch.mine);
-    problem.leader->trajectory.SampleAt(times, scratch.lead);
+    leader.trajectory.SampleAt(times, scratch.lead);
     size_t node = 0;
     for (size_t i = 0; i < times.size(); ++i) {
       const double tc = times[i];
+      while (node < nodes.size() && nodes[node] < tc) ++node;
+      if (!leader.ActiveAt(tc)) continue;
       const RobotState me = mine[i];
       const RobotState lead = lead_states[i];
-      while (node < nodes.size() && nodes[node] < tc) ++node;
       const bool at_node = node < nodes.size() && nodes[node] == tc;
       const double my_stop = grid_h > 0 && at_node
                                  ? GridStoppingDistance(me.v, grid_h, robot.umin_mps2)

@@ -21,14 +21,14 @@ namespace intman {
 // What a solve works in besides its result, kept from solve to solve so that
 // a solve no larger than an earlier one allocates nothing (docs/design.md §6.2).
 struct TrajectorySolver::Scratch {
-  std::vector<double> controls;                  // the plan's u_0..u_{N-1}
-  std::vector<double> pinned;                    // those of the pinned steps
-  std::vector<RearEndPoint> points;              // PinnedSteps' rear-end points,
-  RearEndScratch rear_end;                       // and where they are found
-  TrajectoryProblem rest;                        // the problem after the pinned steps
-  std::optional<LeaderConstraint> spare_leader;  // rest's leader's arrays while it has none
-  Trajectory braking;                            // the plan of the pinned steps
-  EvaluationScratch evaluation;                  // the re-check of every constraint
+  std::vector<double> controls;                 // the plan's u_0..u_{N-1}
+  std::vector<double> pinned;                   // those of the pinned steps
+  std::vector<RearEndPoint> points;             // PinnedSteps' rear-end points,
+  RearEndScratch rear_end;                      // and where they are found
+  TrajectoryProblem rest;                       // the problem after the pinned steps
+  std::vector<LeaderConstraint> spare_leaders;  // rest's leaders' arrays while it has fewer
+  Trajectory braking;                           // the plan of the pinned steps
+  EvaluationScratch evaluation;                 // the re-check of every constraint
 };
 
 namespace {
@@ -52,9 +52,10 @@ bool PinnedProvisionalPlan(const TrajectoryProblem& p, std::vector<double>& cont
   const double umin = p.robot.umin_mps2;
   const double at_start = p.start.x + GridStoppingDistance(p.start.v, p.grid_stopping_step_s, umin);
   double bound = p.stop_line_m;
-  if (p.leader) {
-    const RobotState lead = p.leader->trajectory.At(p.node_times.back());
-    bound = std::min(bound, lead.x + StoppingDistance(lead.v, umin) - p.leader->length_m);
+  for (const LeaderConstraint& leader : p.leaders) {
+    if (!leader.ActiveAt(p.node_times.back())) continue;
+    const RobotState lead = leader.trajectory.At(p.node_times.back());
+    bound = std::min(bound, lead.x + StoppingDistance(lead.v, umin) - leader.length_m);
   }
   if (at_start < bound - p.safety_margin_m - 1e-12) return false;
   GridBrakingControls(p.node_times, p.start, umin, controls);
@@ -92,7 +93,7 @@ int PinnedSteps(const TrajectoryProblem& p, RearEndScratch& scratch,
   int waits = 0;
   if (const auto q = MinWaitPoint(p); q && -p.safety_margin_m <= at_rest)
     waits = q->step + (q->at_node() ? 0 : 1);
-  if (!p.leader) return waits;
+  if (p.leaders.empty()) return waits;
   RearEndPoints(p, scratch, points);
   int k = 0;
   size_t i = 0;
@@ -122,12 +123,19 @@ void AppendPinnedControls(const TrajectoryProblem& p, int pinned, std::vector<do
   if (pinned > 0) u[first] = -p.start.v / (p.node_times[1] - p.node_times[0]);
 }
 
-// to = from in to's storage: the leader's arrays move to `spare` and back
-// rather than being freed when a problem without a leader comes between two
-// with one (at most one of to.leader and spare holds them).
-void AssignKeepingStorage(TrajectoryProblem& to, std::optional<LeaderConstraint>& spare,
+// to = from in to's storage: the leaders' arrays move to `spare` and back
+// rather than being freed when a problem with fewer leaders comes between two
+// with more.
+void AssignKeepingStorage(TrajectoryProblem& to, std::vector<LeaderConstraint>& spare,
                           const TrajectoryProblem& from) {
-  if (from.leader.has_value() != to.leader.has_value()) to.leader.swap(spare);
+  while (to.leaders.size() > from.leaders.size()) {
+    spare.push_back(std::move(to.leaders.back()));
+    to.leaders.pop_back();
+  }
+  while (to.leaders.size() < from.leaders.size() && !spare.empty()) {
+    to.leaders.push_back(std::move(spare.back()));
+    spare.pop_back();
+  }
   to = from;
 }
 
@@ -226,7 +234,7 @@ void TrajectorySolver::SolveWithPinnedSteps(const TrajectoryProblem& problem, Sc
     s.braking.AssignFromControls(std::span(current->node_times).first(steps + 1), current->start,
                                  std::span(s.pinned).subspan(first));
     const RobotState start = s.braking.At(current->node_times[steps]);
-    if (current != &s.rest) AssignKeepingStorage(s.rest, s.spare_leader, *current);
+    if (current != &s.rest) AssignKeepingStorage(s.rest, s.spare_leaders, *current);
     s.rest.start = start;
     s.rest.node_times.erase(s.rest.node_times.begin(), s.rest.node_times.begin() + pinned);
     current = &s.rest;
@@ -245,13 +253,13 @@ void TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& probl
     s.controls.clear();
     DoSolve(p, result, s.controls);
   };
-  if (!problem.leader || problem.rear_end_check_interval_s <= 0 || GeneratesRearEndInstants())
+  if (problem.leaders.empty() || problem.rear_end_check_interval_s <= 0 ||
+      GeneratesRearEndInstants())
     return solve(problem);
   // Only for solvers that do not generate the instants themselves (Ipopt),
   // which allocate in any case.
   constexpr int kMaxRounds = 8;
   const std::vector<double> all_times = RearEndCheckTimes(problem);
-  const double length = problem.leader->length_m;
   // An instant joins when the plan breaks its tightened constraint there.
   const double threshold = problem.safety_margin_m - 1e-9;
   TrajectoryProblem relaxed = problem;
@@ -267,8 +275,11 @@ void TrajectorySolver::SolveWithRearEndGeneration(const TrajectoryProblem& probl
     std::vector<double> added;
     for (double t : all_times) {
       if (std::binary_search(imposed.begin(), imposed.end(), t)) continue;
-      const double slack = RearEndSlack(plan.At(t), problem.leader->trajectory.At(t), length,
-                                        problem.robot.umin_mps2);
+      double slack = std::numeric_limits<double>::infinity();
+      for (const LeaderConstraint& leader : problem.leaders)
+        if (leader.ActiveAt(t))
+          slack = std::min(slack, RearEndSlack(plan.At(t), leader.trajectory.At(t), leader.length_m,
+                                               problem.robot.umin_mps2));
       if (slack < threshold) added.push_back(t);
     }
     if (added.empty()) return;

@@ -1,5 +1,7 @@
 #include "instances/problem_io.hpp"
 
+#include <cmath>
+
 #include "util/input_error.hpp"
 
 namespace intman {
@@ -30,9 +32,26 @@ nlohmann::json ProblemToJson(const TrajectoryProblem& p) {
                 {"priority", p.robot.priority}};
   j["start"] = {{"x", p.start.x}, {"v", p.start.v}};
   j["node_times"] = p.node_times;
-  if (p.leader)
-    j["leader"] = {{"length_m", p.leader->length_m},
-                   {"trajectory", TrajectoryToJson(p.leader->trajectory)}};
+  // One leader bound at every instant is "leader", as in the saved instances;
+  // anything else "leaders", each with its window (null: unbounded).
+  const auto leader_json = [](const LeaderConstraint& l, bool windowed) {
+    nlohmann::json out = {{"length_m", l.length_m}, {"trajectory", TrajectoryToJson(l.trajectory)}};
+    if (windowed) {
+      out["active_from_s"] =
+          std::isfinite(l.active_from_s) ? nlohmann::json(l.active_from_s) : nullptr;
+      out["active_until_s"] =
+          std::isfinite(l.active_until_s) ? nlohmann::json(l.active_until_s) : nullptr;
+    }
+    return out;
+  };
+  const bool one_unbounded = p.leaders.size() == 1 && std::isinf(p.leaders[0].active_from_s) &&
+                             std::isinf(p.leaders[0].active_until_s);
+  if (one_unbounded) {
+    j["leader"] = leader_json(p.leaders[0], false);
+  } else if (!p.leaders.empty()) {
+    j["leaders"] = nlohmann::json::array();
+    for (const LeaderConstraint& l : p.leaders) j["leaders"].push_back(leader_json(l, true));
+  }
   j["stop_before_intersection"] = p.stop_before_intersection;
   if (p.stop_line_m != 0.0) j["stop_line_m"] = p.stop_line_m;  // files before N1 have none
   j["grid_stopping_step_s"] = p.grid_stopping_step_s;
@@ -62,9 +81,19 @@ TrajectoryProblem ProblemFromJson(const nlohmann::json& j, const std::string& so
     p.robot.priority = r.at("priority");
     p.start = {j.at("start").at("x"), j.at("start").at("v")};
     p.node_times = j.at("node_times").get<std::vector<double>>();
-    if (j.contains("leader"))
-      p.leader = LeaderConstraint{TrajectoryFromJson(j["leader"].at("trajectory")),
-                                  j["leader"].at("length_m").get<double>()};
+    const auto leader_from = [](const nlohmann::json& l) {
+      LeaderConstraint c{TrajectoryFromJson(l.at("trajectory")), l.at("length_m").get<double>()};
+      if (l.contains("active_from_s") && !l["active_from_s"].is_null())
+        c.active_from_s = l["active_from_s"].get<double>();
+      if (l.contains("active_until_s") && !l["active_until_s"].is_null())
+        c.active_until_s = l["active_until_s"].get<double>();
+      return c;
+    };
+    if (j.contains("leader") && j.contains("leaders"))
+      ThrowInputError(source, "leader and leaders: give one of them");
+    if (j.contains("leader")) p.leaders.push_back(leader_from(j["leader"]));
+    if (j.contains("leaders"))
+      for (const nlohmann::json& l : j.at("leaders")) p.leaders.push_back(leader_from(l));
     p.stop_before_intersection = j.at("stop_before_intersection");
     if (j.contains("stop_line_m")) p.stop_line_m = j["stop_line_m"].get<double>();
     p.grid_stopping_step_s = j.at("grid_stopping_step_s");

@@ -35,7 +35,7 @@ TEST(Constraints, RearEndLimitsComeFromTheLeadersPlan) {
   p.rear_end_check_interval_s = 0.5;
   // The leader starts at -2 m at 1 m/s and brakes at 0.5 m/s^2.
   const Trajectory lead = Trajectory::FromControls({0.0, 2.0}, {-2.0, 1.0}, {-0.5});
-  p.leader = LeaderConstraint{lead, 0.75};
+  p.leaders = {LeaderConstraint{lead, 0.75}};
   const std::vector<RearEndPoint> points = RearEndPoints(p);
   ASSERT_EQ(points.size(), 4u);  // 0.5, 1, 1.5, 2 s
   for (const RearEndPoint& q : points) {
@@ -45,8 +45,53 @@ TEST(Constraints, RearEndLimitsComeFromTheLeadersPlan) {
     EXPECT_NEAR(q.stop_limit_m, j.x + StoppingDistance(j.v, p.robot.umin_mps2) - 0.75, 1e-12);
     EXPECT_NEAR(p.node_times[static_cast<size_t>(q.point.step)] + q.point.offset_s, q.t, 1e-12);
   }
-  p.leader.reset();
+  p.leaders.clear();
   EXPECT_TRUE(RearEndPoints(p).empty());
+}
+
+// Several leaders: at each instant the smallest limits of those whose window
+// holds it; an instant in no window has no row (docs/design.md §18.6).
+TEST(Constraints, SeveralLeadersGiveTheSmallestLimitsOfThoseBoundThen) {
+  TrajectoryProblem p;
+  p.kind = ProblemKind::kCoordinated;
+  p.start = {-9.0, 1.0};
+  p.node_times = {0.0, 1.0, 2.0, 3.0};
+  p.rear_end_check_interval_s = 0.5;
+  // a, close ahead and slow, binds until 1.2 s; b, farther and faster, binds
+  // from 1.5 s on; c, far ahead, binds from 2.5 s on and is never the smaller.
+  const Trajectory a = Trajectory::ConstantSpeed(0.0, {-4.0, 0.2});
+  const Trajectory b = Trajectory::ConstantSpeed(0.0, {-3.0, 1.5});
+  const Trajectory c = Trajectory::ConstantSpeed(0.0, {20.0, 1.5});
+  LeaderConstraint la{a, 0.75}, lb{b, 0.9}, lc{c, 0.75};
+  la.active_until_s = 1.2;
+  lb.active_from_s = 1.5;
+  lc.active_from_s = 2.5;
+  p.leaders = {la, lb, lc};
+  const std::vector<RearEndPoint> points = RearEndPoints(p);
+  std::vector<double> times;
+  for (const RearEndPoint& q : points) {
+    SCOPED_TRACE(q.t);
+    times.push_back(q.t);
+    const LeaderConstraint& binding = q.t <= 1.2 ? la : lb;
+    const RobotState j = binding.trajectory.At(q.t);
+    EXPECT_NEAR(q.x_limit_m, j.x - binding.length_m, 1e-12);
+    EXPECT_NEAR(q.stop_limit_m, j.x + StoppingDistance(j.v, p.robot.umin_mps2) - binding.length_m,
+                1e-12);
+  }
+  EXPECT_EQ(times, (std::vector<double>{0.5, 1.0, 1.5, 2.0, 2.5, 3.0}));
+  // Only a's window, which ends at 1.2 s: no row after it.
+  p.leaders = {la};
+  ASSERT_EQ(RearEndPoints(p).size(), 2u);
+  // The independent re-check judges each leader in its window only: a plan
+  // that passes a after its window is not in violation of it.
+  const Trajectory past = Trajectory::FromControls(p.node_times, {-9.0, 2.5}, {0.0, 0.0, 0.0});
+  EXPECT_GT(past.At(3.0).x, a.At(3.0).x);
+  p.robot.vmax_mps = 3.0;
+  EXPECT_EQ(EvaluateConstraints(p, past).rear_end, 0.0);
+  p.leaders[0].active_until_s = 3.0;
+  EXPECT_GT(EvaluateConstraints(p, past).rear_end, 0.0);
+  p.leaders[0].active_from_s = 4.0;  // not an interval
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
 }
 
 TEST(Constraints, MinimumWaitIsImposedAtTauInsideItsStep) {

@@ -107,12 +107,12 @@ std::vector<NamedProblem> EveryKindOfProblem() {
   for (double h : {1.0, 0.1}) {
     const std::string at = h == 1.0 ? " (h = 1 s)" : " (h = 0.1 s)";
     TrajectoryProblem free_lane = Coordinated(h, 0.0);
-    free_lane.leader.reset();
+    free_lane.leaders.clear();
     free_lane.min_wait_time.reset();
     out.push_back({"free lane" + at, free_lane});
     out.push_back({"leader and minimum wait" + at, Coordinated(h, 0.0)});
     TrajectoryProblem wait = Coordinated(h, 0.0);
-    wait.leader.reset();
+    wait.leaders.clear();
     out.push_back({"minimum wait" + at, wait});
     out.push_back({"stop line" + at, Provisional(h, 0.0)});
     TrajectoryProblem at_line = Provisional(h, 0.0);

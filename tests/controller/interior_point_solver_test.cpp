@@ -106,16 +106,16 @@ TEST(InteriorPointSolver, ReachBoundHoldsForEveryOptimalPlan) {
     p.min_wait_time.reset();
     if (which > 1.0 / 3)
       p.min_wait_time = which < 2.0 / 3 ? t0 + 5.0 * uni(rng) : tn - 4.0 * uni(rng);
-    if (uni(rng) < 0.3) p.leader.reset();
-    if (p.leader) {
+    if (uni(rng) < 0.3) p.leaders.clear();
+    if (!p.leaders.empty()) {
       // Shift the leader's plan back in time (it must still start by t_0).
-      const Trajectory& lead = p.leader->trajectory;
+      const Trajectory& lead = p.leaders[0].trajectory;
       const double shift = -10.0 * uni(rng);
       std::vector<double> nodes = lead.node_times();
       for (double& t : nodes) t += shift;
-      p.leader->trajectory =
+      p.leaders[0].trajectory =
           Trajectory::FromControls(nodes, {lead.x().front(), lead.v().front()}, lead.u());
-      if (p.leader->trajectory.At(t0).x - p.leader->length_m < p.start.x + 0.5) continue;
+      if (p.leaders[0].trajectory.At(t0).x - p.leaders[0].length_m < p.start.x + 0.5) continue;
     }
     const SolveResult r = solver->Solve(p);
     if (!r.ok()) continue;
@@ -123,7 +123,8 @@ TEST(InteriorPointSolver, ReachBoundHoldsForEveryOptimalPlan) {
     const double bound = ReachBound(p);
     EXPECT_LE(r.trajectory.x().back(), bound + 1e-9);
     if (bound < 2.8 + p.robot.length_m) ++kept_out;  // cannot leave an intersection 2.8 m long
-    if (p.leader && bound == p.leader->trajectory.At(tn).x - p.leader->length_m) ++bound_by_leader;
+    if (!p.leaders.empty() && bound == p.leaders[0].trajectory.At(tn).x - p.leaders[0].length_m)
+      ++bound_by_leader;
   }
   EXPECT_GE(solved, 150);
   EXPECT_GE(kept_out, 10);
@@ -134,7 +135,7 @@ TEST(InteriorPointSolver, ReachBoundHoldsForEveryOptimalPlan) {
   // acceleration per step, only by the end of its first step, and covers
   // (vmax - v0) (h - (vmax - v0) / umax) / 2 less.
   TrajectoryProblem free = Coordinated(1.0);
-  free.leader.reset();
+  free.leaders.clear();
   free.min_wait_time.reset();
   const SolveResult r = solver->Solve(free);
   ASSERT_TRUE(r.ok()) << r.Report();
@@ -153,7 +154,7 @@ TEST(InteriorPointSolver, FreeTailIsTheOptimumOfTheWholeProblem) {
   for (double h : {1.0, 0.1}) {
     SCOPED_TRACE(::testing::Message() << "h " << h);
     TrajectoryProblem p = Coordinated(h);
-    p.leader.reset();  // no rows of (6): only the wait near the start
+    p.leaders.clear();  // no rows of (6): only the wait near the start
     p.min_wait_time = p.node_times.front() + 3.25;
     p.terminal_speed_max_mps = 0.4;  // the tail ends braking to it
     const SolverComparison c = CompareSolvers(p, *ipopt, *ipm);
@@ -240,7 +241,7 @@ TEST(InteriorPointSolver, ReportsInfeasibleOnlyWithAProof) {
   // multipliers give a dual certificate (grid braking from the start, the least
   // x(t) of every plan, would prove it too), and the message says which.
   TrajectoryProblem p = Coordinated(1.0);
-  p.leader.reset();
+  p.leaders.clear();
   p.start = {-0.1, 1.5};
   p.min_wait_time = p.node_times.front() + 2.0;
   const SolveResult r = MakeInteriorPointSolver()->Solve(p);
@@ -293,7 +294,7 @@ TEST(InteriorPointSolver, DecidesFeasibilityToItsPrimalTolerance) {
   for (const double gap_m : {2e-10, -1e-10, 1e-11}) {
     SCOPED_TRACE(::testing::Message() << "start " << gap_m << " m past the last feasible one");
     TrajectoryProblem p = Coordinated(1.0);
-    p.leader.reset();
+    p.leaders.clear();
     p.start = {-0.75 - p.safety_margin_m + gap_m, 1.5};
     p.min_wait_time = p.node_times.front() + 5.5;
     const SolveResult r = MakeInteriorPointSolver()->Solve(p);
@@ -339,7 +340,7 @@ TEST(InteriorPointSolver, WithNoRowButTheBoundsGivesTheGreatestSpeeds) {
   for (double h : {1.0, 0.1}) {
     SCOPED_TRACE(::testing::Message() << "h " << h);
     TrajectoryProblem p = Coordinated(h);
-    p.leader.reset();
+    p.leaders.clear();
     p.min_wait_time.reset();
     p.terminal_speed_max_mps = 0.2;
     const SolverComparison c = CompareSolvers(p, *MakeIpoptSolver(), *MakeInteriorPointSolver());

@@ -32,7 +32,7 @@ class ControllerTest : public ::testing::TestWithParam<std::string> {
     p.robot = r.params;
     p.start = r.plan.At(r.plan.start_time());
     p.node_times = r.plan.node_times();
-    p.leader = LeaderConstraint{ctl.robot(*r.leader).plan, ctl.robot(*r.leader).params.length_m};
+    p.leaders = {LeaderConstraint{ctl.robot(*r.leader).plan, ctl.robot(*r.leader).params.length_m}};
     p.rear_end_check_interval_s = 0.1;
     return EvaluateConstraints(p, r.plan).rear_end;
   }

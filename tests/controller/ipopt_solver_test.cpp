@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -40,11 +41,13 @@ class CondensedTnlp : public Ipopt::TNLP {
     const double margin = p.safety_margin_m;
     // Speed bounds (3) at the nodes k >= 1 (v is linear between them).
     for (int k = 1; k <= n_; ++k) rows_.push_back({Kind::kSpeed, T(k), 0.0, p.robot.vmax_mps});
-    if (p.leader) {
+    // (6) against each leader at the check instants of its window.
+    for (const LeaderConstraint& leader : p.leaders) {
       const double a = Brake();
       for (double t : RearEndCheckTimes(p)) {
-        const RobotState lead = p.leader->trajectory.At(t);
-        const double len = p.leader->length_m;
+        if (t < leader.active_from_s - 1e-9 || t > leader.active_until_s + 1e-9) continue;
+        const RobotState lead = leader.trajectory.At(t);
+        const double len = leader.length_m;
         rows_.push_back({Kind::kPosition, t, -kInf, lead.x - len - margin});
         rows_.push_back(
             {Kind::kStopping, t, -kInf, lead.x + lead.v * lead.v / (2 * a) - len - margin});
@@ -366,14 +369,14 @@ TEST_P(TrajectorySolverTest, LeaderBrakingToAStop) {
       SCOPED_TRACE(testing::Message() << "h " << h << " check interval " << interval);
       TrajectoryProblem p = FreeLane(0.0, 5.0, h, {-6.5, 1.2});
       // Leader 2.5 m ahead at 1.5 m/s brakes at 1 m/s^2 to rest at t = 1.5 s.
-      p.leader =
-          LeaderConstraint{LeaderPlan(-0.5, 0.5, {-4.75, 1.5}, {0.0, -1.0, -1.0, -1.0}), 0.75};
+      p.leaders = {
+          LeaderConstraint{LeaderPlan(-0.5, 0.5, {-4.75, 1.5}, {0.0, -1.0, -1.0, -1.0}), 0.75}};
       p.rear_end_check_interval_s = interval;
       const SolveResult r = SolveAndCheck(p);
       if (!r.ok()) continue;
       // The leader rests at x = -2.875 from t = 1.5 s on: the follower ends at rest
       // right behind it, where (6) is active.
-      const RobotState lead_end = p.leader->trajectory.At(5.0);
+      const RobotState lead_end = p.leaders[0].trajectory.At(5.0);
       EXPECT_NEAR(lead_end.v, 0.0, 1e-12);
       EXPECT_NEAR(r.trajectory.x().back(), lead_end.x - 0.75, 1e-5);
     }
@@ -397,7 +400,8 @@ TEST_P(TrajectorySolverTest, MinimumWaitInsideAStep) {
 
 TEST_P(TrajectorySolverTest, LeaderAndMinimumWaitTogether) {
   TrajectoryProblem p = FreeLane(0.6, 8.0, 1.0, {-6.0, 0.8});
-  p.leader = LeaderConstraint{LeaderPlan(0.0, 1.0, {-3.5, 1.0}, {-0.5, -0.5, 0.0, 0.5, 0.5}), 0.75};
+  p.leaders = {
+      LeaderConstraint{LeaderPlan(0.0, 1.0, {-3.5, 1.0}, {-0.5, -0.5, 0.0, 0.5, 0.5}), 0.75}};
   p.min_wait_time = 4.45;
   p.rear_end_check_interval_s = 0.1;
   SolveAndCheck(p);
@@ -427,7 +431,7 @@ TEST_P(TrajectorySolverTest, ProvisionalStopsBeforeTheIntersection) {
   TrajectoryProblem p = FreeLane(0.5, 4.0, 0.5, {-6.0, 0.4});
   p.kind = ProblemKind::kProvisional;
   p.stop_before_intersection = true;
-  p.leader = LeaderConstraint{LeaderPlan(0.0, 0.5, {-3.0, 1.0}, {-1.0, -1.0}), 0.75};
+  p.leaders = {LeaderConstraint{LeaderPlan(0.0, 0.5, {-3.0, 1.0}, {-1.0, -1.0}), 0.75}};
   SolveAndCheck(p);
 }
 
@@ -473,13 +477,30 @@ TEST_P(TrajectorySolverTest, InvalidProblemFailsWithAMessage) {
 // (f) Random small instances: every returned plan meets every constraint to 1e-9
 // and matches the condensed formulation; a problem that the braking plan shows
 // feasible is always solved.
+// Random problems (10) and (12) on random grids, each with a leader or none
+// (or, with `several_leaders`, up to three, each bound in a random window of
+// the horizon: a leader that shares only the approach binds until it has left
+// its zone, one that shares only the exit from then on); the solver's plans
+// meet every constraint and have the condensed formulation's objective.
+void ExpectRandomInstancesSolved(const TrajectorySolver& solver, unsigned seed,
+                                 bool several_leaders);
+
 TEST_P(TrajectorySolverTest, RandomInstances) {
-  std::mt19937 rng(20240611);
+  ExpectRandomInstancesSolved(*solver_, 20240611, false);
+}
+
+TEST_P(TrajectorySolverTest, RandomInstancesWithSeveralLeadersEachInItsWindow) {
+  ExpectRandomInstancesSolved(*solver_, 20261225, true);
+}
+
+void ExpectRandomInstancesSolved(const TrajectorySolver& solver, unsigned seed,
+                                 bool several_leaders) {
+  std::mt19937 rng(seed);
   auto uniform = [&](double lo, double hi) {
     return std::uniform_real_distribution<>(lo, hi)(rng);
   };
   const double steps[] = {1.0, 0.5, 0.2};
-  int solved = 0, compared = 0;
+  int solved = 0, compared = 0, windows_matter = 0;
   const int trials = 50;
   for (int trial = 0; trial < trials; ++trial) {
     SCOPED_TRACE(testing::Message() << "trial " << trial);
@@ -505,7 +526,8 @@ TEST_P(TrajectorySolverTest, RandomInstances) {
     }
     const double intervals[] = {0.0, h / 2, 0.1};
     p.rear_end_check_interval_s = intervals[rng() % 3];
-    if (rng() % 4 != 0) {
+    const int leaders = several_leaders ? 1 + static_cast<int>(rng() % 3) : rng() % 4 != 0;
+    for (int l = 0; l < leaders; ++l) {
       // A leader on its own grid, starting before t0, random admissible controls.
       const double hl = steps[rng() % 3];
       const double tl = t0 - uniform(0.0, 1.0);
@@ -523,17 +545,24 @@ TEST_P(TrajectorySolverTest, RandomInstances) {
       const RobotState at0 = shape.At(t0);
       const double need = std::max(0.0, (v0 * v0 - at0.v * at0.v) / (2 * a));
       const double xl_t0 = x0 + 0.75 + need + uniform(0.0, 3.0);
-      p.leader = LeaderConstraint{LeaderPlan(tl, hl, {xl_t0 - at0.x, vl0}, ul), 0.75};
+      LeaderConstraint leader{LeaderPlan(tl, hl, {xl_t0 - at0.x, vl0}, ul), 0.75};
+      if (several_leaders && rng() % 3 != 0) {
+        if (rng() % 2)
+          leader.active_until_s = uniform(t0, t_end);
+        else
+          leader.active_from_s = uniform(t0, t_end);
+      }
+      p.leaders.push_back(std::move(leader));
     }
     ASSERT_NO_THROW(p.Validate());
-    const SolveResult r = solver_->Solve(p);
+    const SolveResult r = solver.Solve(p);
     const ReferenceSolution ref = SolveCondensed(p);
     const bool braking_feasible = EvaluateConstraints(p, BrakingPlan(p)).max() == 0.0;
     if (braking_feasible) {
       EXPECT_TRUE(r.ok()) << r.Report();
     }
     if (!r.ok()) {
-      RecordProperty("unsolved_" + std::to_string(trial), r.Report());
+      ::testing::Test::RecordProperty("unsolved_" + std::to_string(trial), r.Report());
       EXPECT_FALSE(ref.ok) << "the condensed formulation found a plan: " << r.Report();
       EXPECT_TRUE(r.trajectory.empty());
       continue;
@@ -545,9 +574,19 @@ TEST_P(TrajectorySolverTest, RandomInstances) {
       ++compared;
       EXPECT_PRED2(SameObjective, r.objective, ref.objective);
     }
+    // The windows matter: with every leader bound throughout, the optimum is
+    // lower (or the problem infeasible) on some instances.
+    TrajectoryProblem unbounded = p;
+    for (LeaderConstraint& l : unbounded.leaders)
+      l.active_from_s = -std::numeric_limits<double>::infinity(),
+      l.active_until_s = std::numeric_limits<double>::infinity();
+    const SolveResult u = solver.Solve(unbounded);
+    if (!u.ok() || u.objective < r.objective - 1e-6) ++windows_matter;
   }
-  RecordProperty("solved", solved);
-  RecordProperty("compared", compared);
+  if (several_leaders) EXPECT_GE(windows_matter, 10);
+  ::testing::Test::RecordProperty("windows_matter", windows_matter);
+  ::testing::Test::RecordProperty("solved", solved);
+  ::testing::Test::RecordProperty("compared", compared);
   EXPECT_GE(solved, trials * 3 / 5);
   EXPECT_GE(compared, solved * 9 / 10);
 }

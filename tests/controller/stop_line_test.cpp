@@ -83,12 +83,12 @@ TrajectoryProblem RandomProblem(Rng& rng, ProblemKind kind, double line, double 
     // Standing before the line, the robot behind it with room to move.
     const double xl = std::min(line - 0.05, p.start.x + 0.75 + room + rng(0.3, 2.0));
     if (xl - 0.75 - room >= p.start.x + 0.3)
-      p.leader = LeaderConstraint{StandingLeader(t0 - 0.5, t_end, xl), 0.75};
+      p.leaders = {LeaderConstraint{StandingLeader(t0 - 0.5, t_end, xl), 0.75}};
   } else if (leader <= 4) {
     const double need = std::max(0.0, (v0 * v0) / 4.0);
-    p.leader = LeaderConstraint{
+    p.leaders = {LeaderConstraint{
         RandomLeader(rng, t0 - rng(0.0, 1.0), t0, t_end, p.start.x + 0.75 + need + rng(0.3, 4.0)),
-        0.75};
+        0.75}};
   }
   return p;
 }
@@ -105,7 +105,7 @@ TEST(StopLine, AProvisionalProblemMovedAlongItsLaneHasThePlanMovedAlong) {
       const double s = rng(1.0, 30.0);
       moved.start.x += s;
       moved.stop_line_m = s;
-      if (p.leader) moved.leader->trajectory = Shifted(p.leader->trajectory, s);
+      if (!p.leaders.empty()) moved.leaders[0].trajectory = Shifted(p.leaders[0].trajectory, s);
       ASSERT_NO_THROW(moved.Validate());
       const SolveResult a = solver->Solve(p), b = solver->Solve(moved);
       ASSERT_EQ(a.ok(), b.ok()) << a.Report() << " / " << b.Report();

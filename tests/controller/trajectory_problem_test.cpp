@@ -42,7 +42,7 @@ TEST(TrajectoryProblemTest, ToString) {
 TEST(TrajectoryProblemTest, ValidProblemPasses) {
   TrajectoryProblem p = BaseProblem();
   EXPECT_NO_THROW(p.Validate());
-  p.leader = LeaderConstraint{Trajectory::ConstantSpeed(-1.0, {-3.0, 1.0}), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::ConstantSpeed(-1.0, {-3.0, 1.0}), 0.75}};
   p.min_wait_time = 2.5;
   p.rear_end_check_interval_s = 0.1;
   EXPECT_NO_THROW(p.Validate());
@@ -86,10 +86,10 @@ TEST(TrajectoryProblemTest, ValidateNamesTheProblem) {
   p.safety_margin_m = -1.0;
   EXPECT_NE(ValidationError(p).find("safety margin"), std::string::npos);
   p = BaseProblem();
-  p.leader = LeaderConstraint{Trajectory{}, 0.75};
+  p.leaders = {LeaderConstraint{Trajectory{}, 0.75}};
   EXPECT_NE(ValidationError(p).find("leader trajectory is empty"), std::string::npos);
   p = BaseProblem();
-  p.leader = LeaderConstraint{Trajectory::ConstantSpeed(0.5, {-3.0, 1.0}), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::ConstantSpeed(0.5, {-3.0, 1.0}), 0.75}};
   EXPECT_NE(ValidationError(p).find("after the plan start"), std::string::npos);
 }
 
@@ -149,7 +149,7 @@ TEST(TrajectoryProblemTest, PlanObjectiveIsTheExactIntegral) {
 
 TEST(TrajectoryProblemTest, EvaluateConstraintsOfAFeasiblePlanIsZero) {
   TrajectoryProblem p = BaseProblem();
-  p.leader = LeaderConstraint{Trajectory::ConstantSpeed(0.0, {0.0, 1.0}), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::ConstantSpeed(0.0, {0.0, 1.0}), 0.75}};
   p.min_wait_time = 3.5;
   p.stop_before_intersection = true;
   p.start = {-6.0, 1.0};
@@ -173,7 +173,7 @@ TEST(TrajectoryProblemTest, EvaluateConstraintsFindsEachViolation) {
 
   // Rear-end (6): a leader 1 m ahead, standing; follower cruising at 1 m/s.
   p = BaseProblem();
-  p.leader = LeaderConstraint{Trajectory::ConstantSpeed(0.0, {-4.0, 0.0}), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::ConstantSpeed(0.0, {-4.0, 0.0}), 0.75}};
   tr = Trajectory::FromControls(p.node_times, p.start, {0.0, 0.0, 0.0, 0.0});
   viol = EvaluateConstraints(p, tr);
   // At t = 4: x_i = -2, first inequality: -2 - (-4.75) = 2.75; second adds 1/4.
@@ -183,7 +183,7 @@ TEST(TrajectoryProblemTest, EvaluateConstraintsFindsEachViolation) {
   // creeping at 0.25 m/s (x linear), so the gap is smallest inside the step, at
   // t = 1.5 s; the single node t = 2 s satisfies (6).
   p.node_times = {0.0, 2.0};
-  p.leader = LeaderConstraint{Trajectory::ConstantSpeed(0.0, {-4.72, 0.25}), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::ConstantSpeed(0.0, {-4.72, 0.25}), 0.75}};
   tr = Trajectory::FromControls(p.node_times, p.start, {-0.5});  // stops at t = 2, x = -5
   p.rear_end_check_interval_s = 0.0;
   EXPECT_EQ(EvaluateConstraints(p, tr).rear_end, 0.0);
@@ -233,7 +233,7 @@ TEST(TrajectoryProblemTest, NaNCountsAsViolated) {
 
 TEST(TrajectoryProblemTest, RearEndPointsCarryTheLeaderData) {
   TrajectoryProblem p = BaseProblem();
-  p.leader = LeaderConstraint{Trajectory::ConstantSpeed(0.0, {-2.0, 1.0}), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::ConstantSpeed(0.0, {-2.0, 1.0}), 0.75}};
   p.rear_end_check_interval_s = 0.5;
   const std::vector<RearEndPoint> pts = RearEndPoints(p);
   ASSERT_EQ(pts.size(), 8u);

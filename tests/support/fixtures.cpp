@@ -47,7 +47,7 @@ TrajectoryProblem BehindAWaitingLeader(double h, double t_end, double shift) {
     lu.push_back(u);
     v += 0.1 * u;
   }
-  p.leader = LeaderConstraint{Trajectory::FromControls(lt, {-4.5, 1.3}, lu), 0.75};
+  p.leaders = {LeaderConstraint{Trajectory::FromControls(lt, {-4.5, 1.3}, lu), 0.75}};
   p.min_wait_time = 19.37;
   p.rear_end_check_interval_s = 0.1;
   return p;

@@ -37,7 +37,7 @@ struct JointRobot {
   // when that is of V_s. Every robot's grid must be the same.
   TrajectoryProblem problem;
   // Its leader's position in the set, when the leader is planned jointly too;
-  // then problem.leader and problem.terminal_speed_max_mps are not used.
+  // then problem.leaders and problem.terminal_speed_max_mps are not used.
   std::optional<int> leader_in_set;
   double leader_length_m = 0.0;  // L_j plus the lane's rear-end clearance [m]
   double exit_x_m = 0.0;         // w + L: where it has left the intersection [m]

@@ -8,6 +8,7 @@
 // from the exact dynamics. Objective (to MAXIMIZE), with the tie-break of docs/design.md §4.4:
 //   J = (x_N - x_0) + tie_break_weight / T * ∫_{t_0}^{t_N} (x(t) - x_0) dt,
 // where T = t_N - t_0 and the integral is exact for piecewise-constant u.
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,11 +21,19 @@ namespace intman {
 enum class ProblemKind { kProvisional, kCoordinated };
 std::string to_string(ProblemKind kind);
 
-// Rear-end safety (6) against the robot j directly ahead on the same lane:
-//   x_j - x_i >= L_j   and   x_j - x_i >= L_j + (v_i^2 - v_j^2) / (2|umin|).
+// Rear-end safety (6) against a robot j ahead on the same physical lane:
+//   x_j - x_i >= L_j   and   x_j - x_i >= L_j + (v_i^2 - v_j^2) / (2|umin|),
+// with x_j in the follower's coordinate. It binds at the check instants inside
+// [active_from_s, active_until_s] (within 1e-9 s), by default all of them. A
+// leader whose lane path shares only the approach with the follower's binds
+// until it has left its conflict zone, one that shares only the exit from then
+// on (docs/design.md §18.6).
 struct LeaderConstraint {
   Trajectory trajectory;  // the leader's plan (constant-speed extension past its end)
   double length_m = 0.0;  // L_j [m]
+  double active_from_s = -std::numeric_limits<double>::infinity();  // [s]
+  double active_until_s = std::numeric_limits<double>::infinity();  // [s]
+  bool ActiveAt(double t) const { return t >= active_from_s - 1e-9 && t <= active_until_s + 1e-9; }
 };
 
 struct TrajectoryProblem {
@@ -32,7 +41,9 @@ struct TrajectoryProblem {
   RobotParams robot;
   RobotState start;                // state at node_times.front()
   std::vector<double> node_times;  // plan nodes t_0 < ... < t_N (see PlanNodeTimes)
-  std::optional<LeaderConstraint> leader;
+  // (6) against each of these; a robot's leaders on a lane of one movement
+  // are the one robot directly ahead (none: empty).
+  std::vector<LeaderConstraint> leaders;
   // (9): v_k^2 <= 2|umin| (stop_line_m - x_k) at every node k >= 1
   // (provisional phase; and N1's plans (12)).
   bool stop_before_intersection = false;
