@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -507,6 +508,45 @@ TEST(SumoBackend, OverTraciGivesTheLibsumoRun) {
   sb << b.rdbuf();
   EXPECT_EQ(sa.str(), sb.str());
   EXPECT_GT(sa.str().size(), 500u);
+}
+
+// A network over TraCI: robots on routes of many edges, handed from junction
+// to junction, give the files of the libsumo run (issue 32, item 4).
+TEST(SumoBackend, OverTraciANetworkGivesTheLibsumoRun) {
+  const auto dir = FreshTempDir("sumo_traci_grid");
+  std::random_device rd;
+  const int port = 20000 + static_cast<int>(rd() % 30000);
+  SumoBackendOptions o;
+  o.net_file = (testing::BinaryDir() / "sumo_net" / "grid3x3" / "grid3x3.net.xml").string();
+  o.step_s = 0.1;
+  o.seed = 5;
+  std::string cmd;
+  for (const auto& a : SumoCommandLine(o)) cmd += "'" + a + "' ";
+  cmd += "--remote-port " + std::to_string(port) + " > " + (dir / "sumo.log").string() + " 2>&1 &";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string args =
+      "--scenario grid3x3 --policy cdt --rate 0.1 --seed 5 --duration 60 --warmup 10 --out ";
+  const auto rt = RunCommand(IntmanRun("--traci localhost:" + std::to_string(port) + " " + args +
+                                       (dir / "traci").string()));
+  ASSERT_EQ(rt.exit_code, 0) << rt.output;
+  EXPECT_NE(Summary(dir / "traci")["backend_detail"].get<std::string>().find("TraCI"),
+            std::string::npos);
+  const auto rl = RunCommand(IntmanRun(args + (dir / "libsumo").string()));
+  ASSERT_EQ(rl.exit_code, 0) << rl.output;
+  for (const char* file : {"robots.csv", "legs.csv", "collisions.csv"}) {
+    SCOPED_TRACE(file);
+    std::ifstream a(dir / "traci" / file), b(dir / "libsumo" / file);
+    std::stringstream sa, sb;
+    sa << a.rdbuf();
+    sb << b.rdbuf();
+    EXPECT_EQ(sa.str(), sb.str());
+  }
+  const auto legs = ReadCsv(dir / "traci" / "legs.csv");
+  std::set<std::string> junctions;
+  for (const auto& row : legs.rows)
+    junctions.insert(row.at(static_cast<size_t>(legs.col("junction"))));
+  EXPECT_GE(junctions.size(), 4u);  // robots crossed several junctions
+  EXPECT_EQ(ReadCsv(dir / "traci" / "collisions.csv").rows.size(), 0u);
 }
 
 TEST(SumoBackend, PassesSumoOptionsThroughAndKeepsSumosOwnOutputs) {
