@@ -1,6 +1,7 @@
 #include "intman/geometry.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -47,6 +48,51 @@ Geometry::Geometry(std::vector<LaneGeometry> lanes) : lanes_(std::move(lanes)) {
                                     std::to_string(lanes_[i].id) + " and " +
                                     std::to_string(lanes_[j].id) + " is not symmetric");
   for (auto& l : lanes_) std::sort(l.conflicts.begin(), l.conflicts.end());
+  // Lanes that share an approach or an exit share its robots: (4) must keep
+  // them apart inside the zone (docs/design.md §18.6), and one queue on an
+  // approach needs one approach length.
+  for (const LaneGeometry& a : lanes_)
+    for (const LaneGeometry& b : lanes_) {
+      if (a.id >= b.id) continue;
+      const bool approach = SharesApproach(a.id, b.id), exit = SharesExit(a.id, b.id);
+      const std::string pair = "lanes " + std::to_string(a.id) + " and " + std::to_string(b.id);
+      if ((approach || exit) && !Conflict(a.id, b.id))
+        throw std::invalid_argument(
+            "geometry: " + pair + " share " +
+            (approach ? "approach '" + a.incoming_lane : "exit '" + a.outgoing_lane) +
+            "' but do not conflict");
+      if (approach && std::abs((a.approach_length_m + a.zone_entry_offset_m) -
+                               (b.approach_length_m + b.zone_entry_offset_m)) > 1e-6)
+        throw std::invalid_argument("geometry: " + pair + " share approach '" + a.incoming_lane +
+                                    "' but not its length");
+    }
+}
+
+bool Geometry::SharesApproach(int lane_a, int lane_b) const {
+  if (lane_a == lane_b) return has_lane(lane_a);
+  const LaneGeometry &a = lane(lane_a), &b = lane(lane_b);
+  return !a.incoming_lane.empty() && a.incoming_lane == b.incoming_lane;
+}
+
+bool Geometry::SharesExit(int lane_a, int lane_b) const {
+  if (lane_a == lane_b) return has_lane(lane_a);
+  const LaneGeometry &a = lane(lane_a), &b = lane(lane_b);
+  return !a.outgoing_lane.empty() && a.outgoing_lane == b.outgoing_lane;
+}
+
+double Geometry::ApproachShift(int follower, int leader) const {
+  if (!SharesApproach(follower, leader))
+    throw std::invalid_argument("geometry: lanes " + std::to_string(follower) + " and " +
+                                std::to_string(leader) + " share no approach");
+  return lane(leader).approach_length_m - lane(follower).approach_length_m;
+}
+
+double Geometry::ExitShift(int follower, int leader) const {
+  if (!SharesExit(follower, leader))
+    throw std::invalid_argument("geometry: lanes " + std::to_string(follower) + " and " +
+                                std::to_string(leader) + " share no exit");
+  const LaneGeometry &f = lane(follower), &l = lane(leader);
+  return (f.intersection_length_m + f.exit_length_m) - (l.intersection_length_m + l.exit_length_m);
 }
 
 bool Geometry::has_lane(int id) const {

@@ -63,5 +63,62 @@ TEST(Geometry, RefusesAnInconsistentDescriptionNamingTheLane) {
   EXPECT_EQ(Refusal({Lane(1, {2}), Lane(2, {1})}), "");
 }
 
+// Several movements per lane (docs/design.md §18.6): lane paths that begin on
+// one incoming lane share its approach, paths that end on one outgoing lane
+// share that exit; the shifts take a point between their coordinates.
+TEST(Geometry, LanePathsOnOneNetworkLaneShareItsApproachOrExit) {
+  // 1 straight and 2 turning from "in_0" (the turn's padded zone starts 0.3 m
+  // earlier), 3 from "in_1" turning onto 1's exit "out_0"; 4 alone.
+  LaneGeometry straight = Lane(1, {2, 3}), turn = Lane(2, {1}), merge = Lane(3, {1}),
+               alone = Lane(4, {});
+  straight.incoming_lane = turn.incoming_lane = "in_0";
+  merge.incoming_lane = "in_1";
+  alone.incoming_lane = "in_2";
+  straight.outgoing_lane = merge.outgoing_lane = "out_0";
+  turn.outgoing_lane = "out_1";
+  turn.zone_entry_offset_m = 0.3;
+  turn.approach_length_m = 7.0 - 0.3;
+  turn.intersection_length_m = 2.5;
+  merge.intersection_length_m = 3.9;
+  merge.exit_length_m = 6.6;
+  const Geometry g({straight, turn, merge, alone});
+  EXPECT_TRUE(g.SharesApproach(1, 2));
+  EXPECT_TRUE(g.SharesApproach(2, 1));
+  EXPECT_FALSE(g.SharesApproach(1, 3));
+  EXPECT_TRUE(g.SharesApproach(4, 4));
+  EXPECT_TRUE(g.SharesExit(1, 3));
+  EXPECT_FALSE(g.SharesExit(1, 2));
+  EXPECT_FALSE(g.SharesExit(4, 1));  // no outgoing lane named: shares with no other
+  // The incoming lane's start is x = -7 on 1 and x = -6.7 on 2.
+  EXPECT_DOUBLE_EQ(-7.0 + g.ApproachShift(2, 1), -6.7);
+  EXPECT_DOUBLE_EQ(-6.7 + g.ApproachShift(1, 2), -7.0);
+  // The outgoing lane's end is x = 2.8 + 7 on 1 and x = 3.9 + 6.6 on 3.
+  EXPECT_DOUBLE_EQ(9.8 + g.ApproachShift(1, 1), 9.8);
+  EXPECT_DOUBLE_EQ(10.5 + g.ExitShift(1, 3), 9.8);
+  EXPECT_THROW(g.ExitShift(1, 2), std::invalid_argument);
+  EXPECT_THROW(g.ApproachShift(1, 3), std::invalid_argument);
+
+  // Paths that share a lane must conflict, and one approach has one length.
+  LaneGeometry apart = turn;
+  apart.conflicts.clear();
+  straight.conflicts = {3};
+  EXPECT_NE(Refusal({straight, apart, merge})
+                .find("lanes 1 and 2 share approach 'in_0' but do "
+                      "not conflict"),
+            std::string::npos);
+  straight.conflicts = {2};
+  merge.conflicts.clear();
+  EXPECT_NE(Refusal({straight, turn, merge})
+                .find("lanes 1 and 3 share exit 'out_0' but do not "
+                      "conflict"),
+            std::string::npos);
+  LaneGeometry longer = turn;
+  longer.approach_length_m = 7.5;
+  EXPECT_NE(Refusal({straight, longer})
+                .find("lanes 1 and 2 share approach 'in_0' but not its "
+                      "length"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace intman

@@ -55,6 +55,22 @@ class Geometry {
   bool Conflict(int lane_a, int lane_b) const;
   int num_lanes() const { return static_cast<int>(lanes_.size()); }
 
+  // Lanes (lane paths) that begin on the same incoming lane of the network
+  // share their approach: their robots are one queue before the zone. Lanes
+  // that end on the same outgoing lane share their exit
+  // (docs/design.md §18.6). A lane shares both with itself; a lane without a
+  // network lane (incoming_lane or outgoing_lane empty) shares them with no
+  // other.
+  bool SharesApproach(int lane_a, int lane_b) const;
+  bool SharesExit(int lane_a, int lane_b) const;
+  // The shift that takes a point of the shared approach (exit) from the
+  // leader's lane coordinate to the follower's: x_follower = x_leader + shift.
+  // Both RoIs begin at the incoming lane's start, so on the approach it is
+  // d_leader - d_follower; both end at the outgoing lane's end, so on the
+  // exit it is (w + e)_follower - (w + e)_leader [m].
+  double ApproachShift(int follower, int leader) const;
+  double ExitShift(int follower, int leader) const;
+
  private:
   std::vector<LaneGeometry> lanes_;
   std::vector<std::vector<bool>> conflict_;  // indexed by position in lanes_
