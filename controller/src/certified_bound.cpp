@@ -25,6 +25,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <stdexcept>
 
 #include "intman/constraints.hpp"
 
@@ -150,6 +151,11 @@ std::vector<BoundRobot> BoundRobotsOf(const SequentialOptimizer& optimizer,
     if (r.leader && position.count(*r.leader)) {
       const RobotRecord& leader = world.robots->at(*r.leader);
       b.leader_in_set = position.at(*r.leader);
+      // The leader of the set replaces the problem's one leader; several, or
+      // windows, are not planned jointly yet (docs/design.md §18.6).
+      if (b.problem.leaders.size() > 1 ||
+          (b.problem.leaders.size() == 1 && !b.problem.leaders[0].BindsThroughout()))
+        throw std::logic_error("a robot with several leaders, or a windowed one, planned jointly");
       b.leader_length_m =
           leader.params.length_m + geometry.lane(leader.params.lane).rear_end_clearance_m;
     }

@@ -543,6 +543,11 @@ std::vector<JointRobot> JointProblemOf(const SequentialOptimizer& optimizer,
     if (r.leader && position.count(*r.leader)) {
       const RobotRecord& leader = world.robots->at(*r.leader);
       jr.leader_in_set = position.at(*r.leader);
+      // The leader of the set replaces the problem's one leader; several, or
+      // windows, are not planned jointly yet (docs/design.md §18.6).
+      if (jr.problem.leaders.size() > 1 ||
+          (jr.problem.leaders.size() == 1 && !jr.problem.leaders[0].BindsThroughout()))
+        throw std::logic_error("a robot with several leaders, or a windowed one, planned jointly");
       jr.leader_length_m =
           leader.params.length_m + geometry.lane(leader.params.lane).rear_end_clearance_m;
     }

@@ -87,14 +87,6 @@ double Geometry::ApproachShift(int follower, int leader) const {
   return lane(leader).approach_length_m - lane(follower).approach_length_m;
 }
 
-double Geometry::ExitShift(int follower, int leader) const {
-  if (!SharesExit(follower, leader))
-    throw std::invalid_argument("geometry: lanes " + std::to_string(follower) + " and " +
-                                std::to_string(leader) + " share no exit");
-  const LaneGeometry &f = lane(follower), &l = lane(leader);
-  return (f.intersection_length_m + f.exit_length_m) - (l.intersection_length_m + l.exit_length_m);
-}
-
 bool Geometry::has_lane(int id) const {
   return id > 0 && static_cast<size_t>(id) < index_of_id_.size() &&
          index_of_id_[static_cast<size_t>(id)] >= 0;

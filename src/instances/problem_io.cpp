@@ -1,6 +1,7 @@
 #include "instances/problem_io.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "util/input_error.hpp"
 
@@ -33,20 +34,20 @@ nlohmann::json ProblemToJson(const TrajectoryProblem& p) {
   j["start"] = {{"x", p.start.x}, {"v", p.start.v}};
   j["node_times"] = p.node_times;
   // One leader bound at every instant is "leader", as in the saved instances;
-  // anything else "leaders", each with its window (null: unbounded).
-  const auto leader_json = [](const LeaderConstraint& l, bool windowed) {
+  // anything else "leaders", each with its window (an infinite end as the
+  // string "inf" or "-inf", so that a window that never opens survives).
+  const auto end_json = [](double t) {
+    return std::isfinite(t) ? nlohmann::json(t) : nlohmann::json(t > 0 ? "inf" : "-inf");
+  };
+  const auto leader_json = [&](const LeaderConstraint& l, bool windowed) {
     nlohmann::json out = {{"length_m", l.length_m}, {"trajectory", TrajectoryToJson(l.trajectory)}};
     if (windowed) {
-      out["active_from_s"] =
-          std::isfinite(l.active_from_s) ? nlohmann::json(l.active_from_s) : nullptr;
-      out["active_until_s"] =
-          std::isfinite(l.active_until_s) ? nlohmann::json(l.active_until_s) : nullptr;
+      out["active_from_s"] = end_json(l.active_from_s);
+      out["active_until_s"] = end_json(l.active_until_s);
     }
     return out;
   };
-  const bool one_unbounded = p.leaders.size() == 1 && std::isinf(p.leaders[0].active_from_s) &&
-                             std::isinf(p.leaders[0].active_until_s);
-  if (one_unbounded) {
+  if (p.leaders.size() == 1 && p.leaders[0].BindsThroughout()) {
     j["leader"] = leader_json(p.leaders[0], false);
   } else if (!p.leaders.empty()) {
     j["leaders"] = nlohmann::json::array();
@@ -81,12 +82,18 @@ TrajectoryProblem ProblemFromJson(const nlohmann::json& j, const std::string& so
     p.robot.priority = r.at("priority");
     p.start = {j.at("start").at("x"), j.at("start").at("v")};
     p.node_times = j.at("node_times").get<std::vector<double>>();
-    const auto leader_from = [](const nlohmann::json& l) {
+    const auto end_from = [&](const nlohmann::json& e, const char* field) {
+      if (e.is_number()) return e.get<double>();
+      if (e == "inf") return std::numeric_limits<double>::infinity();
+      if (e == "-inf") return -std::numeric_limits<double>::infinity();
+      ThrowInputError(source, std::string(field) + ": expected seconds, \"inf\" or \"-inf\"");
+    };
+    const auto leader_from = [&](const nlohmann::json& l) {
       LeaderConstraint c{TrajectoryFromJson(l.at("trajectory")), l.at("length_m").get<double>()};
-      if (l.contains("active_from_s") && !l["active_from_s"].is_null())
-        c.active_from_s = l["active_from_s"].get<double>();
-      if (l.contains("active_until_s") && !l["active_until_s"].is_null())
-        c.active_until_s = l["active_until_s"].get<double>();
+      if (l.contains("active_from_s"))
+        c.active_from_s = end_from(l["active_from_s"], "leaders.active_from_s");
+      if (l.contains("active_until_s"))
+        c.active_until_s = end_from(l["active_until_s"], "leaders.active_until_s");
       return c;
     };
     if (j.contains("leader") && j.contains("leaders"))

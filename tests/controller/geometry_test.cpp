@@ -92,10 +92,7 @@ TEST(Geometry, LanePathsOnOneNetworkLaneShareItsApproachOrExit) {
   // The incoming lane's start is x = -7 on 1 and x = -6.7 on 2.
   EXPECT_DOUBLE_EQ(-7.0 + g.ApproachShift(2, 1), -6.7);
   EXPECT_DOUBLE_EQ(-6.7 + g.ApproachShift(1, 2), -7.0);
-  // The outgoing lane's end is x = 2.8 + 7 on 1 and x = 3.9 + 6.6 on 3.
   EXPECT_DOUBLE_EQ(9.8 + g.ApproachShift(1, 1), 9.8);
-  EXPECT_DOUBLE_EQ(10.5 + g.ExitShift(1, 3), 9.8);
-  EXPECT_THROW(g.ExitShift(1, 2), std::invalid_argument);
   EXPECT_THROW(g.ApproachShift(1, 3), std::invalid_argument);
 
   // Paths that share a lane must conflict, and one approach has one length.

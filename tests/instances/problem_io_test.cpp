@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <cmath>
+#include <limits>
 
 #include "util/input_error.hpp"
 
@@ -47,6 +48,17 @@ TEST(ProblemIo, RoundTripGivesTheSameProblemAndOptimum) {
   EXPECT_EQ(wq.leaders[1].active_from_s, 14.25);
   EXPECT_TRUE(std::isinf(wq.leaders[1].active_until_s));
   EXPECT_EQ(ProblemToJson(wq), ProblemToJson(w));
+  // A window that never opens stays closed (not the default, always open).
+  TrajectoryProblem never = p;
+  never.leaders[0].active_from_s = std::numeric_limits<double>::infinity();
+  never.leaders[0].active_until_s = std::numeric_limits<double>::infinity();
+  const TrajectoryProblem nq = ProblemFromJson(ProblemToJson(never), "test");
+  ASSERT_EQ(nq.leaders.size(), 1u);
+  EXPECT_EQ(nq.leaders[0].active_from_s, std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(nq.leaders[0].ActiveAt(20.0));
+  nlohmann::json bad = ProblemToJson(w);
+  bad["leaders"][0]["active_until_s"] = "later";
+  EXPECT_THROW(ProblemFromJson(bad, "test"), InputError);
   auto solver = MakeIpoptSolver();
   const SolveResult a = solver->Solve(p), b = solver->Solve(q);
   ASSERT_TRUE(a.ok()) << a.Report();

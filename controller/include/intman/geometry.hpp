@@ -63,13 +63,13 @@ class Geometry {
   // other.
   bool SharesApproach(int lane_a, int lane_b) const;
   bool SharesExit(int lane_a, int lane_b) const;
-  // The shift that takes a point of the shared approach (exit) from the
-  // leader's lane coordinate to the follower's: x_follower = x_leader + shift.
-  // Both RoIs begin at the incoming lane's start, so on the approach it is
-  // d_leader - d_follower; both end at the outgoing lane's end, so on the
-  // exit it is (w + e)_follower - (w + e)_leader [m].
+  // The shift that takes a point of the shared approach from the leader's
+  // lane coordinate to the follower's: x_follower = x_leader + shift. Both
+  // RoIs begin at the incoming lane's start, so it is d_leader - d_follower
+  // [m]. The exit's shift needs each path's exit padding, which the geometry
+  // does not keep yet: a chained region ends at the split w + L, not at the
+  // outgoing lane's end.
   double ApproachShift(int follower, int leader) const;
-  double ExitShift(int follower, int leader) const;
 
  private:
   std::vector<LaneGeometry> lanes_;

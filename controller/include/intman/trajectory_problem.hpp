@@ -34,6 +34,10 @@ struct LeaderConstraint {
   double active_from_s = -std::numeric_limits<double>::infinity();  // [s]
   double active_until_s = std::numeric_limits<double>::infinity();  // [s]
   bool ActiveAt(double t) const { return t >= active_from_s - 1e-9 && t <= active_until_s + 1e-9; }
+  bool BindsThroughout() const {
+    return active_from_s == -std::numeric_limits<double>::infinity() &&
+           active_until_s == std::numeric_limits<double>::infinity();
+  }
 };
 
 struct TrajectoryProblem {
