@@ -480,18 +480,32 @@ TEST(SumoBackend, SumoRejectsABadOptionWithAnInputError) {
 
 // --- TraCI: the same run against a sumo started separately -------------------
 
-TEST(SumoBackend, OverTraciGivesTheLibsumoRun) {
-  const auto dir = FreshTempDir("sumo_traci");
+// Starts `sumo` in the background on `net_file`, as the libsumo run would
+// (step 0.1 s, `seed`), serving TraCI; returns its port, or 0 if it did not start.
+int StartSumoServer(const std::string& net_file, int seed, const std::filesystem::path& log) {
   std::random_device rd;
   const int port = 20000 + static_cast<int>(rd() % 30000);
   SumoBackendOptions o;
-  o.net_file = WarehouseNetwork().string();
+  o.net_file = net_file;
   o.step_s = 0.1;
-  o.seed = 3;
+  o.seed = seed;
   std::string cmd;
   for (const auto& a : SumoCommandLine(o)) cmd += "'" + a + "' ";
-  cmd += "--remote-port " + std::to_string(port) + " > " + (dir / "sumo.log").string() + " 2>&1 &";
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  cmd += "--remote-port " + std::to_string(port) + " > " + log.string() + " 2>&1 &";
+  return std::system(cmd.c_str()) == 0 ? port : 0;
+}
+
+std::string FileText(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(SumoBackend, OverTraciGivesTheLibsumoRun) {
+  const auto dir = FreshTempDir("sumo_traci");
+  const int port = StartSumoServer(WarehouseNetwork().string(), 3, dir / "sumo.log");
+  ASSERT_GT(port, 0);
   const std::string args =
       "--scenario sim-2 --policy cdt --rate 0.1 --seed 3 --duration 60 "
       "--warmup 10 --out ";
@@ -502,28 +516,19 @@ TEST(SumoBackend, OverTraciGivesTheLibsumoRun) {
             std::string::npos);
   const auto rl = RunCommand(IntmanRun(args + (dir / "libsumo").string()));
   ASSERT_EQ(rl.exit_code, 0) << rl.output;
-  std::ifstream a(dir / "traci" / "robots.csv"), b(dir / "libsumo" / "robots.csv");
-  std::stringstream sa, sb;
-  sa << a.rdbuf();
-  sb << b.rdbuf();
-  EXPECT_EQ(sa.str(), sb.str());
-  EXPECT_GT(sa.str().size(), 500u);
+  const std::string traci_robots = FileText(dir / "traci" / "robots.csv");
+  EXPECT_EQ(traci_robots, FileText(dir / "libsumo" / "robots.csv"));
+  EXPECT_GT(traci_robots.size(), 500u);
 }
 
 // A network over TraCI: robots on routes of many edges, handed from junction
 // to junction, give the files of the libsumo run (issue 32, item 4).
 TEST(SumoBackend, OverTraciANetworkGivesTheLibsumoRun) {
   const auto dir = FreshTempDir("sumo_traci_grid");
-  std::random_device rd;
-  const int port = 20000 + static_cast<int>(rd() % 30000);
-  SumoBackendOptions o;
-  o.net_file = (testing::BinaryDir() / "sumo_net" / "grid3x3" / "grid3x3.net.xml").string();
-  o.step_s = 0.1;
-  o.seed = 5;
-  std::string cmd;
-  for (const auto& a : SumoCommandLine(o)) cmd += "'" + a + "' ";
-  cmd += "--remote-port " + std::to_string(port) + " > " + (dir / "sumo.log").string() + " 2>&1 &";
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const int port =
+      StartSumoServer((testing::BinaryDir() / "sumo_net" / "grid3x3" / "grid3x3.net.xml").string(),
+                      5, dir / "sumo.log");
+  ASSERT_GT(port, 0);
   const std::string args =
       "--scenario grid3x3 --policy cdt --rate 0.1 --seed 5 --duration 60 --warmup 10 --out ";
   const auto rt = RunCommand(IntmanRun("--traci localhost:" + std::to_string(port) + " " + args +
@@ -535,11 +540,7 @@ TEST(SumoBackend, OverTraciANetworkGivesTheLibsumoRun) {
   ASSERT_EQ(rl.exit_code, 0) << rl.output;
   for (const char* file : {"robots.csv", "legs.csv", "collisions.csv"}) {
     SCOPED_TRACE(file);
-    std::ifstream a(dir / "traci" / file), b(dir / "libsumo" / file);
-    std::stringstream sa, sb;
-    sa << a.rdbuf();
-    sb << b.rdbuf();
-    EXPECT_EQ(sa.str(), sb.str());
+    EXPECT_EQ(FileText(dir / "traci" / file), FileText(dir / "libsumo" / file));
   }
   const auto legs = ReadCsv(dir / "traci" / "legs.csv");
   std::set<std::string> junctions;
