@@ -192,7 +192,7 @@ int Run(RunConfig config, const WorldRegistry& worlds) {
   std::signal(SIGINT, OnInterrupt);
   std::signal(SIGTERM, OnInterrupt);
   config.interrupted = &g_interrupted;
-  NetworkCache networks;
+  NetworkCache networks(&g_interrupted);
   PreparedRun run = PrepareRun(LoadRunScenario(config), config, worlds, networks);
   const RunConfig& c = run.config;
   const std::string out_dir = RunDirectory(run);

@@ -62,8 +62,8 @@ int WriteGrid(const GridOptions& o, const volatile std::sig_atomic_t* interrupte
   CheckGridNetworkName(name);
   WriteGridNetwork(o.spec, out.File(""), name, interrupted);
   // What the run will load: every junction managed, the paper's (docs/design.md §2.4).
-  const Network network =
-      LoadNetwork(out.File(name + ".net.xml").string(), {.several_junctions = true});
+  const Network network = LoadNetwork(out.File(name + ".net.xml").string(),
+                                      {.geometry = {}, .several_junctions = true});
   CheckBuilt(network, o.spec);
   ThrowIfInterrupted(interrupted);
   out.Commit();
@@ -82,14 +82,15 @@ struct CheckOptions {
 
 // The links of a network of junctions for a scenario's robots, as CSV, once
 // condition (C) of docs/design.md §18.2 holds for every one of them.
-int CheckLinks(const CheckOptions& o) {
+int CheckLinks(const CheckOptions& o, const volatile std::sig_atomic_t* interrupted) {
   ScenarioConfig sc = LoadScenario(ResolveScenarioPath(o.scenario));
   if (o.network) {
     if (o.network->empty()) throw InputError("--network: empty (a .net.xml, or @NAME)");
     sc.network = *o.network;
   }
   sc.Validate();
-  const PreparedNetwork prepared = PrepareNetwork(sc, ResolveNetworkPath(sc.network), true);
+  const PreparedNetwork prepared =
+      PrepareNetwork(sc, ResolveNetworkPath(sc.network), true, interrupted);
   const std::vector<ChainedLink> links = ChainedLinks(prepared.network, sc.robots.length_m);
   // The links first, so that a short link is named as one; then the
   // approaches from the boundary.
@@ -144,8 +145,9 @@ NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t
       ->capture_default_str();
   check->add_option("--network", k->network,
                     "SUMO network (.net.xml, or @NAME of a built one) instead of the scenario's");
-  return {
-      c, [o, k, grid, interrupted] { return *grid ? WriteGrid(*o, interrupted) : CheckLinks(*k); }};
+  return {c, [o, k, grid, interrupted] {
+            return *grid ? WriteGrid(*o, interrupted) : CheckLinks(*k, interrupted);
+          }};
 }
 
 }  // namespace intman

@@ -516,7 +516,7 @@ int Generate(const GenerateOptions& o, const volatile std::sig_atomic_t* interru
   // Every grid point's scenario, checked before anything is written: the
   // overrides, the values, the network and its lanes.
   std::vector<GridPoint> points;
-  NetworkCache networks;
+  NetworkCache networks(interrupted);
   std::set<std::string> names;
   for (size_t n = 0; n < g.total; ++n) {
     ThrowIfInterrupted(interrupted);  // a large grid takes a while to check

@@ -1,6 +1,7 @@
 #include "network/footprint_clearance.hpp"
 
 #include "network/lane_path_shape.hpp"
+#include "util/interrupt.hpp"
 
 #include <fmt/format.h>
 
@@ -640,7 +641,8 @@ PairFootprintOverlap DeepestFollowing(const LaneModel& l, double min_gap) {
 }  // namespace
 
 FootprintClearances ComputeFootprintClearances(const SumoIntersection& net, double robot_length_m,
-                                               double robot_width_m) {
+                                               double robot_width_m,
+                                               const volatile std::sig_atomic_t* interrupted) {
   if (!(robot_length_m > 0) || !std::isfinite(robot_length_m) || !(robot_width_m > 0) ||
       !std::isfinite(robot_width_m))
     throw std::invalid_argument(fmt::format(
@@ -661,6 +663,7 @@ FootprintClearances ComputeFootprintClearances(const SumoIntersection& net, doub
   // Compatible lanes first: if their robots can touch, no padding helps.
   const size_t n = lanes.size();
   for (size_t i = 0; i < n; ++i) {
+    ThrowIfInterrupted(interrupted);
     for (size_t j = i + 1; j < n; ++j) {
       const LaneModel& a = lanes[i];
       const LaneModel& b = lanes[j];
@@ -683,6 +686,7 @@ FootprintClearances ComputeFootprintClearances(const SumoIntersection& net, doub
 
   std::vector<Range> reach(n);  // where each lane's bodies meet a conflicting lane's
   for (size_t i = 0; i < n; ++i) {
+    ThrowIfInterrupted(interrupted);
     for (size_t j = i + 1; j < n; ++j) {
       if (!net.geometry.Conflict(lanes[i].id(), lanes[j].id())) continue;
       const ConflictProjection proj(lanes[i], lanes[j]);
@@ -711,6 +715,7 @@ FootprintClearances ComputeFootprintClearances(const SumoIntersection& net, doub
   // What the clearances change: the deepest overlaps the model allows without
   // and with them, pair by pair.
   for (size_t i = 0; i < n; ++i) {
+    ThrowIfInterrupted(interrupted);
     for (size_t j = i + 1; j < n; ++j) {
       const LaneModel& a = lanes[i];
       const LaneModel& b = lanes[j];

@@ -29,6 +29,7 @@
 // for every position, not only for sampled ones.
 // Coordinates x are the path's: the front's distance past the junction entry
 // along the SUMO path (lane positions, RoI from -d to w + e).
+#include <csignal>
 #include <vector>
 
 #include "network/sumo_network.hpp"
@@ -86,9 +87,11 @@ struct FootprintClearances {
 // conflict matrix is the network's (net.geometry). Throws std::invalid_argument
 // for a non-positive or non-finite size, a path without shapes, or, naming the
 // pair, two compatible lanes whose robots can overlap (narrower robots or a
-// conflict between them are needed).
-FootprintClearances ComputeFootprintClearances(const SumoIntersection& net, double robot_length_m,
-                                               double robot_width_m);
+// conflict between them are needed). Throws Interrupted once `interrupted` is
+// set (a large junction takes a while).
+FootprintClearances ComputeFootprintClearances(
+    const SumoIntersection& net, double robot_length_m, double robot_width_m,
+    const volatile std::sig_atomic_t* interrupted = nullptr);
 
 // Moves each lane's controller coordinate to the padded zone (see
 // LaneGeometry::zone_entry_offset_m): from the path's own d, w, e, which stay in

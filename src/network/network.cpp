@@ -39,12 +39,13 @@ Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& optio
 }
 
 void ApplyRobotFootprint(Network& network, double robot_length_m, double robot_width_m,
-                         double tracking_error_bound_m) {
+                         double tracking_error_bound_m,
+                         const volatile std::sig_atomic_t* interrupted) {
   const double b = tracking_error_bound_m;
   for (SumoIntersection& junction : network.junctions) {
     try {
       FootprintClearances clearances =
-          ComputeFootprintClearances(junction, robot_length_m, robot_width_m);
+          ComputeFootprintClearances(junction, robot_length_m, robot_width_m, interrupted);
       for (LaneClearance& c : clearances.lanes) {
         c.entry_padding_m += b;
         c.exit_padding_m += b;

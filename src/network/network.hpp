@@ -9,6 +9,7 @@
 //
 // Until issue 32 the run handles one junction: LoadNetwork refuses several
 // with the message of the one-junction loader; the types already hold several.
+#include <csignal>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -88,9 +89,10 @@ Network LoadNetwork(const std::string& net_xml_path, const NetworkOptions& optio
 // (ComputeFootprintClearances), each conflict zone entered b earlier and left
 // b later and the rear-end gap 2b longer, applied (ApplyFootprintClearances).
 // Throws std::invalid_argument as those do (naming the junction, on a network
-// of several).
+// of several), and Interrupted once `interrupted` is set.
 void ApplyRobotFootprint(Network& network, double robot_length_m, double robot_width_m,
-                         double tracking_error_bound_m);
+                         double tracking_error_bound_m,
+                         const volatile std::sig_atomic_t* interrupted = nullptr);
 
 // The network of one intersection loaded before (padded, for instance).
 Network NetworkOf(SumoIntersection intersection, std::string net_file = {});

@@ -21,7 +21,8 @@
 namespace intman {
 
 PreparedNetwork PrepareNetwork(const ScenarioConfig& sc, const std::string& net_file,
-                               bool several_junctions) {
+                               bool several_junctions,
+                               const volatile std::sig_atomic_t* interrupted) {
   const double b = sc.robots.tracking_error_bound_m;
   PreparedNetwork network;
   network.net_file = net_file;
@@ -38,7 +39,7 @@ PreparedNetwork PrepareNetwork(const ScenarioConfig& sc, const std::string& net_
   // grown by b at both ends. Planning with L̂ = L + 2b: each conflict zone
   // starts b earlier and ends b later, and (6) keeps 2b more.
   try {
-    ApplyRobotFootprint(network.network, sc.robots.length_m, sc.robots.width_m, b);
+    ApplyRobotFootprint(network.network, sc.robots.length_m, sc.robots.width_m, b, interrupted);
   } catch (const std::invalid_argument& e) {
     throw InputError(fmt::format("{}: robots {} m x {} m (tracking error bound {} m) on {}: {}",
                                  sc.source_path, sc.robots.length_m, sc.robots.width_m, b, net_file,
@@ -87,7 +88,8 @@ std::shared_ptr<const PreparedNetwork> NetworkCache::Get(const ScenarioConfig& s
       PrepareNetwork(sc, net_file, false);  // throws the one-junction refusal
     return it->second;
   }
-  auto network = std::make_shared<PreparedNetwork>(PrepareNetwork(sc, net_file, several_junctions));
+  auto network = std::make_shared<PreparedNetwork>(
+      PrepareNetwork(sc, net_file, several_junctions, interrupted_));
   if (network->several_junctions()) {
     network->links = ChainedLinks(network->network, sc.robots.length_m);
     CheckOneLinkIntoEachPath(sc, *network);

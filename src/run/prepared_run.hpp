@@ -3,6 +3,7 @@
 // scenario and stepping the world, as functions a harness can call for
 // thousands of streams in one process (the network-derived geometry is
 // computed once per network and robot size, in a NetworkCache).
+#include <csignal>
 #include <map>
 #include <memory>
 #include <string>
@@ -39,9 +40,11 @@ struct PreparedNetwork {
 
 // Loads `net_file` and pads its junctions for the scenario's robots, as a
 // run does (docs/design.md §2.3); `several_junctions` as LoadNetwork's option.
-// Throws InputError naming the scenario file.
+// Throws InputError naming the scenario file, and Interrupted once
+// `interrupted` is set (padding a grid of junctions takes seconds).
 PreparedNetwork PrepareNetwork(const ScenarioConfig& scenario, const std::string& net_file,
-                               bool several_junctions);
+                               bool several_junctions,
+                               const volatile std::sig_atomic_t* interrupted = nullptr);
 
 // Every lane's robots can stop within its approach (a robot at its speed
 // bound at the RoI entry), so that (9) can hold at arrival; throws
@@ -56,6 +59,9 @@ void CheckEntryRatesApply(const ScenarioConfig& scenario, const PreparedNetwork&
 // Prepared networks by (network file, robot length, robot width).
 class NetworkCache {
  public:
+  // `interrupted`: the command's flag, which preparing a network polls.
+  explicit NetworkCache(const volatile std::sig_atomic_t* interrupted = nullptr)
+      : interrupted_(interrupted) {}
   // Loads and pads the scenario's network, or gives the one prepared before;
   // a network of several junctions only with `several_junctions`, its links
   // found and its regions chained. Throws InputError naming the scenario file.
@@ -67,6 +73,7 @@ class NetworkCache {
   // By network file, robot length, width and tracking error bound.
   std::map<std::tuple<std::string, double, double, double>, std::shared_ptr<const PreparedNetwork>>
       networks_;
+  const volatile std::sig_atomic_t* interrupted_;
 };
 
 // A run ready to start: its network, its robots, its controller's settings, its

@@ -221,5 +221,33 @@ TEST(GridNetworkBadInput, AnInterruptEndsItWithNothingWritten) {
   EXPECT_TRUE(fs::is_empty(dir)) << "something was left in " << dir;
 }
 
+// Padding a grid's junctions for the robots' footprint takes about 0.2 s a
+// junction (7 s for 6 x 6): every command that prepares a network ends within
+// a second of an interrupt while it does, and leaves nothing behind.
+TEST(GridNetworkBadInput, AnInterruptWhileTheJunctionsArePaddedEndsWithinASecond) {
+  const fs::path dir = FreshTempDir("interrupt_padding");
+  const std::string exe = intman::testing::IntmanExe();
+  ASSERT_EQ(RunCommand("cd '" + dir.string() + "' && " + exe +
+                       " network grid --quiet --columns 6 --rows 6 --out g")
+                .exit_code,
+            0);
+  const auto before = intman::testing::Tree(dir);
+  const std::vector<std::vector<std::string>> commands = {
+      {"run", "--quiet", "--scenario", "grid3x3", "--network", "g/g.net.xml", "--out", "r"},
+      {"network", "check", "--scenario", "grid3x3", "--network", "g/g.net.xml"},
+      {"scenario", "generate", "--quiet", "--scenario", "grid3x3", "--grid-sizes", "6x6", "--rates",
+       "0.1", "--seeds", "1", "--out", "s"},
+  };
+  for (const auto& args : commands) {
+    SCOPED_TRACE(args.front());
+    // 1.5 s: past the sanitized build's start, well before 36 junctions are padded.
+    const auto r = intman::testing::InterruptAfter(exe, args, dir, 1.5, SIGTERM);
+    ASSERT_TRUE(r.exited) << "killed by signal " << r.status;
+    EXPECT_EQ(r.status, 128 + SIGTERM);
+    EXPECT_LT(r.after_signal_s, 1.0);
+    EXPECT_TRUE(intman::testing::Tree(dir) == before) << "it left something, or changed a file";
+  }
+}
+
 }  // namespace
 }  // namespace intman

@@ -226,7 +226,7 @@ std::string CollectBufferBytes(const CollectSettings& c, const std::function<voi
   CheckCollectSettings(c);
   const auto start = std::chrono::steady_clock::now();
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
-  NetworkCache networks;
+  NetworkCache networks(c.interrupted);
   CheckStreams(sc, {c.rate}, c.seed * 100000, "--rate", networks, /*min_robots=*/1.0);
   const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
   if (checked) checked();
