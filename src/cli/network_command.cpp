@@ -4,16 +4,19 @@
 
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "network/grid_network.hpp"
+#include "network/junction_variant.hpp"
 #include "network/network.hpp"
 #include "run/network_links.hpp"
 #include "run/prepared_run.hpp"
@@ -75,6 +78,72 @@ int WriteGrid(const GridOptions& o, const volatile std::sig_atomic_t* interrupte
   return 0;
 }
 
+struct JunctionOptions {
+  JunctionVariantSpec spec;
+  std::string turns = "left";
+  std::string out;
+  bool quiet = false;
+};
+
+void ParseTurns(const std::string& turns, JunctionVariantSpec& spec) {
+  static const std::map<std::string, std::pair<bool, bool>> kTurns = {{"none", {false, false}},
+                                                                      {"left", {true, false}},
+                                                                      {"right", {false, true}},
+                                                                      {"left,right", {true, true}},
+                                                                      {"right,left", {true, true}}};
+  const auto it = kTurns.find(turns);
+  if (it == kTurns.end())
+    throw InputError(
+        fmt::format("--turns: '{}' is not one of none, left, right, left,right", turns));
+  std::tie(spec.left_turns, spec.right_turns) = it->second;
+}
+
+// What netconvert built is what was asked for: one junction of the spec's
+// movements, approaches and exits of its lengths (millimetres).
+void CheckBuilt(const Network& network, const JunctionVariantSpec& spec) {
+  const SumoIntersection& j = network.junctions.front();
+  if (network.junctions.size() != 1 ||
+      static_cast<int>(j.paths.size()) != JunctionVariantPaths(spec))
+    throw std::runtime_error(
+        fmt::format("netconvert built {} junction(s) with {} lane paths, not "
+                    "one with {}",
+                    network.junctions.size(), j.paths.size(), JunctionVariantPaths(spec)));
+  for (const SumoLanePath& p : j.paths) {
+    if (std::abs(p.approach_length_m - spec.approach_length_m) > 2e-3)
+      throw InputError(
+          fmt::format("--approach-length: netconvert built lane '{}' {:.3f} m long, "
+                      "not the {} m asked for",
+                      p.incoming_lane, p.approach_length_m, spec.approach_length_m));
+    if (std::abs(p.exit_length_m - spec.exit_length_m) > 2e-3)
+      throw InputError(
+          fmt::format("--exit-length: netconvert built lane '{}' {:.3f} m long, not "
+                      "the {} m asked for",
+                      p.outgoing_lane, p.exit_length_m, spec.exit_length_m));
+  }
+}
+
+int WriteJunction(JunctionOptions o, const volatile std::sig_atomic_t* interrupted) {
+  ParseTurns(o.turns, o.spec);
+  CheckJunctionVariantSpec(o.spec);
+  OutputDirectory out(o.out, OutputKind::kNetwork);
+  const std::string name = out.target().filename().string();
+  CheckGridNetworkName(name);
+  WriteJunctionVariant(o.spec, out.File(""), name, interrupted);
+  // What a run will load: one managed junction of the spec's movements.
+  const Network network = LoadNetwork(out.File(name + ".net.xml").string());
+  CheckBuilt(network, o.spec);
+  ThrowIfInterrupted(interrupted);
+  out.Commit();
+  if (!o.quiet)
+    std::cout << fmt::format(
+        "{}: {} roads, {} lane paths ({} straight lane(s) per road, turns {}), approaches {} m, "
+        "exits {} m\n",
+        (out.target() / (name + ".net.xml")).string(), o.spec.roads,
+        network.junctions.front().paths.size(), o.spec.straight_lanes, o.turns,
+        o.spec.approach_length_m, o.spec.exit_length_m);
+  return 0;
+}
+
 struct CheckOptions {
   std::string scenario = "default";
   std::optional<std::string> network;  // none: the scenario's
@@ -109,7 +178,8 @@ int CheckLinks(const CheckOptions& o, const volatile std::sig_atomic_t* interrup
 }  // namespace
 
 NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t* interrupted) {
-  CLI::App* c = app.add_subcommand("network", "Make SUMO networks of several junctions");
+  CLI::App* c = app.add_subcommand(
+      "network", "Make SUMO networks: grids of junctions, junction variants, and check links");
   c->require_subcommand(1);
   auto o = std::make_shared<GridOptions>();
   CLI::App* grid = c->add_subcommand(
@@ -132,6 +202,38 @@ NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t
   grid->add_option("--out", o->out, "Directory to write (an earlier network there is replaced)")
       ->required();
   grid->add_flag("--quiet", o->quiet, "No summary line");
+  auto jo = std::make_shared<JunctionOptions>();
+  CLI::App* junction = c->add_subcommand(
+      "junction",
+      "Write one junction of a family (3 or 4 roads, lanes straight on and turning lanes, every "
+      "lane one movement), built by SUMO's netconvert: DIR/NAME.net.xml and its plain sources "
+      "(NAME is DIR's name; docs/design.md §18.7)");
+  junction->add_option("--roads", jo->spec.roads, "4: a crossing; 3: a T (no road to the west)")
+      ->capture_default_str();
+  junction
+      ->add_option("--straight-lanes", jo->spec.straight_lanes,
+                   "Lanes per road that go straight on")
+      ->capture_default_str();
+  junction
+      ->add_option("--turns", jo->turns,
+                   "Turning lanes on every road: none, left, right or left,right")
+      ->capture_default_str();
+  junction
+      ->add_option("--approach-length", jo->spec.approach_length_m,
+                   "Incoming lane length, from its dead end to the junction [m]")
+      ->capture_default_str();
+  junction
+      ->add_option("--exit-length", jo->spec.exit_length_m,
+                   "Outgoing lane length, from the junction to its dead end [m]")
+      ->capture_default_str();
+  junction->add_option("--lane-width", jo->spec.lane_width_m, "Lane width [m]")
+      ->capture_default_str();
+  junction->add_option("--speed-limit", jo->spec.speed_limit_mps, "Lane speed limit [m/s]")
+      ->capture_default_str();
+  junction
+      ->add_option("--out", jo->out, "Directory to write (an earlier network there is replaced)")
+      ->required();
+  junction->add_flag("--quiet", jo->quiet, "No summary line");
   auto k = std::make_shared<CheckOptions>();
   CLI::App* check = c->add_subcommand(
       "check",
@@ -145,8 +247,10 @@ NetworkCommand AddNetworkCommand(CLI::App& app, const volatile std::sig_atomic_t
       ->capture_default_str();
   check->add_option("--network", k->network,
                     "SUMO network (.net.xml, or @NAME of a built one) instead of the scenario's");
-  return {c, [o, k, grid, interrupted] {
-            return *grid ? WriteGrid(*o, interrupted) : CheckLinks(*k, interrupted);
+  return {c, [o, jo, k, grid, junction, interrupted] {
+            if (*grid) return WriteGrid(*o, interrupted);
+            if (*junction) return WriteJunction(*jo, interrupted);
+            return CheckLinks(*k, interrupted);
           }};
 }
 
