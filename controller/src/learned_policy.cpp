@@ -72,7 +72,7 @@ std::vector<double> LearnedPolicyModel::Indices(const std::vector<FeatureVector>
 }
 
 std::vector<double> LearnedPrecedencePolicy::Indices(const CoordinationSnapshot& snapshot) {
-  return model_.Indices(RobotFeatures(snapshot));
+  return model_.Indices(RobotFeatures(snapshot, model_.scales.layout));
 }
 
 namespace {
@@ -108,19 +108,24 @@ LearnedPolicyKind ReadKind(const json& doc, const std::string& source) {
   Fail(source, "kind", "\"shared\" or \"central\", not " + kind.dump());
 }
 
-// feature_layout and features: the features of this build (Remark 6), in its order.
-void CheckFeatures(const json& doc, const std::string& source) {
-  const json& layout = Member(doc, "feature_layout", source, "");
-  if (layout != FeatureLayoutId())
-    Fail(source, "feature_layout",
-         layout.dump() + " is not this build's feature layout \"" + FeatureLayoutId() + "\"");
+// feature_layout and features: one of this build's layouts, its names in order.
+FeatureLayout ReadFeatures(const json& doc, const std::string& source) {
+  const json& id = Member(doc, "feature_layout", source, "");
+  FeatureLayout layout = FeatureLayout::kRemark6;
+  try {
+    layout = FeatureLayoutOf(id.is_string() ? id.get<std::string>() : id.dump());
+  } catch (const std::invalid_argument& e) {
+    Fail(source, "feature_layout", e.what());
+  }
+  const auto& expected = FeatureNames(layout);
   const json& names = Member(doc, "features", source, "");
   if (!names.is_array() || names.size() != kFeatureCount)
     Fail(source, "features", "an array of " + std::to_string(kFeatureCount) + " names");
   for (int i = 0; i < kFeatureCount; ++i)
-    if (names[i] != FeatureNames()[i])
+    if (names[i] != expected[i])
       Fail(source, "features[" + std::to_string(i) + "]",
-           names[i].dump() + ", expected \"" + FeatureNames()[i] + "\"");
+           names[i].dump() + ", expected \"" + expected[i] + "\"");
+  return layout;
 }
 
 // feature_divisors: each feature's scale, > 0.
@@ -202,8 +207,9 @@ LearnedPolicyModel ParseLearnedPolicy(const std::string& text, const std::string
   LearnedPolicyModel m;
   CheckFormat(doc, source);
   m.kind = ReadKind(doc, source);
-  CheckFeatures(doc, source);
+  const FeatureLayout layout = ReadFeatures(doc, source);
   ReadDivisors(doc, source, m);
+  m.scales.layout = layout;
   const json& n_r = Member(doc, "n_r", source, "");
   if (!n_r.is_number_integer() || n_r.get<long long>() < 1 || n_r.get<long long>() > kMaxRobots)
     Fail(source, "n_r", "an integer in 1 ... " + std::to_string(kMaxRobots));
@@ -229,8 +235,8 @@ std::string SerializeLearnedPolicy(const LearnedPolicyModel& m) {
   doc["format"] = "intman-policy";
   doc["version"] = kFormatVersion;
   doc["kind"] = m.kind == LearnedPolicyKind::kShared ? "shared" : "central";
-  doc["feature_layout"] = FeatureLayoutId();
-  doc["features"] = FeatureNames();
+  doc["feature_layout"] = FeatureLayoutId(m.scales.layout);
+  doc["features"] = FeatureNames(m.scales.layout);
   doc["feature_divisors"] = m.scales.divisor;
   doc["n_r"] = m.n_r;
   json layers = json::array();

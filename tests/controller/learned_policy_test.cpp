@@ -80,6 +80,85 @@ TEST(RobotFeatures, FollowRemark6) {
   EXPECT_DOUBLE_EQ(RobotFeatures(s)[0][7], 0.0);
 }
 
+// The snapshot of FollowRemark6, on `g` with every length times `k` and every
+// speed and acceleration bound times `k` (times unchanged).
+CoordinationSnapshot ScaledSnapshot(const Geometry& g, double k) {
+  CoordinationSnapshot s;
+  s.geometry = &g;
+  s.t = 12.0;
+  s.pending = {Pending(1, 1, -3.0, 1.0, 8.0, 4), Pending(2, 1, -4.5, 0.5, 10.0),
+               Pending(3, 1, -6.0, 0.0, 11.5), Pending(4, 3, -2.0, 0.8, 9.0, 2)};
+  for (PendingRobot& r : s.pending) {
+    r.state.x *= k;
+    r.state.v *= k;
+    r.params.length_m *= k;
+    r.params.vmax_mps *= k;
+    r.params.umax_mps2 *= k;
+    r.params.umin_mps2 *= k;
+  }
+  s.scheduled = {{PaperRobot(9, 2), nullptr, 15.0}};
+  return s;
+}
+
+Geometry Scaled(const Geometry& g, double k) {
+  std::vector<LaneGeometry> lanes = g.lanes();
+  for (LaneGeometry& l : lanes) {
+    l.approach_length_m *= k;
+    l.intersection_length_m *= k;
+    l.exit_length_m *= k;
+    l.width_m *= k;
+  }
+  return Geometry(lanes);
+}
+
+TEST(RobotFeatures, TheJunctionLayoutIsRemark6MadeDimensionless) {
+  const Geometry g = PaperGeometry();
+  const CoordinationSnapshot s = ScaledSnapshot(g, 1.0);
+  const auto r6 = RobotFeatures(s);
+  const auto f = RobotFeatures(s, FeatureLayout::kJunction);
+  ASSERT_EQ(f.size(), 4u);
+  const double w1 = g.lane(1).intersection_length_m;
+  EXPECT_DOUBLE_EQ(f[0][0], 4.0 / 7.0);  // 4 m of the 7 m approach
+  EXPECT_DOUBLE_EQ(f[0][1], 1.0 / 1.5);
+  EXPECT_DOUBLE_EQ(f[0][2], 4.0);
+  EXPECT_DOUBLE_EQ(f[0][3], 4.0 / 7.0);  // lane 1 conflicts with 3, 6, 7, 8 of 7 others
+  EXPECT_DOUBLE_EQ(f[0][4], (w1 + 0.75 + 3.0) / 1.5);
+  EXPECT_DOUBLE_EQ(f[0][5], 1.5 / 2.0);
+  EXPECT_DOUBLE_EQ(f[0][6], r6[0][6]);
+  EXPECT_DOUBLE_EQ(f[0][7], r6[0][7]);
+  EXPECT_DOUBLE_EQ(f[0][8], 2.0 / 10.0);  // two followers; floor(7 / 0.75) + 1 fit
+  EXPECT_DOUBLE_EQ(f[0][9], 1.5 / 7.0);
+  EXPECT_DOUBLE_EQ(f[3][3], static_cast<double>(g.lane(3).conflicts.size()) / 7.0);
+  EXPECT_DOUBLE_EQ(f[2][8], 0.0);
+}
+
+// The point of the layout: a junction twice the size, with robots twice as
+// fast and strong, reads the same.
+TEST(RobotFeatures, TheJunctionLayoutReadsAJunctionTwiceTheSizeTheSame) {
+  const Geometry g = PaperGeometry(), g2 = Scaled(g, 2.0);
+  const auto a = RobotFeatures(ScaledSnapshot(g, 1.0), FeatureLayout::kJunction);
+  const auto b = RobotFeatures(ScaledSnapshot(g2, 2.0), FeatureLayout::kJunction);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t r = 0; r < a.size(); ++r)
+    for (int i = 0; i < kFeatureCount; ++i)
+      EXPECT_NEAR(a[r][i], b[r][i], 1e-12)
+          << "robot " << r << ", " << FeatureNames(FeatureLayout::kJunction)[i];
+  // Remark 6's do not: distances and speeds double.
+  EXPECT_DOUBLE_EQ(RobotFeatures(ScaledSnapshot(g2, 2.0))[0][0],
+                   2 * RobotFeatures(ScaledSnapshot(g, 1.0))[0][0]);
+}
+
+TEST(RobotFeatures, EachLayoutHasItsIdAndNames) {
+  EXPECT_EQ(FeatureLayoutOf("remark6-v1"), FeatureLayout::kRemark6);
+  EXPECT_EQ(FeatureLayoutOf("junction-v1"), FeatureLayout::kJunction);
+  EXPECT_THROW(FeatureLayoutOf("remark6-v0"), std::invalid_argument);
+  EXPECT_EQ(FeatureNames(FeatureLayout::kJunction)[3], "conflict_fraction");
+  const FeatureScales s = FeatureScales::ForAnyJunction(5.0, 6.0, 60.0);
+  EXPECT_EQ(s.layout, FeatureLayout::kJunction);
+  EXPECT_EQ(s.divisor, (FeatureVector{1, 1, 5, 1, 6, 6, 60, 60, 1, 1}));
+  EXPECT_THROW(FeatureScales::ForAnyJunction(5.0, 0.0, 60.0), std::invalid_argument);
+}
+
 TEST(RobotFeatures, NrComesFromTheGeometry) {
   // floor(7 / 0.75) + 1 = 10 robots per 7 m approach, 8 lanes: the 80 of the
   // paper's code.
@@ -138,6 +217,12 @@ TEST(LearnedPolicy, FileRoundTripsBitForBit) {
   EXPECT_TRUE(back.scales == m.scales);
   EXPECT_EQ(back.n_r, 80);
   EXPECT_EQ(SerializeLearnedPolicy(back), text);
+  // The junction layout's file names it and its features, and keeps it.
+  m.scales = FeatureScales::ForAnyJunction(5.0, 6.0, 60.0);
+  const std::string junction = SerializeLearnedPolicy(m);
+  EXPECT_NE(junction.find("\"junction-v1\""), std::string::npos);
+  EXPECT_NE(junction.find("\"conflict_fraction\""), std::string::npos);
+  EXPECT_TRUE(ParseLearnedPolicy(junction, "mem").scales == m.scales);
 }
 
 TEST(LearnedPolicy, BadFilesGiveOneLineNamingTheField) {
@@ -153,6 +238,7 @@ TEST(LearnedPolicy, BadFilesGiveOneLineNamingTheField) {
       {"[1, 2]", "not a JSON object"},
       {replaced("\"version\": 1", "\"version\": 2"), "version"},
       {replaced("remark6-v1", "remark6-v0"), "feature_layout"},
+      {replaced("remark6-v1", "junction-v1"), "features[0]"},  // remark6's names
       {replaced("\"shared\"", "\"mixed\""), "kind"},
       {replaced("\"relu\"", "\"tanh\""), "activation"},
       {replaced("\"n_r\": 80", "\"n_r\": 0"), "n_r"},
@@ -194,6 +280,15 @@ TEST(LearnedPolicy, RegistryMakesCmlFromItsFileOrTheScenarios) {
   EXPECT_EQ(by_file->name(), "cml");
   EXPECT_EQ(by_file->Indices(s), SmallModel().Indices(RobotFeatures(s)));
   EXPECT_EQ(by_scenario->Indices(s), by_file->Indices(s));
+  // A policy of the junction layout reads the junction features.
+  LearnedPolicyModel junction = SmallModel();
+  junction.scales = FeatureScales::ForAnyJunction(5.0, 6.0, 60.0);
+  const std::string junction_file = (dir / "j.policy.json").string();
+  std::ofstream(junction_file) << SerializeLearnedPolicy(junction);
+  auto by_junction_file = r.Make(PolicySpec::Parse("cml:file=" + junction_file), {1, {}});
+  EXPECT_EQ(by_junction_file->Indices(s),
+            junction.Indices(RobotFeatures(s, FeatureLayout::kJunction)));
+  EXPECT_NE(by_junction_file->Indices(s), junction.Indices(RobotFeatures(s)));
   try {
     r.Make(PolicySpec::Parse("cml"), {1, {}});
     ADD_FAILURE() << "made cml without a file";

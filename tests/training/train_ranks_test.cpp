@@ -128,5 +128,37 @@ TEST(TrainEndToEnd, MpirunGivesTheFilesOfJobs2AndStopsEveryRankInOneLine) {
   EXPECT_FALSE(fs::exists(dir / "np2" / "c" / "validation.csv"));
 }
 
+// The junction features (docs/design.md §8.1): a policy learnt on Sim-2's
+// junction names its layout and runs on a junction it never saw, a T of
+// eight lane paths, in a run the independent checker passes; train.json
+// records the layout, so that a resume with the other one is refused.
+TEST(TrainEndToEnd, JunctionFeaturesGiveAPolicyThatRunsOnAnotherJunction) {
+  const fs::path dir = testing::FreshTempDir("train_junction");
+  const fs::path run = RunDir(dir, "j");
+  const auto trained = RunIn(run, Train() + kCml + " --features junction -j 2");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  const std::string policy = testing::Slurp(run / "c" / "best.policy.json");
+  EXPECT_NE(policy.find("\"feature_layout\": \"junction-v1\""), std::string::npos);
+  EXPECT_NE(testing::Slurp(run / "c" / "train.json").find("\"features\": \"junction-v1\""),
+            std::string::npos);
+  const auto other = RunIn(run, Train() + kCml + " -j 2");
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  const std::string intman = std::string("'") + INTMAN_EXE + "' ";
+  const auto tee =
+      RunIn(run, intman +
+                     "network junction --roads 3 --straight-lanes 2 --turns left,right "
+                     "--approach-length 9 --quiet --out tee");
+  ASSERT_EQ(tee.exit_code, 0) << tee.output;
+  const auto ran =
+      RunIn(run, intman +
+                     "run --quiet --scenario sim-3 --network tee/tee.net.xml --backend "
+                     "kinematic --duration 120 --policy cml:file=c/best.policy.json "
+                     "--out r");
+  ASSERT_EQ(ran.exit_code, 0) << ran.output;
+  const auto check = RunIn(run, std::string("'") + INTMAN_CHECK_EXE + "' r");
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  EXPECT_NE(check.output.find("result: OK, no violations"), std::string::npos) << check.output;
+}
+
 }  // namespace
 }  // namespace intman::training

@@ -188,7 +188,7 @@ void CheckFromBuffer(const CmlSettings& c, const ScenarioConfig& sc, NetworkCach
   const ReplayBuffer b = LoadBufferOf("--from-buffer", c.from_buffer);
   if (b.transitions.empty())
     throw InputError("--from-buffer " + c.from_buffer + ": holds no tuple to learn from");
-  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
+  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward, c.features);
   if (b.header.n_r != layout.n_r || !(b.header.scales == layout.scales))
     throw InputError(fmt::format(
         "--from-buffer {}: a buffer of scenario {} (N_r {}, its feature scales), not of the "
@@ -228,7 +228,7 @@ std::string CollectBufferBytes(const CollectSettings& c, const std::function<voi
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
   NetworkCache networks(c.interrupted);
   CheckStreams(sc, {c.rate}, c.seed * 100000, "--rate", networks, /*min_robots=*/1.0);
-  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward);
+  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward, c.features);
   if (checked) checked();
   DdpgConfig dc;
   dc.kind = c.kind;
@@ -240,6 +240,7 @@ std::string CollectBufferBytes(const CollectSettings& c, const std::function<voi
   buffer.header.scenario = layout.scenario;
   buffer.header.rates = {c.rate};
   buffer.header.n_r = layout.n_r;
+  buffer.header.feature_layout = FeatureLayoutId(layout.scales.layout);
   buffer.header.scales = layout.scales;
   buffer.header.seed = c.seed;
   buffer.header.reward = RewardName(c.reward);
@@ -453,6 +454,7 @@ json CmlSettingsJson(const CmlSettings& c) {
                    {"kind", KindName(c.kind)},
                    {"critic", CriticName(c.critic)},
                    {"reward", RewardName(c.reward)}};
+  if (c.features != FeatureLayout::kRemark6) settings["features"] = FeatureLayoutId(c.features);
   if (!c.from_buffer.empty()) settings["from_buffer"] = c.from_buffer;
   if (!c.validation_rates.empty()) settings["validation_rates"] = c.validation_rates;
   return settings;
@@ -514,6 +516,7 @@ CollectSettings BufferSettings(const CmlSettings& c, size_t i) {
   cs.kind = c.kind;
   cs.critic = c.critic;
   cs.reward = c.reward;
+  cs.features = c.features;
   cs.progress = c.progress;
   return cs;
 }

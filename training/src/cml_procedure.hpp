@@ -71,6 +71,9 @@ struct CollectSettings {
   LearnedPolicyKind kind = LearnedPolicyKind::kShared;
   CriticKind critic = CriticKind::kSet;
   RewardKind reward = RewardKind::kPaper;
+  // The features the policy reads (docs/design.md §8.1): kJunction for one
+  // policy of any junction.
+  FeatureLayout features = FeatureLayout::kRemark6;
   double noise_sigma = 0.2, noise_sigma_end = 0.02, noise_theta = 0.15;
   bool online = true;  // learn after every stream (Algorithm 3)
   bool progress = false;
@@ -145,6 +148,9 @@ struct CmlSettings {
   LearnedPolicyKind kind = LearnedPolicyKind::kShared;
   CriticKind critic = CriticKind::kSet;
   RewardKind reward = RewardKind::kPaper;
+  // The features the policy reads (docs/design.md §8.1): kJunction for one
+  // policy of any junction.
+  FeatureLayout features = FeatureLayout::kRemark6;
   int jobs = 2;
   bool progress = true;
   // Learn from this merged buffer instead of collecting one (e.g. cmlcen from

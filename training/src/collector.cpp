@@ -31,7 +31,7 @@ class CollectingPolicy final : public PrecedencePolicy {
   std::string name() const override { return "collect"; }
   std::vector<double> Indices(const CoordinationSnapshot& s) override {
     if (s.pending.empty()) return {};
-    const std::vector<FeatureVector> raw = RobotFeatures(s);
+    const std::vector<FeatureVector> raw = RobotFeatures(s, layout_.scales.layout);
     const std::vector<double> joint = JointState(raw, layout_.scales, layout_.n_r);
     RecordedPhase p;
     p.t = s.t;
@@ -42,7 +42,8 @@ class CollectingPolicy final : public PrecedencePolicy {
     std::vector<double> indices;
     for (size_t i = 0; i < raw.size(); ++i) {
       p.ids.push_back(s.pending[i].params.id);
-      p.progress_now.push_back(raw[i][0]);
+      const PendingRobot& r = s.pending[i];
+      p.progress_now.push_back(r.state.x + s.geometry->lane(r.params.lane).approach_length_m);
       indices.push_back(p.action[i]);
     }
     phases.push_back(std::move(p));
@@ -165,7 +166,8 @@ ScenarioConfig AtRate(ScenarioConfig sc, double rate, uint64_t seed) {
   return sc;
 }
 
-ScenarioLayout LayoutOf(const ScenarioConfig& sc, NetworkCache& networks, RewardKind reward) {
+ScenarioLayout LayoutOf(const ScenarioConfig& sc, NetworkCache& networks, RewardKind reward,
+                        FeatureLayout features) {
   const Geometry& g = networks.Get(sc)->intersection().geometry;
   double vmax = sc.robots.vmax_mps;
   for (const auto& [lane, v] : sc.robots.lane_vmax_mps) vmax = std::max(vmax, v);
@@ -174,8 +176,11 @@ ScenarioLayout LayoutOf(const ScenarioConfig& sc, NetworkCache& networks, Reward
   ScenarioLayout l;
   l.scenario = sc.name;
   l.n_r = MaxPendingRobots(g, sc.robots.length_m);
-  l.scales = FeatureScales::For(g, vmax, sc.robots.umax_mps2, rmax, sc.timing.horizon_s,
-                                sc.robots.length_m);
+  l.scales = features == FeatureLayout::kJunction
+                 ? FeatureScales::ForAnyJunction(rmax, sc.timing.coordination_period_s,
+                                                 sc.timing.horizon_s)
+                 : FeatureScales::For(g, vmax, sc.robots.umax_mps2, rmax, sc.timing.horizon_s,
+                                      sc.robots.length_m);
   l.reward_horizon_s = sc.timing.reward_horizon_s;
   l.horizon_s = sc.timing.horizon_s;
   l.reward = reward;

@@ -39,8 +39,11 @@ struct ScenarioLayout {
   double max_priority = 0;      // r̄ of (14)
   RewardKind reward = RewardKind::kPaper;
 };
+// `features`: the layout of the joint state (its scales FeatureScales::For
+// the scenario's junction and robots, or ForAnyJunction).
 ScenarioLayout LayoutOf(const ScenarioConfig& scenario, NetworkCache& networks,
-                        RewardKind reward = RewardKind::kPaper);
+                        RewardKind reward = RewardKind::kPaper,
+                        FeatureLayout features = FeatureLayout::kRemark6);
 
 // The scenario at a homogeneous rate with a seed, as intman compare sets it.
 ScenarioConfig AtRate(ScenarioConfig scenario, double rate, uint64_t seed);

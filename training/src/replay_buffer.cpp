@@ -131,9 +131,11 @@ ReplayHeader HeaderOf(const std::string& text, const Reader& rd) {
     std::string what = e.what();
     rd.Fail("header: " + what.substr(0, what.find('\n')));
   }
-  if (h.feature_layout != FeatureLayoutId())
-    rd.Fail("header: feature_layout \"" + h.feature_layout + "\" is not this build's \"" +
-            FeatureLayoutId() + "\"");
+  try {
+    h.scales.layout = FeatureLayoutOf(h.feature_layout);
+  } catch (const std::invalid_argument& e) {
+    rd.Fail(std::string("header: feature_layout: ") + e.what());
+  }
   if (h.n_r < 1 || h.n_r > 10000) rd.Fail("header: n_r: not in 1 ... 10000");
   if (h.count < 0) rd.Fail("header: count: negative");
   return h;

@@ -23,9 +23,9 @@ namespace intman::training {
 inline constexpr uint32_t kReplayBufferVersion = 1;
 
 struct ReplayHeader {
-  std::string scenario;       // the scenario's name
-  std::vector<double> rates;  // robots/lane/s the phases were collected at
-  std::string feature_layout = FeatureLayoutId();
+  std::string scenario;                            // the scenario's name
+  std::vector<double> rates;                       // robots/lane/s the phases were collected at
+  std::string feature_layout = FeatureLayoutId();  // scales.layout's id
   int n_r = 0;
   FeatureScales scales;
   std::string reward = "paper-14";  // the reward's definition (collector.hpp)

@@ -103,7 +103,19 @@ const std::string kRateBound = fmt::format("0 ... {}", limits::kMaxRatePerLane);
 
 // The options every learning subcommand shares (their text; read in Run*).
 struct Shared {
-  std::string reward = "paper-14", critic = "set", kind = "shared";
+  std::string reward = "paper-14", critic = "set", kind = "shared", features = "remark6";
+  // The features the policy reads (training/README.md, Features).
+  void AddFeatures(CLI::App* c) {
+    c->add_option("--features", features,
+                  "features of each robot: remark6 (the paper's, scaled by the scenario's "
+                  "junction) or junction (made dimensionless by each robot's lane and limits, "
+                  "for one policy of any junction)")
+        ->check(CLI::IsMember(std::vector<std::string>{"remark6", "junction"}))
+        ->capture_default_str();
+  }
+  FeatureLayout Features() const {
+    return features == "junction" ? FeatureLayout::kJunction : FeatureLayout::kRemark6;
+  }
   void AddReward(CLI::App* c) {
     c->add_option("--reward", reward, kRewardHelp)
         ->check(CLI::IsMember(kRewards))
@@ -141,6 +153,7 @@ struct CollectCommand {
                         "; streams S*100000+n")
         ->capture_default_str();
     shared.AddReward(app);
+    shared.AddFeatures(app);
     shared.AddCriticAndKind(app);
     app->add_flag("--offline", offline,
                   "act with the initial actor only (no learning while collecting)");
@@ -154,6 +167,7 @@ struct CollectCommand {
     s.kind = KindOf(shared.kind);
     s.critic = CriticOf(shared.critic);
     s.reward = RewardOf(shared.reward);
+    s.features = shared.Features();
     s.online = !offline;
     s.progress = true;
     s.interrupted = &g_interrupted;
@@ -294,6 +308,7 @@ struct CmlCommand {
                     "validation streams per rate, " + Range(1, tl::kMaxStreams))
         ->capture_default_str();
     shared.AddReward(app);
+    shared.AddFeatures(app);
     shared.AddCriticAndKind(app);
     app->add_option("-j,--jobs", jobs, "parallel processes, " + Range(1, tl::kMaxJobs))
         ->capture_default_str();
@@ -318,6 +333,7 @@ struct CmlCommand {
     s.kind = KindOf(shared.kind);
     s.critic = CriticOf(shared.critic);
     s.reward = RewardOf(shared.reward);
+    s.features = shared.Features();
     if (s.ranks != nullptr && s.ranks->active() && app->count("--jobs") > 0)
       throw InputError(
           "-j: not with mpirun (each rank runs one task at a time; give the processes as "

@@ -9,7 +9,7 @@
 //
 // A policy file is JSON:
 //   {"format": "intman-policy", "version": 1, "kind": "shared" | "central",
-//    "feature_layout": "remark6-v1", "features": [10 names],
+//    "feature_layout": "remark6-v1" | "junction-v1", "features": [10 names],
 //    "feature_divisors": [10 numbers > 0], "n_r": N_r,
 //    "layers": [{"activation": "relu" | "linear",
 //                "weight": [[row], ...] (out x in), "bias": [out]}, ...],

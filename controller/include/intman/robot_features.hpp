@@ -16,8 +16,15 @@ namespace intman {
 inline constexpr int kFeatureCount = 10;
 using FeatureVector = std::array<double, kFeatureCount>;
 
-// The layout, in order; a policy file or replay buffer names it and is refused
-// by a build whose layout differs.
+// Two layouts of ten features each (docs/design.md §8.1): kRemark6, the
+// paper's, in metres and seconds scaled by constants of one junction (its
+// longest approach, its number of lanes); kJunction, the same quantities made
+// dimensionless by the robot's own lane and limits, with the lane's id
+// replaced by its conflict structure, so that one policy reads any junction.
+// A policy file or replay buffer names its layout.
+enum class FeatureLayout { kRemark6, kJunction };
+
+// kRemark6, in order:
 //   0 distance_covered_m  x_i(kT_c) + d(q_i): distance since RoI entry
 //   1 speed_mps           v_i(kT_c)
 //   2 priority            r_i
@@ -31,26 +38,51 @@ using FeatureVector = std::array<double, kFeatureCount>;
 //   8 followers           robots of V_p(k) behind it on its lane
 //   9 follower_spacing_m  mean gap between it and its followers, front to
 //                         front (0 without followers)
-const std::array<std::string, kFeatureCount>& FeatureNames();
-// "remark6-v1": the layout above; bumped when it changes.
-const std::string& FeatureLayoutId();
+// kJunction, in order (robot i on lane q, d the approach and w the crossing
+// length of q, n the junction's lanes):
+//   0 approach_fraction   (x_i + d) / d: the part of its approach covered
+//   1 speed_fraction      v_i / v̄_i
+//   2 priority            r_i
+//   3 conflict_fraction   lanes conflicting with q / (n - 1)
+//   4 time_to_clear_s     (w + L_i - x_i) / v̄_i: the least time to leave
+//                         the zone, at its speed bound
+//   5 speed_up_time_s     v̄_i / ū_i
+//   6 time_since_arrival_s, 7 min_wait_s   as kRemark6's
+//   8 follower_fraction   followers / (floor(d / L_i) + 1), the most q holds
+//   9 follower_spacing_fraction   kRemark6's spacing / d
+const std::array<std::string, kFeatureCount>& FeatureNames(
+    FeatureLayout layout = FeatureLayout::kRemark6);
+// "remark6-v1" or "junction-v1"; bumped when a layout changes.
+const std::string& FeatureLayoutId(FeatureLayout layout = FeatureLayout::kRemark6);
+// The layout of an id; throws std::invalid_argument naming the ids known.
+FeatureLayout FeatureLayoutOf(const std::string& id);
 
 // Divisors that bring each feature to about [0, 1] (docs/design.md §8.1); stored with a
 // policy and in a replay buffer's header, so a policy is evaluated with the
 // scales it was trained with.
 struct FeatureScales {
+  FeatureLayout layout = FeatureLayout::kRemark6;  // of the features they scale
   FeatureVector divisor{};
   // From the geometry and the robots' bounds: longest approach, fastest
   // robot, largest priority and acceleration, the horizon for times, N_r per
   // lane for followers. Throws std::invalid_argument for a non-positive bound.
   static FeatureScales For(const Geometry& geometry, double vmax_mps, double umax_mps2,
                            double max_priority, double horizon_s, double min_length_m);
+  // kJunction's: 1 for the fractions, the largest priority, T_c for the
+  // robot's own times, the horizon for the waits; nothing of the junction, so
+  // that junctions of a family share them. Throws as For does.
+  static FeatureScales ForAnyJunction(double max_priority, double coordination_period_s,
+                                      double horizon_s);
   FeatureVector Apply(const FeatureVector& raw) const;
-  bool operator==(const FeatureScales& o) const { return divisor == o.divisor; }
+  bool operator==(const FeatureScales& o) const {
+    return layout == o.layout && divisor == o.divisor;
+  }
 };
 
-// Raw features (SI units) of every robot of snapshot.pending, in its order.
-std::vector<FeatureVector> RobotFeatures(const CoordinationSnapshot& snapshot);
+// Raw features (SI units or fractions) of every robot of snapshot.pending, in
+// its order.
+std::vector<FeatureVector> RobotFeatures(const CoordinationSnapshot& snapshot,
+                                         FeatureLayout layout = FeatureLayout::kRemark6);
 
 // The features of a pseudo robot (§IV): one that has not entered the RoI
 // (distance covered -1 scaled, everything else 0). Each index depends on its
