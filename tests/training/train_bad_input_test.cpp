@@ -45,6 +45,16 @@ std::string ShortScenario() {
   return ScenarioToToml(sc);
 }
 
+// Sim-2's, 60 s, named `name` and coordinating every `period_s`.
+std::string FamilyScenario(const std::string& name, double period_s) {
+  ScenarioConfig sc = Sim2();
+  sc.name = name;
+  sc.timing.duration_s = 60;
+  sc.timing.warmup_s = 0;
+  sc.timing.coordination_period_s = period_s;
+  return ScenarioToToml(sc);
+}
+
 std::string ScenarioWith(double duration_s, const std::string& routes) {
   ScenarioConfig sc = Sim2();
   sc.timing.duration_s = duration_s;
@@ -260,6 +270,16 @@ TEST(TrainBadInput, Rule3EverythingIsCheckedBeforeAnythingIsWritten) {
               {Train() + "cml --scenario short.toml --rates 0.15,0 --out c", "--rates"},
               {Train() + "cml --scenario nosuch --rates 0.15 --out c", "nosuch"},
               {Train() + "cml --scenario routes.toml --rates 0.15 --out c", "--rates"},
+              {Train() + "cml --scenarios a.toml,b.toml --rates 0.15 --out c",
+               "--scenarios: a family of junctions needs --features junction"},
+              {Train() + "cml --scenarios a.toml,a.toml --features junction --rates 0.15 --out c",
+               "--scenarios: a.toml and a.toml are both named 'a'"},
+              {Train() + "cml --scenarios a.toml,t3.toml --features junction --rates 0.15 --out c",
+               "--scenarios: t3.toml scales the junction features otherwise than a.toml"},
+              {Train() + "cml --scenarios a.toml,nosuch --features junction --rates 0.15 --out c",
+               "nosuch"},
+              {Train() + "cml --scenario a.toml --scenarios b.toml --rates 0.15 --out c",
+               "--scenario"},
               {Train() + "collect --scenario short.toml --rate 0.15 --phases 1 --out nodir/b.imrb",
                "--out"},
               {learn + "--out nodir/p.json", "--out"},
@@ -270,6 +290,9 @@ TEST(TrainBadInput, Rule3EverythingIsCheckedBeforeAnythingIsWritten) {
           {{"b.imrb", BufferBytes(8)},
            {"junk.imrb", "not a buffer"},
            {"short.toml", ShortScenario()},
+           {"a.toml", FamilyScenario("a", 6)},
+           {"b.toml", FamilyScenario("b", 6)},
+           {"t3.toml", FamilyScenario("t3", 3)},
            {"routes.toml", ScenarioWith(60, "r.rou.xml")}}));
 }
 

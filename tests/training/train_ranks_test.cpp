@@ -9,7 +9,12 @@
 #include <fstream>
 #include <map>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "collector.hpp"
+#include "intman/learned_policy.hpp"
+#include "run/prepared_run.hpp"
 #include "run_helpers.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
@@ -158,6 +163,59 @@ TEST(TrainEndToEnd, JunctionFeaturesGiveAPolicyThatRunsOnAnotherJunction) {
   const auto check = RunIn(run, std::string("'") + INTMAN_CHECK_EXE + "' r");
   EXPECT_EQ(check.exit_code, 0) << check.output;
   EXPECT_NE(check.output.find("result: OK, no violations"), std::string::npos) << check.output;
+}
+
+// A family (docs/design.md §8.3): two junctions of `intman network junction`
+// in one procedure, a buffer per junction and rate, the joint state of the
+// larger junction's N_r, every policy validated on both; mpirun -np 2 gives
+// the files of -j 2.
+TEST(TrainEndToEnd, AFamilyOfJunctionsIsLearntAndValidatedTogether) {
+  const fs::path dir = testing::FreshTempDir("train_family");
+  const std::string intman = std::string("'") + INTMAN_EXE + "' ";
+  const char* family =
+      "cml --scenarios ../tee.toml,../wide.toml --features junction --rates 0.12,0.18 --phases 4 "
+      "--policies 2 --iterations 20 --validation-streams 1 --reward progress --out c";
+  const std::vector<std::pair<std::string, std::string>> junctions = {
+      {"tee", "--roads 3 --straight-lanes 2 --turns left,right --approach-length 9"},
+      {"wide", "--turns left,right --lane-width 0.8 --exit-length 5"}};
+  int n_r = 0;
+  NetworkCache networks;
+  for (const auto& [name, options] : junctions) {
+    ASSERT_EQ(
+        RunIn(dir, intman + "network junction --quiet " + options + " --out " + name).exit_code, 0);
+    ScenarioConfig sc = LoadScenario(ResolveScenarioPath("sim-2"));
+    sc.name = name;
+    sc.network = (dir / name / (name + ".net.xml")).string();
+    sc.robots.lane_vmax_mps.clear();
+    sc.timing.duration_s = 30;
+    sc.timing.warmup_s = 0;
+    std::ofstream(dir / (name + ".toml")) << ScenarioToToml(sc);
+    n_r = std::max(n_r, LayoutOf(LoadScenario((dir / (name + ".toml")).string()), networks,
+                                 RewardKind::kProgress, FeatureLayout::kJunction)
+                            .n_r);
+  }
+  for (const std::string& run : {"j2", "np2"}) fs::create_directories(dir / run);
+  const auto local = RunIn(dir / "j2", Train() + family + " -j 2");
+  ASSERT_EQ(local.exit_code, 0) << local.output;
+  const auto mpi = RunIn(dir / "np2", Mpirun(2) + Train() + family);
+  ASSERT_EQ(mpi.exit_code, 0) << mpi.output;
+  const auto a = Files(dir / "j2"), b = Files(dir / "np2");
+  for (const char* f :
+       {"buffers/tee-rate-0.12.imrb", "buffers/tee-rate-0.18.imrb", "buffers/wide-rate-0.12.imrb",
+        "buffers/wide-rate-0.18.imrb", "merged.imrb", "validation.csv", "best.policy.json"})
+    EXPECT_EQ(a.count(f), 1u) << f;
+  EXPECT_EQ(a, b);
+  const std::string csv = a.count("validation.csv") ? a.at("validation.csv") : "";
+  EXPECT_EQ(csv.rfind("policy,scenario,rate,mean_J\n", 0), 0u) << csv;
+  EXPECT_EQ(Lines(csv), 1 + 2 * 2 * 2) << csv;  // 2 policies x 2 junctions x 2 rates
+  EXPECT_NE(csv.find(",tee,0.18,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",wide,0.12,"), std::string::npos) << csv;
+  const LearnedPolicyModel best =
+      ParseLearnedPolicy(a.count("best.policy.json") ? a.at("best.policy.json") : "", "best");
+  EXPECT_EQ(best.n_r, n_r);
+  EXPECT_EQ(best.scales.layout, FeatureLayout::kJunction);
+  EXPECT_NE(best.metadata_json.find("\"scenario\":\"tee+wide\""), std::string::npos)
+      << best.metadata_json;
 }
 
 }  // namespace

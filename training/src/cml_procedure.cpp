@@ -169,13 +169,15 @@ void CheckCmlSettings(const CmlSettings& c) {
             "rate once",
             c.rates[k], c.rates[i], RateText(c.rates[i])));
   CheckCount("--phases", c.phases, 1, train_limits::kMaxPhases);
-  if (c.from_buffer.empty() &&
-      static_cast<long>(c.rates.size()) * c.phases > train_limits::kMaxMergedPhases)
+  if (c.scenarios.size() > static_cast<size_t>(train_limits::kMaxScenarios))
+    throw InputError(fmt::format("--scenarios: {} scenarios; at most {}", c.scenarios.size(),
+                                 train_limits::kMaxScenarios));
+  const long buffers = static_cast<long>(c.rates.size() * std::max<size_t>(1, c.scenarios.size()));
+  if (c.from_buffer.empty() && buffers * c.phases > train_limits::kMaxMergedPhases)
     throw InputError(fmt::format(
-        "--phases: {} rates x {} phases make a merged buffer of {} tuples; at most {} (fewer "
-        "rates or phases)",
-        c.rates.size(), c.phases, static_cast<long>(c.rates.size()) * c.phases,
-        train_limits::kMaxMergedPhases));
+        "--phases: {} buffers (scenarios x rates) x {} phases make a merged buffer of {} tuples; "
+        "at most {} (fewer rates or phases)",
+        buffers, c.phases, buffers * c.phases, train_limits::kMaxMergedPhases));
   CheckCount("--policies", c.policies, 1, train_limits::kMaxPolicies);
   CheckCount("--iterations", c.iterations, 1, train_limits::kMaxIterations);
   CheckSeed("--seed", c.seed, 1, train_limits::kMaxCmlSeed);
@@ -184,16 +186,16 @@ void CheckCmlSettings(const CmlSettings& c) {
 }
 
 // --from-buffer: a buffer of tuples of this scenario's layout and reward.
-void CheckFromBuffer(const CmlSettings& c, const ScenarioConfig& sc, NetworkCache& networks) {
+void CheckFromBuffer(const CmlSettings& c, const ScenarioLayout& layout) {
   const ReplayBuffer b = LoadBufferOf("--from-buffer", c.from_buffer);
   if (b.transitions.empty())
     throw InputError("--from-buffer " + c.from_buffer + ": holds no tuple to learn from");
-  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward, c.features);
   if (b.header.n_r != layout.n_r || !(b.header.scales == layout.scales))
     throw InputError(fmt::format(
         "--from-buffer {}: a buffer of scenario {} (N_r {}, its feature scales), not of the "
-        "layout of --scenario {} (N_r {})",
-        c.from_buffer, b.header.scenario, b.header.n_r, c.scenario, layout.n_r));
+        "layout of {} {} (N_r {})",
+        c.from_buffer, b.header.scenario, b.header.n_r,
+        c.scenarios.empty() ? "--scenario" : "--scenarios", layout.scenario, layout.n_r));
   if (b.header.reward != RewardName(c.reward))
     throw InputError(
         fmt::format("--from-buffer {}: its tuples were rewarded by {}, not by --reward {}",
@@ -228,7 +230,13 @@ std::string CollectBufferBytes(const CollectSettings& c, const std::function<voi
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
   NetworkCache networks(c.interrupted);
   CheckStreams(sc, {c.rate}, c.seed * 100000, "--rate", networks, /*min_robots=*/1.0);
-  const ScenarioLayout layout = LayoutOf(sc, networks, c.reward, c.features);
+  ScenarioLayout layout = LayoutOf(sc, networks, c.reward, c.features);
+  if (c.n_r > 0) {
+    if (c.n_r < layout.n_r)
+      throw std::logic_error(
+          fmt::format("collect: N_r {} is less than scenario {}'s {}", c.n_r, sc.name, layout.n_r));
+    layout.n_r = c.n_r;
+  }
   if (checked) checked();
   DdpgConfig dc;
   dc.kind = c.kind;
@@ -444,7 +452,6 @@ namespace {
 // train.json: the settings that name a procedure (a resumed one must match).
 json CmlSettingsJson(const CmlSettings& c) {
   json settings = {{"program", "intman-train cml"},
-                   {"scenario", c.scenario},
                    {"rates", c.rates},
                    {"phases", c.phases},
                    {"policies", c.policies},
@@ -454,6 +461,10 @@ json CmlSettingsJson(const CmlSettings& c) {
                    {"kind", KindName(c.kind)},
                    {"critic", CriticName(c.critic)},
                    {"reward", RewardName(c.reward)}};
+  if (c.scenarios.empty())
+    settings["scenario"] = c.scenario;
+  else
+    settings["scenarios"] = c.scenarios;
   if (c.features != FeatureLayout::kRemark6) settings["features"] = FeatureLayoutId(c.features);
   if (!c.from_buffer.empty()) settings["from_buffer"] = c.from_buffer;
   if (!c.validation_rates.empty()) settings["validation_rates"] = c.validation_rates;
@@ -493,35 +504,92 @@ const std::vector<double>& ValidationRates(const CmlSettings& c) {
   return c.validation_rates.empty() ? c.rates : c.validation_rates;
 }
 
-// The scenario, its streams at every rate and the buffer to learn from,
-// checked before anything is written.
-void CheckCmlInputs(const CmlSettings& c) {
-  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
-  NetworkCache networks;
-  if (c.from_buffer.empty())
-    CheckStreams(sc, c.rates, 10 * c.seed * 100000, "--rates", networks, /*min_robots=*/1.0);
-  else
-    CheckFromBuffer(c, sc, networks);
-  CheckStreams(sc, ValidationRates(c), EvaluateSettings{}.first_seed,
-               c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
+// The scenarios of a procedure: --scenario's one, or --scenarios' family.
+std::vector<std::string> Scenarios(const CmlSettings& c) {
+  return c.scenarios.empty() ? std::vector<std::string>{c.scenario} : c.scenarios;
 }
 
-// The settings of buffer i (its rate's), of policy k and of a policy's validation.
-CollectSettings BufferSettings(const CmlSettings& c, size_t i) {
+// What the buffers of a procedure share: each scenario's name (a family's
+// buffer files are named by it) and the joint state's layout, a family's N_r
+// the largest of its junctions' (docs/design.md §8.3, Families).
+struct CmlLayout {
+  std::vector<ScenarioConfig> scenarios;
+  ScenarioLayout layout;  // scenario: the names joined by '+'
+  bool family = false;
+};
+
+CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
+  CmlLayout out;
+  out.family = !c.scenarios.empty();
+  if (out.family && c.features != FeatureLayout::kJunction)
+    throw InputError(
+        "--scenarios: a family of junctions needs --features junction (Remark 6's features are "
+        "scaled by one junction)");
+  std::vector<std::string> names;
+  for (const std::string& spec : Scenarios(c)) {
+    const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(spec));
+    const ScenarioLayout l = LayoutOf(sc, networks, c.reward, c.features);
+    for (size_t k = 0; k < names.size(); ++k)
+      if (names[k] == sc.name)
+        throw InputError(fmt::format(
+            "--scenarios: {} and {} are both named '{}' (their buffers are named by it); give "
+            "each scenario its own name",
+            c.scenarios[k], spec, sc.name));
+    if (!names.empty() && !(l.scales == out.layout.scales))
+      throw InputError(fmt::format(
+          "--scenarios: {} scales the junction features otherwise than {} (its largest "
+          "priority, timing.coordination_period_s or timing.horizon_s differ); a family shares "
+          "them",
+          spec, c.scenarios.front()));
+    if (names.empty()) {
+      out.layout = l;
+    } else {
+      out.layout.n_r = std::max(out.layout.n_r, l.n_r);
+      out.layout.scenario += "+" + l.scenario;
+    }
+    names.push_back(sc.name);
+    out.scenarios.push_back(sc);
+  }
+  return out;
+}
+
+// The scenarios, their streams at every rate and the buffer to learn from,
+// checked before anything is written.
+void CheckCmlInputs(const CmlSettings& c) {
+  NetworkCache networks;
+  const CmlLayout family = CmlLayoutOf(c, networks);
+  if (!c.from_buffer.empty()) CheckFromBuffer(c, family.layout);
+  for (const ScenarioConfig& sc : family.scenarios) {
+    if (c.from_buffer.empty())
+      CheckStreams(sc, c.rates, 10 * c.seed * 100000, "--rates", networks, /*min_robots=*/1.0);
+    CheckStreams(sc, ValidationRates(c), EvaluateSettings{}.first_seed,
+                 c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
+  }
+}
+
+// Buffer b is scenario b / R's at rate b % R (R rates).
+size_t BufferCount(const CmlSettings& c) { return Scenarios(c).size() * c.rates.size(); }
+
+// The settings of buffer b, of policy k and of a policy's validation.
+CollectSettings BufferSettings(const CmlSettings& c, const CmlLayout& family, size_t b) {
   CollectSettings cs;
-  cs.scenario = c.scenario;
-  cs.rate = c.rates[i];
+  cs.scenario = Scenarios(c)[b / c.rates.size()];
+  cs.rate = c.rates[b % c.rates.size()];
   cs.phases = c.phases;
-  cs.seed = 10 * c.seed + i;  // >= 10; rates apart
+  cs.seed = 10 * c.seed + b;  // >= 10; buffers apart
   cs.kind = c.kind;
   cs.critic = c.critic;
   cs.reward = c.reward;
   cs.features = c.features;
+  cs.n_r = family.family ? family.layout.n_r : 0;
   cs.progress = c.progress;
   return cs;
 }
-std::string BufferPath(const CmlSettings& c, const fs::path& dir, size_t i) {
-  return (dir / "buffers" / ("rate-" + RateText(c.rates[i]) + ".imrb")).string();
+std::string BufferPath(const CmlSettings& c, const CmlLayout& family, const fs::path& dir,
+                       size_t b) {
+  const std::string rate = "rate-" + RateText(c.rates[b % c.rates.size()]) + ".imrb";
+  if (!family.family) return (dir / "buffers" / rate).string();
+  return (dir / "buffers" / (family.scenarios[b / c.rates.size()].name + "-" + rate)).string();
 }
 
 uint64_t PolicySeed(const CmlSettings& c, int k) {
@@ -550,28 +618,47 @@ LearnSettings PolicySettings(const CmlSettings& c, const fs::path& dir, const st
 std::string ValidationPath(const fs::path& dir, const std::string& policy) {
   return (dir / "validation" / (fs::path(policy).stem().string() + ".json")).string();
 }
-EvaluateSettings ValidationSettings(const CmlSettings& c, const std::string& policy) {
-  EvaluateSettings es;
-  es.scenario = c.scenario;
-  es.policy = (c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen") + (":file=" + policy);
-  es.rates = ValidationRates(c);
-  es.streams = c.validation_streams;
-  return es;
+// One per scenario of the procedure.
+std::vector<EvaluateSettings> ValidationSettings(const CmlSettings& c, const std::string& policy) {
+  std::vector<EvaluateSettings> out;
+  for (const std::string& scenario : Scenarios(c)) {
+    EvaluateSettings es;
+    es.scenario = scenario;
+    es.policy = (c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen") + (":file=" + policy);
+    es.rates = ValidationRates(c);
+    es.streams = c.validation_streams;
+    out.push_back(es);
+  }
+  return out;
 }
-std::string ValidationText(const EvaluateSettings& es, const std::vector<double>& mean_j) {
-  return json({{"policy", es.policy}, {"rates", es.rates}, {"mean_J", mean_j}}).dump() + "\n";
+// The mean J of every scenario at every rate (scenario by scenario), each by
+// `evaluate`, as the validation file's text; a family's names its scenarios.
+std::string ValidationText(
+    const CmlLayout& family, const std::vector<EvaluateSettings>& es,
+    const std::function<std::vector<double>(const EvaluateSettings&)>& evaluate) {
+  std::vector<double> mean_j;
+  for (const EvaluateSettings& e : es)
+    for (double j : evaluate(e)) mean_j.push_back(j);
+  json text = {{"policy", es.front().policy}, {"rates", es.front().rates}, {"mean_J", mean_j}};
+  if (family.family) {
+    json names = json::array();
+    for (const ScenarioConfig& sc : family.scenarios) names.push_back(sc.name);
+    text["scenarios"] = names;
+  }
+  return text.dump() + "\n";
 }
 
-// Collect: one buffer per rate, in parallel; then merge them. Gives the merged buffer.
-std::string CollectAndMerge(const CmlSettings& c, const fs::path& dir,
+// Collect: one buffer per scenario and rate, in parallel; then merge them.
+// Gives the merged buffer.
+std::string CollectAndMerge(const CmlSettings& c, const CmlLayout& family, const fs::path& dir,
                             std::chrono::steady_clock::time_point start) {
   std::vector<std::function<void()>> tasks;
   std::vector<std::string> buffers;
-  for (size_t i = 0; i < c.rates.size(); ++i) {
-    const std::string path = BufferPath(c, dir, i);
+  for (size_t b = 0; b < BufferCount(c); ++b) {
+    const std::string path = BufferPath(c, family, dir, b);
     buffers.push_back(path);
     if (fs::exists(path)) continue;
-    tasks.push_back([cs = BufferSettings(c, i), path] { Collect(cs, path); });
+    tasks.push_back([cs = BufferSettings(c, family, b), path] { Collect(cs, path); });
   }
   RunInProcesses(tasks, c.jobs);
   if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
@@ -598,7 +685,8 @@ std::vector<std::string> LearnPolicies(const CmlSettings& c, const fs::path& dir
 
 // Validate each policy on streams no collection saw, in parallel. Gives the
 // result files, one per policy.
-std::vector<std::string> ValidatePolicies(const CmlSettings& c, const fs::path& dir,
+std::vector<std::string> ValidatePolicies(const CmlSettings& c, const CmlLayout& family,
+                                          const fs::path& dir,
                                           const std::vector<std::string>& policies) {
   std::vector<std::function<void()>> tasks;
   std::vector<std::string> results;
@@ -606,8 +694,8 @@ std::vector<std::string> ValidatePolicies(const CmlSettings& c, const fs::path& 
     const std::string out = ValidationPath(dir, p);
     results.push_back(out);
     if (fs::exists(out)) continue;
-    tasks.push_back([es = ValidationSettings(c, p), out] {
-      WriteFileAtomically(out, ValidationText(es, Evaluate(es)));
+    tasks.push_back([&family, es = ValidationSettings(c, p), out] {
+      WriteFileAtomically(out, ValidationText(family, es, Evaluate));
     });
   }
   RunInProcesses(tasks, c.jobs);
@@ -615,12 +703,12 @@ std::vector<std::string> ValidatePolicies(const CmlSettings& c, const fs::path& 
 }
 
 // validation.csv and best.policy.json: the policy with the largest sum over
-// the rates of mean J (the first of equals).
-void KeepBest(const CmlSettings& c, const fs::path& dir, const std::vector<std::string>& policies,
-              const std::vector<std::string>& results,
+// the rates (and a family's scenarios) of mean J (the first of equals).
+void KeepBest(const CmlSettings& c, const CmlLayout& family, const fs::path& dir,
+              const std::vector<std::string>& policies, const std::vector<std::string>& results,
               std::chrono::steady_clock::time_point start) {
   const std::vector<double>& chosen_over = ValidationRates(c);
-  std::string csv = "policy,rate,mean_J\n";
+  std::string csv = family.family ? "policy,scenario,rate,mean_J\n" : "policy,rate,mean_J\n";
   size_t best = 0;
   double best_sum = -1e300;
   for (size_t i = 0; i < results.size(); ++i) {
@@ -628,8 +716,13 @@ void KeepBest(const CmlSettings& c, const fs::path& dir, const std::vector<std::
     const auto j = r.at("mean_J").get<std::vector<double>>();
     double sum = 0;
     for (size_t k = 0; k < j.size(); ++k) {
-      csv += fmt::format("{},{},{:.6f}\n", fs::path(policies[i]).filename().string(),
-                         chosen_over[k], j[k]);
+      const std::string policy = fs::path(policies[i]).filename().string();
+      const double rate = chosen_over[k % chosen_over.size()];
+      if (family.family)
+        csv += fmt::format("{},{},{},{:.6f}\n", policy,
+                           family.scenarios[k / chosen_over.size()].name, rate, j[k]);
+      else
+        csv += fmt::format("{},{},{:.6f}\n", policy, rate, j[k]);
       sum += j[k];
     }
     if (sum > best_sum) {
@@ -777,7 +870,7 @@ void RunOverRanks(const TrainRanks& ranks, const std::vector<RankTask>& tasks,
 
 // Every rank has a task in some step: more ranks than that is a mistake.
 void CheckRanksForWork(const CmlSettings& c, int ranks) {
-  const size_t buffers = c.from_buffer.empty() ? c.rates.size() : 0;
+  const size_t buffers = c.from_buffer.empty() ? BufferCount(c) : 0;
   const size_t most = std::max(buffers, static_cast<size_t>(c.policies));
   if (static_cast<size_t>(ranks) > most)
     throw InputError(fmt::format(
@@ -786,15 +879,16 @@ void CheckRanksForWork(const CmlSettings& c, int ranks) {
         ranks, buffers, c.policies, most));
 }
 
-void CollectOverRanks(const CmlSettings& c, const TrainRanks& ranks, const fs::path& dir,
-                      std::chrono::steady_clock::time_point start) {
+void CollectOverRanks(const CmlSettings& c, const CmlLayout& family, const TrainRanks& ranks,
+                      const fs::path& dir, std::chrono::steady_clock::time_point start) {
   std::vector<std::string> buffers;
-  for (size_t i = 0; i < c.rates.size(); ++i) buffers.push_back(BufferPath(c, dir, i));
+  for (size_t b = 0; b < BufferCount(c); ++b) buffers.push_back(BufferPath(c, family, dir, b));
   const std::vector<bool> done = DoneOnRank0(ranks, buffers);
   std::vector<RankTask> tasks;
-  for (size_t i = 0; i < buffers.size(); ++i)
-    if (!done[i])
-      tasks.push_back({buffers[i], [cs = BufferSettings(c, i)] { return CollectBufferBytes(cs); }});
+  for (size_t b = 0; b < buffers.size(); ++b)
+    if (!done[b])
+      tasks.push_back(
+          {buffers[b], [cs = BufferSettings(c, family, b)] { return CollectBufferBytes(cs); }});
   RunOverRanks(ranks, tasks);
   if (c.progress) std::fprintf(stderr, "cml: buffers collected (%.1f s)\n", Seconds(start));
   const std::string merged = (dir / "merged.imrb").string();
@@ -832,8 +926,8 @@ std::vector<std::string> LearnOverRanks(const CmlSettings& c, const TrainRanks& 
   return policies;
 }
 
-std::vector<std::string> ValidateOverRanks(const CmlSettings& c, const TrainRanks& ranks,
-                                           const fs::path& dir,
+std::vector<std::string> ValidateOverRanks(const CmlSettings& c, const CmlLayout& family,
+                                           const TrainRanks& ranks, const fs::path& dir,
                                            const std::vector<std::string>& policies) {
   std::vector<std::string> results;
   for (const std::string& p : policies) results.push_back(ValidationPath(dir, p));
@@ -852,8 +946,10 @@ std::vector<std::string> ValidateOverRanks(const CmlSettings& c, const TrainRank
     char s = 0;
     std::string text;
     NextRecord(texts, at, s, text);
-    tasks.push_back({results[i], [es = ValidationSettings(c, policies[i]), text] {
-                       return ValidationText(es, EvaluateModel(es, text));
+    tasks.push_back({results[i], [&family, es = ValidationSettings(c, policies[i]), text] {
+                       return ValidationText(family, es, [&text](const EvaluateSettings& e) {
+                         return EvaluateModel(e, text);
+                       });
                      }});
   }
   RunOverRanks(ranks, tasks);
@@ -872,13 +968,15 @@ void RunCmlSteps(const CmlSettings& given, const TrainRanks& ranks, const std::s
   CmlSettings c = given;
   c.progress = given.progress && ranks.rank() == 0;  // rank 1 speaks for the job
   const auto start = std::chrono::steady_clock::now();
-  if (c.from_buffer.empty()) CollectOverRanks(c, ranks, dir, start);
+  NetworkCache networks;
+  const CmlLayout family = CmlLayoutOf(c, networks);
+  if (c.from_buffer.empty()) CollectOverRanks(c, family, ranks, dir, start);
   const std::string merged = c.from_buffer.empty() ? (dir / "merged.imrb").string() : c.from_buffer;
   const std::vector<std::string> policies = LearnOverRanks(c, ranks, dir, merged);
   if (c.progress)
     std::fprintf(stderr, "cml: %d policies learnt (%.1f s)\n", c.policies, Seconds(start));
-  const std::vector<std::string> results = ValidateOverRanks(c, ranks, dir, policies);
-  OnRank0(ranks, [&] { KeepBest(c, dir, policies, results, start); });
+  const std::vector<std::string> results = ValidateOverRanks(c, family, ranks, dir, policies);
+  OnRank0(ranks, [&] { KeepBest(c, family, dir, policies, results, start); });
 }
 
 void RunCmlOverRanks(const CmlSettings& c, const TrainRanks& ranks, const std::string& dir_text) {
@@ -905,11 +1003,14 @@ void RunCml(const CmlSettings& c, const std::string& dir_text) {
   PrepareCml(c, dir_text);
   const fs::path dir(dir_text);
   const auto start = std::chrono::steady_clock::now();
-  const std::string merged = c.from_buffer.empty() ? CollectAndMerge(c, dir, start) : c.from_buffer;
+  NetworkCache networks;
+  const CmlLayout family = CmlLayoutOf(c, networks);
+  const std::string merged =
+      c.from_buffer.empty() ? CollectAndMerge(c, family, dir, start) : c.from_buffer;
   const std::vector<std::string> policies = LearnPolicies(c, dir, merged);
   if (c.progress)
     std::fprintf(stderr, "cml: %d policies learnt (%.1f s)\n", c.policies, Seconds(start));
-  KeepBest(c, dir, policies, ValidatePolicies(c, dir, policies), start);
+  KeepBest(c, family, dir, policies, ValidatePolicies(c, family, dir, policies), start);
 }
 
 }  // namespace intman::training

@@ -44,8 +44,9 @@ inline constexpr long kMaxMergedPhases = 200000;
 // 10^7 iterations: about 17 hours of a core (6.3 ms each, docs/learning.md).
 inline constexpr long kMaxIterations = 10000000;
 inline constexpr long kMaxPolicies = 100;
-inline constexpr long kMaxStreams = 1000;  // per rate: evaluate, cml's validation
-inline constexpr long kMaxRates = 100;     // entries of a rate list
+inline constexpr long kMaxScenarios = 100;  // a family's junctions
+inline constexpr long kMaxStreams = 1000;   // per rate: evaluate, cml's validation
+inline constexpr long kMaxRates = 100;      // entries of a rate list
 inline constexpr long kMaxJobs = 256;
 // Collection seeds: S >= 10 keeps its streams S * 100000 + n clear of the test
 // (1 + n) and validation (900000 + n) seeds; S <= 10^13 keeps them below 2^63.
@@ -74,6 +75,9 @@ struct CollectSettings {
   // The features the policy reads (docs/design.md §8.1): kJunction for one
   // policy of any junction.
   FeatureLayout features = FeatureLayout::kRemark6;
+  // N_r of the joint state; 0: the scenario's own. A family's buffers share
+  // the largest of its junctions' (docs/design.md §8.3, Families).
+  int n_r = 0;
   double noise_sigma = 0.2, noise_sigma_end = 0.02, noise_theta = 0.15;
   bool online = true;  // learn after every stream (Algorithm 3)
   bool progress = false;
@@ -136,6 +140,9 @@ std::vector<double> EvaluateModel(const EvaluateSettings& settings, const std::s
 
 struct CmlSettings {
   std::string scenario;
+  // --scenarios: a family of junctions (then `scenario` is empty), collected
+  // and validated on every one, with the junction features (docs/design.md §8.3).
+  std::vector<std::string> scenarios;
   std::vector<double> rates;
   // The rates the policies are chosen over (the paper's lab policy: trained on
   // 0.11 ... 0.2, chosen over 0.01 ... 0.2); empty: `rates`.
@@ -162,7 +169,7 @@ struct CmlSettings {
   const TrainRanks* ranks = nullptr;
 };
 // DIR/train.json (the settings; a resumed procedure must match them),
-// DIR/buffers/rate-R.imrb, DIR/merged.imrb (or settings.from_buffer),
+// DIR/buffers/rate-R.imrb (a family's NAME-rate-R.imrb), DIR/merged.imrb (or settings.from_buffer),
 // DIR/policies/seed-K.policy.json (DIR/checkpoints/ while learning), DIR/validation.csv and
 // DIR/best.policy.json. Steps whose output exists are not redone. Every
 // setting, the scenario's streams at every rate and the --from-buffer are

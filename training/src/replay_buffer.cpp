@@ -148,8 +148,10 @@ size_t RecordBytes(int n_r) {
 }  // namespace
 
 bool ReplayHeader::SameLayout(const ReplayHeader& o) const {
-  return scenario == o.scenario && feature_layout == o.feature_layout && n_r == o.n_r &&
-         scales == o.scales && reward == o.reward;
+  // The junction features read any junction: a family's buffers merge.
+  const bool any_junction = scales.layout == FeatureLayout::kJunction;
+  return (scenario == o.scenario || any_junction) && feature_layout == o.feature_layout &&
+         n_r == o.n_r && scales == o.scales && reward == o.reward;
 }
 
 std::string SerializeReplayBuffer(const ReplayBuffer& buffer) {
@@ -247,6 +249,8 @@ ReplayBuffer MergeReplayBuffers(const std::vector<ReplayBuffer>& buffers,
                                   ": another scenario, N_r, feature scaling or reward than " +
                                   names[0] + "; buffers of one layout merge");
     for (double r : h.rates) out.header.rates.push_back(r);
+    if (i > 0 && h.scenario != buffers[i - 1].header.scenario)
+      out.header.scenario += "+" + h.scenario;  // a family's, in the buffers' order
     out.transitions.insert(out.transitions.end(), buffers[i].transitions.begin(),
                            buffers[i].transitions.end());
   }

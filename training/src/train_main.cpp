@@ -282,7 +282,13 @@ struct CmlCommand {
 
   void Add(CLI::App& parent) {
     app = parent.add_subcommand("cml", "the whole Collect-Merge-Learn procedure, resumable");
-    app->add_option("--scenario", s.scenario, "scenario preset or file")->required();
+    CLI::Option* one = app->add_option("--scenario", s.scenario, "scenario preset or file");
+    app->add_option("--scenarios", s.scenarios,
+                    fmt::format("a family of junctions instead: scenario presets or files, at "
+                                "most {}, each collected and validated (with --features junction)",
+                                tl::kMaxScenarios))
+        ->delimiter(',')
+        ->excludes(one);
     app->add_option("--rates", rates,
                     fmt::format("arrival rates [robots/lane/s], one buffer each: each {}, at "
                                 "most {}, distinct to 4 digits",
@@ -319,6 +325,8 @@ struct CmlCommand {
         ->required();
   }
   void Run() {
+    if (s.scenario.empty() && s.scenarios.empty())
+      throw InputError("--scenario or --scenarios: give the scenario (or a family of them)");
     s.rates = Numbers("--rates", rates);
     s.validation_rates = Numbers("--validation-rates", validation_rates);
     s.phases = static_cast<int>(Integer("--phases", phases, 1, tl::kMaxPhases));
