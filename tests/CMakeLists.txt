@@ -42,6 +42,15 @@ if(INTMAN_SANITIZE)
 else()
   set(INTMAN_TEST_COMPILE_OPTIONS -Og)
 endif()
+# gtest's header and the standard library's, parsed once for every test
+# program: intman_test_pch's precompiled header, built with no definitions of
+# ours (GCC uses it only where no macro it was built with differs), reused by
+# each. It saves about 0.8 s of a test file's compile.
+add_library(intman_test_pch OBJECT pch.cpp)
+target_link_libraries(intman_test_pch PRIVATE GTest::gtest)
+target_compile_options(intman_test_pch PRIVATE ${INTMAN_TEST_COMPILE_OPTIONS})
+target_precompile_headers(intman_test_pch PRIVATE <gtest/gtest.h> <filesystem> <functional> <map>
+  <memory> <sstream> <string> <vector>)
 file(GLOB_RECURSE INTMAN_TESTS CONFIGURE_DEPENDS *_test.cpp)
 if(NOT TARGET intman_training)  # built without libtorch (INTMAN_BUILD_TRAINING=OFF)
   list(FILTER INTMAN_TESTS EXCLUDE REGEX "/training/")
@@ -55,6 +64,7 @@ foreach(test_src ${INTMAN_TESTS})
   endif()
   add_executable(${test_name} ${test_src})
   target_compile_options(${test_name} PRIVATE ${INTMAN_TEST_COMPILE_OPTIONS})
+  target_precompile_headers(${test_name} REUSE_FROM intman_test_pch)
   target_link_libraries(${test_name} PRIVATE intman_test_support GTest::gtest_main PkgConfig::IPOPT
     ${INTMAN_TESTS_LINK_${test_folder}})
   add_dependencies(${test_name} intman intman-check intman-fleet intman_networks
