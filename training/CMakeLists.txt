@@ -42,13 +42,14 @@ function(intman_use_openblas target)
   endif()
 endfunction()
 # cml over the ranks of mpirun: Open MPI, as intman compare (the top level finds it).
-add_library(intman_training STATIC src/maja_ddpg.cpp src/cml_procedure.cpp src/train_ranks.cpp)
+add_library(intman_training STATIC src/maja_ddpg.cpp src/cml_procedure.cpp src/train_ranks.cpp
+  src/finetune.cpp)
 target_include_directories(intman_training PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(intman_training SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_link_libraries(intman_training PUBLIC intman_environment PRIVATE ${TORCH_LIBRARIES}
-  MPI::MPI_CXX)
+  MPI::MPI_CXX intman_compare)
 target_compile_definitions(intman_training PRIVATE INTMAN_TRAIN_VERSION="${PROJECT_VERSION}")
-set_source_files_properties(src/cml_procedure.cpp src/train_ranks.cpp PROPERTIES
+set_source_files_properties(src/cml_procedure.cpp src/train_ranks.cpp src/finetune.cpp PROPERTIES
   COMPILE_OPTIONS "${INTMAN_WARNINGS}")
 
 add_executable(intman-train src/train_main.cpp)

@@ -153,6 +153,8 @@ std::string_view to_string(OutputKind kind) {
       return "optgap";
     case OutputKind::kNetwork:
       return "network";
+    case OutputKind::kFinetune:
+      return "finetune";
   }
   return "unknown";
 }

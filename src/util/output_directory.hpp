@@ -32,6 +32,7 @@ enum class OutputKind {
   kScenarioGrid,  // intman scenario generate: scenario directories and a manifest
   kOptGap,        // intman optgap: its instances, table and plot
   kNetwork,       // intman network grid: a SUMO network and its plain sources
+  kFinetune,      // intman-train finetune: two policies, their curves and a plot
 };
 std::string_view to_string(OutputKind kind);
 

@@ -86,17 +86,6 @@ std::string RateText(double rate) { return fmt::format("{:.4g}", rate); }
 // front: a guard against a stream that never ends the loop, not a bound.
 long MaxCollectionStreams(long phases) { return 20 * phases + 1000; }
 
-// A rate list of an option: 1 ... kMaxRates entries, each within the
-// scenario's bound (a rate to collect at is checked against its scenario's
-// streams: CheckStreams).
-void CheckRates(const std::string& option, const std::vector<double>& rates) {
-  if (rates.empty()) throw InputError(option + ": give at least one rate");
-  if (static_cast<long>(rates.size()) > train_limits::kMaxRates)
-    throw InputError(
-        fmt::format("{}: at most {} rates, got {}", option, train_limits::kMaxRates, rates.size()));
-  for (double r : rates) CheckRange(option, r, 0, limits::kMaxRatePerLane, "robots/lane/s");
-}
-
 // The buffer `path` named by `option`, or InputError "OPTION PATH: ...".
 ReplayBuffer LoadBufferOf(const std::string& option, const std::string& path) {
   try {
@@ -204,6 +193,14 @@ void CheckFromBuffer(const CmlSettings& c, const ScenarioLayout& layout) {
 
 }  // namespace
 
+void CheckRates(const std::string& option, const std::vector<double>& rates) {
+  if (rates.empty()) throw InputError(option + ": give at least one rate");
+  if (static_cast<long>(rates.size()) > train_limits::kMaxRates)
+    throw InputError(
+        fmt::format("{}: at most {} rates, got {}", option, train_limits::kMaxRates, rates.size()));
+  for (double r : rates) CheckRange(option, r, 0, limits::kMaxRatePerLane, "robots/lane/s");
+}
+
 void CheckRange(const std::string& option, double value, double min, double max,
                 const std::string& unit) {
   if (std::isfinite(value) && value >= min && value <= max) return;
@@ -244,6 +241,7 @@ std::string CollectBufferBytes(const CollectSettings& c, const std::function<voi
   dc.n_r = layout.n_r;
   dc.seed = c.seed;
   MajaDdpg learner(dc);
+  if (!c.initial_policy.empty()) learner.InitActorFrom(LoadLearnedPolicy(c.initial_policy));
   ReplayBuffer buffer;
   buffer.header.scenario = layout.scenario;
   buffer.header.rates = {c.rate};

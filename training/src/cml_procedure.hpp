@@ -62,6 +62,10 @@ inline constexpr uint64_t kMaxFirstSeed = 1000000000000000000ULL;  // evaluate: 
 void CheckRange(const std::string& option, double value, double min, double max,
                 const std::string& unit = "");
 void CheckCount(const std::string& option, long long value, long long min, long long max);
+// A rate list of an option: 1 ... kMaxRates entries, each within the
+// scenario's bound (a rate to collect at is checked against its scenario's
+// streams: CheckStreams).
+void CheckRates(const std::string& option, const std::vector<double>& rates);
 void CheckSeed(const std::string& option, uint64_t value, uint64_t min, uint64_t max);
 
 struct CollectSettings {
@@ -75,6 +79,8 @@ struct CollectSettings {
   // The features the policy reads (docs/design.md §8.1): kJunction for one
   // policy of any junction.
   FeatureLayout features = FeatureLayout::kRemark6;
+  // A policy file whose actor collection starts from (finetune); empty: a new one.
+  std::string initial_policy;
   // N_r of the joint state; 0: the scenario's own. A family's buffers share
   // the largest of its junctions' (docs/design.md §8.3, Families).
   int n_r = 0;

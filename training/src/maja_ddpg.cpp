@@ -298,6 +298,30 @@ UpdateStats MajaDdpg::Update() {
   return {critic_loss.item<double>(), objective.item<double>()};
 }
 
+void MajaDdpg::InitActorFrom(const LearnedPolicyModel& m) {
+  if (m.kind != config_.kind || (m.kind == LearnedPolicyKind::kCentral && m.n_r != config_.n_r))
+    throw std::invalid_argument("the policy is of another kind or N_r than this learner");
+  torch::NoGradGuard no_grad;
+  size_t k = 0;
+  for (const auto& child : impl_->actor->net->children()) {
+    auto* lin = child->as<torch::nn::Linear>();
+    if (!lin) continue;
+    if (k == m.network.layers.size())
+      throw std::invalid_argument("the policy's network has fewer layers than the actor");
+    const DenseLayer& layer = m.network.layers[k++];
+    if (layer.weight.rows() != lin->weight.size(0) || layer.weight.cols() != lin->weight.size(1))
+      throw std::invalid_argument("the policy's layers are not the actor's shape");
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w = layer.weight;
+    lin->weight.copy_(
+        torch::from_blob(const_cast<double*>(w.data()), {w.rows(), w.cols()}, torch::kFloat64));
+    lin->bias.copy_(torch::from_blob(const_cast<double*>(layer.bias.data()), {layer.bias.size()},
+                                     torch::kFloat64));
+  }
+  if (k != m.network.layers.size())
+    throw std::invalid_argument("the policy's network has more layers than the actor");
+  CopyParameters(*impl_->target_actor, *impl_->actor);
+}
+
 LearnedPolicyModel MajaDdpg::ExportPolicy(const FeatureScales& scales,
                                           const std::string& metadata_json) const {
   LearnedPolicyModel m;

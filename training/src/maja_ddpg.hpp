@@ -62,6 +62,10 @@ class MajaDdpg {
   void SetData(const std::vector<Transition>& transitions);
   long iterations() const;
 
+  // Starts the actor (and its target) from a policy file's network, to adapt
+  // it (intman-train finetune): the critic and the optimizers stay new.
+  // Throws std::invalid_argument for a model of another kind or shape.
+  void InitActorFrom(const LearnedPolicyModel& model);
   // The actor as a policy file's model, with `scales` and `metadata_json`.
   LearnedPolicyModel ExportPolicy(const FeatureScales& scales,
                                   const std::string& metadata_json) const;

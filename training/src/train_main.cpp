@@ -20,6 +20,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cml_procedure.hpp"
+#include "finetune.hpp"
 #include "scenario/scenario.hpp"
 #include "train_ranks.hpp"
 #include "util/input_error.hpp"
@@ -350,6 +351,62 @@ struct CmlCommand {
   }
 };
 
+struct FinetuneCommand {
+  CLI::App* app = nullptr;
+  FinetuneSettings s;
+  Shared shared;
+  std::vector<std::string> rates;
+  std::string phases = std::to_string(s.phases), iterations = std::to_string(s.iterations),
+              every = std::to_string(s.evaluate_every), seed = std::to_string(s.seed),
+              streams = std::to_string(s.validation_streams), out;
+
+  void Add(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "finetune",
+        "adapt a policy of the junction features to a new junction, beside the same training "
+        "from scratch: learning curves, the heuristics' J and the times to reach them "
+        "(docs/design.md §8.5)");
+    app->add_option("--policy", s.policy, "the policy file to adapt (cml, junction features)")
+        ->required();
+    app->add_option("--scenario", s.scenario, "the new junction's scenario preset or file")
+        ->required();
+    app->add_option(
+           "--rates", rates,
+           fmt::format("rates [robots/lane/s] to collect at and validate on, each {}", kRateBound))
+        ->required()
+        ->delimiter(',');
+    app->add_option("--phases", phases, "phases per rate, " + Range(1, tl::kMaxPhases))
+        ->capture_default_str();
+    app->add_option("--iterations", iterations,
+                    "learning iterations of each start, " + Range(1, tl::kMaxIterations))
+        ->capture_default_str();
+    app->add_option("--evaluate-every", every, "iterations between two points of the curves")
+        ->capture_default_str();
+    app->add_option("--validation-streams", streams,
+                    "validation streams per rate, " + Range(1, tl::kMaxStreams))
+        ->capture_default_str();
+    app->add_option("--seed", seed, "the procedure's seed, " + Range(1, tl::kMaxCmlSeed))
+        ->capture_default_str();
+    shared.AddReward(app);
+    app->add_option("--out", out, "the directory to write (an earlier one of finetune is replaced)")
+        ->required();
+  }
+  void Run() {
+    s.rates = Numbers("--rates", rates);
+    s.phases = static_cast<int>(Integer("--phases", phases, 1, tl::kMaxPhases));
+    s.iterations = static_cast<long>(Integer("--iterations", iterations, 1, tl::kMaxIterations));
+    s.evaluate_every = static_cast<long>(Integer("--evaluate-every", every, 1, tl::kMaxIterations));
+    s.validation_streams =
+        static_cast<int>(Integer("--validation-streams", streams, 1, tl::kMaxStreams));
+    s.seed = Seed("--seed", seed, 1, tl::kMaxCmlSeed);
+    s.reward = RewardOf(shared.reward);
+    s.progress = true;
+    s.interrupted = &g_interrupted;
+    InstallInterruptHandler();
+    RunFinetune(s, out);
+  }
+};
+
 // CLI11 answers a mistyped command with "A subcommand is required": name it,
 // as intman does. Returns false (after the one line) for an unknown command.
 bool KnownCommand(const CLI::App& app, int argc, char** argv) {
@@ -375,11 +432,13 @@ int Main(const TrainRanks& ranks, int argc, char** argv) {
   LearnCommand learn;
   EvaluateCommand evaluate;
   CmlCommand cml;
+  FinetuneCommand finetune;
   collect.Add(app);
   merge.Add(app);
   learn.Add(app);
   evaluate.Add(app);
   cml.Add(app);
+  finetune.Add(app);
   if (!KnownCommand(app, argc, argv)) return 2;
   try {
     app.parse(argc, argv);
@@ -397,9 +456,10 @@ int Main(const TrainRanks& ranks, int argc, char** argv) {
       const std::string what = argc < 2
                                    ? std::string("a command is required")
                                    : fmt::format("unknown option '{}' before a command", argv[1]);
-      std::cerr << "intman-train: error: " << what
-                << " (commands of intman-train: collect, merge, learn, evaluate, cml; see "
-                   "intman-train --help)\n";
+      std::cerr
+          << "intman-train: error: " << what
+          << " (commands of intman-train: collect, merge, learn, evaluate, cml, finetune; see "
+             "intman-train --help)\n";
     }
     return 2;
   }
@@ -415,6 +475,7 @@ int Main(const TrainRanks& ranks, int argc, char** argv) {
   if (*learn.app) learn.Run();
   if (*evaluate.app) evaluate.Run();
   if (*cml.app) cml.Run();
+  if (*finetune.app) finetune.Run();
   return 0;
 }
 
