@@ -101,14 +101,12 @@ void ParseTurns(const std::string& turns, JunctionVariantSpec& spec) {
 // What netconvert built is what was asked for: one junction of the spec's
 // movements, approaches and exits of its lengths (millimetres).
 void CheckBuilt(const Network& network, const JunctionVariantSpec& spec) {
-  const SumoIntersection& j = network.junctions.front();
-  if (network.junctions.size() != 1 ||
-      static_cast<int>(j.paths.size()) != JunctionVariantPaths(spec))
+  const size_t paths = network.junctions.empty() ? 0 : network.junctions.front().paths.size();
+  if (network.junctions.size() != 1 || static_cast<int>(paths) != JunctionVariantPaths(spec))
     throw std::runtime_error(
-        fmt::format("netconvert built {} junction(s) with {} lane paths, not "
-                    "one with {}",
-                    network.junctions.size(), j.paths.size(), JunctionVariantPaths(spec)));
-  for (const SumoLanePath& p : j.paths) {
+        fmt::format("netconvert built {} junction(s) with {} lane paths, not one with {}",
+                    network.junctions.size(), paths, JunctionVariantPaths(spec)));
+  for (const SumoLanePath& p : network.junctions.front().paths) {
     if (std::abs(p.approach_length_m - spec.approach_length_m) > 2e-3)
       throw InputError(
           fmt::format("--approach-length: netconvert built lane '{}' {:.3f} m long, "

@@ -387,7 +387,7 @@ std::vector<OptGapInstance> RunOptGap(const OptGapSettings& settings) {
   // front in one line. The workers inherit the prepared networks.
   const ScenarioConfig base = OptGapScenario(settings);
   for (int i = 0; i < settings.streams; ++i) StreamScenario(base, settings, i).Validate();
-  NetworkCache networks;
+  NetworkCache networks(settings.interrupted);
   PrepareRun(StreamScenario(base, settings, 0), OptGapConfig(settings), *settings.worlds, networks);
   const StreamFn run_stream = [&](int i, std::vector<OptGapInstance>& out) {
     RunProbedStream(base, settings, networks, i, out);

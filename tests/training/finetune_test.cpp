@@ -124,6 +124,8 @@ TEST(FinetuneBadInput, RefusesInOneLineAndWritesNothing) {
            {"--policy nosuch.json --out f", "--policy nosuch.json"},
            {"--policy c/best.policy.json --iterations 0 --out f", "--iterations"},
            {"--policy c/best.policy.json --evaluate-every 0 --out f", "--evaluate-every"},
+           {"--policy c/best.policy.json --rates 0.12,0.12 --out f",
+            "--rates: 0.12 is given twice"},
            {"--policy c/best.policy.json --out tee", "tee"},
        }) {
     SCOPED_TRACE(options);

@@ -278,6 +278,9 @@ TEST(TrainBadInput, Rule3EverythingIsCheckedBeforeAnythingIsWritten) {
                "--scenarios: t3.toml scales the junction features otherwise than a.toml"},
               {Train() + "cml --scenarios a.toml,nosuch --features junction --rates 0.15 --out c",
                "nosuch"},
+              {Train() + "cml --scenarios a.toml,slash.toml --features junction --rates 0.15 "
+                         "--out c",
+               "--scenarios: slash.toml: its name 'x/y' names its buffers"},
               {Train() + "cml --scenario a.toml --scenarios b.toml --rates 0.15 --out c",
                "--scenario"},
               {Train() + "collect --scenario short.toml --rate 0.15 --phases 1 --out nodir/b.imrb",
@@ -293,6 +296,7 @@ TEST(TrainBadInput, Rule3EverythingIsCheckedBeforeAnythingIsWritten) {
            {"a.toml", FamilyScenario("a", 6)},
            {"b.toml", FamilyScenario("b", 6)},
            {"t3.toml", FamilyScenario("t3", 3)},
+           {"slash.toml", FamilyScenario("x/y", 6)},
            {"routes.toml", ScenarioWith(60, "r.rou.xml")}}));
 }
 

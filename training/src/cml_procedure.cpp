@@ -136,6 +136,7 @@ std::vector<double> MeanObjectives(
   for (double rate : e.rates) {
     double sum = 0;
     for (int n = 0; n < e.streams; ++n) {
+      ThrowIfInterrupted(e.interrupted);
       const RunResult r = run_stream(AtRate(sc, rate, e.first_seed + n));
       if (r.safety_violations > 0)
         throw std::runtime_error(fmt::format("evaluate: a safety violation at rate {}, seed {}: {}",
@@ -422,7 +423,7 @@ std::string LearnPolicyText(const LearnSettings& l, const ReplayBuffer& buffer,
 std::vector<double> Evaluate(const EvaluateSettings& e) {
   CheckEvaluateSettings(e);
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
-  NetworkCache networks;
+  NetworkCache networks(e.interrupted);
   CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
   CheckPolicy(AtRate(sc, e.rates.front(), e.first_seed), e.policy, networks);
   return MeanObjectives(e, sc, [&](const ScenarioConfig& stream) {
@@ -434,7 +435,7 @@ std::vector<double> EvaluateModel(const EvaluateSettings& e, const std::string& 
   CheckEvaluateSettings(e);
   const LearnedPolicyModel model = ParseLearnedPolicy(policy_text, e.policy);
   const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
-  NetworkCache networks;
+  NetworkCache networks(e.interrupted);
   CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
   // The policy's name in the spec (cml or cmlcen) takes a model of its kind.
   const std::string name = e.policy.substr(0, e.policy.find(':'));
@@ -525,8 +526,22 @@ CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
         "scaled by one junction)");
   std::vector<std::string> names;
   for (const std::string& spec : Scenarios(c)) {
+    if (out.family && spec.empty()) throw InputError("--scenarios: an empty scenario name");
     const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(spec));
     const ScenarioLayout l = LayoutOf(sc, networks, c.reward, c.features);
+    if (out.family &&
+        (sc.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                   "0123456789._-") != std::string::npos ||
+         sc.name.front() == '.'))
+      throw InputError(fmt::format(
+          "--scenarios: {}: its name '{}' names its buffers: letters, digits, '.', '_' and '-' "
+          "only (not '.' first)",
+          spec, sc.name));
+    if (!names.empty() && l.reward_horizon_s != out.layout.reward_horizon_s)
+      throw InputError(fmt::format(
+          "--scenarios: {} rewards over timing.reward_horizon_s = {} s, {} over {} s; a family's "
+          "tuples share one reward",
+          spec, l.reward_horizon_s, c.scenarios.front(), out.layout.reward_horizon_s));
     for (size_t k = 0; k < names.size(); ++k)
       if (names[k] == sc.name)
         throw InputError(fmt::format(

@@ -137,6 +137,8 @@ struct EvaluateSettings {
   std::vector<double> rates;
   int streams = 5;
   uint64_t first_seed = 900000;
+  // Polled between streams: when set, Interrupted is thrown (null: never).
+  const volatile std::sig_atomic_t* interrupted = nullptr;
 };
 // Mean J per rate, in the order of `rates`. The settings, the policy and the
 // streams are checked first (InputError).

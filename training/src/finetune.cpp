@@ -77,11 +77,23 @@ LearnedPolicyModel CheckedPolicy(const FinetuneSettings& s, const ScenarioLayout
   if (!(p.scales == layout.scales))
     throw InputError("--policy " + s.policy + ": its feature scales (the largest priority, T_c, " +
                      "the horizon) are not those of --scenario " + s.scenario);
+  // Its network must be the learner's actor (layers and activations).
+  DdpgConfig dc;
+  dc.n_r = layout.n_r;
+  try {
+    MajaDdpg(dc).InitActorFrom(p);
+  } catch (const std::invalid_argument& e) {
+    throw InputError("--policy " + s.policy + ": " + e.what());
+  }
   return p;
 }
 
 void CheckSettings(const FinetuneSettings& s) {
   CheckRates("--rates", s.rates);
+  for (size_t i = 0; i < s.rates.size(); ++i)
+    for (size_t k = 0; k < i; ++k)
+      if (fmt::format("{}", s.rates[i]) == fmt::format("{}", s.rates[k]))
+        throw InputError(fmt::format("--rates: {} is given twice", s.rates[i]));
   CheckCount("--phases", s.phases, 1, train_limits::kMaxPhases);
   CheckCount("--iterations", s.iterations, 1, train_limits::kMaxIterations);
   CheckCount("--evaluate-every", s.evaluate_every, 1, train_limits::kMaxIterations);
@@ -95,6 +107,7 @@ EvaluateSettings Validation(const FinetuneSettings& s, const std::string& policy
   e.policy = policy;
   e.rates = s.rates;
   e.streams = s.validation_streams;
+  e.interrupted = s.interrupted;
   return e;
 }
 
@@ -138,9 +151,9 @@ Curve Train(const FinetuneSettings& s, const std::string& start, const LearnedPo
   MajaDdpg learner(dc);
   learner.SetData(buffer.transitions);
   if (from) learner.InitActorFrom(*from);
-  const std::string meta =
-      json({{"scenario", buffer.header.scenario}, {"start", start}, {"adapted_from", s.policy}})
-          .dump();
+  json meta_json = {{"scenario", buffer.header.scenario}, {"start", start}};
+  if (from) meta_json["adapted_from"] = s.policy;
+  const std::string meta = meta_json.dump();
   const EvaluateSettings validation = Validation(s, "cml:file=" + start + ".policy.json");
   for (;;) {
     const std::string text =

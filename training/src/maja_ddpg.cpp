@@ -302,13 +302,17 @@ void MajaDdpg::InitActorFrom(const LearnedPolicyModel& m) {
   if (m.kind != config_.kind || (m.kind == LearnedPolicyKind::kCentral && m.n_r != config_.n_r))
     throw std::invalid_argument("the policy is of another kind or N_r than this learner");
   torch::NoGradGuard no_grad;
+  const auto& children = impl_->actor->net->children();
   size_t k = 0;
-  for (const auto& child : impl_->actor->net->children()) {
-    auto* lin = child->as<torch::nn::Linear>();
+  for (size_t c = 0; c < children.size(); ++c) {
+    auto* lin = children[c]->as<torch::nn::Linear>();
     if (!lin) continue;
     if (k == m.network.layers.size())
       throw std::invalid_argument("the policy's network has fewer layers than the actor");
     const DenseLayer& layer = m.network.layers[k++];
+    const bool relu = c + 1 < children.size() && children[c + 1]->as<torch::nn::ReLU>();
+    if ((layer.activation == Activation::kRelu) != relu)
+      throw std::invalid_argument("the policy's activations are not the actor's");
     if (layer.weight.rows() != lin->weight.size(0) || layer.weight.cols() != lin->weight.size(1))
       throw std::invalid_argument("the policy's layers are not the actor's shape");
     const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w = layer.weight;
