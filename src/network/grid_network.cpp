@@ -17,7 +17,6 @@
 #include "network/sumo_tools.hpp"
 #include "util/input_error.hpp"
 #include "util/interrupt.hpp"
-#include "util/output_directory.hpp"
 #include "util/subprocess.hpp"
 
 namespace intman {
@@ -191,15 +190,9 @@ void WriteGridNetwork(const GridNetworkSpec& spec, const fs::path& dir, const st
   std::vector<GridNode> nodes;
   std::vector<GridEdge> edges;
   ReadPlain(dir / ".netgenerate" / "g", nodes, edges);
-  WriteTextFile(dir / (name + ".nod.xml"), NodesXml(nodes, w));
-  WriteTextFile(dir / (name + ".edg.xml"), EdgesXml(edges, spec));
-  WriteTextFile(dir / (name + ".con.xml"), ConnectionsXml(nodes, edges, w));
-  WriteTextFile(dir / (name + ".netccfg"),
-                NetconvertConfigXml(name, "the grid (docs/design.md §18.1)"));
-  RunSumoTool(
-      {"netconvert", "--configuration-file", name + ".netccfg", "--output-file", name + ".net.xml"},
-      dir, ".netgenerate/netconvert.log", interrupted);
-  DropNetconvertHeader(dir / (name + ".net.xml"), name);
+  BuildWithNetconvert(
+      dir, name, {NodesXml(nodes, w), EdgesXml(edges, spec), ConnectionsXml(nodes, edges, w)},
+      "the grid (docs/design.md §18.1)", ".netgenerate/netconvert.log", interrupted);
   fs::remove_all(dir / ".netgenerate");
 }
 

@@ -11,7 +11,6 @@
 #include "network/grid_network.hpp"
 #include "network/sumo_tools.hpp"
 #include "util/input_error.hpp"
-#include "util/output_directory.hpp"
 
 namespace intman {
 namespace {
@@ -213,16 +212,10 @@ void WriteJunctionVariant(const JunctionVariantSpec& spec, const fs::path& dir,
   CheckJunctionVariantSpec(spec);
   CheckGridNetworkName(name);
   const std::vector<Movement> ms = Movements(spec);
-  WriteTextFile(dir / (name + ".nod.xml"), NodesXml(spec, ms));
-  WriteTextFile(dir / (name + ".edg.xml"), EdgesXml(spec, ms));
-  WriteTextFile(dir / (name + ".con.xml"), ConnectionsXml(spec, ms));
-  WriteTextFile(dir / (name + ".netccfg"),
-                NetconvertConfigXml(name, "a junction variant (docs/design.md §18.7)"));
   fs::create_directories(dir / ".netconvert");
-  RunSumoTool(
-      {"netconvert", "--configuration-file", name + ".netccfg", "--output-file", name + ".net.xml"},
-      dir, ".netconvert/netconvert.log", interrupted);
-  DropNetconvertHeader(dir / (name + ".net.xml"), name);
+  BuildWithNetconvert(dir, name, {NodesXml(spec, ms), EdgesXml(spec, ms), ConnectionsXml(spec, ms)},
+                      "a junction variant (docs/design.md §18.7)", ".netconvert/netconvert.log",
+                      interrupted);
   fs::remove_all(dir / ".netconvert");
 }
 

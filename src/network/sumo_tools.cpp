@@ -41,6 +41,8 @@ void CheckSpecRange(const char* field, double value, double low, double high, co
         fmt::format("{}: must be in [{}, {}] {}, got {}", field, low, high, unit, value));
 }
 
+namespace {
+
 void DropNetconvertHeader(const fs::path& file, const std::string& name) {
   std::ifstream in(file);
   std::stringstream text;
@@ -79,6 +81,21 @@ std::string NetconvertConfigXml(const std::string& name, const std::string& what
 </configuration>
 )",
                      name, what);
+}
+
+}  // namespace
+
+void BuildWithNetconvert(const fs::path& dir, const std::string& name, const PlainNetwork& plain,
+                         const std::string& what, const std::string& log,
+                         const volatile std::sig_atomic_t* interrupted) {
+  WriteTextFile(dir / (name + ".nod.xml"), plain.nodes);
+  WriteTextFile(dir / (name + ".edg.xml"), plain.edges);
+  WriteTextFile(dir / (name + ".con.xml"), plain.connections);
+  WriteTextFile(dir / (name + ".netccfg"), NetconvertConfigXml(name, what));
+  RunSumoTool(
+      {"netconvert", "--configuration-file", name + ".netccfg", "--output-file", name + ".net.xml"},
+      dir, log, interrupted);
+  DropNetconvertHeader(dir / (name + ".net.xml"), name);
 }
 
 }  // namespace intman

@@ -24,14 +24,20 @@ std::string PlainNumber(double v);
 // low <= value <= high (finite).
 void CheckSpecRange(const char* field, double value, double low, double high, const char* unit);
 
-// SUMO heads what it writes with the date and its options, paths made
-// absolute (the staging directory's); the same spec must give the same bytes:
-// the header becomes "built by netconvert from NAME.netccfg".
-void DropNetconvertHeader(const std::filesystem::path& file, const std::string& name);
+// A generated network's plain sources, as text.
+struct PlainNetwork {
+  std::string nodes, edges, connections;
+};
 
-// The netconvert options of a generated network (NAME.nod/edg/con.xml in,
-// normalization off, no turnarounds, millimetres), as NAME.netccfg's text;
-// `what` says in its comment what the network is.
-std::string NetconvertConfigXml(const std::string& name, const std::string& what);
+// Writes NAME.nod.xml, NAME.edg.xml, NAME.con.xml and NAME.netccfg (netconvert's
+// options: normalization off, no turnarounds, millimetres; `what` says in its
+// comment what the network is) into `dir`, and has netconvert build
+// NAME.net.xml there (its output to `dir`/`log`). SUMO heads what it writes
+// with the date and its options, paths made absolute (the staging
+// directory's); that header becomes "built by netconvert from NAME.netccfg",
+// so the same sources give the same bytes. Throws as RunSumoTool does.
+void BuildWithNetconvert(const std::filesystem::path& dir, const std::string& name,
+                         const PlainNetwork& plain, const std::string& what, const std::string& log,
+                         const volatile std::sig_atomic_t* interrupted);
 
 }  // namespace intman

@@ -567,10 +567,10 @@ CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
 }
 
 // The scenarios, their streams at every rate and the buffer to learn from,
-// checked before anything is written.
-void CheckCmlInputs(const CmlSettings& c) {
+// checked before anything is written. Gives their layout.
+CmlLayout CheckCmlInputs(const CmlSettings& c) {
   NetworkCache networks;
-  const CmlLayout family = CmlLayoutOf(c, networks);
+  CmlLayout family = CmlLayoutOf(c, networks);
   if (!c.from_buffer.empty()) CheckFromBuffer(c, family.layout);
   for (const ScenarioConfig& sc : family.scenarios) {
     if (c.from_buffer.empty())
@@ -578,6 +578,7 @@ void CheckCmlInputs(const CmlSettings& c) {
     CheckStreams(sc, ValidationRates(c), EvaluateSettings{}.first_seed,
                  c.validation_rates.empty() ? "--rates" : "--validation-rates", networks);
   }
+  return family;
 }
 
 // Buffer b is scenario b / R's at rate b % R (R rates).
@@ -751,17 +752,19 @@ void KeepBest(const CmlSettings& c, const CmlLayout& family, const fs::path& dir
 }
 
 // Every setting, DIR and the inputs checked; DIR and its train.json made.
-void PrepareCml(const CmlSettings& c, const std::string& dir_text) {
+// Gives the scenarios' layout.
+CmlLayout PrepareCml(const CmlSettings& c, const std::string& dir_text) {
   CheckCmlSettings(c);
   const json settings = CmlSettingsJson(c);
   CheckCmlDirectory(dir_text, settings);
-  CheckCmlInputs(c);
+  CmlLayout family = CheckCmlInputs(c);
   const fs::path dir(dir_text);
   for (const char* sub : {"buffers", "policies", "checkpoints", "validation"})
     fs::create_directories(dir / sub);
   const fs::path settings_file = dir / "train.json";
   if (!fs::exists(settings_file))
     WriteFileAtomically(settings_file.string(), settings.dump(2) + "\n");
+  return family;
 }
 
 // ---- Under mpirun (docs/design.md §8.3): each step's tasks spread over the
@@ -1013,11 +1016,9 @@ void RunCmlOverRanks(const CmlSettings& c, const TrainRanks& ranks, const std::s
 
 void RunCml(const CmlSettings& c, const std::string& dir_text) {
   if (c.ranks != nullptr && c.ranks->active()) return RunCmlOverRanks(c, *c.ranks, dir_text);
-  PrepareCml(c, dir_text);
+  const CmlLayout family = PrepareCml(c, dir_text);
   const fs::path dir(dir_text);
   const auto start = std::chrono::steady_clock::now();
-  NetworkCache networks;
-  const CmlLayout family = CmlLayoutOf(c, networks);
   const std::string merged =
       c.from_buffer.empty() ? CollectAndMerge(c, family, dir, start) : c.from_buffer;
   const std::vector<std::string> policies = LearnPolicies(c, dir, merged);
