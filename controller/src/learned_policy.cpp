@@ -265,18 +265,28 @@ PolicyEntry LearnedEntry(const char* name, LearnedPolicyKind kind, const char* d
   e.name = name;
   e.description = description;
   e.needs_file = true;
-  e.parameters = {{"file",
-                   "the policy file (intman-train writes it); default: the scenario's "
-                   "policy_file"}};
+  e.runs_general_policy = kind == LearnedPolicyKind::kShared;
+  e.parameters = {{"file", kind == LearnedPolicyKind::kShared
+                               ? "the policy file (intman-train writes it); default: the "
+                                 "scenario's policy_file, else the general policy"
+                               : "the policy file (intman-train writes it); default: the "
+                                 "scenario's policy_file"}};
   e.make = [name = std::string(name), kind](const PolicySpec& spec, const PolicyContext& c) {
     std::string file;
     if (auto it = spec.parameters.find("file"); it != spec.parameters.end())
       file = it->second;
     else
       file = c.policy_file;
+    // Only a shared policy can serve any junction: a central one's input is
+    // padded to one junction's N_r (docs/design.md §8.6).
+    if (file.empty() && kind == LearnedPolicyKind::kShared) file = c.general_policy_file;
     if (file.empty())
-      throw std::invalid_argument("policy '" + name + "' needs a policy file: name it with " +
-                                  name + ":file=PATH or the scenario's policy_file");
+      throw std::invalid_argument(
+          "policy '" + name + "' needs a policy file: name it with " + name +
+          ":file=PATH or the scenario's policy_file" +
+          (kind == LearnedPolicyKind::kShared
+               ? " (no general policy, scenarios/policies/general.policy.json, is installed)"
+               : ""));
     LearnedPolicyModel model = LoadLearnedPolicy(file);
     if (model.kind != kind)
       throw std::invalid_argument(

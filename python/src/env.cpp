@@ -39,6 +39,7 @@
 #include "run/prepared_run.hpp"
 #include "run/run_config.hpp"
 #include "scenario/baseline_policies.hpp"
+#include "scenario/policy_context.hpp"
 #include "util/input_error.hpp"
 
 namespace py = pybind11;
@@ -87,7 +88,7 @@ PreparedRun PrepareEpisode(const EnvSettings& s, uint64_t seed, NetworkCache& ne
 // The reference policy of a stream with this seed, as PrepareRun makes it.
 std::unique_ptr<PrecedencePolicy> ReferencePolicy(const EnvSettings& s, const ScenarioConfig& sc) {
   if (s.reference.empty()) return nullptr;
-  return BuiltinPolicies().Make(PolicySpec::Parse(s.reference), {sc.seed, sc.policy_file});
+  return BuiltinPolicies().Make(PolicySpec::Parse(s.reference), ScenarioPolicyContext(sc));
 }
 
 // One decision asked of the agent: phase k at t = kT_c.
@@ -323,7 +324,7 @@ void CheckReference(const std::string& reference, const ScenarioConfig& sc) {
         reference));
   std::unique_ptr<PrecedencePolicy> policy;
   try {
-    policy = BuiltinPolicies().Make(spec, {sc.seed, sc.policy_file});
+    policy = BuiltinPolicies().Make(spec, ScenarioPolicyContext(sc));
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("reference_policy: ") + e.what());
   } catch (const InputError& e) {  // a Python policy's: kept nested, for its cause

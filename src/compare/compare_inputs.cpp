@@ -1,11 +1,13 @@
 #include "compare/compare_inputs.hpp"
 
 #include <fstream>
+#include <set>
 
 #include <fmt/format.h>
 
 #include "intman/policy_registry.hpp"
 #include "run/world_registry.hpp"
+#include "scenario/policy_context.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 
@@ -13,17 +15,20 @@ namespace intman {
 namespace fs = std::filesystem;
 namespace {
 
-// Does any policy of the comparison take the scenario's policy_file (a
-// learned policy named without file=)?
-bool UsesScenarioPolicyFile(const CompareSettings& settings) {
+// The files the comparison's learned policies named without file= load on
+// `sc`: its policy_file, or the general policy (docs/design.md §8.6).
+std::set<std::string> ScenarioPolicyFiles(const CompareSettings& settings,
+                                          const ScenarioConfig& sc) {
   const PolicyRegistry registry = BuiltinPolicies();
+  std::set<std::string> files;
   for (const std::string& p : settings.policies) {
     if (settings.Worlds().IsWorldDriven(p)) continue;
     const PolicySpec spec = PolicySpec::Parse(RegistrySpecText(p));
     const PolicyEntry* entry = registry.Find(spec.name);
-    if (entry && entry->needs_file && !spec.parameters.count("file")) return true;
+    if (!entry || spec.parameters.count("file")) continue;
+    if (std::string f = LearnedPolicyFileOf(sc, *entry); !f.empty()) files.insert(std::move(f));
   }
-  return false;
+  return files;
 }
 
 // The scenario as its streams in this comparison see it: what every job sets
@@ -83,13 +88,13 @@ std::string BuildHash() {
 }
 
 nlohmann::json ComparisonInputs(const CompareSettings& settings) {
-  const bool policy_file = UsesScenarioPolicyFile(settings);
   nlohmann::json scenarios = nlohmann::json::object();
   for (const std::string& name : settings.scenarios) {
     const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(name));
     nlohmann::json files = {{"network", FileHash(ResolveNetworkPath(sc.network))}};
     if (!sc.routes.empty()) files["routes"] = FileHash(sc.routes);
-    if (policy_file && !sc.policy_file.empty()) files["policy_file"] = FileHash(sc.policy_file);
+    for (const std::string& f : ScenarioPolicyFiles(settings, sc))
+      files[f == sc.policy_file ? "policy_file" : "general_policy_file"] = FileHash(f);
     scenarios[name] = {{"values", StreamValues(sc, settings)}, {"files", files}};
   }
   nlohmann::json policy_files = nlohmann::json::object();

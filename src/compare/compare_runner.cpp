@@ -35,6 +35,7 @@
 #include "run/run_outputs.hpp"
 #include "run/scenario_capacity.hpp"
 #include "run/world_registry.hpp"
+#include "scenario/policy_context.hpp"
 #include "scenario/scenario.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
@@ -382,7 +383,7 @@ void CheckEveryJob(const CompareSettings& settings) {
       if (settings.Worlds().IsWorldDriven(policy)) continue;
       try {
         BuiltinPolicies().MakeStrategy(PolicySpec::Parse(RegistrySpecText(policy)),
-                                       {settings.first_seed, sc.policy_file});
+                                       ScenarioPolicyContext(sc, settings.first_seed));
       } catch (const std::invalid_argument& e) {
         throw InputError(fmt::format("--policies {} on scenario {}: {}", policy, name, e.what()));
       }

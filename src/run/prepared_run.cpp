@@ -15,6 +15,7 @@
 #include "run/network_routes.hpp"
 #include "run/network_run_loop.hpp"
 #include "run/run_loop.hpp"
+#include "scenario/policy_context.hpp"
 #include "util/data_paths.hpp"
 #include "util/input_error.hpp"
 
@@ -112,7 +113,7 @@ std::unique_ptr<CoordinationStrategy> MakeStrategy(const ScenarioConfig& sc,
                                                    const WorldEntry& entry) {
   if (entry.world_driven()) return nullptr;
   try {
-    return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy), {sc.seed, sc.policy_file});
+    return BuiltinPolicies().MakeStrategy(PolicySpec::Parse(sc.policy), ScenarioPolicyContext(sc));
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("--policy: ") + e.what());
   } catch (const InputError& e) {  // a plug-in's (a Python policy's): kept nested, for its cause

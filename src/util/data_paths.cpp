@@ -63,6 +63,16 @@ std::string ResolveScenarioPath(const std::string& scenario) {
   ThrowInputError(Shown(scenario), "scenario file not found");
 }
 
+std::string GeneralPolicyPath() {
+  for (const auto& dir :
+       SearchDirs("INTMAN_SCENARIO_DIR", INTMAN_SOURCE_SCENARIO_DIR, "scenarios")) {
+    const auto p = dir / "policies" / "general.policy.json";
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(p, ec)) return p.string();
+  }
+  return "";
+}
+
 std::string ResolveNetworkPath(const std::string& network) {
   namespace fs = std::filesystem;
   if (network.empty() || network[0] != '@') return network;

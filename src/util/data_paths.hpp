@@ -14,5 +14,9 @@ std::string ResolveScenarioPath(const std::string& scenario);
 // (or NAME/NAME.net.xml, a grid the build made); anything else is returned
 // unchanged (a file path).
 std::string ResolveNetworkPath(const std::string& network);
+// The shipped general policy (scenarios/policies/general.policy.json, the
+// policy `--policy cml` runs on a junction whose scenario names no
+// policy_file; docs/design.md §8.6), or "" when none is installed.
+std::string GeneralPolicyPath();
 
 }  // namespace intman

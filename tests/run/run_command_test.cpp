@@ -202,7 +202,9 @@ TEST_P(RunCommandBadInput, OneErrorLineNonZeroExitNoOutputDirectory) {
     std::ofstream(dir / "broken.net.xml") << "<net><junction id=\"a\"\n";
     std::ofstream(dir / "missing_network.toml") << "network = \"nowhere.net.xml\"\n";
     std::ofstream(dir / "fastest.toml") << "# no such policy\npolicy = \"fastest\"\n";
-    std::ofstream(dir / "cml.toml") << "# a learned policy, but no policy file\npolicy = \"cml\"\n";
+    // cml without one runs the general policy; a central policy has none.
+    std::ofstream(dir / "cmlcen.toml")
+        << "# a central learned policy, but no policy file\npolicy = \"cmlcen\"\n";
   }
   std::string args = c.args;
   for (size_t p; (p = args.find("DIR")) != std::string::npos;) args.replace(p, 3, dir.string());
@@ -237,11 +239,37 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"seed_not_integer", "--seed 1.5", "--seed: '1.5' is not a seed"},
         BadInput{"toml_unknown_policy", "--scenario DIR/fastest.toml",
                  "fastest.toml:2: policy: unknown policy 'fastest'"},
-        BadInput{"toml_cml_without_policy_file", "--scenario DIR/cml.toml",
-                 "policy 'cml' needs a policy file"},
+        BadInput{"toml_cmlcen_without_policy_file", "--scenario DIR/cmlcen.toml",
+                 "policy 'cmlcen' needs a policy file"},
         BadInput{"cml_missing_file", "--policy cml:file=DIR/none.policy.json",
                  "none.policy.json: (file): cannot be read"}),
     [](const auto& info) { return info.param.name; });
+
+// A scenario that names no policy_file runs the shipped general policy under
+// --policy cml (docs/design.md §8.6): the same files as naming it with file=,
+// on a junction its training never saw; the checker passes the run.
+TEST(RunCommand, CmlWithoutAPolicyFileRunsTheGeneralPolicy) {
+  const auto dir = FreshTempDir("intman_cml_general");
+  const std::string scenario = " --scenario " +
+                               (SourceDir() / "scenarios/junctions/unseen-tee-left.toml").string() +
+                               " --backend kinematic --duration 100 --warmup 10 --rate 0.2";
+  const std::string general = (SourceDir() / "scenarios/policies/general.policy.json").string();
+  const auto implicit = RunCommand(
+      IntmanRun(scenario + " --policy cml --out " + (dir / "implicit").string() + " 2>&1"));
+  ASSERT_EQ(implicit.exit_code, 0) << implicit.output;
+  const auto named = RunCommand(IntmanRun(scenario + " --policy cml:file=" + general + " --out " +
+                                          (dir / "named").string() + " 2>&1"));
+  ASSERT_EQ(named.exit_code, 0) << named.output;
+  EXPECT_EQ(Slurp(dir / "implicit/trajectories.csv"), Slurp(dir / "named/trajectories.csv"));
+  EXPECT_EQ(Slurp(dir / "implicit/robots.csv"), Slurp(dir / "named/robots.csv"));
+  // Not the order of some heuristic by accident: ttr orders this stream otherwise.
+  const auto ttr =
+      RunCommand(IntmanRun(scenario + " --policy ttr --out " + (dir / "ttr").string() + " 2>&1"));
+  ASSERT_EQ(ttr.exit_code, 0) << ttr.output;
+  EXPECT_NE(Slurp(dir / "implicit/robots.csv"), Slurp(dir / "ttr/robots.csv"));
+  const auto report = intman_check::CheckRunDirectory(dir / "implicit");
+  EXPECT_EQ(report.total_violations(), 0u) << intman_check::FormatReport(report);
+}
 
 TEST(RunCommand, AnUnknownCommandIsNamed) {
   const auto r = RunCommand(IntmanExe() + " frobnicate");

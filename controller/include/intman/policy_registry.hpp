@@ -42,12 +42,18 @@ struct PolicyContext {
   // The scenario's policy file (its policy_file), for a learned policy named
   // without file=; empty when it names none.
   std::string policy_file;
+  // The general policy of the junction features (docs/design.md §8.6), which
+  // cml runs when neither file= nor the scenario names a file; empty: none.
+  std::string general_policy_file;
 };
 
 struct PolicyEntry {
   std::string name;
   std::string description;  // one line, for --help and `intman policies`
   bool needs_file = false;  // a learned policy: its file, from file= or the scenario
+  // A shared learned policy: with no file from either, it runs the general
+  // policy (PolicyContext::general_policy_file).
+  bool runs_general_policy = false;
   // The named parameters it takes, each with a one-line description.
   std::map<std::string, std::string> parameters;
   // A policy of precedence indices (the heuristics, a learned policy) has

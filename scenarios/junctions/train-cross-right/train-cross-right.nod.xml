@@ -1,0 +1,13 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- A junction variant (docs/design.md §18.7): 4 roads, 1 straight lane(s) per road, left turns no, right turns yes, lanes 0.700 m wide, approaches 12.000 m, exits 7.000 m, 1.500 m/s. -->
+<nodes>
+  <node id="C" x="0.000" y="0.000" type="right_before_left" shape="-1.400,-1.400 1.400,-1.400 1.400,1.400 -1.400,1.400"/>
+  <node id="N_in" x="0.000" y="13.400" type="dead_end"/>
+  <node id="N_out" x="0.000" y="8.400" type="dead_end"/>
+  <node id="E_in" x="13.400" y="0.000" type="dead_end"/>
+  <node id="E_out" x="8.400" y="0.000" type="dead_end"/>
+  <node id="S_in" x="0.000" y="-13.400" type="dead_end"/>
+  <node id="S_out" x="0.000" y="-8.400" type="dead_end"/>
+  <node id="W_in" x="-13.400" y="0.000" type="dead_end"/>
+  <node id="W_out" x="-8.400" y="0.000" type="dead_end"/>
+</nodes>

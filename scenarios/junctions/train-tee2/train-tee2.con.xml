@@ -1,0 +1,8 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- One movement per incoming lane and one per exit lane; left turns along the straight chord. -->
+<connections>
+  <connection from="NC" to="CS" fromLane="0" toLane="0"/>
+  <connection from="NC" to="CS" fromLane="1" toLane="1"/>
+  <connection from="SC" to="CN" fromLane="0" toLane="0"/>
+  <connection from="SC" to="CN" fromLane="1" toLane="1"/>
+</connections>

@@ -1,0 +1,9 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- A junction variant (docs/design.md §18.7): 3 roads, 2 straight lane(s) per road, left turns no, right turns no, lanes 0.700 m wide, approaches 5.000 m, exits 6.000 m, 1.500 m/s. -->
+<nodes>
+  <node id="C" x="0.000" y="0.000" type="right_before_left" shape="-1.400,-1.400 1.400,-1.400 1.400,1.400 -1.400,1.400"/>
+  <node id="N_in" x="0.000" y="6.400" type="dead_end"/>
+  <node id="N_out" x="0.000" y="7.400" type="dead_end"/>
+  <node id="S_in" x="0.000" y="-6.400" type="dead_end"/>
+  <node id="S_out" x="0.000" y="-7.400" type="dead_end"/>
+</nodes>
