@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -215,6 +217,49 @@ TEST(TrainEndToEnd, AFamilyOfJunctionsIsLearntAndValidatedTogether) {
   EXPECT_EQ(best.n_r, n_r);
   EXPECT_EQ(best.scales.layout, FeatureLayout::kJunction);
   EXPECT_NE(best.metadata_json.find("\"scenario\":\"tee+wide\""), std::string::npos)
+      << best.metadata_json;
+}
+
+// A scenario grid in --scenarios stands for its members: the grid of two
+// rates and two speed bounds is two scenarios (the rates are the
+// procedure's), each collected at --rates with its route file left aside.
+TEST(TrainEndToEnd, AScenarioGridIsAFamilyOfItsSettings) {
+  const fs::path dir = testing::FreshTempDir("train_grid_family");
+  const std::string intman = std::string("'") + INTMAN_EXE + "' ";
+  ASSERT_EQ(RunIn(dir, intman + "network junction --quiet --roads 3 --out tee").exit_code, 0);
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath("sim-2"));
+  sc.name = "tee";
+  sc.network = (dir / "tee" / "tee.net.xml").string();
+  sc.robots.lane_vmax_mps.clear();
+  sc.timing.duration_s = 30;
+  sc.timing.warmup_s = 0;
+  std::ofstream(dir / "tee.toml") << ScenarioToToml(sc);
+  const auto grid = RunIn(dir, intman +
+                                   "scenario generate --quiet --scenario tee.toml --rates 0.1,0.2 "
+                                   "--set robots.vmax_mps=1.0,1.5 --out grid");
+  ASSERT_EQ(grid.exit_code, 0) << grid.output;
+  const auto r = RunIn(dir, Train() +
+                                "cml --scenarios grid/manifest.json --features junction --rates "
+                                "0.12 --phases 4 --policies 1 --iterations 20 "
+                                "--validation-streams 1 --reward progress --out c");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::set<std::string> buffers;
+  for (const auto& e : fs::directory_iterator(dir / "c" / "buffers"))
+    buffers.insert(e.path().filename().string());
+  EXPECT_EQ(buffers, (std::set<std::string>{"tee_rate0.1_vmax_mps-1.0-rate-0.12.imrb",
+                                            "tee_rate0.1_vmax_mps-1.5-rate-0.12.imrb"}));
+  const std::string csv = testing::Slurp(dir / "c" / "validation.csv");
+  ASSERT_EQ(Lines(csv), 1 + 2) << csv;  // 1 policy x 2 members x 1 rate
+  // The members' robots differ: two speed bounds give two mean J.
+  std::vector<std::string> mean_j;
+  std::istringstream rows(csv);
+  for (std::string row; std::getline(rows, row);) mean_j.push_back(row.substr(row.rfind(',') + 1));
+  EXPECT_NE(mean_j[1], mean_j[2]) << csv;
+  const LearnedPolicyModel best =
+      ParseLearnedPolicy(testing::Slurp(dir / "c" / "best.policy.json"), "best");
+  EXPECT_NE(
+      best.metadata_json.find("\"scenario\":\"tee_rate0.1_vmax_mps-1.0+tee_rate0.1_vmax_mps-1.5\""),
+      std::string::npos)
       << best.metadata_json;
 }
 

@@ -11,15 +11,19 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <optional>
 #include <random>
+#include <set>
 #include <stdexcept>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "collector.hpp"
+#include "compare/compare_jobs.hpp"
 #include "maja_ddpg.hpp"
 #include "replay_buffer.hpp"
 #include "train_ranks.hpp"
@@ -222,10 +226,18 @@ void CheckSeed(const std::string& option, uint64_t value, uint64_t min, uint64_t
       min >= 10 && option == "--seed" ? " (its streams then avoid the test seeds)" : "", value));
 }
 
+// The scenario `spec` names; a scenario grid's member without its route file
+// (CollectSettings::draws_streams).
+ScenarioConfig LoadTrainingScenario(const std::string& spec, bool draws_streams) {
+  ScenarioConfig sc = LoadScenario(ResolveScenarioPath(spec));
+  if (draws_streams) sc.routes.clear();
+  return sc;
+}
+
 std::string CollectBufferBytes(const CollectSettings& c, const std::function<void()>& checked) {
   CheckCollectSettings(c);
   const auto start = std::chrono::steady_clock::now();
-  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(c.scenario));
+  const ScenarioConfig sc = LoadTrainingScenario(c.scenario, c.draws_streams);
   NetworkCache networks(c.interrupted);
   CheckStreams(sc, {c.rate}, c.seed * 100000, "--rate", networks, /*min_robots=*/1.0);
   ScenarioLayout layout = LayoutOf(sc, networks, c.reward, c.features);
@@ -422,7 +434,7 @@ std::string LearnPolicyText(const LearnSettings& l, const ReplayBuffer& buffer,
 
 std::vector<double> Evaluate(const EvaluateSettings& e) {
   CheckEvaluateSettings(e);
-  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
+  const ScenarioConfig sc = LoadTrainingScenario(e.scenario, e.draws_streams);
   NetworkCache networks(e.interrupted);
   CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
   CheckPolicy(AtRate(sc, e.rates.front(), e.first_seed), e.policy, networks);
@@ -434,7 +446,7 @@ std::vector<double> Evaluate(const EvaluateSettings& e) {
 std::vector<double> EvaluateModel(const EvaluateSettings& e, const std::string& policy_text) {
   CheckEvaluateSettings(e);
   const LearnedPolicyModel model = ParseLearnedPolicy(policy_text, e.policy);
-  const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(e.scenario));
+  const ScenarioConfig sc = LoadTrainingScenario(e.scenario, e.draws_streams);
   NetworkCache networks(e.interrupted);
   CheckStreams(sc, e.rates, e.first_seed, "--rates", networks);
   // The policy's name in the spec (cml or cmlcen) takes a model of its kind.
@@ -503,9 +515,47 @@ const std::vector<double>& ValidationRates(const CmlSettings& c) {
   return c.validation_rates.empty() ? c.rates : c.validation_rates;
 }
 
-// The scenarios of a procedure: --scenario's one, or --scenarios' family.
-std::vector<std::string> Scenarios(const CmlSettings& c) {
-  return c.scenarios.empty() ? std::vector<std::string>{c.scenario} : c.scenarios;
+// A scenario of the procedure: what --scenario or --scenarios names, or a
+// member of a scenario grid that --scenarios names (its directory).
+struct FamilyMember {
+  std::string spec;
+  bool from_grid = false;  // its streams are drawn (CollectSettings::draws_streams)
+};
+
+// What makes two members of a grid one junction and robot setting for
+// training: the scenario but for its name, seed, rate and route file (the
+// collection's own), and the bytes of its network (each directory holds a copy).
+std::string TrainingIdentity(ScenarioConfig sc) {
+  std::ifstream net(ResolveNetworkPath(sc.network), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(net)), std::istreambuf_iterator<char>());
+  sc.name.clear();
+  sc.description.clear();
+  sc.seed = 0;
+  sc.routes.clear();
+  sc.network.clear();
+  sc.traffic.rate_per_lane = 0;
+  return ScenarioToToml(sc) + bytes;
+}
+
+// The scenarios of a procedure: --scenario's one, or --scenarios' family with
+// each scenario grid in it (a manifest.json of `intman scenario generate`, or
+// its directory) replaced by its members, one per setting its rates and seeds
+// leave apart (docs/design.md §8.3, Families).
+std::vector<FamilyMember> Scenarios(const CmlSettings& c) {
+  if (c.scenarios.empty()) return {{c.scenario, false}};
+  std::vector<FamilyMember> out;
+  for (const std::string& spec : c.scenarios) {
+    const std::vector<std::string> members = ExpandScenarioManifests({spec});
+    if (members.size() == 1 && members.front() == spec) {
+      out.push_back({spec, false});
+      continue;
+    }
+    std::set<std::string> seen;
+    for (const std::string& m : members)
+      if (seen.insert(TrainingIdentity(LoadScenario(ResolveScenarioPath(m)))).second)
+        out.push_back({m, true});
+  }
+  return out;
 }
 
 // What the buffers of a procedure share: each scenario's name (a family's
@@ -524,10 +574,21 @@ CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
     throw InputError(
         "--scenarios: a family of junctions needs --features junction (Remark 6's features are "
         "scaled by one junction)");
-  std::vector<std::string> names;
-  for (const std::string& spec : Scenarios(c)) {
+  const std::vector<FamilyMember> members = Scenarios(c);
+  if (members.size() > static_cast<size_t>(train_limits::kMaxScenarios))
+    throw InputError(
+        fmt::format("--scenarios: {} scenarios with the members of its grids; at most {}",
+                    members.size(), train_limits::kMaxScenarios));
+  if (const long tuples = static_cast<long>(members.size() * c.rates.size()) * c.phases;
+      c.from_buffer.empty() && tuples > train_limits::kMaxMergedPhases)
+    throw InputError(fmt::format(
+        "--phases: {} scenarios with the members of its grids x {} rates x {} phases make a "
+        "merged buffer of {} tuples; at most {} (fewer rates or phases)",
+        members.size(), c.rates.size(), c.phases, tuples, train_limits::kMaxMergedPhases));
+  std::vector<std::string> names, specs;
+  for (const auto& [spec, from_grid] : members) {
     if (out.family && spec.empty()) throw InputError("--scenarios: an empty scenario name");
-    const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(spec));
+    const ScenarioConfig sc = LoadTrainingScenario(spec, from_grid);
     const ScenarioLayout l = LayoutOf(sc, networks, c.reward, c.features);
     if (out.family &&
         (sc.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
@@ -541,19 +602,19 @@ CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
       throw InputError(fmt::format(
           "--scenarios: {} rewards over timing.reward_horizon_s = {} s, {} over {} s; a family's "
           "tuples share one reward",
-          spec, l.reward_horizon_s, c.scenarios.front(), out.layout.reward_horizon_s));
+          spec, l.reward_horizon_s, specs.front(), out.layout.reward_horizon_s));
     for (size_t k = 0; k < names.size(); ++k)
       if (names[k] == sc.name)
         throw InputError(fmt::format(
             "--scenarios: {} and {} are both named '{}' (their buffers are named by it); give "
             "each scenario its own name",
-            c.scenarios[k], spec, sc.name));
+            specs[k], spec, sc.name));
     if (!names.empty() && !(l.scales == out.layout.scales))
       throw InputError(fmt::format(
           "--scenarios: {} scales the junction features otherwise than {} (its largest "
           "priority, timing.coordination_period_s or timing.horizon_s differ); a family shares "
           "them",
-          spec, c.scenarios.front()));
+          spec, specs.front()));
     if (names.empty()) {
       out.layout = l;
     } else {
@@ -561,6 +622,7 @@ CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
       out.layout.scenario += "+" + l.scenario;
     }
     names.push_back(sc.name);
+    specs.push_back(spec);
     out.scenarios.push_back(sc);
   }
   return out;
@@ -587,7 +649,9 @@ size_t BufferCount(const CmlSettings& c) { return Scenarios(c).size() * c.rates.
 // The settings of buffer b, of policy k and of a policy's validation.
 CollectSettings BufferSettings(const CmlSettings& c, const CmlLayout& family, size_t b) {
   CollectSettings cs;
-  cs.scenario = Scenarios(c)[b / c.rates.size()];
+  const FamilyMember member = Scenarios(c)[b / c.rates.size()];
+  cs.scenario = member.spec;
+  cs.draws_streams = member.from_grid;
   cs.rate = c.rates[b % c.rates.size()];
   cs.phases = c.phases;
   cs.seed = 10 * c.seed + b;  // >= 10; buffers apart
@@ -635,9 +699,10 @@ std::string ValidationPath(const fs::path& dir, const std::string& policy) {
 // One per scenario of the procedure.
 std::vector<EvaluateSettings> ValidationSettings(const CmlSettings& c, const std::string& policy) {
   std::vector<EvaluateSettings> out;
-  for (const std::string& scenario : Scenarios(c)) {
+  for (const auto& [scenario, from_grid] : Scenarios(c)) {
     EvaluateSettings es;
     es.scenario = scenario;
+    es.draws_streams = from_grid;
     es.policy = (c.kind == LearnedPolicyKind::kShared ? "cml" : "cmlcen") + (":file=" + policy);
     es.rates = ValidationRates(c);
     es.streams = c.validation_streams;

@@ -84,6 +84,10 @@ struct CollectSettings {
   // N_r of the joint state; 0: the scenario's own. A family's buffers share
   // the largest of its junctions' (docs/design.md §8.3, Families).
   int n_r = 0;
+  // A member of a scenario grid (`intman scenario generate`): its route file,
+  // one stream of the grid's, is left aside and the streams are drawn from
+  // its demand keys at `rate` (docs/design.md §8.3, Families).
+  bool draws_streams = false;
   double noise_sigma = 0.2, noise_sigma_end = 0.02, noise_theta = 0.15;
   bool online = true;  // learn after every stream (Algorithm 3)
   bool progress = false;
@@ -137,6 +141,7 @@ struct EvaluateSettings {
   std::vector<double> rates;
   int streams = 5;
   uint64_t first_seed = 900000;
+  bool draws_streams = false;  // as CollectSettings::draws_streams
   // Polled between streams: when set, Interrupted is thrown (null: never).
   const volatile std::sig_atomic_t* interrupted = nullptr;
 };

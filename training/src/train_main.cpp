@@ -285,8 +285,10 @@ struct CmlCommand {
     app = parent.add_subcommand("cml", "the whole Collect-Merge-Learn procedure, resumable");
     CLI::Option* one = app->add_option("--scenario", s.scenario, "scenario preset or file");
     app->add_option("--scenarios", s.scenarios,
-                    fmt::format("a family of junctions instead: scenario presets or files, at "
-                                "most {}, each collected and validated (with --features junction)",
+                    fmt::format("a family of junctions instead: scenario presets, files or "
+                                "grids of 'intman scenario generate' (each member once, its "
+                                "streams drawn at --rates), at most {}, each collected and "
+                                "validated (with --features junction)",
                                 tl::kMaxScenarios))
         ->delimiter(',')
         ->excludes(one);
