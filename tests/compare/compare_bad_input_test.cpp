@@ -272,6 +272,20 @@ TEST(CompareBadInput, Rule6_AResumedComparisonIsTheSameComparison) {
     files["p.json"] += "\n";
     table.push_back({cml + args, "the file of policy cml:file=p.json has changed", files, 2, 10});
   }
+  // The general policy that cml without a file runs (docs/design.md §8.6) changed.
+  {
+    const fs::path dir = FreshTempDir("general");
+    fs::create_directories(dir / "data" / "policies");
+    fs::copy_file(testing::SourceDir() / "scenarios" / "policies" / "general.policy.json",
+                  dir / "data" / "policies" / "general.policy.json");
+    std::ofstream(dir / "s.toml") << kTinyScenario;
+    const std::string cml = "env INTMAN_SCENARIO_DIR=\"$PWD/data\" " + Compare("'ttr,cml'");
+    ASSERT_EQ(RunCommand("cd '" + dir.string() + "' && " + cml + args).exit_code, 0);
+    auto files = Tree(dir);
+    files["data/policies/general.policy.json"] += "\n";
+    table.push_back(
+        {cml + args, "scenario s.toml: its general_policy_file file has changed", files, 2, 10});
+  }
   // Another build of intman (a copy of its executable, one byte longer).
   {
     const fs::path dir = FreshTempDir("build");
