@@ -238,11 +238,23 @@ TEST(TrainEndToEnd, AScenarioGridIsAFamilyOfItsSettings) {
                                    "scenario generate --quiet --scenario tee.toml --rates 0.1,0.2 "
                                    "--set robots.vmax_mps=1.0,1.5 --out grid");
   ASSERT_EQ(grid.exit_code, 0) << grid.output;
-  const auto r = RunIn(dir, Train() +
-                                "cml --scenarios grid/manifest.json --features junction --rates "
-                                "0.12 --phases 4 --policies 1 --iterations 20 "
-                                "--validation-streams 1 --reward progress --out c");
+  const std::string cml = Train() +
+                          "cml --scenarios grid/manifest.json --features junction --rates "
+                          "0.12 --phases 4 --policies 1 --iterations 20 "
+                          "--validation-streams 1 --reward progress --out c";
+  const auto r = RunIn(dir, cml);
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The same command resumes (nothing to do); once the grid is made again with
+  // other robots it is another family, and refused.
+  const auto resumed = RunIn(dir, cml);
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+  ASSERT_EQ(RunIn(dir, intman + "scenario generate --quiet --scenario tee.toml --rates 0.1,0.2 "
+                                "--set robots.umax_mps2=1.5,2.5 --out grid")
+                .exit_code,
+            0);
+  const auto other = RunIn(dir, cml);
+  EXPECT_EQ(other.exit_code, 2) << other.output;
+  EXPECT_NE(other.output.find("other settings"), std::string::npos) << other.output;
   std::set<std::string> buffers;
   for (const auto& e : fs::directory_iterator(dir / "c" / "buffers"))
     buffers.insert(e.path().filename().string());

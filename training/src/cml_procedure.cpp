@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "collector.hpp"
+#include "compare/compare_inputs.hpp"
 #include "compare/compare_jobs.hpp"
 #include "maja_ddpg.hpp"
 #include "replay_buffer.hpp"
@@ -461,6 +462,8 @@ std::vector<double> EvaluateModel(const EvaluateSettings& e, const std::string& 
 namespace {
 
 // train.json: the settings that name a procedure (a resumed one must match).
+json GridMembersJson(const CmlSettings& c);
+
 json CmlSettingsJson(const CmlSettings& c) {
   json settings = {{"program", "intman-train cml"},
                    {"rates", c.rates},
@@ -479,6 +482,8 @@ json CmlSettingsJson(const CmlSettings& c) {
   if (c.features != FeatureLayout::kRemark6) settings["features"] = FeatureLayoutId(c.features);
   if (!c.from_buffer.empty()) settings["from_buffer"] = c.from_buffer;
   if (!c.validation_rates.empty()) settings["validation_rates"] = c.validation_rates;
+  // A grid regenerated in place is another family: its members are recorded.
+  if (json members = GridMembersJson(c); !members.empty()) settings["grid_members"] = members;
   return settings;
 }
 
@@ -522,6 +527,24 @@ struct FamilyMember {
   bool from_grid = false;  // its streams are drawn (CollectSettings::draws_streams)
 };
 
+// Does `spec` name a scenario grid of `intman scenario generate` (its
+// manifest.json, or its directory)? A preset name wins over a directory of
+// that name, as in ResolveScenarioPath.
+bool IsScenarioGrid(const std::string& spec) {
+  std::error_code ec;
+  const fs::path p(spec);
+  if (fs::is_regular_file(p, ec)) return p.filename() == "manifest.json";
+  if (!fs::is_directory(p, ec) || fs::exists(p / "scenario.toml", ec) ||
+      !fs::is_regular_file(p / "manifest.json", ec))
+    return false;
+  try {
+    ResolveScenarioPath(spec);  // a preset of that name
+    return false;
+  } catch (const InputError&) {
+    return true;
+  }
+}
+
 // What makes two members of a grid one junction and robot setting for
 // training: the scenario but for its name, seed, rate and route file (the
 // collection's own), and the bytes of its network (each directory holds a copy).
@@ -533,7 +556,9 @@ std::string TrainingIdentity(ScenarioConfig sc) {
   sc.seed = 0;
   sc.routes.clear();
   sc.network.clear();
-  sc.traffic.rate_per_lane = 0;
+  sc.traffic = TrafficConfig{};  // collection and validation draw homogeneous streams (AtRate)
+  sc.policy.clear();             // the policy is the actor's
+  sc.policy_file.clear();
   return ScenarioToToml(sc) + bytes;
 }
 
@@ -545,15 +570,28 @@ std::vector<FamilyMember> Scenarios(const CmlSettings& c) {
   if (c.scenarios.empty()) return {{c.scenario, false}};
   std::vector<FamilyMember> out;
   for (const std::string& spec : c.scenarios) {
-    const std::vector<std::string> members = ExpandScenarioManifests({spec});
-    if (members.size() == 1 && members.front() == spec) {
+    if (!IsScenarioGrid(spec)) {
       out.push_back({spec, false});
       continue;
     }
     std::set<std::string> seen;
-    for (const std::string& m : members)
+    for (const std::string& m : ExpandScenarioManifests({spec}))
       if (seen.insert(TrainingIdentity(LoadScenario(ResolveScenarioPath(m)))).second)
         out.push_back({m, true});
+  }
+  return out;
+}
+
+// Each member of the grids in --scenarios: its directory and the hashes of
+// its scenario and network files (empty: no grid).
+json GridMembersJson(const CmlSettings& c) {
+  json out = json::array();
+  for (const FamilyMember& m : Scenarios(c)) {
+    if (!m.from_grid) continue;
+    const ScenarioConfig sc = LoadScenario(ResolveScenarioPath(m.spec));
+    out.push_back({{"scenario", m.spec},
+                   {"scenario_file", FileHash(ResolveScenarioPath(m.spec))},
+                   {"network_file", FileHash(ResolveNetworkPath(sc.network))}});
   }
   return out;
 }
@@ -562,6 +600,7 @@ std::vector<FamilyMember> Scenarios(const CmlSettings& c) {
 // buffer files are named by it) and the joint state's layout, a family's N_r
 // the largest of its junctions' (docs/design.md §8.3, Families).
 struct CmlLayout {
+  std::vector<FamilyMember> members;  // Scenarios(c), expanded once
   std::vector<ScenarioConfig> scenarios;
   ScenarioLayout layout;  // scenario: the names joined by '+'
   bool family = false;
@@ -574,7 +613,8 @@ CmlLayout CmlLayoutOf(const CmlSettings& c, NetworkCache& networks) {
     throw InputError(
         "--scenarios: a family of junctions needs --features junction (Remark 6's features are "
         "scaled by one junction)");
-  const std::vector<FamilyMember> members = Scenarios(c);
+  out.members = Scenarios(c);
+  const std::vector<FamilyMember>& members = out.members;
   if (members.size() > static_cast<size_t>(train_limits::kMaxScenarios))
     throw InputError(
         fmt::format("--scenarios: {} scenarios with the members of its grids; at most {}",
@@ -644,12 +684,14 @@ CmlLayout CheckCmlInputs(const CmlSettings& c) {
 }
 
 // Buffer b is scenario b / R's at rate b % R (R rates).
-size_t BufferCount(const CmlSettings& c) { return Scenarios(c).size() * c.rates.size(); }
+size_t BufferCount(const CmlSettings& c, const CmlLayout& family) {
+  return family.members.size() * c.rates.size();
+}
 
 // The settings of buffer b, of policy k and of a policy's validation.
 CollectSettings BufferSettings(const CmlSettings& c, const CmlLayout& family, size_t b) {
   CollectSettings cs;
-  const FamilyMember member = Scenarios(c)[b / c.rates.size()];
+  const FamilyMember& member = family.members[b / c.rates.size()];
   cs.scenario = member.spec;
   cs.draws_streams = member.from_grid;
   cs.rate = c.rates[b % c.rates.size()];
@@ -697,9 +739,10 @@ std::string ValidationPath(const fs::path& dir, const std::string& policy) {
   return (dir / "validation" / (fs::path(policy).stem().string() + ".json")).string();
 }
 // One per scenario of the procedure.
-std::vector<EvaluateSettings> ValidationSettings(const CmlSettings& c, const std::string& policy) {
+std::vector<EvaluateSettings> ValidationSettings(const CmlSettings& c, const CmlLayout& family,
+                                                 const std::string& policy) {
   std::vector<EvaluateSettings> out;
-  for (const auto& [scenario, from_grid] : Scenarios(c)) {
+  for (const auto& [scenario, from_grid] : family.members) {
     EvaluateSettings es;
     es.scenario = scenario;
     es.draws_streams = from_grid;
@@ -733,7 +776,7 @@ std::string CollectAndMerge(const CmlSettings& c, const CmlLayout& family, const
                             std::chrono::steady_clock::time_point start) {
   std::vector<std::function<void()>> tasks;
   std::vector<std::string> buffers;
-  for (size_t b = 0; b < BufferCount(c); ++b) {
+  for (size_t b = 0; b < BufferCount(c, family); ++b) {
     const std::string path = BufferPath(c, family, dir, b);
     buffers.push_back(path);
     if (fs::exists(path)) continue;
@@ -773,7 +816,7 @@ std::vector<std::string> ValidatePolicies(const CmlSettings& c, const CmlLayout&
     const std::string out = ValidationPath(dir, p);
     results.push_back(out);
     if (fs::exists(out)) continue;
-    tasks.push_back([&family, es = ValidationSettings(c, p), out] {
+    tasks.push_back([&family, es = ValidationSettings(c, family, p), out] {
       WriteFileAtomically(out, ValidationText(family, es, Evaluate));
     });
   }
@@ -951,7 +994,7 @@ void RunOverRanks(const TrainRanks& ranks, const std::vector<RankTask>& tasks,
 
 // Every rank has a task in some step: more ranks than that is a mistake.
 void CheckRanksForWork(const CmlSettings& c, int ranks) {
-  const size_t buffers = c.from_buffer.empty() ? BufferCount(c) : 0;
+  const size_t buffers = c.from_buffer.empty() ? Scenarios(c).size() * c.rates.size() : 0;
   const size_t most = std::max(buffers, static_cast<size_t>(c.policies));
   if (static_cast<size_t>(ranks) > most)
     throw InputError(fmt::format(
@@ -963,7 +1006,8 @@ void CheckRanksForWork(const CmlSettings& c, int ranks) {
 void CollectOverRanks(const CmlSettings& c, const CmlLayout& family, const TrainRanks& ranks,
                       const fs::path& dir, std::chrono::steady_clock::time_point start) {
   std::vector<std::string> buffers;
-  for (size_t b = 0; b < BufferCount(c); ++b) buffers.push_back(BufferPath(c, family, dir, b));
+  for (size_t b = 0; b < BufferCount(c, family); ++b)
+    buffers.push_back(BufferPath(c, family, dir, b));
   const std::vector<bool> done = DoneOnRank0(ranks, buffers);
   std::vector<RankTask> tasks;
   for (size_t b = 0; b < buffers.size(); ++b)
@@ -1027,7 +1071,7 @@ std::vector<std::string> ValidateOverRanks(const CmlSettings& c, const CmlLayout
     char s = 0;
     std::string text;
     NextRecord(texts, at, s, text);
-    tasks.push_back({results[i], [&family, es = ValidationSettings(c, policies[i]), text] {
+    tasks.push_back({results[i], [&family, es = ValidationSettings(c, family, policies[i]), text] {
                        return ValidationText(family, es, [&text](const EvaluateSettings& e) {
                          return EvaluateModel(e, text);
                        });
