@@ -531,7 +531,9 @@ def compare(scenarios="default", policies=None, *, rates=None, streams=100, firs
 
 def policies():
     """The crossing-order policies (`intman policies`): dicts with name,
-    description, parameters ({key: what it does}) and needs_file."""
+    description, parameters ({key: what it does}), needs_file (a learned
+    policy's file, from file= or the scenario's policy_file) and
+    runs_general_policy (without either, it runs the general policy)."""
     return _intman.policies()
 
 

@@ -513,6 +513,7 @@ py::list Policies() {
     d["description"] = e.description;
     d["parameters"] = e.parameters;
     d["needs_file"] = e.needs_file;
+    d["runs_general_policy"] = e.runs_general_policy;
     list.append(d);
   }
   return list;

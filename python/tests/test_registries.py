@@ -15,6 +15,10 @@ def test_policies_have_the_descriptions_of_intman_policies(intman_exe):
         assert f"{p['name']:<8} {p['description']}" in out.splitlines()
         for key, what in p["parameters"].items():
             assert f"{key:>10}=  {what}" in out.splitlines()
+    by_name = {p["name"]: p for p in intman.policies()}
+    assert by_name["cml"]["needs_file"] and by_name["cml"]["runs_general_policy"]
+    assert by_name["cmlcen"]["needs_file"] and not by_name["cmlcen"]["runs_general_policy"]
+    assert not by_name["ttr"]["runs_general_policy"]
 
 
 def test_worlds_are_intman_worlds(intman_exe):

@@ -295,6 +295,17 @@ TEST(LearnedPolicy, RegistryMakesCmlFromItsFileOrTheScenarios) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("policy_file"), std::string::npos) << e.what();
   }
+  // Without a file of its own or the scenario's, cml runs the general policy
+  // (docs/design.md §8.6); the scenario's file and file= come first, and
+  // cmlcen has no general policy.
+  auto general = r.Make(PolicySpec::Parse("cml"), {1, {}, junction_file});
+  EXPECT_EQ(general->Indices(s), by_junction_file->Indices(s));
+  ASSERT_NE(by_junction_file->Indices(s), by_file->Indices(s));  // else the order is not seen
+  auto scenario_first = r.Make(PolicySpec::Parse("cml"), {1, file, junction_file});
+  EXPECT_EQ(scenario_first->Indices(s), by_file->Indices(s));
+  auto file_first = r.Make(PolicySpec::Parse("cml:file=" + file), {1, {}, junction_file});
+  EXPECT_EQ(file_first->Indices(s), by_file->Indices(s));
+  EXPECT_THROW(r.Make(PolicySpec::Parse("cmlcen"), {1, {}, junction_file}), std::invalid_argument);
   // A shared file is not a central policy.
   EXPECT_THROW(r.Make(PolicySpec::Parse("cmlcen:file=" + file), {1, {}}), std::invalid_argument);
   EXPECT_THROW(r.Make(PolicySpec::Parse("cml:file=" + (dir / "none.json").string()), {1, {}}),

@@ -44,13 +44,15 @@ struct PolicyContext {
   std::string policy_file;
   // The general policy of the junction features (docs/design.md §8.6), which
   // cml runs when neither file= nor the scenario names a file; empty: none.
-  std::string general_policy_file;
+  std::string general_policy_file{};
 };
 
 struct PolicyEntry {
   std::string name;
   std::string description;  // one line, for --help and `intman policies`
-  bool needs_file = false;  // a learned policy: its file, from file= or the scenario
+  // A learned policy: its file, from file= or the scenario (or, with
+  // runs_general_policy, the general policy when neither names one).
+  bool needs_file = false;
   // A shared learned policy: with no file from either, it runs the general
   // policy (PolicyContext::general_policy_file).
   bool runs_general_policy = false;
