@@ -25,7 +25,7 @@ file(GLOB INTMAN_SMOKE_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/*.s
 # A report script reads what its campaign script wrote: report:campaign.
 set(INTMAN_SMOKE_NEEDS lab_snapshot_report:lab_snapshots learning_table:learning_compare
     stream_campaign_report:stream_campaign tracking_error_report:tracking_error_sweep
-    fault_campaign_report:fault_campaign)
+    fault_campaign_report:fault_campaign general_policy_report:general_policy_compare)
 foreach(script IN LISTS INTMAN_SMOKE_SCRIPTS)
   get_filename_component(name ${script} NAME_WE)
   if(name STREQUAL "fuzz")

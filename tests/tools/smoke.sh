@@ -126,6 +126,36 @@ learning_compare)
   has_line log.txt "^sim-2: [0-9.]+ s wall"
   [ ! -e out/sim-6 ] || fail "ran a campaign it was not given"
   ;;
+general_policy_compare)
+  # One stream at one rate: the unseen junctions (one with an own policy, a
+  # copy of the general one) and the Sim settings.
+  mkdir -p own/unseen-tee-left
+  cp "$src/scenarios/policies/general.policy.json" own/unseen-tee-left/best.policy.json
+  STREAMS=1 RATES=0.1 SIM_RATES=0.15 OWN_DIR="$PWD/own" \
+    bash "$tools/general_policy_compare.sh" out "$bin" 1 > log.txt 2>&1 || { cat log.txt >&2; fail "exit"; }
+  for j in unseen-cross-lr unseen-cross2-right unseen-cross3 unseen-tee2-left sim-2 sim-6 sim-7; do
+    has_line log.txt "^$j: [0-9.]+ s wall"
+    [ "$(tail -n +2 "out/$j/streams.csv" | wc -l)" -eq "$([ "${j#sim}" != "$j" ] && echo 7 || echo 6)" ] ||
+      fail "out/$j/streams.csv: not one stream per policy"
+  done
+  # The own policy is a seventh.
+  [ "$(tail -n +2 out/unseen-tee-left/streams.csv | wc -l)" -eq 7 ] || fail "unseen-tee-left: no own policy"
+  for j in sim-8 sim-9; do has_line log.txt "^$j: [0-9.]+ s wall"; done
+  ;;
+general_policy_report)
+  from_setup out
+  python3 "$tools/general_policy_report.py" out/unseen-tee-left out/sim-2 out/unseen-cross3 > report.txt
+  has_line report.txt "^== unseen-tee-left \(capacity [0-9.]+ robots/s\)$"
+  has_line report.txt "^rate,J_general,best_heuristic,J_best,E_vs_best_%,E_vs_best_ci95,J_own,E_vs_own_%,E_vs_own_ci95,thr_fraction_general,thr_fraction_best,thr_fraction_own$"
+  # The own policy is the general one: E against it is 0.
+  has_line report.txt "^0.1,[0-9.]+,[a-z]+,[0-9.]+,-?[0-9.]+,[0-9.]+,[0-9.]+,0.00,0.00,"
+  has_line report.txt "^== sim-2 "
+  has_line report.txt "^0.15,"
+  # No own policy on cross3: no own columns.
+  has_line report.txt "^rate,J_general,best_heuristic,J_best,E_vs_best_%,E_vs_best_ci95,thr_fraction_general,thr_fraction_best$"
+  [ "$(grep -c '^# streams failed 0, intman-check violations 0, world collisions 0$' report.txt)" -eq 3 ] ||
+    fail "report.txt: not three clean campaigns"
+  ;;
 learning_table)
   from_setup out
   for b in "" --b; do
