@@ -12,7 +12,9 @@
 #   default both
 #   env: STREAMS (default 10), RATES (the unseen junctions'; default
 #        0.04,0.08,0.12,0.16,0.2), SIM_RATES (Sim-2, Sim-6, Sim-7's instead of
-#        their sweep sets), OWN_DIR (default none)
+#        their sweep sets), JUNCTIONS (the unseen junctions to compare on;
+#        default every unseen-* of scenarios/junctions/), SIMS (default
+#        sim-2 sim-6 sim-7 sim-8 sim-9), OWN_DIR (default none)
 set -euo pipefail
 out=${1:?usage: tools/general_policy_compare.sh OUT_ROOT [BUILD_DIR] [JOBS] [CAMPAIGN ...]}
 build=${2:-build}
@@ -36,6 +38,7 @@ compare() {  # NAME SCENARIO POLICIES BASE [RATES]
 case " $campaigns " in *" unseen "*)
   for s in "$root"/scenarios/junctions/unseen-*.toml; do
     name=$(basename "$s" .toml)
+    case " ${JUNCTIONS:-$name} " in *" $name "*) ;; *) continue ;; esac
     policies="$general,$heuristics"
     own=${OWN_DIR:+$OWN_DIR/$name/best.policy.json}
     [ -n "$own" ] && [ -f "$own" ] && policies="$policies,cml:file=$own"
@@ -43,11 +46,13 @@ case " $campaigns " in *" unseen "*)
   done ;;
 esac
 case " $campaigns " in *" sims "*)
-  compare sim-2 sim-2 "$general,cml,$heuristics" "$general" \
-    "${SIM_RATES:-0.11,0.12,0.13,0.14,0.15,0.16,0.17,0.18,0.19,0.2}"
-  compare sim-6 sim-6 "$general,cml,$heuristics" "$general" \
-    "${SIM_RATES:-0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08,0.09,0.1}"
-  compare sim-7 sim-7 "$general,cml,$heuristics" "$general" \
-    "${SIM_RATES:-0.125,0.175,0.21,0.22,0.23,0.24,0.25,0.26,0.27,0.28,0.29,0.3}"
-  for s in sim-8 sim-9; do compare "$s" "$s" "$general,cml,$heuristics" "$general"; done ;;
+  for sim in ${SIMS:-sim-2 sim-6 sim-7 sim-8 sim-9}; do
+    case $sim in
+      sim-2) sim_rates=${SIM_RATES:-0.11,0.12,0.13,0.14,0.15,0.16,0.17,0.18,0.19,0.2} ;;
+      sim-6) sim_rates=${SIM_RATES:-0.01,0.02,0.03,0.04,0.05,0.06,0.07,0.08,0.09,0.1} ;;
+      sim-7) sim_rates=${SIM_RATES:-0.125,0.175,0.21,0.22,0.23,0.24,0.25,0.26,0.27,0.28,0.29,0.3} ;;
+      *) sim_rates="" ;;  # Sim-8, Sim-9: their own traffic
+    esac
+    compare "$sim" "$sim" "$general,cml,$heuristics" "$general" "$sim_rates"
+  done ;;
 esac

@@ -131,16 +131,18 @@ general_policy_compare)
   # copy of the general one) and the Sim settings.
   mkdir -p own/unseen-tee-left
   cp "$src/scenarios/policies/general.policy.json" own/unseen-tee-left/best.policy.json
-  STREAMS=1 RATES=0.1 SIM_RATES=0.15 OWN_DIR="$PWD/own" \
-    bash "$tools/general_policy_compare.sh" out "$bin" 1 > log.txt 2>&1 || { cat log.txt >&2; fail "exit"; }
-  for j in unseen-cross-lr unseen-cross2-right unseen-cross3 unseen-tee2-left sim-2 sim-6 sim-7; do
+  STREAMS=1 RATES=0.1 SIM_RATES=0.15 OWN_DIR="$PWD/own" JUNCTIONS="unseen-tee-left unseen-cross3" \
+    SIMS="sim-2 sim-8" bash "$tools/general_policy_compare.sh" out "$bin" 1 > log.txt 2>&1 ||
+    { cat log.txt >&2; fail "exit"; }
+  for j in unseen-cross3 sim-2; do
     has_line log.txt "^$j: [0-9.]+ s wall"
     [ "$(tail -n +2 "out/$j/streams.csv" | wc -l)" -eq "$([ "${j#sim}" != "$j" ] && echo 7 || echo 6)" ] ||
       fail "out/$j/streams.csv: not one stream per policy"
   done
   # The own policy is a seventh.
   [ "$(tail -n +2 out/unseen-tee-left/streams.csv | wc -l)" -eq 7 ] || fail "unseen-tee-left: no own policy"
-  for j in sim-8 sim-9; do has_line log.txt "^$j: [0-9.]+ s wall"; done
+  has_line log.txt "^sim-8: [0-9.]+ s wall"
+  for j in unseen-cross-lr sim-6; do [ ! -e "out/$j" ] || fail "compared on $j, not named"; done
   ;;
 general_policy_report)
   from_setup out

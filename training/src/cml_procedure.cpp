@@ -546,8 +546,9 @@ bool IsScenarioGrid(const std::string& spec) {
 }
 
 // What makes two members of a grid one junction and robot setting for
-// training: the scenario but for its name, seed, rate and route file (the
-// collection's own), and the bytes of its network (each directory holds a copy).
+// training: the scenario but for its name, seed, route file, traffic keys and
+// policy (collection and validation set their own), and the bytes of its
+// network (each directory holds a copy).
 std::string TrainingIdentity(ScenarioConfig sc) {
   std::ifstream net(ResolveNetworkPath(sc.network), std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(net)), std::istreambuf_iterator<char>());
